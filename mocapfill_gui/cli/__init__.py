@@ -1,0 +1,1 @@
+"""Console commands (``mocapfill``) on the same engine the GUI uses."""

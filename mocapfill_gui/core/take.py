@@ -1,0 +1,132 @@
+"""A take: marker trajectories of one C3D file, read through a guard that bounds time and memory.
+
+The file is parsed in a child process that caps its own address space, and the parent kills
+it after a timeout, so a file crafted (or corrupted) to make a parser run away can cost the
+technician an error message but never the application or the machine.
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mocapfill_gui.core import c3d_format as fmt
+from mocapfill_gui.core.errors import TakeError
+
+UNITS = {"mm": "mm", "m": "m", "cm": "cm", "millimeters": "mm", "meters": "m", "centimeters": "cm"}
+DEFAULT_TIMEOUT_S = 30.0
+BASE_MEMORY_LIMIT = 1536 * 2**20  # interpreter + numpy, before any data
+
+
+@dataclass
+class Take:
+    path: Path
+    labels: list[str]  # as in the file, e.g. "Male:LFHD"
+    canonical: list[str]  # after the last ':', e.g. "LFHD"
+    rate: float
+    first_frame: int  # file's number of frame index 0
+    units: str
+    positions: np.ndarray  # (frames, markers, 3) float64, NaN where missing
+    residuals: np.ndarray  # (frames, markers) float32, -1 where missing
+    camera_masks: np.ndarray  # (frames, markers) uint8, bit i = camera i + 1
+    layout: fmt.Layout  # the parsed file, kept for export
+
+    @property
+    def name(self) -> str:
+        return self.path.stem
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_markers(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def duration(self) -> float:
+        return self.n_frames / self.rate
+
+    @property
+    def n_analog_channels(self) -> int:
+        used = self.layout.param("ANALOG", "USED")
+        return int(used.ravel()[0]) if isinstance(used, np.ndarray) and used.size else 0
+
+    def fill_context(self):
+        from mocapfill_gui.engine.fill_types import FillContext
+
+        return FillContext(self.positions, list(self.canonical), self.rate, self.name, str(self.path))
+
+
+def canonical_label(label: str) -> str:
+    return label.rsplit(":", 1)[-1].strip()
+
+
+def _units(lay: fmt.Layout) -> str:
+    u = lay.param("POINT", "UNITS", "")
+    u = (u[0] if isinstance(u, list) and u else u) or ""
+    u = str(u).strip()
+    return UNITS.get(u.lower(), u or "unknown")
+
+
+def parse_take(path: Path) -> Take:
+    """Parse in this process; ``load_take`` is the guarded way in."""
+    try:
+        lay = fmt.read_layout(path)
+        labels = fmt.point_labels(lay) if lay.n_points else []
+        pos, res, cams = fmt.read_points(path, lay) if lay.n_points else (
+            np.zeros((lay.n_frames, 0, 3)),
+            np.zeros((lay.n_frames, 0), np.float32),
+            np.zeros((lay.n_frames, 0), np.uint8),
+        )
+    except fmt.FormatProblem as e:
+        raise TakeError(path, str(e)) from None
+    return Take(path, labels, [canonical_label(s) for s in labels], lay.rate, lay.first_frame, _units(lay), pos, res, cams, lay)
+
+
+def _check_path(path: Path) -> None:
+    if not path.exists():
+        raise TakeError(path, "no such file")
+    if path.is_dir():
+        raise TakeError(path, "is a folder, not a C3D file")
+    if not os.access(path, os.R_OK):
+        raise TakeError(path, "permission denied: the file cannot be read")
+    if path.stat().st_size == 0:
+        raise TakeError(path, "file is empty")
+
+
+def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: bool = True) -> Take:
+    """Read a take; every failure is a ``TakeError`` naming the file and the problem."""
+    path = Path(path).expanduser().absolute()
+    _check_path(path)
+    if not guarded:
+        return parse_take(path)
+    limit = BASE_MEMORY_LIMIT + 8 * path.stat().st_size
+    with tempfile.TemporaryDirectory(prefix="mocapfill-load-") as tmp:
+        out = Path(tmp) / "take.pickle"
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+        cmd = [sys.executable, "-m", "mocapfill_gui.core.load_child", str(path), str(out), str(limit)]
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+        except subprocess.TimeoutExpired:
+            raise TakeError(path, f"reading the file did not finish within {timeout:g} s; it is probably corrupt") from None
+        if proc.returncode != 0 or not out.exists():
+            raise TakeError(path, _child_failure(proc))
+        with open(out, "rb") as f:
+            return pickle.load(f)
+
+
+def _child_failure(proc: subprocess.CompletedProcess) -> str:
+    err = (proc.stderr or "").strip().splitlines()
+    last = err[-1] if err else ""
+    if last.startswith("TakeError:"):
+        return last.split(":", 1)[1].strip()
+    if "MemoryError" in last:
+        return "reading the file needed more memory than its size can justify; it is probably corrupt"
+    return f"the file could not be read ({last or f'reader exited with code {proc.returncode}'})"

@@ -1,0 +1,1 @@
+"""Qt-free fill methods: classic fills, prior database, neighbour search, solver, auto choice."""
