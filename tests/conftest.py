@@ -1,0 +1,38 @@
+"""Shared fixtures: the real takes in ../shared/data, skipped with a reason when absent."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO.parent / "shared" / "data"
+TAKES = DATA / "takes"
+VENDORS = DATA / "vendors"
+ARTIFACTS = REPO / "tests" / "artifacts"
+
+TAKE_FILES = ["01_01.c3d", "85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
+VENDOR_FILES = sorted(p.name for p in VENDORS.glob("*.c3d")) if VENDORS.is_dir() else []
+
+
+def data_file(folder: Path, name: str) -> Path:
+    p = folder / name
+    if not p.is_file():
+        pytest.skip(f"real data not found: {p} (see ../shared/data/README.md)")
+    return p
+
+
+@pytest.fixture
+def take_path():
+    return lambda name: data_file(TAKES, name)
+
+
+@pytest.fixture
+def vendor_path():
+    return lambda name: data_file(VENDORS, name)
+
+
+@pytest.fixture(scope="session")
+def artifacts() -> Path:
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    return ARTIFACTS
