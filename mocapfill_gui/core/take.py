@@ -6,6 +6,7 @@ technician an error message but never the application or the machine.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import pickle
 import subprocess
@@ -36,6 +37,7 @@ class Take:
     residuals: np.ndarray  # (frames, markers) float32, -1 where missing
     camera_masks: np.ndarray  # (frames, markers) uint8, bit i = camera i + 1
     layout: fmt.Layout  # the parsed file, kept for export
+    sha256: str = ""  # of the file's bytes when read; export checks the file has not changed
 
     @property
     def name(self) -> str:
@@ -87,7 +89,16 @@ def parse_take(path: Path) -> Take:
         )
     except fmt.FormatProblem as e:
         raise TakeError(path, str(e)) from None
-    return Take(path, labels, [canonical_label(s) for s in labels], lay.rate, lay.first_frame, _units(lay), pos, res, cams, lay)
+    canonical = [canonical_label(s) for s in labels]
+    return Take(path, labels, canonical, lay.rate, lay.first_frame, _units(lay), pos, res, cams, lay, file_sha256(path))
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
 
 def _check_path(path: Path) -> None:

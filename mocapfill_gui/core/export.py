@@ -1,0 +1,124 @@
+"""Write a cleaned take by patching the original file's bytes, atomically.
+
+Only the samples of the given fills change (coordinates, residual 0, camera mask cleared);
+every other byte of the file -- other points, analog channels, force plates, events, unknown
+parameter groups -- is copied as it was. The result is re-read and checked before it is
+renamed into place, and a failure at any step leaves no output file behind.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from mocapfill_gui.core import c3d_format as fmt
+from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.take import Take, parse_take
+
+
+@dataclass
+class ExportReport:
+    path: Path
+    gaps: int
+    samples: int
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return a.resolve() == b.resolve()
+
+
+def _check_fills(take: Take, fills: Mapping[Gap, np.ndarray]) -> None:
+    for gap, values in fills.items():
+        if not (0 <= gap.marker < take.n_markers and 0 <= gap.start < gap.stop <= take.n_frames):
+            raise TakeError(take.path, f"fill {gap.key} lies outside the take")
+        v = np.asarray(values)
+        if v.shape != (gap.frames, 3) or not np.isfinite(v).all():
+            raise TakeError(take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} has invalid values")
+        if not np.isnan(take.positions[gap.start : gap.stop, gap.marker]).all():
+            raise TakeError(
+                take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} would overwrite recorded samples"
+            )
+
+
+def patch_bytes(take: Take, data: bytearray, fills: Mapping[Gap, np.ndarray]) -> int:
+    """Write the fills into ``data`` (the file's bytes) in place; returns samples written."""
+    lay = take.layout
+    buf = np.frombuffer(data, dtype=np.uint8)
+    width = 4 * lay.word
+    written = 0
+    for gap, values in fills.items():
+        frames = np.arange(gap.start, gap.stop)
+        offsets = fmt.sample_offsets(lay, frames, gap.marker)
+        try:
+            encoded = fmt.encode_samples(lay, values)
+        except fmt.FormatProblem as e:
+            raise TakeError(take.path, f"{take.labels[gap.marker]} {gap.start}-{gap.stop}: {e}") from None
+        buf[offsets[:, None] + np.arange(width)] = encoded
+        written += gap.frames
+    return written
+
+
+def _verify(take: Take, tmp: Path, fills: Mapping[Gap, np.ndarray]) -> None:
+    """Re-read the written file: filled samples as intended, everything else as before."""
+    back = parse_take(tmp)
+    expected = take.positions.copy()
+    for gap, values in fills.items():
+        expected[gap.start : gap.stop, gap.marker] = values
+    if back.positions.shape != expected.shape:
+        raise TakeError(tmp, "written file does not read back with the same shape")
+    tol = 1e-3 * max(1.0, float(np.nanmax(np.abs(expected)))) if take.layout.is_float else abs(take.layout.scale)
+    same_nan = np.array_equal(np.isnan(back.positions), np.isnan(expected))
+    close = np.allclose(back.positions, expected, atol=tol, rtol=0, equal_nan=True)
+    if not (same_nan and close):
+        raise TakeError(tmp, "written file does not read back as intended; nothing was written")
+
+
+def export_take(take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False) -> ExportReport:
+    """Write ``take`` with ``fills`` applied to ``out_path``; the input is never modified unless
+    ``out_path`` is the input and ``overwrite`` is set."""
+    out = Path(out_path).expanduser().absolute()
+    if out.is_dir():
+        raise TakeError(out, "is a folder; give the output file's name")
+    if not out.parent.is_dir():
+        raise TakeError(out, f"folder {out.parent} does not exist")
+    if out.exists() and not overwrite:
+        what = "is the input take" if _same_file(out, take.path) else "already exists"
+        raise TakeError(out, f"{what}; refusing to overwrite it without --overwrite")
+    _check_fills(take, fills)
+    try:
+        data = bytearray(take.path.read_bytes())
+    except OSError as e:
+        raise TakeError(take.path, f"cannot read the input again: {e.strerror}") from None
+    if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
+        raise TakeError(take.path, "the file changed on disk since it was opened; open it again before exporting")
+    samples = patch_bytes(take, data, fills)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent)
+    tmp = Path(tmp_name)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        _verify(take, tmp, fills)
+        mode = take.path.stat().st_mode & 0o777 if not out.exists() else out.stat().st_mode & 0o777
+        os.chmod(tmp, mode | 0o200)
+        os.replace(tmp, out)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise TakeError(out, f"could not write the file: {e.strerror or e}") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return ExportReport(out, len(fills), samples)
+
+
+__all__ = ["export_take", "ExportReport", "patch_bytes"]
