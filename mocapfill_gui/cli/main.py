@@ -1,0 +1,52 @@
+"""``mocapfill``: gap report, batch fill and prior database commands.
+
+Exit codes: 0 success, 1 an error (message on stderr naming the file), 2 a usage error.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from mocapfill_gui import __version__
+from mocapfill_gui.cli import fill_cmd, gaps_cmd
+from mocapfill_gui.core.errors import TakeError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="mocapfill",
+        description="Fill gaps in optical motion-capture takes (C3D) and report them.",
+    )
+    p.add_argument("--version", action="version", version=f"mocapfill {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    gaps_cmd.add_parser(sub)
+    fill_cmd.add_parser(sub)
+    try:
+        from mocapfill_gui.cli import prior_cmd
+    except ImportError:  # the prior database commands ship with the data-driven engine
+        prior_cmd = None
+    if prior_cmd is not None:
+        prior_cmd.add_parser(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except TakeError as e:
+        print(f"mocapfill: error: {e}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # output piped into `head` and the like
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print("mocapfill: interrupted; no output was written", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
