@@ -193,7 +193,7 @@ def read_layout(path: Path) -> Layout:
             raise FormatProblem("not a C3D file (the header does not carry the C3D key 0x50)")
         pblock = header[0]
         if pblock < 2 or (pblock - 1) * 512 + 4 > size:
-            raise FormatProblem(f"header points to a parameter section at block {pblock}, outside the file")
+            raise FormatProblem(f"file is truncated or corrupt: the header points to a parameter section at block {pblock}, beyond the file's {size} bytes")
         f.seek((pblock - 1) * 512)
         first4 = f.read(4)
         nblocks, proc = first4[2], first4[3]

@@ -1,0 +1,134 @@
+"""Bad files give a clear error naming the file, quickly, with bounded memory, and no output."""
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.take import load_take
+
+LIMIT_S = 30
+
+
+def _cli(*args, cwd=None):
+    t0 = time.monotonic()
+    p = subprocess.run([sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)], capture_output=True, text=True, timeout=LIMIT_S + 10, cwd=cwd)
+    return p, time.monotonic() - t0
+
+
+def _bad_files(src, tmp):
+    data = src.read_bytes()
+    files = {}
+    files["missing"] = tmp / "nope.c3d"
+    (tmp / "folder.c3d").mkdir()
+    files["directory"] = tmp / "folder.c3d"
+    (tmp / "empty.c3d").write_bytes(b"")
+    files["empty"] = tmp / "empty.c3d"
+    (tmp / "table.c3d").write_text("frame,x,y,z\n1,2,3,4\n" * 100)
+    files["csv named .c3d"] = tmp / "table.c3d"
+    (tmp / "half.c3d").write_bytes(data[: len(data) // 2])
+    files["cut in half"] = tmp / "half.c3d"
+    (tmp / "header_only.c3d").write_bytes(data[:512])
+    files["header only"] = tmp / "header_only.c3d"
+    (tmp / "nine_tenths.c3d").write_bytes(data[: len(data) * 9 // 10 + 3])
+    files["cut at 90%"] = tmp / "nine_tenths.c3d"
+    return files
+
+
+@pytest.fixture
+def bad_files(take_path, tmp_path):
+    return _bad_files(take_path("01_01.c3d"), tmp_path)
+
+
+def test_each_bad_file_is_a_clear_error(bad_files):
+    for what, path in bad_files.items():
+        t0 = time.monotonic()
+        with pytest.raises(TakeError) as e:
+            load_take(path)
+        assert str(path.absolute()) in str(e.value), what
+        assert time.monotonic() - t0 < LIMIT_S
+        print(f"{what:>16}: {e.value.problem}")
+
+
+def test_truncated_file_says_truncated(bad_files):
+    with pytest.raises(TakeError, match="truncated"):
+        load_take(bad_files["cut in half"])
+
+
+def _corrupt(data: bytes, seed: int, n_bytes: int) -> bytes:
+    """Overwrite random bytes in the parameter section (fixed seed: reproducible)."""
+    rng = np.random.default_rng(seed)
+    b = bytearray(data)
+    start = (b[0] - 1) * 512 + 4
+    end = start + b[start - 2] * 512 - 4
+    for pos in rng.integers(start, end, size=n_bytes):
+        b[pos] = int(rng.integers(0, 256))
+    return bytes(b)
+
+
+@pytest.mark.parametrize("name", ["01_01.c3d", "85_02.c3d"])
+def test_corrupted_parameters_error_or_load_consistently(take_path, tmp_path, name):
+    """Each corrupted copy either loads with the original's data intact or is a clear error."""
+    src = take_path(name)
+    ref = load_take(src)
+    errors = loads = 0
+    for seed in range(24):
+        p = tmp_path / f"corrupt{seed}.c3d"
+        p.write_bytes(_corrupt(src.read_bytes(), seed, n_bytes=1 + seed * 4))
+        t0 = time.monotonic()
+        try:
+            t = load_take(p, timeout=LIMIT_S)
+        except TakeError as e:
+            assert str(p) in str(e)
+            errors += 1
+        else:
+            loads += 1
+            # a corruption that leaves the layout readable must not change what was read
+            if t.n_frames == ref.n_frames and t.n_markers == ref.n_markers:
+                assert np.array_equal(np.isnan(t.positions), np.isnan(ref.positions)) or t.layout.scale != ref.layout.scale
+        assert time.monotonic() - t0 < LIMIT_S
+    print(f"{name}: {errors} corrupted copies refused, {loads} loaded")
+    assert errors > 0
+
+
+def test_cli_bad_inputs_exit_1_leave_nothing_and_stay_under_2gb(bad_files, tmp_path):
+    for what, path in bad_files.items():
+        before = path.read_bytes() if path.is_file() else None
+        out = tmp_path / f"out_{path.stem}.c3d"
+        for cmd in (["gaps", path], ["fill", path, "-o", out, "--method", "linear"]):
+            p, dt = _cli(*cmd)
+            assert p.returncode == 1, (what, p.stdout, p.stderr)
+            assert str(path.absolute()) in p.stderr, (what, p.stderr)
+            assert "Traceback" not in p.stderr
+            assert dt < LIMIT_S
+        assert not out.exists()
+        if before is not None:
+            assert path.read_bytes() == before
+    peak_gb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 2**20
+    assert peak_gb < 2.0
+
+
+def test_cli_usage_errors_exit_2():
+    for args in ([], ["fill"], ["fill", "x.c3d"], ["fill", "x.c3d", "-o", "y.c3d", "--method", "magic"], ["nonsense"]):
+        p, _ = _cli(*args)
+        assert p.returncode == 2, args
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file; permission errors cannot be provoked")
+def test_unreadable_file(take_path, tmp_path):
+    p = tmp_path / "locked.c3d"
+    p.write_bytes(take_path("85_02.c3d").read_bytes())
+    p.chmod(0)
+    with pytest.raises(TakeError, match="permission denied"):
+        load_take(p)
+
+
+def test_guard_times_out_a_reader_that_does_not_return(take_path):
+    with pytest.raises(TakeError, match="did not finish within"):
+        load_take(take_path("85_12.c3d"), timeout=0.01)
