@@ -1,0 +1,104 @@
+"""How wrong a classic fill probably is: run the same method on visible data hidden on purpose.
+
+A technician trusts a number that was measured on this take more than a rule of thumb. So
+the quality of a linear, spline or pattern fill is the RMS error the same method makes on
+stretches of the same length cut out of the visible data nearest the gap, where the truth
+is known. When the take has no visible stretch that long, the longest testable stretch is
+used and its error scaled up by the method's growth law (chord error grows with the
+square of the duration, a drifting offset roughly linearly); the basis text says so.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import runs
+from mocapfill_gui.engine.donors import TakeView
+
+N_TESTS = 6  # hidden stretches per gap
+MIN_TEST_FRAMES = 3
+
+StretchFill = Callable[[int, int], np.ndarray]
+"""fill(start, stop) -> (stop - start, 3) values for a hidden stretch."""
+
+
+def _valid_starts(ok: np.ndarray, length: int, pad: int) -> np.ndarray:
+    """Starts s where ``ok`` holds on [s - pad, s + length + pad)."""
+    n = ok.size
+    span = length + 2 * pad
+    if span > n:
+        return np.zeros(0, dtype=int)
+    cs = np.concatenate(([0], np.cumsum(ok, dtype=np.int64)))
+    full = (cs[span:] - cs[:-span]) == span  # window starting at i = s - pad
+    return np.flatnonzero(full) + pad
+
+
+def _nearest_disjoint(starts: np.ndarray, length: int, centre: float, k: int) -> list[int]:
+    if starts.size == 0:
+        return []
+    dist = np.abs(starts + length / 2.0 - centre)
+    free = np.ones(starts.size, dtype=bool)
+    chosen: list[int] = []
+    for _ in range(k):
+        if not free.any():
+            break
+        i = int(np.argmin(np.where(free, dist, np.inf)))
+        s = int(starts[i])
+        chosen.append(s)
+        free &= np.abs(starts - s) >= length
+    return chosen
+
+
+def _longest_testable(ok: np.ndarray, pad: int) -> int:
+    return max((b - a for a, b in runs(ok)), default=0) - 2 * pad
+
+
+def holdout_quality(
+    view: TakeView,
+    marker: int,
+    ok: np.ndarray,
+    length: int,
+    pad: int,
+    centre: float,
+    fill: StretchFill,
+    growth: float,
+    method_words: str,
+) -> tuple[float | None, str, dict]:
+    """(estimated RMS error, basis in words, details) for a fill of ``length`` frames.
+
+    ``ok`` marks frames where the method's needs are met (target and donors visible);
+    ``pad`` is how many visible frames each hidden stretch needs on both sides.
+    """
+    truth = view.positions[:, marker]
+    test_len = length
+    starts = _valid_starts(ok, length, pad)
+    if starts.size == 0:
+        test_len = min(length - 1, _longest_testable(ok, pad))
+        if test_len < MIN_TEST_FRAMES:
+            return None, f"not estimated: no visible stretch of {view.label(marker)} long enough to test {method_words} on", {}
+        starts = _valid_starts(ok, test_len, pad)
+    chosen = _nearest_disjoint(starts, test_len, centre, N_TESTS)
+    errs = []
+    for s in chosen:
+        try:
+            est = fill(s, s + test_len)
+        except Exception:  # a test stretch the method refuses tells nothing about the real gap
+            continue
+        errs.append(np.mean(np.sum((est - truth[s : s + test_len]) ** 2, axis=1)))
+    if not errs:
+        return None, f"not estimated: {method_words} could not be tested near the gap", {}
+    rms = float(np.sqrt(np.mean(errs)))
+    details = {"tests": len(errs), "test_frames": test_len}
+    if test_len == length:
+        basis = (
+            f"RMS error of {method_words} on {len(errs)} visible stretch(es) of the same length "
+            f"({length} frames) hidden from {view.label(marker)} near the gap"
+        )
+        return rms, basis, details
+    scaled = rms * (length / test_len) ** growth
+    basis = (
+        f"RMS error of {method_words} on {len(errs)} hidden visible stretch(es) of {test_len} frames "
+        f"(none as long as the gap's {length}), scaled by (length ratio)^{growth:g}; a rough estimate"
+    )
+    return float(scaled), basis, details

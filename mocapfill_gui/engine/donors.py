@@ -1,0 +1,214 @@
+"""Which other markers can lend their motion to a gap, and how well each would serve.
+
+Pattern and rigid-body fills borrow the motion of markers that stay visible through the
+gap. They are only as good as the assumption behind them, so donors are ranked by how
+well that assumption held in the visible frames just around the gap:
+
+- pattern fill assumes the target keeps a (slowly drifting) *offset vector* from the
+  donor, so a donor is scored by how much that offset wandered around its per-side mean;
+- rigid-body fill assumes target and donors sit on one rigid segment, so a donor is scored
+  by how much its *distance* to the target varied (rotation of the segment is allowed).
+
+Scores are RMS values in the take's units; lower is better. Only visible samples count.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.fill_types import FillContext, FillError
+
+SCORE_WINDOW_S = 1.0  # visible time on each side of the gap that donors are judged on
+MIN_SCORE_FRAMES = 3  # fewer shared visible frames than this and a donor cannot be judged
+RIGID_POOL = 6  # best-by-distance donors among which rigid sets are tried
+COLLINEAR_RATIO = 0.15  # second/first singular value of a donor triangle below this is a line
+
+
+@dataclass
+class TakeView:
+    """The take plus its visibility mask, computed once and shared by every gap of a run."""
+
+    positions: np.ndarray
+    visible: np.ndarray  # (frames, markers) True where all three coordinates are known
+    labels: list[str]
+    rate: float
+
+    @classmethod
+    def of(cls, ctx: FillContext) -> "TakeView":
+        pos = np.asarray(ctx.positions, dtype=float)
+        return cls(pos, ~np.isnan(pos).any(axis=2), list(ctx.labels), float(ctx.rate))
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.positions.shape[0])
+
+    def frames(self, seconds: float) -> int:
+        return max(1, int(round(seconds * self.rate)))
+
+    def label(self, m: int) -> str:
+        return self.labels[m]
+
+    def index(self, label: str) -> int:
+        hits = [i for i, s in enumerate(self.labels) if s == label]
+        if not hits:
+            raise FillError(f"there is no marker named {label!r} in this take")
+        if len(hits) > 1:
+            raise FillError(f"the label {label!r} is used by {len(hits)} markers in this take; pick a unique one")
+        return hits[0]
+
+
+def check_gap(view: TakeView, gap: Gap) -> None:
+    if not 0 <= gap.marker < len(view.labels):
+        raise FillError(f"marker number {gap.marker} does not exist in this take")
+    if not 0 <= gap.start < gap.stop <= view.n_frames:
+        raise FillError(f"frames {gap.start}..{gap.stop} are outside the take (0..{view.n_frames})")
+    if not view.visible[:, gap.marker].any():
+        raise FillError(f"{view.label(gap.marker)} is never visible in this take, so there is nothing to fill from")
+
+
+def borders(view: TakeView, gap: Gap) -> tuple[int | None, int | None]:
+    """Last visible frame of the target before the gap and first one after it (None: none)."""
+    vis = view.visible[:, gap.marker]
+    before = np.flatnonzero(vis[: gap.start])
+    after = np.flatnonzero(vis[gap.stop :])
+    return (int(before[-1]) if before.size else None, int(after[0]) + gap.stop if after.size else None)
+
+
+def side_frames(view: TakeView, gap: Gap, markers: list[int], window: int) -> tuple[np.ndarray, np.ndarray]:
+    """Frames within ``window`` of each border where the target and all ``markers`` are visible."""
+    b, a = borders(view, gap)
+    need = view.visible[:, [gap.marker, *markers]].all(axis=1)
+    none = np.zeros(0, dtype=int)
+    lo = max(0, b - window + 1) if b is not None else 0
+    before = np.flatnonzero(need[lo : b + 1]) + lo if b is not None else none
+    after = np.flatnonzero(need[a : a + window]) + a if a is not None else none
+    return before, after
+
+
+def covering_markers(view: TakeView, gap: Gap) -> np.ndarray:
+    """Markers other than the target that are visible in every gap frame and at both borders."""
+    b, a = borders(view, gap)
+    lo = gap.start if b is None else b
+    hi = gap.stop if a is None else a + 1
+    ok = view.visible[lo:hi].all(axis=0)
+    ok[gap.marker] = False
+    return np.flatnonzero(ok)
+
+
+def _score_frames(view: TakeView, gap: Gap, donors: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Frames near the gap where the target is visible; per donor: visible there, side (0 before, 1 after)."""
+    w = view.frames(SCORE_WINDOW_S)
+    b, a = borders(view, gap)
+    parts, sides = [], []
+    if b is not None:
+        f = np.arange(max(0, b - w + 1), b + 1)
+        parts.append(f)
+        sides.append(np.zeros(f.size, dtype=int))
+    if a is not None:
+        f = np.arange(a, min(view.n_frames, a + w))
+        parts.append(f)
+        sides.append(np.ones(f.size, dtype=int))
+    frames = np.concatenate(parts) if parts else np.zeros(0, dtype=int)
+    side = np.concatenate(sides) if sides else np.zeros(0, dtype=int)
+    keep = view.visible[frames, gap.marker]
+    frames, side = frames[keep], side[keep]
+    return frames, side, view.visible[np.ix_(frames, donors)]
+
+
+def _per_side_spread(values: np.ndarray, ok: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """RMS deviation of ``values`` (frames, donors, d) from their per-side mean, over the ok frames."""
+    total = np.zeros(values.shape[1])
+    count = np.zeros(values.shape[1])
+    for s in (0, 1):
+        sel = side == s
+        if not sel.any():
+            continue
+        v, m = values[sel], ok[sel].astype(float)
+        n = m.sum(axis=0)
+        mean = np.einsum("fd,fdk->dk", m, np.nan_to_num(v)) / np.maximum(n, 1)[:, None]
+        dev = np.nansum((v - mean[None]) ** 2, axis=2) * m
+        total += dev.sum(axis=0)
+        count += n
+    return np.sqrt(total / np.maximum(count, 1)), count
+
+
+def score_donors(view: TakeView, gap: Gap, method: str) -> list[tuple[int, float]]:
+    """(marker, score) of every usable donor, best (lowest) first."""
+    donors = covering_markers(view, gap)
+    if donors.size == 0:
+        return []
+    frames, side, ok = _score_frames(view, gap, donors)
+    if frames.size == 0:
+        return []
+    target = view.positions[frames, gap.marker][:, None, :]
+    others = view.positions[np.ix_(frames, donors)]
+    if method == "pattern":
+        values = target - others
+    elif method == "rigid":
+        values = np.linalg.norm(target - others, axis=2)[:, :, None]
+    else:
+        raise ValueError(f"method {method!r} takes no donors")
+    spread, count = _per_side_spread(values, ok, side)
+    good = count >= MIN_SCORE_FRAMES
+    order = np.argsort(spread[good], kind="stable")
+    return [(int(donors[good][i]), float(spread[good][i])) for i in order]
+
+
+def non_collinear(points: np.ndarray) -> bool:
+    """True if the donor cluster (n, 3) spans a plane well enough to fix a rotation."""
+    s = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    return bool(s.size >= 2 and s[1] > COLLINEAR_RATIO * s[0] and s[1] > 1e-9)
+
+
+def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list[int], float]:
+    """The non-collinear set of ``n`` donors, among the best-ranked few, that carries the target best.
+
+    Constant distances alone are fooled by ball joints (a knee marker keeps its distance to
+    the pelvis while the thigh swings), so each candidate set is judged by the scatter of the
+    target in that set's own rigid frame over the visible frames around the gap.
+    """
+    pool = ranked[: max(RIGID_POOL, n + 2)]
+    b, a = borders(view, gap)
+    ref_frame = b if b is not None else a
+    sets = [list(c) for c in combinations(pool, n) if non_collinear(view.positions[ref_frame, list(c)])]
+    if not sets:
+        return [], float("inf")
+    frames, side, _ = _score_frames(view, gap, np.asarray(pool))
+    if frames.size == 0:
+        return [], float("inf")
+    idx = np.asarray(sets)  # (S, n)
+    cur = view.positions[frames][:, idx]  # (F, S, n, 3)
+    ok = view.visible[frames][:, idx].all(axis=2)  # (F, S)
+    cur = np.where(np.isfinite(cur), cur, 0.0)
+    ref = view.positions[ref_frame][idx]  # (S, n, 3)
+    f_n, s_n = ok.shape
+    r, t = kabsch(np.broadcast_to(ref, (f_n, s_n, n, 3)).reshape(-1, n, 3), cur.reshape(-1, n, 3))
+    target = np.repeat(view.positions[frames, gap.marker], s_n, axis=0)
+    local = np.einsum("fji,fj->fi", r, target - t).reshape(f_n, s_n, 3)
+    spread, count = _per_side_spread(local, ok, side)
+    spread = np.where(count >= MIN_SCORE_FRAMES, spread, np.inf)
+    best = int(np.argmin(spread))
+    return sets[best], float(spread[best])
+
+
+def kabsch(ref: np.ndarray, cur: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame rotation R (F, 3, 3) and translation t (F, 3) with cur[f] ≈ ref @ R[f].T + t[f].
+
+    ``ref`` is (n, 3) or one per frame (F, n, 3), ``cur`` (F, n, 3). A proper rotation is
+    forced (no reflection).
+    """
+    ref = np.broadcast_to(ref, cur.shape)
+    rc = ref.mean(axis=1)
+    cc = cur.mean(axis=1)
+    h = np.einsum("fni,fnj->fij", ref - rc[:, None, :], cur - cc[:, None, :])
+    u, _, vt = np.linalg.svd(h)
+    d = np.sign(np.linalg.det(np.einsum("fji,fkj->fik", vt, u)))
+    d[d == 0] = 1.0
+    vt = vt.copy()
+    vt[:, 2, :] *= d[:, None]
+    r = np.einsum("fji,fkj->fik", vt, u)
+    t = cc - np.einsum("fij,fj->fi", r, rc)
+    return r, t
