@@ -1,0 +1,180 @@
+"""A common root for every pose: position and full 3-D orientation of a rigid marker cluster.
+
+Poses of different takes (and of different moments of one take) only become comparable once
+the global placement is taken out. The root comes from a cluster of markers that move
+rigidly together (the pelvis on the CMU set). Orientation is a full rotation, fitted with
+Kabsch to the cluster's mean shape, so acrobatics with the body upside down are handled
+like upright frames. Frames where fewer than three cluster markers are visible get a root
+interpolated in time (slerp for the rotation) from the frames around them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+CMU_PELVIS = ("LFWT", "RFWT", "LBWT", "RBWT")
+PREFERRED_CLUSTERS = (CMU_PELVIS, ("LASI", "RASI", "LPSI", "RPSI"), ("LASI", "RASI", "SACR"))
+
+
+class RootError(ValueError):
+    """No usable root cluster; the message says why."""
+
+
+@dataclass
+class RootFrames:
+    """Per-frame root transform: world = rotation @ local + origin."""
+
+    rotation: np.ndarray  # (frames, 3, 3)
+    origin: np.ndarray  # (frames, 3)
+    measured: np.ndarray  # (frames,) bool, False where the root was interpolated
+
+    def __len__(self) -> int:
+        return int(self.origin.shape[0])
+
+
+def _pairwise_distance_spread(positions: np.ndarray, idx: list[int]) -> np.ndarray:
+    """Relative std of the distance between each pair of ``idx`` markers over time."""
+    n = len(idx)
+    spread = np.full((n, n), np.inf)
+    for a, b in combinations(range(n), 2):
+        d = np.linalg.norm(positions[:, idx[a]] - positions[:, idx[b]], axis=1)
+        d = d[np.isfinite(d)]
+        if d.size >= 10 and d.mean() > 0:
+            spread[a, b] = spread[b, a] = d.std() / d.mean() + 1e-3 * (d.size < positions.shape[0] / 2)
+    return spread
+
+
+def find_root_cluster(positions: np.ndarray, labels: list[str], size: int = 4) -> tuple[str, ...]:
+    """Labels of the root cluster: a known pelvis set if present, else the most rigid one.
+
+    The fallback grows a cluster greedily from the most rigid pair, adding the marker whose
+    distances to the cluster vary least, so it costs O(markers^2) rather than a search over
+    every subset.
+    """
+    present = {lab for i, lab in enumerate(labels) if np.isfinite(positions[:, i]).all(axis=1).mean() > 0.2}
+    for cluster in PREFERRED_CLUSTERS:
+        if all(c in present for c in cluster):
+            return cluster
+    idx = [i for i, lab in enumerate(labels) if lab in present and not lab.startswith("*")]
+    if len(idx) < 3:
+        raise RootError("fewer than three markers are visible often enough to define a root")
+    spread = _pairwise_distance_spread(positions, idx)
+    a, b = np.unravel_index(np.argmin(spread), spread.shape)
+    chosen = [int(a), int(b)]
+    while len(chosen) < min(size, len(idx)):
+        rest = [j for j in range(len(idx)) if j not in chosen]
+        cost = [spread[j, chosen].max() for j in rest]
+        best = rest[int(np.argmin(cost))]
+        if not np.isfinite(spread[best, chosen].max()):
+            break
+        chosen.append(best)
+    if len(chosen) < 3:
+        raise RootError("no three markers keep constant distances; cannot define a root")
+    return tuple(labels[idx[j]] for j in sorted(chosen))
+
+
+def kabsch(ref: np.ndarray, obs: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Batched best rotation/translation with obs ~ R @ ref + t.
+
+    ref (c, 3); obs (F, c, 3) with NaN allowed where weight is 0; weight (F, c).
+    """
+    w = weight[..., None]
+    wsum = np.maximum(w.sum(axis=1), 1e-12)
+    obs0 = np.where(w > 0, obs, 0.0)
+    mu_o = (w * obs0).sum(axis=1) / wsum
+    mu_r = (w * ref[None]).sum(axis=1) / wsum
+    h = np.einsum("fci,fcj->fij", w * (ref[None] - mu_r[:, None]), obs0 - mu_o[:, None])
+    u, _, vt = np.linalg.svd(h)
+    d = np.sign(np.linalg.det(np.einsum("fij,fjk->fik", u, vt).transpose(0, 2, 1)))
+    d[d == 0] = 1.0
+    fix = np.ones((len(d), 3))
+    fix[:, 2] = d
+    rot = np.einsum("fji,fj,fkj->fik", vt, fix, u)
+    t = mu_o - np.einsum("fij,fj->fi", rot, mu_r)
+    return rot, t
+
+
+def _canonical_axes(shape: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A frame fixed to the cluster by its marker order: x from marker 0 to 1, y towards 2.
+
+    Because the order follows the labels, takes of different actors get the same anatomical
+    axes (on the CMU pelvis: x to the right, y backwards, z = x cross y).
+    """
+    centre = shape.mean(axis=0)
+    x = shape[1] - shape[0]
+    x /= np.linalg.norm(x)
+    y = shape[2] - shape[0]
+    y = y - x * (x @ y)
+    y /= np.linalg.norm(y)
+    return centre, np.stack([x, y, np.cross(x, y)], axis=1)
+
+
+def cluster_shape(positions: np.ndarray, cluster_idx: list[int]) -> np.ndarray:
+    """The cluster's mean shape (c, 3), expressed in its own canonical axes.
+
+    Procrustes mean over frames with the whole cluster visible, three passes.
+    """
+    sub = positions[:, cluster_idx]
+    full = np.isfinite(sub).all(axis=(1, 2))
+    if full.sum() < 1:
+        raise RootError("the root cluster is never fully visible")
+    frames = sub[full]
+    if len(frames) > 2000:
+        frames = frames[np.linspace(0, len(frames) - 1, 2000).astype(int)]
+    ref = frames[0] - frames[0].mean(axis=0)
+    ones = np.ones(frames.shape[:2])
+    for _ in range(3):
+        rot, t = kabsch(ref, frames, ones)
+        local = np.einsum("fji,fcj->fci", rot, frames - t[:, None])
+        ref = local.mean(axis=0)
+    centre, axes = _canonical_axes(ref)
+    return (ref - centre) @ axes
+
+
+def root_frames(positions: np.ndarray, cluster_idx: list[int], shape: np.ndarray) -> RootFrames:
+    """Fit the cluster shape to every frame; interpolate frames with < 3 visible cluster markers."""
+    obs = positions[:, cluster_idx]
+    vis = np.isfinite(obs).all(axis=2)
+    ok = vis.sum(axis=1) >= 3
+    n = positions.shape[0]
+    if not ok.any():
+        raise RootError("fewer than three root-cluster markers are visible in every frame")
+    rot = np.empty((n, 3, 3))
+    org = np.empty((n, 3))
+    rot[ok], org[ok] = kabsch(shape, obs[ok], vis[ok].astype(float))
+    if not ok.all():
+        good = np.flatnonzero(ok)
+        bad = np.flatnonzero(~ok)
+        for c in range(3):
+            org[bad, c] = np.interp(bad, good, org[good, c])
+        if len(good) == 1:
+            rot[bad] = rot[good[0]]
+        else:
+            slerp = Slerp(good, Rotation.from_matrix(rot[good]))
+            rot[bad] = slerp(np.clip(bad, good[0], good[-1])).as_matrix()
+    return RootFrames(rot, org, ok)
+
+
+def normalise(positions: np.ndarray, root: RootFrames) -> np.ndarray:
+    """World (frames, markers, 3) -> root-local coordinates."""
+    return np.einsum("fji,fmj->fmi", root.rotation, positions - root.origin[:, None])
+
+
+def denormalise(local: np.ndarray, root: RootFrames, frames: np.ndarray | slice | None = None) -> np.ndarray:
+    """Root-local (n, markers, 3) -> world, with the root of ``frames`` (default: all)."""
+    rot = root.rotation if frames is None else root.rotation[frames]
+    org = root.origin if frames is None else root.origin[frames]
+    return np.einsum("fij,fmj->fmi", rot, local) + org[:, None]
+
+
+def take_root(positions: np.ndarray, labels: list[str], cluster: tuple[str, ...] | None = None) -> tuple[tuple[str, ...], RootFrames]:
+    """Root cluster and per-frame root of one take (the cluster is found if not given)."""
+    cluster = cluster or find_root_cluster(positions, labels)
+    missing = [c for c in cluster if c not in labels]
+    if missing:
+        raise RootError(f"root-cluster markers {', '.join(missing)} are not in the take")
+    idx = [labels.index(c) for c in cluster]
+    return cluster, root_frames(positions, idx, cluster_shape(positions, idx))

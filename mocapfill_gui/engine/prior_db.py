@@ -1,0 +1,385 @@
+"""The prior database: root-normalised poses of earlier takes, with velocities and accelerations.
+
+On disk it is one folder: ``manifest.json`` (marker labels, root cluster, units, and every
+source file with its sha256) and one sub-folder of ``.npy`` arrays per source take. Arrays
+are memory-mapped on load, so opening a million-frame database costs milliseconds, and
+adding a take writes only that take's arrays and a new manifest: nothing else is touched.
+Everything is stored in millimetres, float32, NaN where a marker is missing.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+import numpy as np
+
+from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.engine.fill_types import Cancelled, FillError
+from mocapfill_gui.engine.normalise import RootError, find_root_cluster, normalise, take_root
+
+FORMAT = "mocapfill-prior/1"
+UNIT_SCALE = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
+MIN_SHARED_FRACTION = 0.6  # a prior take must carry at least this share of the database's markers
+MIN_PRESENT_FRACTION = 0.5  # a marker seen in fewer frames than this is not a database column
+
+
+class PriorError(FillError):
+    """A prior database or prior take cannot be used; names the file and the problem."""
+
+    def __init__(self, path: str | Path, problem: str):
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
+
+
+@dataclass
+class Chunk:
+    """The normalised frames of one source take."""
+
+    name: str
+    source: str
+    sha256: str
+    rate: float
+    pose: np.ndarray  # (n, M, 3) float32, root-local mm
+    vel: np.ndarray  # (n, M, 3) float32, mm/s
+    acc: np.ndarray  # (n, M, 3) float32, mm/s^2
+    present: np.ndarray  # (n, M) bool
+    folder: str = ""  # sub-folder in the database; "" for chunks not saved
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.pose.shape[0])
+
+
+@dataclass
+class PriorDatabase:
+    labels: list[str]
+    cluster: tuple[str, ...]
+    units: str = "mm"
+    chunks: list[Chunk] = field(default_factory=list)
+    path: Path | None = None
+    skipped: list[str] = field(default_factory=list)  # "file: reason" for sources left out
+    uid: str = field(default_factory=lambda: uuid.uuid4().hex)
+
+    @property
+    def n_frames(self) -> int:
+        return sum(c.n_frames for c in self.chunks)
+
+    @property
+    def name(self) -> str:
+        return self.path.name if self.path else "in-memory"
+
+    @property
+    def offsets(self) -> np.ndarray:
+        return np.concatenate(([0], np.cumsum([c.n_frames for c in self.chunks]))).astype(np.int64)
+
+    @property
+    def sources(self) -> list[str]:
+        return [c.name for c in self.chunks]
+
+    def key(self) -> tuple:
+        """Identity for index caches: changes whenever rows are added."""
+        return (self.uid, tuple((c.name, c.sha256, c.n_frames) for c in self.chunks))
+
+    def with_chunk(self, chunk: Chunk) -> "PriorDatabase":
+        """A view with one more (unsaved) chunk, e.g. the take's own complete frames."""
+        view = PriorDatabase(self.labels, self.cluster, self.units, self.chunks + [chunk], self.path, list(self.skipped))
+        view.uid = f"{self.uid}+{chunk.sha256}"
+        return view
+
+    def locate(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Global row numbers -> (chunk index, frame within chunk)."""
+        off = self.offsets
+        ci = np.searchsorted(off, rows, side="right") - 1
+        return ci.astype(np.int32), (rows - off[ci]).astype(np.int32)
+
+    def gather(self, rows: np.ndarray, cols: list[int] | np.ndarray, what: str = "pose") -> np.ndarray:
+        """Values (rows.shape..., len(cols), 3) float32 of the given global rows and columns."""
+        flat = np.asarray(rows).ravel()
+        out = np.empty((flat.size, len(cols), 3), np.float32)
+        ci, fr = self.locate(flat)
+        cols = np.asarray(cols)
+        for c in np.unique(ci):
+            sel = ci == c
+            arr = getattr(self.chunks[c], what)
+            out[sel] = arr[fr[sel]][:, cols]
+        return out.reshape(np.shape(rows) + (len(cols), 3))
+
+    def info(self) -> dict:
+        return {
+            "name": self.name,
+            "path": str(self.path) if self.path else None,
+            "frames": self.n_frames,
+            "markers": len(self.labels),
+            "labels": list(self.labels),
+            "cluster": list(self.cluster),
+            "units": self.units,
+            "sources": [
+                {"name": c.name, "source": c.source, "sha256": c.sha256, "frames": c.n_frames, "rate": c.rate}
+                for c in self.chunks
+            ],
+            "skipped": list(self.skipped),
+        }
+
+
+def sha256_of(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def usable_labels(positions: np.ndarray, labels: list[str]) -> list[str]:
+    """Labelled markers seen in at least half the frames (drops ``*0`` and stray extras)."""
+    seen = np.isfinite(positions).all(axis=2).mean(axis=0) if len(positions) else np.zeros(len(labels))
+    return [lab for lab, s in zip(labels, seen) if s >= MIN_PRESENT_FRACTION and not lab.startswith("*")]
+
+
+def make_chunk(
+    positions: np.ndarray,
+    labels: list[str],
+    rate: float,
+    db_labels: list[str],
+    cluster: tuple[str, ...],
+    *,
+    units: str = "mm",
+    name: str = "",
+    source: str = "",
+    sha256: str = "",
+) -> Chunk:
+    """Normalise one take's world positions into a chunk with the database's columns.
+
+    Frames whose root had to be interpolated (cluster hidden) carry no pose: their
+    normalisation is a guess and would poison the prior.
+    """
+    scale = UNIT_SCALE.get(units)
+    if scale is None:
+        raise PriorError(source or name, f"unknown units {units!r}; expected mm, cm or m")
+    n = positions.shape[0]
+    world = np.full((n, len(db_labels), 3), np.nan)
+    where = {lab: i for i, lab in enumerate(labels)}
+    for j, lab in enumerate(db_labels):
+        if lab in where:
+            world[:, j] = positions[:, where[lab]] * scale
+    _, root = take_root(world, db_labels, cluster)
+    local = normalise(world, root)
+    local[~root.measured] = np.nan
+    dt = 1.0 / rate
+    if n >= 3:
+        vel = np.gradient(local, dt, axis=0)
+        acc = np.gradient(vel, dt, axis=0)
+    else:
+        vel = np.full_like(local, np.nan)
+        acc = np.full_like(local, np.nan)
+    present = np.isfinite(local).all(axis=2) & np.isfinite(vel).all(axis=2)
+    return Chunk(name, source, sha256, float(rate), local.astype(np.float32), vel.astype(np.float32),
+                 acc.astype(np.float32), present)
+
+
+def check_shared(path: str, take_labels: list[str], db_labels: list[str], cluster: tuple[str, ...], against: str) -> None:
+    shared = len(set(take_labels) & set(db_labels))
+    if shared < MIN_SHARED_FRACTION * len(db_labels):
+        raise PriorError(path, f"shares only {shared} of {len(db_labels)} markers with {against}; "
+                               "a prior take must use the same marker set")
+    lost = [c for c in cluster if c not in take_labels]
+    if lost:
+        raise PriorError(path, f"lacks the root-cluster markers {', '.join(lost)} that {against} is normalised by")
+
+
+def chunk_from_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], against: str) -> Chunk:
+    from mocapfill_gui.core.take import load_take
+
+    try:
+        take = load_take(path)
+    except TakeError as e:
+        raise PriorError(e.path, e.problem) from None
+    check_shared(str(path), usable_labels(take.positions, take.canonical), db_labels, cluster, against)
+    try:
+        return make_chunk(take.positions, take.canonical, take.rate, db_labels, cluster, units=take.units,
+                          name=take.name, source=str(path), sha256=sha256_of(path))
+    except RootError as e:
+        raise PriorError(path, f"cannot normalise: {e}") from None
+
+
+def expand_sources(sources: Iterable[str | Path]) -> list[tuple[Path, bool]]:
+    """(file, named explicitly) for every C3D file given or found (recursively) in a folder."""
+    out: list[tuple[Path, bool]] = []
+    for s in sources:
+        p = Path(s).expanduser().absolute()
+        if p.is_dir():
+            found = sorted(q for q in p.rglob("*") if q.suffix.lower() == ".c3d" and q.is_file())
+            if not found:
+                raise PriorError(p, "folder contains no .c3d files")
+            out.extend((q, False) for q in found)
+        elif p.exists():
+            out.append((p, True))
+        else:
+            raise PriorError(p, "no such file or folder")
+    return out
+
+
+def reference_layout(path: Path) -> tuple[list[str], tuple[str, ...]]:
+    """Marker columns and root cluster of a new database, taken from its first source."""
+    from mocapfill_gui.core.take import load_take
+
+    try:
+        take = load_take(path)
+    except TakeError as e:
+        raise PriorError(e.path, e.problem) from None
+    labels = usable_labels(take.positions, take.canonical)
+    if len(labels) < 3:
+        raise PriorError(path, "has fewer than three labelled markers; cannot start a database from it")
+    try:
+        return labels, find_root_cluster(take.positions[:, [take.canonical.index(x) for x in labels]], labels)
+    except RootError as e:
+        raise PriorError(path, f"cannot normalise: {e}") from None
+
+
+Report = Callable[[float, str], None]
+
+
+def _add_sources(db: PriorDatabase, files: list[tuple[Path, bool]], against: str, progress: Report | None,
+                 cancel: Callable[[], bool] | None = None) -> list[Chunk]:
+    known = {c.sha256 for c in db.chunks}
+    new: list[Chunk] = []
+    for i, (p, explicit) in enumerate(files):
+        if cancel and cancel():
+            raise Cancelled()
+        if progress:
+            progress(i / max(len(files), 1), f"reading {p.name}")
+        try:
+            chunk = chunk_from_file(p, db.labels, db.cluster, against)
+        except PriorError as e:
+            if explicit:
+                raise
+            db.skipped.append(str(e))
+            continue
+        if chunk.sha256 in known:
+            db.skipped.append(f"{p}: already in the database")
+            continue
+        known.add(chunk.sha256)
+        db.chunks.append(chunk)
+        new.append(chunk)
+    return new
+
+
+def build_database(sources: Iterable[str | Path], labels: list[str] | None = None, cluster: tuple[str, ...] | None = None,
+                   progress: Report | None = None, cancel: Callable[[], bool] | None = None) -> PriorDatabase:
+    """An in-memory database from C3D files and folders.
+
+    ``labels``/``cluster`` default to those of the first source; pass the take's own to
+    build a prior for that take. Explicitly named files that do not fit raise
+    ``PriorError``; files found in folders that do not fit are skipped and listed in
+    ``db.skipped``.
+    """
+    files = expand_sources(sources)
+    if not files:
+        raise PriorError("(no sources)", "no prior takes given")
+    against = "the take" if labels is not None else "the database"
+    if labels is None:
+        labels, found = reference_layout(files[0][0])
+        cluster = cluster or found
+    if cluster is None:
+        raise PriorError("(database)", "no root cluster given for the database")
+    db = PriorDatabase(list(labels), tuple(cluster))
+    _add_sources(db, files, against, progress, cancel)
+    if not db.chunks:
+        raise PriorError(files[0][0], "no usable prior take: " + "; ".join(db.skipped))
+    return db
+
+
+def _write_chunk(folder: Path, chunk: Chunk) -> None:
+    folder.mkdir(parents=True, exist_ok=False)
+    for what in ("pose", "vel", "acc", "present"):
+        np.save(folder / f"{what}.npy", getattr(chunk, what))
+
+
+def _manifest(db: PriorDatabase) -> dict:
+    return {
+        "format": FORMAT,
+        "labels": db.labels,
+        "cluster": list(db.cluster),
+        "units": db.units,
+        "uid": db.uid,
+        "chunks": [
+            {"name": c.name, "source": c.source, "sha256": c.sha256, "rate": c.rate, "frames": c.n_frames, "folder": c.folder}
+            for c in db.chunks
+        ],
+        "skipped": db.skipped,
+    }
+
+
+def _write_manifest(path: Path, db: PriorDatabase) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path, prefix=".manifest-", suffix=".json")
+    with os.fdopen(fd, "w") as f:
+        json.dump(_manifest(db), f, indent=1)
+    os.replace(tmp, path / "manifest.json")
+
+
+def save_database(db: PriorDatabase, path: str | Path) -> PriorDatabase:
+    """Write chunks that are not yet on disk, then the manifest (atomically)."""
+    path = Path(path).expanduser().absolute()
+    if path.exists() and not (path / "manifest.json").exists():
+        if not path.is_dir() or any(path.iterdir()):
+            raise PriorError(path, "exists and is not a prior database; choose a new name")
+    path.mkdir(parents=True, exist_ok=True)
+    used = {c.folder for c in db.chunks if c.folder}
+    for c in db.chunks:
+        if c.folder and db.path == path:
+            continue
+        n = len(used)
+        while f"{n:05d}" in used:
+            n += 1
+        c.folder = f"{n:05d}"
+        used.add(c.folder)
+        _write_chunk(path / "chunks" / c.folder, c)
+    db.path = path
+    _write_manifest(path, db)
+    return db
+
+
+def load_database(path: str | Path) -> PriorDatabase:
+    """Open a saved database; arrays are memory-mapped, not read."""
+    path = Path(path).expanduser().absolute()
+    man = path / "manifest.json"
+    if not man.is_file():
+        raise PriorError(path, "not a prior database (no manifest.json)")
+    try:
+        meta = json.loads(man.read_text())
+    except (OSError, ValueError) as e:
+        raise PriorError(path, f"manifest.json is unreadable: {e}") from None
+    if meta.get("format") != FORMAT:
+        raise PriorError(path, f"unknown database format {meta.get('format')!r}")
+    db = PriorDatabase(list(meta["labels"]), tuple(meta["cluster"]), meta.get("units", "mm"), path=path,
+                       skipped=list(meta.get("skipped", [])), uid=meta.get("uid") or uuid.uuid4().hex)
+    for c in meta["chunks"]:
+        folder = path / "chunks" / c["folder"]
+        try:
+            arrays = {w: np.load(folder / f"{w}.npy", mmap_mode="r") for w in ("pose", "vel", "acc", "present")}
+        except (OSError, ValueError) as e:
+            raise PriorError(folder, f"database arrays are missing or damaged: {e}") from None
+        if arrays["pose"].shape != (c["frames"], len(db.labels), 3):
+            raise PriorError(folder, f"pose array has shape {arrays['pose'].shape}, manifest says {c['frames']} frames")
+        db.chunks.append(Chunk(c["name"], c["source"], c["sha256"], c["rate"], folder=c["folder"], **arrays))
+    return db
+
+
+def add_to_database(path: str | Path, sources: Iterable[str | Path], progress: Report | None = None) -> tuple[PriorDatabase, list[Chunk]]:
+    """Append takes to a saved database; existing chunks are neither read nor rewritten."""
+    db = load_database(path)
+    new = _add_sources(db, expand_sources(sources), "the database", progress)
+    if new:
+        save_database(db, db.path)
+    return db, new
+
+
+def add_chunk(db: PriorDatabase, chunk: Chunk) -> None:
+    """Append an already normalised chunk (used by benchmarks that synthesise takes)."""
+    db.chunks.append(chunk)

@@ -1,0 +1,133 @@
+"""Turn ``FillOptions.prior`` (a database, paths, or None) into the database one fill uses.
+
+Paths may name saved databases, C3D files or folders of them; C3D sources are normalised
+into an in-memory database with the take's own marker columns. Results are cached by
+path, size and mtime, so repeated fills (GUI, benchmarks) do not re-read the same takes.
+The take's own frames join as an extra, unsaved chunk when ``self_prior`` is on.
+"""
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from mocapfill_gui.engine.fill_types import FillContext, FillOptions
+from mocapfill_gui.engine.normalise import RootError, find_root_cluster
+from mocapfill_gui.engine.prior_db import (
+    PriorDatabase,
+    PriorError,
+    build_database,
+    check_shared,
+    load_database,
+    make_chunk,
+    usable_labels,
+)
+
+_CACHE: dict[tuple, PriorDatabase] = {}
+_CACHE_MAX = 8
+
+
+def take_units(ctx: FillContext, options: FillOptions, cluster: tuple[str, ...]) -> str:
+    """The take's length unit: ``options.extra['units']`` or guessed from the pelvis size.
+
+    ``FillContext`` does not carry units; a pelvis cluster spans ~250 mm, 25 cm or 0.25 m.
+    """
+    u = options.extra.get("units")
+    if u:
+        return str(u)
+    idx = [ctx.labels.index(c) for c in cluster if c in ctx.labels]
+    if len(idx) >= 2:
+        d = np.linalg.norm(ctx.positions[:, idx[0]] - ctx.positions[:, idx[1]], axis=1)
+        d = d[np.isfinite(d)]
+        if d.size:
+            med = float(np.median(d))
+            return "m" if med < 2.0 else "cm" if med < 60.0 else "mm"
+    return "mm"
+
+
+def _stamp(p: Path) -> tuple:
+    target = p / "manifest.json" if p.is_dir() and (p / "manifest.json").exists() else p
+    try:
+        st = target.stat()
+    except OSError:
+        return (str(p), None)
+    return (str(p), st.st_size, st.st_mtime_ns)
+
+
+def _is_database(p: Path) -> bool:
+    return p.is_dir() and (p / "manifest.json").is_file()
+
+
+def _from_paths(paths: list[str], take_labels: list[str], cluster: tuple[str, ...]) -> PriorDatabase:
+    resolved = [Path(s).expanduser().absolute() for s in paths]
+    key = (tuple(_stamp(p) for p in resolved), tuple(take_labels), cluster)
+    if key in _CACHE:
+        return _CACHE[key]
+    dbs = [load_database(p) for p in resolved if _is_database(p)]
+    files = [p for p in resolved if not _is_database(p)]
+    if dbs:
+        base = dbs[0]
+        for other in dbs[1:]:
+            if other.labels != base.labels or other.cluster != base.cluster:
+                raise PriorError(other.path, f"has other marker columns than {base.path}; merge them with 'mocapfill prior add'")
+        merged = PriorDatabase(base.labels, base.cluster, base.units, [c for d in dbs for c in d.chunks], base.path)
+        merged.uid = "+".join(d.uid for d in dbs)
+        if files:
+            extra = build_database(files, merged.labels, merged.cluster)
+            merged.chunks += extra.chunks
+            merged.skipped += extra.skipped
+            merged.uid += "+" + extra.uid
+        db = merged
+    else:
+        db = build_database(files, take_labels, cluster)
+    if len(_CACHE) >= _CACHE_MAX:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = db
+    return db
+
+
+def self_chunk(ctx: FillContext, db_labels: list[str], cluster: tuple[str, ...], units: str):
+    digest = hashlib.sha256(np.ascontiguousarray(ctx.positions).tobytes()).hexdigest()
+    return make_chunk(ctx.positions, ctx.labels, ctx.rate, db_labels, cluster, units=units,
+                      name=f"{ctx.name or 'take'} (own frames)", source=ctx.source_path or "(the take)",
+                      sha256="self-" + digest)
+
+
+def resolve_prior(prior, ctx: FillContext, options: FillOptions) -> PriorDatabase:
+    """The database for filling ``ctx``: ``prior`` plus, if enabled, the take's own frames.
+
+    Raises ``PriorError`` naming the file when a prior source cannot be used, or when there
+    is no prior at all.
+    """
+    take_labels = usable_labels(ctx.positions, ctx.labels)
+    where = str(ctx.source_path or ctx.name or "the take")
+    if isinstance(prior, PriorDatabase):
+        db = prior
+    elif prior is None or (isinstance(prior, (list, tuple)) and not prior):
+        db = None
+    else:
+        paths = [str(prior)] if isinstance(prior, (str, Path)) else [str(p) for p in prior]
+        try:
+            cluster = find_root_cluster(ctx.positions, ctx.labels)
+        except RootError as e:
+            raise PriorError(where, f"cannot place the take's root: {e}") from None
+        db = _from_paths(paths, take_labels, cluster)
+    if db is not None:
+        check_shared(where, take_labels, db.labels, db.cluster, f"the prior database {db.name}")
+    if options.self_prior:
+        if db is None:
+            try:
+                cluster = find_root_cluster(ctx.positions, ctx.labels)
+            except RootError as e:
+                raise PriorError(where, f"cannot place the take's root: {e}") from None
+            db = PriorDatabase(take_labels, cluster)
+            db.uid = "self"
+        try:
+            chunk = self_chunk(ctx, db.labels, db.cluster, take_units(ctx, options, db.cluster))
+        except RootError as e:
+            raise PriorError(where, f"cannot place the take's root: {e}") from None
+        db = db.with_chunk(chunk)
+    if db is None:
+        raise PriorError(where, "no prior database given and the take's own frames are switched off (self_prior)")
+    return db
