@@ -1,0 +1,126 @@
+"""Accuracy benchmark: RMSE (mm) of every method on gaps cut into the real takes.
+
+Leave-one-actor-out: each test take is filled with a prior made of the other actors' takes
+(85_02 and 85_12 are one actor), plus its own complete frames unless --no-self-prior.
+Cases are cut with a fixed seed; one case per test take per row unless --cases says more.
+
+    python benchmarks/accuracy.py [--cases N] [--methods linear spline ...] [--rows one,arms,...]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from mocapfill_gui.core.take import load_take  # noqa: E402
+from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate  # noqa: E402
+from mocapfill_gui.engine.fill_types import FillOptions  # noqa: E402
+
+TAKES = REPO.parent / "shared" / "data" / "takes"
+ACTORS = {"01_01.c3d": "01", "85_02.c3d": "85", "85_12.c3d": "85", "HDM_mm_01-02_03_120.c3d": "mm"}
+TEST_TAKES = ["01_01.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
+METHODS = ["linear", "spline", "pattern", "rigid", "prior", "auto"]
+SINGLE = ("LWRA", "RKNE", "LFHD", "STRN", "RELB", "LANK", "C7", "RFIN")
+
+# peers on these takes (3 cases per row): linear, spline, rigid, PCA
+PEERS = {
+    "one marker 1 s": (199.7, 156.4, 7.0, 68.5),
+    "one marker 4 s": (442.2, 850.7, 12.0, 107.9),
+    "both arms 2 s": (316.2, 426.3, 257.1, 332.8),
+    "both arms 4 s": (418.5, 673.1, 249.8, 312.8),
+    "left arm 4 s": (427.5, 999.1, 239.0, 257.8),
+    "left leg 4 s": (453.5, 696.8, 252.0, 354.3),
+    "head 4 s": (318.8, 485.6, 62.0, 119.0),
+    "scattered": (153.6, 156.3, 37.5, 235.6),
+}
+WHOLE_PART_2S_PLUS = {r for r in PEERS if r.split()[0] in ("both", "left", "head") and not r.endswith(" 1 s")}
+
+
+def rows() -> list[tuple[str, callable]]:
+    out = []
+    for s in (0.25, 1, 2, 4):
+        out.append((f"one marker {s:g} s", lambda ctx, rng, s=s: cut_markers(ctx, (SINGLE[int(rng.integers(len(SINGLE)))],), s, rng)))
+    for part in ("left arm", "both arms", "left leg", "head"):
+        for s in (1, 2, 4):
+            out.append((f"{part} {s:g} s", lambda ctx, rng, p=part, s=s: cut_markers(ctx, BODY_PARTS[p], s, rng)))
+    out.append(("scattered", lambda ctx, rng: cut_scattered(ctx, 0.08, 0.3, rng)))
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=1, help="cases per test take per row (default 1: 3 per row)")
+    ap.add_argument("--methods", nargs="+", default=METHODS, choices=METHODS)
+    ap.add_argument("--rows", default="", help="comma-separated substrings selecting rows, e.g. 'arms,head'")
+    ap.add_argument("--no-self-prior", action="store_true")
+    ap.add_argument("--seed", type=int, default=2011)
+    ap.add_argument("--k", type=int, default=None)
+    args = ap.parse_args()
+    selected = [(n, f) for n, f in rows() if not args.rows or any(s.strip() in n for s in args.rows.split(","))]
+    base = FillOptions()
+    takes = {n: load_take(TAKES / n) for n in TEST_TAKES}
+    results: dict[str, dict[str, list[tuple[float, int, int]]]] = {}
+    timing: dict[str, float] = {m: 0.0 for m in args.methods}
+    for name, make in selected:
+        results[name] = {m: [] for m in args.methods}
+        for ti, tname in enumerate(TEST_TAKES):
+            prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
+            for case in range(args.cases):
+                rng = np.random.default_rng([args.seed, ti, case, abs(hash(name)) % 10_000])
+                cut = make(takes[tname].fill_context(), rng)
+                if cut is None:
+                    continue
+                for m in args.methods:
+                    opts = FillOptions(method=m, prior=prior, self_prior=not args.no_self_prior, k=args.k or base.k)
+                    t0 = time.perf_counter()
+                    s = evaluate(cut, opts)
+                    timing[m] += time.perf_counter() - t0
+                    results[name][m].append((s.rmse, s.filled, s.removed))
+        print(f"  done: {name}", file=sys.stderr, flush=True)
+    print_table(results, args.methods)
+    print("\ntotal fill time per method (s): " + ", ".join(f"{m} {t:.1f}" for m, t in timing.items()))
+    return 0
+
+
+def _pooled(cases) -> tuple[float, float]:
+    """RMSE pooled over the filled samples of all cases, and the unfilled fraction."""
+    filled = sum(f for _, f, _ in cases)
+    removed = sum(r for _, _, r in cases)
+    if not filled:
+        return float("nan"), 1.0
+    sq = sum((e**2) * f for e, f, _ in cases if f)
+    return float(np.sqrt(sq / filled)), 1 - filled / removed
+
+
+def print_table(results, methods) -> None:
+    head = ["scenario"] + methods + ["best peer", "target"]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for name, per in results.items():
+        cells = [name]
+        for m in methods:
+            e, unf = _pooled(per[m])
+            cells.append(f"{e:.1f}" + (f" ({100 * unf:.0f}% unfilled)" if unf > 0.0005 else ""))
+        peer = PEERS.get(name)
+        best = min(peer) if peer else None
+        cells.append(f"{best:.1f}" if best else "")
+        target = ""
+        if best:
+            parts = []
+            if "auto" in per:
+                parts.append("auto " + ("ok" if _pooled(per["auto"])[0] <= best else "MISSED"))
+            if "prior" in per and name in WHOLE_PART_2S_PLUS:
+                parts.append(f"prior<{0.6 * best:.0f} " + ("ok" if _pooled(per["prior"])[0] <= 0.6 * best else "MISSED"))
+            target = ", ".join(parts)
+        cells.append(target)
+        print("| " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+"""Cut known gaps into complete data and measure how well a method recovers them.
+
+Shared by the accuracy benchmark, the speed benchmark and the tests, so that "both arms 2 s"
+or "scattered 8%" mean the same thing everywhere.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.fill_types import FillContext, FillOptions, GapFill
+
+BODY_PARTS: dict[str, tuple[str, ...]] = {
+    "left arm": ("LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"),
+    "right arm": ("RSHO", "RUPA", "RELB", "RFRM", "RWRA", "RWRB", "RFIN"),
+    "left leg": ("LTHI", "LKNE", "LSHN", "LANK", "LHEE", "LTOE", "LMT5"),
+    "head": ("LFHD", "RFHD", "LBHD", "RBHD"),
+}
+BODY_PARTS["both arms"] = BODY_PARTS["left arm"] + BODY_PARTS["right arm"]
+
+
+@dataclass
+class Cut:
+    """Gaps cut into a context: the context with them missing, and the truth."""
+
+    ctx: FillContext
+    gaps: list[Gap]
+    truth: np.ndarray  # the original positions
+
+
+def _visible_window(visible: np.ndarray, markers: list[int], length: int, rng, margin: int = 1) -> int | None:
+    """A random start where ``markers`` are seen for ``length`` frames plus a border."""
+    n = visible.shape[0]
+    ok = visible[:, markers].all(axis=1).astype(np.int32)
+    span = length + 2 * margin
+    if n < span:
+        return None
+    c = np.concatenate(([0], np.cumsum(ok)))
+    starts = np.flatnonzero(c[span:] - c[:-span] == span)
+    if starts.size == 0:
+        return None
+    return int(rng.choice(starts)) + margin
+
+
+def cut_markers(ctx: FillContext, labels: tuple[str, ...] | list[str], seconds: float, rng) -> Cut | None:
+    """Hide ``labels`` together for ``seconds`` at a random place where all are visible."""
+    markers = [ctx.labels.index(l) for l in labels if l in ctx.labels]
+    if not markers:
+        return None
+    length = max(1, int(round(seconds * ctx.rate)))
+    visible = ~np.isnan(ctx.positions).any(axis=2)
+    start = _visible_window(visible, markers, length, rng)
+    if start is None:
+        return None
+    pos = ctx.positions.copy()
+    pos[start : start + length, markers] = np.nan
+    gaps = [Gap(m, start, start + length) for m in sorted(markers)]
+    return Cut(replace(ctx, positions=pos), gaps, ctx.positions)
+
+
+def cut_scattered(ctx: FillContext, fraction: float, mean_s: float, rng) -> Cut:
+    """Occlusions on random markers, lengths ~ exponential(mean_s), until ``fraction`` of the
+    visible samples is hidden. Each cut keeps a visible sample on both sides."""
+    pos = ctx.positions.copy()
+    visible = ~np.isnan(pos).any(axis=2)
+    n, m = visible.shape
+    target = int(fraction * visible.sum())
+    hidden = 0
+    attempts = 0
+    while hidden < target and attempts < 100 * max(1, target):
+        attempts += 1
+        length = max(1, int(round(rng.exponential(mean_s) * ctx.rate)))
+        marker = int(rng.integers(m))
+        start = int(rng.integers(1, max(2, n - length - 1)))
+        if start + length + 1 > n or not visible[start - 1 : start + length + 1, marker].all():
+            continue
+        visible[start : start + length, marker] = False
+        pos[start : start + length, marker] = np.nan
+        hidden += length
+    from mocapfill_gui.core.gaps import runs
+
+    orig_missing = np.isnan(ctx.positions).any(axis=2)
+    gaps = []
+    for mk in range(m):
+        for a, b in runs(~visible[:, mk] & ~orig_missing[:, mk]):
+            gaps.append(Gap(mk, a, b))
+    return Cut(replace(ctx, positions=pos), sorted(gaps), ctx.positions)
+
+
+@dataclass
+class Score:
+    rmse: float  # RMS of the 3-D error over the removed samples that were filled
+    filled: int
+    removed: int
+
+    @property
+    def unfilled_fraction(self) -> float:
+        return 1 - self.filled / self.removed if self.removed else 0.0
+
+
+def score(cut: Cut, outcomes) -> Score:
+    sq, filled = 0.0, 0
+    for o in outcomes:
+        if isinstance(o, GapFill):
+            d = o.values - cut.truth[o.gap.start : o.gap.stop, o.gap.marker]
+            sq += float((d**2).sum())
+            filled += o.gap.frames
+    removed = sum(g.frames for g in cut.gaps)
+    return Score(float(np.sqrt(sq / filled)) if filled else float("nan"), filled, removed)
+
+
+def evaluate(cut: Cut, options: FillOptions, progress=None, cancel=None) -> Score:
+    from mocapfill_gui.engine.fill import fill_gaps
+
+    return score(cut, fill_gaps(cut.ctx, cut.gaps, options, progress, cancel))
