@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import zlib
 import time
 from pathlib import Path
 
@@ -72,7 +73,7 @@ def main() -> int:
         for ti, tname in enumerate(TEST_TAKES):
             prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
             for case in range(args.cases):
-                rng = np.random.default_rng([args.seed, ti, case, abs(hash(name)) % 10_000])
+                rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
                 cut = make(takes[tname].fill_context(), rng)
                 if cut is None:
                     continue

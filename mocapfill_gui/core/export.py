@@ -75,7 +75,7 @@ def _verify(take: Take, tmp: Path, fills: Mapping[Gap, np.ndarray]) -> None:
         expected[gap.start : gap.stop, gap.marker] = values
     if back.positions.shape != expected.shape:
         raise TakeError(tmp, "written file does not read back with the same shape")
-    tol = 1e-3 * max(1.0, float(np.nanmax(np.abs(expected)))) if take.layout.is_float else abs(take.layout.scale)
+    tol = 1e-3 * max(1.0, float(np.abs(expected[np.isfinite(expected)]).max(initial=0))) if take.layout.is_float else abs(take.layout.scale)
     same_nan = np.array_equal(np.isnan(back.positions), np.isnan(expected))
     close = np.allclose(back.positions, expected, atol=tol, rtol=0, equal_nan=True)
     if not (same_nan and close):

@@ -1,0 +1,100 @@
+"""The CLI through a subprocess, as a technician runs it."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import ezc3d
+import numpy as np
+import pytest
+
+from helpers import write_with_gaps
+from mocapfill_gui import __version__
+from mocapfill_gui.core.take import load_take
+
+
+def mocapfill(*args):
+    return subprocess.run([sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)], capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture
+def gapped(take_path, tmp_path):
+    take = load_take(take_path("85_02.c3d"))
+    i = take.canonical.index
+    cuts = [(i("LWRA"), 100, 160), (i("LFHD"), 300, 420), (i("RKNE"), 0, 40), (i("RTOE"), 500, 512)]
+    return write_with_gaps(take, cuts, tmp_path / "gapped.c3d"), cuts
+
+
+def test_version():
+    p = mocapfill("--version")
+    assert p.returncode == 0 and p.stdout.strip() == f"mocapfill {__version__}"
+
+
+def test_gaps_table_and_json(gapped):
+    path, cuts = gapped
+    p = mocapfill("gaps", path)
+    assert p.returncode == 0, p.stderr
+    assert "4 gaps in 4 of 41 markers" in p.stdout
+    assert "longest gap: Male:LFHD frames 300-420 (120 frames, 1.00 s)" in p.stdout.replace("meinard:", "Male:") or "LFHD frames 300-420" in p.stdout
+    rows = json.loads(mocapfill("gaps", path, "--json").stdout)
+    assert {(r["marker_index"], r["start"], r["stop"]) for r in rows} == set(cuts)
+    for r in rows:
+        assert {"marker", "start", "stop", "frames", "seconds"} <= r.keys()
+        assert r["frames"] == r["stop"] - r["start"] and r["seconds"] == pytest.approx(r["frames"] / 120)
+
+
+@pytest.mark.parametrize("method", ["linear", "spline", "pattern", "rigid"])
+def test_fill_writes_a_cleaned_file(gapped, tmp_path, method):
+    path, cuts = gapped
+    before = path.read_bytes()
+    out = tmp_path / f"clean_{method}.c3d"
+    p = mocapfill("fill", path, "-o", out, "--method", method)
+    assert p.returncode == 0, p.stderr
+    assert path.read_bytes() == before
+    assert "wrote" in p.stdout
+    back = ezc3d.c3d(str(out))
+    pts = back["data"]["points"]
+    filled = [c for c in cuts if not np.isnan(pts[0, c[0], c[1] : c[2]]).any()]
+    if method in ("linear", "spline"):
+        # the gap at the start of the take has one border only: refused, reported, left missing
+        assert (cuts[2][0], 0, 40) not in filled
+        assert "not filled" in p.stdout and "start of the take" in p.stdout
+    assert len(filled) >= 3
+    for m, a, b in filled:
+        assert (back["data"]["meta_points"]["residuals"][0, m, a:b] == 0).all()
+
+
+def test_fill_max_gap_and_overwrite_rules(gapped, tmp_path):
+    path, _ = gapped
+    out = tmp_path / "o.c3d"
+    p = mocapfill("fill", path, "-o", out, "--method", "linear", "--max-gap", "0.5")
+    assert p.returncode == 0, p.stderr
+    assert "longer than --max-gap 0.5 s" in p.stdout
+    p = mocapfill("fill", path, "-o", out, "--method", "linear")
+    assert p.returncode == 1 and "already exists" in p.stderr and str(out) in p.stderr
+    p = mocapfill("fill", path, "-o", path, "--method", "linear")
+    assert p.returncode == 1 and "input take" in p.stderr
+    assert mocapfill("fill", path, "-o", out, "--method", "linear", "--overwrite").returncode == 0
+
+
+def test_fill_unknown_marker_is_an_error(gapped, tmp_path):
+    path, _ = gapped
+    p = mocapfill("fill", path, "-o", tmp_path / "o.c3d", "--method", "linear", "--markers", "NOPE")
+    assert p.returncode == 1 and "NOPE" in p.stderr and not (tmp_path / "o.c3d").exists()
+
+
+def test_fill_every_real_file_with_auto_classic(tmp_path):
+    """`mocapfill fill` works on every file in ../shared/data (classic methods keep this fast)."""
+    from conftest import TAKES, VENDORS
+
+    files = sorted(TAKES.glob("*.c3d")) + sorted(VENDORS.glob("*.c3d"))
+    if not files:
+        pytest.skip("real data not found")
+    for f in files:
+        out = tmp_path / f"clean_{f.name}"
+        p = mocapfill("fill", f, "-o", out, "--method", "rigid", "-q")
+        assert p.returncode == 0, (f.name, p.stderr)
+        assert out.exists()
+        g = mocapfill("gaps", f)
+        assert g.returncode == 0, (f.name, g.stderr)
