@@ -123,6 +123,11 @@ def _fill_linear(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
 
 
 def _spline_support(vis: np.ndarray, b: int, a: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` visible frames nearest each border, within ``SPLINE_REACH * k`` frames of it.
+
+    Flickering markers leave only short islands of samples next to their gaps; those are
+    real data and worth fitting through, but samples further away describe other motion.
+    """
     reach = SPLINE_REACH * k
     lo = max(0, b - reach + 1)
     before = (np.flatnonzero(vis[lo : b + 1]) + lo)[-k:]

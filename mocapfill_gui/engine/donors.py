@@ -24,6 +24,7 @@ from mocapfill_gui.engine.fill_types import FillContext, FillError
 SCORE_WINDOW_S = 1.0  # visible time on each side of the gap that donors are judged on
 MIN_SCORE_FRAMES = 3  # fewer shared visible frames than this and a donor cannot be judged
 RIGID_POOL = 6  # best-by-distance donors among which rigid sets are tried
+RIGID_SET_FRAMES = 30  # frames per side on which candidate rigid sets are compared
 COLLINEAR_RATIO = 0.15  # second/first singular value of a donor triangle below this is a line
 
 
@@ -177,6 +178,8 @@ def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list
     if not sets:
         return [], float("inf")
     frames, side, _ = _score_frames(view, gap, np.asarray(pool))
+    step = max(1, frames.size // (2 * RIGID_SET_FRAMES))  # rigidity shows as well on a subsample
+    frames, side = frames[::step], side[::step]
     if frames.size == 0:
         return [], float("inf")
     idx = np.asarray(sets)  # (S, n)
