@@ -1,0 +1,40 @@
+"""``mocapfill-gui [FILE.c3d] [--prior DB] [--demo]``: start the review application."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="mocapfill-gui", description="Review and fill gaps in motion-capture takes (C3D).")
+    p.add_argument("file", nargs="?", help="C3D take to open")
+    p.add_argument("--prior", action="append", metavar="DB",
+                   help="prior database folder, C3D take or folder of takes (repeatable)")
+    p.add_argument("--demo", action="store_true", help="open the built-in synthetic demonstration")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    from PySide6 import QtCore, QtWidgets
+
+    from mocapfill_gui.gui.main_window import MainWindow
+
+    QtCore.QCoreApplication.setOrganizationName("mocapfill")
+    QtCore.QCoreApplication.setApplicationName("mocapfill")
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
+    win = MainWindow()
+    win.show()
+    if args.prior:
+        win.set_prior(args.prior, check=False)
+    if args.demo:
+        win.open_demo()
+    elif args.file:
+        win.open_take(args.file)
+    if args.prior:
+        win.set_prior(args.prior)
+    return app.exec()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,230 @@
+"""The review session: every gap of a take, its candidate fill and the technician's decision.
+
+Changes go through small command objects with ``do``/``undo`` so that the GUI can host them in
+a ``QUndoStack`` and the CLI and tests can use the plain ``History`` below; the session itself
+never knows who drives it. After every change the session tells its listeners which gaps
+changed and hands itself to the autosave hook, so a decision is on disk before the next one.
+"""
+from __future__ import annotations
+
+import uuid
+from dataclasses import dataclass
+from typing import Callable, Iterable, Protocol
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.fill_types import GapFill, Unfillable
+
+UNFILLED, CANDIDATE, ACCEPTED, REJECTED = "unfilled", "candidate", "accepted", "rejected"
+STATES = (UNFILLED, CANDIDATE, ACCEPTED, REJECTED)
+DECISIONS = (ACCEPTED, REJECTED)
+
+
+@dataclass
+class GapEntry:
+    gap: Gap
+    candidate: GapFill | None = None
+    candidate_id: str = ""  # names the candidate's values in the autosave
+    decision: str | None = None  # ACCEPTED, REJECTED or None (pending)
+    note: str = ""  # why the last fill request left this gap unfilled
+
+    @property
+    def state(self) -> str:
+        if self.decision:
+            return self.decision
+        return CANDIDATE if self.candidate is not None else UNFILLED
+
+
+class Command(Protocol):
+    text: str
+
+    def do(self, session: "ReviewSession") -> list[Gap]: ...
+
+    def undo(self, session: "ReviewSession") -> list[Gap]: ...
+
+
+Listener = Callable[[list[Gap]], None]
+
+
+class ReviewSession:
+    """All gaps of one take (in ``find_gaps`` order) and what has been decided about them."""
+
+    def __init__(self, take_path: str, sha256: str, gaps: Iterable[Gap], labels: list[str], n_frames: int, rate: float):
+        self.take_path = str(take_path)
+        self.sha256 = sha256
+        self.labels = list(labels)
+        self.n_frames = int(n_frames)
+        self.rate = float(rate)
+        self.entries: dict[Gap, GapEntry] = {g: GapEntry(g) for g in gaps}
+        self.gaps: list[Gap] = list(self.entries)
+        self.listeners: list[Listener] = []
+        self.autosave: Callable[["ReviewSession"], None] | None = None
+
+    # -- queries -----------------------------------------------------------------------
+    def entry(self, gap: Gap) -> GapEntry:
+        return self.entries[gap]
+
+    def state(self, gap: Gap) -> str:
+        return self.entries[gap].state
+
+    def gaps_in(self, *states: str) -> list[Gap]:
+        return [g for g, e in self.entries.items() if e.state in states]
+
+    def counts(self) -> dict[str, int]:
+        out = dict.fromkeys(STATES, 0)
+        for e in self.entries.values():
+            out[e.state] += 1
+        return out
+
+    def pending(self) -> list[Gap]:
+        """Gaps with no decision yet (unfilled or waiting candidates)."""
+        return [g for g, e in self.entries.items() if e.decision is None]
+
+    def accepted_fills(self) -> dict[Gap, np.ndarray]:
+        return {g: e.candidate.values for g, e in self.entries.items() if e.decision == ACCEPTED and e.candidate is not None}
+
+    def label(self, gap: Gap) -> str:
+        return self.labels[gap.marker] if 0 <= gap.marker < len(self.labels) else str(gap.marker)
+
+    # -- changes -----------------------------------------------------------------------
+    def execute(self, cmd: Command) -> None:
+        self._changed(cmd.do(self))
+
+    def revert(self, cmd: Command) -> None:
+        self._changed(cmd.undo(self))
+
+    def note_unfillable(self, outcomes: Iterable[Unfillable]) -> None:
+        """Remember why gaps stayed unfilled; informational, so not an undoable change."""
+        changed = []
+        for u in outcomes:
+            if u.gap in self.entries:
+                self.entries[u.gap].note = u.reason
+                changed.append(u.gap)
+        self._notify(changed)
+
+    def restore(self, gap: Gap, candidate: GapFill | None, candidate_id: str, decision: str | None) -> None:
+        """Put back what the autosave recorded, without making it an undoable step."""
+        e = self.entries[gap]
+        e.candidate, e.candidate_id = candidate, candidate_id if candidate is not None else ""
+        e.decision = decision if decision in DECISIONS else None
+
+    def _changed(self, gaps: list[Gap]) -> None:
+        if self.autosave is not None:
+            self.autosave(self)
+        self._notify(gaps)
+
+    def _notify(self, gaps: list[Gap]) -> None:
+        if gaps:
+            for fn in list(self.listeners):
+                fn(gaps)
+
+
+# -- commands ---------------------------------------------------------------------------
+_Snapshot = tuple[GapFill | None, str, str | None]
+
+
+def _snapshot(session: ReviewSession, gaps: Iterable[Gap]) -> dict[Gap, _Snapshot]:
+    return {g: (session.entries[g].candidate, session.entries[g].candidate_id, session.entries[g].decision) for g in gaps}
+
+
+def _put_back(session: ReviewSession, before: dict[Gap, _Snapshot]) -> list[Gap]:
+    for g, (cand, cid, dec) in before.items():
+        e = session.entries[g]
+        e.candidate, e.candidate_id, e.decision = cand, cid, dec
+    return list(before)
+
+
+class SetCandidates:
+    """New candidate fills (a fill, or a refill with changed parameters); clears decisions."""
+
+    def __init__(self, session: ReviewSession, fills: Iterable[GapFill], text: str = ""):
+        self.fills = [f for f in fills if f.gap in session.entries]
+        if not self.fills:
+            raise ValueError("none of the fills belongs to a gap of this take")
+        self.ids = {f.gap: uuid.uuid4().hex[:16] for f in self.fills}
+        self.before = _snapshot(session, self.ids)
+        methods = sorted({f.method for f in self.fills})
+        n = len(self.fills)
+        self.text = text or f"Fill {n} gap{'s' if n != 1 else ''} ({', '.join(methods)})"
+
+    def do(self, session: ReviewSession) -> list[Gap]:
+        for f in self.fills:
+            e = session.entries[f.gap]
+            e.candidate, e.candidate_id, e.decision, e.note = f, self.ids[f.gap], None, ""
+        return list(self.ids)
+
+    def undo(self, session: ReviewSession) -> list[Gap]:
+        return _put_back(session, self.before)
+
+
+class Decide:
+    """Accept or reject gaps, or clear the decision (``decision=None``)."""
+
+    def __init__(self, session: ReviewSession, gaps: Iterable[Gap], decision: str | None, text: str = ""):
+        if decision is not None and decision not in DECISIONS:
+            raise ValueError(f"decision must be one of {DECISIONS} or None, not {decision!r}")
+        gaps = [g for g in gaps if g in session.entries]
+        if decision == ACCEPTED:
+            gaps = [g for g in gaps if session.entries[g].candidate is not None]
+        self.gaps = [g for g in gaps if session.entries[g].decision != decision]
+        if not self.gaps:
+            raise ValueError(_nothing_to_do(decision))
+        self.decision = decision
+        self.before = _snapshot(session, self.gaps)
+        n = len(self.gaps)
+        verb = {ACCEPTED: "Accept", REJECTED: "Reject", None: "Reopen"}[decision]
+        self.text = text or (f"{verb} {session.label(self.gaps[0])} {self.gaps[0].start}-{self.gaps[0].stop}" if n == 1 else f"{verb} {n} gaps")
+
+    def do(self, session: ReviewSession) -> list[Gap]:
+        for g in self.gaps:
+            session.entries[g].decision = self.decision
+        return list(self.gaps)
+
+    def undo(self, session: ReviewSession) -> list[Gap]:
+        return _put_back(session, self.before)
+
+
+def _nothing_to_do(decision: str | None) -> str:
+    if decision == ACCEPTED:
+        return "nothing to accept: the selected gaps have no candidate fill or are already accepted"
+    return f"nothing to change: the selected gaps are already {decision or 'pending'}"
+
+
+def accept_better_than(session: ReviewSession, max_error: float) -> Decide:
+    """Accept every waiting candidate whose estimated error is below ``max_error``."""
+    good = [
+        g for g, e in session.entries.items()
+        if e.state == CANDIDATE and e.candidate.quality is not None and e.candidate.quality < max_error
+    ]
+    return Decide(session, good, ACCEPTED, text=f"Accept {len(good)} fills better than {max_error:g}")
+
+
+class History:
+    """A plain undo stack for use without Qt (CLI, tests); the GUI uses QUndoStack instead."""
+
+    def __init__(self, session: ReviewSession):
+        self.session = session
+        self.done: list[Command] = []
+        self.undone: list[Command] = []
+
+    def push(self, cmd: Command) -> None:
+        self.session.execute(cmd)
+        self.done.append(cmd)
+        self.undone.clear()
+
+    def undo(self) -> bool:
+        if not self.done:
+            return False
+        cmd = self.done.pop()
+        self.session.revert(cmd)
+        self.undone.append(cmd)
+        return True
+
+    def redo(self) -> bool:
+        if not self.undone:
+            return False
+        cmd = self.undone.pop()
+        self.session.execute(cmd)
+        self.done.append(cmd)
+        return True

@@ -1,0 +1,228 @@
+"""Autosave of a review session: a small JSON file plus one ``.npz`` per candidate fill.
+
+Layout: ``<take>.c3d.mocapfill/review-<sha16>.json`` next to the take, or, when the take's
+folder is read-only, ``<data dir>/reviews/<name>-<hash of path and content>/``. The JSON is
+the commit point: candidate files are written (atomically) before the JSON that names them,
+the JSON is replaced atomically, and files no longer named are removed only afterwards, so a
+process killed at any instant leaves either the previous or the new state, never a mix.
+Accepting or rejecting rewrites only the JSON; values are written once per candidate.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.review import ReviewSession
+from mocapfill_gui.engine.fill_types import GapFill, NeighbourTrace
+
+FORMAT_VERSION = 1
+
+
+def file_sha256(path: str | Path, chunk: int = 1 << 20) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while block := f.read(chunk):
+            h.update(block)
+    return h.hexdigest()
+
+
+def data_dir() -> Path:
+    """Per-user data folder; ``MOCAPFILL_DATA_DIR`` overrides it (tests, portable installs)."""
+    env = os.environ.get("MOCAPFILL_DATA_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "mocapfill"
+
+
+def _writable_dir(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
+            return True
+    except OSError:
+        return False
+
+
+def sidecar_folder(take_path: str | Path, sha256: str) -> Path:
+    take_path = Path(take_path).absolute()
+    beside = take_path.parent / f"{take_path.name}.mocapfill"
+    if beside.is_dir() and os.access(beside, os.W_OK) or os.access(take_path.parent, os.W_OK) and _writable_dir(beside):
+        return beside
+    key = hashlib.sha256(f"{take_path}\n{sha256}".encode()).hexdigest()[:20]
+    return data_dir() / "reviews" / f"{take_path.stem}-{key}"
+
+
+def atomic_write(path: Path, data: bytes, fsync: bool = True) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            if fsync:
+                f.flush()
+                os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _jsonable(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (set, tuple)):
+        return list(v)
+    return str(v)
+
+
+class ReviewStore:
+    """Saves and restores one session; install ``store.save`` as ``session.autosave``."""
+
+    def __init__(self, folder: str | Path, sha256: str):
+        self.folder = Path(folder)
+        self.sha256 = sha256
+        self.prefix = f"cand-{sha256[:16]}-"
+        self._on_disk: set[str] = set()
+        self.saves = 0
+
+    @classmethod
+    def for_take(cls, take_path: str | Path, sha256: str) -> "ReviewStore":
+        return cls(sidecar_folder(take_path, sha256), sha256)
+
+    @property
+    def json_path(self) -> Path:
+        return self.folder / f"review-{self.sha256[:16]}.json"
+
+    def _cand_path(self, cid: str) -> Path:
+        return self.folder / f"{self.prefix}{cid}.npz"
+
+    # -- save --------------------------------------------------------------------------
+    def save(self, session: ReviewSession) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        gaps = {}
+        wanted = set()
+        for g, e in session.entries.items():
+            if e.candidate is None and e.decision is None:
+                continue
+            rec: dict = {"decision": e.decision}
+            if e.candidate is not None:
+                c = e.candidate
+                wanted.add(e.candidate_id)
+                if e.candidate_id not in self._on_disk and not self._cand_path(e.candidate_id).exists():
+                    self._write_candidate(e.candidate_id, c)
+                self._on_disk.add(e.candidate_id)
+                rec.update(candidate=e.candidate_id, method=c.method, params=c.params, donors=list(c.donors),
+                           quality=c.quality, quality_basis=c.quality_basis, group=c.group)
+            gaps[g.key] = rec
+        doc = {"format": "mocapfill-review", "version": FORMAT_VERSION, "take": session.take_path,
+               "sha256": session.sha256, "n_frames": session.n_frames, "labels": session.labels,
+               "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "gaps": gaps}
+        atomic_write(self.json_path, json.dumps(doc, default=_jsonable, indent=0).encode())
+        self.saves += 1
+        for p in self.folder.glob(f"{self.prefix}*.npz"):
+            cid = p.stem[len(self.prefix):]
+            if cid not in wanted:
+                p.unlink(missing_ok=True)
+                self._on_disk.discard(cid)
+
+    def _write_candidate(self, cid: str, c: GapFill) -> None:
+        arrays = {"values": np.asarray(c.values, dtype=np.float64)}
+        if c.frame_cost is not None:
+            arrays["frame_cost"] = np.asarray(c.frame_cost)
+        nb = c.neighbours
+        if nb is not None:
+            arrays.update(nb_start=np.int64(nb.start), nb_sources=np.array(nb.sources, dtype=str),
+                          nb_take_index=nb.take_index, nb_frame=nb.frame, nb_weight=nb.weight)
+            if nb.poses is not None:
+                arrays["nb_poses"] = nb.poses
+        path = self._cand_path(cid)
+        fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{path.name}.", suffix=".tmp.npz")
+        os.close(fd)
+        try:
+            np.savez(tmp, **arrays)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    # -- load --------------------------------------------------------------------------
+    def load_into(self, session: ReviewSession) -> int:
+        """Restore decisions and candidates; returns how many gaps got something back.
+
+        Raises ``ValueError`` when the autosave exists but cannot be read, so the caller can
+        tell the technician instead of silently starting over.
+        """
+        if not self.json_path.exists():
+            return 0
+        try:
+            doc = json.loads(self.json_path.read_text())
+        except (OSError, ValueError) as e:
+            raise ValueError(f"{self.json_path}: the autosaved review cannot be read ({e})") from None
+        if doc.get("sha256") != session.sha256:
+            raise ValueError(f"{self.json_path}: the autosave belongs to another version of the take")
+        restored = 0
+        for key, rec in doc.get("gaps", {}).items():
+            gap = Gap.from_key(key)
+            if gap not in session.entries:
+                continue
+            cand, cid = None, rec.get("candidate") or ""
+            if cid:
+                cand = self._read_candidate(cid, gap, rec)
+                self._on_disk.add(cid)
+            session.restore(gap, cand, cid, rec.get("decision"))
+            restored += 1
+        return restored
+
+    def _read_candidate(self, cid: str, gap: Gap, rec: dict) -> GapFill:
+        path = self._cand_path(cid)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                a = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as e:
+            raise ValueError(f"{path}: candidate values of gap {gap.key} cannot be read ({e})") from None
+        nb = None
+        if "nb_take_index" in a:
+            nb = NeighbourTrace(int(a["nb_start"]), [str(s) for s in a["nb_sources"]], a["nb_take_index"],
+                                a["nb_frame"], a["nb_weight"], a.get("nb_poses"))
+        return GapFill(gap, a["values"], rec.get("method", ""), dict(rec.get("params") or {}),
+                       tuple(rec.get("donors") or ()), rec.get("quality"), rec.get("quality_basis", ""),
+                       a.get("frame_cost"), nb, rec.get("group", ""))
+
+
+def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, ReviewStore, int, str]:
+    """Session for a loaded take, with its autosave restored and hooked up.
+
+    Returns (session, store, gaps restored, problem). When the autosave is damaged the
+    session starts fresh and ``problem`` says why, for the technician; the damaged JSON is
+    kept beside as ``.damaged`` before the first new decision replaces it.
+    """
+    from mocapfill_gui.core.gaps import find_gaps
+
+    sha = sha256 or getattr(take, "sha256", "") or file_sha256(take.path)
+    report = find_gaps(take.positions)
+    session = ReviewSession(str(take.path), sha, report.gaps, take.canonical, take.n_frames, take.rate)
+    store = ReviewStore.for_take(take.path, sha)
+    problem = ""
+    try:
+        restored = store.load_into(session)
+    except ValueError as e:
+        problem, restored = str(e), 0
+        session = ReviewSession(str(take.path), sha, report.gaps, take.canonical, take.n_frames, take.rate)
+        try:
+            os.replace(store.json_path, store.json_path.with_suffix(".json.damaged"))
+        except OSError:
+            pass
+    session.autosave = store.save
+    return session, store, restored, problem

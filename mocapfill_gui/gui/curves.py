@@ -1,0 +1,125 @@
+"""x, y, z of the selected marker, with its fills overlaid so the joins can be judged.
+
+Each fill is drawn together with the last real sample before and the first after the gap,
+so a jump or a kink at the border shows as one.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6 import QtCore
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, ReviewSession
+from mocapfill_gui.gui.timeline import STATE_COLOURS
+
+AXES = ("x", "y", "z")
+AXIS_COLOURS = ((235, 100, 100), (110, 210, 110), (110, 150, 245))
+
+
+def _joined(positions: np.ndarray, marker: int, gaps: list[Gap], values: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Frames and (n, 3) values of several fills, each with its border samples, NaN between."""
+    xs, ys = [], []
+    F = positions.shape[0]
+    for g, v in zip(gaps, values):
+        a, b = max(g.start - 1, 0), min(g.stop + 1, F)
+        seg = positions[a:b, marker].copy()
+        seg[g.start - a: g.start - a + g.frames] = v
+        xs.append(np.arange(a, b, dtype=float))
+        ys.append(seg)
+        xs.append(np.array([np.nan]))
+        ys.append(np.full((1, 3), np.nan))
+    if not xs:
+        return np.zeros(0), np.zeros((0, 3))
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+class CurvesPanel(pg.GraphicsLayoutWidget):
+    seek_requested = QtCore.Signal(int)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setBackground((30, 30, 36))
+        self.positions: np.ndarray | None = None
+        self.session: ReviewSession | None = None
+        self.marker: int | None = None
+        self.gap: Gap | None = None
+        self.plots, self.data, self.cands, self.accepted, self.cursors = [], [], [], [], []
+        for i, (name, colour) in enumerate(zip(AXES, AXIS_COLOURS)):
+            p = self.addPlot(row=i, col=0)
+            p.setMenuEnabled(False)
+            p.hideButtons()
+            p.setLabel("left", name)
+            p.getAxis("left").setWidth(55)
+            p.showGrid(x=True, y=True, alpha=0.12)
+            p.getViewBox().setMouseEnabled(x=True, y=False)
+            p.getViewBox().enableAutoRange(axis="y")
+            p.getViewBox().setAutoVisible(y=True)
+            if i:
+                p.setXLink(self.plots[0])
+            if i < 2:
+                p.getAxis("bottom").setStyle(showValues=False)
+            self.data.append(p.plot(pen=pg.mkPen(colour, width=1.5), connect="finite"))
+            self.accepted.append(p.plot(pen=pg.mkPen(STATE_COLOURS[ACCEPTED], width=2.5), connect="finite"))
+            self.cands.append(p.plot(pen=pg.mkPen(STATE_COLOURS[CANDIDATE], width=2.5), connect="finite"))
+            cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen((90, 200, 255), width=1))
+            p.addItem(cursor)
+            self.cursors.append(cursor)
+            self.plots.append(p)
+        self.region = pg.LinearRegionItem(movable=False, brush=(255, 255, 255, 25), pen=pg.mkPen(None))
+        self.plots[0].addItem(self.region)
+        self.title = self.plots[0].setTitle("no marker selected", color=(200, 200, 200), size="9pt")
+        for p in self.plots:
+            p.scene().sigMouseClicked.connect(self._clicked)
+
+    def set_take(self, positions: np.ndarray, session: ReviewSession) -> None:
+        self.positions, self.session = positions, session
+        self.marker = self.gap = None
+        for items in (self.data, self.cands, self.accepted):
+            for c in items:
+                c.setData([], [])
+        self.plots[0].setTitle("no marker selected")
+
+    def show_gap(self, gap: Gap | None) -> None:
+        self.gap = gap
+        if gap is None:
+            return
+        self.marker = gap.marker
+        self.refresh()
+        margin = max(60, 2 * gap.frames)
+        self.plots[0].setXRange(max(gap.start - margin, 0), gap.stop + margin, padding=0)
+        self.region.setRegion((gap.start - 0.5, gap.stop - 0.5))
+
+    def refresh(self) -> None:
+        if self.positions is None or self.marker is None or self.session is None:
+            return
+        m = self.marker
+        frames = np.arange(self.positions.shape[0], dtype=float)
+        gaps = [g for g in self.session.gaps if g.marker == m]
+        by_state = {CANDIDATE: [], ACCEPTED: []}
+        for g in gaps:
+            e = self.session.entry(g)
+            if e.candidate is not None and e.state in by_state:
+                by_state[e.state].append(g)
+        cx, cy = _joined(self.positions, m, by_state[CANDIDATE], [self.session.entry(g).candidate.values for g in by_state[CANDIDATE]])
+        ax, ay = _joined(self.positions, m, by_state[ACCEPTED], [self.session.entry(g).candidate.values for g in by_state[ACCEPTED]])
+        for i in range(3):
+            self.data[i].setData(frames, self.positions[:, m, i])
+            self.cands[i].setData(cx, cy[:, i] if len(cy) else cy)
+            self.accepted[i].setData(ax, ay[:, i] if len(ay) else ay)
+        label = self.session.labels[m]
+        sel = f" - gap {self.gap.start}-{self.gap.stop - 1} ({self.session.state(self.gap)})" if self.gap else ""
+        self.plots[0].setTitle(f"{label}{sel}")
+
+    def set_frame(self, frame: int) -> None:
+        for c in self.cursors:
+            c.setValue(frame)
+
+    def _clicked(self, ev) -> None:
+        if ev.button() != QtCore.Qt.LeftButton or self.positions is None:
+            return
+        for p in self.plots:
+            vb = p.getViewBox()
+            if vb.sceneBoundingRect().contains(ev.scenePos()):
+                self.seek_requested.emit(int(round(vb.mapSceneToView(ev.scenePos()).x())))
+                return

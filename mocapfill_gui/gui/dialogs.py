@@ -1,0 +1,62 @@
+"""Every message box and file chooser goes through these functions, so tests can replace them.
+
+A test monkeypatches ``message``/``ask``/``choose_*`` in this module; widgets call them as
+``dialogs.message(...)`` (module attribute lookup at call time), never ``QMessageBox`` directly.
+"""
+from __future__ import annotations
+
+from PySide6 import QtWidgets
+
+Box = QtWidgets.QMessageBox
+
+
+def message(parent, level: str, title: str, text: str) -> None:
+    """level: "info", "warning" or "error"."""
+    icon = {"info": Box.Information, "warning": Box.Warning, "error": Box.Critical}.get(level, Box.Information)
+    box = Box(icon, title, text, Box.Ok, parent)
+    box.exec()
+
+
+def ask(parent, title: str, text: str, default: bool = False) -> bool:
+    buttons = Box.Yes | Box.No
+    answer = Box.question(parent, title, text, buttons, Box.Yes if default else Box.No)
+    return answer == Box.Yes
+
+
+def choose_open_file(parent, title: str, folder: str, filters: str) -> str:
+    path, _ = QtWidgets.QFileDialog.getOpenFileName(parent, title, folder, filters)
+    return path
+
+
+def choose_open_files(parent, title: str, folder: str, filters: str) -> list[str]:
+    paths, _ = QtWidgets.QFileDialog.getOpenFileNames(parent, title, folder, filters)
+    return list(paths)
+
+
+def choose_folder(parent, title: str, folder: str) -> str:
+    return QtWidgets.QFileDialog.getExistingDirectory(parent, title, folder)
+
+
+def choose_save_file(parent, title: str, suggestion: str, filters: str) -> str:
+    # the caller asks about replacing a file itself (and differently for the input take)
+    opts = QtWidgets.QFileDialog.DontConfirmOverwrite
+    path, _ = QtWidgets.QFileDialog.getSaveFileName(parent, title, suggestion, filters, options=opts)
+    return path
+
+
+SHORTCUTS = [
+    ("Ctrl+O", "Open a C3D take"),
+    ("Ctrl+E", "Export cleaned C3D (accepted fills only)"),
+    ("Ctrl+Z / Ctrl+Shift+Z", "Undo / redo a fill or decision"),
+    ("A / R", "Accept / reject the selected gap's fill"),
+    ("N / P", "Next / previous gap"),
+    ("F", "Fill the selected gap(s)"),
+    ("Space", "Play / pause"),
+    ("Left / Right", "Step one frame back / forward"),
+    ("L", "Loop over the selected gap"),
+]
+
+
+def shortcuts_text() -> str:
+    rows = "".join(f"<tr><td><b>{k}</b></td><td>&nbsp;&nbsp;{v}</td></tr>" for k, v in SHORTCUTS)
+    return f"<table>{rows}</table>"

@@ -1,0 +1,237 @@
+"""Opening takes, choosing or building a prior, the demo, and export (a main-window mixin).
+
+Every failure is a message box saying what and why; the window and the session that was
+open stay as they were.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from PySide6 import QtCore, QtWidgets
+
+from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.settings import add_recent, recent_files
+from mocapfill_gui.gui.workers import BackgroundCall
+
+C3D_FILTER = "C3D files (*.c3d *.C3D);;All files (*)"
+
+
+class FileActions:
+    # -- takes -------------------------------------------------------------------------
+    def open_take_dialog(self) -> None:
+        folder = str(self.settings.value("paths/open", str(Path.home())))
+        path = dialogs.choose_open_file(self, "Open C3D take", folder, C3D_FILTER)
+        if path:
+            self.settings.setValue("paths/open", str(Path(path).parent))
+            self.open_take(Path(path))
+
+    def open_take(self, path: str | Path, demo: bool = False) -> bool:
+        from mocapfill_gui.core.review_store import open_session
+        from mocapfill_gui.core.take import load_take
+
+        QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
+        try:
+            take = load_take(path)
+            session, store, restored, problem = open_session(take)
+        except TakeError as e:
+            QtWidgets.QApplication.restoreOverrideCursor()
+            dialogs.message(self, "error", "Cannot open take", f"{e.path}\n\n{e.problem}")
+            return False
+        except OSError as e:
+            QtWidgets.QApplication.restoreOverrideCursor()
+            dialogs.message(self, "error", "Cannot open take", f"{path}\n\n{e}")
+            return False
+        QtWidgets.QApplication.restoreOverrideCursor()
+        self.demo = demo
+        if not demo and self.prior is not None and getattr(self, "_prior_is_demo", False):
+            self.set_prior(None)
+        self.set_take(take, session, store, restored)
+        self.refresh_recent_menu(add_recent(self.settings, str(take.path)) if not demo else None)
+        if problem:
+            dialogs.message(self, "warning", "Autosave not restored", f"{problem}\n\nThe review starts fresh.")
+        if self.prior:
+            self._check_prior(self.prior)
+        return True
+
+    def refresh_recent_menu(self, items: list[str] | None = None) -> None:
+        menu = self.recent_menu
+        menu.clear()
+        for p in items if items is not None else recent_files(self.settings):
+            a = menu.addAction(p)
+            a.triggered.connect(lambda _=False, p=p: self.open_take(Path(p)))
+        menu.setEnabled(bool(menu.actions()))
+
+    def open_demo(self) -> bool:
+        from mocapfill_gui.demo import make_demo
+
+        try:
+            files = make_demo()
+        except OSError as e:
+            dialogs.message(self, "error", "Cannot create the demo", f"The demo files could not be written:\n{e}")
+            return False
+        if not self.open_take(files.take, demo=True):
+            return False
+        self.set_prior([str(p) for p in files.prior], check=False)
+        self._prior_is_demo = True
+        self.fill_panel.method.setCurrentText("prior")
+        return True
+
+    # -- prior -------------------------------------------------------------------------
+    def set_prior(self, prior, check: bool = True) -> None:
+        self.prior = list(prior) if prior else None
+        self._prior_is_demo = False
+        if not self.prior:
+            self.fill_panel.set_prior_text("prior: take's own frames only")
+        else:
+            names = ", ".join(Path(p).name for p in self.prior[:3]) + (" …" if len(self.prior) > 3 else "")
+            self.fill_panel.set_prior_text(f"prior: {names}")
+        self.settings.setValue("prior/last", self.prior or [])
+        if check and self.prior:
+            self._check_prior(self.prior)
+
+    def _check_prior(self, paths: list[str]) -> None:
+        """Read the prior in the background (warms the engine's cache); say so if it cannot serve this take."""
+        if self.take is None:
+            return
+        from mocapfill_gui.engine.fill_types import FillOptions
+        from mocapfill_gui.engine.prior_resolve import resolve_prior
+
+        ctx = self.take.fill_context()
+        opts = FillOptions(method="prior", self_prior=False, extra={"units": self.take.units})
+        call = BackgroundCall(lambda progress, cancel: resolve_prior(list(paths), ctx, opts), self)
+        self.statusBar().showMessage("reading the prior database…")
+
+        def ok(db):
+            self.statusBar().showMessage(f"prior ready: {len(db.chunks)} takes", 5000)
+
+        def bad(message: str):
+            if self.prior == list(paths):
+                self.set_prior(None, check=False)
+            dialogs.message(self, "error", "Prior cannot be used", f"The prior database cannot fill this take:\n\n{message}")
+
+        call.finished.connect(ok)
+        call.failed.connect(bad)
+        self._prior_check = call
+        call.start()
+
+    def open_prior_dialog(self) -> None:
+        folder = str(self.settings.value("paths/prior", str(Path.home())))
+        box = QtWidgets.QMessageBox(QtWidgets.QMessageBox.Question, "Prior database",
+                                    "Use a saved prior database (a folder with manifest.json), or C3D takes of the same marker set?",
+                                    parent=self)
+        db_btn = box.addButton("Database folder…", QtWidgets.QMessageBox.AcceptRole)
+        c3d_btn = box.addButton("C3D takes…", QtWidgets.QMessageBox.AcceptRole)
+        none_btn = box.addButton("Own take only", QtWidgets.QMessageBox.DestructiveRole)
+        box.addButton(QtWidgets.QMessageBox.Cancel)
+        box.exec()
+        clicked = box.clickedButton()
+        if clicked is db_btn:
+            path = dialogs.choose_folder(self, "Prior database folder", folder)
+            paths = [path] if path else []
+        elif clicked is c3d_btn:
+            paths = dialogs.choose_open_files(self, "Prior takes", folder, C3D_FILTER)
+        elif clicked is none_btn:
+            self.set_prior(None)
+            return
+        else:
+            return
+        if paths:
+            self.settings.setValue("paths/prior", str(Path(paths[0]).parent))
+            self.set_prior(paths)
+
+    def build_prior_dialog(self) -> None:
+        folder = str(self.settings.value("paths/prior", str(Path.home())))
+        sources = dialogs.choose_open_files(self, "Takes for the new prior database", folder, C3D_FILTER)
+        if not sources:
+            return
+        out = dialogs.choose_save_file(self, "Save the prior database as (a new folder)", str(Path(folder) / "prior_db"), "")
+        if out:
+            self.build_prior(sources, out)
+
+    def build_prior(self, sources: list[str], out: str) -> BackgroundCall:
+        from mocapfill_gui.engine.prior_db import build_database, save_database
+
+        def work(progress, cancel):
+            db = build_database(sources, progress=progress, cancel=cancel)
+            return save_database(db, out), db.skipped
+
+        call = BackgroundCall(work, self)
+        self.fill_panel.set_busy(True)
+        call.progress.connect(self.fill_panel.show_progress)
+
+        def done(result):
+            self.fill_panel.set_busy(False)
+            db, skipped = result
+            note = ("\n\nSkipped:\n" + "\n".join(skipped[:10])) if skipped else ""
+            dialogs.message(self, "info", "Prior database built", f"{db.path}: {len(db.chunks)} takes.{note}")
+            self.set_prior([str(db.path)])
+
+        def failed(message):
+            self.fill_panel.set_busy(False)
+            dialogs.message(self, "error", "Cannot build the prior database", message)
+
+        call.finished.connect(done)
+        call.failed.connect(failed)
+        self._prior_build = call
+        call.start()
+        return call
+
+    # -- export ------------------------------------------------------------------------
+    def export_dialog(self) -> None:
+        if self.session is None:
+            dialogs.message(self, "info", "Export", "Open a take first.")
+            return
+        if not self._export_checks():
+            return
+        default_dir = Path(str(self.settings.value("paths/export", "")) or self.take.path.parent)
+        if not os.access(default_dir, os.W_OK):
+            default_dir = Path.home()
+        suggestion = str(default_dir / f"{self.take.name}_cleaned.c3d")
+        path = dialogs.choose_save_file(self, "Export cleaned C3D", suggestion, C3D_FILTER)
+        if path:
+            self.settings.setValue("paths/export", str(Path(path).parent))
+            self.export_to(path, checked=True)
+
+    def _export_checks(self) -> bool:
+        accepted = self.session.accepted_fills()
+        pending = self.session.pending()
+        if not accepted:
+            dialogs.message(self, "info", "Nothing to export", "No fill has been accepted yet; the exported file would equal the input.")
+            return False
+        if pending:
+            return dialogs.ask(self, "Gaps without a decision",
+                               f"{len(pending)} of {len(self.session.gaps)} gaps have no decision yet; they will stay missing "
+                               f"in the exported file (only the {len(accepted)} accepted fills are written).\n\nExport anyway?")
+        return True
+
+    def export_to(self, path: str | Path, checked: bool = False):
+        """Write the accepted fills to ``path``; returns the ExportReport or None."""
+        from mocapfill_gui.core.export import export_take
+
+        if self.session is None or (not checked and not self._export_checks()):
+            return None
+        out = Path(path).expanduser().absolute()
+        overwrite = False
+        if out.exists():
+            is_input = out.resolve() == self.take.path.resolve()
+            question = (f"{out}\n\nis the take you opened. Overwrite the ORIGINAL recording with the cleaned data?"
+                        if is_input else f"{out}\n\nalready exists. Replace it?")
+            if not dialogs.ask(self, "Overwrite?", question):
+                return None
+            overwrite = True
+        QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
+        try:
+            report = export_take(self.take, self.session.accepted_fills(), out, overwrite=overwrite)
+        except TakeError as e:
+            QtWidgets.QApplication.restoreOverrideCursor()
+            dialogs.message(self, "error", "Export failed", f"{e.path}\n\n{e.problem}")
+            return None
+        QtWidgets.QApplication.restoreOverrideCursor()
+        left = len(self.session.pending())
+        dialogs.message(self, "info", "Exported", f"Wrote {report.gaps} accepted fills ({report.samples} samples) to\n{report.path}"
+                        + (f"\n\n{left} gaps without a decision stay missing." if left else ""))
+        self.statusBar().showMessage(f"exported {report.gaps} fills to {report.path}", 8000)
+        return report
+

@@ -1,0 +1,174 @@
+"""Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills."""
+from __future__ import annotations
+
+from PySide6 import QtCore, QtWidgets
+
+from mocapfill_gui.engine.fill_types import FillOptions
+
+METHODS = ["auto", "prior", "rigid", "pattern", "spline", "linear"]
+DONOR_METHODS = ("pattern", "rigid")
+PRIOR_METHODS = ("auto", "prior")
+
+
+class WeightControl(QtWidgets.QWidget):
+    """A slider and a spin box showing one weight (0 .. 10); either one edits it."""
+
+    changed = QtCore.Signal(float)
+    STEPS = 100
+
+    def __init__(self, value: float, maximum: float = 10.0, parent=None):
+        super().__init__(parent)
+        self.maximum = maximum
+        self.slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.slider.setRange(0, self.STEPS)
+        self.spin = QtWidgets.QDoubleSpinBox()
+        self.spin.setRange(0.0, maximum)
+        self.spin.setDecimals(2)
+        self.spin.setSingleStep(0.1)
+        lay = QtWidgets.QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.slider, 1)
+        lay.addWidget(self.spin)
+        self.slider.valueChanged.connect(lambda v: self.spin.setValue(v * self.maximum / self.STEPS))
+        self.spin.valueChanged.connect(self._spin_changed)
+        self.set_value(value)
+
+    def _spin_changed(self, v: float) -> None:
+        self.slider.blockSignals(True)
+        self.slider.setValue(round(v * self.STEPS / self.maximum))
+        self.slider.blockSignals(False)
+        self.changed.emit(v)
+
+    def value(self) -> float:
+        return float(self.spin.value())
+
+    def set_value(self, v: float) -> None:
+        self.spin.setValue(v)
+
+
+class FillPanel(QtWidgets.QWidget):
+    fill_selected = QtCore.Signal()
+    fill_pending = QtCore.Signal()
+    cancel_requested = QtCore.Signal()
+    choose_prior = QtCore.Signal()
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        d = FillOptions()
+        self.method = QtWidgets.QComboBox()
+        self.method.addItems(METHODS)
+        self.k = QtWidgets.QSpinBox()
+        self.k.setRange(1, 128)
+        self.k.setValue(d.k)
+        self.w_pose = WeightControl(d.w_pose)
+        self.w_motion = WeightControl(d.w_motion)
+        self.w_smooth = WeightControl(d.w_smooth)
+        self.own_take = QtWidgets.QCheckBox("use the take's own complete frames")
+        self.own_take.setChecked(d.self_prior)
+        self.prior_label = QtWidgets.QLabel("prior: take's own frames only")
+        self.prior_label.setWordWrap(True)
+        self.prior_btn = QtWidgets.QPushButton("Prior database…")
+        self.prior_btn.clicked.connect(self.choose_prior)
+        self.donors = QtWidgets.QListWidget()
+        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.MultiSelection)
+        self.donors.setMaximumHeight(110)
+        self.donors.setToolTip("No selection = automatic donor choice. Pattern: one donor; rigid: three or more.")
+        self.donor_note = QtWidgets.QLabel("donors: automatic")
+        self.fill_btn = QtWidgets.QPushButton("Fill selected (F)")
+        self.fill_all_btn = QtWidgets.QPushButton("Fill all pending")
+        self.fill_btn.clicked.connect(self.fill_selected)
+        self.fill_all_btn.clicked.connect(self.fill_pending)
+        self.progress = QtWidgets.QProgressBar()
+        self.progress.setRange(0, 1000)
+        self.progress.setTextVisible(True)
+        self.progress.setFormat("idle")
+        self.cancel_btn = QtWidgets.QPushButton("Cancel")
+        self.cancel_btn.setEnabled(False)
+        self.cancel_btn.clicked.connect(self.cancel_requested)
+        form = QtWidgets.QFormLayout()
+        form.addRow("Method", self.method)
+        form.addRow("Neighbours k", self.k)
+        form.addRow("Pose weight", self.w_pose)
+        form.addRow("Motion weight", self.w_motion)
+        form.addRow("Smoothness", self.w_smooth)
+        form.addRow(self.own_take)
+        form.addRow(self.prior_label)
+        form.addRow(self.prior_btn)
+        form.addRow(self.donor_note)
+        form.addRow(self.donors)
+        buttons = QtWidgets.QHBoxLayout()
+        buttons.addWidget(self.fill_btn)
+        buttons.addWidget(self.fill_all_btn)
+        prog = QtWidgets.QHBoxLayout()
+        prog.addWidget(self.progress, 1)
+        prog.addWidget(self.cancel_btn)
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        lay.addLayout(form)
+        lay.addLayout(buttons)
+        lay.addLayout(prog)
+        lay.addStretch(1)
+        self.method.currentTextChanged.connect(self._method_changed)
+        self.donors.itemSelectionChanged.connect(self._donors_changed)
+        self._method_changed(self.method.currentText())
+
+    def set_labels(self, labels: list[str]) -> None:
+        self.donors.clear()
+        self.donors.addItems(labels)
+        self._donors_changed()
+
+    def set_prior_text(self, text: str) -> None:
+        self.prior_label.setText(text)
+
+    def _method_changed(self, method: str) -> None:
+        prior = method in PRIOR_METHODS
+        for w in (self.k, self.w_pose, self.w_motion, self.w_smooth, self.own_take, self.prior_btn):
+            w.setEnabled(prior)
+        self.donors.setEnabled(method in DONOR_METHODS)
+        self.donor_note.setEnabled(method in DONOR_METHODS)
+
+    def _donors_changed(self) -> None:
+        chosen = self.chosen_donors()
+        self.donor_note.setText("donors: " + (", ".join(chosen) if chosen else "automatic"))
+
+    def chosen_donors(self) -> tuple[str, ...]:
+        return tuple(i.text() for i in self.donors.selectedItems())
+
+    def options(self, prior=None) -> FillOptions:
+        method = self.method.currentText()
+        donors = self.chosen_donors() if method in DONOR_METHODS else ()
+        return FillOptions(method=method, donors=donors or None, k=self.k.value(), w_pose=self.w_pose.value(),
+                           w_motion=self.w_motion.value(), w_smooth=self.w_smooth.value(),
+                           self_prior=self.own_take.isChecked(), prior=prior)
+
+    def set_busy(self, busy: bool) -> None:
+        self.cancel_btn.setEnabled(busy)
+        if busy:
+            self.progress.setValue(0)
+            self.progress.setFormat("filling… %p%")
+        else:
+            self.progress.setValue(0)
+            self.progress.setFormat("idle")
+
+    def show_progress(self, fraction: float, message: str) -> None:
+        self.progress.setValue(int(1000 * min(max(fraction, 0.0), 1.0)))
+        self.progress.setFormat(f"{message} %p%" if message else "%p%")
+
+    def save_state(self, s) -> None:
+        s.setValue("fill/method", self.method.currentText())
+        s.setValue("fill/k", self.k.value())
+        for name in ("w_pose", "w_motion", "w_smooth"):
+            s.setValue(f"fill/{name}", getattr(self, name).value())
+        s.setValue("fill/own_take", self.own_take.isChecked())
+
+    def restore_state(self, s) -> None:
+        method = s.value("fill/method", "")
+        if method in METHODS:
+            self.method.setCurrentText(method)
+        try:
+            self.k.setValue(int(s.value("fill/k", self.k.value())))
+            for name in ("w_pose", "w_motion", "w_smooth"):
+                getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
+        except (TypeError, ValueError):
+            pass
+        self.own_take.setChecked(str(s.value("fill/own_take", "true")).lower() in ("true", "1"))

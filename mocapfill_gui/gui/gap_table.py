@@ -1,0 +1,199 @@
+"""The gap table: every gap with its method, quality and state; sortable, filterable by state.
+
+A QAbstractTableModel over the session's gap list (rows never move in the source model; the
+proxy sorts and filters), so thousands of gaps cost nothing until they are on screen.
+"""
+from __future__ import annotations
+
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.review import STATES, ReviewSession
+from mocapfill_gui.gui.timeline import STATE_COLOURS
+
+COLUMNS = ["Marker", "Start", "Stop", "Frames", "Seconds", "Method", "Quality", "State", "Group"]
+SORT_ROLE = QtCore.Qt.UserRole + 1
+GAP_ROLE = QtCore.Qt.UserRole + 2
+
+
+class GapTableModel(QtCore.QAbstractTableModel):
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.session: ReviewSession | None = None
+        self.gaps: list[Gap] = []
+        self.rows: dict[Gap, int] = {}
+
+    def set_session(self, session: ReviewSession | None) -> None:
+        self.beginResetModel()
+        self.session = session
+        self.gaps = list(session.gaps) if session else []
+        self.rows = {g: i for i, g in enumerate(self.gaps)}
+        self.endResetModel()
+
+    def gaps_changed(self, gaps: list[Gap]) -> None:
+        rows = sorted(self.rows[g] for g in gaps if g in self.rows)
+        if rows:
+            self.dataChanged.emit(self.index(rows[0], 0), self.index(rows[-1], len(COLUMNS) - 1))
+
+    def rowCount(self, parent=QtCore.QModelIndex()) -> int:
+        return 0 if parent.isValid() else len(self.gaps)
+
+    def columnCount(self, parent=QtCore.QModelIndex()) -> int:
+        return 0 if parent.isValid() else len(COLUMNS)
+
+    def headerData(self, section, orientation, role=QtCore.Qt.DisplayRole):
+        if role == QtCore.Qt.DisplayRole and orientation == QtCore.Qt.Horizontal:
+            return COLUMNS[section]
+        return None
+
+    def _values(self, g: Gap):
+        e = self.session.entry(g)
+        c = e.candidate
+        q = c.quality if c is not None else None
+        method = c.method if c is not None else ""
+        return [self.session.label(g), g.start, g.stop - 1, g.frames, g.frames / self.session.rate, method, q, e.state,
+                c.group if c is not None else ""]
+
+    def data(self, index, role=QtCore.Qt.DisplayRole):
+        if not index.isValid() or self.session is None:
+            return None
+        g = self.gaps[index.row()]
+        col = index.column()
+        if role == GAP_ROLE:
+            return g
+        if role in (QtCore.Qt.DisplayRole, SORT_ROLE, QtCore.Qt.ToolTipRole):
+            v = self._values(g)[col]
+            if role == SORT_ROLE:
+                return (float("inf") if v is None else v) if COLUMNS[col] == "Quality" else v
+            if role == QtCore.Qt.ToolTipRole:
+                e = self.session.entry(g)
+                if e.note:
+                    return f"not filled: {e.note}"
+                return e.candidate.quality_basis if e.candidate is not None and e.candidate.quality_basis else None
+            if COLUMNS[col] == "Seconds":
+                return f"{v:.2f}"
+            if COLUMNS[col] == "Quality":
+                return "" if v is None else f"{v:.2f}"
+            if COLUMNS[col] == "State" and self.session.entry(g).note and v == "unfilled":
+                return "unfilled (!)"
+            return v
+        if role == QtCore.Qt.ForegroundRole and COLUMNS[col] == "State":
+            return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[self.session.state(g)]))
+        if role == QtCore.Qt.TextAlignmentRole and col in (1, 2, 3, 4, 6):
+            return int(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
+        return None
+
+
+class StateFilter(QtCore.QSortFilterProxyModel):
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.states: set[str] = set(STATES)
+        self.setSortRole(SORT_ROLE)
+
+    def set_states(self, states) -> None:
+        self.states = set(states)
+        self.invalidateFilter()
+
+    def filterAcceptsRow(self, row, parent) -> bool:
+        m = self.sourceModel()
+        return m.session is not None and m.session.state(m.gaps[row]) in self.states
+
+
+class GapTablePanel(QtWidgets.QWidget):
+    """Table plus the decision buttons; emits requests, the main window executes them."""
+
+    gap_selected = QtCore.Signal(object)
+    accept_requested = QtCore.Signal()
+    reject_requested = QtCore.Signal()
+    accept_better_requested = QtCore.Signal(float)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.model = GapTableModel(self)
+        self.proxy = StateFilter(self)
+        self.proxy.setSourceModel(self.model)
+        self.view = QtWidgets.QTableView()
+        self.view.setModel(self.proxy)
+        self.view.setSortingEnabled(True)
+        self.view.sortByColumn(1, QtCore.Qt.AscendingOrder)
+        self.view.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectRows)
+        self.view.verticalHeader().setVisible(False)
+        self.view.verticalHeader().setDefaultSectionSize(20)
+        self.view.horizontalHeader().setStretchLastSection(True)
+        self.view.setAlternatingRowColors(True)
+        self.view.selectionModel().currentRowChanged.connect(self._current_changed)
+        self.filter = QtWidgets.QComboBox()
+        self.filter.addItems(["all", "pending (unfilled + candidate)", *STATES])
+        self.filter.currentTextChanged.connect(self._filter_changed)
+        self.accept_btn = QtWidgets.QPushButton("Accept (A)")
+        self.reject_btn = QtWidgets.QPushButton("Reject (R)")
+        self.accept_btn.clicked.connect(self.accept_requested)
+        self.reject_btn.clicked.connect(self.reject_requested)
+        self.threshold = QtWidgets.QDoubleSpinBox()
+        self.threshold.setRange(0.0, 1000.0)
+        self.threshold.setDecimals(1)
+        self.threshold.setValue(5.0)
+        self.threshold.setSuffix(" mm")
+        self.better_btn = QtWidgets.QPushButton("Accept all better than")
+        self.better_btn.setToolTip("Accept every waiting candidate whose estimated error is below this value")
+        self.better_btn.clicked.connect(lambda: self.accept_better_requested.emit(self.threshold.value()))
+        top = QtWidgets.QHBoxLayout()
+        top.addWidget(QtWidgets.QLabel("Show"))
+        top.addWidget(self.filter, 1)
+        buttons = QtWidgets.QHBoxLayout()
+        for w in (self.accept_btn, self.reject_btn):
+            buttons.addWidget(w)
+        buttons.addStretch(1)
+        buttons.addWidget(self.better_btn)
+        buttons.addWidget(self.threshold)
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.setContentsMargins(2, 2, 2, 2)
+        lay.addLayout(top)
+        lay.addWidget(self.view, 1)
+        lay.addLayout(buttons)
+
+    def set_session(self, session: ReviewSession | None) -> None:
+        self.model.set_session(session)
+        self.view.resizeColumnsToContents()
+
+    def gaps_changed(self, gaps: list[Gap]) -> None:
+        self.model.gaps_changed(gaps)
+        if self.proxy.states != set(STATES):
+            self.proxy.invalidateFilter()
+
+    def _filter_changed(self, text: str) -> None:
+        if text == "all":
+            self.proxy.set_states(STATES)
+        elif text.startswith("pending"):
+            self.proxy.set_states(("unfilled", "candidate"))
+        else:
+            self.proxy.set_states((text,))
+
+    def _current_changed(self, current, _previous) -> None:
+        if current.isValid():
+            self.gap_selected.emit(self.proxy.data(current, GAP_ROLE))
+
+    def selected_gaps(self) -> list[Gap]:
+        rows = self.view.selectionModel().selectedRows()
+        return [self.proxy.data(r, GAP_ROLE) for r in rows]
+
+    def visible_gaps(self) -> list[Gap]:
+        """Gaps in table order (as sorted and filtered), for next/previous."""
+        return [self.proxy.data(self.proxy.index(r, 0), GAP_ROLE) for r in range(self.proxy.rowCount())]
+
+    def select(self, gap: Gap | None) -> None:
+        if gap is None or gap not in self.model.rows:
+            return
+        src = self.model.index(self.model.rows[gap], 0)
+        idx = self.proxy.mapFromSource(src)
+        if not idx.isValid():
+            return
+        current = self.view.currentIndex()
+        if current.isValid() and current.row() == idx.row() and len(self.selected_gaps()) > 1:
+            return  # keep a multi-row selection the user made
+        sm = self.view.selectionModel()
+        sm.blockSignals(True)
+        sm.setCurrentIndex(idx, QtCore.QItemSelectionModel.ClearAndSelect | QtCore.QItemSelectionModel.Rows)
+        sm.blockSignals(False)
+        self.view.viewport().update()
+        self.view.scrollTo(idx)

@@ -1,0 +1,349 @@
+"""The main window: wires timeline, curves, 3-D view, gap table and fill panel to one session.
+
+The window owns the take, the review session (Qt-free, autosaved), the QUndoStack hosting
+the session's commands, the playback clock and the fill controller. Widgets never change the
+session themselves; they ask the window, which pushes a command, and every widget updates
+from the session's change notification.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, REJECTED, Decide, ReviewSession, SetCandidates, accept_better_than
+from mocapfill_gui.core.skeleton import sticks_for
+from mocapfill_gui.engine.fill_types import GapFill, Unfillable
+from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.curves import CurvesPanel
+from mocapfill_gui.gui.file_actions import FileActions
+from mocapfill_gui.gui.fill_panel import FillPanel
+from mocapfill_gui.gui.gap_table import GapTablePanel
+from mocapfill_gui.gui.menus import build_menus
+from mocapfill_gui.gui.playback import Playback
+from mocapfill_gui.gui.settings import make_settings
+from mocapfill_gui.gui.timeline import GapTimeline
+from mocapfill_gui.gui.undo import push
+from mocapfill_gui.gui.view3d import View3D
+from mocapfill_gui.gui.workers import FillController
+
+APP_NAME = "mocapfill"
+
+
+class MainWindow(FileActions, QtWidgets.QMainWindow):
+    take_opened = QtCore.Signal(str)
+    fill_done = QtCore.Signal(object)  # list of outcomes, after they are in the session
+
+    def __init__(self, settings: QtCore.QSettings | None = None):
+        super().__init__()
+        self.settings = settings or make_settings()
+        self.take = None
+        self.session: ReviewSession | None = None
+        self.store = None
+        self.selected: Gap | None = None
+        self.prior = None  # None, or a list of database/C3D paths
+        self.demo = False
+        self.display: np.ndarray | None = None  # take positions with candidate/accepted fills put in
+        self.filled: np.ndarray | None = None
+        self.undo_stack = QtGui.QUndoStack(self)
+        self.playback = Playback(self)
+        self.fills = FillController(self)
+        self.setWindowTitle(APP_NAME)
+        self.setAcceptDrops(True)
+        self.setDockOptions(QtWidgets.QMainWindow.AnimatedDocks | QtWidgets.QMainWindow.AllowTabbedDocks)
+        self._build_widgets()
+        build_menus(self)
+        self._connect()
+        self.restore_settings()
+
+    # -- construction ------------------------------------------------------------------
+    def _build_widgets(self) -> None:
+        self.timeline = GapTimeline()
+        self.curves = CurvesPanel()
+        self.view3d = View3D()
+        self.table = GapTablePanel()
+        self.fill_panel = FillPanel()
+        self.bottom = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
+        self.bottom.addWidget(self.view3d)
+        self.bottom.addWidget(self.curves)
+        self.bottom.setSizes([500, 500])
+        self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
+        self.split.addWidget(self.timeline)
+        self.split.addWidget(self.bottom)
+        self.split.setSizes([480, 420])
+        self.setCentralWidget(self.split)
+        self.fill_dock = self._dock("Fill", self.fill_panel, QtCore.Qt.RightDockWidgetArea)
+        self.table_dock = self._dock("Gaps", self.table, QtCore.Qt.RightDockWidgetArea)
+        self.status_take = QtWidgets.QLabel("no take open - File > Open, drop a C3D file here, or run with --demo")
+        self.status_counts = QtWidgets.QLabel("")
+        self.status_frame = QtWidgets.QLabel("")
+        sb = self.statusBar()
+        sb.addWidget(self.status_take, 1)
+        sb.addPermanentWidget(self.status_counts)
+        sb.addPermanentWidget(self.status_frame)
+
+    def _dock(self, title: str, widget: QtWidgets.QWidget, area) -> QtWidgets.QDockWidget:
+        dock = QtWidgets.QDockWidget(title, self)
+        dock.setObjectName(f"dock_{title.lower()}")
+        dock.setWidget(widget)
+        self.addDockWidget(area, dock)
+        return dock
+
+    def _connect(self) -> None:
+        pb = self.playback
+        pb.frame_changed.connect(self._frame_changed)
+        self.timeline.seek_requested.connect(pb.seek)
+        self.curves.seek_requested.connect(pb.seek)
+        self.timeline.gap_clicked.connect(self.select_gap)
+        self.table.gap_selected.connect(self.select_gap)
+        self.table.accept_requested.connect(self.accept)
+        self.table.reject_requested.connect(self.reject)
+        self.table.accept_better_requested.connect(self.accept_better)
+        self.fill_panel.fill_selected.connect(self.fill_selected)
+        self.fill_panel.fill_pending.connect(self.fill_pending)
+        self.fill_panel.cancel_requested.connect(self.fills.cancel_all)
+        self.fill_panel.choose_prior.connect(self.open_prior_dialog)
+        self.fills.progress.connect(self.fill_panel.show_progress)
+        self.fills.busy_changed.connect(self.fill_panel.set_busy)
+        self.fills.finished.connect(self._fill_finished)
+        self.fills.failed.connect(self._fill_failed)
+        self.fills.cancelled.connect(lambda req: self.statusBar().showMessage("fill cancelled", 4000))
+
+    # -- take and session --------------------------------------------------------------
+    def set_take(self, take, session: ReviewSession, store, restored: int = 0) -> None:
+        """Show a loaded take and its (possibly restored) session."""
+        self.fills.cancel_all()
+        self.take, self.session, self.store = take, session, store
+        self.undo_stack.clear()
+        self.selected = None
+        from mocapfill_gui.core.gaps import missing_mask
+
+        self._missing_percent = float(missing_mask(take.positions).mean() * 100) if take.positions.size else 0.0
+        self.display = take.positions.copy()
+        self.filled = np.zeros(take.positions.shape[:2], dtype=bool)
+        save = session.autosave
+        session.autosave = (lambda s: self._autosave(save, s)) if save else None
+        session.listeners.append(self._gaps_changed)
+        self._apply_fills(session.gaps)
+        self.timeline.set_session(session, take.canonical, take.n_frames, take.rate)
+        self.curves.set_take(self.display, session)
+        self.view3d.set_take(self.display, self.filled, sticks_for(take.canonical, take.positions), take.units)
+        self.table.set_session(session)
+        self.table.threshold.setSuffix(f" {take.units}")
+        self.fill_panel.set_labels(take.canonical)
+        self.playback.reset(take.n_frames, take.rate)
+        self._update_title()
+        self._update_status()
+        if session.gaps:  # start with the worst gap
+            self.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
+        if restored:
+            self.statusBar().showMessage(f"restored {restored} decisions and candidates from the autosave", 8000)
+        self.take_opened.emit(str(take.path))
+
+    def _autosave(self, save, session) -> None:
+        try:
+            save(session)
+        except OSError as e:
+            self.statusBar().showMessage(f"autosave failed: {e}", 10000)
+            dialogs.message(self, "warning", "Autosave failed", f"The review could not be saved:\n{e}\n\n"
+                            "Your decisions are kept in memory; export before closing.")
+
+    def _update_title(self) -> None:
+        if self.take is None:
+            self.setWindowTitle(APP_NAME)
+            return
+        extra = " - synthetic demo" if self.demo else ""
+        self.setWindowTitle(f"{self.take.name}{extra} - {APP_NAME}")
+
+    def _apply_fills(self, gaps: list[Gap]) -> None:
+        """Put candidate and accepted values into the display copy; rejected gaps stay missing."""
+        for g in gaps:
+            e = self.session.entry(g)
+            sl = slice(g.start, g.stop)
+            if e.candidate is not None and e.state in (CANDIDATE, ACCEPTED):
+                self.display[sl, g.marker] = e.candidate.values
+                self.filled[sl, g.marker] = True
+            else:
+                self.display[sl, g.marker] = np.nan
+                self.filled[sl, g.marker] = False
+
+    def _gaps_changed(self, gaps: list[Gap]) -> None:
+        self._apply_fills(gaps)
+        self.timeline.update_gaps(gaps)
+        self.table.gaps_changed(gaps)
+        if self.curves.marker is not None and any(g.marker == self.curves.marker for g in gaps):
+            self.curves.refresh()
+        if self.selected in gaps:
+            self._show_trace()
+        self.view3d.redraw()
+        self._update_status()
+
+    def _update_status(self) -> None:
+        t, s = self.take, self.session
+        if t is None:
+            return
+        miss = self._missing_percent
+        self.status_take.setText(f"{t.name}  |  {t.n_frames} frames  |  {t.rate:g} Hz  |  {t.n_markers} markers  |  {miss:.1f}% missing")
+        c = s.counts()
+        self.status_counts.setText(f"gaps {len(s.gaps)}: {c['unfilled']} unfilled, {c['candidate']} candidates, "
+                                   f"{c['accepted']} accepted, {c['rejected']} rejected")
+        self._frame_changed(self.playback.frame)
+
+    def _frame_changed(self, frame: int) -> None:
+        self.timeline.set_frame(frame)
+        self.curves.set_frame(frame)
+        self.view3d.set_frame(frame)
+        if self.take is not None:
+            self.status_frame.setText(f"frame {frame} / {self.take.n_frames - 1}  |  {frame / self.take.rate:7.2f} s")
+
+    # -- selection ---------------------------------------------------------------------
+    def select_gap(self, gap: Gap | None) -> None:
+        if self.session is None or gap is None or gap not in self.session.entries:
+            return
+        self.selected = gap
+        self.timeline.select(gap)
+        self.timeline.show_gap(gap)
+        self.table.select(gap)
+        self.curves.show_gap(gap)
+        self._show_trace()
+        if self.loop_action.isChecked():
+            self._set_loop()
+        if not gap.start <= self.playback.frame < gap.stop:
+            self.playback.seek(gap.start + gap.frames // 2)
+
+    def _show_trace(self) -> None:
+        e = self.session.entry(self.selected) if self.selected else None
+        c = e.candidate if e is not None and e.state in (CANDIDATE, ACCEPTED) else None
+        self.view3d.set_trace(c.neighbours if c is not None else None)
+
+    def target_gaps(self) -> list[Gap]:
+        """Rows selected in the table, else the selected gap."""
+        rows = self.table.selected_gaps()
+        if self.selected is not None and self.selected not in rows:
+            return [self.selected]
+        return rows or ([self.selected] if self.selected else [])
+
+    def step_gap(self, delta: int) -> None:
+        order = self.table.visible_gaps()
+        if not order:
+            return
+        if self.selected in order:
+            i = (order.index(self.selected) + delta) % len(order)
+        else:
+            i = 0 if delta > 0 else len(order) - 1
+        self.select_gap(order[i])
+
+    # -- decisions ---------------------------------------------------------------------
+    def _push(self, make) -> bool:
+        if self.session is None:
+            return False
+        try:
+            cmd = make()
+        except ValueError as e:
+            self.statusBar().showMessage(str(e), 6000)
+            return False
+        push(self.undo_stack, self.session, cmd)
+        return True
+
+    def accept(self) -> bool:
+        return self._push(lambda: Decide(self.session, self.target_gaps(), ACCEPTED))
+
+    def reject(self) -> bool:
+        return self._push(lambda: Decide(self.session, self.target_gaps(), REJECTED))
+
+    def accept_better(self, max_error: float) -> bool:
+        return self._push(lambda: accept_better_than(self.session, max_error))
+
+    # -- fills -------------------------------------------------------------------------
+    def fill_selected(self):
+        return self.request_fill(self.target_gaps())
+
+    def fill_pending(self):
+        return self.request_fill(self.session.gaps_in("unfilled") if self.session else [])
+
+    def request_fill(self, gaps: list[Gap], options=None):
+        if self.take is None or not gaps:
+            self.statusBar().showMessage("nothing to fill: select a gap first", 4000)
+            return None
+        options = options or self.fill_panel.options(self.prior)
+        options.extra.setdefault("units", self.take.units)
+        self._fill_started = time.perf_counter()
+        return self.fills.submit(self.take.fill_context(), gaps, options)
+
+    def _fill_finished(self, req, outcomes) -> None:
+        if self.session is None or any(g not in self.session.entries for g in req.gaps):
+            return  # the take was closed or replaced while the fill ran
+        fills = [o for o in outcomes if isinstance(o, GapFill)]
+        failed = [o for o in outcomes if isinstance(o, Unfillable)]
+        if failed:
+            self.session.note_unfillable(failed)
+        if fills:
+            push(self.undo_stack, self.session, SetCandidates(self.session, fills))
+        secs = time.perf_counter() - getattr(self, "_fill_started", time.perf_counter())
+        msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
+        self.statusBar().showMessage(msg, 8000)
+        if failed and not fills:
+            reasons = "\n".join(f"- {self.session.label(u.gap)} {u.gap.start}-{u.gap.stop - 1}: {u.reason}" for u in failed[:12])
+            dialogs.message(self, "warning", "Nothing filled", f"The {req.options.method} fill left every gap unfilled:\n{reasons}")
+        self.fill_done.emit(outcomes)
+
+    def _fill_failed(self, req, message: str) -> None:
+        dialogs.message(self, "error", "Fill failed", f"The {req.options.method} fill of {len(req.gaps)} gap(s) failed:\n\n{message}")
+        self.fill_done.emit([])
+
+    # -- playback ----------------------------------------------------------------------
+    def _set_loop(self) -> None:
+        g = self.selected
+        if self.loop_action.isChecked() and g is not None and self.take is not None:
+            margin = max(int(self.take.rate * 0.5), g.frames // 2)
+            self.playback.set_loop(g.start - margin, g.stop + margin)
+        else:
+            self.playback.set_loop(None)
+
+    # -- settings, close, drag and drop ------------------------------------------------
+    def restore_settings(self) -> None:
+        s = self.settings
+        geo = s.value("window/geometry")
+        if geo is not None:
+            self.restoreGeometry(geo)
+        else:
+            self.resize(1500, 920)
+        state = s.value("window/state")
+        if state is not None:
+            self.restoreState(state)
+        for name in ("split", "bottom"):
+            v = s.value(f"window/{name}")
+            if v is not None:
+                getattr(self, name).restoreState(v)
+        self.fill_panel.restore_state(s)
+        self.follow_action.setChecked(str(s.value("view/follow", "true")).lower() == "true")
+        self.refresh_recent_menu()
+
+    def save_settings(self) -> None:
+        s = self.settings
+        s.setValue("window/geometry", self.saveGeometry())
+        s.setValue("window/state", self.saveState())
+        s.setValue("window/split", self.split.saveState())
+        s.setValue("window/bottom", self.bottom.saveState())
+        s.setValue("view/follow", self.follow_action.isChecked())
+        self.fill_panel.save_state(s)
+        s.sync()
+
+    def closeEvent(self, ev: QtGui.QCloseEvent) -> None:
+        self.fills.cancel_all()
+        self.playback.stop()
+        self.save_settings()
+        super().closeEvent(ev)
+
+    def dragEnterEvent(self, ev) -> None:
+        if any(u.toLocalFile().lower().endswith(".c3d") for u in ev.mimeData().urls()):
+            ev.acceptProposedAction()
+
+    def dropEvent(self, ev) -> None:
+        paths = [u.toLocalFile() for u in ev.mimeData().urls() if u.toLocalFile().lower().endswith(".c3d")]
+        if paths:
+            ev.acceptProposedAction()
+            self.open_take(Path(paths[0]))

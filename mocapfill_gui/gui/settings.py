@@ -1,0 +1,34 @@
+"""Application settings in an INI file; ``MOCAPFILL_CONFIG_DIR`` moves it (tests, portable use)."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from PySide6 import QtCore
+
+MAX_RECENT = 8
+
+
+def settings_path() -> Path:
+    env = os.environ.get("MOCAPFILL_CONFIG_DIR")
+    if env:
+        return Path(env) / "mocapfill-gui.ini"
+    loc = QtCore.QStandardPaths.writableLocation(QtCore.QStandardPaths.AppConfigLocation)
+    return Path(loc or Path.home() / ".config" / "mocapfill") / "mocapfill-gui.ini"
+
+
+def make_settings() -> QtCore.QSettings:
+    return QtCore.QSettings(str(settings_path()), QtCore.QSettings.IniFormat)
+
+
+def recent_files(s: QtCore.QSettings) -> list[str]:
+    v = s.value("recent", [])
+    if isinstance(v, str):
+        v = [v]
+    return [p for p in (v or []) if p]
+
+
+def add_recent(s: QtCore.QSettings, path: str) -> list[str]:
+    items = [path] + [p for p in recent_files(s) if p != path]
+    s.setValue("recent", items[:MAX_RECENT])
+    return items[:MAX_RECENT]

@@ -1,0 +1,237 @@
+"""Marker timeline: one row per marker, gaps as rectangles coloured by review state.
+
+Gaps are drawn as one QPainterPath per state, built in one vectorised call
+(``pg.arrayToQPath``), so 100 markers x 100,000 frames with tens of thousands of gaps is a
+handful of items, never one item per gap or per sample. Hit-testing (click, hover) is a
+``searchsorted`` in the selected row.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.review import STATES, ReviewSession
+
+STATE_COLOURS = {
+    "unfilled": (225, 70, 70),
+    "candidate": (245, 175, 40),
+    "accepted": (70, 200, 100),
+    "rejected": (140, 140, 155),
+}
+STATE_NAMES = {"unfilled": "unfilled", "candidate": "candidate fill", "accepted": "accepted", "rejected": "rejected"}
+ROW_HALF = 0.38
+
+
+def rect_path(start: np.ndarray, stop: np.ndarray, row: np.ndarray) -> QtGui.QPainterPath:
+    """One path holding a closed rectangle per gap: x from start to stop, y = row +- ROW_HALF."""
+    n = len(start)
+    if n == 0:
+        return QtGui.QPainterPath()
+    x0, x1 = start.astype(float), stop.astype(float)
+    y0, y1 = row - ROW_HALF, row + ROW_HALF
+    x = np.stack([x0, x1, x1, x0, x0], axis=1).ravel()
+    y = np.stack([y0, y0, y1, y1, y0], axis=1).ravel()
+    connect = np.tile(np.array([1, 1, 1, 1, 0], dtype=np.int32), n)
+    return pg.arrayToQPath(x, y, connect=connect)
+
+
+class GapTimeline(pg.PlotWidget):
+    gap_clicked = QtCore.Signal(object)  # Gap
+    seek_requested = QtCore.Signal(int)
+
+    def __init__(self, parent=None):
+        super().__init__(parent, background=(30, 30, 36))
+        self.session: ReviewSession | None = None
+        self.labels: list[str] = []
+        self.rate = 100.0
+        self.n_frames = 0
+        self.draw_seconds = 0.0  # time of the last full rebuild of the gap shapes
+        self.hover_text = ""
+        self._starts = np.zeros(0, np.int64)
+        self._stops = np.zeros(0, np.int64)
+        self._rows = np.zeros(0, np.int64)
+        self._state = np.zeros(0, np.int8)
+        self._by_row: dict[int, np.ndarray] = {}
+        self._index: dict[Gap, int] = {}
+        pi = self.getPlotItem()
+        pi.setMenuEnabled(False)
+        pi.hideButtons()
+        pi.showGrid(x=True, y=False, alpha=0.15)
+        pi.setLabel("bottom", "frame")
+        vb = pi.getViewBox()
+        vb.invertY(True)
+        vb.setMouseMode(pg.ViewBox.PanMode)
+        self._paths: dict[str, QtWidgets.QGraphicsPathItem] = {}
+        for z, s in enumerate(STATES):
+            item = QtWidgets.QGraphicsPathItem()
+            colour = QtGui.QColor(*STATE_COLOURS[s])
+            item.setBrush(QtGui.QBrush(colour))
+            pen = QtGui.QPen(colour)
+            pen.setCosmetic(True)  # a one-frame gap stays one pixel wide when zoomed out
+            item.setPen(pen)
+            item.setZValue(10 + z)
+            vb.addItem(item)
+            self._paths[s] = item
+        self._selected = QtWidgets.QGraphicsRectItem()
+        pen = QtGui.QPen(QtGui.QColor(255, 255, 255))
+        pen.setCosmetic(True)
+        pen.setWidth(2)
+        self._selected.setPen(pen)
+        self._selected.setZValue(30)
+        self._selected.hide()
+        vb.addItem(self._selected)
+        self.playhead = pg.InfiniteLine(0, angle=90, movable=True, pen=pg.mkPen((90, 200, 255), width=2))
+        self.playhead.setZValue(40)
+        self.playhead.sigDragged.connect(lambda line: self.seek_requested.emit(int(round(line.value()))))
+        pi.addItem(self.playhead)
+        # legend as the plot title: it never covers a gap
+        swatches = "&nbsp;&nbsp;&nbsp;".join(
+            f"<span style='color: rgb{STATE_COLOURS[s]}'>&#9632;</span> {STATE_NAMES[s]}" for s in STATES)
+        pi.setTitle(swatches, size="9pt", color=(220, 220, 220))
+        self.legend_html = swatches
+        vb.sigResized.connect(self._update_ticks)
+        vb.sigYRangeChanged.connect(self._update_ticks)
+        self.scene().sigMouseClicked.connect(self._clicked)
+        self.scene().sigMouseMoved.connect(self._moved)
+
+    # -- data --------------------------------------------------------------------------
+    def set_session(self, session: ReviewSession, labels: list[str], n_frames: int, rate: float) -> None:
+        self.session, self.labels, self.n_frames, self.rate = session, list(labels), int(n_frames), float(rate)
+        gaps = session.gaps
+        self._starts = np.fromiter((g.start for g in gaps), np.int64, len(gaps))
+        self._stops = np.fromiter((g.stop for g in gaps), np.int64, len(gaps))
+        self._rows = np.fromiter((g.marker for g in gaps), np.int64, len(gaps))
+        self._index = {g: i for i, g in enumerate(gaps)}
+        order = np.lexsort((self._starts, self._rows))
+        self._by_row = {}
+        if len(order):
+            rows = self._rows[order]
+            cuts = np.flatnonzero(np.diff(rows)) + 1
+            for chunk in np.split(order, cuts):
+                self._by_row[int(self._rows[chunk[0]])] = chunk
+        codes = {s: i for i, s in enumerate(STATES)}
+        self._state = np.fromiter((codes[session.state(g)] for g in gaps), np.int8, len(gaps))
+        M = len(self.labels)
+        vb = self.getPlotItem().getViewBox()
+        vb.setLimits(xMin=-0.05 * n_frames - 10, xMax=1.05 * n_frames + 10, yMin=-1, yMax=M, minXRange=10)
+        vb.setRange(xRange=(0, max(n_frames, 1)), yRange=(-0.6, M - 0.4), padding=0)
+        self._selected.hide()
+        self._update_ticks()
+        self.redraw()
+
+    def _update_ticks(self, *_) -> None:
+        """Label every row when there is room, else every n-th, so labels never overlap."""
+        vb = self.getPlotItem().getViewBox()
+        _, (y0, y1) = vb.viewRange()
+        row_px = vb.height() / max(y1 - y0, 1e-9)
+        step = max(1, int(np.ceil(11.0 / max(row_px, 1e-9))))
+        self.getPlotItem().getAxis("left").setTicks([[(i, lab) for i, lab in enumerate(self.labels) if i % step == 0], []])
+
+    def update_gaps(self, gaps: list[Gap]) -> None:
+        codes = {s: i for i, s in enumerate(STATES)}
+        for g in gaps:
+            i = self._index.get(g)
+            if i is not None:
+                self._state[i] = codes[self.session.state(g)]
+        self.redraw()
+
+    def redraw(self) -> None:
+        t0 = time.perf_counter()
+        for code, s in enumerate(STATES):
+            sel = self._state == code
+            self._paths[s].setPath(rect_path(self._starts[sel], self._stops[sel], self._rows[sel]))
+        self.draw_seconds = time.perf_counter() - t0
+
+    def drawn_gaps(self) -> dict[str, list[Gap]]:
+        """What the shapes were built from, per state (for tests and the status bar)."""
+        out = {}
+        for code, s in enumerate(STATES):
+            sel = np.flatnonzero(self._state == code)
+            out[s] = [Gap(int(self._rows[i]), int(self._starts[i]), int(self._stops[i])) for i in sel]
+        return out
+
+    def path_counts(self) -> dict[str, int]:
+        """Closed rectangles in each state's path, counted from the painted path itself."""
+        return {s: sum(1 for i in range(p.path().elementCount()) if p.path().elementAt(i).isMoveTo())
+                for s, p in self._paths.items()}
+
+    # -- view --------------------------------------------------------------------------
+    def set_frame(self, frame: int) -> None:
+        if not self.playhead.moving:
+            self.playhead.blockSignals(True)
+            self.playhead.setValue(frame)
+            self.playhead.blockSignals(False)
+
+    def select(self, gap: Gap | None) -> None:
+        if gap is None:
+            self._selected.hide()
+            return
+        self._selected.setRect(QtCore.QRectF(gap.start, gap.marker - ROW_HALF - 0.08, gap.frames, 2 * ROW_HALF + 0.16))
+        self._selected.show()
+
+    def show_gap(self, gap: Gap, margin: int | None = None) -> None:
+        """Scroll (without zooming in further than needed) so ``gap`` is visible."""
+        vb = self.getPlotItem().getViewBox()
+        (x0, x1), _ = vb.viewRange()
+        if gap.start < x0 or gap.stop > x1:
+            width = max(x1 - x0, gap.frames * 1.5)
+            mid = (gap.start + gap.stop) / 2
+            vb.setXRange(mid - width / 2, mid + width / 2, padding=0)
+
+    def gap_at(self, frame: float, row: float) -> Gap | None:
+        r = int(round(row))
+        if abs(row - r) > ROW_HALF + 0.1 or r not in self._by_row:
+            return None
+        idx = self._by_row[r]
+        k = int(np.searchsorted(self._starts[idx], frame, side="right")) - 1
+        if k < 0:
+            return None
+        i = idx[k]
+        tol = self._pixel_frames() * 2  # tiny gaps stay clickable when zoomed out
+        if self._starts[i] - tol <= frame < self._stops[i] + tol:
+            return Gap(int(self._rows[i]), int(self._starts[i]), int(self._stops[i]))
+        if k + 1 < len(idx) and self._starts[idx[k + 1]] - tol <= frame:
+            j = idx[k + 1]
+            return Gap(int(self._rows[j]), int(self._starts[j]), int(self._stops[j]))
+        return None
+
+    def _pixel_frames(self) -> float:
+        vb = self.getPlotItem().getViewBox()
+        (x0, x1), _ = vb.viewRange()
+        return (x1 - x0) / max(vb.width(), 1.0)
+
+    def describe(self, gap: Gap) -> str:
+        label = self.labels[gap.marker] if gap.marker < len(self.labels) else gap.marker
+        state = self.session.state(gap) if self.session else ""
+        return (f"{label}: frames {gap.start}-{gap.stop - 1} ({gap.frames} frames, "
+                f"{gap.start / self.rate:.2f}-{gap.stop / self.rate:.2f} s, {gap.frames / self.rate:.2f} s) - {state}")
+
+    def _clicked(self, ev) -> None:
+        if ev.button() != QtCore.Qt.LeftButton or self.session is None:
+            return
+        vb = self.getPlotItem().getViewBox()
+        if not vb.sceneBoundingRect().contains(ev.scenePos()):
+            return
+        p = vb.mapSceneToView(ev.scenePos())
+        gap = self.gap_at(p.x(), p.y())
+        if gap is not None:
+            self.gap_clicked.emit(gap)
+        self.seek_requested.emit(int(round(p.x())))
+
+    def _moved(self, scene_pos) -> None:
+        vb = self.getPlotItem().getViewBox()
+        if self.session is None or not vb.sceneBoundingRect().contains(scene_pos):
+            return
+        p = vb.mapSceneToView(scene_pos)
+        gap = self.gap_at(p.x(), p.y())
+        text = self.describe(gap) if gap is not None else ""
+        if text != self.hover_text:
+            self.hover_text = text
+            if text:
+                QtWidgets.QToolTip.showText(QtGui.QCursor.pos(), text, self)
+            else:
+                QtWidgets.QToolTip.hideText()

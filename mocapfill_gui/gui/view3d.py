@@ -1,0 +1,134 @@
+"""3-D view of the current frame: floor grid, markers, sticks, and the fill's neighbour poses.
+
+Positions are shown in millimetres whatever the file's units, with z up as in the takes.
+Neighbour poses (the database poses a prior fill was built from) are drawn as faint stick
+figures, so the technician sees what the fill rests on.
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pyqtgraph.opengl as gl
+from PySide6 import QtGui
+
+from mocapfill_gui.engine.fill_types import NeighbourTrace
+
+TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
+VISIBLE = (0.85, 0.88, 0.95, 1.0)
+FILLED = (0.25, 0.9, 0.35, 1.0)
+STICK = (0.65, 0.7, 0.8, 0.9)
+NEIGHBOUR = (0.45, 0.7, 1.0, 0.28)
+
+
+def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
+    """(2 * n_sticks_drawn, 3) endpoints for GL 'lines' mode, skipping sticks with a missing end."""
+    if len(sticks) == 0:
+        return np.zeros((0, 3), np.float32)
+    a, b = pose[sticks[:, 0]], pose[sticks[:, 1]]
+    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+    return np.stack([a[ok], b[ok]], axis=1).reshape(-1, 3).astype(np.float32)
+
+
+class View3D(gl.GLViewWidget):
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setBackgroundColor((38, 40, 48))
+        self.setMinimumSize(200, 150)
+        self.positions: np.ndarray | None = None  # (F, M, 3) in mm, fills applied
+        self.filled: np.ndarray | None = None  # (F, M) True where a shown sample is a fill
+        self.sticks = np.zeros((0, 2), np.int64)
+        self.scale = 1.0
+        self.frame = 0
+        self.follow = False
+        self.trace: NeighbourTrace | None = None
+        self.neighbour_count = 0  # neighbour poses drawn for the current frame
+        self.grid = gl.GLGridItem()
+        self.grid.setSize(12000, 12000)
+        self.grid.setSpacing(500, 500)
+        self.grid.setColor((150, 150, 160, 90))
+        self.addItem(self.grid)
+        self.neighbours = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", color=NEIGHBOUR, width=1.5, antialias=True)
+        self.neighbours.setGLOptions("translucent")
+        self.addItem(self.neighbours)
+        self.bones = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", color=STICK, width=2.0, antialias=True)
+        self.addItem(self.bones)
+        self.markers = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=9, pxMode=True)
+        self.markers.setGLOptions("translucent")
+        self.addItem(self.markers)
+        self.setCameraPosition(distance=5000, elevation=18, azimuth=-70)
+
+    def set_take(self, positions: np.ndarray, filled: np.ndarray, sticks: list[tuple[int, int]], units: str) -> None:
+        self.scale = TO_MM.get(units, 1.0)
+        self.positions, self.filled = positions, filled
+        self.sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
+        self.trace = None
+        self.frame = 0
+        self._centre_on_take()
+        self.redraw()
+
+    def _centre_on_take(self) -> None:
+        """Camera on the actor at a body-sized distance; floor grid under the whole take."""
+        p = self.positions
+        if p is None or p.size == 0:
+            return
+        step = max(1, p.shape[0] // 200)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            pts = (p[::step] * self.scale).reshape(-1, 3)
+            lo, hi = np.nanpercentile(pts, 2, axis=0), np.nanpercentile(pts, 98, axis=0)
+            first = np.nanmedian(p[self._first_full_frame()] * self.scale, axis=0)
+        if not (np.isfinite(lo).all() and np.isfinite(first).all()):
+            return
+        self.opts["center"] = QtGui.QVector3D(float(first[0]), float(first[1]), float(first[2]))
+        height = float(hi[2] - lo[2]) if hi[2] > lo[2] else 1800.0
+        self.setCameraPosition(distance=max(2500.0, 2.0 * height))
+        mid = (lo + hi) / 2
+        size = float(max(hi[0] - lo[0], hi[1] - lo[1], 2000.0)) + 2000.0
+        self.grid.resetTransform()
+        self.grid.setSize(size, size)
+        self.grid.translate(float(mid[0]), float(mid[1]), float(min(lo[2], 0.0)))
+
+    def _first_full_frame(self) -> int:
+        ok = np.isfinite(self.positions).all(axis=2).mean(axis=1)
+        return int(np.argmax(ok))
+
+    def set_trace(self, trace: NeighbourTrace | None) -> None:
+        self.trace = trace
+        self._draw_neighbours()
+
+    def set_frame(self, frame: int) -> None:
+        self.frame = int(frame)
+        self.redraw()
+
+    def redraw(self) -> None:
+        if self.positions is None or not len(self.positions):
+            return
+        f = min(self.frame, self.positions.shape[0] - 1)
+        pose = self.positions[f] * self.scale
+        ok = np.isfinite(pose).all(axis=1)
+        colours = np.where(self.filled[f][:, None], FILLED, VISIBLE)[ok].astype(np.float32)
+        self.markers.setData(pos=pose[ok].astype(np.float32), color=colours)
+        self.bones.setData(pos=stick_segments(pose, self.sticks))
+        if self.follow and ok.any():
+            c = pose[ok].mean(axis=0)
+            self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), float(c[2]))
+            self.update()
+        self._draw_neighbours()
+
+    def _draw_neighbours(self) -> None:
+        t = self.trace
+        segs = np.zeros((0, 3), np.float32)
+        self.neighbour_count = 0
+        if t is not None and t.poses is not None:
+            row = self.frame - t.start
+            if 0 <= row < t.poses.shape[0]:
+                poses = np.asarray(t.poses[row], dtype=np.float64) * self.scale  # (k, M, 3)
+                parts = [stick_segments(p, self.sticks) for p in poses]
+                self.neighbour_count = sum(1 for s in parts if len(s))
+                if parts:
+                    segs = np.concatenate(parts)
+        self.neighbours.setData(pos=segs if len(segs) else np.zeros((0, 3), np.float32))
+
+    def grab_image(self) -> QtGui.QImage:
+        return self.grabFramebuffer()

@@ -1,0 +1,171 @@
+"""Background work: one QRunnable per request, results back through queued signals.
+
+The engine knows nothing of Qt: it gets a plain ``progress(fraction, message)`` and a
+``cancel()`` callable. The worker only emits signals from a ``JobSignals`` holder that lives
+in the GUI thread, so every slot runs there (queued connection); no widget is touched from
+the worker and nobody polls the event loop.
+"""
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from typing import Any, Callable
+
+from PySide6 import QtCore
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.fill_types import Cancelled, FillContext, FillOptions
+
+
+class JobSignals(QtCore.QObject):
+    progress = QtCore.Signal(int, float, str)  # job id, fraction, message
+    finished = QtCore.Signal(int, object)  # job id, result
+    failed = QtCore.Signal(int, str)  # job id, message for the technician
+    cancelled = QtCore.Signal(int)
+
+
+class Job(QtCore.QRunnable):
+    """Runs ``fn(progress, cancel)`` in the pool; exceptions become ``failed``."""
+
+    def __init__(self, job_id: int, fn: Callable[[Callable, Callable], Any], signals: JobSignals):
+        super().__init__()
+        self.setAutoDelete(True)
+        self.job_id = job_id
+        self.fn = fn
+        self.signals = signals
+        self.stop = threading.Event()
+        self._last = 0.0
+
+    def cancel(self) -> None:
+        self.stop.set()
+
+    def _progress(self, fraction: float, message: str) -> None:
+        now = time.monotonic()
+        if now - self._last >= 0.05 or fraction >= 1.0:  # at most 20 signals a second
+            self._last = now
+            self.signals.progress.emit(self.job_id, float(fraction), str(message))
+
+    def run(self) -> None:
+        try:
+            result = self.fn(self._progress, self.stop.is_set)
+        except Cancelled:
+            self.signals.cancelled.emit(self.job_id)
+        except Exception as e:  # the technician sees the reason; the app keeps running
+            detail = str(e) or type(e).__name__
+            if not isinstance(e, (ValueError, OSError)) and type(e).__name__ not in ("FillError", "TakeError"):
+                detail = f"{type(e).__name__}: {detail}\n\n{traceback.format_exc(limit=3)}"
+            self.signals.failed.emit(self.job_id, detail)
+        else:
+            if self.stop.is_set():
+                self.signals.cancelled.emit(self.job_id)
+            else:
+                self.signals.finished.emit(self.job_id, result)
+
+
+class FillRequest(QtCore.QObject):
+    """One fill request as the GUI sees it; the result arrives through the controller."""
+
+    def __init__(self, job_id: int, gaps: list[Gap], options: FillOptions):
+        super().__init__()
+        self.job_id = job_id
+        self.gaps = gaps
+        self.options = options
+
+
+class FillController(QtCore.QObject):
+    """Starts fills; a newer request touching the same gaps cancels the older one."""
+
+    progress = QtCore.Signal(float, str)
+    finished = QtCore.Signal(object, object)  # FillRequest, list[FillOutcome]
+    failed = QtCore.Signal(object, str)
+    cancelled = QtCore.Signal(object)
+    busy_changed = QtCore.Signal(bool)
+
+    def __init__(self, parent=None, pool: QtCore.QThreadPool | None = None):
+        super().__init__(parent)
+        self.pool = pool or QtCore.QThreadPool.globalInstance()
+        self.signals = JobSignals(self)
+        self.signals.progress.connect(self._on_progress)
+        self.signals.finished.connect(self._on_finished)
+        self.signals.failed.connect(self._on_failed)
+        self.signals.cancelled.connect(self._on_cancelled)
+        self._next = 1
+        self.running: dict[int, tuple[Job, FillRequest]] = {}
+
+    @property
+    def busy(self) -> bool:
+        return bool(self.running)
+
+    def submit(self, ctx: FillContext, gaps: list[Gap], options: FillOptions) -> FillRequest:
+        from mocapfill_gui.engine.fill import fill_gaps
+
+        wanted = set(gaps)
+        for job, req in list(self.running.values()):
+            if wanted & set(req.gaps):
+                job.cancel()
+        job_id, self._next = self._next, self._next + 1
+        req = FillRequest(job_id, list(gaps), options)
+        job = Job(job_id, lambda progress, cancel: fill_gaps(ctx, list(gaps), options, progress, cancel), self.signals)
+        self.running[job_id] = (job, req)
+        self.busy_changed.emit(True)
+        self.pool.start(job)
+        return req
+
+    def cancel_all(self) -> None:
+        for job, _ in self.running.values():
+            job.cancel()
+
+    def _take(self, job_id: int) -> FillRequest | None:
+        item = self.running.pop(job_id, None)
+        if not self.running:
+            self.busy_changed.emit(False)
+        return item[1] if item else None
+
+    def _current(self, job_id: int) -> bool:
+        item = self.running.get(job_id)
+        return item is not None and not item[0].stop.is_set()
+
+    def _on_progress(self, job_id: int, fraction: float, message: str) -> None:
+        if self._current(job_id):
+            self.progress.emit(fraction, message)
+
+    def _on_finished(self, job_id: int, outcomes) -> None:
+        stale = not self._current(job_id)
+        req = self._take(job_id)
+        if req is None:
+            return
+        if stale:  # superseded by a newer request while it was finishing
+            self.cancelled.emit(req)
+        else:
+            self.finished.emit(req, outcomes)
+
+    def _on_failed(self, job_id: int, message: str) -> None:
+        stale = not self._current(job_id)
+        req = self._take(job_id)
+        if req is not None:
+            (self.cancelled if stale else self.failed).emit(*((req,) if stale else (req, message)))
+
+    def _on_cancelled(self, job_id: int) -> None:
+        req = self._take(job_id)
+        if req is not None:
+            self.cancelled.emit(req)
+
+
+class BackgroundCall(QtCore.QObject):
+    """Runs one plain function in the pool (loading a take, building a prior)."""
+
+    finished = QtCore.Signal(object)
+    failed = QtCore.Signal(str)
+    progress = QtCore.Signal(float, str)
+
+    def __init__(self, fn: Callable[[Callable, Callable], Any], parent=None):
+        super().__init__(parent)
+        self.signals = JobSignals(self)
+        self.signals.finished.connect(lambda _i, r: self.finished.emit(r))
+        self.signals.failed.connect(lambda _i, m: self.failed.emit(m))
+        self.signals.progress.connect(lambda _i, f, m: self.progress.emit(f, m))
+        self.job = Job(0, fn, self.signals)
+
+    def start(self) -> None:
+        QtCore.QThreadPool.globalInstance().start(self.job)
