@@ -98,3 +98,11 @@ def test_fill_every_real_file_with_auto_classic(tmp_path):
         assert out.exists()
         g = mocapfill("gaps", f)
         assert g.returncode == 0, (f.name, g.stderr)
+
+
+def test_evaluate_prints_errors_per_method(take_path):
+    p = mocapfill("evaluate", take_path("85_02.c3d"), "--markers", "LFHD", "--seconds", "0.5", "--methods", "linear", "rigid", "--cases", "2")
+    assert p.returncode == 0, p.stderr
+    line = next(l for l in p.stdout.splitlines() if l.startswith("LFHD 0.5 s"))
+    linear, rigid = (float(v.rstrip("*")) for v in line.split()[-2:])
+    assert 0 < rigid < linear  # a head marker on a rigid head cluster

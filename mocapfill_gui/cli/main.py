@@ -8,7 +8,7 @@ import argparse
 import sys
 
 from mocapfill_gui import __version__
-from mocapfill_gui.cli import fill_cmd, gaps_cmd
+from mocapfill_gui.cli import evaluate_cmd, fill_cmd, gaps_cmd
 from mocapfill_gui.core.errors import TakeError
 
 
@@ -22,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     gaps_cmd.add_parser(sub)
     fill_cmd.add_parser(sub)
+    evaluate_cmd.add_parser(sub)
     try:
         from mocapfill_gui.cli import prior_cmd
     except ImportError:  # the prior database commands ship with the data-driven engine

@@ -1,0 +1,74 @@
+"""``mocapfill evaluate FILE``: hide known data, fill it with each method, print the errors.
+
+Lets a technician see which method suits their own takes before trusting a batch fill.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate
+from mocapfill_gui.engine.fill import METHODS
+from mocapfill_gui.engine.fill_types import FillOptions
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "evaluate",
+        help="measure each method's error on gaps cut into a take",
+        description="Cut gaps into the visible data of a take, fill them with each method and print the RMS error.",
+    )
+    p.add_argument("file", metavar="FILE", help="C3D take")
+    p.add_argument("--markers", nargs="+", metavar="LABEL", help="markers to hide together (default: each body part)")
+    p.add_argument("--seconds", nargs="+", type=float, default=[1.0, 2.0], help="gap lengths to test (default 1 2)")
+    p.add_argument("--scattered", type=float, metavar="FRACTION", help="also test scattered occlusions hiding this fraction")
+    p.add_argument("--methods", nargs="+", choices=list(METHODS), default=["linear", "spline", "pattern", "rigid", "prior"])
+    p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders")
+    p.add_argument("--cases", type=int, default=3, help="random placements per scenario (default 3)")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    take = load_take(args.file)
+    ctx = take.fill_context()
+    if args.markers:
+        unknown = [m for m in args.markers if m not in ctx.labels]
+        if unknown:
+            raise TakeError(take.path, f"no marker named {', '.join(unknown)} in this take")
+        parts = {" ".join(args.markers): tuple(args.markers)}
+    else:
+        parts = {k: v for k, v in BODY_PARTS.items() if any(l in ctx.labels for l in v)}
+        parts.update({f"one marker {l}": (l,) for l in ("LWRA", "LFHD", "RKNE") if l in ctx.labels})
+        if not parts:
+            parts = {f"one marker {ctx.labels[0]}": (ctx.labels[0],)} if ctx.labels else {}
+    scenarios = [(f"{name} {s:g} s", lambda rng, m=markers, s=s: cut_markers(ctx, m, s, rng)) for name, markers in parts.items() for s in args.seconds]
+    if args.scattered:
+        scenarios.append((f"scattered {100 * args.scattered:g}%", lambda rng: cut_scattered(ctx, args.scattered, 0.3, rng)))
+    print(f"{take.path.name}: RMS error in {take.units} over the hidden samples ({args.cases} placements each)")
+    width = max([len(n) for n, _ in scenarios] + [8])
+    print(f"{'scenario':<{width}}  " + "  ".join(f"{m:>9}" for m in args.methods))
+    starred = False
+    for name, make in scenarios:
+        rng = np.random.default_rng(args.seed)
+        cuts = [c for c in (make(rng) for _ in range(args.cases)) if c is not None]
+        if not cuts:
+            print(f"{name:<{width}}  (no stretch where these markers are all visible long enough)")
+            continue
+        cells = []
+        for m in args.methods:
+            opts = FillOptions(method=m, prior=list(args.prior) if args.prior else None)
+            scores = [evaluate(c, opts) for c in cuts]
+            filled = sum(s.filled for s in scores)
+            removed = sum(s.removed for s in scores)
+            if not filled:
+                cells.append(f"{'unfilled':>9}")
+                continue
+            rmse = np.sqrt(sum(s.rmse**2 * s.filled for s in scores if s.filled) / filled)
+            cells.append(f"{rmse:>8.1f}" + ("*" if filled < removed else " "))
+            starred |= filled < removed
+        print(f"{name:<{width}}  " + "  ".join(cells))
+    if starred:
+        print("* some hidden samples could not be filled by that method")
+    return 0
