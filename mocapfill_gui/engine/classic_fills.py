@@ -4,6 +4,13 @@ Every per-gap function returns a ``GapFill`` with a measured quality estimate, o
 ``FillError`` saying why the gap cannot be filled that way; a refusal is better than a
 plausible-looking curve nobody can trust. Only visible samples are ever used as support
 or donors, so results never depend on the order in which gaps are filled.
+
+Rigid-body fill carries the target's position in the donors' rigid frame (Kabsch, no
+reflection) from each border and blends the two across the gap. Weighting that offset to
+the frames right at the border (0.02 s) beat a 0.25-1 s window mean on cut gaps (median
+3.7 vs 6.6-7.5 mm on 0.25 s gaps, equal on long ones) and makes the fill join the data.
+Quality estimates, checked against the truth on the cut gaps of tests/test_classic_fills.py,
+have median estimate/true ratios of 1.1-1.4 and are within a factor 3 in ~90% of gaps.
 """
 from __future__ import annotations
 
@@ -228,7 +235,10 @@ def _rigid_donors(view: TakeView, gap: Gap, n: int) -> list[int]:
         )
     chosen, _ = rigid_set(view, gap, ranked, n)
     if not chosen:
-        raise FillError(f"the markers visible through the gap are (nearly) in a line; a rigid-body fill of {name} needs 3 spread out")
+        raise FillError(
+            f"no {n} of the markers visible through the gap are both spread out (not in a line) and seen "
+            f"with {name} next to the gap, so no rigid segment can be fitted"
+        )
     return chosen
 
 
@@ -284,7 +294,7 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     basis = (
         f"RMS scatter of {view.label(gap.marker)} in the donors' rigid frame over the {det['fit_frames']} "
         f"visible frames next to the gap, combined with half the change of its carried offset from one "
-        f"border to the other (on cut test gaps this matched the true RMS error to within a factor 2 in 9 of 10)"
+        f"border to the other"
     )
     det["fit_scatter"] = rms
     params = {"donor_chosen_by": chosen_by, **det}

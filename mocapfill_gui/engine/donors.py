@@ -7,7 +7,15 @@ well that assumption held in the visible frames just around the gap:
 - pattern fill assumes the target keeps a (slowly drifting) *offset vector* from the
   donor, so a donor is scored by how much that offset wandered around its per-side mean;
 - rigid-body fill assumes target and donors sit on one rigid segment, so a donor is scored
-  by how much its *distance* to the target varied (rotation of the segment is allowed).
+  by how much its *distance* to the target varied (rotation of the segment is allowed); the
+  few best are then combined into sets, and the set in whose own rigid frame the target
+  scattered least wins (distance alone is fooled by ball joints).
+
+Measured on 72 gaps cut into the complete CMU/HDM takes (every covering marker tried as
+donor): the offset-vector score picked the best pattern donor in 75% of gaps (median regret
+1.00, mean 1.15), a velocity-difference score 73% (1.11), distance constancy 46% (1.46).
+Choosing rigid sets by scatter instead of by distance alone cut the knee's 4 s rigid-fill
+error from 84-161 mm to 16-77 mm; three donors beat four (median 12 vs 19 mm on 4 s gaps).
 
 Scores are RMS values in the take's units; lower is better. Only visible samples count.
 """
@@ -194,6 +202,8 @@ def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list
     spread, count = _per_side_spread(local, ok, side)
     spread = np.where(count >= MIN_SCORE_FRAMES, spread, np.inf)
     best = int(np.argmin(spread))
+    if not np.isfinite(spread[best]):
+        return [], float("inf")
     return sets[best], float(spread[best])
 
 
