@@ -245,6 +245,17 @@ def test_pattern_with_user_donor_follows_that_donor():
     assert len(cf.choose_rigid_donors(ctx, gap, n=4)) == 4
 
 
+def test_rigid_refuses_to_judge_rigidity_from_a_few_frames():
+    """01_01's RBAC-1 is seen for 8 frames only; carrying it through 2623 frames from them is guesswork."""
+    ctx = context(TAKES, "01_01.c3d")
+    gaps = [g for g in find_gaps(ctx.positions).gaps if ctx.labels[g.marker] == "RBAC-1"]
+    assert [g.frames for g in gaps] == [120, 2623]
+    for out in fill_gaps(ctx, gaps, FillOptions(method="rigid")):
+        assert isinstance(out, Unfillable) and "only 8 frame(s)" in out.reason
+    pattern = fill_gaps(ctx, gaps, FillOptions(method="pattern"))
+    assert all(p.quality > 100 and "rough estimate" in p.quality_basis for p in pattern if p.gap.frames > 1000)
+
+
 # ---------------------------------------------------------------- runners
 
 

@@ -22,6 +22,7 @@ from scipy.interpolate import CubicSpline
 from mocapfill_gui.core.gaps import Gap, runs
 from mocapfill_gui.engine.classic_quality import holdout_quality
 from mocapfill_gui.engine.donors import (
+    MIN_SCORE_FRAMES,
     TakeView,
     borders,
     check_gap,
@@ -48,6 +49,7 @@ SPLINE_REACH = 3  # support is looked for within SPLINE_REACH * spline_support f
 RIGID_DONORS = 3
 RIGID_WINDOW_S = 1.0  # visible time next to each border on which rigidity is judged
 RIGID_TAU_S = 0.02  # the carried offset is weighted to the frames this close to the border
+MIN_RIGID_FIT_S = 0.1  # less shared visible time than this cannot show that a cluster is rigid
 
 
 # ---------------------------------------------------------------- shared pieces
@@ -290,6 +292,12 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         donors = _rigid_donors(view, gap, n)
         chosen_by = "auto"
     values, rms, det = _rigid_values(view, gap, donors)
+    need = max(MIN_SCORE_FRAMES, view.frames(MIN_RIGID_FIT_S))
+    if det["fit_frames"] < need:
+        raise FillError(
+            f"{view.label(gap.marker)} is seen together with its donors in only {det['fit_frames']} frame(s) next to "
+            f"the gap; at least {need} are needed to tell whether they move as one rigid segment"
+        )
     quality = float(np.hypot(rms, det["offset_drift"] / 2))
     basis = (
         f"RMS scatter of {view.label(gap.marker)} in the donors' rigid frame over the {det['fit_frames']} "
