@@ -100,7 +100,7 @@ def test_rigid_is_nearly_exact_on_the_head(table):
 
 
 def test_linear_and_spline_accuracy_bounds(table):
-    # measured medians (mm): linear 40 / 160 / 500, spline 12 / 160 / 500 for 0.25 / 1 / 4 s
+    # measured medians (mm): linear 49 / 176 / 559, spline 14 / 170 / 498 for 0.25 / 1 / 4 s
     assert median(table, "linear", 0.25) < 80
     assert median(table, "linear", 1.0) < 300
     assert median(table, "spline", 0.25) < 30
@@ -108,6 +108,7 @@ def test_linear_and_spline_accuracy_bounds(table):
 
 
 def test_donor_methods_beat_linear_on_long_gaps(table):
+    # measured medians (mm) on 1 / 4 s gaps: pattern 47 / 114, rigid 9.9 / 16
     for seconds in (1.0, 4.0):
         assert median(table, "pattern", seconds) < 0.5 * median(table, "linear", seconds)
         assert median(table, "rigid", seconds) < 0.2 * median(table, "linear", seconds)
