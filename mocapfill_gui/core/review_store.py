@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import stat
 import tempfile
 import time
 from pathlib import Path
@@ -42,19 +43,21 @@ def data_dir() -> Path:
     return Path(base) / "mocapfill"
 
 
-def _writable_dir(folder: Path) -> bool:
+def _may_write(folder: Path) -> bool:
+    """Writable by its permission bits too: root passes ``os.access`` even on a folder
+    marked read-only (like the shared data folder), and we respect the marking."""
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
-            return True
+        mode = folder.stat().st_mode
     except OSError:
         return False
+    return os.access(folder, os.W_OK | os.X_OK) and bool(mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
 
 
 def sidecar_folder(take_path: str | Path, sha256: str) -> Path:
+    """Beside the take when its folder may be written, else in the user's data folder."""
     take_path = Path(take_path).absolute()
     beside = take_path.parent / f"{take_path.name}.mocapfill"
-    if beside.is_dir() and os.access(beside, os.W_OK) or os.access(take_path.parent, os.W_OK) and _writable_dir(beside):
+    if _may_write(beside) if beside.is_dir() else _may_write(take_path.parent):
         return beside
     key = hashlib.sha256(f"{take_path}\n{sha256}".encode()).hexdigest()[:20]
     return data_dir() / "reviews" / f"{take_path.stem}-{key}"
@@ -164,6 +167,7 @@ class ReviewStore:
         Raises ``ValueError`` when the autosave exists but cannot be read, so the caller can
         tell the technician instead of silently starting over.
         """
+        self._remove_stale_temporaries()
         if not self.json_path.exists():
             return 0
         try:
@@ -184,6 +188,12 @@ class ReviewStore:
             session.restore(gap, cand, cid, rec.get("decision"))
             restored += 1
         return restored
+
+    def _remove_stale_temporaries(self) -> None:
+        """Temp files of a write that was killed half-way; never named by the JSON, never read."""
+        if self.folder.is_dir():
+            for p in self.folder.glob(".*.tmp*"):
+                p.unlink(missing_ok=True)
 
     def _read_candidate(self, cid: str, gap: Gap, rec: dict) -> GapFill:
         path = self._cand_path(cid)

@@ -146,10 +146,11 @@ def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress, 
                 tested_frames[i, s] = max(t.frames for t in tests)
             step += 1
     # mean over the sides that were tested; a method that failed a test is ranked last
-    with np.errstate(invalid="ignore"):
-        tested = np.isfinite(errors).any(axis=1)  # (groups, sides) where some method succeeded
-        score = np.where(tested[:, None, :], errors, np.nan)
-        mean_err = np.nanmean(np.where(np.isinf(score), 1e12, score), axis=2)
+    tested = np.isfinite(errors).any(axis=1)  # (groups, sides) where some method succeeded
+    penalised = np.where(np.isinf(errors), 1e12, errors)
+    n_sides = np.maximum(tested.sum(axis=1), 1)[:, None]
+    mean_err = (penalised * tested[:, None, :]).sum(axis=2) / n_sides
+    mean_err[~tested.any(axis=1)] = np.inf
     order = {i: list(np.argsort(mean_err[i], kind="stable")) if tested[i].any() else list(range(len(candidates))) for i in range(len(groups))}
     results: dict[Gap, FillOutcome] = {}
     pending = {i: 0 for i in range(len(groups))}

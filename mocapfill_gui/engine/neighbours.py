@@ -32,6 +32,7 @@ class NoNeighbours(ValueError):
 @dataclass
 class NeighbourIndex:
     feature_cols: tuple[int, ...]  # database columns used as features
+    tau: float  # seconds; velocity features are tau * velocity (0: positions only)
     rows: np.ndarray  # (N,) int64 global database rows in the tree
     mean: np.ndarray  # (D,) float32
     basis: np.ndarray  # (D, d) float32
@@ -40,6 +41,9 @@ class NeighbourIndex:
     @property
     def size(self) -> int:
         return int(self.rows.size)
+
+    def features(self, db: PriorDatabase, rows: np.ndarray) -> np.ndarray:
+        return gather_features(db, rows, self.feature_cols, self.tau)
 
     def project(self, features: np.ndarray) -> np.ndarray:
         return (features.reshape(len(features), -1) - self.mean) @ self.basis
@@ -55,7 +59,23 @@ def eligible_rows(db: PriorDatabase, required: tuple[int, ...]) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros(0, np.int64)
 
 
-def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...]):
+def gather_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float) -> np.ndarray:
+    """(rows.shape..., D) float32 feature vectors: positions, then tau-scaled velocities."""
+    pose = db.gather(rows, list(cols), "pose")
+    if tau <= 0:
+        return pose.reshape(np.shape(rows) + (-1,))
+    vel = db.gather(rows, list(cols), "vel") * np.float32(tau)
+    return np.concatenate([pose, vel], axis=-2).reshape(np.shape(rows) + (-1,))
+
+
+def take_features(pose: np.ndarray, vel: np.ndarray, tau: float) -> np.ndarray:
+    """The same feature layout from the take's (n, F, 3) pose and velocity."""
+    if tau <= 0:
+        return pose.reshape(len(pose), -1).astype(np.float32)
+    return np.concatenate([pose, vel * tau], axis=1).reshape(len(pose), -1).astype(np.float32)
+
+
+def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float):
     """Yield (slice into rows, features (n, D) float32) chunk by chunk, to bound memory."""
     ci, fr = db.locate(rows)
     bounds = np.flatnonzero(np.diff(ci)) + 1
@@ -63,34 +83,37 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...]):
     stops = np.concatenate((bounds, [len(rows)]))
     c = np.asarray(cols)
     for a, b in zip(starts, stops):
-        pose = db.chunks[ci[a]].pose
+        chunk = db.chunks[ci[a]]
         for s in range(a, b, 200_000):
             e = min(b, s + 200_000)
-            yield slice(s, e), np.asarray(pose[fr[s:e]][:, c], np.float32).reshape(e - s, -1)
+            parts = [np.asarray(chunk.pose[fr[s:e]][:, c], np.float32)]
+            if tau > 0:
+                parts.append(np.asarray(chunk.vel[fr[s:e]][:, c], np.float32) * np.float32(tau))
+            yield slice(s, e), np.concatenate(parts, axis=1).reshape(e - s, -1)
 
 
 def build_index(db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
-                dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None) -> NeighbourIndex:
+                dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0) -> NeighbourIndex:
     rows = eligible_rows(db, tuple(sorted(set(feature_cols) | set(required_cols))))
     if rows.size == 0:
         raise NoNeighbours("no database pose has all the markers this fill needs")
-    d_full = 3 * len(feature_cols)
     sample = rows[np.linspace(0, rows.size - 1, min(rows.size, PCA_SAMPLE)).astype(np.int64)]
-    xs = db.gather(sample, list(feature_cols)).reshape(len(sample), -1).astype(np.float64)
+    xs = gather_features(db, sample, feature_cols, tau).astype(np.float64)
+    d_full = xs.shape[1]
     mean = xs.mean(axis=0)
     dims = min(dims, d_full, len(sample))
     _, _, vt = np.linalg.svd(xs - mean, full_matrices=False)
     basis = vt[:dims].T.astype(np.float32)
     mean = mean.astype(np.float32)
     proj = np.empty((rows.size, dims), np.float32)
-    for sl, feats in _chunk_features(db, rows, feature_cols):
+    for sl, feats in _chunk_features(db, rows, feature_cols, tau):
         if cancel and cancel():
             from mocapfill_gui.engine.fill_types import Cancelled
 
             raise Cancelled()
         proj[sl] = (feats - mean) @ basis
     tree = cKDTree(proj, leafsize=32, balanced_tree=False, compact_nodes=False, copy_data=False)
-    return NeighbourIndex(tuple(feature_cols), rows, mean, basis, tree)
+    return NeighbourIndex(tuple(feature_cols), float(tau), rows, mean, basis, tree)
 
 
 class IndexCache:
@@ -103,14 +126,14 @@ class IndexCache:
         self.misses = 0
 
     def get(self, db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
-            dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None) -> NeighbourIndex:
-        key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims)
+            dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0) -> NeighbourIndex:
+        key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau))
         if key in self._items:
             self._items.move_to_end(key)
             self.hits += 1
             return self._items[key]
         self.misses += 1
-        idx = build_index(db, feature_cols, required_cols, dims, cancel)
+        idx = build_index(db, feature_cols, required_cols, dims, cancel, tau)
         self._items[key] = idx
         while len(self._items) > 1 and sum(i.size for i in self._items.values()) > self.max_rows:
             self._items.popitem(last=False)
@@ -127,7 +150,7 @@ def query(db: PriorDatabase, index: NeighbourIndex, features: np.ndarray, k: int
           cancel: Callable[[], bool] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(distance (n, k) RMS per feature marker, global rows (n, k)) of the k nearest poses.
 
-    ``features`` is (n, F, 3) in root-local coordinates of ``index.feature_cols``.
+    ``features`` is (n, D) as made by ``take_features`` for ``index.feature_cols``.
     """
     n = len(features)
     k_eff = min(k, index.size)
@@ -144,10 +167,10 @@ def query(db: PriorDatabase, index: NeighbourIndex, features: np.ndarray, k: int
         _, cand = index.tree.query(index.project(flat[a:b]), k=kq, workers=WORKERS)
         cand = np.asarray(cand).reshape(b - a, kq)
         grows = index.rows[cand]
-        poses = db.gather(grows, list(index.feature_cols)).reshape(b - a, kq, -1)
+        poses = index.features(db, grows)
         exact = ((poses - flat[a:b, None]) ** 2).sum(axis=2)
         order = np.argsort(exact, axis=1)[:, :k_eff]
-        dist[a:b] = np.sqrt(np.take_along_axis(exact, order, axis=1) / max(len(index.feature_cols), 1))
+        dist[a:b] = np.sqrt(np.take_along_axis(exact, order, axis=1) / max(flat.shape[1] / 3, 1))
         rows[a:b] = np.take_along_axis(grows, order, axis=1)
     return dist, rows
 

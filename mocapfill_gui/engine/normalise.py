@@ -178,3 +178,20 @@ def take_root(positions: np.ndarray, labels: list[str], cluster: tuple[str, ...]
         raise RootError(f"root-cluster markers {', '.join(missing)} are not in the take")
     idx = [labels.index(c) for c in cluster]
     return cluster, root_frames(positions, idx, cluster_shape(positions, idx))
+
+
+def kabsch_pairs(ref: np.ndarray, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Batched rigid fit with a separate reference per problem: obs[b] ~ R[b] @ ref[b] + t[b].
+
+    ref, obs (B, c, 3), all finite.
+    """
+    mu_r = ref.mean(axis=1)
+    mu_o = obs.mean(axis=1)
+    h = np.einsum("bci,bcj->bij", ref - mu_r[:, None], obs - mu_o[:, None])
+    u, _, vt = np.linalg.svd(h)
+    d = np.sign(np.linalg.det(np.einsum("bij,bjk->bik", u, vt)))
+    d[d == 0] = 1.0
+    fix = np.ones((len(d), 3))
+    fix[:, 2] = d
+    rot = np.einsum("bji,bj,bkj->bik", vt, fix, u)
+    return rot, mu_o - np.einsum("bij,bj->bi", rot, mu_r)

@@ -27,7 +27,7 @@ from mocapfill_gui.engine.fill_types import (
     Progress,
     Unfillable,
 )
-from mocapfill_gui.engine.normalise import RootError, RootFrames, denormalise, normalise, take_root
+from mocapfill_gui.engine.normalise import RootError, RootFrames, denormalise, kabsch_pairs, normalise, take_root
 from mocapfill_gui.engine.prior_db import UNIT_SCALE, PriorDatabase, PriorError
 from mocapfill_gui.engine.prior_resolve import resolve_prior, take_units
 from mocapfill_gui.engine.synthesis import BORDER, solve_run
@@ -35,6 +35,7 @@ from mocapfill_gui.engine.synthesis import BORDER, solve_run
 METHOD = "prior"
 OFFSET_FRAMES = 12  # frames each side of a gap used to measure the actor offset
 MAX_QUERIES = 90  # neighbour queries per unit; frames in between are interpolated
+TAU = 0.1  # s; weight of velocity features (tau * velocity) against positions
 QUALITY_SCALE = 1.0  # neighbour spread -> expected RMS error (calibrated in benchmarks)
 
 __all__ = ["run_prior", "resolve_prior", "PriorError"]
@@ -56,6 +57,7 @@ class Prepared:
     take_col: np.ndarray  # (Mdb,) take marker index per database column, -1 if absent
     root: RootFrames
     local: np.ndarray  # (frames, Mdb, 3) with every requested gap hidden
+    vel: np.ndarray  # (frames, Mdb, 3) root-local velocity, mm/s
 
 
 def solve_units(gaps: list[Gap]) -> list[Unit]:
@@ -80,7 +82,9 @@ def _prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: Fill
         if g.marker in col_of:
             world[g.start:g.stop, col_of[g.marker]] = np.nan
     _, root = take_root(world, db.labels, db.cluster)
-    return Prepared(db, scale, take_col, root, normalise(world, root))
+    local = normalise(world, root)
+    vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
+    return Prepared(db, scale, take_col, root, local, vel)
 
 
 def _interp_rows(known_frames: np.ndarray, values: np.ndarray, frames: np.ndarray) -> np.ndarray:
@@ -103,17 +107,53 @@ class Estimate:
     weight: np.ndarray  # (nq, k)
 
 
-def _estimate(p: Prepared, index: nb.NeighbourIndex, feats: np.ndarray, qframes: np.ndarray, frames: np.ndarray,
-              targets: list[int], options: FillOptions, cancel: Cancel) -> Estimate:
-    dist, rows = nb.query(p.db, index, feats, options.k, cancel)
+def anchor_markers(db: PriorDatabase, index: nb.NeighbourIndex, feats: list[int], targets: list[int], n: int) -> list[int]:
+    """The ``n`` feature markers most rigidly tied to the targets across the database.
+
+    Ranked by how little their distance to the nearest-tied target varies, so a leg gets
+    the pelvis, not the other knee, and the arms get the upper trunk.
+    """
+    sample = index.rows[np.linspace(0, index.size - 1, min(index.size, 2000)).astype(np.int64)]
+    pose = db.gather(sample, list(range(len(db.labels)))).astype(np.float64)
+    d = np.linalg.norm(pose[:, feats][:, :, None] - pose[:, targets][:, None], axis=3)  # (n, F, S)
+    spread = np.nanstd(d, axis=0).min(axis=1)
+    return [feats[i] for i in np.argsort(spread)[:n]]
+
+
+def _estimate(p: Prepared, index: nb.NeighbourIndex, query_pose: np.ndarray, query_vel: np.ndarray, qframes: np.ndarray, frames: np.ndarray,
+              targets: list[int], anchors: list[int], options: FillOptions, cancel: Cancel) -> Estimate:
+    """Kernel-regression targets; each neighbour is first moved onto the query's anchor markers.
+
+    query_pose (nq, Mdb, 3) root-local pose of the queried frames (features must be finite).
+    Aligning on the visible markers next to the gap removes what the root cannot: another
+    spine bend or a slightly different pelvis placement in the neighbour.
+    """
+    feats = list(index.feature_cols)
+    dist, rows = nb.query(p.db, index, nb.take_features(query_pose[:, feats], query_vel[:, feats], index.tau), options.k, cancel)
     w = nb.kernel_weights(dist, float(options.extra.get("bandwidth", 1.0)))
-    tp = p.db.gather(rows, targets, "pose")  # (nq, k, S, 3)
-    tv = p.db.gather(rows, targets, "vel")
+    tp = p.db.gather(rows, targets, "pose").astype(np.float64)  # (nq, k, S, 3)
+    tv = p.db.gather(rows, targets, "vel").astype(np.float64)
+    mode = options.extra.get("align", "rigid")
+    if mode != "none" and anchors:
+        nq, k = rows.shape
+        ap = p.db.gather(rows, anchors, "pose").astype(np.float64).reshape(nq * k, len(anchors), 3)
+        aq = np.repeat(query_pose[:, anchors], k, axis=0)
+        if mode == "rigid" and len(anchors) >= 3:
+            rot, tr = kabsch_pairs(ap, aq)
+        else:
+            rot = np.broadcast_to(np.eye(3), (nq * k, 3, 3))
+            tr = (aq - ap).mean(axis=1)
+        tp = (np.einsum("bij,bsj->bsi", rot, tp.reshape(nq * k, -1, 3)) + tr[:, None]).reshape(tp.shape)
+        tv = np.einsum("bij,bsj->bsi", rot, tv.reshape(nq * k, -1, 3)).reshape(tv.shape)
     mean = np.einsum("qk,qksc->qsc", w, tp)
     vel = np.einsum("qk,qksc->qsc", w, tv)
     spread = np.sqrt(np.einsum("qk,qks->qs", w, ((tp - mean[:, None]) ** 2).sum(axis=3)))
     return Estimate(frames, _interp_rows(qframes, mean, frames), _interp_rows(qframes, vel, frames),
                     _interp_rows(qframes, spread, frames), qframes, rows, w)
+
+
+def _tau(options: FillOptions) -> float:
+    return float(options.extra.get("tau", TAU))
 
 
 def _query_frames(lo: int, hi: int, usable: np.ndarray) -> np.ndarray:
@@ -191,12 +231,14 @@ def _fill_unit(p: Prepared, unit: Unit, ctx: FillContext, options: FillOptions, 
         return out + [Unfillable(g, METHOD, "fewer than three markers stay visible during this gap; "
                                             "nothing to match database poses on") for g in todo]
     try:
-        index = nb.CACHE.get(db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=cancel)
+        index = nb.CACHE.get(db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=cancel, tau=_tau(options))
     except nb.NoNeighbours as e:
         return out + [Unfillable(g, METHOD, f"{e} (database {db.name})") for g in todo]
     frames = np.arange(lo, hi)
-    qf = _query_frames(lo, hi, vis[:, feats].all(axis=1))
-    est = _estimate(p, index, p.local[qf][:, feats], qf, frames, targets, options, cancel)
+    usable = vis[:, feats].all(axis=1) & np.isfinite(p.vel[lo:hi][:, feats]).all(axis=(1, 2))
+    qf = _query_frames(lo, hi, usable)
+    anchors = anchor_markers(db, index, feats, targets, int(options.extra.get("anchors", 6)))
+    est = _estimate(p, index, p.local[qf], p.vel[qf], qf, frames, targets, anchors, options, cancel)
     solved = {}
     for g in todo:
         s = targets.index(col_of[g.marker])
@@ -204,20 +246,21 @@ def _fill_unit(p: Prepared, unit: Unit, ctx: FillContext, options: FillOptions, 
     for _ in range(int(options.extra.get("research", 0))):
         if cancel():
             raise Cancelled()
-        est, solved = _research(p, unit, todo, targets, feats, solved, est, lo, hi, ctx, options, cancel, col_of)
+        est, solved = _research(p, unit, todo, targets, feats, anchors, solved, est, lo, hi, ctx, options, cancel, col_of)
     return out + _outcomes(p, unit, todo, targets, solved, est, ctx, options, group, col_of)
 
 
-def _research(p, unit, todo, targets, feats, solved, est, lo, hi, ctx, options, cancel, col_of):
+def _research(p, unit, todo, targets, feats, anchors, solved, est, lo, hi, ctx, options, cancel, col_of):
     """Search again with every marker as a feature, from the filled pose, and solve again."""
     filled = p.local[lo:hi].copy()
     for g, (x, _) in solved.items():
         filled[g.start - lo:g.stop - lo, col_of[g.marker]] = x
     allc = sorted(set(feats) | set(targets))
-    usable = np.isfinite(filled[:, allc]).all(axis=(1, 2))
-    index = nb.CACHE.get(p.db, tuple(allc), tuple(allc), cancel=cancel)
+    fvel = np.gradient(filled, 1.0 / ctx.rate, axis=0)
+    usable = np.isfinite(filled[:, allc]).all(axis=(1, 2)) & np.isfinite(fvel[:, allc]).all(axis=(1, 2))
+    index = nb.CACHE.get(p.db, tuple(allc), tuple(allc), cancel=cancel, tau=_tau(options))
     qf = _query_frames(lo, hi, usable)
-    est = _estimate(p, index, filled[qf - lo][:, allc], qf, est.frames, targets, options, cancel)
+    est = _estimate(p, index, filled[qf - lo], fvel[qf - lo], qf, est.frames, targets, anchors, options, cancel)
     return est, {g: _solve_gap(p, est, col_of[g.marker], targets.index(col_of[g.marker]), g, ctx.rate, options) for g in todo}
 
 

@@ -105,11 +105,13 @@ class FileActions:
 
         def ok(db):
             self.statusBar().showMessage(f"prior ready: {len(db.chunks)} takes", 5000)
+            self.prior_checked.emit(True)
 
         def bad(message: str):
             if self.prior == list(paths):
                 self.set_prior(None, check=False)
             dialogs.message(self, "error", "Prior cannot be used", f"The prior database cannot fill this take:\n\n{message}")
+            self.prior_checked.emit(False)
 
         call.finished.connect(ok)
         call.failed.connect(bad)

@@ -91,8 +91,14 @@ class StateFilter(QtCore.QSortFilterProxyModel):
         self.setSortRole(SORT_ROLE)
 
     def set_states(self, states) -> None:
-        self.states = set(states)
-        self.invalidateFilter()
+        self.refilter(lambda: setattr(self, "states", set(states)))
+
+    def refilter(self, change=None) -> None:
+        """Re-run the filter (after the states shown or a gap's state changed)."""
+        self.beginFilterChange()
+        if change is not None:
+            change()
+        self.endFilterChange(QtCore.QSortFilterProxyModel.Direction.Rows)
 
     def filterAcceptsRow(self, row, parent) -> bool:
         m = self.sourceModel()
@@ -159,7 +165,7 @@ class GapTablePanel(QtWidgets.QWidget):
     def gaps_changed(self, gaps: list[Gap]) -> None:
         self.model.gaps_changed(gaps)
         if self.proxy.states != set(STATES):
-            self.proxy.invalidateFilter()
+            self.proxy.refilter()
 
     def _filter_changed(self, text: str) -> None:
         if text == "all":

@@ -36,6 +36,7 @@ APP_NAME = "mocapfill"
 class MainWindow(FileActions, QtWidgets.QMainWindow):
     take_opened = QtCore.Signal(str)
     fill_done = QtCore.Signal(object)  # list of outcomes, after they are in the session
+    prior_checked = QtCore.Signal(bool)  # the background check of a newly chosen prior ended
 
     def __init__(self, settings: QtCore.QSettings | None = None):
         super().__init__()

@@ -1,0 +1,241 @@
+"""The review window end to end on a real take: open, select, fill in the worker, decide,
+undo/redo, export, reopen. Runs under Xvfb (pytest-xvfb) with Mesa GL."""
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import ezc3d
+import numpy as np
+import pytest
+from PySide6 import QtCore
+
+from mocapfill_gui.core.gaps import find_gaps
+from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
+from mocapfill_gui.core.take import load_take
+from mocapfill_gui.gui import dialogs
+
+from helpers import write_with_gaps
+
+pytestmark = pytest.mark.gui
+REPO = Path(__file__).resolve().parents[1]
+SHOTS = REPO / "docs" / "screenshots"
+CUTS = [("LELB", 600, 720), ("RKNE", 1000, 1030), ("LWRA", 1500, 1560), ("LFHD", 2000, 2012), ("STRN", 300, 340)]
+
+
+@pytest.fixture
+def gui_env(tmp_path, monkeypatch):
+    """Settings, user data and cache in tmp; message boxes recorded instead of shown."""
+    for var, sub in (("MOCAPFILL_CONFIG_DIR", "config"), ("MOCAPFILL_DATA_DIR", "userdata"), ("MOCAPFILL_CACHE_DIR", "cache")):
+        monkeypatch.setenv(var, str(tmp_path / sub))
+    env = SimpleNamespace(messages=[], questions=[], answer=True, tmp=tmp_path)
+    monkeypatch.setattr(dialogs, "message", lambda parent, level, title, text: env.messages.append((level, title, text)))
+
+    def ask(parent, title, text, default=False):
+        env.questions.append((title, text))
+        return env.answer
+
+    monkeypatch.setattr(dialogs, "ask", ask)
+    return env
+
+
+@pytest.fixture
+def make_window(qtbot, gui_env):
+    from mocapfill_gui.gui.main_window import MainWindow
+
+    made = []
+
+    def make(size=(1500, 920)):
+        w = MainWindow()
+        qtbot.addWidget(w)
+        if size:
+            w.resize(*size)
+        w.show()
+        qtbot.waitExposed(w)
+        w.activateWindow()
+        qtbot.waitUntil(w.isActiveWindow, timeout=3000)  # shortcuts need the active window
+        made.append(w)
+        return w
+
+    yield make
+    for w in made:
+        w.fills.cancel_all()
+    QtCore.QThreadPool.globalInstance().waitForDone(20000)
+
+
+@pytest.fixture
+def cut_take(take_path, tmp_path):
+    real = load_take(take_path("01_01.c3d"))
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    cuts = [(real.canonical.index(lab), a, b) for lab, a, b in CUTS]
+    return write_with_gaps(real, cuts, folder / "01_01_cut.c3d")
+
+
+def save_shot(window, name: str) -> Path:
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    out = SHOTS / name
+    assert window.grab().save(str(out))
+    return out
+
+
+def click_gap(qtbot, timeline, gap):
+    vb = timeline.getPlotItem().getViewBox()
+    scene = vb.mapViewToScene(QtCore.QPointF((gap.start + gap.stop) / 2, gap.marker))
+    pos = timeline.mapFromScene(scene)
+    qtbot.mouseClick(timeline.viewport(), QtCore.Qt.LeftButton, pos=pos)
+
+
+def fill(qtbot, w, method="linear", timeout=30000):
+    w.fill_panel.method.setCurrentText(method)
+    with qtbot.waitSignal(w.fill_done, timeout=timeout) as blocker:
+        w.fill_selected()
+    return blocker.args[0]
+
+
+def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take):
+    w = make_window()
+    assert w.open_take(cut_take), gui_env.messages
+    take = load_take(cut_take)
+    expected = find_gaps(take.positions).gaps
+    drawn = w.timeline.drawn_gaps()
+    assert sorted(drawn[UNFILLED]) == sorted(expected) and not drawn[CANDIDATE]
+    assert w.timeline.path_counts()[UNFILLED] == len(expected)
+    assert w.table.model.rowCount() == len(expected)
+    assert "01_01_cut" in w.status_take.text() and "120 Hz" in w.status_take.text()
+
+    elbow = next(g for g in expected if take.canonical[g.marker] == "LELB")
+    click_gap(qtbot, w.timeline, elbow)
+    assert w.selected == elbow and w.table.selected_gaps() == [elbow]
+    assert w.curves.marker == elbow.marker
+
+    outcomes = fill(qtbot, w, "linear")
+    assert w.session.state(elbow) == CANDIDATE and len(outcomes) == 1
+    assert w.timeline.drawn_gaps()[CANDIDATE] == [elbow]
+    first = w.session.entry(elbow).candidate.values.copy()
+
+    # changing a weight and filling again replaces the candidate; undo brings the first back
+    w.fill_panel.w_smooth.set_value(3.0)
+    fill(qtbot, w, "spline")
+    assert w.session.entry(elbow).candidate.method == "spline"
+    w.undo_stack.undo()
+    assert w.session.entry(elbow).candidate.method == "linear"
+    assert np.array_equal(w.session.entry(elbow).candidate.values, first)
+
+    w.setFocus()
+    qtbot.keyClick(w, QtCore.Qt.Key_A)
+    assert w.session.state(elbow) == ACCEPTED
+    assert elbow in w.timeline.drawn_gaps()[ACCEPTED]
+    assert w.filled[elbow.start:elbow.stop, elbow.marker].all()
+    qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier)
+    assert w.session.state(elbow) == CANDIDATE
+    qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier | QtCore.Qt.ShiftModifier)
+    assert w.session.state(elbow) == ACCEPTED
+
+    knee = next(g for g in expected if take.canonical[g.marker] == "RKNE")
+    w.select_gap(knee)
+    fill(qtbot, w, "linear")
+    qtbot.keyClick(w, QtCore.Qt.Key_R)
+    assert w.session.state(knee) == REJECTED and w.view3d.filled[knee.start, knee.marker] == False  # noqa: E712
+
+    save_shot(w, "review_real_take.png")
+
+    out = gui_env.tmp / "out" / "01_01_cleaned.c3d"
+    out.parent.mkdir()
+    report = w.export_to(out)
+    assert report is not None and report.gaps == 1 and report.samples == elbow.frames
+    assert gui_env.questions and "no decision" in gui_env.questions[0][1]  # warned about pending gaps
+    back = ezc3d.c3d(str(out))["data"]["points"]  # (4, M, F)
+    xyz = np.transpose(back[:3], (2, 1, 0))
+    np.testing.assert_allclose(xyz[elbow.start:elbow.stop, elbow.marker], first, atol=1e-3)
+    assert np.isnan(xyz[knee.start:knee.stop, knee.marker]).all()
+    assert gui_env.messages[-1][1] == "Exported"
+
+    # reopening the take (a fresh window) restores every decision and candidate
+    w2 = make_window()
+    assert w2.open_take(cut_take)
+    assert w2.session.state(elbow) == ACCEPTED and w2.session.state(knee) == REJECTED
+    np.testing.assert_array_equal(w2.session.entry(elbow).candidate.values, first)
+    assert elbow in w2.timeline.drawn_gaps()[ACCEPTED]
+
+
+def test_export_never_overwrites_the_input_without_confirmation(qtbot, make_window, gui_env, cut_take):
+    w = make_window()
+    w.open_take(cut_take)
+    g = w.session.gaps[0]
+    w.select_gap(g)
+    fill(qtbot, w, "linear")
+    w.accept()
+    before = cut_take.read_bytes()
+    gui_env.answer = False
+    assert w.export_to(cut_take, checked=True) is None
+    assert cut_take.read_bytes() == before
+    assert "ORIGINAL" in gui_env.questions[-1][1]
+
+
+def test_next_previous_and_accept_better_than(qtbot, make_window, gui_env, cut_take):
+    w = make_window()
+    w.open_take(cut_take)
+    order = w.table.visible_gaps()
+    w.select_gap(order[0])
+    qtbot.keyClick(w, QtCore.Qt.Key_N)
+    assert w.selected == order[1]
+    qtbot.keyClick(w, QtCore.Qt.Key_P)
+    assert w.selected == order[0]
+    with qtbot.waitSignal(w.fill_done, timeout=30000):
+        w.fill_panel.method.setCurrentText("linear")
+        w.fill_pending()
+    cands = w.session.gaps_in(CANDIDATE)
+    assert cands
+    qualities = sorted(w.session.entry(g).candidate.quality for g in cands if w.session.entry(g).candidate.quality is not None)
+    if qualities:
+        cut = qualities[len(qualities) // 2] + 1e-9
+        w.accept_better(cut)
+        good = [g for g in cands if (w.session.entry(g).candidate.quality or np.inf) < cut]
+        assert sorted(w.session.gaps_in(ACCEPTED)) == sorted(good)
+    w.table.filter.setCurrentText("accepted")
+    assert w.table.proxy.rowCount() == len(w.session.gaps_in(ACCEPTED))
+
+
+def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(qtbot, make_window, gui_env, cut_take, vendor_path, tmp_path):
+    w = make_window()
+    w.open_take(cut_take)
+    g = w.session.gaps[0]
+    w.select_gap(g)
+    fill(qtbot, w, "linear")
+    bad = tmp_path / "table.c3d"
+    bad.write_text("frame,x,y,z\n1,2,3,4\n")
+    assert not w.open_take(bad)
+    assert gui_env.messages[-1][0] == "error" and "table.c3d" in gui_env.messages[-1][2]
+    assert w.session.state(g) == CANDIDATE and w.take.path == cut_take
+    # a prior with another marker set is refused with a reason
+    with qtbot.waitSignal(w.prior_checked, timeout=30000):
+        w.set_prior([str(vendor_path("Vicon.c3d"))])
+    assert gui_env.messages[-1][1] == "Prior cannot be used" and "marker" in gui_env.messages[-1][2]
+    assert w.prior is None
+
+
+def test_settings_and_recent_files_persist(qtbot, make_window, gui_env, cut_take):
+    w = make_window()
+    w.open_take(cut_take)
+    w.resize(700, 500)
+    w.fill_panel.k.setValue(7)
+    qtbot.wait(50)
+    size = (w.width(), w.height())
+    assert size != (1500, 920)
+    w.close()
+    w2 = make_window(size=None)
+    assert w2.fill_panel.k.value() == 7
+    assert abs(w2.width() - size[0]) <= 4 and abs(w2.height() - size[1]) <= 4
+    assert [a.text() for a in w2.recent_menu.actions()] == [str(cut_take)]
+
+
+def test_drop_a_c3d_file_opens_it(qtbot, make_window, cut_take):
+    from PySide6 import QtGui
+
+    w = make_window()
+    mime = QtCore.QMimeData()
+    mime.setUrls([QtCore.QUrl.fromLocalFile(str(cut_take))])
+    ev = QtGui.QDropEvent(QtCore.QPointF(50, 50), QtCore.Qt.CopyAction, mime, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier)
+    w.dropEvent(ev)
+    assert w.take is not None and w.take.path == cut_take

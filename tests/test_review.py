@@ -1,0 +1,187 @@
+"""ReviewSession commands, undo/redo, and the autosave (round trip, atomicity, location)."""
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from mocapfill_gui.core.gaps import Gap, find_gaps
+from mocapfill_gui.core.review import (
+    ACCEPTED, CANDIDATE, REJECTED, UNFILLED, Decide, History, ReviewSession, SetCandidates, accept_better_than,
+)
+from mocapfill_gui.core.review_store import ReviewStore, atomic_write, open_session, sidecar_folder
+from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.fill import fill_gaps
+from mocapfill_gui.engine.fill_types import FillOptions, GapFill, NeighbourTrace
+
+from helpers import write_with_gaps
+
+
+@pytest.fixture(autouse=True)
+def isolated_data(tmp_path, monkeypatch):
+    monkeypatch.setenv("MOCAPFILL_DATA_DIR", str(tmp_path / "userdata"))
+
+
+def make_session(n_gaps=4) -> ReviewSession:
+    gaps = [Gap(m, 10 * m, 10 * m + 5) for m in range(n_gaps)]
+    return ReviewSession("/nowhere/take.c3d", "f" * 64, gaps, [f"M{i}" for i in range(n_gaps)], 100, 120.0)
+
+
+def fill(gap: Gap, value: float, quality=None, neighbours=None) -> GapFill:
+    return GapFill(gap, np.full((gap.frames, 3), value), "linear", {"k": 3}, quality=quality, neighbours=neighbours)
+
+
+def test_commands_do_and_undo_restore_every_field():
+    s = make_session()
+    h = History(s)
+    g0, g1 = s.gaps[:2]
+    h.push(SetCandidates(s, [fill(g0, 1.0, 0.5), fill(g1, 2.0, 9.0)]))
+    assert s.state(g0) == s.state(g1) == CANDIDATE
+    h.push(Decide(s, [g0], ACCEPTED))
+    h.push(Decide(s, [g1], REJECTED))
+    assert (s.state(g0), s.state(g1)) == (ACCEPTED, REJECTED)
+    assert list(s.accepted_fills()) == [g0]
+    # refill g0 with changed parameters: a new candidate, decision cleared
+    h.push(SetCandidates(s, [fill(g0, 7.0)]))
+    assert s.state(g0) == CANDIDATE and s.entry(g0).candidate.values[0, 0] == 7.0
+    assert h.undo()
+    assert s.state(g0) == ACCEPTED and s.entry(g0).candidate.values[0, 0] == 1.0
+    assert h.undo() and h.undo()
+    assert (s.state(g0), s.state(g1)) == (CANDIDATE, CANDIDATE)
+    assert h.undo()
+    assert s.counts() == {UNFILLED: 4, CANDIDATE: 0, ACCEPTED: 0, REJECTED: 0}
+    assert not h.undo()
+    assert h.redo() and h.redo()
+    assert s.state(g0) == ACCEPTED and s.entry(g0).candidate.values[0, 0] == 1.0
+
+
+def test_decide_refuses_what_cannot_be_done():
+    s = make_session()
+    with pytest.raises(ValueError, match="nothing to accept"):
+        Decide(s, [s.gaps[0]], ACCEPTED)  # no candidate yet
+    Decide(s, [s.gaps[0]], REJECTED)  # rejecting an unfilled gap (leave it missing) is allowed
+    with pytest.raises(ValueError):
+        Decide(s, [s.gaps[0]], "maybe")
+
+
+def test_accept_better_than_takes_only_waiting_good_candidates():
+    s = make_session()
+    h = History(s)
+    a, b, c, d = s.gaps
+    h.push(SetCandidates(s, [fill(a, 0, 1.0), fill(b, 0, 6.0), fill(c, 0, None), fill(d, 0, 0.5)]))
+    h.push(Decide(s, [d], REJECTED))
+    h.push(accept_better_than(s, 5.0))
+    assert [g for g in s.gaps if s.state(g) == ACCEPTED] == [a]
+    assert s.state(d) == REJECTED
+
+
+def test_listeners_hear_changed_gaps_and_autosave_runs_first():
+    s = make_session()
+    order = []
+    s.autosave = lambda sess: order.append("save")
+    s.listeners.append(lambda gaps: order.append(tuple(gaps)))
+    s.execute(SetCandidates(s, [fill(s.gaps[2], 1.0)]))
+    assert order == ["save", (s.gaps[2],)]
+
+
+def test_autosave_round_trip_restores_values_states_and_neighbours(tmp_path):
+    s = make_session()
+    s.take_path = str(tmp_path / "take.c3d")
+    store = ReviewStore(tmp_path / "side", s.sha256)
+    s.autosave = store.save
+    h = History(s)
+    poses = np.random.default_rng(1).normal(size=(5, 2, 4, 3)).astype(np.float32)
+    trace = NeighbourTrace(0, ["a.c3d", "b.c3d"], np.zeros((5, 2), np.int32), np.arange(10, dtype=np.int32).reshape(5, 2),
+                           np.full((5, 2), 0.5, np.float32), poses)
+    vals = np.random.default_rng(2).normal(size=(5, 3))
+    f0 = GapFill(s.gaps[0], vals, "prior", {"k": np.int64(2), "w": 0.5}, ("LELB",), 1.25, "held-out", np.ones(5), trace, "grp1")
+    h.push(SetCandidates(s, [f0, fill(s.gaps[1], 3.0, 2.0)]))
+    h.push(Decide(s, [s.gaps[0]], ACCEPTED))
+    h.push(Decide(s, [s.gaps[2]], REJECTED))
+
+    back = make_session()
+    assert ReviewStore(tmp_path / "side", s.sha256).load_into(back) == 3
+    e = back.entry(back.gaps[0])
+    assert e.state == ACCEPTED and np.array_equal(e.candidate.values, vals)
+    assert e.candidate.params == {"k": 2, "w": 0.5} and e.candidate.donors == ("LELB",) and e.candidate.group == "grp1"
+    assert e.candidate.quality == 1.25 and e.candidate.quality_basis == "held-out"
+    assert np.array_equal(e.candidate.neighbours.poses, poses) and e.candidate.neighbours.sources == ["a.c3d", "b.c3d"]
+    assert back.state(back.gaps[1]) == CANDIDATE and back.state(back.gaps[2]) == REJECTED
+    assert back.state(back.gaps[3]) == UNFILLED
+
+
+def test_decisions_rewrite_only_the_json_and_replaced_candidates_are_removed(tmp_path):
+    s = make_session()
+    store = ReviewStore(tmp_path, s.sha256)
+    s.autosave = store.save
+    h = History(s)
+    h.push(SetCandidates(s, [fill(s.gaps[0], 1.0)]))
+    files = sorted(tmp_path.glob("cand-*.npz"))
+    assert len(files) == 1
+    mtime = files[0].stat().st_mtime_ns
+    h.push(Decide(s, [s.gaps[0]], ACCEPTED))
+    assert files[0].stat().st_mtime_ns == mtime
+    h.push(SetCandidates(s, [fill(s.gaps[0], 2.0)]))
+    assert len(list(tmp_path.glob("cand-*.npz"))) == 1 and not files[0].exists()
+    h.undo()  # the old candidate comes back from memory and is written again
+    back = make_session()
+    ReviewStore(tmp_path, s.sha256).load_into(back)
+    assert back.state(back.gaps[0]) == ACCEPTED and back.entry(back.gaps[0]).candidate.values[0, 0] == 1.0
+
+
+def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path, monkeypatch):
+    p = tmp_path / "review.json"
+    atomic_write(p, b'{"old": true}')
+
+    def broken_replace(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", broken_replace)
+    with pytest.raises(OSError):
+        atomic_write(p, b'{"new": true}')
+    assert json.loads(p.read_text()) == {"old": True}
+    assert [q.name for q in tmp_path.iterdir()] == ["review.json"]  # no temp file left behind
+
+
+def test_damaged_autosave_is_reported_not_silently_used(tmp_path):
+    s = make_session()
+    store = ReviewStore(tmp_path, s.sha256)
+    store.json_path.write_text("{ not json")
+    with pytest.raises(ValueError, match="cannot be read"):
+        store.load_into(s)
+
+
+def test_read_only_take_folder_falls_back_to_user_data_keyed_by_path_and_content(take_path, tmp_path):
+    real = take_path("01_01.c3d")  # the shared data folder is marked read-only
+    a = sidecar_folder(real, "a" * 64)
+    b = sidecar_folder(real, "b" * 64)
+    assert a.parent == tmp_path / "userdata" / "reviews" and a != b
+    writable = tmp_path / "takes"
+    writable.mkdir()
+    assert sidecar_folder(writable / "x.c3d", "a" * 64) == writable / "x.c3d.mocapfill"
+
+
+def test_real_take_fill_accept_and_reopen(take_path, tmp_path):
+    real = load_take(take_path("01_01.c3d"))
+    cuts = [(real.canonical.index(lab), a, b) for lab, a, b in [("LELB", 600, 720), ("RKNE", 1000, 1030), ("LFHD", 2000, 2010)]]
+    (tmp_path / "cut").mkdir()
+    take = load_take(write_with_gaps(real, cuts, tmp_path / "cut" / "01_01_cut.c3d"))
+    session, store, restored, problem = open_session(take)
+    assert restored == 0 and not problem
+    assert store.folder == tmp_path / "cut" / "01_01_cut.c3d.mocapfill"
+    assert session.gaps == find_gaps(take.positions).gaps
+    inner = [g for g in session.gaps if g.start > 0 and g.stop < take.n_frames]
+    gaps = sorted(inner, key=lambda g: g.frames)[:3]
+    outcomes = fill_gaps(take.fill_context(), gaps, FillOptions(method="linear"))
+    assert all(isinstance(o, GapFill) for o in outcomes), outcomes
+    h = History(session)
+    h.push(SetCandidates(session, [o for o in outcomes if isinstance(o, GapFill)]))
+    h.push(Decide(session, gaps[:2], ACCEPTED))
+    h.push(Decide(session, gaps[2:], REJECTED))
+    again, _, restored, _ = open_session(take)
+    assert restored == 3
+    for g in gaps:
+        assert again.state(g) == session.state(g)
+        assert np.array_equal(again.entry(g).candidate.values, session.entry(g).candidate.values)
