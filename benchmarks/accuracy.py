@@ -20,7 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from mocapfill_gui.core.take import load_take  # noqa: E402
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate  # noqa: E402
+from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only  # noqa: E402
 from mocapfill_gui.engine.fill_types import FillOptions  # noqa: E402
 
 TAKES = REPO.parent / "shared" / "data" / "takes"
@@ -74,7 +74,7 @@ def main() -> int:
             prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
             for case in range(args.cases):
                 rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
-                cut = make(takes[tname].fill_context(), rng)
+                cut = make(labelled_only(takes[tname].fill_context()), rng)
                 if cut is None:
                     continue
                 for m in args.methods:

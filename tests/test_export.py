@@ -17,6 +17,9 @@ from mocapfill_gui.engine.fill import fill_gaps
 from mocapfill_gui.engine.fill_types import FillOptions, GapFill
 
 
+CLASSIC_AUTO = FillOptions(method="auto", extra={"auto_candidates": ("rigid", "pattern", "spline", "linear")})
+
+
 def _params(c) -> dict:
     out = {}
     for g, group in c["parameters"].items():
@@ -33,7 +36,8 @@ def _gapped_copy(path, tmp_path):
     if take.n_markers == 0 or find_gaps(take.positions).gaps:
         return take
     n = take.n_frames
-    a, b = n // 3, n // 3 + max(1, n // 10)
+    a = max(1, n // 3)
+    b = min(n, a + max(1, n // 10))
     cuts = [(m, a, b) for m in range(0, take.n_markers, max(1, take.n_markers // 4))]
     return load_take(write_with_gaps(take, cuts, tmp_path / path.name))
 
@@ -42,9 +46,9 @@ def _gapped_copy(path, tmp_path):
 def test_round_trip(name, tmp_path):
     take = _gapped_copy(data_file(VENDORS, name), tmp_path)
     original = take.path.read_bytes()
-    outcomes = fill_gaps(take.fill_context(), find_gaps(take.positions).gaps, FillOptions(method="linear"))
+    outcomes = fill_gaps(take.fill_context(), find_gaps(take.positions).gaps, CLASSIC_AUTO)
     fills = {o.gap: o.values for o in outcomes if isinstance(o, GapFill)}
-    if take.n_markers:
+    if take.n_markers and take.n_frames >= 10:  # FP_Type3 has 2 frames: nothing to interpolate from
         assert fills, "expected at least one gap to be fillable"
     out = tmp_path / "out" / "clean.c3d"
     out.parent.mkdir()

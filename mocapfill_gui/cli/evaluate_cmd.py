@@ -8,7 +8,7 @@ import numpy as np
 
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate
+from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
 from mocapfill_gui.engine.fill import METHODS
 from mocapfill_gui.engine.fill_types import FillOptions
 
@@ -32,7 +32,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     take = load_take(args.file)
-    ctx = take.fill_context()
+    ctx = labelled_only(take.fill_context())
     if args.markers:
         unknown = [m for m in args.markers if m not in ctx.labels]
         if unknown:

@@ -21,6 +21,13 @@ BODY_PARTS: dict[str, tuple[str, ...]] = {
 BODY_PARTS["both arms"] = BODY_PARTS["left arm"] + BODY_PARTS["right arm"]
 
 
+def labelled_only(ctx: FillContext) -> FillContext:
+    """Drop unlabelled points (``*0``, ``*1``...): in HDM05 they duplicate real markers, so a
+    benchmark that hides a marker but keeps its copy would measure nothing."""
+    keep = [i for i, l in enumerate(ctx.labels) if not l.startswith("*")]
+    return replace(ctx, positions=ctx.positions[:, keep], labels=[ctx.labels[i] for i in keep])
+
+
 @dataclass
 class Cut:
     """Gaps cut into a context: the context with them missing, and the truth."""
