@@ -36,7 +36,7 @@ class Motion:
     wave_start: float = 3.5  # s
     wave_stop: float = 7.0
     wave_arms: str = "both"  # "left", "right", "both", "none"
-    wave_rate: float = 1.6  # forearm swings per second
+    wave_ratio: float = 2.0  # forearm swings per gait cycle: the wave keeps time with the steps
     scale: float = 1.0  # body size
     noise: float = 0.4  # mm of marker jitter
     seed: int = 0
@@ -115,7 +115,7 @@ def animate(m: Motion) -> np.ndarray:
         upper_wave = left * (0.75 * sg) + up * 0.55 + f * 0.25
         u1 = _unit((1 - b) * upper_walk + b * upper_wave)
         elbow = shoulder + u1 * 290 * s
-        fw = 0.6 * np.sin(2 * np.pi * m.wave_rate * t + m.seed)
+        fw = 0.6 * np.sin(m.wave_ratio * phase)
         fore_walk = f * np.sin(sw + 0.35)[:, None] - up * np.cos(sw + 0.35)[:, None]
         fore_wave = up + left * (sg * fw)[:, None] + f * 0.15
         u2 = _unit((1 - b) * fore_walk + b * fore_wave)

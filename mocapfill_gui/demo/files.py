@@ -15,15 +15,15 @@ import numpy as np
 
 from mocapfill_gui.demo.figure import LABELS, Motion, animate
 
-RECIPE = "demo-v1"  # bump when the generated data changes
+RECIPE = "demo-v2"  # bump when the generated data changes
 SUBJECT = "Demo"
 
 TAKE = Motion(seconds=10.0, wave_start=3.0, wave_stop=7.5, wave_arms="both", seed=0)
 PRIOR = [
-    Motion(seconds=8.0, speed=1000, cadence=0.85, wave_start=2.0, wave_stop=6.0, wave_arms="both", wave_rate=1.4, seed=3),
-    Motion(seconds=8.0, speed=1250, cadence=0.95, wave_start=1.5, wave_stop=5.5, wave_arms="right", wave_rate=1.8, seed=5),
-    Motion(seconds=8.0, speed=1150, cadence=0.9, wave_start=3.0, wave_stop=7.0, wave_arms="left", wave_rate=1.5, seed=7, scale=1.02),
-    Motion(seconds=8.0, speed=900, cadence=0.8, wave_start=1.0, wave_stop=7.0, wave_arms="both", wave_rate=1.7, seed=9, scale=0.98),
+    Motion(seconds=8.0, speed=1000, cadence=0.85, wave_start=2.0, wave_stop=6.0, wave_arms="both", seed=3),
+    Motion(seconds=8.0, speed=1250, cadence=0.95, wave_start=1.5, wave_stop=5.5, wave_arms="right", seed=5),
+    Motion(seconds=8.0, speed=1150, cadence=0.9, wave_start=3.0, wave_stop=7.0, wave_arms="left", seed=7, scale=1.02),
+    Motion(seconds=8.0, speed=900, cadence=0.8, wave_start=1.0, wave_stop=7.0, wave_arms="both", seed=9, scale=0.98),
 ]
 ARM_GAP = (["LELB", "LFRM", "LWRA", "LWRB", "LFIN", "RELB", "RFRM", "RWRA", "RWRB", "RFIN"], 4.2, 5.7)
 SHORT_GAPS = [("LKNE", 1.2, 1.35), ("RTOE", 2.0, 2.25), ("LFHD", 8.0, 8.12), ("RSHN", 8.6, 8.9), ("STRN", 0.5, 0.6)]
