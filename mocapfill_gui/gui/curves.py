@@ -14,7 +14,7 @@ from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, ReviewSession
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 
 AXES = ("x", "y", "z")
-AXIS_COLOURS = ((235, 100, 100), (110, 210, 110), (110, 150, 245))
+AXIS_COLOURS = ((235, 105, 105), (95, 200, 235), (175, 145, 250))  # not the fill colours
 
 
 def _joined(positions: np.ndarray, marker: int, gaps: list[Gap], values: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -62,7 +62,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self.data.append(p.plot(pen=pg.mkPen(colour, width=1.5), connect="finite"))
             self.accepted.append(p.plot(pen=pg.mkPen(STATE_COLOURS[ACCEPTED], width=2.5), connect="finite"))
             self.cands.append(p.plot(pen=pg.mkPen(STATE_COLOURS[CANDIDATE], width=2.5), connect="finite"))
-            cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen((90, 200, 255), width=1))
+            cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen((235, 235, 235), width=1))
             p.addItem(cursor)
             self.cursors.append(cursor)
             self.plots.append(p)

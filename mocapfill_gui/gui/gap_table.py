@@ -187,6 +187,17 @@ class GapTablePanel(QtWidgets.QWidget):
         """Gaps in table order (as sorted and filtered), for next/previous."""
         return [self.proxy.data(self.proxy.index(r, 0), GAP_ROLE) for r in range(self.proxy.rowCount())]
 
+    def select_many(self, gaps: list[Gap]) -> None:
+        """Select several rows (e.g. every gap of a group) so one fill request covers them."""
+        sel = QtCore.QItemSelection()
+        for g in gaps:
+            if g in self.model.rows:
+                idx = self.proxy.mapFromSource(self.model.index(self.model.rows[g], 0))
+                if idx.isValid():
+                    sel.select(idx, idx)
+        flags = QtCore.QItemSelectionModel.ClearAndSelect | QtCore.QItemSelectionModel.Rows
+        self.view.selectionModel().select(sel, flags)
+
     def select(self, gap: Gap | None) -> None:
         if gap is None or gap not in self.model.rows:
             return
@@ -194,9 +205,6 @@ class GapTablePanel(QtWidgets.QWidget):
         idx = self.proxy.mapFromSource(src)
         if not idx.isValid():
             return
-        current = self.view.currentIndex()
-        if current.isValid() and current.row() == idx.row() and len(self.selected_gaps()) > 1:
-            return  # keep a multi-row selection the user made
         sm = self.view.selectionModel()
         sm.blockSignals(True)
         sm.setCurrentIndex(idx, QtCore.QItemSelectionModel.ClearAndSelect | QtCore.QItemSelectionModel.Rows)

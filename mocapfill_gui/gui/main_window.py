@@ -99,7 +99,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.timeline.seek_requested.connect(pb.seek)
         self.curves.seek_requested.connect(pb.seek)
         self.timeline.gap_clicked.connect(self.select_gap)
-        self.table.gap_selected.connect(self.select_gap)
+        self.table.gap_selected.connect(lambda g: self.select_gap(g, from_table=True))
         self.table.accept_requested.connect(self.accept)
         self.table.reject_requested.connect(self.reject)
         self.table.accept_better_requested.connect(self.accept_better)
@@ -201,13 +201,14 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.status_frame.setText(f"frame {frame} / {self.take.n_frames - 1}  |  {frame / self.take.rate:7.2f} s")
 
     # -- selection ---------------------------------------------------------------------
-    def select_gap(self, gap: Gap | None) -> None:
+    def select_gap(self, gap: Gap | None, from_table: bool = False) -> None:
         if self.session is None or gap is None or gap not in self.session.entries:
             return
         self.selected = gap
         self.timeline.select(gap)
         self.timeline.show_gap(gap)
-        self.table.select(gap)
+        if not from_table:  # keep a multi-row selection made in the table
+            self.table.select(gap)
         self.curves.show_gap(gap)
         self._show_trace()
         if self.loop_action.isChecked():

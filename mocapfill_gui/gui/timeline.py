@@ -87,7 +87,7 @@ class GapTimeline(pg.PlotWidget):
         self._selected.setZValue(30)
         self._selected.hide()
         vb.addItem(self._selected)
-        self.playhead = pg.InfiniteLine(0, angle=90, movable=True, pen=pg.mkPen((90, 200, 255), width=2))
+        self.playhead = pg.InfiniteLine(0, angle=90, movable=True, pen=pg.mkPen((235, 235, 235), width=2), hoverPen=pg.mkPen((255, 255, 120), width=3))
         self.playhead.setZValue(40)
         self.playhead.sigDragged.connect(lambda line: self.seek_requested.emit(int(round(line.value()))))
         pi.addItem(self.playhead)

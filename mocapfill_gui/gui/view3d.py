@@ -18,7 +18,7 @@ TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
 VISIBLE = (0.85, 0.88, 0.95, 1.0)
 FILLED = (0.25, 0.9, 0.35, 1.0)
 STICK = (0.65, 0.7, 0.8, 0.9)
-NEIGHBOUR = (0.45, 0.7, 1.0, 0.28)
+NEIGHBOUR = (1.0, 0.62, 0.2, 0.5)  # warm, so the database poses stand apart from the actor
 
 
 def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
@@ -82,7 +82,7 @@ class View3D(gl.GLViewWidget):
             return
         self.opts["center"] = QtGui.QVector3D(float(first[0]), float(first[1]), float(first[2]))
         height = float(hi[2] - lo[2]) if hi[2] > lo[2] else 1800.0
-        self.setCameraPosition(distance=max(2500.0, 2.0 * height))
+        self.setCameraPosition(distance=max(2200.0, 1.6 * height))
         mid = (lo + hi) / 2
         size = float(max(hi[0] - lo[0], hi[1] - lo[1], 2000.0)) + 2000.0
         self.grid.resetTransform()

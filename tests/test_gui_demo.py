@@ -1,0 +1,131 @@
+"""The demo end to end: quick start, a prior fill of the both-arms gap in the worker while the
+event loop stays responsive, neighbour poses in the 3-D view, and the README screenshot."""
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from mocapfill_gui.core.review import ACCEPTED, CANDIDATE
+from mocapfill_gui.demo.files import ARM_GAP
+
+from test_gui import gui_env, make_window, save_shot  # noqa: F401  (fixtures)
+
+pytestmark = pytest.mark.gui
+
+
+class LoopLateness(QtCore.QObject):
+    """Max lateness of a 10 ms QTimer: how long the GUI thread was unable to run events."""
+
+    def __init__(self, interval_ms: int = 10):
+        super().__init__()
+        self.interval = interval_ms / 1000
+        self.timer = QtCore.QTimer(self)
+        self.timer.setTimerType(QtCore.Qt.PreciseTimer)
+        self.timer.setInterval(interval_ms)
+        self.timer.timeout.connect(self._tick)
+        self.worst = 0.0
+        self.ticks = 0
+
+    def start(self):
+        self.last = time.perf_counter()
+        self.timer.start()
+
+    def stop(self):
+        self.timer.stop()
+
+    def _tick(self):
+        now = time.perf_counter()
+        self.worst = max(self.worst, now - self.last - self.interval)
+        self.last = now
+        self.ticks += 1
+
+
+def green_pixels(img: QtGui.QImage) -> int:
+    ptr = img.convertToFormat(QtGui.QImage.Format_RGB888)
+    a = np.frombuffer(ptr.constBits(), np.uint8).reshape(ptr.height(), ptr.bytesPerLine())[:, : ptr.width() * 3]
+    a = a.reshape(ptr.height(), ptr.width(), 3).astype(int)
+    return int(((a[..., 1] > 150) & (a[..., 0] < 120) & (a[..., 2] < 140)).sum())
+
+
+def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window, gui_env, artifacts):  # noqa: F811
+    t0 = time.perf_counter()
+    w = make_window()
+    assert w.open_demo(), gui_env.messages
+    qtbot.wait(10)
+    startup = time.perf_counter() - t0
+    assert startup < 5.0, f"demo took {startup:.1f} s to a usable window"
+    assert "synthetic demo" in w.windowTitle()
+    assert w.fill_panel.method.currentText() == "prior" and len(w.prior) == 4
+
+    arm = [g for g in w.session.gaps if w.session.labels[g.marker] in ARM_GAP[0]]
+    assert w.selected in arm  # the window opens on the longest gap
+    w.table.select_many(arm)
+    assert sorted(w.target_gaps()) == sorted(arm)
+
+    probe = LoopLateness()
+    probe.start()
+    with qtbot.waitSignal(w.fill_done, timeout=60000) as done:
+        t1 = time.perf_counter()
+        w.fill_selected()
+        assert w.fill_panel.cancel_btn.isEnabled()
+    fill_s = time.perf_counter() - t1
+    probe.stop()
+    assert all(w.session.state(g) == CANDIDATE for g in arm), done.args
+    (artifacts / "gui_event_loop.json").write_text(json.dumps(
+        {"fill": "prior, 10 arm gaps x 180 frames, demo", "fill_seconds": fill_s,
+         "max_lateness_ms": probe.worst * 1000, "ticks": probe.ticks}))
+    print(f"prior fill {fill_s:.1f} s; event loop max lateness {probe.worst * 1000:.0f} ms over {probe.ticks} ticks")
+    assert probe.ticks > fill_s * 20  # the loop kept running during the fill
+    assert probe.worst < 0.5
+
+    g = w.selected
+    trace = w.session.entry(g).candidate.neighbours
+    assert trace is not None and trace.poses is not None
+    w.playback.seek(g.start + g.frames // 2)
+    qtbot.wait(50)
+    assert w.view3d.neighbour_count == trace.poses.shape[1]
+    img = w.view3d.grabFramebuffer()
+    assert green_pixels(img) > 20, "filled markers are not visible in the 3-D view"
+    w.accept()
+    assert w.session.state(g) == ACCEPTED
+    w.select_gap(arm[-1])
+    w.playback.seek(g.start + g.frames // 2)
+    qtbot.wait(50)
+    shot = save_shot(w, "main_window.png")
+    assert shot.stat().st_size > 50_000
+
+
+def test_a_newer_fill_request_cancels_the_older(qtbot, make_window, gui_env, monkeypatch):  # noqa: F811
+    w = make_window()
+    w.open_demo()
+    g = w.selected
+    with qtbot.waitSignal(w.fills.cancelled, timeout=30000) as cancelled, qtbot.waitSignal(w.fill_done, timeout=60000):
+        first = w.request_fill([g])
+        w.fill_panel.method.setCurrentText("linear")
+        second = w.request_fill([g])
+    assert cancelled.args[0] is first and second is not first
+    assert w.session.entry(g).candidate.method == "linear"
+    assert w.undo_stack.count() == 1  # only the newer result became a command
+
+
+def test_entry_point_opens_the_demo(qtbot, gui_env):  # noqa: F811
+    from mocapfill_gui.__main__ import main
+
+    app = QtWidgets.QApplication.instance()
+    seen = {}
+
+    def look_and_quit():
+        wins = [x for x in app.topLevelWidgets() if x.__class__.__name__ == "MainWindow" and x.isVisible()]
+        seen["titles"] = [x.windowTitle() for x in wins]
+        seen["gaps"] = [len(x.session.gaps) if x.session else 0 for x in wins]
+        for x in wins:
+            x.close()
+        app.quit()
+
+    QtCore.QTimer.singleShot(1500, look_and_quit)
+    assert main(["--demo"]) == 0
+    assert any("synthetic demo" in t for t in seen["titles"]) and max(seen["gaps"]) == 15

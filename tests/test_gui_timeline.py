@@ -1,0 +1,94 @@
+"""The timeline draws batched shapes: fast with 100 markers x 100,000 frames, exact hit-testing."""
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+from PySide6 import QtCore
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, UNFILLED, Decide, History, ReviewSession, SetCandidates
+from mocapfill_gui.engine.fill_types import GapFill
+from mocapfill_gui.gui.timeline import GapTimeline
+
+pytestmark = pytest.mark.gui
+M, F = 100, 100_000
+
+
+def synthetic_gaps(per_marker: int = 200, seed: int = 0) -> list[Gap]:
+    rng = np.random.default_rng(seed)
+    gaps = []
+    for m in range(M):
+        starts = np.sort(rng.choice(np.arange(0, F - 400, 400), per_marker, replace=False))
+        lengths = rng.integers(1, 300, per_marker)
+        gaps += [Gap(m, int(a), int(a + n)) for a, n in zip(starts, lengths)]
+    return gaps
+
+
+@pytest.fixture
+def big(qtbot):
+    gaps = synthetic_gaps()
+    session = ReviewSession("/synthetic.c3d", "0" * 64, gaps, [f"M{i:03d}" for i in range(M)], F, 120.0)
+    tl = GapTimeline()
+    qtbot.addWidget(tl)
+    tl.resize(1400, 700)
+    tl.show()
+    qtbot.waitExposed(tl)
+    return session, tl
+
+
+def test_timeline_with_100_markers_and_100k_frames(big, artifacts):
+    session, tl = big
+    t0 = time.perf_counter()
+    tl.set_session(session, session.labels, F, 120.0)
+    build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    tl.grab()  # a full paint of every gap shape
+    paint = time.perf_counter() - t0
+    drawn = tl.drawn_gaps()
+    assert sorted(drawn[UNFILLED]) == sorted(session.gaps) and tl.path_counts()[UNFILLED] == len(session.gaps)
+
+    h = History(session)
+    some = session.gaps[::7]
+    h.push(SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), "linear") for g in some]))
+    h.push(Decide(session, some[::2], ACCEPTED))
+    t0 = time.perf_counter()
+    tl.update_gaps(some)
+    update = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    tl.grab()
+    repaint = time.perf_counter() - t0
+    counts = tl.path_counts()
+    assert counts[ACCEPTED] == len(some[::2]) and counts[CANDIDATE] == len(some) - len(some[::2])
+    assert sum(counts.values()) == len(session.gaps)
+    numbers = {"gaps": len(session.gaps), "markers": M, "frames": F, "build_s": build, "first_paint_s": paint,
+               "update_s": update, "repaint_s": repaint}
+    (artifacts / "gui_timeline_speed.json").write_text(json.dumps(numbers))
+    print(numbers)
+    assert build < 2.0 and paint < 2.0 and update < 1.0 and repaint < 2.0, numbers
+
+
+def test_hit_testing_and_hover_name_the_gap(big, qtbot):
+    session, tl = big
+    tl.set_session(session, session.labels, F, 120.0)
+    vb = tl.getPlotItem().getViewBox()
+    g = session.gaps[5 * 200 + 17]
+    vb.setRange(xRange=(g.start - 500, g.stop + 500), yRange=(g.marker - 5, g.marker + 5), padding=0)
+    qtbot.wait(20)
+    assert tl.gap_at((g.start + g.stop) / 2, g.marker) == g
+    assert tl.gap_at((g.start + g.stop) / 2, g.marker + 1) != g
+    assert tl.gap_at(g.stop + 200, g.marker) is None or tl.gap_at(g.stop + 200, g.marker).start > g.stop
+    scene = vb.mapViewToScene(QtCore.QPointF((g.start + g.stop) / 2, g.marker))
+    tl._moved(scene)
+    assert f"M{g.marker:03d}" in tl.hover_text and f"{g.frames} frames" in tl.hover_text
+    assert f"{g.start / 120:.2f}" in tl.hover_text
+    with qtbot.waitSignal(tl.gap_clicked) as clicked:
+        qtbot.mouseClick(tl.viewport(), QtCore.Qt.LeftButton, pos=tl.mapFromScene(scene))
+    assert clicked.args[0] == g
+    # a click beside any gap moves the playhead
+    with qtbot.waitSignal(tl.seek_requested) as seek:
+        free = vb.mapViewToScene(QtCore.QPointF(g.start - 450, g.marker + 0.5))
+        qtbot.mouseClick(tl.viewport(), QtCore.Qt.LeftButton, pos=tl.mapFromScene(free))
+    assert abs(seek.args[0] - (g.start - 450)) <= 2
