@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -23,6 +24,11 @@ def main(argv: list[str] | None = None) -> int:
     QtCore.QCoreApplication.setOrganizationName("mocapfill")
     QtCore.QCoreApplication.setApplicationName("mocapfill")
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
+    icon = Path(__file__).resolve().parents[1] / "resources" / "mocapfill.svg"
+    if icon.is_file():  # a source checkout; installed packages get the icon from the desktop entry
+        from PySide6 import QtGui
+
+        app.setWindowIcon(QtGui.QIcon(str(icon)))
     win = MainWindow()
     win.show()
     if args.prior:

@@ -90,8 +90,9 @@ def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window,
     assert w.view3d.neighbour_count == trace.poses.shape[1]
     img = w.view3d.grabFramebuffer()
     assert green_pixels(img) > 20, "filled markers are not visible in the 3-D view"
+    w.select_gap(g)  # a click on one gap: the decision is for that gap only
     w.accept()
-    assert w.session.state(g) == ACCEPTED
+    assert w.session.state(g) == ACCEPTED and sum(w.session.state(x) == CANDIDATE for x in arm) == len(arm) - 1
     w.select_gap(arm[-1])
     w.playback.seek(g.start + g.frames // 2)
     qtbot.wait(50)
@@ -129,3 +130,44 @@ def test_entry_point_opens_the_demo(qtbot, gui_env):  # noqa: F811
     QtCore.QTimer.singleShot(1500, look_and_quit)
     assert main(["--demo"]) == 0
     assert any("synthetic demo" in t for t in seen["titles"]) and max(seen["gaps"]) == 15
+
+
+def test_build_a_prior_database_and_use_it(qtbot, make_window, gui_env, tmp_path):  # noqa: F811
+    w = make_window()
+    w.open_demo()
+    sources = [p for p in w.prior]
+    out = tmp_path / "demo_db"
+    with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
+        w.build_prior(sources, str(out))
+    assert checked.args == [True], gui_env.messages
+    assert (out / "manifest.json").is_file() and w.prior == [str(out)]
+    assert gui_env.messages[-1][1] == "Prior database built" and "4 takes" in gui_env.messages[-1][2]
+    w.select_gap(next(g for g in w.session.gaps if w.session.labels[g.marker] == "RFIN"))
+    with qtbot.waitSignal(w.fill_done, timeout=60000) as done:
+        w.fill_selected()
+    [outcome] = done.args[0]
+    assert outcome.method == "prior" and any("demo_prior" in s for s in outcome.neighbours.sources)
+
+
+def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, gui_env):  # noqa: F811
+    w = make_window()
+    w.open_demo()
+    g = min(w.session.gaps, key=lambda x: x.frames)
+    w.select_gap(g)
+    w.loop_action.setChecked(True)
+    a, b = w.playback.loop
+    assert a < g.start and b > g.stop and a >= 0
+    frames = []
+    w.playback.frame_changed.connect(frames.append)
+    w.speed_box.setCurrentText("4x")
+    qtbot.keyClick(w, QtCore.Qt.Key_Space)
+    assert w.playback.playing
+    qtbot.wait(600)  # 600 ms at 4 x 120 fps is more than one loop
+    qtbot.keyClick(w, QtCore.Qt.Key_Space)
+    assert not w.playback.playing
+    assert frames and all(a <= f < b for f in frames)
+    assert any(f2 < f1 for f1, f2 in zip(frames, frames[1:])), "playback did not wrap around"
+    assert w.timeline.playhead.value() == w.playback.frame
+    before = w.playback.frame
+    qtbot.keyClick(w, QtCore.Qt.Key_Right)
+    assert w.playback.frame == before + 1 and str(before + 1) in w.status_frame.text()
