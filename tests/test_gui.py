@@ -239,3 +239,29 @@ def test_drop_a_c3d_file_opens_it(qtbot, make_window, cut_take):
     ev = QtGui.QDropEvent(QtCore.QPointF(50, 50), QtCore.Qt.CopyAction, mime, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier)
     w.dropEvent(ev)
     assert w.take is not None and w.take.path == cut_take
+
+
+def test_donors_are_ranked_for_the_selected_gap_and_used(qtbot, make_window, gui_env, cut_take):
+    w = make_window()
+    w.open_take(cut_take)
+    elbow = next(g for g in w.session.gaps if w.session.labels[g.marker] == "LELB")
+    w.select_gap(elbow)
+    w.fill_panel.method.setCurrentText("rigid")
+    items = [w.fill_panel.donors.item(i) for i in range(w.fill_panel.donors.count())]
+    ranked = [i.data(QtCore.Qt.UserRole) for i in items]
+    assert "LELB" not in ranked and len(ranked) >= 3 and "(" in items[0].text()
+    for item in items[:3]:
+        item.setSelected(True)
+    assert w.fill_panel.options().donors == tuple(ranked[:3])
+    outcomes = fill(qtbot, w, "rigid")
+    assert w.session.entry(elbow).candidate.donors == tuple(ranked[:3]), outcomes
+
+
+def test_a_failed_fill_is_reported_and_changes_nothing(qtbot, make_window, gui_env, cut_take):
+    w = make_window()
+    w.open_take(cut_take)
+    g = w.selected
+    w.fill_panel.own_take.setChecked(False)  # prior fill with no prior at all
+    fill(qtbot, w, "prior")
+    assert gui_env.messages[-1][1] == "Fill failed" and "prior" in gui_env.messages[-1][2]
+    assert w.session.state(g) == UNFILLED and w.undo_stack.count() == 0

@@ -51,6 +51,7 @@ class FillPanel(QtWidgets.QWidget):
     fill_pending = QtCore.Signal()
     cancel_requested = QtCore.Signal()
     choose_prior = QtCore.Signal()
+    method_changed = QtCore.Signal(str)
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -113,8 +114,21 @@ class FillPanel(QtWidgets.QWidget):
         self._method_changed(self.method.currentText())
 
     def set_labels(self, labels: list[str]) -> None:
+        self.labels = list(labels)
+        self.set_donor_candidates(None)
+
+    def set_donor_candidates(self, ranked: list[tuple[str, float]] | None) -> None:
+        """Best donors first with their score (lower is better), or every marker when unranked."""
+        keep = set(self.chosen_donors())
+        self.donors.blockSignals(True)
         self.donors.clear()
-        self.donors.addItems(labels)
+        rows = ranked if ranked is not None else [(lab, None) for lab in getattr(self, "labels", [])]
+        for label, score in rows:
+            item = QtWidgets.QListWidgetItem(label if score is None else f"{label}   ({score:.1f})")
+            item.setData(QtCore.Qt.UserRole, label)
+            self.donors.addItem(item)
+            item.setSelected(label in keep)
+        self.donors.blockSignals(False)
         self._donors_changed()
 
     def set_prior_text(self, text: str) -> None:
@@ -126,13 +140,14 @@ class FillPanel(QtWidgets.QWidget):
             w.setEnabled(prior)
         self.donors.setEnabled(method in DONOR_METHODS)
         self.donor_note.setEnabled(method in DONOR_METHODS)
+        self.method_changed.emit(method)
 
     def _donors_changed(self) -> None:
         chosen = self.chosen_donors()
         self.donor_note.setText("donors: " + (", ".join(chosen) if chosen else "automatic"))
 
     def chosen_donors(self) -> tuple[str, ...]:
-        return tuple(i.text() for i in self.donors.selectedItems())
+        return tuple(i.data(QtCore.Qt.UserRole) for i in self.donors.selectedItems())
 
     def options(self, prior=None) -> FillOptions:
         method = self.method.currentText()

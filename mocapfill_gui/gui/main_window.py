@@ -20,7 +20,7 @@ from mocapfill_gui.engine.fill_types import GapFill, Unfillable
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.curves import CurvesPanel
 from mocapfill_gui.gui.file_actions import FileActions
-from mocapfill_gui.gui.fill_panel import FillPanel
+from mocapfill_gui.gui.fill_panel import DONOR_METHODS, FillPanel
 from mocapfill_gui.gui.gap_table import GapTablePanel
 from mocapfill_gui.gui.menus import build_menus
 from mocapfill_gui.gui.playback import Playback
@@ -107,6 +107,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.fill_panel.fill_pending.connect(self.fill_pending)
         self.fill_panel.cancel_requested.connect(self.fills.cancel_all)
         self.fill_panel.choose_prior.connect(self.open_prior_dialog)
+        self.fill_panel.method_changed.connect(lambda _m: self._rank_donors())
         self.fills.progress.connect(self.fill_panel.show_progress)
         self.fills.busy_changed.connect(self.fill_panel.set_busy)
         self.fills.finished.connect(self._fill_finished)
@@ -211,6 +212,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.table.select(gap)
         self.curves.show_gap(gap)
         self._show_trace()
+        self._rank_donors()
         if self.loop_action.isChecked():
             self._set_loop()
         if not gap.start <= self.playback.frame < gap.stop:
@@ -220,6 +222,21 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         e = self.session.entry(self.selected) if self.selected else None
         c = e.candidate if e is not None and e.state in (CANDIDATE, ACCEPTED) else None
         self.view3d.set_trace(c.neighbours if c is not None else None)
+
+    def _rank_donors(self) -> None:
+        """Offer the selected gap's donors best first (pattern, rigid); the engine ranks them."""
+        method = self.fill_panel.method.currentText()
+        if self.take is None or self.selected is None or method not in DONOR_METHODS:
+            return
+        from mocapfill_gui.engine.classic_fills import donor_candidates
+
+        try:
+            ranked = donor_candidates(self.take.fill_context(), self.selected, method)
+        except Exception as e:  # a gap with no usable donor: offer every marker, say why
+            self.fill_panel.set_donor_candidates(None)
+            self.fill_panel.donor_note.setText(f"donors: automatic ({e})")
+            return
+        self.fill_panel.set_donor_candidates(ranked)
 
     def target_gaps(self) -> list[Gap]:
         """Rows selected in the table, else the selected gap."""
