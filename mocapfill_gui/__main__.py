@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from pathlib import Path
 
 
@@ -16,6 +18,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> int:
+    started = time.perf_counter()
     args = parse_args(sys.argv[1:] if argv is None else argv)
     from PySide6 import QtCore, QtWidgets
 
@@ -39,6 +42,15 @@ def main(argv: list[str] | None = None) -> int:
         win.open_take(args.file)
     if args.prior:
         win.set_prior(args.prior)
+    smoke = os.environ.get("MOCAPFILL_SMOKE_EXIT_MS")
+    if smoke:  # packaging and CI check: report what is open, then quit
+        def report_and_quit():
+            gaps = len(win.session.gaps) if win.session else 0
+            print(f"window: {win.windowTitle()} | gaps: {gaps} | ready after {time.perf_counter() - started:.2f} s", flush=True)
+            win.close()
+            app.quit()
+
+        QtCore.QTimer.singleShot(int(smoke), report_and_quit)
     return app.exec()
 
 

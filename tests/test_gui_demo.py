@@ -3,6 +3,9 @@ event loop stays responsive, neighbour poses in the 3-D view, and the README scr
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -113,23 +116,15 @@ def test_a_newer_fill_request_cancels_the_older(qtbot, make_window, gui_env, mon
     assert w.undo_stack.count() == 1  # only the newer result became a command
 
 
-def test_entry_point_opens_the_demo(qtbot, gui_env):  # noqa: F811
-    from mocapfill_gui.__main__ import main
-
-    app = QtWidgets.QApplication.instance()
-    seen = {}
-
-    def look_and_quit():
-        wins = [x for x in app.topLevelWidgets() if x.__class__.__name__ == "MainWindow" and x.isVisible()]
-        seen["titles"] = [x.windowTitle() for x in wins]
-        seen["gaps"] = [len(x.session.gaps) if x.session else 0 for x in wins]
-        for x in wins:
-            x.close()
-        app.quit()
-
-    QtCore.QTimer.singleShot(1500, look_and_quit)
-    assert main(["--demo"]) == 0
-    assert any("synthetic demo" in t for t in seen["titles"]) and max(seen["gaps"]) == 15
+def test_entry_point_opens_the_demo_quickly(gui_env):  # noqa: F811
+    """``python -m mocapfill_gui --demo`` in a fresh process, with an empty demo cache."""
+    env = dict(os.environ, MOCAPFILL_SMOKE_EXIT_MS="200")
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-m", "mocapfill_gui", "--demo"], capture_output=True, text=True, env=env, timeout=60)
+    wall = time.perf_counter() - t0
+    assert p.returncode == 0, p.stderr
+    assert "synthetic demo" in p.stdout and "gaps: 15" in p.stdout, p.stdout + p.stderr
+    assert wall < 8.0, f"{wall:.1f} s from start to exit ({p.stdout.strip()})"
 
 
 def test_build_a_prior_database_and_use_it(qtbot, make_window, gui_env, tmp_path):  # noqa: F811
