@@ -33,6 +33,7 @@ def main(argv: list[str] | None = None) -> int:
 
         app.setWindowIcon(QtGui.QIcon(str(icon)))
     win = MainWindow()
+    _report_unexpected_errors(win)
     win.show()
     if args.prior:
         win.set_prior(args.prior, check=False)
@@ -52,6 +53,20 @@ def main(argv: list[str] | None = None) -> int:
 
         QtCore.QTimer.singleShot(int(smoke), report_and_quit)
     return app.exec()
+
+
+def _report_unexpected_errors(win) -> None:
+    """A bug in a slot shows a message and the application keeps running (and autosaving)."""
+    import traceback
+
+    from mocapfill_gui.gui import dialogs
+
+    def hook(kind, value, tb):
+        traceback.print_exception(kind, value, tb)
+        text = "".join(traceback.format_exception(kind, value, tb, limit=6))
+        dialogs.message(win, "error", "Unexpected error", f"{value}\n\nYour review is autosaved.\n\n{text}")
+
+    sys.excepthook = hook
 
 
 if __name__ == "__main__":

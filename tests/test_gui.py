@@ -230,15 +230,27 @@ def test_settings_and_recent_files_persist(qtbot, make_window, gui_env, cut_take
     assert [a.text() for a in w2.recent_menu.actions()] == [str(cut_take)]
 
 
-def test_drop_a_c3d_file_opens_it(qtbot, make_window, cut_take):
+def test_drop_a_c3d_file_opens_it_in_the_background(qtbot, make_window, cut_take):
     from PySide6 import QtGui
 
     w = make_window()
     mime = QtCore.QMimeData()
     mime.setUrls([QtCore.QUrl.fromLocalFile(str(cut_take))])
     ev = QtGui.QDropEvent(QtCore.QPointF(50, 50), QtCore.Qt.CopyAction, mime, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier)
-    w.dropEvent(ev)
-    assert w.take is not None and w.take.path == cut_take
+    with qtbot.waitSignal(w.take_opened, timeout=30000):
+        w.dropEvent(ev)
+        assert w.take is None  # still reading; the window stays responsive
+    assert w.take.path == cut_take
+
+
+def test_background_open_of_a_bad_file_is_a_message(qtbot, make_window, gui_env, tmp_path):
+    w = make_window()
+    bad = tmp_path / "half.c3d"
+    bad.write_bytes(b"\x02\x50" + b"\x00" * 300)
+    call = w.open_take(bad, background=True)
+    qtbot.waitUntil(lambda: bool(gui_env.messages), timeout=30000)
+    assert gui_env.messages[-1][1] == "Cannot open take" and "half.c3d" in gui_env.messages[-1][2]
+    assert w.take is None and call is not None
 
 
 def test_donors_are_ranked_for_the_selected_gap_and_used(qtbot, make_window, gui_env, cut_take):

@@ -55,6 +55,8 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             p.getViewBox().setMouseEnabled(x=True, y=False)
             p.getViewBox().enableAutoRange(axis="y")
             p.getViewBox().setAutoVisible(y=True)
+            p.setDownsampling(auto=True, mode="peak")  # 100,000-frame takes stay fluid
+            p.setClipToView(True)
             if i:
                 p.setXLink(self.plots[0])
             if i < 2:

@@ -23,6 +23,14 @@ def ask(parent, title: str, text: str, default: bool = False) -> bool:
     return answer == Box.Yes
 
 
+def choose(parent, title: str, text: str, choices: list[str]) -> str | None:
+    """One of ``choices`` (button texts), or None when cancelled."""
+    box = Box(Box.Question, title, text, Box.Cancel, parent)
+    buttons = {box.addButton(c, Box.AcceptRole): c for c in choices}
+    box.exec()
+    return buttons.get(box.clickedButton())
+
+
 def choose_open_file(parent, title: str, folder: str, filters: str) -> str:
     path, _ = QtWidgets.QFileDialog.getOpenFileName(parent, title, folder, filters)
     return path

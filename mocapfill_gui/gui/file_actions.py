@@ -16,6 +16,16 @@ from mocapfill_gui.gui.settings import add_recent, recent_files
 from mocapfill_gui.gui.workers import BackgroundCall
 
 C3D_FILTER = "C3D files (*.c3d *.C3D);;All files (*)"
+DB_FOLDER, C3D_TAKES, OWN_ONLY = "Database folder…", "C3D takes…", "Own take only"
+
+
+def _read_take(path):
+    """Load the take and its review session (Qt-free; runs in the pool or the GUI thread)."""
+    from mocapfill_gui.core.review_store import open_session
+    from mocapfill_gui.core.take import load_take
+
+    take = load_take(path)
+    return (take, *open_session(take))
 
 
 class FileActions:
@@ -25,25 +35,36 @@ class FileActions:
         path = dialogs.choose_open_file(self, "Open C3D take", folder, C3D_FILTER)
         if path:
             self.settings.setValue("paths/open", str(Path(path).parent))
-            self.open_take(Path(path))
+            self.open_take(Path(path), background=True)
 
-    def open_take(self, path: str | Path, demo: bool = False) -> bool:
-        from mocapfill_gui.core.review_store import open_session
-        from mocapfill_gui.core.take import load_take
+    def open_take(self, path: str | Path, demo: bool = False, background: bool = False):
+        """Open a take; ``background`` reads it in the pool (menu, drop, recent files) and
+        returns the BackgroundCall, else returns whether it opened. Failures are messages."""
+        if not background:
+            QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
+            try:
+                result = _read_take(path)
+            except (TakeError, OSError) as e:
+                result = e
+            finally:
+                QtWidgets.QApplication.restoreOverrideCursor()
+            return self._take_read(path, result, demo)
+        call = BackgroundCall(lambda progress, cancel: _read_take(path), self)
+        call.finished.connect(lambda result: self._take_read(path, result, demo))
+        call.failed.connect(lambda message: self._take_read(path, OSError(message), demo))
+        self.statusBar().showMessage(f"opening {Path(path).name}…")
+        self._take_call = call
+        call.start()
+        return call
 
-        QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
-        try:
-            take = load_take(path)
-            session, store, restored, problem = open_session(take)
-        except TakeError as e:
-            QtWidgets.QApplication.restoreOverrideCursor()
-            dialogs.message(self, "error", "Cannot open take", f"{e.path}\n\n{e.problem}")
+    def _take_read(self, path, result, demo: bool) -> bool:
+        if isinstance(result, TakeError):
+            dialogs.message(self, "error", "Cannot open take", f"{result.path}\n\n{result.problem}")
             return False
-        except OSError as e:
-            QtWidgets.QApplication.restoreOverrideCursor()
-            dialogs.message(self, "error", "Cannot open take", f"{path}\n\n{e}")
+        if isinstance(result, Exception):
+            dialogs.message(self, "error", "Cannot open take", f"{path}\n\n{result}")
             return False
-        QtWidgets.QApplication.restoreOverrideCursor()
+        take, session, store, restored, problem = result
         self.demo = demo
         if not demo and self.prior is not None and getattr(self, "_prior_is_demo", False):
             self.set_prior(None)
@@ -60,7 +81,7 @@ class FileActions:
         menu.clear()
         for p in items if items is not None else recent_files(self.settings):
             a = menu.addAction(p)
-            a.triggered.connect(lambda _=False, p=p: self.open_take(Path(p)))
+            a.triggered.connect(lambda _=False, p=p: self.open_take(Path(p), background=True))
         menu.setEnabled(bool(menu.actions()))
 
     def open_demo(self) -> bool:
@@ -120,21 +141,14 @@ class FileActions:
 
     def open_prior_dialog(self) -> None:
         folder = str(self.settings.value("paths/prior", str(Path.home())))
-        box = QtWidgets.QMessageBox(QtWidgets.QMessageBox.Question, "Prior database",
-                                    "Use a saved prior database (a folder with manifest.json), or C3D takes of the same marker set?",
-                                    parent=self)
-        db_btn = box.addButton("Database folder…", QtWidgets.QMessageBox.AcceptRole)
-        c3d_btn = box.addButton("C3D takes…", QtWidgets.QMessageBox.AcceptRole)
-        none_btn = box.addButton("Own take only", QtWidgets.QMessageBox.DestructiveRole)
-        box.addButton(QtWidgets.QMessageBox.Cancel)
-        box.exec()
-        clicked = box.clickedButton()
-        if clicked is db_btn:
+        choice = dialogs.choose(self, "Prior database", "Use a saved prior database (a folder with manifest.json), "
+                                "or C3D takes of the same marker set?", [DB_FOLDER, C3D_TAKES, OWN_ONLY])
+        if choice == DB_FOLDER:
             path = dialogs.choose_folder(self, "Prior database folder", folder)
             paths = [path] if path else []
-        elif clicked is c3d_btn:
+        elif choice == C3D_TAKES:
             paths = dialogs.choose_open_files(self, "Prior takes", folder, C3D_FILTER)
-        elif clicked is none_btn:
+        elif choice == OWN_ONLY:
             self.set_prior(None)
             return
         else:

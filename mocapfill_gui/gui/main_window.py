@@ -290,10 +290,12 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         options = options or self.fill_panel.options(self.prior)
         options.extra.setdefault("units", self.take.units)
         self._fill_started = time.perf_counter()
-        return self.fills.submit(self.take.fill_context(), gaps, options)
+        req = self.fills.submit(self.take.fill_context(), gaps, options)
+        req.session = self.session  # a result for a take closed meanwhile is dropped
+        return req
 
     def _fill_finished(self, req, outcomes) -> None:
-        if self.session is None or any(g not in self.session.entries for g in req.gaps):
+        if self.session is None or getattr(req, "session", None) is not self.session:
             return  # the take was closed or replaced while the fill ran
         fills = [o for o in outcomes if isinstance(o, GapFill)]
         failed = [o for o in outcomes if isinstance(o, Unfillable)]
@@ -365,4 +367,4 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         paths = [u.toLocalFile() for u in ev.mimeData().urls() if u.toLocalFile().lower().endswith(".c3d")]
         if paths:
             ev.acceptProposedAction()
-            self.open_take(Path(paths[0]))
+            self.open_take(Path(paths[0]), background=True)
