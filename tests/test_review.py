@@ -185,3 +185,21 @@ def test_real_take_fill_accept_and_reopen(take_path, tmp_path):
     for g in gaps:
         assert again.state(g) == session.state(g)
         assert np.array_equal(again.entry(g).candidate.values, session.entry(g).candidate.values)
+
+
+def test_prewritten_candidates_survive_a_save_in_between_and_are_not_rewritten(tmp_path):
+    s = make_session()
+    store = ReviewStore(tmp_path, s.sha256)
+    s.autosave = store.save
+    h = History(s)
+    f = fill(s.gaps[1], 4.0)
+    cid = store.prewrite(f)  # in the GUI this runs in the fill worker
+    path = next(tmp_path.glob(f"cand-*{cid}.npz"))
+    h.push(Decide(s, [s.gaps[0]], REJECTED))  # a save before the candidate's command
+    assert path.exists()
+    mtime = path.stat().st_mtime_ns
+    h.push(SetCandidates(s, [f], ids={f.gap: cid}))
+    assert s.entry(f.gap).candidate_id == cid and path.stat().st_mtime_ns == mtime
+    back = make_session()
+    ReviewStore(tmp_path, s.sha256).load_into(back)
+    assert back.entry(back.gaps[1]).candidate.values[0, 0] == 4.0

@@ -135,14 +135,20 @@ def _put_back(session: ReviewSession, before: dict[Gap, _Snapshot]) -> list[Gap]
     return list(before)
 
 
+def new_candidate_id() -> str:
+    return uuid.uuid4().hex[:16]
+
+
 class SetCandidates:
     """New candidate fills (a fill, or a refill with changed parameters); clears decisions."""
 
-    def __init__(self, session: ReviewSession, fills: Iterable[GapFill], text: str = ""):
+    def __init__(self, session: ReviewSession, fills: Iterable[GapFill], text: str = "", ids: dict[Gap, str] | None = None):
+        """``ids``: candidate ids whose values the autosave already wrote (``ReviewStore.prewrite``)."""
         self.fills = [f for f in fills if f.gap in session.entries]
         if not self.fills:
             raise ValueError("none of the fills belongs to a gap of this take")
-        self.ids = {f.gap: uuid.uuid4().hex[:16] for f in self.fills}
+        ids = ids or {}
+        self.ids = {f.gap: ids.get(f.gap) or new_candidate_id() for f in self.fills}
         self.before = _snapshot(session, self.ids)
         methods = sorted({f.method for f in self.fills})
         n = len(self.fills)

@@ -14,13 +14,14 @@ import json
 import os
 import stat
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import ReviewSession
+from mocapfill_gui.core.review import ReviewSession, new_candidate_id
 from mocapfill_gui.engine.fill_types import GapFill, NeighbourTrace
 
 FORMAT_VERSION = 1
@@ -98,6 +99,8 @@ class ReviewStore:
         self.sha256 = sha256
         self.prefix = f"cand-{sha256[:16]}-"
         self._on_disk: set[str] = set()
+        self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
+        self._lock = threading.Lock()
         self.saves = 0
 
     @classmethod
@@ -126,6 +129,8 @@ class ReviewStore:
                 if e.candidate_id not in self._on_disk and not self._cand_path(e.candidate_id).exists():
                     self._write_candidate(e.candidate_id, c)
                 self._on_disk.add(e.candidate_id)
+                with self._lock:
+                    self._prewritten.discard(e.candidate_id)
                 rec.update(candidate=e.candidate_id, method=c.method, params=c.params, donors=list(c.donors),
                            quality=c.quality, quality_basis=c.quality_basis, group=c.group)
             gaps[g.key] = rec
@@ -136,9 +141,21 @@ class ReviewStore:
         self.saves += 1
         for p in self.folder.glob(f"{self.prefix}*.npz"):
             cid = p.stem[len(self.prefix):]
-            if cid not in wanted:
+            with self._lock:
+                keep = cid in wanted or cid in self._prewritten
+            if not keep:
                 p.unlink(missing_ok=True)
                 self._on_disk.discard(cid)
+
+    def prewrite(self, c: GapFill) -> str:
+        """Write a candidate's values ahead of its command (from the fill worker's thread, so
+        the GUI thread's autosave only rewrites the small JSON); returns its candidate id."""
+        cid = new_candidate_id()
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self._write_candidate(cid, c)
+        with self._lock:
+            self._prewritten.add(cid)
+        return cid
 
     def _write_candidate(self, cid: str, c: GapFill) -> None:
         arrays = {"values": np.asarray(c.values, dtype=np.float64)}

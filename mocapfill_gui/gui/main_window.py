@@ -290,7 +290,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         options = options or self.fill_panel.options(self.prior)
         options.extra.setdefault("units", self.take.units)
         self._fill_started = time.perf_counter()
-        req = self.fills.submit(self.take.fill_context(), gaps, options)
+        store = self.store
+        prewrite = (lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}) if store else None
+        req = self.fills.submit(self.take.fill_context(), gaps, options, after=prewrite)
         req.session = self.session  # a result for a take closed meanwhile is dropped
         return req
 
@@ -302,7 +304,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         if failed:
             self.session.note_unfillable(failed)
         if fills:
-            push(self.undo_stack, self.session, SetCandidates(self.session, fills))
+            push(self.undo_stack, self.session, SetCandidates(self.session, fills, ids=req.prepared))
         secs = time.perf_counter() - getattr(self, "_fill_started", time.perf_counter())
         msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
         self.statusBar().showMessage(msg, 8000)

@@ -71,6 +71,7 @@ class FillRequest(QtCore.QObject):
         self.job_id = job_id
         self.gaps = gaps
         self.options = options
+        self.prepared = None
 
 
 class FillController(QtCore.QObject):
@@ -97,7 +98,9 @@ class FillController(QtCore.QObject):
     def busy(self) -> bool:
         return bool(self.running)
 
-    def submit(self, ctx: FillContext, gaps: list[Gap], options: FillOptions) -> FillRequest:
+    def submit(self, ctx: FillContext, gaps: list[Gap], options: FillOptions, after=None) -> FillRequest:
+        """``after(outcomes)`` runs in the worker too (e.g. writing the values to the
+        autosave); its result arrives as ``request.prepared``."""
         from mocapfill_gui.engine.fill import fill_gaps
 
         wanted = set(gaps)
@@ -106,7 +109,13 @@ class FillController(QtCore.QObject):
                 job.cancel()
         job_id, self._next = self._next, self._next + 1
         req = FillRequest(job_id, list(gaps), options)
-        job = Job(job_id, lambda progress, cancel: fill_gaps(ctx, list(gaps), options, progress, cancel), self.signals)
+        def work(progress, cancel):
+            outcomes = fill_gaps(ctx, list(gaps), options, progress, cancel)
+            if cancel():
+                raise Cancelled()
+            return outcomes, (after(outcomes) if after else None)
+
+        job = Job(job_id, work, self.signals)
         self.running[job_id] = (job, req)
         self.busy_changed.emit(True)
         self.pool.start(job)
@@ -130,11 +139,12 @@ class FillController(QtCore.QObject):
         if self._current(job_id):
             self.progress.emit(fraction, message)
 
-    def _on_finished(self, job_id: int, outcomes) -> None:
+    def _on_finished(self, job_id: int, result) -> None:
         stale = not self._current(job_id)
         req = self._take(job_id)
         if req is None:
             return
+        outcomes, req.prepared = result
         if stale:  # superseded by a newer request while it was finishing
             self.cancelled.emit(req)
         else:
