@@ -37,13 +37,17 @@ class NeighbourIndex:
     mean: np.ndarray  # (D,) float32
     basis: np.ndarray  # (D, d) float32
     tree: cKDTree
+    centres: np.ndarray | None = None  # (chunks, D) per-source mean feature, or None
 
     @property
     def size(self) -> int:
         return int(self.rows.size)
 
     def features(self, db: PriorDatabase, rows: np.ndarray) -> np.ndarray:
-        return gather_features(db, rows, self.feature_cols, self.tau)
+        f = gather_features(db, rows, self.feature_cols, self.tau)
+        if self.centres is not None:
+            f = f - self.centres[db.locate(np.ravel(rows))[0]].reshape(f.shape)
+        return f
 
     def project(self, features: np.ndarray) -> np.ndarray:
         return (features.reshape(len(features), -1) - self.mean) @ self.basis
@@ -93,12 +97,16 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], 
 
 
 def build_index(db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
-                dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0) -> NeighbourIndex:
+                dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0,
+                centre: bool = False) -> NeighbourIndex:
     rows = eligible_rows(db, tuple(sorted(set(feature_cols) | set(required_cols))))
     if rows.size == 0:
         raise NoNeighbours("no database pose has all the markers this fill needs")
+    centres = source_centres(db, rows, feature_cols, tau) if centre else None
     sample = rows[np.linspace(0, rows.size - 1, min(rows.size, PCA_SAMPLE)).astype(np.int64)]
     xs = gather_features(db, sample, feature_cols, tau).astype(np.float64)
+    if centres is not None:
+        xs -= centres[db.locate(sample)[0]]
     d_full = xs.shape[1]
     mean = xs.mean(axis=0)
     dims = min(dims, d_full, len(sample))
@@ -111,9 +119,22 @@ def build_index(db: PriorDatabase, feature_cols: tuple[int, ...], required_cols:
             from mocapfill_gui.engine.fill_types import Cancelled
 
             raise Cancelled()
+        if centres is not None:
+            feats = feats - centres[db.locate(rows[sl.start:sl.start + 1])[0][0]]
         proj[sl] = (feats - mean) @ basis
     tree = cKDTree(proj, leafsize=32, balanced_tree=False, compact_nodes=False, copy_data=False)
-    return NeighbourIndex(tuple(feature_cols), float(tau), rows, mean, basis, tree)
+    return NeighbourIndex(tuple(feature_cols), float(tau), rows, mean, basis, tree, centres)
+
+
+def source_centres(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float) -> np.ndarray:
+    """Mean feature vector of each source (over its eligible rows, subsampled)."""
+    ci = db.locate(rows)[0]
+    out = np.zeros((len(db.chunks), 3 * len(cols) * (2 if tau > 0 else 1)), np.float32)
+    for c in np.unique(ci):
+        r = rows[ci == c]
+        r = r[np.linspace(0, r.size - 1, min(r.size, 2000)).astype(np.int64)]
+        out[c] = gather_features(db, r, cols, tau).mean(axis=0)
+    return out
 
 
 class IndexCache:
@@ -126,14 +147,15 @@ class IndexCache:
         self.misses = 0
 
     def get(self, db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
-            dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0) -> NeighbourIndex:
-        key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau))
+            dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0,
+            centre: bool = False) -> NeighbourIndex:
+        key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau), centre)
         if key in self._items:
             self._items.move_to_end(key)
             self.hits += 1
             return self._items[key]
         self.misses += 1
-        idx = build_index(db, feature_cols, required_cols, dims, cancel, tau)
+        idx = build_index(db, feature_cols, required_cols, dims, cancel, tau, centre)
         self._items[key] = idx
         while len(self._items) > 1 and sum(i.size for i in self._items.values()) > self.max_rows:
             self._items.popitem(last=False)

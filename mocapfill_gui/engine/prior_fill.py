@@ -36,6 +36,7 @@ METHOD = "prior"
 OFFSET_FRAMES = 12  # frames each side of a gap used to measure the actor offset
 MAX_QUERIES = 90  # neighbour queries per unit; frames in between are interpolated
 TAU = 0.1  # s; weight of velocity features (tau * velocity) against positions
+CENTRE = False  # subtract each source's mean feature (actor placement) before matching
 QUALITY_SCALE = 1.0  # neighbour spread -> expected RMS error (calibrated in benchmarks)
 
 __all__ = ["run_prior", "resolve_prior", "PriorError"]
@@ -129,7 +130,10 @@ def _estimate(p: Prepared, index: nb.NeighbourIndex, query_pose: np.ndarray, que
     spine bend or a slightly different pelvis placement in the neighbour.
     """
     feats = list(index.feature_cols)
-    dist, rows = nb.query(p.db, index, nb.take_features(query_pose[:, feats], query_vel[:, feats], index.tau), options.k, cancel)
+    qfeat = nb.take_features(query_pose[:, feats], query_vel[:, feats], index.tau)
+    if index.centres is not None:
+        qfeat = qfeat - _take_centre(p, feats, index.tau)
+    dist, rows = nb.query(p.db, index, qfeat, options.k, cancel)
     w = nb.kernel_weights(dist, float(options.extra.get("bandwidth", 1.0)))
     tp = p.db.gather(rows, targets, "pose").astype(np.float64)  # (nq, k, S, 3)
     tv = p.db.gather(rows, targets, "vel").astype(np.float64)
@@ -150,6 +154,17 @@ def _estimate(p: Prepared, index: nb.NeighbourIndex, query_pose: np.ndarray, que
     spread = np.sqrt(np.einsum("qk,qks->qs", w, ((tp - mean[:, None]) ** 2).sum(axis=3)))
     return Estimate(frames, _interp_rows(qframes, mean, frames), _interp_rows(qframes, vel, frames),
                     _interp_rows(qframes, spread, frames), qframes, rows, w)
+
+
+def _take_centre(p: Prepared, feats: list[int], tau: float) -> np.ndarray:
+    """The take's mean feature vector, matching the per-source centres of the index."""
+    f = nb.take_features(p.local[:, feats], p.vel[:, feats], tau)
+    ok = np.isfinite(f).all(axis=1)
+    return f[ok].mean(axis=0) if ok.any() else np.zeros(f.shape[1], np.float32)
+
+
+def _centre(options: FillOptions) -> bool:
+    return bool(options.extra.get("centre", CENTRE))
 
 
 def _tau(options: FillOptions) -> float:
@@ -231,7 +246,7 @@ def _fill_unit(p: Prepared, unit: Unit, ctx: FillContext, options: FillOptions, 
         return out + [Unfillable(g, METHOD, "fewer than three markers stay visible during this gap; "
                                             "nothing to match database poses on") for g in todo]
     try:
-        index = nb.CACHE.get(db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=cancel, tau=_tau(options))
+        index = nb.CACHE.get(db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=cancel, tau=_tau(options), centre=_centre(options))
     except nb.NoNeighbours as e:
         return out + [Unfillable(g, METHOD, f"{e} (database {db.name})") for g in todo]
     frames = np.arange(lo, hi)
@@ -258,7 +273,7 @@ def _research(p, unit, todo, targets, feats, anchors, solved, est, lo, hi, ctx, 
     allc = sorted(set(feats) | set(targets))
     fvel = np.gradient(filled, 1.0 / ctx.rate, axis=0)
     usable = np.isfinite(filled[:, allc]).all(axis=(1, 2)) & np.isfinite(fvel[:, allc]).all(axis=(1, 2))
-    index = nb.CACHE.get(p.db, tuple(allc), tuple(allc), cancel=cancel, tau=_tau(options))
+    index = nb.CACHE.get(p.db, tuple(allc), tuple(allc), cancel=cancel, tau=_tau(options), centre=_centre(options))
     qf = _query_frames(lo, hi, usable)
     est = _estimate(p, index, filled[qf - lo], fvel[qf - lo], qf, est.frames, targets, anchors, options, cancel)
     return est, {g: _solve_gap(p, est, col_of[g.marker], targets.index(col_of[g.marker]), g, ctx.rate, options) for g in todo}

@@ -1,0 +1,79 @@
+"""``mocapfill prior build|add|info``: make, grow and inspect a prior database.
+
+The lead's ``cli/main.py`` calls ``add_parser(subparsers)`` and dispatches to ``run(args)``.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from mocapfill_gui.engine.prior_db import PriorError, add_to_database, build_database, load_database, save_database
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("prior", help="build, grow or inspect a prior database of earlier takes",
+                              description="Prior databases hold root-normalised poses of earlier takes for the prior fill.")
+    sub = p.add_subparsers(dest="prior_command", required=True)
+    b = sub.add_parser("build", help="build a new database from C3D files and folders")
+    b.add_argument("sources", nargs="+", help="C3D files or folders (searched recursively)")
+    b.add_argument("-o", "--output", required=True, help="database folder to create")
+    a = sub.add_parser("add", help="append takes to an existing database (nothing is rebuilt)")
+    a.add_argument("database", help="database folder")
+    a.add_argument("sources", nargs="+", help="C3D files or folders")
+    i = sub.add_parser("info", help="list a database's sources and size")
+    i.add_argument("database", help="database folder")
+    p.set_defaults(func=run)
+    return p
+
+
+def _report(fraction: float, message: str) -> None:
+    print(f"  {message}", file=sys.stderr)
+
+
+def _print_skipped(skipped: list[str]) -> None:
+    for s in skipped:
+        print(f"skipped {s}", file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    """0 on success; 1 with a message on stderr that names the file and the problem."""
+    try:
+        if args.prior_command == "build":
+            t0 = time.perf_counter()
+            db = build_database(args.sources, progress=_report)
+            save_database(db, args.output)
+            _print_skipped(db.skipped)
+            print(f"built {db.path}: {db.n_frames} frames from {len(db.chunks)} takes, "
+                  f"{len(db.labels)} markers, root {'+'.join(db.cluster)} ({time.perf_counter() - t0:.1f} s)")
+        elif args.prior_command == "add":
+            before = set(load_database(args.database).skipped)
+            db, new = add_to_database(args.database, args.sources, progress=_report)
+            _print_skipped([s for s in db.skipped if s not in before])
+            print(f"added {len(new)} takes ({sum(c.n_frames for c in new)} frames) to {db.path}; now {db.n_frames} frames")
+        elif args.prior_command == "info":
+            info = load_database(args.database).info()
+            print(f"{info['path']}\n  {info['frames']} frames, {info['markers']} markers, units {info['units']}, "
+                  f"root {'+'.join(info['cluster'])}")
+            for s in info["sources"]:
+                print(f"  {s['frames']:8d} frames  {s['rate']:g} Hz  {s['sha256'][:12]}  {s['source']}")
+            for s in info["skipped"]:
+                print(f"  skipped: {s}")
+        else:  # argparse enforces the choice; kept for direct callers
+            print(f"mocapfill prior: unknown command {args.prior_command!r}", file=sys.stderr)
+            return 1
+    except PriorError as e:
+        print(f"mocapfill prior: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (``python -m mocapfill_gui.cli.prior_cmd``) for use before main.py wires it."""
+    parser = argparse.ArgumentParser(prog="mocapfill")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
