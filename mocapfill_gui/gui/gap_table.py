@@ -11,7 +11,8 @@ from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.review import STATES, ReviewSession
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 
-COLUMNS = ["Marker", "Start", "Stop", "Frames", "Seconds", "Method", "Quality", "State", "Group"]
+COLUMNS = ["Marker", "Start", "Stop", "Frames", "State", "Method", "Quality", "Seconds", "Group"]
+NUMERIC = {"Start", "Stop", "Frames", "Quality", "Seconds"}
 SORT_ROLE = QtCore.Qt.UserRole + 1
 GAP_ROLE = QtCore.Qt.UserRole + 2
 
@@ -51,8 +52,10 @@ class GapTableModel(QtCore.QAbstractTableModel):
         c = e.candidate
         q = c.quality if c is not None else None
         method = c.method if c is not None else ""
-        return [self.session.label(g), g.start, g.stop - 1, g.frames, g.frames / self.session.rate, method, q, e.state,
-                c.group if c is not None else ""]
+        values = {"Marker": self.session.label(g), "Start": g.start, "Stop": g.stop - 1, "Frames": g.frames,
+                  "State": e.state, "Method": method, "Quality": q, "Seconds": g.frames / self.session.rate,
+                  "Group": c.group if c is not None else ""}
+        return [values[name] for name in COLUMNS]
 
     def data(self, index, role=QtCore.Qt.DisplayRole):
         if not index.isValid() or self.session is None:
@@ -79,7 +82,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
             return v
         if role == QtCore.Qt.ForegroundRole and COLUMNS[col] == "State":
             return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[self.session.state(g)]))
-        if role == QtCore.Qt.TextAlignmentRole and col in (1, 2, 3, 4, 6):
+        if role == QtCore.Qt.TextAlignmentRole and COLUMNS[col] in NUMERIC:
             return int(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
         return None
 
@@ -160,7 +163,10 @@ class GapTablePanel(QtWidgets.QWidget):
 
     def set_session(self, session: ReviewSession | None) -> None:
         self.model.set_session(session)
-        self.view.resizeColumnsToContents()
+        widths = {"Marker": 70, "Start": 55, "Stop": 55, "Frames": 55, "State": 82, "Method": 62, "Quality": 60, "Seconds": 60}
+        for i, name in enumerate(COLUMNS):  # fixed widths: measuring thousands of rows is slow
+            if name in widths:
+                self.view.setColumnWidth(i, widths[name])
 
     def gaps_changed(self, gaps: list[Gap]) -> None:
         self.model.gaps_changed(gaps)

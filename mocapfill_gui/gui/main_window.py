@@ -74,7 +74,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         self.split.addWidget(self.timeline)
         self.split.addWidget(self.bottom)
-        self.split.setSizes([480, 420])
+        self.split.setSizes([540, 380])
         self.setCentralWidget(self.split)
         self.fill_dock = self._dock("Fill", self.fill_panel, QtCore.Qt.RightDockWidgetArea)
         self.table_dock = self._dock("Gaps", self.table, QtCore.Qt.RightDockWidgetArea)
@@ -281,7 +281,8 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         return self.request_fill(self.target_gaps())
 
     def fill_pending(self):
-        return self.request_fill(self.session.gaps_in("unfilled") if self.session else [])
+        """Every gap without a decision: unfilled ones, and waiting candidates (refilled)."""
+        return self.request_fill(self.session.pending() if self.session else [])
 
     def request_fill(self, gaps: list[Gap], options=None):
         if self.take is None or not gaps:
@@ -334,6 +335,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.restoreGeometry(geo)
         else:
             self.resize(1500, 920)
+            self.resizeDocks([self.fill_dock], [430], QtCore.Qt.Horizontal)
         state = s.value("window/state")
         if state is not None:
             self.restoreState(state)

@@ -63,7 +63,7 @@ class GapTimeline(pg.PlotWidget):
         pi.showGrid(x=True, y=False, alpha=0.15)
         pi.setLabel("bottom", "frame")
         font = QtGui.QFont()
-        font.setPointSizeF(7.5)
+        font.setPointSizeF(7.0)
         pi.getAxis("left").setStyle(tickFont=font)
         vb = pi.getViewBox()
         vb.invertY(True)
@@ -131,7 +131,7 @@ class GapTimeline(pg.PlotWidget):
         vb = self.getPlotItem().getViewBox()
         _, (y0, y1) = vb.viewRange()
         row_px = vb.height() / max(y1 - y0, 1e-9)
-        step = max(1, int(np.ceil(9.5 / max(row_px, 1e-9))))
+        step = max(1, int(np.ceil(8.5 / max(row_px, 1e-9))))
         self.getPlotItem().getAxis("left").setTicks([[(i, lab) for i, lab in enumerate(self.labels) if i % step == 0], []])
 
     def update_gaps(self, gaps: list[Gap]) -> None:
