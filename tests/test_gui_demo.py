@@ -155,10 +155,11 @@ def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, 
     frames = []
     w.playback.frame_changed.connect(frames.append)
     w.speed_box.setCurrentText("4x")
-    qtbot.keyClick(w, QtCore.Qt.Key_Space)
+    w.table.view.setFocus()  # shortcuts work wherever the focus is
+    qtbot.keyClick(w.table.view, QtCore.Qt.Key_Space)
     assert w.playback.playing
     qtbot.wait(600)  # 600 ms at 4 x 120 fps is more than one loop
-    qtbot.keyClick(w, QtCore.Qt.Key_Space)
+    qtbot.keyClick(w.table.view, QtCore.Qt.Key_Space)
     assert not w.playback.playing
     assert frames and all(a <= f < b for f in frames)
     assert any(f2 < f1 for f1, f2 in zip(frames, frames[1:])), "playback did not wrap around"

@@ -56,7 +56,7 @@ class View3D(gl.GLViewWidget):
         self.markers = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=9, pxMode=True)
         self.markers.setGLOptions("translucent")
         self.addItem(self.markers)
-        self.setCameraPosition(distance=5000, elevation=18, azimuth=-70)
+        self.setCameraPosition(distance=5000, elevation=12, azimuth=-70)
 
     def set_take(self, positions: np.ndarray, filled: np.ndarray, sticks: list[tuple[int, int]], units: str) -> None:
         self.scale = TO_MM.get(units, 1.0)
@@ -80,9 +80,12 @@ class View3D(gl.GLViewWidget):
             first = np.nanmedian(p[self._first_full_frame()] * self.scale, axis=0)
         if not (np.isfinite(lo).all() and np.isfinite(first).all()):
             return
-        self.opts["center"] = QtGui.QVector3D(float(first[0]), float(first[1]), float(first[2]))
         height = float(hi[2] - lo[2]) if hi[2] > lo[2] else 1800.0
-        self.setCameraPosition(distance=max(2200.0, 1.6 * height))
+        self.opts["center"] = QtGui.QVector3D(float(first[0]), float(first[1]), float(lo[2] + 0.55 * height))
+        # the field of view is horizontal: a wide view needs more distance to show the whole body
+        aspect = min(1.0, self.height() / max(self.width(), 1)) if self.width() > 50 else 0.65
+        fit = 1.5 * height / (2 * np.tan(np.radians(self.opts["fov"]) / 2) * aspect)
+        self.setCameraPosition(distance=float(np.clip(fit, 2500.0, 20000.0)))
         mid = (lo + hi) / 2
         size = float(max(hi[0] - lo[0], hi[1] - lo[1], 2000.0)) + 2000.0
         self.grid.resetTransform()
@@ -111,8 +114,8 @@ class View3D(gl.GLViewWidget):
         self.markers.setData(pos=pose[ok].astype(np.float32), color=colours)
         self.bones.setData(pos=stick_segments(pose, self.sticks))
         if self.follow and ok.any():
-            c = pose[ok].mean(axis=0)
-            self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), float(c[2]))
+            c = pose[ok].mean(axis=0)  # follow on the ground plane; height stays where the user put it
+            self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), self.opts["center"].z())
             self.update()
         self._draw_neighbours()
 
