@@ -277,3 +277,22 @@ def test_a_failed_fill_is_reported_and_changes_nothing(qtbot, make_window, gui_e
     fill(qtbot, w, "prior")
     assert gui_env.messages[-1][1] == "Fill failed" and "prior" in gui_env.messages[-1][2]
     assert w.session.state(g) == UNFILLED and w.undo_stack.count() == 0
+
+
+def test_prior_fill_on_a_real_take_shows_the_database_poses(qtbot, make_window, gui_env, cut_take, take_path):
+    w = make_window()
+    w.open_take(cut_take)
+    with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
+        w.set_prior([str(take_path("85_02.c3d"))])  # another actor, same marker set
+    assert checked.args == [True], gui_env.messages
+    elbow = next(g for g in w.session.gaps if w.session.labels[g.marker] == "LELB")
+    w.select_gap(elbow)
+    w.fill_panel.k.setValue(8)
+    [outcome] = fill(qtbot, w, "prior", timeout=90000)
+    assert outcome.method == "prior", getattr(outcome, "reason", outcome)
+    trace = outcome.neighbours
+    assert trace.poses.shape[:2] == (elbow.frames, 8) and any("85_02" in s for s in trace.sources)
+    w.playback.seek(elbow.start + elbow.frames // 2)
+    qtbot.wait(50)
+    assert w.view3d.neighbour_count == 8
+    save_shot(w, "review_real_take_prior.png")
