@@ -195,6 +195,8 @@ def test_next_previous_and_accept_better_than(qtbot, make_window, gui_env, cut_t
         assert sorted(w.session.gaps_in(ACCEPTED)) == sorted(good)
     w.table.filter.setCurrentText("accepted")
     assert w.table.proxy.rowCount() == len(w.session.gaps_in(ACCEPTED))
+    qtbot.keyClick(w, QtCore.Qt.Key_F1)
+    assert gui_env.messages[-1][1] == "Keyboard shortcuts" and "Space" in gui_env.messages[-1][2]
 
 
 def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(qtbot, make_window, gui_env, cut_take, vendor_path, tmp_path):
@@ -213,6 +215,18 @@ def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(qtbot, make_wi
         w.set_prior([str(vendor_path("Vicon.c3d"))])
     assert gui_env.messages[-1][1] == "Prior cannot be used" and "marker" in gui_env.messages[-1][2]
     assert w.prior is None
+
+
+def test_command_line_opens_a_take_with_a_prior(gui_env, cut_take, take_path):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, MOCAPFILL_SMOKE_EXIT_MS="300")
+    cmd = [sys.executable, "-m", "mocapfill_gui", str(cut_take), "--prior", str(take_path("85_02.c3d"))]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert "01_01_cut - mocapfill" in p.stdout and f"gaps: {len(CUTS) + 3}" in p.stdout, p.stdout + p.stderr
 
 
 def test_settings_and_recent_files_persist(qtbot, make_window, gui_env, cut_take):

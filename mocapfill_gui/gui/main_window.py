@@ -141,8 +141,11 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self._update_status()
         if session.gaps:  # start with the worst gap
             self.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
+        where = f"autosave in {store.folder}" if store is not None else "no autosave"
         if restored:
-            self.statusBar().showMessage(f"restored {restored} decisions and candidates from the autosave", 8000)
+            self.statusBar().showMessage(f"restored {restored} decisions and candidates; {where}", 10000)
+        else:
+            self.statusBar().showMessage(where, 8000)
         self.take_opened.emit(str(take.path))
 
     def _autosave(self, save, session) -> None:
