@@ -167,3 +167,17 @@ def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, 
     before = w.playback.frame
     qtbot.keyClick(w, QtCore.Qt.Key_Right)
     assert w.playback.frame == before + 1 and str(before + 1) in w.status_frame.text()
+
+
+def test_cancel_button_stops_a_running_fill(qtbot, make_window, gui_env):  # noqa: F811
+    w = make_window()
+    w.open_demo()
+    arm = [g for g in w.session.gaps if w.session.labels[g.marker] in ARM_GAP[0]]
+    with qtbot.waitSignal(w.fills.cancelled, timeout=60000) as cancelled:
+        req = w.request_fill(arm)
+        assert w.fill_panel.cancel_btn.isEnabled()
+        qtbot.mouseClick(w.fill_panel.cancel_btn, QtCore.Qt.LeftButton)
+    assert cancelled.args[0] is req
+    qtbot.waitUntil(lambda: not w.fill_panel.cancel_btn.isEnabled(), timeout=5000)
+    assert all(w.session.state(g) == "unfilled" for g in arm) and w.undo_stack.count() == 0
+    assert w.fill_panel.progress.format() == "idle"
