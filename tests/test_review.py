@@ -203,3 +203,21 @@ def test_prewritten_candidates_survive_a_save_in_between_and_are_not_rewritten(t
     back = make_session()
     ReviewStore(tmp_path, s.sha256).load_into(back)
     assert back.entry(back.gaps[1]).candidate.values[0, 0] == 4.0
+
+
+def test_one_damaged_candidate_file_loses_only_that_gap(tmp_path):
+    s = make_session()
+    store = ReviewStore(tmp_path, s.sha256)
+    s.autosave = store.save
+    h = History(s)
+    h.push(SetCandidates(s, [fill(s.gaps[0], 1.0), fill(s.gaps[1], 2.0)]))
+    h.push(Decide(s, s.gaps[:2], ACCEPTED))
+    h.push(Decide(s, [s.gaps[3]], REJECTED))
+    broken = tmp_path / f"{store.prefix}{s.entry(s.gaps[1]).candidate_id}.npz"
+    broken.write_bytes(b"not a zip file")
+    back = make_session()
+    again = ReviewStore(tmp_path, s.sha256)
+    again.load_into(back)
+    assert len(again.problems) == 1 and "1:10:15" in again.problems[0]
+    assert back.state(back.gaps[0]) == ACCEPTED and back.state(back.gaps[1]) == UNFILLED
+    assert back.state(back.gaps[3]) == REJECTED

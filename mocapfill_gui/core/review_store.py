@@ -99,6 +99,7 @@ class ReviewStore:
         self.sha256 = sha256
         self.prefix = f"cand-{sha256[:16]}-"
         self._on_disk: set[str] = set()
+        self.problems: list[str] = []
         self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
         self._lock = threading.Lock()
         self.saves = 0
@@ -182,8 +183,11 @@ class ReviewStore:
         """Restore decisions and candidates; returns how many gaps got something back.
 
         Raises ``ValueError`` when the autosave exists but cannot be read, so the caller can
-        tell the technician instead of silently starting over.
+        tell the technician instead of silently starting over. A single unreadable candidate
+        file only loses that gap (listed in ``self.problems``); a decision on a candidate
+        whose values are lost is not restored, since it could not be exported.
         """
+        self.problems: list[str] = []
         self._remove_stale_temporaries()
         if not self.json_path.exists():
             return 0
@@ -199,10 +203,15 @@ class ReviewStore:
             if gap not in session.entries:
                 continue
             cand, cid = None, rec.get("candidate") or ""
+            decision = rec.get("decision")
             if cid:
-                cand = self._read_candidate(cid, gap, rec)
-                self._on_disk.add(cid)
-            session.restore(gap, cand, cid, rec.get("decision"))
+                try:
+                    cand = self._read_candidate(cid, gap, rec)
+                    self._on_disk.add(cid)
+                except ValueError as e:
+                    self.problems.append(str(e))
+                    cid, decision = "", (decision if decision != "accepted" else None)
+            session.restore(gap, cand, cid, decision)
             restored += 1
         return restored
 
@@ -251,5 +260,7 @@ def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, Review
             os.replace(store.json_path, store.json_path.with_suffix(".json.damaged"))
         except OSError:
             pass
+    if store.problems:
+        problem = f"{len(store.problems)} candidate fill(s) could not be restored:\n" + "\n".join(store.problems[:5])
     session.autosave = store.save
     return session, store, restored, problem

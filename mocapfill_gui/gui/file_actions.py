@@ -71,7 +71,8 @@ class FileActions:
         self.set_take(take, session, store, restored)
         self.refresh_recent_menu(add_recent(self.settings, str(take.path)) if not demo else None)
         if problem:
-            dialogs.message(self, "warning", "Autosave not restored", f"{problem}\n\nThe review starts fresh.")
+            rest = "Everything else was restored." if restored else "The review starts fresh."
+            dialogs.message(self, "warning", "Autosave not fully restored", f"{problem}\n\n{rest}")
         if self.prior:
             self._check_prior(self.prior)
         return True
