@@ -10,7 +10,7 @@ from pathlib import Path
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="mocapfill-gui", description="Review and fill gaps in motion-capture takes (C3D).")
-    p.add_argument("file", nargs="?", help="C3D take to open")
+    p.add_argument("file", nargs="?", metavar="FILE.c3d", help="C3D take to open")
     p.add_argument("--prior", action="append", metavar="DB",
                    help="prior database folder, C3D take or folder of takes (repeatable)")
     p.add_argument("--demo", action="store_true", help="open the built-in synthetic demonstration")

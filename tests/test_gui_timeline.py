@@ -92,3 +92,28 @@ def test_hit_testing_and_hover_name_the_gap(big, qtbot):
         free = vb.mapViewToScene(QtCore.QPointF(g.start - 450, g.marker + 0.5))
         qtbot.mouseClick(tl.viewport(), QtCore.Qt.LeftButton, pos=tl.mapFromScene(free))
     assert abs(seek.args[0] - (g.start - 450)) <= 2
+
+
+def _wheel(widget, pos, delta, mods=QtCore.Qt.NoModifier):
+    from PySide6 import QtGui, QtWidgets
+
+    p = QtCore.QPointF(pos)
+    ev = QtGui.QWheelEvent(p, QtCore.QPointF(widget.mapToGlobal(pos)), QtCore.QPoint(0, 0), QtCore.QPoint(0, delta),
+                           QtCore.Qt.NoButton, mods, QtCore.Qt.NoScrollPhase, False)
+    QtWidgets.QApplication.sendEvent(widget.viewport(), ev)
+
+
+def test_wheel_zooms_time_and_shift_wheel_scrolls_rows(big, qtbot):
+    session, tl = big
+    tl.set_session(session, session.labels, F, 120.0)
+    vb = tl.getPlotItem().getViewBox()
+    vb.setRange(xRange=(0, 50_000), yRange=(0, 20), padding=0)
+    qtbot.wait(20)
+    centre = tl.mapFromScene(vb.mapViewToScene(QtCore.QPointF(25_000, 10)))
+    (x0, x1), (y0, y1) = vb.viewRange()
+    _wheel(tl, centre, 120)
+    (a0, a1), (b0, b1) = vb.viewRange()
+    assert (a1 - a0) < 0.9 * (x1 - x0) and (b0, b1) == (y0, y1)
+    _wheel(tl, centre, -120, QtCore.Qt.ShiftModifier)
+    (c0, c1), (d0, d1) = vb.viewRange()
+    assert (c0, c1) == (a0, a1) and d0 > b0 and abs((d1 - d0) - (b1 - b0)) < 1e-6

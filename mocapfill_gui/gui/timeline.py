@@ -39,12 +39,26 @@ def rect_path(start: np.ndarray, stop: np.ndarray, row: np.ndarray) -> QtGui.QPa
     return pg.arrayToQPath(x, y, connect=connect)
 
 
+class TimeViewBox(pg.ViewBox):
+    """Wheel zooms time only; Shift+wheel scrolls the marker rows; Ctrl+wheel zooms the rows."""
+
+    def wheelEvent(self, ev, axis=None):
+        mods = ev.modifiers()
+        if mods & QtCore.Qt.ShiftModifier:
+            (_, _), (y0, y1) = self.viewRange()
+            step = -np.sign(ev.delta()) * max(1.0, 0.1 * (y1 - y0))
+            self.translateBy(y=step)
+            ev.accept()
+            return
+        super().wheelEvent(ev, axis=1 if mods & QtCore.Qt.ControlModifier else 0)
+
+
 class GapTimeline(pg.PlotWidget):
     gap_clicked = QtCore.Signal(object)  # Gap
     seek_requested = QtCore.Signal(int)
 
     def __init__(self, parent=None):
-        super().__init__(parent, background=(30, 30, 36))
+        super().__init__(parent, background=(30, 30, 36), viewBox=TimeViewBox())
         self.session: ReviewSession | None = None
         self.labels: list[str] = []
         self.rate = 100.0
