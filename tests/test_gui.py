@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PySide6 import QtCore
 
-from mocapfill_gui.core.gaps import find_gaps
+from mocapfill_gui.core.gaps import Gap, find_gaps
 from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.gui import dialogs
@@ -310,3 +310,52 @@ def test_prior_fill_on_a_real_take_shows_the_database_poses(qtbot, make_window, 
     qtbot.wait(50)
     assert w.view3d.neighbour_count == 8
     save_shot(w, "review_real_take_prior.png")
+
+
+GUI_CHILD = """
+import sys
+from PySide6 import QtCore, QtWidgets
+app = QtWidgets.QApplication([])
+from mocapfill_gui.gui import dialogs
+dialogs.message = lambda *a: print("MESSAGE", a[1:], flush=True)
+dialogs.ask = lambda *a, **k: True
+from mocapfill_gui.gui.main_window import MainWindow
+w = MainWindow()
+w.show()
+w.open_take(sys.argv[1])
+gaps = sorted(w.session.gaps, key=lambda g: g.start)
+inner = [g for g in gaps if 0 < g.start and g.stop < w.take.n_frames]
+w.fill_panel.method.setCurrentText("linear")
+def filled(outcomes):
+    w.select_gap(inner[0]); w.accept()
+    w.select_gap(inner[1]); w.reject()
+    print("decided", inner[0].key, inner[1].key, flush=True)
+w.fill_done.connect(filled)
+w.request_fill(inner[:2])
+app.exec()
+"""
+
+
+def test_a_killed_window_loses_no_decision(qtbot, make_window, gui_env, cut_take):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-c", GUI_CHILD, str(cut_take)], stdout=subprocess.PIPE, text=True,
+                            env=dict(os.environ))
+    try:
+        line = ""
+        for line in proc.stdout:
+            if line.startswith("decided"):
+                break
+        assert line.startswith("decided"), line
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    accepted, rejected = (Gap.from_key(k) for k in line.split()[1:])
+    w = make_window()
+    w.open_take(cut_take)
+    assert w.session.state(accepted) == ACCEPTED and w.session.state(rejected) == REJECTED
+    assert w.session.entry(accepted).candidate.method == "linear"
+    assert w.filled[accepted.start:accepted.stop, accepted.marker].all()
