@@ -8,7 +8,7 @@ from pathlib import Path
 
 from conftest import REPO
 
-QT_FREE = ["core", "engine"]
+QT_FREE = ["core", "engine", "demo"]
 
 
 def test_import_linter_contract():

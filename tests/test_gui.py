@@ -2,6 +2,7 @@
 undo/redo, export, reopen. Runs under Xvfb (pytest-xvfb) with Mesa GL."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,7 +20,9 @@ from helpers import write_with_gaps
 
 pytestmark = pytest.mark.gui
 REPO = Path(__file__).resolve().parents[1]
-SHOTS = REPO / "docs" / "screenshots"
+# Screenshots go to tests/artifacts (not tracked) so a test run leaves the work tree clean;
+# MOCAPFILL_UPDATE_SCREENSHOTS=1 writes them to docs/screenshots, the copies the README shows.
+SHOTS = REPO / ("docs/screenshots" if os.environ.get("MOCAPFILL_UPDATE_SCREENSHOTS") else "tests/artifacts/screenshots")
 CUTS = [("LELB", 600, 720), ("RKNE", 1000, 1030), ("LWRA", 1500, 1560), ("LFHD", 2000, 2012), ("STRN", 300, 340)]
 
 
