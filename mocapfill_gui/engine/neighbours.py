@@ -5,7 +5,8 @@ kd-trees lose their edge in high dimensions (DESIGN.md: 126 s for one 2 s gap on
 components; the tree proposes ``oversample * k`` candidates which are then re-ranked by the
 exact distance on all feature markers, which costs little and removes most of the PCA error.
 Indexes are cached in memory keyed by database identity and marker sets, so frames (and
-fills) that share a visible set share one index.
+fills) that share a visible set share one index; the take's own frames get a separate small
+index so the big one survives from one fill to the next.
 """
 from __future__ import annotations
 
@@ -16,13 +17,16 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
+from mocapfill_gui.engine.fill_types import Cancelled
 from mocapfill_gui.engine.prior_db import PriorDatabase
 
-PCA_DIMS = 30
-PCA_SAMPLE = 20000
+PCA_DIMS = 16
+PCA_SAMPLE = 10000
 OVERSAMPLE = 3
+QUERY_EPS = 1.0  # approximate kd-tree search: candidates within (1 + eps) of the true distance
 WORKERS = 2
-CACHE_ROWS = 4_000_000  # total indexed rows kept in the in-memory cache
+CACHE_ROWS = 2_000_000  # total tree rows kept in the in-memory cache
+MAX_TREE_ROWS = 250_000  # larger indexes are decimated in time to this many tree rows
 
 
 class NoNeighbours(ValueError):
@@ -33,31 +37,52 @@ class NoNeighbours(ValueError):
 class NeighbourIndex:
     feature_cols: tuple[int, ...]  # database columns used as features
     tau: float  # seconds; velocity features are tau * velocity (0: positions only)
-    rows: np.ndarray  # (N,) int64 global database rows in the tree
+    rows: np.ndarray  # (N,) int64 global rows in the tree (every ``stride``-th eligible row)
+    eligible: np.ndarray  # (E,) sorted global rows that have every required marker
+    stride: int  # temporal decimation of the tree; candidates are refined at full rate
     mean: np.ndarray  # (D,) float32
     basis: np.ndarray  # (D, d) float32
     tree: cKDTree
-    centres: np.ndarray | None = None  # (chunks, D) per-source mean feature, or None
 
     @property
     def size(self) -> int:
-        return int(self.rows.size)
+        return int(self.eligible.size)
 
     def features(self, db: PriorDatabase, rows: np.ndarray) -> np.ndarray:
-        f = gather_features(db, rows, self.feature_cols, self.tau)
-        if self.centres is not None:
-            f = f - self.centres[db.locate(np.ravel(rows))[0]].reshape(f.shape)
-        return f
+        return gather_features(db, rows, self.feature_cols, self.tau)
 
     def project(self, features: np.ndarray) -> np.ndarray:
         return (features.reshape(len(features), -1) - self.mean) @ self.basis
 
 
-def eligible_rows(db: PriorDatabase, required: tuple[int, ...]) -> np.ndarray:
-    """Global rows where every required marker is present."""
+@dataclass
+class SplitIndex:
+    """An index on the saved database plus a small one on the take's own frames.
+
+    The take's own frames change with every cut, the database does not; keeping them apart
+    lets a million-frame index be reused across fills.
+    """
+
+    parts: list[NeighbourIndex]
+
+    @property
+    def feature_cols(self) -> tuple[int, ...]:
+        return self.parts[0].feature_cols
+
+    @property
+    def tau(self) -> float:
+        return self.parts[0].tau
+
+    @property
+    def size(self) -> int:
+        return sum(p.size for p in self.parts)
+
+
+def eligible_rows(db: PriorDatabase, required: tuple[int, ...], first_chunk: int = 0) -> np.ndarray:
+    """Global rows (of chunks from ``first_chunk`` on) where every required marker is present."""
     parts = []
     req = np.asarray(required)
-    for off, chunk in zip(db.offsets[:-1], db.chunks):
+    for off, chunk in list(zip(db.offsets[:-1], db.chunks))[first_chunk:]:
         ok = np.asarray(chunk.present[:, req]).all(axis=1)
         parts.append(np.flatnonzero(ok) + off)
     return np.concatenate(parts) if parts else np.zeros(0, np.int64)
@@ -98,47 +123,36 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], 
 
 def build_index(db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
                 dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0,
-                centre: bool = False) -> NeighbourIndex:
-    rows = eligible_rows(db, tuple(sorted(set(feature_cols) | set(required_cols))))
-    if rows.size == 0:
+                first_chunk: int = 0) -> NeighbourIndex:
+    """A PCA kd-tree over the eligible rows; large databases are decimated in time.
+
+    Consecutive frames at 100+ Hz are near-duplicates, so the tree holds every ``stride``-th
+    eligible row (at most ``MAX_TREE_ROWS``) and ``query`` re-examines the frames around
+    each candidate at full rate: build time and memory drop by the stride, accuracy hardly.
+    """
+    eligible = eligible_rows(db, tuple(sorted(set(feature_cols) | set(required_cols))), first_chunk)
+    if eligible.size == 0:
         raise NoNeighbours("no database pose has all the markers this fill needs")
-    centres = source_centres(db, rows, feature_cols, tau) if centre else None
+    stride = max(1, -(-eligible.size // MAX_TREE_ROWS))
+    rows = eligible[::stride]
     sample = rows[np.linspace(0, rows.size - 1, min(rows.size, PCA_SAMPLE)).astype(np.int64)]
     xs = gather_features(db, sample, feature_cols, tau).astype(np.float64)
-    if centres is not None:
-        xs -= centres[db.locate(sample)[0]]
-    d_full = xs.shape[1]
     mean = xs.mean(axis=0)
-    dims = min(dims, d_full, len(sample))
+    dims = min(dims, xs.shape[1], len(sample))
     _, _, vt = np.linalg.svd(xs - mean, full_matrices=False)
     basis = vt[:dims].T.astype(np.float32)
     mean = mean.astype(np.float32)
     proj = np.empty((rows.size, dims), np.float32)
     for sl, feats in _chunk_features(db, rows, feature_cols, tau):
         if cancel and cancel():
-            from mocapfill_gui.engine.fill_types import Cancelled
-
             raise Cancelled()
-        if centres is not None:
-            feats = feats - centres[db.locate(rows[sl.start:sl.start + 1])[0][0]]
         proj[sl] = (feats - mean) @ basis
     tree = cKDTree(proj, leafsize=32, balanced_tree=False, compact_nodes=False, copy_data=False)
-    return NeighbourIndex(tuple(feature_cols), float(tau), rows, mean, basis, tree, centres)
-
-
-def source_centres(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float) -> np.ndarray:
-    """Mean feature vector of each source (over its eligible rows, subsampled)."""
-    ci = db.locate(rows)[0]
-    out = np.zeros((len(db.chunks), 3 * len(cols) * (2 if tau > 0 else 1)), np.float32)
-    for c in np.unique(ci):
-        r = rows[ci == c]
-        r = r[np.linspace(0, r.size - 1, min(r.size, 2000)).astype(np.int64)]
-        out[c] = gather_features(db, r, cols, tau).mean(axis=0)
-    return out
+    return NeighbourIndex(tuple(feature_cols), float(tau), rows, eligible, stride, mean, basis, tree)
 
 
 class IndexCache:
-    """LRU of indexes, bounded by the total number of rows they hold."""
+    """LRU of indexes, bounded by the total number of tree rows they hold."""
 
     def __init__(self, max_rows: int = CACHE_ROWS):
         self.max_rows = max_rows
@@ -147,17 +161,33 @@ class IndexCache:
         self.misses = 0
 
     def get(self, db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
-            dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0,
-            centre: bool = False) -> NeighbourIndex:
-        key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau), centre)
+            dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0) -> SplitIndex:
+        """Index of ``db``; a view with one extra chunk reuses its base database's index."""
+        base = db.base if db.base is not None and len(db.chunks) == len(db.base.chunks) + 1 else None
+        parts = []
+        if base is not None and base.n_frames:
+            try:
+                parts.append(self._get(base, feature_cols, required_cols, dims, cancel, tau, 0))
+            except NoNeighbours:
+                pass
+        try:
+            parts.append(self._get(db, feature_cols, required_cols, dims, cancel, tau,
+                                   len(base.chunks) if base is not None else 0))
+        except NoNeighbours:
+            if not parts:
+                raise
+        return SplitIndex(parts)
+
+    def _get(self, db, feature_cols, required_cols, dims, cancel, tau, first_chunk) -> NeighbourIndex:
+        key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau), first_chunk)
         if key in self._items:
             self._items.move_to_end(key)
             self.hits += 1
             return self._items[key]
         self.misses += 1
-        idx = build_index(db, feature_cols, required_cols, dims, cancel, tau, centre)
+        idx = build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk)
         self._items[key] = idx
-        while len(self._items) > 1 and sum(i.size for i in self._items.values()) > self.max_rows:
+        while len(self._items) > 1 and sum(i.rows.size for i in self._items.values()) > self.max_rows:
             self._items.popitem(last=False)
         return idx
 
@@ -168,32 +198,63 @@ class IndexCache:
 CACHE = IndexCache()
 
 
-def query(db: PriorDatabase, index: NeighbourIndex, features: np.ndarray, k: int,
+def _refine(db: PriorDatabase, index: NeighbourIndex, cand: np.ndarray) -> np.ndarray:
+    """Candidates plus the eligible frames around each within the stride (same source); -1 if not."""
+    if index.stride == 1:
+        return cand
+    d = np.arange(-(index.stride - 1), index.stride)
+    rows = (cand[..., None] + d).reshape(cand.shape[0], -1)
+    pos = np.clip(np.searchsorted(index.eligible, rows), 0, index.eligible.size - 1)
+    ok = index.eligible[pos] == rows
+    same = db.locate(np.clip(rows, 0, db.n_frames - 1).ravel())[0].reshape(rows.shape)
+    ok &= same == np.repeat(db.locate(cand.ravel())[0].reshape(cand.shape), len(d), axis=1)
+    return np.where(ok, rows, -1)
+
+
+def _exact(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Squared feature distances of candidate rows (-1 and repeats get inf)."""
+    rows = np.sort(rows, axis=1)
+    bad = rows < 0
+    bad[:, 1:] |= rows[:, 1:] == rows[:, :-1]
+    safe = np.where(bad, index.eligible[0], rows)
+    exact = ((index.features(db, safe) - flat[:, None]) ** 2).sum(axis=2)
+    exact[bad] = np.inf
+    return exact, safe
+
+
+def _query_part(db: PriorDatabase, index: NeighbourIndex, flat: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Tree candidates ranked exactly; the best k are then refined at full frame rate."""
+    kq = min(index.rows.size, max(k, OVERSAMPLE * k))
+    _, cand = index.tree.query(index.project(flat), k=kq, eps=QUERY_EPS, workers=WORKERS)
+    exact, rows = _exact(db, index, index.rows[np.asarray(cand).reshape(len(flat), kq)], flat)
+    if index.stride == 1:
+        return exact, rows
+    best = np.take_along_axis(rows, np.argsort(exact, axis=1)[:, :k], axis=1)
+    return _exact(db, index, _refine(db, index, best), flat)
+
+
+def query(db: PriorDatabase, index: SplitIndex, features: np.ndarray, k: int,
           cancel: Callable[[], bool] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(distance (n, k) RMS per feature marker, global rows (n, k)) of the k nearest poses.
 
-    ``features`` is (n, D) as made by ``take_features`` for ``index.feature_cols``.
+    ``features`` is (n, D) as made by ``take_features`` for ``index.feature_cols``. The trees
+    propose candidates in PCA space; they are ranked by the exact feature distance.
     """
     n = len(features)
     k_eff = min(k, index.size)
-    kq = min(index.size, max(k_eff, OVERSAMPLE * k_eff))
     flat = features.reshape(n, -1).astype(np.float32)
     dist = np.empty((n, k_eff), np.float64)
     rows = np.empty((n, k_eff), np.int64)
-    for a in range(0, n, 64):
+    for a in range(0, n, 32):
         if cancel and cancel():
-            from mocapfill_gui.engine.fill_types import Cancelled
-
             raise Cancelled()
-        b = min(n, a + 64)
-        _, cand = index.tree.query(index.project(flat[a:b]), k=kq, workers=WORKERS)
-        cand = np.asarray(cand).reshape(b - a, kq)
-        grows = index.rows[cand]
-        poses = index.features(db, grows)
-        exact = ((poses - flat[a:b, None]) ** 2).sum(axis=2)
+        b = min(n, a + 32)
+        found = [_query_part(db, part, flat[a:b], k_eff) for part in index.parts]
+        exact = np.concatenate([f[0] for f in found], axis=1)
+        cand = np.concatenate([f[1] for f in found], axis=1)
         order = np.argsort(exact, axis=1)[:, :k_eff]
         dist[a:b] = np.sqrt(np.take_along_axis(exact, order, axis=1) / max(flat.shape[1] / 3, 1))
-        rows[a:b] = np.take_along_axis(grows, order, axis=1)
+        rows[a:b] = np.take_along_axis(cand, order, axis=1)
     return dist, rows
 
 

@@ -66,10 +66,11 @@ class PriorDatabase:
     path: Path | None = None
     skipped: list[str] = field(default_factory=list)  # "file: reason" for sources left out
     uid: str = field(default_factory=lambda: uuid.uuid4().hex)
+    base: "PriorDatabase | None" = field(default=None, repr=False)  # set on views made by with_chunk
 
     @property
     def n_frames(self) -> int:
-        return sum(c.n_frames for c in self.chunks)
+        return int(self.offsets[-1])
 
     @property
     def name(self) -> str:
@@ -77,7 +78,16 @@ class PriorDatabase:
 
     @property
     def offsets(self) -> np.ndarray:
-        return np.concatenate(([0], np.cumsum([c.n_frames for c in self.chunks]))).astype(np.int64)
+        """Global row of each chunk's first frame, plus the total.
+
+        Cached per number of chunks: chunks are only ever appended, never resized.
+        """
+        cached = self.__dict__.get("_offsets")
+        if cached is None or cached[0] != len(self.chunks):
+            sizes = [c.n_frames for c in self.chunks]
+            cached = (len(self.chunks), np.concatenate(([0], np.cumsum(sizes))).astype(np.int64))
+            self.__dict__["_offsets"] = cached
+        return cached[1]
 
     @property
     def sources(self) -> list[str]:
@@ -91,6 +101,7 @@ class PriorDatabase:
         """A view with one more (unsaved) chunk, e.g. the take's own complete frames."""
         view = PriorDatabase(self.labels, self.cluster, self.units, self.chunks + [chunk], self.path, list(self.skipped))
         view.uid = f"{self.uid}+{chunk.sha256}"
+        view.base = self
         return view
 
     def locate(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -103,12 +114,14 @@ class PriorDatabase:
         """Values (rows.shape..., len(cols), 3) float32 of the given global rows and columns."""
         flat = np.asarray(rows).ravel()
         out = np.empty((flat.size, len(cols), 3), np.float32)
-        ci, fr = self.locate(flat)
-        cols = np.asarray(cols)
-        for c in np.unique(ci):
-            sel = ci == c
-            arr = getattr(self.chunks[c], what)
-            out[sel] = arr[fr[sel]][:, cols]
+        if flat.size:
+            ci, fr = self.locate(flat)
+            order = np.argsort(ci, kind="stable")
+            cuts = np.flatnonzero(np.diff(ci[order])) + 1
+            cols = np.asarray(cols)
+            for sel in np.split(order, cuts):
+                arr = getattr(self.chunks[ci[sel[0]]], what)
+                out[sel] = arr[fr[sel]][:, cols]
         return out.reshape(np.shape(rows) + (len(cols), 3))
 
     def info(self) -> dict:
@@ -380,6 +393,24 @@ def add_to_database(path: str | Path, sources: Iterable[str | Path], progress: R
     return db, new
 
 
-def add_chunk(db: PriorDatabase, chunk: Chunk) -> None:
-    """Append an already normalised chunk (used by benchmarks that synthesise takes)."""
+def append_chunk(db: PriorDatabase, chunk: Chunk, write_manifest: bool = True) -> None:
+    """Append a normalised chunk to a saved database and swap its arrays for memory maps.
+
+    Lets a large database be built take by take in bounded memory (benchmarks build
+    synthetic ones this way); pass ``write_manifest=False`` and call ``save_database`` at
+    the end to write the manifest once.
+    """
+    if db.path is None:
+        raise PriorError("(database)", "append_chunk needs a saved database")
+    used = {c.folder for c in db.chunks}
+    n = len(db.chunks)
+    while f"{n:05d}" in used:
+        n += 1
+    chunk.folder = f"{n:05d}"
+    folder = db.path / "chunks" / chunk.folder
+    _write_chunk(folder, chunk)
+    for what in ("pose", "vel", "acc", "present"):
+        setattr(chunk, what, np.load(folder / f"{what}.npy", mmap_mode="r"))
     db.chunks.append(chunk)
+    if write_manifest:
+        _write_manifest(db.path, db)

@@ -1,12 +1,12 @@
 """The data-driven prior fill: neighbours from the database, then an exact quadratic solve.
 
 Gaps are grouped into solve units (frames with requested missing markers, connected in
-time). Per unit: normalise the take by its root, find the k nearest database poses on the
-markers visible throughout the unit, take their kernel-regression mean as the pose target
-and their velocities as the motion target, correct the actor offset (another body's marker
-placement) from the frames around each gap, and solve E_pose + E_motion + E_smooth per
-marker run with the real samples at both borders fixed. Optionally search again with the
-filled pose (all markers as features) and solve once more.
+time). The largest units get a neighbour index on exactly the markers visible throughout
+them; the rest share one all-marker index (see prior_estimate). The kernel-regression mean
+of the k aligned neighbours is the pose target and their velocity the motion target; the
+actor offset (another body's marker placement) is measured in the frames around each gap
+and blended across it; then E_pose + E_motion + E_smooth is minimised exactly per marker
+run with the real samples at both borders fixed (synthesis.solve_run).
 """
 from __future__ import annotations
 
@@ -27,19 +27,30 @@ from mocapfill_gui.engine.fill_types import (
     Progress,
     Unfillable,
 )
-from mocapfill_gui.engine.normalise import RootError, RootFrames, denormalise, kabsch_pairs, normalise, take_root
+from mocapfill_gui.engine.normalise import RootError, denormalise, normalise, take_root
 from mocapfill_gui.engine.prior_db import UNIT_SCALE, PriorDatabase, PriorError
+from mocapfill_gui.engine.prior_estimate import (
+    ANCHORS,
+    Estimate,
+    Prepared,
+    SharedSearch,
+    anchor_markers,
+    regress,
+    search,
+    tau,
+    unit_query_frames,
+)
 from mocapfill_gui.engine.prior_resolve import resolve_prior, take_units
 from mocapfill_gui.engine.synthesis import BORDER, solve_run
 
 METHOD = "prior"
 OFFSET_FRAMES = 12  # frames each side of a gap used to measure the actor offset
-MAX_QUERIES = 90  # neighbour queries per unit; frames in between are interpolated
-TAU = 0.1  # s; weight of velocity features (tau * velocity) against positions
-CENTRE = False  # subtract each source's mean feature (actor placement) before matching
-QUALITY_SCALE = 1.0  # neighbour spread -> expected RMS error (calibrated in benchmarks)
+TAPER_FRAMES = 10  # the pose weight ramps up over this many frames from a known border
+MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
+INDEX_BUDGET_ROWS = 3_000_000  # rows indexed per fill for unit-specific indexes
+QUALITY_SCALE = 1.0  # neighbour spread -> expected RMS error (see quality_basis)
 
-__all__ = ["run_prior", "resolve_prior", "PriorError"]
+__all__ = ["run_prior", "resolve_prior", "solve_units", "PriorError"]
 
 
 @dataclass
@@ -49,19 +60,8 @@ class Unit:
     gaps: list[Gap]
 
 
-@dataclass
-class Prepared:
-    """The take in database columns and root-local millimetres."""
-
-    db: PriorDatabase
-    scale: float  # take units -> mm
-    take_col: np.ndarray  # (Mdb,) take marker index per database column, -1 if absent
-    root: RootFrames
-    local: np.ndarray  # (frames, Mdb, 3) with every requested gap hidden
-    vel: np.ndarray  # (frames, Mdb, 3) root-local velocity, mm/s
-
-
 def solve_units(gaps: list[Gap]) -> list[Unit]:
+    """Gaps whose frames touch or overlap, merged into runs of frames solved together."""
     units: list[Unit] = []
     for g in sorted(gaps, key=lambda g: (g.start, g.stop, g.marker)):
         if units and g.start <= units[-1].stop:
@@ -72,7 +72,8 @@ def solve_units(gaps: list[Gap]) -> list[Unit]:
     return units
 
 
-def _prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillOptions) -> Prepared:
+def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillOptions) -> Prepared:
+    """The take in database columns and root-local mm, with every requested gap hidden."""
     scale = UNIT_SCALE.get(take_units(ctx, options, db.cluster), 1.0) / UNIT_SCALE.get(db.units, 1.0)
     take_col = np.array([ctx.labels.index(lab) if lab in ctx.labels else -1 for lab in db.labels])
     world = np.full((ctx.n_frames, len(db.labels), 3), np.nan)
@@ -85,202 +86,75 @@ def _prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: Fill
     _, root = take_root(world, db.labels, db.cluster)
     local = normalise(world, root)
     vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
-    return Prepared(db, scale, take_col, root, local, vel)
+    return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate))
 
 
-def _interp_rows(known_frames: np.ndarray, values: np.ndarray, frames: np.ndarray) -> np.ndarray:
-    """Linear interpolation of (nq, ...) values at known frames to ``frames``."""
-    flat = values.reshape(len(values), -1)
-    out = np.empty((len(frames), flat.shape[1]), flat.dtype)
-    for j in range(flat.shape[1]):
-        out[:, j] = np.interp(frames, known_frames, flat[:, j])
-    return out.reshape((len(frames),) + values.shape[1:])
+def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap) -> np.ndarray:
+    """Actor offset (real minus estimate) before and after the gap, blended across it: (n + 2, 3)."""
+    lo = int(est.frames[0])
 
-
-@dataclass
-class Estimate:
-    frames: np.ndarray  # (n,) take frames covered, consecutive
-    pose: np.ndarray  # (n, S, 3) kernel mean of target markers, root-local mm
-    vel: np.ndarray  # (n, S, 3) mm/s
-    spread: np.ndarray  # (n, S) weighted RMS distance of neighbours from their mean
-    qframes: np.ndarray  # (nq,) frames actually queried
-    rows: np.ndarray  # (nq, k) global database rows
-    weight: np.ndarray  # (nq, k)
-
-
-def anchor_markers(db: PriorDatabase, index: nb.NeighbourIndex, feats: list[int], targets: list[int], n: int) -> list[int]:
-    """The ``n`` feature markers most rigidly tied to the targets across the database.
-
-    Ranked by how little their distance to the nearest-tied target varies, so a leg gets
-    the pelvis, not the other knee, and the arms get the upper trunk.
-    """
-    sample = index.rows[np.linspace(0, index.size - 1, min(index.size, 2000)).astype(np.int64)]
-    pose = db.gather(sample, list(range(len(db.labels)))).astype(np.float64)
-    d = np.linalg.norm(pose[:, feats][:, :, None] - pose[:, targets][:, None], axis=3)  # (n, F, S)
-    spread = np.nanstd(d, axis=0).min(axis=1)
-    return [feats[i] for i in np.argsort(spread)[:n]]
-
-
-def _estimate(p: Prepared, index: nb.NeighbourIndex, query_pose: np.ndarray, query_vel: np.ndarray, qframes: np.ndarray, frames: np.ndarray,
-              targets: list[int], anchors: list[int], options: FillOptions, cancel: Cancel) -> Estimate:
-    """Kernel-regression targets; each neighbour is first moved onto the query's anchor markers.
-
-    query_pose (nq, Mdb, 3) root-local pose of the queried frames (features must be finite).
-    Aligning on the visible markers next to the gap removes what the root cannot: another
-    spine bend or a slightly different pelvis placement in the neighbour.
-    """
-    feats = list(index.feature_cols)
-    qfeat = nb.take_features(query_pose[:, feats], query_vel[:, feats], index.tau)
-    if index.centres is not None:
-        qfeat = qfeat - _take_centre(p, feats, index.tau)
-    dist, rows = nb.query(p.db, index, qfeat, options.k, cancel)
-    w = nb.kernel_weights(dist, float(options.extra.get("bandwidth", 1.0)))
-    tp = p.db.gather(rows, targets, "pose").astype(np.float64)  # (nq, k, S, 3)
-    tv = p.db.gather(rows, targets, "vel").astype(np.float64)
-    mode = options.extra.get("align", "rigid")
-    if mode != "none" and anchors:
-        nq, k = rows.shape
-        ap = p.db.gather(rows, anchors, "pose").astype(np.float64).reshape(nq * k, len(anchors), 3)
-        aq = np.repeat(query_pose[:, anchors], k, axis=0)
-        if mode == "rigid" and len(anchors) >= 3:
-            rot, tr = kabsch_pairs(ap, aq)
-        else:
-            rot = np.broadcast_to(np.eye(3), (nq * k, 3, 3))
-            tr = (aq - ap).mean(axis=1)
-        tp = (np.einsum("bij,bsj->bsi", rot, tp.reshape(nq * k, -1, 3)) + tr[:, None]).reshape(tp.shape)
-        tv = np.einsum("bij,bsj->bsi", rot, tv.reshape(nq * k, -1, 3)).reshape(tv.shape)
-    mean = np.einsum("qk,qksc->qsc", w, tp)
-    vel = np.einsum("qk,qksc->qsc", w, tv)
-    spread = np.sqrt(np.einsum("qk,qks->qs", w, ((tp - mean[:, None]) ** 2).sum(axis=3)))
-    return Estimate(frames, _interp_rows(qframes, mean, frames), _interp_rows(qframes, vel, frames),
-                    _interp_rows(qframes, spread, frames), qframes, rows, w)
-
-
-def _take_centre(p: Prepared, feats: list[int], tau: float) -> np.ndarray:
-    """The take's mean feature vector, matching the per-source centres of the index."""
-    f = nb.take_features(p.local[:, feats], p.vel[:, feats], tau)
-    ok = np.isfinite(f).all(axis=1)
-    return f[ok].mean(axis=0) if ok.any() else np.zeros(f.shape[1], np.float32)
-
-
-def _centre(options: FillOptions) -> bool:
-    return bool(options.extra.get("centre", CENTRE))
-
-
-def _tau(options: FillOptions) -> float:
-    return float(options.extra.get("tau", TAU))
-
-
-def _query_frames(lo: int, hi: int, usable: np.ndarray) -> np.ndarray:
-    cand = np.flatnonzero(usable) + lo
-    if cand.size <= MAX_QUERIES:
-        return cand
-    pick = np.unique(np.linspace(0, cand.size - 1, MAX_QUERIES).round().astype(int))
-    return cand[pick]
-
-
-def _offset(p: Prepared, est: Estimate, col: int, s: int, g: Gap, frames_lo: int) -> tuple[np.ndarray | None, np.ndarray | None]:
     def side(a: int, b: int):
-        a, b = max(a, frames_lo), min(b, frames_lo + len(est.frames))
+        a, b = max(a, lo), min(b, lo + len(est.frames))
         if b <= a:
             return None
-        actual = p.local[a:b, col]
-        diff = actual - est.pose[a - frames_lo:b - frames_lo, s]
+        diff = p.local[a:b, col] - est.pose[a - lo:b - lo, s]
         ok = np.isfinite(diff).all(axis=1)
         return diff[ok].mean(axis=0) if ok.any() else None
 
-    return side(g.start - OFFSET_FRAMES, g.start), side(g.stop, g.stop + OFFSET_FRAMES)
+    before, after = side(g.start - OFFSET_FRAMES, g.start), side(g.stop, g.stop + OFFSET_FRAMES)
+    n = g.frames
+    if before is None and after is None:
+        return np.zeros((n + 2, 3))
+    if before is None or after is None:
+        return np.repeat((before if after is None else after)[None], n + 2, axis=0)
+    t = (np.arange(n + 2) / (n + 1.0))[:, None]
+    return (1 - t) * before + t * after
+
+
+def _pose_taper(n: int, has_before: bool, has_after: bool, options: FillOptions) -> np.ndarray:
+    """Per-frame pose weight, fading towards each known border.
+
+    Next to real data the neighbour mean must yield to the data itself, so the fill leaves
+    the border with the data's own position and velocity.
+    """
+    ramp = float(options.extra.get("taper", TAPER_FRAMES))
+    if ramp <= 0:
+        return np.full(n, options.w_pose)
+    i = np.arange(n, dtype=float)
+    dist = np.full(n, np.inf)
+    if has_before:
+        dist = np.minimum(dist, i + 1)
+    if has_after:
+        dist = np.minimum(dist, n - i)
+    return options.w_pose * np.clip(dist / ramp, 0.0, 1.0) ** 2
 
 
 def _finite_run(samples: np.ndarray) -> np.ndarray:
     """The leading samples up to the first missing one."""
     ok = np.isfinite(samples).all(axis=1)
-    n = int(np.argmin(ok)) if not ok.all() else len(ok)
-    return samples[:n]
+    return samples[: int(np.argmin(ok)) if not ok.all() else len(ok)]
 
 
-def _solve_gap(p: Prepared, est: Estimate, col: int, s: int, g: Gap, rate: float, options: FillOptions):
+def solve_gap(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[np.ndarray, np.ndarray]:
+    """Root-local positions (n, 3) of one gap and the offsets (n, 3) applied to its targets."""
     lo = int(est.frames[0])
-    before_off, after_off = _offset(p, est, col, s, g, lo)
+    offs = _offsets(p, est, col, s, g)
     n = g.frames
-    t = (np.arange(n + 2) / (n + 1.0))[:, None]  # 0 at the sample before, 1 at the sample after
-    if before_off is None and after_off is None:
-        offs = np.zeros((n + 2, 3))
-    elif before_off is None or after_off is None:
-        offs = np.repeat((before_off if after_off is None else after_off)[None], n + 2, axis=0)
-    else:
-        offs = (1 - t) * before_off + t * after_off
-    sel = slice(g.start - lo, g.stop - lo)
-    target = est.pose[sel, s] + offs[1:-1]
-    # wanted step into frame i from frame i-1, from the neighbours' velocities (mm/s)
+    target = est.pose[g.start - lo:g.stop - lo, s] + offs[1:-1]
     ext = np.arange(g.start - 1, g.stop + 1) - lo
     inside = (ext >= 0) & (ext < len(est.frames))
     vel = np.full((n + 2, 3), np.nan)
     vel[inside] = est.vel[ext[inside], s]
-    step = 0.5 * (vel[1:] + vel[:-1]) / rate + np.diff(offs, axis=0)
+    step = 0.5 * (vel[1:] + vel[:-1]) / p.rate + np.diff(offs, axis=0)  # wanted step into each frame
     before = _finite_run(p.local[max(g.start - BORDER, 0):g.start, col][::-1])[::-1]
     after = _finite_run(p.local[g.stop:g.stop + BORDER, col])
-    x = solve_run(target, step, before, after, options.w_pose, options.w_motion, options.w_smooth)
-    return x, offs[1:-1]
+    weights = _pose_taper(n, len(before) > 0, len(after) > 0, options)
+    return solve_run(target, step, before, after, weights, options.w_motion, options.w_smooth), offs[1:-1]
 
 
-def _fill_unit(p: Prepared, unit: Unit, ctx: FillContext, options: FillOptions, cancel: Cancel, group: str) -> list[FillOutcome]:
-    db = p.db
-    col_of = {int(t): j for j, t in enumerate(p.take_col) if t >= 0}
-    out: list[FillOutcome] = []
-    todo = []
-    for g in unit.gaps:
-        if g.marker not in col_of:
-            label = ctx.labels[g.marker] if g.marker < len(ctx.labels) else str(g.marker)
-            out.append(Unfillable(g, METHOD, f"marker {label} is not in the prior database {db.name}"))
-        else:
-            todo.append(g)
-    if not todo:
-        return out
-    targets = sorted({col_of[g.marker] for g in todo})
-    lo, hi = max(0, unit.start - OFFSET_FRAMES), min(ctx.n_frames, unit.stop + OFFSET_FRAMES)
-    vis = np.isfinite(p.local[lo:hi]).all(axis=2)  # (n, Mdb)
-    in_unit = vis[unit.start - lo:unit.stop - lo]
-    feats = [j for j in range(len(db.labels)) if j not in targets and in_unit[:, j].all()]
-    if len(feats) < 3:
-        return out + [Unfillable(g, METHOD, "fewer than three markers stay visible during this gap; "
-                                            "nothing to match database poses on") for g in todo]
-    try:
-        index = nb.CACHE.get(db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=cancel, tau=_tau(options), centre=_centre(options))
-    except nb.NoNeighbours as e:
-        return out + [Unfillable(g, METHOD, f"{e} (database {db.name})") for g in todo]
-    frames = np.arange(lo, hi)
-    usable = vis[:, feats].all(axis=1) & np.isfinite(p.vel[lo:hi][:, feats]).all(axis=(1, 2))
-    qf = _query_frames(lo, hi, usable)
-    anchors = anchor_markers(db, index, feats, targets, int(options.extra.get("anchors", 6)))
-    est = _estimate(p, index, p.local[qf], p.vel[qf], qf, frames, targets, anchors, options, cancel)
-    solved = {}
-    for g in todo:
-        s = targets.index(col_of[g.marker])
-        solved[g] = _solve_gap(p, est, col_of[g.marker], s, g, ctx.rate, options)
-    for _ in range(int(options.extra.get("research", 0))):
-        if cancel():
-            raise Cancelled()
-        est, solved = _research(p, unit, todo, targets, feats, anchors, solved, est, lo, hi, ctx, options, cancel, col_of)
-    return out + _outcomes(p, unit, todo, targets, solved, est, ctx, options, group, col_of)
-
-
-def _research(p, unit, todo, targets, feats, anchors, solved, est, lo, hi, ctx, options, cancel, col_of):
-    """Search again with every marker as a feature, from the filled pose, and solve again."""
-    filled = p.local[lo:hi].copy()
-    for g, (x, _) in solved.items():
-        filled[g.start - lo:g.stop - lo, col_of[g.marker]] = x
-    allc = sorted(set(feats) | set(targets))
-    fvel = np.gradient(filled, 1.0 / ctx.rate, axis=0)
-    usable = np.isfinite(filled[:, allc]).all(axis=(1, 2)) & np.isfinite(fvel[:, allc]).all(axis=(1, 2))
-    index = nb.CACHE.get(p.db, tuple(allc), tuple(allc), cancel=cancel, tau=_tau(options), centre=_centre(options))
-    qf = _query_frames(lo, hi, usable)
-    est = _estimate(p, index, filled[qf - lo], fvel[qf - lo], qf, est.frames, targets, anchors, options, cancel)
-    return est, {g: _solve_gap(p, est, col_of[g.marker], targets.index(col_of[g.marker]), g, ctx.rate, options) for g in todo}
-
-
-def _trace(p: Prepared, est: Estimate, frames: np.ndarray, targets: list[int], offs_by_col: dict, ctx: FillContext) -> NeighbourTrace:
-    """Neighbours of each filled frame (nearest queried frame), posed in the take's coordinates."""
+def _trace(p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np.ndarray], ctx: FillContext) -> NeighbourTrace:
+    """Neighbours of frames a..b (nearest queried frame), posed in the take's coordinates."""
+    frames = np.arange(a, b)
     nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
     rows = est.rows[nearest]
     ci, fr = p.db.locate(rows.ravel())
@@ -288,44 +162,119 @@ def _trace(p: Prepared, est: Estimate, frames: np.ndarray, targets: list[int], o
     for col, offs in offs_by_col.items():
         local[:, :, col] += offs[:, None]
     n, k = rows.shape
-    world = denormalise(local.reshape(n, k * len(p.db.labels), 3), p.root, frames).reshape(local.shape) / p.scale
+    world = denormalise(local.reshape(n, -1, 3), p.root, frames).reshape(local.shape) / p.scale
     poses = np.full((n, k, ctx.n_markers, 3), np.nan, np.float32)
     have = p.take_col >= 0
     poses[:, :, p.take_col[have]] = world[:, :, have]
-    return NeighbourTrace(int(frames[0]), p.db.sources, ci.reshape(n, k).astype(np.int32), fr.reshape(n, k).astype(np.int32),
+    return NeighbourTrace(a, p.db.sources, ci.reshape(n, k).astype(np.int32), fr.reshape(n, k).astype(np.int32),
                           est.weight[nearest].astype(np.float32), poses)
 
 
-def _outcomes(p, unit, todo, targets, solved, est, ctx, options, group, col_of) -> list[FillOutcome]:
+def _gap_fill(p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace,
+              params: dict, group: str) -> GapFill:
+    world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
     lo = int(est.frames[0])
-    frames = np.arange(unit.start, unit.stop)
-    offs_by_col = {}
-    for g in todo:  # offsets as used, spread over the unit's frames for the stick figures
-        col = col_of[g.marker]
-        full = offs_by_col.setdefault(col, np.zeros((len(frames), 3)))
-        full[g.start - unit.start:g.stop - unit.start] = solved[g][1]
-    trace = _trace(p, est, frames, targets, offs_by_col, ctx)
-    params = {"k": options.k, "w_pose": options.w_pose, "w_motion": options.w_motion, "w_smooth": options.w_smooth,
-              "self_prior": options.self_prior, "database": p.db.name, "database_frames": p.db.n_frames,
-              "research": int(options.extra.get("research", 0))}
-    out: list[FillOutcome] = []
-    for g in todo:
-        x, _ = solved[g]
-        world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
-        s = targets.index(col_of[g.marker])
-        spread = est.spread[g.start - lo:g.stop - lo, s] / p.scale
-        a, b = g.start - unit.start, g.stop - unit.start
-        tr = NeighbourTrace(g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b])
-        out.append(GapFill(
-            g, world, METHOD, dict(params), quality=float(QUALITY_SCALE * np.sqrt(np.mean(spread ** 2))),
-            quality_basis="spread of the k database neighbours around their weighted mean (RMS over the gap), "
-                          "scaled by the error-to-spread ratio measured leave-one-actor-out",
-            frame_cost=spread.astype(np.float64), neighbours=tr, group=group))
-    return out
+    spread = est.spread[g.start - lo:g.stop - lo, s] / p.scale
+    return GapFill(
+        g, world, METHOD, dict(params), quality=float(QUALITY_SCALE * np.sqrt(np.mean(spread ** 2))),
+        quality_basis="RMS over the gap of the spread of the k aligned database neighbours around their weighted mean",
+        frame_cost=spread.astype(np.float64), neighbours=trace, group=group)
+
+
+class _Runner:
+    def __init__(self, ctx: FillContext, p: Prepared, options: FillOptions, cancel: Cancel):
+        self.ctx, self.p, self.options, self.cancel = ctx, p, options, cancel
+        self.col_of = {int(t): j for j, t in enumerate(p.take_col) if t >= 0}
+        self._shared: SharedSearch | None = None
+        self.params = {"k": options.k, "w_pose": options.w_pose, "w_motion": options.w_motion,
+                       "w_smooth": options.w_smooth, "self_prior": options.self_prior,
+                       "database": p.db.name, "database_frames": p.db.n_frames}
+
+    def shared(self) -> SharedSearch:
+        if self._shared is None:
+            self._shared = SharedSearch(self.p, self.options, self.cancel)
+        return self._shared
+
+    def window(self, a: int, b: int) -> tuple[int, int]:
+        return max(0, a - OFFSET_FRAMES), min(self.ctx.n_frames, b + OFFSET_FRAMES)
+
+    def unit(self, unit: Unit, specific: bool) -> list[FillOutcome]:
+        out: list[FillOutcome] = []
+        todo = []
+        for g in unit.gaps:
+            if g.marker in self.col_of:
+                todo.append(g)
+            else:
+                label = self.ctx.labels[g.marker] if g.marker < len(self.ctx.labels) else str(g.marker)
+                out.append(Unfillable(g, METHOD, f"marker {label} is not in the prior database {self.p.db.name}"))
+        if not todo:
+            return out
+        group = f"prior-{unit.start}-{unit.stop}"
+        vis = np.isfinite(self.p.local[unit.start:unit.stop]).all(axis=2).all(axis=0)
+        targets = sorted({self.col_of[g.marker] for g in todo})
+        feats = [j for j in np.flatnonzero(vis) if j not in targets]
+        try:
+            if specific and len(feats) >= MIN_UNIT_FEATURES:
+                return out + self.unit_specific(unit, todo, targets, feats, group)
+            return out + [self.gap_shared(g, group) for g in todo]
+        except nb.NoNeighbours as e:
+            return out + [Unfillable(g, METHOD, f"{e} (database {self.p.db.name})") for g in todo]
+
+    def unit_specific(self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str) -> list[FillOutcome]:
+        p, o = self.p, self.options
+        lo, hi = self.window(unit.start, unit.stop)
+        index = nb.CACHE.get(p.db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=self.cancel, tau=tau(o))
+        usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(axis=(1, 2))
+        qf = unit_query_frames(lo, usable)
+        rows, w = search(p, index, p.local[qf], p.vel[qf], o, self.cancel)
+        anchors = anchor_markers(p.db, feats, targets, int(o.extra.get("anchors", ANCHORS)))
+        est = regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
+        solved = {g: solve_gap(p, est, self.col_of[g.marker], targets.index(self.col_of[g.marker]), g, o) for g in todo}
+        offs_by_col: dict[int, np.ndarray] = {}
+        for g in todo:
+            full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
+            full[g.start - unit.start:g.stop - unit.start] = solved[g][1]
+        trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx)
+        out = []
+        for g in todo:
+            a, b = g.start - unit.start, g.stop - unit.start
+            tr = NeighbourTrace(g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b])
+            s = targets.index(self.col_of[g.marker])
+            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
+        return out
+
+    def gap_shared(self, g: Gap, group: str) -> GapFill:
+        if self.cancel():
+            raise Cancelled()
+        p, col = self.p, self.col_of[g.marker]
+        a, b = self.window(g.start, g.stop)
+        vis = np.isfinite(p.local[g.start:g.stop]).all(axis=2).all(axis=0)
+        cands = [j for j in np.flatnonzero(vis) if j != col]
+        anchors = anchor_markers(p.db, cands, [col], int(self.options.extra.get("anchors", ANCHORS)))
+        est = self.shared().estimate(a, b, [col], anchors)
+        x, offs = solve_gap(p, est, col, 0, g, self.options)
+        trace = _trace(p, est, g.start, g.stop, {col: offs}, self.ctx)
+        return _gap_fill(p, g, x, est, 0, trace, dict(self.params, search="shared all-marker index"), group)
+
+
+def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> set[int]:
+    """Units that get an index of their own: the largest ones, within a budget of indexed rows.
+
+    Building an index costs time in proportion to the database size, so against a million
+    poses only the few largest units get their own; the many small ones share one index.
+    """
+    budget = int(options.extra.get("index_budget_rows", INDEX_BUDGET_ROWS))
+    n = max(1, budget // max(db_rows, 1))
+    size = [sum(g.frames for g in u.gaps) for u in units]
+    return {int(i) for i in np.argsort(size, kind="stable")[::-1][:n]}
 
 
 def run_prior(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel) -> list[FillOutcome]:
-    """One outcome per gap: a ``GapFill`` from the prior, or ``Unfillable`` with the reason."""
+    """One outcome per gap: a ``GapFill`` from the prior, or ``Unfillable`` with the reason.
+
+    Raises ``PriorError`` when the prior itself cannot be used (names the file), and
+    ``Cancelled`` as soon as ``cancel()`` is true.
+    """
     if not gaps:
         return []
     progress(0.0, "preparing the prior database")
@@ -333,15 +282,21 @@ def run_prior(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress:
     if cancel():
         raise Cancelled()
     try:
-        prep = _prepare(ctx, db, gaps, options)
+        p = prepare(ctx, db, gaps, options)
     except RootError as e:
         return [Unfillable(g, METHOD, f"cannot place the take's root ({', '.join(db.cluster)}): {e}") for g in gaps]
+    runner = _Runner(ctx, p, options, cancel)
     units = solve_units(gaps)
+    specific = _specific_units(units, db.n_frames, options)
+    shared_windows = [runner.window(g.start, g.stop) for i, u in enumerate(units) if i not in specific for g in u.gaps]
+    if shared_windows:
+        progress(0.05, "searching the prior database")
+        runner.shared().prefetch(shared_windows)
     done: dict[Gap, FillOutcome] = {}
     for i, unit in enumerate(units):
         if cancel():
             raise Cancelled()
-        progress(0.05 + 0.95 * i / len(units), f"prior fill: frames {unit.start}-{unit.stop} ({i + 1} of {len(units)})")
-        for o in _fill_unit(prep, unit, ctx, options, cancel, f"prior-{unit.start}-{unit.stop}"):
+        progress(0.1 + 0.9 * i / len(units), f"prior fill: frames {unit.start}-{unit.stop} ({i + 1} of {len(units)})")
+        for o in runner.unit(unit, i in specific):
             done[o.gap] = o
     return [done[g] for g in gaps]

@@ -1,0 +1,181 @@
+"""Kernel-regression pose and velocity targets from database neighbours.
+
+The take is seen in database columns and root-local millimetres (``Prepared``). Each
+neighbour is rigidly moved onto the query's *anchor* markers (the visible markers most
+rigidly tied to the missing ones, e.g. the upper trunk for an arm) before averaging: that
+removes what the root alone cannot, such as a different spine bend in the neighbour.
+Two search modes: an index on exactly the markers visible throughout a solve unit, or one
+shared all-marker index queried with the hidden samples interpolated (for the many small
+units of a take with scattered gaps, where building an index per unit would cost too much).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mocapfill_gui.engine import neighbours as nb
+from mocapfill_gui.engine.fill_types import Cancel, FillOptions
+from mocapfill_gui.engine.normalise import RootFrames, kabsch_pairs
+from mocapfill_gui.engine.prior_db import PriorDatabase
+
+ANCHORS = 4  # markers each neighbour is aligned on before averaging
+TAU = 0.05  # s; velocity features are tau * velocity, against positions
+MAX_QUERIES = 90  # neighbour queries per unit-specific search; frames between are interpolated
+SHARED_STRIDE = 6  # query every n-th frame in the shared search
+
+
+@dataclass
+class Prepared:
+    """The take in database columns and root-local millimetres."""
+
+    db: PriorDatabase
+    scale: float  # take units -> mm
+    take_col: np.ndarray  # (Mdb,) take marker index per database column, -1 if absent
+    root: RootFrames
+    local: np.ndarray  # (frames, Mdb, 3) with every requested gap hidden
+    vel: np.ndarray  # (frames, Mdb, 3) root-local velocity, mm/s
+    rate: float
+    _imputed: tuple | None = field(default=None, repr=False)
+
+    def seen_cols(self) -> list[int]:
+        """Database columns the take has data for somewhere."""
+        return [j for j in range(self.local.shape[1]) if np.isfinite(self.local[:, j]).all(axis=1).any()]
+
+    def imputed(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pose and velocity with every hidden sample linearly interpolated in time."""
+        if self._imputed is None:
+            filled = self.local.copy()
+            t = np.arange(len(filled))
+            for j in self.seen_cols():
+                ok = np.isfinite(filled[:, j]).all(axis=1)
+                if not ok.all():
+                    for c in range(3):
+                        filled[~ok, j, c] = np.interp(t[~ok], t[ok], filled[ok, j, c])
+            vel = np.gradient(filled, 1.0 / self.rate, axis=0) if len(t) >= 3 else np.zeros_like(filled)
+            self._imputed = (filled, vel)
+        return self._imputed
+
+
+@dataclass
+class Estimate:
+    frames: np.ndarray  # (n,) consecutive take frames covered
+    pose: np.ndarray  # (n, S, 3) kernel mean of the target markers, root-local mm
+    vel: np.ndarray  # (n, S, 3) mm/s
+    spread: np.ndarray  # (n, S) weighted RMS distance of neighbours from their mean
+    qframes: np.ndarray  # (nq,) frames actually queried
+    rows: np.ndarray  # (nq, k) global database rows
+    weight: np.ndarray  # (nq, k)
+
+
+def tau(options: FillOptions) -> float:
+    return float(options.extra.get("tau", TAU))
+
+
+def _interp_rows(known: np.ndarray, values: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    flat = values.reshape(len(values), -1)
+    out = np.empty((len(frames), flat.shape[1]), np.float64)
+    for j in range(flat.shape[1]):
+        out[:, j] = np.interp(frames, known, flat[:, j])
+    return out.reshape((len(frames),) + values.shape[1:])
+
+
+_RIGIDITY: dict[tuple, np.ndarray] = {}
+
+
+def rigidity(db: PriorDatabase) -> np.ndarray:
+    """(M, M) std of every marker-to-marker distance over a sample of database poses."""
+    key = db.key()
+    if key not in _RIGIDITY:
+        n = db.n_frames
+        rows = np.linspace(0, n - 1, min(n, 1000)).astype(np.int64)
+        pose = db.gather(rows, list(range(len(db.labels)))).astype(np.float64)
+        d = np.linalg.norm(pose[:, :, None] - pose[:, None], axis=3)
+        with np.errstate(invalid="ignore"):
+            std = np.nanstd(d, axis=0)
+        _RIGIDITY.clear()
+        _RIGIDITY[key] = np.where(np.isfinite(std), std, np.inf)
+    return _RIGIDITY[key]
+
+
+def anchor_markers(db: PriorDatabase, candidates: list[int], targets: list[int], n: int) -> list[int]:
+    """The ``n`` candidates whose distance to the nearest target varies least in the database.
+
+    So a leg gets the pelvis rather than the other knee, and an arm the upper trunk.
+    """
+    if not candidates:
+        return []
+    spread = rigidity(db)[np.ix_(candidates, targets)].min(axis=1)
+    return [candidates[i] for i in np.argsort(spread, kind="stable")[:n]]
+
+
+def regress(p: Prepared, rows: np.ndarray, w: np.ndarray, query_pose: np.ndarray, qframes: np.ndarray,
+            frames: np.ndarray, targets: list[int], anchors: list[int], options: FillOptions) -> Estimate:
+    """Weighted mean of the aligned neighbours' target markers, interpolated to ``frames``."""
+    tp = p.db.gather(rows, targets, "pose").astype(np.float64)  # (nq, k, S, 3)
+    tv = p.db.gather(rows, targets, "vel").astype(np.float64)
+    mode = options.extra.get("align", "rigid")
+    if mode != "none" and anchors:
+        nq, k = rows.shape
+        ap = p.db.gather(rows, anchors, "pose").astype(np.float64).reshape(nq * k, len(anchors), 3)
+        aq = np.repeat(query_pose[:, anchors], k, axis=0)
+        if mode == "rigid" and len(anchors) >= 3:
+            rot, tr = kabsch_pairs(ap, aq)
+        else:
+            rot = np.broadcast_to(np.eye(3), (nq * k, 3, 3))
+            tr = (aq - ap).mean(axis=1)
+        tp = (np.einsum("bij,bsj->bsi", rot, tp.reshape(nq * k, -1, 3)) + tr[:, None]).reshape(tp.shape)
+        tv = np.einsum("bij,bsj->bsi", rot, tv.reshape(nq * k, -1, 3)).reshape(tv.shape)
+    mean = np.einsum("qk,qksc->qsc", w, tp)
+    vel = np.einsum("qk,qksc->qsc", w, tv)
+    spread = np.sqrt(np.einsum("qk,qks->qs", w, ((tp - mean[:, None]) ** 2).sum(axis=3)))
+    return Estimate(frames, _interp_rows(qframes, mean, frames), _interp_rows(qframes, vel, frames),
+                    _interp_rows(qframes, spread, frames), qframes, rows, w)
+
+
+def search(p: Prepared, index: nb.NeighbourIndex, pose: np.ndarray, vel: np.ndarray, options: FillOptions,
+           cancel: Cancel) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, weights) of the k nearest poses for each (n, Mdb, 3) query pose."""
+    feats = list(index.feature_cols)
+    dist, rows = nb.query(p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau), options.k, cancel)
+    return rows, nb.kernel_weights(dist, float(options.extra.get("bandwidth", 1.0)))
+
+
+def unit_query_frames(lo: int, usable: np.ndarray) -> np.ndarray:
+    cand = np.flatnonzero(usable) + lo
+    if cand.size <= MAX_QUERIES:
+        return cand
+    return cand[np.unique(np.linspace(0, cand.size - 1, MAX_QUERIES).round().astype(int))]
+
+
+class SharedSearch:
+    """One all-marker index for the whole fill; neighbours cached per queried frame."""
+
+    def __init__(self, p: Prepared, options: FillOptions, cancel: Cancel):
+        self.p, self.options, self.cancel = p, options, cancel
+        self.cols = p.seen_cols()
+        self.index = nb.CACHE.get(p.db, tuple(self.cols), tuple(self.cols), cancel=cancel, tau=tau(options))
+        self.rows: dict[int, np.ndarray] = {}
+        self.weights: dict[int, np.ndarray] = {}
+
+    def prefetch(self, windows: list[tuple[int, int]]) -> None:
+        """Query, in one batch, every frame the given windows will ask for."""
+        need = sorted({f for a, b in windows for f in self.frames_for(a, b)} - self.rows.keys())
+        if not need:
+            return
+        pose, vel = self.p.imputed()
+        rows, w = search(self.p, self.index, pose[need], vel[need], self.options, self.cancel)
+        for i, f in enumerate(need):
+            self.rows[f], self.weights[f] = rows[i], w[i]
+
+    @staticmethod
+    def frames_for(a: int, b: int) -> list[int]:
+        grid = list(range(a + (-a) % SHARED_STRIDE, b, SHARED_STRIDE))
+        return sorted(set(grid) | {a, b - 1})
+
+    def estimate(self, a: int, b: int, targets: list[int], anchors: list[int]) -> Estimate:
+        qf = np.array(self.frames_for(a, b))
+        self.prefetch([(a, b)])
+        rows = np.stack([self.rows[f] for f in qf])
+        w = np.stack([self.weights[f] for f in qf])
+        return regress(self.p, rows, w, self.p.imputed()[0][qf], qf, np.arange(a, b), targets, anchors, self.options)
