@@ -180,7 +180,8 @@ class Decide:
         self.before = _snapshot(session, self.gaps)
         n = len(self.gaps)
         verb = {ACCEPTED: "Accept", REJECTED: "Reject", None: "Reopen"}[decision]
-        self.text = text or (f"{verb} {session.label(self.gaps[0])} {self.gaps[0].start}-{self.gaps[0].stop}" if n == 1 else f"{verb} {n} gaps")
+        first = self.gaps[0]  # frames first-last, both inclusive, as the table and timeline show them
+        self.text = text or (f"{verb} {session.label(first)} {first.start}-{first.stop - 1}" if n == 1 else f"{verb} {n} gaps")
 
     def do(self, session: ReviewSession) -> list[Gap]:
         for g in self.gaps:

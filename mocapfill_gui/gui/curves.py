@@ -34,6 +34,21 @@ def _joined(positions: np.ndarray, marker: int, gaps: list[Gap], values: list[np
     return np.concatenate(xs), np.concatenate(ys)
 
 
+def curve_range(gap: Gap, n_frames: int) -> tuple[float, float]:
+    """Frames to show around a gap: the gap with real data each side to judge the joins,
+    never far past either end of the take (a 2,600-frame gap in a 2,750-frame take)."""
+    margin = max(60, gap.frames // 2)
+    lo, hi = gap.start - margin, gap.stop + margin
+    last = max(n_frames - 1, 1)
+    if hi > last:  # shift the margin that would fall off one end to the other
+        lo -= hi - last
+        hi = last
+    if lo < 0:
+        hi = min(hi - lo, last)
+        lo = 0
+    return float(lo), float(hi)
+
+
 class CurvesPanel(pg.GraphicsLayoutWidget):
     seek_requested = QtCore.Signal(int)
 
@@ -69,6 +84,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self.cursors.append(cursor)
             self.plots.append(p)
         self.region = pg.LinearRegionItem(movable=False, brush=(255, 255, 255, 25), pen=pg.mkPen(None))
+        self.region.hide()
         self.plots[0].addItem(self.region)
         self.title = self.plots[0].setTitle("no marker selected", color=(200, 200, 200), size="9pt")
         for p in self.plots:
@@ -81,6 +97,8 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             for c in items:
                 c.setData([], [])
         self.plots[0].setTitle("no marker selected")
+        self.region.hide()
+        self.plots[0].setXRange(0, max(positions.shape[0] - 1, 1), padding=0)
 
     def show_gap(self, gap: Gap | None) -> None:
         self.gap = gap
@@ -88,9 +106,9 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             return
         self.marker = gap.marker
         self.refresh()
-        margin = max(60, 2 * gap.frames)
-        self.plots[0].setXRange(max(gap.start - margin, 0), gap.stop + margin, padding=0)
+        self.plots[0].setXRange(*curve_range(gap, self.positions.shape[0]), padding=0)
         self.region.setRegion((gap.start - 0.5, gap.stop - 0.5))
+        self.region.show()
 
     def refresh(self) -> None:
         if self.positions is None or self.marker is None or self.session is None:

@@ -70,6 +70,10 @@ class FileActions:
             self.set_prior(None)
         self.set_take(take, session, store, restored)
         self.refresh_recent_menu(add_recent(self.settings, str(take.path)) if not demo else None)
+        warnings = list(getattr(take.layout, "warnings", []) or [])
+        if warnings:  # e.g. a file cut short: the technician must know frames are missing
+            dialogs.message(self, "warning", "Take opened with warnings",
+                            f"{take.path}\n\n" + "\n\n".join(f"- {w}" for w in warnings))
         if problem:
             rest = "Everything else was restored." if restored else "The review starts fresh."
             dialogs.message(self, "warning", "Autosave not fully restored", f"{problem}\n\n{rest}")

@@ -11,8 +11,18 @@ from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.review import STATES, ReviewSession
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 
-COLUMNS = ["Marker", "Start", "Stop", "Frames", "State", "Method", "Quality", "Seconds", "Group"]
-NUMERIC = {"Start", "Stop", "Frames", "Quality", "Seconds"}
+# "Last" is the last missing frame (inclusive); the CLI's exclusive ``stop`` is Last + 1
+COLUMNS = ["Marker", "Start", "Last", "Frames", "State", "Method", "Quality", "Seconds", "Group"]
+NUMERIC = {"Start", "Last", "Frames", "Quality", "Seconds"}
+HEADER_TIPS = {
+    "Start": "first missing frame (0-based, as in the CLI)",
+    "Last": "last missing frame, inclusive (the CLI's exclusive 'stop' is Last + 1)",
+    "Frames": "length of the gap in frames",
+    "Quality": "estimated error of the fill in the take's units (lower is better); hover a row for its basis",
+    "Method": "fill method; 'auto:x' means auto chose x by a local test",
+    "Group": "gaps filled together in one solve",
+}
+WIDTHS = {"Marker": 72, "Start": 46, "Last": 46, "Frames": 50, "State": 76, "Method": 84, "Quality": 56, "Seconds": 56}
 SORT_ROLE = QtCore.Qt.UserRole + 1
 GAP_ROLE = QtCore.Qt.UserRole + 2
 
@@ -43,8 +53,10 @@ class GapTableModel(QtCore.QAbstractTableModel):
         return 0 if parent.isValid() else len(COLUMNS)
 
     def headerData(self, section, orientation, role=QtCore.Qt.DisplayRole):
-        if role == QtCore.Qt.DisplayRole and orientation == QtCore.Qt.Horizontal:
+        if orientation == QtCore.Qt.Horizontal and role == QtCore.Qt.DisplayRole:
             return COLUMNS[section]
+        if orientation == QtCore.Qt.Horizontal and role == QtCore.Qt.ToolTipRole:
+            return HEADER_TIPS.get(COLUMNS[section])
         return None
 
     def _values(self, g: Gap):
@@ -52,7 +64,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
         c = e.candidate
         q = c.quality if c is not None else None
         method = c.method if c is not None else ""
-        values = {"Marker": self.session.label(g), "Start": g.start, "Stop": g.stop - 1, "Frames": g.frames,
+        values = {"Marker": self.session.label(g), "Start": g.start, "Last": g.stop - 1, "Frames": g.frames,
                   "State": e.state, "Method": method, "Quality": q, "Seconds": g.frames / self.session.rate,
                   "Group": c.group if c is not None else ""}
         return [values[name] for name in COLUMNS]
@@ -163,10 +175,9 @@ class GapTablePanel(QtWidgets.QWidget):
 
     def set_session(self, session: ReviewSession | None) -> None:
         self.model.set_session(session)
-        widths = {"Marker": 70, "Start": 55, "Stop": 55, "Frames": 55, "State": 82, "Method": 62, "Quality": 60, "Seconds": 60}
         for i, name in enumerate(COLUMNS):  # fixed widths: measuring thousands of rows is slow
-            if name in widths:
-                self.view.setColumnWidth(i, widths[name])
+            if name in WIDTHS:
+                self.view.setColumnWidth(i, WIDTHS[name])
 
     def gaps_changed(self, gaps: list[Gap]) -> None:
         self.model.gaps_changed(gaps)

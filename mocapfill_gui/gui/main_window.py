@@ -31,6 +31,7 @@ from mocapfill_gui.gui.view3d import View3D
 from mocapfill_gui.gui.workers import FillController
 
 APP_NAME = "mocapfill"
+CLOSE_WAIT_MS = 5000
 
 
 class MainWindow(FileActions, QtWidgets.QMainWindow):
@@ -49,6 +50,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.demo = False
         self.display: np.ndarray | None = None  # take positions with candidate/accepted fills put in
         self.filled: np.ndarray | None = None
+        self.no_data: list[int] = []  # markers with no sample in the whole take
         self.undo_stack = QtGui.QUndoStack(self)
         self.playback = Playback(self)
         self.fills = FillController(self)
@@ -82,7 +84,8 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.status_counts = QtWidgets.QLabel("")
         self.status_frame = QtWidgets.QLabel("")
         sb = self.statusBar()
-        sb.addWidget(self.status_take, 1)
+        # permanent, so the take's facts stay in view while a message shows at the left
+        sb.addPermanentWidget(self.status_take)
         sb.addPermanentWidget(self.status_counts)
         sb.addPermanentWidget(self.status_frame)
 
@@ -123,18 +126,20 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.selected = None
         from mocapfill_gui.core.gaps import missing_mask
 
-        self._missing_percent = float(missing_mask(take.positions).mean() * 100) if take.positions.size else 0.0
+        mask = missing_mask(take.positions)
+        self._missing_percent = float(mask.mean() * 100) if take.positions.size else 0.0
+        self.no_data = [int(m) for m in np.flatnonzero(mask.all(axis=0))] if take.n_frames else []
         self.display = take.positions.copy()
         self.filled = np.zeros(take.positions.shape[:2], dtype=bool)
         save = session.autosave
         session.autosave = (lambda s: self._autosave(save, s)) if save else None
         session.listeners.append(self._gaps_changed)
         self._apply_fills(session.gaps)
-        self.timeline.set_session(session, take.canonical, take.n_frames, take.rate)
+        self.timeline.set_session(session, take.canonical, take.n_frames, take.rate, no_data=self.no_data)
         self.curves.set_take(self.display, session)
         self.view3d.set_take(self.display, self.filled, sticks_for(take.canonical, take.positions), take.units)
         self.table.set_session(session)
-        self.table.threshold.setSuffix(f" {take.units}")
+        self.table.threshold.setSuffix(f" {take.units}" if take.units in ("mm", "cm", "m") else "")
         self.fill_panel.set_labels(take.canonical)
         self.playback.reset(take.n_frames, take.rate)
         self._update_title()
@@ -191,9 +196,10 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         if t is None:
             return
         miss = self._missing_percent
-        self.status_take.setText(f"{t.name}  |  {t.n_frames} frames  |  {t.rate:g} Hz  |  {t.n_markers} markers  |  {miss:.1f}% missing")
+        no_data = f" ({len(self.no_data)} without data)" if self.no_data else ""
+        self.status_take.setText(f"{t.name}  |  {t.n_frames} frames  |  {t.rate:g} Hz  |  {t.n_markers} markers{no_data}  |  {miss:.1f}% missing")
         c = s.counts()
-        self.status_counts.setText(f"gaps {len(s.gaps)}: {c['unfilled']} unfilled, {c['candidate']} candidates, "
+        self.status_counts.setText(f"|  gaps {len(s.gaps)}: {c['unfilled']} unfilled, {c['candidate']} candidates, "
                                    f"{c['accepted']} accepted, {c['rejected']} rejected")
         self._frame_changed(self.playback.frame)
 
@@ -202,7 +208,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.curves.set_frame(frame)
         self.view3d.set_frame(frame)
         if self.take is not None:
-            self.status_frame.setText(f"frame {frame} / {self.take.n_frames - 1}  |  {frame / self.take.rate:7.2f} s")
+            self.status_frame.setText(f"|  frame {frame} / {self.take.n_frames - 1}  |  {frame / self.take.rate:7.2f} s")
 
     # -- selection ---------------------------------------------------------------------
     def select_gap(self, gap: Gap | None, from_table: bool = False) -> None:
@@ -338,7 +344,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.restoreGeometry(geo)
         else:
             self.resize(1500, 920)
-            self.resizeDocks([self.fill_dock], [430], QtCore.Qt.Horizontal)
+            self.resizeDocks([self.fill_dock], [470], QtCore.Qt.Horizontal)
         state = s.value("window/state")
         if state is not None:
             self.restoreState(state)
@@ -364,6 +370,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.fills.cancel_all()
         self.playback.stop()
         self.save_settings()
+        # decisions are on disk already; let a cancelled fill reach its next cancel check so
+        # no worker thread is still running Python while the interpreter shuts down
+        QtCore.QThreadPool.globalInstance().waitForDone(CLOSE_WAIT_MS)
         super().closeEvent(ev)
 
     def dragEnterEvent(self, ev) -> None:

@@ -23,7 +23,9 @@ STATE_COLOURS = {
     "rejected": (140, 140, 155),
 }
 STATE_NAMES = {"unfilled": "unfilled", "candidate": "candidate fill", "accepted": "accepted", "rejected": "rejected"}
+NO_DATA_COLOUR = (110, 110, 125)  # a marker never seen in the take: nothing to fill from
 ROW_HALF = 0.38
+LABEL_POINTS = 8.0
 
 
 def rect_path(start: np.ndarray, stop: np.ndarray, row: np.ndarray) -> QtGui.QPainterPath:
@@ -77,8 +79,11 @@ class GapTimeline(pg.PlotWidget):
         pi.showGrid(x=True, y=False, alpha=0.15)
         pi.setLabel("bottom", "frame")
         font = QtGui.QFont()
-        font.setPointSizeF(7.0)
+        font.setPointSizeF(LABEL_POINTS)
         pi.getAxis("left").setStyle(tickFont=font)
+        self.row_min_px = QtGui.QFontMetrics(font).height() + 1  # a row this tall shows its label whole
+        self.no_data: list[int] = []  # markers without a single sample in the take
+        self.rows_note = ""
         vb = pi.getViewBox()
         vb.invertY(True)
         vb.setMouseMode(pg.ViewBox.PanMode)
@@ -93,6 +98,13 @@ class GapTimeline(pg.PlotWidget):
             item.setZValue(10 + z)
             vb.addItem(item)
             self._paths[s] = item
+        self._no_data = QtWidgets.QGraphicsPathItem()
+        pen = QtGui.QPen(QtGui.QColor(*NO_DATA_COLOUR))
+        pen.setCosmetic(True)
+        self._no_data.setPen(pen)
+        self._no_data.setBrush(QtGui.QBrush(QtGui.QColor(*NO_DATA_COLOUR), QtCore.Qt.BDiagPattern))
+        self._no_data.setZValue(9)
+        vb.addItem(self._no_data)
         self._selected = QtWidgets.QGraphicsRectItem()
         pen = QtGui.QPen(QtGui.QColor(255, 255, 255))
         pen.setCosmetic(True)
@@ -108,16 +120,25 @@ class GapTimeline(pg.PlotWidget):
         # legend as the plot title: it never covers a gap
         swatches = "&nbsp;&nbsp;&nbsp;".join(
             f"<span style='color: rgb{STATE_COLOURS[s]}'>&#9632;</span> {STATE_NAMES[s]}" for s in STATES)
-        pi.setTitle(swatches, size="9pt", color=(220, 220, 220))
+        swatches += f"&nbsp;&nbsp;&nbsp;<span style='color: rgb{NO_DATA_COLOUR}'>&#9636;</span> no data in the take"
         self.legend_html = swatches
-        vb.sigResized.connect(self._update_ticks)
+        pi.setTitle(swatches, size="9pt", color=(220, 220, 220))
+        # says why the timeline is empty (no markers in the file, or no gaps at all)
+        self.empty_note = QtWidgets.QLabel(self)
+        self.empty_note.setAlignment(QtCore.Qt.AlignCenter)
+        self.empty_note.setStyleSheet("color: rgb(215, 215, 225); background: transparent; font-size: 12pt;")
+        self.empty_note.hide()
+        vb.sigResized.connect(self._resized)
         vb.sigYRangeChanged.connect(self._update_ticks)
         self.scene().sigMouseClicked.connect(self._clicked)
         self.scene().sigMouseMoved.connect(self._moved)
 
     # -- data --------------------------------------------------------------------------
-    def set_session(self, session: ReviewSession, labels: list[str], n_frames: int, rate: float) -> None:
+    def set_session(self, session: ReviewSession, labels: list[str], n_frames: int, rate: float,
+                    no_data: list[int] | None = None) -> None:
+        """``no_data``: markers that have no sample at all (drawn hatched, not as gaps)."""
         self.session, self.labels, self.n_frames, self.rate = session, list(labels), int(n_frames), float(rate)
+        self.no_data = sorted(no_data or [])
         gaps = session.gaps
         self._starts = np.fromiter((g.start for g in gaps), np.int64, len(gaps))
         self._stops = np.fromiter((g.stop for g in gaps), np.int64, len(gaps))
@@ -136,17 +157,74 @@ class GapTimeline(pg.PlotWidget):
         vb = self.getPlotItem().getViewBox()
         vb.setLimits(xMin=-0.05 * n_frames - 10, xMax=1.05 * n_frames + 10, yMin=-1, yMax=M, minXRange=10)
         vb.setRange(xRange=(0, max(n_frames, 1)), yRange=(-0.6, M - 0.4), padding=0)
+        self._fit_rows()
+        nd = np.asarray(self.no_data, np.int64)
+        self._no_data.setPath(rect_path(np.zeros(len(nd)), np.full(len(nd), max(n_frames, 1)), nd))
         self._selected.hide()
+        self._update_note()
         self._update_ticks()
         self.redraw()
 
-    def _update_ticks(self, *_) -> None:
-        """Label every row when there is room, else every n-th, so labels never overlap."""
+    def _update_note(self) -> None:
+        if self.session is None:
+            text = ""
+        elif not self.labels:
+            text = "This take has no marker data (0 points): nothing to review or fill."
+        elif not self.session.gaps and self.no_data:
+            text = f"No gaps to fill. {len(self.no_data)} marker(s) have no data at all in this take (hatched)."
+        elif not self.session.gaps:
+            text = f"No gaps: all {len(self.labels)} markers are complete in every frame."
+        else:
+            text = ""
+        self.empty_note.setText(text)
+        self.empty_note.setVisible(bool(text))
+        self._place_note()
+
+    def _place_note(self) -> None:
+        note = self.__dict__.get("empty_note")  # pyqtgraph resizes before __init__ has made it
+        if note is not None:
+            note.setGeometry(0, 0, self.width(), self.height())
+
+    def resizeEvent(self, ev) -> None:
+        super().resizeEvent(ev)
+        self._place_note()
+
+    def _row_px(self) -> float:
         vb = self.getPlotItem().getViewBox()
         _, (y0, y1) = vb.viewRange()
-        row_px = vb.height() / max(y1 - y0, 1e-9)
-        step = max(1, int(np.ceil(8.5 / max(row_px, 1e-9))))
+        return vb.height() / max(y1 - y0, 1e-9)
+
+    def _fit_rows(self) -> None:
+        """Never start with rows too thin to label: show the top rows and let the rest scroll."""
+        vb = self.getPlotItem().getViewBox()
+        M = len(self.labels)
+        if M == 0 or vb.height() < 20:
+            return
+        (_, _), (y0, y1) = vb.viewRange()
+        fit = vb.height() / self.row_min_px
+        if fit < min(M, y1 - y0):
+            top = max(-0.6, min(y0, M - 0.4 - fit))
+            vb.setYRange(top, top + fit, padding=0)
+
+    def _resized(self, *_) -> None:
+        self._fit_rows()
+        self._update_ticks()
+
+    def _update_ticks(self, *_) -> None:
+        """Label every row when there is room (the view opens that way), else every n-th
+        (only when the technician zooms the rows out), so labels never overlap."""
+        vb = self.getPlotItem().getViewBox()
+        _, (y0, y1) = vb.viewRange()
+        step = max(1, int(np.ceil(self.row_min_px / max(self._row_px(), 1e-9))))
+        self.label_step = step
         self.getPlotItem().getAxis("left").setTicks([[(i, lab) for i, lab in enumerate(self.labels) if i % step == 0], []])
+        M = len(self.labels)
+        first, last = max(0, int(np.ceil(y0))), min(M - 1, int(np.floor(y1)))
+        note = f"rows {first + 1}-{last + 1} of {M} (Shift+wheel or drag to scroll)" if M and (first > 0 or last < M - 1) else ""
+        if note != self.rows_note:
+            self.rows_note = note
+            self.getPlotItem().setTitle(self.legend_html + (f"&nbsp;&nbsp;&nbsp;|&nbsp;&nbsp;{note}" if note else ""),
+                                        size="9pt", color=(220, 220, 220))
 
     def update_gaps(self, gaps: list[Gap]) -> None:
         codes = {s: i for i, s in enumerate(STATES)}
@@ -193,11 +271,15 @@ class GapTimeline(pg.PlotWidget):
     def show_gap(self, gap: Gap, margin: int | None = None) -> None:
         """Scroll (without zooming in further than needed) so ``gap`` is visible."""
         vb = self.getPlotItem().getViewBox()
-        (x0, x1), _ = vb.viewRange()
+        (x0, x1), (y0, y1) = vb.viewRange()
         if gap.start < x0 or gap.stop > x1:
             width = max(x1 - x0, gap.frames * 1.5)
             mid = (gap.start + gap.stop) / 2
             vb.setXRange(mid - width / 2, mid + width / 2, padding=0)
+        if not y0 + 0.4 <= gap.marker <= y1 - 0.4:  # scroll the rows (keeping their height) to the gap's marker
+            span = y1 - y0
+            top = min(max(gap.marker - span / 2, -0.6), max(len(self.labels) - 0.4 - span, -0.6))
+            vb.setYRange(top, top + span, padding=0)
 
     def gap_at(self, frame: float, row: float) -> Gap | None:
         r = int(round(row))
@@ -246,6 +328,9 @@ class GapTimeline(pg.PlotWidget):
         p = vb.mapSceneToView(scene_pos)
         gap = self.gap_at(p.x(), p.y())
         text = self.describe(gap) if gap is not None else ""
+        row = int(round(p.y()))
+        if gap is None and row in self.no_data and 0 <= row < len(self.labels):
+            text = f"{self.labels[row]}: no data in the whole take (nothing to fill from)"
         if text != self.hover_text:
             self.hover_text = text
             if text:

@@ -44,23 +44,31 @@ class Job(QtCore.QRunnable):
         now = time.monotonic()
         if now - self._last >= 0.05 or fraction >= 1.0:  # at most 20 signals a second
             self._last = now
-            self.signals.progress.emit(self.job_id, float(fraction), str(message))
+            self._emit("progress", float(fraction), str(message))
+
+    def _emit(self, signal: str, *args) -> None:
+        """Emit unless the receiving window is gone (closed while this job ran): then the
+        result has nobody to go to, and the thread just ends."""
+        try:
+            getattr(self.signals, signal).emit(self.job_id, *args)
+        except RuntimeError:
+            pass
 
     def run(self) -> None:
         try:
             result = self.fn(self._progress, self.stop.is_set)
         except Cancelled:
-            self.signals.cancelled.emit(self.job_id)
+            self._emit("cancelled")
         except Exception as e:  # the technician sees the reason; the app keeps running
+            if self.stop.is_set():  # cancelled, and failed on the way out (e.g. the app is closing)
+                self._emit("cancelled")
+                return
             detail = str(e) or type(e).__name__
             if not isinstance(e, (ValueError, OSError)) and type(e).__name__ not in ("FillError", "TakeError"):
                 detail = f"{type(e).__name__}: {detail}\n\n{traceback.format_exc(limit=3)}"
-            self.signals.failed.emit(self.job_id, detail)
+            self._emit("failed", detail)
         else:
-            if self.stop.is_set():
-                self.signals.cancelled.emit(self.job_id)
-            else:
-                self.signals.finished.emit(self.job_id, result)
+            self._emit("cancelled" if self.stop.is_set() else "finished", *(() if self.stop.is_set() else (result,)))
 
 
 class FillRequest(QtCore.QObject):
