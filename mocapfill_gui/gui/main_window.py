@@ -197,9 +197,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             return
         miss = self._missing_percent
         no_data = f" ({len(self.no_data)} without data)" if self.no_data else ""
-        self.status_take.setText(f"{t.name}  |  {t.n_frames} frames  |  {t.rate:g} Hz  |  {t.n_markers} markers{no_data}  |  {miss:.1f}% missing")
+        self.status_take.setText(f"{t.name} | {t.n_frames} frames | {t.rate:g} Hz | {t.n_markers} markers{no_data} | {miss:.1f}% missing")
         c = s.counts()
-        self.status_counts.setText(f"|  gaps {len(s.gaps)}: {c['unfilled']} unfilled, {c['candidate']} candidates, "
+        self.status_counts.setText(f"| {len(s.gaps)} gaps: {c['unfilled']} unfilled, {c['candidate']} candidate, "
                                    f"{c['accepted']} accepted, {c['rejected']} rejected")
         self._frame_changed(self.playback.frame)
 
@@ -208,7 +208,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.curves.set_frame(frame)
         self.view3d.set_frame(frame)
         if self.take is not None:
-            self.status_frame.setText(f"|  frame {frame} / {self.take.n_frames - 1}  |  {frame / self.take.rate:7.2f} s")
+            self.status_frame.setText(f"| frame {frame} / {self.take.n_frames - 1} | {frame / self.take.rate:.2f} s")
 
     # -- selection ---------------------------------------------------------------------
     def select_gap(self, gap: Gap | None, from_table: bool = False) -> None:

@@ -60,6 +60,8 @@ class Playback(QtCore.QObject):
             return
         if self.loop and not (self.loop[0] <= self.frame < self.loop[1]):
             self.seek(self.loop[0])
+        elif not self.loop and self.frame >= self.n_frames - 1:  # at the end: play again from the start
+            self.seek(0)
         self._t0, self._f0 = time.monotonic(), self.frame
         self._timer.start()
         self.playing_changed.emit(True)

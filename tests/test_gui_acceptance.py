@@ -1,0 +1,163 @@
+"""Defects found in the acceptance pass, each pinned by a test on the real takes: labels on
+crowded timelines, takes with no points or no gaps, huge gaps, the table's frame columns,
+shortcuts while typing, the status bar, load warnings and closing during a fill."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+from PySide6 import QtCore, QtWidgets
+
+from mocapfill_gui.core.review import ACCEPTED, CANDIDATE
+from mocapfill_gui.gui.gap_table import COLUMNS
+
+from test_gui import cut_take, fill, gui_env, make_window  # noqa: F401  (fixtures)
+
+pytestmark = pytest.mark.gui
+
+
+def visible_rows(timeline) -> tuple[float, float]:
+    _, (y0, y1) = timeline.getPlotItem().getViewBox().viewRange()
+    return y0, y1
+
+
+def test_crowded_timeline_labels_every_row_and_scrolls_to_the_gap(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
+    w = make_window()
+    assert w.open_take(vendor_path("Optotrak.c3d"))  # 54 markers, two never seen, a cut-short file
+    tl = w.timeline
+    qtbot.wait(20)
+    assert tl.label_step == 1 and tl._row_px() >= tl.row_min_px  # every visible row has a whole label
+    y0, y1 = visible_rows(tl)
+    assert y0 <= w.selected.marker <= y1  # the selected gap's row is in view
+    assert "of 54" in tl.rows_note  # and the technician is told the rows scroll
+    labels = w.take.canonical
+    assert [labels[m] for m in tl.no_data] == ["Marker_52", "Marker_53"]
+    assert tl._no_data.path().elementCount() > 0 and "2 without data" in w.status_take.text()
+    # selecting a gap on a row scrolled out of view brings the row back
+    tl.getPlotItem().getViewBox().setYRange(0, 10, padding=0)
+    w.select_gap(w.session.gaps[0])
+    y0, y1 = visible_rows(tl)
+    assert y0 <= w.session.gaps[0].marker <= y1
+    # the file says 1149 frames but holds 29: the technician must be told
+    warn = [m for m in gui_env.messages if m[1] == "Take opened with warnings"]
+    assert warn and "1149" in warn[0][2]
+
+
+@pytest.mark.parametrize("name, note", [("Kistler.c3d", "no marker data"), ("85_12.c3d", "No gaps")])
+def test_takes_without_points_or_gaps_open_cleanly(qtbot, make_window, gui_env, take_path, vendor_path, name, note):  # noqa: F811
+    path = vendor_path(name) if name == "Kistler.c3d" else take_path(name)
+    w = make_window()
+    assert w.open_take(path), gui_env.messages
+    assert w.timeline.empty_note.isVisible() and note in w.timeline.empty_note.text()
+    assert not w.curves.region.isVisible()
+    assert w.fill_selected() is None and w.session.gaps == []
+    for key in (QtCore.Qt.Key_A, QtCore.Qt.Key_R, QtCore.Qt.Key_N, QtCore.Qt.Key_F):
+        qtbot.keyClick(w, key)
+    w.export_dialog()
+    assert gui_env.messages[-1][1] == "Nothing to export"
+    assert not [m for m in gui_env.messages if m[0] == "error"]
+    if name == "Kistler.c3d":
+        assert w.table.threshold.suffix() == ""  # no "5.0 unknown"
+
+
+def test_a_huge_gap_keeps_the_curves_inside_the_take(qtbot, make_window, gui_env, take_path):  # noqa: F811
+    w = make_window()
+    w.open_take(take_path("01_01.c3d"))
+    g = w.selected
+    assert w.session.label(g) == "RBAC-1" and g.frames == 2623
+    (x0, x1), _ = w.curves.plots[0].getViewBox().viewRange()
+    assert x0 >= -1 and x1 <= w.take.n_frames + 1 and x1 - x0 >= g.frames
+    assert w.curves.region.isVisible()
+    w.loop_action.setChecked(True)
+    a, b = w.playback.loop
+    assert 0 <= a <= g.start and b == w.take.n_frames
+
+
+def test_table_names_the_last_frame_and_undo_uses_the_same_numbers(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    model = w.table.model
+    last = COLUMNS.index("Last")
+    assert "Stop" not in COLUMNS
+    tip = model.headerData(last, QtCore.Qt.Horizontal, QtCore.Qt.ToolTipRole)
+    assert "inclusive" in tip and "Last + 1" in tip
+    g = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
+    row = model.rows[g]
+    assert model.data(model.index(row, last)) == g.stop - 1
+    w.select_gap(g)
+    fill(qtbot, w, "linear")
+    w.accept()
+    assert w.undo_stack.undoText() == f"Accept LELB {g.start}-{g.stop - 1}"
+    assert f"{g.start}-{g.stop - 1}" in w.timeline.describe(g)
+
+
+def test_shortcuts_do_not_fire_while_typing_in_a_spin_box(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    g = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
+    w.select_gap(g)
+    fill(qtbot, w, "linear")
+    frame = w.playback.frame
+    spin = w.table.threshold
+    spin.setFocus()
+    qtbot.waitUntil(spin.hasFocus, timeout=2000)
+    editor = QtWidgets.QApplication.focusWidget()
+    for key in (QtCore.Qt.Key_A, QtCore.Qt.Key_R, QtCore.Qt.Key_N, QtCore.Qt.Key_Space, QtCore.Qt.Key_F):
+        qtbot.keyClick(editor, key)
+    assert w.session.state(g) == CANDIDATE and w.selected == g and not w.playback.playing
+    assert not w.fills.busy and w.playback.frame == frame
+    w.table.view.setFocus()  # out of the spin box, A accepts again
+    qtbot.keyClick(w.table.view, QtCore.Qt.Key_A)
+    assert w.session.state(g) == ACCEPTED
+
+
+def test_status_bar_keeps_the_take_facts_while_a_message_shows(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    w.statusBar().showMessage("a long message about something that just happened", 10000)
+    qtbot.wait(20)
+    assert w.status_take.isVisible() and "01_01_cut" in w.status_take.text()
+    assert w.status_counts.isVisible() and w.status_frame.isVisible()
+    # every status field fits the default window (nothing cut off at the right)
+    needed = sum(lab.sizeHint().width() for lab in (w.status_take, w.status_counts, w.status_frame))
+    assert needed < w.width() - 250
+
+
+def test_play_at_the_end_of_the_take_starts_again(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    w.playback.seek(w.take.n_frames - 1)
+    w.playback.play()
+    assert w.playback.playing
+    qtbot.wait(100)
+    assert w.playback.frame < 60
+    w.playback.stop()
+
+
+CLOSE_CHILD = """
+import sys
+from PySide6 import QtCore, QtWidgets
+app = QtWidgets.QApplication([])
+from mocapfill_gui.gui import dialogs
+dialogs.message = lambda *a: print("MESSAGE", a[1:], flush=True)
+from mocapfill_gui.gui.main_window import MainWindow
+w = MainWindow()
+w.show()
+w.open_demo()
+arm = [g for g in w.session.gaps if g.frames == 180]
+def go():
+    w.request_fill(arm)
+    QtCore.QTimer.singleShot(300, w.close)
+QtCore.QTimer.singleShot(100, go)
+app.exec()
+print("busy at exit", QtCore.QThreadPool.globalInstance().activeThreadCount(), flush=True)
+"""
+
+
+def test_closing_the_window_during_a_fill_ends_cleanly(gui_env):  # noqa: F811
+    p = subprocess.run([sys.executable, "-c", CLOSE_CHILD], capture_output=True, text=True, timeout=60, env=dict(os.environ))
+    assert p.returncode == 0, p.stderr
+    assert "busy at exit 0" in p.stdout, p.stdout + p.stderr
+    assert "Traceback" not in p.stderr and "MESSAGE" not in p.stdout, p.stdout + p.stderr
