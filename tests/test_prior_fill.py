@@ -54,8 +54,12 @@ def test_fill_joins_the_real_data_without_a_jump(hdm):
         typical = np.percentile(steps, 95)
         assert np.linalg.norm(vals[0, j] - cut.positions[g.start - 1, m]) < 1.5 * typical
         assert np.linalg.norm(vals[-1, j] - cut.positions[g.stop, m]) < 1.5 * typical
-    # and it is far better than nothing: a 2 s gap of a whole arm within 10 cm RMS on own frames
-    assert np.sqrt((np.linalg.norm(vals - truth, axis=2) ** 2).mean()) < 100.0
+    # and far better than a straight line across the 2 s gap of a whole arm
+    t = np.linspace(0, 1, 242)[1:-1, None, None]
+    idx = [g.marker for g in gaps]
+    line = (1 - t) * cut.positions[1499, idx] + t * cut.positions[1740, idx]
+    rms = lambda v: np.sqrt((np.linalg.norm(v - truth, axis=2) ** 2).mean())  # noqa: E731
+    assert rms(vals) < 0.6 * rms(line)
 
 
 @pytest.mark.parametrize("where", ["start", "end"])
@@ -132,3 +136,25 @@ def test_marker_unknown_to_the_database_is_unfillable(hdm):
     ctx = FillContext(pos, labels, hdm.rate, "x")
     res = fill_gaps(ctx, [Gap(len(labels) - 1, 200, 260)], FillOptions(method="prior", prior=None))
     assert isinstance(res[0], Unfillable) and "EXTRA" in res[0].reason
+
+
+def test_scattered_short_gaps_share_one_search(hdm):
+    rng = np.random.default_rng(3)
+    pos = hdm.positions[:1500].copy()
+    gaps, truth = [], []
+    labelled = [i for i, lab in enumerate(hdm.labels) if not lab.startswith("*")]  # *0..*2 are not in a prior
+    for m in rng.choice(labelled, 25, replace=False):
+        a = int(rng.integers(20, 1400))
+        n = int(rng.integers(5, 60))
+        truth.append(pos[a:a + n, m].copy())
+        pos[a:a + n, m] = np.nan
+        gaps.append(Gap(int(m), a, a + n))
+    ctx = FillContext(pos, hdm.labels, hdm.rate, "scattered")
+    res = fill_gaps(ctx, gaps, FillOptions(method="prior", prior=None, extra={"index_budget_rows": 0}))
+    assert all(isinstance(r, GapFill) for r in res)
+    kinds = {r.params["search"] for r in res}
+    assert kinds == {"unit index", "shared all-marker index"} or kinds == {"shared all-marker index"}
+    err = np.concatenate([np.linalg.norm(r.values - t, axis=1) for r, t in zip(res, truth)])
+    assert np.sqrt((err ** 2).mean()) < 40.0
+    for r in res:
+        assert r.neighbours.poses.shape[:2] == r.neighbours.weight.shape == (r.gap.frames, 32)

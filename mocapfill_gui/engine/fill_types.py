@@ -102,10 +102,10 @@ class FillOptions:
     max_gap_s: float | None = None  # leave longer gaps unfilled
     spline_support: int = 8  # frames of support wanted on each side of a spline fill
     # data-driven prior fill
-    k: int = 16
+    k: int = 32  # prior defaults measured leave-one-actor-out (see engine/prior_fill.py)
     w_pose: float = 1.0
-    w_motion: float = 1.0
-    w_smooth: float = 1.0
+    w_motion: float = 30.0
+    w_smooth: float = 1000.0
     self_prior: bool = True  # let the take's own complete frames join the prior
     prior: Any = None  # a loaded database, or a list of paths (database file, C3D files, folders)
     extra: dict[str, Any] = field(default_factory=dict)

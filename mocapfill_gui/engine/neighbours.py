@@ -211,34 +211,71 @@ def _refine(db: PriorDatabase, index: NeighbourIndex, cand: np.ndarray) -> np.nd
     return np.where(ok, rows, -1)
 
 
-def _exact(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Squared feature distances of candidate rows (-1 and repeats get inf)."""
+@dataclass
+class Window:
+    """Take features at frame offsets around each query frame, for sequence matching."""
+
+    offsets: np.ndarray  # (W,) int frame offsets, e.g. [-20, -10, 10, 20]
+    features: np.ndarray  # (n, W, D) float32, NaN where the take has no such frame
+
+
+def _shifted_valid(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, shift: int) -> tuple[np.ndarray, np.ndarray]:
+    moved = rows + shift
+    pos = np.clip(np.searchsorted(index.eligible, moved), 0, index.eligible.size - 1)
+    ok = (index.eligible[pos] == moved) & (rows >= 0)
+    same = db.locate(np.clip(moved, 0, db.n_frames - 1).ravel())[0].reshape(rows.shape)
+    ok &= same == db.locate(np.clip(rows, 0, db.n_frames - 1).ravel())[0].reshape(rows.shape)
+    return np.where(ok, moved, index.eligible[0]), ok
+
+
+def _exact(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, flat: np.ndarray,
+           window: Window | None) -> tuple[np.ndarray, np.ndarray]:
+    """Squared feature distances of candidate rows (-1 and repeats get inf).
+
+    With a window, the distance is averaged over the frames around the query too, so a
+    candidate must match the motion, not just one pose.
+    """
     rows = np.sort(rows, axis=1)
     bad = rows < 0
     bad[:, 1:] |= rows[:, 1:] == rows[:, :-1]
     safe = np.where(bad, index.eligible[0], rows)
     exact = ((index.features(db, safe) - flat[:, None]) ** 2).sum(axis=2)
+    if window is not None:
+        total, count = exact.copy(), np.ones(exact.shape)
+        for j, shift in enumerate(window.offsets):
+            wf = window.features[:, j]
+            have = np.isfinite(wf).all(axis=1)
+            if not have.any():
+                continue
+            moved, ok = _shifted_valid(db, index, safe, int(shift))
+            d = ((index.features(db, moved) - np.nan_to_num(wf)[:, None]) ** 2).sum(axis=2)
+            ok &= have[:, None]
+            # a candidate whose take ends inside the window pays its centre distance there
+            total += np.where(ok, d, exact)
+            count += 1
+        exact = total / count
     exact[bad] = np.inf
     return exact, safe
 
 
-def _query_part(db: PriorDatabase, index: NeighbourIndex, flat: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+def _query_part(db: PriorDatabase, index: NeighbourIndex, flat: np.ndarray, k: int,
+                window: Window | None) -> tuple[np.ndarray, np.ndarray]:
     """Tree candidates ranked exactly; the best k are then refined at full frame rate."""
     kq = min(index.rows.size, max(k, OVERSAMPLE * k))
     _, cand = index.tree.query(index.project(flat), k=kq, eps=QUERY_EPS, workers=WORKERS)
-    exact, rows = _exact(db, index, index.rows[np.asarray(cand).reshape(len(flat), kq)], flat)
+    exact, rows = _exact(db, index, index.rows[np.asarray(cand).reshape(len(flat), kq)], flat, window)
     if index.stride == 1:
         return exact, rows
     best = np.take_along_axis(rows, np.argsort(exact, axis=1)[:, :k], axis=1)
-    return _exact(db, index, _refine(db, index, best), flat)
+    return _exact(db, index, _refine(db, index, best), flat, window)
 
 
 def query(db: PriorDatabase, index: SplitIndex, features: np.ndarray, k: int,
-          cancel: Callable[[], bool] | None = None) -> tuple[np.ndarray, np.ndarray]:
+          cancel: Callable[[], bool] | None = None, window: Window | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(distance (n, k) RMS per feature marker, global rows (n, k)) of the k nearest poses.
 
     ``features`` is (n, D) as made by ``take_features`` for ``index.feature_cols``. The trees
-    propose candidates in PCA space; they are ranked by the exact feature distance.
+    propose candidates in PCA space; they are ranked by the exact (windowed) distance.
     """
     n = len(features)
     k_eff = min(k, index.size)
@@ -249,7 +286,8 @@ def query(db: PriorDatabase, index: SplitIndex, features: np.ndarray, k: int,
         if cancel and cancel():
             raise Cancelled()
         b = min(n, a + 32)
-        found = [_query_part(db, part, flat[a:b], k_eff) for part in index.parts]
+        win = Window(window.offsets, window.features[a:b]) if window is not None else None
+        found = [_query_part(db, part, flat[a:b], k_eff, win) for part in index.parts]
         exact = np.concatenate([f[0] for f in found], axis=1)
         cand = np.concatenate([f[1] for f in found], axis=1)
         order = np.argsort(exact, axis=1)[:, :k_eff]

@@ -22,6 +22,7 @@ from mocapfill_gui.engine.prior_db import PriorDatabase
 ANCHORS = 4  # markers each neighbour is aligned on before averaging
 TAU = 0.05  # s; velocity features are tau * velocity, against positions
 MAX_QUERIES = 90  # neighbour queries per unit-specific search; frames between are interpolated
+WINDOW_S: tuple[float, ...] = ()  # s; e.g. (-0.16, 0.16): candidates must match those frames too (measured: no gain, off)
 SHARED_STRIDE = 6  # query every n-th frame in the shared search
 
 
@@ -133,11 +134,27 @@ def regress(p: Prepared, rows: np.ndarray, w: np.ndarray, query_pose: np.ndarray
                     _interp_rows(qframes, spread, frames), qframes, rows, w)
 
 
-def search(p: Prepared, index: nb.NeighbourIndex, pose: np.ndarray, vel: np.ndarray, options: FillOptions,
-           cancel: Cancel) -> tuple[np.ndarray, np.ndarray]:
-    """(rows, weights) of the k nearest poses for each (n, Mdb, 3) query pose."""
+def search(p: Prepared, index: nb.SplitIndex, pose: np.ndarray, vel: np.ndarray, options: FillOptions,
+           cancel: Cancel, frames: np.ndarray | None = None, source: tuple[np.ndarray, np.ndarray] | None = None
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, weights) of the k nearest poses for each (n, Mdb, 3) query pose.
+
+    Given the query ``frames`` and the take arrays they come from (``source`` = pose, vel of
+    the whole take), candidates are ranked on a window of frames around each query.
+    """
     feats = list(index.feature_cols)
-    dist, rows = nb.query(p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau), options.k, cancel)
+    window = None
+    offs = [int(round(o * p.rate)) for o in options.extra.get("window", WINDOW_S)]
+    if frames is not None and source is not None and offs:
+        src_pose, src_vel = source
+        at = frames[:, None] + np.array(offs)[None]
+        inside = (at >= 0) & (at < len(src_pose))
+        at = np.clip(at, 0, len(src_pose) - 1)
+        wf = nb.take_features(src_pose[at.ravel()][:, feats], src_vel[at.ravel()][:, feats], index.tau)
+        wf = wf.reshape(len(frames), len(offs), -1)
+        wf[~inside] = np.nan
+        window = nb.Window(np.array(offs), wf)
+    dist, rows = nb.query(p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau), options.k, cancel, window)
     return rows, nb.kernel_weights(dist, float(options.extra.get("bandwidth", 1.0)))
 
 
@@ -164,7 +181,8 @@ class SharedSearch:
         if not need:
             return
         pose, vel = self.p.imputed()
-        rows, w = search(self.p, self.index, pose[need], vel[need], self.options, self.cancel)
+        rows, w = search(self.p, self.index, pose[need], vel[need], self.options, self.cancel,
+                         np.array(need), (pose, vel))
         for i, f in enumerate(need):
             self.rows[f], self.weights[f] = rows[i], w[i]
 
@@ -179,3 +197,4 @@ class SharedSearch:
         rows = np.stack([self.rows[f] for f in qf])
         w = np.stack([self.weights[f] for f in qf])
         return regress(self.p, rows, w, self.p.imputed()[0][qf], qf, np.arange(a, b), targets, anchors, self.options)
+

@@ -45,7 +45,7 @@ from mocapfill_gui.engine.synthesis import BORDER, solve_run
 
 METHOD = "prior"
 OFFSET_FRAMES = 12  # frames each side of a gap used to measure the actor offset
-TAPER_FRAMES = 10  # the pose weight ramps up over this many frames from a known border
+TAPER_FRAMES = 30  # the pose weight ramps up over this many frames from a known border
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
 INDEX_BUDGET_ROWS = 3_000_000  # rows indexed per fill for unit-specific indexes
 QUALITY_SCALE = 1.0  # neighbour spread -> expected RMS error (see quality_basis)
@@ -226,7 +226,7 @@ class _Runner:
         index = nb.CACHE.get(p.db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=self.cancel, tau=tau(o))
         usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(axis=(1, 2))
         qf = unit_query_frames(lo, usable)
-        rows, w = search(p, index, p.local[qf], p.vel[qf], o, self.cancel)
+        rows, w = search(p, index, p.local[qf], p.vel[qf], o, self.cancel, qf, (p.local, p.vel))
         anchors = anchor_markers(p.db, feats, targets, int(o.extra.get("anchors", ANCHORS)))
         est = regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
         solved = {g: solve_gap(p, est, self.col_of[g.marker], targets.index(self.col_of[g.marker]), g, o) for g in todo}
