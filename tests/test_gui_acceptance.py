@@ -161,3 +161,47 @@ def test_closing_the_window_during_a_fill_ends_cleanly(gui_env):  # noqa: F811
     assert p.returncode == 0, p.stderr
     assert "busy at exit 0" in p.stdout, p.stdout + p.stderr
     assert "Traceback" not in p.stderr and "MESSAGE" not in p.stdout, p.stdout + p.stderr
+
+
+def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_window, gui_env):  # noqa: F811
+    from mocapfill_gui.engine.fill_types import FillOptions
+
+    d = FillOptions()
+    w = make_window()
+    opts = w.fill_panel.options()
+    assert (opts.k, opts.w_pose, opts.w_motion, opts.w_smooth) == (d.k, d.w_pose, d.w_motion, d.w_smooth)
+    panel = w.fill_panel
+    panel.w_smooth.slider.setValue(panel.w_smooth.slider.maximum())
+    assert panel.w_smooth.value() == panel.w_smooth.HIGH  # the slider reaches far past the default
+    panel.w_motion.set_value(0.0)  # a term can be switched off
+    assert panel.w_motion.value() == 0.0 and panel.w_motion.slider.value() == 0
+    panel.w_pose.set_value(250.0)
+    w.close()
+    w2 = make_window(size=None)
+    assert (w2.fill_panel.w_pose.value(), w2.fill_panel.w_motion.value(), w2.fill_panel.w_smooth.value()) == (250.0, 0.0, 1e5)
+    w2.fill_panel.reset_defaults()
+    assert w2.fill_panel.options().w_smooth == d.w_smooth
+
+
+def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window, gui_env):  # noqa: F811
+    from mocapfill_gui.engine.fill_types import FillOptions
+    from mocapfill_gui.gui.settings import make_settings
+
+    s = make_settings()
+    s.setValue("fill/w_smooth", 10.0)  # what the old 0..10 slider saved for the default 1000
+    s.sync()
+    w = make_window()
+    assert w.fill_panel.w_smooth.value() == FillOptions().w_smooth
+
+
+def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
+    w = make_window()
+    w.open_take(vendor_path("Vicon.c3d"))  # labels like "arriere_gauche"
+    qtbot.wait(20)
+    view = w.table.view
+    fm = view.fontMetrics()
+    marker = COLUMNS.index("Marker")
+    assert view.columnWidth(marker) >= fm.horizontalAdvance("arriere_gauche") + 8
+    for name in ("State", "Quality"):
+        col = COLUMNS.index(name)
+        assert view.columnViewportPosition(col) + view.columnWidth(col) <= view.viewport().width(), name

@@ -1,6 +1,8 @@
 """Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills."""
 from __future__ import annotations
 
+import math
+
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine.fill_types import FillOptions
@@ -8,34 +10,54 @@ from mocapfill_gui.engine.fill_types import FillOptions
 METHODS = ["auto", "prior", "rigid", "pattern", "spline", "linear"]
 DONOR_METHODS = ("pattern", "rigid")
 PRIOR_METHODS = ("auto", "prior")
+WEIGHTS_VERSION = "2"
 
 
 class WeightControl(QtWidgets.QWidget):
-    """A slider and a spin box showing one weight (0 .. 10); either one edits it."""
+    """A slider and a spin box showing one weight; either one edits it.
+
+    The engine's benchmarked weights span decades (pose 1, motion 30, smoothness 1000), so
+    the slider is logarithmic from ``LOW`` to ``HIGH`` and the spin box takes any value
+    from 0 to ``HIGH`` (0 switches a term off; the slider then rests at its left end).
+    """
 
     changed = QtCore.Signal(float)
-    STEPS = 100
+    STEPS = 600
+    LOW, HIGH = 1e-3, 1e5
 
-    def __init__(self, value: float, maximum: float = 10.0, parent=None):
+    def __init__(self, value: float, parent=None):
         super().__init__(parent)
-        self.maximum = maximum
         self.slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.slider.setRange(0, self.STEPS)
+        self.slider.setToolTip("logarithmic: each sixth of the way is ten times more")
         self.spin = QtWidgets.QDoubleSpinBox()
-        self.spin.setRange(0.0, maximum)
-        self.spin.setDecimals(2)
-        self.spin.setSingleStep(0.1)
+        self.spin.setRange(0.0, self.HIGH)
+        self.spin.setDecimals(3)
+        self.spin.setStepType(QtWidgets.QAbstractSpinBox.AdaptiveDecimalStepType)
+        self.spin.setMinimumWidth(95)
         lay = QtWidgets.QHBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.slider, 1)
         lay.addWidget(self.spin)
-        self.slider.valueChanged.connect(lambda v: self.spin.setValue(v * self.maximum / self.STEPS))
+        self.slider.valueChanged.connect(lambda pos: self.spin.setValue(self.slider_value(pos)))
         self.spin.valueChanged.connect(self._spin_changed)
         self.set_value(value)
 
+    @classmethod
+    def slider_value(cls, pos: int) -> float:
+        lo, hi = math.log10(cls.LOW), math.log10(cls.HIGH)
+        return float(f"{10 ** (lo + (hi - lo) * pos / cls.STEPS):.3g}")
+
+    @classmethod
+    def slider_position(cls, v: float) -> int:
+        if v <= cls.LOW:
+            return 0
+        lo, hi = math.log10(cls.LOW), math.log10(cls.HIGH)
+        return int(round((math.log10(min(v, cls.HIGH)) - lo) / (hi - lo) * cls.STEPS))
+
     def _spin_changed(self, v: float) -> None:
         self.slider.blockSignals(True)
-        self.slider.setValue(round(v * self.STEPS / self.maximum))
+        self.slider.setValue(self.slider_position(v))
         self.slider.blockSignals(False)
         self.changed.emit(v)
 
@@ -44,6 +66,7 @@ class WeightControl(QtWidgets.QWidget):
 
     def set_value(self, v: float) -> None:
         self.spin.setValue(v)
+        self._spin_changed(self.spin.value())
 
 
 class FillPanel(QtWidgets.QWidget):
@@ -68,6 +91,9 @@ class FillPanel(QtWidgets.QWidget):
         self.own_take.setChecked(d.self_prior)
         self.prior_label = QtWidgets.QLabel("prior: take's own frames only")
         self.prior_label.setWordWrap(True)
+        self.defaults_btn = QtWidgets.QPushButton("Default k and weights")
+        self.defaults_btn.setToolTip(f"k {d.k}, pose {d.w_pose:g}, motion {d.w_motion:g}, smoothness {d.w_smooth:g} (benchmarked)")
+        self.defaults_btn.clicked.connect(self.reset_defaults)
         self.prior_btn = QtWidgets.QPushButton("Prior database…")
         self.prior_btn.clicked.connect(self.choose_prior)
         self.donors = QtWidgets.QListWidget()
@@ -92,6 +118,7 @@ class FillPanel(QtWidgets.QWidget):
         form.addRow("Pose weight", self.w_pose)
         form.addRow("Motion weight", self.w_motion)
         form.addRow("Smoothness", self.w_smooth)
+        form.addRow(self.defaults_btn)
         form.addRow(self.own_take)
         form.addRow(self.prior_label)
         form.addRow(self.prior_btn)
@@ -131,12 +158,18 @@ class FillPanel(QtWidgets.QWidget):
         self.donors.blockSignals(False)
         self._donors_changed()
 
+    def reset_defaults(self) -> None:
+        d = FillOptions()
+        self.k.setValue(d.k)
+        for name in ("w_pose", "w_motion", "w_smooth"):
+            getattr(self, name).set_value(getattr(d, name))
+
     def set_prior_text(self, text: str) -> None:
         self.prior_label.setText(text)
 
     def _method_changed(self, method: str) -> None:
         prior = method in PRIOR_METHODS
-        for w in (self.k, self.w_pose, self.w_motion, self.w_smooth, self.own_take, self.prior_btn):
+        for w in (self.k, self.w_pose, self.w_motion, self.w_smooth, self.defaults_btn, self.own_take, self.prior_btn):
             w.setEnabled(prior)
         self.donors.setEnabled(method in DONOR_METHODS)
         self.donor_note.setEnabled(method in DONOR_METHODS)
@@ -174,6 +207,7 @@ class FillPanel(QtWidgets.QWidget):
         s.setValue("fill/k", self.k.value())
         for name in ("w_pose", "w_motion", "w_smooth"):
             s.setValue(f"fill/{name}", getattr(self, name).value())
+        s.setValue("fill/weights_version", WEIGHTS_VERSION)
         s.setValue("fill/own_take", self.own_take.isChecked())
 
     def restore_state(self, s) -> None:
@@ -182,8 +216,10 @@ class FillPanel(QtWidgets.QWidget):
             self.method.setCurrentText(method)
         try:
             self.k.setValue(int(s.value("fill/k", self.k.value())))
-            for name in ("w_pose", "w_motion", "w_smooth"):
-                getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
+            # weights saved before version 2 were clipped at 10 by the old sliders: not restored
+            if str(s.value("fill/weights_version", "")) == WEIGHTS_VERSION:
+                for name in ("w_pose", "w_motion", "w_smooth"):
+                    getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
         except (TypeError, ValueError):
             pass
         self.own_take.setChecked(str(s.value("fill/own_take", "true")).lower() in ("true", "1"))

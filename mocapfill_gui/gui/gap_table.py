@@ -12,7 +12,7 @@ from mocapfill_gui.core.review import STATES, ReviewSession
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 
 # "Last" is the last missing frame (inclusive); the CLI's exclusive ``stop`` is Last + 1
-COLUMNS = ["Marker", "Start", "Last", "Frames", "State", "Method", "Quality", "Seconds", "Group"]
+COLUMNS = ["Marker", "Start", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group"]
 NUMERIC = {"Start", "Last", "Frames", "Quality", "Seconds"}
 HEADER_TIPS = {
     "Start": "first missing frame (0-based, as in the CLI)",
@@ -175,9 +175,14 @@ class GapTablePanel(QtWidgets.QWidget):
 
     def set_session(self, session: ReviewSession | None) -> None:
         self.model.set_session(session)
+        widths = dict(WIDTHS)
+        if session is not None and session.labels:  # long labels (arriere_gauche) are read whole
+            fm = self.view.fontMetrics()
+            longest = max(fm.horizontalAdvance(lab) for lab in session.labels)
+            widths["Marker"] = min(max(WIDTHS["Marker"], longest + 14), 120)
         for i, name in enumerate(COLUMNS):  # fixed widths: measuring thousands of rows is slow
-            if name in WIDTHS:
-                self.view.setColumnWidth(i, WIDTHS[name])
+            if name in widths:
+                self.view.setColumnWidth(i, widths[name])
 
     def gaps_changed(self, gaps: list[Gap]) -> None:
         self.model.gaps_changed(gaps)
