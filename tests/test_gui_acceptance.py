@@ -205,3 +205,21 @@ def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_w
     for name in ("State", "Quality"):
         col = COLUMNS.index(name)
         assert view.columnViewportPosition(col) + view.columnWidth(col) <= view.viewport().width(), name
+
+
+def test_export_does_not_suggest_a_folder_marked_read_only(qtbot, make_window, gui_env, vendor_path, monkeypatch):  # noqa: F811
+    from mocapfill_gui.gui import dialogs
+
+    take = vendor_path("Vicon.c3d")
+    if take.parent.stat().st_mode & 0o222:
+        pytest.skip("the shared data folder is writable here")
+    w = make_window()
+    w.open_take(take)
+    g = next(g for g in w.session.gaps if 0 < g.start and g.stop < w.take.n_frames)
+    w.select_gap(g)
+    fill(qtbot, w, "linear")
+    w.accept()
+    asked = []
+    monkeypatch.setattr(dialogs, "choose_save_file", lambda parent, title, suggestion, filters: asked.append(suggestion) or "")
+    w.export_dialog()
+    assert asked and not asked[0].startswith(str(take.parent)), asked

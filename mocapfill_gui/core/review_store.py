@@ -44,7 +44,7 @@ def data_dir() -> Path:
     return Path(base) / "mocapfill"
 
 
-def _may_write(folder: Path) -> bool:
+def may_write(folder: Path) -> bool:
     """Writable by its permission bits too: root passes ``os.access`` even on a folder
     marked read-only (like the shared data folder), and we respect the marking."""
     try:
@@ -58,7 +58,7 @@ def sidecar_folder(take_path: str | Path, sha256: str) -> Path:
     """Beside the take when its folder may be written, else in the user's data folder."""
     take_path = Path(take_path).absolute()
     beside = take_path.parent / f"{take_path.name}.mocapfill"
-    if _may_write(beside) if beside.is_dir() else _may_write(take_path.parent):
+    if may_write(beside) if beside.is_dir() else may_write(take_path.parent):
         return beside
     key = hashlib.sha256(f"{take_path}\n{sha256}".encode()).hexdigest()[:20]
     return data_dir() / "reviews" / f"{take_path.stem}-{key}"

@@ -5,7 +5,6 @@ open stay as they were.
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from PySide6 import QtCore, QtWidgets
@@ -206,8 +205,10 @@ class FileActions:
             return
         if not self._export_checks():
             return
+        from mocapfill_gui.core.review_store import may_write
+
         default_dir = Path(str(self.settings.value("paths/export", "")) or self.take.path.parent)
-        if not os.access(default_dir, os.W_OK):
+        if not may_write(default_dir):  # also a folder marked read-only that root could write
             default_dir = Path.home()
         suggestion = str(default_dir / f"{self.take.name}_cleaned.c3d")
         path = dialogs.choose_save_file(self, "Export cleaned C3D", suggestion, C3D_FILTER)
