@@ -223,3 +223,19 @@ def test_export_does_not_suggest_a_folder_marked_read_only(qtbot, make_window, g
     monkeypatch.setattr(dialogs, "choose_save_file", lambda parent, title, suggestion, filters: asked.append(suggestion) or "")
     w.export_dialog()
     assert asked and not asked[0].startswith(str(take.parent)), asked
+
+
+def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
+    w = make_window()
+    w.open_take(vendor_path("Vicon.c3d"))
+    knee = next(g for g in w.session.gaps if 0 < g.start and g.stop < w.take.n_frames and g.frames > 3)
+    w.select_gap(knee)
+    [outcome] = fill(qtbot, w, "auto", timeout=60000)
+    chosen = outcome.method.split(":", 1)[1]
+    assert outcome.method.startswith("auto:") and f"({chosen} 1)" in w.statusBar().currentMessage()
+    title = w.curves.plots[0].titleLabel.text
+    assert outcome.method in title and f"quality {outcome.quality:.2f}" in title
+    model = w.table.model
+    row = model.rows[knee]
+    assert model.data(model.index(row, COLUMNS.index("Method"))) == outcome.method
+    assert "RMS error" in model.data(model.index(row, COLUMNS.index("Quality")), QtCore.Qt.ToolTipRole)

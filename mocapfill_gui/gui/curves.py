@@ -128,7 +128,14 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self.cands[i].setData(cx, cy[:, i] if len(cy) else cy)
             self.accepted[i].setData(ax, ay[:, i] if len(ay) else ay)
         label = self.session.labels[m]
-        sel = f" - gap {self.gap.start}-{self.gap.stop - 1} ({self.session.state(self.gap)})" if self.gap else ""
+        sel = ""
+        if self.gap is not None and self.gap.marker == m:
+            e = self.session.entry(self.gap)
+            what = e.state
+            if e.candidate is not None and e.state != "rejected":
+                q = "" if e.candidate.quality is None else f", quality {e.candidate.quality:.2f}"
+                what += f", {e.candidate.method}{q}"
+            sel = f" - gap {self.gap.start}-{self.gap.stop - 1} ({what})"
         self.plots[0].setTitle(f"{label}{sel}")
 
     def set_frame(self, frame: int) -> None:

@@ -62,9 +62,15 @@ SHORTCUTS = [
     ("Space", "Play / pause"),
     ("Left / Right", "Step one frame back / forward"),
     ("L", "Loop over the selected gap"),
+    ("F1", "This list"),
+    ("Timeline: wheel / Ctrl+wheel", "Zoom time / zoom the marker rows"),
+    ("Timeline: Shift+wheel, drag", "Scroll the marker rows / pan"),
+    ("Timeline: click", "Select the gap under the cursor and move the playhead there"),
+    ("3-D view: drag / wheel", "Orbit / zoom the camera"),
 ]
+SHORTCUT_NOTE = "Single-key shortcuts do not act while you type in a number field."
 
 
 def shortcuts_text() -> str:
     rows = "".join(f"<tr><td><b>{k}</b></td><td>&nbsp;&nbsp;{v}</td></tr>" for k, v in SHORTCUTS)
-    return f"<table>{rows}</table>"
+    return f"<table>{rows}</table><p>{SHORTCUT_NOTE}</p>"

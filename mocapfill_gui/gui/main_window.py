@@ -8,6 +8,7 @@ from the session's change notification.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -317,6 +318,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             push(self.undo_stack, self.session, SetCandidates(self.session, fills, ids=req.prepared))
         secs = time.perf_counter() - getattr(self, "_fill_started", time.perf_counter())
         msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
+        if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
+            chosen = Counter(f.method.split(":", 1)[-1] for f in fills)
+            msg += " (" + ", ".join(f"{m} {n}" for m, n in chosen.most_common()) + ")"
         self.statusBar().showMessage(msg, 8000)
         if failed and not fills:
             reasons = "\n".join(f"- {self.session.label(u.gap)} {u.gap.start}-{u.gap.stop - 1}: {u.reason}" for u in failed[:12])
