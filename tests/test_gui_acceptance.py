@@ -239,3 +239,13 @@ def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env,
     row = model.rows[knee]
     assert model.data(model.index(row, COLUMNS.index("Method"))) == outcome.method
     assert "RMS error" in model.data(model.index(row, COLUMNS.index("Quality")), QtCore.Qt.ToolTipRole)
+
+
+def test_demo_shows_every_marker_row_labelled_at_the_default_size(qtbot, make_window, gui_env):  # noqa: F811
+    w = make_window()  # 1500 x 920, the size a first start opens with
+    w.open_demo()
+    qtbot.wait(20)
+    tl = w.timeline
+    y0, y1 = visible_rows(tl)
+    assert y0 <= 0 and y1 >= len(tl.labels) - 1 and tl.rows_note == ""  # all 41 rows in view
+    assert tl.label_step == 1

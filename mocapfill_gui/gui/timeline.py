@@ -25,7 +25,7 @@ STATE_COLOURS = {
 STATE_NAMES = {"unfilled": "unfilled", "candidate": "candidate fill", "accepted": "accepted", "rejected": "rejected"}
 NO_DATA_COLOUR = (110, 110, 125)  # a marker never seen in the take: nothing to fill from
 ROW_HALF = 0.38
-LABEL_POINTS = 8.0
+LABEL_POINTS = 7.0
 
 
 def rect_path(start: np.ndarray, stop: np.ndarray, row: np.ndarray) -> QtGui.QPainterPath:
@@ -81,7 +81,7 @@ class GapTimeline(pg.PlotWidget):
         font = QtGui.QFont()
         font.setPointSizeF(LABEL_POINTS)
         pi.getAxis("left").setStyle(tickFont=font)
-        self.row_min_px = QtGui.QFontMetrics(font).height() + 1  # a row this tall shows its label whole
+        self.row_min_px = QtGui.QFontMetrics(font).height()  # a row this tall shows its label whole
         self.no_data: list[int] = []  # markers without a single sample in the take
         self.rows_note = ""
         vb = pi.getViewBox()
