@@ -148,7 +148,10 @@ w.show()
 w.open_demo()
 arm = [g for g in w.session.gaps if g.frames == 180]
 def go():
-    w.request_fill(arm)
+    if sys.argv[1] == "fill":
+        w.request_fill(arm)
+    else:
+        w.build_prior(list(w.prior), sys.argv[2])
     QtCore.QTimer.singleShot(300, w.close)
 QtCore.QTimer.singleShot(100, go)
 app.exec()
@@ -156,8 +159,10 @@ print("busy at exit", QtCore.QThreadPool.globalInstance().activeThreadCount(), f
 """
 
 
-def test_closing_the_window_during_a_fill_ends_cleanly(gui_env):  # noqa: F811
-    p = subprocess.run([sys.executable, "-c", CLOSE_CHILD], capture_output=True, text=True, timeout=60, env=dict(os.environ))
+@pytest.mark.parametrize("work", ["fill", "build"])
+def test_closing_the_window_during_a_fill_or_a_prior_build_ends_cleanly(gui_env, work):  # noqa: F811
+    cmd = [sys.executable, "-c", CLOSE_CHILD, work, str(gui_env.tmp / "db")]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=dict(os.environ))
     assert p.returncode == 0, p.stderr
     assert "busy at exit 0" in p.stdout, p.stdout + p.stderr
     assert "Traceback" not in p.stderr and "MESSAGE" not in p.stdout, p.stdout + p.stderr
@@ -249,3 +254,17 @@ def test_demo_shows_every_marker_row_labelled_at_the_default_size(qtbot, make_wi
     y0, y1 = visible_rows(tl)
     assert y0 <= 0 and y1 >= len(tl.labels) - 1 and tl.rows_note == ""  # all 41 rows in view
     assert tl.label_step == 1
+
+
+def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_path):  # noqa: F811
+    w = make_window()
+    w.open_demo()
+    assert w.fill_panel.progress.text() == "idle"
+    out = tmp_path / "db"
+    call = w.build_prior(list(w.prior) * 8, str(out))  # 32 takes: long enough to cancel
+    assert w.fill_panel.cancel_btn.isEnabled()
+    with qtbot.waitSignal(call.cancelled, timeout=30000):
+        qtbot.mouseClick(w.fill_panel.cancel_btn, QtCore.Qt.LeftButton)
+    assert not w.fill_panel.cancel_btn.isEnabled() and w.fill_panel.progress.format() == "idle"
+    assert not (out / "manifest.json").exists() and "cancelled" in w.statusBar().currentMessage()
+    assert not [m for m in gui_env.messages if m[0] == "error"]

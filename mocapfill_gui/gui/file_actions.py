@@ -192,8 +192,13 @@ class FileActions:
             self.fill_panel.set_busy(False)
             dialogs.message(self, "error", "Cannot build the prior database", message)
 
+        def cancelled():
+            self.fill_panel.set_busy(False)
+            self.statusBar().showMessage("prior database build cancelled", 6000)
+
         call.finished.connect(done)
         call.failed.connect(failed)
+        call.cancelled.connect(cancelled)
         self._prior_build = call
         call.start()
         return call

@@ -109,7 +109,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.table.accept_better_requested.connect(self.accept_better)
         self.fill_panel.fill_selected.connect(self.fill_selected)
         self.fill_panel.fill_pending.connect(self.fill_pending)
-        self.fill_panel.cancel_requested.connect(self.fills.cancel_all)
+        self.fill_panel.cancel_requested.connect(self.cancel_work)
         self.fill_panel.choose_prior.connect(self.open_prior_dialog)
         self.fill_panel.method_changed.connect(lambda _m: self._rank_donors())
         self.fills.progress.connect(self.fill_panel.show_progress)
@@ -331,6 +331,13 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         dialogs.message(self, "error", "Fill failed", f"The {req.options.method} fill of {len(req.gaps)} gap(s) failed:\n\n{message}")
         self.fill_done.emit([])
 
+    def cancel_work(self) -> None:
+        """The Cancel button: running fills and a prior database build."""
+        self.fills.cancel_all()
+        build = getattr(self, "_prior_build", None)
+        if build is not None:
+            build.cancel()
+
     # -- playback ----------------------------------------------------------------------
     def _set_loop(self) -> None:
         g = self.selected
@@ -372,6 +379,10 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
 
     def closeEvent(self, ev: QtGui.QCloseEvent) -> None:
         self.fills.cancel_all()
+        for name in ("_take_call", "_prior_check", "_prior_build"):  # background reads and builds
+            call = getattr(self, name, None)
+            if call is not None:
+                call.cancel()
         self.playback.stop()
         self.save_settings()
         # decisions are on disk already; let a cancelled fill reach its next cancel check so

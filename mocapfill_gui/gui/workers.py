@@ -175,6 +175,7 @@ class BackgroundCall(QtCore.QObject):
 
     finished = QtCore.Signal(object)
     failed = QtCore.Signal(str)
+    cancelled = QtCore.Signal()
     progress = QtCore.Signal(float, str)
 
     def __init__(self, fn: Callable[[Callable, Callable], Any], parent=None):
@@ -182,8 +183,13 @@ class BackgroundCall(QtCore.QObject):
         self.signals = JobSignals(self)
         self.signals.finished.connect(lambda _i, r: self.finished.emit(r))
         self.signals.failed.connect(lambda _i, m: self.failed.emit(m))
+        self.signals.cancelled.connect(lambda _i: self.cancelled.emit())
         self.signals.progress.connect(lambda _i, f, m: self.progress.emit(f, m))
         self.job = Job(0, fn, self.signals)
 
     def start(self) -> None:
         QtCore.QThreadPool.globalInstance().start(self.job)
+
+    def cancel(self) -> None:
+        """Ask the function to stop at its next ``cancel()`` check (closing the window)."""
+        self.job.cancel()
