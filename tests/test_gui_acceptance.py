@@ -268,3 +268,15 @@ def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_pa
     assert not w.fill_panel.cancel_btn.isEnabled() and w.fill_panel.progress.format() == "idle"
     assert not (out / "manifest.json").exists() and "cancelled" in w.statusBar().currentMessage()
     assert not [m for m in gui_env.messages if m[0] == "error"]
+
+
+def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_env, take_path, vendor_path):  # noqa: F811
+    w = make_window()
+    slow, quick = take_path("85_12.c3d"), vendor_path("Optotrak.c3d")
+    first = w.open_take(slow, background=True)
+    with qtbot.waitSignal(w.take_opened, timeout=30000):
+        w.open_take(quick, background=True)
+    QtCore.QThreadPool.globalInstance().waitForDone(30000)
+    qtbot.wait(50)  # the earlier read's result arrives, and is dropped
+    assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
+    assert w.take.path == quick and w.windowTitle().startswith("Optotrak")

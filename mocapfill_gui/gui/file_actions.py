@@ -49,8 +49,9 @@ class FileActions:
                 QtWidgets.QApplication.restoreOverrideCursor()
             return self._take_read(path, result, demo)
         call = BackgroundCall(lambda progress, cancel: _read_take(path), self)
-        call.finished.connect(lambda result: self._take_read(path, result, demo))
-        call.failed.connect(lambda message: self._take_read(path, OSError(message), demo))
+        # only the latest request opens: an earlier, slower read must not replace it afterwards
+        call.finished.connect(lambda result: self._take_call is call and self._take_read(path, result, demo))
+        call.failed.connect(lambda message: self._take_call is call and self._take_read(path, OSError(message), demo))
         self.statusBar().showMessage(f"opening {Path(path).name}…")
         self._take_call = call
         call.start()
