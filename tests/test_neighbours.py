@@ -16,7 +16,7 @@ def db(request):
 
 
 def _own_features(db, rows, cols, tau):
-    return nb.take_features(db.gather(rows, cols, "pose"), db.gather(rows, cols, "vel"), tau)
+    return nb.gather_features(db, rows, tuple(cols), tau)
 
 
 @pytest.mark.parametrize("max_tree_rows", [10**7, 500])

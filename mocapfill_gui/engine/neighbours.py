@@ -26,6 +26,7 @@ OVERSAMPLE = 3
 QUERY_EPS = 1.0  # approximate kd-tree search: candidates within (1 + eps) of the true distance
 WORKERS = 2
 CACHE_ROWS = 2_000_000  # total tree rows kept in the in-memory cache
+BODY_REF_MM = 0.0  # >0: features scaled to this body size (prior_db.body_scale); measured neutral, so off
 MAX_TREE_ROWS = 250_000  # larger indexes are decimated in time to this many tree rows
 
 
@@ -88,20 +89,34 @@ def eligible_rows(db: PriorDatabase, required: tuple[int, ...], first_chunk: int
     return np.concatenate(parts) if parts else np.zeros(0, np.int64)
 
 
+def size_factor(body: np.ndarray | float) -> np.ndarray:
+    """Feature factor bringing a body of size ``body`` mm to the reference size (1 if unknown)."""
+    body = np.asarray(body, np.float32)
+    if BODY_REF_MM <= 0:
+        return np.ones_like(body)
+    return np.where(body > 0, np.float32(BODY_REF_MM) / np.maximum(body, 1e-6), 1.0).astype(np.float32)
+
+
 def gather_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float) -> np.ndarray:
-    """(rows.shape..., D) float32 feature vectors: positions, then tau-scaled velocities."""
-    pose = db.gather(rows, list(cols), "pose")
+    """(rows.shape..., D) float32 feature vectors: positions, then tau-scaled velocities.
+
+    Each source is scaled to a reference body size, so a tall and a short actor in the
+    same pose have the same features.
+    """
+    f = size_factor(db.row_scale(rows))[..., None, None]
+    pose = db.gather(rows, list(cols), "pose") * f
     if tau <= 0:
         return pose.reshape(np.shape(rows) + (-1,))
-    vel = db.gather(rows, list(cols), "vel") * np.float32(tau)
+    vel = db.gather(rows, list(cols), "vel") * (f * np.float32(tau))
     return np.concatenate([pose, vel], axis=-2).reshape(np.shape(rows) + (-1,))
 
 
-def take_features(pose: np.ndarray, vel: np.ndarray, tau: float) -> np.ndarray:
-    """The same feature layout from the take's (n, F, 3) pose and velocity."""
+def take_features(pose: np.ndarray, vel: np.ndarray, tau: float, body: float = 0.0) -> np.ndarray:
+    """The same feature layout from the take's (n, F, 3) pose and velocity (body size in mm)."""
+    f = float(size_factor(body))
     if tau <= 0:
-        return pose.reshape(len(pose), -1).astype(np.float32)
-    return np.concatenate([pose, vel * tau], axis=1).reshape(len(pose), -1).astype(np.float32)
+        return (pose * f).reshape(len(pose), -1).astype(np.float32)
+    return np.concatenate([pose * f, vel * (f * tau)], axis=1).reshape(len(pose), -1).astype(np.float32)
 
 
 def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float):
@@ -113,11 +128,12 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], 
     c = np.asarray(cols)
     for a, b in zip(starts, stops):
         chunk = db.chunks[ci[a]]
+        f = size_factor(chunk.scale)
         for s in range(a, b, 200_000):
             e = min(b, s + 200_000)
-            parts = [np.asarray(chunk.pose[fr[s:e]][:, c], np.float32)]
+            parts = [np.asarray(chunk.pose[fr[s:e]][:, c], np.float32) * f]
             if tau > 0:
-                parts.append(np.asarray(chunk.vel[fr[s:e]][:, c], np.float32) * np.float32(tau))
+                parts.append(np.asarray(chunk.vel[fr[s:e]][:, c], np.float32) * (f * np.float32(tau)))
             yield slice(s, e), np.concatenate(parts, axis=1).reshape(e - s, -1)
 
 

@@ -51,6 +51,7 @@ class Chunk:
     acc: np.ndarray  # (n, M, 3) float32, mm/s^2
     present: np.ndarray  # (n, M) bool
     folder: str = ""  # sub-folder in the database; "" for chunks not saved
+    scale: float = 0.0  # body size in mm (see body_scale); 0 = unknown
 
     @property
     def n_frames(self) -> int:
@@ -124,6 +125,11 @@ class PriorDatabase:
                 out[sel] = arr[fr[sel]][:, cols]
         return out.reshape(np.shape(rows) + (len(cols), 3))
 
+    def row_scale(self, rows: np.ndarray) -> np.ndarray:
+        """Body scale (mm) of the source of each row; 0 where unknown."""
+        scales = np.array([c.scale for c in self.chunks], np.float32)
+        return scales[self.locate(np.ravel(rows))[0]].reshape(np.shape(rows))
+
     def info(self) -> dict:
         return {
             "name": self.name,
@@ -192,8 +198,28 @@ def make_chunk(
         vel = np.full_like(local, np.nan)
         acc = np.full_like(local, np.nan)
     present = np.isfinite(local).all(axis=2) & np.isfinite(vel).all(axis=2)
+    exclude = [db_labels.index(c) for c in cluster]
     return Chunk(name, source, sha256, float(rate), local.astype(np.float32), vel.astype(np.float32),
-                 acc.astype(np.float32), present)
+                 acc.astype(np.float32), present, scale=body_scale(local, exclude))
+
+
+def body_scale(local: np.ndarray, exclude: list[int] = ()) -> float:
+    """A body-size measure in mm: mean distance from the root of the markers that keep it best.
+
+    Markers whose distance to the root varies least (trunk, head) measure the body rather
+    than the motion; the root cluster itself is left out (it measures marker placement).
+    """
+    sub = local[:: max(1, len(local) // 2000)]
+    r = np.linalg.norm(sub, axis=2)
+    with np.errstate(invalid="ignore"), __import__("warnings").catch_warnings():
+        __import__("warnings").simplefilter("ignore", RuntimeWarning)
+        med = np.nanmedian(r, axis=0)
+        rel = np.nanstd(r, axis=0) / med
+    rel[list(exclude)] = np.inf
+    rel[~np.isfinite(rel)] = np.inf
+    stable = np.argsort(rel)[:8]
+    stable = stable[np.isfinite(rel[stable])]
+    return float(np.mean(med[stable])) if stable.size else 0.0
 
 
 def check_shared(path: str, take_labels: list[str], db_labels: list[str], cluster: tuple[str, ...], against: str) -> None:
@@ -322,7 +348,8 @@ def _manifest(db: PriorDatabase) -> dict:
         "units": db.units,
         "uid": db.uid,
         "chunks": [
-            {"name": c.name, "source": c.source, "sha256": c.sha256, "rate": c.rate, "frames": c.n_frames, "folder": c.folder}
+            {"name": c.name, "source": c.source, "sha256": c.sha256, "rate": c.rate, "frames": c.n_frames, "folder": c.folder,
+             "scale": c.scale}
             for c in db.chunks
         ],
         "skipped": db.skipped,
@@ -380,7 +407,8 @@ def load_database(path: str | Path) -> PriorDatabase:
             raise PriorError(folder, f"database arrays are missing or damaged: {e}") from None
         if arrays["pose"].shape != (c["frames"], len(db.labels), 3):
             raise PriorError(folder, f"pose array has shape {arrays['pose'].shape}, manifest says {c['frames']} frames")
-        db.chunks.append(Chunk(c["name"], c["source"], c["sha256"], c["rate"], folder=c["folder"], **arrays))
+        db.chunks.append(Chunk(c["name"], c["source"], c["sha256"], c["rate"], folder=c["folder"],
+                               scale=float(c.get("scale", 0.0)), **arrays))
     return db
 
 

@@ -37,6 +37,7 @@ class Prepared:
     local: np.ndarray  # (frames, Mdb, 3) with every requested gap hidden
     vel: np.ndarray  # (frames, Mdb, 3) root-local velocity, mm/s
     rate: float
+    body: float = 0.0  # the take's body scale in mm (prior_db.body_scale)
     _imputed: tuple | None = field(default=None, repr=False)
 
     def seen_cols(self) -> list[int]:
@@ -67,6 +68,11 @@ class Estimate:
     qframes: np.ndarray  # (nq,) frames actually queried
     rows: np.ndarray  # (nq, k) global database rows
     weight: np.ndarray  # (nq, k)
+
+
+def pca_dims(db: PriorDatabase, options: FillOptions) -> int:
+    """PCA dimensions of the search features (``options.extra['pca_dims']`` overrides)."""
+    return int(options.extra.get("pca_dims", nb.PCA_DIMS))
 
 
 def tau(options: FillOptions) -> float:
@@ -113,12 +119,14 @@ def anchor_markers(db: PriorDatabase, candidates: list[int], targets: list[int],
 def regress(p: Prepared, rows: np.ndarray, w: np.ndarray, query_pose: np.ndarray, qframes: np.ndarray,
             frames: np.ndarray, targets: list[int], anchors: list[int], options: FillOptions) -> Estimate:
     """Weighted mean of the aligned neighbours' target markers, interpolated to ``frames``."""
-    tp = p.db.gather(rows, targets, "pose").astype(np.float64)  # (nq, k, S, 3)
-    tv = p.db.gather(rows, targets, "vel").astype(np.float64)
+    # neighbours of another body size are scaled to the take's before anything else
+    size = (nb.size_factor(p.db.row_scale(rows)) / nb.size_factor(p.body)).astype(np.float64)[..., None, None]
+    tp = p.db.gather(rows, targets, "pose").astype(np.float64) * size  # (nq, k, S, 3)
+    tv = p.db.gather(rows, targets, "vel").astype(np.float64) * size
     mode = options.extra.get("align", "rigid")
     if mode != "none" and anchors:
         nq, k = rows.shape
-        ap = p.db.gather(rows, anchors, "pose").astype(np.float64).reshape(nq * k, len(anchors), 3)
+        ap = (p.db.gather(rows, anchors, "pose").astype(np.float64) * size).reshape(nq * k, len(anchors), 3)
         aq = np.repeat(query_pose[:, anchors], k, axis=0)
         if mode == "rigid" and len(anchors) >= 3:
             rot, tr = kabsch_pairs(ap, aq)
@@ -150,11 +158,12 @@ def search(p: Prepared, index: nb.SplitIndex, pose: np.ndarray, vel: np.ndarray,
         at = frames[:, None] + np.array(offs)[None]
         inside = (at >= 0) & (at < len(src_pose))
         at = np.clip(at, 0, len(src_pose) - 1)
-        wf = nb.take_features(src_pose[at.ravel()][:, feats], src_vel[at.ravel()][:, feats], index.tau)
+        wf = nb.take_features(src_pose[at.ravel()][:, feats], src_vel[at.ravel()][:, feats], index.tau, p.body)
         wf = wf.reshape(len(frames), len(offs), -1)
         wf[~inside] = np.nan
         window = nb.Window(np.array(offs), wf)
-    dist, rows = nb.query(p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau), options.k, cancel, window)
+    dist, rows = nb.query(p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau, p.body),
+                          options.k, cancel, window)
     return rows, nb.kernel_weights(dist, float(options.extra.get("bandwidth", 1.0)))
 
 
@@ -171,7 +180,8 @@ class SharedSearch:
     def __init__(self, p: Prepared, options: FillOptions, cancel: Cancel):
         self.p, self.options, self.cancel = p, options, cancel
         self.cols = p.seen_cols()
-        self.index = nb.CACHE.get(p.db, tuple(self.cols), tuple(self.cols), cancel=cancel, tau=tau(options))
+        self.index = nb.CACHE.get(p.db, tuple(self.cols), tuple(self.cols), cancel=cancel, tau=tau(options),
+                                  dims=pca_dims(p.db, options))
         self.rows: dict[int, np.ndarray] = {}
         self.weights: dict[int, np.ndarray] = {}
 

@@ -28,12 +28,13 @@ from mocapfill_gui.engine.fill_types import (
     Unfillable,
 )
 from mocapfill_gui.engine.normalise import RootError, denormalise, normalise, take_root
-from mocapfill_gui.engine.prior_db import UNIT_SCALE, PriorDatabase, PriorError
+from mocapfill_gui.engine.prior_db import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior_estimate import (
     ANCHORS,
     Estimate,
     Prepared,
     SharedSearch,
+    pca_dims,
     anchor_markers,
     regress,
     search,
@@ -86,10 +87,11 @@ def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillO
     _, root = take_root(world, db.labels, db.cluster)
     local = normalise(world, root)
     vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
-    return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate))
+    body = body_scale(local, [db.labels.index(c) for c in db.cluster])
+    return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate), body)
 
 
-def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap) -> np.ndarray:
+def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> np.ndarray:
     """Actor offset (real minus estimate) before and after the gap, blended across it: (n + 2, 3)."""
     lo = int(est.frames[0])
 
@@ -101,7 +103,8 @@ def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap) -> np.ndarray
         ok = np.isfinite(diff).all(axis=1)
         return diff[ok].mean(axis=0) if ok.any() else None
 
-    before, after = side(g.start - OFFSET_FRAMES, g.start), side(g.stop, g.stop + OFFSET_FRAMES)
+    span = int(options.extra.get("offset_frames", OFFSET_FRAMES))
+    before, after = side(g.start - span, g.start), side(g.stop, g.stop + span)
     n = g.frames
     if before is None and after is None:
         return np.zeros((n + 2, 3))
@@ -138,7 +141,9 @@ def _finite_run(samples: np.ndarray) -> np.ndarray:
 def solve_gap(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[np.ndarray, np.ndarray]:
     """Root-local positions (n, 3) of one gap and the offsets (n, 3) applied to its targets."""
     lo = int(est.frames[0])
-    offs = _offsets(p, est, col, s, g)
+    offs = _offsets(p, est, col, s, g, options)
+    if not options.extra.get("offset", True):
+        offs = np.zeros_like(offs)
     n = g.frames
     target = est.pose[g.start - lo:g.stop - lo, s] + offs[1:-1]
     ext = np.arange(g.start - 1, g.stop + 1) - lo
@@ -149,6 +154,9 @@ def solve_gap(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: Fil
     before = _finite_run(p.local[max(g.start - BORDER, 0):g.start, col][::-1])[::-1]
     after = _finite_run(p.local[g.stop:g.stop + BORDER, col])
     weights = _pose_taper(n, len(before) > 0, len(after) > 0, options)
+    sigma = float(options.extra.get("confidence", 0.0))
+    if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
+        weights = weights / (1.0 + (est.spread[g.start - lo:g.stop - lo, s] / sigma) ** 2)
     return solve_run(target, step, before, after, weights, options.w_motion, options.w_smooth), offs[1:-1]
 
 
@@ -196,7 +204,8 @@ class _Runner:
         return self._shared
 
     def window(self, a: int, b: int) -> tuple[int, int]:
-        return max(0, a - OFFSET_FRAMES), min(self.ctx.n_frames, b + OFFSET_FRAMES)
+        span = max(int(self.options.extra.get("offset_frames", OFFSET_FRAMES)), BORDER)
+        return max(0, a - span), min(self.ctx.n_frames, b + span)
 
     def unit(self, unit: Unit, specific: bool) -> list[FillOutcome]:
         out: list[FillOutcome] = []
@@ -223,7 +232,8 @@ class _Runner:
     def unit_specific(self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str) -> list[FillOutcome]:
         p, o = self.p, self.options
         lo, hi = self.window(unit.start, unit.stop)
-        index = nb.CACHE.get(p.db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=self.cancel, tau=tau(o))
+        index = nb.CACHE.get(p.db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=self.cancel, tau=tau(o),
+                             dims=pca_dims(p.db, o))
         usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(axis=(1, 2))
         qf = unit_query_frames(lo, usable)
         rows, w = search(p, index, p.local[qf], p.vel[qf], o, self.cancel, qf, (p.local, p.vel))
