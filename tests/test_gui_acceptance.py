@@ -280,3 +280,10 @@ def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_e
     qtbot.wait(50)  # the earlier read's result arrives, and is dropped
     assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
     assert w.take.path == quick and w.windowTitle().startswith("Optotrak")
+
+
+def test_a_42_marker_take_labels_every_row(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    qtbot.wait(20)
+    assert w.timeline.label_step == 1, (w.timeline._row_px(), w.timeline.row_min_px)

@@ -202,7 +202,7 @@ class GapTimeline(pg.PlotWidget):
             return
         (_, _), (y0, y1) = vb.viewRange()
         fit = vb.height() / self.row_min_px
-        if fit < min(M, y1 - y0):
+        if fit < y1 - y0:
             top = max(-0.6, min(y0, M - 0.4 - fit))
             vb.setYRange(top, top + fit, padding=0)
 
@@ -215,7 +215,7 @@ class GapTimeline(pg.PlotWidget):
         (only when the technician zooms the rows out), so labels never overlap."""
         vb = self.getPlotItem().getViewBox()
         _, (y0, y1) = vb.viewRange()
-        step = max(1, int(np.ceil(self.row_min_px / max(self._row_px(), 1e-9))))
+        step = max(1, int(np.ceil(self.row_min_px / max(self._row_px(), 1e-9) - 0.02)))  # 9.99 px rows are 10
         self.label_step = step
         self.getPlotItem().getAxis("left").setTicks([[(i, lab) for i, lab in enumerate(self.labels) if i % step == 0], []])
         M = len(self.labels)
