@@ -221,3 +221,26 @@ def test_one_damaged_candidate_file_loses_only_that_gap(tmp_path):
     assert len(again.problems) == 1 and "1:10:15" in again.problems[0]
     assert back.state(back.gaps[0]) == ACCEPTED and back.state(back.gaps[1]) == UNFILLED
     assert back.state(back.gaps[3]) == REJECTED
+
+
+def test_leftovers_of_a_killed_run_are_swept_once_and_decisions_on_many_gaps_save_fast(tmp_path):
+    import time
+
+    gaps = [Gap(m, 400 * a, 400 * a + 50) for m in range(100) for a in range(30)]  # 3,000 gaps
+    s = ReviewSession("/nowhere/big.c3d", "e" * 64, gaps, [f"M{i}" for i in range(100)], 12_000, 120.0)
+    store = ReviewStore(tmp_path, s.sha256)
+    orphan = tmp_path / f"{store.prefix}0123456789abcdef.npz"  # written by a run killed before its JSON
+    np.savez(orphan, values=np.zeros((1, 3)))
+    s.autosave = store.save
+    h = History(s)
+    h.push(SetCandidates(s, [GapFill(g, np.zeros((g.frames, 3)), "linear", quality=1.0) for g in gaps]))
+    assert not orphan.exists() and len(list(tmp_path.glob("cand-*.npz"))) == len(gaps)
+    t0 = time.perf_counter()
+    h.push(Decide(s, gaps[:1], ACCEPTED))
+    decision = time.perf_counter() - t0
+    assert decision < 0.3, f"one decision took {decision:.2f} s to autosave"
+    h.push(SetCandidates(s, [fill(gaps[1], 3.0)]))  # a replaced candidate's file goes without a listing
+    assert len(list(tmp_path.glob("cand-*.npz"))) == len(gaps)
+    back = ReviewSession(s.take_path, s.sha256, gaps, s.labels, s.n_frames, s.rate)
+    assert ReviewStore(tmp_path, s.sha256).load_into(back) == len(gaps)
+    assert back.state(gaps[0]) == ACCEPTED and back.entry(gaps[1]).candidate.values[0, 0] == 3.0

@@ -102,6 +102,7 @@ class ReviewStore:
         self.problems: list[str] = []
         self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
         self._lock = threading.Lock()
+        self._swept = False  # the folder was listed once for leftovers of an earlier run
         self.saves = 0
 
     @classmethod
@@ -138,9 +139,16 @@ class ReviewStore:
         doc = {"format": "mocapfill-review", "version": FORMAT_VERSION, "take": session.take_path,
                "sha256": session.sha256, "n_frames": session.n_frames, "labels": session.labels,
                "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "gaps": gaps}
-        atomic_write(self.json_path, json.dumps(doc, default=_jsonable, indent=0).encode())
+        atomic_write(self.json_path, json.dumps(doc, default=_jsonable, separators=(",", ":")).encode())  # C encoder: no indent
         self.saves += 1
-        for p in self.folder.glob(f"{self.prefix}*.npz"):
+        # the first save sweeps the folder (files left by a killed run); later saves remove only
+        # the candidates they know went out of use, so a decision costs no folder listing
+        if self._swept:
+            known = [self._cand_path(cid) for cid in self._on_disk - wanted]
+        else:
+            known = list(self.folder.glob(f"{self.prefix}*.npz"))
+            self._swept = True
+        for p in known:
             cid = p.stem[len(self.prefix):]
             with self._lock:
                 keep = cid in wanted or cid in self._prewritten
