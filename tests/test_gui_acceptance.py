@@ -287,3 +287,21 @@ def test_a_42_marker_take_labels_every_row(qtbot, make_window, gui_env, cut_take
     w.open_take(cut_take)
     qtbot.wait(20)
     assert w.timeline.label_step == 1, (w.timeline._row_px(), w.timeline.row_min_px)
+
+
+def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    w.fill_panel.method.setCurrentText("linear")
+    with qtbot.waitSignal(w.fill_done, timeout=30000):
+        w.fill_pending()
+    w.table.filter.setCurrentText("pending (unfilled + candidate)")
+    order = w.table.visible_gaps()
+    first = next(i for i, g in enumerate(order) if w.session.state(g) == CANDIDATE)
+    w.select_gap(order[first])
+    w.table.view.setFocus()
+    qtbot.keyClick(w.table.view, QtCore.Qt.Key_A)
+    assert w.session.state(order[first]) == ACCEPTED
+    # the row that took its place is selected, highlighted and shown, not an earlier one
+    assert w.selected == order[first + 1] and w.table.selected_gaps() == [order[first + 1]]
+    assert w.curves.gap == order[first + 1]

@@ -185,9 +185,27 @@ class GapTablePanel(QtWidgets.QWidget):
                 self.view.setColumnWidth(i, widths[name])
 
     def gaps_changed(self, gaps: list[Gap]) -> None:
-        self.model.gaps_changed(gaps)
-        if self.proxy.states != set(STATES):
+        if self.proxy.states == set(STATES):
+            self.model.gaps_changed(gaps)
+            return
+        # a decision can take the current row out of a filtered view: move on to the row that
+        # took its place (review order), not to wherever Qt puts the current index
+        sm = self.view.selectionModel()
+        current = self.view.currentIndex()
+        row, gap = (current.row(), self.proxy.data(current, GAP_ROLE)) if current.isValid() else (-1, None)
+        sm.blockSignals(True)
+        try:
+            self.model.gaps_changed(gaps)  # the proxy filters again as the data changes
             self.proxy.refilter()
+        finally:
+            sm.blockSignals(False)
+        if gap is None:
+            return
+        idx = self.proxy.mapFromSource(self.model.index(self.model.rows[gap], 0))
+        if not idx.isValid() and self.proxy.rowCount():
+            nxt = self.proxy.index(min(row, self.proxy.rowCount() - 1), 0)
+            sm.setCurrentIndex(nxt, QtCore.QItemSelectionModel.ClearAndSelect | QtCore.QItemSelectionModel.Rows)
+        self.view.viewport().update()
 
     def _filter_changed(self, text: str) -> None:
         if text == "all":
