@@ -36,13 +36,13 @@ def main(argv: list[str] | None = None) -> int:
     _report_unexpected_errors(win)
     win.show()
     if args.prior:
-        win.set_prior(args.prior, check=False)
+        win.set_prior(args.prior, check=False, remember=False)
     if args.demo:
         win.open_demo()
     elif args.file:
         win.open_take(args.file)
     if args.prior:
-        win.set_prior(args.prior)
+        win.set_prior(args.prior, remember=False)
     smoke = os.environ.get("MOCAPFILL_SMOKE_EXIT_MS")
     if smoke:  # packaging and CI check: report what is open, then quit
         def report_and_quit():

@@ -305,3 +305,21 @@ def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_windo
     # the row that took its place is selected, highlighted and shown, not an earlier one
     assert w.selected == order[first + 1] and w.table.selected_gaps() == [order[first + 1]]
     assert w.curves.gap == order[first + 1]
+
+
+def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gui_env, cut_take, take_path):  # noqa: F811
+    prior = str(take_path("85_02.c3d"))
+    w = make_window()
+    w.open_demo()
+    w.close()
+    assert make_window().prior is None  # the demo's own prior stays with the demo
+    w = make_window()
+    w.open_take(cut_take)
+    with qtbot.waitSignal(w.prior_checked, timeout=60000):
+        w.set_prior([prior])
+    w.open_demo()
+    w.open_take(cut_take)  # leaving the demo brings the technician's prior back
+    assert w.prior == [prior]
+    w.close()
+    w2 = make_window()
+    assert w2.prior == [prior] and "85_02" in w2.fill_panel.prior_label.text()

@@ -67,7 +67,7 @@ class FileActions:
         take, session, store, restored, problem = result
         self.demo = demo
         if not demo and self.prior is not None and getattr(self, "_prior_is_demo", False):
-            self.set_prior(None)
+            self.set_prior(self.remembered_prior(), check=False, remember=False)  # the demo's prior was for the demo
         self.set_take(take, session, store, restored)
         self.refresh_recent_menu(add_recent(self.settings, str(take.path)) if not demo else None)
         warnings = list(getattr(take.layout, "warnings", []) or [])
@@ -99,13 +99,22 @@ class FileActions:
             return False
         if not self.open_take(files.take, demo=True):
             return False
-        self.set_prior([str(p) for p in files.prior], check=False)
+        self.set_prior([str(p) for p in files.prior], check=False, remember=False)
         self._prior_is_demo = True
         self.fill_panel.method.setCurrentText("prior")
         return True
 
     # -- prior -------------------------------------------------------------------------
-    def set_prior(self, prior, check: bool = True) -> None:
+    def remembered_prior(self) -> list[str] | None:
+        """The prior chosen in an earlier session, if its files are still there."""
+        v = self.settings.value("prior/last", [])
+        paths = [v] if isinstance(v, str) else list(v or [])
+        paths = [p for p in paths if p and Path(p).exists()]
+        return paths or None
+
+    def set_prior(self, prior, check: bool = True, remember: bool = True) -> None:
+        """``remember``: keep the choice for the next start (not for the demo's own prior,
+        nor when a prior is dropped because it cannot serve one take)."""
         self.prior = list(prior) if prior else None
         self._prior_is_demo = False
         if not self.prior:
@@ -113,7 +122,8 @@ class FileActions:
         else:
             names = ", ".join(Path(p).name for p in self.prior[:3]) + (" …" if len(self.prior) > 3 else "")
             self.fill_panel.set_prior_text(f"prior: {names}")
-        self.settings.setValue("prior/last", self.prior or [])
+        if remember:
+            self.settings.setValue("prior/last", self.prior or [])
         if check and self.prior:
             self._check_prior(self.prior)
 
@@ -135,7 +145,7 @@ class FileActions:
 
         def bad(message: str):
             if self.prior == list(paths):
-                self.set_prior(None, check=False)
+                self.set_prior(None, check=False, remember=False)
             dialogs.message(self, "error", "Prior cannot be used", f"The prior database cannot fill this take:\n\n{message}")
             self.prior_checked.emit(False)
 

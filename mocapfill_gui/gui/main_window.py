@@ -366,6 +366,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.fill_panel.restore_state(s)
         self.follow_action.setChecked(str(s.value("view/follow", "true")).lower() == "true")
         self.refresh_recent_menu()
+        remembered = self.remembered_prior()
+        if remembered:  # checked against each take when it opens
+            self.set_prior(remembered, check=False, remember=False)
 
     def save_settings(self) -> None:
         s = self.settings
