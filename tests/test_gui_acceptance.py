@@ -323,3 +323,14 @@ def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gu
     w.close()
     w2 = make_window()
     assert w2.prior == [prior] and "85_02" in w2.fill_panel.prior_label.text()
+
+
+def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    line = w.timeline.playhead
+    line.setValue(w.take.n_frames + 80.4)  # what a drag past the right edge leaves
+    line.sigDragged.emit(line)
+    line.sigPositionChangeFinished.emit(line)
+    assert w.playback.frame == w.take.n_frames - 1 and line.value() == w.take.n_frames - 1
+    assert str(w.take.n_frames - 1) in w.status_frame.text()

@@ -116,6 +116,7 @@ class GapTimeline(pg.PlotWidget):
         self.playhead = pg.InfiniteLine(0, angle=90, movable=True, pen=pg.mkPen((235, 235, 235), width=2), hoverPen=pg.mkPen((255, 255, 120), width=3))
         self.playhead.setZValue(40)
         self.playhead.sigDragged.connect(lambda line: self.seek_requested.emit(int(round(line.value()))))
+        self.playhead.sigPositionChangeFinished.connect(self._snap_playhead)
         pi.addItem(self.playhead)
         # legend as the plot title: it never covers a gap
         swatches = "&nbsp;&nbsp;&nbsp;".join(
@@ -260,6 +261,15 @@ class GapTimeline(pg.PlotWidget):
             self.playhead.blockSignals(True)
             self.playhead.setValue(frame)
             self.playhead.blockSignals(False)
+
+    def _snap_playhead(self, line) -> None:
+        """A drag ends on a whole frame inside the take (it may be let go past either end)."""
+        frame = int(min(max(round(line.value()), 0), max(self.n_frames - 1, 0)))
+        self.seek_requested.emit(frame)
+        if line.value() != frame:
+            line.blockSignals(True)
+            line.setValue(frame)
+            line.blockSignals(False)
 
     def select(self, gap: Gap | None) -> None:
         if gap is None:
