@@ -21,7 +21,7 @@ from mocapfill_gui.engine.fill_types import Cancelled
 from mocapfill_gui.engine.prior_db import PriorDatabase
 
 PCA_DIMS = 16
-PCA_SAMPLE = 10000
+PCA_SAMPLE = 4000
 OVERSAMPLE = 3
 QUERY_EPS = 1.0  # approximate kd-tree search: candidates within (1 + eps) of the true distance
 WORKERS = 2

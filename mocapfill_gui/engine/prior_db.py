@@ -13,6 +13,7 @@ import json
 import os
 import tempfile
 import uuid
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
@@ -211,8 +212,8 @@ def body_scale(local: np.ndarray, exclude: list[int] = ()) -> float:
     """
     sub = local[:: max(1, len(local) // 2000)]
     r = np.linalg.norm(sub, axis=2)
-    with np.errstate(invalid="ignore"), __import__("warnings").catch_warnings():
-        __import__("warnings").simplefilter("ignore", RuntimeWarning)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: markers never seen
         med = np.nanmedian(r, axis=0)
         rel = np.nanstd(r, axis=0) / med
     rel[list(exclude)] = np.inf

@@ -48,8 +48,9 @@ METHOD = "prior"
 OFFSET_FRAMES = 12  # frames each side of a gap used to measure the actor offset
 TAPER_FRAMES = 30  # the pose weight ramps up over this many frames from a known border
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
-INDEX_BUDGET_ROWS = 3_000_000  # rows indexed per fill for unit-specific indexes
-QUALITY_SCALE = 1.0  # neighbour spread -> expected RMS error (see quality_basis)
+INDEX_BUDGET_ROWS = 750_000  # tree rows built per fill for unit-specific indexes
+MAX_SPECIFIC_UNITS = 8
+QUALITY_SCALE = 1.3  # error / neighbour spread, measured leave-one-actor-out (351 gaps, r = 0.93)
 
 __all__ = ["run_prior", "resolve_prior", "solve_units", "PriorError"]
 
@@ -185,7 +186,8 @@ def _gap_fill(p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: 
     spread = est.spread[g.start - lo:g.stop - lo, s] / p.scale
     return GapFill(
         g, world, METHOD, dict(params), quality=float(QUALITY_SCALE * np.sqrt(np.mean(spread ** 2))),
-        quality_basis="RMS over the gap of the spread of the k aligned database neighbours around their weighted mean",
+        quality_basis=f"spread of the k aligned database neighbours around their weighted mean (RMS over the gap) "
+                      f"x {QUALITY_SCALE:g}, the error-to-spread ratio measured leave-one-actor-out",
         frame_cost=spread.astype(np.float64), neighbours=trace, group=group)
 
 
@@ -268,13 +270,15 @@ class _Runner:
 
 
 def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> set[int]:
-    """Units that get an index of their own: the largest ones, within a budget of indexed rows.
+    """Units that get an index of their own: the largest few, within a budget of tree rows.
 
-    Building an index costs time in proportion to the database size, so against a million
-    poses only the few largest units get their own; the many small ones share one index.
+    Building an index costs time in proportion to its tree (the database, decimated beyond
+    ``MAX_TREE_ROWS``), so only the largest units get their own; the many small ones of a
+    take with scattered gaps share one all-marker index.
     """
     budget = int(options.extra.get("index_budget_rows", INDEX_BUDGET_ROWS))
-    n = max(1, budget // max(db_rows, 1))
+    tree_rows = max(1, min(db_rows, nb.MAX_TREE_ROWS))
+    n = int(np.clip(budget // tree_rows, 1, MAX_SPECIFIC_UNITS))
     size = [sum(g.frames for g in u.gaps) for u in units]
     return {int(i) for i in np.argsort(size, kind="stable")[::-1][:n]}
 
