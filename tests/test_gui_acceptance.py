@@ -334,3 +334,49 @@ def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, m
     line.sigPositionChangeFinished.emit(line)
     assert w.playback.frame == w.take.n_frames - 1 and line.value() == w.take.n_frames - 1
     assert str(w.take.n_frames - 1) in w.status_frame.text()
+
+
+def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_window, gui_env, artifacts):  # noqa: F811
+    import json
+    import time
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from mocapfill_gui.core.review import ReviewSession, SetCandidates
+    from mocapfill_gui.engine.fill_types import GapFill
+    from mocapfill_gui.gui.undo import push
+    from test_gui_timeline import F, M, synthetic_gaps
+
+    gaps = synthetic_gaps()  # 20,000 gaps
+    t = np.arange(F)[:, None, None] / 120.0
+    pos = 1000.0 + 300.0 * np.sin(t * (0.5 + np.arange(M)[None, :, None] / 50) + np.arange(3))
+    for g in gaps:
+        pos[g.start:g.stop, g.marker] = np.nan
+    labels = [f"M{i:03d}" for i in range(M)]
+    take = SimpleNamespace(positions=pos, canonical=labels, labels=labels, n_frames=F, n_markers=M, rate=120.0,
+                           units="mm", name="big", path=Path("/synthetic/big.c3d"), fill_context=lambda: None)
+    session = ReviewSession(str(take.path), "0" * 64, gaps, labels, F, 120.0)
+    w = make_window()
+    times = {}
+    t0 = time.perf_counter()
+    w.set_take(take, session, None)
+    times["open_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    push(w.undo_stack, session, SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), "linear", quality=1.0) for g in gaps[::3]]))
+    times["fill_6667_s"] = time.perf_counter() - t0
+    for name, key in (("next_s", QtCore.Qt.Key_N), ("accept_s", QtCore.Qt.Key_A)):
+        w.select_gap(gaps[3])  # a candidate
+        t0 = time.perf_counter()
+        qtbot.keyClick(w, key)
+        times[name] = time.perf_counter() - t0
+    assert session.state(gaps[3]) == ACCEPTED
+    t0 = time.perf_counter()
+    w.accept_better(2.0)
+    times["accept_better_s"] = time.perf_counter() - t0
+    (artifacts / "gui_big_take.json").write_text(json.dumps(times))
+    assert len(session.gaps_in(ACCEPTED)) == len(gaps[::3])
+    print(times)
+    assert times["open_s"] < 5.0 and times["next_s"] < 0.5 and times["accept_s"] < 0.5, times
+    assert times["fill_6667_s"] < 2.0 and times["accept_better_s"] < 2.0, times

@@ -36,7 +36,7 @@ def cmu_sticks(labels: list[str]) -> list[tuple[int, int]]:
     return [(idx[a], idx[b]) for a, b in CMU_STICKS if a in idx and b in idx]
 
 
-def rigid_sticks(positions: np.ndarray, max_frames: int = 400, tolerance: float = 0.03, per_marker: int = 2) -> list[tuple[int, int]]:
+def rigid_sticks(positions: np.ndarray, max_frames: int = 200, tolerance: float = 0.03, per_marker: int = 2) -> list[tuple[int, int]]:
     """Pairs whose distance varies by less than ``tolerance`` of its mean, nearest first."""
     F, M, _ = positions.shape
     if F == 0 or M < 2:

@@ -33,12 +33,22 @@ class GapTableModel(QtCore.QAbstractTableModel):
         self.session: ReviewSession | None = None
         self.gaps: list[Gap] = []
         self.rows: dict[Gap, int] = {}
+        self.static: dict[str, list] = {}
 
     def set_session(self, session: ReviewSession | None) -> None:
         self.beginResetModel()
         self.session = session
         self.gaps = list(session.gaps) if session else []
         self.rows = {g: i for i, g in enumerate(self.gaps)}
+        # columns that never change, by row: sorting 20,000 gaps asks for them ~500,000 times
+        rate = session.rate if session else 1.0
+        self.static = {
+            "Marker": [session.label(g) for g in self.gaps] if session else [],
+            "Start": [g.start for g in self.gaps],
+            "Last": [g.stop - 1 for g in self.gaps],
+            "Frames": [g.frames for g in self.gaps],
+            "Seconds": [g.frames / rate for g in self.gaps],
+        }
         self.endResetModel()
 
     def gaps_changed(self, gaps: list[Gap]) -> None:
@@ -59,42 +69,45 @@ class GapTableModel(QtCore.QAbstractTableModel):
             return HEADER_TIPS.get(COLUMNS[section])
         return None
 
-    def _values(self, g: Gap):
-        e = self.session.entry(g)
+    def value(self, row: int, name: str):
+        """One cell's plain value (number, text or None)."""
+        fixed = self.static.get(name)
+        if fixed is not None:
+            return fixed[row]
+        e = self.session.entries[self.gaps[row]]
+        if name == "State":
+            return e.state
         c = e.candidate
-        q = c.quality if c is not None else None
-        method = c.method if c is not None else ""
-        values = {"Marker": self.session.label(g), "Start": g.start, "Last": g.stop - 1, "Frames": g.frames,
-                  "State": e.state, "Method": method, "Quality": q, "Seconds": g.frames / self.session.rate,
-                  "Group": c.group if c is not None else ""}
-        return [values[name] for name in COLUMNS]
+        if c is None:
+            return None if name == "Quality" else ""
+        return {"Quality": c.quality, "Method": c.method, "Group": c.group}[name]
 
     def data(self, index, role=QtCore.Qt.DisplayRole):
         if not index.isValid() or self.session is None:
             return None
-        g = self.gaps[index.row()]
-        col = index.column()
+        row, name = index.row(), COLUMNS[index.column()]
+        if role == SORT_ROLE:
+            v = self.value(row, name)
+            return float("inf") if v is None and name == "Quality" else v
         if role == GAP_ROLE:
-            return g
-        if role in (QtCore.Qt.DisplayRole, SORT_ROLE, QtCore.Qt.ToolTipRole):
-            v = self._values(g)[col]
-            if role == SORT_ROLE:
-                return (float("inf") if v is None else v) if COLUMNS[col] == "Quality" else v
-            if role == QtCore.Qt.ToolTipRole:
-                e = self.session.entry(g)
-                if e.note:
-                    return f"not filled: {e.note}"
-                return e.candidate.quality_basis if e.candidate is not None and e.candidate.quality_basis else None
-            if COLUMNS[col] == "Seconds":
+            return self.gaps[row]
+        if role == QtCore.Qt.DisplayRole:
+            v = self.value(row, name)
+            if name == "Seconds":
                 return f"{v:.2f}"
-            if COLUMNS[col] == "Quality":
+            if name == "Quality":
                 return "" if v is None else f"{v:.2f}"
-            if COLUMNS[col] == "State" and self.session.entry(g).note and v == "unfilled":
+            if name == "State" and v == "unfilled" and self.session.entries[self.gaps[row]].note:
                 return "unfilled (!)"
             return v
-        if role == QtCore.Qt.ForegroundRole and COLUMNS[col] == "State":
-            return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[self.session.state(g)]))
-        if role == QtCore.Qt.TextAlignmentRole and COLUMNS[col] in NUMERIC:
+        if role == QtCore.Qt.ToolTipRole:
+            e = self.session.entries[self.gaps[row]]
+            if e.note:
+                return f"not filled: {e.note}"
+            return e.candidate.quality_basis if e.candidate is not None and e.candidate.quality_basis else None
+        if role == QtCore.Qt.ForegroundRole and name == "State":
+            return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[self.session.state(self.gaps[row])]))
+        if role == QtCore.Qt.TextAlignmentRole and name in NUMERIC:
             return int(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
         return None
 
@@ -226,6 +239,16 @@ class GapTablePanel(QtWidgets.QWidget):
     def visible_gaps(self) -> list[Gap]:
         """Gaps in table order (as sorted and filtered), for next/previous."""
         return [self.proxy.data(self.proxy.index(r, 0), GAP_ROLE) for r in range(self.proxy.rowCount())]
+
+    def step_from(self, gap: Gap | None, delta: int) -> Gap | None:
+        """The gap ``delta`` rows from ``gap`` in table order (wrapping), without listing
+        every row: N and P stay instant with 20,000 gaps."""
+        n = self.proxy.rowCount()
+        if n == 0:
+            return None
+        idx = self.proxy.mapFromSource(self.model.index(self.model.rows[gap], 0)) if gap in self.model.rows else QtCore.QModelIndex()
+        row = (idx.row() + delta) % n if idx.isValid() else (0 if delta > 0 else n - 1)
+        return self.proxy.data(self.proxy.index(row, 0), GAP_ROLE)
 
     def select_many(self, gaps: list[Gap]) -> None:
         """Select several rows (e.g. every gap of a group) so one fill request covers them."""

@@ -256,14 +256,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         return rows or ([self.selected] if self.selected else [])
 
     def step_gap(self, delta: int) -> None:
-        order = self.table.visible_gaps()
-        if not order:
-            return
-        if self.selected in order:
-            i = (order.index(self.selected) + delta) % len(order)
-        else:
-            i = 0 if delta > 0 else len(order) - 1
-        self.select_gap(order[i])
+        gap = self.table.step_from(self.selected, delta)
+        if gap is not None:
+            self.select_gap(gap)
 
     # -- decisions ---------------------------------------------------------------------
     def _push(self, make) -> bool:
