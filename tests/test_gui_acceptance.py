@@ -380,3 +380,20 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     print(times)
     assert times["open_s"] < 5.0 and times["next_s"] < 0.5 and times["accept_s"] < 0.5, times
     assert times["fill_6667_s"] < 2.0 and times["accept_better_s"] < 2.0, times
+
+
+def test_undo_brings_the_gap_it_changed_into_view(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    elbow = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
+    knee = next(g for g in w.session.gaps if w.session.label(g) == "RKNE")
+    w.select_gap(elbow)
+    fill(qtbot, w, "linear")
+    w.accept()
+    w.select_gap(knee)  # the technician moved on
+    qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier)
+    assert w.session.state(elbow) == CANDIDATE
+    assert w.selected == elbow and w.table.selected_gaps() == [elbow] and w.curves.gap == elbow
+    w.select_gap(knee)
+    qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier | QtCore.Qt.ShiftModifier)
+    assert w.session.state(elbow) == ACCEPTED and w.selected == elbow

@@ -30,6 +30,8 @@ class WeightControl(QtWidgets.QWidget):
         self.slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.slider.setRange(0, self.STEPS)
         self.slider.setToolTip("logarithmic: each sixth of the way is ten times more")
+        # mouse only: with focus, its arrow keys would fight the window's frame stepping
+        self.slider.setFocusPolicy(QtCore.Qt.NoFocus)
         self.spin = QtWidgets.QDoubleSpinBox()
         self.spin.setRange(0.0, self.HIGH)
         self.spin.setDecimals(3)

@@ -269,8 +269,13 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         except ValueError as e:
             self.statusBar().showMessage(str(e), 6000)
             return False
-        push(self.undo_stack, self.session, cmd)
+        push(self.undo_stack, self.session, cmd, show=self._show_undone)
         return True
+
+    def _show_undone(self, gaps: list[Gap]) -> None:
+        """After Ctrl+Z / Ctrl+Shift+Z: select what changed, unless the selection is among it."""
+        if gaps and self.selected not in gaps:
+            self.select_gap(min(gaps, key=lambda g: (g.start, g.marker)))
 
     def accept(self) -> bool:
         return self._push(lambda: Decide(self.session, self.target_gaps(), ACCEPTED))
@@ -310,7 +315,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         if failed:
             self.session.note_unfillable(failed)
         if fills:
-            push(self.undo_stack, self.session, SetCandidates(self.session, fills, ids=req.prepared))
+            push(self.undo_stack, self.session, SetCandidates(self.session, fills, ids=req.prepared), show=self._show_undone)
         secs = time.perf_counter() - getattr(self, "_fill_started", time.perf_counter())
         msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
         if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
