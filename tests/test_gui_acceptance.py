@@ -397,3 +397,19 @@ def test_undo_brings_the_gap_it_changed_into_view(qtbot, make_window, gui_env, c
     w.select_gap(knee)
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier | QtCore.Qt.ShiftModifier)
     assert w.session.state(elbow) == ACCEPTED and w.selected == elbow
+
+
+def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env, cut_take, take_path):  # noqa: F811
+    import shutil
+
+    copy = gui_env.tmp / "gone.c3d"
+    shutil.copy(cut_take, copy)
+    w = make_window()
+    assert w.open_take(copy) and w.open_take(cut_take)
+    copy.unlink()
+    [action] = [a for a in w.recent_menu.actions() if a.text() == str(copy)]
+    action.trigger()
+    qtbot.waitUntil(lambda: bool(gui_env.messages) and gui_env.messages[-1][1] == "Cannot open take", timeout=20000)
+    assert "removed from the recent files" in gui_env.messages[-1][2]
+    assert [a.text() for a in w.recent_menu.actions()] == [str(cut_take)]
+    assert w.take.path == cut_take  # the open take stays

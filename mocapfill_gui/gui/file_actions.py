@@ -11,7 +11,7 @@ from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.gui import dialogs
-from mocapfill_gui.gui.settings import add_recent, recent_files
+from mocapfill_gui.gui.settings import add_recent, recent_files, remove_recent
 from mocapfill_gui.gui.workers import BackgroundCall
 
 C3D_FILTER = "C3D files (*.c3d *.C3D);;All files (*)"
@@ -58,11 +58,13 @@ class FileActions:
         return call
 
     def _take_read(self, path, result, demo: bool) -> bool:
-        if isinstance(result, TakeError):
-            dialogs.message(self, "error", "Cannot open take", f"{result.path}\n\n{result.problem}")
-            return False
         if isinstance(result, Exception):
-            dialogs.message(self, "error", "Cannot open take", f"{path}\n\n{result}")
+            gone = not Path(path).exists() and str(Path(path)) in recent_files(self.settings)
+            if gone:  # a recent file that was moved or deleted leaves the menu
+                self.refresh_recent_menu(remove_recent(self.settings, str(Path(path))))
+            note = "\n\nIt was removed from the recent files." if gone else ""
+            where, why = (result.path, result.problem) if isinstance(result, TakeError) else (path, result)
+            dialogs.message(self, "error", "Cannot open take", f"{where}\n\n{why}{note}")
             return False
         take, session, store, restored, problem = result
         self.demo = demo

@@ -32,3 +32,9 @@ def add_recent(s: QtCore.QSettings, path: str) -> list[str]:
     items = [path] + [p for p in recent_files(s) if p != path]
     s.setValue("recent", items[:MAX_RECENT])
     return items[:MAX_RECENT]
+
+
+def remove_recent(s: QtCore.QSettings, path: str) -> list[str]:
+    items = [p for p in recent_files(s) if p != path]
+    s.setValue("recent", items)
+    return items
