@@ -23,7 +23,7 @@ ANCHORS = 4  # markers each neighbour is aligned on before averaging
 TAU = 0.05  # s; velocity features are tau * velocity, against positions
 MAX_QUERIES = 90  # neighbour queries per unit-specific search; frames between are interpolated
 WINDOW_S: tuple[float, ...] = ()  # s; e.g. (-0.16, 0.16): candidates must match those frames too (measured: no gain, off)
-SHARED_STRIDE = 6  # query every n-th frame in the shared search
+SHARED_STRIDE = 8  # query every n-th frame in the shared search
 
 
 @dataclass
@@ -196,10 +196,15 @@ class SharedSearch:
         for i, f in enumerate(need):
             self.rows[f], self.weights[f] = rows[i], w[i]
 
-    @staticmethod
-    def frames_for(a: int, b: int) -> list[int]:
-        grid = list(range(a + (-a) % SHARED_STRIDE, b, SHARED_STRIDE))
-        return sorted(set(grid) | {a, b - 1})
+    def frames_for(self, a: int, b: int) -> list[int]:
+        """Grid frames (multiples of the stride) covering a..b, one beyond each end if there is one.
+
+        A shared grid makes windows of neighbouring gaps reuse each other's queries.
+        """
+        first = (a // SHARED_STRIDE) * SHARED_STRIDE
+        last = min(-(-(b - 1) // SHARED_STRIDE) * SHARED_STRIDE, len(self.p.local) - 1)
+        grid = list(range(first, last + 1, SHARED_STRIDE))
+        return grid if grid and grid[-1] >= b - 1 else grid + [b - 1]
 
     def estimate(self, a: int, b: int, targets: list[int], anchors: list[int]) -> Estimate:
         qf = np.array(self.frames_for(a, b))

@@ -167,11 +167,13 @@ def _trace(p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np
     nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
     rows = est.rows[nearest]
     ci, fr = p.db.locate(rows.ravel())
-    local = p.db.gather(rows, list(range(len(p.db.labels))), "pose").astype(np.float64)  # (n, k, Mdb, 3)
+    local = p.db.gather(rows, list(range(len(p.db.labels))), "pose")  # (n, k, Mdb, 3) float32
     for col, offs in offs_by_col.items():
-        local[:, :, col] += offs[:, None]
+        local[:, :, col] += offs[:, None].astype(np.float32)
     n, k = rows.shape
-    world = denormalise(local.reshape(n, -1, 3), p.root, frames).reshape(local.shape) / p.scale
+    rot = p.root.rotation[frames].astype(np.float32)
+    org = p.root.origin[frames].astype(np.float32)
+    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(p.scale)
     poses = np.full((n, k, ctx.n_markers, 3), np.nan, np.float32)
     have = p.take_col >= 0
     poses[:, :, p.take_col[have]] = world[:, :, have]
