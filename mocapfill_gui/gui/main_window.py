@@ -356,6 +356,8 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         else:
             self.resize(1500, 920)
             self.resizeDocks([self.fill_dock], [470], QtCore.Qt.Horizontal)
+            # the fill panel as tall as it needs, the rest for the gap table (used most)
+            self.resizeDocks([self.fill_dock, self.table_dock], [self.fill_panel.sizeHint().height(), 900], QtCore.Qt.Vertical)
         state = s.value("window/state")
         if state is not None:
             self.restoreState(state)
