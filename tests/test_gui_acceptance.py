@@ -413,3 +413,16 @@ def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env,
     assert "removed from the recent files" in gui_env.messages[-1][2]
     assert [a.text() for a in w.recent_menu.actions()] == [str(cut_take)]
     assert w.take.path == cut_take  # the open take stays
+
+
+def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_window, gui_env):  # noqa: F811
+    from mocapfill_gui.gui.main_window import MainWindow
+
+    w = MainWindow()  # no saved geometry: the first-start layout
+    qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w)
+    w.open_demo()
+    qtbot.wait(20)
+    rows = w.table.view.viewport().height() // w.table.view.verticalHeader().defaultSectionSize()
+    assert rows >= len(w.session.gaps) == 15, rows
