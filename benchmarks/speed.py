@@ -9,7 +9,8 @@ by the normalisation, so it is the scale and the noise that make the copies dist
 Each size is built in its own subprocess (peak memory = that process's max RSS), then a
 second subprocess loads it and fills:
   * both arms (LSHO LUPA LELB LFRM LWRA LWRB LFIN, L and R) cut for 2 s in 01_01, cold
-    (index built) and warm (index cached), and the cost against gap length;
+    (index for that visible set built; Python imports warmed up first) and warm (index
+    cached), and the cost against gap length;
   * a 60 s take (01_01 played forwards, backwards, forwards) with scattered gaps: 8 % of
     samples, lengths ~ exponential with mean 0.3 s.
 
@@ -135,8 +136,11 @@ def child_fill(db_path: Path, scan: bool) -> dict:
         assert all(hasattr(o, "values") for o in out), [getattr(o, "reason", "") for o in out if not hasattr(o, "values")]
         return time.perf_counter() - t
 
+    # warm-up without the database: imports and first-call costs are not the database's
+    c, g = _cut(ctx, idx[:1], 100, 110)
+    fill_gaps(c, g, FillOptions(method="prior", prior=None))
     c, g = _cut(ctx, idx, 1200, 1440)
-    res["arms2_cold_s"] = timed(c, g)
+    res["arms2_cold_s"] = timed(c, g)  # includes building the index for this visible set
     res["arms2_warm_s"] = timed(c, g)
     if scan:
         res["arms_by_length"] = {}
@@ -186,6 +190,7 @@ def main() -> int:
             path = work / f"db_{size}"
             shutil.rmtree(path, ignore_errors=True)
             b = _child(["--child", "build", "--size", str(size), "--db", str(path)])
+            os.sync()  # let the fresh files reach the disk, so the fill does not compete with write-back
             f = _child(["--child", "fill", "--db", str(path)] + (["--scan"] if i == len(sizes) - 1 else []))
             rows.append((size, b, f))
             shutil.rmtree(path, ignore_errors=True)
