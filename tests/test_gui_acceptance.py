@@ -426,3 +426,16 @@ def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_win
     qtbot.wait(20)
     rows = w.table.view.viewport().height() // w.table.view.verticalHeader().defaultSectionSize()
     assert rows >= len(w.session.gaps) == 15, rows
+
+
+def test_the_3d_view_marks_the_marker_under_review(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    w = make_window()
+    w.open_take(cut_take)
+    elbow = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
+    w.select_gap(elbow)
+    w.playback.seek(elbow.start + 10)
+    assert w.view3d.selected_marker == elbow.marker and not w.view3d.highlight_shown  # missing: nothing to mark
+    fill(qtbot, w, "linear")
+    assert w.view3d.highlight_shown  # the candidate's position is marked
+    w.playback.seek(elbow.start - 30)
+    assert w.view3d.highlight_shown  # and the real marker before the gap

@@ -221,6 +221,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         if not from_table:  # keep a multi-row selection made in the table
             self.table.select(gap)
         self.curves.show_gap(gap)
+        self.view3d.set_selected_marker(gap.marker)
         self._show_trace()
         self._rank_donors()
         if self.loop_action.isChecked():

@@ -19,6 +19,7 @@ VISIBLE = (0.85, 0.88, 0.95, 1.0)
 FILLED = (0.25, 0.9, 0.35, 1.0)
 STICK = (0.65, 0.7, 0.8, 0.9)
 NEIGHBOUR = (1.0, 0.62, 0.2, 0.5)  # warm, so the database poses stand apart from the actor
+SELECTED = (1.0, 1.0, 0.35, 0.55)
 
 
 def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
@@ -56,6 +57,12 @@ class View3D(gl.GLViewWidget):
         self.markers = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=9, pxMode=True)
         self.markers.setGLOptions("translucent")
         self.addItem(self.markers)
+        # the selected gap's marker, drawn larger behind its dot: the one under review
+        self.selected_marker: int | None = None
+        self.highlight = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=17, pxMode=True, color=SELECTED)
+        self.highlight.setGLOptions("translucent")
+        self.addItem(self.highlight)
+        self.highlight_shown = False
         self.setCameraPosition(distance=5000, elevation=12, azimuth=-70)
 
     def set_take(self, positions: np.ndarray, filled: np.ndarray, sticks: list[tuple[int, int]], units: str) -> None:
@@ -63,6 +70,7 @@ class View3D(gl.GLViewWidget):
         self.positions, self.filled = positions, filled
         self.sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
         self.trace = None
+        self.selected_marker = None
         self.frame = 0
         self._centre_on_take()
         self.redraw()
@@ -96,6 +104,10 @@ class View3D(gl.GLViewWidget):
         ok = np.isfinite(self.positions).all(axis=2).mean(axis=1)
         return int(np.argmax(ok))
 
+    def set_selected_marker(self, marker: int | None) -> None:
+        self.selected_marker = marker
+        self.redraw()
+
     def set_trace(self, trace: NeighbourTrace | None) -> None:
         self.trace = trace
         self._draw_neighbours()
@@ -112,6 +124,9 @@ class View3D(gl.GLViewWidget):
         ok = np.isfinite(pose).all(axis=1)
         colours = np.where(self.filled[f][:, None], FILLED, VISIBLE)[ok].astype(np.float32)
         self.markers.setData(pos=pose[ok].astype(np.float32), color=colours)
+        m = self.selected_marker
+        self.highlight_shown = m is not None and 0 <= m < len(ok) and bool(ok[m])
+        self.highlight.setData(pos=pose[m:m + 1].astype(np.float32) if self.highlight_shown else np.zeros((0, 3), np.float32))
         self.bones.setData(pos=stick_segments(pose, self.sticks))
         if self.follow and ok.any():
             c = pose[ok].mean(axis=0)  # follow on the ground plane; height stays where the user put it
