@@ -251,9 +251,11 @@ def test_rigid_refuses_to_judge_rigidity_from_a_few_frames():
     ctx = context(TAKES, "01_01.c3d")
     gaps = [g for g in find_gaps(ctx.positions).gaps if ctx.labels[g.marker] == "RBAC-1"]
     assert [g.frames for g in gaps] == [120, 2623]
-    for out in fill_gaps(ctx, gaps, FillOptions(method="rigid")):
+    # the runners themselves (fill_gaps refuses the 2623-frame gap before any method runs)
+    quiet, never = (lambda f, m: None), (lambda: False)
+    for out in cf.run_rigid(ctx, gaps, FillOptions(method="rigid"), quiet, never):
         assert isinstance(out, Unfillable) and "only 8 frame(s)" in out.reason
-    pattern = fill_gaps(ctx, gaps, FillOptions(method="pattern"))
+    pattern = cf.run_pattern(ctx, gaps, FillOptions(method="pattern"), quiet, never)
     assert all(p.quality > 100 and "rough estimate" in p.quality_basis for p in pattern if p.gap.frames > 1000)
 
 

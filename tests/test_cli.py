@@ -36,7 +36,7 @@ def test_gaps_table_and_json(gapped):
     p = mocapfill("gaps", path)
     assert p.returncode == 0, p.stderr
     assert "4 gaps in 4 of 41 markers" in p.stdout
-    assert "longest gap: Male:LFHD frames 300-420 (120 frames, 1.00 s)" in p.stdout.replace("meinard:", "Male:") or "LFHD frames 300-420" in p.stdout
+    assert "LFHD, start 300, stop 420 (120 frames, 1.00 s)" in p.stdout
     rows = json.loads(mocapfill("gaps", path, "--json").stdout)
     assert {(r["marker_index"], r["start"], r["stop"]) for r in rows} == set(cuts)
     for r in rows:

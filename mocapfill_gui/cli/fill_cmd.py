@@ -79,9 +79,10 @@ def run(args) -> int:
     fills = {o.gap: o.values for o in outcomes if isinstance(o, GapFill)}
     if not args.quiet:
         print(describe_take(take))
+        print("gaps as start:stop, 0-based frame indices, stop exclusive")
         for o in outcomes:
             g = o.gap
-            where = f"{take.labels[g.marker]} {g.start}-{g.stop} ({g.frames / take.rate:.2f} s)"
+            where = f"{take.labels[g.marker]} {g.start}:{g.stop} ({g.frames / take.rate:.2f} s)"
             if isinstance(o, GapFill):
                 q = f", est. error {o.quality:.1f} {take.units}" if o.quality is not None else ""
                 donors = f", donors {' '.join(o.donors)}" if o.donors else ""

@@ -51,7 +51,8 @@ def summary(take: Take, report: GapReport) -> str:
     ]
     if report.longest is not None:
         g = report.longest
-        lines.append(f"longest gap: {take.labels[g.marker]} frames {g.start}-{g.stop} ({g.frames} frames, {g.frames / take.rate:.2f} s)")
+        n = f"{g.frames} frame{'s' if g.frames != 1 else ''}"
+        lines.append(f"longest gap: {take.labels[g.marker]}, start {g.start}, stop {g.stop} ({n}, {g.frames / take.rate:.2f} s)")
     if report.fully_missing:
         lines.append("missing for the whole take (not gaps): " + ", ".join(take.labels[m] for m in report.fully_missing))
     return "\n".join(lines)

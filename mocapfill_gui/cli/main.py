@@ -8,8 +8,9 @@ import argparse
 import sys
 
 from mocapfill_gui import __version__
-from mocapfill_gui.cli import evaluate_cmd, fill_cmd, gaps_cmd
+from mocapfill_gui.cli import evaluate_cmd, fill_cmd, gaps_cmd, prior_cmd
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.engine.fill_types import FillError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -23,12 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
     gaps_cmd.add_parser(sub)
     fill_cmd.add_parser(sub)
     evaluate_cmd.add_parser(sub)
-    try:
-        from mocapfill_gui.cli import prior_cmd
-    except ImportError:  # the prior database commands ship with the data-driven engine
-        prior_cmd = None
-    if prior_cmd is not None:
-        prior_cmd.add_parser(sub)
+    prior_cmd.add_parser(sub)
     return p
 
 
@@ -36,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.run(args) or 0)
-    except TakeError as e:
+    except (TakeError, FillError) as e:  # both name the file and the problem
         print(f"mocapfill: error: {e}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # output piped into `head` and the like

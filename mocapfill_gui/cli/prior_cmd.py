@@ -23,7 +23,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     a.add_argument("sources", nargs="+", help="C3D files or folders")
     i = sub.add_parser("info", help="list a database's sources and size")
     i.add_argument("database", help="database folder")
-    p.set_defaults(func=run, run=run)  # main.py dispatches on args.run
+    p.set_defaults(run=run)
     return p
 
 

@@ -63,7 +63,8 @@ class Take:
     def fill_context(self):
         from mocapfill_gui.engine.fill_types import FillContext
 
-        return FillContext(self.positions, list(self.canonical), self.rate, self.name, str(self.path))
+        units = self.units if self.units in ("mm", "cm", "m") else ""
+        return FillContext(self.positions, list(self.canonical), self.rate, self.name, str(self.path), units)
 
 
 def canonical_label(label: str) -> str:

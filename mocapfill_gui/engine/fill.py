@@ -8,6 +8,8 @@ from __future__ import annotations
 import importlib
 from typing import Callable
 
+import numpy as np
+
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.fill_types import (
     Cancel,
@@ -31,6 +33,7 @@ METHODS: dict[str, str] = {
 }
 
 DONOR_METHODS = ("pattern", "rigid")
+SEEN_RATIO = 20  # a marker seen for fewer than 1/20 of a gap's length has no placement to carry through it
 
 
 def method_runner(method: str) -> MethodRunner:
@@ -67,10 +70,18 @@ def fill_gaps(
     runner = method_runner(options.method)
     refused: dict[Gap, Unfillable] = {}
     todo = []
+    seen = (~np.isnan(ctx.positions).any(axis=2)).sum(axis=0) if gaps else None
     for g in gaps:
         if options.max_gap_s is not None and g.frames / ctx.rate > options.max_gap_s + 1e-9:
             refused[g] = Unfillable(
                 g, options.method, f"gap of {g.frames / ctx.rate:.2f} s is longer than --max-gap {options.max_gap_s:g} s"
+            )
+        elif g.frames > SEEN_RATIO * seen[g.marker]:
+            refused[g] = Unfillable(
+                g,
+                options.method,
+                f"{ctx.labels[g.marker]} is seen in only {seen[g.marker]} frames of the take, too few to place it "
+                f"through a {g.frames}-frame gap",
             )
         else:
             todo.append(g)

@@ -77,6 +77,7 @@ class FillContext:
     rate: float
     name: str = ""
     source_path: str = ""
+    units: str = ""  # "mm", "cm", "m" as the file says; "" when unknown
 
     @property
     def n_frames(self) -> int:

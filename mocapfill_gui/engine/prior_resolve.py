@@ -29,11 +29,9 @@ _CACHE_MAX = 8
 
 
 def take_units(ctx: FillContext, options: FillOptions, cluster: tuple[str, ...]) -> str:
-    """The take's length unit: ``options.extra['units']`` or guessed from the pelvis size.
-
-    ``FillContext`` does not carry units; a pelvis cluster spans ~250 mm, 25 cm or 0.25 m.
-    """
-    u = options.extra.get("units")
+    """The take's length unit: as its file says, else guessed from the pelvis size
+    (a pelvis cluster spans ~250 mm, 25 cm or 0.25 m)."""
+    u = ctx.units or options.extra.get("units")
     if u:
         return str(u)
     idx = [ctx.labels.index(c) for c in cluster if c in ctx.labels]
