@@ -84,35 +84,18 @@ def child_build(size: int, out: Path) -> dict:
 
 
 def _cut(ctx, idx, start, stop):
-    from mocapfill_gui.core.gaps import Gap
-    from mocapfill_gui.engine.fill_types import FillContext
+    from mocapfill_gui.engine.evaluation import cut_at
 
-    pos = ctx.positions.copy()
-    pos[start:stop, idx] = np.nan
-    return FillContext(pos, ctx.labels, ctx.rate, ctx.name), [Gap(i, start, stop) for i in idx]
+    c = cut_at(ctx, idx, start, stop)
+    return c.ctx, c.gaps
 
 
 def _scattered(ctx, rng):
-    """Gaps on 8 % of the samples, exponential lengths with mean 0.3 s, no overlaps per marker."""
-    from mocapfill_gui.core.gaps import Gap
-    from mocapfill_gui.engine.fill_types import FillContext
+    """Gaps on 8 % of the samples, exponential lengths with mean 0.3 s (as in the accuracy benchmark)."""
+    from mocapfill_gui.engine.evaluation import cut_scattered
 
-    pos = ctx.positions.copy()
-    free = np.isfinite(pos).all(axis=2)
-    n_frames, n_markers = free.shape
-    want = int(0.08 * free.sum())
-    gaps, cut = [], 0
-    while cut < want:
-        m = int(rng.integers(n_markers))
-        length = max(1, int(round(rng.exponential(0.3 * ctx.rate))))
-        a = int(rng.integers(1, n_frames - length - 1))
-        if not free[a - 1:a + length + 1, m].all():
-            continue
-        free[a:a + length, m] = False
-        pos[a:a + length, m] = np.nan
-        gaps.append(Gap(m, a, a + length))
-        cut += length
-    return FillContext(pos, ctx.labels, ctx.rate, "scattered"), gaps
+    c = cut_scattered(ctx, 0.08, 0.3, rng)
+    return c.ctx, c.gaps
 
 
 def child_fill(db_path: Path, scan: bool) -> dict:

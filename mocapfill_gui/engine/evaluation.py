@@ -61,10 +61,14 @@ def cut_markers(ctx: FillContext, labels: tuple[str, ...] | list[str], seconds: 
     start = _visible_window(visible, markers, length, rng)
     if start is None:
         return None
+    return cut_at(ctx, markers, start, start + length)
+
+
+def cut_at(ctx: FillContext, markers: list[int], start: int, stop: int) -> Cut:
+    """Hide marker indices ``markers`` over frames ``start:stop``."""
     pos = ctx.positions.copy()
-    pos[start : start + length, markers] = np.nan
-    gaps = [Gap(m, start, start + length) for m in sorted(markers)]
-    return Cut(replace(ctx, positions=pos), gaps, ctx.positions)
+    pos[start:stop, markers] = np.nan
+    return Cut(replace(ctx, positions=pos), [Gap(m, start, stop) for m in sorted(markers)], ctx.positions)
 
 
 def cut_scattered(ctx: FillContext, fraction: float, mean_s: float, rng) -> Cut:
