@@ -1,10 +1,11 @@
 """Method ``auto``: per gap group, the method that best recovers visible data hidden nearby.
 
-Gaps that overlap in time are one group (a body part vanishing together). For each group the
-same pattern of missing samples is laid over nearby frames where those markers were seen,
-every candidate method fills the hidden stretch, and the method with the smallest error on
-that known truth fills the real gap. All groups are tested at once, so each method runs only
-twice (a test before and one after the gaps) however many gaps the take has.
+Gaps that largely overlap in time are one group (a body part vanishing together). For each
+group the same pattern of missing samples is laid over nearby frames where those markers were
+seen, every candidate method fills the hidden stretch, and the method with the smallest mean
+error on that known truth fills the real gap. All groups are tested at once, so each method
+runs only once per test round (near and further out, before and after the gaps) however many
+gaps the take has.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from mocapfill_gui.engine.fill_types import (
 
 CANDIDATES = ("prior", "rigid", "pattern", "spline", "linear")
 MIN_TEST_FRAMES = 6
+TEST_ROUNDS = ((-1, False), (1, False), (-1, True), (1, True))  # (side, further out)
 
 
 @dataclass
@@ -38,16 +40,35 @@ class Group:
 
 
 def group_gaps(gaps: list[Gap]) -> list[Group]:
-    """Connected components of gaps that overlap in time."""
-    groups: list[Group] = []
-    for g in sorted(gaps, key=lambda g: (g.start, g.stop)):
-        if groups and g.start < groups[-1].stop:
-            last = groups[-1]
-            last.gaps.append(g)
-            last.stop = max(last.stop, g.stop)
-        else:
-            groups.append(Group([g], g.start, g.stop))
-    return groups
+    """Gaps that vanish together: linked when they overlap by at least half the shorter one.
+
+    Chains of gaps that merely touch (scattered occlusions on many markers) stay apart, so each
+    short occlusion is tested and chosen on its own instead of the whole take getting one method.
+    """
+    order = sorted(range(len(gaps)), key=lambda i: (gaps[i].start, gaps[i].stop))
+    parent = list(range(len(gaps)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    active: list[int] = []
+    for i in order:
+        g = gaps[i]
+        active = [j for j in active if gaps[j].stop > g.start]
+        for j in active:
+            h = gaps[j]
+            overlap = min(g.stop, h.stop) - max(g.start, h.start)
+            if overlap >= 0.5 * min(g.frames, h.frames):
+                parent[root(i)] = root(j)
+        active.append(i)
+    members: dict[int, list[Gap]] = {}
+    for i in order:
+        members.setdefault(root(i), []).append(gaps[i])
+    groups = [Group(m, min(g.start for g in m), max(g.stop for g in m)) for m in members.values()]
+    return sorted(groups, key=lambda gr: (gr.start, gr.stop))
 
 
 def _test_gaps(group: Group, shift: int, length: int) -> list[Gap]:
@@ -61,32 +82,33 @@ def _test_gaps(group: Group, shift: int, length: int) -> list[Gap]:
     return out
 
 
-def _fits(tests: list[Gap], visible: np.ndarray, used: np.ndarray, n_frames: int) -> bool:
+def _fits(tests: list[Gap], visible: np.ndarray, used: np.ndarray) -> bool:
+    n_frames = visible.shape[0]
     for t in tests:
         if t.start < 1 or t.stop > n_frames - 1:  # keep a visible border on both sides
             return False
-        if not visible[t.start - 1 : t.stop + 1, t.marker].all() or used[t.start - 1 : t.stop + 1].any():
+        rows = slice(t.start - 1, t.stop + 1)
+        if not visible[rows, t.marker].all() or used[rows, t.marker].any():
             return False
     return True
 
 
-def place_tests(groups: list[Group], visible: np.ndarray, side: int) -> dict[int, list[Gap]]:
-    """For each group, hidden test gaps near it on ``side`` (-1 before, +1 after), not overlapping."""
-    n_frames = visible.shape[0]
-    used = np.zeros(n_frames, dtype=bool)
-    for gr in groups:
-        used[gr.start : gr.stop] = True
+def place_tests(groups: list[Group], visible: np.ndarray, side: int, far: bool = False) -> dict[int, list[Gap]]:
+    """For each group, hidden test gaps near it on ``side`` (-1 before, +1 after); ``far`` looks
+    one step further out. Test gaps of different groups never share a marker's samples."""
+    used = np.zeros(visible.shape, dtype=bool)
     placed: dict[int, list[Gap]] = {}
     for i, gr in enumerate(groups):
         length = gr.span
         while length >= MIN_TEST_FRAMES or length == gr.span:
-            for margin in (length // 2 + 5, length + 10, 2 * length + 20):
+            margins = (length // 2 + 5, length + 10, 2 * length + 20, 4 * length + 40)
+            for margin in margins[2:] if far else margins[:3]:
                 shift = side * (margin + (length if side < 0 else gr.span))
                 tests = _test_gaps(gr, shift, length)
-                if tests and _fits(tests, visible, used, n_frames):
+                if tests and _fits(tests, visible, used):
                     placed[i] = tests
                     for t in tests:
-                        used[t.start - 1 : t.stop + 1] = True
+                        used[t.start - 1 : t.stop + 1, t.marker] = True
                     break
             if i in placed or length <= MIN_TEST_FRAMES:
                 break
@@ -124,12 +146,13 @@ def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress, 
     candidates = tuple(options.extra.get("auto_candidates", CANDIDATES))
     groups = group_gaps(gaps)
     visible = ~np.isnan(ctx.positions).any(axis=2)
-    errors = np.full((len(groups), len(candidates), 2), np.inf)
-    tested_frames = np.zeros((len(groups), 2), dtype=int)
-    steps = 2 * len(candidates) + len(candidates)
+    rounds = TEST_ROUNDS[: int(options.extra.get("auto_rounds", len(TEST_ROUNDS)))]
+    errors = np.full((len(groups), len(candidates), len(rounds)), np.inf)
+    tested_frames = np.zeros((len(groups), len(rounds)), dtype=int)
+    steps = (len(rounds) + 1) * len(candidates)
     step = 0
-    for s, side in enumerate((-1, 1)):
-        placed = place_tests(groups, visible, side)
+    for s, (side, far) in enumerate(rounds):
+        placed = place_tests(groups, visible, side, far)
         hidden = ctx.positions.copy()
         for tests in placed.values():
             for t in tests:
@@ -145,47 +168,75 @@ def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress, 
                 errors[i, c, s] = _rmse(out, tests, ctx.positions)
                 tested_frames[i, s] = max(t.frames for t in tests)
             step += 1
-    # mean over the sides that were tested; a method that failed a test is ranked last
-    tested = np.isfinite(errors).any(axis=1)  # (groups, sides) where some method succeeded
-    penalised = np.where(np.isinf(errors), 1e12, errors)
-    n_sides = np.maximum(tested.sum(axis=1), 1)[:, None]
-    mean_err = (penalised * tested[:, None, :]).sum(axis=2) / n_sides
-    mean_err[~tested.any(axis=1)] = np.inf
-    order = {i: list(np.argsort(mean_err[i], kind="stable")) if tested[i].any() else list(range(len(candidates))) for i in range(len(groups))}
+    # every candidate also fills the real gaps: a method that cannot is out, and its own
+    # quality estimate counts as one more test round
+    real: list[dict[Gap, FillOutcome]] = []
+    for c, method in enumerate(candidates):
+        if cancel():
+            raise Cancelled()
+        progress(min(0.99, step / steps), f"filling with {method}")
+        real.append(_run(method, ctx, gaps, options, cancel))
+        step += 1
     results: dict[Gap, FillOutcome] = {}
-    pending = {i: 0 for i in range(len(groups))}
-    while pending:
-        by_method: dict[int, list[int]] = {}
-        for i, rank in pending.items():
-            by_method.setdefault(order[i][rank], []).append(i)
-        next_pending = {}
-        for c, idx in by_method.items():
-            if cancel():
-                raise Cancelled()
-            method = candidates[c]
-            progress(min(0.99, step / steps), f"filling with {method}")
-            out = _run(method, ctx, [g for i in idx for g in groups[i].gaps], options, cancel)
-            for i in idx:
-                outs = [out[g] for g in groups[i].gaps]
-                if all(isinstance(o, GapFill) for o in outs) or pending[i] + 1 >= len(candidates):
-                    for o in outs:
-                        results[o.gap] = _annotate(o, candidates, mean_err[i], tested_frames[i], c) if isinstance(o, GapFill) else o
-                else:
-                    next_pending[i] = pending[i] + 1
-            step += 1
-        pending = next_pending
-    return [results[g] if g in results else Unfillable(g, "auto", "no method could fill this gap") for g in gaps]
+    for i, gr in enumerate(groups):
+        own = np.array([_own_estimate(real[c], gr.gaps) for c in range(len(candidates))])
+        score = _combined(errors[i], own)
+        if not np.isfinite(score).any():
+            for g in gr.gaps:
+                reasons = "; ".join(f"{m}: {o.reason}" for m, o in ((m, real[c][g]) for c, m in enumerate(candidates)) if isinstance(o, Unfillable))
+                results[g] = Unfillable(g, "auto", f"no method could fill this gap ({reasons})")
+            continue
+        best = int(np.argmin(score))
+        for g in gr.gaps:
+            results[g] = _annotate(real[best][g], candidates, errors[i], own, score, tested_frames[i], best)
+    return [results[g] for g in gaps]
 
 
-def _annotate(o: GapFill, candidates, errs: np.ndarray, frames: np.ndarray, chosen: int) -> GapFill:
-    shown = {m: (round(float(e), 2) if np.isfinite(e) and e < 1e11 else None) for m, e in zip(candidates, errs)}
-    test_err = shown[candidates[chosen]]
-    if test_err is None:
-        basis = f"auto: no nearby stretch could be tested; {o.method} was the first method able to fill"
-        quality = o.quality
+def _own_estimate(outcomes: dict[Gap, FillOutcome], gaps: list[Gap]) -> float:
+    """Frame-weighted RMS of a method's own quality estimates; inf when it cannot fill a gap."""
+    outs = [outcomes[g] for g in gaps]
+    if not all(isinstance(o, GapFill) for o in outs):
+        return float("inf")
+    q = [(o.quality, o.gap.frames) for o in outs if o.quality is not None and np.isfinite(o.quality)]
+    if not q:
+        return float("nan")
+    return float(np.sqrt(sum(v * v * n for v, n in q) / sum(n for _, n in q)))
+
+
+def _combined(test_errors: np.ndarray, own: np.ndarray) -> np.ndarray:
+    """Mean of the test rounds some method passed, and the method's own estimate.
+
+    A method that failed a test round or cannot fill the real gap scores inf.
+    """
+    rounds = np.isfinite(test_errors).any(axis=0)  # rounds in which any method succeeded
+    cols = [test_errors[:, rounds], own[:, None]]
+    table = np.concatenate(cols, axis=1)
+    finite = np.where(np.isnan(table), 0.0, table)
+    counts = (~np.isnan(table)).sum(axis=1)
+    score = np.where(counts > 0, finite.sum(axis=1) / np.maximum(counts, 1), np.inf)
+    score[np.isinf(own)] = np.inf
+    return score
+
+
+def _annotate(o: GapFill, candidates, errs: np.ndarray, own: np.ndarray, score: np.ndarray, frames: np.ndarray, chosen: int) -> GapFill:
+    def num(v):
+        return round(float(v), 2) if np.isfinite(v) else None
+
+    shown = {m: num(v) for m, v in zip(candidates, score)}
+    ranked = ", ".join(f"{m} {e:.1f}" for m, e in sorted(((m, e) for m, e in shown.items() if e is not None), key=lambda x: x[1]))
+    n_tests = int(np.isfinite(errs).any(axis=0).sum())
+    if n_tests:
+        basis = (
+            f"auto: mean RMS error recovering up to {int(frames.max())} hidden nearby frames in {n_tests} test(s), "
+            f"with each method's own estimate ({ranked})"
+        )
     else:
-        ranked = ", ".join(f"{m} {e:.1f}" for m, e in sorted(((m, e) for m, e in shown.items() if e is not None), key=lambda x: x[1]))
-        basis = f"auto: RMS error when recovering {int(frames.max())} hidden nearby frames ({ranked})"
-        quality = test_err
-    params = dict(o.params, chosen=o.method, test_errors=shown)
-    return replace(o, method=f"auto:{o.method}", params=params, quality=quality, quality_basis=basis)
+        basis = f"auto: no nearby stretch could be tested; methods' own estimates ({ranked})"
+    params = dict(
+        o.params,
+        chosen=o.method,
+        scores=shown,
+        test_errors={m: [num(v) for v in row] for m, row in zip(candidates, errs)},
+        own_estimates={m: num(v) for m, v in zip(candidates, own)},
+    )
+    return replace(o, method=f"auto:{o.method}", params=params, quality=shown[candidates[chosen]], quality_basis=basis)
