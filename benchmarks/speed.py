@@ -189,7 +189,7 @@ def main() -> int:
               f"{f['arms2_cold_s']:>12.2f} {f['arms2_warm_s']:>12.2f} {f['scattered_s']:>14.2f} {f['fill_peak_mb']:>8.0f}")
     print(f"targets (1M): build < 60 s in < 2 GB; both arms 2 s < 1 s; 60 s scattered ({rows[-1][2]['scattered_gaps']} gaps) < 10 s")
     if len(rows) > 1:
-        (s0, b0, f0), (s1, b1, f1) = rows[0], rows[-1]
+        (_, b0, f0), (_, b1, f1) = rows[0], rows[-1]
         ratio = b1["frames"] / b0["frames"]
         print(f"growth {b0['frames']} -> {b1['frames']} frames (x{ratio:.0f}): build x{b1['build_s'] / b0['build_s']:.1f}, "
               f"arms cold x{f1['arms2_cold_s'] / f0['arms2_cold_s']:.1f}, warm x{f1['arms2_warm_s'] / f0['arms2_warm_s']:.1f}, "

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from PySide6 import QtCore, QtGui, QtWidgets
+from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.review import ACCEPTED, CANDIDATE
 from mocapfill_gui.demo.files import ARM_GAP

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from mocapfill_gui.cli import prior_cmd
+from mocapfill_gui.core.take import file_sha256
 from mocapfill_gui.engine.prior_db import (
     PriorError,
     add_to_database,
     build_database,
     load_database,
     save_database,
-    sha256_of,
 )
 
 
@@ -29,7 +29,7 @@ def test_build_save_reload_and_incremental_add(take_path, tmp_path):
     assert db.labels and len(db.labels) == 41 and db.cluster == ("LFWT", "RFWT", "LBWT", "RBWT")
     save_database(db, tmp_path / "db")
     meta = json.loads((tmp_path / "db" / "manifest.json").read_text())
-    assert meta["chunks"][0]["sha256"] == sha256_of(src)
+    assert meta["chunks"][0]["sha256"] == file_sha256(src)
 
     again = load_database(tmp_path / "db")
     assert isinstance(again.chunks[0].pose, np.memmap)

@@ -27,13 +27,6 @@ from mocapfill_gui.engine.fill_types import GapFill, NeighbourTrace
 FORMAT_VERSION = 1
 
 
-def file_sha256(path: str | Path, chunk: int = 1 << 20) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        while block := f.read(chunk):
-            h.update(block)
-    return h.hexdigest()
-
 
 def data_dir() -> Path:
     """Per-user data folder; ``MOCAPFILL_DATA_DIR`` overrides it (tests, portable installs)."""
@@ -253,6 +246,8 @@ def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, Review
     kept beside as ``.damaged`` before the first new decision replaces it.
     """
     from mocapfill_gui.core.gaps import find_gaps
+
+    from mocapfill_gui.core.take import file_sha256
 
     sha = sha256 or getattr(take, "sha256", "") or file_sha256(take.path)
     report = find_gaps(take.positions)

@@ -26,7 +26,6 @@ from mocapfill_gui.engine.donors import (
     TakeView,
     borders,
     check_gap,
-    kabsch,
     non_collinear,
     rigid_set,
     score_donors,
@@ -43,6 +42,7 @@ from mocapfill_gui.engine.fill_types import (
     Progress,
     Unfillable,
 )
+from mocapfill_gui.engine.rigid_fit import rigid_fit
 
 MIN_SPLINE_SUPPORT = 2
 SPLINE_REACH = 3  # support is looked for within SPLINE_REACH * spline_support frames of a border
@@ -257,7 +257,7 @@ def _rigid_values(view: TakeView, gap: Gap, donors: list[int]) -> tuple[np.ndarr
     gap_f = np.arange(gap.start, gap.stop)
     pos = view.positions
     ref = pos[b if b is not None else a, donors]
-    r, t = kabsch(ref, pos[np.concatenate((fit, gap_f))][:, donors])
+    r, t = rigid_fit(ref, pos[np.concatenate((fit, gap_f))][:, donors])
     local = np.einsum("fji,fj->fi", r[: fit.size], pos[fit, gap.marker] - t[: fit.size])
     tau = max(1e-6, RIGID_TAU_S * view.rate)
     offsets, resid = {}, []

@@ -28,6 +28,7 @@ import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.fill_types import FillContext, FillError
+from mocapfill_gui.engine.rigid_fit import rigid_fit
 
 SCORE_WINDOW_S = 1.0  # visible time on each side of the gap that donors are judged on
 MIN_SCORE_FRAMES = 3  # fewer shared visible frames than this and a donor cannot be judged
@@ -196,7 +197,7 @@ def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list
     cur = np.where(np.isfinite(cur), cur, 0.0)
     ref = view.positions[ref_frame][idx]  # (S, n, 3)
     f_n, s_n = ok.shape
-    r, t = kabsch(np.broadcast_to(ref, (f_n, s_n, n, 3)).reshape(-1, n, 3), cur.reshape(-1, n, 3))
+    r, t = rigid_fit(np.broadcast_to(ref, (f_n, s_n, n, 3)).reshape(-1, n, 3), cur.reshape(-1, n, 3))
     target = np.repeat(view.positions[frames, gap.marker], s_n, axis=0)
     local = np.einsum("fji,fj->fi", r, target - t).reshape(f_n, s_n, 3)
     spread, count = _per_side_spread(local, ok, side)
@@ -205,23 +206,3 @@ def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list
     if not np.isfinite(spread[best]):
         return [], float("inf")
     return sets[best], float(spread[best])
-
-
-def kabsch(ref: np.ndarray, cur: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-frame rotation R (F, 3, 3) and translation t (F, 3) with cur[f] ≈ ref @ R[f].T + t[f].
-
-    ``ref`` is (n, 3) or one per frame (F, n, 3), ``cur`` (F, n, 3). A proper rotation is
-    forced (no reflection).
-    """
-    ref = np.broadcast_to(ref, cur.shape)
-    rc = ref.mean(axis=1)
-    cc = cur.mean(axis=1)
-    h = np.einsum("fni,fnj->fij", ref - rc[:, None, :], cur - cc[:, None, :])
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(np.einsum("fji,fkj->fik", vt, u)))
-    d[d == 0] = 1.0
-    vt = vt.copy()
-    vt[:, 2, :] *= d[:, None]
-    r = np.einsum("fji,fkj->fik", vt, u)
-    t = cc - np.einsum("fij,fj->fi", r, rc)
-    return r, t

@@ -15,6 +15,8 @@ from itertools import combinations
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from mocapfill_gui.engine.rigid_fit import rigid_fit
+
 CMU_PELVIS = ("LFWT", "RFWT", "LBWT", "RBWT")
 PREFERRED_CLUSTERS = (CMU_PELVIS, ("LASI", "RASI", "LPSI", "RPSI"), ("LASI", "RASI", "SACR"))
 
@@ -76,26 +78,6 @@ def find_root_cluster(positions: np.ndarray, labels: list[str], size: int = 4) -
     return tuple(labels[idx[j]] for j in sorted(chosen))
 
 
-def kabsch(ref: np.ndarray, obs: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Batched best rotation/translation with obs ~ R @ ref + t.
-
-    ref (c, 3); obs (F, c, 3) with NaN allowed where weight is 0; weight (F, c).
-    """
-    w = weight[..., None]
-    wsum = np.maximum(w.sum(axis=1), 1e-12)
-    obs0 = np.where(w > 0, obs, 0.0)
-    mu_o = (w * obs0).sum(axis=1) / wsum
-    mu_r = (w * ref[None]).sum(axis=1) / wsum
-    h = np.einsum("fci,fcj->fij", w * (ref[None] - mu_r[:, None]), obs0 - mu_o[:, None])
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(np.einsum("fij,fjk->fik", u, vt).transpose(0, 2, 1)))
-    d[d == 0] = 1.0
-    fix = np.ones((len(d), 3))
-    fix[:, 2] = d
-    rot = np.einsum("fji,fj,fkj->fik", vt, fix, u)
-    t = mu_o - np.einsum("fij,fj->fi", rot, mu_r)
-    return rot, t
-
 
 def _canonical_axes(shape: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A frame fixed to the cluster by its marker order: x from marker 0 to 1, y towards 2.
@@ -127,7 +109,7 @@ def cluster_shape(positions: np.ndarray, cluster_idx: list[int]) -> np.ndarray:
     ref = frames[0] - frames[0].mean(axis=0)
     ones = np.ones(frames.shape[:2])
     for _ in range(3):
-        rot, t = kabsch(ref, frames, ones)
+        rot, t = rigid_fit(ref, frames, ones)
         local = np.einsum("fji,fcj->fci", rot, frames - t[:, None])
         ref = local.mean(axis=0)
     centre, axes = _canonical_axes(ref)
@@ -144,7 +126,7 @@ def root_frames(positions: np.ndarray, cluster_idx: list[int], shape: np.ndarray
         raise RootError("fewer than three root-cluster markers are visible in every frame")
     rot = np.empty((n, 3, 3))
     org = np.empty((n, 3))
-    rot[ok], org[ok] = kabsch(shape, obs[ok], vis[ok].astype(float))
+    rot[ok], org[ok] = rigid_fit(shape, obs[ok], vis[ok].astype(float))
     if not ok.all():
         good = np.flatnonzero(ok)
         bad = np.flatnonzero(~ok)
@@ -179,19 +161,3 @@ def take_root(positions: np.ndarray, labels: list[str], cluster: tuple[str, ...]
     idx = [labels.index(c) for c in cluster]
     return cluster, root_frames(positions, idx, cluster_shape(positions, idx))
 
-
-def kabsch_pairs(ref: np.ndarray, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Batched rigid fit with a separate reference per problem: obs[b] ~ R[b] @ ref[b] + t[b].
-
-    ref, obs (B, c, 3), all finite.
-    """
-    mu_r = ref.mean(axis=1)
-    mu_o = obs.mean(axis=1)
-    h = np.einsum("bci,bcj->bij", ref - mu_r[:, None], obs - mu_o[:, None])
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(np.einsum("bij,bjk->bik", u, vt)))
-    d[d == 0] = 1.0
-    fix = np.ones((len(d), 3))
-    fix[:, 2] = d
-    rot = np.einsum("bji,bj,bkj->bik", vt, fix, u)
-    return rot, mu_o - np.einsum("bij,bj->bi", rot, mu_r)

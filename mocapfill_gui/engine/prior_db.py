@@ -8,7 +8,6 @@ Everything is stored in millimetres, float32, NaN where a marker is missing.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import tempfile
@@ -148,13 +147,6 @@ class PriorDatabase:
         }
 
 
-def sha256_of(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
 
 def usable_labels(positions: np.ndarray, labels: list[str]) -> list[str]:
     """Labelled markers seen in at least half the frames (drops ``*0`` and stray extras)."""
@@ -243,7 +235,7 @@ def chunk_from_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], 
     check_shared(str(path), usable_labels(take.positions, take.canonical), db_labels, cluster, against)
     try:
         return make_chunk(take.positions, take.canonical, take.rate, db_labels, cluster, units=take.units,
-                          name=take.name, source=str(path), sha256=sha256_of(path))
+                          name=take.name, source=str(path), sha256=take.sha256)
     except RootError as e:
         raise PriorError(path, f"cannot normalise: {e}") from None
 

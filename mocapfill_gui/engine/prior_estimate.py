@@ -16,7 +16,8 @@ import numpy as np
 
 from mocapfill_gui.engine import neighbours as nb
 from mocapfill_gui.engine.fill_types import Cancel, FillOptions
-from mocapfill_gui.engine.normalise import RootFrames, kabsch_pairs
+from mocapfill_gui.engine.normalise import RootFrames
+from mocapfill_gui.engine.rigid_fit import rigid_fit
 from mocapfill_gui.engine.prior_db import PriorDatabase
 
 ANCHORS = 4  # markers each neighbour is aligned on before averaging
@@ -129,7 +130,7 @@ def regress(p: Prepared, rows: np.ndarray, w: np.ndarray, query_pose: np.ndarray
         ap = (p.db.gather(rows, anchors, "pose").astype(np.float64) * size).reshape(nq * k, len(anchors), 3)
         aq = np.repeat(query_pose[:, anchors], k, axis=0)
         if mode == "rigid" and len(anchors) >= 3:
-            rot, tr = kabsch_pairs(ap, aq)
+            rot, tr = rigid_fit(ap, aq)
         else:
             rot = np.broadcast_to(np.eye(3), (nq * k, 3, 3))
             tr = (aq - ap).mean(axis=1)
