@@ -21,12 +21,13 @@ sys.path.insert(0, str(REPO))
 
 from mocapfill_gui.core.take import load_take  # noqa: E402
 from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only  # noqa: E402
-from mocapfill_gui.engine.fill_types import FillOptions  # noqa: E402
+from mocapfill_gui.engine import registry  # noqa: E402
+from mocapfill_gui.engine.api import FillContext, FillOptions  # noqa: E402
 
 TAKES = REPO.parent / "shared" / "data" / "takes"
 ACTORS = {"01_01.c3d": "01", "85_02.c3d": "85", "85_12.c3d": "85", "HDM_mm_01-02_03_120.c3d": "mm"}
 TEST_TAKES = ["01_01.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
-METHODS = ["linear", "spline", "pattern", "rigid", "prior", "auto"]
+METHODS = list(registry.METHODS)[::-1]  # linear ... prior, auto
 SINGLE = ("LWRA", "RKNE", "LFHD", "STRN", "RELB", "LANK", "C7", "RFIN")
 
 # peers on these takes (3 cases per row): linear, spline, rigid, PCA
@@ -74,7 +75,7 @@ def main() -> int:
             prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
             for case in range(args.cases):
                 rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
-                cut = make(labelled_only(takes[tname].fill_context()), rng)
+                cut = make(labelled_only(FillContext.from_take(takes[tname])), rng)
                 if cut is None:
                     continue
                 for m in args.methods:

@@ -55,8 +55,8 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
 
 def child_build(size: int, out: Path) -> dict:
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine.prior_db import PriorDatabase, append_chunk, make_chunk, save_database, usable_labels
-    from mocapfill_gui.engine.normalise import find_root_cluster
+    from mocapfill_gui.engine.prior.database import PriorDatabase, append_chunk, make_chunk, save_database, usable_labels
+    from mocapfill_gui.engine.prior.normalise import find_root_cluster
 
     t0 = time.perf_counter()
     takes = [load_take(TAKES / f) for f in PRIOR_TAKES]
@@ -100,15 +100,15 @@ def _scattered(ctx, rng):
 
 def child_fill(db_path: Path, scan: bool) -> dict:
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine.fill import fill_gaps
-    from mocapfill_gui.engine.fill_types import FillContext, FillOptions
-    from mocapfill_gui.engine.neighbours import CACHE
-    from mocapfill_gui.engine.prior_db import load_database
+    from mocapfill_gui.engine.dispatch import fill_gaps
+    from mocapfill_gui.engine.api import FillContext, FillOptions
+    from mocapfill_gui.engine.prior.neighbours import CACHE
+    from mocapfill_gui.engine.prior.database import load_database
 
     t0 = time.perf_counter()
     db = load_database(db_path)
     load_s = time.perf_counter() - t0
-    ctx = load_take(TAKES / TARGET).fill_context()
+    ctx = FillContext.from_take(load_take(TAKES / TARGET))
     idx = [ctx.labels.index(m) for m in ARMS]
     opts = FillOptions(method="prior", prior=db)
     res: dict = {"load_s": load_s}

@@ -8,19 +8,19 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.auto_choice import group_gaps, place_tests
+from mocapfill_gui.engine.auto import group_gaps, place_tests
 from mocapfill_gui.engine.evaluation import cut_at, labelled_only, score
-from mocapfill_gui.engine.fill import fill_gaps
-from mocapfill_gui.engine.fill_types import Cancelled, FillOptions, GapFill
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import AutoTuning, Cancelled, FillContext, FillOptions, GapFill
 
-CLASSIC = {"auto_candidates": ("rigid", "pattern", "spline", "linear")}
+CLASSIC = AutoTuning(candidates=("rigid", "pattern", "spline", "linear"))
 
 
 @pytest.fixture(scope="module")
 def ctx85():
     from conftest import TAKES, data_file
 
-    return labelled_only(load_take(data_file(TAKES, "85_12.c3d")).fill_context())
+    return labelled_only(FillContext.from_take(load_take(data_file(TAKES, "85_12.c3d"))))
 
 
 def test_grouping_links_gaps_that_vanish_together_only():
@@ -49,9 +49,9 @@ def test_tests_are_placed_on_visible_data_and_never_overlap_per_marker():
 def test_auto_picks_rigid_for_a_head_marker_and_records_why(ctx85):
     head = ctx85.labels.index("LFHD")
     cut = cut_at(ctx85, [head], 2000, 2240)
-    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", extra=CLASSIC))
+    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC))
     assert isinstance(out, GapFill) and out.method == "auto:rigid"
-    assert out.params["chosen"] == "rigid" and set(out.params["scores"]) == set(CLASSIC["auto_candidates"])
+    assert out.params["chosen"] == "rigid" and set(out.params["scores"]) == set(CLASSIC.candidates)
     assert "hidden nearby frames" in out.quality_basis
     err = score(cut, [out]).rmse
     print(f"auto on LFHD 2 s: {err:.1f} mm (estimate {out.quality:.1f})")
@@ -63,8 +63,8 @@ def test_auto_is_close_to_the_best_single_method_on_scattered_gaps(ctx85):
 
     small = replace(ctx85, positions=ctx85.positions[:1200])
     cut = cut_scattered(small, 0.05, 0.2, np.random.default_rng(3))
-    errs = {m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m))).rmse for m in CLASSIC["auto_candidates"]}
-    auto = score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", extra=CLASSIC)))
+    errs = {m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m))).rmse for m in CLASSIC.candidates}
+    auto = score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC)))
     print({k: round(v, 1) for k, v in errs.items()}, "auto", round(auto.rmse, 1))
     assert auto.filled == auto.removed
     assert auto.rmse <= 1.25 * min(errs.values())
@@ -73,13 +73,13 @@ def test_auto_is_close_to_the_best_single_method_on_scattered_gaps(ctx85):
 def test_auto_cancels(ctx85):
     cut = cut_at(ctx85, [ctx85.labels.index("LWRA")], 500, 620)
     with pytest.raises(Cancelled):
-        fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", extra=CLASSIC), cancel=lambda: True)
+        fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC), cancel=lambda: True)
 
 
 def test_auto_falls_back_when_methods_refuse(ctx85):
     """A gap at the very start: linear and spline refuse, auto still fills it with another method."""
     wrist = ctx85.labels.index("LWRA")
     cut = cut_at(ctx85, [wrist], 0, 60)
-    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", extra=CLASSIC))
+    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC))
     assert isinstance(out, GapFill) and out.params["chosen"] in ("rigid", "pattern")
     assert out.params["scores"]["linear"] is None and out.params["scores"]["spline"] is None

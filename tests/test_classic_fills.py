@@ -14,14 +14,15 @@ import pytest
 from conftest import TAKES, VENDORS, data_file
 from mocapfill_gui.core.gaps import Gap, find_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine import classic_fills as cf
-from mocapfill_gui.engine.fill import fill_gaps
-from mocapfill_gui.engine.fill_types import Cancelled, FillContext, FillError, FillOptions, GapFill, Unfillable
+from mocapfill_gui.engine.classic import fills as cf
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.registry import Family, names
+from mocapfill_gui.engine.api import Cancelled, ClassicTuning, FillContext, FillError, FillOptions, GapFill, Unfillable
 
 COMPLETE = ["85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
 MARKERS = ["LWRA", "RKNE", "LFHD", "STRN"]
 DURATIONS = [0.25, 1.0, 4.0]
-METHODS = ["linear", "spline", "pattern", "rigid"]
+METHODS = names(Family.CLASSIC)[::-1]  # linear, spline, pattern, rigid
 FILLS = {"linear": cf.fill_linear, "spline": cf.fill_spline, "pattern": cf.fill_pattern, "rigid": cf.fill_rigid}
 
 _cache: dict[str, FillContext] = {}
@@ -30,7 +31,7 @@ _cache: dict[str, FillContext] = {}
 def context(folder, name: str, drop_unlabeled: bool = True) -> FillContext:
     key = f"{folder.name}/{name}/{drop_unlabeled}"
     if key not in _cache:
-        ctx = load_take(data_file(folder, name)).fill_context()
+        ctx = FillContext.from_take(load_take(data_file(folder, name)))
         keep = [i for i, s in enumerate(ctx.labels) if not (drop_unlabeled and s.startswith("*"))]
         _cache[key] = FillContext(ctx.positions[:, keep], [ctx.labels[i] for i in keep], ctx.rate, ctx.name)
     return _cache[key]
@@ -230,7 +231,7 @@ def test_too_little_spline_support_is_refused():
     ctx.positions[285, gap.marker] = full.positions[285, gap.marker]  # a second sample, 15 frames away
     ok = cf.fill_spline(ctx, gap)
     assert (ok.params["support_before"], ok.params["support_after"]) == (2, 8)
-    narrow = fill_gaps(ctx, [gap], FillOptions(method="spline", spline_support=4))[0]
+    narrow = fill_gaps(ctx, [gap], FillOptions(method="spline", classic=ClassicTuning(spline_support=4)))[0]
     assert isinstance(narrow, Unfillable)  # 4 wanted: frame 285 is beyond a reach of 12
 
 

@@ -11,8 +11,8 @@ from mocapfill_gui.core.take import load_take
 from mocapfill_gui.demo import make_demo
 from mocapfill_gui.demo.figure import LABELS
 from mocapfill_gui.demo.files import ARM_GAP, TAKE, ground_truth
-from mocapfill_gui.engine.fill import fill_gaps
-from mocapfill_gui.engine.fill_types import FillOptions, GapFill
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 
 
 def test_demo_files_are_readable_takes_with_the_designed_gaps(tmp_path):
@@ -57,12 +57,12 @@ def test_demo_figure_keeps_its_rigid_segments_rigid():
 def test_demo_prior_fills_the_arm_gap_far_better_than_a_straight_line(tmp_path):
     files = make_demo(tmp_path)
     take = load_take(files.take)
-    ctx = take.fill_context()
+    ctx = FillContext.from_take(take)
     arm = [g for g in find_gaps(take.positions).gaps if take.canonical[g.marker] in ARM_GAP[0]]
     truth = ground_truth()
     errors = {}
     for method, prior in (("prior", [str(p) for p in files.prior]), ("linear", None)):
-        outs = fill_gaps(ctx, arm, FillOptions(method=method, prior=prior, extra={"units": "mm"}))
+        outs = fill_gaps(ctx, arm, FillOptions(method=method, prior=prior))
         assert all(isinstance(o, GapFill) for o in outs), outs
         errors[method] = float(np.mean([np.sqrt(((o.values - truth[o.gap.start:o.gap.stop, o.gap.marker]) ** 2).sum(axis=1).mean())
                                         for o in outs]))

@@ -9,15 +9,15 @@ import pytest
 
 from conftest import VENDOR_FILES, VENDORS, data_file
 from helpers import write_with_gaps
-from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.errors import ExportError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.fill import fill_gaps
-from mocapfill_gui.engine.fill_types import FillOptions, GapFill
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import AutoTuning, FillContext, FillOptions, GapFill
 
 
-CLASSIC_AUTO = FillOptions(method="auto", extra={"auto_candidates": ("rigid", "pattern", "spline", "linear")})
+CLASSIC_AUTO = FillOptions(method="auto", auto=AutoTuning(candidates=("rigid", "pattern", "spline", "linear")))
 
 
 def _params(c) -> dict:
@@ -46,7 +46,7 @@ def _gapped_copy(path, tmp_path):
 def test_round_trip(name, tmp_path):
     take = _gapped_copy(data_file(VENDORS, name), tmp_path)
     original = take.path.read_bytes()
-    outcomes = fill_gaps(take.fill_context(), find_gaps(take.positions).gaps, CLASSIC_AUTO)
+    outcomes = fill_gaps(FillContext.from_take(take), find_gaps(take.positions).gaps, CLASSIC_AUTO)
     fills = {o.gap: o.values for o in outcomes if isinstance(o, GapFill)}
     if take.n_markers and take.n_frames >= 10:  # FP_Type3 has 2 frames: nothing to interpolate from
         assert fills, "expected at least one gap to be fillable"
@@ -86,11 +86,11 @@ def test_round_trip(name, tmp_path):
 
 def test_refuses_to_overwrite(take_path, tmp_path):
     take = load_take(take_path("85_02.c3d"))
-    with pytest.raises(TakeError, match="input take; refusing to overwrite"):
+    with pytest.raises(ExportError, match="input take; refusing to overwrite"):
         export_take(take, {}, take.path)
     existing = tmp_path / "x.c3d"
     existing.write_bytes(b"keep me")
-    with pytest.raises(TakeError, match="already exists"):
+    with pytest.raises(ExportError, match="already exists"):
         export_take(take, {}, existing)
     assert existing.read_bytes() == b"keep me"
     export_take(take, {}, existing, overwrite=True)
@@ -101,7 +101,7 @@ def test_refuses_fill_over_recorded_samples(take_path, tmp_path):
     from mocapfill_gui.core.gaps import Gap
 
     take = load_take(take_path("85_02.c3d"))
-    with pytest.raises(TakeError, match="overwrite recorded samples"):
+    with pytest.raises(ExportError, match="overwrite recorded samples"):
         export_take(take, {Gap(0, 10, 12): np.zeros((2, 3))}, tmp_path / "o.c3d")
     assert not (tmp_path / "o.c3d").exists()
 
@@ -113,6 +113,6 @@ def test_input_changed_since_open_is_refused(take_path, tmp_path):
     data = bytearray(src.read_bytes())
     data[-1] ^= 0xFF
     src.write_bytes(bytes(data))
-    with pytest.raises(TakeError, match="changed on disk"):
+    with pytest.raises(ExportError, match="changed on disk"):
         export_take(take, {}, tmp_path / "o.c3d")
     assert not (tmp_path / "o.c3d").exists()

@@ -5,23 +5,24 @@ import pytest
 
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.fill import fill_gaps, method_runner
-from mocapfill_gui.engine.fill_types import FillOptions, Unfillable
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.registry import METHODS, method
+from mocapfill_gui.engine.api import FillContext, FillOptions, Unfillable
 
 
-@pytest.mark.parametrize("method", ["linear", "spline", "pattern", "rigid", "prior", "auto"])
-def test_a_marker_seen_for_a_moment_is_not_carried_through_a_long_gap(take_path, method):
+@pytest.mark.parametrize("name", list(METHODS))
+def test_a_marker_seen_for_a_moment_is_not_carried_through_a_long_gap(take_path, name):
     """01_01's RBAC-1 is seen in 8 frames, then missing for 2623: no method may invent that."""
     take = load_take(take_path("01_01.c3d"))
     gaps = [g for g in find_gaps(take.positions).gaps if take.canonical[g.marker] == "RBAC-1" and g.frames > 1000]
-    (out,) = fill_gaps(take.fill_context(), gaps, FillOptions(method=method))
+    (out,) = fill_gaps(FillContext.from_take(take), gaps, FillOptions(method=name))
     assert isinstance(out, Unfillable) and "seen in only 8 frames" in out.reason
 
 
 def test_max_gap_refuses_longer_gaps_only(take_path):
     take = load_take(take_path("01_01.c3d"))
     gaps = find_gaps(take.positions).gaps
-    outs = fill_gaps(take.fill_context(), gaps, FillOptions(method="linear", max_gap_s=0.5))
+    outs = fill_gaps(FillContext.from_take(take), gaps, FillOptions(method="linear", max_gap_s=0.5))
     assert [o.gap for o in outs] == gaps
     for o in outs:
         if o.gap.frames / take.rate > 0.5:
@@ -30,4 +31,4 @@ def test_max_gap_refuses_longer_gaps_only(take_path):
 
 def test_unknown_method_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown fill method 'magic'"):
-        method_runner("magic")
+        method("magic")

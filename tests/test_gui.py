@@ -12,7 +12,7 @@ import pytest
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap, find_gaps
-from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.gui import dialogs
 

@@ -10,7 +10,7 @@ import sys
 import pytest
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.core.review import ACCEPTED, CANDIDATE
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from mocapfill_gui.gui.gap_table import COLUMNS
 
 from test_gui import cut_take, fill, gui_env, make_window  # noqa: F401  (fixtures)
@@ -169,7 +169,7 @@ def test_closing_the_window_during_a_fill_or_a_prior_build_ends_cleanly(gui_env,
 
 
 def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_window, gui_env):  # noqa: F811
-    from mocapfill_gui.engine.fill_types import FillOptions
+    from mocapfill_gui.engine.api import FillOptions
 
     d = FillOptions()
     w = make_window()
@@ -189,7 +189,7 @@ def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_win
 
 
 def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window, gui_env):  # noqa: F811
-    from mocapfill_gui.engine.fill_types import FillOptions
+    from mocapfill_gui.engine.api import FillOptions
     from mocapfill_gui.gui.settings import make_settings
 
     s = make_settings()
@@ -344,8 +344,8 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
 
     import numpy as np
 
-    from mocapfill_gui.core.review import ReviewSession, SetCandidates
-    from mocapfill_gui.engine.fill_types import GapFill
+    from mocapfill_gui.review.session import ReviewSession, SetCandidates
+    from mocapfill_gui.engine.api import GapFill
     from mocapfill_gui.gui.undo import push
     from test_gui_timeline import F, M, synthetic_gaps
 

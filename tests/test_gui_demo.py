@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PySide6 import QtCore, QtGui
 
-from mocapfill_gui.core.review import ACCEPTED, CANDIDATE
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from mocapfill_gui.demo.files import ARM_GAP
 
 from test_gui import gui_env, make_window, save_shot  # noqa: F401  (fixtures)

@@ -9,8 +9,8 @@ import pytest
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, UNFILLED, Decide, History, ReviewSession, SetCandidates
-from mocapfill_gui.engine.fill_types import GapFill
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, UNFILLED, Decide, History, ReviewSession, SetCandidates
+from mocapfill_gui.engine.api import GapFill
 from mocapfill_gui.gui.timeline import GapTimeline
 
 pytestmark = pytest.mark.gui

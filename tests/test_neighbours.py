@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mocapfill_gui.engine import neighbours as nb
-from mocapfill_gui.engine.prior_db import build_database, make_chunk
+from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.prior.database import build_database, make_chunk
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.normalise import (
+from mocapfill_gui.engine.prior.normalise import (
     CMU_PELVIS,
     denormalise,
     find_root_cluster,

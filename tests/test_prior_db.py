@@ -10,7 +10,7 @@ import pytest
 
 from mocapfill_gui.cli import prior_cmd
 from mocapfill_gui.core.take import file_sha256
-from mocapfill_gui.engine.prior_db import (
+from mocapfill_gui.engine.prior.database import (
     PriorError,
     add_to_database,
     build_database,

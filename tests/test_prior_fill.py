@@ -7,9 +7,9 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.fill import fill_gaps
-from mocapfill_gui.engine.fill_types import Cancelled, FillContext, FillOptions, GapFill, Unfillable
-from mocapfill_gui.engine.prior_db import PriorError
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions, GapFill, PriorTuning, Unfillable
+from mocapfill_gui.engine.prior.database import PriorError
 
 ARM = ["LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"]
 
@@ -18,7 +18,7 @@ ARM = ["LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"]
 def hdm():
     from tests.conftest import TAKES, data_file
 
-    return load_take(data_file(TAKES, "HDM_mm_01-02_03_120.c3d")).fill_context()
+    return FillContext.from_take(load_take(data_file(TAKES, "HDM_mm_01-02_03_120.c3d")))
 
 
 def _cut(ctx: FillContext, labels: list[str], start: int, stop: int):
@@ -150,7 +150,7 @@ def test_scattered_short_gaps_share_one_search(hdm):
         pos[a:a + n, m] = np.nan
         gaps.append(Gap(int(m), a, a + n))
     ctx = FillContext(pos, hdm.labels, hdm.rate, "scattered")
-    res = fill_gaps(ctx, gaps, FillOptions(method="prior", prior=None, extra={"index_budget_rows": 0}))
+    res = fill_gaps(ctx, gaps, FillOptions(method="prior", prior=None, prior_tuning=PriorTuning(index_budget_rows=0)))
     assert all(isinstance(r, GapFill) for r in res)
     kinds = {r.params["search"] for r in res}
     assert kinds == {"unit index", "shared all-marker index"} or kinds == {"shared all-marker index"}

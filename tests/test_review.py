@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from mocapfill_gui.core.gaps import Gap, find_gaps
-from mocapfill_gui.core.review import (
+from mocapfill_gui.review.session import (
     ACCEPTED, CANDIDATE, REJECTED, UNFILLED, Decide, History, ReviewSession, SetCandidates, accept_better_than,
 )
-from mocapfill_gui.core.review_store import ReviewStore, atomic_write, open_session, sidecar_folder
+from mocapfill_gui.review.store import ReviewStore, atomic_write, open_session, sidecar_folder
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.fill import fill_gaps
-from mocapfill_gui.engine.fill_types import FillOptions, GapFill, NeighbourTrace
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill, NeighbourTrace
 
 from helpers import write_with_gaps
 
@@ -174,7 +174,7 @@ def test_real_take_fill_accept_and_reopen(take_path, tmp_path):
     assert session.gaps == find_gaps(take.positions).gaps
     inner = [g for g in session.gaps if g.start > 0 and g.stop < take.n_frames]
     gaps = sorted(inner, key=lambda g: g.frames)[:3]
-    outcomes = fill_gaps(take.fill_context(), gaps, FillOptions(method="linear"))
+    outcomes = fill_gaps(FillContext.from_take(take), gaps, FillOptions(method="linear"))
     assert all(isinstance(o, GapFill) for o in outcomes), outcomes
     h = History(session)
     h.push(SetCandidates(session, [o for o in outcomes if isinstance(o, GapFill)]))

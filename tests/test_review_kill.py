@@ -16,14 +16,14 @@ import textwrap
 
 import numpy as np
 
-from mocapfill_gui.core.review import ACCEPTED, REJECTED, Decide, History, ReviewSession, SetCandidates
-from mocapfill_gui.core.review_store import open_session
+from mocapfill_gui.review.session import ACCEPTED, REJECTED, Decide, History, ReviewSession, SetCandidates
+from mocapfill_gui.review.store import open_session
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.fill_types import GapFill
+from mocapfill_gui.engine.api import GapFill
 
 CHILD = textwrap.dedent("""
     import sys
-    from mocapfill_gui.core.review_store import open_session
+    from mocapfill_gui.review.store import open_session
     from mocapfill_gui.core.take import load_take
     from test_review_kill import step
     take = load_take(sys.argv[1])

@@ -9,8 +9,8 @@ import numpy as np
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
-from mocapfill_gui.engine.fill import METHODS
-from mocapfill_gui.engine.fill_types import FillOptions
+from mocapfill_gui.engine.registry import METHODS, Family
+from mocapfill_gui.engine.api import FillContext, FillOptions
 
 
 def add_parser(sub) -> None:
@@ -23,7 +23,8 @@ def add_parser(sub) -> None:
     p.add_argument("--markers", nargs="+", metavar="LABEL", help="markers to hide together (default: each body part)")
     p.add_argument("--seconds", nargs="+", type=float, default=[1.0, 2.0], help="gap lengths to test (default 1 2)")
     p.add_argument("--scattered", type=float, metavar="FRACTION", help="also test scattered occlusions hiding this fraction")
-    p.add_argument("--methods", nargs="+", choices=list(METHODS), default=["linear", "spline", "pattern", "rigid", "prior"])
+    p.add_argument("--methods", nargs="+", choices=list(METHODS),
+                   default=[m for m, info in METHODS.items() if info.family != Family.AUTO][::-1])
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders")
     p.add_argument("--cases", type=int, default=3, help="random placements per scenario (default 3)")
     p.add_argument("--seed", type=int, default=0)
@@ -32,7 +33,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     take = load_take(args.file)
-    ctx = labelled_only(take.fill_context())
+    ctx = labelled_only(FillContext.from_take(take))
     if args.markers:
         unknown = [m for m in args.markers if m not in ctx.labels]
         if unknown:

@@ -8,8 +8,9 @@ from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.fill import METHODS, fill_gaps
-from mocapfill_gui.engine.fill_types import FillOptions, GapFill
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 
 
 def add_parser(sub) -> None:
@@ -69,7 +70,7 @@ def run(args) -> int:
             raise TakeError(take.path, f"no marker named {', '.join(unknown)} in this take")
         wanted = {take.canonical.index(m) for m in args.markers}
         gaps = [g for g in gaps if g.marker in wanted]
-    ctx = take.fill_context()
+    ctx = FillContext.from_take(take)
     try:
         outcomes = fill_gaps(ctx, gaps, options, progress=_progress)
     except (ValueError, OSError) as e:

@@ -9,8 +9,7 @@ import sys
 
 from mocapfill_gui import __version__
 from mocapfill_gui.cli import evaluate_cmd, fill_cmd, gaps_cmd, prior_cmd
-from mocapfill_gui.core.errors import TakeError
-from mocapfill_gui.engine.fill_types import FillError
+from mocapfill_gui.core.errors import MocapfillError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.run(args) or 0)
-    except (TakeError, FillError) as e:  # both name the file and the problem
+    except MocapfillError as e:  # names the file and the problem
         print(f"mocapfill: error: {e}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # output piped into `head` and the like

@@ -8,7 +8,7 @@ import argparse
 import sys
 import time
 
-from mocapfill_gui.engine.prior_db import PriorError, add_to_database, build_database, load_database, save_database
+from mocapfill_gui.engine.prior.database import PriorError, add_to_database, build_database, load_database, save_database
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:

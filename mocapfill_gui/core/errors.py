@@ -1,13 +1,26 @@
-"""Errors a technician sees: each names the file and the problem in plain words."""
+"""Errors a technician sees: each names the file (where there is one) and the problem in plain words.
+
+One base type, so every front end reports them the same way (CLI: ``mocapfill: error: ...`` and
+exit 1; GUI: a message box) and tells them apart from bugs with ``isinstance``, never by name.
+"""
+
 from __future__ import annotations
 
 from pathlib import Path
 
 
-class TakeError(Exception):
-    """A file could not be read or written as a C3D take."""
+class MocapfillError(Exception):
+    """A problem the user can act on: ``path`` (may be empty) and ``problem`` in words."""
 
-    def __init__(self, path: str | Path, problem: str):
-        self.path = str(path)
+    def __init__(self, path: str | Path | None, problem: str):
+        self.path = str(path) if path else ""
         self.problem = problem
-        super().__init__(f"{self.path}: {problem}")
+        super().__init__(f"{self.path}: {problem}" if self.path else problem)
+
+
+class TakeError(MocapfillError):
+    """A file could not be read as a C3D take."""
+
+
+class ExportError(MocapfillError):
+    """A cleaned take (or another output) could not be written; nothing partial was left."""

@@ -17,7 +17,7 @@ from typing import Mapping
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
-from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.errors import ExportError
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take, parse_take
 
@@ -39,12 +39,12 @@ def _same_file(a: Path, b: Path) -> bool:
 def _check_fills(take: Take, fills: Mapping[Gap, np.ndarray]) -> None:
     for gap, values in fills.items():
         if not (0 <= gap.marker < take.n_markers and 0 <= gap.start < gap.stop <= take.n_frames):
-            raise TakeError(take.path, f"fill {gap.key} lies outside the take")
+            raise ExportError(take.path, f"fill {gap.key} lies outside the take")
         v = np.asarray(values)
         if v.shape != (gap.frames, 3) or not np.isfinite(v).all():
-            raise TakeError(take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} has invalid values")
+            raise ExportError(take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} has invalid values")
         if not np.isnan(take.positions[gap.start : gap.stop, gap.marker]).all():
-            raise TakeError(
+            raise ExportError(
                 take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} would overwrite recorded samples"
             )
 
@@ -61,7 +61,7 @@ def patch_bytes(take: Take, data: bytearray, fills: Mapping[Gap, np.ndarray]) ->
         try:
             encoded = fmt.encode_samples(lay, values)
         except fmt.FormatProblem as e:
-            raise TakeError(take.path, f"{take.labels[gap.marker]} {gap.start}-{gap.stop}: {e}") from None
+            raise ExportError(take.path, f"{take.labels[gap.marker]} {gap.start}-{gap.stop}: {e}") from None
         buf[offsets[:, None] + np.arange(width)] = encoded
         written += gap.frames
     return written
@@ -74,12 +74,12 @@ def _verify(take: Take, tmp: Path, fills: Mapping[Gap, np.ndarray]) -> None:
     for gap, values in fills.items():
         expected[gap.start : gap.stop, gap.marker] = values
     if back.positions.shape != expected.shape:
-        raise TakeError(tmp, "written file does not read back with the same shape")
+        raise ExportError(tmp, "written file does not read back with the same shape")
     tol = 1e-3 * max(1.0, float(np.abs(expected[np.isfinite(expected)]).max(initial=0))) if take.layout.is_float else abs(take.layout.scale)
     same_nan = np.array_equal(np.isnan(back.positions), np.isnan(expected))
     close = np.allclose(back.positions, expected, atol=tol, rtol=0, equal_nan=True)
     if not (same_nan and close):
-        raise TakeError(tmp, "written file does not read back as intended; nothing was written")
+        raise ExportError(tmp, "written file does not read back as intended; nothing was written")
 
 
 def export_take(take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False) -> ExportReport:
@@ -87,19 +87,19 @@ def export_take(take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Pat
     ``out_path`` is the input and ``overwrite`` is set."""
     out = Path(out_path).expanduser().absolute()
     if out.is_dir():
-        raise TakeError(out, "is a folder; give the output file's name")
+        raise ExportError(out, "is a folder; give the output file's name")
     if not out.parent.is_dir():
-        raise TakeError(out, f"folder {out.parent} does not exist")
+        raise ExportError(out, f"folder {out.parent} does not exist")
     if out.exists() and not overwrite:
         what = "is the input take" if _same_file(out, take.path) else "already exists"
-        raise TakeError(out, f"{what}; refusing to overwrite it without --overwrite")
+        raise ExportError(out, f"{what}; refusing to overwrite it without --overwrite")
     _check_fills(take, fills)
     try:
         data = bytearray(take.path.read_bytes())
     except OSError as e:
-        raise TakeError(take.path, f"cannot read the input again: {e.strerror}") from None
+        raise ExportError(take.path, f"cannot read the input again: {e.strerror}") from None
     if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
-        raise TakeError(take.path, "the file changed on disk since it was opened; open it again before exporting")
+        raise ExportError(take.path, "the file changed on disk since it was opened; open it again before exporting")
     samples = patch_bytes(take, data, fills)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent)
     tmp = Path(tmp_name)
@@ -114,7 +114,7 @@ def export_take(take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Pat
         os.replace(tmp, out)
     except OSError as e:
         tmp.unlink(missing_ok=True)
-        raise TakeError(out, f"could not write the file: {e.strerror or e}") from None
+        raise ExportError(out, f"could not write the file: {e.strerror or e}") from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -60,12 +60,6 @@ class Take:
         used = self.layout.param("ANALOG", "USED")
         return int(used.ravel()[0]) if isinstance(used, np.ndarray) and used.size else 0
 
-    def fill_context(self):
-        from mocapfill_gui.engine.fill_types import FillContext
-
-        units = self.units if self.units in ("mm", "cm", "m") else ""
-        return FillContext(self.positions, list(self.canonical), self.rate, self.name, str(self.path), units)
-
 
 def canonical_label(label: str) -> str:
     return label.rsplit(":", 1)[-1].strip()

@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.fill_types import FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 
 BODY_PARTS: dict[str, tuple[str, ...]] = {
     "left arm": ("LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"),
@@ -123,6 +123,6 @@ def score(cut: Cut, outcomes) -> Score:
 
 
 def evaluate(cut: Cut, options: FillOptions, progress=None, cancel=None) -> Score:
-    from mocapfill_gui.engine.fill import fill_gaps
+    from mocapfill_gui.engine.dispatch import fill_gaps
 
     return score(cut, fill_gaps(cut.ctx, cut.gaps, options, progress, cancel))

@@ -10,7 +10,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, ReviewSession
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 
 AXES = ("x", "y", "z")
@@ -132,7 +132,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         if self.gap is not None and self.gap.marker == m:
             e = self.session.entry(self.gap)
             what = e.state
-            if e.candidate is not None and e.state != "rejected":
+            if e.candidate is not None and e.state != REJECTED:
                 q = "" if e.candidate.quality is None else f", quality {e.candidate.quality:.2f}"
                 what += f", {e.candidate.method}{q}"
             sel = f" - gap {self.gap.start}-{self.gap.stop - 1} ({what})"

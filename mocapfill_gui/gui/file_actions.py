@@ -9,7 +9,9 @@ from pathlib import Path
 
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.errors import ExportError, TakeError
+from mocapfill_gui.engine.api import FillOptions
+from mocapfill_gui.engine.prior.resolve import resolve_prior
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.settings import add_recent, recent_files, remove_recent
 from mocapfill_gui.gui.workers import BackgroundCall
@@ -20,7 +22,7 @@ DB_FOLDER, C3D_TAKES, OWN_ONLY = "Database folder…", "C3D takes…", "Own take
 
 def _read_take(path):
     """Load the take and its review session (Qt-free; runs in the pool or the GUI thread)."""
-    from mocapfill_gui.core.review_store import open_session
+    from mocapfill_gui.review.store import open_session
     from mocapfill_gui.core.take import load_take
 
     take = load_take(path)
@@ -133,11 +135,8 @@ class FileActions:
         """Read the prior in the background (warms the engine's cache); say so if it cannot serve this take."""
         if self.take is None:
             return
-        from mocapfill_gui.engine.fill_types import FillOptions
-        from mocapfill_gui.engine.prior_resolve import resolve_prior
-
-        ctx = self.take.fill_context()
-        opts = FillOptions(method="prior", self_prior=False, extra={"units": self.take.units})
+        ctx = self.fill_context()
+        opts = FillOptions(method="prior", self_prior=False)
         call = BackgroundCall(lambda progress, cancel: resolve_prior(list(paths), ctx, opts), self)
         self.statusBar().showMessage("reading the prior database…")
 
@@ -184,7 +183,7 @@ class FileActions:
             self.build_prior(sources, out)
 
     def build_prior(self, sources: list[str], out: str) -> BackgroundCall:
-        from mocapfill_gui.engine.prior_db import build_database, save_database
+        from mocapfill_gui.engine.prior.database import build_database, save_database
 
         def work(progress, cancel):
             db = build_database(sources, progress=progress, cancel=cancel)
@@ -223,7 +222,7 @@ class FileActions:
             return
         if not self._export_checks():
             return
-        from mocapfill_gui.core.review_store import may_write
+        from mocapfill_gui.review.store import may_write
 
         default_dir = Path(str(self.settings.value("paths/export", "")) or self.take.path.parent)
         if not may_write(default_dir):  # also a folder marked read-only that root could write
@@ -264,7 +263,7 @@ class FileActions:
         QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
         try:
             report = export_take(self.take, self.session.accepted_fills(), out, overwrite=overwrite)
-        except TakeError as e:
+        except ExportError as e:
             QtWidgets.QApplication.restoreOverrideCursor()
             dialogs.message(self, "error", "Export failed", f"{e.path}\n\n{e.problem}")
             return None

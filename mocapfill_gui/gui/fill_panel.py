@@ -5,11 +5,8 @@ import math
 
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.engine.fill_types import FillOptions
-
-METHODS = ["auto", "prior", "rigid", "pattern", "spline", "linear"]
-DONOR_METHODS = ("pattern", "rigid")
-PRIOR_METHODS = ("auto", "prior")
+from mocapfill_gui.engine.api import FillOptions
+from mocapfill_gui.engine.registry import METHODS
 WEIGHTS_VERSION = "2"
 
 
@@ -82,7 +79,9 @@ class FillPanel(QtWidgets.QWidget):
         super().__init__(parent)
         d = FillOptions()
         self.method = QtWidgets.QComboBox()
-        self.method.addItems(METHODS)
+        for i, info in enumerate(METHODS.values()):
+            self.method.addItem(info.name)
+            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ToolTipRole)
         self.k = QtWidgets.QSpinBox()
         self.k.setRange(1, 128)
         self.k.setValue(d.k)
@@ -171,11 +170,13 @@ class FillPanel(QtWidgets.QWidget):
         self.prior_label.setText(text)
 
     def _method_changed(self, method: str) -> None:
-        prior = method in PRIOR_METHODS
+        info = METHODS[method]
+        prior = info.uses_prior
         for w in (self.k, self.w_pose, self.w_motion, self.w_smooth, self.defaults_btn, self.own_take, self.prior_btn):
             w.setEnabled(prior)
-        self.donors.setEnabled(method in DONOR_METHODS)
-        self.donor_note.setEnabled(method in DONOR_METHODS)
+        self.donors.setEnabled(info.takes_donors)
+        self.donor_note.setEnabled(info.takes_donors)
+        self.method.setToolTip(f"{info.display}: {info.help}")
         self.method_changed.emit(method)
 
     def _donors_changed(self) -> None:
@@ -187,7 +188,7 @@ class FillPanel(QtWidgets.QWidget):
 
     def options(self, prior=None) -> FillOptions:
         method = self.method.currentText()
-        donors = self.chosen_donors() if method in DONOR_METHODS else ()
+        donors = self.chosen_donors() if METHODS[method].takes_donors else ()
         return FillOptions(method=method, donors=donors or None, k=self.k.value(), w_pose=self.w_pose.value(),
                            w_motion=self.w_motion.value(), w_smooth=self.w_smooth.value(),
                            self_prior=self.own_take.isChecked(), prior=prior)

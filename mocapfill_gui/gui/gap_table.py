@@ -8,7 +8,7 @@ from __future__ import annotations
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import STATES, ReviewSession
+from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 
 # "Last" is the last missing frame (inclusive); the CLI's exclusive ``stop`` is Last + 1
@@ -97,7 +97,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
                 return f"{v:.2f}"
             if name == "Quality":
                 return "" if v is None else f"{v:.2f}"
-            if name == "State" and v == "unfilled" and self.session.entries[self.gaps[row]].note:
+            if name == "State" and v == State.UNFILLED and self.session.entries[self.gaps[row]].note:
                 return "unfilled (!)"
             return v
         if role == QtCore.Qt.ToolTipRole:
@@ -224,9 +224,9 @@ class GapTablePanel(QtWidgets.QWidget):
         if text == "all":
             self.proxy.set_states(STATES)
         elif text.startswith("pending"):
-            self.proxy.set_states(("unfilled", "candidate"))
+            self.proxy.set_states(PENDING)
         else:
-            self.proxy.set_states((text,))
+            self.proxy.set_states((State(text),))
 
     def _current_changed(self, current, _previous) -> None:
         if current.isValid():

@@ -15,13 +15,15 @@ import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import ACCEPTED, CANDIDATE, REJECTED, Decide, ReviewSession, SetCandidates, accept_better_than
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED, Decide, ReviewSession, SetCandidates, accept_better_than
 from mocapfill_gui.core.skeleton import sticks_for
-from mocapfill_gui.engine.fill_types import GapFill, Unfillable
+from mocapfill_gui.engine.api import FillContext, FillError, GapFill, Unfillable
+from mocapfill_gui.engine.classic.fills import donor_candidates
+from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.curves import CurvesPanel
 from mocapfill_gui.gui.file_actions import FileActions
-from mocapfill_gui.gui.fill_panel import DONOR_METHODS, FillPanel
+from mocapfill_gui.gui.fill_panel import FillPanel
 from mocapfill_gui.gui.gap_table import GapTablePanel
 from mocapfill_gui.gui.menus import build_menus
 from mocapfill_gui.gui.playback import Playback
@@ -44,6 +46,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         super().__init__()
         self.settings = settings or make_settings()
         self.take = None
+        self._ctx: FillContext | None = None
         self.session: ReviewSession | None = None
         self.store = None
         self.selected: Gap | None = None
@@ -123,6 +126,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         """Show a loaded take and its (possibly restored) session."""
         self.fills.cancel_all()
         self.take, self.session, self.store = take, session, store
+        self._ctx = None
         self.undo_stack.clear()
         self.selected = None
         from mocapfill_gui.core.gaps import missing_mask
@@ -200,8 +204,8 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         no_data = f" ({len(self.no_data)} without data)" if self.no_data else ""
         self.status_take.setText(f"{t.name} | {t.n_frames} frames | {t.rate:g} Hz | {t.n_markers} markers{no_data} | {miss:.1f}% missing")
         c = s.counts()
-        self.status_counts.setText(f"| {len(s.gaps)} gaps: {c['unfilled']} unfilled, {c['candidate']} candidate, "
-                                   f"{c['accepted']} accepted, {c['rejected']} rejected")
+        self.status_counts.setText(f"| {len(s.gaps)} gaps: {c[UNFILLED]} unfilled, {c[CANDIDATE]} candidate, "
+                                   f"{c[ACCEPTED]} accepted, {c[REJECTED]} rejected")
         self._frame_changed(self.playback.frame)
 
     def _frame_changed(self, frame: int) -> None:
@@ -237,13 +241,11 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
     def _rank_donors(self) -> None:
         """Offer the selected gap's donors best first (pattern, rigid); the engine ranks them."""
         method = self.fill_panel.method.currentText()
-        if self.take is None or self.selected is None or method not in DONOR_METHODS:
+        if self.take is None or self.selected is None or not METHODS[method].takes_donors:
             return
-        from mocapfill_gui.engine.classic_fills import donor_candidates
-
         try:
-            ranked = donor_candidates(self.take.fill_context(), self.selected, method)
-        except Exception as e:  # a gap with no usable donor: offer every marker, say why
+            ranked = donor_candidates(self.fill_context(), self.selected, method)
+        except FillError as e:  # a gap with no usable donor: offer every marker, say why
             self.fill_panel.set_donor_candidates(None)
             self.fill_panel.donor_note.setText(f"donors: automatic ({e})")
             return
@@ -300,16 +302,18 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.statusBar().showMessage("nothing to fill: select a gap first", 4000)
             return None
         options = options or self.fill_panel.options(self.prior)
-        options.extra.setdefault("units", self.take.units)
-        self._fill_started = time.perf_counter()
         store = self.store
         prewrite = (lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}) if store else None
-        req = self.fills.submit(self.take.fill_context(), gaps, options, after=prewrite)
-        req.session = self.session  # a result for a take closed meanwhile is dropped
-        return req
+        return self.fills.submit(self.fill_context(), gaps, options, after=prewrite, session=self.session)
+
+    def fill_context(self) -> FillContext:
+        """The open take as the engine sees it (units resolved once per take)."""
+        if self._ctx is None or self._ctx.source_path != str(self.take.path):
+            self._ctx = FillContext.from_take(self.take)
+        return self._ctx
 
     def _fill_finished(self, req, outcomes) -> None:
-        if self.session is None or getattr(req, "session", None) is not self.session:
+        if self.session is None or req.session is not self.session:
             return  # the take was closed or replaced while the fill ran
         fills = [o for o in outcomes if isinstance(o, GapFill)]
         failed = [o for o in outcomes if isinstance(o, Unfillable)]
@@ -317,7 +321,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.session.note_unfillable(failed)
         if fills:
             push(self.undo_stack, self.session, SetCandidates(self.session, fills, ids=req.prepared), show=self._show_undone)
-        secs = time.perf_counter() - getattr(self, "_fill_started", time.perf_counter())
+        secs = time.perf_counter() - req.started
         msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
         if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
             chosen = Counter(f.method.split(":", 1)[-1] for f in fills)

@@ -14,15 +14,16 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import STATES, ReviewSession
+from mocapfill_gui.review.session import STATES, ReviewSession, State
 
 STATE_COLOURS = {
-    "unfilled": (225, 70, 70),
-    "candidate": (245, 175, 40),
-    "accepted": (70, 200, 100),
-    "rejected": (140, 140, 155),
+    State.UNFILLED: (225, 70, 70),
+    State.CANDIDATE: (245, 175, 40),
+    State.ACCEPTED: (70, 200, 100),
+    State.REJECTED: (140, 140, 155),
 }
-STATE_NAMES = {"unfilled": "unfilled", "candidate": "candidate fill", "accepted": "accepted", "rejected": "rejected"}
+STATE_NAMES = {State.UNFILLED: "unfilled", State.CANDIDATE: "candidate fill", State.ACCEPTED: "accepted",
+               State.REJECTED: "rejected"}
 NO_DATA_COLOUR = (110, 110, 125)  # a marker never seen in the take: nothing to fill from
 ROW_HALF = 0.38
 LABEL_POINTS = 7.0

@@ -6,7 +6,7 @@ from typing import Callable
 from PySide6 import QtGui
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import Command, ReviewSession
+from mocapfill_gui.review.session import Command, ReviewSession
 
 
 class SessionCommand(QtGui.QUndoCommand):

@@ -12,7 +12,7 @@ import numpy as np
 import pyqtgraph.opengl as gl
 from PySide6 import QtGui
 
-from mocapfill_gui.engine.fill_types import NeighbourTrace
+from mocapfill_gui.engine.api import NeighbourTrace
 
 TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
 VISIBLE = (0.85, 0.88, 0.95, 1.0)

@@ -7,6 +7,7 @@ the worker and nobody polls the event loop.
 """
 from __future__ import annotations
 
+import logging
 import threading
 import time
 import traceback
@@ -14,8 +15,13 @@ from typing import Any, Callable
 
 from PySide6 import QtCore
 
+from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.fill_types import Cancelled, FillContext, FillOptions
+from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions
+from mocapfill_gui.engine.dispatch import fill_gaps
+
+
+log = logging.getLogger(__name__)
 
 
 class JobSignals(QtCore.QObject):
@@ -64,8 +70,11 @@ class Job(QtCore.QRunnable):
                 self._emit("cancelled")
                 return
             detail = str(e) or type(e).__name__
-            if not isinstance(e, (ValueError, OSError)) and type(e).__name__ not in ("FillError", "TakeError"):
+            if not isinstance(e, (MocapfillError, ValueError, OSError)):  # a bug: keep its trace
+                log.exception("background job %d failed", self.job_id)
                 detail = f"{type(e).__name__}: {detail}\n\n{traceback.format_exc(limit=3)}"
+            else:
+                log.warning("background job %d: %s", self.job_id, detail)
             self._emit("failed", detail)
         else:
             self._emit("cancelled" if self.stop.is_set() else "finished", *(() if self.stop.is_set() else (result,)))
@@ -74,12 +83,14 @@ class Job(QtCore.QRunnable):
 class FillRequest(QtCore.QObject):
     """One fill request as the GUI sees it; the result arrives through the controller."""
 
-    def __init__(self, job_id: int, gaps: list[Gap], options: FillOptions):
+    def __init__(self, job_id: int, gaps: list[Gap], options: FillOptions, session: object = None):
         super().__init__()
         self.job_id = job_id
         self.gaps = gaps
         self.options = options
-        self.prepared = None
+        self.session = session  # the review it was asked for: a result for a take closed meanwhile is dropped
+        self.started = time.perf_counter()
+        self.prepared = None  # what ``after`` returned in the worker (e.g. candidate ids)
 
 
 class FillController(QtCore.QObject):
@@ -106,17 +117,15 @@ class FillController(QtCore.QObject):
     def busy(self) -> bool:
         return bool(self.running)
 
-    def submit(self, ctx: FillContext, gaps: list[Gap], options: FillOptions, after=None) -> FillRequest:
+    def submit(self, ctx: FillContext, gaps: list[Gap], options: FillOptions, after=None, session=None) -> FillRequest:
         """``after(outcomes)`` runs in the worker too (e.g. writing the values to the
         autosave); its result arrives as ``request.prepared``."""
-        from mocapfill_gui.engine.fill import fill_gaps
-
         wanted = set(gaps)
         for job, req in list(self.running.values()):
             if wanted & set(req.gaps):
                 job.cancel()
         job_id, self._next = self._next, self._next + 1
-        req = FillRequest(job_id, list(gaps), options)
+        req = FillRequest(job_id, list(gaps), options, session)
         def work(progress, cancel):
             outcomes = fill_gaps(ctx, list(gaps), options, progress, cancel)
             if cancel():

@@ -20,8 +20,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from mocapfill_gui.core.gaps import Gap, runs
-from mocapfill_gui.engine.classic_quality import holdout_quality
-from mocapfill_gui.engine.donors import (
+from mocapfill_gui.engine.classic.quality import holdout_quality
+from mocapfill_gui.engine.classic.donors import (
     MIN_SCORE_FRAMES,
     TakeView,
     borders,
@@ -31,7 +31,7 @@ from mocapfill_gui.engine.donors import (
     score_donors,
     side_frames,
 )
-from mocapfill_gui.engine.fill_types import (
+from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
     FillContext,
@@ -151,7 +151,7 @@ def _spline_values(track: np.ndarray, support: np.ndarray, start: int, stop: int
 def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     check_gap(view, gap)
     b, a = _both_borders(view, gap, "a spline")
-    k = max(MIN_SPLINE_SUPPORT, int(options.spline_support))
+    k = max(MIN_SPLINE_SUPPORT, int(options.classic.spline_support))
     vis = view.visible[:, gap.marker]
     before, after = _spline_support(vis, b, a, k)
     name = view.label(gap.marker)
@@ -288,7 +288,7 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
             raise FillError("the chosen donors are (nearly) in a line, which cannot fix the segment's rotation")
         chosen_by = "user"
     else:
-        n = max(3, int(options.extra.get("rigid_donors", RIGID_DONORS)))
+        n = max(3, options.classic.rigid_donors)
         donors = _rigid_donors(view, gap, n)
         chosen_by = "auto"
     values, rms, det = _rigid_values(view, gap, donors)

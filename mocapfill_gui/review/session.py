@@ -9,16 +9,29 @@ from __future__ import annotations
 
 import uuid
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Callable, Iterable, Protocol
 
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.fill_types import GapFill, Unfillable
+from mocapfill_gui.engine.api import GapFill, Unfillable
 
-UNFILLED, CANDIDATE, ACCEPTED, REJECTED = "unfilled", "candidate", "accepted", "rejected"
-STATES = (UNFILLED, CANDIDATE, ACCEPTED, REJECTED)
-DECISIONS = (ACCEPTED, REJECTED)
+
+
+class State(StrEnum):
+    """Where a gap stands in the review. Values are what the autosave stores."""
+
+    UNFILLED = "unfilled"  # no candidate fill yet
+    CANDIDATE = "candidate"  # a fill waits for a decision
+    ACCEPTED = "accepted"  # goes into the exported file
+    REJECTED = "rejected"  # stays missing
+
+
+UNFILLED, CANDIDATE, ACCEPTED, REJECTED = State.UNFILLED, State.CANDIDATE, State.ACCEPTED, State.REJECTED
+STATES = tuple(State)
+DECISIONS = (State.ACCEPTED, State.REJECTED)
+PENDING = (State.UNFILLED, State.CANDIDATE)
 
 
 @dataclass
@@ -26,14 +39,14 @@ class GapEntry:
     gap: Gap
     candidate: GapFill | None = None
     candidate_id: str = ""  # names the candidate's values in the autosave
-    decision: str | None = None  # ACCEPTED, REJECTED or None (pending)
+    decision: State | None = None  # ACCEPTED, REJECTED or None (pending)
     note: str = ""  # why the last fill request left this gap unfilled
 
     @property
-    def state(self) -> str:
+    def state(self) -> State:
         if self.decision:
             return self.decision
-        return CANDIDATE if self.candidate is not None else UNFILLED
+        return State.CANDIDATE if self.candidate is not None else State.UNFILLED
 
 
 class Command(Protocol):
@@ -104,10 +117,11 @@ class ReviewSession:
         self._notify(changed)
 
     def restore(self, gap: Gap, candidate: GapFill | None, candidate_id: str, decision: str | None) -> None:
+        """``decision`` as stored ("accepted", "rejected" or None); anything else is no decision."""
         """Put back what the autosave recorded, without making it an undoable step."""
         e = self.entries[gap]
         e.candidate, e.candidate_id = candidate, candidate_id if candidate is not None else ""
-        e.decision = decision if decision in DECISIONS else None
+        e.decision = State(decision) if decision in DECISIONS else None
 
     def _changed(self, gaps: list[Gap]) -> None:
         if self.autosave is not None:
@@ -167,9 +181,10 @@ class SetCandidates:
 class Decide:
     """Accept or reject gaps, or clear the decision (``decision=None``)."""
 
-    def __init__(self, session: ReviewSession, gaps: Iterable[Gap], decision: str | None, text: str = ""):
+    def __init__(self, session: ReviewSession, gaps: Iterable[Gap], decision: State | None, text: str = ""):
         if decision is not None and decision not in DECISIONS:
-            raise ValueError(f"decision must be one of {DECISIONS} or None, not {decision!r}")
+            raise ValueError(f"decision must be one of {', '.join(DECISIONS)} or None, not {decision!r}")
+        decision = State(decision) if decision is not None else None
         gaps = [g for g in gaps if g in session.entries]
         if decision == ACCEPTED:
             gaps = [g for g in gaps if session.entries[g].candidate is not None]
@@ -192,7 +207,7 @@ class Decide:
         return _put_back(session, self.before)
 
 
-def _nothing_to_do(decision: str | None) -> str:
+def _nothing_to_do(decision: State | None) -> str:
     if decision == ACCEPTED:
         return "nothing to accept: the selected gaps have no candidate fill or are already accepted"
     return f"nothing to change: the selected gaps are already {decision or 'pending'}"

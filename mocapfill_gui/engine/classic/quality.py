@@ -14,7 +14,8 @@ from typing import Callable
 import numpy as np
 
 from mocapfill_gui.core.gaps import runs
-from mocapfill_gui.engine.donors import TakeView
+from mocapfill_gui.engine.api import FillError
+from mocapfill_gui.engine.classic.donors import TakeView
 
 N_TESTS = 6  # hidden stretches per gap
 MIN_TEST_FRAMES = 3
@@ -83,7 +84,7 @@ def holdout_quality(
     for s in chosen:
         try:
             est = fill(s, s + test_len)
-        except Exception:  # a test stretch the method refuses tells nothing about the real gap
+        except (FillError, ValueError, np.linalg.LinAlgError):  # a refused stretch tells nothing about the gap
             continue
         errs.append(np.mean(np.sum((est - truth[s : s + test_len]) ** 2, axis=1)))
     if not errs:

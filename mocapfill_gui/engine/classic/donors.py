@@ -27,7 +27,7 @@ from itertools import combinations
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.fill_types import FillContext, FillError
+from mocapfill_gui.engine.api import FillContext, FillError
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
 SCORE_WINDOW_S = 1.0  # visible time on each side of the gap that donors are judged on

@@ -9,21 +9,27 @@ gaps the take has.
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, replace
+from typing import Mapping
 
 import numpy as np
 
+from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.fill_types import (
+from mocapfill_gui.engine.api import (
+    Cancel,
     Cancelled,
     FillContext,
     FillOptions,
     FillOutcome,
     GapFill,
+    MethodRunner,
+    Progress,
     Unfillable,
 )
 
-CANDIDATES = ("prior", "rigid", "pattern", "spline", "linear")
+log = logging.getLogger(__name__)
 MIN_TEST_FRAMES = 6
 TEST_ROUNDS = ((-1, False), (1, False), (-1, True), (1, True))  # (side, further out)
 
@@ -116,17 +122,20 @@ def place_tests(groups: list[Group], visible: np.ndarray, side: int, far: bool =
     return placed
 
 
-def _run(method: str, ctx: FillContext, gaps: list[Gap], options: FillOptions, cancel) -> dict[Gap, FillOutcome]:
-    from mocapfill_gui.engine.fill import method_runner
-
+def _run(runner: MethodRunner, method: str, ctx: FillContext, gaps: list[Gap], options: FillOptions,
+         cancel: Cancel) -> dict[Gap, FillOutcome]:
     if not gaps:
         return {}
     try:
-        outcomes = method_runner(method)(ctx, gaps, replace(options, method=method), lambda f, m: None, cancel)
+        outcomes = runner(ctx, gaps, replace(options, method=method), lambda f, m: None, cancel)
     except Cancelled:
         raise
-    except Exception as e:  # a method that fails outright is out of the running, not fatal
+    except MocapfillError as e:  # e.g. a prior that cannot serve this take: out of the running
+        log.info("auto: %s cannot take part: %s", method, e)
         return {g: Unfillable(g, method, f"{method} failed: {e}") for g in gaps}
+    except Exception as e:  # a bug in one method must not cost the others; logged with its traceback
+        log.exception("auto: %s failed", method)
+        return {g: Unfillable(g, method, f"{method} failed: {type(e).__name__}: {e}") for g in gaps}
     return {o.gap: o for o in outcomes}
 
 
@@ -142,11 +151,16 @@ def _rmse(outcomes: dict[Gap, FillOutcome], tests: list[Gap], truth: np.ndarray)
     return float(np.sqrt(sq / n)) if n else float("inf")
 
 
-def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress, cancel) -> list[FillOutcome]:
-    candidates = tuple(options.extra.get("auto_candidates", CANDIDATES))
+def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel, *,
+             runners: Mapping[str, MethodRunner]) -> list[FillOutcome]:
+    """``runners``: the candidate methods by name (the registry passes its own)."""
+    candidates = tuple(options.auto.candidates)
+    unknown = [c for c in candidates if c not in runners]
+    if unknown:
+        raise ValueError(f"auto cannot try {', '.join(unknown)}; it chooses among {', '.join(runners)}")
     groups = group_gaps(gaps)
     visible = ~np.isnan(ctx.positions).any(axis=2)
-    rounds = TEST_ROUNDS[: int(options.extra.get("auto_rounds", len(TEST_ROUNDS)))]
+    rounds = TEST_ROUNDS[: options.auto.rounds]
     errors = np.full((len(groups), len(candidates), len(rounds)), np.inf)
     tested_frames = np.zeros((len(groups), len(rounds)), dtype=int)
     steps = (len(rounds) + 1) * len(candidates)
@@ -163,7 +177,7 @@ def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress, 
             if cancel():
                 raise Cancelled()
             progress(step / steps, f"testing {method} near the gaps")
-            out = _run(method, test_ctx, all_tests, options, cancel)
+            out = _run(runners[method], method, test_ctx, all_tests, options, cancel)
             for i, tests in placed.items():
                 errors[i, c, s] = _rmse(out, tests, ctx.positions)
                 tested_frames[i, s] = max(t.frames for t in tests)
@@ -175,7 +189,7 @@ def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress, 
         if cancel():
             raise Cancelled()
         progress(min(0.99, step / steps), f"filling with {method}")
-        real.append(_run(method, ctx, gaps, options, cancel))
+        real.append(_run(runners[method], method, ctx, gaps, options, cancel))
         step += 1
     results: dict[Gap, FillOutcome] = {}
     for i, gr in enumerate(groups):

@@ -17,10 +17,10 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from mocapfill_gui.engine.fill_types import Cancelled
-from mocapfill_gui.engine.prior_db import PriorDatabase
+from mocapfill_gui.engine.api import Cancelled, PriorTuning
+from mocapfill_gui.engine.prior.database import PriorDatabase
 
-PCA_DIMS = 16
+PCA_DIMS = PriorTuning.pca_dims
 PCA_SAMPLE = 4000
 OVERSAMPLE = 3
 QUERY_EPS = 1.0  # approximate kd-tree search: candidates within (1 + eps) of the true distance

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine import neighbours as nb
-from mocapfill_gui.engine.fill_types import (
+from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
     FillContext,
@@ -27,10 +27,9 @@ from mocapfill_gui.engine.fill_types import (
     Progress,
     Unfillable,
 )
-from mocapfill_gui.engine.normalise import RootError, denormalise, normalise, take_root
-from mocapfill_gui.engine.prior_db import UNIT_SCALE, PriorDatabase, PriorError, body_scale
-from mocapfill_gui.engine.prior_estimate import (
-    ANCHORS,
+from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
+from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
+from mocapfill_gui.engine.prior.estimate import (
     Estimate,
     Prepared,
     SharedSearch,
@@ -41,14 +40,11 @@ from mocapfill_gui.engine.prior_estimate import (
     tau,
     unit_query_frames,
 )
-from mocapfill_gui.engine.prior_resolve import resolve_prior, take_units
-from mocapfill_gui.engine.synthesis import BORDER, solve_run
+from mocapfill_gui.engine.prior.resolve import resolve_prior
+from mocapfill_gui.engine.prior.synthesis import BORDER, solve_run
 
 METHOD = "prior"
-OFFSET_FRAMES = 12  # frames each side of a gap used to measure the actor offset
-TAPER_FRAMES = 30  # the pose weight ramps up over this many frames from a known border
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
-INDEX_BUDGET_ROWS = 750_000  # tree rows built per fill for unit-specific indexes
 MAX_SPECIFIC_UNITS = 8
 QUALITY_SCALE = 1.3  # error / neighbour spread, measured leave-one-actor-out (351 gaps, r = 0.93)
 
@@ -76,7 +72,7 @@ def solve_units(gaps: list[Gap]) -> list[Unit]:
 
 def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillOptions) -> Prepared:
     """The take in database columns and root-local mm, with every requested gap hidden."""
-    scale = UNIT_SCALE.get(take_units(ctx, options, db.cluster), 1.0) / UNIT_SCALE.get(db.units, 1.0)
+    scale = ctx.to_mm / UNIT_SCALE.get(db.units, 1.0)
     take_col = np.array([ctx.labels.index(lab) if lab in ctx.labels else -1 for lab in db.labels])
     world = np.full((ctx.n_frames, len(db.labels), 3), np.nan)
     have = take_col >= 0
@@ -104,7 +100,7 @@ def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: Fill
         ok = np.isfinite(diff).all(axis=1)
         return diff[ok].mean(axis=0) if ok.any() else None
 
-    span = int(options.extra.get("offset_frames", OFFSET_FRAMES))
+    span = int(options.prior_tuning.offset_frames)
     before, after = side(g.start - span, g.start), side(g.stop, g.stop + span)
     n = g.frames
     if before is None and after is None:
@@ -121,7 +117,7 @@ def _pose_taper(n: int, has_before: bool, has_after: bool, options: FillOptions)
     Next to real data the neighbour mean must yield to the data itself, so the fill leaves
     the border with the data's own position and velocity.
     """
-    ramp = float(options.extra.get("taper", TAPER_FRAMES))
+    ramp = float(options.prior_tuning.taper_frames)
     if ramp <= 0:
         return np.full(n, options.w_pose)
     i = np.arange(n, dtype=float)
@@ -143,7 +139,7 @@ def solve_gap(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: Fil
     """Root-local positions (n, 3) of one gap and the offsets (n, 3) applied to its targets."""
     lo = int(est.frames[0])
     offs = _offsets(p, est, col, s, g, options)
-    if not options.extra.get("offset", True):
+    if not options.prior_tuning.offset:
         offs = np.zeros_like(offs)
     n = g.frames
     target = est.pose[g.start - lo:g.stop - lo, s] + offs[1:-1]
@@ -155,7 +151,7 @@ def solve_gap(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: Fil
     before = _finite_run(p.local[max(g.start - BORDER, 0):g.start, col][::-1])[::-1]
     after = _finite_run(p.local[g.stop:g.stop + BORDER, col])
     weights = _pose_taper(n, len(before) > 0, len(after) > 0, options)
-    sigma = float(options.extra.get("confidence", 0.0))
+    sigma = float(options.prior_tuning.confidence)
     if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
         weights = weights / (1.0 + (est.spread[g.start - lo:g.stop - lo, s] / sigma) ** 2)
     return solve_run(target, step, before, after, weights, options.w_motion, options.w_smooth), offs[1:-1]
@@ -208,7 +204,7 @@ class _Runner:
         return self._shared
 
     def window(self, a: int, b: int) -> tuple[int, int]:
-        span = max(int(self.options.extra.get("offset_frames", OFFSET_FRAMES)), BORDER)
+        span = max(int(self.options.prior_tuning.offset_frames), BORDER)
         return max(0, a - span), min(self.ctx.n_frames, b + span)
 
     def unit(self, unit: Unit, specific: bool) -> list[FillOutcome]:
@@ -241,7 +237,7 @@ class _Runner:
         usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(axis=(1, 2))
         qf = unit_query_frames(lo, usable)
         rows, w = search(p, index, p.local[qf], p.vel[qf], o, self.cancel, qf, (p.local, p.vel))
-        anchors = anchor_markers(p.db, feats, targets, int(o.extra.get("anchors", ANCHORS)))
+        anchors = anchor_markers(p.db, feats, targets, int(o.prior_tuning.anchors))
         est = regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
         solved = {g: solve_gap(p, est, self.col_of[g.marker], targets.index(self.col_of[g.marker]), g, o) for g in todo}
         offs_by_col: dict[int, np.ndarray] = {}
@@ -264,7 +260,7 @@ class _Runner:
         a, b = self.window(g.start, g.stop)
         vis = np.isfinite(p.local[g.start:g.stop]).all(axis=2).all(axis=0)
         cands = [j for j in np.flatnonzero(vis) if j != col]
-        anchors = anchor_markers(p.db, cands, [col], int(self.options.extra.get("anchors", ANCHORS)))
+        anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
         est = self.shared().estimate(a, b, [col], anchors)
         x, offs = solve_gap(p, est, col, 0, g, self.options)
         trace = _trace(p, est, g.start, g.stop, {col: offs}, self.ctx)
@@ -278,7 +274,7 @@ def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> se
     ``MAX_TREE_ROWS``), so only the largest units get their own; the many small ones of a
     take with scattered gaps share one all-marker index.
     """
-    budget = int(options.extra.get("index_budget_rows", INDEX_BUDGET_ROWS))
+    budget = int(options.prior_tuning.index_budget_rows)
     tree_rows = max(1, min(db_rows, nb.MAX_TREE_ROWS))
     n = int(np.clip(budget // tree_rows, 1, MAX_SPECIFIC_UNITS))
     size = [sum(g.frames for g in u.gaps) for u in units]

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mocapfill_gui.engine.fill_types import FillContext, FillOptions
-from mocapfill_gui.engine.normalise import RootError, find_root_cluster
-from mocapfill_gui.engine.prior_db import (
+from mocapfill_gui.engine.api import FillContext, FillOptions
+from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster
+from mocapfill_gui.engine.prior.database import (
     PriorDatabase,
     PriorError,
     build_database,
@@ -26,22 +26,6 @@ from mocapfill_gui.engine.prior_db import (
 
 _CACHE: dict[tuple, PriorDatabase] = {}
 _CACHE_MAX = 8
-
-
-def take_units(ctx: FillContext, options: FillOptions, cluster: tuple[str, ...]) -> str:
-    """The take's length unit: as its file says, else guessed from the pelvis size
-    (a pelvis cluster spans ~250 mm, 25 cm or 0.25 m)."""
-    u = ctx.units or options.extra.get("units")
-    if u:
-        return str(u)
-    idx = [ctx.labels.index(c) for c in cluster if c in ctx.labels]
-    if len(idx) >= 2:
-        d = np.linalg.norm(ctx.positions[:, idx[0]] - ctx.positions[:, idx[1]], axis=1)
-        d = d[np.isfinite(d)]
-        if d.size:
-            med = float(np.median(d))
-            return "m" if med < 2.0 else "cm" if med < 60.0 else "mm"
-    return "mm"
 
 
 def _stamp(p: Path) -> tuple:
@@ -122,7 +106,7 @@ def resolve_prior(prior, ctx: FillContext, options: FillOptions) -> PriorDatabas
             db = PriorDatabase(take_labels, cluster)
             db.uid = "self"
         try:
-            chunk = self_chunk(ctx, db.labels, db.cluster, take_units(ctx, options, db.cluster))
+            chunk = self_chunk(ctx, db.labels, db.cluster, ctx.units)
         except RootError as e:
             raise PriorError(where, f"cannot place the take's root: {e}") from None
         db = db.with_chunk(chunk)

@@ -14,16 +14,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mocapfill_gui.engine import neighbours as nb
-from mocapfill_gui.engine.fill_types import Cancel, FillOptions
-from mocapfill_gui.engine.normalise import RootFrames
+from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.api import Cancel, FillOptions
+from mocapfill_gui.engine.prior.normalise import RootFrames
 from mocapfill_gui.engine.rigid_fit import rigid_fit
-from mocapfill_gui.engine.prior_db import PriorDatabase
+from mocapfill_gui.engine.prior.database import PriorDatabase
 
-ANCHORS = 4  # markers each neighbour is aligned on before averaging
-TAU = 0.05  # s; velocity features are tau * velocity, against positions
 MAX_QUERIES = 90  # neighbour queries per unit-specific search; frames between are interpolated
-WINDOW_S: tuple[float, ...] = ()  # s; e.g. (-0.16, 0.16): candidates must match those frames too (measured: no gain, off)
 SHARED_STRIDE = 8  # query every n-th frame in the shared search
 
 
@@ -72,12 +69,12 @@ class Estimate:
 
 
 def pca_dims(db: PriorDatabase, options: FillOptions) -> int:
-    """PCA dimensions of the search features (``options.extra['pca_dims']`` overrides)."""
-    return int(options.extra.get("pca_dims", nb.PCA_DIMS))
+    """PCA dimensions of the search features."""
+    return int(options.prior_tuning.pca_dims)
 
 
 def tau(options: FillOptions) -> float:
-    return float(options.extra.get("tau", TAU))
+    return float(options.prior_tuning.tau)
 
 
 def _interp_rows(known: np.ndarray, values: np.ndarray, frames: np.ndarray) -> np.ndarray:
@@ -124,7 +121,7 @@ def regress(p: Prepared, rows: np.ndarray, w: np.ndarray, query_pose: np.ndarray
     size = (nb.size_factor(p.db.row_scale(rows)) / nb.size_factor(p.body)).astype(np.float64)[..., None, None]
     tp = p.db.gather(rows, targets, "pose").astype(np.float64) * size  # (nq, k, S, 3)
     tv = p.db.gather(rows, targets, "vel").astype(np.float64) * size
-    mode = options.extra.get("align", "rigid")
+    mode = options.prior_tuning.align
     if mode != "none" and anchors:
         nq, k = rows.shape
         ap = (p.db.gather(rows, anchors, "pose").astype(np.float64) * size).reshape(nq * k, len(anchors), 3)
@@ -153,7 +150,7 @@ def search(p: Prepared, index: nb.SplitIndex, pose: np.ndarray, vel: np.ndarray,
     """
     feats = list(index.feature_cols)
     window = None
-    offs = [int(round(o * p.rate)) for o in options.extra.get("window", WINDOW_S)]
+    offs = [int(round(o * p.rate)) for o in options.prior_tuning.window_s]
     if frames is not None and source is not None and offs:
         src_pose, src_vel = source
         at = frames[:, None] + np.array(offs)[None]
@@ -165,7 +162,7 @@ def search(p: Prepared, index: nb.SplitIndex, pose: np.ndarray, vel: np.ndarray,
         window = nb.Window(np.array(offs), wf)
     dist, rows = nb.query(p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau, p.body),
                           options.k, cancel, window)
-    return rows, nb.kernel_weights(dist, float(options.extra.get("bandwidth", 1.0)))
+    return rows, nb.kernel_weights(dist, float(options.prior_tuning.bandwidth))
 
 
 def unit_query_frames(lo: int, usable: np.ndarray) -> np.ndarray:

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.review import ReviewSession, new_candidate_id
-from mocapfill_gui.engine.fill_types import GapFill, NeighbourTrace
+from mocapfill_gui.review.session import ACCEPTED, ReviewSession, new_candidate_id
+from mocapfill_gui.engine.api import GapFill, NeighbourTrace
 
 FORMAT_VERSION = 1
 
@@ -211,7 +211,7 @@ class ReviewStore:
                     self._on_disk.add(cid)
                 except ValueError as e:
                     self.problems.append(str(e))
-                    cid, decision = "", (decision if decision != "accepted" else None)
+                    cid, decision = "", (decision if decision != ACCEPTED else None)
             session.restore(gap, cand, cid, decision)
             restored += 1
         return restored

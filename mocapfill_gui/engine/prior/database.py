@@ -19,23 +19,17 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from mocapfill_gui.core.errors import TakeError
-from mocapfill_gui.engine.fill_types import Cancelled, FillError
-from mocapfill_gui.engine.normalise import RootError, find_root_cluster, normalise, take_root
+from mocapfill_gui.core.errors import MocapfillError, TakeError
+from mocapfill_gui.engine.api import UNIT_SCALE, Cancelled
+from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster, normalise, take_root
 
 FORMAT = "mocapfill-prior/1"
-UNIT_SCALE = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
 MIN_SHARED_FRACTION = 0.6  # a prior take must carry at least this share of the database's markers
 MIN_PRESENT_FRACTION = 0.5  # a marker seen in fewer frames than this is not a database column
 
 
-class PriorError(FillError):
+class PriorError(MocapfillError):
     """A prior database or prior take cannot be used; names the file and the problem."""
-
-    def __init__(self, path: str | Path, problem: str):
-        self.path = str(path)
-        self.problem = problem
-        super().__init__(f"{self.path}: {problem}")
 
 
 @dataclass

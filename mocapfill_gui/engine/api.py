@@ -1,0 +1,225 @@
+"""The engine's front door: what a fill request carries in, and what every method gives back.
+
+A request is a ``FillContext`` (the take as the engine sees it, units resolved once) plus
+``FillOptions`` (typed, documented fields; tuning knobs nested per family). A method that
+cannot fill a gap says so (``Unfillable`` with a reason) instead of returning garbage; the
+review session and the CLI show that reason to the technician.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, Literal, Sequence, Union
+
+import numpy as np
+
+from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.clusters import RootError, find_root_cluster
+
+if TYPE_CHECKING:  # only for annotations: the engine never needs the file behind a take
+    from mocapfill_gui.core.take import Take
+
+Progress = Callable[[float, str], None]
+"""progress(fraction in [0, 1], short message)."""
+
+Cancel = Callable[[], bool]
+"""cancel() -> True once the caller wants the fill stopped."""
+
+Units = Literal["mm", "cm", "m"]
+UNIT_SCALE: dict[str, float] = {"mm": 1.0, "cm": 10.0, "m": 1000.0}  # -> millimetres
+
+
+class FillError(MocapfillError):
+    """This method cannot fill this gap; the message says why, in the technician's terms."""
+
+    def __init__(self, problem: str, path: str | Path | None = None):
+        super().__init__(path, problem)
+
+
+class Cancelled(Exception):
+    """The caller asked the fill to stop; nothing partial is returned."""
+
+
+# -- outcomes ----------------------------------------------------------------------------------
+
+
+@dataclass
+class NeighbourTrace:
+    """Which database poses produced each filled frame, so the GUI can show them.
+
+    Rows are the frames ``start .. start + len(weight)`` of the take.
+    """
+
+    start: int
+    sources: list[str]
+    take_index: np.ndarray  # (n, k) int32, index into ``sources``
+    frame: np.ndarray  # (n, k) int32, frame within that source take
+    weight: np.ndarray  # (n, k) float32, kernel-regression weights (rows sum to 1)
+    poses: np.ndarray | None = None  # (n, k, M, 3) float32, placed in the take's coordinates
+
+
+@dataclass
+class GapFill:
+    """A candidate fill for one gap."""
+
+    gap: Gap
+    values: np.ndarray  # (gap.frames, 3) in the take's units
+    method: str
+    params: dict[str, Any] = field(default_factory=dict)
+    donors: tuple[str, ...] = ()
+    quality: float | None = None  # estimated RMS error in the take's units; lower is better
+    quality_basis: str = ""  # how ``quality`` was estimated, in words
+    frame_cost: np.ndarray | None = None  # (gap.frames,) per-frame cost, where the method has one
+    neighbours: NeighbourTrace | None = None
+    group: str = ""  # shared by gaps that were filled together in one solve
+
+
+@dataclass
+class Unfillable:
+    gap: Gap
+    method: str
+    reason: str
+
+
+FillOutcome = Union[GapFill, Unfillable]
+
+MethodRunner = Callable[[ "FillContext", list[Gap], "FillOptions", Progress, Cancel], list[FillOutcome]]
+"""run(ctx, gaps, options, progress, cancel) -> one outcome per gap, in order."""
+
+
+# -- the take as the engine sees it ------------------------------------------------------------
+
+
+def guess_units(positions: np.ndarray, labels: Sequence[str]) -> Units:
+    """Length unit of a take whose file does not say, from the size of its root cluster.
+
+    A pelvis (or any rigid cluster found on a person) spans ~250 mm, 25 cm or 0.25 m.
+    """
+    try:
+        cluster = find_root_cluster(positions, list(labels))
+    except RootError:
+        return "mm"
+    idx = [list(labels).index(c) for c in cluster]
+    d = np.linalg.norm(positions[:, idx[0]] - positions[:, idx[1]], axis=1)
+    d = d[np.isfinite(d)]
+    if not d.size:
+        return "mm"
+    med = float(np.median(d))
+    return "m" if med < 2.0 else "cm" if med < 60.0 else "mm"
+
+
+@dataclass
+class FillContext:
+    """The take as the engine sees it: no file handling, no Qt, units always known.
+
+    ``units`` is the file's own ``POINT:UNITS`` when it names mm, cm or m; otherwise it was
+    guessed from the body's size, and ``units_guessed`` says so.
+    """
+
+    positions: np.ndarray  # (frames, markers, 3) float64, NaN where missing
+    labels: list[str]  # canonical labels (after the last ':')
+    rate: float
+    name: str = ""
+    source_path: str = ""
+    units: Units = "mm"
+    units_guessed: bool = False
+
+    @classmethod
+    def from_take(cls, take: Take) -> FillContext:
+        positions, labels = take.positions, list(take.canonical)
+        if take.units in UNIT_SCALE:
+            units, guessed = take.units, False
+        else:
+            units, guessed = guess_units(positions, labels), True
+        return cls(positions, labels, float(take.rate), take.name, str(take.path), units, guessed)  # type: ignore[arg-type]
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_markers(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def to_mm(self) -> float:
+        return UNIT_SCALE[self.units]
+
+    def index(self, label: str) -> int:
+        try:
+            return self.labels.index(label)
+        except ValueError:
+            raise FillError(f"no marker named {label!r} in this take") from None
+
+
+# -- options -----------------------------------------------------------------------------------
+
+PriorSource = Union[None, str, Path, Sequence[Union[str, Path]], Any]
+"""Where prior poses come from: None (the take's own frames only), a loaded database, or paths
+of saved databases, C3D files and folders of them."""
+
+
+@dataclass(frozen=True)
+class ClassicTuning:
+    """Knobs of the classic fills; defaults measured on the real takes (engine/classic)."""
+
+    spline_support: int = 8  # visible frames of support wanted on each side of a spline fill
+    rigid_donors: int = 3  # markers carrying a rigid-body fill when the user names none
+
+
+@dataclass(frozen=True)
+class PriorTuning:
+    """Knobs of the prior fill that benchmarks vary; defaults are the measured ones.
+
+    ``window_s`` (extra frames a candidate must match too), ``confidence`` (neighbour
+    disagreement lowers the pose weight) and ``align="none"`` were measured and are off.
+    """
+
+    pca_dims: int = 16  # dimensions of the kd-tree's PCA projection
+    tau: float = 0.05  # s; velocity features are tau * velocity, beside the positions
+    align: Literal["rigid", "translate", "none"] = "rigid"  # neighbours moved onto the anchors
+    anchors: int = 4  # visible markers each neighbour is aligned on
+    window_s: tuple[float, ...] = ()
+    bandwidth: float = 1.0  # kernel bandwidth, relative to the nearest neighbour's distance
+    offset: bool = True  # correct the actor's marker-placement offset at the borders
+    offset_frames: int = 12  # frames each side of a gap used to measure that offset
+    taper_frames: float = 30.0  # the pose weight ramps up over this many frames from a border
+    confidence: float = 0.0  # mm; 0 = off
+    index_budget_rows: int = 750_000  # tree rows built per fill for unit-specific indexes
+
+
+@dataclass(frozen=True)
+class AutoTuning:
+    """Which methods ``auto`` tries and how many local test placements it uses."""
+
+    candidates: tuple[str, ...] = ("prior", "rigid", "pattern", "spline", "linear")
+    rounds: int = 4
+
+
+@dataclass(frozen=True)
+class FillOptions:
+    """One fill request's parameters; defaults are the benchmarked ones.
+
+    The flat fields are what the CLI and the fill panel expose; per-family tuning is nested.
+    """
+
+    method: str = "auto"
+    donors: tuple[str, ...] | None = None  # user-chosen donor labels (pattern: 1, rigid: >= 3)
+    max_gap_s: float | None = None  # leave longer gaps unfilled
+    # data-driven prior fill (also used by auto when it tries the prior)
+    k: int = 32  # neighbour poses per frame
+    w_pose: float = 1.0
+    w_motion: float = 30.0
+    w_smooth: float = 1000.0
+    self_prior: bool = True  # let the take's own complete frames join the prior
+    prior: PriorSource = None
+    classic: ClassicTuning = field(default_factory=ClassicTuning)
+    prior_tuning: PriorTuning = field(default_factory=PriorTuning)
+    auto: AutoTuning = field(default_factory=AutoTuning)
+
+    def described(self) -> dict[str, Any]:
+        """The user-facing settings, for a fill's provenance."""
+        return {"k": self.k, "w_pose": self.w_pose, "w_motion": self.w_motion, "w_smooth": self.w_smooth,
+                "self_prior": self.self_prior}

@@ -1,0 +1,69 @@
+"""One entry point for every fill method, used alike by the CLI, the GUI worker and benchmarks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.api import (
+    Cancel,
+    Cancelled,
+    FillContext,
+    FillOptions,
+    FillOutcome,
+    Progress,
+    Unfillable,
+)
+from mocapfill_gui.engine.registry import method
+
+SEEN_RATIO = 20  # a marker seen for fewer than 1/20 of a gap's length has no placement to carry through it
+
+
+def _no_progress(fraction: float, message: str) -> None:
+    pass
+
+
+def _never() -> bool:
+    return False
+
+
+def fill_gaps(
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    progress: Progress | None = None,
+    cancel: Cancel | None = None,
+) -> list[FillOutcome]:
+    """Fill ``gaps`` with ``options.method``; one outcome per gap, in the order given.
+
+    Gaps longer than ``options.max_gap_s`` are refused up front. Raises ``Cancelled`` when
+    ``cancel()`` turns true; nothing partial is returned then.
+    """
+    progress = progress or _no_progress
+    cancel = cancel or _never
+    info = method(options.method)
+    refused: dict[Gap, Unfillable] = {}
+    todo = []
+    seen = (~np.isnan(ctx.positions).any(axis=2)).sum(axis=0)
+    for g in gaps:
+        if options.max_gap_s is not None and g.frames / ctx.rate > options.max_gap_s + 1e-9:
+            refused[g] = Unfillable(
+                g, info.name, f"gap of {g.frames / ctx.rate:.2f} s is longer than --max-gap {options.max_gap_s:g} s"
+            )
+        elif g.frames > SEEN_RATIO * seen[g.marker]:
+            refused[g] = Unfillable(
+                g,
+                info.name,
+                f"{ctx.labels[g.marker]} is seen in only {seen[g.marker]} frames of the take, too few to place it "
+                f"through a {g.frames}-frame gap",
+            )
+        else:
+            todo.append(g)
+    if cancel():
+        raise Cancelled()
+    done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel)} if todo else {}
+    progress(1.0, "done")
+    return [refused.get(g) or done[g] for g in gaps]
+
+
+__all__ = ["fill_gaps", "Cancelled"]
