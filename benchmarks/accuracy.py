@@ -6,12 +6,13 @@ Cases are cut with a fixed seed; one case per test take per row unless --cases s
 
     python benchmarks/accuracy.py [--cases N] [--methods linear spline ...] [--rows one,arms,...]
 """
+
 from __future__ import annotations
 
 import argparse
 import sys
-import zlib
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -20,9 +21,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from mocapfill_gui.core.take import load_take  # noqa: E402
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only  # noqa: E402
 from mocapfill_gui.engine import registry  # noqa: E402
 from mocapfill_gui.engine.api import FillContext, FillOptions  # noqa: E402
+from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only  # noqa: E402
 
 TAKES = REPO.parent / "shared" / "data" / "takes"
 ACTORS = {"01_01.c3d": "01", "85_02.c3d": "85", "85_12.c3d": "85", "HDM_mm_01-02_03_120.c3d": "mm"}
@@ -47,7 +48,12 @@ WHOLE_PART_2S_PLUS = {r for r in PEERS if r.split()[0] in ("both", "left", "head
 def rows() -> list[tuple[str, callable]]:
     out = []
     for s in (0.25, 1, 2, 4):
-        out.append((f"one marker {s:g} s", lambda ctx, rng, s=s: cut_markers(ctx, (SINGLE[int(rng.integers(len(SINGLE)))],), s, rng)))
+        out.append(
+            (
+                f"one marker {s:g} s",
+                lambda ctx, rng, s=s: cut_markers(ctx, (SINGLE[int(rng.integers(len(SINGLE)))],), s, rng),
+            )
+        )
     for part in ("left arm", "both arms", "left leg", "head"):
         for s in (1, 2, 4):
             out.append((f"{part} {s:g} s", lambda ctx, rng, p=part, s=s: cut_markers(ctx, BODY_PARTS[p], s, rng)))
@@ -118,7 +124,9 @@ def print_table(results, methods) -> None:
             if "auto" in per:
                 parts.append("auto " + ("ok" if _pooled(per["auto"])[0] <= best else "MISSED"))
             if "prior" in per and name in WHOLE_PART_2S_PLUS:
-                parts.append(f"prior<{0.6 * best:.0f} " + ("ok" if _pooled(per["prior"])[0] <= 0.6 * best else "MISSED"))
+                parts.append(
+                    f"prior<{0.6 * best:.0f} " + ("ok" if _pooled(per["prior"])[0] <= 0.6 * best else "MISSED")
+                )
             target = ", ".join(parts)
         cells.append(target)
         print("| " + " | ".join(cells) + " |")

@@ -17,6 +17,7 @@ second subprocess loads it and fills:
     .venv/bin/python benchmarks/speed.py                 # 10k, 100k, 1M
     .venv/bin/python benchmarks/speed.py --no-1m         # skip the million-frame case
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,14 +49,24 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def child_build(size: int, out: Path) -> dict:
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine.prior.database import PriorDatabase, append_chunk, make_chunk, save_database, usable_labels
+    from mocapfill_gui.engine.prior.database import (
+        PriorDatabase,
+        append_chunk,
+        make_chunk,
+        save_database,
+        usable_labels,
+    )
     from mocapfill_gui.engine.prior.normalise import find_root_cluster
 
     t0 = time.perf_counter()
@@ -72,15 +83,30 @@ def child_build(size: int, out: Path) -> dict:
         rot = _random_rotation(rng) if i >= len(takes) else np.eye(3)
         scale = rng.uniform(0.9, 1.1) if i >= len(takes) else 1.0
         world = scale * pos @ rot.T + rng.uniform(-5000, 5000, 3) + rng.normal(0, 0.5, pos.shape)
-        chunk = make_chunk(world, t.canonical, t.rate, labels, cluster, units=t.units, name=f"{t.name}#{i}",
-                           source=str(t.path), sha256=f"synthetic-{size}-{i}")
+        chunk = make_chunk(
+            world,
+            t.canonical,
+            t.rate,
+            labels,
+            cluster,
+            units=t.units,
+            name=f"{t.name}#{i}",
+            source=str(t.path),
+            sha256=f"synthetic-{size}-{i}",
+        )
         append_chunk(db, chunk, write_manifest=False)
         total += n
         i += 1
     save_database(db, out)
     build_s = time.perf_counter() - t0
     size_b = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
-    return {"frames": db.n_frames, "chunks": len(db.chunks), "build_s": build_s, "build_peak_mb": peak_mb(), "size_mb": size_b / 2**20}
+    return {
+        "frames": db.n_frames,
+        "chunks": len(db.chunks),
+        "build_s": build_s,
+        "build_peak_mb": peak_mb(),
+        "size_mb": size_b / 2**20,
+    }
 
 
 def _cut(ctx, idx, start, stop):
@@ -100,10 +126,10 @@ def _scattered(ctx, rng):
 
 def child_fill(db_path: Path, scan: bool) -> dict:
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.api import FillContext, FillOptions
-    from mocapfill_gui.engine.prior.neighbours import CACHE
+    from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.prior.database import load_database
+    from mocapfill_gui.engine.prior.neighbours import CACHE
 
     t0 = time.perf_counter()
     db = load_database(db_path)
@@ -116,7 +142,9 @@ def child_fill(db_path: Path, scan: bool) -> dict:
     def timed(c, gaps):
         t = time.perf_counter()
         out = fill_gaps(c, gaps, opts)
-        assert all(hasattr(o, "values") for o in out), [getattr(o, "reason", "") for o in out if not hasattr(o, "values")]
+        assert all(hasattr(o, "values") for o in out), [
+            getattr(o, "reason", "") for o in out if not hasattr(o, "values")
+        ]
         return time.perf_counter() - t
 
     # warm-up without the database: imports and first-call costs are not the database's
@@ -181,23 +209,38 @@ def main() -> int:
     finally:
         if a.workdir is None:
             shutil.rmtree(work, ignore_errors=True)
-    head = f"{'db frames':>10} {'build s':>8} {'build MB':>9} {'file MB':>8} {'load s':>7} {'arms2s cold':>12} {'arms2s warm':>12} {'60s scattered':>14} {'fill MB':>8}"
+    head = (
+        f"{'db frames':>10} {'build s':>8} {'build MB':>9} {'file MB':>8} {'load s':>7} "
+        f"{'arms2s cold':>12} {'arms2s warm':>12} {'60s scattered':>14} {'fill MB':>8}"
+    )
     print(head)
     print("-" * len(head))
-    for size, b, f in rows:
-        print(f"{b['frames']:>10} {b['build_s']:>8.1f} {b['build_peak_mb']:>9.0f} {b['size_mb']:>8.0f} {f['load_s']:>7.3f} "
-              f"{f['arms2_cold_s']:>12.2f} {f['arms2_warm_s']:>12.2f} {f['scattered_s']:>14.2f} {f['fill_peak_mb']:>8.0f}")
-    print(f"targets (1M): build < 60 s in < 2 GB; both arms 2 s < 1 s; 60 s scattered ({rows[-1][2]['scattered_gaps']} gaps) < 10 s")
+    for _size, b, f in rows:
+        print(
+            f"{b['frames']:>10} {b['build_s']:>8.1f} {b['build_peak_mb']:>9.0f} {b['size_mb']:>8.0f} "
+            f"{f['load_s']:>7.3f} "
+            f"{f['arms2_cold_s']:>12.2f} {f['arms2_warm_s']:>12.2f} {f['scattered_s']:>14.2f} {f['fill_peak_mb']:>8.0f}"
+        )
+    print(
+        "targets (1M): build < 60 s in < 2 GB; both arms 2 s < 1 s; "
+        f"60 s scattered ({rows[-1][2]['scattered_gaps']} gaps) < 10 s"
+    )
     if len(rows) > 1:
         (_, b0, f0), (_, b1, f1) = rows[0], rows[-1]
         ratio = b1["frames"] / b0["frames"]
-        print(f"growth {b0['frames']} -> {b1['frames']} frames (x{ratio:.0f}): build x{b1['build_s'] / b0['build_s']:.1f}, "
-              f"arms cold x{f1['arms2_cold_s'] / f0['arms2_cold_s']:.1f}, warm x{f1['arms2_warm_s'] / f0['arms2_warm_s']:.1f}, "
-              f"scattered x{f1['scattered_s'] / f0['scattered_s']:.1f}")
+        print(
+            f"growth {b0['frames']} -> {b1['frames']} frames (x{ratio:.0f}): "
+            f"build x{b1['build_s'] / b0['build_s']:.1f}, "
+            f"arms cold x{f1['arms2_cold_s'] / f0['arms2_cold_s']:.1f}, "
+            f"warm x{f1['arms2_warm_s'] / f0['arms2_warm_s']:.1f}, "
+            f"scattered x{f1['scattered_s'] / f0['scattered_s']:.1f}"
+        )
     scan = rows[-1][2].get("arms_by_length")
     if scan:
-        print(f"both-arms gap length vs fill time at {rows[-1][1]['frames']} frames (index cached): "
-              + ", ".join(f"{k} s: {v:.2f} s" for k, v in scan.items()))
+        print(
+            f"both-arms gap length vs fill time at {rows[-1][1]['frames']} frames (index cached): "
+            + ", ".join(f"{k} s: {v:.2f} s" for k, v in scan.items())
+        )
     return 0
 
 

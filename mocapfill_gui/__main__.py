@@ -1,7 +1,9 @@
 """``mocapfill-gui [FILE.c3d] [--prior DB] [--demo]``: start the review application."""
+
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import time
@@ -11,15 +13,22 @@ from pathlib import Path
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="mocapfill-gui", description="Review and fill gaps in motion-capture takes (C3D).")
     p.add_argument("file", nargs="?", metavar="FILE.c3d", help="C3D take to open")
-    p.add_argument("--prior", action="append", metavar="DB",
-                   help="prior database folder, C3D take or folder of takes (repeatable)")
+    p.add_argument(
+        "--prior", action="append", metavar="DB", help="prior database folder, C3D take or folder of takes (repeatable)"
+    )
     p.add_argument("--demo", action="store_true", help="open the built-in synthetic demonstration")
+    p.add_argument("-v", "--verbose", action="store_true", help="log debug messages (also on stderr)")
     return p.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    from mocapfill_gui import __version__
+    from mocapfill_gui.core import logs
+
+    log_path = logs.setup("mocapfill-gui", verbose=args.verbose)
+    logging.getLogger(__name__).info("mocapfill-gui %s started (log %s)", __version__, log_path)
     from PySide6 import QtCore, QtWidgets
 
     from mocapfill_gui.gui.main_window import MainWindow
@@ -45,9 +54,13 @@ def main(argv: list[str] | None = None) -> int:
         win.set_prior(args.prior, remember=False)
     smoke = os.environ.get("MOCAPFILL_SMOKE_EXIT_MS")
     if smoke:  # packaging and CI check: report what is open, then quit
+
         def report_and_quit():
             gaps = len(win.session.gaps) if win.session else 0
-            print(f"window: {win.windowTitle()} | gaps: {gaps} | ready after {time.perf_counter() - started:.2f} s", flush=True)
+            print(
+                f"window: {win.windowTitle()} | gaps: {gaps} | ready after {time.perf_counter() - started:.2f} s",
+                flush=True,
+            )
             win.close()
             app.quit()
 
@@ -62,6 +75,7 @@ def _report_unexpected_errors(win) -> None:
     from mocapfill_gui.gui import dialogs
 
     def hook(kind, value, tb):
+        logging.getLogger("mocapfill_gui.gui").critical("unexpected error", exc_info=(kind, value, tb))
         traceback.print_exception(kind, value, tb)
         text = "".join(traceback.format_exception(kind, value, tb, limit=6))
         dialogs.message(win, "error", "Unexpected error", f"{value}\n\nYour review is autosaved.\n\n{text}")

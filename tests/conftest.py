@@ -1,6 +1,8 @@
 """Shared fixtures: the real takes in ../shared/data, skipped with a reason when absent."""
+
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -12,6 +14,8 @@ VENDORS = DATA / "vendors"
 ARTIFACTS = REPO / "tests" / "artifacts"
 
 TAKE_FILES = ["01_01.c3d", "85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
+# logs of the programs under test go beside the other test artifacts, never into the user's folder
+os.environ.setdefault("MOCAPFILL_LOG_DIR", str(ARTIFACTS / "logs"))
 VENDOR_FILES = sorted(p.name for p in VENDORS.glob("*.c3d")) if VENDORS.is_dir() else []
 
 

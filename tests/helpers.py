@@ -1,4 +1,5 @@
 """Test helpers: cut gaps into a real take by rewriting its samples as missing."""
+
 from __future__ import annotations
 
 from pathlib import Path

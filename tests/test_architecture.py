@@ -1,4 +1,5 @@
 """House rules that keep the engine headless and the code base navigable."""
+
 from __future__ import annotations
 
 import re
@@ -8,7 +9,7 @@ from pathlib import Path
 
 from conftest import REPO
 
-QT_FREE = ["core", "engine", "demo"]
+QT_FREE = ["core", "engine", "review", "demo"]
 
 
 def test_import_linter_contract():
@@ -19,9 +20,9 @@ def test_import_linter_contract():
 
 def test_core_and_engine_import_without_qt():
     mods = [
-        f"mocapfill_gui.{pkg}.{f.stem}"
+        ".".join(f.relative_to(REPO).with_suffix("").parts)
         for pkg in QT_FREE
-        for f in sorted((REPO / "mocapfill_gui" / pkg).glob("*.py"))
+        for f in sorted((REPO / "mocapfill_gui" / pkg).rglob("*.py"))
         if f.stem not in ("__init__", "load_child")
     ]
     code = (
@@ -35,7 +36,11 @@ def test_core_and_engine_import_without_qt():
 
 
 def test_no_module_over_600_lines():
-    big = {str(f.relative_to(REPO)): n for f in REPO.glob("mocapfill_gui/**/*.py") if (n := len(f.read_text().splitlines())) > 600}
+    big = {
+        str(f.relative_to(REPO)): n
+        for f in REPO.glob("mocapfill_gui/**/*.py")
+        if (n := len(f.read_text().splitlines())) > 600
+    }
     assert not big, big
 
 

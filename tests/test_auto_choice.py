@@ -1,4 +1,5 @@
 """Method auto: a local hide-and-recover test picks the method per gap group."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -8,10 +9,10 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.auto import group_gaps, place_tests
-from mocapfill_gui.engine.evaluation import cut_at, labelled_only, score
-from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.api import AutoTuning, Cancelled, FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.auto import group_gaps, place_tests
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.evaluation import cut_at, labelled_only, score
 
 CLASSIC = AutoTuning(candidates=("rigid", "pattern", "spline", "linear"))
 
@@ -58,6 +59,7 @@ def test_auto_picks_rigid_for_a_head_marker_and_records_why(ctx85):
     assert err < 20 and out.quality < 40
 
 
+@pytest.mark.slow
 def test_auto_is_close_to_the_best_single_method_on_scattered_gaps(ctx85):
     from mocapfill_gui.engine.evaluation import cut_scattered
 

@@ -1,4 +1,5 @@
 """Bad files give a clear error naming the file, quickly, with bounded memory, and no output."""
+
 from __future__ import annotations
 
 import os
@@ -18,7 +19,13 @@ LIMIT_S = 30
 
 def _cli(*args, cwd=None):
     t0 = time.monotonic()
-    p = subprocess.run([sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)], capture_output=True, text=True, timeout=LIMIT_S + 10, cwd=cwd)
+    p = subprocess.run(
+        [sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=LIMIT_S + 10,
+        cwd=cwd,
+    )
     return p, time.monotonic() - t0
 
 
@@ -72,6 +79,7 @@ def _corrupt(data: bytes, seed: int, n_bytes: int) -> bytes:
     return bytes(b)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["01_01.c3d", "85_02.c3d"])
 def test_corrupted_parameters_error_or_load_consistently(take_path, tmp_path, name):
     """Each corrupted copy either loads with the original's data intact or is a clear error."""
@@ -91,12 +99,15 @@ def test_corrupted_parameters_error_or_load_consistently(take_path, tmp_path, na
             loads += 1
             # a corruption that leaves the layout readable must not change what was read
             if t.n_frames == ref.n_frames and t.n_markers == ref.n_markers:
-                assert np.array_equal(np.isnan(t.positions), np.isnan(ref.positions)) or t.layout.scale != ref.layout.scale
+                assert (
+                    np.array_equal(np.isnan(t.positions), np.isnan(ref.positions)) or t.layout.scale != ref.layout.scale
+                )
         assert time.monotonic() - t0 < LIMIT_S
     print(f"{name}: {errors} corrupted copies refused, {loads} loaded")
     assert errors > 0
 
 
+@pytest.mark.slow
 def test_cli_bad_inputs_exit_1_leave_nothing_and_stay_under_2gb(bad_files, tmp_path):
     for what, path in bad_files.items():
         before = path.read_bytes() if path.is_file() else None

@@ -1,4 +1,5 @@
 """The bounded reader agrees with ezc3d sample for sample on every real file."""
+
 from __future__ import annotations
 
 import ezc3d
@@ -34,7 +35,13 @@ def test_matches_ezc3d(folder, name):
 
 def test_take_metadata(take_path, vendor_path):
     t = load_take(take_path("01_01.c3d"))
-    assert (t.n_markers, t.n_frames, t.rate, t.units, t.first_frame) == (42, 2751, 120.0, "mm", 40)  # header numbering is 1-based
+    assert (t.n_markers, t.n_frames, t.rate, t.units, t.first_frame) == (
+        42,
+        2751,
+        120.0,
+        "mm",
+        40,
+    )  # header numbering is 1-based
     assert "LFHD" in t.canonical and all(":" not in c for c in t.canonical)
     assert load_take(vendor_path("FP_Type1.c3d")).units == "m"
     kistler = load_take(vendor_path("Kistler.c3d"))

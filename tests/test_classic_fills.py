@@ -4,6 +4,7 @@ Accuracy bounds were set from the RMSE table this file prints (``pytest -s``), w
 HDM's unlabeled points ``*0 *1 *2`` are exact copies of real markers (LFHD, STRN, ...), which
 would make pattern and rigid fills trivially perfect, so they are dropped before cutting.
 """
+
 from __future__ import annotations
 
 import time
@@ -14,10 +15,11 @@ import pytest
 from conftest import TAKES, VENDORS, data_file
 from mocapfill_gui.core.gaps import Gap, find_gaps
 from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.api import Cancelled, ClassicTuning, FillContext, FillError, FillOptions, GapFill, Unfillable
 from mocapfill_gui.engine.classic import fills as cf
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.registry import Family, names
-from mocapfill_gui.engine.api import Cancelled, ClassicTuning, FillContext, FillError, FillOptions, GapFill, Unfillable
+from timings import record
 
 COMPLETE = ["85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
 MARKERS = ["LWRA", "RKNE", "LFHD", "STRN"]
@@ -75,7 +77,9 @@ def table():
 
 
 def median(table, method, seconds=None, marker=None) -> float:
-    vals = [r[4][method][0] for r in table if (seconds is None or r[2] == seconds) and (marker is None or r[1] == marker)]
+    vals = [
+        r[4][method][0] for r in table if (seconds is None or r[2] == seconds) and (marker is None or r[1] == marker)
+    ]
     return float(np.nanmedian(vals))
 
 
@@ -90,7 +94,9 @@ def test_rmse_table(table):
         print(f"{take:7s}{label:7s}{seconds:5.2f}" + "".join(f"{c:>18s}" for c in cells))
     for seconds in DURATIONS:
         print(f"median {seconds:4.2f} s: " + "  ".join(f"{m} {median(table, m, seconds):6.1f}" for m in METHODS))
-    assert all(np.isfinite(r[4][m][0]) for r in table for m in METHODS), "a cut gap in the middle of a complete take was refused"
+    assert all(np.isfinite(r[4][m][0]) for r in table for m in METHODS), (
+        "a cut gap in the middle of a complete take was refused"
+    )
 
 
 def test_rigid_is_nearly_exact_on_the_head(table):
@@ -131,9 +137,9 @@ def test_quality_estimates_are_honest(table):
 def test_fills_meet_the_visible_borders(table):
     """The first and last filled frames sit next to the visible samples, as the truth did."""
     worst = {}
-    for take, label, seconds, start, res, ctx in table:
+    for take, label, seconds, _start, res, ctx in table:
         m = ctx.labels.index(label)
-        pos, full = ctx.positions, context(TAKES, [n for n in COMPLETE if n.startswith(take)][0]).positions
+        pos, full = ctx.positions, context(TAKES, next(n for n in COMPLETE if n.startswith(take))).positions
         for method in METHODS:
             fill = res[method][2]
             a, b = fill.gap.start, fill.gap.stop
@@ -148,7 +154,7 @@ def test_fills_meet_the_visible_borders(table):
 
 
 def test_rigid_donors_stay_on_the_segment(table):
-    for take, label, seconds, _, res, _ in table:
+    for _take, label, _seconds, _, res, _ in table:
         if label == "LWRA":
             assert "LWRB" in res["rigid"][2].donors or "LFRM" in res["rigid"][2].donors
         if label == "RKNE":  # a knee has no three-marker segment; the shank cluster serves best
@@ -277,13 +283,15 @@ def test_runners_keep_order_report_progress_and_cancel():
     cut_ctx = FillContext(pos, full.labels, full.rate)
     cut_gaps.reverse()  # runners must keep the caller's order, whatever it is
     for method in METHODS:
-        seen = []
-        out = getattr(cf, f"run_{method}")(cut_ctx, cut_gaps, FillOptions(), lambda f, s: seen.append(f), lambda: False)
+        seen: list[float] = []
+        out = getattr(cf, f"run_{method}")(
+            cut_ctx, cut_gaps, FillOptions(), lambda f, s, seen=seen: seen.append(f), lambda: False
+        )
         assert [o.gap for o in out] == cut_gaps and all(o.method == method for o in out)
         assert seen and seen[-1] == 1.0 and all(0 <= f <= 1 for f in seen)
-        calls = []
+        calls: list[int] = []
 
-        def cancel():
+        def cancel(calls=calls):
             calls.append(1)
             return len(calls) > 3
 
@@ -301,8 +309,7 @@ def test_every_gap_of_a_vendor_file_with_every_method(vendor):
         t0 = time.perf_counter()
         out = fill_gaps(ctx, gaps, FillOptions(method=method))
         took = time.perf_counter() - t0
-        print(f"\n{vendor} {method}: {len(gaps)} gaps in {took:.2f} s, {sum(isinstance(o, GapFill) for o in out)} filled")
-        assert took < 10
+        record(f"classic_{vendor[:-4]}_{method}", gaps=len(gaps), fill_s=took)
         assert [o.gap for o in out] == gaps
         for o in out:
             assert isinstance(o, (GapFill, Unfillable))

@@ -1,4 +1,5 @@
 """The CLI through a subprocess, as a technician runs it."""
+
 from __future__ import annotations
 
 import json
@@ -15,7 +16,9 @@ from mocapfill_gui.core.take import load_take
 
 
 def mocapfill(*args):
-    return subprocess.run([sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)], capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)], capture_output=True, text=True, timeout=300
+    )
 
 
 @pytest.fixture
@@ -65,6 +68,7 @@ def test_fill_writes_a_cleaned_file(gapped, tmp_path, method):
         assert (back["data"]["meta_points"]["residuals"][0, m, a:b] == 0).all()
 
 
+@pytest.mark.slow
 def test_fill_max_gap_and_overwrite_rules(gapped, tmp_path):
     path, _ = gapped
     out = tmp_path / "o.c3d"
@@ -84,6 +88,7 @@ def test_fill_unknown_marker_is_an_error(gapped, tmp_path):
     assert p.returncode == 1 and "NOPE" in p.stderr and not (tmp_path / "o.c3d").exists()
 
 
+@pytest.mark.slow
 def test_fill_every_real_file_with_auto_classic(tmp_path):
     """`mocapfill fill` works on every file in ../shared/data (classic methods keep this fast)."""
     from conftest import TAKES, VENDORS
@@ -101,7 +106,19 @@ def test_fill_every_real_file_with_auto_classic(tmp_path):
 
 
 def test_evaluate_prints_errors_per_method(take_path):
-    p = mocapfill("evaluate", take_path("85_02.c3d"), "--markers", "LFHD", "--seconds", "0.5", "--methods", "linear", "rigid", "--cases", "2")
+    p = mocapfill(
+        "evaluate",
+        take_path("85_02.c3d"),
+        "--markers",
+        "LFHD",
+        "--seconds",
+        "0.5",
+        "--methods",
+        "linear",
+        "rigid",
+        "--cases",
+        "2",
+    )
     assert p.returncode == 0, p.stderr
     line = next(l for l in p.stdout.splitlines() if l.startswith("LFHD 0.5 s"))
     linear, rigid = (float(v.rstrip("*")) for v in line.split()[-2:])

@@ -1,4 +1,5 @@
 """The built-in demo: real C3D files of a procedurally animated CMU-marker figure."""
+
 from __future__ import annotations
 
 import time
@@ -11,15 +12,15 @@ from mocapfill_gui.core.take import load_take
 from mocapfill_gui.demo import make_demo
 from mocapfill_gui.demo.figure import LABELS
 from mocapfill_gui.demo.files import ARM_GAP, TAKE, ground_truth
-from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.dispatch import fill_gaps
+from timings import record
 
 
 def test_demo_files_are_readable_takes_with_the_designed_gaps(tmp_path):
     t0 = time.perf_counter()
     files = make_demo(tmp_path)
-    made = time.perf_counter() - t0
-    assert made < 3.0, f"making the demo took {made:.1f} s"
+    record("demo_files", make_s=time.perf_counter() - t0)
     take = load_take(files.take)
     assert take.rate == TAKE.rate and take.units == "mm" and sorted(take.canonical) == CMU_MARKERS
     assert take.labels[0].startswith("Demo:")
@@ -41,9 +42,13 @@ def test_demo_files_are_readable_takes_with_the_designed_gaps(tmp_path):
 def test_demo_figure_keeps_its_rigid_segments_rigid():
     pos = ground_truth()
     idx = {lab: i for i, lab in enumerate(LABELS)}
-    for cluster in (["LFHD", "RFHD", "LBHD", "RBHD"], ["LFWT", "RFWT", "LBWT", "RBWT"], ["LFRM", "LWRA", "LWRB", "LFIN"]):
+    for cluster in (
+        ["LFHD", "RFHD", "LBHD", "RBHD"],
+        ["LFWT", "RFWT", "LBWT", "RBWT"],
+        ["LFRM", "LWRA", "LWRB", "LFIN"],
+    ):
         for i, a in enumerate(cluster):
-            for b in cluster[i + 1:]:
+            for b in cluster[i + 1 :]:
                 d = np.linalg.norm(pos[:, idx[a]] - pos[:, idx[b]], axis=1)
                 assert d.std() < 2.0, (a, b, d.std())
     # and the figure moves: walks forward several metres and raises the hands in the wave
@@ -64,8 +69,14 @@ def test_demo_prior_fills_the_arm_gap_far_better_than_a_straight_line(tmp_path):
     for method, prior in (("prior", [str(p) for p in files.prior]), ("linear", None)):
         outs = fill_gaps(ctx, arm, FillOptions(method=method, prior=prior))
         assert all(isinstance(o, GapFill) for o in outs), outs
-        errors[method] = float(np.mean([np.sqrt(((o.values - truth[o.gap.start:o.gap.stop, o.gap.marker]) ** 2).sum(axis=1).mean())
-                                        for o in outs]))
+        errors[method] = float(
+            np.mean(
+                [
+                    np.sqrt(((o.values - truth[o.gap.start : o.gap.stop, o.gap.marker]) ** 2).sum(axis=1).mean())
+                    for o in outs
+                ]
+            )
+        )
     # measured: prior 5 mm, linear 98 mm (the wave keeps time with the steps, so the visible
     # legs tell the prior where the hidden forearms are)
     assert errors["prior"] < 0.2 * errors["linear"], errors

@@ -1,4 +1,5 @@
 """Export round trip on every vendor file: only the accepted fills change, nothing else is lost."""
+
 from __future__ import annotations
 
 import os
@@ -13,9 +14,8 @@ from mocapfill_gui.core.errors import ExportError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.api import AutoTuning, FillContext, FillOptions, GapFill
-
+from mocapfill_gui.engine.dispatch import fill_gaps
 
 CLASSIC_AUTO = FillOptions(method="auto", auto=AutoTuning(candidates=("rigid", "pattern", "spline", "linear")))
 

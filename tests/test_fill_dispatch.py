@@ -1,13 +1,14 @@
 """The common entry point: refusals that apply to every method, and one outcome per gap."""
+
 from __future__ import annotations
 
 import pytest
 
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.api import FillContext, FillOptions, Unfillable
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.registry import METHODS, method
-from mocapfill_gui.engine.api import FillContext, FillOptions, Unfillable
 
 
 @pytest.mark.parametrize("name", list(METHODS))

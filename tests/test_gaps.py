@@ -1,4 +1,5 @@
 """Gap report: exactly the gaps cut into a complete take, and the CLI tables built on it."""
+
 from __future__ import annotations
 
 import numpy as np

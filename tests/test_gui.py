@@ -1,5 +1,6 @@
 """The review window end to end on a real take: open, select, fill in the worker, decide,
 undo/redo, export, reopen. Runs under Xvfb (pytest-xvfb) with Mesa GL."""
+
 from __future__ import annotations
 
 import os
@@ -11,12 +12,11 @@ import numpy as np
 import pytest
 from PySide6 import QtCore
 
+from helpers import write_with_gaps
 from mocapfill_gui.core.gaps import Gap, find_gaps
-from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.gui import dialogs
-
-from helpers import write_with_gaps
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 
 pytestmark = pytest.mark.gui
 REPO = Path(__file__).resolve().parents[1]
@@ -29,10 +29,16 @@ CUTS = [("LELB", 600, 720), ("RKNE", 1000, 1030), ("LWRA", 1500, 1560), ("LFHD",
 @pytest.fixture
 def gui_env(tmp_path, monkeypatch):
     """Settings, user data and cache in tmp; message boxes recorded instead of shown."""
-    for var, sub in (("MOCAPFILL_CONFIG_DIR", "config"), ("MOCAPFILL_DATA_DIR", "userdata"), ("MOCAPFILL_CACHE_DIR", "cache")):
+    for var, sub in (
+        ("MOCAPFILL_CONFIG_DIR", "config"),
+        ("MOCAPFILL_DATA_DIR", "userdata"),
+        ("MOCAPFILL_CACHE_DIR", "cache"),
+    ):
         monkeypatch.setenv(var, str(tmp_path / sub))
     env = SimpleNamespace(messages=[], questions=[], answer=True, tmp=tmp_path)
-    monkeypatch.setattr(dialogs, "message", lambda parent, level, title, text: env.messages.append((level, title, text)))
+    monkeypatch.setattr(
+        dialogs, "message", lambda parent, level, title, text: env.messages.append((level, title, text))
+    )
 
     def ask(parent, title, text, default=False):
         env.questions.append((title, text))
@@ -129,7 +135,7 @@ def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take)
     qtbot.keyClick(w, QtCore.Qt.Key_A)
     assert w.session.state(elbow) == ACCEPTED
     assert elbow in w.timeline.drawn_gaps()[ACCEPTED]
-    assert w.filled[elbow.start:elbow.stop, elbow.marker].all()
+    assert w.filled[elbow.start : elbow.stop, elbow.marker].all()
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier)
     assert w.session.state(elbow) == CANDIDATE
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier | QtCore.Qt.ShiftModifier)
@@ -150,8 +156,8 @@ def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take)
     assert gui_env.questions and "no decision" in gui_env.questions[0][1]  # warned about pending gaps
     back = ezc3d.c3d(str(out))["data"]["points"]  # (4, M, F)
     xyz = np.transpose(back[:3], (2, 1, 0))
-    np.testing.assert_allclose(xyz[elbow.start:elbow.stop, elbow.marker], first, atol=1e-3)
-    assert np.isnan(xyz[knee.start:knee.stop, knee.marker]).all()
+    np.testing.assert_allclose(xyz[elbow.start : elbow.stop, elbow.marker], first, atol=1e-3)
+    assert np.isnan(xyz[knee.start : knee.stop, knee.marker]).all()
     assert gui_env.messages[-1][1] == "Exported"
 
     # reopening the take (a fresh window) restores every decision and candidate
@@ -190,7 +196,9 @@ def test_next_previous_and_accept_better_than(qtbot, make_window, gui_env, cut_t
         w.fill_pending()
     cands = w.session.gaps_in(CANDIDATE)
     assert cands
-    qualities = sorted(w.session.entry(g).candidate.quality for g in cands if w.session.entry(g).candidate.quality is not None)
+    qualities = sorted(
+        w.session.entry(g).candidate.quality for g in cands if w.session.entry(g).candidate.quality is not None
+    )
     if qualities:
         cut = qualities[len(qualities) // 2] + 1e-9
         w.accept_better(cut)
@@ -202,7 +210,9 @@ def test_next_previous_and_accept_better_than(qtbot, make_window, gui_env, cut_t
     assert gui_env.messages[-1][1] == "Keyboard shortcuts" and "Space" in gui_env.messages[-1][2]
 
 
-def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(qtbot, make_window, gui_env, cut_take, vendor_path, tmp_path):
+def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(
+    qtbot, make_window, gui_env, cut_take, vendor_path, tmp_path
+):
     w = make_window()
     w.open_take(cut_take)
     g = w.session.gaps[0]
@@ -253,7 +263,9 @@ def test_drop_a_c3d_file_opens_it_in_the_background(qtbot, make_window, cut_take
     w = make_window()
     mime = QtCore.QMimeData()
     mime.setUrls([QtCore.QUrl.fromLocalFile(str(cut_take))])
-    ev = QtGui.QDropEvent(QtCore.QPointF(50, 50), QtCore.Qt.CopyAction, mime, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier)
+    ev = QtGui.QDropEvent(
+        QtCore.QPointF(50, 50), QtCore.Qt.CopyAction, mime, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier
+    )
     with qtbot.waitSignal(w.take_opened, timeout=30000):
         w.dropEvent(ev)
         assert w.take is None  # still reading; the window stays responsive
@@ -346,8 +358,9 @@ def test_a_killed_window_loses_no_decision(qtbot, make_window, gui_env, cut_take
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-c", GUI_CHILD, str(cut_take)], stdout=subprocess.PIPE, text=True,
-                            env=dict(os.environ))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", GUI_CHILD, str(cut_take)], stdout=subprocess.PIPE, text=True, env=dict(os.environ)
+    )
     try:
         line = ""
         for line in proc.stdout:
@@ -362,4 +375,4 @@ def test_a_killed_window_loses_no_decision(qtbot, make_window, gui_env, cut_take
     w.open_take(cut_take)
     assert w.session.state(accepted) == ACCEPTED and w.session.state(rejected) == REJECTED
     assert w.session.entry(accepted).candidate.method == "linear"
-    assert w.filled[accepted.start:accepted.stop, accepted.marker].all()
+    assert w.filled[accepted.start : accepted.stop, accepted.marker].all()

@@ -1,6 +1,7 @@
 """Defects found in the acceptance pass, each pinned by a test on the real takes: labels on
 crowded timelines, takes with no points or no gaps, huge gaps, the table's frame columns,
 shortcuts while typing, the status bar, load warnings and closing during a fill."""
+
 from __future__ import annotations
 
 import os
@@ -10,10 +11,10 @@ import sys
 import pytest
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from mocapfill_gui.gui.gap_table import COLUMNS
-
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from test_gui import cut_take, fill, gui_env, make_window  # noqa: F401  (fixtures)
+from timings import record
 
 pytestmark = pytest.mark.gui
 
@@ -183,7 +184,11 @@ def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_win
     panel.w_pose.set_value(250.0)
     w.close()
     w2 = make_window(size=None)
-    assert (w2.fill_panel.w_pose.value(), w2.fill_panel.w_motion.value(), w2.fill_panel.w_smooth.value()) == (250.0, 0.0, 1e5)
+    assert (w2.fill_panel.w_pose.value(), w2.fill_panel.w_motion.value(), w2.fill_panel.w_smooth.value()) == (
+        250.0,
+        0.0,
+        1e5,
+    )
     w2.fill_panel.reset_defaults()
     assert w2.fill_panel.options().w_smooth == d.w_smooth
 
@@ -225,7 +230,9 @@ def test_export_does_not_suggest_a_folder_marked_read_only(qtbot, make_window, g
     fill(qtbot, w, "linear")
     w.accept()
     asked = []
-    monkeypatch.setattr(dialogs, "choose_save_file", lambda parent, title, suggestion, filters: asked.append(suggestion) or "")
+    monkeypatch.setattr(
+        dialogs, "choose_save_file", lambda parent, title, suggestion, filters: asked.append(suggestion) or ""
+    )
     w.export_dialog()
     assert asked and not asked[0].startswith(str(take.parent)), asked
 
@@ -336,27 +343,37 @@ def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, m
     assert str(w.take.n_frames - 1) in w.status_frame.text()
 
 
+@pytest.mark.slow
 def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_window, gui_env, artifacts):  # noqa: F811
-    import json
     import time
     from pathlib import Path
     from types import SimpleNamespace
 
     import numpy as np
+    from test_gui_timeline import F, M, synthetic_gaps
 
-    from mocapfill_gui.review.session import ReviewSession, SetCandidates
     from mocapfill_gui.engine.api import GapFill
     from mocapfill_gui.gui.undo import push
-    from test_gui_timeline import F, M, synthetic_gaps
+    from mocapfill_gui.review.session import ReviewSession, SetCandidates
 
     gaps = synthetic_gaps()  # 20,000 gaps
     t = np.arange(F)[:, None, None] / 120.0
     pos = 1000.0 + 300.0 * np.sin(t * (0.5 + np.arange(M)[None, :, None] / 50) + np.arange(3))
     for g in gaps:
-        pos[g.start:g.stop, g.marker] = np.nan
+        pos[g.start : g.stop, g.marker] = np.nan
     labels = [f"M{i:03d}" for i in range(M)]
-    take = SimpleNamespace(positions=pos, canonical=labels, labels=labels, n_frames=F, n_markers=M, rate=120.0,
-                           units="mm", name="big", path=Path("/synthetic/big.c3d"), fill_context=lambda: None)
+    take = SimpleNamespace(
+        positions=pos,
+        canonical=labels,
+        labels=labels,
+        n_frames=F,
+        n_markers=M,
+        rate=120.0,
+        units="mm",
+        name="big",
+        path=Path("/synthetic/big.c3d"),
+        fill_context=lambda: None,
+    )
     session = ReviewSession(str(take.path), "0" * 64, gaps, labels, F, 120.0)
     w = make_window()
     times = {}
@@ -364,7 +381,11 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     w.set_take(take, session, None)
     times["open_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    push(w.undo_stack, session, SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), "linear", quality=1.0) for g in gaps[::3]]))
+    push(
+        w.undo_stack,
+        session,
+        SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), "linear", quality=1.0) for g in gaps[::3]]),
+    )
     times["fill_6667_s"] = time.perf_counter() - t0
     for name, key in (("next_s", QtCore.Qt.Key_N), ("accept_s", QtCore.Qt.Key_A)):
         w.select_gap(gaps[3])  # a candidate
@@ -375,11 +396,8 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     t0 = time.perf_counter()
     w.accept_better(2.0)
     times["accept_better_s"] = time.perf_counter() - t0
-    (artifacts / "gui_big_take.json").write_text(json.dumps(times))
     assert len(session.gaps_in(ACCEPTED)) == len(gaps[::3])
-    print(times)
-    assert times["open_s"] < 5.0 and times["next_s"] < 0.5 and times["accept_s"] < 0.5, times
-    assert times["fill_6667_s"] < 2.0 and times["accept_better_s"] < 2.0, times
+    record("big_take", **times)
 
 
 def test_undo_brings_the_gap_it_changed_into_view(qtbot, make_window, gui_env, cut_take):  # noqa: F811

@@ -1,4 +1,5 @@
 """Neighbour search: exact matches found (also through a time-decimated tree), weights, caching."""
+
 from __future__ import annotations
 
 import numpy as np

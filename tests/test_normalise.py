@@ -1,4 +1,5 @@
 """Root normalisation on real takes: exact round trips, acrobatics, hidden cluster markers."""
+
 from __future__ import annotations
 
 import numpy as np

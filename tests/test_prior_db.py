@@ -1,4 +1,5 @@
 """The prior database on disk: survives reload, grows without rebuilding, refuses bad takes clearly."""
+
 from __future__ import annotations
 
 import argparse
@@ -20,7 +21,10 @@ from mocapfill_gui.engine.prior.database import (
 
 
 def _digest(folder):
-    return {p.name: (p.stat().st_mtime_ns, hashlib.sha256(p.read_bytes()).hexdigest()) for p in sorted(folder.rglob("*.npy"))}
+    return {
+        p.name: (p.stat().st_mtime_ns, hashlib.sha256(p.read_bytes()).hexdigest())
+        for p in sorted(folder.rglob("*.npy"))
+    }
 
 
 def test_build_save_reload_and_incremental_add(take_path, tmp_path):
@@ -70,11 +74,11 @@ def test_missing_and_empty_sources(tmp_path, take_path):
     with pytest.raises(PriorError, match="no such file"):
         build_database([tmp_path / "nope.c3d"])
     (tmp_path / "empty").mkdir()
-    with pytest.raises(PriorError, match="contains no .c3d files"):
+    with pytest.raises(PriorError, match=r"contains no \.c3d files"):
         build_database([tmp_path / "empty"])
     bad = tmp_path / "bad.c3d"
     bad.write_text("frame,x,y,z\n1,2,3,4\n")
-    with pytest.raises(PriorError, match="bad.c3d"):
+    with pytest.raises(PriorError, match=r"bad\.c3d"):
         build_database([take_path("85_02.c3d"), bad])
     with pytest.raises(PriorError, match="not a prior database"):
         load_database(tmp_path)

@@ -1,5 +1,6 @@
 """The prior fill on real takes: repeated motion recovered, seamless borders, one-sided gaps,
 cancellation, and the neighbour trace the GUI draws."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -7,8 +8,8 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions, GapFill, PriorTuning, Unfillable
+from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.prior.database import PriorError
 
 ARM = ["LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"]
@@ -41,7 +42,7 @@ def test_repeated_motion_is_recovered_within_a_few_mm(hdm):
     cut, gaps, truth = _cut(ctx, ARM, 900, 1020)
     res = fill_gaps(cut, gaps, FillOptions(method="prior", prior=None))
     err = np.linalg.norm(_values(res) - truth, axis=2)
-    assert np.sqrt((err ** 2).mean()) < 5.0
+    assert np.sqrt((err**2).mean()) < 5.0
 
 
 def test_fill_joins_the_real_data_without_a_jump(hdm):
@@ -146,8 +147,8 @@ def test_scattered_short_gaps_share_one_search(hdm):
     for m in rng.choice(labelled, 25, replace=False):
         a = int(rng.integers(20, 1400))
         n = int(rng.integers(5, 60))
-        truth.append(pos[a:a + n, m].copy())
-        pos[a:a + n, m] = np.nan
+        truth.append(pos[a : a + n, m].copy())
+        pos[a : a + n, m] = np.nan
         gaps.append(Gap(int(m), a, a + n))
     ctx = FillContext(pos, hdm.labels, hdm.rate, "scattered")
     res = fill_gaps(ctx, gaps, FillOptions(method="prior", prior=None, prior_tuning=PriorTuning(index_budget_rows=0)))
@@ -155,6 +156,6 @@ def test_scattered_short_gaps_share_one_search(hdm):
     kinds = {r.params["search"] for r in res}
     assert kinds == {"unit index", "shared all-marker index"} or kinds == {"shared all-marker index"}
     err = np.concatenate([np.linalg.norm(r.values - t, axis=1) for r, t in zip(res, truth)])
-    assert np.sqrt((err ** 2).mean()) < 40.0
+    assert np.sqrt((err**2).mean()) < 40.0
     for r in res:
         assert r.neighbours.poses.shape[:2] == r.neighbours.weight.shape == (r.gap.frames, 32)

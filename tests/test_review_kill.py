@@ -6,6 +6,7 @@ reports each one after the command returned. The parent kills it mid-stream, reo
 take and requires the restored state to equal the stream replayed up to some step at or
 after the last one reported: nothing acknowledged is lost and nothing is half-written.
 """
+
 from __future__ import annotations
 
 import os
@@ -16,10 +17,10 @@ import textwrap
 
 import numpy as np
 
-from mocapfill_gui.review.session import ACCEPTED, REJECTED, Decide, History, ReviewSession, SetCandidates
-from mocapfill_gui.review.store import open_session
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import GapFill
+from mocapfill_gui.review.session import ACCEPTED, REJECTED, Decide, History, ReviewSession, SetCandidates
+from mocapfill_gui.review.store import open_session
 
 CHILD = textwrap.dedent("""
     import sys
@@ -69,8 +70,11 @@ def same(a: ReviewSession, b: ReviewSession) -> bool:
 
 def test_sigkill_mid_stream_loses_no_acknowledged_decision(take_path, tmp_path):
     path = take_path("01_01.c3d")
-    env = dict(os.environ, MOCAPFILL_DATA_DIR=str(tmp_path / "userdata"),
-               PYTHONPATH=os.pathsep.join([os.path.dirname(__file__), os.path.dirname(os.path.dirname(__file__))]))
+    env = dict(
+        os.environ,
+        MOCAPFILL_DATA_DIR=str(tmp_path / "userdata"),
+        PYTHONPATH=os.pathsep.join([os.path.dirname(__file__), os.path.dirname(os.path.dirname(__file__))]),
+    )
     proc = subprocess.Popen([sys.executable, "-c", CHILD, str(path)], stdout=subprocess.PIPE, text=True, env=env)
     acked = -1
     try:

@@ -1,4 +1,5 @@
 """Sticks of the 3-D view: the CMU figure by label, else markers at constant distance."""
+
 from __future__ import annotations
 
 import numpy as np

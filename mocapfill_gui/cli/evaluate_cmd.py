@@ -2,15 +2,16 @@
 
 Lets a technician see which method suits their own takes before trusting a batch fill.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.api import FillContext, FillOptions
 from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
 from mocapfill_gui.engine.registry import METHODS, Family
-from mocapfill_gui.engine.api import FillContext, FillOptions
 
 
 def add_parser(sub) -> None:
@@ -22,9 +23,15 @@ def add_parser(sub) -> None:
     p.add_argument("file", metavar="FILE", help="C3D take")
     p.add_argument("--markers", nargs="+", metavar="LABEL", help="markers to hide together (default: each body part)")
     p.add_argument("--seconds", nargs="+", type=float, default=[1.0, 2.0], help="gap lengths to test (default 1 2)")
-    p.add_argument("--scattered", type=float, metavar="FRACTION", help="also test scattered occlusions hiding this fraction")
-    p.add_argument("--methods", nargs="+", choices=list(METHODS),
-                   default=[m for m, info in METHODS.items() if info.family != Family.AUTO][::-1])
+    p.add_argument(
+        "--scattered", type=float, metavar="FRACTION", help="also test scattered occlusions hiding this fraction"
+    )
+    p.add_argument(
+        "--methods",
+        nargs="+",
+        choices=list(METHODS),
+        default=[m for m, info in METHODS.items() if info.family != Family.AUTO][::-1],
+    )
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders")
     p.add_argument("--cases", type=int, default=3, help="random placements per scenario (default 3)")
     p.add_argument("--seed", type=int, default=0)
@@ -44,9 +51,15 @@ def run(args) -> int:
         parts.update({f"one marker {l}": (l,) for l in ("LWRA", "LFHD", "RKNE") if l in ctx.labels})
         if not parts:
             parts = {f"one marker {ctx.labels[0]}": (ctx.labels[0],)} if ctx.labels else {}
-    scenarios = [(f"{name} {s:g} s", lambda rng, m=markers, s=s: cut_markers(ctx, m, s, rng)) for name, markers in parts.items() for s in args.seconds]
+    scenarios = [
+        (f"{name} {s:g} s", lambda rng, m=markers, s=s: cut_markers(ctx, m, s, rng))
+        for name, markers in parts.items()
+        for s in args.seconds
+    ]
     if args.scattered:
-        scenarios.append((f"scattered {100 * args.scattered:g}%", lambda rng: cut_scattered(ctx, args.scattered, 0.3, rng)))
+        scenarios.append(
+            (f"scattered {100 * args.scattered:g}%", lambda rng: cut_scattered(ctx, args.scattered, 0.3, rng))
+        )
     print(f"{take.path.name}: RMS error in {take.units} over the hidden samples ({args.cases} placements each)")
     width = max([len(n) for n, _ in scenarios] + [8])
     print(f"{'scenario':<{width}}  " + "  ".join(f"{m:>9}" for m in args.methods))

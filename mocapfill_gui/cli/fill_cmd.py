@@ -1,4 +1,5 @@
 """``mocapfill fill FILE -o OUT``: batch fill, every fill counts as accepted."""
+
 from __future__ import annotations
 
 import sys
@@ -8,9 +9,9 @@ from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.registry import METHODS
-from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 
 
 def add_parser(sub) -> None:
@@ -29,7 +30,9 @@ def add_parser(sub) -> None:
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders of them")
     p.add_argument("--k", type=int, default=d.k, help=f"neighbour poses per frame (default {d.k})")
     p.add_argument("--w-pose", type=float, default=d.w_pose, help=f"weight of the pose prior (default {d.w_pose:g})")
-    p.add_argument("--w-motion", type=float, default=d.w_motion, help=f"weight of the motion prior (default {d.w_motion:g})")
+    p.add_argument(
+        "--w-motion", type=float, default=d.w_motion, help=f"weight of the motion prior (default {d.w_motion:g})"
+    )
     p.add_argument("--w-smooth", type=float, default=d.w_smooth, help=f"weight of smoothness (default {d.w_smooth:g})")
     p.add_argument("--no-self-prior", action="store_true", help="do not use the take's own complete frames as prior")
     p.add_argument("--overwrite", action="store_true", help="allow replacing an existing output, even the input")

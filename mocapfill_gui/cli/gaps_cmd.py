@@ -1,4 +1,5 @@
 """``mocapfill gaps FILE``: every gap of every marker, as a table or JSON."""
+
 from __future__ import annotations
 
 import json
@@ -9,7 +10,9 @@ from mocapfill_gui.core.take import Take, load_take
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("gaps", help="list the gaps of a take", description="List every gap of every marker of a C3D take.")
+    p = sub.add_parser(
+        "gaps", help="list the gaps of a take", description="List every gap of every marker of a C3D take."
+    )
     p.add_argument("file", metavar="FILE", help="C3D take")
     p.add_argument("--json", action="store_true", help="print a JSON array of gaps instead of a table")
     p.set_defaults(run=run)
@@ -52,9 +55,13 @@ def summary(take: Take, report: GapReport) -> str:
     if report.longest is not None:
         g = report.longest
         n = f"{g.frames} frame{'s' if g.frames != 1 else ''}"
-        lines.append(f"longest gap: {take.labels[g.marker]}, start {g.start}, stop {g.stop} ({n}, {g.frames / take.rate:.2f} s)")
+        lines.append(
+            f"longest gap: {take.labels[g.marker]}, start {g.start}, stop {g.stop} ({n}, {g.frames / take.rate:.2f} s)"
+        )
     if report.fully_missing:
-        lines.append("missing for the whole take (not gaps): " + ", ".join(take.labels[m] for m in report.fully_missing))
+        lines.append(
+            "missing for the whole take (not gaps): " + ", ".join(take.labels[m] for m in report.fully_missing)
+        )
     return "\n".join(lines)
 
 

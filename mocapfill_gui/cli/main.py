@@ -2,14 +2,19 @@
 
 Exit codes: 0 success, 1 an error (message on stderr naming the file), 2 a usage error.
 """
+
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 
 from mocapfill_gui import __version__
 from mocapfill_gui.cli import evaluate_cmd, fill_cmd, gaps_cmd, prior_cmd
+from mocapfill_gui.core import logs
 from mocapfill_gui.core.errors import MocapfillError
+
+log = logging.getLogger(__name__)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -18,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fill gaps in optical motion-capture takes (C3D) and report them.",
     )
     p.add_argument("--version", action="version", version=f"mocapfill {__version__}")
+    p.add_argument("-v", "--verbose", action="store_true", help="print debug messages on stderr (and log them)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     gaps_cmd.add_parser(sub)
@@ -29,9 +35,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    logs.setup("mocapfill", verbose=args.verbose)
+    log.info("mocapfill %s: %s", __version__, " ".join(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.run(args) or 0)
     except MocapfillError as e:  # names the file and the problem
+        log.error("%s", e)
         print(f"mocapfill: error: {e}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # output piped into `head` and the like

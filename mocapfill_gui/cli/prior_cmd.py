@@ -2,18 +2,28 @@
 
 The lead's ``cli/main.py`` calls ``add_parser(subparsers)`` and dispatches to ``run(args)``.
 """
+
 from __future__ import annotations
 
 import argparse
 import sys
 import time
 
-from mocapfill_gui.engine.prior.database import PriorError, add_to_database, build_database, load_database, save_database
+from mocapfill_gui.engine.prior.database import (
+    PriorError,
+    add_to_database,
+    build_database,
+    load_database,
+    save_database,
+)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser("prior", help="build, grow or inspect a prior database of earlier takes",
-                              description="Prior databases hold root-normalised poses of earlier takes for the prior fill.")
+    p = subparsers.add_parser(
+        "prior",
+        help="build, grow or inspect a prior database of earlier takes",
+        description="Prior databases hold root-normalised poses of earlier takes for the prior fill.",
+    )
     sub = p.add_subparsers(dest="prior_command", required=True)
     b = sub.add_parser("build", help="build a new database from C3D files and folders")
     b.add_argument("sources", nargs="+", help="C3D files or folders (searched recursively)")
@@ -44,17 +54,23 @@ def run(args: argparse.Namespace) -> int:
             db = build_database(args.sources, progress=_report)
             save_database(db, args.output)
             _print_skipped(db.skipped)
-            print(f"built {db.path}: {db.n_frames} frames from {len(db.chunks)} takes, "
-                  f"{len(db.labels)} markers, root {'+'.join(db.cluster)} ({time.perf_counter() - t0:.1f} s)")
+            print(
+                f"built {db.path}: {db.n_frames} frames from {len(db.chunks)} takes, "
+                f"{len(db.labels)} markers, root {'+'.join(db.cluster)} ({time.perf_counter() - t0:.1f} s)"
+            )
         elif args.prior_command == "add":
             before = set(load_database(args.database).skipped)
             db, new = add_to_database(args.database, args.sources, progress=_report)
             _print_skipped([s for s in db.skipped if s not in before])
-            print(f"added {len(new)} takes ({sum(c.n_frames for c in new)} frames) to {db.path}; now {db.n_frames} frames")
+            print(
+                f"added {len(new)} takes ({sum(c.n_frames for c in new)} frames) to {db.path}; now {db.n_frames} frames"
+            )
         elif args.prior_command == "info":
             info = load_database(args.database).info()
-            print(f"{info['path']}\n  {info['frames']} frames, {info['markers']} markers, units {info['units']}, "
-                  f"root {'+'.join(info['cluster'])}")
+            print(
+                f"{info['path']}\n  {info['frames']} frames, {info['markers']} markers, units {info['units']}, "
+                f"root {'+'.join(info['cluster'])}"
+            )
             for s in info["sources"]:
                 print(f"  {s['frames']:8d} frames  {s['rate']:g} Hz  {s['sha256'][:12]}  {s['source']}")
             for s in info["skipped"]:

@@ -6,6 +6,7 @@ corrupted parameter bytes can make it allocate memory without bound, and it keep
 every size against the file before it allocates, reads the points straight into numpy,
 and records the byte offsets that the exporter patches in place.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -193,7 +194,10 @@ def read_layout(path: Path) -> Layout:
             raise FormatProblem("not a C3D file (the header does not carry the C3D key 0x50)")
         pblock = header[0]
         if pblock < 2 or (pblock - 1) * 512 + 4 > size:
-            raise FormatProblem(f"file is truncated or corrupt: the header points to a parameter section at block {pblock}, beyond the file's {size} bytes")
+            raise FormatProblem(
+                f"file is truncated or corrupt: the header points to a parameter section at block {pblock}, "
+                f"beyond the file's {size} bytes"
+            )
         f.seek((pblock - 1) * 512)
         first4 = f.read(4)
         nblocks, proc = first4[2], first4[3]
@@ -231,7 +235,9 @@ def read_layout(path: Path) -> Layout:
     if data_start == 0:  # some writers leave the parameter unset; the header then rules
         data_start = h_data_start
     if data_start != h_data_start:
-        raise FormatProblem(f"header says point data starts at block {h_data_start}, POINT:DATA_START says {data_start}")
+        raise FormatProblem(
+            f"header says point data starts at block {h_data_start}, POINT:DATA_START says {data_start}"
+        )
     if data_start <= pblock:
         raise FormatProblem(f"point data is said to start at block {data_start}, inside the parameter section")
     lay.data_offset = (data_start - 1) * 512

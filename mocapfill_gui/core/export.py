@@ -5,14 +5,16 @@ every other byte of the file -- other points, analog channels, force plates, eve
 parameter groups -- is copied as it was. The result is re-read and checked before it is
 renamed into place, and a failure at any step leaves no output file behind.
 """
+
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 
@@ -20,6 +22,8 @@ from mocapfill_gui.core import c3d_format as fmt
 from mocapfill_gui.core.errors import ExportError
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take, parse_take
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -42,7 +46,9 @@ def _check_fills(take: Take, fills: Mapping[Gap, np.ndarray]) -> None:
             raise ExportError(take.path, f"fill {gap.key} lies outside the take")
         v = np.asarray(values)
         if v.shape != (gap.frames, 3) or not np.isfinite(v).all():
-            raise ExportError(take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} has invalid values")
+            raise ExportError(
+                take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} has invalid values"
+            )
         if not np.isnan(take.positions[gap.start : gap.stop, gap.marker]).all():
             raise ExportError(
                 take.path, f"fill for {take.labels[gap.marker]} {gap.start}-{gap.stop} would overwrite recorded samples"
@@ -75,14 +81,20 @@ def _verify(take: Take, tmp: Path, fills: Mapping[Gap, np.ndarray]) -> None:
         expected[gap.start : gap.stop, gap.marker] = values
     if back.positions.shape != expected.shape:
         raise ExportError(tmp, "written file does not read back with the same shape")
-    tol = 1e-3 * max(1.0, float(np.abs(expected[np.isfinite(expected)]).max(initial=0))) if take.layout.is_float else abs(take.layout.scale)
+    tol = (
+        1e-3 * max(1.0, float(np.abs(expected[np.isfinite(expected)]).max(initial=0)))
+        if take.layout.is_float
+        else abs(take.layout.scale)
+    )
     same_nan = np.array_equal(np.isnan(back.positions), np.isnan(expected))
     close = np.allclose(back.positions, expected, atol=tol, rtol=0, equal_nan=True)
     if not (same_nan and close):
         raise ExportError(tmp, "written file does not read back as intended; nothing was written")
 
 
-def export_take(take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False) -> ExportReport:
+def export_take(
+    take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False
+) -> ExportReport:
     """Write ``take`` with ``fills`` applied to ``out_path``; the input is never modified unless
     ``out_path`` is the input and ``overwrite`` is set."""
     out = Path(out_path).expanduser().absolute()
@@ -118,7 +130,8 @@ def export_take(take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Pat
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    log.info("exported %d fills (%d samples) of %s to %s", len(fills), samples, take.path, out)
     return ExportReport(out, len(fills), samples)
 
 
-__all__ = ["export_take", "ExportReport", "patch_bytes"]
+__all__ = ["ExportReport", "export_take", "patch_bytes"]

@@ -2,8 +2,10 @@
 
 Indices are 0-based into the file's frames, ``stop`` exclusive, so a gap is a slice.
 """
+
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,7 +29,7 @@ class Gap:
         return f"{self.marker}:{self.start}:{self.stop}"
 
     @classmethod
-    def from_key(cls, key: str) -> "Gap":
+    def from_key(cls, key: str) -> Gap:
         m, a, b = (int(v) for v in key.split(":"))
         return cls(m, a, b)
 
@@ -103,7 +105,7 @@ def segments(miss: np.ndarray, exclude: list[int] | tuple[int, ...] = ()) -> lis
         return out
     change = np.flatnonzero((sub[1:] != sub[:-1]).any(axis=1)) + 1
     bounds = np.concatenate(([0], change, [n_frames]))
-    for a, b in zip(bounds[:-1], bounds[1:]):
+    for a, b in itertools.pairwise(bounds):
         missing = tuple(int(v) for v in idx[sub[a]])
         if missing:
             out.append(Segment(int(a), int(b), missing))

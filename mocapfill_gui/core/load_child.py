@@ -1,4 +1,5 @@
 """Child process of the guarded reader: caps its own memory, parses, hands the take back."""
+
 from __future__ import annotations
 
 import pickle

@@ -4,17 +4,36 @@ For the CMU 41-marker set the sticks follow the body; for any other marker set, 
 keep a constant distance to each other (same rigid segment) are joined to their nearest such
 partners, which gives a readable figure without knowing the set.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 _SIDE = [
-    ("SHO", "UPA"), ("UPA", "ELB"), ("ELB", "FRM"), ("FRM", "WRA"), ("FRM", "WRB"), ("WRA", "WRB"),
-    ("WRA", "FIN"), ("WRB", "FIN"), ("SHO", "CLAV"), ("SHO", "C7"),
-    ("FHD", "BHD"), ("BHD", "C7"),
-    ("FWT", "BWT"), ("FWT", "THI"), ("THI", "KNE"), ("KNE", "SHN"), ("SHN", "ANK"),
-    ("ANK", "HEE"), ("HEE", "TOE"), ("ANK", "MT5"), ("MT5", "TOE"), ("HEE", "MT5"),
-    ("FWT", "STRN"), ("BWT", "T10"),
+    ("SHO", "UPA"),
+    ("UPA", "ELB"),
+    ("ELB", "FRM"),
+    ("FRM", "WRA"),
+    ("FRM", "WRB"),
+    ("WRA", "WRB"),
+    ("WRA", "FIN"),
+    ("WRB", "FIN"),
+    ("SHO", "CLAV"),
+    ("SHO", "C7"),
+    ("FHD", "BHD"),
+    ("BHD", "C7"),
+    ("FWT", "BWT"),
+    ("FWT", "THI"),
+    ("THI", "KNE"),
+    ("KNE", "SHN"),
+    ("SHN", "ANK"),
+    ("ANK", "HEE"),
+    ("HEE", "TOE"),
+    ("ANK", "MT5"),
+    ("MT5", "TOE"),
+    ("HEE", "MT5"),
+    ("FWT", "STRN"),
+    ("BWT", "T10"),
 ]
 _MIDDLE = ["CLAV", "C7", "STRN", "T10"]
 
@@ -23,11 +42,16 @@ def _side(name: str, s: str) -> str:
     return name if name in _MIDDLE else s + name
 
 
-CMU_STICKS: list[tuple[str, str]] = (
-    [(_side(a, s), _side(b, s)) for s in "LR" for a, b in _SIDE]
-    + [("LFHD", "RFHD"), ("LBHD", "RBHD"), ("LFWT", "RFWT"), ("LBWT", "RBWT"),
-       ("C7", "T10"), ("CLAV", "STRN"), ("T10", "RBAC"), ("C7", "RBAC")]
-)
+CMU_STICKS: list[tuple[str, str]] = [(_side(a, s), _side(b, s)) for s in "LR" for a, b in _SIDE] + [
+    ("LFHD", "RFHD"),
+    ("LBHD", "RBHD"),
+    ("LFWT", "RFWT"),
+    ("LBWT", "RBWT"),
+    ("C7", "T10"),
+    ("CLAV", "STRN"),
+    ("T10", "RBAC"),
+    ("C7", "RBAC"),
+]
 CMU_MARKERS = sorted({m for pair in CMU_STICKS for m in pair})
 
 
@@ -36,7 +60,9 @@ def cmu_sticks(labels: list[str]) -> list[tuple[int, int]]:
     return [(idx[a], idx[b]) for a, b in CMU_STICKS if a in idx and b in idx]
 
 
-def rigid_sticks(positions: np.ndarray, max_frames: int = 200, tolerance: float = 0.03, per_marker: int = 2) -> list[tuple[int, int]]:
+def rigid_sticks(
+    positions: np.ndarray, max_frames: int = 200, tolerance: float = 0.03, per_marker: int = 2
+) -> list[tuple[int, int]]:
     """Pairs whose distance varies by less than ``tolerance`` of its mean, nearest first."""
     F, M, _ = positions.shape
     if F == 0 or M < 2:

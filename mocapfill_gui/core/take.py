@@ -4,14 +4,17 @@ The file is parsed in a child process that caps its own address space, and the p
 it after a timeout, so a file crafted (or corrupted) to make a parser run away can cost the
 technician an error message but never the application or the machine.
 """
+
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import pickle
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +23,7 @@ import numpy as np
 from mocapfill_gui.core import c3d_format as fmt
 from mocapfill_gui.core.errors import TakeError
 
+log = logging.getLogger(__name__)
 UNITS = {"mm": "mm", "m": "m", "cm": "cm", "millimeters": "mm", "meters": "m", "centimeters": "cm"}
 DEFAULT_TIMEOUT_S = 30.0
 BASE_MEMORY_LIMIT = 1536 * 2**20  # interpreter + numpy, before any data
@@ -77,10 +81,14 @@ def parse_take(path: Path) -> Take:
     try:
         lay = fmt.read_layout(path)
         labels = fmt.point_labels(lay) if lay.n_points else []
-        pos, res, cams = fmt.read_points(path, lay) if lay.n_points else (
-            np.zeros((lay.n_frames, 0, 3)),
-            np.zeros((lay.n_frames, 0), np.float32),
-            np.zeros((lay.n_frames, 0), np.uint8),
+        pos, res, cams = (
+            fmt.read_points(path, lay)
+            if lay.n_points
+            else (
+                np.zeros((lay.n_frames, 0, 3)),
+                np.zeros((lay.n_frames, 0), np.float32),
+                np.zeros((lay.n_frames, 0), np.uint8),
+            )
         )
     except fmt.FormatProblem as e:
         raise TakeError(path, str(e)) from None
@@ -113,6 +121,24 @@ def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: boo
     _check_path(path)
     if not guarded:
         return parse_take(path)
+    t0 = time.perf_counter()
+    try:
+        take = _guarded_load(path, timeout)
+    except TakeError as e:
+        log.warning("cannot open %s", e)
+        raise
+    log.info(
+        "opened %s: %d markers, %d frames at %g Hz in %.2f s",
+        path,
+        take.n_markers,
+        take.n_frames,
+        take.rate,
+        time.perf_counter() - t0,
+    )
+    return take
+
+
+def _guarded_load(path: Path, timeout: float) -> Take:
     limit = BASE_MEMORY_LIMIT + 8 * path.stat().st_size
     with tempfile.TemporaryDirectory(prefix="mocapfill-load-") as tmp:
         out = Path(tmp) / "take.pickle"
@@ -121,7 +147,9 @@ def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: boo
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
         except subprocess.TimeoutExpired:
-            raise TakeError(path, f"reading the file did not finish within {timeout:g} s; it is probably corrupt") from None
+            raise TakeError(
+                path, f"reading the file did not finish within {timeout:g} s; it is probably corrupt"
+            ) from None
         if proc.returncode != 0 or not out.exists():
             raise TakeError(path, _child_failure(proc))
         with open(out, "rb") as f:

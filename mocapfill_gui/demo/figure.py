@@ -5,6 +5,7 @@ arms swinging in the walking plane, and a wave that raises one or both arms and 
 forearms sideways. Segment markers are fixed offsets in their segment's frame, so the rigid
 clusters (head, pelvis, forearm + wrist + finger) stay rigid as on a real actor.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -14,12 +15,47 @@ import numpy as np
 from mocapfill_gui.core.skeleton import CMU_MARKERS
 
 LABELS = [
-    "LFHD", "RFHD", "LBHD", "RBHD", "C7", "T10", "CLAV", "STRN", "RBAC",
-    "LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN",
-    "RSHO", "RUPA", "RELB", "RFRM", "RWRA", "RWRB", "RFIN",
-    "LFWT", "RFWT", "LBWT", "RBWT",
-    "LTHI", "LKNE", "LSHN", "LANK", "LHEE", "LTOE", "LMT5",
-    "RTHI", "RKNE", "RSHN", "RANK", "RHEE", "RTOE", "RMT5",
+    "LFHD",
+    "RFHD",
+    "LBHD",
+    "RBHD",
+    "C7",
+    "T10",
+    "CLAV",
+    "STRN",
+    "RBAC",
+    "LSHO",
+    "LUPA",
+    "LELB",
+    "LFRM",
+    "LWRA",
+    "LWRB",
+    "LFIN",
+    "RSHO",
+    "RUPA",
+    "RELB",
+    "RFRM",
+    "RWRA",
+    "RWRB",
+    "RFIN",
+    "LFWT",
+    "RFWT",
+    "LBWT",
+    "RBWT",
+    "LTHI",
+    "LKNE",
+    "LSHN",
+    "LANK",
+    "LHEE",
+    "LTOE",
+    "LMT5",
+    "RTHI",
+    "RKNE",
+    "RSHN",
+    "RANK",
+    "RHEE",
+    "RTOE",
+    "RMT5",
 ]
 assert sorted(LABELS) == CMU_MARKERS
 

@@ -4,6 +4,7 @@ The take waves both arms while walking and loses both forearms for 1.5 s in the 
 the wave, plus a few short everyday gaps; the prior is other walks and waves of the same
 figure. Files are written once per recipe version and reused, so ``--demo`` starts fast.
 """
+
 from __future__ import annotations
 
 import os
@@ -13,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mocapfill_gui.core.paths import cache_dir
 from mocapfill_gui.demo.figure import LABELS, Motion, animate
 
 RECIPE = "demo-v2"  # bump when the generated data changes
@@ -37,16 +39,14 @@ class DemoFiles:
 
 
 def demo_cache_dir() -> Path:
-    env = os.environ.get("MOCAPFILL_CACHE_DIR")
-    base = Path(env) if env else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "mocapfill"
-    return base / RECIPE
+    return cache_dir() / RECIPE
 
 
 def cut_gaps(pos: np.ndarray, rate: float, gaps) -> np.ndarray:
     out = pos.copy()
     for labels, a, b in gaps:
         for lab in [labels] if isinstance(labels, str) else labels:
-            out[int(round(a * rate)):int(round(b * rate)), LABELS.index(lab)] = np.nan
+            out[int(round(a * rate)) : int(round(b * rate)), LABELS.index(lab)] = np.nan
     return out
 
 
@@ -94,4 +94,4 @@ def ground_truth() -> np.ndarray:
     return animate(TAKE)
 
 
-__all__ = ["DemoFiles", "make_demo", "demo_cache_dir", "ground_truth", "cut_gaps", "write_c3d"]
+__all__ = ["DemoFiles", "cut_gaps", "demo_cache_dir", "ground_truth", "make_demo", "write_c3d"]

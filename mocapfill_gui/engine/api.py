@@ -8,9 +8,10 @@ review session and the CLI show that reason to the technician.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Literal, Sequence, Union
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -83,9 +84,9 @@ class Unfillable:
     reason: str
 
 
-FillOutcome = Union[GapFill, Unfillable]
+FillOutcome = GapFill | Unfillable
 
-MethodRunner = Callable[[ "FillContext", list[Gap], "FillOptions", Progress, Cancel], list[FillOutcome]]
+MethodRunner = Callable[["FillContext", list[Gap], "FillOptions", Progress, Cancel], list[FillOutcome]]
 """run(ctx, gaps, options, progress, cancel) -> one outcome per gap, in order."""
 
 
@@ -156,7 +157,7 @@ class FillContext:
 
 # -- options -----------------------------------------------------------------------------------
 
-PriorSource = Union[None, str, Path, Sequence[Union[str, Path]], Any]
+PriorSource = str | Path | Sequence[str | Path] | Any | None
 """Where prior poses come from: None (the take's own frames only), a loaded database, or paths
 of saved databases, C3D files and folders of them."""
 
@@ -221,5 +222,10 @@ class FillOptions:
 
     def described(self) -> dict[str, Any]:
         """The user-facing settings, for a fill's provenance."""
-        return {"k": self.k, "w_pose": self.w_pose, "w_motion": self.w_motion, "w_smooth": self.w_smooth,
-                "self_prior": self.self_prior}
+        return {
+            "k": self.k,
+            "w_pose": self.w_pose,
+            "w_motion": self.w_motion,
+            "w_smooth": self.w_smooth,
+            "self_prior": self.self_prior,
+        }

@@ -7,11 +7,12 @@ error on that known truth fills the real gap. All groups are tested at once, so 
 runs only once per test round (near and further out, before and after the gaps) however many
 gaps the take has.
 """
+
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Mapping
 
 import numpy as np
 
@@ -122,8 +123,9 @@ def place_tests(groups: list[Group], visible: np.ndarray, side: int, far: bool =
     return placed
 
 
-def _run(runner: MethodRunner, method: str, ctx: FillContext, gaps: list[Gap], options: FillOptions,
-         cancel: Cancel) -> dict[Gap, FillOutcome]:
+def _run(
+    runner: MethodRunner, method: str, ctx: FillContext, gaps: list[Gap], options: FillOptions, cancel: Cancel
+) -> dict[Gap, FillOutcome]:
     if not gaps:
         return {}
     try:
@@ -151,8 +153,15 @@ def _rmse(outcomes: dict[Gap, FillOutcome], tests: list[Gap], truth: np.ndarray)
     return float(np.sqrt(sq / n)) if n else float("inf")
 
 
-def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel, *,
-             runners: Mapping[str, MethodRunner]) -> list[FillOutcome]:
+def run_auto(
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    progress: Progress,
+    cancel: Cancel,
+    *,
+    runners: Mapping[str, MethodRunner],
+) -> list[FillOutcome]:
     """``runners``: the candidate methods by name (the registry passes its own)."""
     candidates = tuple(options.auto.candidates)
     unknown = [c for c in candidates if c not in runners]
@@ -185,7 +194,7 @@ def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: 
     # every candidate also fills the real gaps: a method that cannot is out, and its own
     # quality estimate counts as one more test round
     real: list[dict[Gap, FillOutcome]] = []
-    for c, method in enumerate(candidates):
+    for method in candidates:
         if cancel():
             raise Cancelled()
         progress(min(0.99, step / steps), f"filling with {method}")
@@ -197,19 +206,25 @@ def run_auto(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: 
         score = _combined(errors[i], own)
         if not np.isfinite(score).any():
             for g in gr.gaps:
-                reasons = "; ".join(f"{m}: {o.reason}" for m, o in ((m, real[c][g]) for c, m in enumerate(candidates)) if isinstance(o, Unfillable))
+                reasons = "; ".join(
+                    f"{m}: {o.reason}"
+                    for m, o in ((m, real[c][g]) for c, m in enumerate(candidates))
+                    if isinstance(o, Unfillable)
+                )
                 results[g] = Unfillable(g, "auto", f"no method could fill this gap ({reasons})")
             continue
         best = int(np.argmin(score))
         for g in gr.gaps:
-            results[g] = _annotate(real[best][g], candidates, errors[i], own, score, tested_frames[i], best)
+            chosen = real[best][g]
+            assert isinstance(chosen, GapFill)  # a method that left any gap of the group unfilled scores inf
+            results[g] = _annotate(chosen, candidates, errors[i], own, score, tested_frames[i], best)
     return [results[g] for g in gaps]
 
 
 def _own_estimate(outcomes: dict[Gap, FillOutcome], gaps: list[Gap]) -> float:
     """Frame-weighted RMS of a method's own quality estimates; inf when it cannot fill a gap."""
-    outs = [outcomes[g] for g in gaps]
-    if not all(isinstance(o, GapFill) for o in outs):
+    outs = [o for o in (outcomes[g] for g in gaps) if isinstance(o, GapFill)]
+    if len(outs) < len(gaps):
         return float("inf")
     q = [(o.quality, o.gap.frames) for o in outs if o.quality is not None and np.isfinite(o.quality)]
     if not q:
@@ -232,12 +247,16 @@ def _combined(test_errors: np.ndarray, own: np.ndarray) -> np.ndarray:
     return score
 
 
-def _annotate(o: GapFill, candidates, errs: np.ndarray, own: np.ndarray, score: np.ndarray, frames: np.ndarray, chosen: int) -> GapFill:
+def _annotate(
+    o: GapFill, candidates, errs: np.ndarray, own: np.ndarray, score: np.ndarray, frames: np.ndarray, chosen: int
+) -> GapFill:
     def num(v):
         return round(float(v), 2) if np.isfinite(v) else None
 
     shown = {m: num(v) for m, v in zip(candidates, score)}
-    ranked = ", ".join(f"{m} {e:.1f}" for m, e in sorted(((m, e) for m, e in shown.items() if e is not None), key=lambda x: x[1]))
+    ranked = ", ".join(
+        f"{m} {e:.1f}" for m, e in sorted(((m, e) for m, e in shown.items() if e is not None), key=lambda x: x[1])
+    )
     n_tests = int(np.isfinite(errs).any(axis=0).sum())
     if n_tests:
         basis = (

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import logging
+import time
+
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
@@ -16,6 +19,7 @@ from mocapfill_gui.engine.api import (
 )
 from mocapfill_gui.engine.registry import method
 
+log = logging.getLogger(__name__)
 SEEN_RATIO = 20  # a marker seen for fewer than 1/20 of a gap's length has no placement to carry through it
 
 
@@ -61,9 +65,26 @@ def fill_gaps(
             todo.append(g)
     if cancel():
         raise Cancelled()
-    done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel)} if todo else {}
+    t0 = time.perf_counter()
+    try:
+        done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel)} if todo else {}
+    except Cancelled:
+        log.info(
+            "%s fill of %d gaps in %s cancelled after %.2f s", info.name, len(todo), ctx.name, time.perf_counter() - t0
+        )
+        raise
+    filled = sum(1 for o in done.values() if not isinstance(o, Unfillable))
+    log.info(
+        "%s filled %d of %d gaps in %s (%d refused up front) in %.2f s",
+        info.name,
+        filled,
+        len(todo),
+        ctx.name or "the take",
+        len(refused),
+        time.perf_counter() - t0,
+    )
     progress(1.0, "done")
     return [refused.get(g) or done[g] for g in gaps]
 
 
-__all__ = ["fill_gaps", "Cancelled"]
+__all__ = ["Cancelled", "fill_gaps"]

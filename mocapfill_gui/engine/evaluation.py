@@ -3,6 +3,7 @@
 Shared by the accuracy benchmark, the speed benchmark and the tests, so that "both arms 2 s"
 or "scattered 8%" mean the same thing everywhere.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace

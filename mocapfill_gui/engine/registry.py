@@ -39,23 +39,44 @@ class MethodInfo:
 
 
 _BASE = [
-    MethodInfo("prior", Family.PRIOR, "prior (data-driven)",
-               "k nearest database poses on the visible markers, then pose + motion + smoothness solved exactly",
-               run_prior, uses_prior=True),
-    MethodInfo("rigid", Family.CLASSIC, "rigid body",
-               "carried by three or more markers on the same segment, fitted at both borders", run_rigid,
-               min_donors=3),
-    MethodInfo("pattern", Family.CLASSIC, "pattern",
-               "follows the shape of the best-correlated donor visible through the gap", run_pattern,
-               min_donors=1, max_donors=1),
+    MethodInfo(
+        "prior",
+        Family.PRIOR,
+        "prior (data-driven)",
+        "k nearest database poses on the visible markers, then pose + motion + smoothness solved exactly",
+        run_prior,
+        uses_prior=True,
+    ),
+    MethodInfo(
+        "rigid",
+        Family.CLASSIC,
+        "rigid body",
+        "carried by three or more markers on the same segment, fitted at both borders",
+        run_rigid,
+        min_donors=3,
+    ),
+    MethodInfo(
+        "pattern",
+        Family.CLASSIC,
+        "pattern",
+        "follows the shape of the best-correlated donor visible through the gap",
+        run_pattern,
+        min_donors=1,
+        max_donors=1,
+    ),
     MethodInfo("spline", Family.CLASSIC, "cubic spline", "cubic spline through the samples around the gap", run_spline),
     MethodInfo("linear", Family.CLASSIC, "linear", "straight line between the samples that border the gap", run_linear),
 ]
 _RUNNERS: dict[str, MethodRunner] = {m.name: m.run for m in _BASE}
 
-AUTO = MethodInfo("auto", Family.AUTO, "auto (best per gap)",
-                  "hides the same pattern in visible data nearby, fills it with every method and uses the best",
-                  partial(run_auto, runners=_RUNNERS), uses_prior=True)
+AUTO = MethodInfo(
+    "auto",
+    Family.AUTO,
+    "auto (best per gap)",
+    "hides the same pattern in visible data nearby, fills it with every method and uses the best",
+    partial(run_auto, runners=_RUNNERS),
+    uses_prior=True,
+)
 
 METHODS: dict[str, MethodInfo] = {m.name: m for m in [AUTO, *_BASE]}
 """In the order the fill panel offers them."""

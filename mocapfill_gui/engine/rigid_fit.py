@@ -3,6 +3,7 @@
 One implementation for the rigid-body fill, the root frame of normalisation, and the
 alignment of neighbour poses.
 """
+
 from __future__ import annotations
 
 import numpy as np

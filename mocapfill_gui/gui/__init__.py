@@ -3,6 +3,7 @@
 pyqtgraph.opengl caches compiled shader programs globally, so every GL widget must share
 one set of GL resources: ask Qt for shared contexts before the application exists.
 """
+
 from PySide6 import QtCore, QtWidgets
 
 if QtWidgets.QApplication.instance() is None:

@@ -3,6 +3,7 @@
 Each fill is drawn together with the last real sample before and the first after the gap,
 so a jump or a kink at the border shows as one.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -10,21 +11,23 @@ import pyqtgraph as pg
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
 from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
 
 AXES = ("x", "y", "z")
 AXIS_COLOURS = ((235, 105, 105), (95, 200, 235), (175, 145, 250))  # not the fill colours
 
 
-def _joined(positions: np.ndarray, marker: int, gaps: list[Gap], values: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+def _joined(
+    positions: np.ndarray, marker: int, gaps: list[Gap], values: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
     """Frames and (n, 3) values of several fills, each with its border samples, NaN between."""
     xs, ys = [], []
     F = positions.shape[0]
     for g, v in zip(gaps, values):
         a, b = max(g.start - 1, 0), min(g.stop + 1, F)
         seg = positions[a:b, marker].copy()
-        seg[g.start - a: g.start - a + g.frames] = v
+        seg[g.start - a : g.start - a + g.frames] = v
         xs.append(np.arange(a, b, dtype=float))
         ys.append(seg)
         xs.append(np.array([np.nan]))
@@ -121,8 +124,15 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             e = self.session.entry(g)
             if e.candidate is not None and e.state in by_state:
                 by_state[e.state].append(g)
-        cx, cy = _joined(self.positions, m, by_state[CANDIDATE], [self.session.entry(g).candidate.values for g in by_state[CANDIDATE]])
-        ax, ay = _joined(self.positions, m, by_state[ACCEPTED], [self.session.entry(g).candidate.values for g in by_state[ACCEPTED]])
+        cx, cy = _joined(
+            self.positions,
+            m,
+            by_state[CANDIDATE],
+            [self.session.entry(g).candidate.values for g in by_state[CANDIDATE]],
+        )
+        ax, ay = _joined(
+            self.positions, m, by_state[ACCEPTED], [self.session.entry(g).candidate.values for g in by_state[ACCEPTED]]
+        )
         for i in range(3):
             self.data[i].setData(frames, self.positions[:, m, i])
             self.cands[i].setData(cx, cy[:, i] if len(cy) else cy)

@@ -3,6 +3,7 @@
 A test monkeypatches ``message``/``ask``/``choose_*`` in this module; widgets call them as
 ``dialogs.message(...)`` (module attribute lookup at call time), never ``QMessageBox`` directly.
 """
+
 from __future__ import annotations
 
 from PySide6 import QtWidgets

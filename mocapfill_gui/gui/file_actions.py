@@ -3,6 +3,7 @@
 Every failure is a message box saying what and why; the window and the session that was
 open stay as they were.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -22,8 +23,8 @@ DB_FOLDER, C3D_TAKES, OWN_ONLY = "Database folder…", "C3D takes…", "Own take
 
 def _read_take(path):
     """Load the take and its review session (Qt-free; runs in the pool or the GUI thread)."""
-    from mocapfill_gui.review.store import open_session
     from mocapfill_gui.core.take import load_take
+    from mocapfill_gui.review.store import open_session
 
     take = load_take(path)
     return (take, *open_session(take))
@@ -76,8 +77,12 @@ class FileActions:
         self.refresh_recent_menu(add_recent(self.settings, str(take.path)) if not demo else None)
         warnings = list(getattr(take.layout, "warnings", []) or [])
         if warnings:  # e.g. a file cut short: the technician must know frames are missing
-            dialogs.message(self, "warning", "Take opened with warnings",
-                            f"{take.path}\n\n" + "\n\n".join(f"- {w}" for w in warnings))
+            dialogs.message(
+                self,
+                "warning",
+                "Take opened with warnings",
+                f"{take.path}\n\n" + "\n\n".join(f"- {w}" for w in warnings),
+            )
         if problem:
             rest = "Everything else was restored." if restored else "The review starts fresh."
             dialogs.message(self, "warning", "Autosave not fully restored", f"{problem}\n\n{rest}")
@@ -147,7 +152,9 @@ class FileActions:
         def bad(message: str):
             if self.prior == list(paths):
                 self.set_prior(None, check=False, remember=False)
-            dialogs.message(self, "error", "Prior cannot be used", f"The prior database cannot fill this take:\n\n{message}")
+            dialogs.message(
+                self, "error", "Prior cannot be used", f"The prior database cannot fill this take:\n\n{message}"
+            )
             self.prior_checked.emit(False)
 
         call.finished.connect(ok)
@@ -157,8 +164,12 @@ class FileActions:
 
     def open_prior_dialog(self) -> None:
         folder = str(self.settings.value("paths/prior", str(Path.home())))
-        choice = dialogs.choose(self, "Prior database", "Use a saved prior database (a folder with manifest.json), "
-                                "or C3D takes of the same marker set?", [DB_FOLDER, C3D_TAKES, OWN_ONLY])
+        choice = dialogs.choose(
+            self,
+            "Prior database",
+            "Use a saved prior database (a folder with manifest.json), or C3D takes of the same marker set?",
+            [DB_FOLDER, C3D_TAKES, OWN_ONLY],
+        )
         if choice == DB_FOLDER:
             path = dialogs.choose_folder(self, "Prior database folder", folder)
             paths = [path] if path else []
@@ -178,7 +189,9 @@ class FileActions:
         sources = dialogs.choose_open_files(self, "Takes for the new prior database", folder, C3D_FILTER)
         if not sources:
             return
-        out = dialogs.choose_save_file(self, "Save the prior database as (a new folder)", str(Path(folder) / "prior_db"), "")
+        out = dialogs.choose_save_file(
+            self, "Save the prior database as (a new folder)", str(Path(folder) / "prior_db"), ""
+        )
         if out:
             self.build_prior(sources, out)
 
@@ -237,12 +250,20 @@ class FileActions:
         accepted = self.session.accepted_fills()
         pending = self.session.pending()
         if not accepted:
-            dialogs.message(self, "info", "Nothing to export", "No fill has been accepted yet; the exported file would equal the input.")
+            dialogs.message(
+                self,
+                "info",
+                "Nothing to export",
+                "No fill has been accepted yet; the exported file would equal the input.",
+            )
             return False
         if pending:
-            return dialogs.ask(self, "Gaps without a decision",
-                               f"{len(pending)} of {len(self.session.gaps)} gaps have no decision yet; they will stay missing "
-                               f"in the exported file (only the {len(accepted)} accepted fills are written).\n\nExport anyway?")
+            return dialogs.ask(
+                self,
+                "Gaps without a decision",
+                f"{len(pending)} of {len(self.session.gaps)} gaps have no decision yet; they will stay missing "
+                f"in the exported file (only the {len(accepted)} accepted fills are written).\n\nExport anyway?",
+            )
         return True
 
     def export_to(self, path: str | Path, checked: bool = False):
@@ -255,8 +276,11 @@ class FileActions:
         overwrite = False
         if out.exists():
             is_input = out.resolve() == self.take.path.resolve()
-            question = (f"{out}\n\nis the take you opened. Overwrite the ORIGINAL recording with the cleaned data?"
-                        if is_input else f"{out}\n\nalready exists. Replace it?")
+            question = (
+                f"{out}\n\nis the take you opened. Overwrite the ORIGINAL recording with the cleaned data?"
+                if is_input
+                else f"{out}\n\nalready exists. Replace it?"
+            )
             if not dialogs.ask(self, "Overwrite?", question):
                 return None
             overwrite = True
@@ -269,8 +293,12 @@ class FileActions:
             return None
         QtWidgets.QApplication.restoreOverrideCursor()
         left = len(self.session.pending())
-        dialogs.message(self, "info", "Exported", f"Wrote {report.gaps} accepted fills ({report.samples} samples) to\n{report.path}"
-                        + (f"\n\n{left} gaps without a decision stay missing." if left else ""))
+        dialogs.message(
+            self,
+            "info",
+            "Exported",
+            f"Wrote {report.gaps} accepted fills ({report.samples} samples) to\n{report.path}"
+            + (f"\n\n{left} gaps without a decision stay missing." if left else ""),
+        )
         self.statusBar().showMessage(f"exported {report.gaps} fills to {report.path}", 8000)
         return report
-

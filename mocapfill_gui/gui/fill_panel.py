@@ -1,4 +1,5 @@
 """Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills."""
+
 from __future__ import annotations
 
 import math
@@ -7,6 +8,7 @@ from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.registry import METHODS
+
 WEIGHTS_VERSION = "2"
 
 
@@ -93,7 +95,9 @@ class FillPanel(QtWidgets.QWidget):
         self.prior_label = QtWidgets.QLabel("prior: take's own frames only")
         self.prior_label.setWordWrap(True)
         self.defaults_btn = QtWidgets.QPushButton("Default k and weights")
-        self.defaults_btn.setToolTip(f"k {d.k}, pose {d.w_pose:g}, motion {d.w_motion:g}, smoothness {d.w_smooth:g} (benchmarked)")
+        self.defaults_btn.setToolTip(
+            f"k {d.k}, pose {d.w_pose:g}, motion {d.w_motion:g}, smoothness {d.w_smooth:g} (benchmarked)"
+        )
         self.defaults_btn.clicked.connect(self.reset_defaults)
         self.prior_btn = QtWidgets.QPushButton("Prior database…")
         self.prior_btn.clicked.connect(self.choose_prior)
@@ -189,9 +193,16 @@ class FillPanel(QtWidgets.QWidget):
     def options(self, prior=None) -> FillOptions:
         method = self.method.currentText()
         donors = self.chosen_donors() if METHODS[method].takes_donors else ()
-        return FillOptions(method=method, donors=donors or None, k=self.k.value(), w_pose=self.w_pose.value(),
-                           w_motion=self.w_motion.value(), w_smooth=self.w_smooth.value(),
-                           self_prior=self.own_take.isChecked(), prior=prior)
+        return FillOptions(
+            method=method,
+            donors=donors or None,
+            k=self.k.value(),
+            w_pose=self.w_pose.value(),
+            w_motion=self.w_motion.value(),
+            w_smooth=self.w_smooth.value(),
+            self_prior=self.own_take.isChecked(),
+            prior=prior,
+        )
 
     def set_busy(self, busy: bool) -> None:
         self.cancel_btn.setEnabled(busy)

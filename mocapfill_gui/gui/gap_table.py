@@ -3,13 +3,14 @@
 A QAbstractTableModel over the session's gap list (rows never move in the source model; the
 proxy sorts and filters), so thousands of gaps cost nothing until they are on screen.
 """
+
 from __future__ import annotations
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 
 # "Last" is the last missing frame (inclusive); the CLI's exclusive ``stop`` is Last + 1
 COLUMNS = ["Marker", "Start", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group"]
@@ -246,7 +247,11 @@ class GapTablePanel(QtWidgets.QWidget):
         n = self.proxy.rowCount()
         if n == 0:
             return None
-        idx = self.proxy.mapFromSource(self.model.index(self.model.rows[gap], 0)) if gap in self.model.rows else QtCore.QModelIndex()
+        idx = (
+            self.proxy.mapFromSource(self.model.index(self.model.rows[gap], 0))
+            if gap in self.model.rows
+            else QtCore.QModelIndex()
+        )
         row = (idx.row() + delta) % n if idx.isValid() else (0 if delta > 0 else n - 1)
         return self.proxy.data(self.proxy.index(row, 0), GAP_ROLE)
 

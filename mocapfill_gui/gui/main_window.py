@@ -5,8 +5,10 @@ the session's commands, the playback clock and the fill controller. Widgets neve
 session themselves; they ask the window, which pushes a command, and every widget updates
 from the session's change notification.
 """
+
 from __future__ import annotations
 
+import logging
 import time
 from collections import Counter
 from pathlib import Path
@@ -15,7 +17,6 @@ import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED, Decide, ReviewSession, SetCandidates, accept_better_than
 from mocapfill_gui.core.skeleton import sticks_for
 from mocapfill_gui.engine.api import FillContext, FillError, GapFill, Unfillable
 from mocapfill_gui.engine.classic.fills import donor_candidates
@@ -32,7 +33,18 @@ from mocapfill_gui.gui.timeline import GapTimeline
 from mocapfill_gui.gui.undo import push
 from mocapfill_gui.gui.view3d import View3D
 from mocapfill_gui.gui.workers import FillController
+from mocapfill_gui.review.session import (
+    ACCEPTED,
+    CANDIDATE,
+    REJECTED,
+    UNFILLED,
+    Decide,
+    ReviewSession,
+    SetCandidates,
+    accept_better_than,
+)
 
+log = logging.getLogger(__name__)
 APP_NAME = "mocapfill"
 CLOSE_WAIT_MS = 5000
 
@@ -162,9 +174,14 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         try:
             save(session)
         except OSError as e:
+            log.error("autosave of %s failed: %s", session.take_path, e)
             self.statusBar().showMessage(f"autosave failed: {e}", 10000)
-            dialogs.message(self, "warning", "Autosave failed", f"The review could not be saved:\n{e}\n\n"
-                            "Your decisions are kept in memory; export before closing.")
+            dialogs.message(
+                self,
+                "warning",
+                "Autosave failed",
+                f"The review could not be saved:\n{e}\n\nYour decisions are kept in memory; export before closing.",
+            )
 
     def _update_title(self) -> None:
         if self.take is None:
@@ -202,10 +219,14 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             return
         miss = self._missing_percent
         no_data = f" ({len(self.no_data)} without data)" if self.no_data else ""
-        self.status_take.setText(f"{t.name} | {t.n_frames} frames | {t.rate:g} Hz | {t.n_markers} markers{no_data} | {miss:.1f}% missing")
+        self.status_take.setText(
+            f"{t.name} | {t.n_frames} frames | {t.rate:g} Hz | {t.n_markers} markers{no_data} | {miss:.1f}% missing"
+        )
         c = s.counts()
-        self.status_counts.setText(f"| {len(s.gaps)} gaps: {c[UNFILLED]} unfilled, {c[CANDIDATE]} candidate, "
-                                   f"{c[ACCEPTED]} accepted, {c[REJECTED]} rejected")
+        self.status_counts.setText(
+            f"| {len(s.gaps)} gaps: {c[UNFILLED]} unfilled, {c[CANDIDATE]} candidate, "
+            f"{c[ACCEPTED]} accepted, {c[REJECTED]} rejected"
+        )
         self._frame_changed(self.playback.frame)
 
     def _frame_changed(self, frame: int) -> None:
@@ -320,7 +341,12 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         if failed:
             self.session.note_unfillable(failed)
         if fills:
-            push(self.undo_stack, self.session, SetCandidates(self.session, fills, ids=req.prepared), show=self._show_undone)
+            push(
+                self.undo_stack,
+                self.session,
+                SetCandidates(self.session, fills, ids=req.prepared),
+                show=self._show_undone,
+            )
         secs = time.perf_counter() - req.started
         msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
         if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
@@ -328,12 +354,22 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             msg += " (" + ", ".join(f"{m} {n}" for m, n in chosen.most_common()) + ")"
         self.statusBar().showMessage(msg, 8000)
         if failed and not fills:
-            reasons = "\n".join(f"- {self.session.label(u.gap)} {u.gap.start}-{u.gap.stop - 1}: {u.reason}" for u in failed[:12])
-            dialogs.message(self, "warning", "Nothing filled", f"The {req.options.method} fill left every gap unfilled:\n{reasons}")
+            reasons = "\n".join(
+                f"- {self.session.label(u.gap)} {u.gap.start}-{u.gap.stop - 1}: {u.reason}" for u in failed[:12]
+            )
+            dialogs.message(
+                self, "warning", "Nothing filled", f"The {req.options.method} fill left every gap unfilled:\n{reasons}"
+            )
         self.fill_done.emit(outcomes)
 
     def _fill_failed(self, req, message: str) -> None:
-        dialogs.message(self, "error", "Fill failed", f"The {req.options.method} fill of {len(req.gaps)} gap(s) failed:\n\n{message}")
+        log.error("%s fill of %d gaps failed: %s", req.options.method, len(req.gaps), message)
+        dialogs.message(
+            self,
+            "error",
+            "Fill failed",
+            f"The {req.options.method} fill of {len(req.gaps)} gap(s) failed:\n\n{message}",
+        )
         self.fill_done.emit([])
 
     def cancel_work(self) -> None:
@@ -362,7 +398,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.resize(1500, 920)
             self.resizeDocks([self.fill_dock], [470], QtCore.Qt.Horizontal)
             # the fill panel as tall as it needs, the rest for the gap table (used most)
-            self.resizeDocks([self.fill_dock, self.table_dock], [self.fill_panel.sizeHint().height(), 900], QtCore.Qt.Vertical)
+            self.resizeDocks(
+                [self.fill_dock, self.table_dock], [self.fill_panel.sizeHint().height(), 900], QtCore.Qt.Vertical
+            )
         state = s.value("window/state")
         if state is not None:
             self.restoreState(state)

@@ -1,4 +1,5 @@
 """Menus, toolbar and keyboard shortcuts of the main window."""
+
 from __future__ import annotations
 
 from functools import partial
@@ -66,7 +67,13 @@ def build_menus(win) -> None:
     v.addAction(win.fill_dock.toggleViewAction())
 
     h = mb.addMenu("&Help")
-    _action(win, h, "&Keyboard shortcuts", lambda: dialogs.message(win, "info", "Keyboard shortcuts", dialogs.shortcuts_text()), "F1")
+    _action(
+        win,
+        h,
+        "&Keyboard shortcuts",
+        lambda: dialogs.message(win, "info", "Keyboard shortcuts", dialogs.shortcuts_text()),
+        "F1",
+    )
     _action(win, h, "&About", lambda: dialogs.message(win, "info", "About mocapfill", _about()))
 
     _toolbar(win)
@@ -76,6 +83,7 @@ def _follow(win):
     def set_follow(on: bool) -> None:
         win.view3d.follow = on
         win.view3d.redraw()
+
     return set_follow
 
 
@@ -106,12 +114,12 @@ def _toolbar(win) -> None:
 
 
 def _about() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    from mocapfill_gui import __version__
+    from mocapfill_gui.core.paths import log_dir
 
-    try:
-        v = version("mocapfill")
-    except PackageNotFoundError:
-        v = "development"
-    return (f"<b>mocapfill</b> {v}<br>Fill gaps in optical motion-capture takes and review every fill.<br><br>"
-            "Data-driven fill after Baumann, Krüger, Zinke and Weber, "
-            "<i>Filling long-time gaps of motion capture data</i>, VRIPHYS 2011.")
+    return (
+        f"<b>mocapfill</b> {__version__}<br>Fill gaps in optical motion-capture takes and review every fill.<br><br>"
+        "Data-driven fill after Baumann, Krüger, Zinke and Weber, "
+        "<i>Filling long-time gaps of motion capture data</i>, VRIPHYS 2011.<br><br>"
+        f"Log files (send them with a problem report): {log_dir()}"
+    )

@@ -4,6 +4,7 @@ The frame lives here and only here; timeline, curves, 3-D view and status bar fo
 ``frame_changed``. Playback advances by wall-clock time, so a slow redraw drops frames
 instead of slowing the motion down.
 """
+
 from __future__ import annotations
 
 import time

@@ -1,4 +1,5 @@
 """Application settings in an INI file; ``MOCAPFILL_CONFIG_DIR`` moves it (tests, portable use)."""
+
 from __future__ import annotations
 
 import os

@@ -5,6 +5,7 @@ Gaps are drawn as one QPainterPath per state, built in one vectorised call
 handful of items, never one item per gap or per sample. Hit-testing (click, hover) is a
 ``searchsorted`` in the selected row.
 """
+
 from __future__ import annotations
 
 import time
@@ -22,8 +23,12 @@ STATE_COLOURS = {
     State.ACCEPTED: (70, 200, 100),
     State.REJECTED: (140, 140, 155),
 }
-STATE_NAMES = {State.UNFILLED: "unfilled", State.CANDIDATE: "candidate fill", State.ACCEPTED: "accepted",
-               State.REJECTED: "rejected"}
+STATE_NAMES = {
+    State.UNFILLED: "unfilled",
+    State.CANDIDATE: "candidate fill",
+    State.ACCEPTED: "accepted",
+    State.REJECTED: "rejected",
+}
 NO_DATA_COLOUR = (110, 110, 125)  # a marker never seen in the take: nothing to fill from
 ROW_HALF = 0.38
 LABEL_POINTS = 7.0
@@ -114,14 +119,21 @@ class GapTimeline(pg.PlotWidget):
         self._selected.setZValue(30)
         self._selected.hide()
         vb.addItem(self._selected)
-        self.playhead = pg.InfiniteLine(0, angle=90, movable=True, pen=pg.mkPen((235, 235, 235), width=2), hoverPen=pg.mkPen((255, 255, 120), width=3))
+        self.playhead = pg.InfiniteLine(
+            0,
+            angle=90,
+            movable=True,
+            pen=pg.mkPen((235, 235, 235), width=2),
+            hoverPen=pg.mkPen((255, 255, 120), width=3),
+        )
         self.playhead.setZValue(40)
         self.playhead.sigDragged.connect(lambda line: self.seek_requested.emit(int(round(line.value()))))
         self.playhead.sigPositionChangeFinished.connect(self._snap_playhead)
         pi.addItem(self.playhead)
         # legend as the plot title: it never covers a gap
         swatches = "&nbsp;&nbsp;&nbsp;".join(
-            f"<span style='color: rgb{STATE_COLOURS[s]}'>&#9632;</span> {STATE_NAMES[s]}" for s in STATES)
+            f"<span style='color: rgb{STATE_COLOURS[s]}'>&#9632;</span> {STATE_NAMES[s]}" for s in STATES
+        )
         swatches += f"&nbsp;&nbsp;&nbsp;<span style='color: rgb{NO_DATA_COLOUR}'>&#9636;</span> no data in the take"
         self.legend_html = swatches
         pi.setTitle(swatches, size="9pt", color=(220, 220, 220))
@@ -136,8 +148,9 @@ class GapTimeline(pg.PlotWidget):
         self.scene().sigMouseMoved.connect(self._moved)
 
     # -- data --------------------------------------------------------------------------
-    def set_session(self, session: ReviewSession, labels: list[str], n_frames: int, rate: float,
-                    no_data: list[int] | None = None) -> None:
+    def set_session(
+        self, session: ReviewSession, labels: list[str], n_frames: int, rate: float, no_data: list[int] | None = None
+    ) -> None:
         """``no_data``: markers that have no sample at all (drawn hatched, not as gaps)."""
         self.session, self.labels, self.n_frames, self.rate = session, list(labels), int(n_frames), float(rate)
         self.no_data = sorted(no_data or [])
@@ -219,14 +232,23 @@ class GapTimeline(pg.PlotWidget):
         _, (y0, y1) = vb.viewRange()
         step = max(1, int(np.ceil(self.row_min_px / max(self._row_px(), 1e-9) - 0.02)))  # 9.99 px rows are 10
         self.label_step = step
-        self.getPlotItem().getAxis("left").setTicks([[(i, lab) for i, lab in enumerate(self.labels) if i % step == 0], []])
+        self.getPlotItem().getAxis("left").setTicks(
+            [[(i, lab) for i, lab in enumerate(self.labels) if i % step == 0], []]
+        )
         M = len(self.labels)
         first, last = max(0, int(np.ceil(y0))), min(M - 1, int(np.floor(y1)))
-        note = f"rows {first + 1}-{last + 1} of {M} (Shift+wheel or drag to scroll)" if M and (first > 0 or last < M - 1) else ""
+        note = (
+            f"rows {first + 1}-{last + 1} of {M} (Shift+wheel or drag to scroll)"
+            if M and (first > 0 or last < M - 1)
+            else ""
+        )
         if note != self.rows_note:
             self.rows_note = note
-            self.getPlotItem().setTitle(self.legend_html + (f"&nbsp;&nbsp;&nbsp;|&nbsp;&nbsp;{note}" if note else ""),
-                                        size="9pt", color=(220, 220, 220))
+            self.getPlotItem().setTitle(
+                self.legend_html + (f"&nbsp;&nbsp;&nbsp;|&nbsp;&nbsp;{note}" if note else ""),
+                size="9pt",
+                color=(220, 220, 220),
+            )
 
     def update_gaps(self, gaps: list[Gap]) -> None:
         codes = {s: i for i, s in enumerate(STATES)}
@@ -253,8 +275,10 @@ class GapTimeline(pg.PlotWidget):
 
     def path_counts(self) -> dict[str, int]:
         """Closed rectangles in each state's path, counted from the painted path itself."""
-        return {s: sum(1 for i in range(p.path().elementCount()) if p.path().elementAt(i).isMoveTo())
-                for s, p in self._paths.items()}
+        return {
+            s: sum(1 for i in range(p.path().elementCount()) if p.path().elementAt(i).isMoveTo())
+            for s, p in self._paths.items()
+        }
 
     # -- view --------------------------------------------------------------------------
     def set_frame(self, frame: int) -> None:
@@ -317,8 +341,10 @@ class GapTimeline(pg.PlotWidget):
     def describe(self, gap: Gap) -> str:
         label = self.labels[gap.marker] if gap.marker < len(self.labels) else gap.marker
         state = self.session.state(gap) if self.session else ""
-        return (f"{label}: frames {gap.start}-{gap.stop - 1} ({gap.frames} frames, "
-                f"{gap.start / self.rate:.2f}-{gap.stop / self.rate:.2f} s, {gap.frames / self.rate:.2f} s) - {state}")
+        return (
+            f"{label}: frames {gap.start}-{gap.stop - 1} ({gap.frames} frames, "
+            f"{gap.start / self.rate:.2f}-{gap.stop / self.rate:.2f} s, {gap.frames / self.rate:.2f} s) - {state}"
+        )
 
     def _clicked(self, ev) -> None:
         if ev.button() != QtCore.Qt.LeftButton or self.session is None:

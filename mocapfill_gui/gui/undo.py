@@ -1,7 +1,8 @@
 """Hosts the core's pure do/undo commands in a QUndoStack (Edit menu, Ctrl+Z / Ctrl+Shift+Z)."""
+
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from PySide6 import QtGui
 

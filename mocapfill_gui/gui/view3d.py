@@ -4,6 +4,7 @@ Positions are shown in millimetres whatever the file's units, with z up as in th
 Neighbour poses (the database poses a prior fill was built from) are drawn as faint stick
 figures, so the technician sees what the fill rests on.
 """
+
 from __future__ import annotations
 
 import warnings
@@ -49,7 +50,9 @@ class View3D(gl.GLViewWidget):
         self.grid.setSpacing(500, 500)
         self.grid.setColor((150, 150, 160, 90))
         self.addItem(self.grid)
-        self.neighbours = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", color=NEIGHBOUR, width=1.5, antialias=True)
+        self.neighbours = gl.GLLinePlotItem(
+            pos=np.zeros((0, 3)), mode="lines", color=NEIGHBOUR, width=1.5, antialias=True
+        )
         self.neighbours.setGLOptions("translucent")
         self.addItem(self.neighbours)
         self.bones = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", color=STICK, width=2.0, antialias=True)
@@ -126,7 +129,9 @@ class View3D(gl.GLViewWidget):
         self.markers.setData(pos=pose[ok].astype(np.float32), color=colours)
         m = self.selected_marker
         self.highlight_shown = m is not None and 0 <= m < len(ok) and bool(ok[m])
-        self.highlight.setData(pos=pose[m:m + 1].astype(np.float32) if self.highlight_shown else np.zeros((0, 3), np.float32))
+        self.highlight.setData(
+            pos=pose[m : m + 1].astype(np.float32) if self.highlight_shown else np.zeros((0, 3), np.float32)
+        )
         self.bones.setData(pos=stick_segments(pose, self.sticks))
         if self.follow and ok.any():
             c = pose[ok].mean(axis=0)  # follow on the ground plane; height stays where the user put it

@@ -5,13 +5,15 @@ The engine knows nothing of Qt: it gets a plain ``progress(fraction, message)`` 
 in the GUI thread, so every slot runs there (queued connection); no widget is touched from
 the worker and nobody polls the event loop.
 """
+
 from __future__ import annotations
 
 import logging
 import threading
 import time
 import traceback
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from PySide6 import QtCore
 
@@ -19,7 +21,6 @@ from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions
 from mocapfill_gui.engine.dispatch import fill_gaps
-
 
 log = logging.getLogger(__name__)
 
@@ -126,6 +127,7 @@ class FillController(QtCore.QObject):
                 job.cancel()
         job_id, self._next = self._next, self._next + 1
         req = FillRequest(job_id, list(gaps), options, session)
+
         def work(progress, cancel):
             outcomes = fill_gaps(ctx, list(gaps), options, progress, cancel)
             if cancel():

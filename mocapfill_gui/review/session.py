@@ -5,18 +5,19 @@ a ``QUndoStack`` and the CLI and tests can use the plain ``History`` below; the 
 never knows who drives it. After every change the session tells its listeners which gaps
 changed and hands itself to the autosave hook, so a decision is on disk before the next one.
 """
+
 from __future__ import annotations
 
 import uuid
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Callable, Iterable, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill, Unfillable
-
 
 
 class State(StrEnum):
@@ -52,9 +53,9 @@ class GapEntry:
 class Command(Protocol):
     text: str
 
-    def do(self, session: "ReviewSession") -> list[Gap]: ...
+    def do(self, session: ReviewSession) -> list[Gap]: ...
 
-    def undo(self, session: "ReviewSession") -> list[Gap]: ...
+    def undo(self, session: ReviewSession) -> list[Gap]: ...
 
 
 Listener = Callable[[list[Gap]], None]
@@ -72,7 +73,7 @@ class ReviewSession:
         self.entries: dict[Gap, GapEntry] = {g: GapEntry(g) for g in gaps}
         self.gaps: list[Gap] = list(self.entries)
         self.listeners: list[Listener] = []
-        self.autosave: Callable[["ReviewSession"], None] | None = None
+        self.autosave: Callable[[ReviewSession], None] | None = None
 
     # -- queries -----------------------------------------------------------------------
     def entry(self, gap: Gap) -> GapEntry:
@@ -84,7 +85,7 @@ class ReviewSession:
     def gaps_in(self, *states: str) -> list[Gap]:
         return [g for g, e in self.entries.items() if e.state in states]
 
-    def counts(self) -> dict[str, int]:
+    def counts(self) -> dict[State, int]:
         out = dict.fromkeys(STATES, 0)
         for e in self.entries.values():
             out[e.state] += 1
@@ -95,7 +96,9 @@ class ReviewSession:
         return [g for g, e in self.entries.items() if e.decision is None]
 
     def accepted_fills(self) -> dict[Gap, np.ndarray]:
-        return {g: e.candidate.values for g, e in self.entries.items() if e.decision == ACCEPTED and e.candidate is not None}
+        return {
+            g: e.candidate.values for g, e in self.entries.items() if e.decision == ACCEPTED and e.candidate is not None
+        }
 
     def label(self, gap: Gap) -> str:
         return self.labels[gap.marker] if 0 <= gap.marker < len(self.labels) else str(gap.marker)
@@ -135,11 +138,13 @@ class ReviewSession:
 
 
 # -- commands ---------------------------------------------------------------------------
-_Snapshot = tuple[GapFill | None, str, str | None]
+_Snapshot = tuple[GapFill | None, str, State | None]
 
 
 def _snapshot(session: ReviewSession, gaps: Iterable[Gap]) -> dict[Gap, _Snapshot]:
-    return {g: (session.entries[g].candidate, session.entries[g].candidate_id, session.entries[g].decision) for g in gaps}
+    return {
+        g: (session.entries[g].candidate, session.entries[g].candidate_id, session.entries[g].decision) for g in gaps
+    }
 
 
 def _put_back(session: ReviewSession, before: dict[Gap, _Snapshot]) -> list[Gap]:
@@ -156,7 +161,9 @@ def new_candidate_id() -> str:
 class SetCandidates:
     """New candidate fills (a fill, or a refill with changed parameters); clears decisions."""
 
-    def __init__(self, session: ReviewSession, fills: Iterable[GapFill], text: str = "", ids: dict[Gap, str] | None = None):
+    def __init__(
+        self, session: ReviewSession, fills: Iterable[GapFill], text: str = "", ids: dict[Gap, str] | None = None
+    ):
         """``ids``: candidate ids whose values the autosave already wrote (``ReviewStore.prewrite``)."""
         self.fills = [f for f in fills if f.gap in session.entries]
         if not self.fills:
@@ -196,7 +203,9 @@ class Decide:
         n = len(self.gaps)
         verb = {ACCEPTED: "Accept", REJECTED: "Reject", None: "Reopen"}[decision]
         first = self.gaps[0]  # frames first-last, both inclusive, as the table and timeline show them
-        self.text = text or (f"{verb} {session.label(first)} {first.start}-{first.stop - 1}" if n == 1 else f"{verb} {n} gaps")
+        self.text = text or (
+            f"{verb} {session.label(first)} {first.start}-{first.stop - 1}" if n == 1 else f"{verb} {n} gaps"
+        )
 
     def do(self, session: ReviewSession) -> list[Gap]:
         for g in self.gaps:
@@ -216,8 +225,12 @@ def _nothing_to_do(decision: State | None) -> str:
 def accept_better_than(session: ReviewSession, max_error: float) -> Decide:
     """Accept every waiting candidate whose estimated error is below ``max_error``."""
     good = [
-        g for g, e in session.entries.items()
-        if e.state == CANDIDATE and e.candidate.quality is not None and e.candidate.quality < max_error
+        g
+        for g, e in session.entries.items()
+        if e.state == CANDIDATE
+        and e.candidate is not None
+        and e.candidate.quality is not None
+        and e.candidate.quality < max_error
     ]
     return Decide(session, good, ACCEPTED, text=f"Accept {len(good)} fills better than {max_error:g}")
 

@@ -7,10 +7,12 @@ the JSON is replaced atomically, and files no longer named are removed only afte
 process killed at any instant leaves either the previous or the new state, never a mix.
 Accepting or rejecting rewrites only the JSON; values are written once per candidate.
 """
+
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import stat
 import tempfile
@@ -21,20 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.review.session import ACCEPTED, ReviewSession, new_candidate_id
+from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace
+from mocapfill_gui.review.session import ACCEPTED, ReviewSession, new_candidate_id
 
+log = logging.getLogger(__name__)
 FORMAT_VERSION = 1
-
-
-
-def data_dir() -> Path:
-    """Per-user data folder; ``MOCAPFILL_DATA_DIR`` overrides it (tests, portable installs)."""
-    env = os.environ.get("MOCAPFILL_DATA_DIR")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
-    return Path(base) / "mocapfill"
 
 
 def may_write(folder: Path) -> bool:
@@ -99,7 +93,7 @@ class ReviewStore:
         self.saves = 0
 
     @classmethod
-    def for_take(cls, take_path: str | Path, sha256: str) -> "ReviewStore":
+    def for_take(cls, take_path: str | Path, sha256: str) -> ReviewStore:
         return cls(sidecar_folder(take_path, sha256), sha256)
 
     @property
@@ -126,13 +120,29 @@ class ReviewStore:
                 self._on_disk.add(e.candidate_id)
                 with self._lock:
                     self._prewritten.discard(e.candidate_id)
-                rec.update(candidate=e.candidate_id, method=c.method, params=c.params, donors=list(c.donors),
-                           quality=c.quality, quality_basis=c.quality_basis, group=c.group)
+                rec.update(
+                    candidate=e.candidate_id,
+                    method=c.method,
+                    params=c.params,
+                    donors=list(c.donors),
+                    quality=c.quality,
+                    quality_basis=c.quality_basis,
+                    group=c.group,
+                )
             gaps[g.key] = rec
-        doc = {"format": "mocapfill-review", "version": FORMAT_VERSION, "take": session.take_path,
-               "sha256": session.sha256, "n_frames": session.n_frames, "labels": session.labels,
-               "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "gaps": gaps}
-        atomic_write(self.json_path, json.dumps(doc, default=_jsonable, separators=(",", ":")).encode())  # C encoder: no indent
+        doc = {
+            "format": "mocapfill-review",
+            "version": FORMAT_VERSION,
+            "take": session.take_path,
+            "sha256": session.sha256,
+            "n_frames": session.n_frames,
+            "labels": session.labels,
+            "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "gaps": gaps,
+        }
+        atomic_write(
+            self.json_path, json.dumps(doc, default=_jsonable, separators=(",", ":")).encode()
+        )  # C encoder: no indent
         self.saves += 1
         # the first save sweeps the folder (files left by a killed run); later saves remove only
         # the candidates they know went out of use, so a decision costs no folder listing
@@ -142,7 +152,7 @@ class ReviewStore:
             known = list(self.folder.glob(f"{self.prefix}*.npz"))
             self._swept = True
         for p in known:
-            cid = p.stem[len(self.prefix):]
+            cid = p.stem[len(self.prefix) :]
             with self._lock:
                 keep = cid in wanted or cid in self._prewritten
             if not keep:
@@ -160,20 +170,25 @@ class ReviewStore:
         return cid
 
     def _write_candidate(self, cid: str, c: GapFill) -> None:
-        arrays = {"values": np.asarray(c.values, dtype=np.float64)}
+        arrays: dict[str, np.ndarray] = {"values": np.asarray(c.values, dtype=np.float64)}
         if c.frame_cost is not None:
             arrays["frame_cost"] = np.asarray(c.frame_cost)
         nb = c.neighbours
         if nb is not None:
-            arrays.update(nb_start=np.int64(nb.start), nb_sources=np.array(nb.sources, dtype=str),
-                          nb_take_index=nb.take_index, nb_frame=nb.frame, nb_weight=nb.weight)
+            arrays.update(
+                nb_start=np.asarray(nb.start, np.int64),
+                nb_sources=np.array(nb.sources, dtype=str),
+                nb_take_index=nb.take_index,
+                nb_frame=nb.frame,
+                nb_weight=nb.weight,
+            )
             if nb.poses is not None:
                 arrays["nb_poses"] = nb.poses
         path = self._cand_path(cid)
         fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{path.name}.", suffix=".tmp.npz")
         os.close(fd)
         try:
-            np.savez(tmp, **arrays)
+            np.savez(tmp, **arrays)  # type: ignore[arg-type]  # numpy's stub misreads **kwargs
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
@@ -188,7 +203,7 @@ class ReviewStore:
         file only loses that gap (listed in ``self.problems``); a decision on a candidate
         whose values are lost is not restored, since it could not be exported.
         """
-        self.problems: list[str] = []
+        self.problems = []
         self._remove_stale_temporaries()
         if not self.json_path.exists():
             return 0
@@ -231,11 +246,26 @@ class ReviewStore:
             raise ValueError(f"{path}: candidate values of gap {gap.key} cannot be read ({e})") from None
         nb = None
         if "nb_take_index" in a:
-            nb = NeighbourTrace(int(a["nb_start"]), [str(s) for s in a["nb_sources"]], a["nb_take_index"],
-                                a["nb_frame"], a["nb_weight"], a.get("nb_poses"))
-        return GapFill(gap, a["values"], rec.get("method", ""), dict(rec.get("params") or {}),
-                       tuple(rec.get("donors") or ()), rec.get("quality"), rec.get("quality_basis", ""),
-                       a.get("frame_cost"), nb, rec.get("group", ""))
+            nb = NeighbourTrace(
+                int(a["nb_start"]),
+                [str(s) for s in a["nb_sources"]],
+                a["nb_take_index"],
+                a["nb_frame"],
+                a["nb_weight"],
+                a.get("nb_poses"),
+            )
+        return GapFill(
+            gap,
+            a["values"],
+            rec.get("method", ""),
+            dict(rec.get("params") or {}),
+            tuple(rec.get("donors") or ()),
+            rec.get("quality"),
+            rec.get("quality_basis", ""),
+            a.get("frame_cost"),
+            nb,
+            rec.get("group", ""),
+        )
 
 
 def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, ReviewStore, int, str]:
@@ -246,7 +276,6 @@ def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, Review
     kept beside as ``.damaged`` before the first new decision replaces it.
     """
     from mocapfill_gui.core.gaps import find_gaps
-
     from mocapfill_gui.core.take import file_sha256
 
     sha = sha256 or getattr(take, "sha256", "") or file_sha256(take.path)
@@ -263,7 +292,10 @@ def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, Review
             os.replace(store.json_path, store.json_path.with_suffix(".json.damaged"))
         except OSError:
             pass
+    if problem:
+        log.warning("review of %s starts fresh: %s", take.path, problem)
     if store.problems:
+        log.warning("review of %s: %d candidates not restored: %s", take.path, len(store.problems), store.problems[:5])
         problem = f"{len(store.problems)} candidate fill(s) could not be restored:\n" + "\n".join(store.problems[:5])
     session.autosave = store.save
     return session, store, restored, problem

@@ -19,6 +19,7 @@ error from 84-161 mm to 16-77 mm; three donors beat four (median 12 vs 19 mm on 
 
 Scores are RMS values in the take's units; lower is better. Only visible samples count.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -47,7 +48,7 @@ class TakeView:
     rate: float
 
     @classmethod
-    def of(cls, ctx: FillContext) -> "TakeView":
+    def of(cls, ctx: FillContext) -> TakeView:
         pos = np.asarray(ctx.positions, dtype=float)
         return cls(pos, ~np.isnan(pos).any(axis=2), list(ctx.labels), float(ctx.rate))
 
@@ -90,7 +91,7 @@ def borders(view: TakeView, gap: Gap) -> tuple[int | None, int | None]:
 def side_frames(view: TakeView, gap: Gap, markers: list[int], window: int) -> tuple[np.ndarray, np.ndarray]:
     """Frames within ``window`` of each border where the target and all ``markers`` are visible."""
     b, a = borders(view, gap)
-    need = view.visible[:, [gap.marker, *markers]].all(axis=1)
+    need = np.asarray(view.visible[:, [gap.marker, *markers]].all(axis=1))
     none = np.zeros(0, dtype=int)
     lo = max(0, b - window + 1) if b is not None else 0
     before = np.flatnonzero(need[lo : b + 1]) + lo if b is not None else none
@@ -103,7 +104,7 @@ def covering_markers(view: TakeView, gap: Gap) -> np.ndarray:
     b, a = borders(view, gap)
     lo = gap.start if b is None else b
     hi = gap.stop if a is None else a + 1
-    ok = view.visible[lo:hi].all(axis=0)
+    ok = np.asarray(view.visible[lo:hi].all(axis=0))
     ok[gap.marker] = False
     return np.flatnonzero(ok)
 

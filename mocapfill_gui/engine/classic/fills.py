@@ -12,6 +12,7 @@ the frames right at the border (0.02 s) beat a 0.25-1 s window mean on cut gaps 
 Quality estimates, checked against the truth on the cut gaps of tests/test_classic_fills.py,
 have median estimate/true ratios of 1.1-1.4 and are within a factor 3 in ~90% of gaps.
 """
+
 from __future__ import annotations
 
 import time
@@ -20,17 +21,6 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from mocapfill_gui.core.gaps import Gap, runs
-from mocapfill_gui.engine.classic.quality import holdout_quality
-from mocapfill_gui.engine.classic.donors import (
-    MIN_SCORE_FRAMES,
-    TakeView,
-    borders,
-    check_gap,
-    non_collinear,
-    rigid_set,
-    score_donors,
-    side_frames,
-)
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -42,6 +32,17 @@ from mocapfill_gui.engine.api import (
     Progress,
     Unfillable,
 )
+from mocapfill_gui.engine.classic.donors import (
+    MIN_SCORE_FRAMES,
+    TakeView,
+    borders,
+    check_gap,
+    non_collinear,
+    rigid_set,
+    score_donors,
+    side_frames,
+)
+from mocapfill_gui.engine.classic.quality import holdout_quality
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
 MIN_SPLINE_SUPPORT = 2
@@ -65,10 +66,16 @@ def _both_borders(view: TakeView, gap: Gap, what: str) -> tuple[int, int]:
     b, a = borders(view, gap)
     name = view.label(gap.marker)
     if b is None:
-        where = "gap touches the start of the take" if gap.start == 0 else f"{name} is not visible anywhere before the gap"
+        where = (
+            "gap touches the start of the take" if gap.start == 0 else f"{name} is not visible anywhere before the gap"
+        )
         raise FillError(f"{where}: {what} needs visible {name} samples on both sides")
     if a is None:
-        where = "gap touches the end of the take" if gap.stop == view.n_frames else f"{name} is not visible anywhere after the gap"
+        where = (
+            "gap touches the end of the take"
+            if gap.stop == view.n_frames
+            else f"{name} is not visible anywhere after the gap"
+        )
         raise FillError(f"{where}: {what} needs visible {name} samples on both sides")
     return b, a
 
@@ -82,7 +89,9 @@ def _blend(frames: np.ndarray, b: int | None, a: int | None) -> np.ndarray:
     return (frames - b) / float(a - b)
 
 
-def _result(gap: Gap, values: np.ndarray, method: str, params: dict, donors: tuple[str, ...], quality, basis: str) -> GapFill:
+def _result(
+    gap: Gap, values: np.ndarray, method: str, params: dict, donors: tuple[str, ...], quality, basis: str
+) -> GapFill:
     values = np.asarray(values, dtype=float)
     if values.shape != (gap.frames, 3) or not np.isfinite(values).all():
         raise FillError(f"{method} fill produced unusable values for this gap (numerically unstable support)")
@@ -122,8 +131,15 @@ def _fill_linear(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     track = view.positions[:, gap.marker]
     values = _linear_values(track, b, a, gap.start, gap.stop)
     q, basis, det = holdout_quality(
-        view, gap.marker, view.visible[:, gap.marker], a - b - 1, 1, (a + b) / 2,
-        lambda s, e: _linear_values(track, s - 1, e, s, e), 2.0, "linear interpolation",
+        view,
+        gap.marker,
+        view.visible[:, gap.marker],
+        a - b - 1,
+        1,
+        (a + b) / 2,
+        lambda s, e: _linear_values(track, s - 1, e, s, e),
+        2.0,
+        "linear interpolation",
     )
     return _result(gap, values, "linear", {"before": b, "after": a, **det}, (), q, basis)
 
@@ -177,7 +193,9 @@ def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
 # ---------------------------------------------------------------- pattern
 
 
-def _pattern_values(track: np.ndarray, donor: np.ndarray, b: int | None, a: int | None, start: int, stop: int) -> np.ndarray:
+def _pattern_values(
+    track: np.ndarray, donor: np.ndarray, b: int | None, a: int | None, start: int, stop: int
+) -> np.ndarray:
     f = np.arange(start, stop)
     off_b = track[b] - donor[b] if b is not None else track[a] - donor[a]
     off_a = track[a] - donor[a] if a is not None else off_b
@@ -219,7 +237,10 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
 
         def test(s: int, e: int) -> np.ndarray:
             return _pattern_values(track, dtrack, s - 1 if side_b else None, None if side_b else e, s, e)
-    q, basis, det = holdout_quality(view, gap.marker, both, length, 1, centre, test, 1.0, f"a pattern fill from {view.label(donor)}")
+
+    q, basis, det = holdout_quality(
+        view, gap.marker, both, length, 1, centre, test, 1.0, f"a pattern fill from {view.label(donor)}"
+    )
     params = {"donor_chosen_by": chosen_by, "one_sided": b is None or a is None, **det}
     return _result(gap, values, "pattern", params, (view.label(donor),), q, basis)
 
@@ -266,7 +287,7 @@ def _rigid_values(view: TakeView, gap: Gap, donors: list[int]) -> tuple[np.ndarr
             continue
         offsets[side] = _side_offset(part, frames, border, tau)
         resid.append(part - part.mean(axis=0))
-    ob = offsets.get("before", offsets.get("after"))
+    ob = offsets["before"] if "before" in offsets else offsets["after"]
     oa = offsets.get("after", ob)
     w = _blend(gap_f, b if "before" in offsets else None, a if "after" in offsets else None)[:, None]
     off = (1 - w) * ob + w * oa
@@ -362,7 +383,9 @@ def donor_candidates(ctx: FillContext, gap: Gap, method: str) -> list[tuple[str,
 
 
 def _runner(method: str, fill_one):
-    def run(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel) -> list[FillOutcome]:
+    def run(
+        ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel
+    ) -> list[FillOutcome]:
         view = TakeView.of(ctx)
         out: list[FillOutcome] = []
         last = 0.0
@@ -390,7 +413,15 @@ run_pattern = _runner("pattern", _fill_pattern)
 run_rigid = _runner("rigid", _fill_rigid)
 
 __all__ = [
-    "fill_linear", "fill_spline", "fill_pattern", "fill_rigid",
-    "choose_pattern_donor", "choose_rigid_donors", "donor_candidates",
-    "run_linear", "run_spline", "run_pattern", "run_rigid",
+    "choose_pattern_donor",
+    "choose_rigid_donors",
+    "donor_candidates",
+    "fill_linear",
+    "fill_pattern",
+    "fill_rigid",
+    "fill_spline",
+    "run_linear",
+    "run_pattern",
+    "run_rigid",
+    "run_spline",
 ]

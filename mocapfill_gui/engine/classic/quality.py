@@ -7,9 +7,10 @@ is known. When the take has no visible stretch that long, the longest testable s
 used and its error scaled up by the method's growth law (chord error grows with the
 square of the duration, a drifting offset roughly linearly); the basis text says so.
 """
+
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -77,7 +78,11 @@ def holdout_quality(
     if starts.size == 0:
         test_len = min(length - 1, _longest_testable(ok, pad))
         if test_len < MIN_TEST_FRAMES:
-            return None, f"not estimated: no visible stretch of {view.label(marker)} long enough to test {method_words} on", {}
+            return (
+                None,
+                f"not estimated: no visible stretch of {view.label(marker)} long enough to test {method_words} on",
+                {},
+            )
         starts = _valid_starts(ok, test_len, pad)
     chosen = _nearest_disjoint(starts, test_len, centre, N_TESTS)
     errs = []

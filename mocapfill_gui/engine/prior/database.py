@@ -6,16 +6,18 @@ are memory-mapped on load, so opening a million-frame database costs millisecond
 adding a take writes only that take's arrays and a new manifest: nothing else is touched.
 Everything is stored in millimetres, float32, NaN where a marker is missing.
 """
+
 from __future__ import annotations
 
 import json
+import logging
 import os
 import tempfile
 import uuid
 import warnings
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
 import numpy as np
 
@@ -23,6 +25,7 @@ from mocapfill_gui.core.errors import MocapfillError, TakeError
 from mocapfill_gui.engine.api import UNIT_SCALE, Cancelled
 from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster, normalise, take_root
 
+log = logging.getLogger(__name__)
 FORMAT = "mocapfill-prior/1"
 MIN_SHARED_FRACTION = 0.6  # a prior take must carry at least this share of the database's markers
 MIN_PRESENT_FRACTION = 0.5  # a marker seen in fewer frames than this is not a database column
@@ -61,7 +64,7 @@ class PriorDatabase:
     path: Path | None = None
     skipped: list[str] = field(default_factory=list)  # "file: reason" for sources left out
     uid: str = field(default_factory=lambda: uuid.uuid4().hex)
-    base: "PriorDatabase | None" = field(default=None, repr=False)  # set on views made by with_chunk
+    base: PriorDatabase | None = field(default=None, repr=False)  # set on views made by with_chunk
 
     @property
     def n_frames(self) -> int:
@@ -92,9 +95,11 @@ class PriorDatabase:
         """Identity for index caches: changes whenever rows are added."""
         return (self.uid, tuple((c.name, c.sha256, c.n_frames) for c in self.chunks))
 
-    def with_chunk(self, chunk: Chunk) -> "PriorDatabase":
+    def with_chunk(self, chunk: Chunk) -> PriorDatabase:
         """A view with one more (unsaved) chunk, e.g. the take's own complete frames."""
-        view = PriorDatabase(self.labels, self.cluster, self.units, self.chunks + [chunk], self.path, list(self.skipped))
+        view = PriorDatabase(
+            self.labels, self.cluster, self.units, self.chunks + [chunk], self.path, list(self.skipped)
+        )
         view.uid = f"{self.uid}+{chunk.sha256}"
         view.base = self
         return view
@@ -141,7 +146,6 @@ class PriorDatabase:
         }
 
 
-
 def usable_labels(positions: np.ndarray, labels: list[str]) -> list[str]:
     """Labelled markers seen in at least half the frames (drops ``*0`` and stray extras)."""
     seen = np.isfinite(positions).all(axis=2).mean(axis=0) if len(positions) else np.zeros(len(labels))
@@ -186,11 +190,20 @@ def make_chunk(
         acc = np.full_like(local, np.nan)
     present = np.isfinite(local).all(axis=2) & np.isfinite(vel).all(axis=2)
     exclude = [db_labels.index(c) for c in cluster]
-    return Chunk(name, source, sha256, float(rate), local.astype(np.float32), vel.astype(np.float32),
-                 acc.astype(np.float32), present, scale=body_scale(local, exclude))
+    return Chunk(
+        name,
+        source,
+        sha256,
+        float(rate),
+        local.astype(np.float32),
+        vel.astype(np.float32),
+        acc.astype(np.float32),
+        present,
+        scale=body_scale(local, exclude),
+    )
 
 
-def body_scale(local: np.ndarray, exclude: list[int] = ()) -> float:
+def body_scale(local: np.ndarray, exclude: Sequence[int] = ()) -> float:
     """A body-size measure in mm: mean distance from the root of the markers that keep it best.
 
     Markers whose distance to the root varies least (trunk, head) measure the body rather
@@ -209,11 +222,16 @@ def body_scale(local: np.ndarray, exclude: list[int] = ()) -> float:
     return float(np.mean(med[stable])) if stable.size else 0.0
 
 
-def check_shared(path: str, take_labels: list[str], db_labels: list[str], cluster: tuple[str, ...], against: str) -> None:
+def check_shared(
+    path: str, take_labels: list[str], db_labels: list[str], cluster: tuple[str, ...], against: str
+) -> None:
     shared = len(set(take_labels) & set(db_labels))
     if shared < MIN_SHARED_FRACTION * len(db_labels):
-        raise PriorError(path, f"shares only {shared} of {len(db_labels)} markers with {against}; "
-                               "a prior take must use the same marker set")
+        raise PriorError(
+            path,
+            f"shares only {shared} of {len(db_labels)} markers with {against}; "
+            "a prior take must use the same marker set",
+        )
     lost = [c for c in cluster if c not in take_labels]
     if lost:
         raise PriorError(path, f"lacks the root-cluster markers {', '.join(lost)} that {against} is normalised by")
@@ -228,8 +246,17 @@ def chunk_from_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], 
         raise PriorError(e.path, e.problem) from None
     check_shared(str(path), usable_labels(take.positions, take.canonical), db_labels, cluster, against)
     try:
-        return make_chunk(take.positions, take.canonical, take.rate, db_labels, cluster, units=take.units,
-                          name=take.name, source=str(path), sha256=take.sha256)
+        return make_chunk(
+            take.positions,
+            take.canonical,
+            take.rate,
+            db_labels,
+            cluster,
+            units=take.units,
+            name=take.name,
+            source=str(path),
+            sha256=take.sha256,
+        )
     except RootError as e:
         raise PriorError(path, f"cannot normalise: {e}") from None
 
@@ -271,8 +298,13 @@ def reference_layout(path: Path) -> tuple[list[str], tuple[str, ...]]:
 Report = Callable[[float, str], None]
 
 
-def _add_sources(db: PriorDatabase, files: list[tuple[Path, bool]], against: str, progress: Report | None,
-                 cancel: Callable[[], bool] | None = None) -> list[Chunk]:
+def _add_sources(
+    db: PriorDatabase,
+    files: list[tuple[Path, bool]],
+    against: str,
+    progress: Report | None,
+    cancel: Callable[[], bool] | None = None,
+) -> list[Chunk]:
     known = {c.sha256 for c in db.chunks}
     new: list[Chunk] = []
     for i, (p, explicit) in enumerate(files):
@@ -286,7 +318,9 @@ def _add_sources(db: PriorDatabase, files: list[tuple[Path, bool]], against: str
             if explicit:
                 raise
             db.skipped.append(str(e))
+            log.info("prior: skipped %s", e)
             continue
+        log.info("prior: normalised %s (%d frames)", p, chunk.n_frames)
         if chunk.sha256 in known:
             db.skipped.append(f"{p}: already in the database")
             continue
@@ -296,8 +330,13 @@ def _add_sources(db: PriorDatabase, files: list[tuple[Path, bool]], against: str
     return new
 
 
-def build_database(sources: Iterable[str | Path], labels: list[str] | None = None, cluster: tuple[str, ...] | None = None,
-                   progress: Report | None = None, cancel: Callable[[], bool] | None = None) -> PriorDatabase:
+def build_database(
+    sources: Iterable[str | Path],
+    labels: list[str] | None = None,
+    cluster: tuple[str, ...] | None = None,
+    progress: Report | None = None,
+    cancel: Callable[[], bool] | None = None,
+) -> PriorDatabase:
     """An in-memory database from C3D files and folders.
 
     ``labels``/``cluster`` default to those of the first source; pass the take's own to
@@ -335,8 +374,15 @@ def _manifest(db: PriorDatabase) -> dict:
         "units": db.units,
         "uid": db.uid,
         "chunks": [
-            {"name": c.name, "source": c.source, "sha256": c.sha256, "rate": c.rate, "frames": c.n_frames, "folder": c.folder,
-             "scale": c.scale}
+            {
+                "name": c.name,
+                "source": c.source,
+                "sha256": c.sha256,
+                "rate": c.rate,
+                "frames": c.n_frames,
+                "folder": c.folder,
+                "scale": c.scale,
+            }
             for c in db.chunks
         ],
         "skipped": db.skipped,
@@ -384,8 +430,14 @@ def load_database(path: str | Path) -> PriorDatabase:
         raise PriorError(path, f"manifest.json is unreadable: {e}") from None
     if meta.get("format") != FORMAT:
         raise PriorError(path, f"unknown database format {meta.get('format')!r}")
-    db = PriorDatabase(list(meta["labels"]), tuple(meta["cluster"]), meta.get("units", "mm"), path=path,
-                       skipped=list(meta.get("skipped", [])), uid=meta.get("uid") or uuid.uuid4().hex)
+    db = PriorDatabase(
+        list(meta["labels"]),
+        tuple(meta["cluster"]),
+        meta.get("units", "mm"),
+        path=path,
+        skipped=list(meta.get("skipped", [])),
+        uid=meta.get("uid") or uuid.uuid4().hex,
+    )
     for c in meta["chunks"]:
         folder = path / "chunks" / c["folder"]
         try:
@@ -394,17 +446,28 @@ def load_database(path: str | Path) -> PriorDatabase:
             raise PriorError(folder, f"database arrays are missing or damaged: {e}") from None
         if arrays["pose"].shape != (c["frames"], len(db.labels), 3):
             raise PriorError(folder, f"pose array has shape {arrays['pose'].shape}, manifest says {c['frames']} frames")
-        db.chunks.append(Chunk(c["name"], c["source"], c["sha256"], c["rate"], folder=c["folder"],
-                               scale=float(c.get("scale", 0.0)), **arrays))
+        db.chunks.append(
+            Chunk(
+                c["name"],
+                c["source"],
+                c["sha256"],
+                c["rate"],
+                folder=c["folder"],
+                scale=float(c.get("scale", 0.0)),
+                **arrays,
+            )
+        )
     return db
 
 
-def add_to_database(path: str | Path, sources: Iterable[str | Path], progress: Report | None = None) -> tuple[PriorDatabase, list[Chunk]]:
+def add_to_database(
+    path: str | Path, sources: Iterable[str | Path], progress: Report | None = None
+) -> tuple[PriorDatabase, list[Chunk]]:
     """Append takes to a saved database; existing chunks are neither read nor rewritten."""
     db = load_database(path)
     new = _add_sources(db, expand_sources(sources), "the database", progress)
     if new:
-        save_database(db, db.path)
+        save_database(db, path)
     return db, new
 
 

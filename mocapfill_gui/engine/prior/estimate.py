@@ -8,17 +8,19 @@ Two search modes: an index on exactly the markers visible throughout a solve uni
 shared all-marker index queried with the hidden samples interpolated (for the many small
 units of a take with scattered gaps, where building an index per unit would cost too much).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.api import Cancel, FillOptions
+from mocapfill_gui.engine.caching import BuildCache
+from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.prior.database import PriorDatabase
 from mocapfill_gui.engine.prior.normalise import RootFrames
 from mocapfill_gui.engine.rigid_fit import rigid_fit
-from mocapfill_gui.engine.prior.database import PriorDatabase
 
 MAX_QUERIES = 90  # neighbour queries per unit-specific search; frames between are interpolated
 SHARED_STRIDE = 8  # query every n-th frame in the shared search
@@ -85,22 +87,22 @@ def _interp_rows(known: np.ndarray, values: np.ndarray, frames: np.ndarray) -> n
     return out.reshape((len(frames),) + values.shape[1:])
 
 
-_RIGIDITY: dict[tuple, np.ndarray] = {}
+_RIGIDITY: BuildCache[tuple, np.ndarray] = BuildCache(max_items=4)
 
 
 def rigidity(db: PriorDatabase) -> np.ndarray:
     """(M, M) std of every marker-to-marker distance over a sample of database poses."""
-    key = db.key()
-    if key not in _RIGIDITY:
+
+    def build() -> np.ndarray:
         n = db.n_frames
         rows = np.linspace(0, n - 1, min(n, 1000)).astype(np.int64)
         pose = db.gather(rows, list(range(len(db.labels)))).astype(np.float64)
         d = np.linalg.norm(pose[:, :, None] - pose[:, None], axis=3)
         with np.errstate(invalid="ignore"):
             std = np.nanstd(d, axis=0)
-        _RIGIDITY.clear()
-        _RIGIDITY[key] = np.where(np.isfinite(std), std, np.inf)
-    return _RIGIDITY[key]
+        return np.where(np.isfinite(std), std, np.inf)
+
+    return _RIGIDITY.get(db.key(), build)
 
 
 def anchor_markers(db: PriorDatabase, candidates: list[int], targets: list[int], n: int) -> list[int]:
@@ -114,8 +116,17 @@ def anchor_markers(db: PriorDatabase, candidates: list[int], targets: list[int],
     return [candidates[i] for i in np.argsort(spread, kind="stable")[:n]]
 
 
-def regress(p: Prepared, rows: np.ndarray, w: np.ndarray, query_pose: np.ndarray, qframes: np.ndarray,
-            frames: np.ndarray, targets: list[int], anchors: list[int], options: FillOptions) -> Estimate:
+def regress(
+    p: Prepared,
+    rows: np.ndarray,
+    w: np.ndarray,
+    query_pose: np.ndarray,
+    qframes: np.ndarray,
+    frames: np.ndarray,
+    targets: list[int],
+    anchors: list[int],
+    options: FillOptions,
+) -> Estimate:
     """Weighted mean of the aligned neighbours' target markers, interpolated to ``frames``."""
     # neighbours of another body size are scaled to the take's before anything else
     size = (nb.size_factor(p.db.row_scale(rows)) / nb.size_factor(p.body)).astype(np.float64)[..., None, None]
@@ -136,13 +147,27 @@ def regress(p: Prepared, rows: np.ndarray, w: np.ndarray, query_pose: np.ndarray
     mean = np.einsum("qk,qksc->qsc", w, tp)
     vel = np.einsum("qk,qksc->qsc", w, tv)
     spread = np.sqrt(np.einsum("qk,qks->qs", w, ((tp - mean[:, None]) ** 2).sum(axis=3)))
-    return Estimate(frames, _interp_rows(qframes, mean, frames), _interp_rows(qframes, vel, frames),
-                    _interp_rows(qframes, spread, frames), qframes, rows, w)
+    return Estimate(
+        frames,
+        _interp_rows(qframes, mean, frames),
+        _interp_rows(qframes, vel, frames),
+        _interp_rows(qframes, spread, frames),
+        qframes,
+        rows,
+        w,
+    )
 
 
-def search(p: Prepared, index: nb.SplitIndex, pose: np.ndarray, vel: np.ndarray, options: FillOptions,
-           cancel: Cancel, frames: np.ndarray | None = None, source: tuple[np.ndarray, np.ndarray] | None = None
-           ) -> tuple[np.ndarray, np.ndarray]:
+def search(
+    p: Prepared,
+    index: nb.SplitIndex,
+    pose: np.ndarray,
+    vel: np.ndarray,
+    options: FillOptions,
+    cancel: Cancel,
+    frames: np.ndarray | None = None,
+    source: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """(rows, weights) of the k nearest poses for each (n, Mdb, 3) query pose.
 
     Given the query ``frames`` and the take arrays they come from (``source`` = pose, vel of
@@ -160,8 +185,9 @@ def search(p: Prepared, index: nb.SplitIndex, pose: np.ndarray, vel: np.ndarray,
         wf = wf.reshape(len(frames), len(offs), -1)
         wf[~inside] = np.nan
         window = nb.Window(np.array(offs), wf)
-    dist, rows = nb.query(p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau, p.body),
-                          options.k, cancel, window)
+    dist, rows = nb.query(
+        p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau, p.body), options.k, cancel, window
+    )
     return rows, nb.kernel_weights(dist, float(options.prior_tuning.bandwidth))
 
 
@@ -178,8 +204,9 @@ class SharedSearch:
     def __init__(self, p: Prepared, options: FillOptions, cancel: Cancel):
         self.p, self.options, self.cancel = p, options, cancel
         self.cols = p.seen_cols()
-        self.index = nb.CACHE.get(p.db, tuple(self.cols), tuple(self.cols), cancel=cancel, tau=tau(options),
-                                  dims=pca_dims(p.db, options))
+        self.index = nb.CACHE.get(
+            p.db, tuple(self.cols), tuple(self.cols), cancel=cancel, tau=tau(options), dims=pca_dims(p.db, options)
+        )
         self.rows: dict[int, np.ndarray] = {}
         self.weights: dict[int, np.ndarray] = {}
 
@@ -189,8 +216,9 @@ class SharedSearch:
         if not need:
             return
         pose, vel = self.p.imputed()
-        rows, w = search(self.p, self.index, pose[need], vel[need], self.options, self.cancel,
-                         np.array(need), (pose, vel))
+        rows, w = search(
+            self.p, self.index, pose[need], vel[need], self.options, self.cancel, np.array(need), (pose, vel)
+        )
         for i, f in enumerate(need):
             self.rows[f], self.weights[f] = rows[i], w[i]
 
@@ -210,4 +238,3 @@ class SharedSearch:
         rows = np.stack([self.rows[f] for f in qf])
         w = np.stack([self.weights[f] for f in qf])
         return regress(self.p, rows, w, self.p.imputed()[0][qf], qf, np.arange(a, b), targets, anchors, self.options)
-

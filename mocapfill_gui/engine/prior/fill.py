@@ -8,6 +8,7 @@ actor offset (another body's marker placement) is measured in the frames around 
 and blended across it; then E_pose + E_motion + E_smooth is minimised exactly per marker
 run with the real samples at both borders fixed (synthesis.solve_run).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -15,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -27,19 +27,20 @@ from mocapfill_gui.engine.api import (
     Progress,
     Unfillable,
 )
-from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
+from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
     Estimate,
     Prepared,
     SharedSearch,
-    pca_dims,
     anchor_markers,
+    pca_dims,
     regress,
     search,
     tau,
     unit_query_frames,
 )
+from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
 from mocapfill_gui.engine.prior.resolve import resolve_prior
 from mocapfill_gui.engine.prior.synthesis import BORDER, solve_run
 
@@ -48,7 +49,7 @@ MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared
 MAX_SPECIFIC_UNITS = 8
 QUALITY_SCALE = 1.3  # error / neighbour spread, measured leave-one-actor-out (351 gaps, r = 0.93)
 
-__all__ = ["run_prior", "resolve_prior", "solve_units", "PriorError"]
+__all__ = ["PriorError", "resolve_prior", "run_prior", "solve_units"]
 
 
 @dataclass
@@ -80,7 +81,7 @@ def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillO
     col_of = {int(t): j for j, t in enumerate(take_col) if t >= 0}
     for g in gaps:
         if g.marker in col_of:
-            world[g.start:g.stop, col_of[g.marker]] = np.nan
+            world[g.start : g.stop, col_of[g.marker]] = np.nan
     _, root = take_root(world, db.labels, db.cluster)
     local = normalise(world, root)
     vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
@@ -96,7 +97,7 @@ def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: Fill
         a, b = max(a, lo), min(b, lo + len(est.frames))
         if b <= a:
             return None
-        diff = p.local[a:b, col] - est.pose[a - lo:b - lo, s]
+        diff = p.local[a:b, col] - est.pose[a - lo : b - lo, s]
         ok = np.isfinite(diff).all(axis=1)
         return diff[ok].mean(axis=0) if ok.any() else None
 
@@ -135,29 +136,33 @@ def _finite_run(samples: np.ndarray) -> np.ndarray:
     return samples[: int(np.argmin(ok)) if not ok.all() else len(ok)]
 
 
-def solve_gap(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[np.ndarray, np.ndarray]:
+def solve_gap(
+    p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions
+) -> tuple[np.ndarray, np.ndarray]:
     """Root-local positions (n, 3) of one gap and the offsets (n, 3) applied to its targets."""
     lo = int(est.frames[0])
     offs = _offsets(p, est, col, s, g, options)
     if not options.prior_tuning.offset:
         offs = np.zeros_like(offs)
     n = g.frames
-    target = est.pose[g.start - lo:g.stop - lo, s] + offs[1:-1]
+    target = est.pose[g.start - lo : g.stop - lo, s] + offs[1:-1]
     ext = np.arange(g.start - 1, g.stop + 1) - lo
     inside = (ext >= 0) & (ext < len(est.frames))
     vel = np.full((n + 2, 3), np.nan)
     vel[inside] = est.vel[ext[inside], s]
     step = 0.5 * (vel[1:] + vel[:-1]) / p.rate + np.diff(offs, axis=0)  # wanted step into each frame
-    before = _finite_run(p.local[max(g.start - BORDER, 0):g.start, col][::-1])[::-1]
-    after = _finite_run(p.local[g.stop:g.stop + BORDER, col])
+    before = _finite_run(p.local[max(g.start - BORDER, 0) : g.start, col][::-1])[::-1]
+    after = _finite_run(p.local[g.stop : g.stop + BORDER, col])
     weights = _pose_taper(n, len(before) > 0, len(after) > 0, options)
     sigma = float(options.prior_tuning.confidence)
     if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
-        weights = weights / (1.0 + (est.spread[g.start - lo:g.stop - lo, s] / sigma) ** 2)
+        weights = weights / (1.0 + (est.spread[g.start - lo : g.stop - lo, s] / sigma) ** 2)
     return solve_run(target, step, before, after, weights, options.w_motion, options.w_smooth), offs[1:-1]
 
 
-def _trace(p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np.ndarray], ctx: FillContext) -> NeighbourTrace:
+def _trace(
+    p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np.ndarray], ctx: FillContext
+) -> NeighbourTrace:
     """Neighbours of frames a..b (nearest queried frame), posed in the take's coordinates."""
     frames = np.arange(a, b)
     nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
@@ -173,20 +178,34 @@ def _trace(p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np
     poses = np.full((n, k, ctx.n_markers, 3), np.nan, np.float32)
     have = p.take_col >= 0
     poses[:, :, p.take_col[have]] = world[:, :, have]
-    return NeighbourTrace(a, p.db.sources, ci.reshape(n, k).astype(np.int32), fr.reshape(n, k).astype(np.int32),
-                          est.weight[nearest].astype(np.float32), poses)
+    return NeighbourTrace(
+        a,
+        p.db.sources,
+        ci.reshape(n, k).astype(np.int32),
+        fr.reshape(n, k).astype(np.int32),
+        est.weight[nearest].astype(np.float32),
+        poses,
+    )
 
 
-def _gap_fill(p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace,
-              params: dict, group: str) -> GapFill:
+def _gap_fill(
+    p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace, params: dict, group: str
+) -> GapFill:
     world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
     lo = int(est.frames[0])
-    spread = est.spread[g.start - lo:g.stop - lo, s] / p.scale
+    spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
     return GapFill(
-        g, world, METHOD, dict(params), quality=float(QUALITY_SCALE * np.sqrt(np.mean(spread ** 2))),
+        g,
+        world,
+        METHOD,
+        dict(params),
+        quality=float(QUALITY_SCALE * np.sqrt(np.mean(spread**2))),
         quality_basis=f"spread of the k aligned database neighbours around their weighted mean (RMS over the gap) "
-                      f"x {QUALITY_SCALE:g}, the error-to-spread ratio measured leave-one-actor-out",
-        frame_cost=spread.astype(np.float64), neighbours=trace, group=group)
+        f"x {QUALITY_SCALE:g}, the error-to-spread ratio measured leave-one-actor-out",
+        frame_cost=spread.astype(np.float64),
+        neighbours=trace,
+        group=group,
+    )
 
 
 class _Runner:
@@ -194,9 +213,15 @@ class _Runner:
         self.ctx, self.p, self.options, self.cancel = ctx, p, options, cancel
         self.col_of = {int(t): j for j, t in enumerate(p.take_col) if t >= 0}
         self._shared: SharedSearch | None = None
-        self.params = {"k": options.k, "w_pose": options.w_pose, "w_motion": options.w_motion,
-                       "w_smooth": options.w_smooth, "self_prior": options.self_prior,
-                       "database": p.db.name, "database_frames": p.db.n_frames}
+        self.params = {
+            "k": options.k,
+            "w_pose": options.w_pose,
+            "w_motion": options.w_motion,
+            "w_smooth": options.w_smooth,
+            "self_prior": options.self_prior,
+            "database": p.db.name,
+            "database_frames": p.db.n_frames,
+        }
 
     def shared(self) -> SharedSearch:
         if self._shared is None:
@@ -219,9 +244,9 @@ class _Runner:
         if not todo:
             return out
         group = f"prior-{unit.start}-{unit.stop}"
-        vis = np.isfinite(self.p.local[unit.start:unit.stop]).all(axis=2).all(axis=0)
+        vis = np.isfinite(self.p.local[unit.start : unit.stop]).all(axis=2).all(axis=0)
         targets = sorted({self.col_of[g.marker] for g in todo})
-        feats = [j for j in np.flatnonzero(vis) if j not in targets]
+        feats = [int(j) for j in np.flatnonzero(vis) if j not in targets]
         try:
             if specific and len(feats) >= MIN_UNIT_FEATURES:
                 return out + self.unit_specific(unit, todo, targets, feats, group)
@@ -229,12 +254,22 @@ class _Runner:
         except nb.NoNeighbours as e:
             return out + [Unfillable(g, METHOD, f"{e} (database {self.p.db.name})") for g in todo]
 
-    def unit_specific(self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str) -> list[FillOutcome]:
+    def unit_specific(
+        self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str
+    ) -> list[FillOutcome]:
         p, o = self.p, self.options
         lo, hi = self.window(unit.start, unit.stop)
-        index = nb.CACHE.get(p.db, tuple(feats), tuple(sorted(set(feats) | set(targets))), cancel=self.cancel, tau=tau(o),
-                             dims=pca_dims(p.db, o))
-        usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(axis=(1, 2))
+        index = nb.CACHE.get(
+            p.db,
+            tuple(feats),
+            tuple(sorted(set(feats) | set(targets))),
+            cancel=self.cancel,
+            tau=tau(o),
+            dims=pca_dims(p.db, o),
+        )
+        usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(
+            axis=(1, 2)
+        )
         qf = unit_query_frames(lo, usable)
         rows, w = search(p, index, p.local[qf], p.vel[qf], o, self.cancel, qf, (p.local, p.vel))
         anchors = anchor_markers(p.db, feats, targets, int(o.prior_tuning.anchors))
@@ -243,12 +278,15 @@ class _Runner:
         offs_by_col: dict[int, np.ndarray] = {}
         for g in todo:
             full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
-            full[g.start - unit.start:g.stop - unit.start] = solved[g][1]
+            full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
         trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx)
-        out = []
+        assert trace.poses is not None
+        out: list[FillOutcome] = []
         for g in todo:
             a, b = g.start - unit.start, g.stop - unit.start
-            tr = NeighbourTrace(g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b])
+            tr = NeighbourTrace(
+                g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b]
+            )
             s = targets.index(self.col_of[g.marker])
             out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
         return out
@@ -258,8 +296,8 @@ class _Runner:
             raise Cancelled()
         p, col = self.p, self.col_of[g.marker]
         a, b = self.window(g.start, g.stop)
-        vis = np.isfinite(p.local[g.start:g.stop]).all(axis=2).all(axis=0)
-        cands = [j for j in np.flatnonzero(vis) if j != col]
+        vis = np.isfinite(p.local[g.start : g.stop]).all(axis=2).all(axis=0)
+        cands = [int(j) for j in np.flatnonzero(vis) if j != col]
         anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
         est = self.shared().estimate(a, b, [col], anchors)
         x, offs = solve_gap(p, est, col, 0, g, self.options)
@@ -281,7 +319,9 @@ def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> se
     return {int(i) for i in np.argsort(size, kind="stable")[::-1][:n]}
 
 
-def run_prior(ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel) -> list[FillOutcome]:
+def run_prior(
+    ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel
+) -> list[FillOutcome]:
     """One outcome per gap: a ``GapFill`` from the prior, or ``Unfillable`` with the reason.
 
     Raises ``PriorError`` when the prior itself cannot be used (names the file), and

@@ -8,16 +8,17 @@ Indexes are cached in memory keyed by database identity and marker sets, so fram
 fills) that share a visible set share one index; the take's own frames get a separate small
 index so the big one survives from one fill to the next.
 """
+
 from __future__ import annotations
 
-from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from mocapfill_gui.engine.api import Cancelled, PriorTuning
+from mocapfill_gui.engine.caching import BuildCache
 from mocapfill_gui.engine.prior.database import PriorDatabase
 
 PCA_DIMS = PriorTuning.pca_dims
@@ -137,9 +138,15 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], 
             yield slice(s, e), np.concatenate(parts, axis=1).reshape(e - s, -1)
 
 
-def build_index(db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
-                dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0,
-                first_chunk: int = 0) -> NeighbourIndex:
+def build_index(
+    db: PriorDatabase,
+    feature_cols: tuple[int, ...],
+    required_cols: tuple[int, ...],
+    dims: int = PCA_DIMS,
+    cancel: Callable[[], bool] | None = None,
+    tau: float = 0.0,
+    first_chunk: int = 0,
+) -> NeighbourIndex:
     """A PCA kd-tree over the eligible rows; large databases are decimated in time.
 
     Consecutive frames at 100+ Hz are near-duplicates, so the tree holds every ``stride``-th
@@ -168,16 +175,30 @@ def build_index(db: PriorDatabase, feature_cols: tuple[int, ...], required_cols:
 
 
 class IndexCache:
-    """LRU of indexes, bounded by the total number of tree rows they hold."""
+    """LRU of indexes, bounded by the total number of tree rows they hold; safe across threads."""
 
     def __init__(self, max_rows: int = CACHE_ROWS):
-        self.max_rows = max_rows
-        self._items: OrderedDict[tuple, NeighbourIndex] = OrderedDict()
-        self.hits = 0
-        self.misses = 0
+        self._cache: BuildCache[tuple, NeighbourIndex] = BuildCache(
+            max_weight=max_rows, weight=lambda i: int(i.rows.size)
+        )
 
-    def get(self, db: PriorDatabase, feature_cols: tuple[int, ...], required_cols: tuple[int, ...],
-            dims: int = PCA_DIMS, cancel: Callable[[], bool] | None = None, tau: float = 0.0) -> SplitIndex:
+    @property
+    def hits(self) -> int:
+        return self._cache.hits
+
+    @property
+    def misses(self) -> int:
+        return self._cache.misses
+
+    def get(
+        self,
+        db: PriorDatabase,
+        feature_cols: tuple[int, ...],
+        required_cols: tuple[int, ...],
+        dims: int = PCA_DIMS,
+        cancel: Callable[[], bool] | None = None,
+        tau: float = 0.0,
+    ) -> SplitIndex:
         """Index of ``db``; a view with one extra chunk reuses its base database's index."""
         base = db.base if db.base is not None and len(db.chunks) == len(db.base.chunks) + 1 else None
         parts = []
@@ -187,8 +208,11 @@ class IndexCache:
             except NoNeighbours:
                 pass
         try:
-            parts.append(self._get(db, feature_cols, required_cols, dims, cancel, tau,
-                                   len(base.chunks) if base is not None else 0))
+            parts.append(
+                self._get(
+                    db, feature_cols, required_cols, dims, cancel, tau, len(base.chunks) if base is not None else 0
+                )
+            )
         except NoNeighbours:
             if not parts:
                 raise
@@ -196,19 +220,12 @@ class IndexCache:
 
     def _get(self, db, feature_cols, required_cols, dims, cancel, tau, first_chunk) -> NeighbourIndex:
         key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau), first_chunk)
-        if key in self._items:
-            self._items.move_to_end(key)
-            self.hits += 1
-            return self._items[key]
-        self.misses += 1
-        idx = build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk)
-        self._items[key] = idx
-        while len(self._items) > 1 and sum(i.rows.size for i in self._items.values()) > self.max_rows:
-            self._items.popitem(last=False)
-        return idx
+        return self._cache.get(
+            key, lambda: build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk)
+        )
 
     def clear(self) -> None:
-        self._items.clear()
+        self._cache.clear()
 
 
 CACHE = IndexCache()
@@ -235,7 +252,9 @@ class Window:
     features: np.ndarray  # (n, W, D) float32, NaN where the take has no such frame
 
 
-def _shifted_valid(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, shift: int) -> tuple[np.ndarray, np.ndarray]:
+def _shifted_valid(
+    db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, shift: int
+) -> tuple[np.ndarray, np.ndarray]:
     moved = rows + shift
     pos = np.clip(np.searchsorted(index.eligible, moved), 0, index.eligible.size - 1)
     ok = (index.eligible[pos] == moved) & (rows >= 0)
@@ -244,8 +263,9 @@ def _shifted_valid(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, s
     return np.where(ok, moved, index.eligible[0]), ok
 
 
-def _exact(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, flat: np.ndarray,
-           window: Window | None) -> tuple[np.ndarray, np.ndarray]:
+def _exact(
+    db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, flat: np.ndarray, window: Window | None
+) -> tuple[np.ndarray, np.ndarray]:
     """Squared feature distances of candidate rows (-1 and repeats get inf).
 
     With a window, the distance is averaged over the frames around the query too, so a
@@ -274,8 +294,9 @@ def _exact(db: PriorDatabase, index: NeighbourIndex, rows: np.ndarray, flat: np.
     return exact, safe
 
 
-def _query_part(db: PriorDatabase, index: NeighbourIndex, flat: np.ndarray, k: int,
-                window: Window | None) -> tuple[np.ndarray, np.ndarray]:
+def _query_part(
+    db: PriorDatabase, index: NeighbourIndex, flat: np.ndarray, k: int, window: Window | None
+) -> tuple[np.ndarray, np.ndarray]:
     """Tree candidates ranked exactly; the best k are then refined at full frame rate."""
     kq = min(index.rows.size, max(k, OVERSAMPLE * k))
     _, cand = index.tree.query(index.project(flat), k=kq, eps=QUERY_EPS, workers=WORKERS)
@@ -286,8 +307,14 @@ def _query_part(db: PriorDatabase, index: NeighbourIndex, flat: np.ndarray, k: i
     return _exact(db, index, _refine(db, index, best), flat, window)
 
 
-def query(db: PriorDatabase, index: SplitIndex, features: np.ndarray, k: int,
-          cancel: Callable[[], bool] | None = None, window: Window | None = None) -> tuple[np.ndarray, np.ndarray]:
+def query(
+    db: PriorDatabase,
+    index: SplitIndex,
+    features: np.ndarray,
+    k: int,
+    cancel: Callable[[], bool] | None = None,
+    window: Window | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """(distance (n, k) RMS per feature marker, global rows (n, k)) of the k nearest poses.
 
     ``features`` is (n, D) as made by ``take_features`` for ``index.feature_cols``. The trees

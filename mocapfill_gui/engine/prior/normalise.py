@@ -7,16 +7,28 @@ Kabsch to the cluster's mean shape, so acrobatics with the body upside down are 
 like upright frames. Frames where fewer than three cluster markers are visible get a root
 interpolated in time (slerp for the rotation) from the frames around them.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from mocapfill_gui.engine.clusters import CMU_PELVIS, PREFERRED_CLUSTERS, RootError, find_root_cluster
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
-__all__ = ["CMU_PELVIS", "PREFERRED_CLUSTERS", "RootError", "RootFrames", "find_root_cluster", "normalise", "denormalise", "take_root"]
+__all__ = [
+    "CMU_PELVIS",
+    "PREFERRED_CLUSTERS",
+    "RootError",
+    "RootFrames",
+    "denormalise",
+    "find_root_cluster",
+    "normalise",
+    "take_root",
+]
+
 
 @dataclass
 class RootFrames:
@@ -103,7 +115,9 @@ def denormalise(local: np.ndarray, root: RootFrames, frames: np.ndarray | slice 
     return np.einsum("fij,fmj->fmi", rot, local) + org[:, None]
 
 
-def take_root(positions: np.ndarray, labels: list[str], cluster: tuple[str, ...] | None = None) -> tuple[tuple[str, ...], RootFrames]:
+def take_root(
+    positions: np.ndarray, labels: list[str], cluster: tuple[str, ...] | None = None
+) -> tuple[tuple[str, ...], RootFrames]:
     """Root cluster and per-frame root of one take (the cluster is found if not given)."""
     cluster = cluster or find_root_cluster(positions, labels)
     missing = [c for c in cluster if c not in labels]
@@ -111,4 +125,3 @@ def take_root(positions: np.ndarray, labels: list[str], cluster: tuple[str, ...]
         raise RootError(f"root-cluster markers {', '.join(missing)} are not in the take")
     idx = [labels.index(c) for c in cluster]
     return cluster, root_frames(positions, idx, cluster_shape(positions, idx))
-

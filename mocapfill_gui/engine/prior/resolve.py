@@ -5,6 +5,7 @@ into an in-memory database with the take's own marker columns. Results are cache
 path, size and mtime, so repeated fills (GUI, benchmarks) do not re-read the same takes.
 The take's own frames join as an extra, unsaved chunk when ``self_prior`` is on.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -13,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.engine.api import FillContext, FillOptions
-from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster
+from mocapfill_gui.engine.caching import BuildCache
 from mocapfill_gui.engine.prior.database import (
     PriorDatabase,
     PriorError,
@@ -23,9 +24,9 @@ from mocapfill_gui.engine.prior.database import (
     make_chunk,
     usable_labels,
 )
+from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster
 
-_CACHE: dict[tuple, PriorDatabase] = {}
-_CACHE_MAX = 8
+_CACHE: BuildCache[tuple, PriorDatabase] = BuildCache(max_items=8)
 
 
 def _stamp(p: Path) -> tuple:
@@ -44,36 +45,45 @@ def _is_database(p: Path) -> bool:
 def _from_paths(paths: list[str], take_labels: list[str], cluster: tuple[str, ...]) -> PriorDatabase:
     resolved = [Path(s).expanduser().absolute() for s in paths]
     key = (tuple(_stamp(p) for p in resolved), tuple(take_labels), cluster)
-    if key in _CACHE:
-        return _CACHE[key]
+    return _CACHE.get(key, lambda: _read_paths(resolved, take_labels, cluster))
+
+
+def _read_paths(resolved: list[Path], take_labels: list[str], cluster: tuple[str, ...]) -> PriorDatabase:
     dbs = [load_database(p) for p in resolved if _is_database(p)]
     files = [p for p in resolved if not _is_database(p)]
     if dbs:
         base = dbs[0]
         for other in dbs[1:]:
             if other.labels != base.labels or other.cluster != base.cluster:
-                raise PriorError(other.path, f"has other marker columns than {base.path}; merge them with 'mocapfill prior add'")
+                raise PriorError(
+                    other.path, f"has other marker columns than {base.path}; merge them with 'mocapfill prior add'"
+                )
         merged = PriorDatabase(base.labels, base.cluster, base.units, [c for d in dbs for c in d.chunks], base.path)
         merged.uid = "+".join(d.uid for d in dbs)
         if files:
-            extra = build_database(files, merged.labels, merged.cluster)
-            merged.chunks += extra.chunks
-            merged.skipped += extra.skipped
-            merged.uid += "+" + extra.uid
+            more = build_database(files, merged.labels, merged.cluster)
+            merged.chunks += more.chunks
+            merged.skipped += more.skipped
+            merged.uid += "+" + more.uid
         db = merged
     else:
         db = build_database(files, take_labels, cluster)
-    if len(_CACHE) >= _CACHE_MAX:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = db
     return db
 
 
 def self_chunk(ctx: FillContext, db_labels: list[str], cluster: tuple[str, ...], units: str):
     digest = hashlib.sha256(np.ascontiguousarray(ctx.positions).tobytes()).hexdigest()
-    return make_chunk(ctx.positions, ctx.labels, ctx.rate, db_labels, cluster, units=units,
-                      name=f"{ctx.name or 'take'} (own frames)", source=ctx.source_path or "(the take)",
-                      sha256="self-" + digest)
+    return make_chunk(
+        ctx.positions,
+        ctx.labels,
+        ctx.rate,
+        db_labels,
+        cluster,
+        units=units,
+        name=f"{ctx.name or 'take'} (own frames)",
+        source=ctx.source_path or "(the take)",
+        sha256="self-" + digest,
+    )
 
 
 def resolve_prior(prior, ctx: FillContext, options: FillOptions) -> PriorDatabase:

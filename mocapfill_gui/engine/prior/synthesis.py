@@ -6,6 +6,7 @@ banded least-squares system per run, with three right-hand sides, gives the exac
 The known samples on either side enter as fixed values of the same difference operators,
 so the fill joins the real data without a jump in position or velocity.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,8 +19,12 @@ BORDER = 2  # fixed samples used on each side (enough for second differences)
 def _difference_rows(n_ext: int, order: int) -> sp.csr_matrix:
     if order == 1:
         return sp.diags([-np.ones(n_ext - 1), np.ones(n_ext - 1)], [0, 1], shape=(n_ext - 1, n_ext), format="csr")
-    return sp.diags([np.ones(n_ext - 2), -2 * np.ones(n_ext - 2), np.ones(n_ext - 2)], [0, 1, 2],
-                    shape=(n_ext - 2, n_ext), format="csr")
+    return sp.diags(
+        [np.ones(n_ext - 2), -2 * np.ones(n_ext - 2), np.ones(n_ext - 2)],
+        [0, 1, 2],
+        shape=(n_ext - 2, n_ext),
+        format="csr",
+    )
 
 
 def solve_run(
