@@ -130,11 +130,14 @@ def test_play_at_the_end_of_the_take_starts_again(qtbot, make_window, gui_env, c
     w = make_window()
     w.open_take(cut_take)
     w.playback.seek(w.take.n_frames - 1)
+    shown: list[int] = []
+    w.playback.frame_changed.connect(shown.append)
     w.playback.play()
     assert w.playback.playing
-    qtbot.wait(100)
-    assert w.playback.frame < 60
+    qtbot.waitUntil(lambda: len(shown) >= 3, timeout=10000)
     w.playback.stop()
+    # it jumped back to the first frame and went on from there (however busy the machine is)
+    assert shown[0] == 0 and shown == sorted(shown) and shown[-1] < w.take.n_frames - 1
 
 
 CLOSE_CHILD = """

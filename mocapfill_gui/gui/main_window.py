@@ -46,7 +46,7 @@ from mocapfill_gui.review.session import (
 
 log = logging.getLogger(__name__)
 APP_NAME = "mocapfill"
-CLOSE_WAIT_MS = 5000
+CLOSE_WAIT_MS = 30000  # the window is gone by then; only a cancelled fill still reaching its next check
 
 
 class MainWindow(FileActions, QtWidgets.QMainWindow):
@@ -434,7 +434,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.playback.stop()
         self.save_settings()
         # decisions are on disk already; let a cancelled fill reach its next cancel check so
-        # no worker thread is still running Python while the interpreter shuts down
+        # no worker thread is still running Python while the interpreter shuts down. The window
+        # goes away first: on a busy machine that check can take seconds.
+        self.hide()
         QtCore.QThreadPool.globalInstance().waitForDone(CLOSE_WAIT_MS)
         super().closeEvent(ev)
 
