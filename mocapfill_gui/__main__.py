@@ -23,7 +23,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
-    args = parse_args(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    from mocapfill_gui.core.load_guard import run_child_if_asked
+
+    child = run_child_if_asked(argv)  # a frozen bundle re-runs itself to read a take
+    if child is not None:
+        return child
+    args = parse_args(argv)
     from mocapfill_gui import __version__
     from mocapfill_gui.core import logs
 

@@ -1,4 +1,8 @@
-"""Bad files give a clear error naming the file, quickly, with bounded memory, and no output."""
+"""Bad files give a clear error naming the file, quickly, with bounded memory, and no output.
+
+Every test runs under each guard mode (tests/guard_modes.py): as this machine is, without the
+``resource`` module (Windows), and under a hard ``ulimit -v 1200000`` (shared or cluster nodes).
+"""
 
 from __future__ import annotations
 
@@ -11,16 +15,22 @@ import time
 import numpy as np
 import pytest
 
+from guard_modes import Guard
 from mocapfill_gui.core.errors import TakeError
-from mocapfill_gui.core.take import load_take
 
 LIMIT_S = 30
+MODES = ["native", "no-resource", "ulimit"]
 
 
-def _cli(*args, cwd=None):
+@pytest.fixture(params=MODES)
+def guard(request, tmp_path, monkeypatch):
+    return Guard(request.param, tmp_path, monkeypatch)
+
+
+def _cli(guard, *args, cwd=None):
     t0 = time.monotonic()
     p = subprocess.run(
-        [sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)],
+        guard.wrap([sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)]),
         capture_output=True,
         text=True,
         timeout=LIMIT_S + 10,
@@ -53,19 +63,28 @@ def bad_files(take_path, tmp_path):
     return _bad_files(take_path("01_01.c3d"), tmp_path)
 
 
-def test_each_bad_file_is_a_clear_error(bad_files):
-    for what, path in bad_files.items():
-        t0 = time.monotonic()
-        with pytest.raises(TakeError) as e:
-            load_take(path)
-        assert str(path.absolute()) in str(e.value), what
-        assert time.monotonic() - t0 < LIMIT_S
-        print(f"{what:>16}: {e.value.problem}")
+def test_each_bad_file_is_a_clear_error(bad_files, guard):
+    t0 = time.monotonic()
+    results = guard.load_many(bad_files.values())
+    assert time.monotonic() - t0 < LIMIT_S * len(bad_files)
+    for (what, path), e in zip(bad_files.items(), results):
+        assert isinstance(e, TakeError), what
+        assert str(path.absolute()) in str(e), what
+        assert "could not be read" not in e.problem, (what, e.problem)  # a real reason, not the guard failing
+        print(f"{what:>16}: {e.problem}")
 
 
-def test_truncated_file_says_truncated(bad_files):
+def test_truncated_file_says_truncated(bad_files, guard):
     with pytest.raises(TakeError, match="truncated"):
-        load_take(bad_files["cut in half"])
+        guard.load(bad_files["cut in half"])
+
+
+def test_good_takes_load_under_every_guard(take_path, guard):
+    names = ["85_02.c3d", "01_01.c3d"]
+    takes = guard.load_many([take_path(n) for n in names])
+    for name, t in zip(names, takes):
+        assert not isinstance(t, TakeError), (name, t)
+        assert t.n_frames > 0 and t.n_markers > 40
 
 
 def _corrupt(data: bytes, seed: int, n_bytes: int) -> bytes:
@@ -81,19 +100,20 @@ def _corrupt(data: bytes, seed: int, n_bytes: int) -> bytes:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["01_01.c3d", "85_02.c3d"])
-def test_corrupted_parameters_error_or_load_consistently(take_path, tmp_path, name):
+def test_corrupted_parameters_error_or_load_consistently(take_path, tmp_path, name, guard):
     """Each corrupted copy either loads with the original's data intact or is a clear error."""
     src = take_path(name)
-    ref = load_take(src)
-    errors = loads = 0
+    paths = []
     for seed in range(24):
         p = tmp_path / f"corrupt{seed}.c3d"
         p.write_bytes(_corrupt(src.read_bytes(), seed, n_bytes=1 + seed * 4))
-        t0 = time.monotonic()
-        try:
-            t = load_take(p, timeout=LIMIT_S)
-        except TakeError as e:
-            assert str(p) in str(e)
+        paths.append(p)
+    ref, *results = guard.load_many([src, *paths], timeout=LIMIT_S)
+    errors = loads = 0
+    for p, t in zip(paths, results):
+        if isinstance(t, TakeError):
+            assert str(p) in str(t)
+            assert "could not be read (" not in t.problem, t.problem  # the reader's reason, not a crash
             errors += 1
         else:
             loads += 1
@@ -102,18 +122,17 @@ def test_corrupted_parameters_error_or_load_consistently(take_path, tmp_path, na
                 assert (
                     np.array_equal(np.isnan(t.positions), np.isnan(ref.positions)) or t.layout.scale != ref.layout.scale
                 )
-        assert time.monotonic() - t0 < LIMIT_S
-    print(f"{name}: {errors} corrupted copies refused, {loads} loaded")
+    print(f"{name} ({guard.mode}): {errors} corrupted copies refused, {loads} loaded")
     assert errors > 0
 
 
 @pytest.mark.slow
-def test_cli_bad_inputs_exit_1_leave_nothing_and_stay_under_2gb(bad_files, tmp_path):
+def test_cli_bad_inputs_exit_1_leave_nothing_and_stay_under_2gb(bad_files, tmp_path, guard):
     for what, path in bad_files.items():
         before = path.read_bytes() if path.is_file() else None
         out = tmp_path / f"out_{path.stem}.c3d"
         for cmd in (["gaps", path], ["fill", path, "-o", out, "--method", "linear"]):
-            p, dt = _cli(*cmd)
+            p, dt = _cli(guard, *cmd)
             assert p.returncode == 1, (what, p.stdout, p.stderr)
             assert str(path.absolute()) in p.stderr, (what, p.stderr)
             assert "Traceback" not in p.stderr
@@ -127,19 +146,19 @@ def test_cli_bad_inputs_exit_1_leave_nothing_and_stay_under_2gb(bad_files, tmp_p
 
 def test_cli_usage_errors_exit_2():
     for args in ([], ["fill"], ["fill", "x.c3d"], ["fill", "x.c3d", "-o", "y.c3d", "--method", "magic"], ["nonsense"]):
-        p, _ = _cli(*args)
+        p, _ = _cli(Guard("native", None, None), *args)
         assert p.returncode == 2, args
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file; permission errors cannot be provoked")
-def test_unreadable_file(take_path, tmp_path):
+def test_unreadable_file(take_path, tmp_path, guard):
     p = tmp_path / "locked.c3d"
     p.write_bytes(take_path("85_02.c3d").read_bytes())
     p.chmod(0)
     with pytest.raises(TakeError, match="permission denied"):
-        load_take(p)
+        guard.load(p)
 
 
-def test_guard_times_out_a_reader_that_does_not_return(take_path):
+def test_guard_times_out_a_reader_that_does_not_return(take_path, guard):
     with pytest.raises(TakeError, match="did not finish within"):
-        load_take(take_path("85_12.c3d"), timeout=0.01)
+        guard.load(take_path("85_12.c3d"), timeout=0.01)

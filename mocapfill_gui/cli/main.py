@@ -34,6 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from mocapfill_gui.core.load_guard import run_child_if_asked
+
+    child = run_child_if_asked(sys.argv[1:] if argv is None else argv)  # a frozen bundle's loader mode
+    if child is not None:
+        return child
     args = build_parser().parse_args(argv)
     logs.setup("mocapfill", verbose=args.verbose)
     log.info("mocapfill %s: %s", __version__, " ".join(sys.argv[1:] if argv is None else argv))

@@ -1,28 +1,94 @@
-"""Child process of the guarded reader: caps its own memory, parses, hands the take back."""
+"""Child process of the guarded reader (see ``load_guard``): parse one file, hand the take back.
+
+``python -m mocapfill_gui.core.load_child SRC FOLDER BUDGET``, or the frozen application with
+``load_guard.CHILD_FLAG`` first. The result goes to ``FOLDER/take.pickle`` (renamed into place
+when complete) or ``FOLDER/error.json``; files, not stderr, since a windowed application on
+Windows may have no usable stderr.
+"""
 
 from __future__ import annotations
 
+import json
+import os
 import pickle
-import resource
+import shutil
 import sys
+import threading
 from pathlib import Path
 
+from mocapfill_gui.core import load_guard
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import parse_take
 
 
+def limit_address_space(budget: int) -> str:
+    """Cap this process's address space at what it maps now plus ``budget``, where the OS lets
+    us; returns what happened, in words. Never raises: the parent's watch is the real bound."""
+    try:
+        import resource
+    except ImportError:
+        return "no address-space limit on this OS (the parent watches memory)"
+    try:
+        import psutil
+
+        want = psutil.Process().memory_info().vms + int(budget)
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        if hard != resource.RLIM_INFINITY:
+            want = min(want, hard)  # never above an inherited hard limit (ulimit -v)
+        if soft != resource.RLIM_INFINITY and soft <= want:
+            return f"address space already limited to {soft} bytes"
+        resource.setrlimit(resource.RLIMIT_AS, (want, hard))
+        return f"address space limited to {want} bytes"
+    except (ValueError, OSError, AttributeError) as e:  # macOS: "current limit exceeds maximum limit"
+        return f"address-space limit not set ({e}); the parent watches memory"
+
+
+def die_with_parent(folder: Path) -> None:
+    """When the parent goes away (its end of our stdin closes), remove our output and exit."""
+    try:
+        fd = sys.stdin.fileno() if sys.stdin is not None else -1
+    except (OSError, ValueError):
+        fd = -1
+    if fd < 0:
+        return
+
+    def watch() -> None:
+        try:  # the raw descriptor: a buffered reader's lock would abort the interpreter's exit
+            while os.read(fd, 1):
+                pass
+        except OSError:
+            pass
+        shutil.rmtree(folder, ignore_errors=True)
+        os._exit(4)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _report(folder: Path, kind: str, problem: str) -> None:
+    tmp = folder / (load_guard.ERROR + ".part")
+    tmp.write_text(json.dumps({"kind": kind, "problem": problem}))
+    os.replace(tmp, folder / load_guard.ERROR)
+
+
 def main(argv: list[str]) -> int:
-    src, dst, limit = Path(argv[0]), Path(argv[1]), int(argv[2])
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    src, folder, budget = Path(argv[0]), Path(argv[1]), int(argv[2])
+    die_with_parent(folder)
+    print(limit_address_space(budget), file=sys.stderr, flush=True)
     try:
         take = parse_take(src)
+        tmp = folder / (load_guard.RESULT + ".part")
+        with open(tmp, "wb") as f:
+            pickle.dump(take, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, folder / load_guard.RESULT)
     except TakeError as e:
-        print(f"TakeError: {e.problem}", file=sys.stderr)
+        _report(folder, "take", e.problem)
         return 1
-    tmp = dst.with_suffix(".part")
-    with open(tmp, "wb") as f:
-        pickle.dump(take, f, protocol=pickle.HIGHEST_PROTOCOL)
-    tmp.rename(dst)
+    except MemoryError:
+        _report(folder, "memory", "")
+        return 3
+    except Exception as e:
+        _report(folder, "crash", f"{type(e).__name__}: {e}")
+        return 2
     return 0
 
 

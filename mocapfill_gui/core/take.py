@@ -1,8 +1,8 @@
 """A take: marker trajectories of one C3D file, read through a guard that bounds time and memory.
 
-The file is parsed in a child process that caps its own address space, and the parent kills
-it after a timeout, so a file crafted (or corrupted) to make a parser run away can cost the
-technician an error message but never the application or the machine.
+The file is parsed in a child process whose memory the parent watches and which it ends after
+a time-out (``load_guard``), so a file crafted (or corrupted) to make a parser run away can
+cost the technician an error message but never the application or the machine.
 """
 
 from __future__ import annotations
@@ -10,10 +10,6 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
-import pickle
-import subprocess
-import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +22,6 @@ from mocapfill_gui.core.errors import TakeError
 log = logging.getLogger(__name__)
 UNITS = {"mm": "mm", "m": "m", "cm": "cm", "millimeters": "mm", "meters": "m", "centimeters": "cm"}
 DEFAULT_TIMEOUT_S = 30.0
-BASE_MEMORY_LIMIT = 1536 * 2**20  # interpreter + numpy, before any data
 
 
 @dataclass
@@ -139,28 +134,6 @@ def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: boo
 
 
 def _guarded_load(path: Path, timeout: float) -> Take:
-    limit = BASE_MEMORY_LIMIT + 8 * path.stat().st_size
-    with tempfile.TemporaryDirectory(prefix="mocapfill-load-") as tmp:
-        out = Path(tmp) / "take.pickle"
-        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        cmd = [sys.executable, "-m", "mocapfill_gui.core.load_child", str(path), str(out), str(limit)]
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
-        except subprocess.TimeoutExpired:
-            raise TakeError(
-                path, f"reading the file did not finish within {timeout:g} s; it is probably corrupt"
-            ) from None
-        if proc.returncode != 0 or not out.exists():
-            raise TakeError(path, _child_failure(proc))
-        with open(out, "rb") as f:
-            return pickle.load(f)
+    from mocapfill_gui.core.load_guard import load_in_child
 
-
-def _child_failure(proc: subprocess.CompletedProcess) -> str:
-    err = (proc.stderr or "").strip().splitlines()
-    last = err[-1] if err else ""
-    if last.startswith("TakeError:"):
-        return last.split(":", 1)[1].strip()
-    if "MemoryError" in last:
-        return "reading the file needed more memory than its size can justify; it is probably corrupt"
-    return f"the file could not be read ({last or f'reader exited with code {proc.returncode}'})"
+    return load_in_child(path, timeout)
