@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
 from mocapfill_gui.core.errors import ExportError
+from mocapfill_gui.core.files import create_temp
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take, parse_take
 
@@ -113,16 +113,18 @@ def export_take(
     if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
         raise ExportError(take.path, "the file changed on disk since it was opened; open it again before exporting")
     samples = patch_bytes(take, data, fills)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent)
-    tmp = Path(tmp_name)
+    try:
+        fd, tmp = create_temp(out, suffix=".part")  # a new file gets the user's umask, like any other
+    except OSError as e:
+        raise ExportError(out, f"could not write the file: {e.strerror or e}") from None
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         _verify(take, tmp, fills)
-        mode = take.path.stat().st_mode & 0o777 if not out.exists() else out.stat().st_mode & 0o777
-        os.chmod(tmp, mode | 0o200)
+        if out.exists():  # a replaced file keeps its permissions
+            os.chmod(tmp, out.stat().st_mode & 0o7777)
         os.replace(tmp, out)
     except OSError as e:
         tmp.unlink(missing_ok=True)

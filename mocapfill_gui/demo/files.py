@@ -8,12 +8,12 @@ figure. Files are written once per recipe version and reused, so ``--demo`` star
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from mocapfill_gui.core.files import create_temp
 from mocapfill_gui.core.paths import cache_dir
 from mocapfill_gui.demo.figure import LABELS, Motion, animate
 
@@ -63,13 +63,13 @@ def write_c3d(path: Path, positions: np.ndarray, rate: float, labels: list[str])
     pts[:3] = np.transpose(positions, (2, 1, 0))
     pts[:, np.isnan(pts[:3]).any(axis=0)] = np.nan
     c["data"]["points"] = pts
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".c3d")
+    fd, tmp = create_temp(path, suffix=".c3d")
     os.close(fd)
     try:
-        c.write(tmp)
+        c.write(str(tmp))
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 

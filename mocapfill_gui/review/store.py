@@ -6,6 +6,11 @@ the commit point: candidate files are written (atomically) before the JSON that 
 the JSON is replaced atomically, and files no longer named are removed only afterwards, so a
 process killed at any instant leaves either the previous or the new state, never a mix.
 Accepting or rejecting rewrites only the JSON; values are written once per candidate.
+
+One writer per take: a store holds the folder's lock (``review.lock``) from its creation until
+``close``. A store that could not get it is read-only: it restores what the holder saved, says
+who that is, and never writes or removes a file there (no save, no sweep of temporaries).
+Temporaries are swept only by the holder, and only those of other, hence dead, writers.
 """
 
 from __future__ import annotations
@@ -15,20 +20,31 @@ import json
 import logging
 import os
 import stat
-import tempfile
 import threading
 import time
+import weakref
 from pathlib import Path
 
 import numpy as np
 
+from mocapfill_gui.core.files import atomic_write, create_temp, tag_of, writer_tag
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace
+from mocapfill_gui.review.lock import Holder, ReviewLock
 from mocapfill_gui.review.session import ACCEPTED, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
 FORMAT_VERSION = 1
+__all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
+
+
+class ReviewLocked(PermissionError):
+    """This instance opened the review read-only: another one writes it."""
+
+    def __init__(self, folder: Path, holder: Holder):
+        self.holder = holder
+        super().__init__(f"{folder}: the review is read-only here; {holder.describe()} is reviewing this take")
 
 
 def may_write(folder: Path) -> bool:
@@ -51,23 +67,6 @@ def sidecar_folder(take_path: str | Path, sha256: str) -> Path:
     return data_dir() / "reviews" / f"{take_path.stem}-{key}"
 
 
-def atomic_write(path: Path, data: bytes, fsync: bool = True) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            if fsync:
-                f.flush()
-                os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def _jsonable(v):
     if isinstance(v, np.generic):
         return v.item()
@@ -84,6 +83,8 @@ class ReviewStore:
     def __init__(self, folder: str | Path, sha256: str):
         self.folder = Path(folder)
         self.sha256 = sha256
+        self.lock = ReviewLock.acquire(self.folder)
+        self._release = weakref.finalize(self, self.lock.release)
         self.prefix = f"cand-{sha256[:16]}-"
         self._on_disk: set[str] = set()
         self.problems: list[str] = []
@@ -97,6 +98,23 @@ class ReviewStore:
         return cls(sidecar_folder(take_path, sha256), sha256)
 
     @property
+    def read_only(self) -> bool:
+        return not self.lock.held
+
+    @property
+    def holder(self) -> Holder:
+        """The writer of this review (this process unless ``read_only``)."""
+        return self.lock.holder
+
+    def close(self) -> None:
+        """Give up the folder's lock (the store is not used afterwards)."""
+        self._release()
+
+    def _check_writer(self) -> None:
+        if self.read_only:
+            raise ReviewLocked(self.folder, self.holder)
+
+    @property
     def json_path(self) -> Path:
         return self.folder / f"review-{self.sha256[:16]}.json"
 
@@ -105,6 +123,7 @@ class ReviewStore:
 
     # -- save --------------------------------------------------------------------------
     def save(self, session: ReviewSession) -> None:
+        self._check_writer()
         self.folder.mkdir(parents=True, exist_ok=True)
         gaps = {}
         wanted = set()
@@ -162,6 +181,7 @@ class ReviewStore:
     def prewrite(self, c: GapFill) -> str:
         """Write a candidate's values ahead of its command (from the fill worker's thread, so
         the GUI thread's autosave only rewrites the small JSON); returns its candidate id."""
+        self._check_writer()
         cid = new_candidate_id()
         self.folder.mkdir(parents=True, exist_ok=True)
         self._write_candidate(cid, c)
@@ -185,13 +205,13 @@ class ReviewStore:
             if nb.poses is not None:
                 arrays["nb_poses"] = nb.poses
         path = self._cand_path(cid)
-        fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{path.name}.", suffix=".tmp.npz")
-        os.close(fd)
+        fd, tmp = create_temp(path, suffix=".npz")
         try:
-            np.savez(tmp, **arrays)  # type: ignore[arg-type]  # numpy's stub misreads **kwargs
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **arrays)  # type: ignore[arg-type]  # numpy's stub misreads **kwargs
             os.replace(tmp, path)
         except BaseException:
-            Path(tmp).unlink(missing_ok=True)
+            tmp.unlink(missing_ok=True)
             raise
 
     # -- load --------------------------------------------------------------------------
@@ -232,9 +252,15 @@ class ReviewStore:
         return restored
 
     def _remove_stale_temporaries(self) -> None:
-        """Temp files of a write that was killed half-way; never named by the JSON, never read."""
-        if self.folder.is_dir():
-            for p in self.folder.glob(".*.tmp*"):
+        """Temp files of a write that was killed half-way; never named by the JSON, never read.
+
+        Only the lock holder sweeps, so every other writer of these files is gone; this
+        process's own temporaries (another store on the folder, a fill still writing) stay."""
+        if self.read_only or not self.folder.is_dir():
+            return
+        mine = writer_tag()
+        for p in self.folder.glob(".*.tmp*"):
+            if tag_of(p.name) != mine:
                 p.unlink(missing_ok=True)
 
     def _read_candidate(self, cid: str, gap: Gap, rec: dict) -> GapFill:

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
-import tempfile
 import uuid
 import warnings
 from collections.abc import Callable, Iterable, Sequence
@@ -22,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError, TakeError
+from mocapfill_gui.core.files import atomic_write
 from mocapfill_gui.engine.api import UNIT_SCALE, Cancelled
 from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster, normalise, take_root
 
@@ -390,10 +389,8 @@ def _manifest(db: PriorDatabase) -> dict:
 
 
 def _write_manifest(path: Path, db: PriorDatabase) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path, prefix=".manifest-", suffix=".json")
-    with os.fdopen(fd, "w") as f:
-        json.dump(_manifest(db), f, indent=1)
-    os.replace(tmp, path / "manifest.json")
+    # with the user's umask, so colleagues on a shared drive can read what one of them built
+    atomic_write(path / "manifest.json", json.dumps(_manifest(db), indent=1).encode())
 
 
 def save_database(db: PriorDatabase, path: str | Path) -> PriorDatabase:
@@ -408,7 +405,7 @@ def save_database(db: PriorDatabase, path: str | Path) -> PriorDatabase:
         if c.folder and db.path == path:
             continue
         n = len(used)
-        while f"{n:05d}" in used:
+        while f"{n:05d}" in used or (path / "chunks" / f"{n:05d}").exists():  # or left by a killed build
             n += 1
         c.folder = f"{n:05d}"
         used.add(c.folder)
@@ -482,7 +479,7 @@ def append_chunk(db: PriorDatabase, chunk: Chunk, write_manifest: bool = True) -
         raise PriorError("(database)", "append_chunk needs a saved database")
     used = {c.folder for c in db.chunks}
     n = len(db.chunks)
-    while f"{n:05d}" in used:
+    while f"{n:05d}" in used or (db.path / "chunks" / f"{n:05d}").exists():
         n += 1
     chunk.folder = f"{n:05d}"
     folder = db.path / "chunks" / chunk.folder
