@@ -83,6 +83,14 @@ class FileActions:
                 "Take opened with warnings",
                 f"{take.path}\n\n" + "\n\n".join(f"- {w}" for w in warnings),
             )
+        if self.read_only:
+            dialogs.message(
+                self,
+                "info",
+                "Opened read-only",
+                f"{take.path}\n\nis being reviewed by {store.holder.describe()}.\n\n"
+                "You see the decisions saved there; fills and decisions are not possible in this window.",
+            )
         if problem:
             rest = "Everything else was restored." if restored else "The review starts fresh."
             dialogs.message(self, "warning", "Autosave not fully restored", f"{problem}\n\n{rest}")

@@ -96,11 +96,15 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.setCentralWidget(self.split)
         self.fill_dock = self._dock("Fill", self.fill_panel, QtCore.Qt.RightDockWidgetArea)
         self.table_dock = self._dock("Gaps", self.table, QtCore.Qt.RightDockWidgetArea)
+        self.status_lock = QtWidgets.QLabel("")  # shown when another instance writes this take's review
+        self.status_lock.setStyleSheet("QLabel { color: white; background: #b03020; padding: 0 6px; font-weight: 600 }")
+        self.status_lock.hide()
         self.status_take = QtWidgets.QLabel("no take open - File > Open, drop a C3D file here, or run with --demo")
         self.status_counts = QtWidgets.QLabel("")
         self.status_frame = QtWidgets.QLabel("")
         sb = self.statusBar()
         # permanent, so the take's facts stay in view while a message shows at the left
+        sb.addPermanentWidget(self.status_lock)
         sb.addPermanentWidget(self.status_take)
         sb.addPermanentWidget(self.status_counts)
         sb.addPermanentWidget(self.status_frame)
@@ -137,7 +141,10 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
     def set_take(self, take, session: ReviewSession, store, restored: int = 0) -> None:
         """Show a loaded take and its (possibly restored) session."""
         self.fills.cancel_all()
+        old_store = self.store
         self.take, self.session, self.store = take, session, store
+        if old_store is not None and old_store is not store:
+            old_store.close()  # this window no longer writes that review
         self._ctx = None
         self.undo_stack.clear()
         self.selected = None
@@ -161,9 +168,12 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.playback.reset(take.n_frames, take.rate)
         self._update_title()
         self._update_status()
+        self._show_read_only()
         if session.gaps:  # start with the worst gap
             self.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
         where = f"autosave in {store.folder}" if store is not None else "no autosave"
+        if self.read_only:
+            where = f"read-only: {store.holder.describe()} writes the review in {store.folder}"
         if restored:
             self.statusBar().showMessage(f"restored {restored} decisions and candidates; {where}", 10000)
         else:
@@ -188,7 +198,34 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.setWindowTitle(APP_NAME)
             return
         extra = " - synthetic demo" if self.demo else ""
+        extra += " [read-only]" if self.read_only else ""
         self.setWindowTitle(f"{self.take.name}{extra} - {APP_NAME}")
+
+    # -- read-only review (another instance writes it) -----------------------------------
+    @property
+    def read_only(self) -> bool:
+        return bool(self.store is not None and getattr(self.store, "read_only", False))
+
+    def _show_read_only(self) -> None:
+        if self.read_only:
+            holder = self.store.holder
+            self.status_lock.setText(f"READ-ONLY ({holder.short()})")
+            self.status_lock.setToolTip(f"{holder.describe()} is reviewing this take in {self.store.folder}")
+        self.status_lock.setVisible(self.read_only)
+
+    def refuse_if_read_only(self) -> bool:
+        """Decisions made here could not be saved: say so instead of making them."""
+        if not self.read_only:
+            return False
+        dialogs.message(
+            self,
+            "warning",
+            "Review is read-only",
+            f"{self.take.path}\n\nis being reviewed by {self.store.holder.describe()}.\n\n"
+            "This window shows the decisions saved there but cannot change them. "
+            "Open the take again once that review is closed.",
+        )
+        return True
 
     def _apply_fills(self, gaps: list[Gap]) -> None:
         """Put candidate and accepted values into the display copy; rejected gaps stay missing."""
@@ -286,7 +323,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
 
     # -- decisions ---------------------------------------------------------------------
     def _push(self, make) -> bool:
-        if self.session is None:
+        if self.session is None or self.refuse_if_read_only():
             return False
         try:
             cmd = make()
@@ -321,6 +358,8 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
     def request_fill(self, gaps: list[Gap], options=None):
         if self.take is None or not gaps:
             self.statusBar().showMessage("nothing to fill: select a gap first", 4000)
+            return None
+        if self.refuse_if_read_only():
             return None
         options = options or self.fill_panel.options(self.prior)
         store = self.store
@@ -438,6 +477,8 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         # goes away first: on a busy machine that check can take seconds.
         self.hide()
         QtCore.QThreadPool.globalInstance().waitForDone(CLOSE_WAIT_MS)
+        if self.store is not None:
+            self.store.close()  # another instance may write the review now
         super().closeEvent(ev)
 
     def dragEnterEvent(self, ev) -> None:

@@ -46,6 +46,9 @@ class Holder:
     def describe(self) -> str:
         return f"{self.user} on {self.host} (process {self.pid}, since {self.since.replace('T', ' ')})"
 
+    def short(self) -> str:
+        return f"{self.user} on {self.host}, pid {self.pid}"
+
     @classmethod
     def me(cls) -> Holder:
         try:
@@ -173,6 +176,7 @@ class ReviewLock:
         if self._released:
             return
         self._released = True
+        self.held = False  # a closed store writes nothing more
         with _GUARD:
             key = _key(self.folder / LOCK_NAME)
             held = _HELD.get(key)
