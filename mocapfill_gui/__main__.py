@@ -7,7 +7,6 @@ import logging
 import os
 import sys
 import time
-from pathlib import Path
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -18,6 +17,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--demo", action="store_true", help="open the built-in synthetic demonstration")
     p.add_argument("-v", "--verbose", action="store_true", help="log debug messages (also on stderr)")
+    p.add_argument(
+        "--self-test",
+        metavar="FOLDER",
+        help="check this installation: open the demo and a take (FILE, else the demo's), fill it with every "
+        "method, export into FOLDER, print a JSON report and quit (exit 0 when everything worked)",
+    )
+    p.add_argument(
+        "--install-desktop",
+        action="store_true",
+        help="Linux: add mocapfill to this user's application menu and open .c3d files with it, then quit",
+    )
     return p.parse_args(argv)
 
 
@@ -30,6 +40,8 @@ def main(argv: list[str] | None = None) -> int:
     if child is not None:
         return child
     args = parse_args(argv)
+    if args.install_desktop:
+        return _install_desktop()
     from mocapfill_gui import __version__
     from mocapfill_gui.core import logs
 
@@ -42,14 +54,22 @@ def main(argv: list[str] | None = None) -> int:
     QtCore.QCoreApplication.setOrganizationName("mocapfill")
     QtCore.QCoreApplication.setApplicationName("mocapfill")
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
-    icon = Path(__file__).resolve().parents[1] / "resources" / "mocapfill.svg"
-    if icon.is_file():  # a source checkout; installed packages get the icon from the desktop entry
-        from PySide6 import QtGui
+    from PySide6 import QtGui
 
-        app.setWindowIcon(QtGui.QIcon(str(icon)))
+    from mocapfill_gui.desktop import ICON, resource
+
+    app.setWindowIcon(QtGui.QIcon(str(resource(ICON))))
+    QtGui.QGuiApplication.setDesktopFileName("mocapfill-gui")  # windows belong to the desktop entry
     win = MainWindow()
     _report_unexpected_errors(win)
     win.show()
+    if args.self_test:  # unattended: a dialog is a failure, never a wait
+        from mocapfill_gui.gui import dialogs
+        from mocapfill_gui.gui.self_test import SelfTest
+
+        os.environ[dialogs.FAIL_ON_DIALOG] = "1"
+        SelfTest(win, args.self_test, args.file, _process_started()).start()
+        return app.exec()
     if args.prior:
         win.set_prior(args.prior, check=False, remember=False)
     if args.demo:
@@ -72,6 +92,24 @@ def main(argv: list[str] | None = None) -> int:
 
         QtCore.QTimer.singleShot(int(smoke), report_and_quit)
     return app.exec()
+
+
+def _process_started() -> float:
+    """When this process started (a bundle's start-up time includes unpacking and imports)."""
+    import psutil
+
+    return psutil.Process().create_time()
+
+
+def _install_desktop() -> int:
+    from mocapfill_gui import desktop
+
+    if not sys.platform.startswith("linux"):
+        print("mocapfill-gui: --install-desktop is for Linux desktops (freedesktop); see packaging/README.md")
+        return 1
+    for path in desktop.install():
+        print(f"installed {path}")
+    return 0
 
 
 def _report_unexpected_errors(win) -> None:

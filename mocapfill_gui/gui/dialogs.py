@@ -2,23 +2,40 @@
 
 A test monkeypatches ``message``/``ask``/``choose_*`` in this module; widgets call them as
 ``dialogs.message(...)`` (module attribute lookup at call time), never ``QMessageBox`` directly.
+
+With ``MOCAPFILL_FAIL_ON_DIALOG`` set (smoke tests, ``--self-test``) any dialog ends the program
+with exit code 3 and its text on stderr: unattended, a modal dialog would wait forever.
 """
 
 from __future__ import annotations
 
+import os
+import sys
+
 from PySide6 import QtWidgets
 
 Box = QtWidgets.QMessageBox
+FAIL_ON_DIALOG = "MOCAPFILL_FAIL_ON_DIALOG"
+DIALOG_EXIT = 3
+
+
+def _unattended(title: str, text: str = "") -> None:
+    if os.environ.get(FAIL_ON_DIALOG):
+        if sys.stderr is not None:
+            print(f"mocapfill-gui: a dialog opened in unattended mode: {title}: {text}", file=sys.stderr, flush=True)
+        os._exit(DIALOG_EXIT)
 
 
 def message(parent, level: str, title: str, text: str) -> None:
     """level: "info", "warning" or "error"."""
+    _unattended(title, text)
     icon = {"info": Box.Information, "warning": Box.Warning, "error": Box.Critical}.get(level, Box.Information)
     box = Box(icon, title, text, Box.Ok, parent)
     box.exec()
 
 
 def ask(parent, title: str, text: str, default: bool = False) -> bool:
+    _unattended(title, text)
     buttons = Box.Yes | Box.No
     answer = Box.question(parent, title, text, buttons, Box.Yes if default else Box.No)
     return answer == Box.Yes
@@ -26,6 +43,7 @@ def ask(parent, title: str, text: str, default: bool = False) -> bool:
 
 def choose(parent, title: str, text: str, choices: list[str]) -> str | None:
     """One of ``choices`` (button texts), or None when cancelled."""
+    _unattended(title, text)
     box = Box(Box.Question, title, text, Box.Cancel, parent)
     buttons = {box.addButton(c, Box.AcceptRole): c for c in choices}
     box.exec()
@@ -33,20 +51,24 @@ def choose(parent, title: str, text: str, choices: list[str]) -> str | None:
 
 
 def choose_open_file(parent, title: str, folder: str, filters: str) -> str:
+    _unattended(title)
     path, _ = QtWidgets.QFileDialog.getOpenFileName(parent, title, folder, filters)
     return path
 
 
 def choose_open_files(parent, title: str, folder: str, filters: str) -> list[str]:
+    _unattended(title)
     paths, _ = QtWidgets.QFileDialog.getOpenFileNames(parent, title, folder, filters)
     return list(paths)
 
 
 def choose_folder(parent, title: str, folder: str) -> str:
+    _unattended(title)
     return QtWidgets.QFileDialog.getExistingDirectory(parent, title, folder)
 
 
 def choose_save_file(parent, title: str, suggestion: str, filters: str) -> str:
+    _unattended(title)
     # the caller asks about replacing a file itself (and differently for the input take)
     opts = QtWidgets.QFileDialog.DontConfirmOverwrite
     path, _ = QtWidgets.QFileDialog.getSaveFileName(parent, title, suggestion, filters, options=opts)

@@ -274,8 +274,10 @@ class FileActions:
             )
         return True
 
-    def export_to(self, path: str | Path, checked: bool = False):
-        """Write the accepted fills to ``path``; returns the ExportReport or None."""
+    def export_to(self, path: str | Path, checked: bool = False, notify: bool = True):
+        """Write the accepted fills to ``path``; returns the ExportReport or None.
+
+        ``notify``: end with a message box (not in an unattended self-test; failures always say so)."""
         from mocapfill_gui.core.export import export_take
 
         if self.session is None or (not checked and not self._export_checks()):
@@ -301,6 +303,9 @@ class FileActions:
             return None
         QtWidgets.QApplication.restoreOverrideCursor()
         left = len(self.session.pending())
+        self.statusBar().showMessage(f"exported {report.gaps} fills to {report.path}", 8000)
+        if not notify:
+            return report
         dialogs.message(
             self,
             "info",
@@ -308,5 +313,4 @@ class FileActions:
             f"Wrote {report.gaps} accepted fills ({report.samples} samples) to\n{report.path}"
             + (f"\n\n{left} gaps without a decision stay missing." if left else ""),
         )
-        self.statusBar().showMessage(f"exported {report.gaps} fills to {report.path}", 8000)
         return report
