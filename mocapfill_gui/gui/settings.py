@@ -1,4 +1,6 @@
-"""Application settings in an INI file; ``MOCAPFILL_CONFIG_DIR`` moves it (tests, portable use)."""
+"""Application settings in an INI file where each OS keeps them (QStandardPaths: Linux
+``~/.config/mocapfill/mocapfill/``, macOS ``~/Library/Preferences/mocapfill/mocapfill/``,
+Windows ``%LOCALAPPDATA%\\mocapfill\\mocapfill\\``); ``MOCAPFILL_CONFIG_DIR`` moves it (tests, portable use)."""
 
 from __future__ import annotations
 
@@ -15,7 +17,11 @@ def settings_path() -> Path:
     if env:
         return Path(env) / "mocapfill-gui.ini"
     loc = QtCore.QStandardPaths.writableLocation(QtCore.QStandardPaths.AppConfigLocation)
-    return Path(loc or Path.home() / ".config" / "mocapfill") / "mocapfill-gui.ini"
+    if not loc:  # Qt found no home: the same place by platformdirs
+        import platformdirs
+
+        loc = platformdirs.user_config_dir("mocapfill", appauthor=False)
+    return Path(loc) / "mocapfill-gui.ini"
 
 
 def make_settings() -> QtCore.QSettings:
