@@ -314,10 +314,11 @@ def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, Review
     except ValueError as e:
         problem, restored = str(e), 0
         session = ReviewSession(str(take.path), sha, report.gaps, take.canonical, take.n_frames, take.rate)
-        try:
-            os.replace(store.json_path, store.json_path.with_suffix(".json.damaged"))
-        except OSError:
-            pass
+        if not store.read_only:  # the holder's file is the holder's to set aside
+            try:
+                os.replace(store.json_path, store.json_path.with_suffix(".json.damaged"))
+            except OSError:
+                pass
     if problem:
         log.warning("review of %s starts fresh: %s", take.path, problem)
     if store.problems:
