@@ -14,7 +14,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-RESOURCES = Path(__file__).resolve().parent / "resources"
+_HERE = Path(__file__).resolve().parent
+# installed (wheel, bundle): inside the package; a source checkout: the repository's resources/
+RESOURCES = next((p for p in (_HERE / "resources", _HERE.parent / "resources") if p.is_dir()), _HERE / "resources")
 ICON, DESKTOP, MIME = "mocapfill.svg", "mocapfill-gui.desktop", "mocapfill-c3d.xml"
 MIME_TYPE = "application/x-c3d"
 _RESERVED = set(" \t\n\"'\\><~|&;$*?#()`")

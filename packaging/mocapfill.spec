@@ -15,7 +15,10 @@ a = Analysis(
     [str(HERE / "entry.py")],
     pathex=[str(HERE.parent)],
     binaries=collect_dynamic_libs("ezc3d"),
-    datas=collect_data_files("mocapfill_gui") + collect_data_files("ezc3d"),
+    # the repository's resources/ (icon, desktop entry, C3D MIME type) go where the wheel puts them
+    datas=collect_data_files("mocapfill_gui")
+    + [(str(p), "mocapfill_gui/resources") for p in sorted((HERE.parent / "resources").iterdir()) if p.is_file()]
+    + collect_data_files("ezc3d"),
     hiddenimports=[
         "mocapfill_gui.core.load_child",  # the loader mode imports it by name
         "mocapfill_gui.gui.self_test",

@@ -99,3 +99,12 @@ def test_the_wheel_carries_icon_desktop_entry_and_mime_type(tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
     for name in (desktop.ICON, desktop.DESKTOP, desktop.MIME):
         assert f"mocapfill_gui/resources/{name}" in names, sorted(names)[:20]
+
+
+def test_pyproject_names_every_package():
+    """The package list is explicit (resources/ is mapped into the wheel): a new package must be in it."""
+    import tomllib
+
+    listed = set(tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(REPO).parts) for p in (REPO / "mocapfill_gui").rglob("__init__.py")}
+    assert found | {"mocapfill_gui.resources"} == listed
