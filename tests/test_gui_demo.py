@@ -156,7 +156,8 @@ def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, 
     w.table.view.setFocus()  # shortcuts work wherever the focus is
     qtbot.keyClick(w.table.view, QtCore.Qt.Key_Space)
     assert w.playback.playing
-    qtbot.wait(600)  # 600 ms at 4 x 120 fps is more than one loop
+    # one loop takes well under a second at 4 x 120 fps; on a busy machine, as long as it takes
+    qtbot.waitUntil(lambda: any(f2 < f1 for f1, f2 in itertools.pairwise(frames)), timeout=20000)
     qtbot.keyClick(w.table.view, QtCore.Qt.Key_Space)
     assert not w.playback.playing
     assert frames and all(a <= f < b for f in frames)
