@@ -24,3 +24,65 @@ def write_with_gaps(take: Take, cuts: list[tuple[int, int, int]], out: Path) -> 
             buf[offs[:, None] + 6 + np.arange(2)] = np.frombuffer(np.array([-1], "<i2").tobytes(), np.uint8)
     out.write_bytes(bytes(data))
     return out
+
+
+ARM = {"L": ["LELB", "LFRM", "LWRA", "LWRB", "LFIN"], "R": ["RELB", "RFRM", "RWRA", "RWRB", "RFIN"]}
+
+
+def _cmu_columns(take: Take) -> np.ndarray:
+    from mocapfill_gui.core.skeleton import CMU_MARKERS
+
+    return take.positions[:, [take.canonical.index(m) for m in CMU_MARKERS]]
+
+
+def compose_two_actors(a: Take, b: Take, out: Path, frames: int = 1200, first_frame: int = 100):
+    """A take of two actors: ``a`` as Ben, ``b`` as Anna turned to face him and moved so that
+    Anna's right hand meets Ben's left at the middle frame; both arms are hidden where they cross.
+
+    Written with ezc3d (``Ben:``/``Anna:`` labels, a SUBJECTS group). Returns (path, hidden) with
+    hidden = {"Ben": (start, stop), "Anna": (start, stop)} as 0-based frame indices.
+    """
+    import ezc3d
+
+    from mocapfill_gui.core.skeleton import CMU_MARKERS
+
+    pa, pb = _cmu_columns(a)[:frames], _cmu_columns(b)[:frames]
+    n = min(len(pa), len(pb))
+    pa, pb = pa[:n].copy(), pb[:n].copy()
+    col = {m: i for i, m in enumerate(CMU_MARKERS)}
+    t0 = n // 2
+    ok = np.isfinite(pa[:, col["LWRA"]]).all(axis=1) & np.isfinite(pb[:, col["RWRA"]]).all(axis=1)
+    t0 = int(np.flatnonzero(ok)[np.argmin(np.abs(np.flatnonzero(ok) - t0))])
+    turn = np.array([[-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0]])  # half a turn about the vertical
+    pb = pb @ turn.T
+    shift = pa[t0, col["LWRA"]] - pb[t0, col["RWRA"]] + np.array([60.0, 40.0, 0.0])
+    shift[2] = 0.0  # both stay on the floor
+    pb += shift
+    d = np.linalg.norm(pa[:, col["LWRA"]] - pb[:, col["RWRA"]], axis=1)
+    near = np.nan_to_num(d, nan=np.inf) < 350.0
+    lo, hi = t0, t0 + 1
+    while lo > max(0, t0 - 60) and near[lo - 1]:
+        lo -= 1
+    while hi < min(n, t0 + 60) and near[hi]:
+        hi += 1
+    lo, hi = min(lo, t0 - 24), max(hi, t0 + 24)  # at least 0.4 s
+    pa[lo:hi, [col[m] for m in ARM["L"]]] = np.nan
+    pb[lo:hi, [col[m] for m in ARM["R"]]] = np.nan
+    labels = [f"Ben:{m}" for m in CMU_MARKERS] + [f"Anna:{m}" for m in CMU_MARKERS]
+    pts = np.concatenate([pa, pb], axis=1)  # (n, 82, 3)
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [float(a.rate)]
+    c["parameters"]["POINT"]["LABELS"]["value"] = labels
+    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    c.add_parameter("SUBJECTS", "USED", [2])
+    c.add_parameter("SUBJECTS", "USES_PREFIXES", [1])
+    c.add_parameter("SUBJECTS", "NAMES", ["Ben", "Anna"])
+    c.add_parameter("SUBJECTS", "LABEL_PREFIXES", ["Ben:", "Anna:"])
+    c.add_parameter("TRIAL", "ACTUAL_START_FIELD", [first_frame, 0])
+    c.add_parameter("TRIAL", "ACTUAL_END_FIELD", [first_frame + n - 1, 0])
+    data = np.ones((4, pts.shape[1], n))
+    data[:3] = np.transpose(pts, (2, 1, 0))
+    c["data"]["points"] = data
+    c["header"]["points"]["first_frame"] = first_frame - 1  # ezc3d counts from 0, the file from 1
+    c.write(str(out))
+    return out, {"Ben": (lo, hi), "Anna": (lo, hi)}

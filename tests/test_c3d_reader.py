@@ -1,6 +1,8 @@
-"""The bounded reader agrees with ezc3d sample for sample on every real file."""
+"""The bounded reader agrees with ezc3d (positions) and the `c3d` package (residual word) on every real file."""
 
 from __future__ import annotations
+
+import warnings
 
 import ezc3d
 import numpy as np
@@ -23,10 +25,14 @@ def test_matches_ezc3d(folder, name):
     assert np.array_equal(np.isnan(take.positions), np.isnan(pts))
     if pts.size:
         assert np.nanmax(np.abs(take.positions - pts), initial=0) < 1e-4
-        res = ref["data"]["meta_points"]["residuals"][0].T
-        assert np.allclose(np.where(res < 0, -1, res), take.residuals, atol=1e-4)
-        cams = ref["data"]["meta_points"]["camera_masks"].transpose(2, 1, 0)
-        assert np.array_equal(np.packbits(cams, axis=-1, bitorder="little")[..., 0], take.camera_masks)
+        # ezc3d 1.7.2 swaps the bytes of the fourth word against the C3D standard: its residual is
+        # the camera-mask byte and its camera mask the residual byte (the `c3d` test below is the oracle)
+        scale = abs(take.layout.scale)
+        seen = ~np.isnan(take.positions).any(axis=2)
+        ez_res = ref["data"]["meta_points"]["residuals"][0].T
+        ez_cams = np.packbits(ref["data"]["meta_points"]["camera_masks"].transpose(2, 1, 0), axis=-1, bitorder="little")
+        assert np.array_equal(np.rint(ez_res[seen] / scale).astype(int) & 0x7F, take.camera_masks[seen])
+        assert np.array_equal(ez_cams[..., 0][seen], np.rint(take.residuals[seen] / scale).astype(int) & 0x7F)
     labels = ref["parameters"]["POINT"]["LABELS"]["value"][: take.n_markers] if take.n_markers else []
     assert take.labels == list(labels)
     assert take.canonical == [canonical_label(s) for s in labels]
@@ -65,3 +71,24 @@ def test_float_codecs_round_trip(proc):
 def test_dec_float_known_bytes():
     # VAX F-float 1.0 is the longword 0x00004080, stored little-endian as 80 40 00 00
     assert fmt.decode_float(bytes([0x80, 0x40, 0, 0]), fmt.DEC)[0] == 1.0
+
+
+@pytest.mark.parametrize("folder,name", ALL, ids=[n for _, n in ALL])
+def test_residual_word_as_the_standard_says(folder, name):
+    """Low byte residual (x |POINT:SCALE|), high byte camera mask, as the `c3d` package reads it."""
+    c3d = pytest.importorskip("c3d", reason="the c3d package (a second reader) is not installed")
+    path = data_file(folder, name)
+    take = load_take(path)
+    if not take.n_markers:
+        return
+    with open(path, "rb") as f, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            frames = np.stack([pts for _, pts, _ in c3d.Reader(f).read_frames(check_nan=False)])
+        except (AssertionError, ValueError, KeyError) as e:  # e.g. its strict analog-rate check
+            pytest.skip(f"the c3d package cannot read {name}: {e}")
+    assert frames.shape[0] == take.n_frames
+    seen = ~np.isnan(take.positions).any(axis=2)
+    np.testing.assert_allclose(take.residuals[seen], frames[..., 3][seen], atol=1e-3)
+    assert np.array_equal(take.camera_masks[seen], frames[..., 4][seen].astype(np.uint8))
+    assert (take.residuals[~seen] == -1).all()

@@ -241,7 +241,10 @@ def read_layout(path: Path) -> Layout:
     if data_start <= pblock:
         raise FormatProblem(f"point data is said to start at block {data_start}, inside the parameter section")
     lay.data_offset = (data_start - 1) * 512
-    lay.n_frames = _frame_count(lay, h_first, h_last) if (h_points or h_analog) else max(0, h_last - h_first + 1)
+    lay.n_frames = _frame_count(lay, h_first, h_last, path) if (h_points or h_analog) else max(0, h_last - h_first + 1)
+    span = trial_fields(lay)
+    if span is not None and span[0] > U16_FULL:  # the header's 16-bit first frame cannot say
+        lay.first_frame = span[0]
     needed = lay.data_offset + lay.n_frames * lay.frame_bytes
     held, rest = divmod(size - lay.data_offset, lay.frame_bytes) if lay.frame_bytes else (lay.n_frames, 0)
     if needed > size and rest == 0 and held > 0:
@@ -266,48 +269,106 @@ def read_layout(path: Path) -> Layout:
     return lay
 
 
-def _frame_counts(lay: Layout, h_first: int, h_last: int) -> dict[str, int]:
-    """Every frame count the file states: header, POINT:FRAMES, TRIAL fields (32-bit)."""
-    out: dict[str, int] = {}
-    if h_last < 65535:
-        out["the header"] = h_last - h_first + 1
+U16_FULL = 0xFFFF  # a 16-bit frame field at its ceiling says "this many or more"
+
+
+def _frame_counts(lay: Layout, h_first: int, h_last: int) -> tuple[dict[str, int], dict[str, int]]:
+    """Every frame count the file states: (exact counts, lower bounds from 16-bit fields at their ceiling).
+
+    Past 65,535 frames the header and POINT:FRAMES cannot say (writers clamp them at 65,535 or
+    let them wrap), so POINT:LONG_FRAMES and TRIAL:ACTUAL_START/END_FIELD (32-bit) decide.
+    """
+    exact: dict[str, int] = {}
+    at_least: dict[str, int] = {}
+    (at_least if h_last >= U16_FULL else exact)["the header"] = h_last - h_first + 1
     point = lay.parameters.get("POINT", {})
     if "FRAMES" in point and lay.n_points:
         fp = int(_first(point["FRAMES"].value, 0))
-        out["POINT:FRAMES"] = fp & 0xFFFF if point["FRAMES"].type == 2 else fp
+        if point["FRAMES"].type == 2:
+            fp &= U16_FULL
+            (at_least if fp == U16_FULL else exact)["POINT:FRAMES"] = fp
+        else:
+            exact["POINT:FRAMES"] = fp
+    long = _first(lay.param("POINT", "LONG_FRAMES"))
+    if long is not None and np.isfinite(float(long)) and float(long) > 0:
+        exact["POINT:LONG_FRAMES"] = int(round(float(long)))
+    span = trial_fields(lay)
+    if span is not None:
+        exact["TRIAL:ACTUAL_END_FIELD"] = span[1] - span[0] + 1
+    return exact, at_least
+
+
+def trial_fields(lay: Layout) -> tuple[int, int] | None:
+    """TRIAL:ACTUAL_START_FIELD and ACTUAL_END_FIELD as 32-bit frame numbers (two 16-bit words, low first)."""
     end_field = lay.param("TRIAL", "ACTUAL_END_FIELD")
     start_field = lay.param("TRIAL", "ACTUAL_START_FIELD")
-    if all(isinstance(v, np.ndarray) and v.size >= 2 for v in (end_field, start_field)):
-        e = (int(end_field[0]) & 0xFFFF) | ((int(end_field[1]) & 0xFFFF) << 16)
-        s = (int(start_field[0]) & 0xFFFF) | ((int(start_field[1]) & 0xFFFF) << 16)
-        out["TRIAL:ACTUAL_END_FIELD"] = e - s + 1
-    return out
+    if not all(isinstance(v, np.ndarray) and v.size >= 2 for v in (end_field, start_field)):
+        return None
+    assert isinstance(end_field, np.ndarray) and isinstance(start_field, np.ndarray)
+    e = (int(end_field[0]) & U16_FULL) | ((int(end_field[1]) & U16_FULL) << 16)
+    s = (int(start_field[0]) & U16_FULL) | ((int(start_field[1]) & U16_FULL) << 16)
+    return s, e
 
 
-def _frame_count(lay: Layout, h_first: int, h_last: int) -> int:
+def _data_frames(path: Path | None, lay: Layout, floor: int) -> int:
+    """Complete frames the point block holds, less trailing zero padding past ``floor``.
+
+    A writer pads the file to a 512-byte block with zero bytes; a real frame never is all
+    zeros (a missing sample has a negative fourth word), so padding is not read as frames.
+    """
+    held = max(0, (lay.file_size - lay.data_offset) // max(lay.frame_bytes, 1))
+    if path is None or held <= floor:
+        return held
+    check = min(held - floor, 512 // max(lay.frame_bytes, 1) + 1)
+    with open(path, "rb") as f:
+        f.seek(lay.data_offset + (held - check) * lay.frame_bytes)
+        tail = np.frombuffer(f.read(check * lay.frame_bytes), dtype=np.uint8).reshape(check, lay.frame_bytes)
+    zero = ~tail.any(axis=1)
+    trailing = int(np.argmin(zero[::-1])) if not zero.all() else check
+    return held - trailing
+
+
+def _frame_count(lay: Layout, h_first: int, h_last: int, path: Path | None = None) -> int:
     """Frames in the file, cross-checked against the file's size.
 
-    Past 65,535 frames the 16-bit header cannot say, so the parameters decide. When the
-    stated counts disagree (some vendors leave a stale header), the one whose data ends
-    exactly where the file ends wins; anything else is an error, not a guess.
+    When the stated counts disagree (some vendors leave a stale header), the one whose data
+    ends exactly where the file ends wins; anything else is an error, not a guess. When only
+    16-bit fields at their ceiling speak (ezc3d writes 65,535 for a longer take), every
+    frame the data holds is read, with a warning.
     """
-    counts = _frame_counts(lay, h_first, h_last)
-    if not counts:
-        raise FormatProblem("take has more than 65,535 frames but no usable POINT:FRAMES or TRIAL:ACTUAL_END_FIELD")
+    exact, at_least = _frame_counts(lay, h_first, h_last)
+    floor = max(at_least.values(), default=0)
+    if not exact:
+        if not at_least:
+            raise FormatProblem("the file states no usable frame count")
+        held = _data_frames(path, lay, floor)
+        if held > floor:
+            said = " and ".join(at_least)
+            lay.warnings.append(
+                f"{said} say{'s' if len(at_least) == 1 else ''} {floor} frames, the most a 16-bit count can hold, "
+                f"and the file has no POINT:LONG_FRAMES or TRIAL:ACTUAL_END_FIELD; its data holds {held} complete "
+                f"frames, so all {held} are read"
+            )
+            return held
+        return floor
     avail = lay.file_size - lay.data_offset
-    distinct = sorted(set(counts.values()))
+    distinct = sorted(set(exact.values()))
     if any(n <= 0 for n in distinct):
-        bad = next(k for k, v in counts.items() if v <= 0)
+        bad = next(k for k, v in exact.items() if v <= 0)
         raise FormatProblem(f"{bad} gives an empty or reversed frame range")
     if len(distinct) == 1:
-        return distinct[0]
-    fits = [n for n in distinct if 0 <= avail - n * lay.frame_bytes < 512 + lay.frame_bytes]
-    if len(fits) == 1:
-        others = ", ".join(f"{k} says {v}" for k, v in counts.items())
-        lay.warnings.append(f"frame counts disagree ({others}); using {fits[0]}, which matches the file's size")
-        return fits[0]
-    said = " but ".join(f"{k} says {v} frames" for k, v in counts.items())
-    raise FormatProblem(said)
+        n = distinct[0]
+    else:
+        fits = [n for n in distinct if 0 <= avail - n * lay.frame_bytes < 512 + lay.frame_bytes]
+        if len(fits) != 1:
+            said = " but ".join(f"{k} says {v} frames" for k, v in exact.items())
+            raise FormatProblem(said)
+        n = fits[0]
+        others = ", ".join(f"{k} says {v}" for k, v in exact.items())
+        lay.warnings.append(f"frame counts disagree ({others}); using {n}, which matches the file's size")
+    if n < floor:
+        lay.warnings.append(f"{' and '.join(at_least)} say at least {floor} frames but {n} are stated; using {n}")
+    return n
 
 
 def point_labels(lay: Layout) -> list[str]:
@@ -346,10 +407,11 @@ def read_points(path: Path, lay: Layout) -> tuple[np.ndarray, np.ndarray, np.nda
         w = ints[..., 3].astype(np.int64)
         invalid = w < 0
         word = np.where(invalid, 0, w)
-    # Byte order of the fourth word as ezc3d and the Vicon files read it: high byte residual
-    # (in units of |POINT:SCALE|), low byte camera mask.
-    residual = ((word >> 8) & 0xFF).astype(np.float32) * np.float32(abs(lay.scale))
-    cameras = (word & 0x7F).astype(np.uint8)
+    # The fourth word as the C3D standard defines it: low byte the residual (in units of
+    # |POINT:SCALE|), high byte the mask of cameras that saw the marker (bit 8 = camera 1).
+    # ezc3d 1.7.2 reads the two bytes the other way round; the `c3d` package follows the standard.
+    residual = (word & 0xFF).astype(np.float32) * np.float32(abs(lay.scale))
+    cameras = ((word >> 8) & 0x7F).astype(np.uint8)
     zero = (xyz == 0).all(axis=2)
     missing = invalid | zero | ~np.isfinite(xyz).all(axis=2)
     residual[missing] = -1.0

@@ -11,13 +11,14 @@ import hashlib
 import logging
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.subjects import display_names, subject_names, subjects_of
 
 log = logging.getLogger(__name__)
 UNITS = {"mm": "mm", "m": "m", "cm": "cm", "millimeters": "mm", "meters": "m", "centimeters": "cm"}
@@ -37,6 +38,29 @@ class Take:
     camera_masks: np.ndarray  # (frames, markers) uint8, bit i = camera i + 1
     layout: fmt.Layout  # the parsed file, kept for export
     sha256: str = ""  # of the file's bytes when read; export checks the file has not changed
+    subjects: list[str] = field(default_factory=list)  # per marker: the actor it belongs to, "" for none
+
+    @property
+    def subject_of(self) -> list[str]:
+        """The subject of every marker (all "" for a take read before subjects were known)."""
+        return self.subjects if len(self.subjects) == self.n_markers else [""] * self.n_markers
+
+    @property
+    def subject_names(self) -> list[str]:
+        return subject_names(self.subject_of)
+
+    @property
+    def multi_subject(self) -> bool:
+        return len([s for s in self.subject_names if s]) > 1
+
+    @property
+    def display_labels(self) -> list[str]:
+        """How the technician knows each marker: ``Ben:LWRA`` where actors share the take, else ``LWRA``."""
+        return display_names(self.canonical, self.subject_of)
+
+    def frame_number(self, index: int) -> int:
+        """The file's own number of frame ``index`` (0-based), as Nexus and QTM show it."""
+        return self.first_frame + int(index)
 
     @property
     def name(self) -> str:
@@ -88,7 +112,20 @@ def parse_take(path: Path) -> Take:
     except fmt.FormatProblem as e:
         raise TakeError(path, str(e)) from None
     canonical = [canonical_label(s) for s in labels]
-    return Take(path, labels, canonical, lay.rate, lay.first_frame, _units(lay), pos, res, cams, lay, file_sha256(path))
+    subjects = subjects_of(
+        labels,
+        lay.param("SUBJECTS", "NAMES"),
+        lay.param("SUBJECTS", "LABEL_PREFIXES"),
+        _flag(lay.param("SUBJECTS", "USES_PREFIXES")),
+    )
+    sha = file_sha256(path)
+    return Take(path, labels, canonical, lay.rate, lay.first_frame, _units(lay), pos, res, cams, lay, sha, subjects)
+
+
+def _flag(value) -> bool | None:
+    if isinstance(value, np.ndarray) and value.size:
+        return bool(value.ravel()[0])
+    return None
 
 
 def file_sha256(path: Path) -> str:
