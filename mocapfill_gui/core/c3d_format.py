@@ -323,7 +323,7 @@ def _data_frames(path: Path | None, lay: Layout, floor: int) -> int:
     with open(path, "rb") as f:
         f.seek(lay.data_offset + (held - check) * lay.frame_bytes)
         tail = np.frombuffer(f.read(check * lay.frame_bytes), dtype=np.uint8).reshape(check, lay.frame_bytes)
-    zero = ~tail.any(axis=1)
+    zero = np.asarray(~tail.any(axis=1))
     trailing = int(np.argmin(zero[::-1])) if not zero.all() else check
     return held - trailing
 
