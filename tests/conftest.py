@@ -44,11 +44,11 @@ def artifacts() -> Path:
 
 @pytest.fixture(scope="session")
 def two_actors(tmp_path_factory):
-    """A two-actor take composed from 01_01 (Ben) and HDM_mm (Anna); see helpers.compose_two_actors."""
+    """(path, hidden, truth): a two-actor take composed from 01_01 (Ben) and HDM_mm (Anna); see
+    helpers.compose_two_actors."""
     from helpers import compose_two_actors
     from mocapfill_gui.core.take import load_take
 
     a, b = data_file(TAKES, "01_01.c3d"), data_file(TAKES, "HDM_mm_01-02_03_120.c3d")
     folder = tmp_path_factory.mktemp("two_actors")
-    path, hidden = compose_two_actors(load_take(a), load_take(b), folder / "ben_and_anna.c3d")
-    return path, hidden
+    return compose_two_actors(load_take(a), load_take(b), folder / "ben_and_anna.c3d")

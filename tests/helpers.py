@@ -39,8 +39,9 @@ def compose_two_actors(a: Take, b: Take, out: Path, frames: int = 1200, first_fr
     """A take of two actors: ``a`` as Ben, ``b`` as Anna turned to face him and moved so that
     Anna's right hand meets Ben's left at the middle frame; both arms are hidden where they cross.
 
-    Written with ezc3d (``Ben:``/``Anna:`` labels, a SUBJECTS group). Returns (path, hidden) with
-    hidden = {"Ben": (start, stop), "Anna": (start, stop)} as 0-based frame indices.
+    Written with ezc3d (``Ben:``/``Anna:`` labels, a SUBJECTS group). Returns (path, hidden, truth) with
+    hidden = {"Ben": (start, stop), "Anna": (start, stop)} as 0-based frame indices and truth the
+    (frames, 82, 3) positions before the arms were hidden.
     """
     import ezc3d
 
@@ -66,6 +67,7 @@ def compose_two_actors(a: Take, b: Take, out: Path, frames: int = 1200, first_fr
     while hi < min(n, t0 + 60) and near[hi]:
         hi += 1
     lo, hi = min(lo, t0 - 24), max(hi, t0 + 24)  # at least 0.4 s
+    truth = np.concatenate([pa, pb], axis=1)
     pa[lo:hi, [col[m] for m in ARM["L"]]] = np.nan
     pb[lo:hi, [col[m] for m in ARM["R"]]] = np.nan
     labels = [f"Ben:{m}" for m in CMU_MARKERS] + [f"Anna:{m}" for m in CMU_MARKERS]
@@ -85,4 +87,4 @@ def compose_two_actors(a: Take, b: Take, out: Path, frames: int = 1200, first_fr
     c["data"]["points"] = data
     c["header"]["points"]["first_frame"] = first_frame - 1  # ezc3d counts from 0, the file from 1
     c.write(str(out))
-    return out, {"Ben": (lo, hi), "Anna": (lo, hi)}
+    return out, {"Ben": (lo, hi), "Anna": (lo, hi)}, truth

@@ -66,7 +66,9 @@ def test_velocities_are_stored_with_poses(take_path):
 
 
 def test_mismatched_marker_set_is_named(take_path, vendor_path):
-    with pytest.raises(PriorError, match=r"Vicon\.c3d: shares only \d+ of 41 markers"):
+    with pytest.raises(
+        PriorError, match=r"Vicon\.c3d: the database uses the CMU 41-marker set; this file shares 1 of its 41"
+    ):
         build_database([take_path("85_02.c3d"), vendor_path("Vicon.c3d")])
 
 

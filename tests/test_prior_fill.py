@@ -122,7 +122,7 @@ def test_cancel_stops_the_fill(hdm):
 
 def test_mismatched_prior_and_missing_prior_are_clear(hdm, vendor_path):
     cut, gaps, _ = _cut(hdm, ARM[:1], 100, 130)
-    with pytest.raises(PriorError, match=r"Vicon\.c3d: shares only"):
+    with pytest.raises(PriorError, match=r"Vicon\.c3d: this prior take uses a 51-marker set .*; the take shares 1 of"):
         fill_gaps(cut, gaps, FillOptions(method="prior", prior=[str(vendor_path("Vicon.c3d"))]))
     with pytest.raises(PriorError, match="self_prior"):
         fill_gaps(cut, gaps, FillOptions(method="prior", prior=None, self_prior=False))

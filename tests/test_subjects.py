@@ -28,7 +28,7 @@ def test_real_files_subjects(take_path, vendor_path):
 
 
 def test_two_actor_take(two_actors):
-    path, hidden = two_actors
+    path, hidden, _ = two_actors
     take = load_take(path)
     assert take.subject_names == ["Ben", "Anna"] and take.n_markers == 82 and take.first_frame == 100
     assert take.display_labels.count("Ben:LWRA") == 1 and take.canonical.count("LWRA") == 2

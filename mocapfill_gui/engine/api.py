@@ -120,12 +120,15 @@ class FillContext:
     """
 
     positions: np.ndarray  # (frames, markers, 3) float64, NaN where missing
-    labels: list[str]  # canonical labels (after the last ':')
+    labels: list[str]  # canonical labels (after the last ':'): what databases and donors match on
     rate: float
     name: str = ""
     source_path: str = ""
     units: Units = "mm"
     units_guessed: bool = False
+    subjects: tuple[str, ...] = ()  # per marker, the actor it belongs to ("" none); () = one actor
+    names: tuple[str, ...] = ()  # per marker, how the technician knows it ("Ben:LWRA"); () = labels
+    first_frame: int = 0  # the file's number of frame index 0, for messages
 
     @classmethod
     def from_take(cls, take: Take) -> FillContext:
@@ -134,7 +137,33 @@ class FillContext:
             units, guessed = take.units, False
         else:
             units, guessed = guess_units(positions, labels), True
-        return cls(positions, labels, float(take.rate), take.name, str(take.path), units, guessed)  # type: ignore[arg-type]
+        return cls(
+            positions,
+            labels,
+            float(take.rate),
+            take.name,
+            str(take.path),
+            units,  # type: ignore[arg-type]
+            guessed,
+            tuple(take.subject_of),
+            tuple(take.display_labels),
+            int(take.first_frame),
+        )
+
+    def subject_of(self, marker: int) -> str:
+        return self.subjects[marker] if self.subjects else ""
+
+    @property
+    def subject_names(self) -> list[str]:
+        """Distinct subjects in marker order; one entry ("") for a take without subjects."""
+        return list(dict.fromkeys(self.subjects)) if self.subjects else [""]
+
+    def name_of(self, marker: int) -> str:
+        return self.names[marker] if self.names else self.labels[marker]
+
+    def frames_text(self, start: int, stop: int) -> str:
+        """Frames ``start:stop`` (0-based, stop exclusive) as a person reads them: first..last, file numbers."""
+        return f"{self.first_frame + start}..{self.first_frame + stop - 1}"
 
     @property
     def n_frames(self) -> int:
@@ -216,6 +245,7 @@ class FillOptions:
     w_smooth: float = 1000.0
     self_prior: bool = True  # let the take's own complete frames join the prior
     prior: PriorSource = None
+    label_map: tuple[tuple[str, str], ...] = ()  # (take label, database label) where the names differ
     classic: ClassicTuning = field(default_factory=ClassicTuning)
     prior_tuning: PriorTuning = field(default_factory=PriorTuning)
     auto: AutoTuning = field(default_factory=AutoTuning)

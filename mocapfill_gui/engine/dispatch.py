@@ -18,6 +18,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
 )
 from mocapfill_gui.engine.registry import method
+from mocapfill_gui.engine.subjects import fill_per_subject
 
 log = logging.getLogger(__name__)
 SEEN_RATIO = 20  # a marker seen for fewer than 1/20 of a gap's length has no placement to carry through it
@@ -40,11 +41,20 @@ def fill_gaps(
 ) -> list[FillOutcome]:
     """Fill ``gaps`` with ``options.method``; one outcome per gap, in the order given.
 
-    Gaps longer than ``options.max_gap_s`` are refused up front. Raises ``Cancelled`` when
-    ``cancel()`` turns true; nothing partial is returned then.
+    Gaps longer than ``options.max_gap_s`` are refused up front. A take of several actors is
+    filled one subject at a time (engine/subjects.py). Raises ``Cancelled`` when ``cancel()``
+    turns true; nothing partial is returned then.
     """
     progress = progress or _no_progress
-    cancel = cancel or _never
+    stop = cancel or _never
+    outcomes = fill_per_subject(ctx, gaps, options, progress, lambda c, g, o, p: _fill(c, g, o, p, stop))
+    progress(1.0, "done")
+    return outcomes
+
+
+def _fill(
+    ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel
+) -> list[FillOutcome]:
     info = method(options.method)
     refused: dict[Gap, Unfillable] = {}
     todo = []
@@ -58,7 +68,7 @@ def fill_gaps(
             refused[g] = Unfillable(
                 g,
                 info.name,
-                f"{ctx.labels[g.marker]} is seen in only {seen[g.marker]} frames of the take, too few to place it "
+                f"{ctx.name_of(g.marker)} is seen in only {seen[g.marker]} frames of the take, too few to place it "
                 f"through a {g.frames}-frame gap",
             )
         else:
@@ -83,7 +93,6 @@ def fill_gaps(
         len(refused),
         time.perf_counter() - t0,
     )
-    progress(1.0, "done")
     return [refused.get(g) or done[g] for g in gaps]
 
 

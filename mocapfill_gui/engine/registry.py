@@ -13,6 +13,7 @@ from functools import partial
 from mocapfill_gui.engine.api import MethodRunner
 from mocapfill_gui.engine.auto import run_auto
 from mocapfill_gui.engine.classic.fills import run_linear, run_pattern, run_rigid, run_spline
+from mocapfill_gui.engine.label_map import with_label_map
 from mocapfill_gui.engine.prior.fill import run_prior
 
 
@@ -44,7 +45,7 @@ _BASE = [
         Family.PRIOR,
         "prior (data-driven)",
         "k nearest database poses on the visible markers, then pose + motion + smoothness solved exactly",
-        run_prior,
+        with_label_map(run_prior),  # the database is matched by label, through the user's label map
         uses_prior=True,
     ),
     MethodInfo(

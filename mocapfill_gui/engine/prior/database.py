@@ -21,6 +21,7 @@ import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError, TakeError
 from mocapfill_gui.core.files import atomic_write
+from mocapfill_gui.core.markersets import describe_marker_set
 from mocapfill_gui.engine.api import UNIT_SCALE, Cancelled
 from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster, normalise, take_root
 
@@ -32,6 +33,19 @@ MIN_PRESENT_FRACTION = 0.5  # a marker seen in fewer frames than this is not a d
 
 class PriorError(MocapfillError):
     """A prior database or prior take cannot be used; names the file and the problem."""
+
+
+class MarkerSetMismatch(PriorError):
+    """The take (or a prior take) and the database do not share enough markers.
+
+    ``problem`` is one line for a status bar: "this database uses the CMU 41-marker set;
+    this take shares 0 of its markers".
+    """
+
+    def __init__(self, path: str, problem: str, shared: int, db_labels: list[str]):
+        super().__init__(path, problem)
+        self.shared = shared
+        self.db_labels = list(db_labels)
 
 
 @dataclass
@@ -224,12 +238,16 @@ def body_scale(local: np.ndarray, exclude: Sequence[int] = ()) -> float:
 def check_shared(
     path: str, take_labels: list[str], db_labels: list[str], cluster: tuple[str, ...], against: str
 ) -> None:
+    """``against``: what ``db_labels`` belong to ("the prior database x", "the take")."""
     shared = len(set(take_labels) & set(db_labels))
     if shared < MIN_SHARED_FRACTION * len(db_labels):
-        raise PriorError(
+        what = "this take" if against.startswith("the prior") else "this file"
+        owner = "this database" if against.startswith("the prior") else against
+        raise MarkerSetMismatch(
             path,
-            f"shares only {shared} of {len(db_labels)} markers with {against}; "
-            "a prior take must use the same marker set",
+            f"{owner} uses {describe_marker_set(db_labels)}; {what} shares {shared} of its {len(db_labels)} markers",
+            shared,
+            db_labels,
         )
     lost = [c for c in cluster if c not in take_labels]
     if lost:
@@ -243,7 +261,18 @@ def chunk_from_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], 
         take = load_take(path)
     except TakeError as e:
         raise PriorError(e.path, e.problem) from None
-    check_shared(str(path), usable_labels(take.positions, take.canonical), db_labels, cluster, against)
+    labels = usable_labels(take.positions, take.canonical)
+    try:
+        check_shared(str(path), labels, db_labels, cluster, against)
+    except MarkerSetMismatch as e:
+        if against != "the take":
+            raise
+        raise MarkerSetMismatch(  # the take is the reference here: say what the prior file holds
+            e.path,
+            f"this prior take uses {describe_marker_set(labels)}; the take shares {e.shared} of its markers",
+            e.shared,
+            labels,
+        ) from None
     try:
         return make_chunk(
             take.positions,

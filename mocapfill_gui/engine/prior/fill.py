@@ -348,7 +348,10 @@ def run_prior(
     for i, unit in enumerate(units):
         if cancel():
             raise Cancelled()
-        progress(0.1 + 0.9 * i / len(units), f"prior fill: frames {unit.start}-{unit.stop} ({i + 1} of {len(units)})")
+        progress(
+            0.1 + 0.9 * i / len(units),
+            f"prior fill: frames {ctx.frames_text(unit.start, unit.stop)} ({i + 1} of {len(units)})",
+        )
         for o in runner.unit(unit, i in specific):
             done[o.gap] = o
     return [done[g] for g in gaps]
