@@ -93,7 +93,7 @@ def test_folder_sources_skip_unfit_takes_with_reason(tmp_path, take_path, vendor
     (folder / "b.c3d").symlink_to(vendor_path("Optotrak.c3d"))
     db = build_database([folder])
     assert [c.name for c in db.chunks] == ["a"]
-    assert len(db.skipped) == 1 and "b.c3d" in db.skipped[0] and "shares only" in db.skipped[0]
+    assert len(db.skipped) == 1 and "b.c3d" in db.skipped[0] and "this file shares" in db.skipped[0]
 
 
 def test_cli_build_add_info_and_error(tmp_path, take_path, vendor_path, capsys):
@@ -106,7 +106,7 @@ def test_cli_build_add_info_and_error(tmp_path, take_path, vendor_path, capsys):
     assert run("prior", "build", str(take_path("85_02.c3d")), "-o", str(out)) == 0
     assert run("prior", "add", str(out), str(vendor_path("Vicon.c3d"))) == 1
     err = capsys.readouterr().err
-    assert "Vicon.c3d" in err and "shares only" in err
+    assert "Vicon.c3d" in err and "this file shares" in err
     assert run("prior", "info", str(out)) == 0
     assert "810 frames" in capsys.readouterr().out
     assert run("prior", "info", str(tmp_path / "none")) == 1
