@@ -39,12 +39,15 @@ def test_gaps_table_and_json(gapped):
     p = mocapfill("gaps", path)
     assert p.returncode == 0, p.stderr
     assert "4 gaps in 4 of 41 markers" in p.stdout
-    assert "LFHD, start 300, stop 420 (120 frames, 1.00 s)" in p.stdout
+    # 85_02 numbers its first frame 1: 0-based frames 300:420 are the file's frames 301..420
+    assert "longest gap: LFHD, frames 301..420 (120 frames, 1.00 s)" in p.stdout
     rows = json.loads(mocapfill("gaps", path, "--json").stdout)
-    assert {(r["marker_index"], r["start"], r["stop"]) for r in rows} == set(cuts)
+    assert {(r["marker_index"], r["start_index"], r["stop_index"]) for r in rows} == set(cuts)
     for r in rows:
-        assert {"marker", "start", "stop", "frames", "seconds"} <= r.keys()
-        assert r["frames"] == r["stop"] - r["start"] and r["seconds"] == pytest.approx(r["frames"] / 120)
+        assert {"marker", "subject", "first_frame", "last_frame", "frames", "seconds"} <= r.keys()
+        assert r["first_frame"] == r["start_index"] + 1 and r["last_frame"] == r["stop_index"]
+        assert r["frames"] == r["stop_index"] - r["start_index"] and r["seconds"] == pytest.approx(r["frames"] / 120)
+        assert r["subject"] == "Male"
 
 
 @pytest.mark.parametrize("method", ["linear", "spline", "pattern", "rigid"])

@@ -7,11 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from mocapfill_gui.cli.common import pick_subject
+from mocapfill_gui.cli.fill_cmd import add_label_map_option
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, FillOptions
 from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
+from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS, Family
+from mocapfill_gui.engine.subjects import split_by_subject
 
 
 def add_parser(sub) -> None:
@@ -33,6 +37,8 @@ def add_parser(sub) -> None:
         default=[m for m, info in METHODS.items() if info.family != Family.AUTO][::-1],
     )
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders")
+    p.add_argument("--subject", metavar="NAME", help="evaluate this actor only (default: each subject in turn)")
+    add_label_map_option(p)
     p.add_argument("--cases", type=int, default=3, help="random placements per scenario (default 3)")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(run=run)
@@ -40,11 +46,22 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     take = load_take(args.file)
-    ctx = labelled_only(FillContext.from_take(take))
+    subject = pick_subject(take, args.subject)
+    label_map = read_label_map(args.label_map) if args.label_map else ()
+    whole = FillContext.from_take(take)
+    parts = [p for p in split_by_subject(whole) if subject is None or p.subject == subject]
+    for part in parts:
+        if len(parts) > 1 or subject is not None:
+            print(f"subject {part.subject or '(markers of no subject)'}:")
+        _evaluate(args, take.path.name, labelled_only(part.ctx), label_map)
+    return 0
+
+
+def _evaluate(args, name: str, ctx: FillContext, label_map) -> None:
     if args.markers:
         unknown = [m for m in args.markers if m not in ctx.labels]
         if unknown:
-            raise TakeError(take.path, f"no marker named {', '.join(unknown)} in this take")
+            raise TakeError(ctx.source_path, f"no marker named {', '.join(unknown)} in this take")
         parts = {" ".join(args.markers): tuple(args.markers)}
     else:
         parts = {k: v for k, v in BODY_PARTS.items() if any(l in ctx.labels for l in v)}
@@ -52,37 +69,36 @@ def run(args) -> int:
         if not parts:
             parts = {f"one marker {ctx.labels[0]}": (ctx.labels[0],)} if ctx.labels else {}
     scenarios = [
-        (f"{name} {s:g} s", lambda rng, m=markers, s=s: cut_markers(ctx, m, s, rng))
-        for name, markers in parts.items()
+        (f"{part} {s:g} s", lambda rng, m=markers, s=s: cut_markers(ctx, m, s, rng))
+        for part, markers in parts.items()
         for s in args.seconds
     ]
     if args.scattered:
         scenarios.append(
             (f"scattered {100 * args.scattered:g}%", lambda rng: cut_scattered(ctx, args.scattered, 0.3, rng))
         )
-    print(f"{take.path.name}: RMS error in {take.units} over the hidden samples ({args.cases} placements each)")
+    print(f"{name}: RMS error in mm over the hidden samples ({args.cases} placements each)")
     width = max([len(n) for n, _ in scenarios] + [8])
     print(f"{'scenario':<{width}}  " + "  ".join(f"{m:>9}" for m in args.methods))
     starred = False
-    for name, make in scenarios:
+    for label, make in scenarios:
         rng = np.random.default_rng(args.seed)
         cuts = [c for c in (make(rng) for _ in range(args.cases)) if c is not None]
         if not cuts:
-            print(f"{name:<{width}}  (no stretch where these markers are all visible long enough)")
+            print(f"{label:<{width}}  (no stretch where these markers are all visible long enough)")
             continue
         cells = []
         for m in args.methods:
-            opts = FillOptions(method=m, prior=list(args.prior) if args.prior else None)
+            opts = FillOptions(method=m, prior=list(args.prior) if args.prior else None, label_map=label_map)
             scores = [evaluate(c, opts) for c in cuts]
             filled = sum(s.filled for s in scores)
             removed = sum(s.removed for s in scores)
             if not filled:
                 cells.append(f"{'unfilled':>9}")
                 continue
-            rmse = np.sqrt(sum(s.rmse**2 * s.filled for s in scores if s.filled) / filled)
+            rmse = ctx.to_mm * np.sqrt(sum(s.rmse**2 * s.filled for s in scores if s.filled) / filled)
             cells.append(f"{rmse:>8.1f}" + ("*" if filled < removed else " "))
             starred |= filled < removed
-        print(f"{name:<{width}}  " + "  ".join(cells))
+        print(f"{label:<{width}}  " + "  ".join(cells))
     if starred:
         print("* some hidden samples could not be filled by that method")
-    return 0

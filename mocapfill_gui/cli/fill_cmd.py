@@ -1,16 +1,23 @@
-"""``mocapfill fill FILE -o OUT``: batch fill, every fill counts as accepted."""
+"""``mocapfill fill FILE -o OUT``: batch fill, every fill counts as accepted (unless ``--max-quality``)."""
 
 from __future__ import annotations
 
+import json
+import math
 import sys
+from dataclasses import replace
+from pathlib import Path
 
-from mocapfill_gui.cli.gaps_cmd import describe_take, warn_layout
-from mocapfill_gui.core.errors import TakeError
-from mocapfill_gui.core.export import export_take
+from mocapfill_gui.cli.common import UsageError, frames_text, length_text, parse_length_mm, pick_markers, pick_subject
+from mocapfill_gui.cli.gaps_cmd import add_subject_options, describe_take, select_gaps, warn_layout
+from mocapfill_gui.cli.report import Decision, build_report, decide, summary_line
+from mocapfill_gui.core.errors import ExportError, TakeError
+from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
-from mocapfill_gui.core.take import load_take
+from mocapfill_gui.core.take import Take, load_take
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS
 
 
@@ -25,9 +32,10 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="cleaned C3D to write")
     p.add_argument("--method", choices=list(METHODS), default="auto", help="fill method (default: auto)")
     p.add_argument("--max-gap", type=float, metavar="SECONDS", help="leave gaps longer than this unfilled")
-    p.add_argument("--markers", nargs="+", metavar="LABEL", help="fill only these markers (canonical labels)")
+    add_subject_options(p)
     p.add_argument("--donors", nargs="+", metavar="LABEL", help="donor markers for pattern (1) or rigid (3 or more)")
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders of them")
+    add_label_map_option(p)
     p.add_argument("--k", type=int, default=d.k, help=f"neighbour poses per frame (default {d.k})")
     p.add_argument("--w-pose", type=float, default=d.w_pose, help=f"weight of the pose prior (default {d.w_pose:g})")
     p.add_argument(
@@ -35,24 +43,48 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--w-smooth", type=float, default=d.w_smooth, help=f"weight of smoothness (default {d.w_smooth:g})")
     p.add_argument("--no-self-prior", action="store_true", help="do not use the take's own complete frames as prior")
+    p.add_argument(
+        "--max-quality",
+        metavar="LENGTH",
+        help="leave fills whose estimated error is worse than this missing (20 = 20 mm; or 2cm, 0.02m)",
+    )
+    p.add_argument("--report", metavar="REPORT.json", help="write a JSON report with one record per gap")
+    p.add_argument("--json", action="store_true", help="print the report as JSON on stdout (the summary on stderr)")
     p.add_argument("--overwrite", action="store_true", help="allow replacing an existing output, even the input")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the summary")
     p.set_defaults(run=run)
 
 
+def add_label_map_option(p) -> None:
+    p.add_argument(
+        "--label-map",
+        metavar="FILE",
+        help="take label -> database label pairs, for a prior whose labels differ only in names",
+    )
+
+
+def _weight(value: float, option: str) -> float:
+    if not math.isfinite(value) or value < 0:
+        raise UsageError(f"{option} must be zero or a positive number, not {value:g}")
+    return value
+
+
 def options_from_args(args) -> FillOptions:
     if args.k < 1:
-        raise SystemExit("mocapfill fill: error: --k must be at least 1")
+        raise UsageError("--k must be at least 1")
+    if args.max_gap is not None and not (math.isfinite(args.max_gap) and args.max_gap > 0):
+        raise UsageError(f"--max-gap must be a positive number of seconds, not {args.max_gap:g}")
     return FillOptions(
         method=args.method,
         donors=tuple(args.donors) if args.donors else None,
         max_gap_s=args.max_gap,
         k=args.k,
-        w_pose=args.w_pose,
-        w_motion=args.w_motion,
-        w_smooth=args.w_smooth,
+        w_pose=_weight(args.w_pose, "--w-pose"),
+        w_motion=_weight(args.w_motion, "--w-motion"),
+        w_smooth=_weight(args.w_smooth, "--w-smooth"),
         self_prior=not args.no_self_prior,
         prior=list(args.prior) if args.prior else None,
+        label_map=read_label_map(args.label_map) if args.label_map else (),
     )
 
 
@@ -61,18 +93,39 @@ def _progress(fraction: float, message: str) -> None:
         print(f"\r{100 * fraction:5.1f}% {message[:60]:<60}", end="", file=sys.stderr, flush=True)
 
 
+def _line(take: Take, d: Decision) -> str:
+    o, g = d.outcome, d.outcome.gap
+    where = f"{take.display_labels[g.marker]} {frames_text(take, g.start, g.stop)} ({g.frames / take.rate:.2f} s)"
+    if not isinstance(o, GapFill):
+        return f"not filled   {where}: {o.reason}"
+    donors = f", donors {' '.join(o.donors)}" if o.donors else ""
+    q = f", est. error {length_text(d.quality_mm)}"
+    if d.written:
+        return f"filled       {where}: {o.method}{donors}{q}"
+    return f"not written  {where}: {o.method}{donors}: {d.reason}"
+
+
+def _report_path(args, take_path: Path) -> Path | None:
+    if not args.report:
+        return None
+    try:
+        return check_output(args.report, take_path, args.overwrite)
+    except ExportError as e:
+        raise ExportError(
+            e.path, e.problem.replace("without --overwrite", "without --overwrite (the report)")
+        ) from None
+
+
 def run(args) -> int:
     options = options_from_args(args)
+    max_q = parse_length_mm(args.max_quality, "--max-quality") if args.max_quality is not None else None
     take = load_take(args.file)
+    report_path = _report_path(args, take.path)
     warn_layout(take)
-    report = find_gaps(take.positions)
-    gaps = report.gaps
-    if args.markers:
-        unknown = [m for m in args.markers if m not in take.canonical]
-        if unknown:
-            raise TakeError(take.path, f"no marker named {', '.join(unknown)} in this take")
-        wanted = {take.canonical.index(m) for m in args.markers}
-        gaps = [g for g in gaps if g.marker in wanted]
+    gaps = select_gaps(take, find_gaps(take.positions), args)
+    if options.donors:  # named as the engine knows them: Ben:LWRB where actors share the take
+        donors = pick_markers(take, list(options.donors), pick_subject(take, args.subject))
+        options = replace(options, donors=tuple(take.display_labels[m] for m in donors or []))
     ctx = FillContext.from_take(take)
     try:
         outcomes = fill_gaps(ctx, gaps, options, progress=_progress)
@@ -80,23 +133,22 @@ def run(args) -> int:
         raise TakeError(take.path, f"fill failed: {e}") from None
     if sys.stderr.isatty():
         print(file=sys.stderr)
-    fills = {o.gap: o.values for o in outcomes if isinstance(o, GapFill)}
-    if not args.quiet:
+    decisions = [decide(o, ctx.units, max_q) for o in outcomes]
+    fills = {d.outcome.gap: d.outcome.values for d in decisions if d.written and isinstance(d.outcome, GapFill)}
+    human = sys.stderr if args.json else sys.stdout
+    if not args.quiet and not args.json:
         print(describe_take(take))
-        print("gaps as start:stop, 0-based frame indices, stop exclusive")
-        for o in outcomes:
-            g = o.gap
-            where = f"{take.labels[g.marker]} {g.start}:{g.stop} ({g.frames / take.rate:.2f} s)"
-            if isinstance(o, GapFill):
-                q = f", est. error {o.quality:.1f} {take.units}" if o.quality is not None else ""
-                donors = f", donors {' '.join(o.donors)}" if o.donors else ""
-                print(f"filled      {where}: {o.method}{donors}{q}")
-            else:
-                print(f"not filled  {where}: {o.reason}")
+        print("frames as the file numbers them, first..last inclusive; errors in mm")
+        for d in decisions:
+            print(_line(take, d))
     out = export_take(take, fills, args.output, overwrite=args.overwrite)
-    samples_missing = int(sum(g.frames for g in gaps))
-    print(
-        f"filled {len(fills)} of {len(gaps)} gaps ({out.samples} of {samples_missing} missing samples) "
-        f"with {options.method}; wrote {out.path}"
-    )
+    report = build_report(take, decisions, options.method, str(out.path), max_q)
+    if report_path is not None:
+        write_atomically(report_path, (json.dumps(report, indent=1) + "\n").encode())
+    if args.json:
+        json.dump(report, sys.stdout, indent=1)
+        print()
+    print(summary_line(report, str(out.path)), file=human)
+    if report_path is not None:
+        print(f"report: {report_path}", file=human)
     return 0

@@ -10,7 +10,8 @@ import logging
 import sys
 
 from mocapfill_gui import __version__
-from mocapfill_gui.cli import evaluate_cmd, fill_cmd, gaps_cmd, prior_cmd
+from mocapfill_gui.cli import evaluate_cmd, export_cmd, fill_cmd, gaps_cmd, prior_cmd
+from mocapfill_gui.cli.common import UsageError
 from mocapfill_gui.core import logs
 from mocapfill_gui.core.errors import MocapfillError
 
@@ -28,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     gaps_cmd.add_parser(sub)
     fill_cmd.add_parser(sub)
+    export_cmd.add_parser(sub)
     evaluate_cmd.add_parser(sub)
     prior_cmd.add_parser(sub)
     return p
@@ -44,6 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     log.info("mocapfill %s: %s", __version__, " ".join(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.run(args) or 0)
+    except UsageError as e:  # as argparse reports a bad option: exit 2
+        print(f"mocapfill {args.command}: error: {e}", file=sys.stderr)
+        return 2
     except MocapfillError as e:  # names the file and the problem
         log.error("%s", e)
         print(f"mocapfill: error: {e}", file=sys.stderr)

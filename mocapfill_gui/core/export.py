@@ -92,29 +92,26 @@ def _verify(take: Take, tmp: Path, fills: Mapping[Gap, np.ndarray]) -> None:
         raise ExportError(tmp, "written file does not read back as intended; nothing was written")
 
 
-def export_take(
-    take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False
-) -> ExportReport:
-    """Write ``take`` with ``fills`` applied to ``out_path``; the input is never modified unless
-    ``out_path`` is the input and ``overwrite`` is set."""
+def check_output(out_path: str | Path, input_path: Path, overwrite: bool) -> Path:
+    """The output's absolute path, refused when it is a folder, its folder is missing, or it
+    exists (the input above all) and ``overwrite`` is not set."""
     out = Path(out_path).expanduser().absolute()
     if out.is_dir():
         raise ExportError(out, "is a folder; give the output file's name")
     if not out.parent.is_dir():
         raise ExportError(out, f"folder {out.parent} does not exist")
     if out.exists() and not overwrite:
-        what = "is the input take" if _same_file(out, take.path) else "already exists"
+        what = "is the input take" if _same_file(out, input_path) else "already exists"
         raise ExportError(out, f"{what}; refusing to overwrite it without --overwrite")
-    _check_fills(take, fills)
+    return out
+
+
+def write_atomically(out: Path, data: bytes, verify=None) -> None:
+    """Write ``data`` to a temporary beside ``out``, ``verify(temporary)``, then rename it into
+    place; any failure leaves no output (and no temporary) behind. A new file gets the user's
+    umask, a replaced one keeps its permissions."""
     try:
-        data = bytearray(take.path.read_bytes())
-    except OSError as e:
-        raise ExportError(take.path, f"cannot read the input again: {e.strerror}") from None
-    if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
-        raise ExportError(take.path, "the file changed on disk since it was opened; open it again before exporting")
-    samples = patch_bytes(take, data, fills)
-    try:
-        fd, tmp = create_temp(out, suffix=".part")  # a new file gets the user's umask, like any other
+        fd, tmp = create_temp(out, suffix=".part")
     except OSError as e:
         raise ExportError(out, f"could not write the file: {e.strerror or e}") from None
     try:
@@ -122,8 +119,9 @@ def export_take(
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-        _verify(take, tmp, fills)
-        if out.exists():  # a replaced file keeps its permissions
+        if verify is not None:
+            verify(tmp)
+        if out.exists():
             os.chmod(tmp, out.stat().st_mode & 0o7777)
         os.replace(tmp, out)
     except OSError as e:
@@ -132,8 +130,25 @@ def export_take(
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def export_take(
+    take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False
+) -> ExportReport:
+    """Write ``take`` with ``fills`` applied to ``out_path``; the input is never modified unless
+    ``out_path`` is the input and ``overwrite`` is set."""
+    out = check_output(out_path, take.path, overwrite)
+    _check_fills(take, fills)
+    try:
+        data = bytearray(take.path.read_bytes())
+    except OSError as e:
+        raise ExportError(take.path, f"cannot read the input again: {e.strerror}") from None
+    if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
+        raise ExportError(take.path, "the file changed on disk since it was opened; open it again before exporting")
+    samples = patch_bytes(take, data, fills)
+    write_atomically(out, bytes(data), verify=lambda tmp: _verify(take, tmp, fills))
     log.info("exported %d fills (%d samples) of %s to %s", len(fills), samples, take.path, out)
     return ExportReport(out, len(fills), samples)
 
 
-__all__ = ["ExportReport", "export_take", "patch_bytes"]
+__all__ = ["ExportReport", "check_output", "export_take", "patch_bytes", "write_atomically"]

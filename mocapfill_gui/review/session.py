@@ -64,12 +64,26 @@ Listener = Callable[[list[Gap]], None]
 class ReviewSession:
     """All gaps of one take (in ``find_gaps`` order) and what has been decided about them."""
 
-    def __init__(self, take_path: str, sha256: str, gaps: Iterable[Gap], labels: list[str], n_frames: int, rate: float):
+    def __init__(
+        self,
+        take_path: str,
+        sha256: str,
+        gaps: Iterable[Gap],
+        labels: list[str],
+        n_frames: int,
+        rate: float,
+        first_frame: int = 0,
+        subjects: list[str] | None = None,
+    ):
+        """``labels``: how the technician knows each marker; ``first_frame``: the file's number
+        of frame index 0; ``subjects``: the actor of each marker ("" none)."""
         self.take_path = str(take_path)
         self.sha256 = sha256
         self.labels = list(labels)
         self.n_frames = int(n_frames)
         self.rate = float(rate)
+        self.first_frame = int(first_frame)
+        self.subjects = list(subjects) if subjects is not None else [""] * len(self.labels)
         self.entries: dict[Gap, GapEntry] = {g: GapEntry(g) for g in gaps}
         self.gaps: list[Gap] = list(self.entries)
         self.listeners: list[Listener] = []
@@ -102,6 +116,13 @@ class ReviewSession:
 
     def label(self, gap: Gap) -> str:
         return self.labels[gap.marker] if 0 <= gap.marker < len(self.labels) else str(gap.marker)
+
+    def subject(self, gap: Gap) -> str:
+        return self.subjects[gap.marker] if 0 <= gap.marker < len(self.subjects) else ""
+
+    def frames_text(self, gap: Gap) -> str:
+        """The gap's frames as the file numbers them, first..last inclusive."""
+        return f"{self.first_frame + gap.start}..{self.first_frame + gap.stop - 1}"
 
     # -- changes -----------------------------------------------------------------------
     def execute(self, cmd: Command) -> None:
@@ -202,9 +223,9 @@ class Decide:
         self.before = _snapshot(session, self.gaps)
         n = len(self.gaps)
         verb = {ACCEPTED: "Accept", REJECTED: "Reject", None: "Reopen"}[decision]
-        first = self.gaps[0]  # frames first-last, both inclusive, as the table and timeline show them
+        first = self.gaps[0]  # frames first..last, the file's numbers, as the table and timeline show them
         self.text = text or (
-            f"{verb} {session.label(first)} {first.start}-{first.stop - 1}" if n == 1 else f"{verb} {n} gaps"
+            f"{verb} {session.label(first)} {session.frames_text(first)}" if n == 1 else f"{verb} {n} gaps"
         )
 
     def do(self, session: ReviewSession) -> list[Gap]:

@@ -215,7 +215,7 @@ class ReviewStore:
             raise
 
     # -- load --------------------------------------------------------------------------
-    def load_into(self, session: ReviewSession) -> int:
+    def load_into(self, session: ReviewSession, sweep: bool = True) -> int:
         """Restore decisions and candidates; returns how many gaps got something back.
 
         Raises ``ValueError`` when the autosave exists but cannot be read, so the caller can
@@ -224,7 +224,8 @@ class ReviewStore:
         whose values are lost is not restored, since it could not be exported.
         """
         self.problems = []
-        self._remove_stale_temporaries()
+        if sweep:  # a reader that only looks (``mocapfill export``) leaves a running writer's files alone
+            self._remove_stale_temporaries()
         if not self.json_path.exists():
             return 0
         try:
@@ -294,6 +295,37 @@ class ReviewStore:
         )
 
 
+def new_session(take, sha256: str, gaps) -> ReviewSession:
+    """An empty review of ``take``: markers named as the technician knows them (``Ben:LWRA``
+    where actors share the take), frames numbered as the file numbers them."""
+    return ReviewSession(
+        str(take.path),
+        sha256,
+        gaps,
+        take.display_labels,
+        take.n_frames,
+        take.rate,
+        first_frame=take.first_frame,
+        subjects=take.subject_of,
+    )
+
+
+def read_review(take) -> tuple[ReviewSession, Path | None]:
+    """The review autosaved beside ``take``, read without changing anything on disk.
+
+    Returns (session, the autosave's folder, or None when the take has no review yet). Raises
+    ``ValueError`` naming the file when the autosave cannot be read.
+    """
+    from mocapfill_gui.core.gaps import find_gaps
+
+    session = new_session(take, take.sha256, find_gaps(take.positions).gaps)
+    store = ReviewStore.for_take(take.path, take.sha256)
+    if not store.json_path.exists():
+        return session, None
+    store.load_into(session, sweep=False)
+    return session, store.folder
+
+
 def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, ReviewStore, int, str]:
     """Session for a loaded take, with its autosave restored and hooked up.
 
@@ -306,14 +338,14 @@ def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, Review
 
     sha = sha256 or getattr(take, "sha256", "") or file_sha256(take.path)
     report = find_gaps(take.positions)
-    session = ReviewSession(str(take.path), sha, report.gaps, take.canonical, take.n_frames, take.rate)
+    session = new_session(take, sha, report.gaps)
     store = ReviewStore.for_take(take.path, sha)
     problem = ""
     try:
         restored = store.load_into(session)
     except ValueError as e:
         problem, restored = str(e), 0
-        session = ReviewSession(str(take.path), sha, report.gaps, take.canonical, take.n_frames, take.rate)
+        session = new_session(take, sha, report.gaps)
         if not store.read_only:  # the holder's file is the holder's to set aside
             try:
                 os.replace(store.json_path, store.json_path.with_suffix(".json.damaged"))

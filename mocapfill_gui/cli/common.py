@@ -1,0 +1,80 @@
+"""What the commands share: usage errors, choosing markers by subject, lengths and frame numbers.
+
+Frames are shown as the file numbers them (the header's first frame, as Nexus and QTM do),
+``first..last`` inclusive; lengths a person reads are in millimetres whatever the file's unit.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.subjects import MarkerChoiceError, resolve_markers, resolve_subject
+from mocapfill_gui.core.take import Take
+from mocapfill_gui.engine.api import UNIT_SCALE
+
+LENGTH_UNIT = "mm"
+
+
+class UsageError(Exception):
+    """The command line asks for something that cannot be: exit 2, the message says what to give."""
+
+
+def frames_text(take: Take, start: int, stop: int) -> str:
+    """0-based ``start:stop`` (stop exclusive) as the file's own inclusive ``first..last``."""
+    return f"{take.frame_number(start)}..{take.frame_number(stop - 1)}"
+
+
+def to_mm(value: float | None, units: str) -> float | None:
+    """A length in the take's units as millimetres (None stays None; unknown units are taken as mm)."""
+    if value is None:
+        return None
+    return float(value) * UNIT_SCALE.get(units, 1.0)
+
+
+def length_text(value_mm: float | None) -> str:
+    return "no estimate" if value_mm is None else f"{value_mm:.1f} {LENGTH_UNIT}"
+
+
+_LENGTH = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(mm|cm|m)?\s*$")
+
+
+def parse_length_mm(text: str, option: str) -> float:
+    """``20``, ``20mm``, ``2cm`` or ``0.02m`` as millimetres (a bare number is millimetres)."""
+    m = _LENGTH.match(str(text))
+    if not m:
+        raise UsageError(f"{option} needs a length such as 20 (mm), 20mm, 2cm or 0.02m, not {text!r}")
+    value = float(m.group(1)) * UNIT_SCALE[m.group(2) or "mm"]
+    if not math.isfinite(value) or value <= 0:
+        raise UsageError(f"{option} must be a positive length, not {text!r}")
+    return value
+
+
+def pick_subject(take: Take, subject: str | None) -> str | None:
+    if subject is None:
+        return None
+    try:
+        return resolve_subject(take.subject_of, subject)
+    except MarkerChoiceError as e:
+        raise UsageError(e.problem) from None
+
+
+def pick_markers(take: Take, names: list[str] | None, subject: str | None) -> list[int] | None:
+    """Marker indices the user named (``Ben:LWRA``, a file label, or a bare label that is unique),
+    every marker of ``subject``, or None for all. An ambiguous name is a usage error listing
+    the choices; an unknown one is a ``TakeError`` (exit 1, as any bad input)."""
+    if names:
+        try:
+            return resolve_markers(take.labels, take.canonical, take.subject_of, names, subject)
+        except MarkerChoiceError as e:
+            if e.ambiguous:
+                raise UsageError(e.problem) from None
+            raise TakeError(take.path, e.problem) from None
+    if subject is not None:
+        return [i for i, s in enumerate(take.subject_of) if s == subject]
+    return None
+
+
+def marker_name(take: Take, marker: int) -> str:
+    return take.display_labels[marker]

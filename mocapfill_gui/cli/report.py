@@ -1,0 +1,104 @@
+"""The fill report: one record per gap, saying what was done with it and why.
+
+Format ``mocapfill-fill-report`` version 1 (README "Fill report"): frames as the file numbers
+them (``first_frame``/``last_frame`` inclusive) with the 0-based ``start_index``/``stop_index``
+(stop exclusive) beside them; quality (estimated RMS error) in millimetres whatever the take's
+units, named by ``unit``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from mocapfill_gui.cli.common import LENGTH_UNIT, length_text, to_mm
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.take import Take
+from mocapfill_gui.engine.api import FillOutcome, GapFill
+
+FORMAT, VERSION = "mocapfill-fill-report", 1
+
+
+@dataclass
+class Decision:
+    outcome: FillOutcome
+    written: bool
+    reason: str  # why not written ("" when written)
+    quality_mm: float | None
+
+
+def decide(outcome: FillOutcome, units: str, max_quality_mm: float | None) -> Decision:
+    """Whether a fill goes into the output: every fill, unless ``--max-quality`` says it is too poor."""
+    if not isinstance(outcome, GapFill):
+        return Decision(outcome, False, outcome.reason, None)
+    q = to_mm(outcome.quality, units)
+    if max_quality_mm is not None:
+        if q is None:
+            return Decision(outcome, False, "the fill has no quality estimate and --max-quality is set", None)
+        if q > max_quality_mm:
+            why = f"estimated error {length_text(q)} is worse than --max-quality {length_text(max_quality_mm)}"
+            return Decision(outcome, False, why, q)
+    return Decision(outcome, True, "", q)
+
+
+def gap_record(take: Take, gap: Gap, d: Decision) -> dict:
+    o = d.outcome
+    fill = o if isinstance(o, GapFill) else None
+    return {
+        "marker": take.display_labels[gap.marker],
+        "label": take.labels[gap.marker],
+        "subject": take.subject_of[gap.marker] or None,
+        "marker_index": gap.marker,
+        "first_frame": take.frame_number(gap.start),
+        "last_frame": take.frame_number(gap.stop - 1),
+        "frames": gap.frames,
+        "seconds": round(gap.frames / take.rate, 6),
+        "start_index": gap.start,
+        "stop_index": gap.stop,
+        "method": o.method,
+        "quality": None if d.quality_mm is None else round(d.quality_mm, 3),
+        "unit": LENGTH_UNIT,
+        "quality_basis": fill.quality_basis if fill is not None else "",
+        "written": d.written,
+        "reason": d.reason or None,
+    }
+
+
+def build_report(
+    take: Take, decisions: list[Decision], method: str, output: str | None, max_quality_mm: float | None
+) -> dict:
+    records = [gap_record(take, d.outcome.gap, d) for d in decisions]
+    written = [d for d in decisions if d.written]
+    too_poor = [d for d in decisions if not d.written and isinstance(d.outcome, GapFill)]
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "take": str(take.path),
+        "output": output,
+        "method": method,
+        "take_units": take.units,
+        "quality_unit": LENGTH_UNIT,
+        "max_quality": max_quality_mm,
+        "first_frame": take.first_frame,
+        "summary": {
+            "gaps": len(decisions),
+            "written": len(written),
+            "too_poor": len(too_poor),
+            "unfilled": len(decisions) - len(written) - len(too_poor),
+            "samples_written": sum(d.outcome.gap.frames for d in written),
+            "samples_missing": sum(d.outcome.gap.frames for d in decisions),
+        },
+        "gaps": records,
+    }
+
+
+def summary_line(report: dict, wrote: str) -> str:
+    s = report["summary"]
+    line = (
+        f"filled {s['written']} of {s['gaps']} gaps ({s['samples_written']} of {s['samples_missing']} missing samples) "
+        f"with {report['method']}"
+    )
+    if s["too_poor"]:
+        line += f"; {s['too_poor']} left missing as estimated worse than --max-quality {report['max_quality']:g} mm"
+    if s["unfilled"]:
+        line += f"; {s['unfilled']} could not be filled"
+    return f"{line}; wrote {wrote}"
