@@ -72,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         return app.exec()
     if args.prior:
         win.set_prior(args.prior, check=False, remember=False)
+        win.prior_pinned = True  # for every take of this session, whatever is remembered
     if args.demo:
         win.open_demo()
     elif args.file:

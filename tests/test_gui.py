@@ -223,10 +223,14 @@ def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(
     assert not w.open_take(bad)
     assert gui_env.messages[-1][0] == "error" and "table.c3d" in gui_env.messages[-1][2]
     assert w.session.state(g) == CANDIDATE and w.take.path == cut_take
-    # a prior with another marker set is refused with a reason
+    # a prior with another marker set is refused with a reason: one line, no dialog
+    shown = len(gui_env.messages)
     with qtbot.waitSignal(w.prior_checked, timeout=30000):
         w.set_prior([str(vendor_path("Vicon.c3d"))])
-    assert gui_env.messages[-1][1] == "Prior cannot be used" and "marker" in gui_env.messages[-1][2]
+    assert len(gui_env.messages) == shown
+    note = w.fill_panel.prior_note.text()
+    assert "this prior take uses a 51-marker set" in note and "the take shares 1 of its markers" in note
+    assert note in w.statusBar().currentMessage() and w.fill_panel.prior_note.isVisible()
     assert w.prior is None
 
 

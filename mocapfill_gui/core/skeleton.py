@@ -100,3 +100,16 @@ def sticks_for(labels: list[str], positions: np.ndarray) -> list[tuple[int, int]
     if len(present) >= 0.75 * len(CMU_MARKERS):
         return cmu_sticks(labels)
     return rigid_sticks(positions)
+
+
+def sticks_by_subject(canonical: list[str], subjects: list[str], positions: np.ndarray) -> list[tuple[int, int]]:
+    """Sticks of each actor on their own markers, never from one actor to another."""
+    names = list(dict.fromkeys(subjects))
+    if len(names) <= 1:
+        return sticks_for(canonical, positions)
+    out: list[tuple[int, int]] = []
+    for s in names:
+        cols = [i for i, x in enumerate(subjects) if x == s]
+        local = sticks_for([canonical[i] for i in cols], positions[:, cols])
+        out.extend((cols[a], cols[b]) for a, b in local)
+    return out

@@ -11,6 +11,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.gui.frame_axis import FrameAxis
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
 
@@ -62,9 +63,10 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.session: ReviewSession | None = None
         self.marker: int | None = None
         self.gap: Gap | None = None
+        self.to_mm = 1.0
         self.plots, self.data, self.cands, self.accepted, self.cursors = [], [], [], [], []
         for i, (name, colour) in enumerate(zip(AXES, AXIS_COLOURS)):
-            p = self.addPlot(row=i, col=0)
+            p = self.addPlot(row=i, col=0, axisItems={"bottom": FrameAxis("bottom")})
             p.setMenuEnabled(False)
             p.hideButtons()
             p.setLabel("left", name)
@@ -93,8 +95,13 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         for p in self.plots:
             p.scene().sigMouseClicked.connect(self._clicked)
 
-    def set_take(self, positions: np.ndarray, session: ReviewSession) -> None:
+    def set_take(self, positions: np.ndarray, session: ReviewSession, units: str = "", to_mm: float = 1.0) -> None:
+        """``units``: of the positions (axis labels); ``to_mm``: quality is shown in mm."""
         self.positions, self.session = positions, session
+        self.to_mm = float(to_mm)
+        for p, name in zip(self.plots, AXES):
+            p.setLabel("left", f"{name} ({units})" if units in ("mm", "cm", "m") else name)
+            p.getAxis("bottom").set_offset(session.first_frame)
         self.marker = self.gap = None
         for items in (self.data, self.cands, self.accepted):
             for c in items:
@@ -143,9 +150,9 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             e = self.session.entry(self.gap)
             what = e.state
             if e.candidate is not None and e.state != REJECTED:
-                q = "" if e.candidate.quality is None else f", quality {e.candidate.quality:.2f}"
+                q = "" if e.candidate.quality is None else f", est. error {e.candidate.quality * self.to_mm:.1f} mm"
                 what += f", {e.candidate.method}{q}"
-            sel = f" - gap {self.gap.start}-{self.gap.stop - 1} ({what})"
+            sel = f" - gap {self.session.frames_text(self.gap)} ({what})"
         self.plots[0].setTitle(f"{label}{sel}")
 
     def set_frame(self, frame: int) -> None:

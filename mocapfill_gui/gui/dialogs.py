@@ -50,6 +50,11 @@ def choose(parent, title: str, text: str, choices: list[str]) -> str | None:
     return buttons.get(box.clickedButton())
 
 
+def run_dialog(dialog: QtWidgets.QDialog) -> bool:
+    """Show a dialog of our own; True when accepted (tests replace this to drive it)."""
+    return dialog.exec() == QtWidgets.QDialog.Accepted
+
+
 def choose_open_file(parent, title: str, folder: str, filters: str) -> str:
     _unattended(title)
     path, _ = QtWidgets.QFileDialog.getOpenFileName(parent, title, folder, filters)

@@ -1,7 +1,9 @@
 """Opening takes, choosing or building a prior, the demo, and export (a main-window mixin).
 
 Every failure is a message box saying what and why; the window and the session that was
-open stay as they were.
+open stay as they were. A prior that cannot serve the open take is one line in the status
+bar and the fill panel, never a dialog: priors are remembered per marker set
+(gui/prior_memory.py), and a take without one is offered a prior built from its folder.
 """
 
 from __future__ import annotations
@@ -12,12 +14,17 @@ from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.engine.api import FillOptions
+from mocapfill_gui.engine.label_map import relabel
+from mocapfill_gui.engine.prior.database import MarkerSetMismatch, usable_labels
 from mocapfill_gui.engine.prior.resolve import resolve_prior
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.prior_memory import PriorMemory
 from mocapfill_gui.gui.settings import add_recent, recent_files, remove_recent
 from mocapfill_gui.gui.workers import BackgroundCall
 
 C3D_FILTER = "C3D files (*.c3d *.C3D);;All files (*)"
+TEXT_FILTERS = {"trc": "TRC files for OpenSim (*.trc);;All files (*)", "csv": "CSV files (*.csv);;All files (*)"}
+ALL_SUBJECTS = "All subjects (names such as Ben:LWRA)"
 DB_FOLDER, C3D_TAKES, OWN_ONLY = "Database folder…", "C3D takes…", "Own take only"
 
 
@@ -74,6 +81,8 @@ class FileActions:
         if not demo and self.prior is not None and getattr(self, "_prior_is_demo", False):
             self.set_prior(self.remembered_prior(), check=False, remember=False)  # the demo's prior was for the demo
         self.set_take(take, session, store, restored)
+        if not demo:
+            self._prior_for_take(take)
         self.refresh_recent_menu(add_recent(self.settings, str(take.path)) if not demo else None)
         warnings = list(getattr(take.layout, "warnings", []) or [])
         if warnings:  # e.g. a file cut short: the technician must know frames are missing
@@ -94,7 +103,7 @@ class FileActions:
         if problem:
             rest = "Everything else was restored." if restored else "The review starts fresh."
             dialogs.message(self, "warning", "Autosave not fully restored", f"{problem}\n\n{rest}")
-        if self.prior:
+        if self.prior and not demo:
             self._check_prior(self.prior)
         return True
 
@@ -129,11 +138,98 @@ class FileActions:
         paths = [p for p in paths if p and Path(p).exists()]
         return paths or None
 
+    def take_marker_labels(self) -> list[str]:
+        """The open take's labelled markers, as a database matches them (through the label map)."""
+        if self.take is None:
+            return []
+        ctx = relabel(self.fill_context(), self.label_map)
+        return usable_labels(ctx.positions, ctx.labels)
+
+    def _prior_for_take(self, take) -> None:
+        """The prior remembered for this take's marker set, else none and a line saying why."""
+        memory = PriorMemory(self.settings)
+        labels = usable_labels(take.positions, list(take.canonical))
+        if getattr(self, "prior_pinned", False) and self.prior:  # given on the command line
+            return
+        best = memory.best_for(labels)
+        if best is not None:
+            self.label_map = tuple(tuple(p) for p in best.get("label_map") or [])
+            self.set_prior(best["paths"], check=False, remember=False)
+            return
+        entry = memory.entry(self.prior) if self.prior else None
+        if entry is None and self.prior:
+            return  # a prior whose marker set is not known yet: the check says whether it serves
+        if self.prior and entry is not None:
+            self.set_prior(None, check=False, remember=False)
+            self._prior_unusable(entry["paths"], PriorMemory.mismatch_text(entry, labels))
+        else:
+            self._offer_prior_from_folder("no prior database for this marker set; fills use the take's own frames")
+
+    def _prior_unusable(self, paths: list[str], why: str) -> None:
+        name = ", ".join(Path(p).name for p in paths[:2])
+        line = f"prior {name} cannot serve this take: {why}"
+        self.statusBar().showMessage(line, 15000)
+        self._offer_prior_from_folder(line)
+
+    def _folder_takes(self) -> list[Path]:
+        if self.take is None:
+            return []
+        here = self.take.path.resolve()
+        found = sorted(q for q in self.take.path.parent.glob("*") if q.suffix.lower() == ".c3d" and q.is_file())
+        return [q for q in found if q.resolve() != here]
+
+    def _offer_prior_from_folder(self, line: str) -> None:
+        n = len(self._folder_takes())
+        offer = f"Build a prior from this take's folder ({n} takes)…" if n else ""
+        self.fill_panel.set_prior_note(line, offer)
+
+    def build_prior_here(self) -> BackgroundCall | None:
+        """Build a prior database from the other takes in the open take's folder."""
+        sources = [str(q) for q in self._folder_takes()]
+        if not sources:
+            self.statusBar().showMessage("no other C3D takes in this take's folder", 6000)
+            return None
+        from mocapfill_gui.core.paths import data_dir
+        from mocapfill_gui.review.store import may_write
+
+        folder = self.take.path.parent
+        base = folder if may_write(folder) else data_dir() / "priors"
+        suggestion = str(base / f"{folder.name or 'takes'}_prior")
+        out = dialogs.choose_save_file(self, "Save the prior database as (a new folder)", suggestion, "")
+        if not out:
+            return None
+        return self.build_prior(sources, out, reference=self.take.path)
+
+    def edit_label_map(self) -> bool:
+        """The label map dialog; the map applies to the prior fill (and its check)."""
+        from mocapfill_gui.gui.label_map_dialog import LabelMapDialog
+
+        if self.take is None:
+            return False
+        entry = PriorMemory(self.settings).entry(self.prior) if self.prior else None
+        db_labels = self._prior_labels or (entry or {}).get("labels") or []
+        dlg = LabelMapDialog(list(self.take.canonical), db_labels, self.label_map, str(self.take.path.parent), self)
+        if not dialogs.run_dialog(dlg):
+            return False
+        self.set_label_map(dlg.pairs())
+        return True
+
+    def set_label_map(self, pairs) -> None:
+        self.label_map = tuple(tuple(p) for p in pairs)
+        self.statusBar().showMessage(f"label map: {len(self.label_map)} labels mapped", 6000)
+        if self.prior:
+            self._check_prior(self.prior)
+        elif self._last_prior_tried:
+            self.set_prior(self._last_prior_tried)
+
     def set_prior(self, prior, check: bool = True, remember: bool = True) -> None:
         """``remember``: keep the choice for the next start (not for the demo's own prior,
         nor when a prior is dropped because it cannot serve one take)."""
         self.prior = list(prior) if prior else None
         self._prior_is_demo = False
+        if self.prior:
+            self._last_prior_tried = list(self.prior)
+            self.fill_panel.set_prior_note("")
         if not self.prior:
             self.fill_panel.set_prior_text("prior: take's own frames only")
         else:
@@ -148,21 +244,37 @@ class FileActions:
         """Read the prior in the background (warms the engine's cache); say so if it cannot serve this take."""
         if self.take is None:
             return
-        ctx = self.fill_context()
+        ctx = relabel(self.fill_context(), self.label_map)
         opts = FillOptions(method="prior", self_prior=False)
-        call = BackgroundCall(lambda progress, cancel: resolve_prior(list(paths), ctx, opts), self)
+        label_map, demo = self.label_map, getattr(self, "_prior_is_demo", False)
+
+        def check(progress, cancel):
+            try:
+                return resolve_prior(list(paths), ctx, opts)
+            except MarkerSetMismatch as e:  # an answer, not a failure: said in one line
+                return e
+
+        call = BackgroundCall(check, self)
         self.statusBar().showMessage("reading the prior database…")
 
         def ok(db):
+            if isinstance(db, MarkerSetMismatch):
+                self._prior_labels = db.db_labels
+                if not demo:
+                    PriorMemory(self.settings).record(list(paths), db.db_labels, label_map)
+                bad(db.problem)
+                return
+            self._prior_labels = list(db.labels)
+            if not demo:
+                PriorMemory(self.settings).record(list(paths), list(db.labels), label_map)
+            self.fill_panel.set_prior_note("")
             self.statusBar().showMessage(f"prior ready: {len(db.chunks)} takes", 5000)
             self.prior_checked.emit(True)
 
         def bad(message: str):
             if self.prior == list(paths):
                 self.set_prior(None, check=False, remember=False)
-            dialogs.message(
-                self, "error", "Prior cannot be used", f"The prior database cannot fill this take:\n\n{message}"
-            )
+            self._prior_unusable(list(paths), message)
             self.prior_checked.emit(False)
 
         call.finished.connect(ok)
@@ -203,11 +315,13 @@ class FileActions:
         if out:
             self.build_prior(sources, out)
 
-    def build_prior(self, sources: list[str], out: str) -> BackgroundCall:
-        from mocapfill_gui.engine.prior.database import build_database, save_database
+    def build_prior(self, sources: list[str], out: str, reference=None) -> BackgroundCall:
+        """``reference``: a take whose marker set the database takes (else the first source's)."""
+        from mocapfill_gui.engine.prior.database import build_database, reference_layout, save_database
 
         def work(progress, cancel):
-            db = build_database(sources, progress=progress, cancel=cancel)
+            labels, cluster = reference_layout(Path(reference)) if reference is not None else (None, None)
+            db = build_database(sources, labels, cluster, progress=progress, cancel=cancel)
             return save_database(db, out), db.skipped
 
         call = BackgroundCall(work, self)
@@ -313,4 +427,70 @@ class FileActions:
             f"Wrote {report.gaps} accepted fills ({report.samples} samples) to\n{report.path}"
             + (f"\n\n{left} gaps without a decision stay missing." if left else ""),
         )
+        return report
+
+    # -- TRC and CSV -------------------------------------------------------------------
+    def export_text_dialog(self, kind: str) -> None:
+        """File > Export as TRC / CSV: the take with the fills accepted so far."""
+        if self.session is None:
+            dialogs.message(self, "info", "Export", "Open a take first.")
+            return
+        subject = None
+        names = [s for s in self.take.subject_names if s]
+        if self.take.multi_subject:
+            choice = dialogs.choose(
+                self,
+                f"Export as {kind.upper()}",
+                "Which actor? An OpenSim model takes one actor, named without the subject prefix.",
+                [*names, ALL_SUBJECTS],
+            )
+            if choice is None:
+                return
+            subject = None if choice == ALL_SUBJECTS else choice
+        from mocapfill_gui.review.store import may_write
+
+        default_dir = Path(str(self.settings.value("paths/export", "")) or self.take.path.parent)
+        if not may_write(default_dir):
+            default_dir = Path.home()
+        stem = self.take.name + (f"_{subject}" if subject else "")
+        path = dialogs.choose_save_file(
+            self, f"Export as {kind.upper()}", str(default_dir / f"{stem}.{kind}"), TEXT_FILTERS[kind]
+        )
+        if path:
+            self.settings.setValue("paths/export", str(Path(path).parent))
+            self.export_text_to(path, kind, subject)
+
+    def export_text_to(self, path: str | Path, kind: str, subject: str | None = None):
+        """Write TRC or CSV of ``subject``'s markers (None: all) with the accepted fills."""
+        from mocapfill_gui.core.export_text import export_text
+
+        out = Path(path).expanduser().absolute()
+        overwrite = False
+        if out.exists():
+            if out.resolve() == self.take.path.resolve():
+                dialogs.message(self, "error", "Export", f"{out}\n\nis the take you opened; choose another name.")
+                return None
+            if not dialogs.ask(self, "Overwrite?", f"{out}\n\nalready exists. Replace it?"):
+                return None
+            overwrite = True
+        markers = names = None
+        if subject is not None:
+            markers = [i for i, s in enumerate(self.take.subject_of) if s == subject]
+            names = [self.take.canonical[i] for i in markers]
+        fills = self.session.accepted_fills()
+        try:
+            report = export_text(self.take, fills, out, kind, markers=markers, names=names, overwrite=overwrite)
+        except ExportError as e:
+            dialogs.message(self, "error", "Export failed", f"{e.path}\n\n{e.problem}")
+            return None
+        left = len(self.session.pending())
+        dialogs.message(
+            self,
+            "info",
+            "Exported",
+            f"Wrote {report.markers} markers x {report.frames} frames as {kind.upper()} with {report.fills} accepted "
+            f"fills ({report.samples} samples) to\n{report.path}"
+            + (f"\n\n{left} gaps without a decision, and every rejected one, stay missing." if left else ""),
+        )
+        self.statusBar().showMessage(f"exported {kind.upper()} to {report.path}", 8000)
         return report

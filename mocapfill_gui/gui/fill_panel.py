@@ -75,6 +75,8 @@ class FillPanel(QtWidgets.QWidget):
     fill_pending = QtCore.Signal()
     cancel_requested = QtCore.Signal()
     choose_prior = QtCore.Signal()
+    build_here = QtCore.Signal()  # build a prior from the open take's folder
+    edit_label_map = QtCore.Signal()
     method_changed = QtCore.Signal(str)
 
     def __init__(self, parent=None):
@@ -101,6 +103,17 @@ class FillPanel(QtWidgets.QWidget):
         self.defaults_btn.clicked.connect(self.reset_defaults)
         self.prior_btn = QtWidgets.QPushButton("Prior database…")
         self.prior_btn.clicked.connect(self.choose_prior)
+        # one line saying why the prior does not serve this take (never a dialog on every open)
+        self.prior_note = QtWidgets.QLabel("")
+        self.prior_note.setWordWrap(True)
+        self.prior_note.setStyleSheet("color: rgb(230, 170, 60);")
+        self.prior_note.hide()
+        self.build_here_btn = QtWidgets.QPushButton("Build a prior from this take's folder…")
+        self.build_here_btn.clicked.connect(self.build_here)
+        self.build_here_btn.hide()
+        self.label_map_btn = QtWidgets.QPushButton("Label map…")
+        self.label_map_btn.setToolTip("match the take's labels to the database's where they differ only in names")
+        self.label_map_btn.clicked.connect(self.edit_label_map)
         self.donors = QtWidgets.QListWidget()
         self.donors.setSelectionMode(QtWidgets.QAbstractItemView.MultiSelection)
         self.donors.setMaximumHeight(110)
@@ -127,7 +140,12 @@ class FillPanel(QtWidgets.QWidget):
         form.addRow(self.defaults_btn)
         form.addRow(self.own_take)
         form.addRow(self.prior_label)
-        form.addRow(self.prior_btn)
+        form.addRow(self.prior_note)
+        prior_row = QtWidgets.QHBoxLayout()
+        prior_row.addWidget(self.prior_btn, 1)
+        prior_row.addWidget(self.label_map_btn)
+        form.addRow(prior_row)
+        form.addRow(self.build_here_btn)
         form.addRow(self.donor_note)
         form.addRow(self.donors)
         buttons = QtWidgets.QHBoxLayout()
@@ -173,10 +191,18 @@ class FillPanel(QtWidgets.QWidget):
     def set_prior_text(self, text: str) -> None:
         self.prior_label.setText(text)
 
+    def set_prior_note(self, text: str, offer_build: str = "") -> None:
+        """A line on why no prior serves this take; ``offer_build`` labels the build button ("" hides it)."""
+        self.prior_note.setText(text)
+        self.prior_note.setVisible(bool(text))
+        self.build_here_btn.setText(offer_build or self.build_here_btn.text())
+        self.build_here_btn.setVisible(bool(offer_build))
+
     def _method_changed(self, method: str) -> None:
         info = METHODS[method]
         prior = info.uses_prior
-        for w in (self.k, self.w_pose, self.w_motion, self.w_smooth, self.defaults_btn, self.own_take, self.prior_btn):
+        knobs = (self.k, self.w_pose, self.w_motion, self.w_smooth, self.defaults_btn, self.own_take, self.prior_btn)
+        for w in (*knobs, self.label_map_btn):
             w.setEnabled(prior)
         self.donors.setEnabled(info.takes_donors)
         self.donor_note.setEnabled(info.takes_donors)
@@ -190,7 +216,7 @@ class FillPanel(QtWidgets.QWidget):
     def chosen_donors(self) -> tuple[str, ...]:
         return tuple(i.data(QtCore.Qt.UserRole) for i in self.donors.selectedItems())
 
-    def options(self, prior=None) -> FillOptions:
+    def options(self, prior=None, label_map=()) -> FillOptions:
         method = self.method.currentText()
         donors = self.chosen_donors() if METHODS[method].takes_donors else ()
         return FillOptions(
@@ -202,6 +228,7 @@ class FillPanel(QtWidgets.QWidget):
             w_smooth=self.w_smooth.value(),
             self_prior=self.own_take.isChecked(),
             prior=prior,
+            label_map=tuple(label_map),
         )
 
     def set_busy(self, busy: bool) -> None:

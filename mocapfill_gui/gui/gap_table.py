@@ -1,4 +1,6 @@
-"""The gap table: every gap with its method, quality and state; sortable, filterable by state.
+"""The gap table: every gap with its method, quality and state; sortable, filterable by state and subject.
+
+Frames are the file's own numbers (First and Last both inclusive), quality in millimetres.
 
 A QAbstractTableModel over the session's gap list (rows never move in the source model; the
 proxy sorts and filters), so thousands of gaps cost nothing until they are on screen.
@@ -12,18 +14,29 @@ from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 
-# "Last" is the last missing frame (inclusive); the CLI's exclusive ``stop`` is Last + 1
-COLUMNS = ["Marker", "Start", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group"]
-NUMERIC = {"Start", "Last", "Frames", "Quality", "Seconds"}
+# First and Last are the file's own frame numbers, both inclusive, as the CLI prints them
+COLUMNS = ["Marker", "Subject", "First", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group"]
+NUMERIC = {"First", "Last", "Frames", "Quality", "Seconds"}
 HEADER_TIPS = {
-    "Start": "first missing frame (0-based, as in the CLI)",
-    "Last": "last missing frame, inclusive (the CLI's exclusive 'stop' is Last + 1)",
-    "Frames": "length of the gap in frames",
-    "Quality": "estimated error of the fill in the take's units (lower is better); hover a row for its basis",
+    "Subject": "the actor the marker belongs to",
+    "First": "first missing frame, numbered as in the file (and in Nexus or QTM)",
+    "Last": "last missing frame, inclusive, numbered as in the file",
+    "Frames": "length of the gap in frames (Last - First + 1)",
+    "Quality": "estimated RMS error of the fill in mm (lower is better); hover a row for its basis",
     "Method": "fill method; 'auto:x' means auto chose x by a local test",
     "Group": "gaps filled together in one solve",
 }
-WIDTHS = {"Marker": 72, "Start": 46, "Last": 46, "Frames": 50, "State": 76, "Method": 84, "Quality": 56, "Seconds": 56}
+WIDTHS = {
+    "Marker": 72,
+    "Subject": 64,
+    "First": 50,
+    "Last": 50,
+    "Frames": 50,
+    "State": 76,
+    "Method": 84,
+    "Quality": 56,
+    "Seconds": 56,
+}
 SORT_ROLE = QtCore.Qt.UserRole + 1
 GAP_ROLE = QtCore.Qt.UserRole + 2
 
@@ -35,18 +48,22 @@ class GapTableModel(QtCore.QAbstractTableModel):
         self.gaps: list[Gap] = []
         self.rows: dict[Gap, int] = {}
         self.static: dict[str, list] = {}
+        self.to_mm = 1.0  # the take's length unit in mm: quality is shown in mm
 
-    def set_session(self, session: ReviewSession | None) -> None:
+    def set_session(self, session: ReviewSession | None, to_mm: float = 1.0) -> None:
         self.beginResetModel()
         self.session = session
+        self.to_mm = float(to_mm)
         self.gaps = list(session.gaps) if session else []
         self.rows = {g: i for i, g in enumerate(self.gaps)}
         # columns that never change, by row: sorting 20,000 gaps asks for them ~500,000 times
         rate = session.rate if session else 1.0
+        first = session.first_frame if session else 0
         self.static = {
             "Marker": [session.label(g) for g in self.gaps] if session else [],
-            "Start": [g.start for g in self.gaps],
-            "Last": [g.stop - 1 for g in self.gaps],
+            "Subject": [session.subject(g) for g in self.gaps] if session else [],
+            "First": [first + g.start for g in self.gaps],
+            "Last": [first + g.stop - 1 for g in self.gaps],
             "Frames": [g.frames for g in self.gaps],
             "Seconds": [g.frames / rate for g in self.gaps],
         }
@@ -81,7 +98,8 @@ class GapTableModel(QtCore.QAbstractTableModel):
         c = e.candidate
         if c is None:
             return None if name == "Quality" else ""
-        return {"Quality": c.quality, "Method": c.method, "Group": c.group}[name]
+        quality = None if c.quality is None else c.quality * self.to_mm
+        return {"Quality": quality, "Method": c.method, "Group": c.group}[name]
 
     def data(self, index, role=QtCore.Qt.DisplayRole):
         if not index.isValid() or self.session is None:
@@ -97,7 +115,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
             if name == "Seconds":
                 return f"{v:.2f}"
             if name == "Quality":
-                return "" if v is None else f"{v:.2f}"
+                return "" if v is None else f"{v:.1f}"
             if name == "State" and v == State.UNFILLED and self.session.entries[self.gaps[row]].note:
                 return "unfilled (!)"
             return v
@@ -117,6 +135,7 @@ class StateFilter(QtCore.QSortFilterProxyModel):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.states: set[str] = set(STATES)
+        self.subject: str | None = None  # show only this actor's gaps
         self.setSortRole(SORT_ROLE)
 
     def set_states(self, states) -> None:
@@ -131,7 +150,10 @@ class StateFilter(QtCore.QSortFilterProxyModel):
 
     def filterAcceptsRow(self, row, parent) -> bool:
         m = self.sourceModel()
-        return m.session is not None and m.session.state(m.gaps[row]) in self.states
+        if m.session is None:
+            return False
+        g = m.gaps[row]
+        return m.session.state(g) in self.states and (self.subject is None or m.session.subject(g) == self.subject)
 
 
 class GapTablePanel(QtWidgets.QWidget):
@@ -140,7 +162,8 @@ class GapTablePanel(QtWidgets.QWidget):
     gap_selected = QtCore.Signal(object)
     accept_requested = QtCore.Signal()
     reject_requested = QtCore.Signal()
-    accept_better_requested = QtCore.Signal(float)
+    accept_better_requested = QtCore.Signal(float)  # in mm
+    subject_changed = QtCore.Signal(object)  # the subject shown, or None for all
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -150,7 +173,7 @@ class GapTablePanel(QtWidgets.QWidget):
         self.view = QtWidgets.QTableView()
         self.view.setModel(self.proxy)
         self.view.setSortingEnabled(True)
-        self.view.sortByColumn(1, QtCore.Qt.AscendingOrder)
+        self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.AscendingOrder)
         self.view.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectRows)
         self.view.verticalHeader().setVisible(False)
         self.view.verticalHeader().setDefaultSectionSize(20)
@@ -160,21 +183,28 @@ class GapTablePanel(QtWidgets.QWidget):
         self.filter = QtWidgets.QComboBox()
         self.filter.addItems(["all", "pending (unfilled + candidate)", *STATES])
         self.filter.currentTextChanged.connect(self._filter_changed)
+        self.subject_box = QtWidgets.QComboBox()
+        self.subject_box.setToolTip("show one actor's gaps (in the table and the timeline)")
+        self.subject_box.currentIndexChanged.connect(self._subject_changed)
+        self.subject_label = QtWidgets.QLabel("Subject")
         self.accept_btn = QtWidgets.QPushButton("Accept (A)")
         self.reject_btn = QtWidgets.QPushButton("Reject (R)")
         self.accept_btn.clicked.connect(self.accept_requested)
         self.reject_btn.clicked.connect(self.reject_requested)
         self.threshold = QtWidgets.QDoubleSpinBox()
-        self.threshold.setRange(0.0, 1000.0)
+        self.threshold.setRange(0.0, 1000.0)  # mm, whatever the take's units
         self.threshold.setDecimals(1)
         self.threshold.setValue(5.0)
         self.threshold.setSuffix(" mm")
+        self.threshold.setToolTip("estimated RMS error in millimetres")
         self.better_btn = QtWidgets.QPushButton("Accept all better than")
         self.better_btn.setToolTip("Accept every waiting candidate whose estimated error is below this value")
         self.better_btn.clicked.connect(lambda: self.accept_better_requested.emit(self.threshold.value()))
         top = QtWidgets.QHBoxLayout()
         top.addWidget(QtWidgets.QLabel("Show"))
         top.addWidget(self.filter, 1)
+        top.addWidget(self.subject_label)
+        top.addWidget(self.subject_box, 1)
         buttons = QtWidgets.QHBoxLayout()
         for w in (self.accept_btn, self.reject_btn):
             buttons.addWidget(w)
@@ -187,8 +217,24 @@ class GapTablePanel(QtWidgets.QWidget):
         lay.addWidget(self.view, 1)
         lay.addLayout(buttons)
 
-    def set_session(self, session: ReviewSession | None) -> None:
-        self.model.set_session(session)
+    def set_session(self, session: ReviewSession | None, to_mm: float = 1.0) -> None:
+        self.model.set_session(session, to_mm)
+        subjects = list(dict.fromkeys(s for s in (session.subjects if session else []) if s))
+        several = len(subjects) > 1
+        self.subject_box.blockSignals(True)
+        self.subject_box.clear()
+        self.subject_box.addItem("all", None)
+        for name in subjects:
+            self.subject_box.addItem(name, name)
+        self.subject_box.blockSignals(False)
+        self.proxy.refilter(lambda: setattr(self.proxy, "subject", None))
+        for w in (self.subject_box, self.subject_label):
+            w.setVisible(several)
+        self.view.setColumnHidden(COLUMNS.index("Subject"), not several)
+        if several:  # rows grouped by actor, then in file order
+            self.view.sortByColumn(COLUMNS.index("Subject"), QtCore.Qt.AscendingOrder)
+        else:
+            self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.AscendingOrder)
         widths = dict(WIDTHS)
         if session is not None and session.labels:  # long labels (arriere_gauche) are read whole
             fm = self.view.fontMetrics()
@@ -199,7 +245,7 @@ class GapTablePanel(QtWidgets.QWidget):
                 self.view.setColumnWidth(i, widths[name])
 
     def gaps_changed(self, gaps: list[Gap]) -> None:
-        if self.proxy.states == set(STATES):
+        if self.proxy.states == set(STATES) and self.proxy.subject is None:
             self.model.gaps_changed(gaps)
             return
         # a decision can take the current row out of a filtered view: move on to the row that
@@ -228,6 +274,15 @@ class GapTablePanel(QtWidgets.QWidget):
             self.proxy.set_states(PENDING)
         else:
             self.proxy.set_states((State(text),))
+
+    def set_subject(self, subject: str | None) -> None:
+        i = self.subject_box.findData(subject) if subject is not None else 0
+        self.subject_box.setCurrentIndex(max(i, 0))
+
+    def _subject_changed(self, _index: int) -> None:
+        subject = self.subject_box.currentData()
+        self.proxy.refilter(lambda: setattr(self.proxy, "subject", subject))
+        self.subject_changed.emit(subject)
 
     def _current_changed(self, current, _previous) -> None:
         if current.isValid():

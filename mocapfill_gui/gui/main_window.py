@@ -17,10 +17,11 @@ import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.skeleton import sticks_for
+from mocapfill_gui.core.skeleton import sticks_by_subject
 from mocapfill_gui.engine.api import FillContext, FillError, GapFill, Unfillable
 from mocapfill_gui.engine.classic.fills import donor_candidates
 from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine.subjects import split_by_subject
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.curves import CurvesPanel
 from mocapfill_gui.gui.file_actions import FileActions
@@ -63,6 +64,10 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.store = None
         self.selected: Gap | None = None
         self.prior = None  # None, or a list of database/C3D paths
+        self.prior_pinned = False  # given on the command line: kept for every take
+        self.label_map: tuple[tuple[str, str], ...] = ()  # take label -> database label
+        self._prior_labels: list[str] = []  # the current prior database's labels, once checked
+        self._last_prior_tried: list[str] | None = None
         self.demo = False
         self.display: np.ndarray | None = None  # take positions with candidate/accepted fills put in
         self.filled: np.ndarray | None = None
@@ -126,10 +131,13 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.table.accept_requested.connect(self.accept)
         self.table.reject_requested.connect(self.reject)
         self.table.accept_better_requested.connect(self.accept_better)
+        self.table.subject_changed.connect(self.timeline.set_subject_filter)
         self.fill_panel.fill_selected.connect(self.fill_selected)
         self.fill_panel.fill_pending.connect(self.fill_pending)
         self.fill_panel.cancel_requested.connect(self.cancel_work)
         self.fill_panel.choose_prior.connect(self.open_prior_dialog)
+        self.fill_panel.build_here.connect(self.build_prior_here)
+        self.fill_panel.edit_label_map.connect(self.edit_label_map)
         self.fill_panel.method_changed.connect(lambda _m: self._rank_donors())
         self.fills.progress.connect(self.fill_panel.show_progress)
         self.fills.busy_changed.connect(self.fill_panel.set_busy)
@@ -159,12 +167,21 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         session.autosave = (lambda s: self._autosave(save, s)) if save else None
         session.listeners.append(self._gaps_changed)
         self._apply_fills(session.gaps)
-        self.timeline.set_session(session, take.canonical, take.n_frames, take.rate, no_data=self.no_data)
-        self.curves.set_take(self.display, session)
-        self.view3d.set_take(self.display, self.filled, sticks_for(take.canonical, take.positions), take.units)
-        self.table.set_session(session)
-        self.table.threshold.setSuffix(f" {take.units}" if take.units in ("mm", "cm", "m") else "")
-        self.fill_panel.set_labels(take.canonical)
+        labels, subjects = take.display_labels, take.subject_of
+        self.timeline.set_session(
+            session,
+            labels,
+            take.n_frames,
+            take.rate,
+            no_data=self.no_data,
+            subjects=subjects,
+            first_frame=take.first_frame,
+        )
+        self.curves.set_take(self.display, session, take.units, self.fill_context().to_mm)
+        sticks = sticks_by_subject(take.canonical, subjects, take.positions)
+        self.view3d.set_take(self.display, self.filled, sticks, take.units, subjects=subjects)
+        self.table.set_session(session, self.fill_context().to_mm)
+        self.fill_panel.set_labels(labels)
         self.playback.reset(take.n_frames, take.rate)
         self._update_title()
         self._update_status()
@@ -271,7 +288,11 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.curves.set_frame(frame)
         self.view3d.set_frame(frame)
         if self.take is not None:
-            self.status_frame.setText(f"| frame {frame} / {self.take.n_frames - 1} | {frame / self.take.rate:.2f} s")
+            t = self.take
+            self.status_frame.setText(
+                f"| frame {t.frame_number(frame)} of {t.frame_number(0)}..{t.frame_number(t.n_frames - 1)} "
+                f"| {frame / t.rate:.2f} s"
+            )
 
     # -- selection ---------------------------------------------------------------------
     def select_gap(self, gap: Gap | None, from_table: bool = False) -> None:
@@ -301,8 +322,11 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         method = self.fill_panel.method.currentText()
         if self.take is None or self.selected is None or not METHODS[method].takes_donors:
             return
-        try:
-            ranked = donor_candidates(self.fill_context(), self.selected, method)
+        part = next(p for p in split_by_subject(self.fill_context()) if self.selected.marker in p.columns)
+        try:  # within the selected marker's actor, named as the take names them (Ben:LWRB)
+            ranked = donor_candidates(part.ctx, part.local(self.selected), method)
+            names = {lab: part.ctx.name_of(i) for i, lab in enumerate(part.ctx.labels)}
+            ranked = [(names.get(lab, lab), score) for lab, score in ranked]
         except FillError as e:  # a gap with no usable donor: offer every marker, say why
             self.fill_panel.set_donor_candidates(None)
             self.fill_panel.donor_note.setText(f"donors: automatic ({e})")
@@ -344,8 +368,12 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
     def reject(self) -> bool:
         return self._push(lambda: Decide(self.session, self.target_gaps(), REJECTED))
 
-    def accept_better(self, max_error: float) -> bool:
-        return self._push(lambda: accept_better_than(self.session, max_error))
+    def accept_better(self, max_error_mm: float) -> bool:
+        """``max_error_mm`` as the threshold box shows it; qualities are in the take's units."""
+        if self.take is None:
+            return False
+        limit = max_error_mm / self.fill_context().to_mm
+        return self._push(lambda: accept_better_than(self.session, limit, text_limit=f"{max_error_mm:g} mm"))
 
     # -- fills -------------------------------------------------------------------------
     def fill_selected(self):
@@ -361,7 +389,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             return None
         if self.refuse_if_read_only():
             return None
-        options = options or self.fill_panel.options(self.prior)
+        options = options or self.fill_panel.options(self.prior, self.label_map)
         store = self.store
         prewrite = (lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}) if store else None
         return self.fills.submit(self.fill_context(), gaps, options, after=prewrite, session=self.session)
@@ -394,7 +422,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.statusBar().showMessage(msg, 8000)
         if failed and not fills:
             reasons = "\n".join(
-                f"- {self.session.label(u.gap)} {u.gap.start}-{u.gap.stop - 1}: {u.reason}" for u in failed[:12]
+                f"- {self.session.label(u.gap)} {self.session.frames_text(u.gap)}: {u.reason}" for u in failed[:12]
             )
             dialogs.message(
                 self, "warning", "Nothing filled", f"The {req.options.method} fill left every gap unfilled:\n{reasons}"

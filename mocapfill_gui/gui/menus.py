@@ -33,8 +33,13 @@ def build_menus(win) -> None:
     f.addSeparator()
     _action(win, f, "Open &prior database…", win.open_prior_dialog)
     _action(win, f, "&Build prior database…", win.build_prior_dialog)
+    _action(win, f, "&Label map…", win.edit_label_map)
     f.addSeparator()
     win.export_action = _action(win, f, "&Export cleaned C3D…", win.export_dialog, "Ctrl+E")
+    export_as = f.addMenu("Export &as")
+    export_as.addAction(win.export_action)
+    win.export_trc_action = _action(win, export_as, "&TRC for OpenSim…", partial(win.export_text_dialog, "trc"))
+    win.export_csv_action = _action(win, export_as, "&CSV…", partial(win.export_text_dialog, "csv"))
     f.addSeparator()
     _action(win, f, "&Quit", win.close, QtGui.QKeySequence.Quit)
 

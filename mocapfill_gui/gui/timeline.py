@@ -15,6 +15,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.gui.frame_axis import FrameAxis, subject_colour
 from mocapfill_gui.review.session import STATES, ReviewSession, State
 
 STATE_COLOURS = {
@@ -66,9 +67,16 @@ class GapTimeline(pg.PlotWidget):
     seek_requested = QtCore.Signal(int)
 
     def __init__(self, parent=None):
-        super().__init__(parent, background=(30, 30, 36), viewBox=TimeViewBox())
+        self.frame_axis = FrameAxis("bottom")
+        super().__init__(parent, background=(30, 30, 36), viewBox=TimeViewBox(), axisItems={"bottom": self.frame_axis})
         self.session: ReviewSession | None = None
-        self.labels: list[str] = []
+        self.labels: list[str] = []  # every marker's label, by marker index
+        self.row_labels: list[str] = []  # the rows shown, top to bottom
+        self.subjects: list[str] = []
+        self.subject_filter: str | None = None  # show only this subject's rows
+        self._row_of = np.zeros(0, np.int64)  # marker -> row shown (-1: filtered out)
+        self._marker_at = np.zeros(0, np.int64)  # row -> marker
+        self._bands: list[QtWidgets.QGraphicsRectItem] = []
         self.rate = 100.0
         self.n_frames = 0
         self.draw_seconds = 0.0  # time of the last full rebuild of the gap shapes
@@ -83,12 +91,13 @@ class GapTimeline(pg.PlotWidget):
         pi.setMenuEnabled(False)
         pi.hideButtons()
         pi.showGrid(x=True, y=False, alpha=0.15)
-        pi.setLabel("bottom", "frame")
+        pi.setLabel("bottom", "frame (the file's numbers)")
         font = QtGui.QFont()
         font.setPointSizeF(LABEL_POINTS)
         pi.getAxis("left").setStyle(tickFont=font)
         self.row_min_px = QtGui.QFontMetrics(font).height()  # a row this tall shows its label whole
         self.no_data: list[int] = []  # markers without a single sample in the take
+        self.first_frame = 0  # the file's number of frame index 0
         self.rows_note = ""
         vb = pi.getViewBox()
         vb.invertY(True)
@@ -149,42 +158,109 @@ class GapTimeline(pg.PlotWidget):
 
     # -- data --------------------------------------------------------------------------
     def set_session(
-        self, session: ReviewSession, labels: list[str], n_frames: int, rate: float, no_data: list[int] | None = None
+        self,
+        session: ReviewSession,
+        labels: list[str],
+        n_frames: int,
+        rate: float,
+        no_data: list[int] | None = None,
+        subjects: list[str] | None = None,
+        first_frame: int = 0,
     ) -> None:
-        """``no_data``: markers that have no sample at all (drawn hatched, not as gaps)."""
+        """``no_data``: markers that have no sample at all (drawn hatched, not as gaps);
+        ``subjects``: each marker's actor, whose rows are grouped together under a tinted band;
+        ``first_frame``: the file's number of frame index 0, shown on the axis."""
         self.session, self.labels, self.n_frames, self.rate = session, list(labels), int(n_frames), float(rate)
+        self.subjects = list(subjects) if subjects is not None else [""] * len(self.labels)
+        self.first_frame = int(first_frame)
+        self.frame_axis.set_offset(self.first_frame)
         self.no_data = sorted(no_data or [])
         gaps = session.gaps
         self._starts = np.fromiter((g.start for g in gaps), np.int64, len(gaps))
         self._stops = np.fromiter((g.stop for g in gaps), np.int64, len(gaps))
         self._rows = np.fromiter((g.marker for g in gaps), np.int64, len(gaps))
         self._index = {g: i for i, g in enumerate(gaps)}
-        order = np.lexsort((self._starts, self._rows))
-        self._by_row = {}
-        if len(order):
-            rows = self._rows[order]
-            cuts = np.flatnonzero(np.diff(rows)) + 1
-            for chunk in np.split(order, cuts):
-                self._by_row[int(self._rows[chunk[0]])] = chunk
         codes = {s: i for i, s in enumerate(STATES)}
         self._state = np.fromiter((codes[session.state(g)] for g in gaps), np.int8, len(gaps))
-        M = len(self.labels)
+        self.subject_filter = None
+        self._layout_rows()
+
+    def subject_names(self) -> list[str]:
+        return list(dict.fromkeys(s for s in self.subjects if s))
+
+    def set_subject_filter(self, subject: str | None) -> None:
+        """Show only ``subject``'s rows (None: every row)."""
+        if subject == self.subject_filter or self.session is None:
+            return
+        self.subject_filter = subject
+        self._layout_rows()
+
+    def _layout_rows(self) -> None:
+        """Rows grouped by subject (in the order each first appears), filtered, and their shapes."""
+        names = self.subject_names()
+        rank = {s: i for i, s in enumerate(names)}
+        markers = np.arange(len(self.labels))
+        if len(names) > 1:
+            markers = np.array(sorted(markers, key=lambda m: (rank.get(self.subjects[m], len(names)), m)), np.int64)
+        if self.subject_filter is not None:
+            markers = np.array([m for m in markers if self.subjects[m] == self.subject_filter], np.int64)
+        self._marker_at = markers.astype(np.int64)
+        self._row_of = np.full(len(self.labels), -1, np.int64)
+        self._row_of[self._marker_at] = np.arange(len(self._marker_at))
+        self.row_labels = [self.labels[m] for m in self._marker_at]
+        disp = self._row_of[self._rows] if len(self._rows) else self._rows
+        order = np.lexsort((self._starts, disp))
+        order = order[disp[order] >= 0] if len(order) else order
+        self._by_row = {}
+        if len(order):
+            rows = disp[order]
+            cuts = np.flatnonzero(np.diff(rows)) + 1
+            for chunk in np.split(order, cuts):
+                self._by_row[int(disp[chunk[0]])] = chunk
+        M, n_frames = len(self.row_labels), self.n_frames
         vb = self.getPlotItem().getViewBox()
-        vb.setLimits(xMin=-0.05 * n_frames - 10, xMax=1.05 * n_frames + 10, yMin=-1, yMax=M, minXRange=10)
+        vb.setLimits(xMin=-0.05 * n_frames - 10, xMax=1.05 * n_frames + 10, yMin=-1, yMax=max(M, 1), minXRange=10)
         vb.setRange(xRange=(0, max(n_frames, 1)), yRange=(-0.6, M - 0.4), padding=0)
         self._fit_rows()
-        nd = np.asarray(self.no_data, np.int64)
+        nd = self._row_of[np.asarray(self.no_data, np.int64)] if self.no_data else np.zeros(0, np.int64)
+        nd = nd[nd >= 0]
         self._no_data.setPath(rect_path(np.zeros(len(nd)), np.full(len(nd), max(n_frames, 1)), nd))
+        self._draw_bands(names)
         self._selected.hide()
         self._update_note()
         self._update_ticks()
         self.redraw()
+
+    def _draw_bands(self, names: list[str]) -> None:
+        """A faint band in each subject's colour behind its rows (only where actors share the take)."""
+        vb = self.getPlotItem().getViewBox()
+        for b in self._bands:
+            vb.removeItem(b)
+        self._bands = []
+        if len(names) < 2:
+            return
+        for i, s in enumerate(names):
+            rows = [r for r, m in enumerate(self._marker_at) if self.subjects[m] == s]
+            if not rows:
+                continue
+            band = QtWidgets.QGraphicsRectItem(
+                -0.05 * self.n_frames - 10, rows[0] - 0.5, 1.1 * self.n_frames + 20, rows[-1] - rows[0] + 1
+            )
+            colour = QtGui.QColor(*subject_colour(i), 28)
+            band.setBrush(QtGui.QBrush(colour))
+            band.setPen(QtGui.QPen(QtCore.Qt.NoPen))
+            band.setZValue(-5)
+            band.setToolTip(s)
+            vb.addItem(band)
+            self._bands.append(band)
 
     def _update_note(self) -> None:
         if self.session is None:
             text = ""
         elif not self.labels:
             text = "This take has no marker data (0 points): nothing to review or fill."
+        elif not self.row_labels:
+            text = f"No markers of {self.subject_filter} in this take."
         elif not self.session.gaps and self.no_data:
             text = f"No gaps to fill. {len(self.no_data)} marker(s) have no data at all in this take (hatched)."
         elif not self.session.gaps:
@@ -212,7 +288,7 @@ class GapTimeline(pg.PlotWidget):
     def _fit_rows(self) -> None:
         """Never start with rows too thin to label: show the top rows and let the rest scroll."""
         vb = self.getPlotItem().getViewBox()
-        M = len(self.labels)
+        M = len(self.row_labels)
         if M == 0 or vb.height() < 20:
             return
         (_, _), (y0, y1) = vb.viewRange()
@@ -233,9 +309,9 @@ class GapTimeline(pg.PlotWidget):
         step = max(1, int(np.ceil(self.row_min_px / max(self._row_px(), 1e-9) - 0.02)))  # 9.99 px rows are 10
         self.label_step = step
         self.getPlotItem().getAxis("left").setTicks(
-            [[(i, lab) for i, lab in enumerate(self.labels) if i % step == 0], []]
+            [[(i, lab) for i, lab in enumerate(self.row_labels) if i % step == 0], []]
         )
-        M = len(self.labels)
+        M = len(self.row_labels)
         first, last = max(0, int(np.ceil(y0))), min(M - 1, int(np.floor(y1)))
         note = (
             f"rows {first + 1}-{last + 1} of {M} (Shift+wheel or drag to scroll)"
@@ -261,8 +337,9 @@ class GapTimeline(pg.PlotWidget):
     def redraw(self) -> None:
         t0 = time.perf_counter()
         for code, s in enumerate(STATES):
-            sel = self._state == code
-            self._paths[s].setPath(rect_path(self._starts[sel], self._stops[sel], self._rows[sel]))
+            disp = self._row_of[self._rows] if len(self._rows) else self._rows
+            sel = (self._state == code) & (disp >= 0)
+            self._paths[s].setPath(rect_path(self._starts[sel], self._stops[sel], disp[sel]))
         self.draw_seconds = time.perf_counter() - t0
 
     def drawn_gaps(self) -> dict[str, list[Gap]]:
@@ -300,8 +377,16 @@ class GapTimeline(pg.PlotWidget):
         if gap is None:
             self._selected.hide()
             return
-        self._selected.setRect(QtCore.QRectF(gap.start, gap.marker - ROW_HALF - 0.08, gap.frames, 2 * ROW_HALF + 0.16))
+        row = self.row_of(gap.marker)
+        if row < 0:  # filtered out
+            self._selected.hide()
+            return
+        self._selected.setRect(QtCore.QRectF(gap.start, row - ROW_HALF - 0.08, gap.frames, 2 * ROW_HALF + 0.16))
         self._selected.show()
+
+    def row_of(self, marker: int) -> int:
+        """The row a marker is drawn in, -1 when the subject filter hides it."""
+        return int(self._row_of[marker]) if 0 <= marker < len(self._row_of) else -1
 
     def show_gap(self, gap: Gap, margin: int | None = None) -> None:
         """Scroll (without zooming in further than needed) so ``gap`` is visible."""
@@ -311,9 +396,10 @@ class GapTimeline(pg.PlotWidget):
             width = max(x1 - x0, gap.frames * 1.5)
             mid = (gap.start + gap.stop) / 2
             vb.setXRange(mid - width / 2, mid + width / 2, padding=0)
-        if not y0 + 0.4 <= gap.marker <= y1 - 0.4:  # scroll the rows (keeping their height) to the gap's marker
+        row = self.row_of(gap.marker)
+        if row >= 0 and not y0 + 0.4 <= row <= y1 - 0.4:  # scroll the rows (keeping their height) to the gap's row
             span = y1 - y0
-            top = min(max(gap.marker - span / 2, -0.6), max(len(self.labels) - 0.4 - span, -0.6))
+            top = min(max(row - span / 2, -0.6), max(len(self.row_labels) - 0.4 - span, -0.6))
             vb.setYRange(top, top + span, padding=0)
 
     def gap_at(self, frame: float, row: float) -> Gap | None:
@@ -341,8 +427,9 @@ class GapTimeline(pg.PlotWidget):
     def describe(self, gap: Gap) -> str:
         label = self.labels[gap.marker] if gap.marker < len(self.labels) else gap.marker
         state = self.session.state(gap) if self.session else ""
+        first = getattr(self, "first_frame", 0)
         return (
-            f"{label}: frames {gap.start}-{gap.stop - 1} ({gap.frames} frames, "
+            f"{label}: frames {first + gap.start}..{first + gap.stop - 1} ({gap.frames} frames, "
             f"{gap.start / self.rate:.2f}-{gap.stop / self.rate:.2f} s, {gap.frames / self.rate:.2f} s) - {state}"
         )
 
@@ -366,8 +453,9 @@ class GapTimeline(pg.PlotWidget):
         gap = self.gap_at(p.x(), p.y())
         text = self.describe(gap) if gap is not None else ""
         row = int(round(p.y()))
-        if gap is None and row in self.no_data and 0 <= row < len(self.labels):
-            text = f"{self.labels[row]}: no data in the whole take (nothing to fill from)"
+        marker = int(self._marker_at[row]) if 0 <= row < len(self._marker_at) else -1
+        if gap is None and marker in self.no_data:
+            text = f"{self.labels[marker]}: no data in the whole take (nothing to fill from)"
         if text != self.hover_text:
             self.hover_text = text
             if text:

@@ -2,7 +2,8 @@
 
 Positions are shown in millimetres whatever the file's units, with z up as in the takes.
 Neighbour poses (the database poses a prior fill was built from) are drawn as faint stick
-figures, so the technician sees what the fill rests on.
+figures, so the technician sees what the fill rests on. Where several actors share the take,
+each has their own colour (markers and sticks) and their name above the head.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import pyqtgraph.opengl as gl
 from PySide6 import QtGui
 
 from mocapfill_gui.engine.api import NeighbourTrace
+from mocapfill_gui.gui.frame_axis import subject_colour
 
 TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
 VISIBLE = (0.85, 0.88, 0.95, 1.0)
@@ -40,6 +42,9 @@ class View3D(gl.GLViewWidget):
         self.positions: np.ndarray | None = None  # (F, M, 3) in mm, fills applied
         self.filled: np.ndarray | None = None  # (F, M) True where a shown sample is a fill
         self.sticks = np.zeros((0, 2), np.int64)
+        self.subjects: list[str] = []
+        self.subject_rgba = np.zeros((0, 4), np.float32)  # per marker: its actor's colour
+        self.name_items: list = []  # one label per actor, above the head
         self.scale = 1.0
         self.frame = 0
         self.follow = False
@@ -68,10 +73,18 @@ class View3D(gl.GLViewWidget):
         self.highlight_shown = False
         self.setCameraPosition(distance=5000, elevation=12, azimuth=-70)
 
-    def set_take(self, positions: np.ndarray, filled: np.ndarray, sticks: list[tuple[int, int]], units: str) -> None:
+    def set_take(
+        self,
+        positions: np.ndarray,
+        filled: np.ndarray,
+        sticks: list[tuple[int, int]],
+        units: str,
+        subjects: list[str] | None = None,
+    ) -> None:
         self.scale = TO_MM.get(units, 1.0)
         self.positions, self.filled = positions, filled
         self.sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
+        self._set_subjects(list(subjects) if subjects is not None else [""] * positions.shape[1])
         self.trace = None
         self.selected_marker = None
         self.frame = 0
@@ -103,6 +116,34 @@ class View3D(gl.GLViewWidget):
         self.grid.setSize(size, size)
         self.grid.translate(float(mid[0]), float(mid[1]), float(min(lo[2], 0.0)))
 
+    def _set_subjects(self, subjects: list[str]) -> None:
+        for item in self.name_items:
+            self.removeItem(item)
+        self.name_items = []
+        self.subjects = subjects
+        names = list(dict.fromkeys(s for s in subjects if s))
+        rgba = np.tile(np.array(VISIBLE, np.float32), (len(subjects), 1))
+        if len(names) > 1:
+            for i, name in enumerate(names):
+                colour = np.array([*(c / 255 for c in subject_colour(i)), 1.0], np.float32)
+                rgba[[m for m, s in enumerate(subjects) if s == name]] = colour
+                item = gl.GLTextItem(text=name, color=QtGui.QColor(*subject_colour(i)))
+                item.subject = name
+                self.addItem(item)
+                self.name_items.append(item)
+        self.subject_rgba = rgba
+
+    def _place_names(self, pose: np.ndarray, ok: np.ndarray) -> None:
+        for item in self.name_items:
+            mine = ok & np.array([s == item.subject for s in self.subjects])
+            if mine.any():
+                top = pose[mine]
+                at = np.array([top[:, 0].mean(), top[:, 1].mean(), top[:, 2].max() + 250.0])
+                item.setData(pos=at.astype(np.float64))
+                item.setVisible(True)
+            else:
+                item.setVisible(False)
+
     def _first_full_frame(self) -> int:
         ok = np.isfinite(self.positions).all(axis=2).mean(axis=1)
         return int(np.argmax(ok))
@@ -125,19 +166,30 @@ class View3D(gl.GLViewWidget):
         f = min(self.frame, self.positions.shape[0] - 1)
         pose = self.positions[f] * self.scale
         ok = np.isfinite(pose).all(axis=1)
-        colours = np.where(self.filled[f][:, None], FILLED, VISIBLE)[ok].astype(np.float32)
+        base = self.subject_rgba if len(self.subject_rgba) == len(ok) else np.tile(VISIBLE, (len(ok), 1))
+        colours = np.where(self.filled[f][:, None], FILLED, base)[ok].astype(np.float32)
         self.markers.setData(pos=pose[ok].astype(np.float32), color=colours)
+        self._place_names(pose, ok)
         m = self.selected_marker
         self.highlight_shown = m is not None and 0 <= m < len(ok) and bool(ok[m])
         self.highlight.setData(
             pos=pose[m : m + 1].astype(np.float32) if self.highlight_shown else np.zeros((0, 3), np.float32)
         )
-        self.bones.setData(pos=stick_segments(pose, self.sticks))
+        self.bones.setData(pos=stick_segments(pose, self.sticks), color=self._stick_colours(pose))
         if self.follow and ok.any():
             c = pose[ok].mean(axis=0)  # follow on the ground plane; height stays where the user put it
             self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), self.opts["center"].z())
             self.update()
         self._draw_neighbours()
+
+    def _stick_colours(self, pose: np.ndarray):
+        """One colour for every stick, or per-vertex colours by actor where several share the take."""
+        if not self.name_items or len(self.sticks) == 0:
+            return STICK
+        a, b = pose[self.sticks[:, 0]], pose[self.sticks[:, 1]]
+        ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+        rgba = self.subject_rgba[self.sticks[ok, 0]] * np.array([0.8, 0.8, 0.8, 0.9], np.float32)
+        return np.repeat(rgba, 2, axis=0) if len(rgba) else STICK
 
     def _draw_neighbours(self) -> None:
         t = self.trace

@@ -314,7 +314,7 @@ def reference_layout(path: Path) -> tuple[list[str], tuple[str, ...]]:
         take = load_take(path)
     except TakeError as e:
         raise PriorError(e.path, e.problem) from None
-    labels = usable_labels(take.positions, take.canonical)
+    labels = list(dict.fromkeys(usable_labels(take.positions, take.canonical)))  # one actor's, where several are
     if len(labels) < 3:
         raise PriorError(path, "has fewer than three labelled markers; cannot start a database from it")
     try:
