@@ -60,7 +60,7 @@ def test_takes_without_points_or_gaps_open_cleanly(qtbot, make_window, gui_env, 
     assert gui_env.messages[-1][1] == "Nothing to export"
     assert not [m for m in gui_env.messages if m[0] == "error"]
     if name == "Kistler.c3d":
-        assert w.table.threshold.suffix() == ""  # no "5.0 unknown"
+        assert w.table.threshold.suffix() == " mm"  # errors read in mm whatever the file says (never "unknown")
 
 
 def test_a_huge_gap_keeps_the_curves_inside_the_take(qtbot, make_window, gui_env, take_path):  # noqa: F811
@@ -80,18 +80,21 @@ def test_table_names_the_last_frame_and_undo_uses_the_same_numbers(qtbot, make_w
     w = make_window()
     w.open_take(cut_take)
     model = w.table.model
-    last = COLUMNS.index("Last")
+    last, first = COLUMNS.index("Last"), COLUMNS.index("First")
     assert "Stop" not in COLUMNS
     tip = model.headerData(last, QtCore.Qt.Horizontal, QtCore.Qt.ToolTipRole)
-    assert "inclusive" in tip and "Last + 1" in tip
+    assert "inclusive" in tip and "numbered as in the file" in tip
     g = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
     row = model.rows[g]
-    assert model.data(model.index(row, last)) == g.stop - 1
+    f0 = w.take.first_frame  # 01_01.c3d numbers its first frame 40
+    assert f0 == 40
+    assert model.data(model.index(row, first)) == f0 + g.start and model.data(model.index(row, last)) == f0 + g.stop - 1
     w.select_gap(g)
     fill(qtbot, w, "linear")
     w.accept()
-    assert w.undo_stack.undoText() == f"Accept LELB {g.start}-{g.stop - 1}"
-    assert f"{g.start}-{g.stop - 1}" in w.timeline.describe(g)
+    assert w.undo_stack.undoText() == f"Accept LELB {f0 + g.start}..{f0 + g.stop - 1}"
+    assert f"{f0 + g.start}..{f0 + g.stop - 1}" in w.timeline.describe(g)
+    assert w.timeline.frame_axis.tickStrings([0.0], 1.0, 100)[0] == str(f0)  # the axis shows file numbers
 
 
 def test_shortcuts_do_not_fire_while_typing_in_a_spin_box(qtbot, make_window, gui_env, cut_take):  # noqa: F811
@@ -249,7 +252,7 @@ def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env,
     chosen = outcome.method.split(":", 1)[1]
     assert outcome.method.startswith("auto:") and f"({chosen} 1)" in w.statusBar().currentMessage()
     title = w.curves.plots[0].titleLabel.text
-    assert outcome.method in title and f"quality {outcome.quality:.2f}" in title
+    assert outcome.method in title and f"est. error {outcome.quality:.1f} mm" in title  # Vicon.c3d is in mm
     model = w.table.model
     row = model.rows[knee]
     assert model.data(model.index(row, COLUMNS.index("Method"))) == outcome.method
@@ -343,7 +346,7 @@ def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, m
     line.sigDragged.emit(line)
     line.sigPositionChangeFinished.emit(line)
     assert w.playback.frame == w.take.n_frames - 1 and line.value() == w.take.n_frames - 1
-    assert str(w.take.n_frames - 1) in w.status_frame.text()
+    assert f"frame {w.take.frame_number(w.take.n_frames - 1)} of" in w.status_frame.text()  # the file's numbers
 
 
 @pytest.mark.slow
@@ -376,6 +379,12 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
         name="big",
         path=Path("/synthetic/big.c3d"),
         fill_context=lambda: None,
+        first_frame=1,
+        subject_of=[""] * M,
+        display_labels=labels,
+        subject_names=[],
+        multi_subject=False,
+        frame_number=lambda i: 1 + i,
     )
     session = ReviewSession(str(take.path), "0" * 64, gaps, labels, F, 120.0)
     w = make_window()

@@ -165,7 +165,7 @@ def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, 
     assert w.timeline.playhead.value() == w.playback.frame
     before = w.playback.frame
     qtbot.keyClick(w, QtCore.Qt.Key_Right)
-    assert w.playback.frame == before + 1 and str(before + 1) in w.status_frame.text()
+    assert w.playback.frame == before + 1 and f"frame {w.take.frame_number(before + 1)} of" in w.status_frame.text()
 
 
 def test_cancel_button_stops_a_running_fill(qtbot, make_window, gui_env):  # noqa: F811

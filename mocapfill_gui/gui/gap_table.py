@@ -15,7 +15,7 @@ from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 
 # First and Last are the file's own frame numbers, both inclusive, as the CLI prints them
-COLUMNS = ["Marker", "Subject", "First", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group"]
+COLUMNS = ["Marker", "First", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group", "Subject"]
 NUMERIC = {"First", "Last", "Frames", "Quality", "Seconds"}
 HEADER_TIPS = {
     "Subject": "the actor the marker belongs to",
