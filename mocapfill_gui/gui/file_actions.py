@@ -15,8 +15,9 @@ from PySide6 import QtCore, QtWidgets
 from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.label_map import relabel
-from mocapfill_gui.engine.prior.database import MarkerSetMismatch, usable_labels
+from mocapfill_gui.engine.prior.database import MarkerSetMismatch, PriorError, usable_labels
 from mocapfill_gui.engine.prior.resolve import resolve_prior
+from mocapfill_gui.engine.subjects import split_by_subject
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.prior_memory import PriorMemory
 from mocapfill_gui.gui.settings import add_recent, recent_files, remove_recent
@@ -156,14 +157,16 @@ class FileActions:
             self.label_map = tuple(tuple(p) for p in best.get("label_map") or [])
             self.set_prior(best["paths"], check=False, remember=False)
             return
-        entry = memory.entry(self.prior) if self.prior else None
-        if entry is None and self.prior:
+        if self.prior and memory.entry(self.prior) is None:
             return  # a prior whose marker set is not known yet: the check says whether it serves
-        if self.prior and entry is not None:
+        known = memory.entries()
+        recent = memory.entry(self.prior) if self.prior else (known[0] if known else None)
+        if self.prior:
             self.set_prior(None, check=False, remember=False)
-            self._prior_unusable(entry["paths"], PriorMemory.mismatch_text(entry, labels))
+        if recent is not None:  # say why the prior in use does not come along
+            self._prior_unusable(recent["paths"], PriorMemory.mismatch_text(recent, labels))
         else:
-            self._offer_prior_from_folder("no prior database for this marker set; fills use the take's own frames")
+            self._offer_prior_from_folder("no prior database for this marker set yet; fills use the take's own frames")
 
     def _prior_unusable(self, paths: list[str], why: str) -> None:
         name = ", ".join(Path(p).name for p in paths[:2])
@@ -249,15 +252,26 @@ class FileActions:
         label_map, demo = self.label_map, getattr(self, "_prior_is_demo", False)
 
         def check(progress, cancel):
-            try:
-                return resolve_prior(list(paths), ctx, opts)
-            except MarkerSetMismatch as e:  # an answer, not a failure: said in one line
-                return e
+            """The database if it serves any actor of the take (each is matched on their own)."""
+            answer: MarkerSetMismatch | PriorError | None = None
+            for part in split_by_subject(ctx):
+                try:
+                    return resolve_prior(list(paths), part.ctx, opts)
+                except MarkerSetMismatch as e:  # an answer, not a failure: said in one line
+                    answer = e
+                except PriorError as e:  # e.g. a prop among the subjects, with no root to place
+                    answer = answer or e
+            if isinstance(answer, MarkerSetMismatch) or answer is None:
+                return answer
+            raise answer
 
         call = BackgroundCall(check, self)
         self.statusBar().showMessage("reading the prior database…")
+        take = self.take
 
         def ok(db):
+            if self.take is not take or self.prior != list(paths):
+                return  # the take or the prior changed while this check ran: it answers nothing now
             if isinstance(db, MarkerSetMismatch):
                 self._prior_labels = db.db_labels
                 if not demo:
@@ -272,6 +286,8 @@ class FileActions:
             self.prior_checked.emit(True)
 
         def bad(message: str):
+            if self.take is not take:
+                return
             if self.prior == list(paths):
                 self.set_prior(None, check=False, remember=False)
             self._prior_unusable(list(paths), message)

@@ -138,7 +138,7 @@ class View3D(gl.GLViewWidget):
             mine = ok & np.array([s == item.subject for s in self.subjects])
             if mine.any():
                 top = pose[mine]
-                at = np.array([top[:, 0].mean(), top[:, 1].mean(), top[:, 2].max() + 250.0])
+                at = np.array([top[:, 0].mean(), top[:, 1].mean(), top[:, 2].max() + 120.0])
                 item.setData(pos=at.astype(np.float64))
                 item.setVisible(True)
             else:
