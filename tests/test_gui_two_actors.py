@@ -146,3 +146,45 @@ def test_prior_of_another_marker_set_is_one_line_and_remembered_per_set(
     assert json.loads((db / "manifest.json").read_text())["labels"]
     assert w.open_take(cmu / "85_02.c3d") and w.prior == [str(cmu / "HDM_mm_01-02_03_120.c3d")]
     assert w.open_take(vicon / "a.c3d") and w.prior == [str(db)]
+
+
+def _renamed_copy(take, out):
+    """``take`` written again with every label renamed (LWRA -> l_wra): same markers, other names."""
+    labels = [f"{c[0]}_{c[1:]}".lower() for c in take.canonical]
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [float(take.rate)]
+    c["parameters"]["POINT"]["LABELS"]["value"] = labels
+    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    pts = np.ones((4, take.n_markers, take.n_frames))
+    pts[:3] = np.transpose(take.positions, (2, 1, 0))
+    pts[:3, take.canonical.index("LWRA"), 300:420] = np.nan
+    c["data"]["points"] = pts
+    c.write(str(out))
+    return out
+
+
+def test_label_map_lets_a_cmu_prior_serve_renamed_labels(qtbot, make_window, gui_env, take_path, tmp_path, monkeypatch):  # noqa: F811
+    from mocapfill_gui.core.take import load_take
+    from mocapfill_gui.gui.label_map_dialog import LabelMapDialog
+
+    renamed = _renamed_copy(load_take(take_path("85_02.c3d")), tmp_path / "renamed.c3d")
+    w = make_window()
+    assert w.open_take(renamed)
+    prior = [str(take_path("HDM_mm_01-02_03_120.c3d"))]
+    with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
+        w.set_prior(prior)
+    assert checked.args == [False] and "the take shares 0 of its markers" in w.fill_panel.prior_note.text()
+
+    def accept_suggestions(dlg: LabelMapDialog) -> bool:
+        dlg.suggest()
+        assert "41 of the database's 41 markers are matched" in dlg.note.text()
+        return True
+
+    monkeypatch.setattr(dialogs, "run_dialog", accept_suggestions)
+    with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
+        assert w.edit_label_map()
+    assert checked.args == [True] and w.prior == prior and len(w.label_map) == 41
+    assert ("l_wra", "LWRA") in w.label_map and w.fill_panel.options(w.prior, w.label_map).label_map == w.label_map
+    w.select_gap(w.session.gaps[0])
+    outcomes = fill(qtbot, w, "prior", timeout=120000)
+    assert outcomes[0].method == "prior" and "HDM" in " ".join(outcomes[0].neighbours.sources)
