@@ -9,7 +9,7 @@ review session and the CLI show that reason to the technician.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -148,6 +148,23 @@ class FillContext:
             tuple(take.subject_of),
             tuple(take.display_labels),
             int(take.first_frame),
+        )
+
+    def __post_init__(self) -> None:
+        n = self.positions.shape[1] if self.positions.ndim == 3 else len(self.labels)
+        for what, seq in (("labels", self.labels), ("subjects", self.subjects), ("names", self.names)):
+            if seq and len(seq) != n:
+                raise ValueError(f"FillContext: {len(seq)} {what} for {n} markers")
+
+    def select(self, markers: Sequence[int]) -> FillContext:
+        """The context of ``markers`` only (every per-marker field follows)."""
+        idx = [int(m) for m in markers]
+        return replace(
+            self,
+            positions=self.positions[:, idx],
+            labels=[self.labels[i] for i in idx],
+            subjects=tuple(self.subjects[i] for i in idx) if self.subjects else (),
+            names=tuple(self.names[i] for i in idx) if self.names else (),
         )
 
     def subject_of(self, marker: int) -> str:

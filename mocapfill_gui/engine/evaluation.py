@@ -26,7 +26,7 @@ def labelled_only(ctx: FillContext) -> FillContext:
     """Drop unlabelled points (``*0``, ``*1``...): in HDM05 they duplicate real markers, so a
     benchmark that hides a marker but keeps its copy would measure nothing."""
     keep = [i for i, l in enumerate(ctx.labels) if not l.startswith("*")]
-    return replace(ctx, positions=ctx.positions[:, keep], labels=[ctx.labels[i] for i in keep])
+    return ctx.select(keep)
 
 
 @dataclass

@@ -67,13 +67,7 @@ def split_by_subject(ctx: FillContext) -> list[SubjectPart]:
     parts = []
     for s in names:
         cols = np.flatnonzero(subjects == s)
-        sub = replace(
-            ctx,
-            positions=ctx.positions[:, cols],
-            labels=[ctx.labels[int(i)] for i in cols],
-            subjects=(s,) * len(cols),
-            names=tuple(ctx.name_of(int(i)) for i in cols),
-        )
+        sub = replace(ctx.select(cols.tolist()), names=tuple(ctx.name_of(int(i)) for i in cols))
         parts.append(SubjectPart(s, cols, sub, ctx.n_markers))
     return parts
 
