@@ -24,6 +24,7 @@ def _points(path):
     return np.transpose(ezc3d.c3d(str(path))["data"]["points"][:3], (2, 1, 0))
 
 
+@pytest.mark.slow
 def test_ambiguous_bare_label_is_a_usage_error(two_actors, tmp_path):
     path = two_actors[0]
     p = mocapfill("fill", path, "-o", tmp_path / "o.c3d", "--method", "linear", "--markers", "LWRA")
@@ -60,6 +61,7 @@ def test_two_actor_take_filled_from_the_prior_with_a_report(two_actors, tmp_path
         assert np.isfinite(err).all() and np.sqrt(np.mean(err**2)) < 80.0
 
 
+@pytest.mark.slow
 def test_max_quality_leaves_poor_fills_missing_and_json_goes_to_stdout(take_path, tmp_path):
     take = load_take(take_path("85_02.c3d"))
     i = take.canonical.index
@@ -95,6 +97,7 @@ def test_metres_take_reports_millimetres(vendor_path, tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_qualisys_frame_numbers_start_at_705(vendor_path, tmp_path):
     take = load_take(vendor_path("Qualisys.c3d"))
     cut = write_with_gaps(take, [(3, 0, 10), (7, 100, 150)], tmp_path / "q.c3d")
@@ -122,6 +125,7 @@ def _reviewed(path):
     return take, session, store, ben, anna_wrist
 
 
+@pytest.mark.slow
 def test_export_reads_the_review_and_writes_trc_csv_c3d(two_actors, tmp_path):
     src = tmp_path / "take.c3d"
     src.write_bytes(two_actors[0].read_bytes())

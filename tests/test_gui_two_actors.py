@@ -104,6 +104,7 @@ def test_metres_take_shows_mm_and_scales_the_threshold(qtbot, make_window, gui_e
     assert w.session.state(g) == ACCEPTED and "mm" in w.undo_stack.undoText()
 
 
+@pytest.mark.slow
 def test_prior_of_another_marker_set_is_one_line_and_remembered_per_set(
     qtbot,
     make_window,  # noqa: F811
@@ -163,6 +164,7 @@ def _renamed_copy(take, out):
     return out
 
 
+@pytest.mark.slow
 def test_label_map_lets_a_cmu_prior_serve_renamed_labels(qtbot, make_window, gui_env, take_path, tmp_path, monkeypatch):  # noqa: F811
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.gui.label_map_dialog import LabelMapDialog
