@@ -77,6 +77,11 @@ def _jsonable(v):
     return str(v)
 
 
+def review_name(sha256: str) -> str:
+    """The autosave's JSON in its folder: one per version of the take."""
+    return f"review-{sha256[:16]}.json"
+
+
 class ReviewStore:
     """Saves and restores one session; install ``store.save`` as ``session.autosave``."""
 
@@ -116,7 +121,7 @@ class ReviewStore:
 
     @property
     def json_path(self) -> Path:
-        return self.folder / f"review-{self.sha256[:16]}.json"
+        return self.folder / review_name(self.sha256)
 
     def _cand_path(self, cid: str) -> Path:
         return self.folder / f"{self.prefix}{cid}.npz"
@@ -319,10 +324,14 @@ def read_review(take) -> tuple[ReviewSession, Path | None]:
     from mocapfill_gui.core.gaps import find_gaps
 
     session = new_session(take, take.sha256, find_gaps(take.positions).gaps)
-    store = ReviewStore.for_take(take.path, take.sha256)
-    if not store.json_path.exists():
+    folder = sidecar_folder(take.path, take.sha256)
+    if not (folder / review_name(take.sha256)).exists():  # no store: it would make the folder
         return session, None
-    store.load_into(session, sweep=False)
+    store = ReviewStore(folder, take.sha256)
+    try:
+        store.load_into(session, sweep=False)
+    finally:
+        store.close()
     return session, store.folder
 
 
