@@ -60,20 +60,15 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
 
 def child_build(size: int, out: Path) -> dict:
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine.prior.database import (
-        PriorDatabase,
-        append_chunk,
-        make_chunk,
-        save_database,
-        usable_labels,
-    )
+    from mocapfill_gui.engine.prior.database import make_chunk, usable_labels
     from mocapfill_gui.engine.prior.normalise import find_root_cluster
+    from mocapfill_gui.engine.prior.storage import append_chunk, create_database, write_manifest
 
     t0 = time.perf_counter()
     takes = [load_take(TAKES / f) for f in PRIOR_TAKES]
     labels = usable_labels(takes[0].positions, takes[0].canonical)
     cluster = find_root_cluster(takes[0].positions, takes[0].canonical)
-    db = save_database(PriorDatabase(labels, cluster), out)
+    db = create_database(out, labels, cluster)
     rng = np.random.default_rng(size)
     total, i = 0, 0
     while total < size:
@@ -94,10 +89,10 @@ def child_build(size: int, out: Path) -> dict:
             source=str(t.path),
             sha256=f"synthetic-{size}-{i}",
         )
-        append_chunk(db, chunk, write_manifest=False)
+        append_chunk(db, chunk, write=False)
         total += n
         i += 1
-    save_database(db, out)
+    write_manifest(db)
     build_s = time.perf_counter() - t0
     size_b = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
     return {
@@ -128,8 +123,8 @@ def child_fill(db_path: Path, scan: bool) -> dict:
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine.api import FillContext, FillOptions
     from mocapfill_gui.engine.dispatch import fill_gaps
-    from mocapfill_gui.engine.prior.database import load_database
     from mocapfill_gui.engine.prior.neighbours import CACHE
+    from mocapfill_gui.engine.prior.storage import load_database
 
     t0 = time.perf_counter()
     db = load_database(db_path)

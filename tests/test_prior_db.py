@@ -11,13 +11,8 @@ import pytest
 
 from mocapfill_gui.cli import prior_cmd
 from mocapfill_gui.core.take import file_sha256
-from mocapfill_gui.engine.prior.database import (
-    PriorError,
-    add_to_database,
-    build_database,
-    load_database,
-    save_database,
-)
+from mocapfill_gui.engine.prior.database import PriorError, build_database
+from mocapfill_gui.engine.prior.storage import add_to_database, load_database, save_database
 
 
 def _digest(folder):

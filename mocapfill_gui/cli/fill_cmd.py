@@ -144,7 +144,7 @@ def run(args) -> int:
     out = export_take(take, fills, args.output, overwrite=args.overwrite)
     report = build_report(take, decisions, options.method, str(out.path), max_q)
     if report_path is not None:
-        write_atomically(report_path, (json.dumps(report, indent=1) + "\n").encode())
+        write_atomically(report_path, (json.dumps(report, indent=1) + "\n").encode(), overwrite=args.overwrite)
     if args.json:
         json.dump(report, sys.stdout, indent=1)
         print()

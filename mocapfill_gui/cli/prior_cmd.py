@@ -1,4 +1,4 @@
-"""``mocapfill prior build|add|info``: make, grow and inspect a prior database.
+"""``mocapfill prior build|add|info|verify``: make, grow, inspect and check a prior database.
 
 The lead's ``cli/main.py`` calls ``add_parser(subparsers)`` and dispatches to ``run(args)``.
 """
@@ -9,12 +9,13 @@ import argparse
 import sys
 import time
 
-from mocapfill_gui.engine.prior.database import (
-    PriorError,
+from mocapfill_gui.engine.prior.database import PriorError, build_database
+from mocapfill_gui.engine.prior.storage import (
     add_to_database,
-    build_database,
+    check_new_database,
     load_database,
     save_database,
+    verify_database,
 )
 
 
@@ -33,6 +34,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     a.add_argument("sources", nargs="+", help="C3D files or folders")
     i = sub.add_parser("info", help="list a database's sources and size")
     i.add_argument("database", help="database folder")
+    v = sub.add_parser("verify", help="check every array of a database against its recorded checksum")
+    v.add_argument("database", help="database folder")
     p.set_defaults(run=run)
     return p
 
@@ -51,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         if args.prior_command == "build":
             t0 = time.perf_counter()
+            check_new_database(args.output)  # before minutes of reading takes
             db = build_database(args.sources, progress=_report)
             save_database(db, args.output)
             _print_skipped(db.skipped)
@@ -61,7 +65,13 @@ def run(args: argparse.Namespace) -> int:
         elif args.prior_command == "add":
             before = set(load_database(args.database).skipped)
             db, new = add_to_database(args.database, args.sources, progress=_report)
-            _print_skipped([s for s in db.skipped if s not in before])
+            skipped = [s for s in db.skipped if s not in before]
+            _print_skipped(skipped)
+            unfit = [s for s in skipped if not s.endswith("already in the database")]
+            if not new and unfit:
+                print(f"mocapfill prior: {db.path}: none of the takes given fit the database "
+                      f"({len(unfit)} skipped, listed above); nothing was added", file=sys.stderr)  # fmt: skip
+                return 1
             print(
                 f"added {len(new)} takes ({sum(c.n_frames for c in new)} frames) to {db.path}; now {db.n_frames} frames"
             )
@@ -75,6 +85,14 @@ def run(args: argparse.Namespace) -> int:
                 print(f"  {s['frames']:8d} frames  {s['rate']:g} Hz  {s['sha256'][:12]}  {s['source']}")
             for s in info["skipped"]:
                 print(f"  skipped: {s}")
+            print("  checked: manifest, and each array's shape, size and sampled checksum ('prior verify': all bytes)")
+        elif args.prior_command == "verify":
+            problems = verify_database(args.database)
+            for s in problems:
+                print(f"mocapfill prior: {s}", file=sys.stderr)
+            if problems:
+                return 1
+            print(f"{args.database}: every array matches its checksum")
         else:  # argparse enforces the choice; kept for direct callers
             print(f"mocapfill prior: unknown command {args.prior_command!r}", file=sys.stderr)
             return 1

@@ -163,8 +163,8 @@ def _param_value(raw: bytes, ptype: int, dims: tuple[int, ...], proc: int):
         if len(dims) <= 1:
             return text.rstrip()
         width = dims[0]
-        if width == 0:
-            return [""] * int(np.prod(dims[1:]))
+        if width == 0:  # no characters at all: no strings, however many the other dimensions claim
+            return []
         return [text[i : i + width].rstrip() for i in range(0, len(text), width)]
     if ptype == 1:
         return np.frombuffer(raw, dtype=np.uint8).copy()
@@ -266,7 +266,36 @@ def read_layout(path: Path) -> Layout:
         labels = point_labels(lay)
         if len(labels) < h_points:
             raise FormatProblem(f"POINT:LABELS names {len(labels)} markers but the file has {h_points} points")
+    if lay.n_frames and not (np.isfinite(lay.rate) and lay.rate > 0):
+        raise FormatProblem(f"frame rate is {lay.rate:g}: a take needs a positive frame rate to be placed in time")
+    _check_rotations(lay)
     return lay
+
+
+ROTATION_WORDS = 17  # a 4x4 matrix and a reliability word per rotation sample
+
+
+def _check_rotations(lay: Layout) -> None:
+    """A ROTATION block (orientation data, e.g. Theia3D) must fit in the file like the points.
+
+    mocapfill does not read rotations, but a file cut inside them is still a damaged file;
+    without this check it would open as if nothing were missing.
+    """
+    group = lay.parameters.get("ROTATION")
+    if not group or not lay.n_frames:
+        return
+    used, start, ratio = (_first(lay.param("ROTATION", k), 0) for k in ("USED", "DATA_START", "RATIO"))
+    used, start, ratio = int(used or 0) & 0xFFFF, int(start or 0) & 0xFFFF, max(1, int(ratio or 1) & 0xFFFF)
+    if not used:
+        return
+    if start < 2:
+        raise FormatProblem(f"ROTATION:DATA_START is {start}, not a block of the file")
+    needed = (start - 1) * 512 + lay.n_frames * ratio * used * ROTATION_WORDS * lay.word
+    if needed > lay.file_size:
+        raise FormatProblem(
+            f"file is truncated: its rotation data needs {needed} bytes ({lay.n_frames} frames of {used} "
+            f"rotations) but the file has {lay.file_size}"
+        )
 
 
 U16_FULL = 0xFFFF  # a 16-bit frame field at its ceiling says "this many or more"

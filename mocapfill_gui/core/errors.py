@@ -6,6 +6,7 @@ exit 1; GUI: a message box) and tells them apart from bugs with ``isinstance``, 
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 
 
@@ -24,3 +25,19 @@ class TakeError(MocapfillError):
 
 class ExportError(MocapfillError):
     """A cleaned take (or another output) could not be written; nothing partial was left."""
+
+
+_OS_WORDS = {
+    errno.ENOSPC: "no space left on the disk (or no free file entries)",
+    errno.EDQUOT: "the disk quota is exceeded",
+    errno.EROFS: "the folder is on a read-only file system",
+    errno.EACCES: "permission denied: the folder cannot be written",
+    errno.EPERM: "the operation is not permitted (a read-only or immutable folder?)",
+    errno.ENAMETOOLONG: "the file name is too long",
+    errno.ENOENT: "the folder does not exist (any more)",
+}
+
+
+def describe_os_error(e: OSError) -> str:
+    """An operating-system error in the technician's words."""
+    return _OS_WORDS.get(e.errno or 0, e.strerror or str(e))

@@ -11,17 +11,17 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
-from mocapfill_gui.core.errors import ExportError
-from mocapfill_gui.core.files import create_temp
+from mocapfill_gui.core.errors import ExportError, describe_os_error
+from mocapfill_gui.core.files import atomic_output
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.take import Take, parse_take
+from mocapfill_gui.core.take import Take
 
 log = logging.getLogger(__name__)
 
@@ -73,21 +73,28 @@ def patch_bytes(take: Take, data: bytearray, fills: Mapping[Gap, np.ndarray]) ->
     return written
 
 
-def _verify(take: Take, tmp: Path, fills: Mapping[Gap, np.ndarray]) -> None:
-    """Re-read the written file: filled samples as intended, everything else as before."""
-    back = parse_take(tmp)
+def _verify(take: Take, tmp: Path, data: bytes, fills: Mapping[Gap, np.ndarray]) -> None:
+    """Re-read the written file: its bytes as intended, and the filled samples decoding as intended.
+
+    The points are decoded with the input's own layout (parsed under the guard when the take
+    was opened; the header and parameters are copied unchanged), so nothing here parses the
+    file afresh outside the guard.
+    """
+    if tmp.read_bytes() != data:
+        raise ExportError(tmp, "written file does not read back byte for byte; nothing was written")
+    back, _, _ = fmt.read_points(tmp, take.layout)
     expected = take.positions.copy()
     for gap, values in fills.items():
         expected[gap.start : gap.stop, gap.marker] = values
-    if back.positions.shape != expected.shape:
+    if back.shape != expected.shape:
         raise ExportError(tmp, "written file does not read back with the same shape")
     tol = (
         1e-3 * max(1.0, float(np.abs(expected[np.isfinite(expected)]).max(initial=0)))
         if take.layout.is_float
         else abs(take.layout.scale)
     )
-    same_nan = np.array_equal(np.isnan(back.positions), np.isnan(expected))
-    close = np.allclose(back.positions, expected, atol=tol, rtol=0, equal_nan=True)
+    same_nan = np.array_equal(np.isnan(back), np.isnan(expected))
+    close = np.allclose(back, expected, atol=tol, rtol=0, equal_nan=True)
     if not (same_nan and close):
         raise ExportError(tmp, "written file does not read back as intended; nothing was written")
 
@@ -106,37 +113,35 @@ def check_output(out_path: str | Path, input_path: Path, overwrite: bool) -> Pat
     return out
 
 
-def write_atomically(out: Path, data: bytes, verify=None) -> None:
-    """Write ``data`` to a temporary beside ``out``, ``verify(temporary)``, then rename it into
-    place; any failure leaves no output (and no temporary) behind. A new file gets the user's
-    umask, a replaced one keeps its permissions."""
-    try:
-        fd, tmp = create_temp(out, suffix=".part")
-    except OSError as e:
-        raise ExportError(out, f"could not write the file: {e.strerror or e}") from None
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+def write_atomically(out: Path, data: bytes, verify: Callable[[Path], None] | None = None, *,
+                     overwrite: bool = True) -> None:  # fmt: skip
+    """Write ``data`` to a temporary beside ``out``, ``verify(temporary)``, then publish it: replacing
+    ``out`` only with ``overwrite``, else creating it exclusively (a file another program wrote
+    meanwhile is never replaced). Any failure leaves no output and no temporary behind. A new
+    file gets the user's umask, a replaced one keeps its permissions."""
+    replaced_mode = out.stat().st_mode & 0o7777 if out.exists() else None
+
+    def check(tmp: Path) -> None:
         if verify is not None:
             verify(tmp)
-        if out.exists():
-            os.chmod(tmp, out.stat().st_mode & 0o7777)
-        os.replace(tmp, out)
+        if replaced_mode is not None:
+            os.chmod(tmp, replaced_mode)
+
+    try:
+        with atomic_output(out, overwrite, check=check) as f:
+            f.write(data)
+    except FileExistsError:
+        raise ExportError(out, "was created by another program while this one was writing; nothing was replaced") from None
     except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise ExportError(out, f"could not write the file: {e.strerror or e}") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+        raise ExportError(out, f"could not write the file: {describe_os_error(e)}") from None
 
 
 def export_take(
     take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False
 ) -> ExportReport:
     """Write ``take`` with ``fills`` applied to ``out_path``; the input is never modified unless
-    ``out_path`` is the input and ``overwrite`` is set."""
+    ``out_path`` is the input and ``overwrite`` is set. Without ``overwrite`` the output is
+    created exclusively: a file another process wrote meanwhile is never replaced."""
     out = check_output(out_path, take.path, overwrite)
     _check_fills(take, fills)
     try:
@@ -146,7 +151,7 @@ def export_take(
     if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
         raise ExportError(take.path, "the file changed on disk since it was opened; open it again before exporting")
     samples = patch_bytes(take, data, fills)
-    write_atomically(out, bytes(data), verify=lambda tmp: _verify(take, tmp, fills))
+    write_atomically(out, bytes(data), verify=lambda tmp: _verify(take, tmp, bytes(data), fills), overwrite=overwrite)
     log.info("exported %d fills (%d samples) of %s to %s", len(fills), samples, take.path, out)
     return ExportReport(out, len(fills), samples)
 

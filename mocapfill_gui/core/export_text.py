@@ -117,7 +117,8 @@ def export_text(
         text, header, cols, sep = trc_text(take, pos, names), 6, 2 + 3 * len(markers), "\t"
     else:
         text, header, cols, sep = csv_text(take, pos, names), 1, 3 + 3 * len(markers), ","
-    write_atomically(out, text.encode("utf-8"), verify=lambda tmp: _check_text(tmp, take.n_frames, header, cols, sep))
+    write_atomically(out, text.encode("utf-8"), verify=lambda tmp: _check_text(tmp, take.n_frames, header, cols, sep),
+                     overwrite=overwrite)  # fmt: skip
     samples = sum(g.frames for g in used)
     log.info("exported %s of %s (%d markers, %d fills) to %s", kind, take.path, len(markers), len(used), out)
     return TextExport(out, len(markers), take.n_frames, len(used), samples)

@@ -333,7 +333,8 @@ class FileActions:
 
     def build_prior(self, sources: list[str], out: str, reference=None) -> BackgroundCall:
         """``reference``: a take whose marker set the database takes (else the first source's)."""
-        from mocapfill_gui.engine.prior.database import build_database, reference_layout, save_database
+        from mocapfill_gui.engine.prior.database import build_database, reference_layout
+        from mocapfill_gui.engine.prior.storage import save_database
 
         def work(progress, cancel):
             labels, cluster = reference_layout(Path(reference)) if reference is not None else (None, None)

@@ -1,15 +1,12 @@
 """The prior database: root-normalised poses of earlier takes, with velocities and accelerations.
 
-On disk it is one folder: ``manifest.json`` (marker labels, root cluster, units, and every
-source file with its sha256) and one sub-folder of ``.npy`` arrays per source take. Arrays
-are memory-mapped on load, so opening a million-frame database costs milliseconds, and
-adding a take writes only that take's arrays and a new manifest: nothing else is touched.
-Everything is stored in millimetres, float32, NaN where a marker is missing.
+One chunk per source take, everything in millimetres, float32, NaN where a marker is missing.
+This module builds databases in memory from C3D takes; prior/storage.py keeps them on disk
+(memory-mapped, checked, written atomically).
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import uuid
 import warnings
@@ -20,13 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError, TakeError
-from mocapfill_gui.core.files import atomic_write
 from mocapfill_gui.core.markersets import describe_marker_set
 from mocapfill_gui.engine.api import UNIT_SCALE, Cancelled
 from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster, normalise, take_root
 
 log = logging.getLogger(__name__)
-FORMAT = "mocapfill-prior/1"
 MIN_SHARED_FRACTION = 0.6  # a prior take must carry at least this share of the database's markers
 MIN_PRESENT_FRACTION = 0.5  # a marker seen in fewer frames than this is not a database column
 
@@ -62,6 +57,7 @@ class Chunk:
     present: np.ndarray  # (n, M) bool
     folder: str = ""  # sub-folder in the database; "" for chunks not saved
     scale: float = 0.0  # body size in mm (see body_scale); 0 = unknown
+    stored: dict | None = None  # per array: bytes and checksums on disk (prior/storage.py)
 
     @property
     def n_frames(self) -> int:
@@ -326,7 +322,7 @@ def reference_layout(path: Path) -> tuple[list[str], tuple[str, ...]]:
 Report = Callable[[float, str], None]
 
 
-def _add_sources(
+def add_sources(
     db: PriorDatabase,
     files: list[tuple[Path, bool]],
     against: str,
@@ -382,139 +378,7 @@ def build_database(
     if cluster is None:
         raise PriorError("(database)", "no root cluster given for the database")
     db = PriorDatabase(list(labels), tuple(cluster))
-    _add_sources(db, files, against, progress, cancel)
+    add_sources(db, files, against, progress, cancel)
     if not db.chunks:
         raise PriorError(files[0][0], "no usable prior take: " + "; ".join(db.skipped))
     return db
-
-
-def _write_chunk(folder: Path, chunk: Chunk) -> None:
-    folder.mkdir(parents=True, exist_ok=False)
-    for what in ("pose", "vel", "acc", "present"):
-        np.save(folder / f"{what}.npy", getattr(chunk, what))
-
-
-def _manifest(db: PriorDatabase) -> dict:
-    return {
-        "format": FORMAT,
-        "labels": db.labels,
-        "cluster": list(db.cluster),
-        "units": db.units,
-        "uid": db.uid,
-        "chunks": [
-            {
-                "name": c.name,
-                "source": c.source,
-                "sha256": c.sha256,
-                "rate": c.rate,
-                "frames": c.n_frames,
-                "folder": c.folder,
-                "scale": c.scale,
-            }
-            for c in db.chunks
-        ],
-        "skipped": db.skipped,
-    }
-
-
-def _write_manifest(path: Path, db: PriorDatabase) -> None:
-    # with the user's umask, so colleagues on a shared drive can read what one of them built
-    atomic_write(path / "manifest.json", json.dumps(_manifest(db), indent=1).encode())
-
-
-def save_database(db: PriorDatabase, path: str | Path) -> PriorDatabase:
-    """Write chunks that are not yet on disk, then the manifest (atomically)."""
-    path = Path(path).expanduser().absolute()
-    if path.exists() and not (path / "manifest.json").exists():
-        if not path.is_dir() or any(path.iterdir()):
-            raise PriorError(path, "exists and is not a prior database; choose a new name")
-    path.mkdir(parents=True, exist_ok=True)
-    used = {c.folder for c in db.chunks if c.folder}
-    for c in db.chunks:
-        if c.folder and db.path == path:
-            continue
-        n = len(used)
-        while f"{n:05d}" in used or (path / "chunks" / f"{n:05d}").exists():  # or left by a killed build
-            n += 1
-        c.folder = f"{n:05d}"
-        used.add(c.folder)
-        _write_chunk(path / "chunks" / c.folder, c)
-    db.path = path
-    _write_manifest(path, db)
-    return db
-
-
-def load_database(path: str | Path) -> PriorDatabase:
-    """Open a saved database; arrays are memory-mapped, not read."""
-    path = Path(path).expanduser().absolute()
-    man = path / "manifest.json"
-    if not man.is_file():
-        raise PriorError(path, "not a prior database (no manifest.json)")
-    try:
-        meta = json.loads(man.read_text())
-    except (OSError, ValueError) as e:
-        raise PriorError(path, f"manifest.json is unreadable: {e}") from None
-    if meta.get("format") != FORMAT:
-        raise PriorError(path, f"unknown database format {meta.get('format')!r}")
-    db = PriorDatabase(
-        list(meta["labels"]),
-        tuple(meta["cluster"]),
-        meta.get("units", "mm"),
-        path=path,
-        skipped=list(meta.get("skipped", [])),
-        uid=meta.get("uid") or uuid.uuid4().hex,
-    )
-    for c in meta["chunks"]:
-        folder = path / "chunks" / c["folder"]
-        try:
-            arrays = {w: np.load(folder / f"{w}.npy", mmap_mode="r") for w in ("pose", "vel", "acc", "present")}
-        except (OSError, ValueError) as e:
-            raise PriorError(folder, f"database arrays are missing or damaged: {e}") from None
-        if arrays["pose"].shape != (c["frames"], len(db.labels), 3):
-            raise PriorError(folder, f"pose array has shape {arrays['pose'].shape}, manifest says {c['frames']} frames")
-        db.chunks.append(
-            Chunk(
-                c["name"],
-                c["source"],
-                c["sha256"],
-                c["rate"],
-                folder=c["folder"],
-                scale=float(c.get("scale", 0.0)),
-                **arrays,
-            )
-        )
-    return db
-
-
-def add_to_database(
-    path: str | Path, sources: Iterable[str | Path], progress: Report | None = None
-) -> tuple[PriorDatabase, list[Chunk]]:
-    """Append takes to a saved database; existing chunks are neither read nor rewritten."""
-    db = load_database(path)
-    new = _add_sources(db, expand_sources(sources), "the database", progress)
-    if new:
-        save_database(db, path)
-    return db, new
-
-
-def append_chunk(db: PriorDatabase, chunk: Chunk, write_manifest: bool = True) -> None:
-    """Append a normalised chunk to a saved database and swap its arrays for memory maps.
-
-    Lets a large database be built take by take in bounded memory (benchmarks build
-    synthetic ones this way); pass ``write_manifest=False`` and call ``save_database`` at
-    the end to write the manifest once.
-    """
-    if db.path is None:
-        raise PriorError("(database)", "append_chunk needs a saved database")
-    used = {c.folder for c in db.chunks}
-    n = len(db.chunks)
-    while f"{n:05d}" in used or (db.path / "chunks" / f"{n:05d}").exists():
-        n += 1
-    chunk.folder = f"{n:05d}"
-    folder = db.path / "chunks" / chunk.folder
-    _write_chunk(folder, chunk)
-    for what in ("pose", "vel", "acc", "present"):
-        setattr(chunk, what, np.load(folder / f"{what}.npy", mmap_mode="r"))
-    db.chunks.append(chunk)
-    if write_manifest:
-        _write_manifest(db.path, db)

@@ -20,11 +20,11 @@ from mocapfill_gui.engine.prior.database import (
     PriorError,
     build_database,
     check_shared,
-    load_database,
     make_chunk,
     usable_labels,
 )
 from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster
+from mocapfill_gui.engine.prior.storage import load_database
 
 _CACHE: BuildCache[tuple, PriorDatabase] = BuildCache(max_items=8)
 
