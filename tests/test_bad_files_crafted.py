@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 import pytest
-from c3d_craft import craft, floats, ints, param
 
+from c3d_craft import craft, floats, ints, param
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
 
