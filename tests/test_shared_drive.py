@@ -31,7 +31,8 @@ WRITE_ALL = textwrap.dedent("""
     from mocapfill_gui.engine.api import GapFill
     from mocapfill_gui.review.session import ACCEPTED, Decide, History, SetCandidates
     from mocapfill_gui.review.store import open_session
-    from mocapfill_gui.engine.prior.database import build_database, save_database
+    from mocapfill_gui.engine.prior.database import build_database
+    from mocapfill_gui.engine.prior.storage import save_database
 
     shared = Path(sys.argv[1])
     take_file = shared / "take.c3d"
@@ -78,7 +79,7 @@ def _nobody_can_run_python() -> str:
         return "needs root to run a process as another user"
     try:
         p = subprocess.run(
-            [sys.executable, "-c", "import mocapfill_gui.engine.prior.database"],
+            [sys.executable, "-c", "import mocapfill_gui.engine.prior.storage"],
             user=NOBODY,
             group=NOBODY,
             extra_groups=[],
@@ -100,7 +101,7 @@ def test_a_database_built_by_one_user_is_opened_by_another(take_path):
     try:
         shared.chmod(0o755)
         _write_everything(shared, take_path, 0o022)
-        code = "import sys; from mocapfill_gui.engine.prior.database import load_database as f\n"
+        code = "import sys; from mocapfill_gui.engine.prior.storage import load_database as f\n"
         code += "print(len(f(sys.argv[1]).chunks))"
         p = subprocess.run(
             [sys.executable, "-c", code, str(shared / "prior_db")],

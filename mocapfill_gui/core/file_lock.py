@@ -1,13 +1,15 @@
-"""An exclusive advisory lock on a file, released by the OS if its holder dies.
+"""OS locks on files, released by the OS when their holder dies (so none is ever stale).
 
-Serialises writers of one shared folder (a prior database grown by two technicians at once).
-The OS releases the lock when the holding process ends however it ends, so there is no stale
-lock to take over.
+Two flavours on POSIX: a whole-file ``flock`` per open file (it serialises threads of one process
+too: ``exclusive``, for writers of a shared prior database), and a byte-range record lock per
+process (the review folder's one-writer lock, which counts its holders within a process itself).
+Windows has one kind (``msvcrt.locking`` on a byte).
 """
 
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -18,33 +20,41 @@ class LockTimeout(TimeoutError):
     """Another process held the lock for longer than we were willing to wait."""
 
 
-def _try_lock(fd: int) -> bool:
-    if os.name == "nt":
+def try_lock(fd: int, offset: int = 0, per_process: bool = False) -> bool:
+    """True if locked; False if another holder has it; OSError if this file system cannot lock."""
+    if sys.platform == "win32":
         import msvcrt
 
+        os.lseek(fd, offset, os.SEEK_SET)
         try:
-            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)  # type: ignore[attr-defined]
-        except OSError:
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        except PermissionError:  # the byte is locked by another process
             return False
         return True
     import fcntl
 
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
+        if per_process:
+            fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB, 1, offset, os.SEEK_SET)
+        else:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except (BlockingIOError, PermissionError):
         return False
     return True
 
 
-def _unlock(fd: int) -> None:
-    if os.name == "nt":
+def unlock(fd: int, offset: int = 0, per_process: bool = False) -> None:
+    if sys.platform == "win32":
         import msvcrt
 
-        os.lseek(fd, 0, os.SEEK_SET)
-        msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)  # type: ignore[attr-defined]
-    else:
-        import fcntl
+        os.lseek(fd, offset, os.SEEK_SET)
+        msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
+        return
+    import fcntl
 
+    if per_process:
+        fcntl.lockf(fd, fcntl.LOCK_UN, 1, offset, os.SEEK_SET)
+    else:
         fcntl.flock(fd, fcntl.LOCK_UN)
 
 
@@ -52,16 +62,16 @@ def _unlock(fd: int) -> None:
 def exclusive(path: Path, timeout: float = 120.0) -> Iterator[None]:
     """Hold the lock on ``path`` (created if needed) for the ``with`` block; ``LockTimeout``
     after ``timeout`` seconds of waiting."""
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_BINARY", 0), 0o666)
     try:
         deadline = time.monotonic() + timeout
-        while not _try_lock(fd):
+        while not try_lock(fd):
             if time.monotonic() > deadline:
                 raise LockTimeout(f"{path} is locked by another process")
             time.sleep(0.05)
         try:
             yield
         finally:
-            _unlock(fd)
+            unlock(fd)
     finally:
         os.close(fd)

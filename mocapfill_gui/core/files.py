@@ -74,7 +74,7 @@ def writer_gone(tag: str | None) -> bool:
 
 def sweep_dead_writers(folder: Path, pattern: str = f".*{TMP_MARK}*") -> list[Path]:
     """Remove temporaries in ``folder`` left by writers that died; returns what went."""
-    removed = []
+    removed: list[Path] = []
     try:
         found = list(folder.glob(pattern))
     except OSError:

@@ -21,11 +21,12 @@ import json
 import logging
 import os
 import socket
-import sys
 import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from mocapfill_gui.core.file_lock import try_lock, unlock
 
 log = logging.getLogger(__name__)
 LOCK_NAME = "review.lock"
@@ -75,35 +76,11 @@ def _key(path: Path) -> str:
 
 
 def _try_lock(fd: int) -> bool:
-    """True if locked; False if another process holds it; OSError if the OS cannot lock here."""
-    if sys.platform == "win32":
-        import msvcrt
-
-        os.lseek(fd, LOCK_OFFSET, os.SEEK_SET)
-        try:
-            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
-        except PermissionError:  # the byte is locked by another process
-            return False
-        return True
-    import fcntl
-
-    try:
-        fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB, 1, LOCK_OFFSET, os.SEEK_SET)
-    except (BlockingIOError, PermissionError):
-        return False
-    return True
+    return try_lock(fd, LOCK_OFFSET, per_process=True)
 
 
 def _unlock(fd: int) -> None:
-    if sys.platform == "win32":
-        import msvcrt
-
-        os.lseek(fd, LOCK_OFFSET, os.SEEK_SET)
-        msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
-    else:
-        import fcntl
-
-        fcntl.lockf(fd, fcntl.LOCK_UN, 1, LOCK_OFFSET, os.SEEK_SET)
+    unlock(fd, LOCK_OFFSET, per_process=True)
 
 
 def _write_note(fd: int, holder: Holder) -> None:

@@ -29,9 +29,9 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from mocapfill_gui.core.files import atomic_output, writer_gone, writer_tag
 from mocapfill_gui.core.errors import describe_os_error
 from mocapfill_gui.core.file_lock import LockTimeout, exclusive
+from mocapfill_gui.core.files import atomic_output, writer_gone, writer_tag
 from mocapfill_gui.engine.api import UNIT_SCALE
 from mocapfill_gui.engine.prior.database import (
     Chunk,
