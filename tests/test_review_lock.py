@@ -38,7 +38,7 @@ HOLDER = textwrap.dedent("""
     for i, g in enumerate(session.gaps[:3]):
         h.push(SetCandidates(session, [GapFill(g, np.full((g.frames, 3), 10.0 + i), "linear", {})]))
     h.push(Decide(session, [session.gaps[0]], ACCEPTED))
-    fd, tmp = create_temp(store._cand_path("inprogress"), suffix=".npz")  # a write under way
+    fd, tmp = create_temp(store._cand_path("0123456789abcdef"), suffix=".npz")  # a write under way
     print("ready", store.folder, tmp, flush=True)
     sys.stdin.readline()
     store.close()

@@ -23,6 +23,7 @@ import stat
 import threading
 import time
 import weakref
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +32,9 @@ from mocapfill_gui.core.files import atomic_write, create_temp, tag_of, writer_t
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace
+from mocapfill_gui.review.candidates import CANDIDATE_ID, read_candidate_arrays
 from mocapfill_gui.review.lock import Holder, ReviewLock
-from mocapfill_gui.review.session import ACCEPTED, ReviewSession, new_candidate_id
+from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
 FORMAT_VERSION = 1
@@ -61,7 +63,10 @@ def sidecar_folder(take_path: str | Path, sha256: str) -> Path:
     """Beside the take when its folder may be written, else in the user's data folder."""
     take_path = Path(take_path).absolute()
     beside = take_path.parent / f"{take_path.name}.mocapfill"
-    if may_write(beside) if beside.is_dir() else may_write(take_path.parent):
+    if beside.is_dir():
+        if may_write(beside):
+            return beside
+    elif not beside.exists() and may_write(take_path.parent):  # a plain file of that name: not ours to use
         return beside
     key = hashlib.sha256(f"{take_path}\n{sha256}".encode()).hexdigest()[:20]
     return data_dir() / "reviews" / f"{take_path.stem}-{key}"
@@ -124,6 +129,8 @@ class ReviewStore:
         return self.folder / review_name(self.sha256)
 
     def _cand_path(self, cid: str) -> Path:
+        if not CANDIDATE_ID.fullmatch(cid):  # ids come from the sidecar: never a path outside the folder
+            raise ValueError(f"{self.json_path}: {cid[:40]!r} is not a candidate id")
         return self.folder / f"{self.prefix}{cid}.npz"
 
     # -- save --------------------------------------------------------------------------
@@ -234,21 +241,32 @@ class ReviewStore:
         if not self.json_path.exists():
             return 0
         try:
-            doc = json.loads(self.json_path.read_text())
+            doc = json.loads(self.json_path.read_text(encoding="utf-8"))
+        except RecursionError:
+            raise ValueError(f"{self.json_path}: the autosaved review is damaged (nested too deeply)") from None
         except (OSError, ValueError) as e:
             raise ValueError(f"{self.json_path}: the autosaved review cannot be read ({e})") from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("gaps", {}), dict):
+            raise ValueError(f"{self.json_path}: the autosave is not a mocapfill review (a JSON {type(doc).__name__})")
         if doc.get("sha256") != session.sha256:
             raise ValueError(f"{self.json_path}: the autosave belongs to another version of the take")
         restored = 0
         for key, rec in doc.get("gaps", {}).items():
-            gap = Gap.from_key(key)
+            try:
+                gap = Gap.from_key(key)
+            except ValueError:
+                self.problems.append(f"{self.json_path}: {str(key)[:40]!r} is not a gap; entry dropped")
+                continue
             if gap not in session.entries:
+                continue
+            if not isinstance(rec, dict) or rec.get("decision") not in (None, *DECISIONS):
+                self.problems.append(f"{self.json_path}: the entry of gap {gap.key} is damaged; dropped")
                 continue
             cand, cid = None, rec.get("candidate") or ""
             decision = rec.get("decision")
             if cid:
                 try:
-                    cand = self._read_candidate(cid, gap, rec)
+                    cand = self._read_candidate(str(cid), gap, rec, session)
                     self._on_disk.add(cid)
                 except ValueError as e:
                     self.problems.append(str(e))
@@ -269,13 +287,16 @@ class ReviewStore:
             if tag_of(p.name) != mine:
                 p.unlink(missing_ok=True)
 
-    def _read_candidate(self, cid: str, gap: Gap, rec: dict) -> GapFill:
+    def _read_candidate(self, cid: str, gap: Gap, rec: dict, session: ReviewSession) -> GapFill:
         path = self._cand_path(cid)
         try:
-            with np.load(path, allow_pickle=False) as z:
-                a = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as e:
-            raise ValueError(f"{path}: candidate values of gap {gap.key} cannot be read ({e})") from None
+            a = read_candidate_arrays(path, gap, len(session.labels))
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
+            raise ValueError(f"{path}: candidate values of gap {gap.key} cannot be restored ({e})") from None
+        if not isinstance(rec.get("params") or {}, dict) or not isinstance(
+            rec.get("quality"), (int, float, type(None))
+        ):
+            raise ValueError(f"{path}: the record of gap {gap.key} is damaged")
         nb = None
         if "nb_take_index" in a:
             nb = NeighbourTrace(
