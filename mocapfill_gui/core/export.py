@@ -131,7 +131,9 @@ def write_atomically(out: Path, data: bytes, verify: Callable[[Path], None] | No
         with atomic_output(out, overwrite, check=check) as f:
             f.write(data)
     except FileExistsError:
-        raise ExportError(out, "was created by another program while this one was writing; nothing was replaced") from None
+        raise ExportError(
+            out, "was created by another program while this one was writing; nothing was replaced"
+        ) from None
     except OSError as e:
         raise ExportError(out, f"could not write the file: {describe_os_error(e)}") from None
 
