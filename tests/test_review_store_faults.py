@@ -44,18 +44,21 @@ def reopen(folder):
 
 
 @pytest.mark.parametrize("doc", ["[]", "null", '"a string"', "42", '{"gaps": []}'])
-def test_a_sidecar_that_is_json_but_not_a_review_opens_fresh_with_a_message(tmp_path, doc):
-    take = tmp_path / "take.c3d"
-    take.write_bytes(b"x")
-    folder = sidecar_folder(take, "f" * 64)
-    store, s = saved(folder)
+def test_a_sidecar_that_is_json_but_not_a_review_opens_fresh_with_a_message(tmp_path, take_path, doc):
+    import shutil
+
+    from mocapfill_gui.core.take import load_take
+
+    shutil.copy(take_path("01_01.c3d"), tmp_path / "take.c3d")
+    take = load_take(tmp_path / "take.c3d")
+    session1, store, _, _ = open_session(take)
+    session1.autosave(session1)  # a first autosave, then it is damaged
+    store.close()
     store.json_path.write_text(doc)
-    fake = type("T", (), {"path": take, "positions": np.zeros((100, 4, 3)), "canonical": s.labels, "n_frames": 100,
-                          "rate": 100.0, "sha256": s.sha256})  # fmt: skip
-    fake.positions[10:15, 1] = np.nan
-    _again, store2, restored, problem = open_session(fake)
+    again, store2, restored, problem = open_session(take)
     store2.close()
     assert restored == 0 and "not a mocapfill review" in problem and str(store.json_path) in problem
+    assert again.gaps and all(again.state(g) == UNFILLED for g in again.gaps)  # the take opened, fresh
     assert store.json_path.with_suffix(".json.damaged").read_text() == doc  # kept aside, not lost
 
 
