@@ -78,3 +78,30 @@ def pick_markers(take: Take, names: list[str] | None, subject: str | None) -> li
 
 def marker_name(take: Take, marker: int) -> str:
     return take.display_labels[marker]
+
+
+def check_prior_sources(sources: list[str] | None) -> None:
+    """Every ``--prior`` names a database, a C3D file or a folder holding C3D files — checked before
+    any take is read, so a typo costs a message, not a fill without the intended prior."""
+    from pathlib import Path
+
+    for s in sources or []:
+        p = Path(s).expanduser()
+        if not p.exists():
+            raise UsageError(f"--prior {s}: no such database, file or folder")
+        if p.is_dir() and not (p / "manifest.json").is_file():
+            if not any(q.suffix.lower() == ".c3d" for q in p.rglob("*") if q.is_file()):
+                raise UsageError(f"--prior {s}: the folder is neither a prior database nor holds any .c3d take")
+
+
+def positive_number(text: str, option: str, *, whole: bool = False, most: float | None = None) -> float:
+    """A finite number > 0 (and <= ``most``), else a UsageError naming the option."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise UsageError(f"{option} needs a number, not {text!r}") from None
+    if not math.isfinite(value) or value <= 0 or (whole and value != int(value)):
+        raise UsageError(f"{option} must be a positive {'whole ' if whole else ''}number, not {text}")
+    if most is not None and value > most:
+        raise UsageError(f"{option} must be at most {most:g}, not {text}")
+    return value

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mocapfill_gui.cli.common import pick_subject
+from mocapfill_gui.cli.common import UsageError, check_prior_sources, pick_subject, positive_number
 from mocapfill_gui.cli.fill_cmd import add_label_map_option
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
@@ -16,6 +16,10 @@ from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scatter
 from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS, Family
 from mocapfill_gui.engine.subjects import split_by_subject
+
+MAX_SCATTERED = 0.3  # hiding more than this of the visible samples leaves little to fill from
+MAX_SECONDS = 60.0
+MAX_CASES = 100
 
 
 def add_parser(sub) -> None:
@@ -26,9 +30,11 @@ def add_parser(sub) -> None:
     )
     p.add_argument("file", metavar="FILE", help="C3D take")
     p.add_argument("--markers", nargs="+", metavar="LABEL", help="markers to hide together (default: each body part)")
-    p.add_argument("--seconds", nargs="+", type=float, default=[1.0, 2.0], help="gap lengths to test (default 1 2)")
+    p.add_argument("--seconds", nargs="+", default=[1.0, 2.0], help="gap lengths to test (default 1 2)")
     p.add_argument(
-        "--scattered", type=float, metavar="FRACTION", help="also test scattered occlusions hiding this fraction"
+        "--scattered",
+        metavar="FRACTION",
+        help=f"also test scattered occlusions hiding this fraction of the visible samples (at most {MAX_SCATTERED:g})",
     )
     p.add_argument(
         "--methods",
@@ -39,13 +45,27 @@ def add_parser(sub) -> None:
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders")
     p.add_argument("--subject", metavar="NAME", help="evaluate this actor only (default: each subject in turn)")
     add_label_map_option(p)
-    p.add_argument("--cases", type=int, default=3, help="random placements per scenario (default 3)")
+    p.add_argument("--cases", default=3, help=f"random placements per scenario (default 3, at most {MAX_CASES})")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(run=run)
 
 
+def check_args(args) -> None:
+    """Every option checked before the take is read (a bad one is exit 2, never minutes of work)."""
+    args.seconds = [positive_number(s, "--seconds", most=MAX_SECONDS) for s in args.seconds]
+    if args.scattered is not None:
+        args.scattered = positive_number(args.scattered, "--scattered", most=MAX_SCATTERED)
+    args.cases = int(positive_number(args.cases, "--cases", whole=True, most=MAX_CASES))
+    check_prior_sources(args.prior)
+
+
 def run(args) -> int:
+    check_args(args)
     take = load_take(args.file)
+    longest = max(args.seconds)
+    if longest * take.rate * 2 > take.n_frames:
+        raise UsageError(f"--seconds {longest:g}: {take.path.name} lasts {take.duration:.2f} s, too short to cut "
+                         f"a {longest:g} s gap into its visible data")  # fmt: skip
     subject = pick_subject(take, args.subject)
     label_map = read_label_map(args.label_map) if args.label_map else ()
     whole = FillContext.from_take(take)

@@ -5,10 +5,19 @@ from __future__ import annotations
 import json
 import math
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
-from mocapfill_gui.cli.common import UsageError, frames_text, length_text, parse_length_mm, pick_markers, pick_subject
+from mocapfill_gui.cli.common import (
+    UsageError,
+    check_prior_sources,
+    frames_text,
+    length_text,
+    parse_length_mm,
+    pick_markers,
+    pick_subject,
+)
 from mocapfill_gui.cli.gaps_cmd import add_subject_options, describe_take, select_gaps, warn_layout
 from mocapfill_gui.cli.report import Decision, build_report, decide, summary_line
 from mocapfill_gui.core.errors import ExportError, TakeError
@@ -72,6 +81,7 @@ def _weight(value: float, option: str) -> float:
 def options_from_args(args) -> FillOptions:
     if args.k < 1:
         raise UsageError("--k must be at least 1")
+    check_prior_sources(args.prior)
     if args.max_gap is not None and not (math.isfinite(args.max_gap) and args.max_gap > 0):
         raise UsageError(f"--max-gap must be a positive number of seconds, not {args.max_gap:g}")
     return FillOptions(
@@ -88,9 +98,25 @@ def options_from_args(args) -> FillOptions:
     )
 
 
-def _progress(fraction: float, message: str) -> None:
-    if sys.stderr.isatty():
-        print(f"\r{100 * fraction:5.1f}% {message[:60]:<60}", end="", file=sys.stderr, flush=True)
+class _Progress:
+    """A progress line rewritten in place on a terminal; elsewhere (a log, a pipe, a cluster job)
+    a plain line when the stage changes or every PLAIN_EVERY_S, so long work is never silent."""
+
+    PLAIN_EVERY_S = 10.0
+
+    def __init__(self) -> None:
+        self.tty = sys.stderr.isatty()
+        self.last, self.stage = 0.0, ""
+
+    def __call__(self, fraction: float, message: str) -> None:
+        if self.tty:
+            print(f"\r{100 * fraction:5.1f}% {message[:60]:<60}", end="", file=sys.stderr, flush=True)
+            return
+        stage = message.split(":", 1)[0]
+        now = time.monotonic()
+        if stage != self.stage or now - self.last >= self.PLAIN_EVERY_S:
+            self.stage, self.last = stage, now
+            print(f"mocapfill: {100 * fraction:5.1f}% {message}", file=sys.stderr, flush=True)
 
 
 def _line(take: Take, d: Decision) -> str:
@@ -128,7 +154,7 @@ def run(args) -> int:
         options = replace(options, donors=tuple(take.display_labels[m] for m in donors or []))
     ctx = FillContext.from_take(take)
     try:
-        outcomes = fill_gaps(ctx, gaps, options, progress=_progress)
+        outcomes = fill_gaps(ctx, gaps, options, progress=_Progress())
     except (ValueError, OSError) as e:
         raise TakeError(take.path, f"fill failed: {e}") from None
     if sys.stderr.isatty():

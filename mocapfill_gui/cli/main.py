@@ -10,7 +10,7 @@ import logging
 import sys
 
 from mocapfill_gui import __version__
-from mocapfill_gui.cli import evaluate_cmd, export_cmd, fill_cmd, gaps_cmd, prior_cmd
+from mocapfill_gui.cli import evaluate_cmd, export_cmd, fill_cmd, gaps_cmd, prior_cmd, safe_output
 from mocapfill_gui.cli.common import UsageError
 from mocapfill_gui.core import logs
 from mocapfill_gui.core.errors import MocapfillError
@@ -41,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     child = run_child_if_asked(sys.argv[1:] if argv is None else argv)  # a frozen bundle's loader mode
     if child is not None:
         return child
+    safe_output.install()  # labels from files may hold terminal control sequences
     args = build_parser().parse_args(argv)
     logs.setup("mocapfill", verbose=args.verbose)
     log.info("mocapfill %s: %s", __version__, " ".join(sys.argv[1:] if argv is None else argv))
