@@ -1,0 +1,132 @@
+"""``mocapfill batch SOURCES... -o OUTDIR``: clean a whole archive on Dask distributed.
+
+Every C3D take under the sources is filled as ``mocapfill fill`` would fill it alone and written
+to OUTDIR at the same relative path; a rerun skips takes whose output is up to date (resume).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from mocapfill_gui.cli import batch_report
+from mocapfill_gui.cli.batch_job import BatchSettings
+from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
+from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.engine.registry import METHODS
+
+
+def _positive(kind):
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not (math.isfinite(v) and v > 0):
+            raise argparse.ArgumentTypeError(f"must be a positive number, not {text}")
+        return v
+
+    return parse
+
+
+def _non_negative(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"must be 0 or more, not {text}")
+    return v
+
+
+def add_parser(sub) -> None:
+    d = BatchSettings()
+    p = sub.add_parser(
+        "batch",
+        help="fill every take of an archive on Dask (local workers or a cluster); resumable",
+        description="Fill every C3D take under SOURCES and write each to OUTDIR at the same relative path. "
+        "Takes whose output is already up to date are skipped, so a rerun resumes.",
+    )
+    p.add_argument("sources", nargs="+", metavar="SOURCE", help="C3D takes or folders (searched recursively)")
+    p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="folder for the cleaned takes")
+    p.add_argument("--method", choices=list(METHODS), default=d.method, help=f"fill method (default: {d.method})")
+    p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders of them")
+    p.add_argument("--max-quality", type=_positive(float), metavar="X",
+                   help="leave fills estimated worse than X (take units) missing")  # fmt: skip
+    p.add_argument("--max-gap", type=_positive(float), metavar="SECONDS", help="leave longer gaps unfilled")
+    p.add_argument("--k", type=_positive(int), default=d.k, help=f"neighbour poses per frame (default {d.k})")
+    p.add_argument("--w-pose", type=_non_negative, default=d.w_pose, help=f"pose weight (default {d.w_pose:g})")
+    p.add_argument("--w-motion", type=_non_negative, default=d.w_motion, help=f"motion weight (default {d.w_motion:g})")
+    p.add_argument("--w-smooth", type=_non_negative, default=d.w_smooth, help=f"smoothness (default {d.w_smooth:g})")
+    p.add_argument("--no-self-prior", action="store_true", help="do not use each take's own frames as prior")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive(int), metavar="N", help="local worker processes (default: cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--time-limit", type=_positive(float), default=d.time_limit_s, metavar="SECONDS",
+                   help=f"per take: longer takes are reported, not written (default {d.time_limit_s:g})")  # fmt: skip
+    p.add_argument("--report", metavar="REPORT.json", help="report (JSON; a CSV is written beside it); "
+                   "default OUTDIR/mocapfill-batch-report.json")  # fmt: skip
+    p.add_argument("--overwrite", action="store_true", help="replace outputs this batch did not write")
+    p.set_defaults(run=run)
+
+
+def settings_from_args(args) -> BatchSettings:
+    prior = tuple(str(Path(s).expanduser().absolute()) for s in (args.prior or ()))
+    for s in prior:
+        if not Path(s).exists():
+            raise MocapfillError(s, "no such prior database, file or folder")
+    return BatchSettings(method=args.method, prior=prior, max_quality=args.max_quality, max_gap_s=args.max_gap,
+                         k=args.k, w_pose=args.w_pose, w_motion=args.w_motion, w_smooth=args.w_smooth,
+                         self_prior=not args.no_self_prior, time_limit_s=args.time_limit,
+                         overwrite=args.overwrite)  # fmt: skip
+
+
+def run(args) -> int:
+    settings = settings_from_args(args)
+    out_root = Path(args.output).expanduser().absolute()
+    if out_root.exists() and not out_root.is_dir():
+        raise MocapfillError(out_root, "is a file; the batch writes into a folder")
+    jobs = discover(args.sources, out_root)
+    out_root.mkdir(parents=True, exist_ok=True)
+    report = Path(args.report).expanduser().absolute() if args.report else out_root / "mocapfill-batch-report.json"
+    t0 = time.monotonic()
+    cluster = Cluster(args.workers, args.scheduler)
+    where = args.scheduler or f"a local cluster of {cluster.n_workers} workers"
+    print(f"mocapfill batch: {len(jobs)} takes on {where}", file=sys.stderr)
+    if cluster.dashboard:
+        print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
+    progress = Progress(len(jobs))
+    results: list = []
+    interrupted = False
+
+    def got(r):
+        results.append(r)
+        progress.update(r)
+
+    try:
+        run_batch(jobs, out_root, settings, cluster, got)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        progress.finish()
+        cluster.close()
+        doc = batch_report.document(results, len(jobs), interrupted, asdict(settings))
+        written = batch_report.write(report, doc)
+    s = doc["summary"]
+    print(
+        f"{s['finished']} of {s['takes']} takes: {s['filled']} filled ({s['gaps_filled']} gaps), "
+        f"{s['up_to_date']} already up to date, {s['failed']} failed"
+        + (f", {s['not_run']} not run (interrupted)" if interrupted else "")
+        + f", in {time.monotonic() - t0:.0f} s; report {written[0]} (+ .csv)"
+    )
+    for r in sorted(results, key=lambda r: r.take):
+        if r.status == "failed":
+            print(f"failed {r.take}: {r.error}", file=sys.stderr)
+    if interrupted:
+        print("mocapfill batch: interrupted; finished takes are written, rerun to resume", file=sys.stderr)
+        return 130
+    return 1 if s["failed"] else 0

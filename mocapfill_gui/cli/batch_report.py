@@ -1,0 +1,60 @@
+"""The batch's report: one JSON document, and one CSV for spreadsheets (a row per take and per gap).
+
+Written atomically, after the run and after an interruption, so the report always matches the
+outputs that exist.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import asdict, fields
+from pathlib import Path
+
+from mocapfill_gui.cli.batch_job import GapRow, TakeResult
+from mocapfill_gui.core.files import atomic_write
+
+TAKE_COLUMNS = ["take", "status", "seconds", "gaps", "filled", "error", "source", "output"]
+GAP_COLUMNS = [f.name for f in fields(GapRow)]
+
+
+def summary(results: list[TakeResult], total: int, interrupted: bool) -> dict:
+    by = {s: sum(r.status == s for r in results) for s in ("filled", "up to date", "failed")}
+    return {
+        "takes": total,
+        "finished": len(results),
+        "filled": by["filled"],
+        "up_to_date": by["up to date"],
+        "failed": by["failed"],
+        "not_run": total - len(results),
+        "gaps_filled": sum(r.filled for r in results if r.status == "filled"),
+        "interrupted": interrupted,
+    }
+
+
+def document(results: list[TakeResult], total: int, interrupted: bool, settings: dict) -> dict:
+    ordered = sorted(results, key=lambda r: r.take)
+    return {
+        "format": "mocapfill-batch-report/1",
+        "summary": summary(results, total, interrupted),
+        "settings": settings,
+        "takes": [{k: getattr(r, k) for k in TAKE_COLUMNS} for r in ordered],
+        "gaps": [asdict(row) for r in ordered for row in r.rows],
+    }
+
+
+def write(path: Path, doc: dict) -> list[Path]:
+    """REPORT.json (as given) and REPORT.csv beside it; returns both paths."""
+    path = Path(path)
+    atomic_write(path, json.dumps(doc, indent=1).encode("utf-8"))
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["row", *TAKE_COLUMNS, *[c for c in GAP_COLUMNS if c != "take"]])
+    for t in doc["takes"]:
+        w.writerow(["take", *[t[c] for c in TAKE_COLUMNS], *[""] * (len(GAP_COLUMNS) - 1)])
+    for g in doc["gaps"]:
+        w.writerow(["gap", g["take"], *[""] * (len(TAKE_COLUMNS) - 1), *[g[c] for c in GAP_COLUMNS if c != "take"]])
+    csv_path = path.with_suffix(".csv")
+    atomic_write(csv_path, buf.getvalue().encode("utf-8"))
+    return [path, csv_path]
