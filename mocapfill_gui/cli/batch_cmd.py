@@ -10,14 +10,14 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import asdict
 from pathlib import Path
 
 from mocapfill_gui.cli import batch_report
 from mocapfill_gui.cli.batch_job import BatchSettings
 from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
+from mocapfill_gui.cli.common import parse_length_mm
+from mocapfill_gui.cli.fill_cmd import add_fill_options, options_from_args
 from mocapfill_gui.core.errors import MocapfillError
-from mocapfill_gui.engine.registry import METHODS
 
 
 def _positive(kind):
@@ -33,36 +33,17 @@ def _positive(kind):
     return parse
 
 
-def _non_negative(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"must be 0 or more, not {text}")
-    return v
-
-
 def add_parser(sub) -> None:
     d = BatchSettings()
     p = sub.add_parser(
         "batch",
         help="fill every take of an archive on Dask (local workers or a cluster); resumable",
-        description="Fill every C3D take under SOURCES and write each to OUTDIR at the same relative path. "
-        "Takes whose output is already up to date are skipped, so a rerun resumes.",
+        description="Fill every C3D take under SOURCES as 'mocapfill fill' would fill it alone and write it to "
+        "OUTDIR at the same relative path. Takes whose output is already up to date are skipped, so a rerun resumes.",
     )
     p.add_argument("sources", nargs="+", metavar="SOURCE", help="C3D takes or folders (searched recursively)")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="folder for the cleaned takes")
-    p.add_argument("--method", choices=list(METHODS), default=d.method, help=f"fill method (default: {d.method})")
-    p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders of them")
-    p.add_argument("--max-quality", type=_positive(float), metavar="X",
-                   help="leave fills estimated worse than X (take units) missing")  # fmt: skip
-    p.add_argument("--max-gap", type=_positive(float), metavar="SECONDS", help="leave longer gaps unfilled")
-    p.add_argument("--k", type=_positive(int), default=d.k, help=f"neighbour poses per frame (default {d.k})")
-    p.add_argument("--w-pose", type=_non_negative, default=d.w_pose, help=f"pose weight (default {d.w_pose:g})")
-    p.add_argument("--w-motion", type=_non_negative, default=d.w_motion, help=f"motion weight (default {d.w_motion:g})")
-    p.add_argument("--w-smooth", type=_non_negative, default=d.w_smooth, help=f"smoothness (default {d.w_smooth:g})")
-    p.add_argument("--no-self-prior", action="store_true", help="do not use each take's own frames as prior")
+    add_fill_options(p)
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=_positive(int), metavar="N", help="local worker processes (default: cores)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
@@ -75,14 +56,13 @@ def add_parser(sub) -> None:
 
 
 def settings_from_args(args) -> BatchSettings:
-    prior = tuple(str(Path(s).expanduser().absolute()) for s in (args.prior or ()))
-    for s in prior:
-        if not Path(s).exists():
-            raise MocapfillError(s, "no such prior database, file or folder")
-    return BatchSettings(method=args.method, prior=prior, max_quality=args.max_quality, max_gap_s=args.max_gap,
-                         k=args.k, w_pose=args.w_pose, w_motion=args.w_motion, w_smooth=args.w_smooth,
-                         self_prior=not args.no_self_prior, time_limit_s=args.time_limit,
-                         overwrite=args.overwrite)  # fmt: skip
+    """The same options as ``mocapfill fill`` builds, with every prior path made absolute (workers
+    may run in another folder)."""
+    if args.prior:
+        args.prior = [str(Path(s).expanduser().absolute()) for s in args.prior]
+    options = options_from_args(args)
+    max_q = parse_length_mm(args.max_quality, "--max-quality") if args.max_quality is not None else None
+    return BatchSettings(options=options, max_quality_mm=max_q, time_limit_s=args.time_limit, overwrite=args.overwrite)
 
 
 def run(args) -> int:
@@ -114,7 +94,7 @@ def run(args) -> int:
     finally:
         progress.finish()
         cluster.close()
-        doc = batch_report.document(results, len(jobs), interrupted, asdict(settings))
+        doc = batch_report.document(results, len(jobs), interrupted, settings.described())
         written = batch_report.write(report, doc)
     s = doc["summary"]
     print(

@@ -17,16 +17,17 @@ import hashlib
 import json
 import logging
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from mocapfill_gui.cli.report import gap_record
+from mocapfill_gui.cli.take_fill import fill_take
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.files import atomic_write
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import file_sha256, load_take
-from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions, GapFill
-from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import Cancelled, FillOptions
 
 log = logging.getLogger(__name__)
 RECORDS = ".mocapfill-batch"
@@ -34,48 +35,21 @@ RECORDS = ".mocapfill-batch"
 
 @dataclass(frozen=True)
 class BatchSettings:
-    """What every take of a batch is filled with (the ``mocapfill fill`` options)."""
+    """What every take of a batch is filled with: the options ``mocapfill fill`` would build."""
 
-    method: str = "auto"
-    prior: tuple[str, ...] = ()
-    max_quality: float | None = None  # leave fills estimated worse than this missing
-    max_gap_s: float | None = None
-    k: int = FillOptions.k
-    w_pose: float = FillOptions.w_pose
-    w_motion: float = FillOptions.w_motion
-    w_smooth: float = FillOptions.w_smooth
-    self_prior: bool = True
+    options: FillOptions = field(default_factory=FillOptions)
+    max_quality_mm: float | None = None  # leave fills estimated worse than this missing
     time_limit_s: float = 1800.0  # per take, loading and filling
     overwrite: bool = False  # replace outputs this batch did not write
 
-    def fill_options(self) -> FillOptions:
-        return FillOptions(method=self.method, max_gap_s=self.max_gap_s, k=self.k, w_pose=self.w_pose,
-                           w_motion=self.w_motion, w_smooth=self.w_smooth, self_prior=self.self_prior,
-                           prior=list(self.prior) or None)  # fmt: skip
-
     def key(self) -> str:
-        """Identity of the settings that shape an output (not the time limit or overwrite)."""
-        d = asdict(self)
-        for k in ("time_limit_s", "overwrite"):
-            d.pop(k)
-        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+        """Identity of what shapes an output (not the time limit or overwrite)."""
+        return hashlib.sha256(repr((self.options, self.max_quality_mm)).encode()).hexdigest()[:16]
 
-
-@dataclass
-class GapRow:
-    """One gap of the report."""
-
-    take: str  # path relative to the batch's sources
-    subject: str
-    marker: str
-    first_frame: int  # the file's own frame numbers, inclusive
-    last_frame: int
-    frames: int
-    method: str
-    quality: float | None
-    unit: str
-    written: bool
-    reason: str = ""
+    def described(self) -> dict:
+        o = self.options
+        return {"method": o.method, "prior": list(o.prior or []), "max_quality_mm": self.max_quality_mm,
+                "max_gap_s": o.max_gap_s, **o.described(), "time_limit_s": self.time_limit_s}  # fmt: skip
 
 
 @dataclass
@@ -90,7 +64,7 @@ class TakeResult:
     gaps: int = 0
     filled: int = 0
     error: str = ""
-    rows: list[GapRow] = field(default_factory=list)
+    rows: list[dict] = field(default_factory=list)  # the fill report's gap records, each with its take
 
 
 def record_path(out_root: Path, rel: str) -> Path:
@@ -115,16 +89,6 @@ def up_to_date(out: Path, record: dict, source_sha: str, settings: BatchSettings
     )
 
 
-def _row(take, rel: str, o, unit: str) -> GapRow:
-    g = o.gap
-    label = take.labels[g.marker]
-    subject = label.rsplit(":", 1)[0] if ":" in label else ""
-    filled = isinstance(o, GapFill)
-    return GapRow(rel, subject, take.canonical[g.marker], take.first_frame + g.start, take.first_frame + g.stop - 1,
-                  g.frames, o.method, (o.quality if filled else None), unit, False,
-                  "" if filled else o.reason)  # fmt: skip
-
-
 def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchSettings) -> TakeResult:
     """Fill ``source`` into ``output``; never raises for a bad take (the result says why)."""
     t0 = time.monotonic()
@@ -136,7 +100,7 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         record = _read_record(rec_path)
         if up_to_date(out, record, source_sha, settings):
             result.status, result.gaps, result.filled = "up to date", record.get("gaps", 0), record.get("filled", 0)
-            result.rows = [GapRow(**row) for row in record.get("rows", []) if isinstance(row, dict)]
+            result.rows = [row for row in record.get("rows", []) if isinstance(row, dict)]
             return result
         ours = record.get("output") == str(out)
         if out.exists() and not (ours or settings.overwrite):
@@ -147,20 +111,10 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         if take.sha256 != source_sha:
             raise MocapfillError(src, "the file changed while the batch was reading it")
         gaps = find_gaps(take.positions).gaps
-        ctx = FillContext.from_take(take)
-        outcomes = fill_gaps(ctx, gaps, settings.fill_options(), cancel=lambda: time.monotonic() > deadline)
-        rows = [_row(take, rel, o, ctx.units) for o in outcomes]
-        fills = {}
-        for o, row in zip(outcomes, rows):
-            if not isinstance(o, GapFill):
-                continue
-            if settings.max_quality is not None and (o.quality is None or o.quality > settings.max_quality):
-                row.reason = (f"estimated error {o.quality:.3g} {ctx.units} is worse than --max-quality "
-                              f"{settings.max_quality:g}" if o.quality is not None else
-                              "no quality estimate, and --max-quality asks for one")  # fmt: skip
-                continue
-            fills[o.gap] = o.values
-            row.written = True
+        done = fill_take(take, gaps, settings.options, settings.max_quality_mm,
+                         cancel=lambda: time.monotonic() > deadline)  # fmt: skip
+        fills = done.fills
+        rows = [{"take": rel, **gap_record(take, d.outcome.gap, d)} for d in done.decisions]
         out.parent.mkdir(parents=True, exist_ok=True)
         rec_path.parent.mkdir(parents=True, exist_ok=True)
         claim = {"state": "writing", "source": str(src), "source_sha256": source_sha, "output": str(out),
@@ -168,7 +122,7 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         atomic_write(rec_path, json.dumps(claim).encode())
         export_take(take, fills, out, overwrite=True)
         done = dict(claim, state="done", output_sha256=file_sha256(out), gaps=len(gaps), filled=len(fills),
-                    rows=[asdict(r) for r in rows])  # fmt: skip
+                    rows=rows)  # fmt: skip
         atomic_write(rec_path, json.dumps(done).encode())
         result.status, result.gaps, result.filled, result.rows = "filled", len(gaps), len(fills), rows
     except Cancelled:

@@ -9,14 +9,15 @@ from __future__ import annotations
 import csv
 import io
 import json
-from dataclasses import asdict, fields
 from pathlib import Path
 
-from mocapfill_gui.cli.batch_job import GapRow, TakeResult
+from mocapfill_gui.cli.batch_job import TakeResult
 from mocapfill_gui.core.files import atomic_write
 
 TAKE_COLUMNS = ["take", "status", "seconds", "gaps", "filled", "error", "source", "output"]
-GAP_COLUMNS = [f.name for f in fields(GapRow)]
+GAP_COLUMNS = ["take", "marker", "subject", "first_frame", "last_frame", "frames", "method", "quality", "unit",
+               "written", "reason", "label", "marker_index", "start_index", "stop_index",
+               "quality_basis"]  # the fill report's gap records (cli/report.py)  # fmt: skip
 
 
 def summary(results: list[TakeResult], total: int, interrupted: bool) -> dict:
@@ -40,7 +41,7 @@ def document(results: list[TakeResult], total: int, interrupted: bool, settings:
         "summary": summary(results, total, interrupted),
         "settings": settings,
         "takes": [{k: getattr(r, k) for k in TAKE_COLUMNS} for r in ordered],
-        "gaps": [asdict(row) for r in ordered for row in r.rows],
+        "gaps": [row for r in ordered for row in r.rows],
     }
 
 
@@ -54,7 +55,8 @@ def write(path: Path, doc: dict) -> list[Path]:
     for t in doc["takes"]:
         w.writerow(["take", *[t[c] for c in TAKE_COLUMNS], *[""] * (len(GAP_COLUMNS) - 1)])
     for g in doc["gaps"]:
-        w.writerow(["gap", g["take"], *[""] * (len(TAKE_COLUMNS) - 1), *[g[c] for c in GAP_COLUMNS if c != "take"]])
+        cells = ["" if g.get(c) is None else g.get(c) for c in GAP_COLUMNS if c != "take"]
+        w.writerow(["gap", g["take"], *[""] * (len(TAKE_COLUMNS) - 1), *cells])
     csv_path = path.with_suffix(".csv")
     atomic_write(csv_path, buf.getvalue().encode("utf-8"))
     return [path, csv_path]

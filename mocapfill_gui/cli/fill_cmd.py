@@ -19,19 +19,18 @@ from mocapfill_gui.cli.common import (
     pick_subject,
 )
 from mocapfill_gui.cli.gaps_cmd import add_subject_options, describe_take, select_gaps, warn_layout
-from mocapfill_gui.cli.report import Decision, build_report, decide, summary_line
+from mocapfill_gui.cli.report import Decision, build_report, summary_line
+from mocapfill_gui.cli.take_fill import fill_take
 from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import Take, load_take
-from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
-from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import FillOptions, GapFill
 from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS
 
 
 def add_parser(sub) -> None:
-    d = FillOptions()
     p = sub.add_parser(
         "fill",
         help="fill every gap a method can fill and write a cleaned C3D",
@@ -39,10 +38,21 @@ def add_parser(sub) -> None:
     )
     p.add_argument("file", metavar="FILE", help="C3D take to fill")
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="cleaned C3D to write")
-    p.add_argument("--method", choices=list(METHODS), default="auto", help="fill method (default: auto)")
-    p.add_argument("--max-gap", type=float, metavar="SECONDS", help="leave gaps longer than this unfilled")
+    add_fill_options(p)
     add_subject_options(p)
     p.add_argument("--donors", nargs="+", metavar="LABEL", help="donor markers for pattern (1) or rigid (3 or more)")
+    p.add_argument("--report", metavar="REPORT.json", help="write a JSON report with one record per gap")
+    p.add_argument("--json", action="store_true", help="print the report as JSON on stdout (the summary on stderr)")
+    p.add_argument("--overwrite", action="store_true", help="allow replacing an existing output, even the input")
+    p.add_argument("-q", "--quiet", action="store_true", help="print only the summary")
+    p.set_defaults(run=run)
+
+
+def add_fill_options(p) -> None:
+    """How a take is filled: shared by ``fill`` and ``batch``, so both fill alike."""
+    d = FillOptions()
+    p.add_argument("--method", choices=list(METHODS), default="auto", help="fill method (default: auto)")
+    p.add_argument("--max-gap", type=float, metavar="SECONDS", help="leave gaps longer than this unfilled")
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders of them")
     add_label_map_option(p)
     p.add_argument("--k", type=int, default=d.k, help=f"neighbour poses per frame (default {d.k})")
@@ -57,11 +67,6 @@ def add_parser(sub) -> None:
         metavar="LENGTH",
         help="leave fills whose estimated error is worse than this missing (20 = 20 mm; or 2cm, 0.02m)",
     )
-    p.add_argument("--report", metavar="REPORT.json", help="write a JSON report with one record per gap")
-    p.add_argument("--json", action="store_true", help="print the report as JSON on stdout (the summary on stderr)")
-    p.add_argument("--overwrite", action="store_true", help="allow replacing an existing output, even the input")
-    p.add_argument("-q", "--quiet", action="store_true", help="print only the summary")
-    p.set_defaults(run=run)
 
 
 def add_label_map_option(p) -> None:
@@ -86,7 +91,7 @@ def options_from_args(args) -> FillOptions:
         raise UsageError(f"--max-gap must be a positive number of seconds, not {args.max_gap:g}")
     return FillOptions(
         method=args.method,
-        donors=tuple(args.donors) if args.donors else None,
+        donors=tuple(args.donors) if getattr(args, "donors", None) else None,
         max_gap_s=args.max_gap,
         k=args.k,
         w_pose=_weight(args.w_pose, "--w-pose"),
@@ -152,15 +157,13 @@ def run(args) -> int:
     if options.donors:  # named as the engine knows them: Ben:LWRB where actors share the take
         donors = pick_markers(take, list(options.donors), pick_subject(take, args.subject))
         options = replace(options, donors=tuple(take.display_labels[m] for m in donors or []))
-    ctx = FillContext.from_take(take)
     try:
-        outcomes = fill_gaps(ctx, gaps, options, progress=_Progress())
+        done = fill_take(take, gaps, options, max_q, progress=_Progress())
     except (ValueError, OSError) as e:
         raise TakeError(take.path, f"fill failed: {e}") from None
     if sys.stderr.isatty():
         print(file=sys.stderr)
-    decisions = [decide(o, ctx.units, max_q) for o in outcomes]
-    fills = {d.outcome.gap: d.outcome.values for d in decisions if d.written and isinstance(d.outcome, GapFill)}
+    decisions, fills = done.decisions, done.fills
     human = sys.stderr if args.json else sys.stdout
     if not args.quiet and not args.json:
         print(describe_take(take))
