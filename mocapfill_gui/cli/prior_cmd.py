@@ -32,6 +32,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     a = sub.add_parser("add", help="append takes to an existing database (nothing is rebuilt)")
     a.add_argument("database", help="database folder")
     a.add_argument("sources", nargs="+", help="C3D files or folders")
+    for cmd in (b, a):  # many source takes: normalise them in parallel on the batch's Dask cluster
+        where = cmd.add_mutually_exclusive_group()
+        where.add_argument("--workers", type=int, metavar="N", help="normalise the takes on N local worker processes")
+        where.add_argument("--scheduler", metavar="ADDRESS", help="... or on a running Dask scheduler")
     i = sub.add_parser("info", help="list a database's sources and size")
     i.add_argument("database", help="database folder")
     v = sub.add_parser("verify", help="check every array of a database against its recorded checksum")
@@ -51,11 +55,29 @@ def _print_skipped(skipped: list[str]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """0 on success; 1 with a message on stderr that names the file and the problem."""
+    workers, scheduler = getattr(args, "workers", None), getattr(args, "scheduler", None)
+    if workers is not None and workers < 1:
+        print("mocapfill prior: error: --workers must be at least 1", file=sys.stderr)
+        return 2
+    if workers or scheduler:
+        from mocapfill_gui.cli.batch_run import Cluster
+        from mocapfill_gui.cli.cluster_map import cluster_mapper
+
+        cluster = Cluster(workers, scheduler)
+        print(f"normalising on {scheduler or f'{cluster.n_workers} local workers'}", file=sys.stderr)
+        try:
+            return _run(args, cluster_mapper(cluster))
+        finally:
+            cluster.close()
+    return _run(args, None)
+
+
+def _run(args: argparse.Namespace, mapper) -> int:
     try:
         if args.prior_command == "build":
             t0 = time.perf_counter()
             check_new_database(args.output)  # before minutes of reading takes
-            db = build_database(args.sources, progress=_report)
+            db = build_database(args.sources, progress=_report, mapper=mapper)
             save_database(db, args.output)
             _print_skipped(db.skipped)
             print(
@@ -64,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             )
         elif args.prior_command == "add":
             before = set(load_database(args.database).skipped)
-            db, new = add_to_database(args.database, args.sources, progress=_report)
+            db, new = add_to_database(args.database, args.sources, progress=_report, mapper=mapper)
             skipped = [s for s in db.skipped if s not in before]
             _print_skipped(skipped)
             unfit = [s for s in skipped if not s.endswith("already in the database")]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 import uuid
 import warnings
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -322,27 +322,54 @@ def reference_layout(path: Path) -> tuple[list[str], tuple[str, ...]]:
 Report = Callable[[float, str], None]
 
 
+Normalised = Chunk | PriorError
+Results = Iterator[tuple[int, Normalised]]
+Mapper = Callable[[list[Path], list[str], tuple[str, ...], str], Results]
+"""mapper(files, labels, cluster, against) yields (index into files, chunk or the reason it does not fit),
+in any order; ``mocapfill prior build --workers`` passes one that runs on a Dask cluster."""
+
+
+def normalise_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], against: str) -> Normalised:
+    """``chunk_from_file``, with a refusal returned rather than raised (a worker's task)."""
+    try:
+        return chunk_from_file(path, db_labels, cluster, against)
+    except PriorError as e:
+        return e
+
+
+def _in_turn(files: list[Path], labels: list[str], cluster: tuple[str, ...], against: str) -> Results:
+    for i, p in enumerate(files):
+        yield i, normalise_file(p, labels, cluster, against)
+
+
 def add_sources(
     db: PriorDatabase,
     files: list[tuple[Path, bool]],
     against: str,
     progress: Report | None,
     cancel: Callable[[], bool] | None = None,
+    mapper: Mapper | None = None,
 ) -> list[Chunk]:
+    """Normalise ``files`` (``mapper``: where; default one after the other here) and append them in
+    the order given, whatever order they finish in, so a database is the same however it was built."""
     known = {c.sha256 for c in db.chunks}
     new: list[Chunk] = []
-    for i, (p, explicit) in enumerate(files):
+    results: dict[int, Normalised] = {}
+    done = 0
+    for i, r in (mapper or _in_turn)([p for p, _ in files], db.labels, db.cluster, against):
         if cancel and cancel():
             raise Cancelled()
+        results[i] = r
+        done += 1
         if progress:
-            progress(i / max(len(files), 1), f"reading {p.name}")
-        try:
-            chunk = chunk_from_file(p, db.labels, db.cluster, against)
-        except PriorError as e:
+            progress(done / max(len(files), 1), f"read {files[i][0].name}")
+    for i, (p, explicit) in enumerate(files):
+        chunk = results[i]
+        if isinstance(chunk, PriorError):
             if explicit:
-                raise
-            db.skipped.append(str(e))
-            log.info("prior: skipped %s", e)
+                raise chunk
+            db.skipped.append(str(chunk))
+            log.info("prior: skipped %s", chunk)
             continue
         log.info("prior: normalised %s (%d frames)", p, chunk.n_frames)
         if chunk.sha256 in known:
@@ -360,6 +387,7 @@ def build_database(
     cluster: tuple[str, ...] | None = None,
     progress: Report | None = None,
     cancel: Callable[[], bool] | None = None,
+    mapper: Mapper | None = None,
 ) -> PriorDatabase:
     """An in-memory database from C3D files and folders.
 
@@ -378,7 +406,7 @@ def build_database(
     if cluster is None:
         raise PriorError("(database)", "no root cluster given for the database")
     db = PriorDatabase(list(labels), tuple(cluster))
-    add_sources(db, files, against, progress, cancel)
+    add_sources(db, files, against, progress, cancel, mapper)
     if not db.chunks:
         raise PriorError(files[0][0], "no usable prior take: " + "; ".join(db.skipped))
     return db

@@ -35,6 +35,7 @@ from mocapfill_gui.core.files import atomic_output, writer_gone, writer_tag
 from mocapfill_gui.engine.api import UNIT_SCALE
 from mocapfill_gui.engine.prior.database import (
     Chunk,
+    Mapper,
     PriorDatabase,
     PriorError,
     Report,
@@ -394,6 +395,7 @@ def add_to_database(
     sources: Iterable[str | Path],
     progress: Report | None = None,
     cancel: Callable[[], bool] | None = None,
+    mapper: Mapper | None = None,
 ) -> tuple[PriorDatabase, list[Chunk]]:
     """Append takes to a saved database; existing chunks are neither read nor rewritten.
 
@@ -404,7 +406,7 @@ def add_to_database(
     path = Path(path).expanduser().absolute()
     reference = load_database(path)
     on_disk = len(reference.skipped)
-    new = add_sources(reference, expand_sources(sources), "the database", progress, cancel)
+    new = add_sources(reference, expand_sources(sources), "the database", progress, cancel, mapper)
     notes = reference.skipped[on_disk:]
     try:
         with exclusive(path / ".lock", LOCK_TIMEOUT_S):
