@@ -131,12 +131,12 @@ def _done_records(out):
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL])
 def test_stopped_half_way_then_resumed(archive, tmp_path, how):
     out = tmp_path / "out"
-    proc = subprocess.Popen([*CLI, "batch", str(archive), "-o", str(out), "--method", "rigid", "--workers", "1"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    cmd = [*CLI, "batch", str(archive), "-o", str(out), "--method", "rigid", "--workers", "1"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         assert _wait_for(lambda: _done_records(out) >= 1, 300), "no take finished"
         os.killpg(proc.pid, how) if how == signal.SIGKILL else proc.send_signal(how)
-        stdout, stderr = proc.communicate(timeout=120)
+        _, stderr = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -166,9 +166,15 @@ def test_a_scheduler_and_two_workers_started_separately(archive, tmp_path):
                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))  # fmt: skip
         address = json.loads(sched_file.read_text())["address"]
         out = tmp_path / "out"
-        p = _batch(archive, "-o", out, "--method", "rigid", "--scheduler", address)
-        assert p.returncode == 0, p.stderr
-        assert address in p.stderr and _report(out)["summary"]["filled"] == 4
+        batch = subprocess.Popen([*CLI, "batch", str(archive), "-o", str(out), "--method", "rigid", "--scheduler",
+                                  address], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        procs.append(batch)
+        assert _wait_for(lambda: _done_records(out) >= 1, 300), "no take finished"
+        procs[1].kill()  # a worker dies in the middle of the batch: its take goes to the other one
+        stdout, stderr = batch.communicate(timeout=600)
+        assert batch.returncode == 0, stderr
+        assert address in stderr and _report(out)["summary"]["filled"] == 4, stdout + stderr
+        assert not [p for p in out.rglob("*") if ".tmp" in p.name]
     finally:
         for proc in reversed(procs):
             proc.terminate()
@@ -177,3 +183,18 @@ def test_a_scheduler_and_two_workers_started_separately(archive, tmp_path):
                 proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 proc.kill()
+
+
+def test_a_prior_built_on_workers_equals_one_built_alone(take_path, tmp_path):
+    sources = [take_path("85_02.c3d"), take_path("HDM_mm_01-02_03_120.c3d"), take_path("01_01.c3d")]
+    for name, extra in (("alone", []), ("workers", ["--workers", "2"])):
+        p = subprocess.run([*CLI, "prior", "build", *map(str, sources), "-o", str(tmp_path / name), *extra],
+                           capture_output=True, text=True, timeout=600)  # fmt: skip
+        assert p.returncode == 0, p.stderr
+
+    def content(db):
+        m = json.loads((db / "manifest.json").read_text())
+        return [(c["name"], c["sha256"], c["frames"], {w: a["sha256"] for w, a in c["arrays"].items()})
+                for c in m["chunks"]]  # fmt: skip
+
+    assert content(tmp_path / "alone") == content(tmp_path / "workers")
