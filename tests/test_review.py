@@ -140,9 +140,12 @@ def test_decisions_rewrite_only_the_json_and_replaced_candidates_are_removed(tmp
     mtime = files[0].stat().st_mtime_ns
     h.push(Decide(s, [s.gaps[0]], ACCEPTED))
     assert files[0].stat().st_mtime_ns == mtime
-    h.push(SetCandidates(s, [fill(s.gaps[0], 2.0)]))
-    assert len(list(tmp_path.glob("cand-*.npz"))) == 1 and not files[0].exists()
-    h.undo()  # the old candidate comes back from memory and is written again
+    h.push(SetCandidates(s, [fill(s.gaps[0], 2.0)]))  # the replaced candidate stays, to compare with
+    assert len(list(tmp_path.glob("cand-*.npz"))) == 2 and files[0].exists()
+    h.push(SetCandidates(s, [fill(s.gaps[0], 3.0)]))  # one previous candidate is kept, not every one
+    assert len(list(tmp_path.glob("cand-*.npz"))) == 2 and not files[0].exists()
+    h.undo()
+    h.undo()  # the first candidate comes back from memory and is written again
     back = make_session()
     ReviewStore(tmp_path, s.sha256).load_into(back)
     assert back.state(back.gaps[0]) == ACCEPTED and back.entry(back.gaps[0]).candidate.values[0, 0] == 1.0
@@ -258,8 +261,10 @@ def test_leftovers_of_a_killed_run_are_swept_once_and_decisions_on_many_gaps_sav
     t0 = time.perf_counter()
     h.push(Decide(s, gaps[:1], ACCEPTED))
     record("autosave", decision_3000_gaps_s=time.perf_counter() - t0)
-    h.push(SetCandidates(s, [fill(gaps[1], 3.0)]))  # a replaced candidate's file goes without a listing
-    assert len(list(tmp_path.glob("cand-*.npz"))) == len(gaps)
+    h.push(SetCandidates(s, [fill(gaps[1], 3.0)]))  # the replaced candidate stays as the previous one
+    assert len(list(tmp_path.glob("cand-*.npz"))) == len(gaps) + 1
+    h.push(SetCandidates(s, [fill(gaps[1], 3.0)]))  # the one it replaced goes, without a listing
+    assert len(list(tmp_path.glob("cand-*.npz"))) == len(gaps) + 1
     back = ReviewSession(s.take_path, s.sha256, gaps, s.labels, s.n_frames, s.rate)
     assert ReviewStore(tmp_path, s.sha256).load_into(back) == len(gaps)
     assert back.state(gaps[0]) == ACCEPTED and back.entry(gaps[1]).candidate.values[0, 0] == 3.0

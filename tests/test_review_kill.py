@@ -101,5 +101,6 @@ def test_sigkill_mid_stream_loses_no_acknowledged_decision(take_path, tmp_path):
     assert matches, f"restored state matches no prefix of the stream after step {acked}"
     # and every candidate file the JSON names is complete (np.load succeeded above); no orphans pile up
     named = {restored.entry(g).candidate_id for g in restored.gaps}
+    named |= {restored.entry(g).previous_id for g in restored.gaps if restored.entry(g).previous_id}
     on_disk = {p.stem.split("-", 2)[2] for p in store.folder.glob("cand-*.npz")}
     assert named <= on_disk and len(on_disk - named) <= 1

@@ -8,6 +8,7 @@ review session and the CLI show that reason to the technician.
 
 from __future__ import annotations
 
+import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -46,11 +47,31 @@ class Cancelled(Exception):
 # -- outcomes ----------------------------------------------------------------------------------
 
 
+@dataclass(eq=False)
+class PoseBlock:
+    """The neighbour poses of one solve, shared by the traces of every gap solved in it.
+
+    The gaps of a body part are solved together and rest on the same k poses per frame; each
+    gap's trace is a window on this block, so the poses are held, and autosaved, once per
+    solve rather than once per marker (14 copies of 4-6 MB for a both-arms dropout).
+    """
+
+    start: int  # take frame of row 0
+    poses: np.ndarray  # (n, k, M, 3) float32, placed in the take's coordinates
+    key: str = field(default_factory=lambda: uuid.uuid4().hex[:16])  # names it in the autosave
+
+    @property
+    def stop(self) -> int:
+        return self.start + int(self.poses.shape[0])
+
+
 @dataclass
 class NeighbourTrace:
     """Which database poses produced each filled frame, so the GUI can show them.
 
-    Rows are the frames ``start .. start + len(weight)`` of the take.
+    Rows are the frames ``start .. start + len(weight)`` of the take. ``poses`` is a view on
+    ``block`` (made on construction when not given), shared with the traces of the other
+    gaps of the same solve.
     """
 
     start: int
@@ -59,6 +80,26 @@ class NeighbourTrace:
     frame: np.ndarray  # (n, k) int32, frame within that source take
     weight: np.ndarray  # (n, k) float32, kernel-regression weights (rows sum to 1)
     poses: np.ndarray | None = None  # (n, k, M, 3) float32, placed in the take's coordinates
+    block: PoseBlock | None = None
+
+    def __post_init__(self) -> None:
+        if self.block is None and self.poses is not None:
+            self.block = PoseBlock(self.start, self.poses)
+        elif self.block is not None and self.poses is None:
+            a = self.start - self.block.start
+            self.poses = self.block.poses[a : a + len(self.weight)]
+
+    def rows(self, a: int, b: int) -> NeighbourTrace:
+        """Rows ``a:b`` (frames ``start + a`` ..), sharing this trace's pose block."""
+        return NeighbourTrace(
+            self.start + a,
+            self.sources,
+            self.take_index[a:b],
+            self.frame[a:b],
+            self.weight[a:b],
+            self.poses[a:b] if self.poses is not None else None,
+            self.block,
+        )
 
 
 @dataclass

@@ -9,12 +9,12 @@ whole take's marker numbers.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import FillContext, FillError, FillOptions, FillOutcome, Unfillable
+from mocapfill_gui.engine.api import FillContext, FillError, FillOptions, FillOutcome, PoseBlock, Unfillable
 
 
 @dataclass
@@ -25,6 +25,7 @@ class SubjectPart:
     columns: np.ndarray  # marker indices in the whole take
     ctx: FillContext
     n_markers: int  # markers of the whole take
+    _lifted: dict[str, PoseBlock] = field(default_factory=dict, repr=False)
 
     def local(self, gap: Gap) -> Gap:
         return Gap(int(np.searchsorted(self.columns, gap.marker)), gap.start, gap.stop)
@@ -34,11 +35,14 @@ class SubjectPart:
         if isinstance(outcome, Unfillable):
             return replace(outcome, gap=gap)
         trace = outcome.neighbours
-        if trace is not None and trace.poses is not None:
-            n, k = trace.poses.shape[:2]
-            poses = np.full((n, k, self.n_markers, 3), np.nan, np.float32)
-            poses[:, :, self.columns] = trace.poses
-            trace = replace(trace, poses=poses)
+        if trace is not None and trace.block is not None:  # each solve's poses lifted once, still shared
+            block = self._lifted.get(trace.block.key)
+            if block is None:
+                n, k = trace.block.poses.shape[:2]
+                poses = np.full((n, k, self.n_markers, 3), np.nan, np.float32)
+                poses[:, :, self.columns] = trace.block.poses
+                block = self._lifted[trace.block.key] = PoseBlock(trace.block.start, poses, trace.block.key)
+            trace = replace(trace, poses=None, block=block)
         group = f"{self.subject}:{outcome.group}" if outcome.group and self.subject else outcome.group
         params = dict(outcome.params, subject=self.subject) if self.subject else outcome.params
         return replace(outcome, gap=gap, neighbours=trace, group=group, params=params)

@@ -3,7 +3,8 @@
 A sidecar may be damaged, foreign or hostile: a 1.5 MB ``.npz`` can expand to gigabytes, and
 values of the wrong length would be exported as a fill. So every member's header is read first
 (its dtype and shape checked against the gap it claims to fill, its size bounded) and only then
-the data; a candidate that fails is dropped with the reason, never half-restored.
+the data; a candidate that fails is dropped with the reason, never half-restored. Pose blocks
+(the neighbour poses of one solve, shared by the candidates of its gaps) are read the same way.
 """
 
 from __future__ import annotations
@@ -32,11 +33,27 @@ def _expected(name: str, frames: int, n_markers: int, shape: tuple[int, ...]) ->
         "nb_frame": len(shape) == 2 and shape[0] == frames and k_ok,
         "nb_weight": len(shape) == 2 and shape[0] == frames and k_ok,
         "nb_poses": len(shape) == 4 and shape[0] == frames and k_ok and shape[2] <= n_markers and shape[3] == 3,
+        "nb_block": shape == (),  # the key of the pose block (``read_pose_block``) this trace is a window on
     }.get(name, False)
 
 
-def read_candidate_arrays(path: Path, gap: Gap, n_markers: int) -> dict[str, np.ndarray]:
-    """The arrays of a candidate file for ``gap``; ValueError saying what does not fit."""
+def _block_expected(name: str, n_frames: int, n_markers: int, shape: tuple[int, ...]) -> bool:
+    """Members of a pose block file: ``start`` and ``poses`` (n, k, M, 3) within the take."""
+    if name == "start":
+        return shape == ()
+    if name == "poses":
+        return (
+            len(shape) == 4
+            and 0 < shape[0] <= n_frames
+            and 0 < shape[1] <= MAX_NEIGHBOURS
+            and shape[2] <= n_markers
+            and shape[3] == 3
+        )
+    return False
+
+
+def _read_members(path: Path, fits, what: str) -> dict[str, np.ndarray]:
+    """Every member of an ``.npz``, each header checked by ``fits(name, shape)`` before its data is read."""
     out: dict[str, np.ndarray] = {}
     with zipfile.ZipFile(path) as z:
         for info in z.infolist():
@@ -51,14 +68,33 @@ def read_candidate_arrays(path: Path, gap: Gap, n_markers: int) -> dict[str, np.
                     raise ValueError(f"member {name} has an unknown .npy version {version}")
                 if dtype.hasobject:
                     raise ValueError(f"member {name} holds Python objects")
-                if not _expected(name, gap.frames, n_markers, tuple(shape)):
-                    raise ValueError(f"member {name} has shape {tuple(shape)}, which does not fit a "
-                                     f"{gap.frames}-frame gap")  # fmt: skip
+                if not fits(name, tuple(shape)):
+                    raise ValueError(f"member {name} has shape {tuple(shape)}, which does not fit {what}")
                 size = int(np.prod(shape)) * dtype.itemsize
                 if info.file_size > size + 4096:
                     raise ValueError(f"member {name} is {info.file_size} bytes, more than its shape holds")
             with z.open(info) as f:
                 out[name] = np.lib.format.read_array(f, allow_pickle=False)
+    return out
+
+
+def read_pose_block(path: Path, n_frames: int, n_markers: int) -> tuple[int, np.ndarray]:
+    """(start frame, poses) of a saved pose block; ValueError saying what does not fit."""
+    out = _read_members(path, lambda n, s: _block_expected(n, n_frames, n_markers, s), "a pose block of this take")
+    if "start" not in out or "poses" not in out:
+        raise ValueError("not a pose block (start or poses missing)")
+    start, poses = int(out["start"]), out["poses"]
+    if poses.dtype.kind != "f" or not 0 <= start <= n_frames - poses.shape[0]:
+        raise ValueError(f"the pose block (frames {start}.., {poses.dtype}) does not lie within the take")
+    return start, poses
+
+
+def read_candidate_arrays(path: Path, gap: Gap, n_markers: int) -> dict[str, np.ndarray]:
+    """The arrays of a candidate file for ``gap``; ValueError saying what does not fit."""
+    out = _read_members(path, lambda n, s: _expected(n, gap.frames, n_markers, s), f"a {gap.frames}-frame gap")
+    block = out.get("nb_block")
+    if block is not None and (block.dtype.kind != "U" or not CANDIDATE_ID.fullmatch(str(block))):
+        raise ValueError("the neighbour poses are named by a key that is not one")
     values = out.get("values")
     if values is None:
         raise ValueError("no fill values")

@@ -42,6 +42,10 @@ class GapEntry:
     candidate_id: str = ""  # names the candidate's values in the autosave
     decision: State | None = None  # ACCEPTED, REJECTED or None (pending)
     note: str = ""  # why the last fill request left this gap unfilled
+    # the candidate a refill replaced, kept to compare with (both drawn; ``SwapCandidates``
+    # makes it the one under review); the decision always concerns ``candidate``
+    previous: GapFill | None = None
+    previous_id: str = ""
 
     @property
     def state(self) -> State:
@@ -88,6 +92,9 @@ class ReviewSession:
         self.gaps: list[Gap] = list(self.entries)
         self.listeners: list[Listener] = []
         self.autosave: Callable[[ReviewSession], None] | None = None
+        # the prior chosen for this take ({"paths": [...], "label_map": [[take, db], ...]}), kept
+        # with its review so it comes back with the take, whatever else is remembered
+        self.prior_choice: dict | None = None
 
     # -- queries -----------------------------------------------------------------------
     def entry(self, gap: Gap) -> GapEntry:
@@ -140,12 +147,37 @@ class ReviewSession:
                 changed.append(u.gap)
         self._notify(changed)
 
-    def restore(self, gap: Gap, candidate: GapFill | None, candidate_id: str, decision: str | None) -> None:
-        """``decision`` as stored ("accepted", "rejected" or None); anything else is no decision."""
-        """Put back what the autosave recorded, without making it an undoable step."""
+    def restore(
+        self,
+        gap: Gap,
+        candidate: GapFill | None,
+        candidate_id: str,
+        decision: str | None,
+        previous: GapFill | None = None,
+        previous_id: str = "",
+    ) -> None:
+        """Put back what the autosave recorded, without making it an undoable step.
+
+        ``decision`` as stored ("accepted", "rejected" or None); anything else is no decision."""
         e = self.entries[gap]
         e.candidate, e.candidate_id = candidate, candidate_id if candidate is not None else ""
         e.decision = State(decision) if decision in DECISIONS else None
+        e.previous, e.previous_id = (
+            (previous, previous_id) if previous is not None and candidate is not None else (None, "")
+        )
+
+    def set_prior_choice(self, paths: list[str] | None, label_map=()) -> None:
+        """Remember the prior chosen for this take (None: the take's own frames); saved, not undoable."""
+        choice = {"paths": [str(p) for p in paths], "label_map": [list(p) for p in label_map]} if paths else None
+        if choice == self.prior_choice:
+            return
+        self.prior_choice = choice
+        if self.autosave is not None:
+            self.autosave(self)
+
+    def with_previous(self, gaps: Iterable[Gap]) -> list[Gap]:
+        """Those of ``gaps`` that hold a second candidate to switch to."""
+        return [g for g in gaps if g in self.entries and self.entries[g].previous is not None]
 
     def _changed(self, gaps: list[Gap]) -> None:
         if self.autosave is not None:
@@ -159,19 +191,21 @@ class ReviewSession:
 
 
 # -- commands ---------------------------------------------------------------------------
-_Snapshot = tuple[GapFill | None, str, State | None]
+_Snapshot = tuple[GapFill | None, str, State | None, GapFill | None, str]
 
 
 def _snapshot(session: ReviewSession, gaps: Iterable[Gap]) -> dict[Gap, _Snapshot]:
-    return {
-        g: (session.entries[g].candidate, session.entries[g].candidate_id, session.entries[g].decision) for g in gaps
-    }
+    out = {}
+    for g in gaps:
+        e = session.entries[g]
+        out[g] = (e.candidate, e.candidate_id, e.decision, e.previous, e.previous_id)
+    return out
 
 
 def _put_back(session: ReviewSession, before: dict[Gap, _Snapshot]) -> list[Gap]:
-    for g, (cand, cid, dec) in before.items():
+    for g, (cand, cid, dec, prev, prev_id) in before.items():
         e = session.entries[g]
-        e.candidate, e.candidate_id, e.decision = cand, cid, dec
+        e.candidate, e.candidate_id, e.decision, e.previous, e.previous_id = cand, cid, dec, prev, prev_id
     return list(before)
 
 
@@ -180,10 +214,19 @@ def new_candidate_id() -> str:
 
 
 class SetCandidates:
-    """New candidate fills (a fill, or a refill with changed parameters); clears decisions."""
+    """New candidate fills (a fill, or a refill with changed parameters); clears decisions.
+
+    The candidate a refill replaces stays as the gap's previous one, to compare with, unless
+    ``keep_previous`` (a running fill replacing its own earlier result: the candidate from
+    before that fill is the one worth comparing with)."""
 
     def __init__(
-        self, session: ReviewSession, fills: Iterable[GapFill], text: str = "", ids: dict[Gap, str] | None = None
+        self,
+        session: ReviewSession,
+        fills: Iterable[GapFill],
+        text: str = "",
+        ids: dict[Gap, str] | None = None,
+        keep_previous: bool = False,
     ):
         """``ids``: candidate ids whose values the autosave already wrote (``ReviewStore.prewrite``)."""
         self.fills = [f for f in fills if f.gap in session.entries]
@@ -191,6 +234,7 @@ class SetCandidates:
             raise ValueError("none of the fills belongs to a gap of this take")
         ids = ids or {}
         self.ids = {f.gap: ids.get(f.gap) or new_candidate_id() for f in self.fills}
+        self.keep_previous = keep_previous
         self.before = _snapshot(session, self.ids)
         methods = sorted({f.method for f in self.fills})
         n = len(self.fills)
@@ -199,8 +243,41 @@ class SetCandidates:
     def do(self, session: ReviewSession) -> list[Gap]:
         for f in self.fills:
             e = session.entries[f.gap]
+            if not self.keep_previous and e.candidate is not None and e.candidate is not f:
+                e.previous, e.previous_id = e.candidate, e.candidate_id
             e.candidate, e.candidate_id, e.decision, e.note = f, self.ids[f.gap], None, ""
         return list(self.ids)
+
+    def undo(self, session: ReviewSession) -> list[Gap]:
+        return _put_back(session, self.before)
+
+
+class SwapCandidates:
+    """Make each gap's previous candidate the one under review (A/B), and the current one the
+    previous. A decision concerned the candidate it was made on, so it is cleared."""
+
+    def __init__(self, session: ReviewSession, gaps: Iterable[Gap], text: str = ""):
+        self.gaps = session.with_previous(gaps)
+        if not self.gaps:
+            raise ValueError("nothing to switch: the selected gaps have no second candidate (refill to get one)")
+        self.before = _snapshot(session, self.gaps)
+        first = self.gaps[0]
+        other = session.entries[first].previous
+        n = len(self.gaps)
+        self.text = text or (
+            f"Switch {session.label(first)} {session.frames_text(first)} to the other candidate "
+            f"({other.method if other is not None else ''})"
+            if n == 1
+            else f"Switch {n} gaps to their other candidates"
+        )
+
+    def do(self, session: ReviewSession) -> list[Gap]:
+        for g in self.gaps:
+            e = session.entries[g]
+            e.candidate, e.previous = e.previous, e.candidate
+            e.candidate_id, e.previous_id = e.previous_id, e.candidate_id
+            e.decision = None
+        return list(self.gaps)
 
     def undo(self, session: ReviewSession) -> list[Gap]:
         return _put_back(session, self.before)

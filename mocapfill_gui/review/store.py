@@ -1,5 +1,10 @@
 """Autosave of a review session: a small JSON file plus one ``.npz`` per candidate fill.
 
+The neighbour poses a prior fill rests on (k poses of the whole body per frame, megabytes) are
+shared by the gaps solved together; they go into one ``poses-…npz`` per solve, which the
+candidates name, so a both-arms fill stores them once instead of once per marker. Each gap
+keeps the candidate a refill replaced (its "previous"), and the prior chosen for the take.
+
 Layout: ``<take>.c3d.mocapfill/review-<sha16>.json`` next to the take, or, when the take's
 folder is read-only, ``<data dir>/reviews/<name>-<hash of path and content>/``. The JSON is
 the commit point: candidate files are written (atomically) before the JSON that names them,
@@ -31,13 +36,14 @@ import numpy as np
 from mocapfill_gui.core.files import atomic_write, create_temp, tag_of, writer_tag
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.paths import data_dir
-from mocapfill_gui.engine.api import GapFill, NeighbourTrace
-from mocapfill_gui.review.candidates import CANDIDATE_ID, read_candidate_arrays
+from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.review.candidates import CANDIDATE_ID, read_candidate_arrays, read_pose_block
 from mocapfill_gui.review.lock import Holder, ReviewLock
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: pose blocks shared by candidates, previous candidates, the take's prior (reads 1)
+MAX_PRIOR_PATHS = 1000
 __all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
 
 
@@ -96,9 +102,13 @@ class ReviewStore:
         self.lock = ReviewLock.acquire(self.folder)
         self._release = weakref.finalize(self, self.lock.release)
         self.prefix = f"cand-{sha256[:16]}-"
+        self.block_prefix = f"poses-{sha256[:16]}-"
         self._on_disk: set[str] = set()
+        self._blocks_on_disk: set[str] = set()
+        self._loaded_blocks: dict[str, PoseBlock | None] = {}  # while restoring: each block read once
         self.problems: list[str] = []
         self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
+        self._prewritten_blocks: dict[str, str] = {}  # prewritten candidate id -> the pose block it names
         self._lock = threading.Lock()
         self._swept = False  # the folder was listed once for leftovers of an earlier run
         self.saves = 0
@@ -133,33 +143,26 @@ class ReviewStore:
             raise ValueError(f"{self.json_path}: {cid[:40]!r} is not a candidate id")
         return self.folder / f"{self.prefix}{cid}.npz"
 
+    def _block_path(self, key: str) -> Path:
+        if not CANDIDATE_ID.fullmatch(key):
+            raise ValueError(f"{self.json_path}: {key[:40]!r} is not a pose block key")
+        return self.folder / f"{self.block_prefix}{key}.npz"
+
     # -- save --------------------------------------------------------------------------
     def save(self, session: ReviewSession) -> None:
         self._check_writer()
         self.folder.mkdir(parents=True, exist_ok=True)
         gaps = {}
-        wanted = set()
+        wanted: set[str] = set()
+        blocks: set[str] = set()
         for g, e in session.entries.items():
             if e.candidate is None and e.decision is None:
                 continue
             rec: dict = {"decision": e.decision}
             if e.candidate is not None:
-                c = e.candidate
-                wanted.add(e.candidate_id)
-                if e.candidate_id not in self._on_disk and not self._cand_path(e.candidate_id).exists():
-                    self._write_candidate(e.candidate_id, c)
-                self._on_disk.add(e.candidate_id)
-                with self._lock:
-                    self._prewritten.discard(e.candidate_id)
-                rec.update(
-                    candidate=e.candidate_id,
-                    method=c.method,
-                    params=c.params,
-                    donors=list(c.donors),
-                    quality=c.quality,
-                    quality_basis=c.quality_basis,
-                    group=c.group,
-                )
+                rec.update(self._record(e.candidate_id, e.candidate, wanted, blocks))
+                if e.previous is not None and e.previous_id:
+                    rec["previous"] = self._record(e.previous_id, e.previous, wanted, blocks)
             gaps[g.key] = rec
         doc = {
             "format": "mocapfill-review",
@@ -169,18 +172,48 @@ class ReviewStore:
             "n_frames": session.n_frames,
             "labels": session.labels,
             "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "prior": session.prior_choice,
             "gaps": gaps,
         }
         atomic_write(
             self.json_path, json.dumps(doc, default=_jsonable, separators=(",", ":")).encode()
         )  # C encoder: no indent
         self.saves += 1
-        # the first save sweeps the folder (files left by a killed run); later saves remove only
-        # the candidates they know went out of use, so a decision costs no folder listing
+        self._sweep(wanted, blocks)
+
+    def _record(self, cid: str, c: GapFill, wanted: set[str], blocks: set[str]) -> dict:
+        """The JSON record of one candidate, its values on disk (written now if they are not yet)."""
+        wanted.add(cid)
+        if cid not in self._on_disk and not self._cand_path(cid).exists():
+            self._write_candidate(cid, c)
+        self._on_disk.add(cid)
+        with self._lock:
+            self._prewritten.discard(cid)
+            self._prewritten_blocks.pop(cid, None)
+        nb = c.neighbours
+        if nb is not None and nb.block is not None:
+            blocks.add(nb.block.key)
+        return {
+            "candidate": cid,
+            "method": c.method,
+            "params": c.params,
+            "donors": list(c.donors),
+            "quality": c.quality,
+            "quality_basis": c.quality_basis,
+            "group": c.group,
+        }
+
+    def _sweep(self, wanted: set[str], blocks: set[str]) -> None:
+        """Remove candidates and pose blocks no longer named (nor prewritten for a running fill).
+
+        The first save lists the folder (files left by a killed run); later saves remove only
+        what they know went out of use, so a decision costs no folder listing."""
         if self._swept:
             known = [self._cand_path(cid) for cid in self._on_disk - wanted]
+            known_blocks = [self._block_path(key) for key in self._blocks_on_disk - blocks]
         else:
             known = list(self.folder.glob(f"{self.prefix}*.npz"))
+            known_blocks = list(self.folder.glob(f"{self.block_prefix}*.npz"))
             self._swept = True
         for p in known:
             cid = p.stem[len(self.prefix) :]
@@ -189,6 +222,13 @@ class ReviewStore:
             if not keep:
                 p.unlink(missing_ok=True)
                 self._on_disk.discard(cid)
+        for p in known_blocks:
+            key = p.stem[len(self.block_prefix) :]
+            with self._lock:
+                keep = key in blocks or key in self._prewritten_blocks.values()
+            if not keep:
+                p.unlink(missing_ok=True)
+                self._blocks_on_disk.discard(key)
 
     def prewrite(self, c: GapFill) -> str:
         """Write a candidate's values ahead of its command (from the fill worker's thread, so
@@ -196,9 +236,11 @@ class ReviewStore:
         self._check_writer()
         cid = new_candidate_id()
         self.folder.mkdir(parents=True, exist_ok=True)
-        self._write_candidate(cid, c)
-        with self._lock:
+        with self._lock:  # before writing: a save on the GUI thread meanwhile must keep its pose block
             self._prewritten.add(cid)
+            if c.neighbours is not None and c.neighbours.block is not None:
+                self._prewritten_blocks[cid] = c.neighbours.block.key
+        self._write_candidate(cid, c)
         return cid
 
     def _write_candidate(self, cid: str, c: GapFill) -> None:
@@ -214,13 +256,28 @@ class ReviewStore:
                 nb_frame=nb.frame,
                 nb_weight=nb.weight,
             )
-            if nb.poses is not None:
-                arrays["nb_poses"] = nb.poses
-        path = self._cand_path(cid)
+            if nb.block is not None:  # the poses once per solve, named by every candidate of it
+                self._write_block(nb.block)
+                arrays["nb_block"] = np.array(nb.block.key)
+        self._write_npz(self._cand_path(cid), arrays, compress=True)  # its (n, k) neighbour tables shrink 5x
+
+    def _write_block(self, block: PoseBlock) -> None:
+        with self._lock:
+            if block.key in self._blocks_on_disk:
+                return
+        path = self._block_path(block.key)
+        if not path.exists():
+            self._write_npz(path, {"start": np.asarray(block.start, np.int64), "poses": block.poses})
+        with self._lock:
+            self._blocks_on_disk.add(block.key)
+
+    @staticmethod
+    def _write_npz(path: Path, arrays: dict[str, np.ndarray], compress: bool = False) -> None:
+        """Atomically; pose blocks uncompressed (float noise: 8 % smaller for 40x the time)."""
         fd, tmp = create_temp(path, suffix=".npz")
         try:
             with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)  # type: ignore[arg-type]  # numpy's stub misreads **kwargs
+                (np.savez_compressed if compress else np.savez)(f, **arrays)  # type: ignore[arg-type]
             os.replace(tmp, path)
         except BaseException:
             tmp.unlink(missing_ok=True)
@@ -271,9 +328,46 @@ class ReviewStore:
                 except ValueError as e:
                     self.problems.append(str(e))
                     cid, decision = "", (decision if decision != ACCEPTED else None)
-            session.restore(gap, cand, cid, decision)
+            prev, prev_id = self._read_previous(rec.get("previous"), gap, session) if cand is not None else (None, "")
+            session.restore(gap, cand, cid, decision, prev, prev_id)
             restored += 1
+        session.prior_choice = self._read_prior_choice(doc.get("prior"))
+        self._loaded_blocks = {}
         return restored
+
+    def _read_previous(self, rec, gap: Gap, session: ReviewSession) -> tuple[GapFill | None, str]:
+        """The candidate a refill replaced; losing it loses only the comparison, so it is said and skipped."""
+        if rec is None:
+            return None, ""
+        cid = rec.get("candidate") if isinstance(rec, dict) else None
+        if not isinstance(cid, str) or not cid:
+            self.problems.append(f"{self.json_path}: the previous candidate of gap {gap.key} is damaged; dropped")
+            return None, ""
+        try:
+            prev = self._read_candidate(cid, gap, rec, session)
+        except ValueError as e:
+            self.problems.append(f"{e} (the previous candidate, kept to compare)")
+            return None, ""
+        self._on_disk.add(cid)
+        return prev, cid
+
+    def _read_prior_choice(self, rec) -> dict | None:
+        """The prior chosen for the take: a list of paths and a label map of string pairs, or nothing."""
+        if rec is None:
+            return None
+        paths = rec.get("paths") if isinstance(rec, dict) else None
+        pairs = rec.get("label_map", []) if isinstance(rec, dict) else None
+        ok = (
+            isinstance(paths, list)
+            and 0 < len(paths) <= MAX_PRIOR_PATHS
+            and all(isinstance(p, str) and 0 < len(p) <= 4096 for p in paths)
+            and isinstance(pairs, list)
+            and all(isinstance(q, list) and len(q) == 2 and all(isinstance(x, str) for x in q) for q in pairs)
+        )
+        if not ok or not isinstance(paths, list) or not isinstance(pairs, list):
+            self.problems.append(f"{self.json_path}: the prior remembered with this take is damaged; not used")
+            return None
+        return {"paths": list(paths), "label_map": [list(q) for q in pairs]}
 
     def _remove_stale_temporaries(self) -> None:
         """Temp files of a write that was killed half-way; never named by the JSON, never read.
@@ -299,13 +393,20 @@ class ReviewStore:
             raise ValueError(f"{path}: the record of gap {gap.key} is damaged")
         nb = None
         if "nb_take_index" in a:
+            start = int(a["nb_start"])
+            block = (
+                self._pose_block(str(a["nb_block"]), start, a["nb_take_index"].shape, session)
+                if "nb_block" in a
+                else None
+            )
             nb = NeighbourTrace(
-                int(a["nb_start"]),
+                start,
                 [str(s) for s in a["nb_sources"]],
                 a["nb_take_index"],
                 a["nb_frame"],
                 a["nb_weight"],
-                a.get("nb_poses"),
+                a.get("nb_poses"),  # a review saved before pose blocks holds them per candidate
+                block,
             )
         return GapFill(
             gap,
@@ -319,6 +420,27 @@ class ReviewStore:
             nb,
             rec.get("group", ""),
         )
+
+    def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> PoseBlock | None:
+        """The pose block a candidate names, read once per restore. The poses only serve the 3-D
+        view: when the block is lost or does not cover the candidate, the fill stays, without them."""
+        if key not in self._loaded_blocks:
+            path = self._block_path(key)
+            try:
+                b_start, poses = read_pose_block(path, session.n_frames, len(session.labels))
+                self._loaded_blocks[key] = PoseBlock(b_start, poses, key)
+                self._blocks_on_disk.add(key)
+            except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
+                log.warning("%s: neighbour poses not restored (%s)", path, e)
+                self._loaded_blocks[key] = None
+        block = self._loaded_blocks[key]
+        if block is None:
+            return None
+        n, k = shape
+        if not (block.start <= start and start + n <= block.stop and block.poses.shape[1] == k):
+            log.warning("%s: the pose block does not cover frames %d.. (k %d); poses not restored", key, start, k)
+            return None
+        return block
 
 
 def new_session(take, sha256: str, gaps) -> ReviewSession:

@@ -284,9 +284,7 @@ class _Runner:
         out: list[FillOutcome] = []
         for g in todo:
             a, b = g.start - unit.start, g.stop - unit.start
-            tr = NeighbourTrace(
-                g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b]
-            )
+            tr = trace.rows(a, b)  # one pose block for the unit's gaps: kept and autosaved once
             s = targets.index(self.col_of[g.marker])
             out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
         return out
