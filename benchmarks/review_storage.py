@@ -99,7 +99,9 @@ def main() -> int:
             rows.append(fill_and_save(take, list(BODY_PARTS["both arms"]), prior, 32))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    print("\n| take | gaps filled | k | autosave folder | files | take file | fill (s) |\n|---|---|---|---|---|---|---|")
+    print(
+        "\n| take | gaps filled | k | autosave folder | files | take file | fill (s) |\n|---|---|---|---|---|---|---|"
+    )
     for r in rows:
         print(
             f"| {r['take']} | {r['filled']} of {r['gaps']} | {r['k']} | {r['bytes'] / 1e6:.1f} MB | {r['files']} "

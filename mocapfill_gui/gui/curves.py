@@ -11,6 +11,8 @@ import pyqtgraph as pg
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.gui.curves_motion import MotionStrip
+from mocapfill_gui.gui.curves_other import OtherCandidates
 from mocapfill_gui.gui.frame_axis import FrameAxis
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
@@ -92,6 +94,8 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.region.hide()
         self.plots[0].addItem(self.region)
         self.title = self.plots[0].setTitle("no marker selected", color=(200, 200, 200), size="9pt")
+        self.other = OtherCandidates(self.plots)  # the gap's other candidate (B), dashed
+        self.motion = MotionStrip(self, first_row=len(AXES), link=self.plots[0])  # speed, acceleration
         for p in self.plots:
             p.scene().sigMouseClicked.connect(self._clicked)
 
@@ -103,6 +107,8 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             p.setLabel("left", f"{name} ({units})" if units in ("mm", "cm", "m") else name)
             p.getAxis("bottom").set_offset(session.first_frame)
         self.marker = self.gap = None
+        self.motion.set_take(session, to_mm)
+        self.other.clear()
         for items in (self.data, self.cands, self.accepted):
             for c in items:
                 c.setData([], [])
@@ -119,6 +125,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.plots[0].setXRange(*curve_range(gap, self.positions.shape[0]), padding=0)
         self.region.setRegion((gap.start - 0.5, gap.stop - 0.5))
         self.region.show()
+        self.motion.show_gap(gap)
 
     def refresh(self) -> None:
         if self.positions is None or self.marker is None or self.session is None:
@@ -144,6 +151,8 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self.data[i].setData(frames, self.positions[:, m, i])
             self.cands[i].setData(cx, cy[:, i] if len(cy) else cy)
             self.accepted[i].setData(ax, ay[:, i] if len(ay) else ay)
+        self.other.refresh(self.positions, m, self.session)
+        self.motion.refresh(self.positions, m, self.session)
         label = self.session.labels[m]
         sel = ""
         if self.gap is not None and self.gap.marker == m:
@@ -158,6 +167,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
     def set_frame(self, frame: int) -> None:
         for c in self.cursors:
             c.setValue(frame)
+        self.motion.set_frame(frame)
 
     def _clicked(self, ev) -> None:
         if ev.button() != QtCore.Qt.LeftButton or self.positions is None:

@@ -92,11 +92,11 @@ class FillPanel(QtWidgets.QWidget):
         self.w_pose = WeightControl(d.w_pose)
         self.w_motion = WeightControl(d.w_motion)
         self.w_smooth = WeightControl(d.w_smooth)
-        self.own_take = QtWidgets.QCheckBox("use the take's own complete frames")
+        self.own_take = QtWidgets.QCheckBox("use the take's own complete frames too")
         self.own_take.setChecked(d.self_prior)
         self.prior_label = QtWidgets.QLabel("prior: take's own frames only")
         self.prior_label.setWordWrap(True)
-        self.defaults_btn = QtWidgets.QPushButton("Default k and weights")
+        self.defaults_btn = QtWidgets.QPushButton("Defaults")
         self.defaults_btn.setToolTip(
             f"k {d.k}, pose {d.w_pose:g}, motion {d.w_motion:g}, smoothness {d.w_smooth:g} (benchmarked)"
         )
@@ -131,14 +131,18 @@ class FillPanel(QtWidgets.QWidget):
         self.cancel_btn = QtWidgets.QPushButton("Cancel")
         self.cancel_btn.setEnabled(False)
         self.cancel_btn.clicked.connect(self.cancel_requested)
-        form = QtWidgets.QFormLayout()
+        form = self.form = QtWidgets.QFormLayout()
         form.addRow("Method", self.method)
         form.addRow("Neighbours k", self.k)
         form.addRow("Pose weight", self.w_pose)
         form.addRow("Motion weight", self.w_motion)
         form.addRow("Smoothness", self.w_smooth)
-        form.addRow(self.defaults_btn)
-        form.addRow(self.own_take)
+        self.own_row = QtWidgets.QWidget()  # one row: the switch and the defaults button
+        own = QtWidgets.QHBoxLayout(self.own_row)
+        own.setContentsMargins(0, 0, 0, 0)
+        own.addWidget(self.own_take, 1)
+        own.addWidget(self.defaults_btn)
+        form.addRow(self.own_row)
         form.addRow(self.prior_label)
         form.addRow(self.prior_note)
         prior_row = QtWidgets.QHBoxLayout()
@@ -206,6 +210,11 @@ class FillPanel(QtWidgets.QWidget):
             w.setEnabled(prior)
         self.donors.setEnabled(info.takes_donors)
         self.donor_note.setEnabled(info.takes_donors)
+        # rows that do not apply to this method step aside: a short window keeps the rest in view
+        for w in (self.k, self.w_pose, self.w_motion, self.w_smooth, self.own_row):
+            self.form.setRowVisible(w, prior)
+        for w in (self.donor_note, self.donors):
+            self.form.setRowVisible(w, info.takes_donors)
         self.method.setToolTip(f"{info.display}: {info.help}")
         self.method_changed.emit(method)
 

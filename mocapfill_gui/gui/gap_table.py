@@ -12,10 +12,11 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 
 # First and Last are the file's own frame numbers, both inclusive, as the CLI prints them
-COLUMNS = ["Marker", "First", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group", "Subject"]
+COLUMNS = ["Marker", "First", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group", "Subject", "Settings"]
 NUMERIC = {"First", "Last", "Frames", "Quality", "Seconds"}
 HEADER_TIPS = {
     "Subject": "the actor the marker belongs to",
@@ -25,6 +26,8 @@ HEADER_TIPS = {
     "Quality": "estimated RMS error of the fill in mm (lower is better); hover a row for its basis",
     "Method": "fill method; 'auto:x' means auto chose x by a local test",
     "Group": "gaps filled together in one solve",
+    "Settings": "what made the candidate (k and pose/motion/smoothness weights, donors); "
+    "⇄: a second candidate is kept to compare (B switches)",
 }
 WIDTHS = {
     "Marker": 72,
@@ -99,6 +102,8 @@ class GapTableModel(QtCore.QAbstractTableModel):
         if c is None:
             return None if name == "Quality" else ""
         quality = None if c.quality is None else c.quality * self.to_mm
+        if name == "Settings":
+            return ("⇄ " if e.previous is not None else "") + provenance.short_text(c)
         return {"Quality": quality, "Method": c.method, "Group": c.group}[name]
 
     def data(self, index, role=QtCore.Qt.DisplayRole):
@@ -123,6 +128,11 @@ class GapTableModel(QtCore.QAbstractTableModel):
             e = self.session.entries[self.gaps[row]]
             if e.note:
                 return f"not filled: {e.note}"
+            if name in ("Method", "Settings") and e.candidate is not None:
+                tip = f"A: {provenance.describe(e.candidate, self.to_mm)}"
+                if e.previous is not None:
+                    tip += f"\nB: {provenance.describe(e.previous, self.to_mm)} (B switches)"
+                return tip
             return e.candidate.quality_basis if e.candidate is not None and e.candidate.quality_basis else None
         if role == QtCore.Qt.ForegroundRole and name == "State":
             return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[self.session.state(self.gaps[row])]))

@@ -29,11 +29,14 @@ from mocapfill_gui.gui.fill_panel import FillPanel
 from mocapfill_gui.gui.gap_table import GapTablePanel
 from mocapfill_gui.gui.menus import build_menus
 from mocapfill_gui.gui.playback import Playback
+from mocapfill_gui.gui.review_tools import ReviewTools
 from mocapfill_gui.gui.settings import make_settings
 from mocapfill_gui.gui.timeline import GapTimeline
 from mocapfill_gui.gui.undo import push
 from mocapfill_gui.gui.view3d import View3D
+from mocapfill_gui.gui.window_layout import WindowLayout
 from mocapfill_gui.gui.workers import FillController
+from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import (
     ACCEPTED,
     CANDIDATE,
@@ -44,13 +47,14 @@ from mocapfill_gui.review.session import (
     SetCandidates,
     accept_better_than,
 )
+from mocapfill_gui.review.summary import accept_better_summary, split_by_estimate
 
 log = logging.getLogger(__name__)
 APP_NAME = "mocapfill"
 CLOSE_WAIT_MS = 30000  # the window is gone by then; only a cancelled fill still reaching its next check
 
 
-class MainWindow(FileActions, QtWidgets.QMainWindow):
+class MainWindow(FileActions, ReviewTools, WindowLayout, QtWidgets.QMainWindow):
     take_opened = QtCore.Signal(str)
     fill_done = QtCore.Signal(object)  # list of outcomes, after they are in the session
     prior_checked = QtCore.Signal(bool)  # the background check of a newly chosen prior ended
@@ -71,6 +75,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.demo = False
         self.display: np.ndarray | None = None  # take positions with candidate/accepted fills put in
         self.filled: np.ndarray | None = None
+        self.fill_kind: np.ndarray | None = None  # (F, M) int8: 0 data or missing, 1 candidate, 2 accepted
         self.no_data: list[int] = []  # markers with no sample in the whole take
         self.undo_stack = QtGui.QUndoStack(self)
         self.playback = Playback(self)
@@ -90,17 +95,19 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.view3d = View3D()
         self.table = GapTablePanel()
         self.fill_panel = FillPanel()
+        self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
+        self._build_review_tools()
         self.bottom = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
-        self.bottom.addWidget(self.view3d)
+        self.bottom.addWidget(self.view3d_panel)
         self.bottom.addWidget(self.curves)
         self.bottom.setSizes([500, 500])
-        self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         self.split.addWidget(self.timeline)
         self.split.addWidget(self.bottom)
         self.split.setSizes([540, 380])
         self.setCentralWidget(self.split)
-        self.fill_dock = self._dock("Fill", self.fill_panel, QtCore.Qt.RightDockWidgetArea)
+        self.fill_dock = self._dock("Fill", self.fill_dock_widget(), QtCore.Qt.RightDockWidgetArea)
         self.table_dock = self._dock("Gaps", self.table, QtCore.Qt.RightDockWidgetArea)
+        self.arrange_table()
         self.status_lock = QtWidgets.QLabel("")  # shown when another instance writes this take's review
         self.status_lock.setStyleSheet("QLabel { color: white; background: #b03020; padding: 0 6px; font-weight: 600 }")
         self.status_lock.hide()
@@ -144,6 +151,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.fills.finished.connect(self._fill_finished)
         self.fills.failed.connect(self._fill_failed)
         self.fills.cancelled.connect(lambda req: self.statusBar().showMessage("fill cancelled", 4000))
+        self._connect_review_tools()
 
     # -- take and session --------------------------------------------------------------
     def set_take(self, take, session: ReviewSession, store, restored: int = 0) -> None:
@@ -163,6 +171,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.no_data = [int(m) for m in np.flatnonzero(mask.all(axis=0))] if take.n_frames else []
         self.display = take.positions.copy()
         self.filled = np.zeros(take.positions.shape[:2], dtype=bool)
+        self.fill_kind = np.zeros(take.positions.shape[:2], dtype=np.int8)
         save = session.autosave
         session.autosave = (lambda s: self._autosave(save, s)) if save else None
         session.listeners.append(self._gaps_changed)
@@ -179,13 +188,17 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         )
         self.curves.set_take(self.display, session, take.units, self.fill_context().to_mm)
         sticks = sticks_by_subject(take.canonical, subjects, take.positions)
-        self.view3d.set_take(self.display, self.filled, sticks, take.units, subjects=subjects)
+        self.view3d.set_take(
+            self.display, self.filled, sticks, take.units, subjects=subjects, fill_kind=self.fill_kind, labels=labels
+        )
         self.table.set_session(session, self.fill_context().to_mm)
+        self.fit_table()
         self.fill_panel.set_labels(labels)
         self.playback.reset(take.n_frames, take.rate)
         self._update_title()
         self._update_status()
         self._show_read_only()
+        self._review_tools_for_take(take)
         if session.gaps:  # start with the worst gap
             self.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
         where = f"autosave in {store.folder}" if store is not None else "no autosave"
@@ -255,6 +268,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             else:
                 self.display[sl, g.marker] = np.nan
                 self.filled[sl, g.marker] = False
+        self._fill_kinds(gaps)
 
     def _gaps_changed(self, gaps: list[Gap]) -> None:
         self._apply_fills(gaps)
@@ -264,6 +278,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.curves.refresh()
         if self.selected in gaps:
             self._show_trace()
+        self._review_tools_changed(gaps)
         self.view3d.redraw()
         self._update_status()
 
@@ -307,6 +322,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.view3d.set_selected_marker(gap.marker)
         self._show_trace()
         self._rank_donors()
+        self._review_tools_for_selection()
         if self.loop_action.isChecked():
             self._set_loop()
         if not gap.start <= self.playback.frame < gap.stop:
@@ -369,11 +385,22 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         return self._push(lambda: Decide(self.session, self.target_gaps(), REJECTED))
 
     def accept_better(self, max_error_mm: float) -> bool:
-        """``max_error_mm`` as the threshold box shows it; qualities are in the take's units."""
-        if self.take is None:
+        """``max_error_mm`` as the threshold box shows it; qualities are in the take's units.
+
+        Ends with a summary: what was accepted, what still waits and why, what has no fill."""
+        if self.take is None or self.session is None:
             return False
-        limit = max_error_mm / self.fill_context().to_mm
-        return self._push(lambda: accept_better_than(self.session, limit, text_limit=f"{max_error_mm:g} mm"))
+        to_mm = self.fill_context().to_mm
+        limit = max_error_mm / to_mm
+        text = f"{max_error_mm:g} mm"
+        good, _, _ = split_by_estimate(self.session, limit)
+        done = bool(good) and self._push(lambda: accept_better_than(self.session, limit, text_limit=text))
+        if good and not done:
+            return False  # refused (read-only): said already
+        summary = accept_better_summary(self.session, good if done else [], text, limit, to_mm)
+        self.statusBar().showMessage(summary.split("\n\n")[0], 10000)
+        dialogs.message(self, "info", "Accept all better than", summary)
+        return done
 
     # -- fills -------------------------------------------------------------------------
     def fill_selected(self):
@@ -405,6 +432,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             return  # the take was closed or replaced while the fill ran
         fills = [o for o in outcomes if isinstance(o, GapFill)]
         failed = [o for o in outcomes if isinstance(o, Unfillable)]
+        provenance.stamp(fills, provenance.request_settings(req.options))  # what the technician asked for
         if failed:
             self.session.note_unfillable(failed)
         if fills:
@@ -462,20 +490,18 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         if geo is not None:
             self.restoreGeometry(geo)
         else:
-            self.resize(1500, 920)
-            self.resizeDocks([self.fill_dock], [470], QtCore.Qt.Horizontal)
-            # the fill panel as tall as it needs, the rest for the gap table (used most)
-            self.resizeDocks(
-                [self.fill_dock, self.table_dock], [self.fill_panel.sizeHint().height(), 900], QtCore.Qt.Vertical
-            )
+            self.first_start_layout()
         state = s.value("window/state")
         if state is not None:
-            self.restoreState(state)
+            self._layout_restored = self.restoreState(state)
         for name in ("split", "bottom"):
             v = s.value(f"window/{name}")
             if v is not None:
                 getattr(self, name).restoreState(v)
+                self._split_touched = True  # the technician's own layout
+        self.split.splitterMoved.connect(self._split_moved)
         self.fill_panel.restore_state(s)
+        self.view3d_panel.restore_state(s)
         self.follow_action.setChecked(str(s.value("view/follow", "true")).lower() == "true")
         self.refresh_recent_menu()
         remembered = self.remembered_prior()
@@ -490,6 +516,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         s.setValue("window/bottom", self.bottom.saveState())
         s.setValue("view/follow", self.follow_action.isChecked())
         self.fill_panel.save_state(s)
+        self.view3d_panel.save_state(s)
         s.sync()
 
     def closeEvent(self, ev: QtGui.QCloseEvent) -> None:

@@ -32,7 +32,9 @@ STATE_NAMES = {
 }
 NO_DATA_COLOUR = (110, 110, 125)  # a marker never seen in the take: nothing to fill from
 ROW_HALF = 0.38
-LABEL_POINTS = 7.0
+LABEL_POINTS = 7.5  # the smallest label size; rows with more room get larger labels, up to LABEL_MAX_POINTS
+LABEL_MAX_POINTS = 9.5
+LABEL_COLOUR = (215, 215, 228)
 
 
 def rect_path(start: np.ndarray, stop: np.ndarray, row: np.ndarray) -> QtGui.QPainterPath:
@@ -95,7 +97,9 @@ class GapTimeline(pg.PlotWidget):
         font = QtGui.QFont()
         font.setPointSizeF(LABEL_POINTS)
         pi.getAxis("left").setStyle(tickFont=font)
+        pi.getAxis("left").setTextPen(pg.mkPen(LABEL_COLOUR))
         self.row_min_px = QtGui.QFontMetrics(font).height()  # a row this tall shows its label whole
+        self.label_points = LABEL_POINTS
         self.no_data: list[int] = []  # markers without a single sample in the take
         self.first_frame = 0  # the file's number of frame index 0
         self.rows_note = ""
@@ -297,6 +301,14 @@ class GapTimeline(pg.PlotWidget):
             top = max(-0.6, min(y0, M - 0.4 - fit))
             vb.setYRange(top, top + fit, padding=0)
 
+    def show_rows_that_fit(self) -> None:
+        """From the first row, as many rows as fit with whole labels (all of them when they do)."""
+        M = len(self.row_labels)
+        if M:
+            self.getPlotItem().getViewBox().setYRange(-0.6, M - 0.4, padding=0)
+            self._fit_rows()
+            self._update_ticks()
+
     def _resized(self, *_) -> None:
         self._fit_rows()
         self._update_ticks()
@@ -308,6 +320,7 @@ class GapTimeline(pg.PlotWidget):
         _, (y0, y1) = vb.viewRange()
         step = max(1, int(np.ceil(self.row_min_px / max(self._row_px(), 1e-9) - 0.02)))  # 9.99 px rows are 10
         self.label_step = step
+        self._fit_label_font()
         self.getPlotItem().getAxis("left").setTicks(
             [[(i, lab) for i, lab in enumerate(self.row_labels) if i % step == 0], []]
         )
@@ -325,6 +338,24 @@ class GapTimeline(pg.PlotWidget):
                 size="9pt",
                 color=(220, 220, 220),
             )
+
+    def _fit_label_font(self) -> None:
+        """The largest label size (up to LABEL_MAX_POINTS) whose line fits a row as drawn now."""
+        row = self._row_px()
+        points = LABEL_POINTS
+        p = LABEL_MAX_POINTS
+        while p > LABEL_POINTS:
+            f = QtGui.QFont()
+            f.setPointSizeF(p)
+            if QtGui.QFontMetrics(f).height() <= row:
+                points = p
+                break
+            p -= 0.5
+        if points != self.label_points:
+            self.label_points = points
+            font = QtGui.QFont()
+            font.setPointSizeF(points)
+            self.getPlotItem().getAxis("left").setStyle(tickFont=font)
 
     def update_gaps(self, gaps: list[Gap]) -> None:
         codes = {s: i for i, s in enumerate(STATES)}

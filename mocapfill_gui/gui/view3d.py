@@ -1,9 +1,13 @@
-"""3-D view of the current frame: floor grid, markers, sticks, and the fill's neighbour poses.
+"""3-D view of the current frame: floor grid, markers, sticks, trails and the fill's neighbour poses.
 
 Positions are shown in millimetres whatever the file's units, with z up as in the takes.
-Neighbour poses (the database poses a prior fill was built from) are drawn as faint stick
-figures, so the technician sees what the fill rests on. Where several actors share the take,
-each has their own colour (markers and sticks) and their name above the head.
+Filled markers show their state (candidate orange, accepted green, as on the timeline); the
+other candidate of a gap (B, kept to compare) is a violet dot. The selected markers leave a
+trail through the gap: real data in their own colour, fills in their state's colour. Hover a
+marker for its label, click it to review its gap. Neighbour poses (the database poses a prior
+fill was built from) are faint figures weighted by their kernel weight, overlaid on the
+actor, or drawn side by side (``neighbour_grid``) when the view is set so. Where several
+actors share the take, each has their own colour and their name above the head.
 """
 
 from __future__ import annotations
@@ -12,17 +16,27 @@ import warnings
 
 import numpy as np
 import pyqtgraph.opengl as gl
-from PySide6 import QtGui
+from OpenGL import GL
+from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.engine.api import NeighbourTrace
 from mocapfill_gui.gui.frame_axis import subject_colour
+from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.view3d_pick import nearest, project
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 
 TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
 VISIBLE = (0.85, 0.88, 0.95, 1.0)
-FILLED = (0.25, 0.9, 0.35, 1.0)
+CANDIDATE_RGBA = (*(c / 255 for c in STATE_COLOURS[CANDIDATE]), 1.0)
+ACCEPTED_RGBA = (*(c / 255 for c in STATE_COLOURS[ACCEPTED]), 1.0)
+FILLED = ACCEPTED_RGBA  # kept for callers that do not tell candidate from accepted
+OTHER_RGBA = (0.78, 0.45, 1.0, 1.0)  # the gap's other candidate (B)
 STICK = (0.65, 0.7, 0.8, 0.9)
-NEIGHBOUR = (1.0, 0.62, 0.2, 0.5)  # warm, so the database poses stand apart from the actor
+NEIGHBOUR = (0.3, 0.82, 0.86, 0.55)  # teal: apart from the actor, the fills and the actors' colours
 SELECTED = (1.0, 1.0, 0.35, 0.55)
+NO_FILL, CANDIDATE_FILL, ACCEPTED_FILL = 0, 1, 2  # values of ``fill_kind``
+CLICK_SLOP_PX = 4  # a press and release closer than this is a click, not an orbit
+NEIGHBOUR_MODES = ("overlay", "side", "off")
 
 
 def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
@@ -34,13 +48,26 @@ def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
     return np.stack([a[ok], b[ok]], axis=1).reshape(-1, 3).astype(np.float32)
 
 
+def _label_font() -> QtGui.QFont:
+    f = QtGui.QFont()
+    f.setPointSizeF(9.0)
+    return f
+
+
 class View3D(gl.GLViewWidget):
+    marker_clicked = QtCore.Signal(int)  # a marker was clicked (not dragged over)
+    hover_changed = QtCore.Signal(str)  # the label under the cursor ("" none)
+    drawn = QtCore.Signal()  # the frame or what is shown changed (the side-by-side neighbours follow)
+
     def __init__(self, parent=None):
         super().__init__(parent)
         self.setBackgroundColor((38, 40, 48))
         self.setMinimumSize(200, 150)
-        self.positions: np.ndarray | None = None  # (F, M, 3) in mm, fills applied
+        self.setMouseTracking(True)  # hover names the marker under the cursor
+        self.positions: np.ndarray | None = None  # (F, M, 3) in the take's units, fills applied
         self.filled: np.ndarray | None = None  # (F, M) True where a shown sample is a fill
+        self.fill_kind: np.ndarray | None = None  # (F, M) int8: NO_FILL, CANDIDATE_FILL, ACCEPTED_FILL
+        self.labels: list[str] = []
         self.sticks = np.zeros((0, 2), np.int64)
         self.subjects: list[str] = []
         self.subject_rgba = np.zeros((0, 4), np.float32)  # per marker: its actor's colour
@@ -49,7 +76,14 @@ class View3D(gl.GLViewWidget):
         self.frame = 0
         self.follow = False
         self.trace: NeighbourTrace | None = None
-        self.neighbour_count = 0  # neighbour poses drawn for the current frame
+        self.neighbour_mode = "overlay"
+        self.neighbour_count = 0  # neighbour poses drawn overlaid for the current frame
+        self.trail_span: tuple[int, int] | None = None  # frames of the selected gap with a margin
+        self.others: dict[int, list[tuple[int, np.ndarray]]] = {}  # marker -> (start, values) of B candidates
+        self.trail_segments = 0  # segments of the trail drawn (for tests)
+        self.hover_marker: int | None = None
+        self.hover_text = ""
+        self._press: QtCore.QPointF | None = None
         self.grid = gl.GLGridItem()
         self.grid.setSize(12000, 12000)
         self.grid.setSpacing(500, 500)
@@ -58,19 +92,33 @@ class View3D(gl.GLViewWidget):
         self.neighbours = gl.GLLinePlotItem(
             pos=np.zeros((0, 3)), mode="lines", color=NEIGHBOUR, width=1.5, antialias=True
         )
-        self.neighbours.setGLOptions("translucent")
+        # blended without writing depth: the actor's sticks drawn after them stay in front
+        self.neighbours.setGLOptions(
+            {GL.GL_DEPTH_TEST: False, GL.GL_BLEND: True, "glBlendFunc": (GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)}
+        )
         self.addItem(self.neighbours)
         self.bones = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", color=STICK, width=2.0, antialias=True)
         self.addItem(self.bones)
+        self.trail = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", width=2.0, antialias=True)
+        self.trail.setGLOptions("translucent")
+        self.addItem(self.trail)
         self.markers = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=9, pxMode=True)
         self.markers.setGLOptions("translucent")
         self.addItem(self.markers)
-        # the selected gap's marker, drawn larger behind its dot: the one under review
+        self.other_dots = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=8, pxMode=True, color=OTHER_RGBA)
+        self.other_dots.setGLOptions("translucent")
+        self.addItem(self.other_dots)
+        # the selected gap's marker (and the rest of its group), drawn larger behind its dot
         self.selected_marker: int | None = None
+        self.selected_group: list[int] = []
         self.highlight = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=17, pxMode=True, color=SELECTED)
         self.highlight.setGLOptions("translucent")
         self.addItem(self.highlight)
         self.highlight_shown = False
+        self.hover_label = gl.GLTextItem(text="", color=QtGui.QColor(255, 255, 190), font=_label_font())
+        self.selected_label = gl.GLTextItem(text="", color=QtGui.QColor(255, 255, 120), font=_label_font())
+        for item in (self.hover_label, self.selected_label):
+            self.addItem(item)
         self.setCameraPosition(distance=5000, elevation=12, azimuth=-70)
 
     def set_take(
@@ -80,13 +128,20 @@ class View3D(gl.GLViewWidget):
         sticks: list[tuple[int, int]],
         units: str,
         subjects: list[str] | None = None,
+        fill_kind: np.ndarray | None = None,
+        labels: list[str] | None = None,
     ) -> None:
         self.scale = TO_MM.get(units, 1.0)
         self.positions, self.filled = positions, filled
+        self.fill_kind = fill_kind
+        self.labels = list(labels) if labels is not None else [str(i) for i in range(positions.shape[1])]
         self.sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
         self._set_subjects(list(subjects) if subjects is not None else [""] * positions.shape[1])
         self.trace = None
         self.selected_marker = None
+        self.selected_group = []
+        self.trail_span, self.others = None, {}
+        self.hover_marker, self.hover_text = None, ""
         self.frame = 0
         self._centre_on_take()
         self.redraw()
@@ -148,17 +203,37 @@ class View3D(gl.GLViewWidget):
         ok = np.isfinite(self.positions).all(axis=2).mean(axis=1)
         return int(np.argmax(ok))
 
-    def set_selected_marker(self, marker: int | None) -> None:
+    # -- what is shown -------------------------------------------------------------------
+    def set_selected_marker(self, marker: int | None, group: list[int] | tuple[int, ...] = ()) -> None:
+        """``marker`` under review; ``group``: the other markers selected with it (a body part)."""
         self.selected_marker = marker
+        self.selected_group = [int(m) for m in group if m != marker]
         self.redraw()
 
     def set_trace(self, trace: NeighbourTrace | None) -> None:
         self.trace = trace
         self._draw_neighbours()
+        self.drawn.emit()
+
+    def set_neighbour_mode(self, mode: str) -> None:
+        """ "overlay" (on the actor), "side" (side by side, drawn by the neighbour grid) or "off"."""
+        self.neighbour_mode = mode if mode in NEIGHBOUR_MODES else "overlay"
+        self._draw_neighbours()
+        self.drawn.emit()
+
+    def set_trail(self, span: tuple[int, int] | None, others: dict[int, list[tuple[int, np.ndarray]]] | None = None):
+        """Trail the selected markers over frames ``span``; ``others``: their gaps' B candidates."""
+        self.trail_span = span
+        self.others = dict(others or {})
+        self.redraw()
 
     def set_frame(self, frame: int) -> None:
         self.frame = int(frame)
         self.redraw()
+
+    def trail_markers(self) -> list[int]:
+        m = self.selected_marker
+        return ([m] if m is not None else []) + [g for g in self.selected_group if g != m]
 
     def redraw(self) -> None:
         if self.positions is None or not len(self.positions):
@@ -167,20 +242,42 @@ class View3D(gl.GLViewWidget):
         pose = self.positions[f] * self.scale
         ok = np.isfinite(pose).all(axis=1)
         base = self.subject_rgba if len(self.subject_rgba) == len(ok) else np.tile(VISIBLE, (len(ok), 1))
-        colours = np.where(self.filled[f][:, None], FILLED, base)[ok].astype(np.float32)
-        self.markers.setData(pos=pose[ok].astype(np.float32), color=colours)
+        colours = np.array(base, np.float32)
+        kind = self._kind(f)
+        colours[kind == CANDIDATE_FILL] = CANDIDATE_RGBA
+        colours[kind == ACCEPTED_FILL] = ACCEPTED_RGBA
+        self.markers.setData(pos=pose[ok].astype(np.float32), color=colours[ok])
         self._place_names(pose, ok)
         m = self.selected_marker
         self.highlight_shown = m is not None and 0 <= m < len(ok) and bool(ok[m])
-        self.highlight.setData(
-            pos=pose[m : m + 1].astype(np.float32) if self.highlight_shown else np.zeros((0, 3), np.float32)
-        )
+        marked = ([m] if self.highlight_shown else []) + [g for g in self.selected_group if 0 <= g < len(ok) and ok[g]]
+        self.highlight.setData(pos=pose[marked].astype(np.float32) if marked else np.zeros((0, 3), np.float32))
         self.bones.setData(pos=stick_segments(pose, self.sticks), color=self._stick_colours(pose))
+        self._draw_other_dots(f)
+        self._draw_trail()
+        self._place_label(self.selected_label, m if self.highlight_shown else None, pose)
+        self._place_label(self.hover_label, self.hover_marker if self.hover_marker != m else None, pose)
         if self.follow and ok.any():
             c = pose[ok].mean(axis=0)  # follow on the ground plane; height stays where the user put it
             self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), self.opts["center"].z())
             self.update()
         self._draw_neighbours()
+        self.drawn.emit()
+
+    def _kind(self, f: int) -> np.ndarray:
+        if self.fill_kind is not None and self.fill_kind.shape[0] > f:
+            return self.fill_kind[f]
+        filled = self.filled[f] if self.filled is not None else np.zeros(self.positions.shape[1], bool)
+        return np.where(filled, ACCEPTED_FILL, NO_FILL)
+
+    def _place_label(self, item, marker: int | None, pose: np.ndarray) -> None:
+        if marker is None or not 0 <= marker < len(pose) or not np.isfinite(pose[marker]).all():
+            item.setData(text="")
+            return
+        item.setData(text=self._label(marker), pos=(pose[marker] + np.array([30.0, 0.0, 40.0])).astype(np.float64))
+
+    def _label(self, marker: int) -> str:
+        return self.labels[marker] if 0 <= marker < len(self.labels) else str(marker)
 
     def _stick_colours(self, pose: np.ndarray):
         """One colour for every stick, or per-vertex colours by actor where several share the take."""
@@ -191,19 +288,152 @@ class View3D(gl.GLViewWidget):
         rgba = self.subject_rgba[self.sticks[ok, 0]] * np.array([0.8, 0.8, 0.8, 0.9], np.float32)
         return np.repeat(rgba, 2, axis=0) if len(rgba) else STICK
 
-    def _draw_neighbours(self) -> None:
+    def _draw_other_dots(self, f: int) -> None:
+        """Where each selected gap's other candidate (B) puts its marker in this frame."""
+        pts = [
+            vals[f - start] for ranges in self.others.values() for start, vals in ranges if 0 <= f - start < len(vals)
+        ]
+        arr = np.asarray(pts, np.float64).reshape(-1, 3) * self.scale
+        self.other_dots.setData(pos=arr.astype(np.float32) if len(arr) else np.zeros((0, 3), np.float32))
+
+    def _draw_trail(self) -> None:
+        """The selected markers' paths over the span: real data in their colour, fills in their
+        state's colour, B candidates in violet; one GL item, segments with both ends known."""
+        segs: list[np.ndarray] = []
+        cols: list[np.ndarray] = []
+        span = self.trail_span
+        if span is not None and self.positions is not None:
+            lo, hi = max(span[0], 0), min(span[1], self.positions.shape[0])
+            for m in self.trail_markers():
+                if not 0 <= m < self.positions.shape[1] or hi - lo < 2:
+                    continue
+                path = self.positions[lo:hi, m] * self.scale
+                kind = self.fill_kind[lo:hi, m] if self.fill_kind is not None else np.zeros(hi - lo, np.int8)
+                base = np.array(self.subject_rgba[m] if m < len(self.subject_rgba) else VISIBLE, np.float32)
+                base[3] = 0.75
+                seg_kind = np.maximum(kind[:-1], kind[1:])
+                rgba = np.tile(base, (len(seg_kind), 1))
+                rgba[seg_kind == CANDIDATE_FILL] = CANDIDATE_RGBA
+                rgba[seg_kind == ACCEPTED_FILL] = ACCEPTED_RGBA
+                self._add_path(path, rgba, segs, cols)
+                for start, vals in self.others.get(m, []):  # joined to the data at both borders
+                    a, b = max(start - 1, 0), min(start + len(vals) + 1, self.positions.shape[0])
+                    b_path = self.positions[a:b, m].astype(np.float64)
+                    b_path[start - a : start - a + len(vals)] = vals
+                    b_path *= self.scale
+                    self._add_path(b_path, np.tile(np.array(OTHER_RGBA, np.float32), (len(b_path) - 1, 1)), segs, cols)
+        if segs:
+            pos, colour = np.concatenate(segs), np.concatenate(cols)
+        else:
+            pos, colour = np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32)
+        self.trail_segments = len(pos) // 2
+        self.trail.setData(pos=pos, color=colour if len(colour) else (1, 1, 1, 1))
+
+    @staticmethod
+    def _add_path(path: np.ndarray, rgba: np.ndarray, segs: list, cols: list) -> None:
+        if len(path) < 2:
+            return
+        a, b = path[:-1], path[1:]
+        ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+        if ok.any():
+            segs.append(np.stack([a[ok], b[ok]], axis=1).reshape(-1, 3).astype(np.float32))
+            cols.append(np.repeat(rgba[ok], 2, axis=0).astype(np.float32))
+
+    def neighbour_poses(self) -> tuple[np.ndarray, np.ndarray, list[str]] | None:
+        """The current frame's neighbour poses (k, M, 3) in mm, their weights and where each comes from."""
         t = self.trace
-        segs = np.zeros((0, 3), np.float32)
+        if t is None or t.poses is None:
+            return None
+        row = self.frame - t.start
+        if not 0 <= row < t.poses.shape[0]:
+            return None
+        poses = np.asarray(t.poses[row], dtype=np.float64) * self.scale
+        names = [f"{_source_name(t.sources, int(i))} frame {int(fr)}" for i, fr in zip(t.take_index[row], t.frame[row])]
+        return poses, np.asarray(t.weight[row], dtype=np.float64), names
+
+    def _draw_neighbours(self) -> None:
+        segs, cols = [], []
         self.neighbour_count = 0
-        if t is not None and t.poses is not None:
-            row = self.frame - t.start
-            if 0 <= row < t.poses.shape[0]:
-                poses = np.asarray(t.poses[row], dtype=np.float64) * self.scale  # (k, M, 3)
-                parts = [stick_segments(p, self.sticks) for p in poses]
-                self.neighbour_count = sum(1 for s in parts if len(s))
-                if parts:
-                    segs = np.concatenate(parts)
-        self.neighbours.setData(pos=segs if len(segs) else np.zeros((0, 3), np.float32))
+        got = self.neighbour_poses() if self.neighbour_mode == "overlay" else None
+        if got is not None:
+            poses, weight, _ = got
+            top = float(weight.max()) if len(weight) and weight.max() > 0 else 1.0
+            for p, w in zip(poses, weight):
+                s = stick_segments(p, self.sticks)
+                if len(s):
+                    self.neighbour_count += 1
+                    segs.append(s)  # the heavier a neighbour weighs in the fill, the more it shows
+                    alpha = 0.04 + 0.42 * float(w) / top
+                    cols.append(np.tile(np.array([*NEIGHBOUR[:3], alpha], np.float32), (len(s), 1)))
+        if segs:
+            self.neighbours.setData(pos=np.concatenate(segs), color=np.concatenate(cols))
+        else:
+            self.neighbours.setData(pos=np.zeros((0, 3), np.float32), color=NEIGHBOUR)
+
+    # -- hover and click -----------------------------------------------------------------
+    def marker_at(self, x: float, y: float) -> int | None:
+        """The marker drawn nearest the widget position (x, y), within a few pixels."""
+        if self.positions is None or not len(self.positions):
+            return None
+        f = min(self.frame, self.positions.shape[0] - 1)
+        pose = self.positions[f] * self.scale
+        idx = np.flatnonzero(np.isfinite(pose).all(axis=1))
+        if not len(idx):
+            return None
+        hit = nearest(project(self, pose[idx]), x, y)
+        return int(idx[hit]) if hit is not None else None
+
+    def screen_position(self, marker: int) -> QtCore.QPointF | None:
+        """Where ``marker`` is drawn in this frame (widget pixels), None when it is not."""
+        if self.positions is None:
+            return None
+        p = self.positions[min(self.frame, self.positions.shape[0] - 1), marker] * self.scale
+        if not np.isfinite(p).all():
+            return None
+        xy = project(self, p[None])[0]
+        return QtCore.QPointF(float(xy[0]), float(xy[1])) if np.isfinite(xy).all() else None
+
+    def _hover(self, pos: QtCore.QPointF) -> None:
+        m = self.marker_at(pos.x(), pos.y())
+        text = self._label(m) if m is not None else ""
+        if m != self.hover_marker:
+            self.hover_marker, self.hover_text = m, text
+            self.setToolTip(text)
+            self.redraw()
+            self.hover_changed.emit(text)
+
+    def mousePressEvent(self, ev) -> None:
+        self._press = ev.position()
+        super().mousePressEvent(ev)
+
+    def mouseMoveEvent(self, ev) -> None:
+        if ev.buttons() == QtCore.Qt.NoButton:
+            self._hover(ev.position())
+            return
+        super().mouseMoveEvent(ev)
+
+    def mouseReleaseEvent(self, ev) -> None:
+        press, self._press = self._press, None
+        if ev.button() == QtCore.Qt.LeftButton and press is not None:
+            d = ev.position() - press
+            if abs(d.x()) + abs(d.y()) <= CLICK_SLOP_PX:
+                m = self.marker_at(ev.position().x(), ev.position().y())
+                if m is not None:
+                    self.marker_clicked.emit(m)
+        super().mouseReleaseEvent(ev)
+
+    def leaveEvent(self, ev) -> None:
+        if self.hover_marker is not None:
+            self.hover_marker, self.hover_text = None, ""
+            self.redraw()
+            self.hover_changed.emit("")
+        super().leaveEvent(ev)
 
     def grab_image(self) -> QtGui.QImage:
         return self.grabFramebuffer()
+
+
+def _source_name(sources: list[str], i: int) -> str:
+    from pathlib import Path
+
+    return Path(sources[i]).stem if 0 <= i < len(sources) else "?"

@@ -167,8 +167,11 @@ class ReviewSession:
         )
 
     def set_prior_choice(self, paths: list[str] | None, label_map=()) -> None:
-        """Remember the prior chosen for this take (None: the take's own frames); saved, not undoable."""
-        choice = {"paths": [str(p) for p in paths], "label_map": [list(p) for p in label_map]} if paths else None
+        """Remember the prior chosen for this take ([]: its own frames only; None: nothing chosen);
+        saved with the review, not an undoable step."""
+        choice = (
+            None if paths is None else {"paths": [str(p) for p in paths], "label_map": [list(p) for p in label_map]}
+        )
         if choice == self.prior_choice:
             return
         self.prior_choice = choice

@@ -359,7 +359,7 @@ class ReviewStore:
         pairs = rec.get("label_map", []) if isinstance(rec, dict) else None
         ok = (
             isinstance(paths, list)
-            and 0 < len(paths) <= MAX_PRIOR_PATHS
+            and len(paths) <= MAX_PRIOR_PATHS
             and all(isinstance(p, str) and 0 < len(p) <= 4096 for p in paths)
             and isinstance(pairs, list)
             and all(isinstance(q, list) and len(q) == 2 and all(isinstance(x, str) for x in q) for q in pairs)

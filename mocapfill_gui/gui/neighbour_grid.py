@@ -1,0 +1,138 @@
+"""The neighbour poses of the current frame side by side (small multiples), heaviest first.
+
+Overlaid on the actor, k poses hide each other and the fill. Here each of the heaviest
+neighbours gets a cell of its own, seen from the 3-D view's camera direction, with the actor's
+pose faint behind it and the filled markers marked: the neighbour's in teal, the fill's in its
+state's colour, so the technician sees which database poses agree with the fill and which
+pull it away. Drawn with QPainter (no extra GL context), redrawn when the 3-D view changes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from mocapfill_gui.gui.view3d import ACCEPTED_FILL, ACCEPTED_RGBA, CANDIDATE_FILL, CANDIDATE_RGBA, NEIGHBOUR, View3D
+
+MAX_CELLS = 8
+
+
+def _qcolor(rgba, alpha: float | None = None) -> QtGui.QColor:
+    c = QtGui.QColor.fromRgbF(*rgba[:3])
+    c.setAlphaF(rgba[3] if alpha is None else alpha)
+    return c
+
+
+def layout_cells(n: int, width: float, height: float, aspect: float = 0.7) -> tuple[int, int]:
+    """(columns, rows) giving ``n`` cells of width/height near ``aspect`` the largest size."""
+    best, choice = -1.0, (1, max(n, 1))
+    for cols in range(1, max(n, 1) + 1):
+        rows = math.ceil(n / cols)
+        w, h = width / cols, height / rows
+        size = min(w, h * aspect)  # the figure fits a cell of this width
+        if size > best:
+            best, choice = size, (cols, rows)
+    return choice
+
+
+class NeighbourGrid(QtWidgets.QWidget):
+    def __init__(self, view: View3D, parent=None):
+        super().__init__(parent)
+        self.view = view
+        self.cells: list[tuple[str, float]] = []  # (source and frame, weight) drawn, heaviest first
+        self.total = 0  # neighbours the frame has
+        self.setMinimumSize(160, 120)
+        self.setSizePolicy(QtWidgets.QSizePolicy.Expanding, QtWidgets.QSizePolicy.Expanding)
+        view.drawn.connect(self.update)
+
+    def _rotation(self) -> np.ndarray:
+        m = np.array(self.view.viewMatrix().data(), dtype=np.float64).reshape(4, 4).T
+        return m[:3, :3]
+
+    def paintEvent(self, _ev) -> None:
+        p = QtGui.QPainter(self)
+        p.setRenderHint(QtGui.QPainter.Antialiasing)
+        p.fillRect(self.rect(), QtGui.QColor(32, 34, 41))
+        got = self.view.neighbour_poses()
+        self.cells, self.total = [], 0
+        if got is None:
+            p.setPen(QtGui.QColor(170, 170, 185))
+            p.drawText(
+                self.rect().adjusted(8, 8, -8, -8),
+                int(QtCore.Qt.AlignCenter | QtCore.Qt.TextWordWrap),
+                "Neighbour poses side by side: select a gap filled by the prior (or auto:prior) and move the "
+                "playhead into it.",
+            )
+            p.end()
+            return
+        poses, weight, names = got
+        self.total = len(weight)
+        order = np.argsort(-weight)[:MAX_CELLS]
+        cols, rows = layout_cells(len(order), self.width(), self.height() - 16)
+        cw, ch = self.width() / cols, (self.height() - 16) / rows
+        rot = self._rotation()
+        v = self.view
+        f = min(v.frame, v.positions.shape[0] - 1)
+        actor = v.positions[f] * v.scale
+        kind = v._kind(f)
+        marked = [m for m in v.trail_markers() if 0 <= m < len(actor)]
+        # one scale for every cell: the figures compare at the same size
+        flat = [(q @ rot.T)[:, :2] for q in poses[order]]
+        extent = max((np.nanmax(a[:, 1]) - np.nanmin(a[:, 1]) for a in flat if np.isfinite(a).any()), default=1.0)
+        scale = 0.78 * ch / max(extent, 1.0)
+        for n, i in enumerate(order):
+            r, c = divmod(n, cols)
+            cell = QtCore.QRectF(c * cw, r * ch, cw, ch).adjusted(2, 2, -2, -2)
+            self._cell(p, cell, poses[i], actor, kind, marked, rot, scale, f"{n + 1}. {names[i]}", float(weight[i]))
+            self.cells.append((names[i], float(weight[i])))
+        p.setPen(QtGui.QColor(160, 160, 175))
+        p.drawText(
+            QtCore.QRectF(4, self.height() - 16, self.width() - 8, 16),
+            int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter),
+            f"{len(order)} heaviest of {self.total} neighbour poses at this frame (weight in the fill)",
+        )
+        p.end()
+
+    def _cell(self, p, cell, pose, actor, kind, marked, rot, scale, title: str, weight: float) -> None:
+        p.setPen(QtGui.QPen(QtGui.QColor(60, 62, 72)))
+        p.setBrush(QtGui.QColor(40, 42, 50))
+        p.drawRoundedRect(cell, 3, 3)
+        ok = np.isfinite(pose).all(axis=1)
+        if not ok.any():
+            return
+        centre = pose[ok].mean(axis=0)
+        body = cell.adjusted(0, 14, 0, 0)
+
+        def to_screen(q: np.ndarray) -> np.ndarray:
+            xy = ((q - centre) @ rot.T)[:, :2] * scale
+            return np.c_[body.center().x() + xy[:, 0], body.center().y() - xy[:, 1]]
+
+        sticks = self.view.sticks
+        for pts, pen in (
+            (to_screen(actor), QtGui.QPen(QtGui.QColor(150, 155, 170, 70), 1.2)),
+            (to_screen(pose), QtGui.QPen(_qcolor(NEIGHBOUR, 0.95), 1.6)),
+        ):
+            p.setPen(pen)
+            for a, b in sticks:
+                if np.isfinite(pts[a]).all() and np.isfinite(pts[b]).all():
+                    p.drawLine(QtCore.QPointF(*pts[a]), QtCore.QPointF(*pts[b]))
+        mine, fill = to_screen(pose), to_screen(actor)
+        p.setPen(QtCore.Qt.NoPen)
+        for m in marked:
+            if np.isfinite(mine[m]).all():
+                p.setBrush(_qcolor(NEIGHBOUR, 1.0))
+                p.drawEllipse(QtCore.QPointF(*mine[m]), 3.0, 3.0)
+            if np.isfinite(fill[m]).all() and kind[m] in (CANDIDATE_FILL, ACCEPTED_FILL):
+                p.setBrush(_qcolor(CANDIDATE_RGBA if kind[m] == CANDIDATE_FILL else ACCEPTED_RGBA))
+                p.drawEllipse(QtCore.QPointF(*fill[m]), 3.0, 3.0)
+        p.setPen(QtGui.QColor(205, 205, 215))
+        font = p.font()
+        font.setPointSizeF(7.5)
+        p.setFont(font)
+        p.drawText(
+            cell.adjusted(4, 1, -4, 0),
+            int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop),
+            f"{title} · w {weight:.2f}",
+        )

@@ -1,0 +1,150 @@
+"""The window's layout (a main-window mixin): a first start sized to the screen, a right-hand
+column whose Fill panel scrolls rather than squeezing the gap table, and docks that give
+extra height to the table when the window grows again (no empty band between them).
+
+At 1024 x 700 the Fill panel keeps its controls reachable (it scrolls) and the gap table keeps
+at least ``MIN_TABLE_ROWS`` rows; a window made larger again lays out as it was first.
+"""
+
+from __future__ import annotations
+
+from PySide6 import QtCore, QtWidgets
+
+from mocapfill_gui.gui import table_columns
+
+FIRST_SIZE = (1500, 920)
+MIN_TABLE_ROWS = 8
+RIGHT_DOCK_SHARE = 0.42  # at most this much of the window's width for the right-hand docks
+TIMELINE_SHARE = (0.45, 0.64)  # of the central area's height, until the technician sets it
+
+
+class FillDockArea(QtWidgets.QScrollArea):
+    """Scrolls the candidate box and the fill panel when the window is short; never taller
+    than they need, so a window growing again gives its height to the gap table."""
+
+    def eventFilter(self, obj, ev) -> bool:
+        if obj is self.widget() and ev.type() == QtCore.QEvent.LayoutRequest:
+            self.updateGeometry()
+            self.content_changed()
+        return False
+
+    def content_changed(self) -> None:
+        """Replaced by the window: the content's height changed (the dock may fit it again)."""
+
+    def sizeHint(self) -> QtCore.QSize:
+        inner = self.widget().sizeHint() if self.widget() is not None else QtCore.QSize(300, 300)
+        return QtCore.QSize(inner.width() + self.verticalScrollBar().sizeHint().width(), inner.height() + 2)
+
+    def minimumSizeHint(self) -> QtCore.QSize:
+        return QtCore.QSize(220, 120)
+
+
+class WindowLayout:
+    def fill_dock_widget(self) -> QtWidgets.QWidget:
+        inner = QtWidgets.QWidget()
+        lay = QtWidgets.QVBoxLayout(inner)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(2)
+        lay.addWidget(self.candidate_box)
+        lay.addWidget(self.fill_panel)
+        area = FillDockArea()
+        area.setWidget(inner)
+        inner.installEventFilter(area)
+        area.content_changed = lambda: QtCore.QTimer.singleShot(0, self.fit_right_column)
+        area.setWidgetResizable(True)
+        area.setFrameShape(QtWidgets.QFrame.NoFrame)
+        area.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
+        # as tall as its content and no taller: extra height goes to the gap table
+        area.setSizePolicy(QtWidgets.QSizePolicy.Preferred, QtWidgets.QSizePolicy.Maximum)
+        self.fill_area = area
+        self.table.setMinimumHeight(self._table_min_height())
+        return area
+
+    def _table_min_height(self) -> int:
+        """Room for ``MIN_TABLE_ROWS`` rows besides the filter row, the header, a horizontal
+        scroll bar and the decision buttons."""
+        t = self.table
+        rows = t.view.verticalHeader().defaultSectionSize() * MIN_TABLE_ROWS
+        header = t.view.horizontalHeader().sizeHint().height() if hasattr(t.view, "horizontalHeader") else 24
+        bar = t.view.style().pixelMetric(QtWidgets.QStyle.PM_ScrollBarExtent)
+        return rows + header + bar + t.filter.sizeHint().height() + t.accept_btn.sizeHint().height() + 24
+
+    def arrange_table(self) -> None:
+        table_columns.arrange(self.table.view, self.settings)
+
+    def fit_table(self) -> None:
+        """Column widths from the font; a first start makes the dock wide enough for them."""
+        labels = self.session.labels if self.session is not None else []
+        need = table_columns.fit(self.table.view, labels)
+        if not getattr(self, "_layout_restored", False):
+            width = int(min(max(need, 470), RIGHT_DOCK_SHARE * self.width()))
+            self.resizeDocks([self.table_dock], [width], QtCore.Qt.Horizontal)
+
+    def fit_right_column(self) -> None:
+        """The Fill dock as tall as its content where the window has room, the gap table the
+        rest (and at least ``MIN_TABLE_ROWS`` rows): growing the window again gives the height
+        back to the table, never to an empty band under the fill panel."""
+        fill, table = self.fill_dock, self.table_dock
+        if fill.isFloating() or table.isFloating() or not (fill.isVisible() and table.isVisible()):
+            return
+        if self.tabifiedDockWidgets(fill) or self.dockWidgetArea(fill) != self.dockWidgetArea(table):
+            return
+        if abs(fill.x() - table.x()) > 2:  # side by side, not stacked: nothing to share
+            return
+        total = fill.height() + table.height()
+        chrome = fill.height() - self.fill_area.height()  # the dock's title bar
+        want = min(self.fill_area.sizeHint().height() + chrome, total - self.table.minimumHeight() - chrome)
+        want = max(want, self.fill_area.minimumSizeHint().height() + chrome)
+        if abs(fill.height() - want) > 2:
+            self.resizeDocks([fill, table], [want, total - want], QtCore.Qt.Vertical)
+
+    def fit_timeline(self) -> None:
+        """Until the technician moves the divider (or a saved layout says where it goes), the
+        timeline gets the height that labels every marker row, within TIMELINE_SHARE of the
+        central area; the 3-D view and the curves get the rest."""
+        if getattr(self, "_split_touched", False) or self.take is None:
+            return
+        tl = self.timeline
+        vb = tl.getPlotItem().getViewBox()
+        total = sum(self.split.sizes())
+        if total < 200 or vb.height() < 20:
+            return
+        chrome = tl.height() - vb.height()
+        want = len(tl.row_labels) * tl.row_min_px + chrome + 4
+        want = int(min(max(want, TIMELINE_SHARE[0] * total), TIMELINE_SHARE[1] * total))
+        if abs(self.split.sizes()[0] - want) > 2:
+            self.split.setSizes([want, total - want])
+            QtCore.QTimer.singleShot(0, self._refit_rows)  # the rows the taller view has room for
+
+    def _refit_rows(self) -> None:
+        self.timeline.show_rows_that_fit()
+        if self.selected is not None:  # and the gap under review stays in view
+            self.timeline.show_gap(self.selected)
+
+    def _split_moved(self, *_) -> None:
+        self._split_touched = True
+
+    def resizeEvent(self, ev) -> None:
+        super().resizeEvent(ev)
+        QtCore.QTimer.singleShot(0, self._fit_all)  # once the docks have their new sizes
+
+    def _fit_all(self) -> None:
+        self.fit_right_column()
+        self.fit_timeline()
+
+    def showEvent(self, ev) -> None:
+        super().showEvent(ev)
+        QtCore.QTimer.singleShot(0, self._fit_all)
+
+    def first_start_layout(self) -> None:
+        """No saved layout: a window that fits the screen, the right column wide enough for the
+        table, the fill panel as tall as it needs and the rest for the gap table (used most)."""
+        screen = self.screen().availableGeometry() if self.screen() is not None else None
+        w, h = FIRST_SIZE
+        if screen is not None and screen.width() > 200:
+            w, h = min(w, screen.width()), min(h, screen.height())
+        self.resize(w, h)
+        self.resizeDocks([self.fill_dock], [470], QtCore.Qt.Horizontal)
+        self.resizeDocks(
+            [self.fill_dock, self.table_dock], [self.fill_area.sizeHint().height(), 900], QtCore.Qt.Vertical
+        )

@@ -1,0 +1,205 @@
+"""Which method and settings produced a candidate, in words and as settings to ask for again.
+
+A candidate carries what the engine knows (``GapFill.method``, ``params``, ``donors``); what the
+technician asked for (the method chosen, k, the weights, the donors picked, the prior's files)
+is stamped into ``params["request"]`` when the fill comes in, so the panel can say which
+settings produced the candidate on screen, and load them back, whatever was changed since.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from mocapfill_gui.engine.api import FillOptions, FillOutcome, GapFill
+
+REQUEST = "request"
+
+
+def request_settings(options: FillOptions) -> dict[str, Any]:
+    """The technician's request as plain data (JSON-able), for ``stamp``."""
+    prior = options.prior
+    if isinstance(prior, (str, Path)):
+        paths = [str(prior)]
+    elif isinstance(prior, (list, tuple)):
+        paths = [str(p) for p in prior]
+    else:  # None (the take's own frames) or a database object built in memory
+        paths = [] if prior is None else [getattr(prior, "name", "a database in memory")]
+    return {
+        "method": options.method,
+        "k": int(options.k),
+        "w_pose": float(options.w_pose),
+        "w_motion": float(options.w_motion),
+        "w_smooth": float(options.w_smooth),
+        "self_prior": bool(options.self_prior),
+        "donors": list(options.donors or ()),
+        "prior": paths,
+        "label_map": [list(p) for p in options.label_map],
+    }
+
+
+def stamp(outcomes: Iterable[FillOutcome], settings: dict[str, Any]) -> None:
+    """Record the request in each fill's params (once: a fill keeps the request that made it)."""
+    for o in outcomes:
+        if isinstance(o, GapFill) and REQUEST not in o.params:
+            o.params[REQUEST] = dict(settings)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What to put in the fill panel to ask for this candidate again."""
+
+    method: str
+    k: int | None = None
+    w_pose: float | None = None
+    w_motion: float | None = None
+    w_smooth: float | None = None
+    self_prior: bool | None = None
+    donors: tuple[str, ...] = ()
+    prior: tuple[str, ...] | None = None  # None: not known (a candidate from before requests were kept)
+    label_map: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def uses_prior(self) -> bool:
+        return self.method in ("prior", "auto")
+
+
+def settings_of(c: GapFill) -> Settings:
+    """The request stamped into ``c``, else what its own params say (older candidates)."""
+    req = c.params.get(REQUEST)
+    if isinstance(req, dict):
+        return from_request(req, _base(c.method))
+    p = c.params
+    return Settings(
+        _base(c.method),
+        k=_int(p.get("k")),
+        w_pose=_float(p.get("w_pose")),
+        w_motion=_float(p.get("w_motion")),
+        w_smooth=_float(p.get("w_smooth")),
+        self_prior=bool(p["self_prior"]) if "self_prior" in p else None,
+        donors=tuple(c.donors) if p.get("donor_chosen_by") == "user" else (),
+    )
+
+
+def from_options(options: FillOptions) -> Settings:
+    """The fill panel's settings, to compare with a candidate's."""
+    return from_request(request_settings(options), options.method)
+
+
+def from_request(req: dict, method: str = "") -> Settings:
+    """``Settings`` from a stamped request (checked field by field: it comes from the autosave)."""
+    prior = req.get("prior")
+    return Settings(
+        str(req.get("method") or method),
+        k=_int(req.get("k")),
+        w_pose=_float(req.get("w_pose")),
+        w_motion=_float(req.get("w_motion")),
+        w_smooth=_float(req.get("w_smooth")),
+        self_prior=bool(req["self_prior"]) if req.get("self_prior") is not None else None,
+        donors=tuple(str(d) for d in req.get("donors") or ()) if isinstance(req.get("donors"), list) else (),
+        prior=tuple(str(p) for p in prior) if isinstance(prior, list) else None,
+        label_map=tuple(
+            (str(q[0]), str(q[1])) for q in req.get("label_map") or () if isinstance(q, list) and len(q) == 2
+        ),
+    )
+
+
+def _base(method: str) -> str:
+    return "auto" if method.startswith("auto") else method
+
+
+def _int(v) -> int | None:
+    try:
+        return None if v is None else int(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def _float(v) -> float | None:
+    try:
+        return None if v is None else float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def _num(v: float) -> str:
+    return f"{v:g}"
+
+
+def _chosen(c: GapFill) -> str:
+    """What auto chose, or the method itself."""
+    return c.method.split(":", 1)[1] if c.method.startswith("auto:") else c.method
+
+
+def short_text(c: GapFill) -> str:
+    """The settings in a few characters, for a table cell: "k 32 · 1/30/1000", "LWRB", "3 donors"."""
+    s, chosen = settings_of(c), _chosen(c)
+    if chosen == "prior" and s.k is not None:
+        w = "/".join(_num(v) for v in (s.w_pose, s.w_motion, s.w_smooth) if v is not None)
+        return f"k {s.k}" + (f" · {w}" if w else "")
+    if chosen in ("pattern", "rigid") and c.donors:
+        return c.donors[0] if len(c.donors) == 1 else f"{len(c.donors)} donors"
+    return ""
+
+
+def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False) -> str:
+    """One line for the panel: method, the settings that mattered, the prior, the estimate.
+
+    ``compact``: "prior · k 32 · w 1/30/1000 · own frames · demo_prior_01 +3 · 8.6 mm"."""
+    s, chosen = settings_of(c), _chosen(c)
+    parts = [c.method]
+    if chosen == "prior":  # k, the weights and the prior made this fill
+        if s.k is not None:
+            parts.append(f"k {s.k}")
+        w = [(n, v) for n, v in zip(("pose", "motion", "smooth"), (s.w_pose, s.w_motion, s.w_smooth)) if v is not None]
+        if w and compact:
+            parts.append("w " + "/".join(_num(v) for _, v in w))
+        elif w:
+            parts.append(", ".join(f"{n} {_num(v)}" for n, v in w))
+        if s.self_prior is not None:
+            parts.append("own frames" if s.self_prior else "database only")
+        parts.append(prior_text(s, c, compact))
+    if c.donors:
+        who = "chosen" if c.params.get("donor_chosen_by") == "user" else "auto"
+        shown = ", ".join(c.donors[: 2 if compact else 4]) + (" …" if len(c.donors) > (2 if compact else 4) else "")
+        parts.append(f"donors {shown}" + ("" if compact else f" ({who})"))
+    if c.quality is not None:
+        parts.append(f"{c.quality * to_mm:.1f} mm" if compact else f"est. {c.quality * to_mm:.1f} mm")
+    return " · ".join(p for p in parts if p)
+
+
+def prior_text(s: Settings, c: GapFill, compact: bool = False) -> str:
+    if s.prior is None:  # not recorded: the engine's name of the database, if it said
+        db = c.params.get("database")
+        return f"prior {db}" if db else ""
+    if not s.prior:
+        return "take's own frames only"
+    names = [Path(p).stem if compact else Path(p).name for p in s.prior]
+    keep = 1 if compact else 2
+    return (
+        ("" if compact else "prior ")
+        + ", ".join(names[:keep])
+        + (f" +{len(names) - keep}" if len(names) > keep else "")
+    )
+
+
+def differences(s: Settings, panel: Settings) -> list[str]:
+    """Where the fill panel's settings differ from those that made the candidate (said in words)."""
+    out = []
+    if s.method != panel.method:
+        out.append(f"method {panel.method} (candidate: {s.method})")
+    if s.uses_prior and panel.uses_prior:
+        names = {"k": "k", "w_pose": "pose", "w_motion": "motion", "w_smooth": "smoothness"}
+        for f, name in names.items():
+            a, b = getattr(s, f), getattr(panel, f)
+            if a is not None and b is not None and abs(float(a) - float(b)) > 1e-9 * max(1.0, abs(float(a))):
+                out.append(f"{name} {_num(b)} (candidate: {_num(a)})")
+        if s.self_prior is not None and panel.self_prior is not None and s.self_prior != panel.self_prior:
+            out.append("own frames " + ("on" if panel.self_prior else "off"))
+        if s.prior is not None and panel.prior is not None and tuple(s.prior) != tuple(panel.prior):
+            out.append("another prior")
+    if s.donors and tuple(s.donors) != tuple(panel.donors):
+        out.append("other donors")
+    return out

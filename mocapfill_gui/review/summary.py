@@ -1,0 +1,105 @@
+"""What a bulk decision or an export did, in words: accepted, rejected, and left missing.
+
+A technician who exports, or accepts every fill better than a threshold, must know what went
+into the file and what did not; these build those sentences (Qt-free, so CLI and GUI agree).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED, ReviewSession
+
+LISTED = 6  # gaps named one by one before "and N more"
+
+
+def _plural(n: int, word: str, many: str | None = None) -> str:
+    return f"{n} {word if n == 1 else many or word + 's'}"
+
+
+def split_by_estimate(session: ReviewSession, max_error: float) -> tuple[list[Gap], list[Gap], list[Gap]]:
+    """Waiting candidates below ``max_error`` (take's units), at or above it, and without an estimate."""
+    good: list[Gap] = []
+    worse: list[Gap] = []
+    unknown: list[Gap] = []
+    for g, e in session.entries.items():
+        if e.state != CANDIDATE or e.candidate is None:
+            continue
+        q = e.candidate.quality
+        (unknown if q is None else good if q < max_error else worse).append(g)
+    return good, worse, unknown
+
+
+def named(session: ReviewSession, gaps: Sequence[Gap], to_mm: float | None = None) -> str:
+    """ "LELB 504..683 (2.1 mm), RFIN 504..683 (3.0 mm) and 4 more"; estimates shown when ``to_mm``."""
+
+    def one(g: Gap) -> str:
+        c = session.entries[g].candidate
+        q = f" ({c.quality * to_mm:.1f} mm)" if to_mm is not None and c is not None and c.quality is not None else ""
+        return f"{session.label(g)} {session.frames_text(g)}{q}"
+
+    shown = ", ".join(one(g) for g in gaps[:LISTED])
+    return shown + (f" and {len(gaps) - LISTED} more" if len(gaps) > LISTED else "")
+
+
+def accept_better_summary(
+    session: ReviewSession, accepted: Sequence[Gap], limit_text: str, max_error: float, to_mm: float = 1.0
+) -> str:
+    """After "Accept all better than": what was accepted, and what still waits and why."""
+    by_quality = sorted(accepted, key=lambda g: session.entries[g].candidate.quality or 0.0)  # type: ignore[union-attr]
+    if accepted:
+        lines = [f"Accepted {_plural(len(accepted), 'fill')} with an estimated error below {limit_text}:"]
+        lines.append(named(session, by_quality, to_mm) + ".")
+    else:
+        lines = [f"No waiting fill has an estimated error below {limit_text}; nothing was accepted."]
+    _, worse, unknown = split_by_estimate(session, max_error)
+    worse = sorted(worse, key=lambda g: -(session.entries[g].candidate.quality or 0.0))  # type: ignore[union-attr]
+    rest = []
+    if worse:
+        rest.append(f"{_plural(len(worse), 'candidate')} at {limit_text} or worse ({named(session, worse, to_mm)})")
+    if unknown:
+        rest.append(f"{_plural(len(unknown), 'candidate')} without an estimate ({named(session, unknown)})")
+    if rest:
+        lines.append("Still waiting for your decision: " + "; ".join(rest) + ".")
+    unfilled = session.gaps_in(UNFILLED)
+    if unfilled:
+        lines.append(f"{_plural(len(unfilled), 'gap has', 'gaps have')} no fill yet.")
+    return "\n\n".join(lines)
+
+
+def left_missing(session: ReviewSession) -> str:
+    """What an export leaves missing, as a sentence ("" when every gap is filled and accepted)."""
+    rejected = session.gaps_in(REJECTED)
+    waiting = session.gaps_in(CANDIDATE)
+    unfilled = session.gaps_in(UNFILLED)
+    parts = []
+    if rejected:
+        parts.append(f"{_plural(len(rejected), 'rejected gap')} ({named(session, rejected)})")
+    if waiting:
+        parts.append(f"{_plural(len(waiting), 'candidate')} not accepted ({named(session, waiting)})")
+    if unfilled:
+        parts.append(f"{_plural(len(unfilled), 'unfilled gap')} ({named(session, unfilled)})")
+    if not parts:
+        return ""
+    return "Left missing in the exported file: " + "; ".join(parts) + "."
+
+
+def export_summary(session: ReviewSession, fills: int, samples: int, path: str, what: str = "") -> str:
+    """After an export: what was written, and what stays missing."""
+    head = f"Wrote {what or ''}{_plural(fills, 'accepted fill')} ({samples:,} samples) to\n{path}"
+    missing = left_missing(session)
+    if not missing:
+        return head + "\n\nEvery gap of the take is filled with an accepted fill."
+    return f"{head}\n\n{missing}"
+
+
+def export_question(session: ReviewSession) -> str:
+    """Asked before an export that leaves gaps without a decision."""
+    pending = session.pending()
+    accepted = session.gaps_in(ACCEPTED)
+    return (
+        f"{len(pending)} of {len(session.gaps)} gaps have no decision yet; they will stay missing in the exported "
+        f"file, as will the {len(session.gaps_in(REJECTED))} rejected ones (only the {len(accepted)} accepted "
+        f"fills are written).\n\nExport anyway?"
+    )
