@@ -14,6 +14,7 @@ import pytest
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.demo.files import ARM_GAP
+from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from test_gui import gui_env, make_window, save_shot  # noqa: F401  (fixtures)
 from timings import record
@@ -48,11 +49,12 @@ class LoopLateness(QtCore.QObject):
         self.ticks += 1
 
 
-def green_pixels(img: QtGui.QImage) -> int:
+def colour_pixels(img: QtGui.QImage, rgb, tol: int = 40) -> int:
+    """Pixels within ``tol`` of ``rgb`` on every channel."""
     ptr = img.convertToFormat(QtGui.QImage.Format_RGB888)
     a = np.frombuffer(ptr.constBits(), np.uint8).reshape(ptr.height(), ptr.bytesPerLine())[:, : ptr.width() * 3]
     a = a.reshape(ptr.height(), ptr.width(), 3).astype(int)
-    return int(((a[..., 1] > 150) & (a[..., 0] < 120) & (a[..., 2] < 140)).sum())
+    return int((np.abs(a - np.asarray(rgb)) <= tol).all(axis=2).sum())
 
 
 def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window, gui_env, artifacts):  # noqa: F811
@@ -88,7 +90,7 @@ def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window,
     qtbot.wait(50)
     assert w.view3d.neighbour_count == trace.poses.shape[1]
     img = w.view3d.grabFramebuffer()
-    assert green_pixels(img) > 20, "filled markers are not visible in the 3-D view"
+    assert colour_pixels(img, STATE_COLOURS[CANDIDATE]) > 20, "candidate fills are not visible in the 3-D view"
     w.select_gap(g)  # a click on one gap: the decision is for that gap only
     w.accept()
     assert w.session.state(g) == ACCEPTED and sum(w.session.state(x) == CANDIDATE for x in arm) == len(arm) - 1
