@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 
@@ -86,8 +86,43 @@ class Unfillable:
 
 FillOutcome = GapFill | Unfillable
 
-MethodRunner = Callable[["FillContext", list[Gap], "FillOptions", Progress, Cancel], list[FillOutcome]]
-"""run(ctx, gaps, options, progress, cancel) -> one outcome per gap, in order."""
+Partial = Callable[[list[FillOutcome], list[Gap]], None]
+"""partial(outcomes, settled): results available before the run ends, so a front end can show them.
+
+``outcomes`` are the newest candidates (or refusals) for some gaps; a later call may replace a
+gap's candidate with a better one. ``settled`` are gaps whose latest outcome is now final in
+this run (they may or may not be among ``outcomes``). The run's return value stays the
+complete answer; a caller that ignores partial results loses nothing.
+"""
+
+
+def no_partial(outcomes: list[FillOutcome], settled: list[Gap]) -> None:
+    pass
+
+
+class MethodRunner(Protocol):
+    """run(ctx, gaps, options, progress, cancel, partial) -> one outcome per gap, in order."""
+
+    def __call__(
+        self,
+        ctx: FillContext,
+        gaps: list[Gap],
+        options: FillOptions,
+        progress: Progress,
+        cancel: Cancel,
+        partial: Partial | None = None,
+    ) -> list[FillOutcome]: ...
+
+
+def scaled(progress: Progress, lo: float, hi: float, prefix: str = "") -> Progress:
+    """A progress callback for a sub-task that reports into [lo, hi] of ``progress``, its
+    message prefixed (e.g. "testing prior near the gaps: "), so nested stages stay honest."""
+
+    def report(fraction: float, message: str) -> None:
+        f = min(max(float(fraction), 0.0), 1.0)
+        progress(lo + (hi - lo) * f, f"{prefix}{message}" if message else prefix.rstrip(": "))
+
+    return report
 
 
 # -- the take as the engine sees it ------------------------------------------------------------
@@ -197,6 +232,9 @@ class AutoTuning:
 
     candidates: tuple[str, ...] = ("prior", "rigid", "pattern", "spline", "linear")
     rounds: int = 4
+    # the prior is tested only where its own estimate x (rounds x floor + 1) / (rounds + 1)
+    # is below the best classic score: its test errors are rarely below floor x its estimate
+    prior_floor: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -219,6 +257,9 @@ class FillOptions:
     classic: ClassicTuning = field(default_factory=ClassicTuning)
     prior_tuning: PriorTuning = field(default_factory=PriorTuning)
     auto: AutoTuning = field(default_factory=AutoTuning)
+    # only the values are wanted (auto's hidden-stretch tests): methods may skip their quality
+    # estimate and the neighbour poses kept for display
+    values_only: bool = False
 
     def described(self) -> dict[str, Any]:
         """The user-facing settings, for a fill's provenance."""

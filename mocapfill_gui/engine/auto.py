@@ -1,17 +1,33 @@
 """Method ``auto``: per gap group, the method that best recovers visible data hidden nearby.
 
-Gaps that largely overlap in time are one group (a body part vanishing together). For each
-group the same pattern of missing samples is laid over nearby frames where those markers were
-seen, every candidate method fills the hidden stretch, and the method with the smallest mean
-error on that known truth fills the real gap. All groups are tested at once, so each method
-runs only once per test round (near and further out, before and after the gaps) however many
-gaps the take has.
+Gaps that vanish together are one group (``grouping``). For each group the same pattern of
+missing samples is laid over nearby frames where those markers were seen (four test
+rounds: near and further out, before and after), every candidate method fills the hidden
+stretch, and the method with the smallest mean error on that known truth, together with
+its own quality estimate, fills the real gap.
+
+The work is staged so a technician sees results early and the costly method runs only
+where it can matter:
+
+1. the cheap (classic) methods are tested and fill the real gaps, batch by batch of groups
+   (the first batch is small), and each group's best classic fill is handed over at once;
+2. the costly method (the prior) fills the real gaps; its own quality estimate, calibrated
+   against measured errors, tells where it cannot beat the best classic fill even with
+   favourable tests, and those groups are settled without testing it;
+3. the prior is tested, in growing batches of the remaining groups, and where it wins its
+   fill replaces the classic one.
+
+Test runs hide samples in one private copy of the take and put them back afterwards, and
+the prior is resolved once per test round (the take's own frames with that round's test
+stretches hidden), so indexes are shared across batches and across gaps with the same
+visible set.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -26,131 +42,290 @@ from mocapfill_gui.engine.api import (
     FillOutcome,
     GapFill,
     MethodRunner,
+    Partial,
     Progress,
     Unfillable,
+    no_partial,
+    scaled,
 )
+from mocapfill_gui.engine.auto_score import annotate, combined, marker_scores, own_estimate, rmse_by_marker
+from mocapfill_gui.engine.grouping import MIN_TEST_FRAMES, TEST_ROUNDS, Group, group_gaps, place_tests
+
+__all__ = ["MIN_TEST_FRAMES", "TEST_ROUNDS", "Candidate", "Group", "group_gaps", "place_tests", "run_auto"]
 
 log = logging.getLogger(__name__)
-MIN_TEST_FRAMES = 6
-TEST_ROUNDS = ((-1, False), (1, False), (-1, True), (1, True))  # (side, further out)
+FIRST_BATCH = 2  # groups in the first batch: their candidates show within a fraction of a second
+BATCH_GROWTH = 4
+# rough costs (seconds) that share the progress bar out between stages
+CHEAP_FILL_S = 0.004
+COSTLY_RUN_S = 0.15
+COSTLY_GROUP_S = 0.03
 
 
-@dataclass
-class Group:
-    gaps: list[Gap]
-    start: int
-    stop: int
+@dataclass(frozen=True)
+class Candidate:
+    """A method auto can choose. ``costly`` ones are tested only where they can win;
+    ``share(ctx, options)`` resolves once what many runs on variants of ``ctx`` can share."""
 
-    @property
-    def span(self) -> int:
-        return self.stop - self.start
-
-
-def group_gaps(gaps: list[Gap]) -> list[Group]:
-    """Gaps that vanish together: linked when they overlap by at least half the shorter one.
-
-    Chains of gaps that merely touch (scattered occlusions on many markers) stay apart, so each
-    short occlusion is tested and chosen on its own instead of the whole take getting one method.
-    """
-    order = sorted(range(len(gaps)), key=lambda i: (gaps[i].start, gaps[i].stop))
-    parent = list(range(len(gaps)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    active: list[int] = []
-    for i in order:
-        g = gaps[i]
-        active = [j for j in active if gaps[j].stop > g.start]
-        for j in active:
-            h = gaps[j]
-            overlap = min(g.stop, h.stop) - max(g.start, h.start)
-            if overlap >= 0.5 * min(g.frames, h.frames):
-                parent[root(i)] = root(j)
-        active.append(i)
-    members: dict[int, list[Gap]] = {}
-    for i in order:
-        members.setdefault(root(i), []).append(gaps[i])
-    groups = [Group(m, min(g.start for g in m), max(g.stop for g in m)) for m in members.values()]
-    return sorted(groups, key=lambda gr: (gr.start, gr.stop))
+    run: MethodRunner
+    costly: bool = False
+    share: Callable[[FillContext, FillOptions], FillOptions] | None = None
 
 
-def _test_gaps(group: Group, shift: int, length: int) -> list[Gap]:
-    """The group's pattern moved by ``shift`` frames, cut to its first ``length`` frames."""
-    end = group.start + length
-    out = []
-    for g in group.gaps:
-        a, b = g.start, min(g.stop, end)
-        if a < b:
-            out.append(Gap(g.marker, a + shift, b + shift))
-    return out
+def _batches(n: int) -> Iterator[list[int]]:
+    size, at = FIRST_BATCH, 0
+    while at < n:
+        yield list(range(at, min(n, at + size)))
+        at += size
+        size *= BATCH_GROWTH
 
 
-def _fits(tests: list[Gap], visible: np.ndarray, used: np.ndarray) -> bool:
-    n_frames = visible.shape[0]
-    for t in tests:
-        if t.start < 1 or t.stop > n_frames - 1:  # keep a visible border on both sides
-            return False
-        rows = slice(t.start - 1, t.stop + 1)
-        if not visible[rows, t.marker].all() or used[rows, t.marker].any():
-            return False
-    return True
+class _Hider:
+    """One private copy of the take: a test run hides its samples in it, then puts them back."""
+
+    def __init__(self, ctx: FillContext):
+        self.ctx = ctx
+        self.work = ctx.positions.copy()
+
+    @contextmanager
+    def hidden(self, tests: list[Gap]) -> Iterator[FillContext]:
+        for t in tests:
+            self.work[t.start : t.stop, t.marker] = np.nan
+        try:
+            yield replace(self.ctx, positions=self.work)
+        finally:
+            for t in tests:
+                self.work[t.start : t.stop, t.marker] = self.ctx.positions[t.start : t.stop, t.marker]
 
 
-def place_tests(groups: list[Group], visible: np.ndarray, side: int, far: bool = False) -> dict[int, list[Gap]]:
-    """For each group, hidden test gaps near it on ``side`` (-1 before, +1 after); ``far`` looks
-    one step further out. Test gaps of different groups never share a marker's samples."""
-    used = np.zeros(visible.shape, dtype=bool)
-    placed: dict[int, list[Gap]] = {}
-    for i, gr in enumerate(groups):
-        length = gr.span
-        while length >= MIN_TEST_FRAMES or length == gr.span:
-            margins = (length // 2 + 5, length + 10, 2 * length + 20, 4 * length + 40)
-            for margin in margins[2:] if far else margins[:3]:
-                shift = side * (margin + (length if side < 0 else gr.span))
-                tests = _test_gaps(gr, shift, length)
-                if tests and _fits(tests, visible, used):
-                    placed[i] = tests
-                    for t in tests:
-                        used[t.start - 1 : t.stop + 1, t.marker] = True
-                    break
-            if i in placed or length <= MIN_TEST_FRAMES:
-                break
-            length //= 2
-    return placed
+class _Meter:
+    """Overall progress from stage costs; the plan may shrink (the bar then jumps ahead), never grow."""
+
+    def __init__(self, progress: Progress, total: float):
+        self.progress, self.total, self.done = progress, max(total, 1e-9), 0.0
+
+    def stage(self, cost: float, words: str) -> Progress:
+        lo = min(self.done / self.total, 1.0)
+        self.done += cost
+        return scaled(self.progress, lo, min(self.done / self.total, 1.0), words)
+
+    def shrink(self, remaining: float) -> None:
+        self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
 
 
-def _run(
-    runner: MethodRunner, method: str, ctx: FillContext, gaps: list[Gap], options: FillOptions, cancel: Cancel
-) -> dict[Gap, FillOutcome]:
-    if not gaps:
-        return {}
-    try:
-        outcomes = runner(ctx, gaps, replace(options, method=method), lambda f, m: None, cancel)
-    except Cancelled:
-        raise
-    except MocapfillError as e:  # e.g. a prior that cannot serve this take: out of the running
-        log.info("auto: %s cannot take part: %s", method, e)
-        return {g: Unfillable(g, method, f"{method} failed: {e}") for g in gaps}
-    except Exception as e:  # a bug in one method must not cost the others; logged with its traceback
-        log.exception("auto: %s failed", method)
-        return {g: Unfillable(g, method, f"{method} failed: {type(e).__name__}: {e}") for g in gaps}
-    return {o.gap: o for o in outcomes}
+class _Auto:
+    def __init__(self, ctx, gaps, options, progress, cancel, partial, candidates: Mapping[str, Candidate]):
+        self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
+        self.names = tuple(options.auto.candidates)
+        self.cands = candidates
+        self.cheap = [c for c, m in enumerate(self.names) if not candidates[m].costly]
+        self.costly = [c for c, m in enumerate(self.names) if candidates[m].costly]
+        self.groups = group_gaps(gaps)
+        self.rounds = TEST_ROUNDS[: options.auto.rounds]
+        visible = ~np.isnan(ctx.positions).any(axis=2)
+        self.placed = [place_tests(self.groups, visible, side, far) for side, far in self.rounds]
+        n_g, n_c, n_r = len(self.groups), len(self.names), len(self.rounds)
+        self.errors = np.full((n_g, n_c, n_r), np.inf)
+        self.by_marker: dict[tuple[int, int, int], dict[int, float]] = {}
+        self.frames = np.zeros((n_g, n_r), dtype=int)
+        for s, placed in enumerate(self.placed):
+            for i, tests in placed.items():
+                self.frames[i, s] = max(t.frames for t in tests)
+        self.real: list[dict[Gap, FillOutcome]] = [{} for _ in self.names]
+        self.own = np.full((n_g, n_c), np.nan)
+        self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
+        self.hider = _Hider(ctx)
+        self.shared: dict[tuple[int, int], FillOptions | MocapfillError] = {}
+        self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
+        n_gaps = len(gaps)
+        cheap_cost = n_gaps * (n_r + 1) * len(self.cheap) * CHEAP_FILL_S
+        costly_cost = len(self.costly) * (n_r + 1) * (COSTLY_RUN_S * 3 + COSTLY_GROUP_S * n_g)
+        self.meter = _Meter(progress, cheap_cost + costly_cost)
+
+    # -- running one method on some gaps -------------------------------------------------
+    def _run(self, c: int, ctx: FillContext, gaps: list[Gap], options: FillOptions, say: Progress):
+        method = self.names[c]
+        if not gaps:
+            return {}
+        try:
+            outcomes = self.cands[method].run(ctx, gaps, replace(options, method=method), say, self.cancel)
+        except Cancelled:
+            raise
+        except MocapfillError as e:  # e.g. a prior that cannot serve this take: out of the running
+            log.info("auto: %s cannot take part: %s", method, e)
+            return {g: Unfillable(g, method, f"{method} failed: {e}") for g in gaps}
+        except Exception as e:  # a bug in one method must not cost the others; logged with its traceback
+            log.exception("auto: %s failed", method)
+            return {g: Unfillable(g, method, f"{method} failed: {type(e).__name__}: {e}") for g in gaps}
+        return {o.gap: o for o in outcomes}
+
+    def _test(self, c: int, s: int, batch: list[int], options: FillOptions, say: Progress) -> None:
+        tests = {i: self.placed[s][i] for i in batch if i in self.placed[s]}
+        flat = [t for ts in tests.values() for t in ts]
+        if not flat:
+            return
+        if self.cancel():
+            raise Cancelled()
+        with self.hider.hidden(flat) as test_ctx:
+            out = self._run(c, test_ctx, flat, options, say)
+        for i, ts in tests.items():
+            per = rmse_by_marker(out, ts, self.ctx.positions)
+            self.by_marker[i, c, s] = per
+            if len(per) == len(ts) and all(np.isfinite(v) for v in per.values()):
+                sq = sum(per[t.marker] ** 2 * t.frames for t in ts)
+                self.errors[i, c, s] = float(np.sqrt(sq / sum(t.frames for t in ts)))
+
+    def _test_options(self, c: int, s: int) -> FillOptions | None:
+        """Options for method ``c`` in round ``s``, its shared part resolved once per round."""
+        share = self.cands[self.names[c]].share
+        opts = replace(self.options, values_only=True)
+        if share is None:
+            return opts
+        if (c, s) not in self.shared:
+            every = [t for ts in self.placed[s].values() for t in ts]
+            with self.hider.hidden(every) as round_ctx:
+                try:
+                    self.shared[c, s] = share(round_ctx, opts)
+                except MocapfillError as e:
+                    self.shared[c, s] = e
+        got = self.shared[c, s]
+        return None if isinstance(got, MocapfillError) else got
+
+    # -- the stages -----------------------------------------------------------------------
+    def cheap_stage(self, batch: list[int]) -> None:
+        gaps = [g for i in batch for g in self.groups[i].gaps]
+        words = self._groups_words(batch)
+        cheap_names = ", ".join(self.names[c] for c in self.cheap)
+        opts = replace(self.options, values_only=True)
+        for s in range(len(self.rounds)):
+            for c in self.cheap:
+                cost = len(gaps) * CHEAP_FILL_S
+                say = self.meter.stage(
+                    cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: "
+                )
+                self._test(c, s, batch, opts, say)
+        for c in self.cheap:
+            if self.cancel():
+                raise Cancelled()
+            say = self.meter.stage(len(gaps) * CHEAP_FILL_S, f"filling {words} with {self.names[c]}: ")
+            self.real[c].update(self._run(c, self.ctx, gaps, self.options, say))
+        for i in batch:
+            self.own[i, self.cheap] = [own_estimate(self.real[c], self.groups[i].gaps) for c in self.cheap]
+        log.debug("auto: %s tested for %s", cheap_names, words)
+        self._hand_over(batch, settled=not self.costly)
+
+    def costly_real(self, c: int) -> None:
+        gaps = [g for gr in self.groups for g in gr.gaps]
+        cost = COSTLY_RUN_S * 3 + COSTLY_GROUP_S * len(self.groups)
+        say = self.meter.stage(cost, f"filling every gap with {self.names[c]}: ")
+        self.real[c].update(self._run(c, self.ctx, gaps, self.options, say))
+        for i, gr in enumerate(self.groups):
+            self.own[i, c] = own_estimate(self.real[c], gr.gaps)
+
+    def screen(self, c: int) -> list[int]:
+        """Groups where method ``c`` could still win; the others are settled now."""
+        floor = float(self.options.auto.prior_floor)
+        keep, settled = [], []
+        for i in range(len(self.groups)):
+            own_c = self.own[i, c]
+            cheap_scores = combined(self.errors[i][self.cheap], self.own[i][self.cheap])
+            best = float(np.min(cheap_scores)) if len(cheap_scores) else np.inf
+            if np.isinf(own_c):
+                self.skipped[i, c] = "cannot fill the real gap"
+                settled.append(i)
+                continue
+            if not np.isfinite(best):  # nothing cheap can fill it: the costly method wins untested
+                self.skipped[i, c] = "the only method that can fill this gap"
+                settled.append(i)
+                continue
+            n_tests = int(np.isfinite(self.errors[i][self.cheap]).any(axis=0).sum())
+            bound = own_c * (n_tests * floor + 1) / (n_tests + 1) if np.isfinite(own_c) else 0.0
+            if bound >= best:
+                self.skipped[i, c] = f"not tested: its own estimate {own_c:.1f} leaves it no chance against {best:.1f}"
+                settled.append(i)
+            else:
+                keep.append(i)
+        if settled:
+            self._hand_over(settled, settled=True)
+        return keep
+
+    def costly_tests(self, c: int, todo: list[int]) -> None:
+        for batch in _batches(len(todo)):
+            groups = [todo[j] for j in batch]
+            words = self._groups_words(groups)
+            for s in range(len(self.rounds)):
+                cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
+                say = self.meter.stage(
+                    cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: "
+                )
+                opts = self._test_options(c, s)
+                if opts is not None:
+                    self._test(c, s, groups, opts, say)
+            self._hand_over(groups, settled=True)
+
+    # -- choosing and handing over ------------------------------------------------------
+    def choose(self, i: int) -> list[FillOutcome]:
+        gr = self.groups[i]
+        score = combined(self.errors[i], self.own[i])
+        forced = [c for (j, c), why in self.skipped.items() if j == i and why.startswith("the only")]
+        for c in forced:
+            score[c] = self.own[i, c] if np.isfinite(self.own[i, c]) else 0.0
+        if not np.isfinite(score).any():
+            out: list[FillOutcome] = []
+            for g in gr.gaps:
+                reasons = "; ".join(
+                    f"{m}: {o.reason}"
+                    for m, o in ((m, self.real[c].get(g)) for c, m in enumerate(self.names))
+                    if isinstance(o, Unfillable)
+                )
+                out.append(Unfillable(g, "auto", f"no method could fill this gap ({reasons})"))
+            return out
+        best = int(np.argmin(score))
+        per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
+        skipped = {self.names[c]: why for (j, c), why in self.skipped.items() if j == i}
+        out = []
+        for g in gr.gaps:
+            chosen = self.real[best][g]
+            assert isinstance(chosen, GapFill)  # a method that left any gap of the group unfilled scores inf
+            out.append(
+                annotate(
+                    chosen, self.names, self.errors[i], self.own[i], score, self.frames[i], best, per_marker, skipped
+                )
+            )
+        return out
+
+    def _hand_over(self, groups: list[int], settled: bool) -> None:
+        """Each group's current best to ``partial``: only what changed, plus what is now final."""
+        new: list[FillOutcome] = []
+        done: list[Gap] = []
+        for i in groups:
+            outs = self.choose(i)
+            provisional = not settled and all(isinstance(o, Unfillable) for o in outs)
+            for o in outs:
+                if provisional:  # a costly method may still fill it: say nothing yet
+                    continue
+                before = self.shown.get(o.gap)
+                if before is None or _differs(before, o):
+                    new.append(o)
+                    self.shown[o.gap] = o
+            if settled:
+                done.extend(g for g in self.groups[i].gaps)
+        if new or done:
+            self.partial(new, done)
+
+    def _groups_words(self, groups: list[int]) -> str:
+        n = len(self.groups)
+        if len(groups) == 1:
+            gr = self.groups[groups[0]]
+            what = f"{len(gr.gaps)} gaps" if len(gr.gaps) > 1 else "the gap"
+            return f"{what} at frames {gr.start}-{gr.stop - 1} (group {groups[0] + 1} of {n})"
+        return f"groups {groups[0] + 1}-{groups[-1] + 1} of {n}"
 
 
-def _rmse(outcomes: dict[Gap, FillOutcome], tests: list[Gap], truth: np.ndarray) -> float:
-    sq, n = 0.0, 0
-    for t in tests:
-        o = outcomes.get(t)
-        if not isinstance(o, GapFill):
-            return float("inf")
-        d = o.values - truth[t.start : t.stop, t.marker]
-        sq += float((d**2).sum())
-        n += t.frames
-    return float(np.sqrt(sq / n)) if n else float("inf")
+def _differs(a: FillOutcome, b: FillOutcome) -> bool:
+    if isinstance(a, GapFill) and isinstance(b, GapFill):
+        return a.method != b.method or a.values is not b.values or a.quality != b.quality
+    return type(a) is not type(b)
 
 
 def run_auto(
@@ -159,117 +334,26 @@ def run_auto(
     options: FillOptions,
     progress: Progress,
     cancel: Cancel,
+    partial: Partial | None = None,
     *,
-    runners: Mapping[str, MethodRunner],
+    candidates: Mapping[str, Candidate],
 ) -> list[FillOutcome]:
-    """``runners``: the candidate methods by name (the registry passes its own)."""
-    candidates = tuple(options.auto.candidates)
-    unknown = [c for c in candidates if c not in runners]
+    """``candidates``: the methods auto may choose, by name (the registry passes its own)."""
+    unknown = [c for c in options.auto.candidates if c not in candidates]
     if unknown:
-        raise ValueError(f"auto cannot try {', '.join(unknown)}; it chooses among {', '.join(runners)}")
-    groups = group_gaps(gaps)
-    visible = ~np.isnan(ctx.positions).any(axis=2)
-    rounds = TEST_ROUNDS[: options.auto.rounds]
-    errors = np.full((len(groups), len(candidates), len(rounds)), np.inf)
-    tested_frames = np.zeros((len(groups), len(rounds)), dtype=int)
-    steps = (len(rounds) + 1) * len(candidates)
-    step = 0
-    for s, (side, far) in enumerate(rounds):
-        placed = place_tests(groups, visible, side, far)
-        hidden = ctx.positions.copy()
-        for tests in placed.values():
-            for t in tests:
-                hidden[t.start : t.stop, t.marker] = np.nan
-        test_ctx = replace(ctx, positions=hidden)
-        all_tests = [t for tests in placed.values() for t in tests]
-        for c, method in enumerate(candidates):
-            if cancel():
-                raise Cancelled()
-            progress(step / steps, f"testing {method} near the gaps")
-            out = _run(runners[method], method, test_ctx, all_tests, options, cancel)
-            for i, tests in placed.items():
-                errors[i, c, s] = _rmse(out, tests, ctx.positions)
-                tested_frames[i, s] = max(t.frames for t in tests)
-            step += 1
-    # every candidate also fills the real gaps: a method that cannot is out, and its own
-    # quality estimate counts as one more test round
-    real: list[dict[Gap, FillOutcome]] = []
-    for method in candidates:
-        if cancel():
-            raise Cancelled()
-        progress(min(0.99, step / steps), f"filling with {method}")
-        real.append(_run(runners[method], method, ctx, gaps, options, cancel))
-        step += 1
+        raise ValueError(f"auto cannot try {', '.join(unknown)}; it chooses among {', '.join(candidates)}")
+    if not gaps:
+        return []
+    a = _Auto(ctx, gaps, options, progress, cancel, partial or no_partial, candidates)
+    for batch in _batches(len(a.groups)):
+        a.cheap_stage(batch)
+    for c in a.costly:
+        a.costly_real(c)
+        todo = a.screen(c)
+        a.meter.shrink(len(todo) * len(a.rounds) * (COSTLY_RUN_S + COSTLY_GROUP_S))
+        a.costly_tests(c, todo)
     results: dict[Gap, FillOutcome] = {}
-    for i, gr in enumerate(groups):
-        own = np.array([_own_estimate(real[c], gr.gaps) for c in range(len(candidates))])
-        score = _combined(errors[i], own)
-        if not np.isfinite(score).any():
-            for g in gr.gaps:
-                reasons = "; ".join(
-                    f"{m}: {o.reason}"
-                    for m, o in ((m, real[c][g]) for c, m in enumerate(candidates))
-                    if isinstance(o, Unfillable)
-                )
-                results[g] = Unfillable(g, "auto", f"no method could fill this gap ({reasons})")
-            continue
-        best = int(np.argmin(score))
-        for g in gr.gaps:
-            chosen = real[best][g]
-            assert isinstance(chosen, GapFill)  # a method that left any gap of the group unfilled scores inf
-            results[g] = _annotate(chosen, candidates, errors[i], own, score, tested_frames[i], best)
+    for i in range(len(a.groups)):
+        for o in a.choose(i):
+            results[o.gap] = o
     return [results[g] for g in gaps]
-
-
-def _own_estimate(outcomes: dict[Gap, FillOutcome], gaps: list[Gap]) -> float:
-    """Frame-weighted RMS of a method's own quality estimates; inf when it cannot fill a gap."""
-    outs = [o for o in (outcomes[g] for g in gaps) if isinstance(o, GapFill)]
-    if len(outs) < len(gaps):
-        return float("inf")
-    q = [(o.quality, o.gap.frames) for o in outs if o.quality is not None and np.isfinite(o.quality)]
-    if not q:
-        return float("nan")
-    return float(np.sqrt(sum(v * v * n for v, n in q) / sum(n for _, n in q)))
-
-
-def _combined(test_errors: np.ndarray, own: np.ndarray) -> np.ndarray:
-    """Mean of the test rounds some method passed, and the method's own estimate.
-
-    A method that failed a test round or cannot fill the real gap scores inf.
-    """
-    rounds = np.isfinite(test_errors).any(axis=0)  # rounds in which any method succeeded
-    cols = [test_errors[:, rounds], own[:, None]]
-    table = np.concatenate(cols, axis=1)
-    finite = np.where(np.isnan(table), 0.0, table)
-    counts = (~np.isnan(table)).sum(axis=1)
-    score = np.where(counts > 0, finite.sum(axis=1) / np.maximum(counts, 1), np.inf)
-    score[np.isinf(own)] = np.inf
-    return score
-
-
-def _annotate(
-    o: GapFill, candidates, errs: np.ndarray, own: np.ndarray, score: np.ndarray, frames: np.ndarray, chosen: int
-) -> GapFill:
-    def num(v):
-        return round(float(v), 2) if np.isfinite(v) else None
-
-    shown = {m: num(v) for m, v in zip(candidates, score)}
-    ranked = ", ".join(
-        f"{m} {e:.1f}" for m, e in sorted(((m, e) for m, e in shown.items() if e is not None), key=lambda x: x[1])
-    )
-    n_tests = int(np.isfinite(errs).any(axis=0).sum())
-    if n_tests:
-        basis = (
-            f"auto: mean RMS error recovering up to {int(frames.max())} hidden nearby frames in {n_tests} test(s), "
-            f"with each method's own estimate ({ranked})"
-        )
-    else:
-        basis = f"auto: no nearby stretch could be tested; methods' own estimates ({ranked})"
-    params = dict(
-        o.params,
-        chosen=o.method,
-        scores=shown,
-        test_errors={m: [num(v) for v in row] for m, row in zip(candidates, errs)},
-        own_estimates={m: num(v) for m, v in zip(candidates, own)},
-    )
-    return replace(o, method=f"auto:{o.method}", params=params, quality=shown[candidates[chosen]], quality_basis=basis)

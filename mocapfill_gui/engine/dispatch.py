@@ -14,10 +14,12 @@ from mocapfill_gui.engine.api import (
     FillContext,
     FillOptions,
     FillOutcome,
+    Partial,
     Progress,
     Unfillable,
 )
 from mocapfill_gui.engine.registry import method
+from mocapfill_gui.engine.threads import single_blas_thread
 
 log = logging.getLogger(__name__)
 SEEN_RATIO = 20  # a marker seen for fewer than 1/20 of a gap's length has no placement to carry through it
@@ -37,11 +39,14 @@ def fill_gaps(
     options: FillOptions,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
+    partial: Partial | None = None,
 ) -> list[FillOutcome]:
     """Fill ``gaps`` with ``options.method``; one outcome per gap, in the order given.
 
-    Gaps longer than ``options.max_gap_s`` are refused up front. Raises ``Cancelled`` when
-    ``cancel()`` turns true; nothing partial is returned then.
+    Gaps longer than ``options.max_gap_s`` are refused up front. ``partial(outcomes, settled)``,
+    if given, receives candidates as soon as the method has them (see ``api.Partial``).
+    Raises ``Cancelled`` when ``cancel()`` turns true; the caller decides what becomes of
+    partial results it was handed (the GUI takes them back).
     """
     progress = progress or _no_progress
     cancel = cancel or _never
@@ -65,9 +70,12 @@ def fill_gaps(
             todo.append(g)
     if cancel():
         raise Cancelled()
+    if partial is not None and refused:
+        partial(list(refused.values()), list(refused))
     t0 = time.perf_counter()
     try:
-        done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel)} if todo else {}
+        with single_blas_thread():
+            done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel, partial)} if todo else {}
     except Cancelled:
         log.info(
             "%s fill of %d gaps in %s cancelled after %.2f s", info.name, len(todo), ctx.name, time.perf_counter() - t0

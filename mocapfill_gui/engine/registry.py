@@ -11,9 +11,10 @@ from enum import StrEnum
 from functools import partial
 
 from mocapfill_gui.engine.api import MethodRunner
-from mocapfill_gui.engine.auto import run_auto
+from mocapfill_gui.engine.auto import Candidate, run_auto
 from mocapfill_gui.engine.classic.fills import run_linear, run_pattern, run_rigid, run_spline
 from mocapfill_gui.engine.prior.fill import run_prior
+from mocapfill_gui.engine.prior.reuse import resolved as resolved_prior
 
 
 class Family(StrEnum):
@@ -67,14 +68,19 @@ _BASE = [
     MethodInfo("spline", Family.CLASSIC, "cubic spline", "cubic spline through the samples around the gap", run_spline),
     MethodInfo("linear", Family.CLASSIC, "linear", "straight line between the samples that border the gap", run_linear),
 ]
-_RUNNERS: dict[str, MethodRunner] = {m.name: m.run for m in _BASE}
+# auto tests the classic methods first and the prior only where it can win; the prior is
+# resolved once per test round (see engine/auto.py)
+_CANDIDATES: dict[str, Candidate] = {
+    m.name: Candidate(m.run, costly=m.family == Family.PRIOR, share=resolved_prior if m.uses_prior else None)
+    for m in _BASE
+}
 
 AUTO = MethodInfo(
     "auto",
     Family.AUTO,
     "auto (best per gap)",
     "hides the same pattern in visible data nearby, fills it with every method and uses the best",
-    partial(run_auto, runners=_RUNNERS),
+    partial(run_auto, candidates=_CANDIDATES),
     uses_prior=True,
 )
 

@@ -8,6 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
+POLAR_MIN_BATCH = 400  # fewer fits than this: LAPACK's SVD is quicker than the iteration's overhead
+POLAR_MIN_DET = 1e-6
+POLAR_ITERATIONS = 30
+
 
 def rigid_fit(ref: np.ndarray, obs: np.ndarray, weight: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Rotations R (F, 3, 3) and translations t (F, 3) with obs[f] ~ R[f] @ ref[f] + t[f].
@@ -28,10 +32,58 @@ def rigid_fit(ref: np.ndarray, obs: np.ndarray, weight: np.ndarray | None = None
     mu_o = (w3 * obs).sum(axis=1) / wsum
     mu_r = (w3 * ref).sum(axis=1) / wsum
     h = np.einsum("fci,fcj->fij", w3 * (ref - mu_r[:, None]), obs - mu_o[:, None])
+    rot = _rotations(h)
+    return rot, mu_o - np.einsum("fij,fj->fi", rot, mu_r)
+
+
+def _svd_rotations(h: np.ndarray) -> np.ndarray:
     u, _, vt = np.linalg.svd(h)
     d = np.sign(np.linalg.det(u @ vt))
     d[d == 0] = 1.0
     vt = vt.copy()
     vt[:, 2, :] *= d[:, None]
-    rot = np.einsum("fji,fkj->fik", vt, u)
-    return rot, mu_o - np.einsum("fij,fj->fi", rot, mu_r)
+    return np.einsum("fji,fkj->fik", vt, u)
+
+
+def _rotations(h: np.ndarray) -> np.ndarray:
+    """The rotation R maximising trace(R H) for each 3 x 3 ``h``.
+
+    Large batches (the rigid fill tries ~1,000 fits per gap) use the polar factor of ``h``
+    by scaled Newton iteration, all elementwise: 4x faster than LAPACK's per-matrix SVD.
+    Where ``h`` is a reflection or nearly singular the polar factor is not the answer, and
+    those matrices (and any that do not converge) go to the SVD.
+    """
+    if len(h) < POLAR_MIN_BATCH:
+        return _svd_rotations(h)
+    size = np.sqrt((h**2).sum(axis=(1, 2)))
+    x = h / np.where(size > 0, size, 1.0)[:, None, None]
+    det = _cofactor_det(x)[1]
+    good = det > POLAR_MIN_DET  # unit-norm h: a well-conditioned proper rotation has det ~ 0.19
+    xg = x[good]
+    converged = np.zeros(len(xg), dtype=bool)
+    for _ in range(POLAR_ITERATIONS):
+        cof, d = _cofactor_det(xg)
+        inv_t = cof / d[:, None, None]
+        g = np.sqrt(np.sqrt((inv_t**2).sum(axis=(1, 2)) / (xg**2).sum(axis=(1, 2))))[:, None, None]
+        new = 0.5 * (g * xg + inv_t / g)
+        converged = np.abs(new - xg).max(axis=(1, 2)) < 1e-13
+        xg = new
+        if converged.all():
+            break
+    rot = np.empty_like(h)
+    rot[good] = np.transpose(xg, (0, 2, 1))
+    redo = ~good
+    redo[np.flatnonzero(good)[~converged]] = True
+    if redo.any():
+        rot[redo] = _svd_rotations(h[redo])
+    return rot
+
+
+def _cofactor_det(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cofactor matrices (inverse transposed times determinant) and determinants of 3 x 3s."""
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = (x[:, i].T for i in range(3))
+    cof = np.empty_like(x)
+    cof[:, 0, 0], cof[:, 0, 1], cof[:, 0, 2] = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0
+    cof[:, 1, 0], cof[:, 1, 1], cof[:, 1, 2] = c1 * a2 - c2 * a1, c2 * a0 - c0 * a2, c0 * a1 - c1 * a0
+    cof[:, 2, 0], cof[:, 2, 1], cof[:, 2, 2] = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    return cof, a0 * cof[:, 0, 0] + a1 * cof[:, 0, 1] + a2 * cof[:, 0, 2]

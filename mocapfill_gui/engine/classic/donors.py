@@ -170,8 +170,15 @@ def score_donors(view: TakeView, gap: Gap, method: str) -> list[tuple[int, float
 
 def non_collinear(points: np.ndarray) -> bool:
     """True if the donor cluster (n, 3) spans a plane well enough to fix a rotation."""
-    s = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
-    return bool(s.size >= 2 and s[1] > COLLINEAR_RATIO * s[0] and s[1] > 1e-9)
+    return bool(_spread_out(points[None])[0])
+
+
+def _spread_out(points: np.ndarray) -> np.ndarray:
+    """``non_collinear`` for a stack of clusters (S, n, 3), in one call."""
+    s = np.linalg.svd(points - points.mean(axis=1, keepdims=True), compute_uv=False)
+    if s.shape[1] < 2:
+        return np.zeros(len(points), dtype=bool)
+    return (s[:, 1] > COLLINEAR_RATIO * s[:, 0]) & (s[:, 1] > 1e-9)
 
 
 def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list[int], float]:
@@ -184,7 +191,9 @@ def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list
     pool = ranked[: max(RIGID_POOL, n + 2)]
     b, a = borders(view, gap)
     ref_frame = b if b is not None else a
-    sets = [list(c) for c in combinations(pool, n) if non_collinear(view.positions[ref_frame, list(c)])]
+    combos = np.array(list(combinations(pool, n)), dtype=np.int64).reshape(-1, n)
+    spread = _spread_out(view.positions[ref_frame][combos]) if len(combos) else np.zeros(0, dtype=bool)
+    sets = [[int(m) for m in c] for c in combos[spread]]
     if not sets:
         return [], float("inf")
     frames, side, _ = _score_frames(view, gap, np.asarray(pool))

@@ -29,6 +29,7 @@ from mocapfill_gui.engine.api import (
     FillOptions,
     FillOutcome,
     GapFill,
+    Partial,
     Progress,
     Unfillable,
 )
@@ -51,6 +52,8 @@ RIGID_DONORS = 3
 RIGID_WINDOW_S = 1.0  # visible time next to each border on which rigidity is judged
 RIGID_TAU_S = 0.02  # the carried offset is weighted to the frames this close to the border
 MIN_RIGID_FIT_S = 0.1  # less shared visible time than this cannot show that a cluster is rigid
+NOT_ESTIMATED = "not estimated (only the values were asked for)"
+PARTIAL_EVERY_S = 0.25  # a long run hands over what it has at this pace
 
 
 # ---------------------------------------------------------------- shared pieces
@@ -130,6 +133,8 @@ def _fill_linear(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     b, a = _both_borders(view, gap, "linear interpolation")
     track = view.positions[:, gap.marker]
     values = _linear_values(track, b, a, gap.start, gap.stop)
+    if options.values_only:
+        return _result(gap, values, "linear", {"before": b, "after": a}, (), None, NOT_ESTIMATED)
     q, basis, det = holdout_quality(
         view,
         gap.marker,
@@ -180,14 +185,16 @@ def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     track = view.positions[:, gap.marker]
     support = np.concatenate((before, after))
     values = _spline_values(track, support, gap.start, gap.stop)
+    params = {"support_before": int(before.size), "support_after": int(after.size), "spline_support": k}
+    if options.values_only:
+        return _result(gap, values, "spline", params, (), None, NOT_ESTIMATED)
     pad = int(min(before.size, after.size))
 
     def test(s: int, e: int) -> np.ndarray:
         return _spline_values(track, np.concatenate((np.arange(s - pad, s), np.arange(e, e + pad))), s, e)
 
     q, basis, det = holdout_quality(view, gap.marker, vis, a - b - 1, pad, (a + b) / 2, test, 2.0, "this spline")
-    params = {"support_before": int(before.size), "support_after": int(after.size), "spline_support": k, **det}
-    return _result(gap, values, "spline", params, (), q, basis)
+    return _result(gap, values, "spline", {**params, **det}, (), q, basis)
 
 
 # ---------------------------------------------------------------- pattern
@@ -225,6 +232,9 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         chosen_by = "auto"
     track, dtrack = view.positions[:, gap.marker], view.positions[:, donor]
     values = _pattern_values(track, dtrack, b, a, gap.start, gap.stop)
+    if options.values_only:
+        params = {"donor_chosen_by": chosen_by, "one_sided": b is None or a is None}
+        return _result(gap, values, "pattern", params, (view.label(donor),), None, NOT_ESTIMATED)
     both = view.visible[:, gap.marker] & view.visible[:, donor]
     if b is not None and a is not None:
         length, centre = a - b - 1, (a + b) / 2
@@ -384,11 +394,17 @@ def donor_candidates(ctx: FillContext, gap: Gap, method: str) -> list[tuple[str,
 
 def _runner(method: str, fill_one):
     def run(
-        ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel
+        ctx: FillContext,
+        gaps: list[Gap],
+        options: FillOptions,
+        progress: Progress,
+        cancel: Cancel,
+        partial: Partial | None = None,
     ) -> list[FillOutcome]:
         view = TakeView.of(ctx)
         out: list[FillOutcome] = []
-        last = 0.0
+        handed = 0
+        last_t = handed_t = time.monotonic()
         for i, gap in enumerate(gaps):
             if cancel():
                 raise Cancelled()
@@ -397,9 +413,12 @@ def _runner(method: str, fill_one):
             except FillError as e:
                 out.append(Unfillable(gap, method, str(e)))
             now = time.monotonic()
-            if now - last > 0.1 or i + 1 == len(gaps):
-                progress((i + 1) / len(gaps), f"{method}: {i + 1} of {len(gaps)} gaps")
-                last = now
+            if now - last_t > 0.1 or i + 1 == len(gaps):
+                progress((i + 1) / len(gaps), f"{method}: gap {i + 1} of {len(gaps)}")
+                last_t = now
+            if partial is not None and now - handed_t > PARTIAL_EVERY_S and i + 1 < len(gaps):
+                partial(out[handed:], [o.gap for o in out[handed:]])
+                handed, handed_t = len(out), now
         return out
 
     run.__name__ = f"run_{method}"

@@ -11,6 +11,7 @@ units of a take with scattered gaps, where building an index per unit would cost
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -88,6 +89,18 @@ def _interp_rows(known: np.ndarray, values: np.ndarray, frames: np.ndarray) -> n
 
 
 _RIGIDITY: BuildCache[tuple, np.ndarray] = BuildCache(max_items=4)
+# distance sums per chunk and sampled frames: variants of one take (auto's test rounds) differ
+# only in the take's own chunk, so the database's share of the sample is summed once
+_RIGIDITY_PARTS: BuildCache[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = BuildCache(max_items=64)
+
+
+def _distance_sums(pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sum, sum of squares and count of every marker-to-marker distance over poses (n, M, 3)."""
+    sq = np.einsum("fmc,fmc->fm", pose, pose)
+    d = np.sqrt(np.maximum(sq[:, :, None] + sq[:, None] - 2 * np.einsum("fmc,fnc->fmn", pose, pose), 0.0))
+    ok = np.isfinite(d)
+    d = np.where(ok, d, 0.0)
+    return d.sum(axis=0), (d * d).sum(axis=0), ok.sum(axis=0)
 
 
 def rigidity(db: PriorDatabase) -> np.ndarray:
@@ -96,11 +109,18 @@ def rigidity(db: PriorDatabase) -> np.ndarray:
     def build() -> np.ndarray:
         n = db.n_frames
         rows = np.linspace(0, n - 1, min(n, 1000)).astype(np.int64)
-        pose = db.gather(rows, list(range(len(db.labels)))).astype(np.float64)
-        d = np.linalg.norm(pose[:, :, None] - pose[:, None], axis=3)
-        with np.errstate(invalid="ignore"):
-            std = np.nanstd(d, axis=0)
-        return np.where(np.isfinite(std), std, np.inf)
+        ci, fr = db.locate(rows)
+        m = len(db.labels)
+        s1, s2, count = np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m))
+        for c in np.unique(ci):
+            chunk, frames = db.chunks[c], fr[ci == c]
+            key = (chunk.name, chunk.sha256, chunk.n_frames, m, frames.tobytes())
+            part = _RIGIDITY_PARTS.get(key, lambda: _distance_sums(np.asarray(chunk.pose[frames], np.float64)))
+            s1, s2, count = s1 + part[0], s2 + part[1], count + part[2]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = s1 / count
+            std = np.sqrt(np.maximum(s2 / count - mean * mean, 0.0))
+        return np.where(np.isfinite(std) & (count > 0), std, np.inf)
 
     return _RIGIDITY.get(db.key(), build)
 
@@ -167,6 +187,7 @@ def search(
     cancel: Cancel,
     frames: np.ndarray | None = None,
     source: tuple[np.ndarray, np.ndarray] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(rows, weights) of the k nearest poses for each (n, Mdb, 3) query pose.
 
@@ -186,7 +207,13 @@ def search(
         wf[~inside] = np.nan
         window = nb.Window(np.array(offs), wf)
     dist, rows = nb.query(
-        p.db, index, nb.take_features(pose[:, feats], vel[:, feats], index.tau, p.body), options.k, cancel, window
+        p.db,
+        index,
+        nb.take_features(pose[:, feats], vel[:, feats], index.tau, p.body),
+        options.k,
+        cancel,
+        window,
+        progress,
     )
     return rows, nb.kernel_weights(dist, float(options.prior_tuning.bandwidth))
 
@@ -201,23 +228,31 @@ def unit_query_frames(lo: int, usable: np.ndarray) -> np.ndarray:
 class SharedSearch:
     """One all-marker index for the whole fill; neighbours cached per queried frame."""
 
-    def __init__(self, p: Prepared, options: FillOptions, cancel: Cancel):
+    def __init__(
+        self, p: Prepared, options: FillOptions, cancel: Cancel, progress: Callable[[float], None] | None = None
+    ):
         self.p, self.options, self.cancel = p, options, cancel
         self.cols = p.seen_cols()
         self.index = nb.CACHE.get(
-            p.db, tuple(self.cols), tuple(self.cols), cancel=cancel, tau=tau(options), dims=pca_dims(p.db, options)
+            p.db,
+            tuple(self.cols),
+            tuple(self.cols),
+            cancel=cancel,
+            tau=tau(options),
+            dims=pca_dims(p.db, options),
+            progress=progress,
         )
         self.rows: dict[int, np.ndarray] = {}
         self.weights: dict[int, np.ndarray] = {}
 
-    def prefetch(self, windows: list[tuple[int, int]]) -> None:
+    def prefetch(self, windows: list[tuple[int, int]], progress: Callable[[int, int], None] | None = None) -> None:
         """Query, in one batch, every frame the given windows will ask for."""
         need = sorted({f for a, b in windows for f in self.frames_for(a, b)} - self.rows.keys())
         if not need:
             return
         pose, vel = self.p.imputed()
         rows, w = search(
-            self.p, self.index, pose[need], vel[need], self.options, self.cancel, np.array(need), (pose, vel)
+            self.p, self.index, pose[need], vel[need], self.options, self.cancel, np.array(need), (pose, vel), progress
         )
         for i, f in enumerate(need):
             self.rows[f], self.weights[f] = rows[i], w[i]

@@ -24,8 +24,10 @@ from mocapfill_gui.engine.api import (
     FillOutcome,
     GapFill,
     NeighbourTrace,
+    Partial,
     Progress,
     Unfillable,
+    scaled,
 )
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
@@ -189,7 +191,7 @@ def _trace(
 
 
 def _gap_fill(
-    p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace, params: dict, group: str
+    p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace | None, params: dict, group: str
 ) -> GapFill:
     world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
     lo = int(est.frames[0])
@@ -211,6 +213,7 @@ def _gap_fill(
 class _Runner:
     def __init__(self, ctx: FillContext, p: Prepared, options: FillOptions, cancel: Cancel):
         self.ctx, self.p, self.options, self.cancel = ctx, p, options, cancel
+        self.say: Progress = lambda fraction, message: None  # progress within the current unit
         self.col_of = {int(t): j for j, t in enumerate(p.take_col) if t >= 0}
         self._shared: SharedSearch | None = None
         self.params = {
@@ -225,7 +228,10 @@ class _Runner:
 
     def shared(self) -> SharedSearch:
         if self._shared is None:
-            self._shared = SharedSearch(self.p, self.options, self.cancel)
+            say = self.say
+            self._shared = SharedSearch(
+                self.p, self.options, self.cancel, lambda f: say(0.3 * f, "building the all-marker neighbour index")
+            )
         return self._shared
 
     def window(self, a: int, b: int) -> tuple[int, int]:
@@ -259,6 +265,8 @@ class _Runner:
     ) -> list[FillOutcome]:
         p, o = self.p, self.options
         lo, hi = self.window(unit.start, unit.stop)
+        say = self.say
+        say(0.0, f"neighbour index on the {len(feats)} visible markers")
         index = nb.CACHE.get(
             p.db,
             tuple(feats),
@@ -266,12 +274,24 @@ class _Runner:
             cancel=self.cancel,
             tau=tau(o),
             dims=pca_dims(p.db, o),
+            progress=lambda f: say(0.3 * f, f"building the neighbour index on the {len(feats)} visible markers"),
         )
         usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(
             axis=(1, 2)
         )
         qf = unit_query_frames(lo, usable)
-        rows, w = search(p, index, p.local[qf], p.vel[qf], o, self.cancel, qf, (p.local, p.vel))
+        rows, w = search(
+            p,
+            index,
+            p.local[qf],
+            p.vel[qf],
+            o,
+            self.cancel,
+            qf,
+            (p.local, p.vel),
+            lambda i, n: say(0.3 + 0.55 * i / max(n, 1), f"nearest database poses, frame {i} of {n} queried"),
+        )
+        say(0.85, f"solving {len(todo)} marker(s) under pose, motion and smoothness")
         anchors = anchor_markers(p.db, feats, targets, int(o.prior_tuning.anchors))
         est = regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
         solved = {g: solve_gap(p, est, self.col_of[g.marker], targets.index(self.col_of[g.marker]), g, o) for g in todo}
@@ -279,14 +299,19 @@ class _Runner:
         for g in todo:
             full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
             full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
-        trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx)
-        assert trace.poses is not None
+        trace = None
+        if not o.values_only:
+            say(0.95, "posing the neighbours for display")
+            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx)
+            assert trace.poses is not None
         out: list[FillOutcome] = []
         for g in todo:
             a, b = g.start - unit.start, g.stop - unit.start
-            tr = NeighbourTrace(
-                g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b]
-            )
+            tr = None
+            if trace is not None and trace.poses is not None:
+                tr = NeighbourTrace(
+                    g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b]
+                )
             s = targets.index(self.col_of[g.marker])
             out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
         return out
@@ -301,7 +326,7 @@ class _Runner:
         anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
         est = self.shared().estimate(a, b, [col], anchors)
         x, offs = solve_gap(p, est, col, 0, g, self.options)
-        trace = _trace(p, est, g.start, g.stop, {col: offs}, self.ctx)
+        trace = None if self.options.values_only else _trace(p, est, g.start, g.stop, {col: offs}, self.ctx)
         return _gap_fill(p, g, x, est, 0, trace, dict(self.params, search="shared all-marker index"), group)
 
 
@@ -319,13 +344,24 @@ def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> se
     return {int(i) for i in np.argsort(size, kind="stable")[::-1][:n]}
 
 
+def _unit_words(unit: Unit, i: int, n: int) -> str:
+    gaps = len(unit.gaps)
+    return f"frames {unit.start}-{unit.stop - 1}, {gaps} gap{'s' if gaps != 1 else ''} (part {i + 1} of {n}): "
+
+
 def run_prior(
-    ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    progress: Progress,
+    cancel: Cancel,
+    partial: Partial | None = None,
 ) -> list[FillOutcome]:
     """One outcome per gap: a ``GapFill`` from the prior, or ``Unfillable`` with the reason.
 
     Raises ``PriorError`` when the prior itself cannot be used (names the file), and
-    ``Cancelled`` as soon as ``cancel()`` is true.
+    ``Cancelled`` as soon as ``cancel()`` is true. Each solve unit's fills go to ``partial``
+    as soon as they exist.
     """
     if not gaps:
         return []
@@ -333,6 +369,7 @@ def run_prior(
     db = resolve_prior(options.prior, ctx, options)
     if cancel():
         raise Cancelled()
+    progress(0.02, "placing the take in the database's root frame")
     try:
         p = prepare(ctx, db, gaps, options)
     except RootError as e:
@@ -340,15 +377,33 @@ def run_prior(
     runner = _Runner(ctx, p, options, cancel)
     units = solve_units(gaps)
     specific = _specific_units(units, db.n_frames, options)
+    # the share of the run each step gets: a unit of its own searches and may build an
+    # index; units in the shared search mostly reuse the batch queried up front
+    frames = [sum(g.frames for g in u.gaps) for u in units]
+    weight = [2.0 * f + 100.0 if i in specific else 0.5 * f for i, f in enumerate(frames)]
     shared_windows = [runner.window(g.start, g.stop) for i, u in enumerate(units) if i not in specific for g in u.gaps]
+    prefetch = 0.5 * sum(f for i, f in enumerate(frames) if i not in specific) + (100.0 if shared_windows else 0.0)
+    total = max(sum(weight) + prefetch, 1e-9)
+    lo, span = 0.04, 0.96
     if shared_windows:
-        progress(0.05, "searching the prior database")
-        runner.shared().prefetch(shared_windows)
+        say = scaled(progress, lo, lo + span * prefetch / total, "shared search for the short gaps: ")
+        runner.say = say
+        runner.shared().prefetch(
+            shared_windows, lambda i, n: say(0.3 + 0.7 * i / max(n, 1), f"frame {i} of {n} queried")
+        )
     done: dict[Gap, FillOutcome] = {}
+    at = prefetch
     for i, unit in enumerate(units):
         if cancel():
             raise Cancelled()
-        progress(0.1 + 0.9 * i / len(units), f"prior fill: frames {unit.start}-{unit.stop} ({i + 1} of {len(units)})")
-        for o in runner.unit(unit, i in specific):
+        runner.say = scaled(
+            progress, lo + span * at / total, lo + span * (at + weight[i]) / total, _unit_words(unit, i, len(units))
+        )
+        runner.say(0.0, "")
+        outs = runner.unit(unit, i in specific)
+        for o in outs:
             done[o.gap] = o
+        if partial is not None:
+            partial(outs, [o.gap for o in outs])
+        at += weight[i]
     return [done[g] for g in gaps]

@@ -29,6 +29,8 @@ WORKERS = 2
 CACHE_ROWS = 2_000_000  # total tree rows kept in the in-memory cache
 BODY_REF_MM = 0.0  # >0: features scaled to this body size (prior_db.body_scale); measured neutral, so off
 MAX_TREE_ROWS = 250_000  # larger indexes are decimated in time to this many tree rows
+FEATURE_BLOCK = 50_000  # rows projected between two cancel checks (~20 ms)
+QUERY_BLOCK = 32  # query frames between two cancel checks and progress reports
 
 
 class NoNeighbours(ValueError):
@@ -130,12 +132,27 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], 
     for a, b in zip(starts, stops):
         chunk = db.chunks[ci[a]]
         f = size_factor(chunk.scale)
-        for s in range(a, b, 200_000):
-            e = min(b, s + 200_000)
+        for s in range(a, b, FEATURE_BLOCK):
+            e = min(b, s + FEATURE_BLOCK)
             parts = [np.asarray(chunk.pose[fr[s:e]][:, c], np.float32) * f]
             if tau > 0:
                 parts.append(np.asarray(chunk.vel[fr[s:e]][:, c], np.float32) * (f * np.float32(tau)))
             yield slice(s, e), np.concatenate(parts, axis=1).reshape(e - s, -1)
+
+
+def pca_basis(centred: np.ndarray, dims: int) -> np.ndarray:
+    """(D, dims) float32 principal axes of the centred sample (n, D), largest variance first.
+
+    From the eigendecomposition of the small D x D covariance rather than an SVD of the
+    whole sample: the same axes (up to sign), 15-80x faster on a 4000 x 240 sample.
+    """
+    cov = centred.T @ centred
+    vals, vecs = np.linalg.eigh(cov)  # ascending
+    order = np.argsort(vals)[::-1][:dims]
+    basis = vecs[:, order]
+    # a deterministic sign (largest component positive), as an SVD's would be arbitrary too
+    flip = np.sign(basis[np.abs(basis).argmax(axis=0), np.arange(basis.shape[1])])
+    return (basis * np.where(flip == 0, 1.0, flip)).astype(np.float32)
 
 
 def build_index(
@@ -146,6 +163,7 @@ def build_index(
     cancel: Callable[[], bool] | None = None,
     tau: float = 0.0,
     first_chunk: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> NeighbourIndex:
     """A PCA kd-tree over the eligible rows; large databases are decimated in time.
 
@@ -162,15 +180,18 @@ def build_index(
     xs = gather_features(db, sample, feature_cols, tau).astype(np.float64)
     mean = xs.mean(axis=0)
     dims = min(dims, xs.shape[1], len(sample))
-    _, _, vt = np.linalg.svd(xs - mean, full_matrices=False)
-    basis = vt[:dims].T.astype(np.float32)
+    basis = pca_basis(xs - mean, dims)
     mean = mean.astype(np.float32)
     proj = np.empty((rows.size, dims), np.float32)
     for sl, feats in _chunk_features(db, rows, feature_cols, tau):
         if cancel and cancel():
             raise Cancelled()
         proj[sl] = (feats - mean) @ basis
+        if progress is not None:  # the tree takes about as long as the projection
+            progress(0.5 * sl.stop / rows.size)
     tree = cKDTree(proj, leafsize=32, balanced_tree=False, compact_nodes=False, copy_data=False)
+    if progress is not None:
+        progress(1.0)
     return NeighbourIndex(tuple(feature_cols), float(tau), rows, eligible, stride, mean, basis, tree)
 
 
@@ -198,30 +219,34 @@ class IndexCache:
         dims: int = PCA_DIMS,
         cancel: Callable[[], bool] | None = None,
         tau: float = 0.0,
+        progress: Callable[[float], None] | None = None,
     ) -> SplitIndex:
-        """Index of ``db``; a view with one extra chunk reuses its base database's index."""
+        """Index of ``db``; a view with one extra chunk reuses its base database's index.
+
+        ``progress(fraction)`` hears about builds (a cached index reports nothing)."""
         base = db.base if db.base is not None and len(db.chunks) == len(db.base.chunks) + 1 else None
         parts = []
+        # the base database dwarfs the extra chunk: it gets most of the reported fraction
+        share = 0.9 if base is not None and base.n_frames else 0.0
+        base_progress = (lambda f: progress(share * f)) if progress is not None else None
+        rest_progress = (lambda f: progress(share + (1 - share) * f)) if progress is not None else None
         if base is not None and base.n_frames:
             try:
-                parts.append(self._get(base, feature_cols, required_cols, dims, cancel, tau, 0))
+                parts.append(self._get(base, feature_cols, required_cols, dims, cancel, tau, 0, base_progress))
             except NoNeighbours:
                 pass
+        first = len(base.chunks) if base is not None else 0
         try:
-            parts.append(
-                self._get(
-                    db, feature_cols, required_cols, dims, cancel, tau, len(base.chunks) if base is not None else 0
-                )
-            )
+            parts.append(self._get(db, feature_cols, required_cols, dims, cancel, tau, first, rest_progress))
         except NoNeighbours:
             if not parts:
                 raise
         return SplitIndex(parts)
 
-    def _get(self, db, feature_cols, required_cols, dims, cancel, tau, first_chunk) -> NeighbourIndex:
+    def _get(self, db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress=None) -> NeighbourIndex:
         key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau), first_chunk)
         return self._cache.get(
-            key, lambda: build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk)
+            key, lambda: build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress)
         )
 
     def clear(self) -> None:
@@ -314,21 +339,25 @@ def query(
     k: int,
     cancel: Callable[[], bool] | None = None,
     window: Window | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(distance (n, k) RMS per feature marker, global rows (n, k)) of the k nearest poses.
 
     ``features`` is (n, D) as made by ``take_features`` for ``index.feature_cols``. The trees
     propose candidates in PCA space; they are ranked by the exact (windowed) distance.
+    ``progress(done, n)`` hears after every block of query frames.
     """
     n = len(features)
     k_eff = min(k, index.size)
     flat = features.reshape(n, -1).astype(np.float32)
     dist = np.empty((n, k_eff), np.float64)
     rows = np.empty((n, k_eff), np.int64)
-    for a in range(0, n, 32):
+    for a in range(0, n, QUERY_BLOCK):
         if cancel and cancel():
             raise Cancelled()
-        b = min(n, a + 32)
+        if progress is not None:
+            progress(a, n)
+        b = min(n, a + QUERY_BLOCK)
         win = Window(window.offsets, window.features[a:b]) if window is not None else None
         found = [_query_part(db, part, flat[a:b], k_eff, win) for part in index.parts]
         exact = np.concatenate([f[0] for f in found], axis=1)
@@ -336,6 +365,8 @@ def query(
         order = np.argsort(exact, axis=1)[:, :k_eff]
         dist[a:b] = np.sqrt(np.take_along_axis(exact, order, axis=1) / max(flat.shape[1] / 3, 1))
         rows[a:b] = np.take_along_axis(cand, order, axis=1)
+    if progress is not None:
+        progress(n, n)
     return dist, rows
 
 

@@ -10,11 +10,13 @@ interpolated in time (slerp for the rotation) from the frames around them.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from mocapfill_gui.engine.caching import BuildCache
 from mocapfill_gui.engine.clusters import CMU_PELVIS, PREFERRED_CLUSTERS, RootError, find_root_cluster
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
@@ -40,6 +42,9 @@ class RootFrames:
 
     def __len__(self) -> int:
         return int(self.origin.shape[0])
+
+
+_ROOTS: BuildCache[tuple, RootFrames] = BuildCache(max_items=16)
 
 
 def _canonical_axes(shape: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -124,4 +129,16 @@ def take_root(
     if missing:
         raise RootError(f"root-cluster markers {', '.join(missing)} are not in the take")
     idx = [labels.index(c) for c in cluster]
-    return cluster, root_frames(positions, idx, cluster_shape(positions, idx))
+    sub = np.ascontiguousarray(positions[:, idx], dtype=np.float64)
+    # the root depends on the cluster's samples alone: auto's test rounds, which hide other
+    # markers, and the prior's two views of one take (its own frames, the take to fill) share it
+    key = (hashlib.blake2b(sub.tobytes(), digest_size=16).hexdigest(), sub.shape)
+    return cluster, _ROOTS.get(
+        key, lambda: _frozen(root_frames(sub, list(range(len(idx))), cluster_shape(sub, list(range(len(idx))))))
+    )
+
+
+def _frozen(root: RootFrames) -> RootFrames:
+    for a in (root.rotation, root.origin, root.measured):
+        a.setflags(write=False)
+    return root
