@@ -27,15 +27,17 @@ def ctx85():
 def test_grouping_links_gaps_that_vanish_together_only():
     body = [Gap(1, 100, 220), Gap(2, 102, 218), Gap(3, 110, 230)]
     chain = [Gap(4, 300, 310), Gap(5, 308, 330), Gap(6, 328, 350)]  # merely touching
-    groups = group_gaps(body + chain)
-    assert sorted(len(g.gaps) for g in groups) == [1, 1, 1, 3]
+    flicker = [Gap(7, 500, 1500), Gap(8, 900, 920)]  # a blip inside a long absence
+    groups = group_gaps(body + chain + flicker)
+    assert sorted(len(g.gaps) for g in groups) == [1, 1, 1, 1, 1, 3]
     assert {g.marker for g in groups[0].gaps} == {1, 2, 3} and (groups[0].start, groups[0].stop) == (100, 230)
 
 
 def test_tests_are_placed_on_visible_data_and_never_overlap_per_marker():
     visible = np.ones((1000, 4), bool)
     visible[400:500, 0] = False
-    groups = group_gaps([Gap(0, 400, 500), Gap(1, 450, 470)])
+    groups = group_gaps([Gap(0, 400, 500), Gap(1, 420, 490)])
+    assert len(groups) == 1
     for side in (-1, 1):
         placed = place_tests(groups, visible, side)
         hidden = np.zeros_like(visible)
@@ -44,7 +46,7 @@ def test_tests_are_placed_on_visible_data_and_never_overlap_per_marker():
                 assert visible[t.start - 1 : t.stop + 1, t.marker].all()
                 assert not hidden[t.start : t.stop, t.marker].any()
                 hidden[t.start : t.stop, t.marker] = True
-                assert (t.stop <= 400) if side < 0 else (t.start >= 470)
+                assert (t.stop <= 400) if side < 0 else (t.start >= 490)
 
 
 def test_auto_picks_rigid_for_a_head_marker_and_records_why(ctx85):

@@ -445,8 +445,10 @@ def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_win
     qtbot.waitExposed(w)
     w.open_demo()
     qtbot.wait(20)
-    rows = w.table.view.viewport().height() // w.table.view.verticalHeader().defaultSectionSize()
-    assert rows >= len(w.session.gaps) == 15, rows
+    rows = w.table.view.viewport().height() // w.table.row_height()
+    assert len(w.session.gaps) == 15 and rows >= w.table.proxy.rowCount(), rows  # a group is one row
+    w.table.view.expandAll()
+    assert rows >= 12, rows  # and expanded, nearly all of its markers show too
 
 
 def test_the_3d_view_marks_the_marker_under_review(qtbot, make_window, gui_env, cut_take):  # noqa: F811

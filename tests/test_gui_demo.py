@@ -89,9 +89,12 @@ def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window,
     assert w.view3d.neighbour_count == trace.poses.shape[1]
     img = w.view3d.grabFramebuffer()
     assert green_pixels(img) > 20, "filled markers are not visible in the 3-D view"
-    w.select_gap(g)  # a click on one gap: the decision is for that gap only
-    w.accept()
+    w.select_gap(g)
+    w.accept_one()  # Shift+A: the decision is for that gap only
     assert w.session.state(g) == ACCEPTED and sum(w.session.state(x) == CANDIDATE for x in arm) == len(arm) - 1
+    w.accept()  # A: the rest of the arm, which vanished with it, as one step
+    assert all(w.session.state(x) == ACCEPTED for x in arm)
+    assert w.undo_stack.undoText() == f"Accept {len(arm) - 1} gaps"
     w.select_gap(arm[-1])
     w.playback.seek(g.start + g.frames // 2)
     qtbot.wait(50)
@@ -137,7 +140,7 @@ def test_build_a_prior_database_and_use_it(qtbot, make_window, gui_env, tmp_path
     assert gui_env.messages[-1][1] == "Prior database built" and "4 takes" in gui_env.messages[-1][2]
     w.select_gap(next(g for g in w.session.gaps if w.session.labels[g.marker] == "RFIN"))
     with qtbot.waitSignal(w.fill_done, timeout=60000) as done:
-        w.fill_selected()
+        w.fill_one()  # Shift+F: that gap alone, not the arm it vanished with
     [outcome] = done.args[0]
     assert outcome.method == "prior" and any("demo_prior" in s for s in outcome.neighbours.sources)
 

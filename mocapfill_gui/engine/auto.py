@@ -175,6 +175,11 @@ class _Auto:
                 sq = sum(per[t.marker] ** 2 * t.frames for t in ts)
                 self.errors[i, c, s] = float(np.sqrt(sq / sum(t.frames for t in ts)))
 
+    def _hinted(self, c: int, gaps: list[Gap]) -> FillOptions:
+        """Values-only options for testing cheap method ``c``, with the donors its real fills chose."""
+        hints = tuple((g.marker, o.donors) for g in gaps if isinstance(o := self.real[c].get(g), GapFill) and o.donors)
+        return replace(self.options, values_only=True, classic=replace(self.options.classic, hints=hints))
+
     def _test_options(self, c: int, s: int) -> FillOptions | None:
         """Options for method ``c`` in round ``s``, its shared part resolved once per round."""
         share = self.cands[self.names[c]].share
@@ -196,19 +201,17 @@ class _Auto:
         gaps = [g for i in batch for g in self.groups[i].gaps]
         words = self._groups_words(batch)
         cheap_names = ", ".join(self.names[c] for c in self.cheap)
-        opts = replace(self.options, values_only=True)
-        for s in range(len(self.rounds)):
-            for c in self.cheap:
-                cost = len(gaps) * CHEAP_FILL_S
-                say = self.meter.stage(
-                    cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: "
-                )
-                self._test(c, s, batch, opts, say)
+        # the real gaps first: their donor choices are what the tests then measure
         for c in self.cheap:
             if self.cancel():
                 raise Cancelled()
             say = self.meter.stage(len(gaps) * CHEAP_FILL_S, f"filling {words} with {self.names[c]}: ")
             self.real[c].update(self._run(c, self.ctx, gaps, self.options, say))
+        for s in range(len(self.rounds)):
+            for c in self.cheap:
+                cost = len(gaps) * CHEAP_FILL_S
+                words_s = f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: "
+                self._test(c, s, batch, self._hinted(c, gaps), self.meter.stage(cost, words_s))
         for i in batch:
             self.own[i, self.cheap] = [own_estimate(self.real[c], self.groups[i].gaps) for c in self.cheap]
         log.debug("auto: %s tested for %s", cheap_names, words)
@@ -355,5 +358,6 @@ def run_auto(
     results: dict[Gap, FillOutcome] = {}
     for i in range(len(a.groups)):
         for o in a.choose(i):
-            results[o.gap] = o
+            shown = a.shown.get(o.gap)  # the very outcome handed over already, so nobody sees a change
+            results[o.gap] = shown if shown is not None and not _differs(shown, o) else o
     return [results[g] for g in gaps]

@@ -29,10 +29,12 @@ class Group:
 
 
 def group_gaps(gaps: list[Gap]) -> list[Group]:
-    """Gaps that vanish together: linked when they overlap by at least half the shorter one.
+    """Gaps that vanish together: linked when their overlap covers at least half of each.
 
     Chains of gaps that merely touch (scattered occlusions on many markers) stay apart, so each
-    short occlusion is tested and chosen on its own instead of the whole take getting one method.
+    short occlusion is tested and chosen on its own instead of the whole take getting one method;
+    so does a short flicker inside a marker's long absence (a marker missing for most of the
+    take would otherwise pull every gap it overlaps into one group).
     """
     order = sorted(range(len(gaps)), key=lambda i: (gaps[i].start, gaps[i].stop))
     parent = list(range(len(gaps)))
@@ -50,7 +52,7 @@ def group_gaps(gaps: list[Gap]) -> list[Group]:
         for j in active:
             h = gaps[j]
             overlap = min(g.stop, h.stop) - max(g.start, h.start)
-            if overlap >= 0.5 * min(g.frames, h.frames):
+            if overlap >= 0.5 * max(g.frames, h.frames):
                 parent[root(i)] = root(j)
         active.append(i)
     members: dict[int, list[Gap]] = {}

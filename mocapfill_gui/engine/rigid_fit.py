@@ -31,7 +31,18 @@ def rigid_fit(ref: np.ndarray, obs: np.ndarray, weight: np.ndarray | None = None
     wsum = np.maximum(w.sum(axis=1), 1e-12)[:, None]
     mu_o = (w3 * obs).sum(axis=1) / wsum
     mu_r = (w3 * ref).sum(axis=1) / wsum
-    h = np.einsum("fci,fcj->fij", w3 * (ref - mu_r[:, None]), obs - mu_o[:, None])
+    cr, co = ref - mu_r[:, None], obs - mu_o[:, None]
+    h = np.einsum("fci,fcj->fij", w3 * cr, co)
+    if weight is None and obs.shape[1] == 3 and len(h) >= POLAR_MIN_BATCH:
+        # three points span only a plane, so h has rank 2 and no polar factor; the planes'
+        # normals are what Kabsch maps onto each other, and added as one more point pair
+        # they make h full rank without changing the best rotation
+        nr = np.cross(cr[:, 1] - cr[:, 0], cr[:, 2] - cr[:, 0])
+        no = np.cross(co[:, 1] - co[:, 0], co[:, 2] - co[:, 0])
+        nr /= np.maximum(np.linalg.norm(nr, axis=1), 1e-300)[:, None]
+        no /= np.maximum(np.linalg.norm(no, axis=1), 1e-300)[:, None]
+        k = np.sqrt((h**2).sum(axis=(1, 2))) / 2
+        h = h + k[:, None, None] * np.einsum("fi,fj->fij", nr, no)
     rot = _rotations(h)
     return rot, mu_o - np.einsum("fij,fj->fi", rot, mu_r)
 

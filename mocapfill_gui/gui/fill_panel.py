@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 from PySide6 import QtCore, QtWidgets
 
@@ -118,6 +119,17 @@ class FillPanel(QtWidgets.QWidget):
         self.cancel_btn = QtWidgets.QPushButton("Cancel")
         self.cancel_btn.setEnabled(False)
         self.cancel_btn.clicked.connect(self.cancel_requested)
+        # the stage in words under the bar, with the time it has been running: it moves at
+        # least four times a second, so a long step never looks like a hang
+        self.stage = QtWidgets.QLabel("")
+        self.stage.setWordWrap(True)
+        self.stage.setMinimumHeight(2 * self.stage.fontMetrics().height())
+        self.stage.setStyleSheet("color: palette(mid);")
+        self._since = 0.0
+        self._message = ""
+        self.ticker = QtCore.QTimer(self)
+        self.ticker.setInterval(250)
+        self.ticker.timeout.connect(self._tick)
         form = QtWidgets.QFormLayout()
         form.addRow("Method", self.method)
         form.addRow("Neighbours k", self.k)
@@ -141,6 +153,7 @@ class FillPanel(QtWidgets.QWidget):
         lay.addLayout(form)
         lay.addLayout(buttons)
         lay.addLayout(prog)
+        lay.addWidget(self.stage)
         lay.addStretch(1)
         self.method.currentTextChanged.connect(self._method_changed)
         self.donors.itemSelectionChanged.connect(self._donors_changed)
@@ -206,16 +219,38 @@ class FillPanel(QtWidgets.QWidget):
 
     def set_busy(self, busy: bool) -> None:
         self.cancel_btn.setEnabled(busy)
+        self.cancel_btn.setText("Cancel")
+        self.progress.setValue(0)
         if busy:
-            self.progress.setValue(0)
             self.progress.setFormat("filling… %p%")
+            self._since, self._message = time.monotonic(), "starting"
+            self.ticker.start()
+            self._tick()
         else:
-            self.progress.setValue(0)
             self.progress.setFormat("idle")
+            self.ticker.stop()
+            self.stage.setText("")
 
     def show_progress(self, fraction: float, message: str) -> None:
+        if not self.cancel_btn.isEnabled() and self.cancel_btn.text() != "Cancel":
+            return  # cancelling: the bar says so until the fill has stopped
         self.progress.setValue(int(1000 * min(max(fraction, 0.0), 1.0)))
-        self.progress.setFormat(f"{message} %p%" if message else "%p%")
+        stage = message.partition(": ")[0]
+        self.progress.setFormat(f"{stage[:40]} %p%" if message else "%p%")
+        self._message = message
+        self._tick()
+
+    def show_cancelling(self) -> None:
+        """Cancel was pressed: say so at once, until the fill reports that it stopped."""
+        self.cancel_btn.setEnabled(False)
+        self.cancel_btn.setText("Cancelling…")
+        self.progress.setFormat("cancelling…")
+        self._message = "cancelling…"
+        self._tick()
+
+    def _tick(self) -> None:
+        if self.ticker.isActive():
+            self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
 
     def save_state(self, s) -> None:
         s.setValue("fill/method", self.method.currentText())

@@ -9,8 +9,6 @@ from the session's change notification.
 from __future__ import annotations
 
 import logging
-import time
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -18,12 +16,13 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.skeleton import sticks_for
-from mocapfill_gui.engine.api import FillContext, FillError, GapFill, Unfillable
+from mocapfill_gui.engine.api import FillContext, FillError
 from mocapfill_gui.engine.classic.fills import donor_candidates
 from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.curves import CurvesPanel
 from mocapfill_gui.gui.file_actions import FileActions
+from mocapfill_gui.gui.fill_flow import FillFlow
 from mocapfill_gui.gui.fill_panel import FillPanel
 from mocapfill_gui.gui.gap_table import GapTablePanel
 from mocapfill_gui.gui.menus import build_menus
@@ -40,7 +39,6 @@ from mocapfill_gui.review.session import (
     UNFILLED,
     Decide,
     ReviewSession,
-    SetCandidates,
     accept_better_than,
 )
 
@@ -49,9 +47,10 @@ APP_NAME = "mocapfill"
 CLOSE_WAIT_MS = 30000  # the window is gone by then; only a cancelled fill still reaching its next check
 
 
-class MainWindow(FileActions, QtWidgets.QMainWindow):
+class MainWindow(FileActions, FillFlow, QtWidgets.QMainWindow):
     take_opened = QtCore.Signal(str)
     fill_done = QtCore.Signal(object)  # list of outcomes, after they are in the session
+    fill_cancelled = QtCore.Signal(object)  # the FillRequest, after what it had shown was taken back
     prior_checked = QtCore.Signal(bool)  # the background check of a newly chosen prior ended
 
     def __init__(self, settings: QtCore.QSettings | None = None):
@@ -61,7 +60,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self._ctx: FillContext | None = None
         self.session: ReviewSession | None = None
         self.store = None
-        self.selected: Gap | None = None
+        self.selected: Gap | None = None  # the gap under review
+        self.selection: list[Gap] = []  # what F, A and R act on: its group, or the rows picked in the table
+        self.last_cancel_s: float | None = None  # Cancel pressed to the fill stopped, for the benchmark
         self.prior = None  # None, or a list of database/C3D paths
         self.demo = False
         self.display: np.ndarray | None = None  # take positions with candidate/accepted fills put in
@@ -121,8 +122,9 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         pb.frame_changed.connect(self._frame_changed)
         self.timeline.seek_requested.connect(pb.seek)
         self.curves.seek_requested.connect(pb.seek)
-        self.timeline.gap_clicked.connect(self.select_gap)
-        self.table.gap_selected.connect(lambda g: self.select_gap(g, from_table=True))
+        self.timeline.gap_clicked.connect(self._timeline_clicked)
+        self.table.gap_selected.connect(lambda g, whole: self.select_gap(g, from_table=True, whole_group=whole))
+        self.table.view.selectionModel().selectionChanged.connect(lambda *_: self._table_selection_changed())
         self.table.accept_requested.connect(self.accept)
         self.table.reject_requested.connect(self.reject)
         self.table.accept_better_requested.connect(self.accept_better)
@@ -133,9 +135,10 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self.fill_panel.method_changed.connect(lambda _m: self._rank_donors())
         self.fills.progress.connect(self.fill_panel.show_progress)
         self.fills.busy_changed.connect(self.fill_panel.set_busy)
+        self.fills.partial.connect(self._fill_partial)
         self.fills.finished.connect(self._fill_finished)
         self.fills.failed.connect(self._fill_failed)
-        self.fills.cancelled.connect(lambda req: self.statusBar().showMessage("fill cancelled", 4000))
+        self.fills.cancelled.connect(self._fill_cancelled)
 
     # -- take and session --------------------------------------------------------------
     def set_take(self, take, session: ReviewSession, store, restored: int = 0) -> None:
@@ -148,6 +151,7 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         self._ctx = None
         self.undo_stack.clear()
         self.selected = None
+        self.selection = []
         from mocapfill_gui.core.gaps import missing_mask
 
         mask = missing_mask(take.positions)
@@ -274,22 +278,47 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             self.status_frame.setText(f"| frame {frame} / {self.take.n_frames - 1} | {frame / self.take.rate:.2f} s")
 
     # -- selection ---------------------------------------------------------------------
-    def select_gap(self, gap: Gap | None, from_table: bool = False) -> None:
+    def select_gap(self, gap: Gap | None, from_table: bool = False, whole_group: bool = True) -> None:
+        """Review ``gap``; with ``whole_group`` the gaps that vanished with it are selected too
+        (F, A and R then act on all of them; with Shift, on ``gap`` alone)."""
         if self.session is None or gap is None or gap not in self.session.entries:
             return
         self.selected = gap
-        self.timeline.select(gap)
+        if from_table:  # keep a multi-row selection made in the table
+            picked = self.table.selected_gaps()
+            self.selection = picked if gap in picked else [gap]
+        else:
+            self.selection = list(self.session.group_of(gap)) if whole_group else [gap]
+            self.table.select(gap, whole_group=whole_group and len(self.selection) > 1)
+        self._show_selection()
         self.timeline.show_gap(gap)
-        if not from_table:  # keep a multi-row selection made in the table
-            self.table.select(gap)
         self.curves.show_gap(gap)
-        self.view3d.set_selected_marker(gap.marker)
         self._show_trace()
         self._rank_donors()
         if self.loop_action.isChecked():
             self._set_loop()
         if not gap.start <= self.playback.frame < gap.stop:
             self.playback.seek(gap.start + gap.frames // 2)
+
+    def _timeline_clicked(self, gap: Gap) -> None:
+        mods = QtWidgets.QApplication.keyboardModifiers()
+        self.select_gap(gap, whole_group=not mods & QtCore.Qt.ShiftModifier)
+
+    def _table_selection_changed(self) -> None:
+        if self.selected is None or self.session is None:
+            return
+        picked = self.table.selected_gaps()
+        if self.selected in picked and picked != self.selection:
+            self.selection = picked
+            self._show_selection()
+
+    def _show_selection(self) -> None:
+        gap = self.selected
+        if gap is None:
+            return
+        self.timeline.select(gap, self.selection)
+        together = [g.marker for g in self.selection if g.start < gap.stop and gap.start < g.stop]
+        self.view3d.set_selected_marker(gap.marker, together)
 
     def _show_trace(self) -> None:
         e = self.session.entry(self.selected) if self.selected else None
@@ -309,12 +338,17 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
             return
         self.fill_panel.set_donor_candidates(ranked)
 
-    def target_gaps(self) -> list[Gap]:
-        """Rows selected in the table, else the selected gap."""
+    def target_gaps(self, whole_groups: bool = True) -> list[Gap]:
+        """What F, A and R act on: the selection, each gap with its whole group; without
+        ``whole_groups`` (Shift), the selected gap alone (or exactly the rows picked in the table)."""
+        if self.selected is None or self.session is None:
+            return []
         rows = self.table.selected_gaps()
-        if self.selected is not None and self.selected not in rows:
-            return [self.selected]
-        return rows or ([self.selected] if self.selected else [])
+        several = self.selected in rows and self.table.selected_row_count() > 1
+        if not whole_groups:
+            return rows if several else [self.selected]
+        base = rows if several else (self.selection if self.selected in self.selection else [self.selected])
+        return self.session.with_groups(base)
 
     def step_gap(self, delta: int) -> None:
         gap = self.table.step_from(self.selected, delta)
@@ -338,85 +372,39 @@ class MainWindow(FileActions, QtWidgets.QMainWindow):
         if gaps and self.selected not in gaps:
             self.select_gap(min(gaps, key=lambda g: (g.start, g.marker)))
 
+    # no parameters: a QAction's triggered(bool) would land in them
     def accept(self) -> bool:
-        return self._push(lambda: Decide(self.session, self.target_gaps(), ACCEPTED))
+        """A: the selection, each gap with its whole group."""
+        return self._decide(ACCEPTED, whole_groups=True)
 
     def reject(self) -> bool:
-        return self._push(lambda: Decide(self.session, self.target_gaps(), REJECTED))
+        return self._decide(REJECTED, whole_groups=True)
+
+    def accept_one(self) -> bool:
+        """Shift+A: the selected gap alone."""
+        return self._decide(ACCEPTED, whole_groups=False)
+
+    def reject_one(self) -> bool:
+        return self._decide(REJECTED, whole_groups=False)
+
+    def _decide(self, decision, whole_groups: bool) -> bool:
+        return self._push(lambda: Decide(self.session, self.target_gaps(whole_groups), decision))
 
     def accept_better(self, max_error: float) -> bool:
         return self._push(lambda: accept_better_than(self.session, max_error))
 
     # -- fills -------------------------------------------------------------------------
     def fill_selected(self):
+        """F: the selected gaps, each with the gaps that vanished together with it."""
         return self.request_fill(self.target_gaps())
+
+    def fill_one(self):
+        """Shift+F: the selected gap alone."""
+        return self.request_fill(self.target_gaps(whole_groups=False))
 
     def fill_pending(self):
         """Every gap without a decision: unfilled ones, and waiting candidates (refilled)."""
         return self.request_fill(self.session.pending() if self.session else [])
-
-    def request_fill(self, gaps: list[Gap], options=None):
-        if self.take is None or not gaps:
-            self.statusBar().showMessage("nothing to fill: select a gap first", 4000)
-            return None
-        if self.refuse_if_read_only():
-            return None
-        options = options or self.fill_panel.options(self.prior)
-        store = self.store
-        prewrite = (lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}) if store else None
-        return self.fills.submit(self.fill_context(), gaps, options, after=prewrite, session=self.session)
-
-    def fill_context(self) -> FillContext:
-        """The open take as the engine sees it (units resolved once per take)."""
-        if self._ctx is None or self._ctx.source_path != str(self.take.path):
-            self._ctx = FillContext.from_take(self.take)
-        return self._ctx
-
-    def _fill_finished(self, req, outcomes) -> None:
-        if self.session is None or req.session is not self.session:
-            return  # the take was closed or replaced while the fill ran
-        fills = [o for o in outcomes if isinstance(o, GapFill)]
-        failed = [o for o in outcomes if isinstance(o, Unfillable)]
-        if failed:
-            self.session.note_unfillable(failed)
-        if fills:
-            push(
-                self.undo_stack,
-                self.session,
-                SetCandidates(self.session, fills, ids=req.prepared),
-                show=self._show_undone,
-            )
-        secs = time.perf_counter() - req.started
-        msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
-        if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
-            chosen = Counter(f.method.split(":", 1)[-1] for f in fills)
-            msg += " (" + ", ".join(f"{m} {n}" for m, n in chosen.most_common()) + ")"
-        self.statusBar().showMessage(msg, 8000)
-        if failed and not fills:
-            reasons = "\n".join(
-                f"- {self.session.label(u.gap)} {u.gap.start}-{u.gap.stop - 1}: {u.reason}" for u in failed[:12]
-            )
-            dialogs.message(
-                self, "warning", "Nothing filled", f"The {req.options.method} fill left every gap unfilled:\n{reasons}"
-            )
-        self.fill_done.emit(outcomes)
-
-    def _fill_failed(self, req, message: str) -> None:
-        log.error("%s fill of %d gaps failed: %s", req.options.method, len(req.gaps), message)
-        dialogs.message(
-            self,
-            "error",
-            "Fill failed",
-            f"The {req.options.method} fill of {len(req.gaps)} gap(s) failed:\n\n{message}",
-        )
-        self.fill_done.emit([])
-
-    def cancel_work(self) -> None:
-        """The Cancel button: running fills and a prior database build."""
-        self.fills.cancel_all()
-        build = getattr(self, "_prior_build", None)
-        if build is not None:
-            build.cancel()
 
     # -- playback ----------------------------------------------------------------------
     def _set_loop(self) -> None:

@@ -119,6 +119,16 @@ class GapTimeline(pg.PlotWidget):
         self._selected.setZValue(30)
         self._selected.hide()
         vb.addItem(self._selected)
+        self._selection = QtWidgets.QGraphicsPathItem()  # the rest of the selection, e.g. a whole body part
+        pen = QtGui.QPen(QtGui.QColor(235, 235, 245))
+        pen.setCosmetic(True)
+        pen.setWidth(1)
+        pen.setStyle(QtCore.Qt.DashLine)
+        self._selection.setPen(pen)
+        self._selection.setZValue(29)
+        self._selection.hide()
+        vb.addItem(self._selection)
+        self.selection: list[Gap] = []
         self.playhead = pg.InfiniteLine(
             0,
             angle=90,
@@ -176,6 +186,8 @@ class GapTimeline(pg.PlotWidget):
         nd = np.asarray(self.no_data, np.int64)
         self._no_data.setPath(rect_path(np.zeros(len(nd)), np.full(len(nd), max(n_frames, 1)), nd))
         self._selected.hide()
+        self._selection.hide()
+        self.selection = []
         self._update_note()
         self._update_ticks()
         self.redraw()
@@ -296,7 +308,19 @@ class GapTimeline(pg.PlotWidget):
             line.setValue(frame)
             line.blockSignals(False)
 
-    def select(self, gap: Gap | None) -> None:
+    def select(self, gap: Gap | None, also: list[Gap] | tuple[Gap, ...] = ()) -> None:
+        """Outline ``gap`` (the one under review) and, more thinly, the rest of the selection
+        (``also``: its group, or rows picked together in the table)."""
+        others = [g for g in also if g != gap]
+        self.selection = ([gap] if gap is not None else []) + others
+        if others:
+            st = np.array([g.start for g in others])
+            sp = np.array([g.stop for g in others])
+            rows = np.array([g.marker for g in others], dtype=float)
+            self._selection.setPath(rect_path(st - 0.5, sp + 0.5, rows))
+            self._selection.show()
+        else:
+            self._selection.hide()
         if gap is None:
             self._selected.hide()
             return

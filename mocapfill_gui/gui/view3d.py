@@ -62,6 +62,7 @@ class View3D(gl.GLViewWidget):
         self.addItem(self.markers)
         # the selected gap's marker, drawn larger behind its dot: the one under review
         self.selected_marker: int | None = None
+        self.selected_group: list[int] = []
         self.highlight = gl.GLScatterPlotItem(pos=np.zeros((0, 3)), size=17, pxMode=True, color=SELECTED)
         self.highlight.setGLOptions("translucent")
         self.addItem(self.highlight)
@@ -74,6 +75,7 @@ class View3D(gl.GLViewWidget):
         self.sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
         self.trace = None
         self.selected_marker = None
+        self.selected_group = []
         self.frame = 0
         self._centre_on_take()
         self.redraw()
@@ -107,8 +109,10 @@ class View3D(gl.GLViewWidget):
         ok = np.isfinite(self.positions).all(axis=2).mean(axis=1)
         return int(np.argmax(ok))
 
-    def set_selected_marker(self, marker: int | None) -> None:
+    def set_selected_marker(self, marker: int | None, group: list[int] | tuple[int, ...] = ()) -> None:
+        """``marker`` under review; ``group``: the other markers selected with it (a body part)."""
         self.selected_marker = marker
+        self.selected_group = [int(m) for m in group if m != marker]
         self.redraw()
 
     def set_trace(self, trace: NeighbourTrace | None) -> None:
@@ -129,9 +133,8 @@ class View3D(gl.GLViewWidget):
         self.markers.setData(pos=pose[ok].astype(np.float32), color=colours)
         m = self.selected_marker
         self.highlight_shown = m is not None and 0 <= m < len(ok) and bool(ok[m])
-        self.highlight.setData(
-            pos=pose[m : m + 1].astype(np.float32) if self.highlight_shown else np.zeros((0, 3), np.float32)
-        )
+        marked = ([m] if self.highlight_shown else []) + [g for g in self.selected_group if 0 <= g < len(ok) and ok[g]]
+        self.highlight.setData(pos=pose[marked].astype(np.float32) if marked else np.zeros((0, 3), np.float32))
         self.bones.setData(pos=stick_segments(pose, self.sticks))
         if self.follow and ok.any():
             c = pose[ok].mean(axis=0)  # follow on the ground plane; height stays where the user put it

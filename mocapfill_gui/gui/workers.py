@@ -23,10 +23,12 @@ from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions
 from mocapfill_gui.engine.dispatch import fill_gaps
 
 log = logging.getLogger(__name__)
+PARTIAL_GATHER_MS = 150
 
 
 class JobSignals(QtCore.QObject):
     progress = QtCore.Signal(int, float, str)  # job id, fraction, message
+    partial = QtCore.Signal(int, object)  # job id, results before the end (fills: outcomes, settled, ids)
     finished = QtCore.Signal(int, object)  # job id, result
     failed = QtCore.Signal(int, str)  # job id, message for the technician
     cancelled = QtCore.Signal(int)
@@ -46,6 +48,9 @@ class Job(QtCore.QRunnable):
 
     def cancel(self) -> None:
         self.stop.set()
+
+    def emit_partial(self, payload) -> None:
+        self._emit("partial", payload)
 
     def _progress(self, fraction: float, message: str) -> None:
         now = time.monotonic()
@@ -92,12 +97,19 @@ class FillRequest(QtCore.QObject):
         self.session = session  # the review it was asked for: a result for a take closed meanwhile is dropped
         self.started = time.perf_counter()
         self.prepared = None  # what ``after`` returned in the worker (e.g. candidate ids)
+        self.refining: set[Gap] = set(gaps)  # gaps whose result may still change
+        self.shown: dict[Gap, object] = {}  # the outcome last put into the session per gap
+        self.pushed: list = []  # undo commands this request pushed (taken back if it is cancelled)
+        self.before: dict = {}  # the session's entries for ``gaps`` when it was asked for
+        self.first_shown: float | None = None  # seconds from the request to its first candidate
+        self.cancel_asked: float | None = None  # perf_counter() when Cancel was pressed
 
 
 class FillController(QtCore.QObject):
     """Starts fills; a newer request touching the same gaps cancels the older one."""
 
     progress = QtCore.Signal(float, str)
+    partial = QtCore.Signal(object, object, object)  # FillRequest, outcomes, settled gaps (coalesced)
     finished = QtCore.Signal(object, object)  # FillRequest, list[FillOutcome]
     failed = QtCore.Signal(object, str)
     cancelled = QtCore.Signal(object)
@@ -108,11 +120,19 @@ class FillController(QtCore.QObject):
         self.pool = pool or QtCore.QThreadPool.globalInstance()
         self.signals = JobSignals(self)
         self.signals.progress.connect(self._on_progress)
+        self.signals.partial.connect(self._on_partial)
         self.signals.finished.connect(self._on_finished)
         self.signals.failed.connect(self._on_failed)
         self.signals.cancelled.connect(self._on_cancelled)
         self._next = 1
         self.running: dict[int, tuple[Job, FillRequest]] = {}
+        # partial results are gathered for a moment, so a run that hands over a unit every few
+        # milliseconds becomes a few undo steps a second, not hundreds
+        self._pending: dict[int, tuple[list, list, dict]] = {}
+        self._flush = QtCore.QTimer(self)
+        self._flush.setSingleShot(True)
+        self._flush.setInterval(PARTIAL_GATHER_MS)
+        self._flush.timeout.connect(self.flush_partial)
 
     @property
     def busy(self) -> bool:
@@ -127,14 +147,29 @@ class FillController(QtCore.QObject):
                 job.cancel()
         job_id, self._next = self._next, self._next + 1
         req = FillRequest(job_id, list(gaps), options, session)
+        prepared: dict = {}  # id(outcome) -> what ``after`` made of it, so nothing is written twice
+        box: list[Job] = []
+
+        def prepare(outcomes) -> dict:
+            todo = [o for o in outcomes if id(o) not in prepared]
+            if after is not None and todo:
+                made = after(todo) or {}
+                for o in todo:
+                    prepared[id(o)] = (o, made.get(o.gap))
+            return {o.gap: prepared[id(o)][1] for o in outcomes if id(o) in prepared and prepared[id(o)][1]}
+
+        def partial(outcomes, settled) -> None:
+            if not box[0].stop.is_set():
+                box[0].emit_partial((list(outcomes), list(settled), prepare(outcomes)))
 
         def work(progress, cancel):
-            outcomes = fill_gaps(ctx, list(gaps), options, progress, cancel)
+            outcomes = fill_gaps(ctx, list(gaps), options, progress, cancel, partial)
             if cancel():
                 raise Cancelled()
-            return outcomes, (after(outcomes) if after else None)
+            return outcomes, prepare(outcomes)
 
         job = Job(job_id, work, self.signals)
+        box.append(job)
         self.running[job_id] = (job, req)
         self.busy_changed.emit(True)
         self.pool.start(job)
@@ -158,7 +193,30 @@ class FillController(QtCore.QObject):
         if self._current(job_id):
             self.progress.emit(fraction, message)
 
+    def _on_partial(self, job_id: int, payload) -> None:
+        if not self._current(job_id):
+            return
+        outcomes, settled, ids = payload
+        got = self._pending.setdefault(job_id, ([], [], {}))
+        got[0].extend(outcomes)
+        got[1].extend(settled)
+        got[2].update(ids)
+        if not self._flush.isActive():
+            self._flush.start()
+
+    def flush_partial(self) -> None:
+        """Hand the gathered partial results on (also done before a job's end is reported)."""
+        pending, self._pending = self._pending, {}
+        for job_id, (outcomes, settled, ids) in pending.items():
+            item = self.running.get(job_id)
+            if item is None or item[0].stop.is_set():
+                continue
+            req = item[1]
+            req.prepared = {**(req.prepared or {}), **ids}
+            self.partial.emit(req, outcomes, settled)
+
     def _on_finished(self, job_id: int, result) -> None:
+        self.flush_partial()
         stale = not self._current(job_id)
         req = self._take(job_id)
         if req is None:
@@ -170,12 +228,14 @@ class FillController(QtCore.QObject):
             self.finished.emit(req, outcomes)
 
     def _on_failed(self, job_id: int, message: str) -> None:
+        self._pending.pop(job_id, None)
         stale = not self._current(job_id)
         req = self._take(job_id)
         if req is not None:
             (self.cancelled if stale else self.failed).emit(*((req,) if stale else (req, message)))
 
     def _on_cancelled(self, job_id: int) -> None:
+        self._pending.pop(job_id, None)
         req = self._take(job_id)
         if req is not None:
             self.cancelled.emit(req)

@@ -18,6 +18,7 @@ import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill, Unfillable
+from mocapfill_gui.engine.grouping import group_gaps
 
 
 class State(StrEnum):
@@ -74,6 +75,8 @@ class ReviewSession:
         self.gaps: list[Gap] = list(self.entries)
         self.listeners: list[Listener] = []
         self.autosave: Callable[[ReviewSession], None] | None = None
+        self._groups: list[tuple[Gap, ...]] | None = None
+        self._group_of: dict[Gap, tuple[Gap, ...]] | None = None
 
     # -- queries -----------------------------------------------------------------------
     def entry(self, gap: Gap) -> GapEntry:
@@ -102,6 +105,40 @@ class ReviewSession:
 
     def label(self, gap: Gap) -> str:
         return self.labels[gap.marker] if 0 <= gap.marker < len(self.labels) else str(gap.marker)
+
+    # -- groups: gaps that vanished together (a body part), reviewed as one -----------------
+    @property
+    def groups(self) -> list[tuple[Gap, ...]]:
+        """Every gap in exactly one group, in take order; the same grouping ``auto`` uses."""
+        if self._groups is None:
+            self._groups = [tuple(gr.gaps) for gr in group_gaps(self.gaps)]
+            self._group_of = {g: grp for grp in self._groups for g in grp}
+        return self._groups
+
+    def group_of(self, gap: Gap) -> tuple[Gap, ...]:
+        self.groups  # noqa: B018 - computes the grouping once
+        assert self._group_of is not None
+        return self._group_of.get(gap, (gap,))
+
+    def with_groups(self, gaps: Iterable[Gap]) -> list[Gap]:
+        """``gaps`` and every gap grouped with them, in the order first met."""
+        out: dict[Gap, None] = {}
+        for g in gaps:
+            for h in self.group_of(g):
+                out[h] = None
+        return list(out)
+
+    def group_quality(self, gaps: Iterable[Gap]) -> float | None:
+        """One figure for a group: the frame-weighted RMS of its candidates' estimates (None
+        while any member has no candidate or no estimate)."""
+        sq = frames = 0.0
+        for g in gaps:
+            c = self.entries[g].candidate
+            if c is None or c.quality is None or not np.isfinite(c.quality):
+                return None
+            sq += c.quality**2 * g.frames
+            frames += g.frames
+        return float(np.sqrt(sq / frames)) if frames else None
 
     # -- changes -----------------------------------------------------------------------
     def execute(self, cmd: Command) -> None:
@@ -180,6 +217,29 @@ class SetCandidates:
             e = session.entries[f.gap]
             e.candidate, e.candidate_id, e.decision, e.note = f, self.ids[f.gap], None, ""
         return list(self.ids)
+
+    def undo(self, session: ReviewSession) -> list[Gap]:
+        return _put_back(session, self.before)
+
+
+def snapshot(session: ReviewSession, gaps: Iterable[Gap]) -> dict[Gap, _Snapshot]:
+    """What ``gaps`` hold now (candidate, its id, decision), for ``TakeBack``."""
+    return _snapshot(session, gaps)
+
+
+class TakeBack:
+    """Put gaps back as a snapshot had them: the candidates a cancelled fill had shown go."""
+
+    def __init__(self, session: ReviewSession, target: dict[Gap, _Snapshot], text: str = ""):
+        self.target = {g: v for g, v in target.items() if g in session.entries}
+        if not self.target:
+            raise ValueError("nothing to take back")
+        self.before = _snapshot(session, self.target)
+        n = len(self.target)
+        self.text = text or f"Take back {n} candidate{'s' if n != 1 else ''} of a cancelled fill"
+
+    def do(self, session: ReviewSession) -> list[Gap]:
+        return _put_back(session, self.target)
 
     def undo(self, session: ReviewSession) -> list[Gap]:
         return _put_back(session, self.before)

@@ -120,6 +120,20 @@ def _user_donors(view: TakeView, gap: Gap, labels: tuple[str, ...], method: str)
     return idx
 
 
+def _hinted(view: TakeView, gap: Gap, options: FillOptions, method: str) -> list[int] | None:
+    """Donors suggested for this marker (``ClassicTuning.hints``) if they serve this gap.
+
+    Auto's hidden-stretch tests pass the donors its fill of the real gap chose, so a test
+    measures the fill it stands for, and skips the donor search that dominates its cost."""
+    for marker, labels in options.classic.hints:
+        if marker == gap.marker and labels:
+            try:
+                return _user_donors(view, gap, tuple(labels), method)
+            except FillError:
+                return None
+    return None
+
+
 # ---------------------------------------------------------------- linear
 
 
@@ -228,8 +242,9 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         donor = _user_donors(view, gap, tuple(options.donors), "pattern")[0]
         chosen_by = "user"
     else:
-        donor = _pattern_donor(view, gap)
-        chosen_by = "auto"
+        hinted = _hinted(view, gap, options, "pattern")
+        donor = hinted[0] if hinted else _pattern_donor(view, gap)
+        chosen_by = "hint" if hinted else "auto"
     track, dtrack = view.positions[:, gap.marker], view.positions[:, donor]
     values = _pattern_values(track, dtrack, b, a, gap.start, gap.stop)
     if options.values_only:
@@ -320,8 +335,13 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         chosen_by = "user"
     else:
         n = max(3, options.classic.rigid_donors)
-        donors = _rigid_donors(view, gap, n)
-        chosen_by = "auto"
+        hinted = _hinted(view, gap, options, "rigid-body")
+        if hinted is not None and len(hinted) >= 3:
+            b, a = borders(view, gap)
+            if not non_collinear(view.positions[b if b is not None else a, hinted]):
+                hinted = None
+        donors = hinted if hinted is not None and len(hinted) >= 3 else _rigid_donors(view, gap, n)
+        chosen_by = "hint" if donors is hinted else "auto"
     values, rms, det = _rigid_values(view, gap, donors)
     need = max(MIN_SCORE_FRAMES, view.frames(MIN_RIGID_FIT_S))
     if det["fit_frames"] < need:

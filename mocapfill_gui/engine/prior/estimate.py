@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -103,6 +104,10 @@ def _distance_sums(pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return d.sum(axis=0), (d * d).sum(axis=0), ok.sum(axis=0)
 
 
+def _chunk_sums(chunk, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return _distance_sums(np.asarray(chunk.pose[frames], np.float64))
+
+
 def rigidity(db: PriorDatabase) -> np.ndarray:
     """(M, M) std of every marker-to-marker distance over a sample of database poses."""
 
@@ -115,7 +120,7 @@ def rigidity(db: PriorDatabase) -> np.ndarray:
         for c in np.unique(ci):
             chunk, frames = db.chunks[c], fr[ci == c]
             key = (chunk.name, chunk.sha256, chunk.n_frames, m, frames.tobytes())
-            part = _RIGIDITY_PARTS.get(key, lambda: _distance_sums(np.asarray(chunk.pose[frames], np.float64)))
+            part = _RIGIDITY_PARTS.get(key, partial(_chunk_sums, chunk, frames))
             s1, s2, count = s1 + part[0], s2 + part[1], count + part[2]
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = s1 / count

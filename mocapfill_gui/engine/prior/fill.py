@@ -366,7 +366,7 @@ def run_prior(
     if not gaps:
         return []
     progress(0.0, "preparing the prior database")
-    db = resolve_prior(options.prior, ctx, options)
+    db = resolve_prior(options.prior, ctx, options, scaled(progress, 0.0, 0.02, "prior database: "), cancel)
     if cancel():
         raise Cancelled()
     progress(0.02, "placing the take in the database's root frame")

@@ -42,13 +42,17 @@ def _is_database(p: Path) -> bool:
     return p.is_dir() and (p / "manifest.json").is_file()
 
 
-def _from_paths(paths: list[str], take_labels: list[str], cluster: tuple[str, ...]) -> PriorDatabase:
+def _from_paths(
+    paths: list[str], take_labels: list[str], cluster: tuple[str, ...], progress=None, cancel=None
+) -> PriorDatabase:
     resolved = [Path(s).expanduser().absolute() for s in paths]
     key = (tuple(_stamp(p) for p in resolved), tuple(take_labels), cluster)
-    return _CACHE.get(key, lambda: _read_paths(resolved, take_labels, cluster))
+    return _CACHE.get(key, lambda: _read_paths(resolved, take_labels, cluster, progress, cancel))
 
 
-def _read_paths(resolved: list[Path], take_labels: list[str], cluster: tuple[str, ...]) -> PriorDatabase:
+def _read_paths(
+    resolved: list[Path], take_labels: list[str], cluster: tuple[str, ...], progress=None, cancel=None
+) -> PriorDatabase:
     dbs = [load_database(p) for p in resolved if _is_database(p)]
     files = [p for p in resolved if not _is_database(p)]
     if dbs:
@@ -61,13 +65,13 @@ def _read_paths(resolved: list[Path], take_labels: list[str], cluster: tuple[str
         merged = PriorDatabase(base.labels, base.cluster, base.units, [c for d in dbs for c in d.chunks], base.path)
         merged.uid = "+".join(d.uid for d in dbs)
         if files:
-            more = build_database(files, merged.labels, merged.cluster)
+            more = build_database(files, merged.labels, merged.cluster, progress, cancel)
             merged.chunks += more.chunks
             merged.skipped += more.skipped
             merged.uid += "+" + more.uid
         db = merged
     else:
-        db = build_database(files, take_labels, cluster)
+        db = build_database(files, take_labels, cluster, progress, cancel)
     return db
 
 
@@ -86,11 +90,12 @@ def self_chunk(ctx: FillContext, db_labels: list[str], cluster: tuple[str, ...],
     )
 
 
-def resolve_prior(prior, ctx: FillContext, options: FillOptions) -> PriorDatabase:
+def resolve_prior(prior, ctx: FillContext, options: FillOptions, progress=None, cancel=None) -> PriorDatabase:
     """The database for filling ``ctx``: ``prior`` plus, if enabled, the take's own frames.
 
     Raises ``PriorError`` naming the file when a prior source cannot be used, or when there
-    is no prior at all.
+    is no prior at all. ``progress(fraction, message)`` and ``cancel()`` reach the reading of
+    C3D sources (a cached database reports nothing).
     """
     take_labels = usable_labels(ctx.positions, ctx.labels)
     where = str(ctx.source_path or ctx.name or "the take")
@@ -104,7 +109,7 @@ def resolve_prior(prior, ctx: FillContext, options: FillOptions) -> PriorDatabas
             cluster = find_root_cluster(ctx.positions, ctx.labels)
         except RootError as e:
             raise PriorError(where, f"cannot place the take's root: {e}") from None
-        db = _from_paths(paths, take_labels, cluster)
+        db = _from_paths(paths, take_labels, cluster, progress, cancel)
     if db is not None:
         check_shared(where, take_labels, db.labels, db.cluster, f"the prior database {db.name}")
     if options.self_prior:

@@ -15,10 +15,10 @@ from mocapfill_gui.engine.api import FillContext, FillOptions
 from mocapfill_gui.engine.prior.resolve import resolve_prior
 
 
-def resolved(ctx: FillContext, options: FillOptions) -> FillOptions:
+def resolved(ctx: FillContext, options: FillOptions, progress=None, cancel=None) -> FillOptions:
     """``options`` with the prior for ``ctx`` resolved: the database (plus ``ctx``'s own
     complete frames when ``self_prior`` is on) in place of paths, ``self_prior`` off.
 
     Raises ``PriorError`` as ``run_prior`` would."""
-    db = resolve_prior(options.prior, ctx, options)
+    db = resolve_prior(options.prior, ctx, options, progress, cancel)
     return replace(options, prior=db, self_prior=False)
