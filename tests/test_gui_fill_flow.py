@@ -3,6 +3,7 @@ results shown while auto still refines them, and a cancel that leaves the sessio
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import pytest
@@ -116,7 +117,7 @@ def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window
     # progress: a real fraction, never going back, with the stage in words, at least twice a second
     fractions = [f for _t, f, _m in progress]
     assert fractions == sorted(fractions) and any("testing prior" in m for _t, _f, m in progress)
-    gaps_between = [b - a for (a, _f, _m), (b, _g, _n) in zip(progress, progress[1:])]
+    gaps_between = [b - a for (a, _f, _m), (b, _g, _n) in itertools.pairwise(progress)]
     record("gui_auto_group", total_s=total, longest_progress_gap_s=max(gaps_between), updates=len(progress))
 
 
