@@ -35,6 +35,8 @@ TARGETS = [
     ("autosave", "decision_3000_gaps_s", 0.3, "one decision autosaved, 3,000 candidates (s)"),
     ("classic_Vicon_rigid", "fill_s", 10.0, "rigid fill of every gap of Vicon.c3d (s)"),
     ("classic_BTS_rigid", "fill_s", 10.0, "rigid fill of every gap of BTS.c3d (s)"),
+    ("gui_fill_pending", "first_candidate_s", 1.0, 'first candidate after "Fill all pending", auto, Vicon (s)'),
+    ("gui_fill_pending", "cancel_to_idle_s", 0.3, "  Cancel to idle, every shown candidate taken back (s)"),
 ]
 TESTS = [
     "tests/test_gui_demo.py::test_demo_opens_fast_and_its_prior_fill_shows_neighbours",
@@ -44,6 +46,7 @@ TESTS = [
     "tests/test_gui_timeline.py::test_timeline_with_100_markers_and_100k_frames",
     "tests/test_review.py::test_leftovers_of_a_killed_run_are_swept_once_and_decisions_on_many_gaps_save_fast",
     "tests/test_classic_fills.py::test_every_gap_of_a_vendor_file_with_every_method",
+    "tests/test_gui_fill_flow.py::test_fill_all_pending_shows_the_first_candidates_quickly_and_cancel_takes_them_back",
 ]
 
 

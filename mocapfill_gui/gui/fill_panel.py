@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.registry import METHODS
@@ -71,6 +71,35 @@ class WeightControl(QtWidgets.QWidget):
         self._spin_changed(self.spin.value())
 
 
+class StageLine(QtWidgets.QWidget):
+    """Two lines of text that only repaint when they change.
+
+    A QLabel asks the window to lay itself out again on every new text; at several updates a
+    second that relayout (timeline, 3-D view, docks) is what kept the GUI thread busy."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self._text = ""
+        self.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Fixed)
+        self.setFixedHeight(2 * self.fontMetrics().lineSpacing() + 4)
+
+    def text(self) -> str:
+        return self._text
+
+    def setText(self, text: str) -> None:
+        if text != self._text:
+            self._text = text
+            self.setToolTip(text)
+            self.update()
+
+    def paintEvent(self, _ev) -> None:
+        p = QtGui.QPainter(self)
+        p.setPen(self.palette().color(QtGui.QPalette.PlaceholderText))
+        flags = QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop | QtCore.Qt.TextWordWrap
+        p.drawText(self.rect().adjusted(2, 0, -2, 0), int(flags), self._text)
+        p.end()
+
+
 class FillPanel(QtWidgets.QWidget):
     fill_selected = QtCore.Signal()
     fill_pending = QtCore.Signal()
@@ -121,12 +150,11 @@ class FillPanel(QtWidgets.QWidget):
         self.cancel_btn.clicked.connect(self.cancel_requested)
         # the stage in words under the bar, with the time it has been running: it moves at
         # least four times a second, so a long step never looks like a hang
-        self.stage = QtWidgets.QLabel("")
-        self.stage.setWordWrap(True)
-        self.stage.setMinimumHeight(2 * self.stage.fontMetrics().height())
+        self.stage = StageLine()
         self.stage.setStyleSheet("color: palette(mid);")
         self._since = 0.0
         self._message = ""
+        self._fraction = 0.0
         self.ticker = QtCore.QTimer(self)
         self.ticker.setInterval(250)
         self.ticker.timeout.connect(self._tick)
@@ -223,7 +251,7 @@ class FillPanel(QtWidgets.QWidget):
         self.progress.setValue(0)
         if busy:
             self.progress.setFormat("filling… %p%")
-            self._since, self._message = time.monotonic(), "starting"
+            self._since, self._message, self._fraction = time.monotonic(), "starting", 0.0
             self.ticker.start()
             self._tick()
         else:
@@ -232,13 +260,15 @@ class FillPanel(QtWidgets.QWidget):
             self.stage.setText("")
 
     def show_progress(self, fraction: float, message: str) -> None:
-        if not self.cancel_btn.isEnabled() and self.cancel_btn.text() != "Cancel":
-            return  # cancelling: the bar says so until the fill has stopped
-        self.progress.setValue(int(1000 * min(max(fraction, 0.0), 1.0)))
-        stage = message.partition(": ")[0]
-        self.progress.setFormat(f"{stage[:40]} %p%" if message else "%p%")
-        self._message = message
-        self._tick()
+        """Keep the newest report; the ticker shows it (four times a second, with the time so
+        far): every repaint of the panel costs a composite of the whole window, GL view and all."""
+        if self.cancelling:
+            return  # the bar says "cancelling…" until the fill has stopped
+        self._fraction, self._message = fraction, message
+
+    @property
+    def cancelling(self) -> bool:
+        return not self.cancel_btn.isEnabled() and self.cancel_btn.text() != "Cancel"
 
     def show_cancelling(self) -> None:
         """Cancel was pressed: say so at once, until the fill reports that it stopped."""
@@ -249,8 +279,14 @@ class FillPanel(QtWidgets.QWidget):
         self._tick()
 
     def _tick(self) -> None:
-        if self.ticker.isActive():
-            self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
+        if not self.ticker.isActive():
+            return
+        if not self.cancelling:
+            value = int(1000 * min(max(self._fraction, 0.0), 1.0))
+            stage = self._message.partition(": ")[0]
+            self.progress.setFormat(f"{stage[:40]} %p%" if self._message else "%p%")
+            self.progress.setValue(value)
+        self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
 
     def save_state(self, s) -> None:
         s.setValue("fill/method", self.method.currentText())

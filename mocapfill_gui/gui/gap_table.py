@@ -30,6 +30,20 @@ SORT_ROLE = QtCore.Qt.UserRole + 1
 GAP_ROLE = QtCore.Qt.UserRole + 2
 GROUP_ROLE = QtCore.Qt.UserRole + 3  # every gap a row stands for (a group row: all its members)
 REFINING = "refining…"
+# the roles the models answer; a view asks for about ten per cell on every repaint, so the
+# rest are turned away before any work
+ROLES = frozenset(
+    {
+        QtCore.Qt.DisplayRole,
+        QtCore.Qt.ToolTipRole,
+        QtCore.Qt.ForegroundRole,
+        QtCore.Qt.FontRole,
+        QtCore.Qt.TextAlignmentRole,
+        SORT_ROLE,
+        GAP_ROLE,
+        GROUP_ROLE,
+    }
+)
 
 
 class GapTableModel(QtCore.QAbstractTableModel):
@@ -89,9 +103,12 @@ class GapTableModel(QtCore.QAbstractTableModel):
         return {"Quality": c.quality, "Method": c.method, "Group": c.group}[name]
 
     def data(self, index, role=QtCore.Qt.DisplayRole):
-        if not index.isValid() or self.session is None:
+        if not index.isValid() or self.session is None or role not in ROLES:
             return None
-        row, name = index.row(), COLUMNS[index.column()]
+        return self.cell(index.row(), index.column(), role)
+
+    def cell(self, row: int, column: int, role):
+        name = COLUMNS[column]
         if role == SORT_ROLE:
             v = self.value(row, name)
             return float("inf") if v is None and name == "Quality" else v
@@ -211,11 +228,13 @@ class GroupedModel(QtCore.QAbstractItemModel):
 
     # -- cells -------------------------------------------------------------------------
     def data(self, index, role=QtCore.Qt.DisplayRole):
+        if role not in ROLES or self.flat.session is None:
+            return None
         rows = self.flat_rows(index)
         if not rows:
             return None
         if len(rows) == 1 and (index.internalId() != 0 or len(self.top[index.row()]) == 1):
-            return self.flat.data(self.flat.index(rows[0], index.column()), role)
+            return self.flat.cell(rows[0], index.column(), role)
         return self._group_data(rows, COLUMNS[index.column()], role)
 
     def _group_data(self, rows: tuple[int, ...], name: str, role):

@@ -24,6 +24,7 @@ from mocapfill_gui.engine.dispatch import fill_gaps
 
 log = logging.getLogger(__name__)
 PARTIAL_GATHER_MS = 150
+PROGRESS_EVERY_S = 0.1
 
 
 class JobSignals(QtCore.QObject):
@@ -54,7 +55,8 @@ class Job(QtCore.QRunnable):
 
     def _progress(self, fraction: float, message: str) -> None:
         now = time.monotonic()
-        if now - self._last >= 0.05 or fraction >= 1.0:  # at most 20 signals a second
+        # at most ten a second: the fill panel shows the newest four times a second
+        if now - self._last >= PROGRESS_EVERY_S or fraction >= 1.0:
             self._last = now
             self._emit("progress", float(fraction), str(message))
 
@@ -102,6 +104,7 @@ class FillRequest(QtCore.QObject):
         self.pushed: list = []  # undo commands this request pushed (taken back if it is cancelled)
         self.before: dict = {}  # the session's entries for ``gaps`` when it was asked for
         self.first_shown: float | None = None  # seconds from the request to its first candidate
+        self.first_partial = True  # no partial result handed on yet
         self.cancel_asked: float | None = None  # perf_counter() when Cancel was pressed
 
 
@@ -201,7 +204,10 @@ class FillController(QtCore.QObject):
         got[0].extend(outcomes)
         got[1].extend(settled)
         got[2].update(ids)
-        if not self._flush.isActive():
+        if self.running[job_id][1].first_partial:  # the first results go on at once
+            self.running[job_id][1].first_partial = False
+            self.flush_partial()
+        elif not self._flush.isActive():
             self._flush.start()
 
     def flush_partial(self) -> None:
