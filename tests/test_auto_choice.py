@@ -87,3 +87,49 @@ def test_auto_falls_back_when_methods_refuse(ctx85):
     (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC))
     assert isinstance(out, GapFill) and out.params["chosen"] in ("rigid", "pattern")
     assert out.params["scores"]["linear"] is None and out.params["scores"]["spline"] is None
+
+
+def test_auto_hands_over_results_as_it_goes_and_reports_honest_progress(ctx85):
+    """Classic choices first, the prior's where it wins later; every gap settled by the end,
+    and the final answer is what was last handed over."""
+    arms = [ctx85.labels.index(m) for m in ("LELB", "LWRA", "LWRB", "LFRM", "LFIN")]
+    cut = cut_at(ctx85, arms, 1500, 1620)
+    single = cut_at(cut.ctx, [ctx85.labels.index("RKNE")], 3000, 3060)
+    gaps = cut.gaps + single.gaps
+    handed: list[tuple[list, list]] = []
+    progress: list[tuple[float, str]] = []
+    out = fill_gaps(
+        single.ctx,
+        gaps,
+        FillOptions(method="auto"),
+        progress=lambda f, m: progress.append((f, m)),
+        partial=lambda o, s: handed.append((list(o), list(s))),
+    )
+    assert handed and all(isinstance(o, GapFill) for o, _ in [(o, s) for outs, s in handed for o in outs])
+    first = handed[0][0]
+    assert first and all(o.params["scores"].get("prior") is None for o in first)  # the classic choice came first
+    settled = {g for _, s in handed for g in s}
+    assert settled == set(gaps)
+    last = {}
+    for outs, _ in handed:
+        for o in outs:
+            last[o.gap] = o
+    assert all(last[o.gap] is o for o in out)  # nothing new at the end: the front end saw it all
+    fractions = [f for f, _ in progress]
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0
+    assert any(m.startswith("testing rigid") for _, m in progress) and any("prior" in m for _, m in progress)
+    quality = {o.gap: o.quality for o in out}
+    group = out[0].params["group_quality"]
+    assert group is not None and min(quality[g] for g in cut.gaps) <= group <= max(quality[g] for g in cut.gaps)
+
+
+def test_auto_cancels_in_the_middle_of_the_prior(ctx85):
+    calls = {"n": 0}
+
+    def cancel():
+        calls["n"] += 1
+        return calls["n"] > 60  # well past the classic stage
+
+    cut = cut_at(ctx85, [ctx85.labels.index(m) for m in ("LELB", "LWRA", "LFIN")], 1500, 1740)
+    with pytest.raises(Cancelled):
+        fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto"), cancel=cancel)

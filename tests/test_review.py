@@ -22,7 +22,9 @@ from mocapfill_gui.review.session import (
     History,
     ReviewSession,
     SetCandidates,
+    TakeBack,
     accept_better_than,
+    snapshot,
 )
 from mocapfill_gui.review.store import ReviewStore, atomic_write, open_session, sidecar_folder
 from timings import record
@@ -263,3 +265,29 @@ def test_leftovers_of_a_killed_run_are_swept_once_and_decisions_on_many_gaps_sav
     back = ReviewSession(s.take_path, s.sha256, gaps, s.labels, s.n_frames, s.rate)
     assert ReviewStore(tmp_path, s.sha256).load_into(back) == len(gaps)
     assert back.state(gaps[0]) == ACCEPTED and back.entry(gaps[1]).candidate.values[0, 0] == 3.0
+
+
+def test_groups_of_gaps_that_vanished_together_and_one_quality_figure():
+    arm = [Gap(m, 100, 220) for m in range(3)]
+    alone = Gap(3, 400, 410)
+    s = ReviewSession("/nowhere/take.c3d", "f" * 64, [*arm, alone], ["A", "B", "C", "D"], 1000, 120.0)
+    assert s.group_of(arm[1]) == tuple(arm) and s.group_of(alone) == (alone,)
+    assert s.with_groups([arm[2], alone]) == [*arm, alone]
+    h = History(s)
+    h.push(SetCandidates(s, [fill(arm[0], 1.0, 3.0), fill(arm[1], 1.0, 4.0)]))
+    assert s.group_quality(arm) is None  # a member without a candidate: no figure yet
+    h.push(SetCandidates(s, [fill(arm[2], 1.0, 12.0)]))
+    assert s.group_quality(arm) == pytest.approx(np.sqrt((9 + 16 + 144) / 3))
+
+
+def test_take_back_restores_a_snapshot_and_is_undoable():
+    s = make_session()
+    h = History(s)
+    g0, g1 = s.gaps[:2]
+    h.push(SetCandidates(s, [fill(g0, 1.0, 0.5)]))
+    before = snapshot(s, [g0, g1])
+    h.push(SetCandidates(s, [fill(g0, 2.0), fill(g1, 3.0)]))
+    h.push(TakeBack(s, before))
+    assert s.entry(g0).candidate.values[0, 0] == 1.0 and s.state(g1) == UNFILLED
+    h.undo()
+    assert s.entry(g0).candidate.values[0, 0] == 2.0 and s.state(g1) == CANDIDATE

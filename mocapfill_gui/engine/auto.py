@@ -103,11 +103,16 @@ class _Meter:
 
     def __init__(self, progress: Progress, total: float):
         self.progress, self.total, self.done = progress, max(total, 1e-9), 0.0
+        self.shown = 0.0
+
+    def _report(self, fraction: float, message: str) -> None:
+        self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
+        self.progress(self.shown, message)
 
     def stage(self, cost: float, words: str) -> Progress:
         lo = min(self.done / self.total, 1.0)
         self.done += cost
-        return scaled(self.progress, lo, min(self.done / self.total, 1.0), words)
+        return scaled(self._report, lo, min(self.done / self.total, 1.0), words)
 
     def shrink(self, remaining: float) -> None:
         self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
