@@ -54,6 +54,10 @@ QUALITY_SCALE = 1.3  # error / neighbour spread, measured leave-one-actor-out (3
 __all__ = ["PriorError", "resolve_prior", "run_prior", "solve_units"]
 
 
+class _NoQueryFrames(Exception):
+    """A unit's own index has no frame to query (its markers are never all seen with velocity)."""
+
+
 @dataclass
 class Unit:
     start: int
@@ -255,7 +259,10 @@ class _Runner:
         feats = [int(j) for j in np.flatnonzero(vis) if j not in targets]
         try:
             if specific and len(feats) >= MIN_UNIT_FEATURES:
-                return out + self.unit_specific(unit, todo, targets, feats, group)
+                try:
+                    return out + self.unit_specific(unit, todo, targets, feats, group)
+                except _NoQueryFrames:  # no frame nearby shows all those markers: search them one by one
+                    pass
             return out + [self.gap_shared(g, group) for g in todo]
         except nb.NoNeighbours as e:
             return out + [Unfillable(g, METHOD, f"{e} (database {self.p.db.name})") for g in todo]
@@ -280,6 +287,8 @@ class _Runner:
             axis=(1, 2)
         )
         qf = unit_query_frames(lo, usable)
+        if not qf.size:
+            raise _NoQueryFrames()
         rows, w = search(
             p,
             index,
