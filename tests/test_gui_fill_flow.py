@@ -14,7 +14,7 @@ from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.evaluation import BODY_PARTS
 from mocapfill_gui.gui.gap_table import GROUP_ROLE, REFINING
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
-from test_gui import click_gap, gui_env, make_window  # noqa: F401
+from test_gui import click_gap, gui_env, make_window, save_shot  # noqa: F401
 from timings import record
 
 pytestmark = pytest.mark.gui
@@ -98,7 +98,13 @@ def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window
         return REFINING in str(w.table.proxy.data(state))
 
     shown_while_running = []
-    w.undo_stack.indexChanged.connect(lambda _i: shown_while_running.append((w.fills.busy, refining_shown())))
+
+    def step(_i):
+        shown_while_running.append((w.fills.busy, refining_shown()))
+        if len(shown_while_running) == 1:
+            save_shot(w, "refining.png")  # classic candidates in, the prior still being tested
+
+    w.undo_stack.indexChanged.connect(step)
     t0 = time.perf_counter()
     with qtbot.waitSignal(w.fill_done, timeout=120000) as done:
         w.fill_selected()

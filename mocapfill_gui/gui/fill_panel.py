@@ -283,8 +283,9 @@ class FillPanel(QtWidgets.QWidget):
             return
         if not self.cancelling:
             value = int(1000 * min(max(self._fraction, 0.0), 1.0))
-            stage = self._message.partition(": ")[0]
-            self.progress.setFormat(f"{stage[:40]} %p%" if self._message else "%p%")
+            # the bar names the stage ("testing prior"), the line under it the details
+            stage = self._message.partition(": ")[0].partition(" near ")[0].partition(" (")[0]
+            self.progress.setFormat(f"{stage[:32]} %p%" if self._message else "%p%")
             self.progress.setValue(value)
         self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
 

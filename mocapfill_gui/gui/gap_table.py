@@ -126,13 +126,16 @@ class GapTableModel(QtCore.QAbstractTableModel):
                 return f"{v:.2f}"
             if name == "Quality":
                 return "" if v is None else f"{v:.2f}"
-            if name == "State" and self.gaps[row] in self.refining:
-                return f"{v}, {REFINING}" if v == State.CANDIDATE else f"{v}, filling…"
+            if name == "State" and self.gaps[row] in self.refining:  # the tooltip says more
+                return REFINING if v == State.CANDIDATE else "filling…" if v == State.UNFILLED else v
             if name == "State" and v == State.UNFILLED and self.session.entries[self.gaps[row]].note:
                 return "unfilled (!)"
             return v
         if role == QtCore.Qt.ToolTipRole:
             e = self.session.entries[self.gaps[row]]
+            if self.gaps[row] in self.refining:
+                shown = "its candidate" if e.candidate is not None else "a candidate"
+                return f"a fill is running: {shown} may still be replaced by a better one"
             if e.note:
                 return f"not filled: {e.note}"
             return e.candidate.quality_basis if e.candidate is not None and e.candidate.quality_basis else None
@@ -253,7 +256,7 @@ class GroupedModel(QtCore.QAbstractItemModel):
             if name == "Quality":
                 return "" if v is None else f"{v:.2f}"
             if name == "State" and any(g in fm.refining for g in gaps):
-                return f"{v}, {REFINING}"
+                return REFINING if v in (State.CANDIDATE, "mixed") else "filling…"
             return v
         if role == QtCore.Qt.ToolTipRole:
             labels = ", ".join(s.label(g) for g in gaps)
