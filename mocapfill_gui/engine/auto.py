@@ -54,6 +54,7 @@ from mocapfill_gui.engine.grouping import MIN_TEST_FRAMES, TEST_ROUNDS, Group, g
 __all__ = ["MIN_TEST_FRAMES", "TEST_ROUNDS", "Candidate", "Group", "group_gaps", "place_tests", "run_auto"]
 
 log = logging.getLogger(__name__)
+HINT_MIN_S = 2.0  # a lone marker's gap this long is tested with its real donors too (see _hinted)
 FIRST_BATCH = 2  # groups in the first batch: their candidates show within a fraction of a second
 BATCH_GROWTH = 4
 # rough costs (seconds) that share the progress bar out between stages
@@ -126,6 +127,7 @@ class _Auto:
         self.cheap = [c for c, m in enumerate(self.names) if not candidates[m].costly]
         self.costly = [c for c, m in enumerate(self.names) if candidates[m].costly]
         self.groups = group_gaps(gaps)
+        self.group_of = {g: gr for gr in self.groups for g in gr.gaps}
         self.rounds = TEST_ROUNDS[: options.auto.rounds]
         visible = ~np.isnan(ctx.positions).any(axis=2)
         self.placed = [place_tests(self.groups, visible, side, far) for side, far in self.rounds]
@@ -181,9 +183,23 @@ class _Auto:
                 self.errors[i, c, s] = float(np.sqrt(sq / sum(t.frames for t in ts)))
 
     def _hinted(self, c: int, gaps: list[Gap]) -> FillOptions:
-        """Values-only options for testing cheap method ``c``, with the donors its real fills chose."""
-        hints = tuple((g.marker, o.donors) for g in gaps if isinstance(o := self.real[c].get(g), GapFill) and o.donors)
+        """Values-only options for testing cheap method ``c``, with the donors its real fills chose
+        for body parts (several markers vanishing together) and long gaps.
+
+        Measured on benchmarks/accuracy.py: with the real gaps' donors, tests of body parts and
+        of long gaps tell better what the real fill will do (auto on both arms 2 s 192.8 -> 167.1
+        mm, left leg 1 s 178.4 -> 156.6, one marker 4 s 17.5 -> 15.3); a lone marker's short gap
+        is better tested with donors chosen near the test (0.25 / 1 s: 3.8 / 12.8 mm with the
+        search, 3.9 / 13.1 with the real donors)."""
+        hints = tuple(
+            (g.marker, o.donors)
+            for g in gaps
+            if self._hint_for(g) and isinstance(o := self.real[c].get(g), GapFill) and o.donors
+        )
         return replace(self.options, values_only=True, classic=replace(self.options.classic, hints=hints))
+
+    def _hint_for(self, g: Gap) -> bool:
+        return len(self.group_of[g].gaps) > 1 or g.frames >= HINT_MIN_S * self.ctx.rate
 
     def _test_options(self, c: int, s: int) -> FillOptions | None:
         """Options for method ``c`` in round ``s``, its shared part resolved once per round."""
