@@ -11,6 +11,7 @@ index so the big one survives from one fill to the next.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -29,7 +30,7 @@ WORKERS = 2
 CACHE_ROWS = 2_000_000  # total tree rows kept in the in-memory cache
 BODY_REF_MM = 0.0  # >0: features scaled to this body size (prior_db.body_scale); measured neutral, so off
 MAX_TREE_ROWS = 250_000  # larger indexes are decimated in time to this many tree rows
-FEATURE_BLOCK = 50_000  # rows projected between two cancel checks (~20 ms)
+FEATURE_BLOCK = 20_000  # rows projected between two cancel checks
 QUERY_BLOCK = 32  # query frames between two cancel checks and progress reports
 
 
@@ -140,6 +141,24 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], 
             yield slice(s, e), np.concatenate(parts, axis=1).reshape(e - s, -1)
 
 
+def _interruptible(build: Callable[[], cKDTree], cancel: Callable[[], bool] | None) -> cKDTree:
+    """Build a tree in a helper thread (cKDTree releases the GIL) and stop waiting for it on
+    cancel: a 250,000-row tree takes 0.1-0.4 s and cannot check in between. A cancelled build
+    finishes in the background and is dropped."""
+    if cancel is None:
+        return build()
+    out: list = []
+    worker = threading.Thread(target=lambda: out.append(build()), name="kd-tree build", daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.01)
+        if cancel():
+            raise Cancelled()
+    if not out:
+        raise RuntimeError("the neighbour index could not be built")
+    return out[0]
+
+
 def pca_basis(centred: np.ndarray, dims: int) -> np.ndarray:
     """(D, dims) float32 principal axes of the centred sample (n, D), largest variance first.
 
@@ -189,7 +208,9 @@ def build_index(
         proj[sl] = (feats - mean) @ basis
         if progress is not None:  # the tree takes about as long as the projection
             progress(0.5 * sl.stop / rows.size)
-    tree = cKDTree(proj, leafsize=32, balanced_tree=False, compact_nodes=False, copy_data=False)
+    tree = _interruptible(
+        lambda: cKDTree(proj, leafsize=32, balanced_tree=False, compact_nodes=False, copy_data=False), cancel
+    )
     if progress is not None:
         progress(1.0)
     return NeighbourIndex(tuple(feature_cols), float(tau), rows, eligible, stride, mean, basis, tree)
