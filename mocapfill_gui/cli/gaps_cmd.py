@@ -10,6 +10,7 @@ import json
 import sys
 
 from mocapfill_gui.cli.common import frames_text, pick_markers, pick_subject
+from mocapfill_gui.cli.report import gap_fields
 from mocapfill_gui.core.gaps import Gap, GapReport, find_gaps
 from mocapfill_gui.core.take import Take, load_take
 
@@ -32,22 +33,7 @@ def add_subject_options(p) -> None:
 
 
 def gap_rows(take: Take, gaps: list[Gap]) -> list[dict]:
-    return [
-        {
-            "marker": take.display_labels[g.marker],
-            "label": take.labels[g.marker],
-            "canonical": take.canonical[g.marker],
-            "subject": take.subject_of[g.marker] or None,
-            "marker_index": g.marker,
-            "first_frame": take.frame_number(g.start),
-            "last_frame": take.frame_number(g.stop - 1),
-            "frames": g.frames,
-            "seconds": round(g.frames / take.rate, 6),
-            "start_index": g.start,
-            "stop_index": g.stop,
-        }
-        for g in gaps
-    ]
+    return [{**gap_fields(take, g), "canonical": take.canonical[g.marker]} for g in gaps]
 
 
 def describe_take(take: Take) -> str:

@@ -40,9 +40,8 @@ def decide(outcome: FillOutcome, units: str, max_quality_mm: float | None) -> De
     return Decision(outcome, True, "", q)
 
 
-def gap_record(take: Take, gap: Gap, d: Decision) -> dict:
-    o = d.outcome
-    fill = o if isinstance(o, GapFill) else None
+def gap_fields(take: Take, gap: Gap) -> dict:
+    """Where a gap is, as every report and table names it (the gaps JSON, the fill report)."""
     return {
         "marker": take.display_labels[gap.marker],
         "label": take.labels[gap.marker],
@@ -54,6 +53,14 @@ def gap_record(take: Take, gap: Gap, d: Decision) -> dict:
         "seconds": round(gap.frames / take.rate, 6),
         "start_index": gap.start,
         "stop_index": gap.stop,
+    }
+
+
+def gap_record(take: Take, gap: Gap, d: Decision) -> dict:
+    o = d.outcome
+    fill = o if isinstance(o, GapFill) else None
+    return {
+        **gap_fields(take, gap),
         "method": o.method,
         "quality": None if d.quality_mm is None else round(d.quality_mm, 3),
         "unit": LENGTH_UNIT,

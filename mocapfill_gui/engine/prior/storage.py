@@ -32,6 +32,7 @@ import numpy as np
 from mocapfill_gui.core.errors import describe_os_error
 from mocapfill_gui.core.file_lock import LockTimeout, exclusive
 from mocapfill_gui.core.files import atomic_output, writer_gone, writer_tag
+from mocapfill_gui.core.take import file_sha256
 from mocapfill_gui.engine.api import UNIT_SCALE
 from mocapfill_gui.engine.prior.database import (
     Chunk,
@@ -79,14 +80,6 @@ def sample_digest(path: Path) -> str:
         for off in sorted({int(round(i * last / max(SAMPLE_BLOCKS - 1, 1))) for i in range(SAMPLE_BLOCKS)}):
             f.seek(off)
             h.update(f.read(SAMPLE_BYTES))
-    return h.hexdigest()
-
-
-def file_digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
     return h.hexdigest()
 
 
@@ -212,7 +205,7 @@ def verify_database(path: str | Path) -> list[str]:
             continue
         for w in ARRAYS:
             f = db.path / "chunks" / c.folder / f"{w}.npy"  # type: ignore[operator]
-            if file_digest(f) != stored[w]["sha256"]:
+            if file_sha256(f) != stored[w]["sha256"]:
                 problems.append(f"{f}: does not match its sha256 — damaged")
     return problems
 
@@ -318,7 +311,7 @@ def _upgrade(db: PriorDatabase) -> None:
     for c in db.chunks:
         if not c.stored:
             folder = db.path / "chunks" / c.folder  # type: ignore[operator]
-            c.stored = {w: _stored(folder, w, (folder / f"{w}.npy").stat().st_size, file_digest(folder / f"{w}.npy"))
+            c.stored = {w: _stored(folder, w, (folder / f"{w}.npy").stat().st_size, file_sha256(folder / f"{w}.npy"))
                         for w in ARRAYS}  # fmt: skip
 
 
