@@ -19,6 +19,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
 )
 from mocapfill_gui.engine.registry import method
+from mocapfill_gui.engine.subjects import fill_per_subject
 from mocapfill_gui.engine.threads import single_blas_thread
 
 log = logging.getLogger(__name__)
@@ -43,13 +44,24 @@ def fill_gaps(
 ) -> list[FillOutcome]:
     """Fill ``gaps`` with ``options.method``; one outcome per gap, in the order given.
 
-    Gaps longer than ``options.max_gap_s`` are refused up front. ``partial(outcomes, settled)``,
-    if given, receives candidates as soon as the method has them (see ``api.Partial``).
-    Raises ``Cancelled`` when ``cancel()`` turns true; the caller decides what becomes of
-    partial results it was handed (the GUI takes them back).
+    Gaps longer than ``options.max_gap_s`` are refused up front. A take of several actors is
+    filled one subject at a time (engine/subjects.py). ``partial(outcomes, settled)``, if given,
+    receives candidates as soon as the method has them (see ``api.Partial``). Raises
+    ``Cancelled`` when ``cancel()`` turns true; the caller decides what becomes of partial
+    results it was handed (the GUI takes them back).
     """
     progress = progress or _no_progress
-    cancel = cancel or _never
+    stop = cancel or _never
+    outcomes = fill_per_subject(
+        ctx, gaps, options, progress, lambda c, g, o, p, part: _fill(c, g, o, p, stop, part), partial
+    )
+    progress(1.0, "done")
+    return outcomes
+
+
+def _fill(
+    ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel, partial: Partial | None
+) -> list[FillOutcome]:
     info = method(options.method)
     refused: dict[Gap, Unfillable] = {}
     todo = []
@@ -63,7 +75,7 @@ def fill_gaps(
             refused[g] = Unfillable(
                 g,
                 info.name,
-                f"{ctx.labels[g.marker]} is seen in only {seen[g.marker]} frames of the take, too few to place it "
+                f"{ctx.name_of(g.marker)} is seen in only {seen[g.marker]} frames of the take, too few to place it "
                 f"through a {g.frames}-frame gap",
             )
         else:
@@ -91,7 +103,6 @@ def fill_gaps(
         len(refused),
         time.perf_counter() - t0,
     )
-    progress(1.0, "done")
     return [refused.get(g) or done[g] for g in gaps]
 
 

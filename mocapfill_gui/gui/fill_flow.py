@@ -29,7 +29,7 @@ class FillFlow:
             return None
         if self.refuse_if_read_only():
             return None
-        options = options or self.fill_panel.options(self.prior)
+        options = options or self.fill_panel.options(self.prior, self.label_map)
         store = self.store
         prewrite = (lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}) if store else None
         before = snapshot(self.session, gaps)
@@ -104,7 +104,7 @@ class FillFlow:
         self.statusBar().showMessage(msg, 8000)
         if failed and not fills:
             reasons = "\n".join(
-                f"- {self.session.label(u.gap)} {u.gap.start}-{u.gap.stop - 1}: {u.reason}" for u in failed[:12]
+                f"- {self.session.label(u.gap)} {self.session.frames_text(u.gap)}: {u.reason}" for u in failed[:12]
             )
             dialogs.message(
                 self, "warning", "Nothing filled", f"The {req.options.method} fill left every gap unfilled:\n{reasons}"

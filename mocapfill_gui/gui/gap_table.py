@@ -1,4 +1,6 @@
-"""The gap table: every gap with its method, quality and state; sortable, filterable by state.
+"""The gap table: every gap with its method, quality and state; sortable, filterable by state and subject.
+
+Frames are the file's own numbers (First and Last both inclusive), quality in millimetres.
 
 A flat QAbstractTableModel over the session's gap list holds every cell (rows never move in
 it), and a tree model above it shows each group of gaps that vanished together as one row
@@ -14,18 +16,29 @@ from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 
-# "Last" is the last missing frame (inclusive); the CLI's exclusive ``stop`` is Last + 1
-COLUMNS = ["Marker", "Start", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group"]
-NUMERIC = {"Start", "Last", "Frames", "Quality", "Seconds"}
+# First and Last are the file's own frame numbers, both inclusive, as the CLI prints them
+COLUMNS = ["Marker", "First", "Last", "Frames", "State", "Quality", "Method", "Seconds", "Group", "Subject"]
+NUMERIC = {"First", "Last", "Frames", "Quality", "Seconds"}
 HEADER_TIPS = {
-    "Start": "first missing frame (0-based, as in the CLI)",
-    "Last": "last missing frame, inclusive (the CLI's exclusive 'stop' is Last + 1)",
-    "Frames": "length of the gap in frames",
-    "Quality": "estimated error of the fill in the take's units (lower is better); hover a row for its basis",
+    "Subject": "the actor the marker belongs to",
+    "First": "first missing frame, numbered as in the file (and in Nexus or QTM)",
+    "Last": "last missing frame, inclusive, numbered as in the file",
+    "Frames": "length of the gap in frames (Last - First + 1)",
+    "Quality": "estimated RMS error of the fill in mm (lower is better); hover a row for its basis",
     "Method": "fill method; 'auto:x' means auto chose x by a local test",
     "Group": "gaps filled together in one solve",
 }
-WIDTHS = {"Marker": 72, "Start": 46, "Last": 46, "Frames": 50, "State": 76, "Method": 84, "Quality": 56, "Seconds": 56}
+WIDTHS = {
+    "Marker": 72,
+    "Subject": 64,
+    "First": 50,
+    "Last": 50,
+    "Frames": 50,
+    "State": 76,
+    "Method": 84,
+    "Quality": 56,
+    "Seconds": 56,
+}
 SORT_ROLE = QtCore.Qt.UserRole + 1
 GAP_ROLE = QtCore.Qt.UserRole + 2
 GROUP_ROLE = QtCore.Qt.UserRole + 3  # every gap a row stands for (a group row: all its members)
@@ -54,18 +67,22 @@ class GapTableModel(QtCore.QAbstractTableModel):
         self.rows: dict[Gap, int] = {}
         self.static: dict[str, list] = {}
         self.refining: set[Gap] = set()  # gaps a running fill may still change
+        self.to_mm = 1.0  # the take's length unit in mm: quality is shown in mm
 
-    def set_session(self, session: ReviewSession | None) -> None:
+    def set_session(self, session: ReviewSession | None, to_mm: float = 1.0) -> None:
         self.beginResetModel()
         self.session = session
+        self.to_mm = float(to_mm)
         self.gaps = list(session.gaps) if session else []
         self.rows = {g: i for i, g in enumerate(self.gaps)}
         # columns that never change, by row: sorting 20,000 gaps asks for them ~500,000 times
         rate = session.rate if session else 1.0
+        first = session.first_frame if session else 0
         self.static = {
             "Marker": [session.label(g) for g in self.gaps] if session else [],
-            "Start": [g.start for g in self.gaps],
-            "Last": [g.stop - 1 for g in self.gaps],
+            "Subject": [session.subject(g) for g in self.gaps] if session else [],
+            "First": [first + g.start for g in self.gaps],
+            "Last": [first + g.stop - 1 for g in self.gaps],
             "Frames": [g.frames for g in self.gaps],
             "Seconds": [g.frames / rate for g in self.gaps],
         }
@@ -100,7 +117,8 @@ class GapTableModel(QtCore.QAbstractTableModel):
         c = e.candidate
         if c is None:
             return None if name == "Quality" else ""
-        return {"Quality": c.quality, "Method": c.method, "Group": c.group}[name]
+        quality = None if c.quality is None else c.quality * self.to_mm
+        return {"Quality": quality, "Method": c.method, "Group": c.group}[name]
 
     def data(self, index, role=QtCore.Qt.DisplayRole):
         if not index.isValid() or self.session is None or role not in ROLES:
@@ -125,7 +143,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
             if name == "Seconds":
                 return f"{v:.2f}"
             if name == "Quality":
-                return "" if v is None else f"{v:.2f}"
+                return "" if v is None else f"{v:.1f}"
             if name == "State" and self.gaps[row] in self.refining:  # the tooltip says more
                 return REFINING if v == State.CANDIDATE else "filling…" if v == State.UNFILLED else v
             if name == "State" and v == State.UNFILLED and self.session.entries[self.gaps[row]].note:
@@ -254,7 +272,7 @@ class GroupedModel(QtCore.QAbstractItemModel):
             if name == "Seconds":
                 return f"{v:.2f}"
             if name == "Quality":
-                return "" if v is None else f"{v:.2f}"
+                return "" if v is None else f"{v:.1f}"
             if name == "State" and any(g in fm.refining for g in gaps):
                 return REFINING if v in (State.CANDIDATE, "mixed") else "filling…"
             return v
@@ -280,15 +298,16 @@ class GroupedModel(QtCore.QAbstractItemModel):
         fm, s = self.flat, self.flat.session
         if name == "Marker":
             return f"{len(gaps)} markers"
-        if name == "Start":
-            return min(g.start for g in gaps)
+        if name == "First":
+            return s.first_frame + min(g.start for g in gaps)
         if name == "Last":
-            return max(g.stop for g in gaps) - 1
+            return s.first_frame + max(g.stop for g in gaps) - 1
         if name in ("Frames", "Seconds"):
             span = max(g.stop for g in gaps) - min(g.start for g in gaps)
             return span if name == "Frames" else span / s.rate
         if name == "Quality":
-            return s.group_quality(gaps)
+            q = s.group_quality(gaps)
+            return None if q is None else q * fm.to_mm
         values = {fm.value(r, name) for r in rows}
         if len(values) == 1:
             return values.pop()
@@ -312,6 +331,7 @@ class StateFilter(QtCore.QSortFilterProxyModel):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.states: set[str] = set(STATES)
+        self.subject: str | None = None  # show only this actor's gaps
         self.setSortRole(SORT_ROLE)
 
     def set_states(self, states) -> None:
@@ -329,10 +349,14 @@ class StateFilter(QtCore.QSortFilterProxyModel):
         flat = tree.flat
         if flat.session is None:
             return False
-        if self.states == set(STATES):
+        if self.states == set(STATES) and self.subject is None:
             return True
         rows = tree.flat_rows(tree.index(row, 0, parent))
-        return any(flat.session.state(flat.gaps[r]) in self.states for r in rows)
+        s = flat.session
+        return any(
+            s.state(flat.gaps[r]) in self.states and (self.subject is None or s.subject(flat.gaps[r]) == self.subject)
+            for r in rows
+        )
 
 
 class GapTablePanel(QtWidgets.QWidget):
@@ -341,7 +365,8 @@ class GapTablePanel(QtWidgets.QWidget):
     gap_selected = QtCore.Signal(object, bool)  # gap, whether the row stands for its whole group
     accept_requested = QtCore.Signal()
     reject_requested = QtCore.Signal()
-    accept_better_requested = QtCore.Signal(float)
+    accept_better_requested = QtCore.Signal(float)  # in mm
+    subject_changed = QtCore.Signal(object)  # the subject shown, or None for all
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -353,7 +378,7 @@ class GapTablePanel(QtWidgets.QWidget):
         self.view.setModel(self.proxy)
         self.view.setUniformRowHeights(True)  # thousands of rows lay out without measuring each
         self.view.setSortingEnabled(True)
-        self.view.sortByColumn(1, QtCore.Qt.AscendingOrder)
+        self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.AscendingOrder)
         self.view.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectRows)
         self.view.setSelectionMode(QtWidgets.QAbstractItemView.ExtendedSelection)
         self.view.setIndentation(12)
@@ -368,21 +393,28 @@ class GapTablePanel(QtWidgets.QWidget):
         self.group_box.setChecked(True)
         self.group_box.setToolTip("Show gaps that vanished together (a body part) as one row that expands")
         self.group_box.toggled.connect(self._grouping_changed)
+        self.subject_box = QtWidgets.QComboBox()
+        self.subject_box.setToolTip("show one actor's gaps (in the table and the timeline)")
+        self.subject_box.currentIndexChanged.connect(self._subject_changed)
+        self.subject_label = QtWidgets.QLabel("Subject")
         self.accept_btn = QtWidgets.QPushButton("Accept (A)")
         self.reject_btn = QtWidgets.QPushButton("Reject (R)")
         self.accept_btn.clicked.connect(self.accept_requested)
         self.reject_btn.clicked.connect(self.reject_requested)
         self.threshold = QtWidgets.QDoubleSpinBox()
-        self.threshold.setRange(0.0, 1000.0)
+        self.threshold.setRange(0.0, 1000.0)  # mm, whatever the take's units
         self.threshold.setDecimals(1)
         self.threshold.setValue(5.0)
         self.threshold.setSuffix(" mm")
+        self.threshold.setToolTip("estimated RMS error in millimetres")
         self.better_btn = QtWidgets.QPushButton("Accept all better than")
         self.better_btn.setToolTip("Accept every waiting candidate whose estimated error is below this value")
         self.better_btn.clicked.connect(lambda: self.accept_better_requested.emit(self.threshold.value()))
         top = QtWidgets.QHBoxLayout()
         top.addWidget(QtWidgets.QLabel("Show"))
         top.addWidget(self.filter, 1)
+        top.addWidget(self.subject_label)
+        top.addWidget(self.subject_box, 1)
         top.addWidget(self.group_box)
         buttons = QtWidgets.QHBoxLayout()
         for w in (self.accept_btn, self.reject_btn):
@@ -403,10 +435,26 @@ class GapTablePanel(QtWidgets.QWidget):
     def row_height(self) -> int:
         return max(1, self.view.sizeHintForRow(0) if self.proxy.rowCount() else self.view.fontMetrics().height() + 4)
 
-    def set_session(self, session: ReviewSession | None) -> None:
-        self.model.set_session(session)
+    def set_session(self, session: ReviewSession | None, to_mm: float = 1.0) -> None:
+        self.model.set_session(session, to_mm)
         self.model.refining = set()
         self.tree.rebuild()
+        subjects = list(dict.fromkeys(s for s in (session.subjects if session else []) if s))
+        several = len(subjects) > 1
+        self.subject_box.blockSignals(True)
+        self.subject_box.clear()
+        self.subject_box.addItem("all", None)
+        for name in subjects:
+            self.subject_box.addItem(name, name)
+        self.subject_box.blockSignals(False)
+        self.proxy.refilter(lambda: setattr(self.proxy, "subject", None))
+        for w in (self.subject_box, self.subject_label):
+            w.setVisible(several)
+        self.view.setColumnHidden(COLUMNS.index("Subject"), not several)
+        if several:  # rows grouped by actor, then in file order
+            self.view.sortByColumn(COLUMNS.index("Subject"), QtCore.Qt.AscendingOrder)
+        else:
+            self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.AscendingOrder)
         widths = dict(WIDTHS)
         if session is not None and session.labels:  # long labels (arriere_gauche) are read whole
             fm = self.view.fontMetrics()
@@ -437,7 +485,7 @@ class GapTablePanel(QtWidgets.QWidget):
 
     def gaps_changed(self, gaps: list[Gap]) -> None:
         rows = [self.model.rows[g] for g in gaps if g in self.model.rows]
-        if self.proxy.states == set(STATES):
+        if self.proxy.states == set(STATES) and self.proxy.subject is None:
             self.model.gaps_changed(gaps)
             self.tree.gaps_changed(rows)
             return
@@ -469,6 +517,15 @@ class GapTablePanel(QtWidgets.QWidget):
             self.proxy.set_states(PENDING)
         else:
             self.proxy.set_states((State(text),))
+
+    def set_subject(self, subject: str | None) -> None:
+        i = self.subject_box.findData(subject) if subject is not None else 0
+        self.subject_box.setCurrentIndex(max(i, 0))
+
+    def _subject_changed(self, _index: int) -> None:
+        subject = self.subject_box.currentData()
+        self.proxy.refilter(lambda: setattr(self.proxy, "subject", subject))
+        self.subject_changed.emit(subject)
 
     def _current_changed(self, current, _previous) -> None:
         if current.isValid():

@@ -15,10 +15,11 @@ import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.skeleton import sticks_for
+from mocapfill_gui.core.skeleton import sticks_by_subject
 from mocapfill_gui.engine.api import FillContext, FillError
 from mocapfill_gui.engine.classic.fills import donor_candidates
 from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine.subjects import split_by_subject
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.curves import CurvesPanel
 from mocapfill_gui.gui.file_actions import FileActions
@@ -64,6 +65,10 @@ class MainWindow(FileActions, FillFlow, QtWidgets.QMainWindow):
         self.selection: list[Gap] = []  # what F, A and R act on: its group, or the rows picked in the table
         self.last_cancel_s: float | None = None  # Cancel pressed to the fill stopped, for the benchmark
         self.prior = None  # None, or a list of database/C3D paths
+        self.prior_pinned = False  # given on the command line: kept for every take
+        self.label_map: tuple[tuple[str, str], ...] = ()  # take label -> database label
+        self._prior_labels: list[str] = []  # the current prior database's labels, once checked
+        self._last_prior_tried: list[str] | None = None
         self.demo = False
         self.display: np.ndarray | None = None  # take positions with candidate/accepted fills put in
         self.filled: np.ndarray | None = None
@@ -128,10 +133,13 @@ class MainWindow(FileActions, FillFlow, QtWidgets.QMainWindow):
         self.table.accept_requested.connect(self.accept)
         self.table.reject_requested.connect(self.reject)
         self.table.accept_better_requested.connect(self.accept_better)
+        self.table.subject_changed.connect(self.timeline.set_subject_filter)
         self.fill_panel.fill_selected.connect(self.fill_selected)
         self.fill_panel.fill_pending.connect(self.fill_pending)
         self.fill_panel.cancel_requested.connect(self.cancel_work)
         self.fill_panel.choose_prior.connect(self.open_prior_dialog)
+        self.fill_panel.build_here.connect(self.build_prior_here)
+        self.fill_panel.edit_label_map.connect(self.edit_label_map)
         self.fill_panel.method_changed.connect(lambda _m: self._rank_donors())
         self.fills.progress.connect(self.fill_panel.show_progress)
         self.fills.busy_changed.connect(self.fill_panel.set_busy)
@@ -163,12 +171,21 @@ class MainWindow(FileActions, FillFlow, QtWidgets.QMainWindow):
         session.autosave = (lambda s: self._autosave(save, s)) if save else None
         session.listeners.append(self._gaps_changed)
         self._apply_fills(session.gaps)
-        self.timeline.set_session(session, take.canonical, take.n_frames, take.rate, no_data=self.no_data)
-        self.curves.set_take(self.display, session)
-        self.view3d.set_take(self.display, self.filled, sticks_for(take.canonical, take.positions), take.units)
-        self.table.set_session(session)
-        self.table.threshold.setSuffix(f" {take.units}" if take.units in ("mm", "cm", "m") else "")
-        self.fill_panel.set_labels(take.canonical)
+        labels, subjects = take.display_labels, take.subject_of
+        self.timeline.set_session(
+            session,
+            labels,
+            take.n_frames,
+            take.rate,
+            no_data=self.no_data,
+            subjects=subjects,
+            first_frame=take.first_frame,
+        )
+        self.curves.set_take(self.display, session, take.units, self.fill_context().to_mm)
+        sticks = sticks_by_subject(take.canonical, subjects, take.positions)
+        self.view3d.set_take(self.display, self.filled, sticks, take.units, subjects=subjects)
+        self.table.set_session(session, self.fill_context().to_mm)
+        self.fill_panel.set_labels(labels)
         self.playback.reset(take.n_frames, take.rate)
         self._update_title()
         self._update_status()
@@ -275,7 +292,11 @@ class MainWindow(FileActions, FillFlow, QtWidgets.QMainWindow):
         self.curves.set_frame(frame)
         self.view3d.set_frame(frame)
         if self.take is not None:
-            self.status_frame.setText(f"| frame {frame} / {self.take.n_frames - 1} | {frame / self.take.rate:.2f} s")
+            t = self.take
+            self.status_frame.setText(
+                f"| frame {t.frame_number(frame)} of {t.frame_number(0)}..{t.frame_number(t.n_frames - 1)} "
+                f"| {frame / t.rate:.2f} s"
+            )
 
     # -- selection ---------------------------------------------------------------------
     def select_gap(self, gap: Gap | None, from_table: bool = False, whole_group: bool = True) -> None:
@@ -330,8 +351,11 @@ class MainWindow(FileActions, FillFlow, QtWidgets.QMainWindow):
         method = self.fill_panel.method.currentText()
         if self.take is None or self.selected is None or not METHODS[method].takes_donors:
             return
-        try:
-            ranked = donor_candidates(self.fill_context(), self.selected, method)
+        part = next(p for p in split_by_subject(self.fill_context()) if self.selected.marker in p.columns)
+        try:  # within the selected marker's actor, named as the take names them (Ben:LWRB)
+            ranked = donor_candidates(part.ctx, part.local(self.selected), method)
+            names = {lab: part.ctx.name_of(i) for i, lab in enumerate(part.ctx.labels)}
+            ranked = [(names.get(lab, lab), score) for lab, score in ranked]
         except FillError as e:  # a gap with no usable donor: offer every marker, say why
             self.fill_panel.set_donor_candidates(None)
             self.fill_panel.donor_note.setText(f"donors: automatic ({e})")
@@ -390,8 +414,12 @@ class MainWindow(FileActions, FillFlow, QtWidgets.QMainWindow):
     def _decide(self, decision, whole_groups: bool) -> bool:
         return self._push(lambda: Decide(self.session, self.target_gaps(whole_groups), decision))
 
-    def accept_better(self, max_error: float) -> bool:
-        return self._push(lambda: accept_better_than(self.session, max_error))
+    def accept_better(self, max_error_mm: float) -> bool:
+        """``max_error_mm`` as the threshold box shows it; qualities are in the take's units."""
+        if self.take is None:
+            return False
+        limit = max_error_mm / self.fill_context().to_mm
+        return self._push(lambda: accept_better_than(self.session, limit, text_limit=f"{max_error_mm:g} mm"))
 
     # -- fills -------------------------------------------------------------------------
     def fill_selected(self):

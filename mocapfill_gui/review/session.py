@@ -65,12 +65,26 @@ Listener = Callable[[list[Gap]], None]
 class ReviewSession:
     """All gaps of one take (in ``find_gaps`` order) and what has been decided about them."""
 
-    def __init__(self, take_path: str, sha256: str, gaps: Iterable[Gap], labels: list[str], n_frames: int, rate: float):
+    def __init__(
+        self,
+        take_path: str,
+        sha256: str,
+        gaps: Iterable[Gap],
+        labels: list[str],
+        n_frames: int,
+        rate: float,
+        first_frame: int = 0,
+        subjects: list[str] | None = None,
+    ):
+        """``labels``: how the technician knows each marker; ``first_frame``: the file's number
+        of frame index 0; ``subjects``: the actor of each marker ("" none)."""
         self.take_path = str(take_path)
         self.sha256 = sha256
         self.labels = list(labels)
         self.n_frames = int(n_frames)
         self.rate = float(rate)
+        self.first_frame = int(first_frame)
+        self.subjects = list(subjects) if subjects is not None else [""] * len(self.labels)
         self.entries: dict[Gap, GapEntry] = {g: GapEntry(g) for g in gaps}
         self.gaps: list[Gap] = list(self.entries)
         self.listeners: list[Listener] = []
@@ -139,6 +153,13 @@ class ReviewSession:
             sq += c.quality**2 * g.frames
             frames += g.frames
         return float(np.sqrt(sq / frames)) if frames else None
+
+    def subject(self, gap: Gap) -> str:
+        return self.subjects[gap.marker] if 0 <= gap.marker < len(self.subjects) else ""
+
+    def frames_text(self, gap: Gap) -> str:
+        """The gap's frames as the file numbers them, first..last inclusive."""
+        return f"{self.first_frame + gap.start}..{self.first_frame + gap.stop - 1}"
 
     # -- changes -----------------------------------------------------------------------
     def execute(self, cmd: Command) -> None:
@@ -262,9 +283,9 @@ class Decide:
         self.before = _snapshot(session, self.gaps)
         n = len(self.gaps)
         verb = {ACCEPTED: "Accept", REJECTED: "Reject", None: "Reopen"}[decision]
-        first = self.gaps[0]  # frames first-last, both inclusive, as the table and timeline show them
+        first = self.gaps[0]  # frames first..last, the file's numbers, as the table and timeline show them
         self.text = text or (
-            f"{verb} {session.label(first)} {first.start}-{first.stop - 1}" if n == 1 else f"{verb} {n} gaps"
+            f"{verb} {session.label(first)} {session.frames_text(first)}" if n == 1 else f"{verb} {n} gaps"
         )
 
     def do(self, session: ReviewSession) -> list[Gap]:
@@ -282,8 +303,9 @@ def _nothing_to_do(decision: State | None) -> str:
     return f"nothing to change: the selected gaps are already {decision or 'pending'}"
 
 
-def accept_better_than(session: ReviewSession, max_error: float) -> Decide:
-    """Accept every waiting candidate whose estimated error is below ``max_error``."""
+def accept_better_than(session: ReviewSession, max_error: float, text_limit: str = "") -> Decide:
+    """Accept every waiting candidate whose estimated error is below ``max_error`` (the take's
+    units); ``text_limit`` is the limit as the technician gave it, for the undo text."""
     good = [
         g
         for g, e in session.entries.items()
@@ -292,7 +314,9 @@ def accept_better_than(session: ReviewSession, max_error: float) -> Decide:
         and e.candidate.quality is not None
         and e.candidate.quality < max_error
     ]
-    return Decide(session, good, ACCEPTED, text=f"Accept {len(good)} fills better than {max_error:g}")
+    return Decide(
+        session, good, ACCEPTED, text=f"Accept {len(good)} fills better than {text_limit or f'{max_error:g}'}"
+    )
 
 
 class History:

@@ -353,9 +353,10 @@ def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> se
     return {int(i) for i in np.argsort(size, kind="stable")[::-1][:n]}
 
 
-def _unit_words(unit: Unit, i: int, n: int) -> str:
+def _unit_words(ctx: FillContext, unit: Unit, i: int, n: int) -> str:
     gaps = len(unit.gaps)
-    return f"frames {unit.start}-{unit.stop - 1}, {gaps} gap{'s' if gaps != 1 else ''} (part {i + 1} of {n}): "
+    frames = ctx.frames_text(unit.start, unit.stop)
+    return f"frames {frames}, {gaps} gap{'s' if gaps != 1 else ''} (part {i + 1} of {n}): "
 
 
 def run_prior(
@@ -406,7 +407,10 @@ def run_prior(
         if cancel():
             raise Cancelled()
         runner.say = scaled(
-            progress, lo + span * at / total, lo + span * (at + weight[i]) / total, _unit_words(unit, i, len(units))
+            progress,
+            lo + span * at / total,
+            lo + span * (at + weight[i]) / total,
+            _unit_words(ctx, unit, i, len(units)),
         )
         runner.say(0.0, "")
         outs = runner.unit(unit, i in specific)
