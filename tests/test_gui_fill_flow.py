@@ -58,7 +58,7 @@ def test_a_body_part_is_filled_shown_and_decided_as_one(qtbot, make_window, gui_
     q = w.session.group_quality(arms)
     assert q is not None and min(w.session.entry(g).candidate.quality for g in arms) <= q
     quality = w.table.proxy.index(row.row(), 5)
-    assert w.table.proxy.data(quality) == f"{q:.2f}"
+    assert w.table.proxy.data(quality) == f"{q * w.fill_context().to_mm:.1f}"  # mm, one decimal
 
     wrist = next(g for g in arms if w.session.label(g) == "RWRA")
     w.select_gap(wrist)

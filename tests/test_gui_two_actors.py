@@ -38,10 +38,12 @@ def test_two_actors_reviewed_and_exported_end_to_end(qtbot, make_window, gui_env
     assert not any(w.take.subject_of[a] != w.take.subject_of[b] for a, b in w.view3d.sticks)
     # the subject filter: table and timeline show one actor
     w.table.set_subject("Anna")
-    assert w.table.proxy.rowCount() == 5 and tl.row_labels[0] == "Anna:C7" and len(tl.row_labels) == 41
+    shown = w.table.visible_gaps()  # Anna's five forearm gaps: one group row that expands
+    assert len(shown) == 5 and {w.session.subject(g) for g in shown} == {"Anna"}
+    assert tl.row_labels[0] == "Anna:C7" and len(tl.row_labels) == 41
     assert all(w.session.subject(g) == "Anna" for g in w.table.visible_gaps())
     w.table.set_subject(None)
-    assert w.table.proxy.rowCount() == 10 and len(tl.row_labels) == 82
+    assert len(w.table.visible_gaps()) == 10 and w.table.proxy.rowCount() == 2 and len(tl.row_labels) == 82
     # frames as the file numbers them (the take starts at frame 100)
     g = w.selected
     assert f"{100 + g.start}..{100 + g.stop - 1}" in w.curves.plots[0].titleLabel.text

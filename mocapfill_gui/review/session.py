@@ -123,9 +123,14 @@ class ReviewSession:
     # -- groups: gaps that vanished together (a body part), reviewed as one -----------------
     @property
     def groups(self) -> list[tuple[Gap, ...]]:
-        """Every gap in exactly one group, in take order; the same grouping ``auto`` uses."""
+        """Every gap in exactly one group, in take order; the same grouping ``auto`` uses, which
+        (like every fill) runs per actor: two actors' gaps never share a group."""
         if self._groups is None:
-            self._groups = [tuple(gr.gaps) for gr in group_gaps(self.gaps)]
+            by_subject: dict[str, list[Gap]] = {}
+            for g in self.gaps:
+                by_subject.setdefault(self.subject(g), []).append(g)
+            found = [tuple(gr.gaps) for mine in by_subject.values() for gr in group_gaps(mine)]
+            self._groups = sorted(found, key=lambda grp: (min(g.start for g in grp), min(g.marker for g in grp)))
             self._group_of = {g: grp for grp in self._groups for g in grp}
         return self._groups
 
