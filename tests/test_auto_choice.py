@@ -27,15 +27,17 @@ def ctx85():
 def test_grouping_links_gaps_that_vanish_together_only():
     body = [Gap(1, 100, 220), Gap(2, 102, 218), Gap(3, 110, 230)]
     chain = [Gap(4, 300, 310), Gap(5, 308, 330), Gap(6, 328, 350)]  # merely touching
-    groups = group_gaps(body + chain)
-    assert sorted(len(g.gaps) for g in groups) == [1, 1, 1, 3]
+    flicker = [Gap(7, 500, 1500), Gap(8, 900, 920)]  # a blip inside a long absence
+    groups = group_gaps(body + chain + flicker)
+    assert sorted(len(g.gaps) for g in groups) == [1, 1, 1, 1, 1, 3]
     assert {g.marker for g in groups[0].gaps} == {1, 2, 3} and (groups[0].start, groups[0].stop) == (100, 230)
 
 
 def test_tests_are_placed_on_visible_data_and_never_overlap_per_marker():
     visible = np.ones((1000, 4), bool)
     visible[400:500, 0] = False
-    groups = group_gaps([Gap(0, 400, 500), Gap(1, 450, 470)])
+    groups = group_gaps([Gap(0, 400, 500), Gap(1, 420, 490)])
+    assert len(groups) == 1
     for side in (-1, 1):
         placed = place_tests(groups, visible, side)
         hidden = np.zeros_like(visible)
@@ -44,7 +46,7 @@ def test_tests_are_placed_on_visible_data_and_never_overlap_per_marker():
                 assert visible[t.start - 1 : t.stop + 1, t.marker].all()
                 assert not hidden[t.start : t.stop, t.marker].any()
                 hidden[t.start : t.stop, t.marker] = True
-                assert (t.stop <= 400) if side < 0 else (t.start >= 470)
+                assert (t.stop <= 400) if side < 0 else (t.start >= 490)
 
 
 def test_auto_picks_rigid_for_a_head_marker_and_records_why(ctx85):
@@ -85,3 +87,49 @@ def test_auto_falls_back_when_methods_refuse(ctx85):
     (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC))
     assert isinstance(out, GapFill) and out.params["chosen"] in ("rigid", "pattern")
     assert out.params["scores"]["linear"] is None and out.params["scores"]["spline"] is None
+
+
+def test_auto_hands_over_results_as_it_goes_and_reports_honest_progress(ctx85):
+    """Classic choices first, the prior's where it wins later; every gap settled by the end,
+    and the final answer is what was last handed over."""
+    arms = [ctx85.labels.index(m) for m in ("LELB", "LWRA", "LWRB", "LFRM", "LFIN")]
+    cut = cut_at(ctx85, arms, 1500, 1620)
+    single = cut_at(cut.ctx, [ctx85.labels.index("RKNE")], 3000, 3060)
+    gaps = cut.gaps + single.gaps
+    handed: list[tuple[list, list]] = []
+    progress: list[tuple[float, str]] = []
+    out = fill_gaps(
+        single.ctx,
+        gaps,
+        FillOptions(method="auto"),
+        progress=lambda f, m: progress.append((f, m)),
+        partial=lambda o, s: handed.append((list(o), list(s))),
+    )
+    assert handed and all(isinstance(o, GapFill) for o, _ in [(o, s) for outs, s in handed for o in outs])
+    first = handed[0][0]
+    assert first and all(o.params["scores"].get("prior") is None for o in first)  # the classic choice came first
+    settled = {g for _, s in handed for g in s}
+    assert settled == set(gaps)
+    last = {}
+    for outs, _ in handed:
+        for o in outs:
+            last[o.gap] = o
+    assert all(last[o.gap] is o for o in out)  # nothing new at the end: the front end saw it all
+    fractions = [f for f, _ in progress]
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0
+    assert any(m.startswith("testing rigid") for _, m in progress) and any("prior" in m for _, m in progress)
+    quality = {o.gap: o.quality for o in out}
+    group = out[0].params["group_quality"]
+    assert group is not None and min(quality[g] for g in cut.gaps) <= group <= max(quality[g] for g in cut.gaps)
+
+
+def test_auto_cancels_in_the_middle_of_the_prior(ctx85):
+    calls = {"n": 0}
+
+    def cancel():
+        calls["n"] += 1
+        return calls["n"] > 60  # well past the classic stage
+
+    cut = cut_at(ctx85, [ctx85.labels.index(m) for m in ("LELB", "LWRA", "LFIN")], 1500, 1740)
+    with pytest.raises(Cancelled):
+        fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto"), cancel=cancel)

@@ -14,11 +14,13 @@ from mocapfill_gui.engine.api import (
     FillContext,
     FillOptions,
     FillOutcome,
+    Partial,
     Progress,
     Unfillable,
 )
 from mocapfill_gui.engine.registry import method
 from mocapfill_gui.engine.subjects import fill_per_subject
+from mocapfill_gui.engine.threads import single_blas_thread
 
 log = logging.getLogger(__name__)
 SEEN_RATIO = 20  # a marker seen for fewer than 1/20 of a gap's length has no placement to carry through it
@@ -38,22 +40,27 @@ def fill_gaps(
     options: FillOptions,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
+    partial: Partial | None = None,
 ) -> list[FillOutcome]:
     """Fill ``gaps`` with ``options.method``; one outcome per gap, in the order given.
 
     Gaps longer than ``options.max_gap_s`` are refused up front. A take of several actors is
-    filled one subject at a time (engine/subjects.py). Raises ``Cancelled`` when ``cancel()``
-    turns true; nothing partial is returned then.
+    filled one subject at a time (engine/subjects.py). ``partial(outcomes, settled)``, if given,
+    receives candidates as soon as the method has them (see ``api.Partial``). Raises
+    ``Cancelled`` when ``cancel()`` turns true; the caller decides what becomes of partial
+    results it was handed (the GUI takes them back).
     """
     progress = progress or _no_progress
     stop = cancel or _never
-    outcomes = fill_per_subject(ctx, gaps, options, progress, lambda c, g, o, p: _fill(c, g, o, p, stop))
+    outcomes = fill_per_subject(
+        ctx, gaps, options, progress, lambda c, g, o, p, part: _fill(c, g, o, p, stop, part), partial
+    )
     progress(1.0, "done")
     return outcomes
 
 
 def _fill(
-    ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel
+    ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Progress, cancel: Cancel, partial: Partial | None
 ) -> list[FillOutcome]:
     info = method(options.method)
     refused: dict[Gap, Unfillable] = {}
@@ -75,9 +82,12 @@ def _fill(
             todo.append(g)
     if cancel():
         raise Cancelled()
+    if partial is not None and refused:
+        partial(list(refused.values()), list(refused))
     t0 = time.perf_counter()
     try:
-        done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel)} if todo else {}
+        with single_blas_thread():
+            done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel, partial)} if todo else {}
     except Cancelled:
         log.info(
             "%s fill of %d gaps in %s cancelled after %.2f s", info.name, len(todo), ctx.name, time.perf_counter() - t0

@@ -95,8 +95,8 @@ def relabel(ctx: FillContext, pairs: Pairs) -> FillContext:
 def with_label_map(runner: MethodRunner) -> MethodRunner:
     """``runner`` matching the database through ``options.label_map``."""
 
-    def run(ctx: FillContext, gaps, options: FillOptions, progress, cancel) -> list[FillOutcome]:
-        return runner(relabel(ctx, options.label_map), gaps, options, progress, cancel)
+    def run(ctx: FillContext, gaps, options: FillOptions, progress, cancel, partial=None) -> list[FillOutcome]:
+        return runner(relabel(ctx, options.label_map), gaps, options, progress, cancel, partial)
 
     return run
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import FillContext, FillError, FillOptions, FillOutcome, PoseBlock, Unfillable
+from mocapfill_gui.engine.api import FillContext, FillError, FillOptions, FillOutcome, Partial, PoseBlock, Unfillable
 
 
 @dataclass
@@ -76,16 +76,24 @@ def split_by_subject(ctx: FillContext) -> list[SubjectPart]:
     return parts
 
 
-Runner = Callable[[FillContext, list[Gap], FillOptions, Callable[[float, str], None]], list[FillOutcome]]
+Runner = Callable[
+    [FillContext, list[Gap], FillOptions, Callable[[float, str], None], Partial | None], list[FillOutcome]
+]
 
 
 def fill_per_subject(
-    ctx: FillContext, gaps: list[Gap], options: FillOptions, progress: Callable[[float, str], None], run: Runner
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    progress: Callable[[float, str], None],
+    run: Runner,
+    partial: Partial | None = None,
 ) -> list[FillOutcome]:
-    """``run`` once per subject that has gaps; outcomes in the order of ``gaps``."""
+    """``run`` once per subject that has gaps; outcomes in the order of ``gaps``. Partial results
+    of each subject's run reach ``partial`` lifted to the whole take, like the outcomes."""
     parts = split_by_subject(ctx)
     if len(parts) == 1:
-        return run(ctx, gaps, options, progress)
+        return run(ctx, gaps, options, progress, partial)
     owner = np.empty(ctx.n_markers, dtype=np.int64)
     for i, part in enumerate(parts):
         owner[part.columns] = i
@@ -104,6 +112,12 @@ def fill_per_subject(
             done.update({g: Unfillable(g, options.method, e.problem) for g in mine})
             continue
         local = [part.local(g) for g in mine]
-        for g, out in zip(mine, run(part.ctx, local, opts, report)):
+        whole_gap = dict(zip(local, mine))
+
+        def lifted(outcomes, settled, part=part, whole_gap=whole_gap) -> None:
+            if partial is not None:
+                partial([part.lift(o, whole_gap[o.gap]) for o in outcomes], [whole_gap[g] for g in settled])
+
+        for g, out in zip(mine, run(part.ctx, local, opts, report, lifted if partial is not None else None)):
             done[g] = part.lift(out, g)
     return [done[g] for g in gaps]

@@ -64,8 +64,9 @@ class WindowLayout:
         """Room for ``MIN_TABLE_ROWS`` rows besides the filter row, the header, a horizontal
         scroll bar and the decision buttons."""
         t = self.table
-        rows = t.view.verticalHeader().defaultSectionSize() * MIN_TABLE_ROWS
-        header = t.view.horizontalHeader().sizeHint().height() if hasattr(t.view, "horizontalHeader") else 24
+        row = max(t.view.fontMetrics().height() + 6, t.view.sizeHintForRow(0))  # a tree row: the font and margins
+        rows = row * MIN_TABLE_ROWS
+        header = t.view.header().sizeHint().height()
         bar = t.view.style().pixelMetric(QtWidgets.QStyle.PM_ScrollBarExtent)
         return rows + header + bar + t.filter.sizeHint().height() + t.accept_btn.sizeHint().height() + 24
 

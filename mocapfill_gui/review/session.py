@@ -9,7 +9,7 @@ changed and hands itself to the autosave hook, so a decision is on disk before t
 from __future__ import annotations
 
 import uuid
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Protocol
@@ -18,6 +18,7 @@ import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill, Unfillable
+from mocapfill_gui.engine.grouping import group_gaps
 
 
 class State(StrEnum):
@@ -95,6 +96,8 @@ class ReviewSession:
         # the prior chosen for this take ({"paths": [...], "label_map": [[take, db], ...]}), kept
         # with its review so it comes back with the take, whatever else is remembered
         self.prior_choice: dict | None = None
+        self._groups: list[tuple[Gap, ...]] | None = None
+        self._group_of: dict[Gap, tuple[Gap, ...]] | None = None
 
     # -- queries -----------------------------------------------------------------------
     def entry(self, gap: Gap) -> GapEntry:
@@ -123,6 +126,45 @@ class ReviewSession:
 
     def label(self, gap: Gap) -> str:
         return self.labels[gap.marker] if 0 <= gap.marker < len(self.labels) else str(gap.marker)
+
+    # -- groups: gaps that vanished together (a body part), reviewed as one -----------------
+    @property
+    def groups(self) -> list[tuple[Gap, ...]]:
+        """Every gap in exactly one group, in take order; the same grouping ``auto`` uses, which
+        (like every fill) runs per actor: two actors' gaps never share a group."""
+        if self._groups is None:
+            by_subject: dict[str, list[Gap]] = {}
+            for g in self.gaps:
+                by_subject.setdefault(self.subject(g), []).append(g)
+            found = [tuple(gr.gaps) for mine in by_subject.values() for gr in group_gaps(mine)]
+            self._groups = sorted(found, key=lambda grp: (min(g.start for g in grp), min(g.marker for g in grp)))
+            self._group_of = {g: grp for grp in self._groups for g in grp}
+        return self._groups
+
+    def group_of(self, gap: Gap) -> tuple[Gap, ...]:
+        self.groups  # noqa: B018 - computes the grouping once
+        assert self._group_of is not None
+        return self._group_of.get(gap, (gap,))
+
+    def with_groups(self, gaps: Iterable[Gap]) -> list[Gap]:
+        """``gaps`` and every gap grouped with them, in the order first met."""
+        out: dict[Gap, None] = {}
+        for g in gaps:
+            for h in self.group_of(g):
+                out[h] = None
+        return list(out)
+
+    def group_quality(self, gaps: Iterable[Gap]) -> float | None:
+        """One figure for a group: the frame-weighted RMS of its candidates' estimates (None
+        while any member has no candidate or no estimate)."""
+        sq = frames = 0.0
+        for g in gaps:
+            c = self.entries[g].candidate
+            if c is None or c.quality is None or not np.isfinite(c.quality):
+                return None
+            sq += c.quality**2 * g.frames
+            frames += g.frames
+        return float(np.sqrt(sq / frames)) if frames else None
 
     def subject(self, gap: Gap) -> str:
         return self.subjects[gap.marker] if 0 <= gap.marker < len(self.subjects) else ""
@@ -229,7 +271,7 @@ class SetCandidates:
         fills: Iterable[GapFill],
         text: str = "",
         ids: dict[Gap, str] | None = None,
-        keep_previous: bool = False,
+        keep_previous: bool | Collection[Gap] = False,
     ):
         """``ids``: candidate ids whose values the autosave already wrote (``ReviewStore.prewrite``)."""
         self.fills = [f for f in fills if f.gap in session.entries]
@@ -246,7 +288,8 @@ class SetCandidates:
     def do(self, session: ReviewSession) -> list[Gap]:
         for f in self.fills:
             e = session.entries[f.gap]
-            if not self.keep_previous and e.candidate is not None and e.candidate is not f:
+            keep = self.keep_previous if isinstance(self.keep_previous, bool) else f.gap in self.keep_previous
+            if not keep and e.candidate is not None and e.candidate is not f:
                 e.previous, e.previous_id = e.candidate, e.candidate_id
             e.candidate, e.candidate_id, e.decision, e.note = f, self.ids[f.gap], None, ""
         return list(self.ids)
@@ -281,6 +324,29 @@ class SwapCandidates:
             e.candidate_id, e.previous_id = e.previous_id, e.candidate_id
             e.decision = None
         return list(self.gaps)
+
+    def undo(self, session: ReviewSession) -> list[Gap]:
+        return _put_back(session, self.before)
+
+
+def snapshot(session: ReviewSession, gaps: Iterable[Gap]) -> dict[Gap, _Snapshot]:
+    """What ``gaps`` hold now (candidate, its id, decision), for ``TakeBack``."""
+    return _snapshot(session, gaps)
+
+
+class TakeBack:
+    """Put gaps back as a snapshot had them: the candidates a cancelled fill had shown go."""
+
+    def __init__(self, session: ReviewSession, target: dict[Gap, _Snapshot], text: str = ""):
+        self.target = {g: v for g, v in target.items() if g in session.entries}
+        if not self.target:
+            raise ValueError("nothing to take back")
+        self.before = _snapshot(session, self.target)
+        n = len(self.target)
+        self.text = text or f"Take back {n} candidate{'s' if n != 1 else ''} of a cancelled fill"
+
+    def do(self, session: ReviewSession) -> list[Gap]:
+        return _put_back(session, self.target)
 
     def undo(self, session: ReviewSession) -> list[Gap]:
         return _put_back(session, self.before)
