@@ -73,16 +73,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.prior:
         win.set_prior(args.prior, check=False, remember=False)
         win.prior_pinned = True  # for every take of this session, whatever is remembered
+    # the window paints at once; the take (and then the prior) load in the pool with a note over it
     if args.demo:
-        win.open_demo()
+        win.open_demo(background=True)
     elif args.file:
-        win.open_take(args.file)
-    if args.prior:
-        win.set_prior(args.prior, remember=False)
+        win.open_take(args.file, background=True)
     smoke = os.environ.get("MOCAPFILL_SMOKE_EXIT_MS")
     if smoke:  # packaging and CI check: report what is open, then quit
 
         def report_and_quit():
+            if win.busy.active and time.perf_counter() - started < 120:
+                QtCore.QTimer.singleShot(100, report_and_quit)  # still opening: report what it opens
+                return
             gaps = len(win.session.gaps) if win.session else 0
             print(
                 f"window: {win.windowTitle()} | gaps: {gaps} | ready after {time.perf_counter() - started:.2f} s",

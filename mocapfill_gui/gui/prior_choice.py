@@ -202,9 +202,12 @@ class PriorChoice:
 
         call = BackgroundCall(check, self)
         self.statusBar().showMessage("reading the prior database…")
+        self.busy.start("prior", f"Reading the prior {Path(paths[0]).name}" + (" …" if len(paths) > 1 else ""))
         take = self.take
 
         def ok(db):
+            if self._prior_check is call:
+                self.busy.stop("prior")
             if self.take is not take or self.prior != list(paths):
                 return  # the take or the prior changed while this check ran: it answers nothing now
             if isinstance(db, MarkerSetMismatch):
@@ -221,6 +224,8 @@ class PriorChoice:
             self.prior_checked.emit(True)
 
         def bad(message: str):
+            if self._prior_check is call:
+                self.busy.stop("prior")
             if self.take is not take:
                 return
             if self.prior == list(paths):
