@@ -89,6 +89,8 @@ SHORTCUTS = [
     ("N / P", "Next / previous gap (a group of gaps is one step)"),
     ("F", "Fill the selected gap(s), each with its whole group"),
     ("Shift+F", "Fill the selected gap only"),
+    ("B", "Switch to the gap's other candidate (the one a refill replaced) and back"),
+    ("Ctrl+1 / Ctrl+2 / Ctrl+3", "Neighbour poses overlaid on the actor / side by side / hidden"),
     ("Space", "Play / pause"),
     ("Left / Right", "Step one frame back / forward"),
     ("L", "Loop over the selected gap"),
@@ -98,6 +100,8 @@ SHORTCUTS = [
     ("Timeline: click", "Select the gap under the cursor (with its group) and move the playhead there"),
     ("Timeline: Shift+click", "Select that gap alone"),
     ("3-D view: drag / wheel", "Orbit / zoom the camera"),
+    ("3-D view: hover / click", "Name the marker / review its gap at the playhead"),
+    ("Drop a .c3d file on the window", "Open it"),
 ]
 SHORTCUT_NOTE = "Single-key shortcuts do not act while you type in a number field."
 

@@ -531,3 +531,5 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         if paths:
             ev.acceptProposedAction()
             self.open_take(Path(paths[0]), background=True)
+            if len(paths) > 1:  # one take at a time: say which, rather than open the others unseen
+                self.statusBar().showMessage(f"opening {Path(paths[0]).name}, the first of {len(paths)} dropped", 8000)

@@ -62,6 +62,7 @@ def build_menus(win) -> None:
     _action(win, e, "Fill this gap only", win.fill_one, "Shift+F")
     e.addSeparator()
     _action(win, e, "Fill all &pending", win.fill_pending)
+    _action(win, e, "Switch to the other candidate (A/B)", win.switch_candidate, "B")
     e.addSeparator()
     _action(win, e, "&Next gap", partial(win.step_gap, 1), "N")
     _action(win, e, "&Previous gap", partial(win.step_gap, -1), "P")
@@ -72,6 +73,15 @@ def build_menus(win) -> None:
     _action(win, v, "Step &forward", partial(win.playback.step, 1), "Right")
     win.loop_action = _action(win, v, "&Loop over selected gap", lambda on: win._set_loop(), "L", checkable=True)
     win.follow_action = _action(win, v, "F&ollow the actor", _follow(win), checkable=True)
+    n = v.addMenu("&Neighbour poses")
+    group = QtGui.QActionGroup(win)
+    win.neighbour_actions = {}
+    for i, (mode, text) in enumerate((("overlay", "&Overlaid"), ("side", "&Side by side"), ("off", "&Hidden"))):
+        a = _action(win, n, text, partial(_neighbours, win, mode), f"Ctrl+{i + 1}", checkable=True)
+        a.setChecked(mode == "overlay")
+        group.addAction(a)
+        win.neighbour_actions[mode] = a
+    win.view3d_panel.mode_changed.connect(lambda mode: win.neighbour_actions[mode].setChecked(True))
     v.addSeparator()
     v.addAction(win.table_dock.toggleViewAction())
     v.addAction(win.fill_dock.toggleViewAction())
@@ -84,9 +94,15 @@ def build_menus(win) -> None:
         lambda: dialogs.message(win, "info", "Keyboard shortcuts", dialogs.shortcuts_text()),
         "F1",
     )
+    _action(win, h, "Show the first-use &hint", lambda: win.hint.offer(win.settings, again=True))
     _action(win, h, "&About", lambda: dialogs.message(win, "info", "About mocapfill", _about()))
 
     _toolbar(win)
+
+
+def _neighbours(win, mode: str, on: bool) -> None:
+    if on:
+        win.view3d_panel.set_mode(mode)
 
 
 def _follow(win):

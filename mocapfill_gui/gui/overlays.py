@@ -132,9 +132,9 @@ class FirstUseHint(_Over):
         lay.addWidget(self.close_btn, 0, QtCore.Qt.AlignTop)
         self.hide()
 
-    def offer(self, settings) -> None:
-        """Show the hint unless the technician has done without it before."""
-        if str(settings.value(HINT_KEY, "false")).lower() in ("true", "1"):
+    def offer(self, settings, again: bool = False) -> None:
+        """Show the hint unless the technician has done without it before (``again``: Help menu)."""
+        if not again and str(settings.value(HINT_KEY, "false")).lower() in ("true", "1"):
             return
         self.settings = settings
         self.show()
