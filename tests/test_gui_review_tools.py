@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PySide6 import QtCore, QtGui, QtWidgets
+from test_gui_demo import colour_pixels
 
 from mocapfill_gui.demo.files import ARM_GAP
 from mocapfill_gui.gui.gap_table import COLUMNS
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from test_gui import cut_take, gui_env, make_window  # noqa: F401  (fixtures)
-from test_gui_demo import colour_pixels
 
 pytestmark = pytest.mark.gui
 
@@ -110,7 +110,7 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):  
 
 @pytest.mark.slow
 def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qtbot, make_window, gui_env):  # noqa: F811
-    w, arm = demo_filled(qtbot, make_window, gui_env)
+    w, _ = demo_filled(qtbot, make_window, gui_env)
     v, panel = w.view3d, w.view3d_panel
     trace = w.session.entry(w.selected).candidate.neighbours
     k = trace.poses.shape[1]
@@ -164,12 +164,8 @@ def _settings_cell(w, gap) -> str:
 
 
 @pytest.mark.slow
-def test_a_candidate_says_what_made_it_loads_back_and_keeps_the_one_a_refill_replaced(
-    qtbot,
-    make_window,
-    gui_env,
-    cut_take,  # noqa: F811
-):
+def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+    """What made a candidate is shown and loads back; a refill keeps the one it replaced (A/B)."""
     w = make_window()
     assert w.open_take(cut_take), gui_env.messages
     w.set_prior(None, check=False)  # the take's own frames: no other file needed
