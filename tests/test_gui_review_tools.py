@@ -1,3 +1,4 @@
+# ruff: noqa: F811  (pytest fixtures imported from test_gui are parameters here)
 """Issue 12, the review tools through the real window: the 3-D view (hover names a marker, a
 click reviews its gap, trails, candidate and accepted colours with a legend, neighbour poses
 overlaid or side by side, speed and acceleration under the curves) and candidates that say
@@ -19,7 +20,7 @@ from test_gui import cut_take, gui_env, make_window  # noqa: F401  (fixtures)
 pytestmark = pytest.mark.gui
 
 
-def demo_filled(qtbot, make_window, gui_env, size=(1500, 920)):  # noqa: F811
+def demo_filled(qtbot, make_window, gui_env, size=(1500, 920)):
     """The demo with its both-arms gap filled from the demo prior; the playhead inside the gap."""
     w = make_window(size)
     assert w.open_demo(), gui_env.messages
@@ -57,7 +58,7 @@ def pickable(view, markers) -> tuple[int, QtCore.QPointF]:
 
 
 @pytest.mark.slow
-def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):  # noqa: F811
+def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):
     w, arm = demo_filled(qtbot, make_window, gui_env)
     v = w.view3d
     frame = w.playback.frame
@@ -109,7 +110,7 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):  
 
 
 @pytest.mark.slow
-def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qtbot, make_window, gui_env):  # noqa: F811
+def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qtbot, make_window, gui_env):
     w, _ = demo_filled(qtbot, make_window, gui_env)
     v, panel = w.view3d, w.view3d_panel
     trace = w.session.entry(w.selected).candidate.neighbours
@@ -164,7 +165,7 @@ def _settings_cell(w, gap) -> str:
 
 
 @pytest.mark.slow
-def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, gui_env, cut_take):
     """What made a candidate is shown and loads back; a refill keeps the one it replaced (A/B)."""
     w = make_window()
     assert w.open_take(cut_take), gui_env.messages
