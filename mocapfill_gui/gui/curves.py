@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6 import QtCore
+from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.gui.curves_motion import MotionStrip
@@ -17,6 +17,7 @@ from mocapfill_gui.gui.frame_axis import FrameAxis
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
 
+COMPACT_PLOT_PX = 64  # a plot shorter than this drops its axis title
 AXES = ("x", "y", "z")
 AXIS_COLOURS = ((235, 105, 105), (95, 200, 235), (175, 145, 250))  # not the fill colours
 
@@ -105,13 +106,16 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.to_mm = float(to_mm)
         for p, name in zip(self.plots, AXES):
             p.setLabel("left", f"{name} ({units})" if units in ("mm", "cm", "m") else name)
+            p.getAxis("left").full_label = None  # the new take's units
             p.getAxis("bottom").set_offset(session.first_frame)
+        self._fit_labels()
         self.marker = self.gap = None
         self.motion.set_take(session, to_mm)
         self.other.clear()
         for items in (self.data, self.cands, self.accepted):
             for c in items:
                 c.setData([], [])
+        self.full_title = ""  # nothing of the previous take comes back on a resize
         self.plots[0].setTitle("no marker selected")
         self.region.hide()
         self.plots[0].setXRange(0, max(positions.shape[0] - 1, 1), padding=0)
@@ -162,7 +166,40 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
                 q = "" if e.candidate.quality is None else f", est. error {e.candidate.quality * self.to_mm:.1f} mm"
                 what += f", {e.candidate.method}{q}"
             sel = f" - gap {self.session.frames_text(self.gap)} ({what})"
-        self.plots[0].setTitle(f"{label}{sel}")
+        self.full_title = f"{label}{sel}{getattr(self, 'units_note', '')}"
+        self._show_title()
+
+    def resizeEvent(self, ev) -> None:
+        super().resizeEvent(ev)
+        self._fit_labels()
+        self._show_title()
+
+    def _show_title(self) -> None:
+        """The title line elided to the pane's width (whole in its tooltip), never cut at the edge."""
+        text = getattr(self, "full_title", "")
+        if not text:
+            return
+        font = QtGui.QFont()
+        font.setPointSizeF(9.0)
+        shown = QtGui.QFontMetrics(font).elidedText(text, QtCore.Qt.ElideRight, max(self.width() - 70, 60))
+        self.plots[0].setTitle(shown)
+        self.setToolTip(text if shown != text else "")
+
+    def _fit_labels(self) -> None:
+        """Rotated axis titles need a plot's height; in a short pane they shrink to the name
+        ("x", "|v|") and the units go to the title line, so titles never print over each other."""
+        if not hasattr(self, "motion"):
+            return  # still being built
+        plots = [*self.plots, *self.motion.plots]
+        roomy = self.height() / max(len(plots), 1) >= COMPACT_PLOT_PX
+        for p in plots:
+            axis = p.getAxis("left")
+            full = getattr(axis, "full_label", None) or axis.labelText
+            axis.full_label = full
+            axis.setLabel(full if roomy else full.split(" ")[0])
+        first = getattr(self.plots[0].getAxis("left"), "full_label", "")
+        unit = first.partition("(")[2].rstrip(")") or "take units"
+        self.units_note = "" if roomy else f"  (x y z {unit}, |v| m/s, |a| m/s²)"
 
     def set_frame(self, frame: int) -> None:
         for c in self.cursors:

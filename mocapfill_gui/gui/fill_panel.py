@@ -165,6 +165,7 @@ class FillPanel(QtWidgets.QWidget):
         # least four times a second, so a long step never looks like a hang
         self.stage = StageLine()
         self.stage.setStyleSheet("color: palette(mid);")
+        self.stage.hide()  # shown while a fill runs: an idle panel keeps no empty lines
         self._since = 0.0
         self._message = ""
         self._fraction = 0.0
@@ -283,6 +284,7 @@ class FillPanel(QtWidgets.QWidget):
 
     def set_busy(self, busy: bool) -> None:
         self.cancel_btn.setEnabled(busy)
+        self.stage.setVisible(busy)
         self.cancel_btn.setText("Cancel")
         self.progress.setValue(0)
         if busy:

@@ -389,6 +389,9 @@ class GapTablePanel(QtWidgets.QWidget):
         self.better_btn = QtWidgets.QPushButton("Accept all better than")
         self.better_btn.setToolTip("Accept every waiting candidate whose estimated error is below this value")
         self.better_btn.clicked.connect(lambda: self.accept_better_requested.emit(self.threshold.value()))
+        for box in (self.filter, self.subject_box):  # a narrow column: the boxes shrink, their lists do not
+            box.setSizeAdjustPolicy(QtWidgets.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+            box.setMinimumContentsLength(6)
         top = QtWidgets.QHBoxLayout()
         top.addWidget(QtWidgets.QLabel("Show"))
         top.addWidget(self.filter, 1)

@@ -484,8 +484,9 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
             v = s.value(f"window/{name}")
             if v is not None:
                 getattr(self, name).restoreState(v)
-                self._split_touched = True  # the technician's own layout
+                setattr(self, f"_{name}_touched", True)  # the technician's own layout
         self.split.splitterMoved.connect(self._split_moved)
+        self.bottom.splitterMoved.connect(self._bottom_moved)
         self.fill_panel.restore_state(s)
         self.view3d_panel.restore_state(s)
         self.follow_action.setChecked(str(s.value("view/follow", "true")).lower() == "true")

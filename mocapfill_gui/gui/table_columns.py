@@ -75,8 +75,9 @@ def fit(view, labels: list[str]) -> int:
         if name == "Marker":
             content = max(labels, key=fm.horizontalAdvance) if labels else "MARKER"
         width = max(fm.horizontalAdvance(name), fm.horizontalAdvance(content)) + pad
-        if name == "Marker":
-            width = min(width, 140)
+        if name == "Marker":  # a group's member rows are indented under it (with the expand arrow)
+            indent = view.indentation() + 14 if hasattr(view, "indentation") else 0
+            width = max(min(width + indent, 160), view.columnWidth(i))  # the table's own fit (group rows)
         view.setColumnWidth(i, width)
         if not view.isColumnHidden(i):
             total += width

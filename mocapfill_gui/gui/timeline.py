@@ -158,7 +158,10 @@ class GapTimeline(pg.PlotWidget):
             f"<span style='color: rgb{STATE_COLOURS[s]}'>&#9632;</span> {STATE_NAMES[s]}" for s in STATES
         )
         swatches += f"&nbsp;&nbsp;&nbsp;<span style='color: rgb{NO_DATA_COLOUR}'>&#9636;</span> no data in the take"
-        self.legend_html = swatches
+        self.legend_html = self.full_legend = swatches
+        self.short_legend = "&nbsp;&nbsp;".join(  # for a narrow window
+            f"<span style='color: rgb{STATE_COLOURS[s]}'>&#9632;</span> {STATE_NAMES[s].split(' ')[0]}" for s in STATES
+        )
         pi.setTitle(swatches, size="9pt", color=(220, 220, 220))
         # says why the timeline is empty (no markers in the file, or no gaps at all)
         self.empty_note = QtWidgets.QLabel(self)
@@ -343,6 +346,11 @@ class GapTimeline(pg.PlotWidget):
             if M and (first > 0 or last < M - 1)
             else ""
         )
+        if note and self._title_px(note) > self.width() - 24:  # a narrow window: the hint goes
+            note = note.partition(" (")[0]
+        legend = self.full_legend if self._title_px(note) <= self.width() - 24 else self.short_legend
+        if legend != self.legend_html:
+            self.legend_html, self.rows_note = legend, "\x00"  # redrawn below
         if note != self.rows_note:
             self.rows_note = note
             self.getPlotItem().setTitle(
@@ -350,6 +358,13 @@ class GapTimeline(pg.PlotWidget):
                 size="9pt",
                 color=(220, 220, 220),
             )
+
+    def _title_px(self, note: str) -> int:
+        """The title's width in pixels (legend and ``note``), as the 9 pt title draws it."""
+        font = QtGui.QFont()
+        font.setPointSizeF(9.0)
+        names = "   ".join(f"# {STATE_NAMES[s]}" for s in STATES) + "   # no data in the take"
+        return QtGui.QFontMetrics(font).horizontalAdvance(f"{names}   |  {note}")
 
     def _fit_label_font(self) -> None:
         """The largest label size (up to LABEL_MAX_POINTS) whose line fits a row as drawn now."""

@@ -46,7 +46,7 @@ class EventMarks:
                 labelOpts={
                     "position": 0.97,
                     "color": colour,
-                    "anchors": [(0.5, 0), (0.5, 0)],
+                    "anchors": [(0.5, 1), (0.5, 1)],  # above its point: never cut by the axis
                     "fill": (30, 30, 36, 200),
                 },
             )

@@ -57,6 +57,8 @@ class View3DPanel(QtWidgets.QWidget):
         )
         self.hint = QtWidgets.QLabel("hover: label · click: review its gap")
         self.hint.setStyleSheet("color: rgb(150, 150, 165);")
+        self.hint.setMinimumWidth(0)  # a narrow view gives up the hint first
+        self.hint.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Preferred)
         bar = QtWidgets.QHBoxLayout()
         bar.setContentsMargins(4, 1, 4, 1)
         bar.addWidget(QtWidgets.QLabel("Neighbours"))

@@ -15,6 +15,9 @@ from mocapfill_gui.gui import table_columns
 FIRST_SIZE = (1500, 920)
 MIN_TABLE_ROWS = 8
 RIGHT_DOCK_SHARE = 0.42  # at most this much of the window's width for the right-hand docks
+NARROW = 1280  # below this window width, the right-hand docks get at most NARROW_SHARE (the table scrolls)
+NARROW_SHARE = 0.37
+BOTTOM_SHARE = 0.45  # of the bottom row for the 3-D view; the rest for the curves
 TIMELINE_SHARE = (0.45, 0.64)  # of the central area's height, until the technician sets it
 
 
@@ -36,7 +39,10 @@ class FillDockArea(QtWidgets.QScrollArea):
         return QtCore.QSize(inner.width() + self.verticalScrollBar().sizeHint().width(), inner.height() + 2)
 
     def minimumSizeHint(self) -> QtCore.QSize:
-        return QtCore.QSize(220, 120)
+        """Short (it scrolls), but as wide as its content with the scroll bar beside it: the
+        controls are never cut at the right edge."""
+        inner = self.widget().minimumSizeHint().width() if self.widget() is not None else 220
+        return QtCore.QSize(inner + self.verticalScrollBar().sizeHint().width() + 2, 120)
 
 
 class WindowLayout:
@@ -46,6 +52,8 @@ class WindowLayout:
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(2)
         lay.addWidget(self.candidate_box)
+        # the box keeps the height its lines need; the panel below takes what is left
+        self.candidate_box.setSizePolicy(QtWidgets.QSizePolicy.Preferred, QtWidgets.QSizePolicy.Minimum)
         lay.addWidget(self.fill_panel)
         area = FillDockArea()
         area.setWidget(inner)
@@ -78,7 +86,8 @@ class WindowLayout:
         labels = self.session.labels if self.session is not None else []
         need = table_columns.fit(self.table.view, labels)
         if not getattr(self, "_layout_restored", False):
-            width = int(min(max(need, 470), RIGHT_DOCK_SHARE * self.width()))
+            share = NARROW_SHARE if self.width() < NARROW else RIGHT_DOCK_SHARE
+            width = int(min(max(need, 470), share * self.width()))
             self.resizeDocks([self.table_dock], [width], QtCore.Qt.Horizontal)
 
     def fit_right_column(self) -> None:
@@ -95,7 +104,7 @@ class WindowLayout:
         total = fill.height() + table.height()
         chrome = fill.height() - self.fill_area.height()  # the dock's title bar
         want = min(self.fill_area.sizeHint().height() + chrome, total - self.table.minimumHeight() - chrome)
-        want = max(want, self.fill_area.minimumSizeHint().height() + chrome)
+        want = max(want, 120 + chrome)
         if abs(fill.height() - want) > 2:
             self.resizeDocks([fill, table], [want, total - want], QtCore.Qt.Vertical)
 
@@ -132,6 +141,21 @@ class WindowLayout:
     def _fit_all(self) -> None:
         self.fit_right_column()
         self.fit_timeline()
+        self.fit_bottom()
+
+    def fit_bottom(self) -> None:
+        """Until the technician moves it, the divider between the 3-D view and the curves at
+        BOTTOM_SHARE: the curves keep room for their axes in a narrow window."""
+        if getattr(self, "_bottom_touched", False):
+            return
+        total = sum(self.bottom.sizes())
+        if total > 200:
+            want = int(BOTTOM_SHARE * total)
+            if abs(self.bottom.sizes()[0] - want) > 2:
+                self.bottom.setSizes([want, total - want])
+
+    def _bottom_moved(self, *_) -> None:
+        self._bottom_touched = True
 
     def showEvent(self, ev) -> None:
         super().showEvent(ev)

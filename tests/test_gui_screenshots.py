@@ -1,0 +1,81 @@
+# ruff: noqa: F811  (pytest fixtures imported from test_gui are parameters here)
+"""The review window at 1600 x 1000 and 1024 x 700, for the README (issue 12).
+
+MOCAPFILL_UPDATE_SCREENSHOTS=1 writes them to docs/screenshots; otherwise to tests/artifacts.
+Each shot is also checked for what made the old layout hard to use: a gap table of a few rows,
+dock titles cut, an empty band under the fill panel.
+"""
+
+from __future__ import annotations
+
+import pytest
+from PySide6 import QtCore
+from test_gui_review_tools import demo_filled, hover, pickable
+from test_gui_session_layout import _check_usable, _no_empty_band
+
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
+from test_gui import gui_env, make_window, save_shot  # noqa: F401
+
+pytestmark = [pytest.mark.gui, pytest.mark.slow]
+SIZES = [(1600, 1000), (1024, 700)]
+
+
+def _name(what: str, size) -> str:
+    return f"{what}_{size[0]}x{size[1]}.png"
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_review_screenshots(qtbot, make_window, gui_env, size):
+    w, arm = demo_filled(qtbot, make_window, gui_env, size=size)
+    g = w.selected
+    # a refill of the gap under review with another k: A and B to compare
+    w.select_gap(g, whole_group=False)
+    w.fill_panel.k.setValue(4)
+    with qtbot.waitSignal(w.fill_done, timeout=120000):
+        w.fill_one()
+    assert w.session.entry(g).previous is not None
+    others = [x for x in arm if x != g]
+    for x in others[:4]:  # some accepted, the rest still candidates
+        w.select_gap(x, whole_group=False)
+        w.accept_one()
+    w.select_gap(g, whole_group=False)
+    assert any(w.session.state(x) == ACCEPTED for x in arm) and any(w.session.state(x) == CANDIDATE for x in arm)
+    w.playback.seek(g.start + g.frames // 2)
+    qtbot.wait(100)
+    m, pos = pickable(w.view3d, [x.marker for x in others])
+    hover(w.view3d, pos)
+    qtbot.wait(100)
+    assert w.view3d.hover_text == w.session.labels[m]
+    _check_usable(w)
+    if size == SIZES[0]:
+        _no_empty_band(w)
+    w.fill_area.verticalScrollBar().setValue(0)  # the candidate box at the top of the column
+    w.table.view.scrollTo(w.table.view.currentIndex())
+    qtbot.wait(50)
+    save_shot(w, _name("review", size))
+
+    w.neighbour_actions["side"].trigger()
+    qtbot.wait(150)
+    w.view3d_panel.grid.grab()
+    assert w.view3d_panel.grid.cells
+    save_shot(w, _name("neighbours_side_by_side", size))
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_first_start_screenshots(qtbot, make_window, gui_env, size, vendor_path):
+    w = make_window(size)
+    w.open_demo(background=True)  # as at start-up: the note over the painted window
+    assert w.busy.isVisible()
+    save_shot(w, _name("opening", size))
+    qtbot.waitUntil(lambda: w.session is not None and not w.busy.active, timeout=60000)
+    qtbot.wait(100)
+    assert w.hint.isVisible()
+    _check_usable(w)
+    w.fill_area.verticalScrollBar().setValue(0)
+    save_shot(w, _name("first_use", size))
+    w.hint.dismiss()
+    assert w.open_take(vendor_path("Qualisys.c3d")), gui_env.messages
+    qtbot.wait(100)
+    assert w.event_marks.lines
+    w.timeline.setFocus(QtCore.Qt.OtherFocusReason)
+    save_shot(w, _name("events", size))
