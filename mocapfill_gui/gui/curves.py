@@ -166,7 +166,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
                 q = "" if e.candidate.quality is None else f", est. error {e.candidate.quality * self.to_mm:.1f} mm"
                 what += f", {e.candidate.method}{q}"
             sel = f" - gap {self.session.frames_text(self.gap)} ({what})"
-        self.full_title = f"{label}{sel}{getattr(self, 'units_note', '')}"
+        self.full_title = f"{label}{sel}"
         self._show_title()
 
     def resizeEvent(self, ev) -> None:
@@ -175,15 +175,19 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self._show_title()
 
     def _show_title(self) -> None:
-        """The title line elided to the pane's width (whole in its tooltip), never cut at the edge."""
+        """The title line, with the units where the axis titles are short and there is room;
+        elided to the pane's width (whole in its tooltip), never cut at the edge."""
         text = getattr(self, "full_title", "")
         if not text:
             return
         font = QtGui.QFont()
         font.setPointSizeF(9.0)
-        shown = QtGui.QFontMetrics(font).elidedText(text, QtCore.Qt.ElideRight, max(self.width() - 70, 60))
+        fm, room = QtGui.QFontMetrics(font), max(self.width() - 24, 60)
+        with_units = text + getattr(self, "units_note", "")
+        shown = with_units if fm.horizontalAdvance(with_units) <= room else text
+        shown = fm.elidedText(shown, QtCore.Qt.ElideRight, room)
         self.plots[0].setTitle(shown)
-        self.setToolTip(text if shown != text else "")
+        self.setToolTip(with_units if shown != with_units else "")
 
     def _fit_labels(self) -> None:
         """Rotated axis titles need a plot's height; in a short pane they shrink to the name

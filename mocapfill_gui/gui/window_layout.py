@@ -14,10 +14,10 @@ from mocapfill_gui.gui import table_columns
 
 FIRST_SIZE = (1500, 920)
 MIN_TABLE_ROWS = 8
-RIGHT_DOCK_SHARE = 0.42  # at most this much of the window's width for the right-hand docks
+RIGHT_DOCK_SHARE = 0.38  # at most this much of the window's width for the right-hand docks
 NARROW = 1280  # below this window width, the right-hand docks get at most NARROW_SHARE (the table scrolls)
 NARROW_SHARE = 0.37
-BOTTOM_SHARE = 0.45  # of the bottom row for the 3-D view; the rest for the curves
+BOTTOM_SHARE = 0.4  # of the bottom row for the 3-D view; the rest for the curves
 TIMELINE_SHARE = (0.45, 0.64)  # of the central area's height, until the technician sets it
 
 
