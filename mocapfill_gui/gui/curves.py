@@ -182,7 +182,8 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             return
         font = QtGui.QFont()
         font.setPointSizeF(9.0)
-        fm, room = QtGui.QFontMetrics(font), max(self.width() - 24, 60)
+        vb = self.plots[0].getViewBox().width()  # the title sits over the plot, right of the axis
+        fm, room = QtGui.QFontMetrics(font), max(int(vb) - 6 if vb > 50 else self.width() - 90, 60)
         with_units = text + getattr(self, "units_note", "")
         shown = with_units if fm.horizontalAdvance(with_units) <= room else text
         shown = fm.elidedText(shown, QtCore.Qt.ElideRight, room)
