@@ -47,22 +47,22 @@ def main(argv: list[str] | None = None) -> int:
 
     log_path = logs.setup("mocapfill-gui", verbose=args.verbose)
     logging.getLogger(__name__).info("mocapfill-gui %s started (log %s)", __version__, log_path)
-    from PySide6 import QtCore, QtWidgets
-
-    from mocapfill_gui.gui.main_window import MainWindow
+    from PySide6 import QtCore, QtGui, QtWidgets
 
     QtCore.QCoreApplication.setOrganizationName("mocapfill")
     QtCore.QCoreApplication.setApplicationName("mocapfill")
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
-    from PySide6 import QtGui
-
     from mocapfill_gui.desktop import ICON, resource
 
     app.setWindowIcon(QtGui.QIcon(str(resource(ICON))))
     QtGui.QGuiApplication.setDesktopFileName("mocapfill-gui")  # windows belong to the desktop entry
+    splash = _splash(resource(ICON))  # on screen before the engine's imports (seconds on a busy machine)
+    from mocapfill_gui.gui.main_window import MainWindow
+
     win = MainWindow()
     _report_unexpected_errors(win)
     win.show()
+    splash.finish(win)
     if args.self_test:  # unattended: a dialog is a failure, never a wait
         from mocapfill_gui.gui import dialogs
         from mocapfill_gui.gui.self_test import SelfTest
@@ -95,6 +95,31 @@ def main(argv: list[str] | None = None) -> int:
 
         QtCore.QTimer.singleShot(int(smoke), report_and_quit)
     return app.exec()
+
+
+def _splash(icon):
+    """A small window saying that mocapfill starts, shown before the heavy imports."""
+    from PySide6 import QtCore, QtGui, QtWidgets
+
+    pix = QtGui.QPixmap(360, 140)
+    pix.fill(QtGui.QColor(32, 34, 41))
+    p = QtGui.QPainter(pix)
+    QtGui.QIcon(str(icon)).paint(p, QtCore.QRect(20, 30, 80, 80))
+    p.setPen(QtGui.QColor(232, 236, 245))
+    font = p.font()
+    font.setPointSizeF(14)
+    font.setBold(True)
+    p.setFont(font)
+    p.drawText(QtCore.QRect(116, 38, 230, 30), int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter), "mocapfill")
+    font.setPointSizeF(9)
+    font.setBold(False)
+    p.setFont(font)
+    p.drawText(QtCore.QRect(116, 72, 230, 24), int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter), "starting…")
+    p.end()
+    splash = QtWidgets.QSplashScreen(pix)
+    splash.show()
+    QtWidgets.QApplication.processEvents()
+    return splash
 
 
 def _process_started() -> float:
