@@ -43,9 +43,9 @@ class ReviewTools:
             w.changed.connect(lambda *_: self._update_candidate_box())
 
     def _review_tools_for_take(self, take) -> None:
-        self.event_marks.set_events(
-            take_events(take.layout, take.rate, take.first_frame), take.n_frames, take.first_frame, take.rate
-        )
+        layout = getattr(take, "layout", None)  # a take built in memory has no file, so no events
+        events = take_events(layout, take.rate, take.first_frame) if layout is not None else []
+        self.event_marks.set_events(events, take.n_frames, take.first_frame, take.rate)
         self.hint.offer(self.settings)
         self._update_candidate_box()
         QtCore.QTimer.singleShot(0, self._fit_all)
