@@ -128,8 +128,21 @@ def _done_records(out):
     return sum(json.loads(p.read_text()).get("state") == "done" for p in folder.glob("*.json"))
 
 
+@pytest.fixture(scope="module")
+def long_archive(archive, tmp_path_factory):
+    """The archive and 20 more copies of its cut takes: a rigid take fills in well under a second,
+    so four takes could all be done before a stop sent after the first one lands."""
+    root = tmp_path_factory.mktemp("long_archive")
+    shutil.copytree(archive, root, dirs_exist_ok=True)
+    for i in range(10):
+        for name in ("85_02_cut", "01_01_cut"):
+            shutil.copy(archive / "session1" / f"{name}.c3d", root / "session1" / f"{name}_{i}.c3d")
+    return root
+
+
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL])
-def test_stopped_half_way_then_resumed(archive, tmp_path, how):
+def test_stopped_half_way_then_resumed(long_archive, tmp_path, how):
+    archive, total = long_archive, 24
     out = tmp_path / "out"
     cmd = [*CLI, "batch", str(archive), "-o", str(out), "--method", "rigid", "--workers", "1"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
@@ -148,7 +161,8 @@ def test_stopped_half_way_then_resumed(archive, tmp_path, how):
     done_before = _done_records(out)
     p = _batch(archive, "-o", out, "--method", "rigid", "--workers", "1")
     s = _report(out)["summary"]
-    assert p.returncode == 0 and s["up_to_date"] >= done_before and s["up_to_date"] + s["filled"] == 4, p.stderr
+    assert done_before < total  # the stop did land half way
+    assert p.returncode == 0 and s["up_to_date"] >= done_before and s["up_to_date"] + s["filled"] == total, p.stderr
 
 
 def test_a_scheduler_and_two_workers_started_separately(archive, tmp_path):

@@ -7,8 +7,11 @@ to OUTDIR at the same relative path; a rerun skips takes whose output is up to d
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -92,10 +95,12 @@ def run(args) -> int:
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        progress.finish()
-        cluster.close()
-        doc = batch_report.document(results, len(jobs), interrupted, settings.described())
-        written = batch_report.write(report, doc)
+        # A second Ctrl+C (or one that lands after the last take) must not cut the report short.
+        with _sigint_ignored():
+            progress.finish()
+            cluster.close()
+            doc = batch_report.document(results, len(jobs), interrupted, settings.described())
+            written = batch_report.write(report, doc)
     s = doc["summary"]
     print(
         f"{s['finished']} of {s['takes']} takes: {s['filled']} filled ({s['gaps_filled']} gaps), "
@@ -110,3 +115,15 @@ def run(args) -> int:
         print("mocapfill batch: interrupted; finished takes are written, rerun to resume", file=sys.stderr)
         return 130
     return 1 if s["failed"] else 0
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
