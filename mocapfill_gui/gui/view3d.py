@@ -50,7 +50,8 @@ def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
 
 def _label_font() -> QtGui.QFont:
     f = QtGui.QFont()
-    f.setPointSizeF(9.0)
+    f.setPointSizeF(10.0)
+    f.setBold(True)  # read against the grid and the sticks
     return f
 
 
