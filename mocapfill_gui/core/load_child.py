@@ -70,7 +70,45 @@ def _report(folder: Path, kind: str, problem: str) -> None:
     os.replace(tmp, folder / load_guard.ERROR)
 
 
+def _publish(folder: Path, name: str, take) -> None:
+    tmp = folder / (name + ".part")
+    with open(tmp, "wb") as f:
+        pickle.dump(take, f, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, folder / name)
+
+
+def _report_as(folder: Path, name: str, kind: str, problem: str) -> None:
+    tmp = folder / (name + ".part")
+    tmp.write_text(json.dumps({"kind": kind, "problem": problem}))
+    os.replace(tmp, folder / name)
+
+
+def main_many(argv: list[str]) -> int:
+    """``--many LIST FOLDER BUDGET``: the files named in LIST (JSON), one after the other; the
+    parent learns which one is being read by the answers written so far (core/load_batch.py)."""
+    from mocapfill_gui.core import load_batch
+
+    listing, folder, budget = Path(argv[0]), Path(argv[1]), int(argv[2])
+    die_with_parent(folder)
+    print(limit_address_space(budget), file=sys.stderr, flush=True)
+    for j, src in enumerate(json.loads(listing.read_text())):
+        try:
+            take = parse_take(Path(src))
+            _publish(folder, load_batch.result_name(j), take)
+            del take
+        except TakeError as e:
+            _report_as(folder, load_batch.error_name(j), "take", e.problem)
+        except MemoryError:
+            _report_as(folder, load_batch.error_name(j), "memory", "")
+            return load_batch.MEMORY_EXIT  # the address space may be fragmented: a fresh child reads the rest
+        except Exception as e:
+            _report_as(folder, load_batch.error_name(j), "crash", f"{type(e).__name__}: {e}")
+    return 0
+
+
 def main(argv: list[str]) -> int:
+    if argv[:1] == ["--many"]:
+        return main_many(argv[1:])
     src, folder, budget = Path(argv[0]), Path(argv[1]), int(argv[2])
     die_with_parent(folder)
     print(limit_address_space(budget), file=sys.stderr, flush=True)

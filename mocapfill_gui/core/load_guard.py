@@ -69,12 +69,12 @@ def run_child_if_asked(argv: list[str]) -> int | None:
     return main(argv[1:])
 
 
-def _child_env() -> dict[str, str]:
+def child_env() -> dict[str, str]:
     # one BLAS thread: the child does no linear algebra, and every thread reserves address space
     return dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
 
 
-def _memory(p: psutil.Process) -> int:
+def process_memory(p: psutil.Process) -> int:
     info = p.memory_info()
     if sys.platform == "win32":  # working set, or committed private bytes when larger
         return max(info.rss, getattr(info, "private", 0), info.vms)
@@ -115,7 +115,7 @@ def sweep_stale_folders(tmp_root: Path | None = None) -> int:
     return removed
 
 
-def _new_folder() -> Path:
+def new_folder() -> Path:
     folder = Path(tempfile.mkdtemp(prefix=TMP_PREFIX))
     me = psutil.Process()
     (folder / OWNER).write_text(json.dumps({"pid": me.pid, "started": me.create_time()}))
@@ -127,7 +127,7 @@ def load_in_child(path: Path, timeout: float):
     sweep_stale_folders()
     size = path.stat().st_size
     cap = memory_cap(size)
-    folder = _new_folder()
+    folder = new_folder()
     try:
         return _run(path, folder, cap, timeout, size)
     finally:
@@ -142,7 +142,7 @@ def _run(path: Path, folder: Path, cap: int, timeout: float, size: int):
     flags = getattr(subprocess, "CREATE_NO_WINDOW", 0) if sys.platform == "win32" else 0
     with open(folder / STDERR, "wb") as err:
         proc = subprocess.Popen(
-            cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=err, env=_child_env(), creationflags=flags
+            cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=err, env=child_env(), creationflags=flags
         )
     peak = 0
     try:
@@ -159,7 +159,7 @@ def _run(path: Path, folder: Path, cap: int, timeout: float, size: int):
     if proc.returncode == 0 and result.is_file():
         with open(result, "rb") as f:
             return pickle.load(f)
-    raise TakeError(path, _failure(folder, proc.returncode, cap, size))
+    raise TakeError(path, failure(folder, proc.returncode, cap, size))
 
 
 def _watch(proc: subprocess.Popen, path: Path, cap: int, timeout: float, size: int) -> int:
@@ -178,25 +178,25 @@ def _watch(proc: subprocess.Popen, path: Path, cap: int, timeout: float, size: i
             pass
         if watched is not None:
             try:
-                peak = max(peak, _memory(watched))
+                peak = max(peak, process_memory(watched))
             except psutil.Error:
                 watched = None
         if peak > cap:
             proc.kill()
-            raise TakeError(path, _too_much_memory(cap, size))
+            raise TakeError(path, too_much_memory(cap, size))
         if time.monotonic() > deadline:
             proc.kill()
             raise TakeError(path, f"reading the file did not finish within {timeout:g} s; it is probably corrupt")
 
 
-def _too_much_memory(cap: int, size: int) -> str:
+def too_much_memory(cap: int, size: int) -> str:
     return (
         f"reading the file needed more than {cap / 2**20:.0f} MB of memory, more than its size "
         f"({size / 2**20:.1f} MB) can justify; it is probably corrupt"
     )
 
 
-def _failure(folder: Path, code: int | None, cap: int, size: int) -> str:
+def failure(folder: Path, code: int | None, cap: int, size: int) -> str:
     try:
         report = json.loads((folder / ERROR).read_text())
     except (OSError, ValueError):
@@ -204,7 +204,7 @@ def _failure(folder: Path, code: int | None, cap: int, size: int) -> str:
     if report.get("kind") == "take":
         return str(report.get("problem", "the file could not be read"))
     if report.get("kind") == "memory":
-        return _too_much_memory(cap, size)
+        return too_much_memory(cap, size)
     if report.get("kind") == "crash":
         return f"the file could not be read ({report.get('problem')})"
     try:
@@ -213,5 +213,5 @@ def _failure(folder: Path, code: int | None, cap: int, size: int) -> str:
         lines = []
     last = lines[-1] if lines else f"reader exited with code {code}"
     if "MemoryError" in last:
-        return _too_much_memory(cap, size)
+        return too_much_memory(cap, size)
     return f"the file could not be read ({last})"

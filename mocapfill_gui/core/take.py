@@ -136,7 +136,7 @@ def file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _check_path(path: Path) -> None:
+def check_path(path: Path) -> None:
     if not path.exists():
         raise TakeError(path, "no such file")
     if path.is_dir():
@@ -150,7 +150,7 @@ def _check_path(path: Path) -> None:
 def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: bool = True) -> Take:
     """Read a take; every failure is a ``TakeError`` naming the file and the problem."""
     path = Path(path).expanduser().absolute()
-    _check_path(path)
+    check_path(path)
     if not guarded:
         return parse_take(path)
     t0 = time.perf_counter()
