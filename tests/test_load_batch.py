@@ -76,7 +76,7 @@ def test_many_small_takes_share_one_child_and_read_as_alone(take_path, tmp_path,
     assert children.count == 1
     assert [i for i, _ in got] == list(range(len(files)))
     assert seen == [(i + 1, len(files), f) for i, f in enumerate(files)]
-    for (i, answer), path in zip(got, files):
+    for (_, answer), path in zip(got, files):
         try:
             alone = load_take(path)
         except TakeError as e:

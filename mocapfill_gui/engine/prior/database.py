@@ -189,27 +189,21 @@ def make_chunk(
             world[:, j] = positions[:, where[lab]] * scale
     _, root = take_root(world, db_labels, cluster)
     local = normalise(world, root)
+    del world  # float64 copies of a long take add up (issue 13): each goes as soon as it is used
     local[~root.measured] = np.nan
     dt = 1.0 / rate
     if n >= 3:
         vel = np.gradient(local, dt, axis=0)
-        acc = np.gradient(vel, dt, axis=0)
+        acc = np.gradient(vel, dt, axis=0).astype(np.float32)
     else:
         vel = np.full_like(local, np.nan)
-        acc = np.full_like(local, np.nan)
+        acc = np.full_like(local, np.nan, dtype=np.float32)
     present = np.isfinite(local).all(axis=2) & np.isfinite(vel).all(axis=2)
+    vel32 = vel.astype(np.float32)
+    del vel
     exclude = [db_labels.index(c) for c in cluster]
-    return Chunk(
-        name,
-        source,
-        sha256,
-        float(rate),
-        local.astype(np.float32),
-        vel.astype(np.float32),
-        acc.astype(np.float32),
-        present,
-        scale=body_scale(local, exclude),
-    )
+    scale = body_scale(local, exclude)
+    return Chunk(name, source, sha256, float(rate), local.astype(np.float32), vel32, acc, present, scale=scale)
 
 
 def body_scale(local: np.ndarray, exclude: Sequence[int] = ()) -> float:
@@ -257,6 +251,11 @@ def chunk_from_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], 
         take = load_take(path)
     except TakeError as e:
         raise PriorError(e.path, e.problem) from None
+    return chunk_from_take(take, path, db_labels, cluster, against)
+
+
+def chunk_from_take(take, path: Path, db_labels: list[str], cluster: tuple[str, ...], against: str) -> Chunk:
+    """One read prior take (a ``core.take.Take``) normalised into a chunk with the database's columns."""
     labels = usable_labels(take.positions, take.canonical)
     try:
         check_shared(str(path), labels, db_labels, cluster, against)
@@ -338,8 +337,18 @@ def normalise_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], a
 
 
 def _in_turn(files: list[Path], labels: list[str], cluster: tuple[str, ...], against: str) -> Results:
-    for i, p in enumerate(files):
-        yield i, normalise_file(p, labels, cluster, against)
+    """Here, one file after the other; small files share a guarded reader child (core/load_batch.py),
+    which each file's bounds still hold for."""
+    from mocapfill_gui.core.load_batch import load_takes
+
+    for i, got in load_takes(files):
+        if isinstance(got, TakeError):
+            yield i, PriorError(got.path, got.problem)
+            continue
+        try:
+            yield i, chunk_from_take(got, files[i], labels, cluster, against)
+        except PriorError as e:
+            yield i, e
 
 
 def add_sources(
@@ -362,7 +371,7 @@ def add_sources(
         results[i] = r
         done += 1
         if progress:
-            progress(done / max(len(files), 1), f"read {files[i][0].name}")
+            progress(done / max(len(files), 1), f"read prior take {done} of {len(files)} ({files[i][0].name})")
     for i, (p, explicit) in enumerate(files):
         chunk = results[i]
         if isinstance(chunk, PriorError):
