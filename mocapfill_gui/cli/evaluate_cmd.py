@@ -109,7 +109,9 @@ def _evaluate(args, name: str, ctx: FillContext, label_map) -> None:
             continue
         cells = []
         for m in args.methods:
-            opts = FillOptions(method=m, prior=list(args.prior) if args.prior else None, label_map=label_map)
+            opts = FillOptions(
+                method=m, prior=list(args.prior) if args.prior else None, label_map=label_map, neighbour_poses=False
+            )
             scores = [evaluate(c, opts) for c in cuts]
             filled = sum(s.filled for s in scores)
             removed = sum(s.removed for s in scores)

@@ -100,6 +100,7 @@ def options_from_args(args) -> FillOptions:
         self_prior=not args.no_self_prior,
         prior=list(args.prior) if args.prior else None,
         label_map=read_label_map(args.label_map) if args.label_map else (),
+        neighbour_poses=False,  # nothing here shows them; on a long take they would cost gigabytes
     )
 
 

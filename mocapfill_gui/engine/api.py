@@ -310,6 +310,10 @@ class FillOptions:
     # only the values are wanted (auto's hidden-stretch tests): methods may skip their quality
     # estimate and the neighbour poses kept for display
     values_only: bool = False
+    # the neighbour poses behind a prior fill, posed for the 3-D view (16 KB per filled frame at
+    # k = 32 and 41 markers): a command-line fill shows none and leaves them out (issue 13: a
+    # 120k-frame take held gigabytes of them); which database frames were used is kept either way
+    neighbour_poses: bool = True
 
     def described(self) -> dict[str, Any]:
         """The user-facing settings, for a fill's provenance."""

@@ -26,6 +26,7 @@ visible set.
 from __future__ import annotations
 
 import logging
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
@@ -61,6 +62,10 @@ BATCH_GROWTH = 4
 CHEAP_FILL_S = 0.004
 COSTLY_RUN_S = 0.15
 COSTLY_GROUP_S = 0.03
+# what the test rounds' shared parts (the prior with that round's own frames) may hold at once;
+# beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
+# on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
+SHARED_BYTES = 256 * 2**20
 
 
 @dataclass(frozen=True)
@@ -142,7 +147,7 @@ class _Auto:
         self.own = np.full((n_g, n_c), np.nan)
         self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
         self.hider = _Hider(ctx)
-        self.shared: dict[tuple[int, int], FillOptions | MocapfillError] = {}
+        self.shared: OrderedDict[tuple[int, int], FillOptions | MocapfillError] = OrderedDict()
         self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
         n_gaps = len(gaps)
         cheap_cost = n_gaps * (n_r + 1) * len(self.cheap) * CHEAP_FILL_S
@@ -214,6 +219,9 @@ class _Auto:
                     self.shared[c, s] = share(round_ctx, opts)
                 except MocapfillError as e:
                     self.shared[c, s] = e
+        self.shared.move_to_end((c, s))
+        while len(self.shared) > 1 and sum(map(_own_bytes, self.shared.values())) > SHARED_BYTES:
+            self.shared.popitem(last=False)
         got = self.shared[c, s]
         return None if isinstance(got, MocapfillError) else got
 
@@ -344,6 +352,21 @@ class _Auto:
             what = f"{len(gr.gaps)} gaps" if len(gr.gaps) > 1 else "the gap"
             return f"{what} at frames {gr.start}-{gr.stop - 1} (group {groups[0] + 1} of {n})"
         return f"groups {groups[0] + 1}-{groups[-1] + 1} of {n}"
+
+
+def _own_bytes(shared: FillOptions | MocapfillError) -> int:
+    """Memory a round's shared options hold of their own: the chunks not in the base database."""
+    db = getattr(shared, "prior", None)
+    chunks = getattr(db, "chunks", None)
+    if not chunks:
+        return 0
+    base = getattr(db, "base", None)
+    known = {id(c) for c in getattr(base, "chunks", ())}
+    return sum(
+        sum(a.nbytes for a in (c.pose, c.vel, c.acc, c.present) if isinstance(a, np.ndarray))
+        for c in chunks
+        if id(c) not in known
+    )
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:

@@ -90,6 +90,7 @@ def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillO
             world[g.start : g.stop, col_of[g.marker]] = np.nan
     _, root = take_root(world, db.labels, db.cluster)
     local = normalise(world, root)
+    del world  # a long take's copies add up (issue 13): one less alive while the velocity is made
     vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
     body = body_scale(local, [db.labels.index(c) for c in db.cluster])
     return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate), body)
@@ -167,23 +168,25 @@ def solve_gap(
 
 
 def _trace(
-    p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np.ndarray], ctx: FillContext
+    p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np.ndarray], ctx: FillContext, posed: bool
 ) -> NeighbourTrace:
-    """Neighbours of frames a..b (nearest queried frame), posed in the take's coordinates."""
+    """Neighbours of frames a..b (nearest queried frame); ``posed``: also their poses in the take's coordinates."""
     frames = np.arange(a, b)
     nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
     rows = est.rows[nearest]
     ci, fr = p.db.locate(rows.ravel())
-    local = p.db.gather(rows, list(range(len(p.db.labels))), "pose")  # (n, k, Mdb, 3) float32
-    for col, offs in offs_by_col.items():
-        local[:, :, col] += offs[:, None].astype(np.float32)
     n, k = rows.shape
-    rot = p.root.rotation[frames].astype(np.float32)
-    org = p.root.origin[frames].astype(np.float32)
-    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(p.scale)
-    poses = np.full((n, k, ctx.n_markers, 3), np.nan, np.float32)
-    have = p.take_col >= 0
-    poses[:, :, p.take_col[have]] = world[:, :, have]
+    poses = None
+    if posed:
+        local = p.db.gather(rows, list(range(len(p.db.labels))), "pose")  # (n, k, Mdb, 3) float32
+        for col, offs in offs_by_col.items():
+            local[:, :, col] += offs[:, None].astype(np.float32)
+        rot = p.root.rotation[frames].astype(np.float32)
+        org = p.root.origin[frames].astype(np.float32)
+        world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(p.scale)
+        poses = np.full((n, k, ctx.n_markers, 3), np.nan, np.float32)
+        have = p.take_col >= 0
+        poses[:, :, p.take_col[have]] = world[:, :, have]
     return NeighbourTrace(
         a,
         p.db.sources,
@@ -310,16 +313,16 @@ class _Runner:
             full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
         trace = None
         if not o.values_only:
-            say(0.95, "posing the neighbours for display")
-            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx)
-            assert trace.poses is not None
+            say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
+            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses)
         out: list[FillOutcome] = []
         for g in todo:
             a, b = g.start - unit.start, g.stop - unit.start
             tr = None
-            if trace is not None and trace.poses is not None:
+            if trace is not None:
+                poses = trace.poses[a:b] if trace.poses is not None else None
                 tr = NeighbourTrace(
-                    g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], trace.poses[a:b]
+                    g.start, trace.sources, trace.take_index[a:b], trace.frame[a:b], trace.weight[a:b], poses
                 )
             s = targets.index(self.col_of[g.marker])
             out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
@@ -335,7 +338,8 @@ class _Runner:
         anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
         est = self.shared().estimate(a, b, [col], anchors)
         x, offs = solve_gap(p, est, col, 0, g, self.options)
-        trace = None if self.options.values_only else _trace(p, est, g.start, g.stop, {col: offs}, self.ctx)
+        o = self.options
+        trace = None if o.values_only else _trace(p, est, g.start, g.stop, {col: offs}, self.ctx, o.neighbour_poses)
         return _gap_fill(p, g, x, est, 0, trace, dict(self.params, search="shared all-marker index"), group)
 
 

@@ -1,0 +1,136 @@
+"""Load: ``mocapfill fill --method auto`` on long, wide and fast takes, time and peak memory.
+
+A long take is a real take (01_01, with its real gaps plus scattered cut ones) repeated end to
+end; a wide one repeats its markers side by side (labels ``LFHD``, ``LFHD_2``, ...; each copy
+moved 2 m and started at another frame, so no two columns are equal); a fast one is resampled
+to a higher rate. Each case runs the real command line in a child process and reports its wall
+time and peak resident memory (the largest of the command and its guarded reader, measured by
+the OS: ``getrusage(RUSAGE_CHILDREN)`` in a fresh process per case).
+
+    .venv/bin/python benchmarks/long_take.py                      # the issue's cases (~10 min quiet)
+    .venv/bin/python benchmarks/long_take.py --copies 2 10 --no-wide --no-fast
+    .venv/bin/python benchmarks/long_take.py --method rigid --copies 44
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+BASE = REPO.parent / "shared" / "data" / "takes" / "01_01.c3d"
+TARGET_GB = 2.0  # issue 13: auto on a 120k-frame take
+
+
+def base_positions(seed: int = 3) -> tuple[np.ndarray, list[str], float]:
+    """01_01's labelled markers with its real gaps and 1% scattered gaps cut (mean 0.3 s)."""
+    from mocapfill_gui.core.take import load_take
+    from mocapfill_gui.engine.api import FillContext
+    from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
+
+    ctx = labelled_only(FillContext.from_take(load_take(BASE)))
+    cut = cut_scattered(ctx, 0.01, 0.3, np.random.default_rng(seed))
+    return cut.ctx.positions, list(ctx.labels), ctx.rate
+
+
+def make_take(frames: int, widen: int = 1, rate: float = 120.0) -> tuple[np.ndarray, list[str], float]:
+    pos, labels, base_rate = base_positions()
+    if rate != base_rate:  # resample each marker's seen stretches; gaps stay gaps
+        t_old = np.arange(len(pos)) / base_rate
+        t_new = np.arange(int(len(pos) * rate / base_rate)) / rate
+        idx = np.minimum(np.searchsorted(t_old, t_new), len(pos) - 1)
+        lo = np.maximum(idx - 1, 0)
+        w = ((t_new - t_old[lo]) * base_rate).clip(0, 1)[:, None, None]
+        pos = pos[lo] * (1 - w) + pos[idx] * w  # NaN where either neighbour is missing
+    if widen > 1:
+        cols, names = [pos], list(labels)
+        for c in range(1, widen):
+            cols.append(np.roll(pos, 97 * c, axis=0) + np.array([2000.0 * c, 0.0, 0.0]))
+            names += [f"{lab}_{c + 1}" for lab in labels]
+        pos, labels = np.concatenate(cols, axis=1), names
+    reps = -(-frames // len(pos))
+    return np.tile(pos, (reps, 1, 1))[:frames], labels, rate
+
+
+def write_take(path: Path, pos: np.ndarray, labels: list[str], rate: float) -> Path:
+    import ezc3d
+
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [float(rate)]
+    c["parameters"]["POINT"]["LABELS"]["value"] = labels
+    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    if len(pos) > 65535:  # ezc3d clamps the header's frame count; the file says the rest here
+        c.add_parameter("POINT", "LONG_FRAMES", [float(len(pos))])
+    data = np.ones((4, len(labels), len(pos)))
+    data[:3] = np.nan_to_num(pos.transpose(2, 1, 0), nan=0.0)
+    data[:3, np.isnan(pos).any(axis=2).T] = np.nan
+    c["data"]["points"] = data
+    c.write(str(path))
+    return path
+
+
+PEAK_CHILD = """
+import resource, subprocess, sys, time
+t = time.perf_counter()
+rc = subprocess.call(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+dt = time.perf_counter() - t
+print(rc, dt, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+"""
+
+
+def run_cli(take: Path, method: str, out: Path) -> tuple[int, float, float]:
+    """(exit code, seconds, peak MB) of ``mocapfill fill``, measured from a fresh process."""
+    cmd = [sys.executable, "-m", "mocapfill_gui.cli.main", "fill", str(take), "-o", str(out), "--method", method]
+    cmd += ["--overwrite", "-q"]
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    line = subprocess.run([sys.executable, "-c", PEAK_CHILD, *cmd], capture_output=True, text=True, env=env, check=True)
+    rc, dt, kb = line.stdout.split()
+    return int(rc), float(dt), int(kb) / 1024  # ru_maxrss is in kilobytes on Linux
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--method", default="auto")
+    ap.add_argument("--copies", type=int, nargs="+", default=[11, 22, 44], help="lengths in copies of 01_01")
+    ap.add_argument("--no-wide", action="store_true", help="skip the 205 / 287 marker cases")
+    ap.add_argument("--no-fast", action="store_true", help="skip the 1000 Hz case")
+    args = ap.parse_args()
+    base = len(base_positions()[0])
+    cases = [(c * base, 1, 120.0) for c in args.copies]
+    if not args.no_wide:
+        cases += [(base, 5, 120.0), (base, 7, 120.0)]
+    if not args.no_fast:
+        cases += [(base * 1000 // 120, 1, 1000.0)]
+    print(f"load {os.getloadavg()[0]:.1f}; mocapfill fill --method {args.method}")
+    print("| frames | markers | rate Hz | gaps | time s | peak RSS MB | MB per 10k frames |")
+    print("|---|---|---|---|---|---|---|")
+    from mocapfill_gui.core.gaps import find_gaps
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for frames, widen, rate in cases:
+            pos, labels, rate = make_take(frames, widen, rate)
+            take = write_take(Path(tmp) / "long.c3d", pos, labels, rate)
+            n_gaps = len(find_gaps(pos).gaps)
+            rc, dt, mb = run_cli(take, args.method, Path(tmp) / "out.c3d")
+            note = "" if rc == 0 else f" (exit {rc})"
+            print(
+                f"| {len(pos)} | {len(labels)} | {rate:g} | {n_gaps} | {dt:.1f}{note} | {mb:.0f} "
+                f"| {mb / len(pos) * 1e4:.0f} |",
+                flush=True,
+            )
+    print(
+        f"target: auto on a 120k-frame take under {TARGET_GB:g} GB, memory linear in the take; load now "
+        f"{os.getloadavg()[0]:.1f} ({time.strftime('%H:%M')})"
+    )
+
+
+if __name__ == "__main__":
+    main()
