@@ -80,22 +80,42 @@ def check_gap(view: TakeView, gap: Gap) -> None:
         raise FillError(f"{view.label(gap.marker)} is never visible in this take, so there is nothing to fill from")
 
 
+BORDER_STEP = 256  # frames looked at per step when searching for a border
+
+
 def borders(view: TakeView, gap: Gap) -> tuple[int | None, int | None]:
-    """Last visible frame of the target before the gap and first one after it (None: none)."""
+    """Last visible frame of the target before the gap and first one after it (None: none).
+
+    Searched outwards from the gap in growing steps, so the cost is the distance to the border,
+    not the length of the take (called several times per gap and method: on a 120k-frame take
+    with thousands of gaps a whole-take scan each time was quadratic)."""
     vis = view.visible[:, gap.marker]
-    before = np.flatnonzero(vis[: gap.start])
-    after = np.flatnonzero(vis[gap.stop :])
-    return (int(before[-1]) if before.size else None, int(after[0]) + gap.stop if after.size else None)
+    before = after = None
+    hi, step = gap.start, BORDER_STEP
+    while hi > 0 and before is None:
+        lo = max(0, hi - step)
+        hits = np.flatnonzero(vis[lo:hi])
+        if hits.size:
+            before = int(hits[-1]) + lo
+        hi, step = lo, step * 4
+    lo, step = gap.stop, BORDER_STEP
+    while lo < len(vis) and after is None:
+        hi = min(len(vis), lo + step)
+        hits = np.flatnonzero(vis[lo:hi])
+        if hits.size:
+            after = int(hits[0]) + lo
+        lo, step = hi, step * 4
+    return before, after
 
 
 def side_frames(view: TakeView, gap: Gap, markers: list[int], window: int) -> tuple[np.ndarray, np.ndarray]:
     """Frames within ``window`` of each border where the target and all ``markers`` are visible."""
     b, a = borders(view, gap)
-    need = np.asarray(view.visible[:, [gap.marker, *markers]].all(axis=1))
+    cols = [gap.marker, *markers]
     none = np.zeros(0, dtype=int)
     lo = max(0, b - window + 1) if b is not None else 0
-    before = np.flatnonzero(need[lo : b + 1]) + lo if b is not None else none
-    after = np.flatnonzero(need[a : a + window]) + a if a is not None else none
+    before = np.flatnonzero(view.visible[lo : b + 1, cols].all(axis=1)) + lo if b is not None else none
+    after = np.flatnonzero(view.visible[a : a + window, cols].all(axis=1)) + a if a is not None else none
     return before, after
 
 

@@ -52,6 +52,32 @@ def _nearest_disjoint(starts: np.ndarray, length: int, centre: float, k: int) ->
     return chosen
 
 
+NEAR_FRAMES = 2048  # first search window around the gap (each side); grown 4x until the answer is sure
+
+
+def _tests_near(ok: np.ndarray, length: int, pad: int, centre: float, k: int) -> list[int] | None:
+    """``_nearest_disjoint(_valid_starts(ok, length, pad), ...)``, found in a window around the
+    gap that grows until no start outside it could have been chosen; None if the take has no
+    valid start at all. The same starts as the whole-take search, at a cost that does not grow
+    with the take (a whole-take search per gap and method made long takes quadratic)."""
+    n = ok.size
+    half = max(NEAR_FRAMES, 4 * k * (length + 2 * pad))
+    while True:
+        lo, hi = max(0, int(centre - half)), min(n, int(centre + half) + 1)
+        starts = _valid_starts(ok[lo:hi], length, pad) + lo
+        if lo == 0 and hi == n:
+            return _nearest_disjoint(starts, length, centre, k) if starts.size else None
+        chosen = _nearest_disjoint(starts, length, centre, k)
+        # a start missed by the window lies beyond lo + pad or hi - length - pad
+        missed = min(
+            centre - (lo + pad) + length / 2.0 if lo > 0 else np.inf,
+            (hi - length - pad) + length / 2.0 - centre if hi < n else np.inf,
+        )
+        if len(chosen) == k and all(abs(s + length / 2.0 - centre) <= missed for s in chosen):
+            return chosen
+        half *= 4
+
+
 def _longest_testable(ok: np.ndarray, pad: int) -> int:
     return max((b - a for a, b in runs(ok)), default=0) - 2 * pad
 
@@ -74,8 +100,8 @@ def holdout_quality(
     """
     truth = view.positions[:, marker]
     test_len = length
-    starts = _valid_starts(ok, length, pad)
-    if starts.size == 0:
+    chosen = _tests_near(ok, length, pad, centre, N_TESTS)
+    if chosen is None:
         test_len = min(length - 1, _longest_testable(ok, pad))
         if test_len < MIN_TEST_FRAMES:
             return (
@@ -83,8 +109,7 @@ def holdout_quality(
                 f"not estimated: no visible stretch of {view.label(marker)} long enough to test {method_words} on",
                 {},
             )
-        starts = _valid_starts(ok, test_len, pad)
-    chosen = _nearest_disjoint(starts, test_len, centre, N_TESTS)
+        chosen = _tests_near(ok, test_len, pad, centre, N_TESTS) or []
     errs = []
     for s in chosen:
         try:

@@ -1,0 +1,123 @@
+"""Speed-ups that must not change a single fill (issues 8 and 13): the local border and side-frame
+searches, the windowed search for hold-out stretches and the vectorised rigidity spread give the
+same numbers as the whole-take searches they replace, which are kept here as the reference."""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+import pytest
+
+from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine import clusters
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.classic import donors, fills, quality
+from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
+
+
+def borders_ref(view, gap):
+    vis = view.visible[:, gap.marker]
+    before = np.flatnonzero(vis[: gap.start])
+    after = np.flatnonzero(vis[gap.stop :])
+    return (int(before[-1]) if before.size else None, int(after[0]) + gap.stop if after.size else None)
+
+
+def side_frames_ref(view, gap, markers, window):
+    b, a = borders_ref(view, gap)
+    need = np.asarray(view.visible[:, [gap.marker, *markers]].all(axis=1))
+    none = np.zeros(0, dtype=int)
+    lo = max(0, b - window + 1) if b is not None else 0
+    before = np.flatnonzero(need[lo : b + 1]) + lo if b is not None else none
+    after = np.flatnonzero(need[a : a + window]) + a if a is not None else none
+    return before, after
+
+
+def nearest_ref(ok, length, pad, centre, k):
+    starts = quality._valid_starts(ok, length, pad)
+    return quality._nearest_disjoint(starts, length, centre, k) if starts.size else None
+
+
+def spread_ref(positions, idx):
+    n = len(idx)
+    spread = np.full((n, n), np.inf)
+    for a, b in combinations(range(n), 2):
+        d = np.linalg.norm(positions[:, idx[a]] - positions[:, idx[b]], axis=1)
+        d = d[np.isfinite(d)]
+        if d.size >= 10 and d.mean() > 0:
+            spread[a, b] = spread[b, a] = d.std() / d.mean() + 1e-3 * (d.size < positions.shape[0] / 2)
+    return spread
+
+
+def _cut(take_path, name, fraction=0.02, seed=4):
+    ctx = labelled_only(FillContext.from_take(load_take(take_path(name))))
+    return cut_scattered(ctx, fraction, 0.4, np.random.default_rng(seed))
+
+
+def _runs(ctx, gaps):
+    opts = FillOptions()
+    return {
+        m: getattr(fills, f"run_{m}")(ctx, gaps, opts, lambda f, s: None, lambda: False)
+        for m in ("linear", "spline", "pattern", "rigid")
+    }
+
+
+def _same(a, b):
+    assert type(a) is type(b)
+    if isinstance(a, GapFill):
+        assert np.array_equal(a.values, b.values) and a.quality == b.quality and a.donors == b.donors
+        assert a.params == b.params and a.quality_basis == b.quality_basis
+    else:
+        assert a.reason == b.reason
+
+
+@pytest.mark.parametrize("name", ["01_01.c3d", "Vicon.c3d"])
+def test_classic_fills_are_unchanged_by_the_local_searches(take_path, vendor_path, name, monkeypatch):
+    if name == "Vicon.c3d":  # its own real gaps
+        from mocapfill_gui.core.gaps import find_gaps
+
+        ctx = FillContext.from_take(load_take(vendor_path(name)))
+        gaps = find_gaps(ctx.positions).gaps
+    else:
+        cut = _cut(take_path, name)
+        ctx, gaps = cut.ctx, cut.gaps
+    fast = _runs(ctx, gaps)
+    for mod in (donors, fills):
+        monkeypatch.setattr(mod, "borders", borders_ref)
+        if hasattr(mod, "side_frames"):
+            monkeypatch.setattr(mod, "side_frames", side_frames_ref)
+    monkeypatch.setattr(quality, "_tests_near", nearest_ref)
+    slow = _runs(ctx, gaps)
+    for m in fast:
+        for a, b in zip(fast[m], slow[m], strict=True):
+            _same(a, b)
+
+
+def test_tests_near_equals_the_whole_take_search():
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        n = int(rng.integers(50, 30_000))
+        ok = rng.random(n) > rng.choice([0.01, 0.1, 0.5, 0.9])
+        if rng.random() < 0.3:  # long hidden stretches, as near a body part that vanished
+            a = int(rng.integers(0, n))
+            ok[a : a + int(rng.integers(1, n))] = False
+        length, pad = int(rng.integers(1, 400)), int(rng.integers(1, 4))
+        centre = float(rng.uniform(0, n))
+        assert quality._tests_near(ok, length, pad, centre, 6) == nearest_ref(ok, length, pad, centre, 6)
+
+
+def test_borders_equal_the_whole_take_search(take_path):
+    cut = _cut(take_path, "85_12.c3d", 0.05)
+    view = donors.TakeView.of(cut.ctx)
+    for g in cut.gaps:
+        assert donors.borders(view, g) == borders_ref(view, g)
+        ref = side_frames_ref(view, g, [0, 5, 9], 120)
+        got = donors.side_frames(view, g, [0, 5, 9], 120)
+        assert all(np.array_equal(x, y) for x, y in zip(got, ref))
+
+
+@pytest.mark.parametrize("name", ["01_01.c3d", "Vicon.c3d", "BTS.c3d"])
+def test_rigidity_spread_is_bit_identical(take_path, vendor_path, name):
+    t = load_take(take_path(name) if name == "01_01.c3d" else vendor_path(name))
+    idx = list(range(t.n_markers))
+    assert np.array_equal(clusters._pairwise_distance_spread(t.positions, idx), spread_ref(t.positions, idx))
