@@ -29,6 +29,11 @@ def _cli(*args, timeout=120):
         (["--w-smooth", "nan"], "--w-smooth must be zero or a positive number"),
         (["--prior", "{empty}"], "neither a prior database nor holds any .c3d take"),
         (["--prior", "{missing}"], "no such database, file or folder"),
+        (["--w-motion", "inf"], "--w-motion must be zero or a positive number"),
+        (["--method", "linear", "--donors", "LFHD"], "--method linear takes no donors"),
+        (["--donors", "LFHD"], "--method auto takes no donors"),
+        (["--method", "pattern", "--donors", "LFHD", "RFHD"], "follows exactly 1 donor, not 2"),
+        (["--method", "rigid", "--donors", "LFHD", "RFHD"], "needs at least 3 donors, not 2"),
     ],
 )
 def test_fill_refuses_bad_options_before_reading_the_take(take_path, tmp_path, args, words):

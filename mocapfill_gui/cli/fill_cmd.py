@@ -83,9 +83,25 @@ def _weight(value: float, option: str) -> float:
     return value
 
 
+def _check_donors(method: str, donors: list[str] | None) -> None:
+    """``--donors`` only where the method borrows from donors, and as many as it takes."""
+    if not donors:
+        return
+    info = METHODS[method]
+    if not info.takes_donors:
+        takers = " or ".join(m.name for m in METHODS.values() if m.takes_donors)
+        raise UsageError(f"--donors is for --method {takers}; --method {method} takes no donors")
+    n = len(donors)
+    if info.max_donors is not None and info.min_donors == info.max_donors != n:
+        raise UsageError(f"--method {method} follows exactly {info.min_donors} donor, not {n}")
+    if n < info.min_donors:
+        raise UsageError(f"--method {method} needs at least {info.min_donors} donors, not {n}")
+
+
 def options_from_args(args) -> FillOptions:
     if args.k < 1:
         raise UsageError("--k must be at least 1")
+    _check_donors(args.method, getattr(args, "donors", None))
     check_prior_sources(args.prior)
     if args.max_gap is not None and not (math.isfinite(args.max_gap) and args.max_gap > 0):
         raise UsageError(f"--max-gap must be a positive number of seconds, not {args.max_gap:g}")
