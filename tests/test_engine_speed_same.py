@@ -121,3 +121,18 @@ def test_rigidity_spread_is_bit_identical(take_path, vendor_path, name):
     t = load_take(take_path(name) if name == "01_01.c3d" else vendor_path(name))
     idx = list(range(t.n_markers))
     assert np.array_equal(clusters._pairwise_distance_spread(t.positions, idx), spread_ref(t.positions, idx))
+
+
+def test_distance_sums_in_blocks_equal_one_reduction(take_path, monkeypatch):
+    from mocapfill_gui.engine.prior import estimate
+
+    pos = load_take(take_path("01_01.c3d")).positions
+    pose = np.tile(pos, (1, 3, 1))[np.linspace(0, len(pos) - 1, 400).astype(int)]  # 126 markers, gaps and all
+    sq = np.einsum("fmc,fmc->fm", pose, pose)
+    d = np.sqrt(np.maximum(sq[:, :, None] + sq[:, None] - 2 * np.einsum("fmc,fnc->fmn", pose, pose), 0.0))
+    ok = np.isfinite(d)
+    d = np.where(ok, d, 0.0)
+    whole = (d.sum(axis=0), (d * d).sum(axis=0), ok.sum(axis=0))
+    for block in (estimate.DISTANCE_BLOCK_BYTES, 8 * 126 * 126 * 7, 1):
+        monkeypatch.setattr(estimate, "DISTANCE_BLOCK_BYTES", block)
+        assert all(np.array_equal(a, b) for a, b in zip(estimate._distance_sums(pose), whole))

@@ -95,13 +95,33 @@ _RIGIDITY: BuildCache[tuple, np.ndarray] = BuildCache(max_items=4)
 _RIGIDITY_PARTS: BuildCache[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = BuildCache(max_items=64)
 
 
+DISTANCE_BLOCK_BYTES = 32 * 2**20  # per (frames, M, M) temporary of the distance sums
+
+
 def _distance_sums(pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sum, sum of squares and count of every marker-to-marker distance over poses (n, M, 3)."""
-    sq = np.einsum("fmc,fmc->fm", pose, pose)
-    d = np.sqrt(np.maximum(sq[:, :, None] + sq[:, None] - 2 * np.einsum("fmc,fnc->fmn", pose, pose), 0.0))
-    ok = np.isfinite(d)
-    d = np.where(ok, d, 0.0)
-    return d.sum(axis=0), (d * d).sum(axis=0), ok.sum(axis=0)
+    """Sum, sum of squares and count of every marker-to-marker distance over poses (n, M, 3).
+
+    In blocks of frames, so the (frames, M, M) temporaries stay small on wide takes (1000 sampled
+    frames of 287 markers were 660 MB each, five of them alive at once). Each block's sums start
+    from the running ones (the first row of the reduction), and numpy reduces over frames one
+    frame after the other, so the sums are those of one reduction over all frames, to the bit."""
+    n, m = pose.shape[:2]
+    step = max(1, DISTANCE_BLOCK_BYTES // max(1, 8 * m * m))
+    s1 = s2 = count = None
+    for lo in range(0, max(n, 1), step):
+        p = pose[lo : lo + step]
+        sq = np.einsum("fmc,fmc->fm", p, p)
+        d = np.sqrt(np.maximum(sq[:, :, None] + sq[:, None] - 2 * np.einsum("fmc,fnc->fmn", p, p), 0.0))
+        ok = np.isfinite(d)
+        d = np.where(ok, d, 0.0)
+        if s1 is None:
+            s1, s2, count = d.sum(axis=0), (d * d).sum(axis=0), ok.sum(axis=0)
+        else:
+            s1 = np.concatenate((s1[None], d)).sum(axis=0)
+            s2 = np.concatenate((s2[None], d * d)).sum(axis=0)
+            count = count + ok.sum(axis=0)
+    assert s1 is not None and s2 is not None and count is not None
+    return s1, s2, count
 
 
 def _chunk_sums(chunk, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
