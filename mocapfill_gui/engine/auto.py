@@ -299,7 +299,8 @@ class _Auto:
     def choose(self, i: int) -> list[FillOutcome]:
         gr = self.groups[i]
         score = combined(self.errors[i], self.own[i])
-        forced = [c for (j, c), why in self.skipped.items() if j == i and why.startswith("the only")]
+        mine = [(c, self.skipped[i, c]) for c in self.costly if (i, c) in self.skipped]  # not a scan of all groups
+        forced = [c for c, why in mine if why.startswith("the only")]
         for c in forced:
             score[c] = self.own[i, c] if np.isfinite(self.own[i, c]) else 0.0
         if not np.isfinite(score).any():
@@ -314,7 +315,7 @@ class _Auto:
             return out
         best = int(np.argmin(score))
         per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
-        skipped = {self.names[c]: why for (j, c), why in self.skipped.items() if j == i}
+        skipped = {self.names[c]: why for c, why in mine}
         out = []
         for g in gr.gaps:
             chosen = self.real[best][g]
