@@ -136,3 +136,16 @@ def test_distance_sums_in_blocks_equal_one_reduction(take_path, monkeypatch):
     for block in (estimate.DISTANCE_BLOCK_BYTES, 8 * 126 * 126 * 7, 1):
         monkeypatch.setattr(estimate, "DISTANCE_BLOCK_BYTES", block)
         assert all(np.array_equal(a, b) for a, b in zip(estimate._distance_sums(pose), whole))
+
+
+@pytest.mark.parametrize("frames, points", [(50, 4), (1200, 4), (30, 6)])
+def test_unweighted_rigid_fit_equals_unit_weights(frames, points):
+    """The unweighted fit skips its products with ones; with four or more points both paths meet
+    the same rotation code, so the answers must agree to the bit."""
+    from mocapfill_gui.engine.rigid_fit import rigid_fit
+
+    rng = np.random.default_rng(frames)
+    ref = rng.normal(size=(points, 3)) * 100
+    obs = rng.normal(size=(frames, points, 3)) * 100 + 500
+    plain, weighted = rigid_fit(ref, obs), rigid_fit(ref, obs, np.ones((frames, points)))
+    assert np.array_equal(plain[0], weighted[0]) and np.array_equal(plain[1], weighted[1])

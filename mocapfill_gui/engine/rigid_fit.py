@@ -21,18 +21,22 @@ def rigid_fit(ref: np.ndarray, obs: np.ndarray, weight: np.ndarray | None = None
     """
     obs = np.asarray(obs, dtype=float)
     ref = np.broadcast_to(np.asarray(ref, dtype=float), obs.shape)
-    if weight is None:
-        w = np.ones(obs.shape[:2])
+    if weight is None:  # unit weights: the products with them are exact, so they are left out
+        count = float(obs.shape[1]) if obs.shape[1] else 1e-12
+        mu_o = obs.sum(axis=1) / count
+        mu_r = ref.sum(axis=1) / count
+        cr, co = ref - mu_r[:, None], obs - mu_o[:, None]
+        h = np.einsum("fci,fcj->fij", cr, co)
     else:
         w = np.asarray(weight, dtype=float)
         keep = w[..., None] > 0
         obs, ref = np.where(keep, obs, 0.0), np.where(keep, ref, 0.0)
-    w3 = w[..., None]
-    wsum = np.maximum(w.sum(axis=1), 1e-12)[:, None]
-    mu_o = (w3 * obs).sum(axis=1) / wsum
-    mu_r = (w3 * ref).sum(axis=1) / wsum
-    cr, co = ref - mu_r[:, None], obs - mu_o[:, None]
-    h = np.einsum("fci,fcj->fij", w3 * cr, co)
+        w3 = w[..., None]
+        wsum = np.maximum(w.sum(axis=1), 1e-12)[:, None]
+        mu_o = (w3 * obs).sum(axis=1) / wsum
+        mu_r = (w3 * ref).sum(axis=1) / wsum
+        cr, co = ref - mu_r[:, None], obs - mu_o[:, None]
+        h = np.einsum("fci,fcj->fij", w3 * cr, co)
     if weight is None and obs.shape[1] == 3 and len(h) >= POLAR_MIN_BATCH:
         # three points span only a plane, so h has rank 2 and no polar factor; the planes'
         # normals are what Kabsch maps onto each other, and added as one more point pair
