@@ -107,20 +107,20 @@ def _distance_sums(pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     frame after the other, so the sums are those of one reduction over all frames, to the bit."""
     n, m = pose.shape[:2]
     step = max(1, DISTANCE_BLOCK_BYTES // max(1, 8 * m * m))
-    s1 = s2 = count = None
-    for lo in range(0, max(n, 1), step):
-        p = pose[lo : lo + step]
+
+    def block(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         sq = np.einsum("fmc,fmc->fm", p, p)
         d = np.sqrt(np.maximum(sq[:, :, None] + sq[:, None] - 2 * np.einsum("fmc,fnc->fmn", p, p), 0.0))
         ok = np.isfinite(d)
-        d = np.where(ok, d, 0.0)
-        if s1 is None:
-            s1, s2, count = d.sum(axis=0), (d * d).sum(axis=0), ok.sum(axis=0)
-        else:
-            s1 = np.concatenate((s1[None], d)).sum(axis=0)
-            s2 = np.concatenate((s2[None], d * d)).sum(axis=0)
-            count = count + ok.sum(axis=0)
-    assert s1 is not None and s2 is not None and count is not None
+        return np.where(ok, d, 0.0), ok
+
+    d, ok = block(pose[:step])
+    s1, s2, count = d.sum(axis=0), (d * d).sum(axis=0), ok.sum(axis=0)
+    for lo in range(step, n, step):
+        d, ok = block(pose[lo : lo + step])
+        s1 = np.concatenate((s1[None], d)).sum(axis=0)
+        s2 = np.concatenate((s2[None], d * d)).sum(axis=0)
+        count = count + ok.sum(axis=0)
     return s1, s2, count
 
 
