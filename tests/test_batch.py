@@ -187,7 +187,10 @@ def test_a_scheduler_and_two_workers_started_separately(archive, tmp_path):
         procs[1].kill()  # a worker dies in the middle of the batch: its take goes to the other one
         stdout, stderr = batch.communicate(timeout=600)
         assert batch.returncode == 0, stderr
-        assert address in stderr and _report(out)["summary"]["filled"] == 4, stdout + stderr
+        s = _report(out)["summary"]
+        # the kill may land after the worker wrote a take's output and record but before the scheduler
+        # heard of it: the retry then finds that take up to date; no take may be lost or fail
+        assert address in stderr and s["filled"] + s["up_to_date"] == 4 and s["failed"] == 0, stdout + stderr
         assert not [p for p in out.rglob("*") if ".tmp" in p.name]
     finally:
         for proc in reversed(procs):
