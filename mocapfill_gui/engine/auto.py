@@ -66,6 +66,10 @@ COSTLY_GROUP_S = 0.03
 # beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
 # on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
 SHARED_BYTES = 256 * 2**20
+ONE_SIDED_WHY = (
+    "auto extrapolates only with methods that follow the body (prior, rigid), never with {method}'s "
+    "flat continuation; choose {method} yourself to have it anyway"
+)
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,7 @@ class Candidate:
     run: MethodRunner
     costly: bool = False
     share: Callable[[FillContext, FillOptions], FillOptions] | None = None
+    extrapolates: bool = False  # may fill a gap seen on one side only (the take's start or end)
 
 
 def _batches(n: int) -> Iterator[list[int]]:
@@ -148,6 +153,7 @@ class _Auto:
         self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
         self.hider = _Hider(ctx)
         self.shared: OrderedDict[tuple[int, int], FillOptions | MocapfillError] = OrderedDict()
+        self.one_sided = one_sided(ctx, gaps)
         self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
         n_gaps = len(gaps)
         cheap_cost = n_gaps * (n_r + 1) * len(self.cheap) * CHEAP_FILL_S
@@ -170,6 +176,19 @@ class _Auto:
             log.exception("auto: %s failed", method)
             return {g: Unfillable(g, method, f"{method} failed: {type(e).__name__}: {e}") for g in gaps}
         return {o.gap: o for o in outcomes}
+
+    def _run_real(self, c: int, gaps: list[Gap], say: Progress) -> dict[Gap, FillOutcome]:
+        """Method ``c`` on the real gaps; one-sided gaps only if it can extrapolate."""
+        method = self.names[c]
+        if self.cands[method].extrapolates:
+            return self._run(c, self.ctx, gaps, self.options, say)
+        out: dict[Gap, FillOutcome] = {
+            g: Unfillable(g, method, f"{self.one_sided[g]}: {ONE_SIDED_WHY.format(method=method)}")
+            for g in gaps
+            if g in self.one_sided
+        }
+        out.update(self._run(c, self.ctx, [g for g in gaps if g not in out], self.options, say))
+        return out
 
     def _test(self, c: int, s: int, batch: list[int], options: FillOptions, say: Progress) -> None:
         tests = {i: self.placed[s][i] for i in batch if i in self.placed[s]}
@@ -235,7 +254,7 @@ class _Auto:
             if self.cancel():
                 raise Cancelled()
             say = self.meter.stage(len(gaps) * CHEAP_FILL_S, f"filling {words} with {self.names[c]}: ")
-            self.real[c].update(self._run(c, self.ctx, gaps, self.options, say))
+            self.real[c].update(self._run_real(c, gaps, say))
         for s in range(len(self.rounds)):
             for c in self.cheap:
                 cost = len(gaps) * CHEAP_FILL_S
@@ -250,7 +269,7 @@ class _Auto:
         gaps = [g for gr in self.groups for g in gr.gaps]
         cost = COSTLY_RUN_S * 3 + COSTLY_GROUP_S * len(self.groups)
         say = self.meter.stage(cost, f"filling every gap with {self.names[c]}: ")
-        self.real[c].update(self._run(c, self.ctx, gaps, self.options, say))
+        self.real[c].update(self._run_real(c, gaps, say))
         for i, gr in enumerate(self.groups):
             self.own[i, c] = own_estimate(self.real[c], gr.gaps)
 
@@ -368,6 +387,20 @@ def _own_bytes(shared: FillOptions | MocapfillError) -> int:
         for c in chunks
         if id(c) not in known
     )
+
+
+def one_sided(ctx: FillContext, gaps: list[Gap]) -> dict[Gap, str]:
+    """Gaps whose marker is never seen before them or never after (the take's start or end
+    for that marker), with where they are in words."""
+    seen = ~np.isnan(ctx.positions).any(axis=2)
+    out: dict[Gap, str] = {}
+    for g in gaps:
+        label = ctx.labels[g.marker]
+        if not seen[: g.start, g.marker].any():
+            out[g] = "gap at the take's start" if g.start == 0 else f"{label} is not seen before this gap"
+        elif not seen[g.stop :, g.marker].any():
+            out[g] = "gap at the take's end" if g.stop == ctx.n_frames else f"{label} is not seen after this gap"
+    return out
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:

@@ -69,10 +69,17 @@ _BASE = [
     MethodInfo("spline", Family.CLASSIC, "cubic spline", "cubic spline through the samples around the gap", run_spline),
     MethodInfo("linear", Family.CLASSIC, "linear", "straight line between the samples that border the gap", run_linear),
 ]
+# methods that follow the body past a gap's only border; the others would continue it flat
+EXTRAPOLATING = ("prior", "rigid")
 # auto tests the classic methods first and the prior only where it can win; the prior is
 # resolved once per test round (see engine/auto.py)
 _CANDIDATES: dict[str, Candidate] = {
-    m.name: Candidate(m.run, costly=m.family == Family.PRIOR, share=resolved_prior if m.uses_prior else None)
+    m.name: Candidate(
+        m.run,
+        costly=m.family == Family.PRIOR,
+        share=resolved_prior if m.uses_prior else None,
+        extrapolates=m.name in EXTRAPOLATING,
+    )
     for m in _BASE
 }
 

@@ -1,0 +1,44 @@
+"""One-sided gaps (at the take's start or end): auto extrapolates only with prior or rigid."""
+
+from __future__ import annotations
+
+import pytest
+
+from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.api import AutoTuning, FillContext, FillOptions, GapFill, Unfillable
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.evaluation import cut_at, labelled_only, score
+
+FLAT = AutoTuning(candidates=("pattern", "spline", "linear"))
+
+
+@pytest.fixture(scope="module")
+def ctx85():
+    from conftest import TAKES, data_file
+
+    return labelled_only(FillContext.from_take(load_take(data_file(TAKES, "85_12.c3d"))))
+
+
+def test_auto_fills_the_takes_start_only_with_a_method_that_extrapolates(ctx85):
+    wrist = ctx85.labels.index("LWRA")
+    cut = cut_at(ctx85, [wrist], 0, 120)
+    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=AutoTuning(candidates=("rigid", "pattern"))))
+    assert isinstance(out, GapFill) and out.method == "auto:rigid"
+    assert out.params["scores"]["pattern"] is None  # out of the running, though its tests were fine
+    print(f"auto at the take's start: {score(cut, [out]).rmse:.1f} mm")
+
+
+def test_auto_leaves_a_gap_at_the_takes_end_unfilled_rather_than_continue_it_flat(ctx85):
+    head = ctx85.labels.index("LFHD")
+    n = ctx85.n_frames
+    cut = cut_at(ctx85, [head], n - 100, n)
+    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=FLAT))
+    assert isinstance(out, Unfillable)
+    assert "take's end" in out.reason and "prior, rigid" in out.reason
+
+
+def test_an_explicit_pattern_fill_still_extrapolates_when_asked(ctx85):
+    head = ctx85.labels.index("LFHD")
+    cut = cut_at(ctx85, [head], 0, 100)
+    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="pattern"))
+    assert isinstance(out, GapFill) and out.method == "pattern" and out.params["one_sided"]
