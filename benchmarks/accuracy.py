@@ -1,8 +1,16 @@
 """Accuracy benchmark: RMSE (mm) of every method on gaps cut into the real takes.
 
 Leave-one-actor-out: each test take is filled with a prior made of the other actors' takes
-(85_02 and 85_12 are one actor), plus its own complete frames unless --no-self-prior.
-Cases are cut with a fixed seed; one case per test take per row unless --cases says more.
+(85_02 and 85_12 are one actor), plus its own frames unless --no-self-prior. Cases are cut
+with a fixed seed; one case per test take per row unless --cases says more. A second table
+gives each method's RMSE per test actor, so a change that helps one actor and hurts another
+shows.
+
+The vendor rows fill takes from other labs and marker sets that no prior matches
+(vendors/BTS.c3d: 52 % of its samples missing, the actor walks through the volume;
+vendors/Vicon.c3d: an upper-body set), with extra gaps cut into their visible parts; the
+data-driven fill has only the take's own partial frames there. They get three times the
+cases, so each row has as many as the others.
 
     python benchmarks/accuracy.py [--cases N] [--methods linear spline ...] [--rows one,arms,...]
 """
@@ -13,6 +21,7 @@ import argparse
 import sys
 import time
 import zlib
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +32,18 @@ sys.path.insert(0, str(REPO))
 from mocapfill_gui.core.take import load_take  # noqa: E402
 from mocapfill_gui.engine import registry  # noqa: E402
 from mocapfill_gui.engine.api import FillContext, FillOptions  # noqa: E402
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only  # noqa: E402
+from mocapfill_gui.engine.evaluation import (  # noqa: E402
+    BODY_PARTS,
+    cut_markers,
+    cut_scattered,
+    cut_segment,
+    evaluate,
+    labelled_only,
+)
 
 TAKES = REPO.parent / "shared" / "data" / "takes"
+VENDORS = REPO.parent / "shared" / "data" / "vendors"
+VENDOR_TAKES = {"BTS": "BTS.c3d", "Vicon": "Vicon.c3d"}
 ACTORS = {"01_01.c3d": "01", "85_02.c3d": "85", "85_12.c3d": "85", "HDM_mm_01-02_03_120.c3d": "mm"}
 TEST_TAKES = ["01_01.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
 METHODS = list(registry.METHODS)[::-1]  # linear ... prior, auto
@@ -45,7 +63,7 @@ PEERS = {
 WHOLE_PART_2S_PLUS = {r for r in PEERS if r.split()[0] in ("both", "left", "head") and not r.endswith(" 1 s")}
 
 
-def rows() -> list[tuple[str, callable]]:
+def rows() -> list[tuple[str, Callable]]:
     out = []
     for s in (0.25, 1, 2, 4):
         out.append(
@@ -61,6 +79,37 @@ def rows() -> list[tuple[str, callable]]:
     return out
 
 
+def vendor_rows() -> list[tuple[str, str, Callable]]:
+    """(row, vendor take, cut) for the takes no prior matches."""
+    out: list[tuple[str, str, Callable]] = []
+    for who in VENDOR_TAKES:
+        out.append((f"{who} one marker 1 s", who, lambda ctx, rng: cut_segment(ctx, 1, 1.0, rng)))
+        out.append((f"{who} segment 1 s", who, lambda ctx, rng: cut_segment(ctx, 3, 1.0, rng)))
+        out.append((f"{who} scattered (8 %)", who, lambda ctx, rng: cut_scattered(ctx, 0.08, 0.3, rng)))
+    return out
+
+
+def _sources(args) -> list[tuple[str, Callable, list[tuple[str, str, list[str] | None]]]]:
+    """Every selected row with its (actor, take file, prior paths) sources."""
+
+    def wanted(n: str) -> bool:
+        return not args.rows or any(s.strip() in n for s in args.rows.split(","))
+
+    out = []
+    for name, make in rows():
+        if wanted(name):
+            srcs = [
+                (ACTORS[t], str(TAKES / t), [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[t]])
+                for t in TEST_TAKES
+            ]
+            out.append((name, make, srcs))
+    if not args.no_vendors:
+        for name, who, make in vendor_rows():
+            if wanted(name):
+                out.append((name, make, [(who, str(VENDORS / VENDOR_TAKES[who]), None)] * 3))
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=1, help="cases per test take per row (default 1: 3 per row)")
@@ -69,41 +118,69 @@ def main() -> int:
     ap.add_argument("--no-self-prior", action="store_true")
     ap.add_argument("--seed", type=int, default=2011)
     ap.add_argument("--k", type=int, default=None)
+    ap.add_argument("--w-skeleton", type=float, default=None)
+    ap.add_argument("--no-vendors", action="store_true", help="leave out the rows of the vendor takes")
     args = ap.parse_args()
-    selected = [(n, f) for n, f in rows() if not args.rows or any(s.strip() in n for s in args.rows.split(","))]
     base = FillOptions()
-    takes = {n: load_take(TAKES / n) for n in TEST_TAKES}
-    results: dict[str, dict[str, list[tuple[float, int, int]]]] = {}
+    takes: dict[str, FillContext] = {}
+    results: dict[str, dict[str, list[tuple[float, int, int, str]]]] = {}
     timing: dict[str, float] = {m: 0.0 for m in args.methods}
-    for name, make in selected:
+    for name, make, sources in _sources(args):
         results[name] = {m: [] for m in args.methods}
-        for ti, tname in enumerate(TEST_TAKES):
-            prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
+        for ti, (actor, path, prior) in enumerate(sources):
+            if path not in takes:
+                takes[path] = labelled_only(FillContext.from_take(load_take(path)))
             for case in range(args.cases):
                 rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
-                cut = make(labelled_only(FillContext.from_take(takes[tname])), rng)
+                cut = make(takes[path], rng)
                 if cut is None:
                     continue
                 for m in args.methods:
-                    opts = FillOptions(method=m, prior=prior, self_prior=not args.no_self_prior, k=args.k or base.k)
+                    opts = FillOptions(
+                        method=m,
+                        prior=prior,
+                        self_prior=not args.no_self_prior,
+                        k=args.k or base.k,
+                        w_skeleton=base.w_skeleton if args.w_skeleton is None else args.w_skeleton,
+                    )
                     t0 = time.perf_counter()
                     s = evaluate(cut, opts)
                     timing[m] += time.perf_counter() - t0
-                    results[name][m].append((s.rmse, s.filled, s.removed))
+                    results[name][m].append((s.rmse, s.filled, s.removed, actor))
         print(f"  done: {name}", file=sys.stderr, flush=True)
     print_table(results, args.methods)
+    print()
+    print_actors(results, args.methods)
     print("\ntotal fill time per method (s): " + ", ".join(f"{m} {t:.1f}" for m, t in timing.items()))
     return 0
 
 
 def _pooled(cases) -> tuple[float, float]:
     """RMSE pooled over the filled samples of all cases, and the unfilled fraction."""
-    filled = sum(f for _, f, _ in cases)
-    removed = sum(r for _, _, r in cases)
+    filled = sum(c[1] for c in cases)
+    removed = sum(c[2] for c in cases)
     if not filled:
         return float("nan"), 1.0
-    sq = sum((e**2) * f for e, f, _ in cases if f)
+    sq = sum((c[0] ** 2) * c[1] for c in cases if c[1])
     return float(np.sqrt(sq / filled)), 1 - filled / removed
+
+
+def print_actors(results, methods) -> None:
+    """RMSE per test actor (the spread a change must not widen), one cell per method."""
+    actors = sorted({c[3] for per in results.values() for cases in per.values() for c in cases})
+    print("per actor, RMSE (mm) as " + " / ".join(actors))
+    head = ["scenario"] + methods
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for name, per in results.items():
+        cells = [name]
+        for m in methods:
+            values = []
+            for a in actors:
+                mine = [c for c in per[m] if c[3] == a]
+                values.append(f"{_pooled(mine)[0]:.0f}" if mine else "-")
+            cells.append(" / ".join(values))
+        print("| " + " | ".join(cells) + " |")
 
 
 def print_table(results, methods) -> None:

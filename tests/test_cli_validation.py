@@ -27,6 +27,7 @@ def _cli(*args, timeout=120):
         (["--max-gap", "-1"], "--max-gap must be a positive number"),
         (["--w-pose", "-1"], "--w-pose must be zero or a positive number"),
         (["--w-smooth", "nan"], "--w-smooth must be zero or a positive number"),
+        (["--w-skeleton", "-1"], "--w-skeleton must be zero or a positive number"),
         (["--prior", "{empty}"], "neither a prior database nor holds any .c3d take"),
         (["--prior", "{missing}"], "no such database, file or folder"),
         (["--w-motion", "inf"], "--w-motion must be zero or a positive number"),

@@ -181,22 +181,32 @@ def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_win
     d = FillOptions()
     w = make_window()
     opts = w.fill_panel.options()
-    assert (opts.k, opts.w_pose, opts.w_motion, opts.w_smooth) == (d.k, d.w_pose, d.w_motion, d.w_smooth)
+    assert (opts.k, opts.w_pose, opts.w_motion, opts.w_smooth, opts.w_skeleton) == (
+        d.k,
+        d.w_pose,
+        d.w_motion,
+        d.w_smooth,
+        d.w_skeleton,
+    )
     panel = w.fill_panel
     panel.w_smooth.slider.setValue(panel.w_smooth.slider.maximum())
     assert panel.w_smooth.value() == panel.w_smooth.HIGH  # the slider reaches far past the default
     panel.w_motion.set_value(0.0)  # a term can be switched off
     assert panel.w_motion.value() == 0.0 and panel.w_motion.slider.value() == 0
     panel.w_pose.set_value(250.0)
+    panel.w_skeleton.set_value(0.0)  # the fourth weight: the skeleton term off
+    assert panel.options().w_skeleton == 0.0
     w.close()
     w2 = make_window(size=None)
-    assert (w2.fill_panel.w_pose.value(), w2.fill_panel.w_motion.value(), w2.fill_panel.w_smooth.value()) == (
+    p2 = w2.fill_panel
+    assert (p2.w_pose.value(), p2.w_motion.value(), p2.w_smooth.value(), p2.w_skeleton.value()) == (
         250.0,
         0.0,
         1e5,
+        0.0,
     )
-    w2.fill_panel.reset_defaults()
-    assert w2.fill_panel.options().w_smooth == d.w_smooth
+    p2.reset_defaults()
+    assert p2.options().w_smooth == d.w_smooth and p2.options().w_skeleton == d.w_skeleton
 
 
 def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window, gui_env):  # noqa: F811

@@ -61,6 +61,13 @@ def add_fill_options(p) -> None:
         "--w-motion", type=float, default=d.w_motion, help=f"weight of the motion prior (default {d.w_motion:g})"
     )
     p.add_argument("--w-smooth", type=float, default=d.w_smooth, help=f"weight of smoothness (default {d.w_smooth:g})")
+    p.add_argument(
+        "--w-skeleton",
+        type=float,
+        default=d.w_skeleton,
+        help="weight of the distances a filled marker keeps to the markers of its own and adjacent segments "
+        f"(default {d.w_skeleton:g}; 0 switches it off)",
+    )
     p.add_argument("--no-self-prior", action="store_true", help="do not use the take's own complete frames as prior")
     p.add_argument(
         "--max-quality",
@@ -113,6 +120,7 @@ def options_from_args(args) -> FillOptions:
         w_pose=_weight(args.w_pose, "--w-pose"),
         w_motion=_weight(args.w_motion, "--w-motion"),
         w_smooth=_weight(args.w_smooth, "--w-smooth"),
+        w_skeleton=_weight(args.w_skeleton, "--w-skeleton"),
         self_prior=not args.no_self_prior,
         prior=list(args.prior) if args.prior else None,
         label_map=read_label_map(args.label_map) if args.label_map else (),

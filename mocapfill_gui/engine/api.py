@@ -342,6 +342,7 @@ class FillOptions:
     w_pose: float = 1.0
     w_motion: float = 30.0
     w_smooth: float = 1000.0
+    w_skeleton: float = 10.0  # distances to the markers of the own and adjacent segments (prior/distances.py)
     self_prior: bool = True  # let the take's own complete frames join the prior
     prior: PriorSource = None
     label_map: tuple[tuple[str, str], ...] = ()  # (take label, database label) where the names differ
@@ -363,5 +364,6 @@ class FillOptions:
             "w_pose": self.w_pose,
             "w_motion": self.w_motion,
             "w_smooth": self.w_smooth,
+            "w_skeleton": self.w_skeleton,
             "self_prior": self.self_prior,
         }

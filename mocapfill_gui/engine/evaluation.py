@@ -65,6 +65,41 @@ def cut_markers(ctx: FillContext, labels: tuple[str, ...] | list[str], seconds: 
     return cut_at(ctx, markers, start, start + length)
 
 
+def segment_of(ctx: FillContext, marker: int, size: int) -> list[int]:
+    """``marker`` and the ``size - 1`` markers whose distance to it varies least: its segment,
+    found without knowing the marker set."""
+    if size <= 1:
+        return [marker]
+    d = np.linalg.norm(ctx.positions - ctx.positions[:, marker : marker + 1], axis=2)  # (frames, M)
+    seen = np.isfinite(d)
+    count = seen.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(seen, d, 0).sum(axis=0) / count
+        var = np.where(seen, (d - mean) ** 2, 0).sum(axis=0) / count
+        rel = np.sqrt(var) / mean
+    rel[(count < max(10, 0.2 * len(d))) | ~np.isfinite(rel)] = np.inf
+    rel[marker] = np.inf
+    rel[[i for i, lab in enumerate(ctx.labels) if lab.startswith("*")]] = np.inf
+    partners = [int(j) for j in np.argsort(rel)[: size - 1] if np.isfinite(rel[j])]
+    return [marker] + partners
+
+
+def cut_segment(ctx: FillContext, size: int, seconds: float, rng) -> Cut | None:
+    """Hide a random marker and its segment (``segment_of``) together for ``seconds``, where all
+    are visible; for takes whose marker set has no names the benchmark knows."""
+    visible = ~np.isnan(ctx.positions).any(axis=2)
+    length = max(1, int(round(seconds * ctx.rate)))
+    candidates = [i for i, lab in enumerate(ctx.labels) if not lab.startswith("*") and visible[:, i].sum() > length]
+    for _ in range(20):
+        if not candidates:
+            return None
+        markers = segment_of(ctx, int(rng.choice(candidates)), size)
+        start = _visible_window(visible, markers, length, rng)
+        if start is not None:
+            return cut_at(ctx, markers, start, start + length)
+    return None
+
+
 def cut_at(ctx: FillContext, markers: list[int], start: int, stop: int) -> Cut:
     """Hide marker indices ``markers`` over frames ``start:stop``."""
     pos = ctx.positions.copy()

@@ -11,6 +11,7 @@ from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.registry import METHODS
 
 WEIGHTS_VERSION = "2"
+WEIGHTS = ("w_pose", "w_motion", "w_smooth", "w_skeleton")  # FillOptions fields, one WeightControl each
 
 
 class WeightControl(QtWidgets.QWidget):
@@ -122,13 +123,19 @@ class FillPanel(QtWidgets.QWidget):
         self.w_pose = WeightControl(d.w_pose)
         self.w_motion = WeightControl(d.w_motion)
         self.w_smooth = WeightControl(d.w_smooth)
+        self.w_skeleton = WeightControl(d.w_skeleton)
+        self.w_skeleton.setToolTip(
+            "keeps a filled marker at the distances the take shows to the markers on its own and adjacent "
+            "segments, while that segment is in view (0 switches it off)"
+        )
         self.own_take = QtWidgets.QCheckBox("use the take's own complete frames too")
         self.own_take.setChecked(d.self_prior)
         self.prior_label = QtWidgets.QLabel("prior: take's own frames only")
         self.prior_label.setWordWrap(True)
         self.defaults_btn = QtWidgets.QPushButton("Defaults")
         self.defaults_btn.setToolTip(
-            f"k {d.k}, pose {d.w_pose:g}, motion {d.w_motion:g}, smoothness {d.w_smooth:g} (benchmarked)"
+            f"k {d.k}, pose {d.w_pose:g}, motion {d.w_motion:g}, smoothness {d.w_smooth:g}, "
+            f"skeleton {d.w_skeleton:g} (benchmarked)"
         )
         self.defaults_btn.clicked.connect(self.reset_defaults)
         self.prior_btn = QtWidgets.QPushButton("Prior database…")
@@ -178,6 +185,7 @@ class FillPanel(QtWidgets.QWidget):
         form.addRow("Pose weight", self.w_pose)
         form.addRow("Motion weight", self.w_motion)
         form.addRow("Smoothness", self.w_smooth)
+        form.addRow("Skeleton", self.w_skeleton)
         self.own_row = QtWidgets.QWidget()  # one row: the switch and the defaults button
         own = QtWidgets.QHBoxLayout(self.own_row)
         own.setContentsMargins(0, 0, 0, 0)
@@ -231,7 +239,7 @@ class FillPanel(QtWidgets.QWidget):
     def reset_defaults(self) -> None:
         d = FillOptions()
         self.k.setValue(d.k)
-        for name in ("w_pose", "w_motion", "w_smooth"):
+        for name in WEIGHTS:
             getattr(self, name).set_value(getattr(d, name))
 
     def set_prior_text(self, text: str) -> None:
@@ -247,7 +255,7 @@ class FillPanel(QtWidgets.QWidget):
     def _method_changed(self, method: str) -> None:
         info = METHODS[method]
         prior = info.uses_prior
-        knobs = (self.k, self.w_pose, self.w_motion, self.w_smooth, self.defaults_btn, self.own_take, self.prior_btn)
+        knobs = (self.k, *(getattr(self, n) for n in WEIGHTS), self.defaults_btn, self.own_take, self.prior_btn)
         for w in (*knobs, self.label_map_btn):
             w.setEnabled(prior)
         self.donors.setEnabled(info.takes_donors)
@@ -277,6 +285,7 @@ class FillPanel(QtWidgets.QWidget):
             w_pose=self.w_pose.value(),
             w_motion=self.w_motion.value(),
             w_smooth=self.w_smooth.value(),
+            w_skeleton=self.w_skeleton.value(),
             self_prior=self.own_take.isChecked(),
             prior=prior,
             label_map=tuple(label_map),
@@ -330,7 +339,7 @@ class FillPanel(QtWidgets.QWidget):
     def save_state(self, s) -> None:
         s.setValue("fill/method", self.method.currentText())
         s.setValue("fill/k", self.k.value())
-        for name in ("w_pose", "w_motion", "w_smooth"):
+        for name in WEIGHTS:
             s.setValue(f"fill/{name}", getattr(self, name).value())
         s.setValue("fill/weights_version", WEIGHTS_VERSION)
         s.setValue("fill/own_take", self.own_take.isChecked())
@@ -343,7 +352,7 @@ class FillPanel(QtWidgets.QWidget):
             self.k.setValue(int(s.value("fill/k", self.k.value())))
             # weights saved before version 2 were clipped at 10 by the old sliders: not restored
             if str(s.value("fill/weights_version", "")) == WEIGHTS_VERSION:
-                for name in ("w_pose", "w_motion", "w_smooth"):
+                for name in WEIGHTS:
                     getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
         except (TypeError, ValueError):
             pass

@@ -6,7 +6,9 @@ them; the rest share one all-marker index (see prior_estimate). The kernel-regre
 of the k aligned neighbours is the pose target and their velocity the motion target; the
 actor offset (another body's marker placement) is measured in the frames around each gap
 and blended across it; then E_pose + E_motion + E_smooth is minimised exactly per marker
-run with the real samples at both borders fixed (synthesis.solve_run).
+run with the real samples at both borders fixed, and refined under E_skeleton (the distances
+the take shows between each filled marker and its segment partners, distances.py) for all
+runs of a unit together (synthesis.solve_unit).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
+from mocapfill_gui.engine.prior import distances
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
@@ -44,7 +47,7 @@ from mocapfill_gui.engine.prior.estimate import (
 )
 from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
 from mocapfill_gui.engine.prior.resolve import resolve_prior
-from mocapfill_gui.engine.prior.synthesis import BORDER, solve_run
+from mocapfill_gui.engine.prior.synthesis import BORDER, Run, solve_unit
 
 METHOD = "prior"
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
@@ -143,10 +146,8 @@ def _finite_run(samples: np.ndarray) -> np.ndarray:
     return samples[: int(np.argmin(ok)) if not ok.all() else len(ok)]
 
 
-def solve_gap(
-    p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions
-) -> tuple[np.ndarray, np.ndarray]:
-    """Root-local positions (n, 3) of one gap and the offsets (n, 3) applied to its targets."""
+def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[Run, np.ndarray]:
+    """The quadratic energy of one gap (``synthesis.Run``) and the offsets (n, 3) applied to its targets."""
     lo = int(est.frames[0])
     offs = _offsets(p, est, col, s, g, options)
     if not options.prior_tuning.offset:
@@ -164,7 +165,7 @@ def solve_gap(
     sigma = float(options.prior_tuning.confidence)
     if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
         weights = weights / (1.0 + (est.spread[g.start - lo : g.stop - lo, s] / sigma) ** 2)
-    return solve_run(target, step, before, after, weights, options.w_motion, options.w_smooth), offs[1:-1]
+    return Run(target, step, before, after, weights), offs[1:-1]
 
 
 def _trace(
@@ -223,11 +224,13 @@ class _Runner:
         self.say: Progress = lambda fraction, message: None  # progress within the current unit
         self.col_of = {int(t): j for j, t in enumerate(p.take_col) if t >= 0}
         self._shared: SharedSearch | None = None
+        self._partners: dict[int, list[tuple[int, float, float]]] = {}
         self.params = {
             "k": options.k,
             "w_pose": options.w_pose,
             "w_motion": options.w_motion,
             "w_smooth": options.w_smooth,
+            "w_skeleton": options.w_skeleton,
             "self_prior": options.self_prior,
             "database": p.db.name,
             "database_frames": p.db.n_frames,
@@ -240,6 +243,37 @@ class _Runner:
                 self.p, self.options, self.cancel, lambda f: say(0.3 * f, "building the all-marker neighbour index")
             )
         return self._shared
+
+    def distances(self, cols: list[int]) -> distances.DistanceModel:
+        """Partners of ``cols`` learned from the take's visible frames (once per column and run)."""
+        todo = [c for c in cols if c not in self._partners]
+        if todo:
+            self._partners.update(distances.learn(self.p.local, todo).partners)
+        return distances.DistanceModel({c: self._partners[c] for c in cols})
+
+    def solve(self, jobs: list[tuple[Gap, Estimate, int]]) -> dict[Gap, tuple[np.ndarray, np.ndarray]]:
+        """Positions and target offsets of the gaps of one unit, solved together.
+
+        ``jobs`` are (gap, its estimate, its column's index in the estimate); the skeleton term
+        couples gaps whose markers are each other's partners.
+        """
+        p, o = self.p, self.options
+        runs, offs = [], []
+        for g, est, s in jobs:
+            run, off = gap_run(p, est, self.col_of[g.marker], s, g, o)
+            runs.append(run)
+            offs.append(off)
+        pairs = None
+        if o.w_skeleton > 0:
+            info = []
+            for g, est, s in jobs:
+                lo = int(est.frames[0])
+                info.append((g, self.col_of[g.marker], est.spread[g.start - lo : g.stop - lo, s]))
+            model = self.distances(sorted({c for _, c, _ in info}))
+            # the pose term weighs w_pose per mm^2, whatever the neighbours' spread
+            pairs = distances.unit_pairs(model, p.local, info, o.w_skeleton * o.w_pose)
+        xs = solve_unit(runs, o.w_motion, o.w_smooth, pairs)
+        return {g: (x, off) for (g, _, _), x, off in zip(jobs, xs, offs)}
 
     def window(self, a: int, b: int) -> tuple[int, int]:
         span = max(int(self.options.prior_tuning.offset_frames), BORDER)
@@ -266,7 +300,7 @@ class _Runner:
                     return out + self.unit_specific(unit, todo, targets, feats, group)
                 except _NoQueryFrames:  # no frame nearby shows all those markers: search them one by one
                     pass
-            return out + [self.gap_shared(g, group) for g in todo]
+            return out + self.shared_unit(todo, group)
         except nb.NoNeighbours as e:
             return out + [Unfillable(g, METHOD, f"{e} (database {self.p.db.name})") for g in todo]
 
@@ -306,7 +340,7 @@ class _Runner:
         say(0.85, f"solving {len(todo)} marker(s) under pose, motion and smoothness")
         anchors = anchor_markers(p.db, feats, targets, int(o.prior_tuning.anchors))
         est = regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
-        solved = {g: solve_gap(p, est, self.col_of[g.marker], targets.index(self.col_of[g.marker]), g, o) for g in todo}
+        solved = self.solve([(g, est, targets.index(self.col_of[g.marker])) for g in todo])
         offs_by_col: dict[int, np.ndarray] = {}
         for g in todo:
             full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
@@ -323,19 +357,32 @@ class _Runner:
             out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
         return out
 
-    def gap_shared(self, g: Gap, group: str) -> GapFill:
-        if self.cancel():
-            raise Cancelled()
-        p, col = self.p, self.col_of[g.marker]
-        a, b = self.window(g.start, g.stop)
-        vis = np.isfinite(p.local[g.start : g.stop]).all(axis=2).all(axis=0)
-        cands = [int(j) for j in np.flatnonzero(vis) if j != col]
-        anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
-        est = self.shared().estimate(a, b, [col], anchors)
-        x, offs = solve_gap(p, est, col, 0, g, self.options)
-        o = self.options
-        trace = None if o.values_only else _trace(p, est, g.start, g.stop, {col: offs}, self.ctx, o.neighbour_poses)
-        return _gap_fill(p, g, x, est, 0, trace, dict(self.params, search="shared all-marker index"), group)
+    def shared_unit(self, todo: list[Gap], group: str) -> list[FillOutcome]:
+        """Gaps of a unit, each with its estimate from the shared all-marker search, solved together."""
+        p = self.p
+        jobs = []
+        for g in todo:
+            if self.cancel():
+                raise Cancelled()
+            col = self.col_of[g.marker]
+            a, b = self.window(g.start, g.stop)
+            vis = np.isfinite(p.local[g.start : g.stop]).all(axis=2).all(axis=0)
+            cands = [int(j) for j in np.flatnonzero(vis) if j != col]
+            anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
+            jobs.append((g, self.shared().estimate(a, b, [col], anchors), 0))
+        solved = self.solve(jobs)
+        out: list[FillOutcome] = []
+        for g, est, _ in jobs:
+            x, offs = solved[g]
+            trace = (
+                None
+                if self.options.values_only
+                else _trace(
+                    p, est, g.start, g.stop, {self.col_of[g.marker]: offs}, self.ctx, self.options.neighbour_poses
+                )
+            )
+            out.append(_gap_fill(p, g, x, est, 0, trace, dict(self.params, search="shared all-marker index"), group))
+        return out
 
 
 def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> set[int]:
