@@ -23,7 +23,7 @@ from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster, n
 
 log = logging.getLogger(__name__)
 MIN_SHARED_FRACTION = 0.6  # a prior take must carry at least this share of the database's markers
-MIN_PRESENT_FRACTION = 0.5  # a marker seen in fewer frames than this is not a database column
+MIN_PRESENT_FRACTION = 0.4  # a marker seen in fewer of the take's active frames is not a database column
 
 
 class PriorError(MocapfillError):
@@ -156,8 +156,14 @@ class PriorDatabase:
 
 
 def usable_labels(positions: np.ndarray, labels: list[str]) -> list[str]:
-    """Labelled markers seen in at least half the frames (drops ``*0`` and stray extras)."""
-    seen = np.isfinite(positions).all(axis=2).mean(axis=0) if len(positions) else np.zeros(len(labels))
+    """Labelled markers seen in enough of the frames where anything is seen (drops ``*0`` and stray extras).
+
+    Counting only active frames keeps the markers of an actor who walks through the volume
+    (a gait trial sees nothing for seconds at its start and end).
+    """
+    vis = np.isfinite(positions).all(axis=2)
+    active = vis.any(axis=1) if len(positions) else np.zeros(0, bool)
+    seen = vis[active].mean(axis=0) if active.any() else np.zeros(len(labels))
     return [lab for lab, s in zip(labels, seen) if s >= MIN_PRESENT_FRACTION and not lab.startswith("*")]
 
 

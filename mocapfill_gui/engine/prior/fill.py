@@ -31,7 +31,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
-from mocapfill_gui.engine.prior import distances
+from mocapfill_gui.engine.prior import columns, distances
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
@@ -51,6 +51,8 @@ from mocapfill_gui.engine.prior.synthesis import BORDER, Run, solve_unit
 
 METHOD = "prior"
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
+MIN_FEATURES = 3  # ... unless the prior has too few complete poses for it: then down to this many
+NO_POSES = "no prior pose has this marker together with at least three of the markers seen through the gap"
 MAX_SPECIFIC_UNITS = 8
 QUALITY_SCALE = 1.3  # error / neighbour spread, measured leave-one-actor-out (351 gaps, r = 0.93)
 
@@ -225,6 +227,7 @@ class _Runner:
         self.col_of = {int(t): j for j, t in enumerate(p.take_col) if t >= 0}
         self._shared: SharedSearch | None = None
         self._partners: dict[int, list[tuple[int, float, float]]] = {}
+        self._shared_usable: bool | None = None
         self.params = {
             "k": options.k,
             "w_pose": options.w_pose,
@@ -291,25 +294,59 @@ class _Runner:
         if not todo:
             return out
         group = f"prior-{unit.start}-{unit.stop}"
-        vis = np.isfinite(self.p.local[unit.start : unit.stop]).all(axis=2).all(axis=0)
         targets = sorted({self.col_of[g.marker] for g in todo})
-        feats = [int(j) for j in np.flatnonzero(vis) if j not in targets]
+        feats = self.features(unit.start, unit.stop, targets)
+        shared = self.shared_usable()
         try:
-            if specific and len(feats) >= MIN_UNIT_FEATURES:
+            if (len(feats) >= MIN_UNIT_FEATURES and specific) or (len(feats) >= MIN_FEATURES and not shared):
                 try:
                     return out + self.unit_specific(unit, todo, targets, feats, group)
                 except _NoQueryFrames:  # no frame nearby shows all those markers: search them one by one
                     pass
-            return out + self.shared_unit(todo, group)
+            return out + (self.shared_unit(todo, group) if shared else self.own_unit(todo, group))
         except nb.NoNeighbours as e:
             return out + [Unfillable(g, METHOD, f"{e} (database {self.p.db.name})") for g in todo]
+
+    def features(self, a: int, b: int, targets: list[int]) -> list[int]:
+        """Search features for frames a..b: the markers visible throughout that the prior has
+        together with the targets often enough (``columns.choose_features``)."""
+        vis = np.isfinite(self.p.local[a:b]).all(axis=2).all(axis=0)
+        cands = [int(j) for j in np.flatnonzero(vis) if j not in targets]
+        return columns.choose_features(self.p.db, anchor_markers(self.p.db, cands, targets, len(cands)), targets)
+
+    def shared_usable(self) -> bool:
+        """Whether enough prior poses have every marker, as the shared all-marker search needs."""
+        if self._shared_usable is None:
+            self._shared_usable = columns.count_rows(self.p.db, self.p.seen_cols()) >= columns.MIN_ROWS
+        return self._shared_usable
 
     def unit_specific(
         self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str
     ) -> list[FillOutcome]:
-        p, o = self.p, self.options
-        lo, hi = self.window(unit.start, unit.stop)
-        say = self.say
+        p, o, say = self.p, self.options, self.say
+        est = self.estimate(unit.start, unit.stop, targets, feats)
+        say(0.85, f"solving {len(todo)} marker(s) under pose, motion, smoothness and skeleton")
+        solved = self.solve([(g, est, targets.index(self.col_of[g.marker])) for g in todo])
+        offs_by_col: dict[int, np.ndarray] = {}
+        for g in todo:
+            full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
+            full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
+        trace = None
+        if not o.values_only:
+            say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
+            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses)
+        out: list[FillOutcome] = []
+        for g in todo:
+            a, b = g.start - unit.start, g.stop - unit.start
+            tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
+            s = targets.index(self.col_of[g.marker])
+            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
+        return out
+
+    def estimate(self, a: int, b: int, targets: list[int], feats: list[int]) -> Estimate:
+        """Kernel-regression targets for frames a..b (and their window) from an index on ``feats``."""
+        p, o, say = self.p, self.options, self.say
+        lo, hi = self.window(a, b)
         say(0.0, f"neighbour index on the {len(feats)} visible markers")
         index = nb.CACHE.get(
             p.db,
@@ -337,25 +374,31 @@ class _Runner:
             (p.local, p.vel),
             lambda i, n: say(0.3 + 0.55 * i / max(n, 1), f"nearest database poses, frame {i} of {n} queried"),
         )
-        say(0.85, f"solving {len(todo)} marker(s) under pose, motion and smoothness")
         anchors = anchor_markers(p.db, feats, targets, int(o.prior_tuning.anchors))
-        est = regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
-        solved = self.solve([(g, est, targets.index(self.col_of[g.marker])) for g in todo])
-        offs_by_col: dict[int, np.ndarray] = {}
-        for g in todo:
-            full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
-            full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
-        trace = None
-        if not o.values_only:
-            say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
-            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses)
-        out: list[FillOutcome] = []
-        for g in todo:
-            a, b = g.start - unit.start, g.stop - unit.start
-            tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
-            s = targets.index(self.col_of[g.marker])
-            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
-        return out
+        return regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
+
+    def own_unit(self, todo: list[Gap], group: str) -> list[FillOutcome]:
+        """Gaps each searched on the markers seen through it that the prior has together with it,
+        then solved together: for a prior of partial poses (a take's own frames with no complete
+        frame), where the shared all-marker search finds nothing."""
+        jobs, out = [], []
+        say = self.say
+        for i, g in enumerate(todo):
+            if self.cancel():
+                raise Cancelled()
+            self.say = scaled(say, i / len(todo), (i + 1) / len(todo), f"gap {i + 1} of {len(todo)}: ")
+            col = self.col_of[g.marker]
+            feats = self.features(g.start, g.stop, [col])
+            try:
+                if len(feats) < MIN_FEATURES:
+                    raise nb.NoNeighbours(NO_POSES)
+                jobs.append((g, self.estimate(g.start, g.stop, [col], feats), 0))
+            except (nb.NoNeighbours, _NoQueryFrames) as e:
+                why = str(e) or "no frame near the gap shows the markers it would be searched on"
+                out.append(Unfillable(g, METHOD, f"{why} (database {self.p.db.name})"))
+            finally:
+                self.say = say
+        return out + self._fills(jobs, group, "index on the markers seen through the gap")
 
     def shared_unit(self, todo: list[Gap], group: str) -> list[FillOutcome]:
         """Gaps of a unit, each with its estimate from the shared all-marker search, solved together."""
@@ -370,7 +413,12 @@ class _Runner:
             cands = [int(j) for j in np.flatnonzero(vis) if j != col]
             anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
             jobs.append((g, self.shared().estimate(a, b, [col], anchors), 0))
-        solved = self.solve(jobs)
+        return self._fills(jobs, group, "shared all-marker index")
+
+    def _fills(self, jobs: list[tuple[Gap, Estimate, int]], group: str, search: str) -> list[FillOutcome]:
+        """The gaps of ``jobs`` (each with its own one-marker estimate) solved together."""
+        p = self.p
+        solved = self.solve(jobs) if jobs else {}
         out: list[FillOutcome] = []
         for g, est, _ in jobs:
             x, offs = solved[g]
@@ -381,7 +429,7 @@ class _Runner:
                     p, est, g.start, g.stop, {self.col_of[g.marker]: offs}, self.ctx, self.options.neighbour_poses
                 )
             )
-            out.append(_gap_fill(p, g, x, est, 0, trace, dict(self.params, search="shared all-marker index"), group))
+            out.append(_gap_fill(p, g, x, est, 0, trace, dict(self.params, search=search), group))
         return out
 
 

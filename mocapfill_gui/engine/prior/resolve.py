@@ -90,6 +90,15 @@ def self_chunk(ctx: FillContext, db_labels: list[str], cluster: tuple[str, ...],
     )
 
 
+def _take_cluster(ctx: FillContext, take_labels: list[str], where: str) -> tuple[str, ...]:
+    """The take's root cluster among the markers that can be database columns."""
+    cols = [ctx.labels.index(lab) for lab in take_labels]
+    try:
+        return find_root_cluster(ctx.positions[:, cols], take_labels)
+    except RootError as e:
+        raise PriorError(where, f"cannot place the take's root: {e}") from None
+
+
 def resolve_prior(prior, ctx: FillContext, options: FillOptions, progress=None, cancel=None) -> PriorDatabase:
     """The database for filling ``ctx``: ``prior`` plus, if enabled, the take's own frames.
 
@@ -105,20 +114,12 @@ def resolve_prior(prior, ctx: FillContext, options: FillOptions, progress=None, 
         db = None
     else:
         paths = [str(prior)] if isinstance(prior, (str, Path)) else [str(p) for p in prior]
-        try:
-            cluster = find_root_cluster(ctx.positions, ctx.labels)
-        except RootError as e:
-            raise PriorError(where, f"cannot place the take's root: {e}") from None
-        db = _from_paths(paths, take_labels, cluster, progress, cancel)
+        db = _from_paths(paths, take_labels, _take_cluster(ctx, take_labels, where), progress, cancel)
     if db is not None:
         check_shared(where, take_labels, db.labels, db.cluster, f"the prior database {db.name}")
     if options.self_prior:
         if db is None:
-            try:
-                cluster = find_root_cluster(ctx.positions, ctx.labels)
-            except RootError as e:
-                raise PriorError(where, f"cannot place the take's root: {e}") from None
-            db = PriorDatabase(take_labels, cluster)
+            db = PriorDatabase(take_labels, _take_cluster(ctx, take_labels, where))
             db.uid = "self"
         try:
             chunk = self_chunk(ctx, db.labels, db.cluster, ctx.units)
