@@ -25,7 +25,7 @@ _COMPLETE: BuildCache[tuple, np.ndarray] = BuildCache(max_items=256)
 def _complete_columns(chunk: Chunk) -> np.ndarray:
     """(M,) bool: columns present in every frame of the chunk (most of a database's)."""
     key = (chunk.name, chunk.sha256, chunk.n_frames)
-    return _COMPLETE.get(key, lambda: np.asarray(chunk.present).all(axis=0))
+    return _COMPLETE.get(key, lambda: np.asarray(np.asarray(chunk.present).all(axis=0), dtype=bool))
 
 
 def count_rows(db: PriorDatabase, cols: list[int]) -> int:
