@@ -35,6 +35,7 @@ import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine import auto_average
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -144,6 +145,8 @@ class _Auto:
         n_g, n_c, n_r = len(self.groups), len(self.names), len(self.rounds)
         self.errors = np.full((n_g, n_c, n_r), np.inf)
         self.by_marker: dict[tuple[int, int, int], dict[int, float]] = {}
+        self.test_values: dict[int, dict[tuple[int, int], dict[Gap, np.ndarray]]] = {}  # group -> (c, s) -> fills
+        self.averaged: dict[int, tuple[tuple, list[FillOutcome]]] = {}  # group -> (what it blends, outcomes)
         self.frames = np.zeros((n_g, n_r), dtype=int)
         for s, placed in enumerate(self.placed):
             for i, tests in placed.items():
@@ -200,6 +203,10 @@ class _Auto:
         with self.hider.hidden(flat) as test_ctx:
             out = self._run(c, test_ctx, flat, options, say)
         for i, ts in tests.items():
+            if self.options.auto.average:
+                self.test_values.setdefault(i, {})[c, s] = {
+                    t: o.values for t in ts if isinstance(o := out.get(t), GapFill)
+                }
             per = rmse_by_marker(out, ts, self.ctx.positions)
             self.by_marker[i, c, s] = per
             if len(per) == len(ts) and all(np.isfinite(v) for v in per.values()):
@@ -333,8 +340,18 @@ class _Auto:
                 out.append(Unfillable(g, "auto", f"no method could fill this gap ({reasons})"))
             return out
         best = int(np.argmin(score))
-        per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
         skipped = {self.names[c]: why for c, why in mine}
+        if self.options.auto.average and not forced:
+            mix = auto_average.blend(
+                score,
+                self.own[i],
+                self.test_values.get(i, {}),
+                [self.placed[s].get(i) for s in range(len(self.rounds))],
+                self.ctx.positions,
+            )
+            if mix is not None and mix.score < score[best]:
+                return self._averaged(i, mix, score, skipped)
+        per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
         out = []
         for g in gr.gaps:
             chosen = self.real[best][g]
@@ -344,6 +361,53 @@ class _Auto:
                     chosen, self.names, self.errors[i], self.own[i], score, self.frames[i], best, per_marker, skipped
                 )
             )
+        return out
+
+    def _averaged(
+        self, i: int, mix: auto_average.Blend, score: np.ndarray, skipped: dict[str, str]
+    ) -> list[FillOutcome]:
+        """The group filled by the blend of its candidates (``auto_average``), annotated as auto does."""
+        gr = self.groups[i]
+        members = [int(c) for c in np.flatnonzero(mix.weights > 0)]
+        lead = max(members, key=lambda c: mix.weights[c])
+        names = (*self.names, auto_average.METHOD)
+        errs = np.vstack([self.errors[i], mix.errors])
+        own = np.append(self.own[i], mix.own)
+        scores = np.append(score, mix.score)
+        key = (tuple(np.round(mix.weights, 12)), tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps))
+        cached = self.averaged.get(i)
+        if cached is not None and cached[0] == key:  # the very outcomes handed over already
+            return cached[1]
+        sums: dict[int, list[float]] = {}
+        for c in members:
+            for m, v in marker_scores(self.by_marker, self.real[c], i, c, len(self.rounds), gr.gaps).items():
+                acc = sums.setdefault(m, [0.0, 0.0])
+                acc[0] += float(mix.weights[c]) * v
+                acc[1] += float(mix.weights[c])
+        per_marker = {m: a / w for m, (a, w) in sums.items() if w > 0}
+        out: list[FillOutcome] = []
+        for g in gr.gaps:
+            fills: dict[int, GapFill] = {}
+            for c in members:
+                f = self.real[c][g]
+                assert isinstance(f, GapFill)  # a member's score is finite only if it filled every gap
+                fills[c] = f
+            values = np.zeros_like(fills[lead].values)
+            for c, f in fills.items():
+                values += float(mix.weights[c]) * f.values
+            base = fills[lead]
+            blended = replace(
+                base,
+                values=values,
+                method=auto_average.METHOD,
+                params=dict(base.params, weights=mix.members(self.names)),
+                donors=tuple(dict.fromkeys(d for f in fills.values() for d in f.donors)),
+                frame_cost=None,
+            )
+            out.append(
+                annotate(blended, names, errs, own, scores, self.frames[i], len(self.names), per_marker, skipped)
+            )
+        self.averaged[i] = (key, out)
         return out
 
     def _hand_over(self, groups: list[int], settled: bool) -> None:

@@ -1,0 +1,107 @@
+"""Calibration benchmark: is the prior's quality estimate honest whatever k and the weights are?
+
+For every gap cut into the real takes (the rows of benchmarks/accuracy.py, leave-one-actor-out)
+and every setting of a grid of k (4-64) and weights, the prior fills the gap and the true RMS
+error is compared with the fill's own estimate. The target: for at least 80 % of the gaps the
+true error lies within 0.5-2x the estimate, in every setting; and the estimate does not drop
+when a setting makes the error grow (the median estimate follows the median error).
+
+    python benchmarks/calibration.py [--quick] [--rows one,arms,...] [--cases N] [--save OUT.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from accuracy import ACTORS, TAKES, TEST_TAKES, rows  # noqa: E402
+
+from mocapfill_gui.core.take import load_take  # noqa: E402
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill  # noqa: E402
+from mocapfill_gui.engine.dispatch import fill_gaps  # noqa: E402
+from mocapfill_gui.engine.evaluation import labelled_only  # noqa: E402
+
+ROWS = ("one marker 1 s", "one marker 4 s", "left arm 2 s", "both arms 2 s", "left leg 2 s", "head 2 s", "scattered")
+QUICK_ROWS = ("one marker 1 s", "both arms 2 s", "left leg 2 s", "scattered")
+# (label, FillOptions fields): the k grid at the default weights, then weights at k = 8 and 32
+GRID: list[tuple[str, dict]] = [(f"k={k}", {"k": k}) for k in (4, 8, 16, 32, 64)] + [
+    ("k=8 smooth 10", {"k": 8, "w_smooth": 10.0}),
+    ("k=8 smooth 100", {"k": 8, "w_smooth": 100.0}),
+    ("k=32 smooth 10", {"k": 32, "w_smooth": 10.0}),
+    ("k=32 smooth 1e4", {"k": 32, "w_smooth": 1e4}),
+    ("k=32 pose 10", {"k": 32, "w_pose": 10.0}),
+    ("k=32 motion 0", {"k": 32, "w_motion": 0.0}),
+    ("k=32 skeleton 0", {"k": 32, "w_skeleton": 0.0}),
+]
+QUICK_GRID = ("k=4", "k=8", "k=32", "k=64", "k=8 smooth 10", "k=32 smooth 10", "k=32 pose 10")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help=f"rows {', '.join(QUICK_ROWS)} and 7 settings")
+    ap.add_argument("--rows", default="", help="comma-separated substrings selecting rows")
+    ap.add_argument("--cases", type=int, default=1, help="cases per test take per row (default 1)")
+    ap.add_argument("--seed", type=int, default=2011)
+    ap.add_argument("--save", help="write every gap's record (setting, row, true, estimate) to this JSON file")
+    args = ap.parse_args()
+    wanted = QUICK_ROWS if args.quick else ROWS
+    selected = [(n, f) for n, f in rows() if n in wanted]
+    if args.rows:
+        selected = [(n, f) for n, f in selected if any(s.strip() in n for s in args.rows.split(","))]
+    grid = [(n, g) for n, g in GRID if not args.quick or n in QUICK_GRID]
+    takes = {n: labelled_only(FillContext.from_take(load_take(TAKES / n))) for n in TEST_TAKES}
+    records = []
+    for name, make in selected:
+        for ti, tname in enumerate(TEST_TAKES):
+            prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
+            for case in range(args.cases):
+                rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
+                cut = make(takes[tname], rng)
+                if cut is None:
+                    continue
+                to_mm = cut.ctx.to_mm
+                for label, fields in grid:
+                    opts = FillOptions(method="prior", prior=prior, **fields)
+                    for o in fill_gaps(cut.ctx, cut.gaps, opts):
+                        if not isinstance(o, GapFill) or o.quality is None:
+                            continue
+                        d = o.values - cut.truth[o.gap.start : o.gap.stop, o.gap.marker]
+                        true = float(np.sqrt((d**2).sum(axis=1).mean())) * to_mm
+                        records.append((label, name, ACTORS[tname], o.gap.frames, true, float(o.quality) * to_mm))
+        print(f"  done: {name}", file=sys.stderr, flush=True)
+    if args.save:
+        Path(args.save).write_text(json.dumps(records))
+    print_table(records, [n for n, _ in grid])
+    return 0
+
+
+def print_table(records, settings) -> None:
+    print(
+        "| setting | gaps | within 0.5-2x | too optimistic (true > 2x) | too cautious (true < 0.5x) "
+        "| median true / estimate | median true (mm) | median estimate (mm) | target |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for s in settings:
+        mine = [(t, e) for lab, _, _, _, t, e in records if lab == s and e > 0]
+        if not mine:
+            continue
+        ratio = np.array([t / e for t, e in mine])
+        inside = float(np.mean((ratio >= 0.5) & (ratio <= 2.0)))
+        print(
+            f"| {s} | {len(mine)} | {100 * inside:.0f} % | {100 * np.mean(ratio > 2):.0f} % | "
+            f"{100 * np.mean(ratio < 0.5):.0f} % | {np.median(ratio):.2f} | {np.median([t for t, _ in mine]):.1f} | "
+            f"{np.median([e for _, e in mine]):.1f} | {'ok' if inside >= 0.8 else 'MISSED'} |"
+        )
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,84 @@
+"""Model averaging in ``auto`` (after Tits, Tilmanne & Dutoit 2018, PLoS ONE 13(7) e0199744,
+"MocapRecovery"): several candidate fills of a group blended, weighted by how well each did.
+
+Auto already knows, per group, each method's errors in its local tests and its own estimate
+(``auto_score.combined``). Methods within ``WITHIN`` x the best score get weights proportional
+to 1 / score^2; a clearly worse one gets weight 0. The blend is one more candidate: it is
+scored on the same test stretches (the same weights applied to each method's test fills) and
+its own estimate is the weighted mean of the members' (the error of a blend is at most that,
+by convexity); it replaces the best single method only where that score is lower.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import Gap
+
+WITHIN = 1.5  # a method scoring worse than this x the best gets weight 0
+METHOD = "average"
+
+
+@dataclass
+class Blend:
+    weights: np.ndarray  # (candidates,) summing to 1, 0 for those left out
+    errors: np.ndarray  # (rounds,) the blend's RMS error in each test round (inf: not testable)
+    own: float  # weighted mean of the members' own estimates (nan: none has one)
+    score: float
+
+    def members(self, names: Sequence[str]) -> dict[str, float]:
+        return {names[c]: round(float(w), 3) for c, w in enumerate(self.weights) if w > 0}
+
+
+def weights(score: np.ndarray, within: float = WITHIN) -> np.ndarray:
+    """1 / score^2 for the methods within ``within`` x the best, 0 for the rest; sums to 1."""
+    finite = np.isfinite(score)
+    if not finite.any():
+        return np.zeros_like(score)
+    best = float(np.min(score[finite]))
+    keep = finite & (score <= within * best)
+    w = np.where(keep, 1.0 / np.maximum(np.where(keep, score, 1.0), 1e-9) ** 2, 0.0)
+    return w / w.sum()
+
+
+def blend(
+    score: np.ndarray,
+    own: np.ndarray,
+    test_values: Mapping[tuple[int, int], Mapping[Gap, np.ndarray]],
+    tests: Sequence[Sequence[Gap] | None],
+    truth: np.ndarray,
+    within: float = WITHIN,
+) -> Blend | None:
+    """The blend of a group's candidates, or None when fewer than two take part.
+
+    ``test_values[c, s]`` are method ``c``'s fills of round ``s``'s test stretches ``tests[s]``.
+    """
+    w = weights(score, within)
+    members = np.flatnonzero(w > 0)
+    if members.size < 2:
+        return None
+    errors = np.full(len(tests), np.inf)
+    for s, ts in enumerate(tests):
+        if not ts:
+            continue
+        sq, n = 0.0, 0
+        for t in ts:
+            got = [test_values.get((int(c), s), {}).get(t) for c in members]
+            if any(v is None for v in got):
+                sq = np.inf
+                break
+            mix = sum(w[c] * v for c, v in zip(members, got))
+            sq += float(((mix - truth[t.start : t.stop, t.marker]) ** 2).sum())
+            n += t.frames
+        if np.isfinite(sq) and n:
+            errors[s] = np.sqrt(sq / n)
+    mine = own[members]
+    known = np.isfinite(mine)
+    own_mix = float(np.sum(w[members][known] * mine[known]) / np.sum(w[members][known])) if known.any() else np.nan
+    table = [e for e in errors if np.isfinite(e)] + ([own_mix] if np.isfinite(own_mix) else [])
+    if not table:
+        return None
+    return Blend(w, errors, own_mix, float(np.mean(table)))
