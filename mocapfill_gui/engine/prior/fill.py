@@ -31,7 +31,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
-from mocapfill_gui.engine.prior import columns, distances
+from mocapfill_gui.engine.prior import columns, distances, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
@@ -54,7 +54,6 @@ MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared
 MIN_FEATURES = 3  # ... unless the prior has too few complete poses for it: then down to this many
 NO_POSES = "no prior pose has this marker together with at least three of the markers seen through the gap"
 MAX_SPECIFIC_UNITS = 8
-QUALITY_SCALE = 1.3  # error / neighbour spread, measured leave-one-actor-out (351 gaps, r = 0.93)
 
 __all__ = ["PriorError", "resolve_prior", "run_prior", "solve_units"]
 
@@ -206,14 +205,16 @@ def _gap_fill(
     world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
     lo = int(est.frames[0])
     spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
+    col = int(np.flatnonzero(p.take_col == g.marker)[0])
+    seen = np.isfinite(p.local[:, col]).all(axis=1)
+    has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
     return GapFill(
         g,
         world,
         METHOD,
         dict(params),
-        quality=float(QUALITY_SCALE * np.sqrt(np.mean(spread**2))),
-        quality_basis=f"spread of the k aligned database neighbours around their weighted mean (RMS over the gap) "
-        f"x {QUALITY_SCALE:g}, the error-to-spread ratio measured leave-one-actor-out",
+        quality=quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate),
+        quality_basis=quality.BASIS,
         frame_cost=spread.astype(np.float64),
         neighbours=trace,
         group=group,
