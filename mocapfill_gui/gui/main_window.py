@@ -20,7 +20,7 @@ from mocapfill_gui.engine.api import FillContext, FillError
 from mocapfill_gui.engine.classic.fills import donor_candidates
 from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.engine.subjects import split_by_subject
-from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui import dialogs, quality_light
 from mocapfill_gui.gui.curves import CurvesPanel
 from mocapfill_gui.gui.file_actions import FileActions
 from mocapfill_gui.gui.fill_flow import FillFlow
@@ -94,6 +94,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.curves = CurvesPanel()
         self.view3d = View3D()
         self.table = GapTablePanel()
+        quality_light.install(self.table.view)
         self.fill_panel = FillPanel()
         self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         self._build_review_tools()
