@@ -81,6 +81,8 @@ def main() -> int:
     if args.save:
         Path(args.save).write_text(json.dumps(records))
     print_table(records, [n for n, _ in grid])
+    print()
+    print_rows(records, [n for n, _ in grid], [n for n, _ in selected])
     return 0
 
 
@@ -101,6 +103,19 @@ def print_table(records, settings) -> None:
             f"{100 * np.mean(ratio < 0.5):.0f} % | {np.median(ratio):.2f} | {np.median([t for t, _ in mine]):.1f} | "
             f"{np.median([e for _, e in mine]):.1f} | {'ok' if inside >= 0.8 else 'MISSED'} |"
         )
+
+
+def print_rows(records, settings, row_names) -> None:
+    """Share of gaps within 0.5-2x, per row and setting (median true / estimate in brackets)."""
+    print("| row | " + " | ".join(settings) + " |")
+    print("|---|" + "---|" * len(settings))
+    for row in row_names:
+        cells = []
+        for s in settings:
+            ratio = np.array([t / e for lab, r, _, _, t, e in records if lab == s and r == row and e > 0])
+            inside = np.mean((ratio >= 0.5) & (ratio <= 2.0)) if ratio.size else float("nan")
+            cells.append(f"{100 * inside:.0f} % ({np.median(ratio):.2f})" if ratio.size else "")
+        print(f"| {row} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -5,24 +5,27 @@ pose target is, but two things the raw spread does not know were measured on
 benchmarks/calibration.py (leave-one-actor-out, 1128 gaps x 7 settings):
 
 - it grows with k (the k nearest of a larger k are further apart): the true error over the
-  spread went from ~3.5 at k = 4 to ~0.7 at k = 64, about (32 / k)^0.57;
+  spread went from ~3.5 at k = 4 to ~0.7 at k = 64, about (32 / k)^0.55;
 - next to a known border the solve is held by the data itself: the error of a 0.1 s gap
   was ~0.02 of the spread, of a 2 s gap ~1. Per frame, the spread is scaled by
   min(1, d / BORDER_S)^BORDER_POWER, d the time to the nearest known sample.
 
-Fitted (log ratio, least squares) on those gaps: SCALE 0.975, K_POWER 0.574, BORDER_S 0.229,
-BORDER_POWER 0.977. Before, with a flat 1.3 x spread, 23 % of the gaps had their true error
-within 0.5-2x the estimate at k = 32 (71 % too cautious, mostly short gaps), 29 % at k = 8.
+Fitted (log ratio, least squares, each row of the benchmark weighted alike so the ~1000 short
+scattered gaps do not drown the body parts): SCALE 1.404, K_POWER 0.550, BORDER_S 0.274,
+BORDER_POWER 1.055. Before, with a flat 1.3 x spread, 23 % of the gaps had their true error
+within 0.5-2x the estimate at k = 32 (71 % too cautious, mostly short gaps), 29 % at k = 8;
+both arms 2 s at k = 4 / 8: 33 / 36 %. Short scattered gaps stay the weak point: the spread
+says little about them (see the note of issue 9).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-SCALE = 0.975
-K_POWER = 0.574
-BORDER_S = 0.229
-BORDER_POWER = 0.977
+SCALE = 1.404
+K_POWER = 0.550
+BORDER_S = 0.274
+BORDER_POWER = 1.055
 
 
 def border_taper(n: int, has_before: bool, has_after: bool, rate: float) -> np.ndarray:
