@@ -341,7 +341,7 @@ class _Auto:
             return out
         best = int(np.argmin(score))
         skipped = {self.names[c]: why for c, why in mine}
-        if self.options.auto.average and not forced:
+        if self.options.auto.average and not forced and len(gr.gaps) <= auto_average.MAX_GAPS:
             mix = auto_average.blend(
                 score,
                 self.own[i],

@@ -19,6 +19,11 @@ import numpy as np
 from mocapfill_gui.core.gaps import Gap
 
 WITHIN = 1.5  # a method scoring worse than this x the best gets weight 0
+# groups of more gaps than this are not blended: measured on benchmarks/accuracy.py (9 cases a
+# row), blending body parts made auto worse (both arms 1 s 132.1 -> 151.5 mm, 2 s 167.1 -> 173.4,
+# left leg 4 s 159.3 -> 165.3) while lone markers gained (one marker 1 s 12.8 -> 8.6, 4 s
+# 15.3 -> 13.7, scattered 37.2 -> 35.1)
+MAX_GAPS = 1
 METHOD = "average"
 
 
