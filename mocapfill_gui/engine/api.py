@@ -325,6 +325,8 @@ class AutoTuning:
     # the prior is tested only where its own estimate x (rounds x floor + 1) / (rounds + 1)
     # is below the best classic score: its test errors are rarely below floor x its estimate
     prior_floor: float = 0.5
+    # blend the candidates within auto_average.WITHIN x the best score where the blend tests better
+    average: bool = True
 
 
 @dataclass(frozen=True)
@@ -342,6 +344,7 @@ class FillOptions:
     w_pose: float = 1.0
     w_motion: float = 30.0
     w_smooth: float = 1000.0
+    w_skeleton: float = 10.0  # distances to the markers of the own and adjacent segments (prior/distances.py)
     self_prior: bool = True  # let the take's own complete frames join the prior
     prior: PriorSource = None
     label_map: tuple[tuple[str, str], ...] = ()  # (take label, database label) where the names differ
@@ -363,5 +366,6 @@ class FillOptions:
             "w_pose": self.w_pose,
             "w_motion": self.w_motion,
             "w_smooth": self.w_smooth,
+            "w_skeleton": self.w_skeleton,
             "self_prior": self.self_prior,
         }

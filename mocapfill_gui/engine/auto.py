@@ -35,6 +35,7 @@ import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine import auto_average
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -66,6 +67,10 @@ COSTLY_GROUP_S = 0.03
 # beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
 # on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
 SHARED_BYTES = 256 * 2**20
+ONE_SIDED_WHY = (
+    "auto extrapolates only with methods that follow the body (prior, rigid), never with {method}'s "
+    "flat continuation; choose {method} yourself to have it anyway"
+)
 
 
 @dataclass(frozen=True)
@@ -76,6 +81,7 @@ class Candidate:
     run: MethodRunner
     costly: bool = False
     share: Callable[[FillContext, FillOptions], FillOptions] | None = None
+    extrapolates: bool = False  # may fill a gap seen on one side only (the take's start or end)
 
 
 def _batches(n: int) -> Iterator[list[int]]:
@@ -139,6 +145,8 @@ class _Auto:
         n_g, n_c, n_r = len(self.groups), len(self.names), len(self.rounds)
         self.errors = np.full((n_g, n_c, n_r), np.inf)
         self.by_marker: dict[tuple[int, int, int], dict[int, float]] = {}
+        self.test_values: dict[int, dict[tuple[int, int], dict[Gap, np.ndarray]]] = {}  # group -> (c, s) -> fills
+        self.averaged: dict[int, tuple[tuple, list[FillOutcome]]] = {}  # group -> (what it blends, outcomes)
         self.frames = np.zeros((n_g, n_r), dtype=int)
         for s, placed in enumerate(self.placed):
             for i, tests in placed.items():
@@ -148,6 +156,7 @@ class _Auto:
         self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
         self.hider = _Hider(ctx)
         self.shared: OrderedDict[tuple[int, int], FillOptions | MocapfillError] = OrderedDict()
+        self.one_sided = one_sided(ctx, gaps)
         self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
         n_gaps = len(gaps)
         cheap_cost = n_gaps * (n_r + 1) * len(self.cheap) * CHEAP_FILL_S
@@ -171,6 +180,19 @@ class _Auto:
             return {g: Unfillable(g, method, f"{method} failed: {type(e).__name__}: {e}") for g in gaps}
         return {o.gap: o for o in outcomes}
 
+    def _run_real(self, c: int, gaps: list[Gap], say: Progress) -> dict[Gap, FillOutcome]:
+        """Method ``c`` on the real gaps; one-sided gaps only if it can extrapolate."""
+        method = self.names[c]
+        if self.cands[method].extrapolates:
+            return self._run(c, self.ctx, gaps, self.options, say)
+        out: dict[Gap, FillOutcome] = {
+            g: Unfillable(g, method, f"{self.one_sided[g]}: {ONE_SIDED_WHY.format(method=method)}")
+            for g in gaps
+            if g in self.one_sided
+        }
+        out.update(self._run(c, self.ctx, [g for g in gaps if g not in out], self.options, say))
+        return out
+
     def _test(self, c: int, s: int, batch: list[int], options: FillOptions, say: Progress) -> None:
         tests = {i: self.placed[s][i] for i in batch if i in self.placed[s]}
         flat = [t for ts in tests.values() for t in ts]
@@ -181,6 +203,10 @@ class _Auto:
         with self.hider.hidden(flat) as test_ctx:
             out = self._run(c, test_ctx, flat, options, say)
         for i, ts in tests.items():
+            if self.options.auto.average:
+                self.test_values.setdefault(i, {})[c, s] = {
+                    t: o.values for t in ts if isinstance(o := out.get(t), GapFill)
+                }
             per = rmse_by_marker(out, ts, self.ctx.positions)
             self.by_marker[i, c, s] = per
             if len(per) == len(ts) and all(np.isfinite(v) for v in per.values()):
@@ -235,7 +261,7 @@ class _Auto:
             if self.cancel():
                 raise Cancelled()
             say = self.meter.stage(len(gaps) * CHEAP_FILL_S, f"filling {words} with {self.names[c]}: ")
-            self.real[c].update(self._run(c, self.ctx, gaps, self.options, say))
+            self.real[c].update(self._run_real(c, gaps, say))
         for s in range(len(self.rounds)):
             for c in self.cheap:
                 cost = len(gaps) * CHEAP_FILL_S
@@ -250,7 +276,7 @@ class _Auto:
         gaps = [g for gr in self.groups for g in gr.gaps]
         cost = COSTLY_RUN_S * 3 + COSTLY_GROUP_S * len(self.groups)
         say = self.meter.stage(cost, f"filling every gap with {self.names[c]}: ")
-        self.real[c].update(self._run(c, self.ctx, gaps, self.options, say))
+        self.real[c].update(self._run_real(c, gaps, say))
         for i, gr in enumerate(self.groups):
             self.own[i, c] = own_estimate(self.real[c], gr.gaps)
 
@@ -314,8 +340,18 @@ class _Auto:
                 out.append(Unfillable(g, "auto", f"no method could fill this gap ({reasons})"))
             return out
         best = int(np.argmin(score))
-        per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
         skipped = {self.names[c]: why for c, why in mine}
+        if self.options.auto.average and not forced and len(gr.gaps) <= auto_average.MAX_GAPS:
+            mix = auto_average.blend(
+                score,
+                self.own[i],
+                self.test_values.get(i, {}),
+                [self.placed[s].get(i) for s in range(len(self.rounds))],
+                self.ctx.positions,
+            )
+            if mix is not None and mix.score < score[best]:
+                return self._averaged(i, mix, score, skipped)
+        per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
         out = []
         for g in gr.gaps:
             chosen = self.real[best][g]
@@ -325,6 +361,53 @@ class _Auto:
                     chosen, self.names, self.errors[i], self.own[i], score, self.frames[i], best, per_marker, skipped
                 )
             )
+        return out
+
+    def _averaged(
+        self, i: int, mix: auto_average.Blend, score: np.ndarray, skipped: dict[str, str]
+    ) -> list[FillOutcome]:
+        """The group filled by the blend of its candidates (``auto_average``), annotated as auto does."""
+        gr = self.groups[i]
+        members = [int(c) for c in np.flatnonzero(mix.weights > 0)]
+        lead = max(members, key=lambda c: mix.weights[c])
+        names = (*self.names, auto_average.METHOD)
+        errs = np.vstack([self.errors[i], mix.errors])
+        own = np.append(self.own[i], mix.own)
+        scores = np.append(score, mix.score)
+        key = (tuple(np.round(mix.weights, 12)), tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps))
+        cached = self.averaged.get(i)
+        if cached is not None and cached[0] == key:  # the very outcomes handed over already
+            return cached[1]
+        sums: dict[int, list[float]] = {}
+        for c in members:
+            for m, v in marker_scores(self.by_marker, self.real[c], i, c, len(self.rounds), gr.gaps).items():
+                acc = sums.setdefault(m, [0.0, 0.0])
+                acc[0] += float(mix.weights[c]) * v
+                acc[1] += float(mix.weights[c])
+        per_marker = {m: a / w for m, (a, w) in sums.items() if w > 0}
+        out: list[FillOutcome] = []
+        for g in gr.gaps:
+            fills: dict[int, GapFill] = {}
+            for c in members:
+                f = self.real[c][g]
+                assert isinstance(f, GapFill)  # a member's score is finite only if it filled every gap
+                fills[c] = f
+            values = np.zeros_like(fills[lead].values)
+            for c, f in fills.items():
+                values += float(mix.weights[c]) * f.values
+            base = fills[lead]
+            blended = replace(
+                base,
+                values=values,
+                method=auto_average.METHOD,
+                params=dict(base.params, weights=mix.members(self.names)),
+                donors=tuple(dict.fromkeys(d for f in fills.values() for d in f.donors)),
+                frame_cost=None,
+            )
+            out.append(
+                annotate(blended, names, errs, own, scores, self.frames[i], len(self.names), per_marker, skipped)
+            )
+        self.averaged[i] = (key, out)
         return out
 
     def _hand_over(self, groups: list[int], settled: bool) -> None:
@@ -368,6 +451,20 @@ def _own_bytes(shared: FillOptions | MocapfillError) -> int:
         for c in chunks
         if id(c) not in known
     )
+
+
+def one_sided(ctx: FillContext, gaps: list[Gap]) -> dict[Gap, str]:
+    """Gaps whose marker is never seen before them or never after (the take's start or end
+    for that marker), with where they are in words."""
+    seen = ~np.isnan(ctx.positions).any(axis=2)
+    out: dict[Gap, str] = {}
+    for g in gaps:
+        label = ctx.labels[g.marker]
+        if not seen[: g.start, g.marker].any():
+            out[g] = "gap at the take's start" if g.start == 0 else f"{label} is not seen before this gap"
+        elif not seen[g.stop :, g.marker].any():
+            out[g] = "gap at the take's end" if g.stop == ctx.n_frames else f"{label} is not seen after this gap"
+    return out
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:

@@ -6,7 +6,9 @@ them; the rest share one all-marker index (see prior_estimate). The kernel-regre
 of the k aligned neighbours is the pose target and their velocity the motion target; the
 actor offset (another body's marker placement) is measured in the frames around each gap
 and blended across it; then E_pose + E_motion + E_smooth is minimised exactly per marker
-run with the real samples at both borders fixed (synthesis.solve_run).
+run with the real samples at both borders fixed, and refined under E_skeleton (the distances
+the take shows between each filled marker and its segment partners, distances.py) for all
+runs of a unit together (synthesis.solve_unit).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
+from mocapfill_gui.engine.prior import columns, distances, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
@@ -44,12 +47,13 @@ from mocapfill_gui.engine.prior.estimate import (
 )
 from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
 from mocapfill_gui.engine.prior.resolve import resolve_prior
-from mocapfill_gui.engine.prior.synthesis import BORDER, solve_run
+from mocapfill_gui.engine.prior.synthesis import BORDER, Run, solve_unit
 
 METHOD = "prior"
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
+MIN_FEATURES = 3  # ... unless the prior has too few complete poses for it: then down to this many
+NO_POSES = "no prior pose has this marker together with at least three of the markers seen through the gap"
 MAX_SPECIFIC_UNITS = 8
-QUALITY_SCALE = 1.3  # error / neighbour spread, measured leave-one-actor-out (351 gaps, r = 0.93)
 
 __all__ = ["PriorError", "resolve_prior", "run_prior", "solve_units"]
 
@@ -143,10 +147,8 @@ def _finite_run(samples: np.ndarray) -> np.ndarray:
     return samples[: int(np.argmin(ok)) if not ok.all() else len(ok)]
 
 
-def solve_gap(
-    p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions
-) -> tuple[np.ndarray, np.ndarray]:
-    """Root-local positions (n, 3) of one gap and the offsets (n, 3) applied to its targets."""
+def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[Run, np.ndarray]:
+    """The quadratic energy of one gap (``synthesis.Run``) and the offsets (n, 3) applied to its targets."""
     lo = int(est.frames[0])
     offs = _offsets(p, est, col, s, g, options)
     if not options.prior_tuning.offset:
@@ -164,7 +166,7 @@ def solve_gap(
     sigma = float(options.prior_tuning.confidence)
     if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
         weights = weights / (1.0 + (est.spread[g.start - lo : g.stop - lo, s] / sigma) ** 2)
-    return solve_run(target, step, before, after, weights, options.w_motion, options.w_smooth), offs[1:-1]
+    return Run(target, step, before, after, weights), offs[1:-1]
 
 
 def _trace(
@@ -203,14 +205,16 @@ def _gap_fill(
     world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
     lo = int(est.frames[0])
     spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
+    col = int(np.flatnonzero(p.take_col == g.marker)[0])
+    seen = np.isfinite(p.local[:, col]).all(axis=1)
+    has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
     return GapFill(
         g,
         world,
         METHOD,
         dict(params),
-        quality=float(QUALITY_SCALE * np.sqrt(np.mean(spread**2))),
-        quality_basis=f"spread of the k aligned database neighbours around their weighted mean (RMS over the gap) "
-        f"x {QUALITY_SCALE:g}, the error-to-spread ratio measured leave-one-actor-out",
+        quality=quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate),
+        quality_basis=quality.BASIS,
         frame_cost=spread.astype(np.float64),
         neighbours=trace,
         group=group,
@@ -223,11 +227,14 @@ class _Runner:
         self.say: Progress = lambda fraction, message: None  # progress within the current unit
         self.col_of = {int(t): j for j, t in enumerate(p.take_col) if t >= 0}
         self._shared: SharedSearch | None = None
+        self._partners: dict[int, list[tuple[int, float, float]]] = {}
+        self._shared_usable: bool | None = None
         self.params = {
             "k": options.k,
             "w_pose": options.w_pose,
             "w_motion": options.w_motion,
             "w_smooth": options.w_smooth,
+            "w_skeleton": options.w_skeleton,
             "self_prior": options.self_prior,
             "database": p.db.name,
             "database_frames": p.db.n_frames,
@@ -240,6 +247,37 @@ class _Runner:
                 self.p, self.options, self.cancel, lambda f: say(0.3 * f, "building the all-marker neighbour index")
             )
         return self._shared
+
+    def distances(self, cols: list[int]) -> distances.DistanceModel:
+        """Partners of ``cols`` learned from the take's visible frames (once per column and run)."""
+        todo = [c for c in cols if c not in self._partners]
+        if todo:
+            self._partners.update(distances.learn(self.p.local, todo).partners)
+        return distances.DistanceModel({c: self._partners[c] for c in cols})
+
+    def solve(self, jobs: list[tuple[Gap, Estimate, int]]) -> dict[Gap, tuple[np.ndarray, np.ndarray]]:
+        """Positions and target offsets of the gaps of one unit, solved together.
+
+        ``jobs`` are (gap, its estimate, its column's index in the estimate); the skeleton term
+        couples gaps whose markers are each other's partners.
+        """
+        p, o = self.p, self.options
+        runs, offs = [], []
+        for g, est, s in jobs:
+            run, off = gap_run(p, est, self.col_of[g.marker], s, g, o)
+            runs.append(run)
+            offs.append(off)
+        pairs = None
+        if o.w_skeleton > 0:
+            info = []
+            for g, est, s in jobs:
+                lo = int(est.frames[0])
+                info.append((g, self.col_of[g.marker], est.spread[g.start - lo : g.stop - lo, s]))
+            model = self.distances(sorted({c for _, c, _ in info}))
+            # the pose term weighs w_pose per mm^2, whatever the neighbours' spread
+            pairs = distances.unit_pairs(model, p.local, info, o.w_skeleton * o.w_pose)
+        xs = solve_unit(runs, o.w_motion, o.w_smooth, pairs)
+        return {g: (x, off) for (g, _, _), x, off in zip(jobs, xs, offs)}
 
     def window(self, a: int, b: int) -> tuple[int, int]:
         span = max(int(self.options.prior_tuning.offset_frames), BORDER)
@@ -257,25 +295,59 @@ class _Runner:
         if not todo:
             return out
         group = f"prior-{unit.start}-{unit.stop}"
-        vis = np.isfinite(self.p.local[unit.start : unit.stop]).all(axis=2).all(axis=0)
         targets = sorted({self.col_of[g.marker] for g in todo})
-        feats = [int(j) for j in np.flatnonzero(vis) if j not in targets]
+        feats = self.features(unit.start, unit.stop, targets)
+        shared = self.shared_usable()
         try:
-            if specific and len(feats) >= MIN_UNIT_FEATURES:
+            if (len(feats) >= MIN_UNIT_FEATURES and specific) or (len(feats) >= MIN_FEATURES and not shared):
                 try:
                     return out + self.unit_specific(unit, todo, targets, feats, group)
                 except _NoQueryFrames:  # no frame nearby shows all those markers: search them one by one
                     pass
-            return out + [self.gap_shared(g, group) for g in todo]
+            return out + (self.shared_unit(todo, group) if shared else self.own_unit(todo, group))
         except nb.NoNeighbours as e:
             return out + [Unfillable(g, METHOD, f"{e} (database {self.p.db.name})") for g in todo]
+
+    def features(self, a: int, b: int, targets: list[int]) -> list[int]:
+        """Search features for frames a..b: the markers visible throughout that the prior has
+        together with the targets often enough (``columns.choose_features``)."""
+        vis = np.isfinite(self.p.local[a:b]).all(axis=2).all(axis=0)
+        cands = [int(j) for j in np.flatnonzero(vis) if j not in targets]
+        return columns.choose_features(self.p.db, anchor_markers(self.p.db, cands, targets, len(cands)), targets)
+
+    def shared_usable(self) -> bool:
+        """Whether enough prior poses have every marker, as the shared all-marker search needs."""
+        if self._shared_usable is None:
+            self._shared_usable = columns.count_rows(self.p.db, self.p.seen_cols()) >= columns.MIN_ROWS
+        return self._shared_usable
 
     def unit_specific(
         self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str
     ) -> list[FillOutcome]:
-        p, o = self.p, self.options
-        lo, hi = self.window(unit.start, unit.stop)
-        say = self.say
+        p, o, say = self.p, self.options, self.say
+        est = self.estimate(unit.start, unit.stop, targets, feats)
+        say(0.85, f"solving {len(todo)} marker(s) under pose, motion, smoothness and skeleton")
+        solved = self.solve([(g, est, targets.index(self.col_of[g.marker])) for g in todo])
+        offs_by_col: dict[int, np.ndarray] = {}
+        for g in todo:
+            full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
+            full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
+        trace = None
+        if not o.values_only:
+            say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
+            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses)
+        out: list[FillOutcome] = []
+        for g in todo:
+            a, b = g.start - unit.start, g.stop - unit.start
+            tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
+            s = targets.index(self.col_of[g.marker])
+            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
+        return out
+
+    def estimate(self, a: int, b: int, targets: list[int], feats: list[int]) -> Estimate:
+        """Kernel-regression targets for frames a..b (and their window) from an index on ``feats``."""
+        p, o, say = self.p, self.options, self.say
+        lo, hi = self.window(a, b)
         say(0.0, f"neighbour index on the {len(feats)} visible markers")
         index = nb.CACHE.get(
             p.db,
@@ -303,39 +375,63 @@ class _Runner:
             (p.local, p.vel),
             lambda i, n: say(0.3 + 0.55 * i / max(n, 1), f"nearest database poses, frame {i} of {n} queried"),
         )
-        say(0.85, f"solving {len(todo)} marker(s) under pose, motion and smoothness")
         anchors = anchor_markers(p.db, feats, targets, int(o.prior_tuning.anchors))
-        est = regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
-        solved = {g: solve_gap(p, est, self.col_of[g.marker], targets.index(self.col_of[g.marker]), g, o) for g in todo}
-        offs_by_col: dict[int, np.ndarray] = {}
-        for g in todo:
-            full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
-            full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
-        trace = None
-        if not o.values_only:
-            say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
-            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses)
-        out: list[FillOutcome] = []
-        for g in todo:
-            a, b = g.start - unit.start, g.stop - unit.start
-            tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
-            s = targets.index(self.col_of[g.marker])
-            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
-        return out
+        return regress(p, rows, w, p.local[qf], qf, np.arange(lo, hi), targets, anchors, o)
 
-    def gap_shared(self, g: Gap, group: str) -> GapFill:
-        if self.cancel():
-            raise Cancelled()
-        p, col = self.p, self.col_of[g.marker]
-        a, b = self.window(g.start, g.stop)
-        vis = np.isfinite(p.local[g.start : g.stop]).all(axis=2).all(axis=0)
-        cands = [int(j) for j in np.flatnonzero(vis) if j != col]
-        anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
-        est = self.shared().estimate(a, b, [col], anchors)
-        x, offs = solve_gap(p, est, col, 0, g, self.options)
-        o = self.options
-        trace = None if o.values_only else _trace(p, est, g.start, g.stop, {col: offs}, self.ctx, o.neighbour_poses)
-        return _gap_fill(p, g, x, est, 0, trace, dict(self.params, search="shared all-marker index"), group)
+    def own_unit(self, todo: list[Gap], group: str) -> list[FillOutcome]:
+        """Gaps each searched on the markers seen through it that the prior has together with it,
+        then solved together: for a prior of partial poses (a take's own frames with no complete
+        frame), where the shared all-marker search finds nothing."""
+        jobs, out = [], []
+        say = self.say
+        for i, g in enumerate(todo):
+            if self.cancel():
+                raise Cancelled()
+            self.say = scaled(say, i / len(todo), (i + 1) / len(todo), f"gap {i + 1} of {len(todo)}: ")
+            col = self.col_of[g.marker]
+            feats = self.features(g.start, g.stop, [col])
+            try:
+                if len(feats) < MIN_FEATURES:
+                    raise nb.NoNeighbours(NO_POSES)
+                jobs.append((g, self.estimate(g.start, g.stop, [col], feats), 0))
+            except (nb.NoNeighbours, _NoQueryFrames) as e:
+                why = str(e) or "no frame near the gap shows the markers it would be searched on"
+                out.append(Unfillable(g, METHOD, f"{why} (database {self.p.db.name})"))
+            finally:
+                self.say = say
+        return out + self._fills(jobs, group, "index on the markers seen through the gap")
+
+    def shared_unit(self, todo: list[Gap], group: str) -> list[FillOutcome]:
+        """Gaps of a unit, each with its estimate from the shared all-marker search, solved together."""
+        p = self.p
+        jobs = []
+        for g in todo:
+            if self.cancel():
+                raise Cancelled()
+            col = self.col_of[g.marker]
+            a, b = self.window(g.start, g.stop)
+            vis = np.isfinite(p.local[g.start : g.stop]).all(axis=2).all(axis=0)
+            cands = [int(j) for j in np.flatnonzero(vis) if j != col]
+            anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
+            jobs.append((g, self.shared().estimate(a, b, [col], anchors), 0))
+        return self._fills(jobs, group, "shared all-marker index")
+
+    def _fills(self, jobs: list[tuple[Gap, Estimate, int]], group: str, search: str) -> list[FillOutcome]:
+        """The gaps of ``jobs`` (each with its own one-marker estimate) solved together."""
+        p = self.p
+        solved = self.solve(jobs) if jobs else {}
+        out: list[FillOutcome] = []
+        for g, est, _ in jobs:
+            x, offs = solved[g]
+            trace = (
+                None
+                if self.options.values_only
+                else _trace(
+                    p, est, g.start, g.stop, {self.col_of[g.marker]: offs}, self.ctx, self.options.neighbour_poses
+                )
+            )
+            out.append(_gap_fill(p, g, x, est, 0, trace, dict(self.params, search=search), group))
+        return out
 
 
 def _specific_units(units: list[Unit], db_rows: int, options: FillOptions) -> set[int]:
