@@ -142,11 +142,7 @@ def _run_batch(
         try:
             yield from _watch(proc, folder, files, sizes, batch, timeout, cancel)
         finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait(10)
-            if proc.stdin is not None:
-                proc.stdin.close()
+            guard.end_child(proc)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 

@@ -148,11 +148,7 @@ def _run(path: Path, folder: Path, cap: int, timeout: float, size: int):
     try:
         peak = _watch(proc, path, cap, timeout, size)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(10)
-        if proc.stdin is not None:
-            proc.stdin.close()
+        end_child(proc)
     mb = 2**20
     log.debug("reader child of %s: exit %s, peak %.0f MB (cap %.0f MB)", path, proc.returncode, peak / mb, cap / mb)
     result = folder / RESULT
@@ -215,3 +211,12 @@ def failure(folder: Path, code: int | None, cap: int, size: int) -> str:
     if "MemoryError" in last:
         return too_much_memory(cap, size)
     return f"the file could not be read ({last})"
+
+
+def end_child(proc: subprocess.Popen) -> None:
+    """Kill a reader child that is still running and close the pipe it dies by."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait(10)
+    if proc.stdin is not None:
+        proc.stdin.close()

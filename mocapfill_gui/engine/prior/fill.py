@@ -132,12 +132,7 @@ def _pose_taper(n: int, has_before: bool, has_after: bool, options: FillOptions)
     ramp = float(options.prior_tuning.taper_frames)
     if ramp <= 0:
         return np.full(n, options.w_pose)
-    i = np.arange(n, dtype=float)
-    dist = np.full(n, np.inf)
-    if has_before:
-        dist = np.minimum(dist, i + 1)
-    if has_after:
-        dist = np.minimum(dist, n - i)
+    dist = quality.frames_to_data(n, has_before, has_after)
     return options.w_pose * np.clip(dist / ramp, 0.0, 1.0) ** 2
 
 

@@ -28,14 +28,20 @@ BORDER_S = 0.274
 BORDER_POWER = 1.055
 
 
-def border_taper(n: int, has_before: bool, has_after: bool, rate: float) -> np.ndarray:
-    """(n,) share of the neighbours' spread each frame of a gap keeps, by its time to the data."""
+def frames_to_data(n: int, has_before: bool, has_after: bool) -> np.ndarray:
+    """(n,) frames from each frame of a gap to the nearest known sample (inf on a side with none)."""
     i = np.arange(n, dtype=float)
     d = np.full(n, np.inf)
     if has_before:
         d = np.minimum(d, i + 1)
     if has_after:
         d = np.minimum(d, n - i)
+    return d
+
+
+def border_taper(n: int, has_before: bool, has_after: bool, rate: float) -> np.ndarray:
+    """(n,) share of the neighbours' spread each frame of a gap keeps, by its time to the data."""
+    d = frames_to_data(n, has_before, has_after)
     if not np.isfinite(d).any():
         return np.ones(n)
     return np.minimum(1.0, d / (BORDER_S * rate)) ** BORDER_POWER
