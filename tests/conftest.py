@@ -36,6 +36,12 @@ def vendor_path():
     return lambda name: data_file(VENDORS, name)
 
 
+@pytest.fixture
+def isolated_data(tmp_path, monkeypatch):
+    """Review fallback folders under the test's own tmp_path, never the user's data folder."""
+    monkeypatch.setenv("MOCAPFILL_DATA_DIR", str(tmp_path / "userdata"))
+
+
 @pytest.fixture(scope="session")
 def artifacts() -> Path:
     ARTIFACTS.mkdir(parents=True, exist_ok=True)

@@ -29,10 +29,7 @@ from mocapfill_gui.review.session import (
 from mocapfill_gui.review.store import ReviewStore, atomic_write, open_session, sidecar_folder
 from timings import record
 
-
-@pytest.fixture(autouse=True)
-def isolated_data(tmp_path, monkeypatch):
-    monkeypatch.setenv("MOCAPFILL_DATA_DIR", str(tmp_path / "userdata"))
+pytestmark = pytest.mark.usefixtures("isolated_data")
 
 
 def make_session(n_gaps=4) -> ReviewSession:

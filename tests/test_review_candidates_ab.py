@@ -20,10 +20,7 @@ from mocapfill_gui.review.session import (
 )
 from mocapfill_gui.review.store import ReviewStore
 
-
-@pytest.fixture(autouse=True)
-def isolated_data(tmp_path, monkeypatch):
-    monkeypatch.setenv("MOCAPFILL_DATA_DIR", str(tmp_path / "userdata"))
+pytestmark = pytest.mark.usefixtures("isolated_data")
 
 
 def make_session() -> ReviewSession:
@@ -92,12 +89,16 @@ def test_a_pose_block_goes_when_no_candidate_names_it_and_survives_a_save_during
     assert len(blocks) == 2 and first[0] not in blocks  # nothing names the first block any more
 
 
-def test_a_lost_pose_block_keeps_the_fill_without_its_poses(tmp_path):
+def saved_solve(folder):
+    """A session autosaving into ``folder`` after one solve of three gaps; and its pose block."""
     s = make_session()
-    store = ReviewStore(tmp_path, s.sha256)
-    s.autosave = store.save
+    s.autosave = ReviewStore(folder, s.sha256).save
     History(s).push(SetCandidates(s, solved_together(s)))
-    block = next(tmp_path.glob("poses-*.npz"))
+    return s, next(folder.glob("poses-*.npz"))
+
+
+def test_a_lost_pose_block_keeps_the_fill_without_its_poses(tmp_path):
+    s, block = saved_solve(tmp_path)
     block.write_bytes(b"not a zip")
     back = make_session()
     restorer = ReviewStore(tmp_path, s.sha256)
@@ -107,11 +108,7 @@ def test_a_lost_pose_block_keeps_the_fill_without_its_poses(tmp_path):
 
 
 def test_a_pose_block_that_does_not_fit_the_take_is_not_read(tmp_path):
-    s = make_session()
-    store = ReviewStore(tmp_path, s.sha256)
-    s.autosave = store.save
-    History(s).push(SetCandidates(s, solved_together(s)))
-    block = next(tmp_path.glob("poses-*.npz"))
+    s, block = saved_solve(tmp_path)
     np.savez(block, start=np.int64(90), poses=np.zeros((34, 4, 4, 3), np.float32))  # runs past the take's end
     back = make_session()
     ReviewStore(tmp_path, s.sha256).load_into(back)

@@ -24,6 +24,13 @@ class _Over(QtWidgets.QFrame):
         self.area = area
         area.installEventFilter(self)
 
+    def _style(self, name: str, background: str, border: str, text: str) -> None:
+        self.setObjectName(name)
+        self.setStyleSheet(
+            f"#{name} {{ background: {background}; border: 1px solid {border}; border-radius: 6px; }}"
+            f"QLabel {{ color: {text}; background: transparent; }}"
+        )
+
     def area_rect(self) -> QtCore.QRect:
         top_left = self.area.mapTo(self.parentWidget(), QtCore.QPoint(0, 0))
         return QtCore.QRect(top_left, self.area.size())
@@ -40,12 +47,7 @@ class _Over(QtWidgets.QFrame):
 class BusyOverlay(_Over):
     def __init__(self, window: QtWidgets.QWidget, area: QtWidgets.QWidget):
         super().__init__(window, area)
-        self.setObjectName("busy_overlay")
-        self.setStyleSheet(
-            "#busy_overlay { background: rgba(24, 25, 31, 225); border: 1px solid rgb(90, 92, 105);"
-            " border-radius: 6px; }"
-            "QLabel { color: rgb(225, 225, 235); background: transparent; }"
-        )
+        self._style("busy_overlay", "rgba(24, 25, 31, 225)", "rgb(90, 92, 105)", "rgb(225, 225, 235)")
         self.title = QtWidgets.QLabel("")
         font = self.title.font()
         font.setPointSizeF(font.pointSizeF() * 1.25)
@@ -115,12 +117,7 @@ class FirstUseHint(_Over):
 
     def __init__(self, window: QtWidgets.QWidget, area: QtWidgets.QWidget):
         super().__init__(window, area)
-        self.setObjectName("first_use_hint")
-        self.setStyleSheet(
-            "#first_use_hint { background: rgba(40, 52, 78, 235); border: 1px solid rgb(110, 140, 200);"
-            " border-radius: 6px; }"
-            "QLabel { color: rgb(232, 236, 245); background: transparent; }"
-        )
+        self._style("first_use_hint", "rgba(40, 52, 78, 235)", "rgb(110, 140, 200)", "rgb(232, 236, 245)")
         self.label = QtWidgets.QLabel(self.TEXT)
         self.label.setTextFormat(QtCore.Qt.RichText)
         self.close_btn = QtWidgets.QPushButton("Got it")
