@@ -105,8 +105,11 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):
 
     legend = w.view3d_panel.legend
     assert legend.isVisible() and legend.width() == v.width()
+    doc = QtGui.QTextDocument()
+    doc.setHtml(legend.text())
+    shown = doc.toPlainText().replace("\xa0", " ")
     for word in ("candidate", "accepted", "B: other candidate", "neighbours"):
-        assert word in legend.text()
+        assert word in shown
 
 
 @pytest.mark.slow

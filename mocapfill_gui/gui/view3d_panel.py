@@ -23,8 +23,10 @@ MODE_TEXT = {"overlay": "overlaid", "side": "side by side", "off": "hidden"}
 
 
 def _swatch(rgba, text: str, glyph: str = "&#9679;") -> str:
+    """One legend item that never breaks across lines (a narrow view wraps between items only)."""
     r, g, b = (int(255 * c) for c in rgba[:3])
-    return f"<span style='color: rgb({r},{g},{b})'>{glyph}</span>&nbsp;{text}"
+    words = text.replace(" ", "&nbsp;")
+    return f"<span style='white-space: nowrap'><span style='color: rgb({r},{g},{b})'>{glyph}</span>&nbsp;{words}</span>"
 
 
 def legend_html() -> str:
@@ -35,7 +37,7 @@ def legend_html() -> str:
         _swatch(OTHER_RGBA, "B: other candidate"),
         _swatch(NEIGHBOUR, "neighbours", "&#9473;"),
     ]
-    return "&nbsp;&nbsp; ".join(items)
+    return "&nbsp;&nbsp;&nbsp; ".join(items)
 
 
 class View3DPanel(QtWidgets.QWidget):
