@@ -102,6 +102,34 @@ class NeighbourTrace:
         )
 
 
+EVIDENCE_MAX_TESTS = 8  # local tests kept per fill: auto runs at most 4 rounds, classic hold-outs 6
+
+
+@dataclass
+class LocalTest:
+    """One hidden-stretch test behind a fill: its marker hidden over frames ``start:stop`` of
+    visible data near the gap and filled the same way. The real samples there are in the take,
+    so a reviewer can see how wrong the method was on known truth."""
+
+    start: int
+    stop: int
+    values: np.ndarray  # (stop - start, 3) float32, the test fill in the take's units
+    error: float  # RMS error of the fill (as computed, before float32) against the real samples, take's units
+    where: str = ""  # which placement, in words ("round 1: before the gap")
+
+
+@dataclass
+class Evidence:
+    """The local tests of the method that made a fill (auto's rounds, a classic fill's hold-outs).
+
+    ``tests`` is empty when the method was not tested here; ``note`` then says why (a method
+    whose estimate is not a hold-out, no visible stretch to hide, a method auto did not test)."""
+
+    method: str  # whose fills ``tests`` holds ("pattern", "average of prior 0.52, rigid 0.48")
+    tests: tuple[LocalTest, ...] = ()
+    note: str = ""
+
+
 @dataclass
 class GapFill:
     """A candidate fill for one gap."""
@@ -116,6 +144,7 @@ class GapFill:
     frame_cost: np.ndarray | None = None  # (gap.frames,) per-frame cost, where the method has one
     neighbours: NeighbourTrace | None = None
     group: str = ""  # shared by gaps that were filled together in one solve
+    evidence: Evidence | None = None  # the local tests behind ``quality``, where the method ran any
 
 
 @dataclass

@@ -35,7 +35,7 @@ import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine import auto_average
+from mocapfill_gui.engine import auto_average, auto_evidence
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -202,11 +202,8 @@ class _Auto:
             raise Cancelled()
         with self.hider.hidden(flat) as test_ctx:
             out = self._run(c, test_ctx, flat, options, say)
-        for i, ts in tests.items():
-            if self.options.auto.average:
-                self.test_values.setdefault(i, {})[c, s] = {
-                    t: o.values for t in ts if isinstance(o := out.get(t), GapFill)
-                }
+        for i, ts in tests.items():  # kept for the blend and for the chosen fill's evidence
+            self.test_values.setdefault(i, {})[c, s] = {t: o.values for t in ts if isinstance(o := out.get(t), GapFill)}
             per = rmse_by_marker(out, ts, self.ctx.positions)
             self.by_marker[i, c, s] = per
             if len(per) == len(ts) and all(np.isfinite(v) for v in per.values()):
@@ -352,16 +349,22 @@ class _Auto:
             if mix is not None and mix.score < score[best]:
                 return self._averaged(i, mix, score, skipped)
         per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
+        tests = [self.test_values.get(i, {}).get((best, s)) for s in range(len(self.rounds))]
         out = []
         for g in gr.gaps:
             chosen = self.real[best][g]
             assert isinstance(chosen, GapFill)  # a method that left any gap of the group unfilled scores inf
-            out.append(
-                annotate(
-                    chosen, self.names, self.errors[i], self.own[i], score, self.frames[i], best, per_marker, skipped
-                )
+            o = annotate(
+                chosen, self.names, self.errors[i], self.own[i], score, self.frames[i], best, per_marker, skipped
             )
+            out.append(self._with_evidence(o, i, self.names[best], tests, self.skipped.get((i, best), "")))
         return out
+
+    def _with_evidence(self, o: GapFill, i: int, method: str, fills, why_untested: str = "") -> GapFill:
+        """``o`` with the chosen method's fills of its marker's test stretches (``auto_evidence``)."""
+        placed = [self.placed[s].get(i) for s in range(len(self.rounds))]
+        ev = auto_evidence.evidence(o.gap, method, self.rounds, placed, fills, self.ctx.positions, why_untested)
+        return replace(o, evidence=ev)
 
     def _averaged(
         self, i: int, mix: auto_average.Blend, score: np.ndarray, skipped: dict[str, str]
@@ -385,6 +388,9 @@ class _Auto:
                 acc[0] += float(mix.weights[c]) * v
                 acc[1] += float(mix.weights[c])
         per_marker = {m: a / w for m, (a, w) in sums.items() if w > 0}
+        mixed = f"{auto_average.METHOD} of " + ", ".join(f"{m} {w:.2f}" for m, w in mix.members(self.names).items())
+        kept = self.test_values.get(i, {})
+        tests = [auto_evidence.blended(mix.weights, members, kept, s) for s in range(len(self.rounds))]
         out: list[FillOutcome] = []
         for g in gr.gaps:
             fills: dict[int, GapFill] = {}
@@ -405,7 +411,12 @@ class _Auto:
                 frame_cost=None,
             )
             out.append(
-                annotate(blended, names, errs, own, scores, self.frames[i], len(self.names), per_marker, skipped)
+                self._with_evidence(
+                    annotate(blended, names, errs, own, scores, self.frames[i], len(self.names), per_marker, skipped),
+                    i,
+                    mixed,
+                    tests,
+                )
             )
         self.averaged[i] = (key, out)
         return out

@@ -5,6 +5,8 @@ values of the wrong length would be exported as a fill. So every member's header
 (its dtype and shape checked against the gap it claims to fill, its size bounded) and only then
 the data; a candidate that fails is dropped with the reason, never half-restored. Pose blocks
 (the neighbour poses of one solve, shared by the candidates of its gaps) are read the same way.
+A fill's local-test evidence is only shown, never exported: when it does not fit the take, the
+fill is restored without it.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.api import EVIDENCE_MAX_TESTS, Evidence, LocalTest
 
 CANDIDATE_ID = re.compile(r"[0-9a-f]{16}")
 MAX_NEIGHBOURS = 512
@@ -34,6 +37,10 @@ def _expected(name: str, frames: int, n_markers: int, shape: tuple[int, ...]) ->
         "nb_weight": len(shape) == 2 and shape[0] == frames and k_ok,
         "nb_poses": len(shape) == 4 and shape[0] == frames and k_ok and shape[2] <= n_markers and shape[3] == 3,
         "nb_block": shape == (),  # the key of the pose block (``read_pose_block``) this trace is a window on
+        # the local tests behind its quality (``evidence``): no stretch longer than the gap
+        "ev_bounds": len(shape) == 2 and shape[0] <= EVIDENCE_MAX_TESTS and shape[1] == 2,
+        "ev_error": len(shape) == 1 and shape[0] <= EVIDENCE_MAX_TESTS,
+        "ev_values": len(shape) == 2 and shape[0] <= EVIDENCE_MAX_TESTS * frames and shape[1] == 3,
     }.get(name, False)
 
 
@@ -101,3 +108,52 @@ def read_candidate_arrays(path: Path, gap: Gap, n_markers: int) -> dict[str, np.
     if values.dtype.kind != "f" or not np.isfinite(values).all():
         raise ValueError("the fill values are not finite numbers")
     return out
+
+
+def evidence_arrays(ev: Evidence, gap: Gap) -> dict[str, np.ndarray]:
+    """A fill's local tests as candidate-file members (none when it has no test)."""
+    tests = [t for t in ev.tests if 0 < t.stop - t.start <= gap.frames][:EVIDENCE_MAX_TESTS]
+    if not tests:
+        return {}
+    return {
+        "ev_bounds": np.array([(t.start, t.stop) for t in tests], dtype=np.int64),
+        "ev_error": np.array([t.error for t in tests], dtype=np.float64),
+        "ev_values": np.concatenate([np.asarray(t.values, np.float32) for t in tests]),
+    }
+
+
+def evidence_record(ev: Evidence, gap: Gap) -> dict:
+    """What the JSON keeps of a fill's evidence: whose tests, the note, each test's placement."""
+    tests = [t for t in ev.tests if 0 < t.stop - t.start <= gap.frames][:EVIDENCE_MAX_TESTS]
+    return {"method": ev.method, "note": ev.note, "where": [t.where for t in tests]}
+
+
+def read_evidence(rec, arrays: dict[str, np.ndarray], n_frames: int) -> Evidence | None:
+    """The evidence saved with a candidate, or None (an older autosave, or one that does not fit)."""
+    if not isinstance(rec, dict) or not isinstance(rec.get("method"), str) or not isinstance(rec.get("note", ""), str):
+        return None
+    where = rec.get("where", [])
+    bounds, errors, values = (arrays.get(k) for k in ("ev_bounds", "ev_error", "ev_values"))
+    if bounds is None or errors is None or values is None:
+        return Evidence(rec["method"], (), str(rec.get("note", "")))
+    n = bounds.shape[0]
+    lengths = bounds[:, 1] - bounds[:, 0] if n else np.zeros(0, dtype=np.int64)
+    ok = (
+        bounds.dtype.kind == "i"
+        and errors.shape == (n,)
+        and values.dtype.kind == "f"
+        and bool((bounds[:, 0] >= 0).all() and (bounds[:, 1] <= n_frames).all() and (lengths > 0).all())
+        and int(lengths.sum()) == values.shape[0]
+        and bool(np.isfinite(values).all() and np.isfinite(errors).all() and (errors >= 0).all())
+        and isinstance(where, list)
+        and len(where) == n
+        and all(isinstance(w, str) for w in where)
+    )
+    if not ok:
+        raise ValueError("the local tests saved with it do not fit the take")
+    cuts = np.cumsum(lengths)[:-1]
+    tests = tuple(
+        LocalTest(int(a), int(b), v.astype(np.float32), float(e), w)
+        for (a, b), v, e, w in zip(bounds, np.split(values, cuts), errors, where)
+    )
+    return Evidence(rec["method"], tests, str(rec.get("note", "")))

@@ -37,12 +37,19 @@ from mocapfill_gui.core.files import atomic_write, create_temp, tag_of, writer_t
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
-from mocapfill_gui.review.candidates import CANDIDATE_ID, read_candidate_arrays, read_pose_block
+from mocapfill_gui.review.candidates import (
+    CANDIDATE_ID,
+    evidence_arrays,
+    evidence_record,
+    read_candidate_arrays,
+    read_evidence,
+    read_pose_block,
+)
 from mocapfill_gui.review.lock import Holder, ReviewLock
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
-FORMAT_VERSION = 2  # 2: pose blocks shared by candidates, previous candidates, the take's prior (reads 1)
+FORMAT_VERSION = 3  # 3: fills' local-test evidence; 2: shared pose blocks, previous candidates, the prior (reads 1-2)
 MAX_PRIOR_PATHS = 1000
 __all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
 
@@ -193,7 +200,7 @@ class ReviewStore:
         nb = c.neighbours
         if nb is not None and nb.block is not None:
             blocks.add(nb.block.key)
-        return {
+        rec = {
             "candidate": cid,
             "method": c.method,
             "params": c.params,
@@ -202,6 +209,9 @@ class ReviewStore:
             "quality_basis": c.quality_basis,
             "group": c.group,
         }
+        if c.evidence is not None:  # its test fills are in the candidate's file
+            rec["evidence"] = evidence_record(c.evidence, c.gap)
+        return rec
 
     def _sweep(self, wanted: set[str], blocks: set[str]) -> None:
         """Remove candidates and pose blocks no longer named (nor prewritten for a running fill).
@@ -247,6 +257,8 @@ class ReviewStore:
         arrays: dict[str, np.ndarray] = {"values": np.asarray(c.values, dtype=np.float64)}
         if c.frame_cost is not None:
             arrays["frame_cost"] = np.asarray(c.frame_cost)
+        if c.evidence is not None:
+            arrays.update(evidence_arrays(c.evidence, c.gap))
         nb = c.neighbours
         if nb is not None:
             arrays.update(
@@ -408,6 +420,11 @@ class ReviewStore:
                 a.get("nb_poses"),  # a review saved before pose blocks holds them per candidate
                 block,
             )
+        try:
+            evidence = read_evidence(rec.get("evidence"), a, session.n_frames)
+        except ValueError as e:  # only shown, never exported: the fill stays, without it
+            log.warning("%s: %s; the fill is restored without them", path, e)
+            evidence = None
         return GapFill(
             gap,
             a["values"],
@@ -419,6 +436,7 @@ class ReviewStore:
             a.get("frame_cost"),
             nb,
             rec.get("group", ""),
+            evidence,
         )
 
     def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> PoseBlock | None:

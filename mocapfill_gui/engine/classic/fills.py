@@ -24,11 +24,13 @@ from mocapfill_gui.core.gaps import Gap, runs
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
+    Evidence,
     FillContext,
     FillError,
     FillOptions,
     FillOutcome,
     GapFill,
+    LocalTest,
     Partial,
     Progress,
     Unfillable,
@@ -43,7 +45,7 @@ from mocapfill_gui.engine.classic.donors import (
     score_donors,
     side_frames,
 )
-from mocapfill_gui.engine.classic.quality import holdout_quality
+from mocapfill_gui.engine.classic.quality import evidence, holdout_quality
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
 MIN_SPLINE_SUPPORT = 2
@@ -93,12 +95,20 @@ def _blend(frames: np.ndarray, b: int | None, a: int | None) -> np.ndarray:
 
 
 def _result(
-    gap: Gap, values: np.ndarray, method: str, params: dict, donors: tuple[str, ...], quality, basis: str
+    gap: Gap,
+    values: np.ndarray,
+    method: str,
+    params: dict,
+    donors: tuple[str, ...],
+    quality,
+    basis: str,
+    ev: Evidence | None = None,
 ) -> GapFill:
+    """``ev``: the hold-outs behind ``quality`` (None: the estimate is no hold-out, or none was made)."""
     values = np.asarray(values, dtype=float)
     if values.shape != (gap.frames, 3) or not np.isfinite(values).all():
         raise FillError(f"{method} fill produced unusable values for this gap (numerically unstable support)")
-    return GapFill(gap, values, method, params, donors, quality, basis)
+    return GapFill(gap, values, method, params, donors, quality, basis, evidence=ev)
 
 
 def _user_donors(view: TakeView, gap: Gap, labels: tuple[str, ...], method: str) -> list[int]:
@@ -149,6 +159,7 @@ def _fill_linear(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     values = _linear_values(track, b, a, gap.start, gap.stop)
     if options.values_only:
         return _result(gap, values, "linear", {"before": b, "after": a}, (), None, NOT_ESTIMATED)
+    tests: list[LocalTest] = []
     q, basis, det = holdout_quality(
         view,
         gap.marker,
@@ -159,8 +170,10 @@ def _fill_linear(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         lambda s, e: _linear_values(track, s - 1, e, s, e),
         2.0,
         "linear interpolation",
+        tests,
     )
-    return _result(gap, values, "linear", {"before": b, "after": a, **det}, (), q, basis)
+    ev = evidence("linear", tests, a - b - 1)
+    return _result(gap, values, "linear", {"before": b, "after": a, **det}, (), q, basis, ev)
 
 
 # ---------------------------------------------------------------- cubic spline
@@ -207,8 +220,10 @@ def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     def test(s: int, e: int) -> np.ndarray:
         return _spline_values(track, np.concatenate((np.arange(s - pad, s), np.arange(e, e + pad))), s, e)
 
-    q, basis, det = holdout_quality(view, gap.marker, vis, a - b - 1, pad, (a + b) / 2, test, 2.0, "this spline")
-    return _result(gap, values, "spline", {**params, **det}, (), q, basis)
+    tests: list[LocalTest] = []
+    q, basis, det = holdout_quality(view, gap.marker, vis, a - b - 1, pad, (a + b) / 2, test, 2.0, "this spline", tests)
+    ev = evidence("spline", tests, a - b - 1)
+    return _result(gap, values, "spline", {**params, **det}, (), q, basis, ev)
 
 
 # ---------------------------------------------------------------- pattern
@@ -263,11 +278,13 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         def test(s: int, e: int) -> np.ndarray:
             return _pattern_values(track, dtrack, s - 1 if side_b else None, None if side_b else e, s, e)
 
+    tests: list[LocalTest] = []
     q, basis, det = holdout_quality(
-        view, gap.marker, both, length, 1, centre, test, 1.0, f"a pattern fill from {view.label(donor)}"
+        view, gap.marker, both, length, 1, centre, test, 1.0, f"a pattern fill from {view.label(donor)}", tests
     )
     params = {"donor_chosen_by": chosen_by, "one_sided": b is None or a is None, **det}
-    return _result(gap, values, "pattern", params, (view.label(donor),), q, basis)
+    ev = evidence(f"pattern from {view.label(donor)}", tests, length)
+    return _result(gap, values, "pattern", params, (view.label(donor),), q, basis, ev)
 
 
 # ---------------------------------------------------------------- rigid body

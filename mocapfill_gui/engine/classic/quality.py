@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from mocapfill_gui.core.gaps import runs
-from mocapfill_gui.engine.api import FillError
+from mocapfill_gui.engine.api import EVIDENCE_MAX_TESTS, Evidence, FillError, LocalTest
 from mocapfill_gui.engine.classic.donors import TakeView
 
 N_TESTS = 6  # hidden stretches per gap
@@ -92,11 +92,13 @@ def holdout_quality(
     fill: StretchFill,
     growth: float,
     method_words: str,
+    keep: list[LocalTest] | None = None,
 ) -> tuple[float | None, str, dict]:
     """(estimated RMS error, basis in words, details) for a fill of ``length`` frames.
 
     ``ok`` marks frames where the method's needs are met (target and donors visible);
-    ``pad`` is how many visible frames each hidden stretch needs on both sides.
+    ``pad`` is how many visible frames each hidden stretch needs on both sides. The tests'
+    fills are appended to ``keep`` when given (the fill's evidence, ``evidence``).
     """
     truth = view.positions[:, marker]
     test_len = length
@@ -117,6 +119,9 @@ def holdout_quality(
         except (FillError, ValueError, np.linalg.LinAlgError):  # a refused stretch tells nothing about the gap
             continue
         errs.append(np.mean(np.sum((est - truth[s : s + test_len]) ** 2, axis=1)))
+        if keep is not None and len(keep) < EVIDENCE_MAX_TESTS:
+            where = f"hold-out {len(errs)}: {'before' if s < centre else 'after'} the gap"
+            keep.append(LocalTest(s, s + test_len, np.asarray(est, np.float32), float(np.sqrt(errs[-1])), where))
     if not errs:
         return None, f"not estimated: {method_words} could not be tested near the gap", {}
     rms = float(np.sqrt(np.mean(errs)))
@@ -133,3 +138,12 @@ def holdout_quality(
         f"(none as long as the gap's {length}), scaled by (length ratio)^{growth:g}; a rough estimate"
     )
     return float(scaled), basis, details
+
+
+def evidence(method: str, tests: list[LocalTest], length: int) -> Evidence:
+    """A hold-out estimate's tests as a fill's evidence; says so when they are shorter than the gap."""
+    if not tests:
+        return Evidence(method, (), f"no visible stretch near the gap could be hidden and filled with {method}")
+    n = tests[0].stop - tests[0].start
+    note = "" if n == length else f"stretches of {n} frames (the gap has {length}); the estimate scales their error up"
+    return Evidence(method, tuple(tests), note)
