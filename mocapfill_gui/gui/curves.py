@@ -11,6 +11,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.gui.curves_evidence import LocalTests
 from mocapfill_gui.gui.curves_motion import MotionStrip
 from mocapfill_gui.gui.curves_other import OtherCandidates
 from mocapfill_gui.gui.frame_axis import FrameAxis
@@ -97,6 +98,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.title = self.plots[0].setTitle("no marker selected", color=(200, 200, 200), size="9pt")
         self.other = OtherCandidates(self.plots)  # the gap's other candidate (B), dashed
         self.motion = MotionStrip(self, first_row=len(AXES), link=self.plots[0])  # speed, acceleration
+        self.tests = LocalTests(self.ci, len(AXES) + 2, self.plots)  # the selected fill's local tests, on request
         for p in self.plots:
             p.scene().sigMouseClicked.connect(self._clicked)
 
@@ -112,6 +114,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.marker = self.gap = None
         self.motion.set_take(session, to_mm)
         self.other.clear()
+        self.tests.refresh(positions, None, None, self.to_mm)
         for items in (self.data, self.cands, self.accepted):
             for c in items:
                 c.setData([], [])
@@ -126,7 +129,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             return
         self.marker = gap.marker
         self.refresh()
-        self.plots[0].setXRange(*curve_range(gap, self.positions.shape[0]), padding=0)
+        self._show_range()
         self.region.setRegion((gap.start - 0.5, gap.stop - 0.5))
         self.region.show()
         self.motion.show_gap(gap)
@@ -156,6 +159,12 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self.cands[i].setData(cx, cy[:, i] if len(cy) else cy)
             self.accepted[i].setData(ax, ay[:, i] if len(ay) else ay)
         self.other.refresh(self.positions, m, self.session)
+        selected = self.gap if self.gap is not None and self.gap.marker == m else None
+        fill = self.session.entry(selected).candidate if selected is not None else None
+        before = self.tests.frames
+        self.tests.refresh(self.positions, selected, fill, self.to_mm, self.session.first_frame)
+        if self.tests.frames is not None and self.tests.frames != before:  # new tests (a fill came): in view
+            self._show_range()
         self.motion.refresh(self.positions, m, self.session)
         label = self.session.labels[m]
         sel = ""
@@ -169,9 +178,22 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.full_title = f"{label}{sel}"
         self._show_title()
 
+    def show_tests(self, on: bool) -> None:
+        """Overlay the selected fill's local tests (and widen the view to them), or take them away."""
+        self.tests.on = bool(on)
+        self.refresh()
+        if self.gap is not None and self.positions is not None:
+            self._show_range()
+
+    def _show_range(self) -> None:
+        lo, hi = self.tests.view_range(*curve_range(self.gap, self.positions.shape[0]))
+        self.plots[0].setXRange(max(lo, 0), min(hi, self.positions.shape[0] - 1), padding=0)
+
     def resizeEvent(self, ev) -> None:
         super().resizeEvent(ev)
         self._fit_labels()
+        if hasattr(self, "tests"):
+            self.tests.fit_key()
         self._show_title()
 
     def _show_title(self) -> None:

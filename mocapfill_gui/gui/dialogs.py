@@ -94,6 +94,7 @@ SHORTCUTS = [
     ("Space", "Play / pause"),
     ("Left / Right", "Step one frame back / forward"),
     ("L", "Loop over the selected gap"),
+    ("T", "Show the selected fill's local tests on the curves (its method on nearby data hidden on purpose)"),
     ("F1", "This list"),
     ("Timeline: wheel / Ctrl+wheel", "Zoom time / zoom the marker rows"),
     ("Timeline: Shift+wheel, drag", "Scroll the marker rows / pan"),

@@ -491,6 +491,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.fill_panel.restore_state(s)
         self.view3d_panel.restore_state(s)
         self.follow_action.setChecked(str(s.value("view/follow", "true")).lower() == "true")
+        self.tests_action.setChecked(str(s.value("view/local_tests", "false")).lower() == "true")
         self.refresh_recent_menu()
         remembered = self.remembered_prior()
         if remembered:  # checked against each take when it opens
@@ -503,6 +504,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         s.setValue("window/split", self.split.saveState())
         s.setValue("window/bottom", self.bottom.saveState())
         s.setValue("view/follow", self.follow_action.isChecked())
+        s.setValue("view/local_tests", self.tests_action.isChecked())
         self.fill_panel.save_state(s)
         self.view3d_panel.save_state(s)
         s.sync()

@@ -73,6 +73,8 @@ def build_menus(win) -> None:
     _action(win, v, "Step &forward", partial(win.playback.step, 1), "Right")
     win.loop_action = _action(win, v, "&Loop over selected gap", lambda on: win._set_loop(), "L", checkable=True)
     win.follow_action = _action(win, v, "F&ollow the actor", _follow(win), checkable=True)
+    win.tests_action = _action(win, v, "Local &tests on the curves", win.show_local_tests, "T", checkable=True)
+    win.tests_action.setIconText("local tests")
     n = v.addMenu("&Neighbour poses")
     group = QtGui.QActionGroup(win)
     win.neighbour_actions = {}
@@ -137,6 +139,7 @@ def _toolbar(win) -> None:
     tb.addSeparator()
     tb.addAction(win.loop_action)
     tb.addAction(win.follow_action)
+    tb.addAction(win.tests_action)
 
 
 def _about() -> str:

@@ -53,6 +53,25 @@ class ReviewTools:
     def _review_tools_for_selection(self) -> None:
         self._update_trail()
         self._update_candidate_box()
+        self._say_local_tests()
+
+    # -- the selected fill's local tests on the curves -----------------------------------
+    def show_local_tests(self, on: bool) -> None:
+        """T: the selected fill's local tests over the real data on the curves (``curves_evidence``)."""
+        self.curves.show_tests(on)
+        self._say_local_tests()
+
+    def _say_local_tests(self) -> None:
+        """Why the overlay shows nothing for this gap, in the status line and the toggle's tooltip."""
+        tip = (
+            "Show the selected fill's local tests on the curves (T): its method on nearby visible data hidden on "
+            "purpose, dashed over the real trajectory, each with its error"
+        )
+        why = self.curves.tests.why[1] if self.curves.tests.on and self.selected is not None else ""
+        if why:
+            self.statusBar().showMessage(why, 10000)
+            tip += f"\n\nNow: {why}"
+        self.tests_action.setToolTip(tip)
 
     # -- candidate box and A/B ---------------------------------------------------------
     def _update_candidate_box(self) -> None:
