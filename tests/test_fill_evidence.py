@@ -23,12 +23,16 @@ CLASSIC = ("rigid", "pattern", "spline", "linear")
 
 
 @pytest.fixture(scope="module")
-def wrist():
-    """01_01 with LWRA hidden for 1 s, as the accuracy benchmark cuts it."""
+def take_ctx():
     from conftest import TAKES, data_file
 
-    ctx = labelled_only(FillContext.from_take(load_take(data_file(TAKES, "01_01.c3d"))))
-    return cut_markers(ctx, ("LWRA",), 1.0, np.random.default_rng(1))
+    return labelled_only(FillContext.from_take(load_take(data_file(TAKES, "01_01.c3d"))))
+
+
+@pytest.fixture(scope="module")
+def wrist(take_ctx):
+    """01_01 with LWRA hidden for 1 s, as the accuracy benchmark cuts it."""
+    return cut_markers(take_ctx, ("LWRA",), 1.0, np.random.default_rng(1))
 
 
 def _hidden(ctx: FillContext, t: Gap) -> FillContext:
@@ -160,3 +164,23 @@ def test_an_averaged_fill_shows_the_blend_of_its_members_test_fills(wrist):
     assert ev is not None and ev.method.startswith("average of ") and ev.tests
     for t in ev.tests:
         assert round(t.error, 2) == fill.params["test_errors"]["average"][_round(t)]
+        truth = wrist.ctx.positions[t.start : t.stop, fill.gap.marker]
+        assert t.error == pytest.approx(float(np.sqrt(((t.values - truth) ** 2).sum() / len(truth))), rel=1e-5)
+
+
+def test_in_a_body_part_each_gap_shows_its_own_markers_tests_and_they_make_its_figure(take_ctx):
+    cut = cut_markers(take_ctx, ("LWRA", "LWRB", "LFIN"), 1.0, np.random.default_rng(2))  # the hand, together
+    options = FillOptions(method="auto", auto=AutoTuning(candidates=CLASSIC))
+    fills = fill_gaps(cut.ctx, cut.gaps, options)
+    assert len(fills) == 3 and all(isinstance(f, GapFill) for f in fills)
+    chosen = fills[0].params["chosen"]
+    own = {o.gap: o for o in fill_gaps(cut.ctx, cut.gaps, FillOptions(method=chosen))}
+    for f in fills:
+        ev = f.evidence
+        assert ev is not None and ev.method == chosen and ev.tests
+        for t in ev.tests:
+            truth = cut.ctx.positions[t.start : t.stop, f.gap.marker]
+            assert np.isfinite(truth).all()
+            assert t.error == pytest.approx(float(np.sqrt(((t.values - truth) ** 2).sum() / len(truth))), rel=1e-5)
+        # the marker's figure in the table: the mean of its own test errors and its own estimate
+        assert f.quality == pytest.approx(np.mean([t.error for t in ev.tests] + [own[f.gap].quality]), rel=1e-9)
