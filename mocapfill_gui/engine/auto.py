@@ -295,8 +295,14 @@ class _Auto:
                 continue
             n_tests = int(np.isfinite(self.errors[i][self.cheap]).any(axis=0).sum())
             bound = own_c * (n_tests * floor + 1) / (n_tests + 1) if np.isfinite(own_c) else 0.0
-            if bound >= best:
-                self.skipped[i, c] = f"not tested: its own estimate {own_c:.1f} leaves it no chance against {best:.1f}"
+            # where the group may be blended, a method that cannot win alone can still join the
+            # blend (within auto_average.WITHIN x the best): it is tested unless it cannot even do that
+            reach = auto_average.WITHIN if self._blendable(i) else 1.0
+            if bound >= reach * best:
+                alone = ", alone or blended" if reach > 1 else ""
+                self.skipped[i, c] = (
+                    f"not tested: its own estimate {own_c:.1f} leaves it no chance against {best:.1f}{alone}"
+                )
                 settled.append(i)
             else:
                 keep.append(i)
@@ -319,6 +325,9 @@ class _Auto:
             self._hand_over(groups, settled=True)
 
     # -- choosing and handing over ------------------------------------------------------
+    def _blendable(self, i: int) -> bool:
+        return self.options.auto.average and len(self.groups[i].gaps) <= auto_average.MAX_GAPS
+
     def choose(self, i: int) -> list[FillOutcome]:
         gr = self.groups[i]
         score = combined(self.errors[i], self.own[i])
@@ -338,7 +347,7 @@ class _Auto:
             return out
         best = int(np.argmin(score))
         skipped = {self.names[c]: why for c, why in mine}
-        if self.options.auto.average and not forced and len(gr.gaps) <= auto_average.MAX_GAPS:
+        if not forced and self._blendable(i):
             mix = auto_average.blend(
                 score,
                 self.own[i],

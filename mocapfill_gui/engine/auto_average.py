@@ -2,11 +2,20 @@
 "MocapRecovery"): several candidate fills of a group blended, weighted by how well each did.
 
 Auto already knows, per group, each method's errors in its local tests and its own estimate
-(``auto_score.combined``). Methods within ``WITHIN`` x the best score get weights proportional
-to 1 / score^2; a clearly worse one gets weight 0. The blend is one more candidate: it is
-scored on the same test stretches (the same weights applied to each method's test fills) and
-its own estimate is the weighted mean of the members' (the error of a blend is at most that,
-by convexity); it replaces the best single method only where that score is lower.
+(``auto_score.combined``). Methods within ``WITHIN`` x the best score may join; weights are
+proportional to 1 / score^2 (inverse variance: a method twice as wrong still gets a fifth of
+the weight, and its errors, largely independent of the best method's, partly cancel); a clearly
+worse one gets weight 0. The blends of the best two, three, ... of those (best first) are each
+scored on the same test stretches (the same weights applied to each method's test fills) with
+the weighted mean of the members' own estimates (the error of a blend is at most that, by
+convexity); the lowest is one more candidate, and it replaces the best single method only
+where its score is lower.
+
+Measured (benchmarks/accuracy.py rows of one marker 0.25-4 s, 36 cases a row, see the note of
+branch autoacc): with WITHIN 1.5 and only the blend of all within it, the prior, 1.5-2.5x worse
+than rigid on a lone marker, was left out where inverse-variance weights give it 0.2-0.3 and the
+blend is 30-40 % better than rigid alone; adding a weak third member could make the blend test
+worse than the best single method, which then lost the good two-member blend as well.
 """
 
 from __future__ import annotations
@@ -18,7 +27,7 @@ import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 
-WITHIN = 1.5  # a method scoring worse than this x the best gets weight 0
+WITHIN = 3.0  # a method scoring worse than this x the best gets weight 0
 # groups of more gaps than this are not blended: measured on benchmarks/accuracy.py (9 cases a
 # row), blending body parts made auto worse (both arms 1 s 132.1 -> 151.5 mm, 2 s 167.1 -> 173.4,
 # left leg 4 s 159.3 -> 165.3) while lone markers gained (one marker 1 s 12.8 -> 8.6, 4 s
@@ -44,7 +53,7 @@ def weights(score: np.ndarray, within: float = WITHIN) -> np.ndarray:
     if not finite.any():
         return np.zeros_like(score)
     best = float(np.min(score[finite]))
-    keep = finite & (score <= within * best)
+    keep = finite & (score <= within * best) if np.isfinite(within) else finite
     w = np.where(keep, 1.0 / np.maximum(np.where(keep, score, 1.0), 1e-9) ** 2, 0.0)
     return w / w.sum()
 
@@ -57,11 +66,34 @@ def blend(
     truth: np.ndarray,
     within: float = WITHIN,
 ) -> Blend | None:
-    """The blend of a group's candidates, or None when fewer than two take part.
+    """The best-scoring blend of a group's leading candidates (the best two, three, ... within
+    ``within`` x the best score), or None when fewer than two can take part.
 
     ``test_values[c, s]`` are method ``c``'s fills of round ``s``'s test stretches ``tests[s]``.
     """
-    w = weights(score, within)
+    finite = np.isfinite(score)
+    if not finite.any():
+        return None
+    top = float(np.min(score[finite]))
+    order = [int(c) for c in np.argsort(score, kind="stable") if finite[c] and score[c] <= within * top]
+    chosen: Blend | None = None
+    for n in range(2, len(order) + 1):
+        lead = np.full(score.shape, np.inf)
+        lead[order[:n]] = score[order[:n]]
+        mix = _scored(weights(lead, np.inf), own, test_values, tests, truth)
+        if mix is not None and (chosen is None or mix.score < chosen.score):
+            chosen = mix
+    return chosen
+
+
+def _scored(
+    w: np.ndarray,
+    own: np.ndarray,
+    test_values: Mapping[tuple[int, int], Mapping[Gap, np.ndarray]],
+    tests: Sequence[Sequence[Gap] | None],
+    truth: np.ndarray,
+) -> Blend | None:
+    """The blend with weights ``w``, scored on the test stretches and the members' own estimates."""
     members = np.flatnonzero(w > 0)
     if members.size < 2:
         return None
