@@ -11,11 +11,12 @@ the weighted mean of the members' own estimates (the error of a blend is at most
 convexity); the lowest is one more candidate, and it replaces the best single method only
 where its score is lower.
 
-Measured (benchmarks/accuracy.py rows of one marker 0.25-4 s, 36 cases a row, see the note of
-branch autoacc): with WITHIN 1.5 and only the blend of all within it, the prior, 1.5-2.5x worse
-than rigid on a lone marker, was left out where inverse-variance weights give it 0.2-0.3 and the
-blend is 30-40 % better than rigid alone; adding a weak third member could make the blend test
-worse than the best single method, which then lost the good two-member blend as well.
+Measured on benchmarks/accuracy.py (--cases 3; and on 36 cases a row for the lone-marker rows):
+with WITHIN 1.5 and only the blend of all within it, the prior, 1.5-2.5x worse than rigid on a
+lone marker, was left out where inverse-variance weights give it 0.2-0.3 and the blend is 30-40 %
+better than rigid alone; and a weak third member could make the blend test worse than the best
+single method, losing the good pair as well. With WITHIN 3 and the nested blends: one marker
+1 s 8.6 -> 6.7 mm, 4 s 13.7 -> 13.1, 0.25 s 3.0 -> 2.6, scattered 35.9 -> 35.6.
 """
 
 from __future__ import annotations
