@@ -19,7 +19,6 @@ the last digit and lone markers gain (15.8/16.5/42.7/22.4 mm at the default weig
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,27 +52,78 @@ class DistanceModel:
         return self.partners.get(col, [])
 
 
+LEARN_BLOCK_BYTES = 32 * 2**20  # per (columns, M, frames) block of distances learned at once
+PERCENTILES = np.array([16.0, 50.0, 84.0])
+
+
 def learn(local: np.ndarray, cols: list[int], partners: int = PARTNERS) -> DistanceModel:
     """Partners of each of ``cols`` from the visible samples of ``local`` (frames, M, 3), in mm."""
     n = len(local)
     if n == 0 or not cols:
         return DistanceModel({})
     frames = local[np.unique(np.linspace(0, n - 1, min(n, SAMPLE_FRAMES)).astype(int))]
+    f_n, m = frames.shape[:2]
+    step = max(1, LEARN_BLOCK_BYTES // max(1, 8 * 3 * f_n * m))
+    by_coord = np.ascontiguousarray(frames.transpose(2, 1, 0))  # (3, M, F): frames last, for the sort
     out: dict[int, list[tuple[int, float, float]]] = {}
-    for c in cols:
-        d = np.linalg.norm(frames - frames[:, c : c + 1], axis=2)  # (F, M)
-        seen = np.isfinite(d)
-        count = seen.sum(axis=0)
-        with np.errstate(all="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # markers never seen with this one
-            lo, mid, hi = np.nanpercentile(d, [16, 50, 84], axis=0)
+    for at in range(0, len(cols), step):
+        block = list(cols[at : at + step])
+        d = _distances(by_coord, block)  # (C, M, F)
+        count = np.isfinite(d).sum(axis=-1)
+        lo, mid, hi = _nan_percentiles(d, count)
         sd = np.maximum(0.5 * (hi - lo), MIN_SD_MM)
-        ok = (count >= MIN_COMMON_FRAMES) & np.isfinite(mid) & (mid > 0) & (sd <= MAX_RELATIVE_SD * mid)
-        ok[c] = False
-        cand = np.flatnonzero(ok)
-        best = cand[np.argsort(sd[cand], kind="stable")][:partners]
-        out[c] = [(int(j), float(mid[j]), float(sd[j])) for j in best]
+        with np.errstate(invalid="ignore"):
+            good = (count >= MIN_COMMON_FRAMES) & np.isfinite(mid) & (mid > 0) & (sd <= MAX_RELATIVE_SD * mid)
+        for i, c in enumerate(block):
+            ok = good[i].copy()
+            ok[c] = False
+            cand = np.flatnonzero(ok)
+            best = cand[np.argsort(sd[i, cand], kind="stable")][:partners]
+            out[c] = [(int(j), float(mid[i, j]), float(sd[i, j])) for j in best]
     return DistanceModel(out)
+
+
+def _distances(by_coord: np.ndarray, cols: list[int]) -> np.ndarray:
+    """(C, M, F) distance of each of ``cols`` to every marker, per frame, from (3, M, F) positions.
+
+    The same sums as ``np.linalg.norm(..., axis=-1)`` over the coordinates (x^2 + y^2, then + z^2),
+    so the same bits, without the (F, C, M, 3) temporary and its short-axis reduction."""
+    sq = None
+    for k in range(3):
+        diff = by_coord[k][None] - by_coord[k][cols][:, None]
+        sq = diff * diff if sq is None else np.add(sq, diff * diff, out=sq)
+    return np.sqrt(sq)
+
+
+def _nan_percentiles(d: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``np.nanpercentile(d, PERCENTILES, axis=-1)`` to the bit, for all slices at once.
+
+    numpy computes a NaN-aware percentile one 1-D slice at a time in Python
+    (``apply_along_axis``), which was most of the cost of learning partners; this sorts every
+    slice in one call (NaN last) and interpolates between the same order statistics with
+    numpy's own formula (``_lerp``). NaN where a slice has no finite value."""
+    srt = np.sort(d, axis=-1)
+    q = np.true_divide(PERCENTILES, 100)
+    res = np.full((len(q),) + d.shape[:-1], np.nan)
+    have = count > 0
+    n = count[have]
+    cols = srt[have]  # (K, F)
+    for i, qi in enumerate(q):
+        virtual = (n - 1) * qi
+        prev = np.floor(virtual)
+        above = virtual >= n - 1
+        last = (n - 1).astype(np.intp)
+        lo_i = np.where(above, last, prev.astype(np.intp))
+        hi_i = np.where(above, last, prev.astype(np.intp) + 1)
+        gamma = virtual - np.where(above, -1.0, prev)
+        a = np.take_along_axis(cols, lo_i[:, None], axis=1)[:, 0]
+        b = np.take_along_axis(cols, hi_i[:, None], axis=1)[:, 0]
+        diff = b - a
+        val = a + diff * gamma
+        far = gamma >= 0.5
+        val[far] = (b - diff * (1 - gamma))[far]
+        res[i][have] = val
+    return res
 
 
 def unit_pairs(
