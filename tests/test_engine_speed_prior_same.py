@@ -8,9 +8,11 @@ import warnings
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
 
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.prior import distances
+from mocapfill_gui.engine.prior import distances, synthesis
 
 
 def learn_ref(local, cols, partners=distances.PARTNERS):
@@ -64,3 +66,111 @@ def test_partners_learned_at_once_equal_one_column_at_a_time(take_path, monkeypa
         monkeypatch.setattr(distances, "LEARN_BLOCK_BYTES", block)
     assert distances.learn(pos, cols).partners == learn_ref(pos, cols).partners
     assert distances.learn(pos, cols[5:9]).partners == learn_ref(pos, cols[5:9]).partners
+
+
+def _difference_rows(n_ext, order):
+    if order == 1:
+        return sp.diags([-np.ones(n_ext - 1), np.ones(n_ext - 1)], [0, 1], shape=(n_ext - 1, n_ext), format="csr")
+    return sp.diags(
+        [np.ones(n_ext - 2), -2 * np.ones(n_ext - 2), np.ones(n_ext - 2)],
+        [0, 1, 2],
+        shape=(n_ext - 2, n_ext),
+        format="csr",
+    )
+
+
+def quadratic_ref(run, w_motion, w_smooth):
+    """synthesis.quadratic as issue 9 left it: the normal equations from sparse matrix products."""
+    t_len = run.frames
+    nb, na = len(run.before), len(run.after)
+    n_ext = nb + t_len + na
+    unknown = np.arange(nb, nb + t_len)
+    known = np.r_[np.arange(nb), np.arange(nb + t_len, n_ext)]
+    known_vals = np.concatenate([run.before, run.after]) if nb + na else np.zeros((0, 3))
+    wp = np.broadcast_to(np.asarray(run.w_pose, float), (t_len,))
+    blocks = [sp.diags(np.sqrt(wp)) @ sp.eye(t_len, n_ext, nb, format="csr")]
+    rhs = [np.sqrt(wp)[:, None] * run.target]
+    if w_motion > 0 and n_ext >= 2:
+        d1 = _difference_rows(n_ext, 1)
+        want = np.full((n_ext - 1, 3), np.nan)
+        i = np.arange(t_len + 1)
+        j = nb - 1 + i
+        ok = (j >= 0) & (j <= n_ext - 2)
+        want[j[ok]] = run.step[i[ok]]
+        use = np.isfinite(want).all(axis=1) & (np.asarray(abs(d1[:, unknown]).sum(axis=1)).ravel() > 0)
+        blocks.append(np.sqrt(w_motion) * d1[use])
+        rhs.append(np.sqrt(w_motion) * want[use])
+    if w_smooth > 0 and n_ext >= 3:
+        d2 = _difference_rows(n_ext, 2)
+        touches = np.asarray(abs(d2[:, unknown]).sum(axis=1)).ravel() > 0
+        blocks.append(np.sqrt(w_smooth) * d2[touches])
+        rhs.append(np.zeros((int(touches.sum()), 3)))
+    a = sp.vstack(blocks, format="csc")
+    b = np.concatenate(rhs)
+    if len(known):
+        b = b - a[:, known] @ known_vals
+    au = a[:, unknown]
+    return (au.T @ au).tocsc(), np.asarray(au.T @ b)
+
+
+def solve_unit_ref(runs, w_motion, w_smooth, pairs=None):
+    systems = [quadratic_ref(r, w_motion, w_smooth) for r in runs]
+    h = sp.block_diag([s[0] for s in systems], format="csc")
+    g = np.concatenate([s[1] for s in systems])
+    x = np.asarray(spsolve(h, g)).reshape(-1, 3)
+    if pairs is not None and len(pairs):
+        x = synthesis._gauss_newton(x, h, g, pairs)
+    return np.split(x, np.cumsum([r.frames for r in runs])[:-1])
+
+
+def test_banded_normal_equations_equal_the_sparse_products():
+    rng = np.random.default_rng(5)
+    systems = []
+    for t, nb, na in [(1, 2, 2), (2, 1, 1), (5, 0, 2), (7, 2, 0), (40, 1, 2), (120, 2, 2), (3, 0, 0)]:
+        run = synthesis.Run(
+            rng.normal(size=(t, 3)) * 50,
+            np.where(rng.random((t + 1, 1)) < 0.1, np.nan, rng.normal(size=(t + 1, 3))),
+            rng.normal(size=(nb, 3)) * 50,
+            rng.normal(size=(na, 3)) * 50,
+            rng.random(t),
+        )
+        for wm, ws in [(1.0, 1.0), (0.0, 3.0), (2.0, 0.0)]:
+            h_ref, g_ref = quadratic_ref(run, wm, ws)
+            bands, g = synthesis.quadratic(run, wm, ws)
+            assert np.allclose(synthesis.banded_matrix([bands]).toarray(), h_ref.toarray(), rtol=1e-13, atol=1e-12)
+            assert np.allclose(g, g_ref, rtol=1e-13, atol=1e-10)
+            systems.append((bands, h_ref))
+    # several runs of a unit, short ones among them, as one block-diagonal matrix
+    whole = sp.block_diag([h for _, h in systems], format="csc").toarray()
+    assert np.allclose(synthesis.banded_matrix([b for b, _ in systems]).toarray(), whole, rtol=1e-13, atol=1e-12)
+
+
+@pytest.mark.parametrize("part, w_skeleton", [("LWRA", 0.0), ("LWRA", 10.0), ("both arms", 10.0)])
+def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monkeypatch, part, w_skeleton):
+    """Real prior fills (01_01 with scattered gaps besides, the other actors as prior) with the
+    banded solve and with issue 9's sparse one. The quadratic optimum agrees to 1e-9 of the
+    coordinates (Cholesky and sparse LU round differently); the skeleton term's Gauss-Newton
+    stops on a relative energy change of 1e-6, so a rounding can end a gap's refinement one
+    step earlier or later: measured up to 6.5e-5 mm, allowed 1e-3 mm."""
+    from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
+    from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at, cut_scattered, labelled_only
+    from mocapfill_gui.engine.prior import fill
+
+    ctx = labelled_only(FillContext.from_take(load_take(take_path("01_01.c3d"))))
+    markers = BODY_PARTS[part] if part in BODY_PARTS else [part]
+    cut = cut_at(ctx, [ctx.labels.index(m) for m in markers], 1200, 1440)
+    scattered = cut_scattered(cut.ctx, 0.02, 0.3, np.random.default_rng(2))
+    prior = [str(take_path(n)) for n in ("85_02.c3d", "85_12.c3d")]
+    opts = FillOptions(method="prior", prior=prior, neighbour_poses=False, w_skeleton=w_skeleton)
+    gaps = cut.gaps + [g for g in scattered.gaps if g.marker not in {x.marker for x in cut.gaps}]
+    run = lambda: fill.run_prior(scattered.ctx, gaps, opts, lambda f, s: None, lambda: False)  # noqa: E731
+    fast = run()
+    monkeypatch.setattr(fill, "solve_unit", solve_unit_ref)
+    slow = run()
+    assert sum(isinstance(o, GapFill) for o in fast) > 10
+    for a, b in zip(fast, slow, strict=True):
+        assert type(a) is type(b)
+        if isinstance(a, GapFill):
+            err = np.abs(a.values - b.values).max()
+            assert err <= (1e-9 * np.abs(b.values).max() if w_skeleton == 0 else 1e-3)
+            assert a.quality == b.quality and a.params == b.params

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg import solveh_banded
 from scipy.sparse.linalg import spsolve
 
 BORDER = 2  # fixed samples used on each side (enough for second differences)
@@ -68,57 +69,89 @@ class Pairs:
         return int(self.a.size)
 
 
-def _difference_rows(n_ext: int, order: int) -> sp.csr_matrix:
-    if order == 1:
-        return sp.diags([-np.ones(n_ext - 1), np.ones(n_ext - 1)], [0, 1], shape=(n_ext - 1, n_ext), format="csr")
-    return sp.diags(
-        [np.ones(n_ext - 2), -2 * np.ones(n_ext - 2), np.ones(n_ext - 2)],
-        [0, 1, 2],
-        shape=(n_ext - 2, n_ext),
-        format="csr",
-    )
+# the difference operators as stencils over the extended run (known samples, unknowns, known samples)
+MOTION_STENCIL = (np.array([0, 1]), np.array([-1.0, 1.0]))  # x[j+1] - x[j]
+SMOOTH_STENCIL = (np.array([0, 1, 2]), np.array([1.0, -2.0, 1.0]))  # x[j] - 2 x[j+1] + x[j+2]
+BANDS = 3  # the normal matrix is pentadiagonal: the diagonal and two above it
 
 
-def quadratic(run: Run, w_motion: float, w_smooth: float) -> tuple[sp.csc_matrix, np.ndarray]:
-    """Normal equations (H (T, T), g (T, 3)) of the run's quadratic energy: E = sum_c x_c'Hx_c - 2 g_c'x_c + const."""
+def quadratic(run: Run, w_motion: float, w_smooth: float) -> tuple[np.ndarray, np.ndarray]:
+    """Normal equations of the run's quadratic energy, E = sum_c x_c'Hx_c - 2 g_c'x_c + const:
+    H as its upper bands (BANDS, T) (``bands[d, i]`` = H[i, i + d]) and g (T, 3).
+
+    Every term is a difference stencil over a few consecutive samples, so H is banded and is
+    summed here stencil by stencil in numpy: building it as sparse matrix products cost ~10 ms
+    per run of scipy.sparse set-up, the most of a prior fill of many short gaps."""
     t_len = run.frames
     nb, na = len(run.before), len(run.after)
     n_ext = nb + t_len + na
-    unknown = np.arange(nb, nb + t_len)
-    known = np.r_[np.arange(nb), np.arange(nb + t_len, n_ext)]
-    known_vals = np.concatenate([run.before, run.after]) if nb + na else np.zeros((0, 3))
-    blocks, rhs = [], []
+    known = np.full((n_ext, 3), np.nan)
+    known[:nb] = run.before
+    known[nb + t_len :] = run.after
+    bands = np.zeros((BANDS, t_len))
+    g = np.zeros((t_len, 3))
 
     wp = np.broadcast_to(np.asarray(run.w_pose, float), (t_len,))
-    blocks.append(sp.diags(np.sqrt(wp)) @ sp.eye(t_len, n_ext, nb, format="csr"))
-    rhs.append(np.sqrt(wp)[:, None] * run.target)
+    bands[0] += wp
+    g += wp[:, None] * run.target
+
+    def add(stencil: tuple[np.ndarray, np.ndarray], rows: np.ndarray, weight: float, want: np.ndarray) -> None:
+        offsets, coeffs = stencil
+        ext = rows[:, None] + offsets  # (R, S) extended sample of each stencil entry
+        free = (ext >= nb) & (ext < nb + t_len)
+        vals = known[np.where(free, 0, ext)]  # the known samples' values (zeros where free)
+        vals[free] = 0.0
+        resid = want - np.einsum("s,rsc->rc", coeffs, vals)
+        for a, (oa, ca) in enumerate(zip(offsets, coeffs)):
+            ua = free[:, a]
+            g[ext[ua, a] - nb] += weight * ca * resid[ua]
+            for b in range(a, len(offsets)):
+                both = ua & free[:, b]
+                bands[offsets[b] - oa][ext[both, a] - nb] += weight * ca * coeffs[b]
 
     if w_motion > 0 and n_ext >= 2:
-        d1 = _difference_rows(n_ext, 1)
-        # row j of d1 is x[j+1] - x[j]; step row i is into unknown frame i (ext index nb + i)
+        # row j is x[j+1] - x[j]; step row i is into unknown frame i (ext index nb + i)
         want = np.full((n_ext - 1, 3), np.nan)
         i = np.arange(t_len + 1)
         j = nb - 1 + i
         ok = (j >= 0) & (j <= n_ext - 2)
         want[j[ok]] = run.step[i[ok]]
-        use = np.isfinite(want).all(axis=1)
-        touches = np.asarray(abs(d1[:, unknown]).sum(axis=1)).ravel() > 0
-        use &= touches
-        blocks.append(np.sqrt(w_motion) * d1[use])
-        rhs.append(np.sqrt(w_motion) * want[use])
+        rows = np.flatnonzero(np.isfinite(want).all(axis=1))  # every such row touches an unknown
+        add(MOTION_STENCIL, rows, w_motion, want[rows])
 
     if w_smooth > 0 and n_ext >= 3:
-        d2 = _difference_rows(n_ext, 2)
-        touches = np.asarray(abs(d2[:, unknown]).sum(axis=1)).ravel() > 0
-        blocks.append(np.sqrt(w_smooth) * d2[touches])
-        rhs.append(np.zeros((int(touches.sum()), 3)))
+        rows = np.arange(n_ext - 2)
+        rows = rows[(rows + 2 >= nb) & (rows < nb + t_len)]  # rows touching an unknown
+        add(SMOOTH_STENCIL, rows, w_smooth, np.zeros((len(rows), 3)))
+    return bands, g
 
-    a = sp.vstack(blocks, format="csc")
-    b = np.concatenate(rhs)
-    if len(known):
-        b = b - a[:, known] @ known_vals
-    au = a[:, unknown]
-    return (au.T @ au).tocsc(), np.asarray(au.T @ b)
+
+def banded_matrix(parts: list[np.ndarray]) -> sp.csc_matrix:
+    """The block-diagonal sparse matrix of several runs' bands (``quadratic``), in solve order."""
+    n = sum(p.shape[1] for p in parts)
+    diags, at = np.zeros((BANDS, n)), 0
+    for p in parts:
+        t = p.shape[1]
+        for d in range(BANDS):
+            k = max(0, t - d)  # a band stops at its run's end: blocks stay apart
+            diags[d, at : at + k] = p[d, :k]
+        at += t
+    upper = [diags[d, : n - d] for d in range(1, BANDS) if n > d]
+    offsets = [d for d in range(1, BANDS) if n > d]
+    return sp.diags([diags[0], *upper, *upper], [0, *offsets, *(-d for d in offsets)], shape=(n, n), format="csc")
+
+
+def _solve_bands(bands: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """H x = g for one run's symmetric banded H; a singular or indefinite H goes to the sparse LU."""
+    t = bands.shape[1]
+    upper = np.zeros((BANDS, t))  # LAPACK's upper form: row BANDS - 1 - d holds band d, right-aligned
+    for d in range(BANDS):
+        if t > d:
+            upper[BANDS - 1 - d, d:] = bands[d, : t - d]
+    try:
+        return solveh_banded(upper, g, check_finite=False)
+    except np.linalg.LinAlgError:
+        return np.asarray(spsolve(banded_matrix([bands]), g)).reshape(t, 3)
 
 
 def solve_run(
@@ -131,8 +164,8 @@ def solve_run(
     w_smooth: float,
 ) -> np.ndarray:
     """Positions (T, 3) minimising the three quadratic energies of one run (see ``Run``)."""
-    h, g = quadratic(Run(target, step, before, after, w_pose), w_motion, w_smooth)
-    return np.asarray(spsolve(h, g)).reshape(len(target), 3)
+    bands, g = quadratic(Run(target, step, before, after, w_pose), w_motion, w_smooth)
+    return _solve_bands(bands, g).reshape(len(target), 3)
 
 
 def _outside(d: np.ndarray, pairs: Pairs) -> np.ndarray:
@@ -156,11 +189,11 @@ def solve_unit(runs: list[Run], w_motion: float, w_smooth: float, pairs: Pairs |
     Sample ``n`` of the unit is frame ``n - offset_i`` of run ``i``, offsets in the order given.
     """
     systems = [quadratic(r, w_motion, w_smooth) for r in runs]
-    h = sp.block_diag([s[0] for s in systems], format="csc")
     g = np.concatenate([s[1] for s in systems])
-    x = np.asarray(spsolve(h, g)).reshape(-1, 3)
+    # the runs are independent until the skeleton couples them: each is solved on its own bands
+    x = np.concatenate([_solve_bands(b, gi) for b, gi in systems]).reshape(-1, 3)
     if pairs is not None and len(pairs):
-        x = _gauss_newton(x, h, g, pairs)
+        x = _gauss_newton(x, banded_matrix([s[0] for s in systems]), g, pairs)
     cuts = np.cumsum([r.frames for r in runs])[:-1]
     return np.split(x, cuts)
 
