@@ -11,7 +11,7 @@ import pytest
 
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine import clusters
-from mocapfill_gui.engine.api import ClassicTuning, FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 from mocapfill_gui.engine.classic import donors, fills, quality
 from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
 
@@ -149,44 +149,3 @@ def test_unweighted_rigid_fit_equals_unit_weights(frames, points):
     obs = rng.normal(size=(frames, points, 3)) * 100 + 500
     plain, weighted = rigid_fit(ref, obs), rigid_fit(ref, obs, np.ones((frames, points)))
     assert np.array_equal(plain[0], weighted[0]) and np.array_equal(plain[1], weighted[1])
-
-
-@pytest.mark.parametrize("sizes, points", [([1200, 30, 800, 399, 400], 3), ([500, 450], 4), ([10], 3)])
-def test_grouped_rigid_fits_equal_one_call_per_group(sizes, points):
-    """The batched fits of the rigid donor search: each group to the bit what its own call gives
-    (the polar iteration runs per group for as many steps as alone)."""
-    from mocapfill_gui.engine.rigid_fit import rigid_fit, rigid_fit_groups
-
-    rng = np.random.default_rng(len(sizes) + points)
-    n = sum(sizes)
-    ref = rng.normal(size=(n, points, 3)) * 100
-    turn = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
-    obs = np.einsum("fij,fcj->fci", turn, ref) + rng.normal(size=(n, points, 3)) * rng.choice([0.01, 1, 50], (n, 1, 1))
-    obs[::97] = obs[::97, ::-1]  # some reflections and near-degenerate fits, which go to the SVD
-    rot, t = rigid_fit_groups(ref, obs, sizes)
-    at = 0
-    for size in sizes:
-        r1, t1 = rigid_fit(ref[at : at + size], obs[at : at + size])
-        assert np.array_equal(rot[at : at + size], r1) and np.array_equal(t[at : at + size], t1)
-        at += size
-
-
-@pytest.mark.parametrize("name", ["01_01.c3d", "Vicon.c3d", "85_12.c3d"])
-def test_rigid_fills_with_batched_donor_search_are_unchanged(take_path, vendor_path, name):
-    """run_rigid searches the donor sets of 16 gaps at once; every outcome is the one the
-    gap-by-gap search gives, to the bit, with hints as auto passes them too."""
-    if name == "Vicon.c3d":
-        from mocapfill_gui.core.gaps import find_gaps
-
-        ctx = FillContext.from_take(load_take(vendor_path(name)))
-        gaps = find_gaps(ctx.positions).gaps
-    else:
-        cut = _cut(take_path, name, 0.04)
-        ctx, gaps = cut.ctx, cut.gaps
-    one_by_one = fills._runner("rigid", fills._fill_rigid)
-    for opts in (FillOptions(), FillOptions(values_only=True, classic=ClassicTuning(hints=((gaps[0].marker, ()),)))):
-        fast = fills.run_rigid(ctx, gaps, opts, lambda f, s: None, lambda: False)
-        slow = one_by_one(ctx, gaps, opts, lambda f, s: None, lambda: False)
-        assert sum(isinstance(o, GapFill) for o in fast) > 5
-        for a, b in zip(fast, slow, strict=True):
-            _same(a, b)

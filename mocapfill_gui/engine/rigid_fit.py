@@ -51,41 +51,6 @@ def rigid_fit(ref: np.ndarray, obs: np.ndarray, weight: np.ndarray | None = None
     return rot, mu_o - np.einsum("fij,fj->fi", rot, mu_r)
 
 
-def rigid_fit_groups(ref: np.ndarray, obs: np.ndarray, sizes: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    """``rigid_fit`` (unweighted, ``ref`` and ``obs`` both (N, c, 3)) of consecutive groups of
-    ``sizes`` fits, each group's answer to the bit what its own call would give, in one pass.
-
-    The rigid donor search makes ~1,000 small fits per gap; done gap by gap, numpy's per-call
-    overhead was most of its cost. Everything per fit is elementwise, and the polar iteration
-    is run per group for exactly as many steps as that group's own call would take."""
-    obs = np.asarray(obs, dtype=float)
-    ref = np.asarray(ref, dtype=float)
-    c = obs.shape[1]
-    count = float(c) if c else 1e-12
-    mu_o = obs.sum(axis=1) / count
-    mu_r = ref.sum(axis=1) / count
-    cr, co = ref - mu_r[:, None], obs - mu_o[:, None]
-    h = np.einsum("fci,fcj->fij", cr, co)
-    group = np.repeat(np.arange(len(sizes)), sizes)
-    big = np.repeat(np.asarray(sizes) >= POLAR_MIN_BATCH, sizes)
-    if c == 3 and big.any():  # as in rigid_fit: the planes' normals make a 3-point h full rank
-        nr = np.cross(cr[big, 1] - cr[big, 0], cr[big, 2] - cr[big, 0])
-        no = np.cross(co[big, 1] - co[big, 0], co[big, 2] - co[big, 0])
-        nr /= np.maximum(np.linalg.norm(nr, axis=1), 1e-300)[:, None]
-        no /= np.maximum(np.linalg.norm(no, axis=1), 1e-300)[:, None]
-        hb = h[big]
-        k = np.sqrt((hb**2).sum(axis=(1, 2))) / 2
-        h[big] = hb + k[:, None, None] * np.einsum("fi,fj->fij", nr, no)
-    rot, t = np.empty_like(h), np.empty_like(mu_o)
-    for part, turn in ((~big, _svd_rotations), (big, lambda x: _polar_rotations(x, group[big]))):
-        if part.any():
-            # the translation from each kind's own rotations array: einsum's sums follow its memory
-            # layout, which differs between the two, and must be the one rigid_fit has
-            r = turn(h[part])
-            rot[part], t[part] = r, mu_o[part] - np.einsum("fij,fj->fi", r, mu_r[part])
-    return rot, t
-
-
 def _svd_rotations(h: np.ndarray) -> np.ndarray:
     u, _, vt = np.linalg.svd(h)
     d = np.sign(np.linalg.det(u @ vt))
@@ -105,32 +70,20 @@ def _rotations(h: np.ndarray) -> np.ndarray:
     """
     if len(h) < POLAR_MIN_BATCH:
         return _svd_rotations(h)
-    return _polar_rotations(h, np.zeros(len(h), dtype=np.int64))
-
-
-def _polar_rotations(h: np.ndarray, group: np.ndarray) -> np.ndarray:
-    """``_rotations`` of a large batch; the iteration of each ``group`` of matrices goes on until
-    all of that group have converged (or POLAR_ITERATIONS), as it would for the group alone."""
     size = np.sqrt((h**2).sum(axis=(1, 2)))
     x = h / np.where(size > 0, size, 1.0)[:, None, None]
     det = _cofactor_det(x)[1]
     good = det > POLAR_MIN_DET  # unit-norm h: a well-conditioned proper rotation has det ~ 0.19
     xg = x[good]
-    gg = group[good]
     converged = np.zeros(len(xg), dtype=bool)
-    active = np.ones(len(xg), dtype=bool)
     for _ in range(POLAR_ITERATIONS):
-        xa = xg[active] if not active.all() else xg
-        cof, d = _cofactor_det(xa)
+        cof, d = _cofactor_det(xg)
         inv_t = cof / d[:, None, None]
-        g = np.sqrt(np.sqrt((inv_t**2).sum(axis=(1, 2)) / (xa**2).sum(axis=(1, 2))))[:, None, None]
-        new = 0.5 * (g * xa + inv_t / g)
-        step = np.abs(new - xa).max(axis=(1, 2)) < 1e-13
-        xg[active], converged[active] = new, step
-        unsettled = np.zeros(int(group.max()) + 1 if group.size else 0, dtype=bool)
-        unsettled[gg[active][~step]] = True
-        active &= unsettled[gg]
-        if not active.any():
+        g = np.sqrt(np.sqrt((inv_t**2).sum(axis=(1, 2)) / (xg**2).sum(axis=(1, 2))))[:, None, None]
+        new = 0.5 * (g * xg + inv_t / g)
+        converged = np.abs(new - xg).max(axis=(1, 2)) < 1e-13
+        xg = new
+        if converged.all():
             break
     rot = np.empty_like(h)
     rot[good] = np.transpose(xg, (0, 2, 1))

@@ -29,7 +29,7 @@ import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import FillContext, FillError
-from mocapfill_gui.engine.rigid_fit import rigid_fit_groups
+from mocapfill_gui.engine.rigid_fit import rigid_fit
 
 SCORE_WINDOW_S = 1.0  # visible time on each side of the gap that donors are judged on
 MIN_SCORE_FRAMES = 3  # fewer shared visible frames than this and a donor cannot be judged
@@ -208,22 +208,6 @@ def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list
     the pelvis while the thigh swings), so each candidate set is judged by the scatter of the
     target in that set's own rigid frame over the visible frames around the gap.
     """
-    return rigid_sets(view, [(gap, ranked, n)])[0]
-
-
-@dataclass
-class _SetSearch:
-    """One gap's candidate sets and the frames they are judged on (``rigid_sets``)."""
-
-    sets: list[list[int]]
-    frames: np.ndarray
-    side: np.ndarray
-    ok: np.ndarray  # (F, S) all of a set's donors visible
-    ref: np.ndarray  # (F * S, n, 3) the sets at the reference frame, once per frame
-    cur: np.ndarray  # (F * S, n, 3) the sets in each frame (0 where hidden)
-
-
-def _set_search(view: TakeView, gap: Gap, ranked: list[int], n: int) -> _SetSearch | None:
     pool = ranked[: max(RIGID_POOL, n + 2)]
     b, a = borders(view, gap)
     ref_frame = b if b is not None else a
@@ -231,48 +215,24 @@ def _set_search(view: TakeView, gap: Gap, ranked: list[int], n: int) -> _SetSear
     spread = _spread_out(view.positions[ref_frame][combos]) if len(combos) else np.zeros(0, dtype=bool)
     sets = [[int(m) for m in c] for c in combos[spread]]
     if not sets:
-        return None
+        return [], float("inf")
     frames, side, _ = _score_frames(view, gap, np.asarray(pool))
     step = max(1, frames.size // (2 * RIGID_SET_FRAMES))  # rigidity shows as well on a subsample
     frames, side = frames[::step], side[::step]
     if frames.size == 0:
-        return None
+        return [], float("inf")
     idx = np.asarray(sets)  # (S, n)
     cur = view.positions[frames][:, idx]  # (F, S, n, 3)
     ok = view.visible[frames][:, idx].all(axis=2)  # (F, S)
     cur = np.where(np.isfinite(cur), cur, 0.0)
     ref = view.positions[ref_frame][idx]  # (S, n, 3)
     f_n, s_n = ok.shape
-    ref_all = np.broadcast_to(ref, (f_n, s_n, n, 3)).reshape(-1, n, 3)
-    return _SetSearch(sets, frames, side, ok, ref_all, cur.reshape(-1, n, 3))
-
-
-def rigid_sets(view: TakeView, jobs: list[tuple[Gap, list[int], int]]) -> list[tuple[list[int], float]]:
-    """``rigid_set`` for several (gap, ranked, n) at once, with the same answers: the candidate
-    sets' rigid fits of all the gaps are made in one batch (``rigid_fit_groups``)."""
-    found = [_set_search(view, gap, ranked, n) for gap, ranked, n in jobs]
-    live = [f for f in found if f is not None]
-    by_n: dict[int, list[_SetSearch]] = {}
-    for f in live:
-        by_n.setdefault(f.ref.shape[1], []).append(f)
-    fits: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    for group in by_n.values():
-        sizes = [len(f.ref) for f in group]
-        r, t = rigid_fit_groups(np.concatenate([f.ref for f in group]), np.concatenate([f.cur for f in group]), sizes)
-        cuts = np.cumsum(sizes)[:-1]
-        for f, rf, tf in zip(group, np.split(r, cuts), np.split(t, cuts)):
-            fits[id(f)] = (rf, tf)
-    out: list[tuple[list[int], float]] = []
-    for (gap, _, _), f in zip(jobs, found):
-        if f is None:
-            out.append(([], float("inf")))
-            continue
-        r, t = fits[id(f)]
-        f_n, s_n = f.ok.shape
-        target = np.repeat(view.positions[f.frames, gap.marker], s_n, axis=0)
-        local = np.einsum("fji,fj->fi", r, target - t).reshape(f_n, s_n, 3)
-        spread, count = _per_side_spread(local, f.ok, f.side)
-        spread = np.where(count >= MIN_SCORE_FRAMES, spread, np.inf)
-        best = int(np.argmin(spread))
-        out.append(([], float("inf")) if not np.isfinite(spread[best]) else (f.sets[best], float(spread[best])))
-    return out
+    r, t = rigid_fit(np.broadcast_to(ref, (f_n, s_n, n, 3)).reshape(-1, n, 3), cur.reshape(-1, n, 3))
+    target = np.repeat(view.positions[frames, gap.marker], s_n, axis=0)
+    local = np.einsum("fji,fj->fi", r, target - t).reshape(f_n, s_n, 3)
+    spread, count = _per_side_spread(local, ok, side)
+    spread = np.where(count >= MIN_SCORE_FRAMES, spread, np.inf)
+    best = int(np.argmin(spread))
+    if not np.isfinite(spread[best]):
+        return [], float("inf")
+    return sets[best], float(spread[best])

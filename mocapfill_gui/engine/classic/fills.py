@@ -42,7 +42,6 @@ from mocapfill_gui.engine.classic.donors import (
     check_gap,
     non_collinear,
     rigid_set,
-    rigid_sets,
     score_donors,
     side_frames,
 )
@@ -291,16 +290,15 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
 # ---------------------------------------------------------------- rigid body
 
 
-def _rigid_donors(view: TakeView, gap: Gap, n: int, found: list[int] | None = None) -> list[int]:
-    """The rigid set for ``gap``; ``found``: the set ``rigid_sets`` chose for it already."""
-    ranked = [m for m, _ in score_donors(view, gap, "rigid")] if found is None else []
+def _rigid_donors(view: TakeView, gap: Gap, n: int) -> list[int]:
+    ranked = [m for m, _ in score_donors(view, gap, "rigid")]
     name = view.label(gap.marker)
-    if found is None and len(ranked) < 3:
+    if len(ranked) < 3:
         raise FillError(
             f"only {len(ranked)} other marker(s) are visible through the whole gap and next to it; "
             f"a rigid-body fill of {name} needs 3 on its segment"
         )
-    chosen = found if found is not None else rigid_set(view, gap, ranked, n)[0]
+    chosen, _ = rigid_set(view, gap, ranked, n)
     if not chosen:
         raise FillError(
             f"no {n} of the markers visible through the gap are both spread out (not in a line) and seen "
@@ -342,39 +340,7 @@ def _rigid_values(view: TakeView, gap: Gap, donors: list[int]) -> tuple[np.ndarr
     return values, rms, details
 
 
-def _rigid_hint(view: TakeView, gap: Gap, options: FillOptions) -> list[int] | None:
-    """The hinted donors (``_hinted``) if they are three or more and not in a line."""
-    hinted = _hinted(view, gap, options, "rigid-body")
-    if hinted is None or len(hinted) < 3:
-        return None
-    b, a = borders(view, gap)
-    return hinted if non_collinear(view.positions[b if b is not None else a, hinted]) else None
-
-
-RIGID_BATCH = 16  # gaps whose donor sets are searched in one batch (between two cancel checks)
-
-
-def _rigid_searches(view: TakeView, gaps: list[Gap], options: FillOptions) -> dict[Gap, list[int]]:
-    """The donor sets ``_fill_rigid`` would search for these gaps, found in one batch
-    (``rigid_sets``); gaps with user or hinted donors, or that fail before the search, are left out."""
-    if options.donors:
-        return {}
-    n = max(3, options.classic.rigid_donors)
-    jobs = []
-    for gap in gaps:
-        try:
-            check_gap(view, gap)
-        except FillError:
-            continue
-        if _rigid_hint(view, gap, options) is not None:
-            continue
-        ranked = [m for m, _ in score_donors(view, gap, "rigid")]
-        if len(ranked) >= 3:
-            jobs.append((gap, ranked, n))
-    return {gap: chosen for (gap, _, _), (chosen, _) in zip(jobs, rigid_sets(view, jobs))}
-
-
-def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions, found: list[int] | None = None) -> GapFill:
+def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     check_gap(view, gap)
     if options.donors:
         if len(options.donors) < 3:
@@ -386,8 +352,12 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions, found: list[int]
         chosen_by = "user"
     else:
         n = max(3, options.classic.rigid_donors)
-        hinted = _rigid_hint(view, gap, options)
-        donors = hinted if hinted is not None else _rigid_donors(view, gap, n, found)
+        hinted = _hinted(view, gap, options, "rigid-body")
+        if hinted is not None and len(hinted) >= 3:
+            b, a = borders(view, gap)
+            if not non_collinear(view.positions[b if b is not None else a, hinted]):
+                hinted = None
+        donors = hinted if hinted is not None and len(hinted) >= 3 else _rigid_donors(view, gap, n)
         chosen_by = "hint" if donors is hinted else "auto"
     values, rms, det = _rigid_values(view, gap, donors)
     need = max(MIN_SCORE_FRAMES, view.frames(MIN_RIGID_FIT_S))
@@ -459,11 +429,7 @@ def donor_candidates(ctx: FillContext, gap: Gap, method: str) -> list[tuple[str,
     return [(view.label(m), s) for m, s in score_donors(view, gap, method)]
 
 
-def _runner(method: str, fill_one, search=None):
-    """A run over gaps with ``fill_one(view, gap, options)``; with ``search(view, gaps, options)``
-    -> {gap: found}, batches of RIGID_BATCH gaps are searched together first and each gap's
-    ``found`` is passed on as ``fill_one(view, gap, options, found)``."""
-
+def _runner(method: str, fill_one):
     def run(
         ctx: FillContext,
         gaps: list[Gap],
@@ -476,14 +442,11 @@ def _runner(method: str, fill_one, search=None):
         out: list[FillOutcome] = []
         handed = 0
         last_t = handed_t = time.monotonic()
-        found: dict[Gap, object] = {}
         for i, gap in enumerate(gaps):
             if cancel():
                 raise Cancelled()
-            if search is not None and i % RIGID_BATCH == 0:
-                found = search(view, gaps[i : i + RIGID_BATCH], options)
             try:
-                out.append(fill_one(view, gap, options, found.get(gap)) if search else fill_one(view, gap, options))
+                out.append(fill_one(view, gap, options))
             except FillError as e:
                 out.append(Unfillable(gap, method, str(e)))
             now = time.monotonic()
@@ -503,7 +466,7 @@ def _runner(method: str, fill_one, search=None):
 run_linear = _runner("linear", _fill_linear)
 run_spline = _runner("spline", _fill_spline)
 run_pattern = _runner("pattern", _fill_pattern)
-run_rigid = _runner("rigid", _fill_rigid, _rigid_searches)
+run_rigid = _runner("rigid", _fill_rigid)
 
 __all__ = [
     "choose_pattern_donor",
