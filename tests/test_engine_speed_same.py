@@ -149,3 +149,31 @@ def test_unweighted_rigid_fit_equals_unit_weights(frames, points):
     obs = rng.normal(size=(frames, points, 3)) * 100 + 500
     plain, weighted = rigid_fit(ref, obs), rigid_fit(ref, obs, np.ones((frames, points)))
     assert np.array_equal(plain[0], weighted[0]) and np.array_equal(plain[1], weighted[1])
+
+
+@pytest.mark.parametrize("name", ["01_01.c3d", "Vicon.c3d", "85_12.c3d"])
+def test_spline_holdouts_as_one_spline_are_unchanged(take_path, vendor_path, name, monkeypatch):
+    """The spline's hold-out stretches fitted as one many-column spline give each stretch's own
+    spline to the bit: every quality and basis as with one spline per stretch."""
+    if name == "Vicon.c3d":
+        from mocapfill_gui.core.gaps import find_gaps
+
+        ctx = FillContext.from_take(load_take(vendor_path(name)))
+        gaps = find_gaps(ctx.positions).gaps
+    else:
+        cut = _cut(take_path, name, 0.04)
+        ctx, gaps = cut.ctx, cut.gaps
+    calls = []
+    real = fills._spline_tests
+    monkeypatch.setattr(fills, "_spline_tests", lambda *a: calls.append(1) or real(*a))
+    fast = fills.run_spline(ctx, gaps, FillOptions(), lambda f, s: None, lambda: False)
+    assert len(calls) > 5
+
+    def refuse(*a):
+        raise ValueError("one spline per stretch")
+
+    monkeypatch.setattr(fills, "_spline_tests", refuse)
+    slow = fills.run_spline(ctx, gaps, FillOptions(), lambda f, s: None, lambda: False)
+    assert sum(isinstance(o, GapFill) and o.quality is not None for o in fast) > 5
+    for a, b in zip(fast, slow, strict=True):
+        _same(a, b)

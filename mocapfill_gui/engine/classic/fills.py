@@ -196,6 +196,17 @@ def _spline_values(track: np.ndarray, support: np.ndarray, start: int, stop: int
     return CubicSpline(support, track[support], axis=0)(np.arange(start, stop))
 
 
+def _spline_tests(track: np.ndarray, starts: list[int], length: int, pad: int) -> list[np.ndarray]:
+    """The hold-out splines of several stretches of one length as one spline with 3 columns per
+    stretch: their supports are the same frames relative to each start, and integer frame numbers
+    shift exactly, so each column is to the bit the spline ``_spline_values`` makes on its own
+    (tested), at one construction instead of one per stretch."""
+    rel = np.concatenate((np.arange(-pad, 0), np.arange(length, length + pad)))
+    ys = np.concatenate([track[s + rel] for s in starts], axis=1)  # (support, 3 * stretches)
+    got = CubicSpline(rel, ys, axis=0)(np.arange(length))
+    return [got[:, 3 * i : 3 * i + 3] for i in range(len(starts))]
+
+
 def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     check_gap(view, gap)
     b, a = _both_borders(view, gap, "a spline")
@@ -220,9 +231,14 @@ def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     def test(s: int, e: int) -> np.ndarray:
         return _spline_values(track, np.concatenate((np.arange(s - pad, s), np.arange(e, e + pad))), s, e)
 
-    tests: list[LocalTest] = []
-    q, basis, det = holdout_quality(view, gap.marker, vis, a - b - 1, pad, (a + b) / 2, test, 2.0, "this spline", tests)
-    ev = evidence("spline", tests, a - b - 1)
+    def tests(starts: list[int], length: int) -> list[np.ndarray]:
+        return _spline_tests(track, starts, length, pad)
+
+    kept: list[LocalTest] = []
+    q, basis, det = holdout_quality(
+        view, gap.marker, vis, a - b - 1, pad, (a + b) / 2, test, 2.0, "this spline", kept, fill_many=tests
+    )
+    ev = evidence("spline", kept, a - b - 1)
     return _result(gap, values, "spline", {**params, **det}, (), q, basis, ev)
 
 

@@ -23,6 +23,8 @@ MIN_TEST_FRAMES = 3
 
 StretchFill = Callable[[int, int], np.ndarray]
 """fill(start, stop) -> (stop - start, 3) values for a hidden stretch."""
+StretchFills = Callable[[list[int], int], list[np.ndarray]]
+"""fill_many(starts, length) -> the values of each stretch start .. start + length."""
 
 
 def _valid_starts(ok: np.ndarray, length: int, pad: int) -> np.ndarray:
@@ -93,12 +95,15 @@ def holdout_quality(
     growth: float,
     method_words: str,
     keep: list[LocalTest] | None = None,
+    fill_many: StretchFills | None = None,
 ) -> tuple[float | None, str, dict]:
     """(estimated RMS error, basis in words, details) for a fill of ``length`` frames.
 
     ``ok`` marks frames where the method's needs are met (target and donors visible);
     ``pad`` is how many visible frames each hidden stretch needs on both sides. The tests'
     fills are appended to ``keep`` when given (the fill's evidence, ``evidence``).
+    ``fill_many``, if given, fills all the stretches at once with the same values as ``fill``
+    one by one; if it refuses, each stretch is filled (or refused) alone.
     """
     truth = view.positions[:, marker]
     test_len = length
@@ -113,11 +118,20 @@ def holdout_quality(
             )
         chosen = _tests_near(ok, test_len, pad, centre, N_TESTS) or []
     errs = []
-    for s in chosen:
+    together = None
+    if fill_many is not None and chosen:
         try:
-            est = fill(s, s + test_len)
-        except (FillError, ValueError, np.linalg.LinAlgError):  # a refused stretch tells nothing about the gap
-            continue
+            together = fill_many(chosen, test_len)
+        except (FillError, ValueError, np.linalg.LinAlgError):
+            together = None
+    for i, s in enumerate(chosen):
+        if together is not None:
+            est = together[i]
+        else:
+            try:
+                est = fill(s, s + test_len)
+            except (FillError, ValueError, np.linalg.LinAlgError):  # a refused stretch tells nothing about the gap
+                continue
         errs.append(np.mean(np.sum((est - truth[s : s + test_len]) ** 2, axis=1)))
         if keep is not None and len(keep) < EVIDENCE_MAX_TESTS:
             where = f"hold-out {len(errs)}: {'before' if s < centre else 'after'} the gap"
