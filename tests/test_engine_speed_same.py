@@ -177,3 +177,52 @@ def test_spline_holdouts_as_one_spline_are_unchanged(take_path, vendor_path, nam
     assert sum(isinstance(o, GapFill) and o.quality is not None for o in fast) > 5
     for a, b in zip(fast, slow, strict=True):
         _same(a, b)
+
+
+def _rotations_ref(h):
+    """rigid_fit._rotations before its entries were split into contiguous arrays."""
+    from mocapfill_gui.engine import rigid_fit as rf
+
+    if len(h) < rf.POLAR_MIN_BATCH:
+        return rf._svd_rotations(h)
+    size = np.sqrt((h**2).sum(axis=(1, 2)))
+    x = h / np.where(size > 0, size, 1.0)[:, None, None]
+    good = rf._cofactor_det(x)[1] > rf.POLAR_MIN_DET
+    xg = x[good]
+    converged = np.zeros(len(xg), dtype=bool)
+    for _ in range(rf.POLAR_ITERATIONS):
+        cof, d = rf._cofactor_det(xg)
+        inv_t = cof / d[:, None, None]
+        g = np.sqrt(np.sqrt((inv_t**2).sum(axis=(1, 2)) / (xg**2).sum(axis=(1, 2))))[:, None, None]
+        new = 0.5 * (g * xg + inv_t / g)
+        converged = np.abs(new - xg).max(axis=(1, 2)) < 1e-13
+        xg = new
+        if converged.all():
+            break
+    rot = np.empty_like(h)
+    rot[good] = np.transpose(xg, (0, 2, 1))
+    redo = ~good
+    redo[np.flatnonzero(good)[~converged]] = True
+    if redo.any():
+        rot[redo] = rf._svd_rotations(h[redo])
+    return rot
+
+
+def test_polar_rotations_on_entries_are_bit_identical(take_path, monkeypatch):
+    """Random, reflected and degenerate matrices, then every rigid fill of a real take: the same
+    rotations to the bit as the iteration on (n, 3, 3) arrays."""
+    from mocapfill_gui.engine import rigid_fit as rf
+
+    rng = np.random.default_rng(1)
+    h = rng.normal(size=(3000, 3, 3)) * rng.choice([1e-3, 1, 1e3], (3000, 1, 1))
+    h[::7] += 4 * np.eye(3)
+    h[::11, 2] = 0.0  # rank 2
+    h[::13, :, 0] *= -1  # reflections
+    assert np.array_equal(rf._rotations(h), _rotations_ref(h))
+    cut = _cut(take_path, "01_01.c3d", 0.03)
+    fast = fills.run_rigid(cut.ctx, cut.gaps, FillOptions(), lambda f, s: None, lambda: False)
+    monkeypatch.setattr(rf, "_rotations", _rotations_ref)
+    slow = fills.run_rigid(cut.ctx, cut.gaps, FillOptions(), lambda f, s: None, lambda: False)
+    assert sum(isinstance(o, GapFill) for o in fast) > 10
+    for a, b in zip(fast, slow, strict=True):
+        _same(a, b)

@@ -74,24 +74,54 @@ def _rotations(h: np.ndarray) -> np.ndarray:
     x = h / np.where(size > 0, size, 1.0)[:, None, None]
     det = _cofactor_det(x)[1]
     good = det > POLAR_MIN_DET  # unit-norm h: a well-conditioned proper rotation has det ~ 0.19
-    xg = x[good]
-    converged = np.zeros(len(xg), dtype=bool)
+    # the nine entries as contiguous arrays: the iteration is elementwise, and strided 3 x 3
+    # views cost a quarter more; every sum is written out in numpy's own order (below), so the
+    # result is the same to the bit as the iteration on (n, 3, 3) arrays
+    xg = [np.ascontiguousarray(e) for e in x[good].reshape(-1, 9).T]
+    converged = np.zeros(len(xg[0]), dtype=bool)
     for _ in range(POLAR_ITERATIONS):
-        cof, d = _cofactor_det(xg)
-        inv_t = cof / d[:, None, None]
-        g = np.sqrt(np.sqrt((inv_t**2).sum(axis=(1, 2)) / (xg**2).sum(axis=(1, 2))))[:, None, None]
-        new = 0.5 * (g * xg + inv_t / g)
-        converged = np.abs(new - xg).max(axis=(1, 2)) < 1e-13
+        cof, d = _cofactor_det_entries(xg)
+        inv_t = [c / d for c in cof]
+        g = np.sqrt(np.sqrt(_sum_squares_9(inv_t) / _sum_squares_9(xg)))
+        new = [0.5 * (g * e + i / g) for e, i in zip(xg, inv_t)]
+        change = np.abs(new[0] - xg[0])
+        for n_e, x_e in zip(new[1:], xg[1:]):
+            np.maximum(change, np.abs(n_e - x_e), out=change)
+        converged = change < 1e-13
         xg = new
         if converged.all():
             break
     rot = np.empty_like(h)
-    rot[good] = np.transpose(xg, (0, 2, 1))
+    rot[good] = np.transpose(np.stack(xg, axis=1).reshape(-1, 3, 3), (0, 2, 1))
     redo = ~good
     redo[np.flatnonzero(good)[~converged]] = True
     if redo.any():
         rot[redo] = _svd_rotations(h[redo])
     return rot
+
+
+def _sum_squares_9(e: list[np.ndarray]) -> np.ndarray:
+    """``(x**2).sum(axis=(1, 2))`` of 3 x 3s given as their nine entries, in numpy's pairwise
+    order for nine contiguous values (eight partial sums, paired, then the ninth)."""
+    p = [v * v for v in e]
+    return ((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7])) + p[8]
+
+
+def _cofactor_det_entries(e: list[np.ndarray]) -> tuple[list[np.ndarray], np.ndarray]:
+    """``_cofactor_det`` on the nine entries (row-major) of many 3 x 3s."""
+    a0, a1, a2, b0, b1, b2, c0, c1, c2 = e
+    cof = [
+        b1 * c2 - b2 * c1,
+        b2 * c0 - b0 * c2,
+        b0 * c1 - b1 * c0,
+        c1 * a2 - c2 * a1,
+        c2 * a0 - c0 * a2,
+        c0 * a1 - c1 * a0,
+        a1 * b2 - a2 * b1,
+        a2 * b0 - a0 * b2,
+        a0 * b1 - a1 * b0,
+    ]
+    return cof, a0 * cof[0] + a1 * cof[1] + a2 * cof[2]
 
 
 def _cofactor_det(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
