@@ -5,6 +5,7 @@ same, to ~1e-9 mm where a different (banded) solver does the same sums in anothe
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -174,3 +175,37 @@ def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monke
             err = np.abs(a.values - b.values).max()
             assert err <= (1e-9 * np.abs(b.values).max() if w_skeleton == 0 else 1e-3)
             assert a.quality == b.quality and a.params == b.params
+
+
+@pytest.mark.slow
+def test_auto_poses_only_the_fills_it_keeps_and_the_same_poses(take_path, monkeypatch):
+    """Auto's real prior fill leaves the neighbour poses for later and poses the fills it keeps:
+    those get the very poses an eager fill makes (to the bit, one block per solve as before),
+    and the fills auto drops are never posed."""
+    from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
+    from mocapfill_gui.engine.dispatch import fill_gaps
+    from mocapfill_gui.engine.evaluation import cut_at, cut_scattered, labelled_only
+    from mocapfill_gui.engine.prior import fill
+
+    ctx = labelled_only(FillContext.from_take(load_take(take_path("01_01.c3d"))))
+    cut = cut_at(ctx, [ctx.labels.index(m) for m in ("LWRA", "LWRB", "LFIN")], 1200, 1320)
+    sc = cut_scattered(cut.ctx, 0.004, 0.3, np.random.default_rng(4))
+    gaps = cut.gaps + [g for g in sc.gaps if g.marker not in {x.marker for x in cut.gaps}]
+    opts = FillOptions(method="auto", prior=[str(take_path("85_12.c3d"))], auto=replace(FillOptions().auto, rounds=2))
+    made = []
+    real_pose = fill._pose
+    monkeypatch.setattr(fill, "_pose", lambda *a: made.append(1) or real_pose(*a))
+    lazy = fill_gaps(sc.ctx, gaps, opts)
+    posed_lazily = len(made)
+    real_trace = fill._trace
+    monkeypatch.setattr(fill, "_trace", lambda *a: real_trace(*a[:7], False))
+    made.clear()
+    eager = fill_gaps(sc.ctx, gaps, opts)
+    kept = [o for o in lazy if isinstance(o, GapFill) and o.neighbours is not None]
+    assert kept and posed_lazily < len(made)  # the dropped prior fills were never posed
+    for a, b in zip(lazy, eager, strict=True):
+        assert type(a) is type(b) and getattr(a, "method", None) == getattr(b, "method", None)
+        if isinstance(a, GapFill) and a.neighbours is not None:
+            assert a.neighbours.posing is None and a.neighbours.block is not None
+            assert np.array_equal(a.neighbours.poses, b.neighbours.poses, equal_nan=True)
+            assert np.array_equal(a.values, b.values)

@@ -81,6 +81,8 @@ class NeighbourTrace:
     weight: np.ndarray  # (n, k) float32, kernel-regression weights (rows sum to 1)
     poses: np.ndarray | None = None  # (n, k, M, 3) float32, placed in the take's coordinates
     block: PoseBlock | None = None
+    # the poses left for later (``FillOptions.pose_later``): makes this solve's block when called
+    posing: Callable[[], PoseBlock] | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.block is None and self.poses is not None:
@@ -99,7 +101,14 @@ class NeighbourTrace:
             self.weight[a:b],
             self.poses[a:b] if self.poses is not None else None,
             self.block,
+            self.posing,
         )
+
+    def posed(self) -> NeighbourTrace:
+        """This trace with its neighbour poses, made now if they were left for later."""
+        if self.poses is not None or self.posing is None:
+            return self
+        return replace(self, poses=None, block=self.posing(), posing=None)
 
 
 EVIDENCE_MAX_TESTS = 8  # local tests kept per fill: auto runs at most 4 rounds, classic hold-outs 6
@@ -387,6 +396,10 @@ class FillOptions:
     # k = 32 and 41 markers): a command-line fill shows none and leaves them out (issue 13: a
     # 120k-frame take held gigabytes of them); which database frames were used is kept either way
     neighbour_poses: bool = True
+    # with neighbour_poses: pose them only when asked (``NeighbourTrace.posed``). Auto asks this of
+    # the prior's fill of the real gaps and poses the fills it keeps: most of them lose to another
+    # method, and posing every one cost more than the rest of their trace (issue 8)
+    pose_later: bool = False
 
     def described(self) -> dict[str, Any]:
         """The user-facing settings, for a fill's provenance."""

@@ -181,16 +181,19 @@ class _Auto:
         return {o.gap: o for o in outcomes}
 
     def _run_real(self, c: int, gaps: list[Gap], say: Progress) -> dict[Gap, FillOutcome]:
-        """Method ``c`` on the real gaps; one-sided gaps only if it can extrapolate."""
+        """Method ``c`` on the real gaps; one-sided gaps only if it can extrapolate.
+
+        Neighbour poses are made only for the fills auto keeps (``choose``): most lose."""
         method = self.names[c]
+        options = replace(self.options, pose_later=self.options.neighbour_poses)
         if self.cands[method].extrapolates:
-            return self._run(c, self.ctx, gaps, self.options, say)
+            return self._run(c, self.ctx, gaps, options, say)
         out: dict[Gap, FillOutcome] = {
             g: Unfillable(g, method, f"{self.one_sided[g]}: {ONE_SIDED_WHY.format(method=method)}")
             for g in gaps
             if g in self.one_sided
         }
-        out.update(self._run(c, self.ctx, [g for g in gaps if g not in out], self.options, say))
+        out.update(self._run(c, self.ctx, [g for g in gaps if g not in out], options, say))
         return out
 
     def _test(self, c: int, s: int, batch: list[int], options: FillOptions, say: Progress) -> None:
@@ -329,6 +332,10 @@ class _Auto:
         return self.options.auto.average and len(self.groups[i].gaps) <= auto_average.MAX_GAPS
 
     def choose(self, i: int) -> list[FillOutcome]:
+        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept."""
+        return [_posed(o) for o in self._choose(i)]
+
+    def _choose(self, i: int) -> list[FillOutcome]:
         gr = self.groups[i]
         score = combined(self.errors[i], self.own[i])
         mine = [(c, self.skipped[i, c]) for c in self.costly if (i, c) in self.skipped]  # not a scan of all groups
@@ -485,6 +492,13 @@ def one_sided(ctx: FillContext, gaps: list[Gap]) -> dict[Gap, str]:
         elif not seen[g.stop :, g.marker].any():
             out[g] = "gap at the take's end" if g.stop == ctx.n_frames else f"{label} is not seen after this gap"
     return out
+
+
+def _posed(o: FillOutcome) -> FillOutcome:
+    """``o`` with its neighbour poses made, if they were left for later (``FillOptions.pose_later``)."""
+    if isinstance(o, GapFill) and o.neighbours is not None and o.neighbours.posing is not None:
+        return replace(o, neighbours=o.neighbours.posed())
+    return o
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:

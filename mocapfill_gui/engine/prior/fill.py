@@ -13,6 +13,7 @@ runs of a unit together (synthesis.solve_unit).
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,7 @@ from mocapfill_gui.engine.api import (
     GapFill,
     NeighbourTrace,
     Partial,
+    PoseBlock,
     Progress,
     Unfillable,
     scaled,
@@ -164,26 +166,73 @@ def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillO
     return Run(target, step, before, after, weights), offs[1:-1]
 
 
+def _pose(
+    db: PriorDatabase,
+    rows: np.ndarray,
+    offs_by_col: dict[int, np.ndarray],
+    rot: np.ndarray,
+    org: np.ndarray,
+    scale: float,
+    take_col: np.ndarray,
+    n_markers: int,
+) -> np.ndarray:
+    """(n, k, markers, 3) float32: the neighbour poses of ``rows`` in the take's coordinates."""
+    n, k = rows.shape
+    local = db.gather(rows, list(range(len(db.labels))), "pose")  # (n, k, Mdb, 3) float32
+    for col, offs in offs_by_col.items():
+        local[:, :, col] += offs[:, None].astype(np.float32)
+    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(scale)
+    poses = np.full((n, k, n_markers, 3), np.nan, np.float32)
+    have = take_col >= 0
+    poses[:, :, take_col[have]] = world[:, :, have]
+    return poses
+
+
+class _Later:
+    """The poses of one solve, made on the first call (``FillOptions.pose_later``) and then kept.
+
+    Holds what posing needs and no more: the rows, offsets and root frames of the solve's own
+    frames, and the database (alive anyway while its fills are)."""
+
+    def __init__(self, start: int, *args) -> None:
+        self.start, self.args = start, args
+        self.block: PoseBlock | None = None
+        self.lock = threading.Lock()
+
+    def __call__(self) -> PoseBlock:
+        with self.lock:  # the GUI and the autosave may ask at once
+            if self.block is None:
+                self.block = PoseBlock(self.start, _pose(*self.args))
+                self.args = ()
+            return self.block
+
+
 def _trace(
-    p: Prepared, est: Estimate, a: int, b: int, offs_by_col: dict[int, np.ndarray], ctx: FillContext, posed: bool
+    p: Prepared,
+    est: Estimate,
+    a: int,
+    b: int,
+    offs_by_col: dict[int, np.ndarray],
+    ctx: FillContext,
+    posed: bool,
+    later: bool = False,
 ) -> NeighbourTrace:
-    """Neighbours of frames a..b (nearest queried frame); ``posed``: also their poses in the take's coordinates."""
+    """Neighbours of frames a..b (nearest queried frame); ``posed``: also their poses in the take's
+    coordinates, made now or, with ``later``, when first asked (``NeighbourTrace.posed``)."""
     frames = np.arange(a, b)
     nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
     rows = est.rows[nearest]
     ci, fr = p.db.locate(rows.ravel())
     n, k = rows.shape
-    poses = None
+    poses, posing = None, None
     if posed:
-        local = p.db.gather(rows, list(range(len(p.db.labels))), "pose")  # (n, k, Mdb, 3) float32
-        for col, offs in offs_by_col.items():
-            local[:, :, col] += offs[:, None].astype(np.float32)
         rot = p.root.rotation[frames].astype(np.float32)
         org = p.root.origin[frames].astype(np.float32)
-        world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(p.scale)
-        poses = np.full((n, k, ctx.n_markers, 3), np.nan, np.float32)
-        have = p.take_col >= 0
-        poses[:, :, p.take_col[have]] = world[:, :, have]
+        args = (p.db, rows, offs_by_col, rot, org, p.scale, p.take_col, ctx.n_markers)
+        if later:
+            posing = _Later(a, *args)
+        else:
+            poses = _pose(*args)
     return NeighbourTrace(
         a,
         p.db.sources,
@@ -191,6 +240,7 @@ def _trace(
         fr.reshape(n, k).astype(np.int32),
         est.weight[nearest].astype(np.float32),
         poses,
+        posing=posing,
     )
 
 
@@ -330,7 +380,7 @@ class _Runner:
         trace = None
         if not o.values_only:
             say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
-            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses)
+            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later)
         out: list[FillOutcome] = []
         for g in todo:
             a, b = g.start - unit.start, g.stop - unit.start
@@ -422,7 +472,14 @@ class _Runner:
                 None
                 if self.options.values_only
                 else _trace(
-                    p, est, g.start, g.stop, {self.col_of[g.marker]: offs}, self.ctx, self.options.neighbour_poses
+                    p,
+                    est,
+                    g.start,
+                    g.stop,
+                    {self.col_of[g.marker]: offs},
+                    self.ctx,
+                    self.options.neighbour_poses,
+                    self.options.pose_later,
                 )
             )
             out.append(_gap_fill(p, g, x, est, 0, trace, dict(self.params, search=search), group))
