@@ -114,13 +114,57 @@ def quadratic_ref(run, w_motion, w_smooth):
     return (au.T @ au).tocsc(), np.asarray(au.T @ b)
 
 
+def gauss_newton_ref(x, h, g, pairs):
+    """synthesis._gauss_newton as issue 9 wrote it: J'J from a sparse Jacobian every step."""
+    n = len(x)
+    h3 = sp.kron(h, sp.eye(3), format="csc")
+    g3 = g.ravel()
+    energy = synthesis._quadratic_energy(x, h, g) + synthesis._skeleton_energy(x, pairs)
+    p = len(pairs)
+    rows = np.arange(p)
+    sw = np.sqrt(pairs.weight)
+    for _ in range(synthesis.GN_STEPS):
+        other = np.where(pairs.b[:, None] >= 0, x[np.maximum(pairs.b, 0)], pairs.fixed)
+        diff = x[pairs.a] - other
+        dist = np.linalg.norm(diff, axis=1)
+        out = synthesis._outside(dist, pairs)
+        ok = (dist > synthesis.MIN_DISTANCE) & (out != 0)
+        u = np.where(ok[:, None], diff / np.maximum(dist, synthesis.MIN_DISTANCE)[:, None], 0.0)
+        r0 = np.where(ok, out, 0.0) * sw
+        ju = u * sw[:, None]
+        jr, jc, jv = [np.repeat(rows, 3)], [(3 * pairs.a[:, None] + np.arange(3)).ravel()], [ju.ravel()]
+        moving = pairs.b >= 0
+        if moving.any():
+            jr.append(np.repeat(rows[moving], 3))
+            jc.append((3 * pairs.b[moving][:, None] + np.arange(3)).ravel())
+            jv.append(-ju[moving].ravel())
+        jac = sp.csr_matrix((np.concatenate(jv), (np.concatenate(jr), np.concatenate(jc))), shape=(p, 3 * n))
+        x0 = x.ravel()
+        lhs = (h3 + jac.T @ jac).tocsc()
+        rhs = g3 + jac.T @ (jac @ x0 - r0)
+        step = np.asarray(spsolve(lhs, rhs)) - x0
+        for _ in range(5):
+            trial = (x0 + step).reshape(n, 3)
+            e = synthesis._quadratic_energy(trial, h, g) + synthesis._skeleton_energy(trial, pairs)
+            if e < energy:
+                break
+            step *= 0.5
+        else:
+            return x
+        converged = energy - e < 1e-6 * max(energy, 1.0)
+        x, energy = trial, e
+        if converged:
+            break
+    return x
+
+
 def solve_unit_ref(runs, w_motion, w_smooth, pairs=None):
     systems = [quadratic_ref(r, w_motion, w_smooth) for r in runs]
     h = sp.block_diag([s[0] for s in systems], format="csc")
     g = np.concatenate([s[1] for s in systems])
     x = np.asarray(spsolve(h, g)).reshape(-1, 3)
     if pairs is not None and len(pairs):
-        x = synthesis._gauss_newton(x, h, g, pairs)
+        x = gauss_newton_ref(x, h, g, pairs)
     return np.split(x, np.cumsum([r.frames for r in runs])[:-1])
 
 
@@ -149,10 +193,11 @@ def test_banded_normal_equations_equal_the_sparse_products():
 @pytest.mark.parametrize("part, w_skeleton", [("LWRA", 0.0), ("LWRA", 10.0), ("both arms", 10.0)])
 def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monkeypatch, part, w_skeleton):
     """Real prior fills (01_01 with scattered gaps besides, the other actors as prior) with the
-    banded solve and with issue 9's sparse one. The quadratic optimum agrees to 1e-9 of the
-    coordinates (Cholesky and sparse LU round differently); the skeleton term's Gauss-Newton
-    stops on a relative energy change of 1e-6, so a rounding can end a gap's refinement one
-    step earlier or later: measured up to 6.5e-5 mm, allowed 1e-3 mm."""
+    banded solve and the directly assembled Gauss-Newton, and with issue 9's sparse ones. The
+    quadratic optimum agrees to 1e-9 of the coordinates (Cholesky and sparse LU round
+    differently); the skeleton term's Gauss-Newton stops on a relative energy change of 1e-6,
+    so a rounding can end a gap's refinement one step earlier or later: measured up to
+    3.2e-5 mm, allowed 1e-3 mm."""
     from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at, cut_scattered, labelled_only
     from mocapfill_gui.engine.prior import fill

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.linalg import solveh_banded
+from scipy.linalg import cho_factor, cho_solve, solveh_banded
 from scipy.sparse.linalg import spsolve
 
 BORDER = 2  # fixed samples used on each side (enough for second differences)
@@ -179,7 +179,7 @@ def _skeleton_energy(x: np.ndarray, pairs: Pairs) -> float:
     return float((pairs.weight * _outside(d, pairs) ** 2).sum())
 
 
-def _quadratic_energy(x: np.ndarray, h: sp.csc_matrix, g: np.ndarray) -> float:
+def _quadratic_energy(x: np.ndarray, h: sp.csc_matrix | np.ndarray, g: np.ndarray) -> float:
     return float(np.einsum("nc,nc->", x, h @ x) - 2.0 * np.einsum("nc,nc->", g, x))
 
 
@@ -198,17 +198,43 @@ def solve_unit(runs: list[Run], w_motion: float, w_smooth: float, pairs: Pairs |
     return np.split(x, cuts)
 
 
+DENSE_MAX = 600  # unknowns (3 per sample) up to which Gauss-Newton works on dense matrices
+
+
+def _spd_solve(lhs: np.ndarray | sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
+    """lhs x = rhs, lhs symmetric positive (semi)definite: dense by Cholesky (the sparse LU if
+    Cholesky refuses), sparse by the sparse LU."""
+    if isinstance(lhs, np.ndarray):
+        try:
+            return cho_solve(cho_factor(lhs, check_finite=False), rhs, check_finite=False)
+        except np.linalg.LinAlgError:
+            lhs = sp.csc_matrix(lhs)
+    return np.asarray(spsolve(lhs, rhs))
+
+
 def _gauss_newton(x: np.ndarray, h: sp.csc_matrix, g: np.ndarray, pairs: Pairs) -> np.ndarray:
-    """A few damped Gauss-Newton steps on the joint energy, coordinates interleaved (3n + c)."""
+    """A few damped Gauss-Newton steps on the joint energy, coordinates interleaved (3n + c).
+
+    Each step's matrix is H (x) I3 plus each active pair's 3 x 3 block u u' (weighted) where its
+    samples meet, assembled in one sparse construction: made as the product J'J of a sparse
+    Jacobian it cost most of a short unit's solve in scipy.sparse overhead."""
     n = len(x)
-    h3 = sp.kron(h, sp.eye(3), format="csc")
+    dense = 3 * n <= DENSE_MAX  # a short unit: scipy.sparse's set-up would cost more than the sums
+    if dense:
+        h = h.toarray()
+        h3 = np.kron(h, np.eye(3))
+        fixed_part: tuple[np.ndarray, ...] = (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
+    else:
+        coo = sp.kron(h, sp.eye(3), format="coo")
+        fixed_part = (coo.row, coo.col, coo.data)
     g3 = g.ravel()
     energy = _quadratic_energy(x, h, g) + _skeleton_energy(x, pairs)
-    p = len(pairs)
-    rows = np.arange(p)
     sw = np.sqrt(pairs.weight)
+    moving = pairs.b >= 0
+    ia = 3 * pairs.a[:, None] + np.arange(3)  # (P, 3) unknowns of each pair's own sample
+    ib = 3 * np.maximum(pairs.b, 0)[:, None] + np.arange(3)  # ... and of its partner where that moves
     for _ in range(GN_STEPS):
-        other = np.where(pairs.b[:, None] >= 0, x[np.maximum(pairs.b, 0)], pairs.fixed)
+        other = np.where(moving[:, None], x[np.maximum(pairs.b, 0)], pairs.fixed)
         diff = x[pairs.a] - other
         dist = np.linalg.norm(diff, axis=1)
         out = _outside(dist, pairs)
@@ -216,20 +242,30 @@ def _gauss_newton(x: np.ndarray, h: sp.csc_matrix, g: np.ndarray, pairs: Pairs) 
         u = np.where(ok[:, None], diff / np.maximum(dist, MIN_DISTANCE)[:, None], 0.0)
         r0 = np.where(ok, out, 0.0) * sw
         ju = u * sw[:, None]  # d r / d x_a; the partner gets the negative
-        cols_a = (3 * pairs.a[:, None] + np.arange(3)).ravel()
-        jr = [np.repeat(rows, 3)]
-        jc = [cols_a]
-        jv = [ju.ravel()]
-        moving = pairs.b >= 0
-        if moving.any():
-            jr.append(np.repeat(rows[moving], 3))
-            jc.append((3 * pairs.b[moving][:, None] + np.arange(3)).ravel())
-            jv.append(-ju[moving].ravel())
-        jac = sp.csr_matrix((np.concatenate(jv), (np.concatenate(jr), np.concatenate(jc))), shape=(p, 3 * n))
         x0 = x.ravel()
-        lhs = (h3 + jac.T @ jac).tocsc()
-        rhs = g3 + jac.T @ (jac @ x0 - r0)
-        proposal = np.asarray(spsolve(lhs, rhs))
+        resid = (ju * x0[ia]).sum(axis=1) - np.where(moving, (ju * x0[ib]).sum(axis=1), 0.0) - r0
+        both = ok & moving
+        block = ju[ok][:, :, None] * ju[ok][:, None, :]  # (active, 3, 3)
+        cross = ju[both][:, :, None] * ju[both][:, None, :]
+        r_parts = [fixed_part[0], np.broadcast_to(ia[ok][:, :, None], block.shape).ravel()]
+        c_parts = [fixed_part[1], np.broadcast_to(ia[ok][:, None, :], block.shape).ravel()]
+        v_parts = [fixed_part[2], block.ravel()]
+        for rr, cc, sign in ((ib, ib, 1.0), (ia, ib, -1.0), (ib, ia, -1.0)):
+            r_parts.append(np.broadcast_to(rr[both][:, :, None], cross.shape).ravel())
+            c_parts.append(np.broadcast_to(cc[both][:, None, :], cross.shape).ravel())
+            v_parts.append(sign * cross.ravel())
+        lhs: np.ndarray | sp.csc_matrix
+        if dense:
+            lhs = h3.copy()
+            np.add.at(lhs, (np.concatenate(r_parts), np.concatenate(c_parts)), np.concatenate(v_parts))
+        else:
+            lhs = sp.csc_matrix(
+                (np.concatenate(v_parts), (np.concatenate(r_parts), np.concatenate(c_parts))), shape=(3 * n, 3 * n)
+            )
+        rhs = g3.copy()
+        np.add.at(rhs, ia[ok].ravel(), (ju[ok] * resid[ok, None]).ravel())
+        np.add.at(rhs, ib[both].ravel(), (-ju[both] * resid[both, None]).ravel())
+        proposal = _spd_solve(lhs, rhs)
         step = proposal - x0
         for _ in range(5):  # backtrack until the energy drops
             trial = (x0 + step).reshape(n, 3)
