@@ -88,10 +88,11 @@ def _distances(by_coord: np.ndarray, cols: list[int]) -> np.ndarray:
 
     The same sums as ``np.linalg.norm(..., axis=-1)`` over the coordinates (x^2 + y^2, then + z^2),
     so the same bits, without the (F, C, M, 3) temporary and its short-axis reduction."""
-    sq = None
-    for k in range(3):
+    diff = by_coord[0][None] - by_coord[0][cols][:, None]
+    sq = diff * diff
+    for k in (1, 2):
         diff = by_coord[k][None] - by_coord[k][cols][:, None]
-        sq = diff * diff if sq is None else np.add(sq, diff * diff, out=sq)
+        sq += diff * diff
     return np.sqrt(sq)
 
 
