@@ -332,7 +332,10 @@ class _Auto:
         return self.options.auto.average and len(self.groups[i].gaps) <= auto_average.MAX_GAPS
 
     def choose(self, i: int) -> list[FillOutcome]:
-        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept."""
+        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept
+        (posing a long unit takes a while: Cancel is heard between groups)."""
+        if self.cancel():
+            raise Cancelled()
         return [_posed(o) for o in self._choose(i)]
 
     def _choose(self, i: int) -> list[FillOutcome]:
