@@ -1,8 +1,8 @@
 """Minimiser of E_pose + E_motion + E_smooth (+ E_skeleton) for the missing runs of one solve unit.
 
 With the neighbour targets fixed, the first three terms are quadratic in the unknown positions
-and each coordinate of each marker decouples (we work in root-local coordinates): one sparse
-banded system per run, with three right-hand sides, gives their exact optimum. The known
+and each coordinate of each marker decouples (we work in root-local coordinates): one
+pentadiagonal system per run, with three right-hand sides, gives their exact optimum. The known
 samples on either side enter as fixed values of the same difference operators, so the fill
 joins the real data without a jump in position or velocity.
 
