@@ -149,3 +149,80 @@ def test_unweighted_rigid_fit_equals_unit_weights(frames, points):
     obs = rng.normal(size=(frames, points, 3)) * 100 + 500
     plain, weighted = rigid_fit(ref, obs), rigid_fit(ref, obs, np.ones((frames, points)))
     assert np.array_equal(plain[0], weighted[0]) and np.array_equal(plain[1], weighted[1])
+
+
+@pytest.mark.parametrize("name", ["01_01.c3d", "Vicon.c3d", "85_12.c3d"])
+def test_spline_holdouts_as_one_spline_are_unchanged(take_path, vendor_path, name, monkeypatch):
+    """The spline's hold-out stretches fitted as one many-column spline give each stretch's own
+    spline to the bit: every quality and basis as with one spline per stretch."""
+    if name == "Vicon.c3d":
+        from mocapfill_gui.core.gaps import find_gaps
+
+        ctx = FillContext.from_take(load_take(vendor_path(name)))
+        gaps = find_gaps(ctx.positions).gaps
+    else:
+        cut = _cut(take_path, name, 0.04)
+        ctx, gaps = cut.ctx, cut.gaps
+    calls = []
+    real = fills._spline_tests
+    monkeypatch.setattr(fills, "_spline_tests", lambda *a: calls.append(1) or real(*a))
+    fast = fills.run_spline(ctx, gaps, FillOptions(), lambda f, s: None, lambda: False)
+    assert len(calls) > 5
+
+    def refuse(*a):
+        raise ValueError("one spline per stretch")
+
+    monkeypatch.setattr(fills, "_spline_tests", refuse)
+    slow = fills.run_spline(ctx, gaps, FillOptions(), lambda f, s: None, lambda: False)
+    assert sum(isinstance(o, GapFill) and o.quality is not None for o in fast) > 5
+    for a, b in zip(fast, slow, strict=True):
+        _same(a, b)
+
+
+def _rotations_ref(h):
+    """rigid_fit._rotations before its entries were split into contiguous arrays."""
+    from mocapfill_gui.engine import rigid_fit as rf
+
+    if len(h) < rf.POLAR_MIN_BATCH:
+        return rf._svd_rotations(h)
+    size = np.sqrt((h**2).sum(axis=(1, 2)))
+    x = h / np.where(size > 0, size, 1.0)[:, None, None]
+    good = rf._cofactor_det(x)[1] > rf.POLAR_MIN_DET
+    xg = x[good]
+    converged = np.zeros(len(xg), dtype=bool)
+    for _ in range(rf.POLAR_ITERATIONS):
+        cof, d = rf._cofactor_det(xg)
+        inv_t = cof / d[:, None, None]
+        g = np.sqrt(np.sqrt((inv_t**2).sum(axis=(1, 2)) / (xg**2).sum(axis=(1, 2))))[:, None, None]
+        new = 0.5 * (g * xg + inv_t / g)
+        converged = np.abs(new - xg).max(axis=(1, 2)) < 1e-13
+        xg = new
+        if converged.all():
+            break
+    rot = np.empty_like(h)
+    rot[good] = np.transpose(xg, (0, 2, 1))
+    redo = ~good
+    redo[np.flatnonzero(good)[~converged]] = True
+    if redo.any():
+        rot[redo] = rf._svd_rotations(h[redo])
+    return rot
+
+
+def test_polar_rotations_on_entries_are_bit_identical(take_path, monkeypatch):
+    """Random, reflected and degenerate matrices, then every rigid fill of a real take: the same
+    rotations to the bit as the iteration on (n, 3, 3) arrays."""
+    from mocapfill_gui.engine import rigid_fit as rf
+
+    rng = np.random.default_rng(1)
+    h = rng.normal(size=(3000, 3, 3)) * rng.choice([1e-3, 1, 1e3], (3000, 1, 1))
+    h[::7] += 4 * np.eye(3)
+    h[::11, 2] = 0.0  # rank 2
+    h[::13, :, 0] *= -1  # reflections
+    assert np.array_equal(rf._rotations(h), _rotations_ref(h))
+    cut = _cut(take_path, "01_01.c3d", 0.03)
+    fast = fills.run_rigid(cut.ctx, cut.gaps, FillOptions(), lambda f, s: None, lambda: False)
+    monkeypatch.setattr(rf, "_rotations", _rotations_ref)
+    slow = fills.run_rigid(cut.ctx, cut.gaps, FillOptions(), lambda f, s: None, lambda: False)
+    assert sum(isinstance(o, GapFill) for o in fast) > 10
+    for a, b in zip(fast, slow, strict=True):
+        _same(a, b)
