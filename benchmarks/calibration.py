@@ -1,12 +1,16 @@
-"""Calibration benchmark: is the prior's quality estimate honest whatever k and the weights are?
+"""Calibration benchmark: is the quality estimate the user sees honest, for every method, k and weights?
 
 For every gap cut into the real takes (the rows of benchmarks/accuracy.py, leave-one-actor-out)
-and every setting of a grid of k (4-64) and weights, the prior fills the gap and the true RMS
-error is compared with the fill's own estimate. The target: for at least 80 % of the gaps the
-true error lies within 0.5-2x the estimate, in every setting; and the estimate does not drop
-when a setting makes the error grow (the median estimate follows the median error).
+each method the user can pick fills the gap and the true RMS error is compared with the
+fill's own estimate (the number in the gap table, the CLI report and "accept all better
+than"). The methods that use the prior (prior, auto) run over a grid of k (4-64) and
+weights; the classic ones, which k and the weights do not reach, once. The target: for at
+least 80 % of the gaps the true error lies within 0.5-2x the estimate, in every setting; and
+the estimate does not drop when a setting makes the error grow (the median estimate follows
+the median error). The CPU seconds each method's fills took are printed too.
 
-    python benchmarks/calibration.py [--quick] [--rows one,arms,...] [--cases N] [--save OUT.json]
+    python benchmarks/calibration.py [--quick] [--methods prior,auto,...] [--rows one,arms,...]
+                                     [--cases N] [--save OUT.json]
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 import zlib
 from pathlib import Path
 
@@ -29,6 +34,7 @@ from mocapfill_gui.core.take import load_take  # noqa: E402
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill  # noqa: E402
 from mocapfill_gui.engine.dispatch import fill_gaps  # noqa: E402
 from mocapfill_gui.engine.evaluation import labelled_only  # noqa: E402
+from mocapfill_gui.engine.registry import METHODS, method  # noqa: E402
 
 ROWS = ("one marker 1 s", "one marker 4 s", "left arm 2 s", "both arms 2 s", "left leg 2 s", "head 2 s", "scattered")
 QUICK_ROWS = ("one marker 1 s", "both arms 2 s", "left leg 2 s", "scattered")
@@ -43,12 +49,27 @@ GRID: list[tuple[str, dict]] = [(f"k={k}", {"k": k}) for k in (4, 8, 16, 32, 64)
     ("k=32 skeleton 0", {"k": 32, "w_skeleton": 0.0}),
 ]
 QUICK_GRID = ("k=4", "k=8", "k=32", "k=64", "k=8 smooth 10", "k=32 smooth 10", "k=32 pose 10")
+AUTO_GRID = ("k=8", "k=32", "k=8 smooth 10")  # auto runs the prior 5x over: a smaller grid
+ALL_METHODS = ("prior", "auto", "rigid", "spline", "pattern", "linear")
+DEFAULT = "defaults"  # the one setting of the methods k and the weights do not reach
+PARAM_KEYS = (
+    "quality_spread",
+    "quality_holdout",
+    "quality_alongside",
+    "holdout_frames",
+    "chosen",
+    "fit_scatter",
+    "offset_drift",
+    "tests",
+)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help=f"rows {', '.join(QUICK_ROWS)} and 7 settings")
     ap.add_argument("--rows", default="", help="comma-separated substrings selecting rows")
+    ap.add_argument("--methods", default=",".join(ALL_METHODS), help="comma-separated (default %(default)s)")
+    ap.add_argument("--auto-grid", default=",".join(AUTO_GRID), help="settings auto runs (default %(default)s)")
     ap.add_argument("--cases", type=int, default=1, help="cases per test take per row (default 1)")
     ap.add_argument("--seed", type=int, default=2011)
     ap.add_argument("--save", help="write every gap's record (setting, row, true, estimate) to this JSON file")
@@ -58,8 +79,19 @@ def main() -> int:
     if args.rows:
         selected = [(n, f) for n, f in selected if any(s.strip() in n for s in args.rows.split(","))]
     grid = [(n, g) for n, g in GRID if not args.quick or n in QUICK_GRID]
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for m in methods:
+        method(m)  # an unknown name fails here, before the long run
+    auto_grid = {s.strip() for s in args.auto_grid.split(",")}
+    plan = []
+    for m in methods:
+        if not METHODS[m].uses_prior:
+            plan.append((m, DEFAULT, {}))
+        else:
+            plan += [(m, n, g) for n, g in grid if m != "auto" or n in auto_grid]
     takes = {n: labelled_only(FillContext.from_take(load_take(TAKES / n))) for n in TEST_TAKES}
     records = []
+    cpu: dict[tuple[str, str], float] = {}
     for name, make in selected:
         for ti, tname in enumerate(TEST_TAKES):
             prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
@@ -69,21 +101,45 @@ def main() -> int:
                 if cut is None:
                     continue
                 to_mm = cut.ctx.to_mm
-                for label, fields in grid:
-                    opts = FillOptions(method="prior", prior=prior, **fields)
-                    for o in fill_gaps(cut.ctx, cut.gaps, opts):
+                for m, label, fields in plan:
+                    opts = FillOptions(method=m, prior=prior, **fields)
+                    t0 = time.process_time()
+                    outs = fill_gaps(cut.ctx, cut.gaps, opts)
+                    cpu[m, label] = cpu.get((m, label), 0.0) + time.process_time() - t0
+                    for o in outs:
                         if not isinstance(o, GapFill) or o.quality is None:
                             continue
                         d = o.values - cut.truth[o.gap.start : o.gap.stop, o.gap.marker]
                         true = float(np.sqrt((d**2).sum(axis=1).mean())) * to_mm
-                        records.append((label, name, ACTORS[tname], o.gap.frames, true, float(o.quality) * to_mm))
+                        extra = {k: _plain(o.params[k]) for k in PARAM_KEYS if k in o.params}
+                        extra.update({k: v * to_mm for k, v in extra.items() if k.startswith("quality_")})
+                        extra.update(marker=o.gap.marker, start=o.gap.start, case=case, take=tname)
+                        records.append(
+                            (m, label, name, ACTORS[tname], o.gap.frames, true, float(o.quality) * to_mm, extra)
+                        )
         print(f"  done: {name}", file=sys.stderr, flush=True)
     if args.save:
-        Path(args.save).write_text(json.dumps(records))
-    print_table(records, [n for n, _ in grid])
-    print()
-    print_rows(records, [n for n, _ in grid], [n for n, _ in selected])
+        Path(args.save).write_text(json.dumps({"records": records, "cpu": [[m, s, t] for (m, s), t in cpu.items()]}))
+    report(records, plan, [n for n, _ in selected], cpu)
     return 0
+
+
+def _plain(v):
+    return float(v) if isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) else v
+
+
+def report(records, plan, row_names, cpu) -> None:
+    """The tables: per method and setting, then per row, then the CPU seconds."""
+    for name in dict.fromkeys(m for m, _, _ in plan):
+        settings = [s for m, s, _ in plan if m == name]
+        mine = [r[1:7] for r in records if r[0] == name]
+        print(f"\n### {name}\n")
+        print_table(mine, settings)
+        print()
+        print_rows(mine, settings, row_names)
+    print("\n| method | setting | fill CPU s |\n|---|---|---|")
+    for (m, s), t in cpu.items():
+        print(f"| {m} | {s} | {t:.1f} |")
 
 
 def print_table(records, settings) -> None:
