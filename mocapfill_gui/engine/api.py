@@ -343,6 +343,8 @@ class PriorTuning:
     taper_frames: float = 30.0  # the pose weight ramps up over this many frames from a border
     confidence: float = 0.0  # mm; 0 = off
     index_budget_rows: int = 750_000  # tree rows built per fill for unit-specific indexes
+    # measure the quality estimate on the gaps' pattern hidden nearby (prior/holdout.py): one more run
+    holdout: bool = True
 
 
 @dataclass(frozen=True)

@@ -132,6 +132,8 @@ class _Meter:
 
 class _Auto:
     def __init__(self, ctx, gaps, options, progress, cancel, partial, candidates: Mapping[str, Candidate]):
+        # the prior's own hold-out test (prior/holdout.py) would repeat what auto's test rounds measure
+        options = replace(options, prior_tuning=replace(options.prior_tuning, holdout=False))
         self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
         self.names = tuple(options.auto.candidates)
         self.cands = candidates

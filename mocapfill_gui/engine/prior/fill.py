@@ -31,7 +31,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
-from mocapfill_gui.engine.prior import columns, distances, quality
+from mocapfill_gui.engine.prior import columns, distances, holdout, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
@@ -203,13 +203,14 @@ def _gap_fill(
     col = int(np.flatnonzero(p.take_col == g.marker)[0])
     seen = np.isfinite(p.local[:, col]).all(axis=1)
     has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
+    q = quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate)
     return GapFill(
         g,
         world,
         METHOD,
-        dict(params),
-        quality=quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate),
-        quality_basis=quality.BASIS,
+        dict(params, quality_spread=q, two_borders=has_before and has_after),
+        quality=q,
+        quality_basis=quality.SPREAD_BASIS,
         frame_cost=spread.astype(np.float64),
         neighbours=trace,
         group=group,
@@ -461,10 +462,39 @@ def run_prior(
 
     Raises ``PriorError`` when the prior itself cannot be used (names the file), and
     ``Cancelled`` as soon as ``cancel()`` is true. Each solve unit's fills go to ``partial``
-    as soon as they exist.
+    as soon as they exist; their quality is final once the hold-out test (holdout.py) has
+    measured the same settings on the gaps' pattern hidden nearby.
     """
     if not gaps:
         return []
+    if options.values_only or not options.prior_tuning.holdout:
+        return _run_prior(ctx, gaps, options, progress, cancel, partial, settle=True)
+    fill_share = 1.0 - quality.HOLDOUT_SHARE
+    out = _run_prior(ctx, gaps, options, scaled(progress, 0.0, fill_share), cancel, partial, settle=False)
+    filled = [o.gap for o in out if isinstance(o, GapFill)]
+    measured = holdout.measure(
+        ctx,
+        filled,
+        options,
+        lambda c, g, o, p, x: _run_prior(c, g, o, p, x, None, settle=True),
+        scaled(progress, fill_share, 1.0, "measuring the fill on the same pattern hidden nearby: "),
+        cancel,
+    )
+    out = [quality.with_holdout(o, measured.get(o.gap), ctx.rate) if isinstance(o, GapFill) else o for o in out]
+    if partial is not None:
+        partial([o for o in out if isinstance(o, GapFill)], list(gaps))
+    return out
+
+
+def _run_prior(
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    progress: Progress,
+    cancel: Cancel,
+    partial: Partial | None,
+    settle: bool,
+) -> list[FillOutcome]:
     progress(0.0, "preparing the prior database")
     db = resolve_prior(options.prior, ctx, options, scaled(progress, 0.0, 0.02, "prior database: "), cancel)
     if cancel():
@@ -507,6 +537,6 @@ def run_prior(
         for o in outs:
             done[o.gap] = o
         if partial is not None:
-            partial(outs, [o.gap for o in outs])
+            partial(outs, [o.gap for o in outs] if settle else [o.gap for o in outs if not isinstance(o, GapFill)])
         at += weight[i]
     return [done[g] for g in gaps]

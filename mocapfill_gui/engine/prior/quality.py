@@ -16,11 +16,24 @@ BORDER_POWER 1.055. Before, with a flat 1.3 x spread, 23 % of the gaps had their
 within 0.5-2x the estimate at k = 32 (71 % too cautious, mostly short gaps), 29 % at k = 8;
 both arms 2 s at k = 4 / 8: 33 / 36 %. Short scattered gaps stay the weak point: the spread
 says little about them (see the note of issue 9).
+
+So the estimate a user sees is measured too (``holdout.py``: the gaps' pattern hidden just
+before and just after, filled with the same settings): for a lone or short gap it is
+LONE_SCALE x that test error, for a body part the spread's estimate unless the test says
+worse (``combined``). Fitted leave-one-actor-out on benchmarks/calibration.py --quick:
+LONE_SCALE came out 0.8 whichever actor was left out; PART_SCALE 0.5 (body parts: 6 cuts,
+too few to fit more than one constant). Short scattered gaps stay below 80 % within 0.5-2x:
+two tests of the same gap agree within 2x only 55 % of the time (the note of the calib
+branch), which bounds any estimate measured nearby.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+
+from mocapfill_gui.engine.api import GapFill
 
 SCALE = 1.404
 K_POWER = 0.550
@@ -53,7 +66,46 @@ def expected_error(spread: np.ndarray, k: int, has_before: bool, has_after: bool
     return float(SCALE * (32.0 / max(int(k), 1)) ** K_POWER * np.sqrt(np.mean((spread * taper) ** 2)))
 
 
-BASIS = (
+SPREAD_BASIS = (
     "spread of the k aligned database neighbours around their weighted mean, scaled for k and "
     "faded towards the gap's known borders (RMS over the gap), as calibrated leave-one-actor-out"
 )
+
+HOLDOUT_SHARE = 0.35  # of a prior run's progress bar: the hold-out run fills about as many frames again
+# measured on benchmarks/calibration.py (leave-one-actor-out, see the note of the calib branch):
+LONE_SCALE = 0.8  # a gap's error over its hold-out error, for a gap that vanishes alone (or briefly)
+PART_SCALE = 0.5  # a body part's estimate is the spread's unless the hold-out says worse than this
+PART_MIN_S = 1.0  # a group of gaps this long is a body part: the spread is calibrated there
+HOLDOUT_GROWTH = 1.0  # a test shorter than its gap: its error scaled by (length ratio)^this
+
+
+def combined(spread_q: float, test_error: float, gap_frames: int, test_frames: float, part: bool) -> float:
+    """The estimate from the spread (``expected_error``) and the gap's hold-out error.
+
+    Never lower when the hold-out error is higher (the estimate follows the local test): for a
+    lone or short gap it is ``LONE_SCALE`` x the test error (the spread says little there, the
+    test follows k and the weights); for a body part (``part``) the spread's estimate, raised
+    to ``PART_SCALE`` x the test error where that is higher.
+    """
+    err = test_error * max(1.0, gap_frames / max(test_frames, 1.0)) ** HOLDOUT_GROWTH
+    if part:
+        return float(max(spread_q, PART_SCALE * err))
+    return float(LONE_SCALE * err)
+
+
+def with_holdout(o: GapFill, measured, rate: float) -> GapFill:
+    """``o`` with its quality from the hold-out test (``holdout.Holdout``), when it has one
+    (a one-sided gap keeps the spread's: a test has both borders, the gap does not)."""
+    if measured is None or not o.params.get("two_borders", True):
+        return o
+    spread_q = float(o.params.get("quality_spread", o.quality or 0.0))
+    per_test = measured.frames / max(measured.tests, 1)
+    part = measured.together > 1 and measured.span >= PART_MIN_S * rate
+    q = combined(spread_q, measured.error, o.gap.frames, per_test, part)
+    params = dict(o.params, quality_holdout=measured.error, holdout_frames=per_test, tests=measured.tests)
+    what = f"RMS error of these prior settings on this pattern hidden nearby ({measured.tests} stretch(es))"
+    if part:
+        basis = f"{SPREAD_BASIS}; raised to {PART_SCALE:g} x the {what} where that is higher"
+    else:
+        basis = f"{LONE_SCALE:g} x the {what}, as calibrated leave-one-actor-out"
+    return replace(o, quality=q, quality_basis=basis, params=params)

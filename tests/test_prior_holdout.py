@@ -1,0 +1,109 @@
+"""The prior's quality estimate measured on the gaps' pattern hidden nearby (prior/holdout.py):
+it follows the settings (a setting that makes the local tests worse never lowers it), it never
+finds its own truth among the neighbours, and auto's test runs do not pay for it."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill, PriorTuning
+from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
+from mocapfill_gui.engine.prior import holdout, quality
+from mocapfill_gui.engine.prior.fill import run_prior
+
+
+@pytest.fixture(scope="module")
+def take():
+    from tests.conftest import TAKES, data_file
+
+    return labelled_only(FillContext.from_take(load_take(data_file(TAKES, "01_01.c3d"))))
+
+
+@pytest.fixture(scope="module")
+def scattered(take):
+    """Short scattered occlusions in the take's first 1500 frames (the estimate's weak point before)."""
+    part = replace(take, positions=take.positions[:1500].copy())
+    return cut_scattered(part, 0.03, 0.2, np.random.default_rng(7))
+
+
+def _fills(cut, **fields) -> dict[Gap, GapFill]:
+    out = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior", prior=None, **fields))
+    return {o.gap: o for o in out if isinstance(o, GapFill)}
+
+
+def test_estimate_is_monotone_in_the_holdout_error():
+    errs = np.geomspace(0.1, 500.0, 60)
+    for frames in (1, 5, 30, 120, 480):
+        for spread in (0.5, 5.0, 50.0):
+            for part in (False, True):
+                qs = [quality.combined(spread, e, frames, frames, part) for e in errs]
+                assert np.all(np.diff(qs) >= 0), (frames, spread, part)
+                assert qs[-1] > qs[0]
+
+
+@pytest.mark.slow
+def test_a_setting_that_makes_the_local_tests_worse_never_lowers_the_estimate(scattered):
+    # low smoothness and k = 4 make the prior's fills (and so its hidden-nearby tests) rougher
+    good, bad = _fills(scattered), _fills(scattered, k=4, w_smooth=10.0)
+    both = [g for g in good if g in bad and "quality_holdout" in good[g].params and "quality_holdout" in bad[g].params]
+    assert len(both) > 20
+    worse = [g for g in both if bad[g].params["quality_holdout"] > good[g].params["quality_holdout"]]
+    assert len(worse) > 5  # the setting did make some tests worse
+    for g in worse:
+        assert bad[g].quality >= good[g].quality, g
+    # and the estimate follows the true error over the gaps (median ratio within 0.5-2)
+    for fills in (good, bad):
+        ratio = [
+            np.linalg.norm(o.values - scattered.truth[g.start : g.stop, g.marker], axis=1).mean() / o.quality
+            for g, o in fills.items()
+        ]
+        assert 0.5 <= float(np.median(ratio)) <= 2.0
+
+
+def test_the_test_stretches_are_hidden_from_the_takes_own_frames(take):
+    # the take's own frames are the only prior: if a test stretch were still among them, its
+    # nearest neighbour would be itself and the measured error about zero
+    part = replace(take, positions=take.positions[:900].copy())
+    m = part.labels.index("LWRA")
+    gap = Gap(m, 450, 480)
+    part.positions[gap.start : gap.stop, m] = np.nan
+    got = holdout.measure(part, [gap], FillOptions(method="prior", prior=None), run_prior, lambda f, s: None, bool)
+    assert got[gap].tests == 2 and got[gap].frames == 2 * gap.frames and got[gap].together == 1
+    assert got[gap].error > 1.0  # mm: a real error, not a fill that found its own truth
+
+
+def test_values_only_runs_skip_the_holdout(take):
+    part = replace(take, positions=take.positions[:900].copy())
+    m = part.labels.index("LWRA")
+    gap = Gap(m, 450, 480)
+    part.positions[gap.start : gap.stop, m] = np.nan
+    opts = FillOptions(method="prior", prior=None)
+    (quick,) = fill_gaps(part, [gap], replace(opts, values_only=True))
+    (off,) = fill_gaps(part, [gap], replace(opts, prior_tuning=PriorTuning(holdout=False)))
+    (full,) = fill_gaps(part, [gap], opts)
+    assert isinstance(quick, GapFill) and isinstance(off, GapFill) and isinstance(full, GapFill)
+    assert "quality_holdout" not in quick.params and "quality_holdout" not in off.params
+    assert "quality_holdout" in full.params and "hidden nearby" in full.quality_basis
+    np.testing.assert_array_equal(full.values, off.values)  # the test changes the estimate, never the fill
+
+
+def test_partial_results_are_settled_only_with_their_final_estimate(take):
+    part = replace(take, positions=take.positions[:900].copy())
+    gaps = [Gap(part.labels.index(lab), 300 + 200 * i, 330 + 200 * i) for i, lab in enumerate(("LWRA", "RKNE"))]
+    for g in gaps:
+        part.positions[g.start : g.stop, g.marker] = np.nan
+    calls: list[tuple[list, list]] = []
+    out = run_prior(
+        part, gaps, FillOptions(method="prior", prior=None), lambda f, s: None, bool, lambda o, s: calls.append((o, s))
+    )
+    settled = [g for _, s in calls for g in s]
+    assert sorted(settled) == sorted(gaps) and not calls[0][1]  # nothing settled before the test ran
+    last = {o.gap: o for o in calls[-1][0]}
+    for o in out:
+        assert isinstance(o, GapFill) and last[o.gap].quality == o.quality
