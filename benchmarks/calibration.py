@@ -73,7 +73,15 @@ def main() -> int:
     ap.add_argument("--cases", type=int, default=1, help="cases per test take per row (default 1)")
     ap.add_argument("--seed", type=int, default=2011)
     ap.add_argument("--save", help="write every gap's record (setting, row, true, estimate) to this JSON file")
+    ap.add_argument("--load", help="print the tables of a JSON file written by --save (no fills)")
     args = ap.parse_args()
+    if args.load:
+        saved = json.loads(Path(args.load).read_text())
+        records = [tuple(r) for r in saved["records"]]
+        cpu = {(m, s): t for m, s, t in saved["cpu"]}
+        plan = [(m, s, {}) for m, s in dict.fromkeys((r[0], r[1]) for r in records)]
+        report(records, plan, list(dict.fromkeys(r[2] for r in records)), cpu)
+        return 0
     wanted = QUICK_ROWS if args.quick else ROWS
     selected = [(n, f) for n, f in rows() if n in wanted]
     if args.rows:
@@ -137,9 +145,38 @@ def report(records, plan, row_names, cpu) -> None:
         print_table(mine, settings)
         print()
         print_rows(mine, settings, row_names)
+    for name in dict.fromkeys(m for m, _, _ in plan):
+        print_monotone(records, name, [s for m, s, _ in plan if m == name])
     print("\n| method | setting | fill CPU s |\n|---|---|---|")
     for (m, s), t in cpu.items():
         print(f"| {m} | {s} | {t:.1f} |")
+
+
+def print_monotone(records, method, settings, base="k=32") -> None:
+    """Does the estimate follow the local test? Per setting against ``base``, over the gaps filled
+    in both: how many had their hold-out test error rise, and how many of those a lower estimate."""
+    by = {}
+    for m, s, _, _, _, _, e, x in records:
+        if m == method and "quality_holdout" in x and "take" in x:
+            by[s, x["take"], x["case"], x["marker"], x["start"]] = (x["quality_holdout"], e)
+    if base not in settings or not by:
+        return
+    print(f"\n{method}: the estimate against the local (hold-out) test, each setting against {base}\n")
+    print(
+        "| setting | gaps in both | test worse | of those, estimate lower | median test ratio | median estimate ratio |"
+    )
+    print("|---|---|---|---|---|---|")
+    for s in settings:
+        if s == base:
+            continue
+        pairs = [(v, by[(base, *key[1:])]) for key, v in by.items() if key[0] == s and (base, *key[1:]) in by]
+        if not pairs:
+            continue
+        worse = [(a, b) for a, b in pairs if a[0] > b[0]]
+        lower = sum(1 for a, b in worse if a[1] < b[1])
+        tr = np.median([a[0] / b[0] for a, b in pairs if b[0] > 0])
+        er = np.median([a[1] / b[1] for a, b in pairs if b[1] > 0])
+        print(f"| {s} | {len(pairs)} | {len(worse)} | {lower} | {tr:.2f} | {er:.2f} |")
 
 
 def print_table(records, settings) -> None:

@@ -47,6 +47,19 @@ def test_estimate_is_monotone_in_the_holdout_error():
                 assert qs[-1] > qs[0]
 
 
+def test_lone_gaps_follow_the_test_and_body_parts_keep_the_calibrated_spread():
+    g = Gap(0, 100, 340)
+    fill = GapFill(g, np.zeros((240, 3)), "prior", {"quality_spread": 40.0, "two_borders": True}, quality=40.0)
+    lone = quality.with_holdout(fill, holdout.Holdout(10.0, 480, 2, 1, 240), 120.0)
+    assert lone.quality == pytest.approx(quality.LONE_SCALE * 10.0) and lone.params["quality_holdout"] == 10.0
+    part = quality.with_holdout(fill, holdout.Holdout(10.0, 480, 2, 7, 240), 120.0)
+    assert part.quality == 40.0  # the test is better than the spread says: the spread's estimate stands
+    worse = quality.with_holdout(fill, holdout.Holdout(200.0, 480, 2, 7, 240), 120.0)
+    assert worse.quality == pytest.approx(quality.PART_SCALE * 200.0)
+    one_sided = replace(fill, params={"quality_spread": 40.0, "two_borders": False})
+    assert quality.with_holdout(one_sided, holdout.Holdout(10.0, 480, 2, 1, 240), 120.0).quality == 40.0
+
+
 @pytest.mark.slow
 def test_a_setting_that_makes_the_local_tests_worse_never_lowers_the_estimate(scattered):
     # low smoothness and k = 4 make the prior's fills (and so its hidden-nearby tests) rougher

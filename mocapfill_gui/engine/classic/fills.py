@@ -45,7 +45,13 @@ from mocapfill_gui.engine.classic.donors import (
     score_donors,
     side_frames,
 )
-from mocapfill_gui.engine.classic.quality import evidence, holdout_quality
+from mocapfill_gui.engine.classic.quality import (
+    RIGID_DRIFT_SHARE,
+    RIGID_SCATTER_S,
+    evidence,
+    holdout_quality,
+    rigid_quality,
+)
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
 MIN_SPLINE_SUPPORT = 2
@@ -366,11 +372,12 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
             f"{view.label(gap.marker)} is seen together with its donors in only {det['fit_frames']} frame(s) next to "
             f"the gap; at least {need} are needed to tell whether they move as one rigid segment"
         )
-    quality = float(np.hypot(rms, det["offset_drift"] / 2))
+    quality = rigid_quality(rms, det["offset_drift"], gap.frames, view.rate)
     basis = (
         f"RMS scatter of {view.label(gap.marker)} in the donors' rigid frame over the {det['fit_frames']} "
-        f"visible frames next to the gap, combined with half the change of its carried offset from one "
-        f"border to the other"
+        f"visible frames next to the gap (in part for a gap under {RIGID_SCATTER_S:g} s, which its borders "
+        f"hold), combined with {RIGID_DRIFT_SHARE:g} x the change of its carried offset from one border to the "
+        f"other, as calibrated"
     )
     det["fit_scatter"] = rms
     params = {"donor_chosen_by": chosen_by, **det}

@@ -6,6 +6,12 @@ stretches of the same length cut out of the visible data nearest the gap, where 
 is known. When the take has no visible stretch that long, the longest testable stretch is
 used and its error scaled up by the method's growth law (chord error grows with the
 square of the duration, a drifting offset roughly linearly); the basis text says so.
+
+Measured on benchmarks/calibration.py (every gap of its rows, fitted leave-one-actor-out):
+the hidden stretches' error runs ~1.25x above the real gaps' (median true / estimate 0.78-0.85
+for linear, pattern, spline), so the estimate is ``HOLDOUT_SCALE`` x it; the fitted factor was
+0.8-0.85 whichever actor was left out. A rigid fill is not tested this way (its donors'
+scatter is the measure, ``rigid_quality``).
 """
 
 from __future__ import annotations
@@ -19,6 +25,14 @@ from mocapfill_gui.engine.api import EVIDENCE_MAX_TESTS, Evidence, FillError, Lo
 from mocapfill_gui.engine.classic.donors import TakeView
 
 N_TESTS = 6  # hidden stretches per gap
+HOLDOUT_SCALE = 0.8
+# rigid: the scatter of the marker in its donors' frame sets the error of a long gap, but a short
+# one is held by its borders: the scatter counts in proportion to the gap's length up to
+# RIGID_SCATTER_S, and the change of the carried offset with RIGID_DRIFT_SHARE. Fitted leave-one-
+# actor-out (0.5-0.8 s and 0.75-1.25 power in the three folds): 39 % -> 69 % of the gaps within
+# 0.5-2x (before, scatter and half the drift: 59 % too cautious, short scattered gaps)
+RIGID_SCATTER_S = 0.67
+RIGID_DRIFT_SHARE = 0.25
 MIN_TEST_FRAMES = 3
 
 StretchFill = Callable[[int, int], np.ndarray]
@@ -124,18 +138,18 @@ def holdout_quality(
             keep.append(LocalTest(s, s + test_len, np.asarray(est, np.float32), float(np.sqrt(errs[-1])), where))
     if not errs:
         return None, f"not estimated: {method_words} could not be tested near the gap", {}
-    rms = float(np.sqrt(np.mean(errs)))
+    rms = HOLDOUT_SCALE * float(np.sqrt(np.mean(errs)))
     details = {"tests": len(errs), "test_frames": test_len}
     if test_len == length:
         basis = (
-            f"RMS error of {method_words} on {len(errs)} visible stretch(es) of the same length "
-            f"({length} frames) hidden from {view.label(marker)} near the gap"
+            f"{HOLDOUT_SCALE:g} x the RMS error of {method_words} on {len(errs)} visible stretch(es) of the same "
+            f"length ({length} frames) hidden from {view.label(marker)} near the gap, as calibrated"
         )
         return rms, basis, details
     scaled = rms * (length / test_len) ** growth
     basis = (
-        f"RMS error of {method_words} on {len(errs)} hidden visible stretch(es) of {test_len} frames "
-        f"(none as long as the gap's {length}), scaled by (length ratio)^{growth:g}; a rough estimate"
+        f"{HOLDOUT_SCALE:g} x the RMS error of {method_words} on {len(errs)} hidden visible stretch(es) of "
+        f"{test_len} frames (none as long as the gap's {length}), scaled by (length ratio)^{growth:g}; a rough estimate"
     )
     return float(scaled), basis, details
 
@@ -147,3 +161,10 @@ def evidence(method: str, tests: list[LocalTest], length: int) -> Evidence:
     n = tests[0].stop - tests[0].start
     note = "" if n == length else f"stretches of {n} frames (the gap has {length}); the estimate scales their error up"
     return Evidence(method, tuple(tests), note)
+
+
+def rigid_quality(scatter: float, drift: float, frames: int, rate: float) -> float:
+    """Estimated RMS error of a rigid fill from the marker's scatter in its donors' frame next to
+    the gap and the change of its carried offset across it (``RIGID_*`` above)."""
+    reach = min(1.0, frames / max(RIGID_SCATTER_S * rate, 1.0))
+    return float(np.hypot(scatter * reach, RIGID_DRIFT_SHARE * drift))

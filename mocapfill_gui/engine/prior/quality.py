@@ -20,8 +20,8 @@ says little about them (see the note of issue 9).
 So the estimate a user sees is measured too (``holdout.py``: the gaps' pattern hidden just
 before and just after, filled with the same settings): for a lone or short gap it is
 LONE_SCALE x that test error, for a body part the spread's estimate unless the test says
-worse (``combined``). Fitted leave-one-actor-out on benchmarks/calibration.py --quick:
-LONE_SCALE came out 0.8 whichever actor was left out; PART_SCALE 0.5 (body parts: 6 cuts,
+worse (``combined``). Fitted leave-one-actor-out on benchmarks/calibration.py --quick: LONE_SCALE
+came out 0.8, 0.8, 0.9 with each actor left out; PART_SCALE 0.45, 0.45, 0.1 (body parts: 6 cuts,
 too few to fit more than one constant). Short scattered gaps stay below 80 % within 0.5-2x:
 two tests of the same gap agree within 2x only 55 % of the time (the note of the calib
 branch), which bounds any estimate measured nearby.
@@ -74,8 +74,9 @@ SPREAD_BASIS = (
 HOLDOUT_SHARE = 0.35  # of a prior run's progress bar: the hold-out run fills about as many frames again
 # measured on benchmarks/calibration.py (leave-one-actor-out, see the note of the calib branch):
 LONE_SCALE = 0.8  # a gap's error over its hold-out error, for a gap that vanishes alone (or briefly)
-PART_SCALE = 0.5  # a body part's estimate is the spread's unless the hold-out says worse than this
-PART_MIN_S = 1.0  # a group of gaps this long is a body part: the spread is calibrated there
+PART_SCALE = 0.45  # a body part's estimate is the spread's unless the hold-out says worse than this
+PART_MIN_S = 1.0  # a group of PART_MIN_MARKERS gaps or more this long is a body part: the spread is calibrated
+PART_MIN_MARKERS = 3  # there (two scattered occlusions that overlap are not: the spread was 10x off for them)
 HOLDOUT_GROWTH = 1.0  # a test shorter than its gap: its error scaled by (length ratio)^this
 
 
@@ -100,7 +101,7 @@ def with_holdout(o: GapFill, measured, rate: float) -> GapFill:
         return o
     spread_q = float(o.params.get("quality_spread", o.quality or 0.0))
     per_test = measured.frames / max(measured.tests, 1)
-    part = measured.together > 1 and measured.span >= PART_MIN_S * rate
+    part = measured.together >= PART_MIN_MARKERS and measured.span >= PART_MIN_S * rate
     q = combined(spread_q, measured.error, o.gap.frames, per_test, part)
     params = dict(o.params, quality_holdout=measured.error, holdout_frames=per_test, tests=measured.tests)
     what = f"RMS error of these prior settings on this pattern hidden nearby ({measured.tests} stretch(es))"
