@@ -14,6 +14,7 @@ import pytest
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import AutoTuning, Evidence, FillContext, FillOptions, GapFill, LocalTest
+from mocapfill_gui.engine.classic.quality import HOLDOUT_SCALE
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import cut_markers, labelled_only
 from mocapfill_gui.review.session import History, ReviewSession, SetCandidates
@@ -76,7 +77,8 @@ def test_a_classic_hold_out_estimate_keeps_its_tests_and_rigid_none(wrist):
     (fill,) = fill_gaps(wrist.ctx, wrist.gaps, FillOptions(method="pattern"))
     ev = fill.evidence
     assert ev is not None and ev.method.startswith("pattern from ") and len(ev.tests) >= 3
-    assert fill.quality == pytest.approx(float(np.sqrt(np.mean([t.error**2 for t in ev.tests]))), rel=1e-9)
+    rms = float(np.sqrt(np.mean([t.error**2 for t in ev.tests])))
+    assert fill.quality == pytest.approx(HOLDOUT_SCALE * rms, rel=1e-9)  # as calibrated (classic/quality.py)
     t = ev.tests[0]
     gap = Gap(fill.gap.marker, t.start, t.stop)
     (again,) = fill_gaps(_hidden(wrist.ctx, gap), [gap], FillOptions(method="pattern", donors=fill.donors))

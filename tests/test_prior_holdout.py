@@ -103,6 +103,14 @@ def test_values_only_runs_skip_the_holdout(take):
     assert isinstance(quick, GapFill) and isinstance(off, GapFill) and isinstance(full, GapFill)
     assert "quality_holdout" not in quick.params and "quality_holdout" not in off.params
     assert "quality_holdout" in full.params and "hidden nearby" in full.quality_basis
+    # the tests behind the estimate go with the fill, for the review's overlay of local tests
+    assert full.evidence is not None and len(full.evidence.tests) == 2 and quick.evidence is None
+    for t in full.evidence.tests:
+        truth = part.positions[t.start : t.stop, m]
+        assert t.values.shape == (t.stop - t.start, 3) and np.isfinite(truth).all()
+        assert t.error == pytest.approx(np.sqrt(((t.values - truth) ** 2).sum(axis=1).mean()), rel=1e-3)
+    rms = np.sqrt(np.mean([t.error**2 for t in full.evidence.tests]))
+    assert full.params["quality_holdout"] == pytest.approx(rms, rel=1e-6)
     np.testing.assert_array_equal(full.values, off.values)  # the test changes the estimate, never the fill
 
 

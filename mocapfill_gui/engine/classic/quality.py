@@ -159,7 +159,9 @@ def evidence(method: str, tests: list[LocalTest], length: int) -> Evidence:
     if not tests:
         return Evidence(method, (), f"no visible stretch near the gap could be hidden and filled with {method}")
     n = tests[0].stop - tests[0].start
-    note = "" if n == length else f"stretches of {n} frames (the gap has {length}); the estimate scales their error up"
+    note = f"the estimate is {HOLDOUT_SCALE:g} x their RMS error, as calibrated"
+    if n != length:
+        note = f"stretches of {n} frames (the gap has {length}); the estimate scales their error up"
     return Evidence(method, tuple(tests), note)
 
 

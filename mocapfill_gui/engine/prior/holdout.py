@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, FillOutcome, GapFill, Progress
+from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, FillOutcome, GapFill, LocalTest, Progress
 from mocapfill_gui.engine.grouping import Group, group_gaps, place_tests
 from mocapfill_gui.engine.prior.reuse import resolved
 
@@ -38,6 +38,7 @@ class Holdout:
     tests: int
     together: int
     span: int
+    fills: tuple[LocalTest, ...] = ()  # the test fills themselves, for the review's overlay
 
 
 def place(ctx: FillContext, groups: list[Group]) -> list[tuple[int, list[Gap]]]:
@@ -70,20 +71,27 @@ def measure(
     opts = resolved(test_ctx, replace(options, values_only=True))
     outs = {o.gap: o for o in run(test_ctx, flat, opts, progress, cancel)}
     sums: dict[tuple[int, int], list[float]] = {}  # (group, marker) -> [squared error, frames, tests]
+    kept: dict[tuple[int, int], list[LocalTest]] = {}
     for i, tests in placed:
         for t in tests:
             o = outs.get(t)
             if not isinstance(o, GapFill):
                 continue
             d = o.values - ctx.positions[t.start : t.stop, t.marker]
+            sq = float((d**2).sum())
             acc = sums.setdefault((i, t.marker), [0.0, 0.0, 0.0])
-            acc[0] += float((d**2).sum())
+            acc[0] += sq
             acc[1] += t.frames
             acc[2] += 1
+            where = f"hold-out {'before' if t.start < groups[i].start else 'after'} the gap"
+            kept.setdefault((i, t.marker), []).append(
+                LocalTest(t.start, t.stop, np.asarray(o.values, np.float32), float(np.sqrt(sq / t.frames)), where)
+            )
     out: dict[Gap, Holdout] = {}
     for i, gr in enumerate(groups):
         for g in gr.gaps:
             a = sums.get((i, g.marker))
             if a is not None and a[1] > 0:
-                out[g] = Holdout(float(np.sqrt(a[0] / a[1])), int(a[1]), int(a[2]), len(gr.gaps), gr.span)
+                err = float(np.sqrt(a[0] / a[1]))
+                out[g] = Holdout(err, int(a[1]), int(a[2]), len(gr.gaps), gr.span, tuple(kept[i, g.marker]))
     return out

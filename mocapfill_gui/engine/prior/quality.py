@@ -33,7 +33,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from mocapfill_gui.engine.api import GapFill
+from mocapfill_gui.engine.api import Evidence, GapFill
 
 SCALE = 1.404
 K_POWER = 0.550
@@ -71,6 +71,7 @@ SPREAD_BASIS = (
     "faded towards the gap's known borders (RMS over the gap), as calibrated leave-one-actor-out"
 )
 
+METHOD_WORDS = "prior (same settings)"
 HOLDOUT_SHARE = 0.35  # of a prior run's progress bar: the hold-out run fills about as many frames again
 # measured on benchmarks/calibration.py (leave-one-actor-out, see the note of the calib branch):
 LONE_SCALE = 0.8  # a gap's error over its hold-out error, for a gap that vanishes alone (or briefly)
@@ -109,4 +110,8 @@ def with_holdout(o: GapFill, measured, rate: float) -> GapFill:
         basis = f"{SPREAD_BASIS}; raised to {PART_SCALE:g} x the {what} where that is higher"
     else:
         basis = f"{LONE_SCALE:g} x the {what}, as calibrated leave-one-actor-out"
-    return replace(o, quality=q, quality_basis=basis, params=params)
+    note = "" if part else f"the estimate is {LONE_SCALE:g} x their RMS error"
+    if part and q == spread_q:
+        note = "the estimate is the neighbours' spread: these tests did not say worse"
+    evidence = Evidence(METHOD_WORDS, measured.fills, note)
+    return replace(o, quality=q, quality_basis=basis, params=params, evidence=evidence)
