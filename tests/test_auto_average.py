@@ -56,8 +56,13 @@ def test_auto_blends_prior_and_rigid_on_a_wrist_and_records_the_weights():
     assert set(weights) == {"prior", "rigid"} and abs(sum(weights.values()) - 1) < 0.01
     assert mixed.params["scores"]["average"] < min(mixed.params["scores"][m] for m in weights)
     err_single, err_mixed = score(cut, [single]).rmse, score(cut, [mixed]).rmse
-    print(f"LWRA 1 s: {single.method} {err_single:.1f} mm, blend {err_mixed:.1f} mm")
-    assert err_mixed < err_single
+    members = {m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m))).rmse for m in weights}
+    print(f"LWRA 1 s: {single.method} {err_single:.1f} mm, blend {err_mixed:.1f} mm, members {members}")
+    # the blend beats its worse member clearly and is as good as the best single choice: since the
+    # calibration branch rigid's estimate is honest for this 1 s gap, so auto alone picks rigid
+    # (8.3 mm; it picked prior at 13.8 before) and the blend lands beside it (8.4 mm; 8.7 before)
+    assert err_mixed < 0.8 * max(members.values())
+    assert err_mixed < 1.05 * err_single
 
 
 @pytest.mark.slow
