@@ -10,7 +10,8 @@ the estimate does not drop when a setting makes the error grow (the median estim
 the median error). The CPU seconds each method's fills took are printed too.
 
     python benchmarks/calibration.py [--quick] [--methods prior,auto,...] [--rows one,arms,...]
-                                     [--cases N] [--save OUT.json]
+                                     [--cases N] [--save OUT.json] [--load OUT.json]
+    python benchmarks/calibration.py --agreement   # what bounds it for short gaps (see agreement())
 """
 
 from __future__ import annotations
@@ -74,7 +75,12 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=2011)
     ap.add_argument("--save", help="write every gap's record (setting, row, true, estimate) to this JSON file")
     ap.add_argument("--load", help="print the tables of a JSON file written by --save (no fills)")
+    ap.add_argument(
+        "--agreement", action="store_true", help="only: how often the prior's two hold-out tests of a gap agree"
+    )
     args = ap.parse_args()
+    if args.agreement:
+        return agreement(args.seed)
     if args.load:
         saved = json.loads(Path(args.load).read_text())
         records = [tuple(r) for r in saved["records"]]
@@ -129,6 +135,37 @@ def main() -> int:
     if args.save:
         Path(args.save).write_text(json.dumps({"records": records, "cpu": [[m, s, t] for (m, s), t in cpu.items()]}))
     report(records, plan, [n for n, _ in selected], cpu)
+    return 0
+
+
+def agreement(seed: int) -> int:
+    """What bounds an estimate measured near a short gap: the prior's test just before and its
+    test just after the same gap (same settings, same length), filled separately, compared."""
+    from mocapfill_gui.engine.prior import holdout
+    from mocapfill_gui.engine.prior.fill import run_prior
+
+    name, make = next((n, f) for n, f in rows() if n == "scattered")
+    pairs = []
+    for ti, tname in enumerate(TEST_TAKES):
+        ctx = labelled_only(FillContext.from_take(load_take(TAKES / tname)))
+        prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[tname]]
+        cut = make(ctx, np.random.default_rng([seed, ti, 0, zlib.crc32(name.encode())]))
+        opts = FillOptions(method="prior", prior=prior)
+        quiet = lambda f, s: None  # noqa: E731
+        got = [holdout.measure(cut.ctx, cut.gaps, opts, run_prior, quiet, bool, (side,)) for side in (-1, 1)]
+        for g in cut.gaps:
+            a, b = got[0].get(g), got[1].get(g)
+            if a and b and a.frames == b.frames == g.frames:
+                pairs.append((g.frames, a.error / max(b.error, 1e-12)))
+        print(f"  done: {tname}", file=sys.stderr, flush=True)
+    print("| gap length (frames) | gaps | the two tests within 2x of each other | log-sd of their ratio |")
+    print("|---|---|---|---|")
+    for lo, hi in ((1, 4), (4, 12), (12, 48), (48, 10**9), (1, 10**9)):
+        r = np.array([x for n, x in pairs if lo <= n < hi])
+        if r.size:
+            words = "all" if (lo, hi) == (1, 10**9) else (f"{lo}-{hi - 1}" if hi < 10**9 else f">= {lo}")
+            inside = np.mean((r >= 0.5) & (r <= 2))
+            print(f"| {words} | {r.size} | {100 * inside:.0f} % | {np.std(np.log(r)):.2f} |")
     return 0
 
 

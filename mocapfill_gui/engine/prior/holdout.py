@@ -41,11 +41,11 @@ class Holdout:
     fills: tuple[LocalTest, ...] = ()  # the test fills themselves, for the review's overlay
 
 
-def place(ctx: FillContext, groups: list[Group]) -> list[tuple[int, list[Gap]]]:
-    """(group index, its test gaps) on every side in ``SIDES``; no two tests share a marker's samples."""
+def place(ctx: FillContext, groups: list[Group], sides: tuple[int, ...] = SIDES) -> list[tuple[int, list[Gap]]]:
+    """(group index, its test gaps) on every side in ``sides``; no two tests share a marker's samples."""
     visible = ~np.isnan(ctx.positions).any(axis=2)
     out: list[tuple[int, list[Gap]]] = []
-    for side in SIDES:
+    for side in sides:
         for i, tests in place_tests(groups, visible, side).items():
             out.append((i, tests))
             for t in tests:  # a later side keeps clear of these and of their visible borders
@@ -54,13 +54,19 @@ def place(ctx: FillContext, groups: list[Group]) -> list[tuple[int, list[Gap]]]:
 
 
 def measure(
-    ctx: FillContext, gaps: list[Gap], options: FillOptions, run: Runner, progress: Progress, cancel: Cancel
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    run: Runner,
+    progress: Progress,
+    cancel: Cancel,
+    sides: tuple[int, ...] = SIDES,
 ) -> dict[Gap, Holdout]:
     """Each gap's hold-out error (gaps whose pattern fits nowhere nearby are left out).
 
     Raises what ``run`` raises (``Cancelled``, ``PriorError``)."""
     groups = group_gaps(gaps)
-    placed = place(ctx, groups)
+    placed = place(ctx, groups, sides)
     flat = [t for _, ts in placed for t in ts]
     if not flat:
         return {}
