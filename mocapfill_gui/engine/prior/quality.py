@@ -23,7 +23,7 @@ LONE_SCALE x that test error, for a body part the spread's estimate unless the t
 worse (``combined``). Fitted leave-one-actor-out on benchmarks/calibration.py --quick: LONE_SCALE
 came out 0.8, 0.8, 0.9 with each actor left out; PART_SCALE 0.45, 0.45, 0.1 (body parts: 6 cuts,
 too few to fit more than one constant). Short scattered gaps stay below 80 % within 0.5-2x:
-two tests of the same gap agree within 2x only 55 % of the time (the note of the calib
+two tests of the same gap agree within 2x only 54 % of the time (the note of the calib
 branch), which bounds any estimate measured nearby.
 """
 
