@@ -114,7 +114,7 @@ def test_values_only_runs_skip_the_holdout(take):
     np.testing.assert_array_equal(full.values, off.values)  # the test changes the estimate, never the fill
 
 
-def test_partial_results_are_settled_only_with_their_final_estimate(take):
+def test_partial_results_come_once_with_their_final_estimate(take):
     part = replace(take, positions=take.positions[:900].copy())
     gaps = [Gap(part.labels.index(lab), 300 + 200 * i, 330 + 200 * i) for i, lab in enumerate(("LWRA", "RKNE"))]
     for g in gaps:
@@ -123,8 +123,9 @@ def test_partial_results_are_settled_only_with_their_final_estimate(take):
     out = run_prior(
         part, gaps, FillOptions(method="prior", prior=None), lambda f, s: None, bool, lambda o, s: calls.append((o, s))
     )
-    settled = [g for _, s in calls for g in s]
-    assert sorted(settled) == sorted(gaps) and not calls[0][1]  # nothing settled before the test ran
-    last = {o.gap: o for o in calls[-1][0]}
+    # one hand-over, with the measured estimate: a candidate whose estimate changed later would
+    # be two undo steps in the review ("Fill", then "Refine" of the same values)
+    assert len(calls) == 1 and sorted(calls[0][1]) == sorted(gaps)
+    handed = {o.gap: o for o in calls[0][0]}
     for o in out:
-        assert isinstance(o, GapFill) and last[o.gap].quality == o.quality
+        assert isinstance(o, GapFill) and handed[o.gap] is o and "quality_holdout" in o.params

@@ -462,8 +462,8 @@ def run_prior(
 
     Raises ``PriorError`` when the prior itself cannot be used (names the file), and
     ``Cancelled`` as soon as ``cancel()`` is true. Each solve unit's fills go to ``partial``
-    as soon as they exist; their quality is final once the hold-out test (holdout.py) has
-    measured the same settings on the gaps' pattern hidden nearby.
+    as soon as they exist, or, when the hold-out test (holdout.py) measures the estimate, once
+    it has: a candidate whose estimate changed afterwards would be two steps to undo.
     """
     if not gaps:
         return []
@@ -537,6 +537,11 @@ def _run_prior(
         for o in outs:
             done[o.gap] = o
         if partial is not None:
-            partial(outs, [o.gap for o in outs] if settle else [o.gap for o in outs if not isinstance(o, GapFill)])
+            if settle:
+                partial(outs, [o.gap for o in outs])
+            else:  # fills wait for their measured estimate (one step for the review to undo), refusals are final
+                refused = [o for o in outs if not isinstance(o, GapFill)]
+                if refused:
+                    partial(refused, [o.gap for o in refused])
         at += weight[i]
     return [done[g] for g in gaps]
