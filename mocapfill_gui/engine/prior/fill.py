@@ -540,7 +540,7 @@ def _run_prior(
             if settle:
                 partial(outs, [o.gap for o in outs])
             else:  # fills wait for their measured estimate (one step for the review to undo), refusals are final
-                refused = [o for o in outs if not isinstance(o, GapFill)]
+                refused: list[FillOutcome] = [o for o in outs if not isinstance(o, GapFill)]
                 if refused:
                     partial(refused, [o.gap for o in refused])
         at += weight[i]
