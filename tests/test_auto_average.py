@@ -58,11 +58,10 @@ def test_auto_blends_prior_and_rigid_on_a_wrist_and_records_the_weights():
     err_single, err_mixed = score(cut, [single]).rmse, score(cut, [mixed]).rmse
     members = {m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m))).rmse for m in weights}
     print(f"LWRA 1 s: {single.method} {err_single:.1f} mm, blend {err_mixed:.1f} mm, members {members}")
-    # the blend beats its worse member clearly and is as good as the best single choice: since the
-    # calibration branch rigid's estimate is honest for this 1 s gap, so auto alone picks rigid
-    # (8.3 mm; it picked prior at 13.8 before) and the blend lands beside it (8.4 mm; 8.7 before)
+    # the blend beats its worse member clearly and the single choice (auto alone: prior, 13.8 mm;
+    # blend 8.7; auto weighs the classic methods' uncalibrated estimates, auto_score._comparable)
     assert err_mixed < 0.8 * max(members.values())
-    assert err_mixed < 1.05 * err_single
+    assert err_mixed < err_single
 
 
 @pytest.mark.slow

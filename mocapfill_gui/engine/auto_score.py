@@ -30,12 +30,23 @@ def rmse_by_marker(outcomes: Mapping[Gap, FillOutcome], tests: list[Gap], truth:
     return out
 
 
+def _comparable(o: GapFill) -> float | None:
+    """A method's own estimate as auto weighs it: the classic methods' figure before their
+    calibration (``quality_uncalibrated``), which sits beside auto's raw test errors. With the
+    calibrated figures auto chose worse (benchmarks/accuracy.py, 9 cases a row: left leg 4 s
+    159.3 -> 185.4 mm, head 4 s 39.8 -> 43.4, scattered 35.6 -> 36.1); the user is shown the
+    calibrated one."""
+    raw = o.params.get("quality_uncalibrated")
+    return float(raw) if raw is not None else o.quality
+
+
 def own_estimate(outcomes: Mapping[Gap, FillOutcome], gaps: list[Gap]) -> float:
     """Frame-weighted RMS of a method's own quality estimates; inf when it cannot fill a gap."""
     outs = [o for o in (outcomes.get(g) for g in gaps) if isinstance(o, GapFill)]
     if len(outs) < len(gaps):
         return float("inf")
-    q = [(o.quality, o.gap.frames) for o in outs if o.quality is not None and np.isfinite(o.quality)]
+    pairs = [(_comparable(o), o.gap.frames) for o in outs]
+    q = [(v, n) for v, n in pairs if v is not None and np.isfinite(v)]
     if not q:
         return float("nan")
     return float(np.sqrt(sum(v * v * n for v, n in q) / sum(n for _, n in q)))

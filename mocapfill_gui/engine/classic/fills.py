@@ -51,6 +51,7 @@ from mocapfill_gui.engine.classic.quality import (
     evidence,
     holdout_quality,
     rigid_quality,
+    rigid_uncalibrated,
 )
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
@@ -396,6 +397,7 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         f"other, as calibrated"
     )
     det["fit_scatter"] = rms
+    det["quality_uncalibrated"] = rigid_uncalibrated(rms, det["offset_drift"])
     params = {"donor_chosen_by": chosen_by, **det}
     return _result(gap, values, "rigid", params, tuple(view.label(m) for m in donors), quality, basis)
 

@@ -153,7 +153,8 @@ def holdout_quality(
     if not errs:
         return None, f"not estimated: {method_words} could not be tested near the gap", {}
     rms = HOLDOUT_SCALE * float(np.sqrt(np.mean(errs)))
-    details = {"tests": len(errs), "test_frames": test_len}
+    # auto compares methods on the uncalibrated figure: it sits beside its own (raw) test errors
+    details = {"tests": len(errs), "test_frames": test_len, "quality_uncalibrated": rms / HOLDOUT_SCALE}
     if test_len == length:
         basis = (
             f"{HOLDOUT_SCALE:g} x the RMS error of {method_words} on {len(errs)} visible stretch(es) of the same "
@@ -161,6 +162,7 @@ def holdout_quality(
         )
         return rms, basis, details
     scaled = rms * (length / test_len) ** growth
+    details["quality_uncalibrated"] = scaled / HOLDOUT_SCALE
     basis = (
         f"{HOLDOUT_SCALE:g} x the RMS error of {method_words} on {len(errs)} hidden visible stretch(es) of "
         f"{test_len} frames (none as long as the gap's {length}), scaled by (length ratio)^{growth:g}; a rough estimate"
@@ -177,6 +179,12 @@ def evidence(method: str, tests: list[LocalTest], length: int) -> Evidence:
     if n != length:
         note = f"stretches of {n} frames (the gap has {length}); the estimate scales their error up"
     return Evidence(method, tuple(tests), note)
+
+
+def rigid_uncalibrated(scatter: float, drift: float) -> float:
+    """The rigid estimate before calibration (scatter and half the drift): what auto's selection
+    was measured with; with the calibrated figure auto chose worse (left leg 4 s 159 -> 185 mm)."""
+    return float(np.hypot(scatter, drift / 2))
 
 
 def rigid_quality(scatter: float, drift: float, frames: int, rate: float) -> float:
