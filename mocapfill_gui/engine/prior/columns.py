@@ -19,7 +19,9 @@ from mocapfill_gui.engine.prior.database import Chunk, PriorDatabase
 KEEP = 0.5  # share of the poses having the targets that must survive every added feature
 MIN_ROWS = 64  # fewer eligible poses than this: the search is not worth making
 
-_COMPLETE: BuildCache[tuple, np.ndarray] = BuildCache(max_items=256)
+_COMPLETE: BuildCache[tuple, np.ndarray] = BuildCache(
+    max_items=8192
+)  # (M,) bools per chunk; a 1M-frame database has 323 chunks
 
 
 def _complete_columns(chunk: Chunk) -> np.ndarray:

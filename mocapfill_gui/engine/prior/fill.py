@@ -33,6 +33,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
+from mocapfill_gui.engine.grouping import group_gaps
 from mocapfill_gui.engine.prior import columns, distances, holdout, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
@@ -524,11 +525,15 @@ def run_prior(
     """
     if not gaps:
         return []
-    if options.values_only or not options.prior_tuning.holdout:
+    # body parts keep the spread's estimate (calibrated there; the hold-out changed no share
+    # leave-one-actor-out and doubled a body part's fill time: 2 s both arms against 1M frames,
+    # warm, 0.29 -> 1.11 s), so they are filled and handed over as before
+    lone = {g for gr in group_gaps(gaps) if not quality.is_body_part(len(gr.gaps), gr.span, ctx.rate) for g in gr.gaps}
+    if options.values_only or not options.prior_tuning.holdout or not lone:
         return _run_prior(ctx, gaps, options, progress, cancel, partial, settle=True)
     fill_share = 1.0 - quality.HOLDOUT_SHARE
     out = _run_prior(ctx, gaps, options, scaled(progress, 0.0, fill_share), cancel, partial, settle=False)
-    filled = [o.gap for o in out if isinstance(o, GapFill)]
+    filled = [o.gap for o in out if isinstance(o, GapFill) and o.gap in lone]
     measured = holdout.measure(
         ctx,
         filled,

@@ -81,6 +81,11 @@ PART_MIN_MARKERS = 3  # there (two scattered occlusions that overlap are not: th
 HOLDOUT_GROWTH = 1.0  # a test shorter than its gap: its error scaled by (length ratio)^this
 
 
+def is_body_part(together: int, span: int, rate: float) -> bool:
+    """A group of gaps whose error the neighbours' spread estimates well (no hold-out needed)."""
+    return together >= PART_MIN_MARKERS and span >= PART_MIN_S * rate
+
+
 def combined(spread_q: float, test_error: float, gap_frames: int, test_frames: float, part: bool) -> float:
     """The estimate from the spread (``expected_error``) and the gap's hold-out error.
 
@@ -102,7 +107,7 @@ def with_holdout(o: GapFill, measured, rate: float) -> GapFill:
         return o
     spread_q = float(o.params.get("quality_spread", o.quality or 0.0))
     per_test = measured.frames / max(measured.tests, 1)
-    part = measured.together >= PART_MIN_MARKERS and measured.span >= PART_MIN_S * rate
+    part = is_body_part(measured.together, measured.span, rate)
     q = combined(spread_q, measured.error, o.gap.frames, per_test, part)
     params = dict(o.params, quality_holdout=measured.error, holdout_frames=per_test, tests=measured.tests)
     what = f"RMS error of these prior settings on this pattern hidden nearby ({measured.tests} stretch(es))"
