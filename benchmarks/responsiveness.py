@@ -137,8 +137,8 @@ def million_rows(work: Path) -> list[tuple[str, str, float, str]]:
     from mocapfill_gui.engine.api import Cancelled, FillOptions
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at
-    from mocapfill_gui.engine.prior.storage import load_database
     from mocapfill_gui.engine.prior.neighbours import CACHE
+    from mocapfill_gui.engine.prior.storage import load_database
 
     path = work / "db_1m"
     env = dict(os.environ, PYTHONPATH=str(REPO))

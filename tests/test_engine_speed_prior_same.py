@@ -207,7 +207,9 @@ def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monke
     cut = cut_at(ctx, [ctx.labels.index(m) for m in markers], 1200, 1440)
     scattered = cut_scattered(cut.ctx, 0.02, 0.3, np.random.default_rng(2))
     prior = [str(take_path(n)) for n in ("85_02.c3d", "85_12.c3d")]
-    opts = FillOptions(method="prior", prior=prior, neighbour_poses=False, w_skeleton=w_skeleton)
+    # the hold-out's estimate is a second solve's error: it would carry the rounding into the quality
+    tuning = replace(FillOptions().prior_tuning, holdout=False)
+    opts = FillOptions(method="prior", prior=prior, neighbour_poses=False, w_skeleton=w_skeleton, prior_tuning=tuning)
     gaps = cut.gaps + [g for g in scattered.gaps if g.marker not in {x.marker for x in cut.gaps}]
     run = lambda: fill.run_prior(scattered.ctx, gaps, opts, lambda f, s: None, lambda: False)  # noqa: E731
     fast = run()
