@@ -33,7 +33,6 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
-from mocapfill_gui.engine.grouping import group_gaps
 from mocapfill_gui.engine.prior import columns, distances, holdout, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
@@ -50,7 +49,7 @@ from mocapfill_gui.engine.prior.estimate import (
 )
 from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
 from mocapfill_gui.engine.prior.resolve import resolve_prior
-from mocapfill_gui.engine.prior.synthesis import BORDER, Run, solve_unit
+from mocapfill_gui.engine.prior.synthesis import BORDER, Run, finite_run, solve_unit
 
 METHOD = "prior"
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
@@ -139,12 +138,6 @@ def _pose_taper(n: int, has_before: bool, has_after: bool, options: FillOptions)
     return options.w_pose * np.clip(dist / ramp, 0.0, 1.0) ** 2
 
 
-def _finite_run(samples: np.ndarray) -> np.ndarray:
-    """The leading samples up to the first missing one."""
-    ok = np.isfinite(samples).all(axis=1)
-    return samples[: int(np.argmin(ok)) if not ok.all() else len(ok)]
-
-
 def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[Run, np.ndarray]:
     """The quadratic energy of one gap (``synthesis.Run``) and the offsets (n, 3) applied to its targets."""
     lo = int(est.frames[0])
@@ -158,8 +151,8 @@ def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillO
     vel = np.full((n + 2, 3), np.nan)
     vel[inside] = est.vel[ext[inside], s]
     step = 0.5 * (vel[1:] + vel[:-1]) / p.rate + np.diff(offs, axis=0)  # wanted step into each frame
-    before = _finite_run(p.local[max(g.start - BORDER, 0) : g.start, col][::-1])[::-1]
-    after = _finite_run(p.local[g.stop : g.stop + BORDER, col])
+    before = finite_run(p.local[max(g.start - BORDER, 0) : g.start, col][::-1])[::-1]
+    after = finite_run(p.local[g.stop : g.stop + BORDER, col])
     weights = _pose_taper(n, len(before) > 0, len(after) > 0, options)
     sigma = float(options.prior_tuning.confidence)
     if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
@@ -525,24 +518,20 @@ def run_prior(
     """
     if not gaps:
         return []
-    # body parts keep the spread's estimate (calibrated there; the hold-out changed no share
-    # leave-one-actor-out and doubled a body part's fill time: 2 s both arms against 1M frames,
-    # warm, 0.29 -> 1.11 s), so they are filled and handed over as before
-    lone = {g for gr in group_gaps(gaps) if not quality.is_body_part(len(gr.gaps), gr.span, ctx.rate) for g in gr.gaps}
+    lone = holdout.lone_gaps(ctx, gaps)  # body parts are filled and handed over as before
     if options.values_only or not options.prior_tuning.holdout or not lone:
         return _run_prior(ctx, gaps, options, progress, cancel, partial, settle=True)
     fill_share = 1.0 - quality.HOLDOUT_SHARE
     out = _run_prior(ctx, gaps, options, scaled(progress, 0.0, fill_share), cancel, partial, settle=False)
-    filled = [o.gap for o in out if isinstance(o, GapFill) and o.gap in lone]
-    measured = holdout.measure(
+    out = holdout.settle(
         ctx,
-        filled,
+        out,
+        lone,
         options,
         lambda c, g, o, p, x: _run_prior(c, g, o, p, x, None, settle=True),
         scaled(progress, fill_share, 1.0, "measuring the fill on the same pattern hidden nearby: "),
         cancel,
     )
-    out = [quality.with_holdout(o, measured.get(o.gap), ctx.rate) if isinstance(o, GapFill) else o for o in out]
     if partial is not None:
         partial([o for o in out if isinstance(o, GapFill)], list(gaps))
     return out

@@ -18,9 +18,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, FillOutcome, GapFill, LocalTest, Progress
 from mocapfill_gui.engine.grouping import Group, group_gaps, place_tests
+from mocapfill_gui.engine.prior import quality
+from mocapfill_gui.engine.prior.neighbours import NoNeighbours
 from mocapfill_gui.engine.prior.reuse import resolved
 
 SIDES = (-1, 1)  # one test stretch just before each group, one just after
@@ -101,3 +104,31 @@ def measure(
                 err = float(np.sqrt(a[0] / a[1]))
                 out[g] = Holdout(err, int(a[1]), int(a[2]), len(gr.gaps), gr.span, tuple(kept[i, g.marker]))
     return out
+
+
+def lone_gaps(ctx: FillContext, gaps: list[Gap]) -> set[Gap]:
+    """The gaps the hold-out measures: not body parts, whose spread estimate is calibrated (the
+    hold-out changed no share there leave-one-actor-out and doubled their fill time: 2 s both
+    arms against 1M frames, warm, 0.29 -> 1.11 s)."""
+    groups = group_gaps(gaps)
+    return {g for gr in groups if not quality.is_body_part(len(gr.gaps), gr.span, ctx.rate) for g in gr.gaps}
+
+
+def settle(
+    ctx: FillContext,
+    out: list[FillOutcome],
+    lone: set[Gap],
+    options: FillOptions,
+    run: Runner,
+    progress: Progress,
+    cancel: Cancel,
+) -> list[FillOutcome]:
+    """``out`` with the lone gaps' estimates measured. The tests hide more of the take than the
+    fill did; where that leaves no usable pose (a take with no complete frame, filled from its
+    own partial frames), the fills keep the spread's estimate rather than fail."""
+    filled = [o.gap for o in out if isinstance(o, GapFill) and o.gap in lone]
+    try:
+        measured = measure(ctx, filled, options, run, progress, cancel)
+    except (NoNeighbours, MocapfillError):
+        measured = {}
+    return [quality.with_holdout(o, measured.get(o.gap), ctx.rate) if isinstance(o, GapFill) else o for o in out]

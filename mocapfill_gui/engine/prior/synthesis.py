@@ -75,6 +75,12 @@ SMOOTH_STENCIL = (np.array([0, 1, 2]), np.array([1.0, -2.0, 1.0]))  # x[j] - 2 x
 BANDS = 3  # the normal matrix is pentadiagonal: the diagonal and two above it
 
 
+def finite_run(samples: np.ndarray) -> np.ndarray:
+    """The leading samples up to the first missing one (a run's known border samples)."""
+    ok = np.isfinite(samples).all(axis=1)
+    return samples[: int(np.argmin(ok)) if not ok.all() else len(ok)]
+
+
 def quadratic(run: Run, w_motion: float, w_smooth: float) -> tuple[np.ndarray, np.ndarray]:
     """Normal equations of the run's quadratic energy, E = sum_c x_c'Hx_c - 2 g_c'x_c + const:
     H as its upper bands (BANDS, T) (``bands[d, i]`` = H[i, i + d]) and g (T, 3).
