@@ -129,3 +129,17 @@ def test_partial_results_come_once_with_their_final_estimate(take):
     handed = {o.gap: o for o in calls[0][0]}
     for o in out:
         assert isinstance(o, GapFill) and handed[o.gap] is o and "quality_holdout" in o.params
+
+
+def test_one_gap_of_a_hidden_body_part_asked_alone_is_still_a_body_part(take):
+    """Refilling one gap of a vanished arm alone (the review's modifier fill) must not test it
+    with the rest of the arm in view: the take's co-vanishing gaps decide, not the gaps asked."""
+    from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at
+
+    arm = cut_at(take, [take.labels.index(m) for m in BODY_PARTS["left arm"]], 1200, 1440)
+    one = [g for g in arm.gaps if g.marker == take.labels.index("LWRA")]
+    assert len(one) == 1 and len(arm.gaps) >= 3
+    assert holdout.lone_gaps(arm.ctx, one) == set()  # part of a body part: the spread's estimate
+    assert holdout.lone_gaps(arm.ctx, arm.gaps) == set()
+    lone = cut_at(take, [take.labels.index("LWRA")], 1200, 1320)
+    assert holdout.lone_gaps(lone.ctx, lone.gaps) == set(lone.gaps)

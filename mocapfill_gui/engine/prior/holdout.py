@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
-from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.gaps import Gap, find_gaps
 from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, FillOutcome, GapFill, LocalTest, Progress
 from mocapfill_gui.engine.grouping import Group, group_gaps, place_tests
 from mocapfill_gui.engine.prior import quality
@@ -109,9 +109,14 @@ def measure(
 def lone_gaps(ctx: FillContext, gaps: list[Gap]) -> set[Gap]:
     """The gaps the hold-out measures: not body parts, whose spread estimate is calibrated (the
     hold-out changed no share there leave-one-actor-out and doubled their fill time: 2 s both
-    arms against 1M frames, warm, 0.29 -> 1.11 s)."""
-    groups = group_gaps(gaps)
-    return {g for gr in groups if not quality.is_body_part(len(gr.gaps), gr.span, ctx.rate) for g in gr.gaps}
+    arms against 1M frames, warm, 0.29 -> 1.11 s). A body part is judged on what vanished
+    together in the take, not on the gaps asked for: one gap of a hidden arm refilled alone would
+    otherwise be tested with the rest of the arm in view, an easier test than its real gap."""
+    asked = set(gaps)
+    whole = group_gaps(sorted(asked | set(find_gaps(ctx.positions).gaps), key=lambda g: (g.start, g.marker)))
+    return {
+        g for gr in whole if not quality.is_body_part(len(gr.gaps), gr.span, ctx.rate) for g in gr.gaps if g in asked
+    }
 
 
 def settle(
