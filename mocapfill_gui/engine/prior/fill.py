@@ -518,8 +518,9 @@ def run_prior(
     """
     if not gaps:
         return []
-    lone = holdout.lone_gaps(ctx, gaps)  # body parts are filled and handed over as before
-    if options.values_only or not options.prior_tuning.holdout or not lone:
+    measure = not options.values_only and options.prior_tuning.holdout  # auto's runs do not
+    lone = holdout.lone_gaps(ctx, gaps) if measure else set()  # body parts: handed over as before
+    if not lone:
         return _run_prior(ctx, gaps, options, progress, cancel, partial, settle=True)
     fill_share = 1.0 - quality.HOLDOUT_SHARE
     out = _run_prior(ctx, gaps, options, scaled(progress, 0.0, fill_share), cancel, partial, settle=False)
