@@ -12,8 +12,10 @@ import os
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
+import psutil
 import pytest
 
 from mocapfill_gui.core import files
@@ -100,6 +102,29 @@ def test_a_temporary_left_by_a_killed_export_goes_with_the_next_one(filled, tmp_
     finally:
         live.kill()
         live.wait()
+
+
+def test_a_killed_writer_that_nothing_reaped_counts_as_gone(filled, tmp_path):
+    """A batch worker killed with its nanny stays a zombie where nothing reaps orphans (CI's
+    container): its temporary must still go (seen in CI: a .tmp left in the batch's output)."""
+    take, fills = filled
+    zombie = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        zombie.kill()
+        _wait_until(lambda: psutil.Process(zombie.pid).status() == psutil.STATUS_ZOMBIE)
+        stale = tmp_path / f".clean.c3d.{files.writer_tag(pid=zombie.pid)}.0123456789ab{files.TMP_MARK}"
+        stale.write_bytes(b"half a file")
+        export_take(take, fills, tmp_path / "clean.c3d")
+        assert not stale.exists() and psutil.pid_exists(zombie.pid)  # swept while the zombie still exists
+    finally:
+        zombie.wait()
+
+
+def _wait_until(ok, timeout=10.0):
+    end = time.monotonic() + timeout
+    while not ok():
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.02)
 
 
 def test_sigkill_during_an_export_leaves_no_output(filled, tmp_path):

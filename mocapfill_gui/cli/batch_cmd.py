@@ -16,11 +16,12 @@ import time
 from pathlib import Path
 
 from mocapfill_gui.cli import batch_report
-from mocapfill_gui.cli.batch_job import BatchSettings
+from mocapfill_gui.cli.batch_job import BatchSettings, record_path
 from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
 from mocapfill_gui.cli.common import parse_length_mm
 from mocapfill_gui.cli.fill_cmd import add_fill_options, options_from_args
 from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.core.files import sweep_dead_writers
 
 
 def _positive(kind):
@@ -99,6 +100,7 @@ def run(args) -> int:
         with _sigint_ignored():
             progress.finish()
             cluster.close()
+            _sweep_outputs(jobs, out_root)
             doc = batch_report.document(results, len(jobs), interrupted, settings.described())
             written = batch_report.write(report, doc)
     s = doc["summary"]
@@ -115,6 +117,13 @@ def run(args) -> int:
         print("mocapfill batch: interrupted; finished takes are written, rerun to resume", file=sys.stderr)
         return 130
     return 1 if s["failed"] else 0
+
+
+def _sweep_outputs(jobs, out_root: Path) -> None:
+    """Temporaries of workers on this host that died mid-write (the retry may find its take up to
+    date and never write beside them again); another host's are left, as their writer may live."""
+    for folder in {j.output.parent for j in jobs} | {record_path(out_root, "").parent}:
+        sweep_dead_writers(folder)
 
 
 @contextlib.contextmanager

@@ -69,7 +69,18 @@ def writer_gone(tag: str | None) -> bool:
     host, _, pid = tag.rpartition("~")
     if host != _host() or not pid.isdigit():
         return False
-    return int(pid) != os.getpid() and not psutil.pid_exists(int(pid))
+    return int(pid) != os.getpid() and not _running(int(pid))
+
+
+def _running(pid: int) -> bool:
+    """A zombie is dead: a writer whose parent was killed stays one wherever nothing reaps orphans
+    (a container's init), and its temporaries would never be swept."""
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+    except psutil.Error:  # cannot tell (access denied): keep its files
+        return True
 
 
 def sweep_dead_writers(folder: Path, pattern: str = f".*{TMP_MARK}*") -> list[Path]:
