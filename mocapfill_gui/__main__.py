@@ -39,6 +39,11 @@ def main(argv: list[str] | None = None) -> int:
     child = run_child_if_asked(argv)  # a frozen bundle re-runs itself to read a take
     if child is not None:
         return child
+    from mocapfill_gui.engine.auto_helper import run_if_asked
+
+    helper = run_if_asked(argv)  # a frozen bundle re-runs itself as auto's second process
+    if helper is not None:
+        return helper
     args = parse_args(argv)
     if args.install_desktop:
         return _install_desktop()

@@ -5,9 +5,10 @@
 Under a virtual display (xvfb-run, when there is no DISPLAY) the bundle runs its own
 ``--self-test``: opens the demo, opens a take (a real take with gaps cut into it when
 ../shared/data is there, else the demo's), fills it with every method, exports and reads the
-result back. Every run has a time-out, and the bundle runs with MOCAPFILL_FAIL_ON_DIALOG, so a
-message box fails the check (exit 3) instead of hanging it. Also checked: a dialog really ends
-the bundle, and ``--install-desktop`` writes an entry that starts this bundle. Exit 0 when all
+result back; and auto, given the bundle as its second process, fills as it does alone. Every
+run has a time-out, and the bundle runs with MOCAPFILL_FAIL_ON_DIALOG, so a message box fails
+the check (exit 3) instead of hanging it. Also checked: a dialog really ends the bundle, and
+``--install-desktop`` writes an entry that starts this bundle. Exit 0 when all
 passed; a table of the numbers (build time, size, start-up) either way.
 """
 
@@ -67,6 +68,44 @@ def take_with_gaps(folder: Path) -> Path | None:
     return write_with_gaps(real, [(real.canonical.index(m), a, b) for m, a, b in CUTS], folder / "85_02 with gaps.c3d")
 
 
+def helper_check(exe: Path, take: Path) -> tuple[str, str]:
+    """The bundle as auto's second process (``engine/auto_helper``): the same fills as one process.
+
+    Returns (table row, failure or "")."""
+    import numpy as np
+
+    from mocapfill_gui.core.gaps import find_gaps
+    from mocapfill_gui.core.take import load_take
+    from mocapfill_gui.engine import auto_helper
+    from mocapfill_gui.engine.api import FillContext, FillOptions
+    from mocapfill_gui.engine.dispatch import fill_gaps
+
+    t = load_take(take)
+    ctx, gaps = FillContext.from_take(t), find_gaps(t.positions).gaps
+    os.environ[auto_helper.ENV_SWITCH] = "0"
+    alone = fill_gaps(ctx, gaps, FillOptions(method="auto"))
+    del os.environ[auto_helper.ENV_SWITCH]
+    made: list[auto_helper.Helper] = []
+    real_helper, real_min = auto_helper.Helper, auto_helper.MIN_GAPS
+
+    def recording(*a, **k):
+        made.append(real_helper(*a, **k))
+        return made[-1]
+
+    auto_helper.command = lambda: [str(exe), auto_helper.FLAG]
+    auto_helper.Helper, auto_helper.MIN_GAPS = recording, 1  # type: ignore[misc]
+    try:
+        helped = fill_gaps(ctx, gaps, FillOptions(method="auto"))
+    finally:
+        auto_helper.Helper, auto_helper.MIN_GAPS = real_helper, real_min  # type: ignore[misc]
+    jobs = sum(h.jobs_done for h in made)
+    same = [o.method for o in alone] == [o.method for o in helped] and all(
+        np.array_equal(getattr(a, "values", None), getattr(b, "values", None)) for a, b in zip(alone, helped)
+    )
+    row = f"{jobs} classic jobs in the bundle's helper process, fills {'identical' if same else 'DIFFERENT'}"
+    return row, "" if jobs and same else f"auto with the bundle as its second process: {row}"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--no-build", action="store_true", help="check the bundle already in packaging/dist")
@@ -102,6 +141,11 @@ def main(argv: list[str] | None = None) -> int:
             e = report["export"]
             rows.append(("export", f"{e['gaps']} fills, missing samples {e['missing_before']} -> {e['missing_after']}"))
         rows.append(("self-test total", f"{secs:.1f} s"))
+        if take:
+            row, failed = helper_check(exe, take)
+            rows.append(("auto's second process", row))
+            if failed:
+                failures.append(failed)
 
         missing = tmp / "no such take.c3d"
         code, out, err, secs = run(

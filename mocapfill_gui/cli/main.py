@@ -42,6 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     child = run_child_if_asked(sys.argv[1:] if argv is None else argv)  # a frozen bundle's loader mode
     if child is not None:
         return child
+    from mocapfill_gui.engine.auto_helper import run_if_asked
+
+    helper = run_if_asked(sys.argv[1:] if argv is None else argv)  # the bundle as auto's second process
+    if helper is not None:
+        return helper
     safe_output.install()  # labels from files may hold terminal control sequences
     args = build_parser().parse_args(argv)
     logs.setup("mocapfill", verbose=args.verbose)

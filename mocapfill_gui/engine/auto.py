@@ -27,15 +27,14 @@ from __future__ import annotations
 
 import logging
 from collections import OrderedDict
-from collections.abc import Callable, Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine import auto_average, auto_evidence
+from mocapfill_gui.engine import auto_average, auto_evidence, auto_schedule
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -50,6 +49,8 @@ from mocapfill_gui.engine.api import (
     no_partial,
     scaled,
 )
+from mocapfill_gui.engine.auto_cheap import ONE_SIDED_WHY, CheapJob, CheapResult, CheapRunner, Hider, run_method
+from mocapfill_gui.engine.auto_schedule import batches
 from mocapfill_gui.engine.auto_score import annotate, combined, marker_scores, own_estimate, rmse_by_marker
 from mocapfill_gui.engine.grouping import MIN_TEST_FRAMES, TEST_ROUNDS, Group, group_gaps, place_tests
 
@@ -57,8 +58,6 @@ __all__ = ["MIN_TEST_FRAMES", "TEST_ROUNDS", "Candidate", "Group", "group_gaps",
 
 log = logging.getLogger(__name__)
 HINT_MIN_S = 2.0  # a lone marker's gap this long is tested with its real donors too (see _hinted)
-FIRST_BATCH = 2  # groups in the first batch: their candidates show within a fraction of a second
-BATCH_GROWTH = 4
 # rough costs (seconds) that share the progress bar out between stages
 CHEAP_FILL_S = 0.004
 COSTLY_RUN_S = 0.15
@@ -67,10 +66,6 @@ COSTLY_GROUP_S = 0.03
 # beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
 # on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
 SHARED_BYTES = 256 * 2**20
-ONE_SIDED_WHY = (
-    "auto extrapolates only with methods that follow the body (prior, rigid), never with {method}'s "
-    "flat continuation; choose {method} yourself to have it anyway"
-)
 
 
 @dataclass(frozen=True)
@@ -82,32 +77,6 @@ class Candidate:
     costly: bool = False
     share: Callable[[FillContext, FillOptions], FillOptions] | None = None
     extrapolates: bool = False  # may fill a gap seen on one side only (the take's start or end)
-
-
-def _batches(n: int) -> Iterator[list[int]]:
-    size, at = FIRST_BATCH, 0
-    while at < n:
-        yield list(range(at, min(n, at + size)))
-        at += size
-        size *= BATCH_GROWTH
-
-
-class _Hider:
-    """One private copy of the take: a test run hides its samples in it, then puts them back."""
-
-    def __init__(self, ctx: FillContext):
-        self.ctx = ctx
-        self.work = ctx.positions.copy()
-
-    @contextmanager
-    def hidden(self, tests: list[Gap]) -> Iterator[FillContext]:
-        for t in tests:
-            self.work[t.start : t.stop, t.marker] = np.nan
-        try:
-            yield replace(self.ctx, positions=self.work)
-        finally:
-            for t in tests:
-                self.work[t.start : t.stop, t.marker] = self.ctx.positions[t.start : t.stop, t.marker]
 
 
 class _Meter:
@@ -128,6 +97,10 @@ class _Meter:
 
     def shrink(self, remaining: float) -> None:
         self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
+
+    def say_waiting(self, words: str) -> None:
+        """Still busy elsewhere (the helper process): the bar stays, the words say on what."""
+        self._report(self.shown, words)
 
 
 class _Auto:
@@ -156,7 +129,9 @@ class _Auto:
         self.real: list[dict[Gap, FillOutcome]] = [{} for _ in self.names]
         self.own = np.full((n_g, n_c), np.nan)
         self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
-        self.hider = _Hider(ctx)
+        self.hider = Hider(ctx)
+        cheap_runs = {m: candidates[m].run for m in self.names if not candidates[m].costly}
+        self.cheap_runner = CheapRunner(ctx, options, cheap_runs)
         self.shared: OrderedDict[tuple[int, int], FillOptions | MocapfillError] = OrderedDict()
         self.one_sided = one_sided(ctx, gaps)
         self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
@@ -167,31 +142,17 @@ class _Auto:
 
     # -- running one method on some gaps -------------------------------------------------
     def _run(self, c: int, ctx: FillContext, gaps: list[Gap], options: FillOptions, say: Progress):
-        method = self.names[c]
-        if not gaps:
-            return {}
-        try:
-            outcomes = self.cands[method].run(ctx, gaps, replace(options, method=method), say, self.cancel)
-        except Cancelled:
-            raise
-        except MocapfillError as e:  # e.g. a prior that cannot serve this take: out of the running
-            log.info("auto: %s cannot take part: %s", method, e)
-            return {g: Unfillable(g, method, f"{method} failed: {e}") for g in gaps}
-        except Exception as e:  # a bug in one method must not cost the others; logged with its traceback
-            log.exception("auto: %s failed", method)
-            return {g: Unfillable(g, method, f"{method} failed: {type(e).__name__}: {e}") for g in gaps}
-        return {o.gap: o for o in outcomes}
+        return run_method(self.cands[self.names[c]].run, self.names[c], ctx, gaps, options, say, self.cancel)
 
     def _run_real(self, c: int, gaps: list[Gap], say: Progress) -> dict[Gap, FillOutcome]:
-        """Method ``c`` on the real gaps; one-sided gaps only if it can extrapolate.
+        """The costly method ``c`` on the real gaps; one-sided gaps only if it can extrapolate.
 
         Neighbour poses are made only for the fills auto keeps (``choose``): most lose."""
-        method = self.names[c]
         options = replace(self.options, pose_later=self.options.neighbour_poses)
-        if self.cands[method].extrapolates:
+        if self.cands[self.names[c]].extrapolates:
             return self._run(c, self.ctx, gaps, options, say)
         out: dict[Gap, FillOutcome] = {
-            g: Unfillable(g, method, f"{self.one_sided[g]}: {ONE_SIDED_WHY.format(method=method)}")
+            g: Unfillable(g, self.names[c], f"{self.one_sided[g]}: {ONE_SIDED_WHY.format(method=self.names[c])}")
             for g in gaps
             if g in self.one_sided
         }
@@ -207,7 +168,11 @@ class _Auto:
             raise Cancelled()
         with self.hider.hidden(flat) as test_ctx:
             out = self._run(c, test_ctx, flat, options, say)
-        for i, ts in tests.items():  # kept for the blend and for the chosen fill's evidence
+        self._record(c, s, tests, out)
+
+    def _record(self, c: int, s: int, tests: Mapping[int, list[Gap]], out: Mapping[Gap, FillOutcome]) -> None:
+        """Round ``s``'s test outcomes of method ``c``, kept for the choice, the blend and the evidence."""
+        for i, ts in tests.items():
             self.test_values.setdefault(i, {})[c, s] = {t: o.values for t in ts if isinstance(o := out.get(t), GapFill)}
             per = rmse_by_marker(out, ts, self.ctx.positions)
             self.by_marker[i, c, s] = per
@@ -215,23 +180,12 @@ class _Auto:
                 sq = sum(per[t.marker] ** 2 * t.frames for t in ts)
                 self.errors[i, c, s] = float(np.sqrt(sq / sum(t.frames for t in ts)))
 
-    def _hinted(self, c: int, gaps: list[Gap]) -> FillOptions:
-        """Values-only options for testing cheap method ``c``, with the donors its real fills chose
-        for body parts (several markers vanishing together) and long gaps.
-
-        Measured on benchmarks/accuracy.py: with the real gaps' donors, tests of body parts and
+    def _hint_for(self, g: Gap) -> bool:
+        """Measured on benchmarks/accuracy.py: with the real gaps' donors, tests of body parts and
         of long gaps tell better what the real fill will do (auto on both arms 2 s 192.8 -> 167.1
         mm, left leg 1 s 178.4 -> 156.6, one marker 4 s 17.5 -> 15.3); a lone marker's short gap
         is better tested with donors chosen near the test (0.25 / 1 s: 3.8 / 12.8 mm with the
         search, 3.9 / 13.1 with the real donors)."""
-        hints = tuple(
-            (g.marker, o.donors)
-            for g in gaps
-            if self._hint_for(g) and isinstance(o := self.real[c].get(g), GapFill) and o.donors
-        )
-        return replace(self.options, values_only=True, classic=replace(self.options.classic, hints=hints))
-
-    def _hint_for(self, g: Gap) -> bool:
         return len(self.group_of[g].gaps) > 1 or g.frames >= HINT_MIN_S * self.ctx.rate
 
     def _test_options(self, c: int, s: int) -> FillOptions | None:
@@ -254,39 +208,72 @@ class _Auto:
         return None if isinstance(got, MocapfillError) else got
 
     # -- the stages -----------------------------------------------------------------------
-    def cheap_stage(self, batch: list[int]) -> None:
-        gaps = [g for i in batch for g in self.groups[i].gaps]
+    def cheap_jobs(self, k: int, batch: list[int], part: str = "whole") -> list[CheapJob]:
+        """Batch ``k``'s classic work, one job per method (``auto_cheap``; ``part`` "real" for the
+        first of a split job)."""
+        gaps = tuple(g for i in batch for g in self.groups[i].gaps)
+        tests = tuple(tuple((i, tuple(placed[i])) for i in batch if i in placed) for placed in self.placed)
+        one_sided = tuple((g, self.one_sided[g]) for g in gaps if g in self.one_sided)
+        hinted = frozenset(g for g in gaps if self._hint_for(g))
         words = self._groups_words(batch)
-        cheap_names = ", ".join(self.names[c] for c in self.cheap)
-        # the real gaps first: their donor choices are what the tests then measure
-        for c in self.cheap:
-            if self.cancel():
-                raise Cancelled()
-            say = self.meter.stage(len(gaps) * CHEAP_FILL_S, f"filling {words} with {self.names[c]}: ")
-            self.real[c].update(self._run_real(c, gaps, say))
-        for s in range(len(self.rounds)):
-            for c in self.cheap:
-                cost = len(gaps) * CHEAP_FILL_S
-                words_s = f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: "
-                self._test(c, s, batch, self._hinted(c, gaps), self.meter.stage(cost, words_s))
+        ext = {c: self.cands[self.names[c]].extrapolates for c in self.cheap}
+        return [CheapJob(k, c, self.names[c], gaps, tests, one_sided, hinted, ext[c], words, part) for c in self.cheap]
+
+    def run_cheap(self, job: CheapJob) -> CheapResult:
+        say = self.meter.stage(job.cost * CHEAP_FILL_S, "")
+        return self.cheap_runner.run(job, say, self.cancel)
+
+    def merge_cheap(self, res: CheapResult) -> None:
+        c = res.job.c
+        self.real[c].update(res.real)
+        for s, out in res.tests.items():
+            self._record(c, s, {i: list(ts) for i, ts in res.job.tests[s]}, out)
+
+    def cheap_done(self, batch: list[int]) -> None:
+        """Batch's classic results all in: their estimates, and each group's best handed over."""
         for i in batch:
             self.own[i, self.cheap] = [own_estimate(self.real[c], self.groups[i].gaps) for c in self.cheap]
-        log.debug("auto: %s tested for %s", cheap_names, words)
+        log.debug("auto: %s tested for %s", ", ".join(self.names[c] for c in self.cheap), self._groups_words(batch))
         self._hand_over(batch, settled=not self.costly)
 
+    cheap_fill_s = CHEAP_FILL_S
+
+    def helper_methods(self) -> tuple[str, ...] | None:
+        """The classic candidates by name, if they are the registry's own (the helper process
+        looks them up there); None for candidates it could not run."""
+        from mocapfill_gui.engine import registry
+
+        names = tuple(self.names[c] for c in self.cheap)
+        own = all(m in registry.METHODS and registry.METHODS[m].run is self.cands[m].run for m in names)
+        return names if own else None
+
+    def shrink_costly(self, n_groups: int) -> None:
+        self.meter.shrink(n_groups * len(self.rounds) * (COSTLY_RUN_S + COSTLY_GROUP_S))
+
+    def cheap_stage(self, k: int, batch: list[int]) -> None:
+        for job in self.cheap_jobs(k, batch):
+            self.merge_cheap(self.run_cheap(job))
+        self.cheap_done(batch)
+
     def costly_real(self, c: int) -> None:
+        self.apply_costly_real(c, self.run_costly_real(c), range(len(self.groups)))
+
+    def run_costly_real(self, c: int) -> dict[Gap, FillOutcome]:
         gaps = [g for gr in self.groups for g in gr.gaps]
         cost = COSTLY_RUN_S * 3 + COSTLY_GROUP_S * len(self.groups)
-        say = self.meter.stage(cost, f"filling every gap with {self.names[c]}: ")
-        self.real[c].update(self._run_real(c, gaps, say))
-        for i, gr in enumerate(self.groups):
+        return self._run_real(c, gaps, self.meter.stage(cost, f"filling every gap with {self.names[c]}: "))
+
+    def apply_costly_real(self, c: int, out: Mapping[Gap, FillOutcome], groups: Iterable[int]) -> None:
+        for i in groups:
+            gr = self.groups[i]
+            self.real[c].update((g, out[g]) for g in gr.gaps)
             self.own[i, c] = own_estimate(self.real[c], gr.gaps)
 
-    def screen(self, c: int) -> list[int]:
-        """Groups where method ``c`` could still win; the others are settled now."""
+    def screen(self, c: int, groups: Iterable[int] | None = None) -> list[int]:
+        """Of ``groups`` (all), those where method ``c`` could still win; the others are settled now."""
         floor = float(self.options.auto.prior_floor)
         keep, settled = [], []
-        for i in range(len(self.groups)):
+        for i in range(len(self.groups)) if groups is None else groups:
             own_c = self.own[i, c]
             cheap_scores = combined(self.errors[i][self.cheap], self.own[i][self.cheap])
             best = float(np.min(cheap_scores)) if len(cheap_scores) else np.inf
@@ -316,18 +303,18 @@ class _Auto:
         return keep
 
     def costly_tests(self, c: int, todo: list[int]) -> None:
-        for batch in _batches(len(todo)):
-            groups = [todo[j] for j in batch]
-            words = self._groups_words(groups)
-            for s in range(len(self.rounds)):
-                cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
-                say = self.meter.stage(
-                    cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: "
-                )
-                opts = self._test_options(c, s)
-                if opts is not None:
-                    self._test(c, s, groups, opts, say)
-            self._hand_over(groups, settled=True)
+        for batch in batches(len(todo)):
+            self.costly_test_batch(c, [todo[j] for j in batch])
+
+    def costly_test_batch(self, c: int, groups: list[int]) -> None:
+        words = self._groups_words(groups)
+        for s in range(len(self.rounds)):
+            cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
+            say = self.meter.stage(cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: ")
+            opts = self._test_options(c, s)
+            if opts is not None:
+                self._test(c, s, groups, opts, say)
+        self._hand_over(groups, settled=True)
 
     # -- choosing and handing over ------------------------------------------------------
     def _blendable(self, i: int) -> bool:
@@ -529,13 +516,7 @@ def run_auto(
     if not gaps:
         return []
     a = _Auto(ctx, gaps, options, progress, cancel, partial or no_partial, candidates)
-    for batch in _batches(len(a.groups)):
-        a.cheap_stage(batch)
-    for c in a.costly:
-        a.costly_real(c)
-        todo = a.screen(c)
-        a.meter.shrink(len(todo) * len(a.rounds) * (COSTLY_RUN_S + COSTLY_GROUP_S))
-        a.costly_tests(c, todo)
+    auto_schedule.run(a)
     results: dict[Gap, FillOutcome] = {}
     for i in range(len(a.groups)):
         for o in a.choose(i):

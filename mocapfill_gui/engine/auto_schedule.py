@@ -1,0 +1,225 @@
+"""The order of auto's work: one process, or two with the helper (``auto_helper``).
+
+Alone, auto runs its stages in turn (``auto`` module docstring). With the helper, the same
+work is shared so that the result is the same to the bit: the classic jobs (``auto_cheap``)
+go to whichever process is free, while this one fills the real gaps with the prior and tests
+it in the same batches of the same groups as alone. A group is screened, and its prior tests
+can start, once every classic job of its batch is in; batches are finished in order, so the
+technician sees the same sequence of candidates, only sooner.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections import deque
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine import auto_helper
+from mocapfill_gui.engine.api import Cancelled, FillOutcome
+from mocapfill_gui.engine.auto_cheap import CheapJob, CheapResult, follow_ups
+
+if TYPE_CHECKING:
+    from mocapfill_gui.engine.auto import _Auto
+
+log = logging.getLogger(__name__)
+FIRST_BATCH = 2  # groups in the first batch: their candidates show within a fraction of a second
+BATCH_GROWTH = 4
+POLL_S = 0.1  # how often a waiting run looks at Cancel and says what it waits for
+# a batch this large is split: each method's real fills, then one job per test round, so the
+# last (largest) batch's rigid work does not hold up one process while the other waits
+SPLIT_GROUPS = 64
+
+
+def batches(n: int) -> Iterator[list[int]]:
+    """Group (or to-do) indices in batches of 2, 8, 32, …: early ones show results soon."""
+    size, at = FIRST_BATCH, 0
+    while at < n:
+        yield list(range(at, min(n, at + size)))
+        at += size
+        size *= BATCH_GROWTH
+
+
+def run_alone(a: _Auto) -> None:
+    for k, batch in enumerate(batches(len(a.groups))):
+        a.cheap_stage(k, batch)
+    for c in a.costly:
+        a.costly_real(c)
+        todo = a.screen(c)
+        a.shrink_costly(len(todo))
+        a.costly_tests(c, todo)
+
+
+def run(a: _Auto) -> None:
+    """All of auto's tests and fills, with the helper where it pays."""
+    helper_ok = bool(a.cheap) and auto_helper.wanted(sum(len(gr.gaps) for gr in a.groups))
+    helper_ok = helper_ok and a.helper_methods() is not None
+    if not helper_ok:
+        run_alone(a)
+        return
+    _Shared(a).run()
+
+
+class _Shared:
+    """The two-process schedule: classic jobs from one queue, the prior here."""
+
+    def __init__(self, a: _Auto):
+        self.a = a
+        self.batches = list(batches(len(a.groups)))
+        self.jobs: deque[CheapJob] = deque()
+        self.lock = threading.Lock()
+        self.more = threading.Condition(self.lock)  # a job was queued, or a "real" job ended
+        self.real_running = 0  # "real" jobs taken whose test rounds are not queued yet
+        self.stopping = False
+        self.n_jobs = 0
+        per_method = [1 + len(a.rounds) if k and self._split(b) else 1 for k, b in enumerate(self.batches)]
+        self.left = [len(a.cheap) * n for n in per_method]  # jobs of each batch not yet merged
+        self.handed = 0  # batches whose classic results were handed over, in order
+        self.finished = 0  # of those, the batches screened for the costly method's tests
+        self.costly = a.costly[0] if a.costly else None
+        self.real: dict[Gap, FillOutcome] | None = None  # the costly method's real fills, applied per group as screened
+        self.todo: list[int] = []
+        self.tested = 0  # to-do groups whose costly tests ran
+        self.test_batches = batches(1 << 62)  # sizes only; the last is cut when every group is screened
+        self.next_tests = next(self.test_batches)
+
+    def take(self, wait: bool = False) -> CheapJob | None:
+        """The next classic job; with ``wait`` (the helper's feed thread), while a "real" job runs
+        here its test rounds are still to come, so wait for them rather than stop."""
+        with self.more:
+            while not self.jobs and wait and self.real_running and not self.stopping:
+                self.more.wait(POLL_S)
+            if not self.jobs:
+                return None
+            job = self.jobs.popleft()
+            self.real_running += job.part == "real"
+            return job
+
+    @staticmethod
+    def _split(batch: list[int]) -> bool:
+        return len(batch) >= SPLIT_GROUPS
+
+    def follow(self, res: CheapResult) -> None:
+        """A "real" job's test rounds go first in the queue (called by whichever thread got it)."""
+        more = follow_ups(res)
+        with self.more:
+            self.jobs.extendleft(reversed(more))
+            self.real_running -= res.job.part == "real"
+            self.more.notify_all()
+
+    def run(self) -> None:
+        a = self.a
+        methods = a.helper_methods()
+        assert methods is not None
+        helper = auto_helper.Helper(a.ctx, a.options, methods, lambda: self.take(wait=True), self.follow)
+        try:
+            with self.lock:
+                for k, b in enumerate(self.batches[1:], 1):
+                    self.jobs.extend(a.cheap_jobs(k, b, "real" if self._split(b) else "whole"))
+                self.n_jobs = sum(self.left[1:])
+            for job in a.cheap_jobs(0, self.batches[0]):
+                self._merge(a.run_cheap(job))
+            while not self._step(helper):
+                pass
+        finally:
+            with self.more:
+                self.stopping = True
+                self.more.notify_all()
+            helper.stop()
+        log.info("auto: the second process ran %d of %d classic jobs", helper.jobs_done, self.n_jobs)
+        for c in a.costly[1:]:  # any further costly method, as alone
+            a.costly_real(c)
+            todo = a.screen(c)
+            a.shrink_costly(len(todo))
+            a.costly_tests(c, todo)
+
+    def _step(self, helper: auto_helper.Helper) -> bool:
+        """One thing to do, most urgent first; True when everything is done."""
+        a = self.a
+        if a.cancel():
+            raise Cancelled()
+        self._collect(helper, wait=False)
+        self._advance()
+        if self._run_ready_tests():
+            return False
+        if self.costly is not None and self.real is None:
+            log.debug("auto: %s on the real gaps", a.names[self.costly])
+            self.real = a.run_costly_real(self.costly)
+            return False
+        job = self.take()
+        if job is not None:
+            log.debug("auto: %s %s of batch %d here", job.method, job.part, job.batch)
+            res = a.run_cheap(job)
+            self.follow(res)
+            self._merge(res)
+            return False
+        if self.finished == len(self.batches) and self.tested == len(self.todo):
+            return True
+        self._collect(helper, wait=True)
+        return False
+
+    def _collect(self, helper: auto_helper.Helper, wait: bool) -> None:
+        """Merge what the helper finished; a job it gave back runs here next."""
+        while True:
+            try:
+                job, res = helper.done.get(timeout=POLL_S) if wait else helper.done.get_nowait()
+            except queue.Empty:
+                if wait:
+                    if not helper.busy and helper.done.empty():  # never hang on work nobody does
+                        raise RuntimeError("auto: classic jobs were lost between the two processes") from None
+                    doing = helper.current
+                    what = f"{doing.method} on {doing.words}" if doing is not None else "its last job"
+                    self.a.meter.say_waiting(f"the second process is testing {what}")
+                return
+            wait = False
+            if res is None:
+                with self.more:
+                    self.jobs.appendleft(job)
+                    self.real_running -= job.part == "real"
+            else:
+                log.debug("auto: %s %s of batch %d from the helper", job.method, job.part, job.batch)
+                self.a.meter.stage(job.cost * self.a.cheap_fill_s, "")(1.0, f"{job.method} tested near {job.words}")
+                self._merge(res)
+
+    def _merge(self, res: CheapResult) -> None:
+        self.a.merge_cheap(res)
+        self.left[res.job.batch] -= 1
+
+    def _advance(self) -> None:
+        """Hand over, in order, the batches whose classic jobs are all in; once the prior's real
+        fills exist, screen those batches' groups for its tests."""
+        a = self.a
+        while self.handed < len(self.batches) and self.left[self.handed] == 0:
+            log.debug("auto: batch %d handed over", self.handed)
+            a.cheap_done(self.batches[self.handed])
+            self.handed += 1
+        if self.costly is None:
+            self.finished = self.handed
+            return
+        if self.real is None:
+            return  # screening needs the prior's own estimates
+        while self.finished < self.handed:
+            batch = self.batches[self.finished]
+            a.apply_costly_real(self.costly, self.real, batch)
+            self.todo.extend(a.screen(self.costly, batch))
+            self.finished += 1
+            if self.finished == len(self.batches):
+                a.shrink_costly(len(self.todo) - self.tested)
+
+    def _run_ready_tests(self) -> bool:
+        """The next batch of the prior's tests, if its groups are all screened."""
+        if self.costly is None or self.tested == len(self.todo):
+            return False
+        end = self.tested + len(self.next_tests)
+        if end > len(self.todo) and self.finished < len(self.batches):
+            return False  # more groups may join this batch
+        groups = self.todo[self.tested : min(end, len(self.todo))]
+        log.debug("auto: testing %s on %d groups", self.a.names[self.costly], len(groups))
+        self.a.costly_test_batch(self.costly, groups)
+        self.tested += len(groups)
+        if self.tested == end:
+            self.next_tests = next(self.test_batches)
+        return True
