@@ -74,14 +74,15 @@ def helper_check(exe: Path, take: Path) -> tuple[str, str]:
     Returns (table row, failure or "")."""
     import numpy as np
 
-    from mocapfill_gui.core.gaps import find_gaps
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine import auto_helper
     from mocapfill_gui.engine.api import FillContext, FillOptions
     from mocapfill_gui.engine.dispatch import fill_gaps
+    from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
 
-    t = load_take(take)
-    ctx, gaps = FillContext.from_take(t), find_gaps(t.positions).gaps
+    # many short gaps, so the helper is ready while work is left for it (a few gaps are done first here)
+    cut = cut_scattered(labelled_only(FillContext.from_take(load_take(take))), 0.03, 0.3, np.random.default_rng(5))
+    ctx, gaps = cut.ctx, cut.gaps
     os.environ[auto_helper.ENV_SWITCH] = "0"
     alone = fill_gaps(ctx, gaps, FillOptions(method="auto"))
     del os.environ[auto_helper.ENV_SWITCH]
@@ -141,8 +142,9 @@ def main(argv: list[str] | None = None) -> int:
             e = report["export"]
             rows.append(("export", f"{e['gaps']} fills, missing samples {e['missing_before']} -> {e['missing_after']}"))
         rows.append(("self-test total", f"{secs:.1f} s"))
-        if take:
-            row, failed = helper_check(exe, take)
+        src = REPO.parent / "shared" / "data" / "takes" / "85_02.c3d"
+        if src.is_file():
+            row, failed = helper_check(exe, src)
             rows.append(("auto's second process", row))
             if failed:
                 failures.append(failed)

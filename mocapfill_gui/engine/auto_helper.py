@@ -35,8 +35,9 @@ from mocapfill_gui.engine.auto_cheap import CheapJob, CheapResult, CheapRunner
 
 log = logging.getLogger(__name__)
 ENV_SWITCH = "MOCAPFILL_AUTO_HELPER"  # "0" keeps auto in one process
-MIN_GAPS = 200  # below this the helper's start (~1 s of the other core) is not worth it
-START_TIMEOUT_S = 60.0
+# below this the helper's start (0.7-1.1 s until it is ready) is not worth it; measured on
+# Vicon.c3d (34 gaps in two actors): 2.35-2.65 s with it, 2.80-2.96 s without
+MIN_GAPS = 20
 
 
 def wanted(n_gaps: int) -> bool:

@@ -55,7 +55,8 @@ def run_alone(a: _Auto) -> None:
 
 def run(a: _Auto) -> None:
     """All of auto's tests and fills, with the helper where it pays."""
-    helper_ok = bool(a.cheap) and auto_helper.wanted(sum(len(gr.gaps) for gr in a.groups))
+    n_gaps = sum(len(gr.gaps) for gr in a.groups)
+    helper_ok = bool(a.cheap) and len(a.groups) > FIRST_BATCH and auto_helper.wanted(n_gaps)  # else no jobs for it
     helper_ok = helper_ok and a.helper_methods() is not None
     if not helper_ok:
         run_alone(a)
