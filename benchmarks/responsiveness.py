@@ -239,6 +239,19 @@ def cli_ratio() -> tuple[str, str, float, str]:
     )
 
 
+def speed_probe() -> float:
+    """Seconds for a fixed single-core workload (a Python loop and small numpy SVDs, like the
+    engine's): this machine's speed drifts with its host, so the table says how fast it was."""
+    t = time.perf_counter()
+    total = 0
+    for i in range(2_000_000):
+        total += i
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        np.linalg.svd(rng.normal(size=(400, 3, 3)))
+    return time.perf_counter() - t
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--no-1m", action="store_true", help="skip the million-frame database")
@@ -248,6 +261,7 @@ def main() -> int:
         load = os.getloadavg()[0]
     except OSError:
         load = float("nan")
+    probe = speed_probe()
     rows = engine_rows()
     rows.append(cancel_rows())
     if not a.no_1m:
@@ -258,7 +272,11 @@ def main() -> int:
             shutil.rmtree(work, ignore_errors=True)
     rows.extend(gui_rows(run=not a.no_gui))
     rows.append(cli_ratio())
-    print(f"\nload average at the start: {load:.2f} (2 cores; numbers are indicative above ~0.5)\n")
+    probe_end = speed_probe()
+    print(
+        f"\nload average at the start: {load:.2f} (2 cores; numbers are indicative above ~0.5); speed probe "
+        f"{probe:.2f} s at the start, {probe_end:.2f} s at the end (a fixed single-core workload: lower is faster)\n"
+    )
     print("| case | target | measured | |\n|---|---|---|---|")
     missed = 0
     for name, target, value, note in rows:

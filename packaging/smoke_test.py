@@ -75,7 +75,7 @@ def helper_check(exe: Path, take: Path) -> tuple[str, str]:
     import numpy as np
 
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine import auto_helper
+    from mocapfill_gui.engine import auto_helper, auto_schedule
     from mocapfill_gui.engine.api import FillContext, FillOptions
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
@@ -95,10 +95,14 @@ def helper_check(exe: Path, take: Path) -> tuple[str, str]:
 
     auto_helper.command = lambda: [str(exe), auto_helper.FLAG]
     auto_helper.Helper, auto_helper.MIN_GAPS = recording, 1  # type: ignore[misc]
+    # every classic job after the first batch is left to the helper, however slowly it starts
+    real_take = auto_schedule._Shared.take
+    auto_schedule._Shared.take = lambda self, wait=False: real_take(self, wait) if wait else None  # type: ignore
     try:
         helped = fill_gaps(ctx, gaps, FillOptions(method="auto"))
     finally:
         auto_helper.Helper, auto_helper.MIN_GAPS = real_helper, real_min  # type: ignore[misc]
+        auto_schedule._Shared.take = real_take  # type: ignore[method-assign]
     jobs = sum(h.jobs_done for h in made)
     same = [o.method for o in alone] == [o.method for o in helped] and all(
         np.array_equal(getattr(a, "values", None), getattr(b, "values", None)) for a, b in zip(alone, helped)
