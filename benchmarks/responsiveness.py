@@ -94,7 +94,7 @@ def engine_rows() -> list[tuple[str, str, float, str]]:
     return rows
 
 
-def cancel_rows(delays=(0.05, 0.3, 0.8, 1.5, 3.0)) -> tuple[str, str, float, str]:
+def cancel_rows(delays=(0.05, 0.3, 0.8, 1.5, 3.0, 6.0, 10.0)) -> tuple[str, str, float, str]:
     """Cancel an auto fill of the 60 s take at several moments; the worst time to stop."""
     from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions
     from mocapfill_gui.engine.dispatch import fill_gaps

@@ -158,7 +158,7 @@ def gauss_newton_ref(x, h, g, pairs):
     return x
 
 
-def solve_unit_ref(runs, w_motion, w_smooth, pairs=None):
+def solve_unit_ref(runs, w_motion, w_smooth, pairs=None, cancel=None):
     systems = [quadratic_ref(r, w_motion, w_smooth) for r in runs]
     h = sp.block_diag([s[0] for s in systems], format="csc")
     g = np.concatenate([s[1] for s in systems])

@@ -7,7 +7,7 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions, GapFill
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import cut_at, labelled_only, score
 from mocapfill_gui.engine.prior import distances
@@ -52,6 +52,27 @@ def test_gauss_newton_pulls_a_marker_onto_its_distances():
     assert np.linalg.norm(plain - truth, axis=1).max() > 35
     assert np.linalg.norm(held - truth, axis=1).max() < 5
     assert np.abs(np.linalg.norm(held[:, None] - anchors, axis=2) - d[:3]).max() < 3
+
+
+def test_cancel_is_heard_between_gauss_newton_steps():
+    # a unit of hundreds of gaps takes a tenth of a second a step: Cancel must not wait for all
+    anchors = np.array([[0.0, 0, 0], [100, 0, 0], [0, 100, 0]])
+    n = 20
+    target = np.repeat(np.array([[70.0, 20, 60]]), n, axis=0)
+    a = np.repeat(np.arange(n), 3)
+    fixed = np.tile(anchors, (n, 1))
+    d = np.full(a.size, 50.0)
+    pairs = Pairs(a, np.full(a.size, -1), fixed, d, d, np.full(a.size, 50.0))
+    asked = []
+
+    def cancel():
+        asked.append(1)
+        return len(asked) >= 2  # the second step
+
+    with pytest.raises(Cancelled):
+        solve_unit([_run(target)], 0.0, 10.0, pairs, cancel)
+    assert len(asked) == 2
+    assert solve_unit([_run(target)], 0.0, 10.0, pairs, lambda: False)[0].shape == (n, 3)
 
 
 def test_two_filled_markers_keep_their_distance_to_each_other():

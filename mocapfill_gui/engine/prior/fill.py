@@ -316,7 +316,7 @@ class _Runner:
             model = self.distances(sorted({c for _, c, _ in info}))
             # the pose term weighs w_pose per mm^2, whatever the neighbours' spread
             pairs = distances.unit_pairs(model, p.local, info, o.w_skeleton * o.w_pose)
-        xs = solve_unit(runs, o.w_motion, o.w_smooth, pairs)
+        xs = solve_unit(runs, o.w_motion, o.w_smooth, pairs, self.cancel)
         return {g: (x, off) for (g, _, _), x, off in zip(jobs, xs, offs)}
 
     def window(self, a: int, b: int) -> tuple[int, int]:

@@ -17,12 +17,15 @@ lowers the total energy.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import cho_factor, cho_solve, solveh_banded
 from scipy.sparse.linalg import spsolve
+
+from mocapfill_gui.engine.api import Cancelled
 
 BORDER = 2  # fixed samples used on each side (enough for second differences)
 GN_STEPS = 4  # Gauss-Newton refinements of the skeleton term
@@ -189,17 +192,25 @@ def _quadratic_energy(x: np.ndarray, h: sp.csc_matrix | np.ndarray, g: np.ndarra
     return float(np.einsum("nc,nc->", x, h @ x) - 2.0 * np.einsum("nc,nc->", g, x))
 
 
-def solve_unit(runs: list[Run], w_motion: float, w_smooth: float, pairs: Pairs | None = None) -> list[np.ndarray]:
+def solve_unit(
+    runs: list[Run],
+    w_motion: float,
+    w_smooth: float,
+    pairs: Pairs | None = None,
+    cancel: Callable[[], bool] | None = None,
+) -> list[np.ndarray]:
     """Positions (T_i, 3) of every run of a unit; with ``pairs``, refined under the skeleton term.
 
     Sample ``n`` of the unit is frame ``n - offset_i`` of run ``i``, offsets in the order given.
+    ``cancel()`` is asked before each Gauss-Newton step: a unit of hundreds of gaps takes a tenth
+    of a second a step, longer than Cancel may wait.
     """
     systems = [quadratic(r, w_motion, w_smooth) for r in runs]
     g = np.concatenate([s[1] for s in systems])
     # the runs are independent until the skeleton couples them: each is solved on its own bands
     x = np.concatenate([_solve_bands(b, gi) for b, gi in systems]).reshape(-1, 3)
     if pairs is not None and len(pairs):
-        x = _gauss_newton(x, banded_matrix([s[0] for s in systems]), g, pairs)
+        x = _gauss_newton(x, banded_matrix([s[0] for s in systems]), g, pairs, cancel)
     cuts = np.cumsum([r.frames for r in runs])[:-1]
     return np.split(x, cuts)
 
@@ -218,7 +229,9 @@ def _spd_solve(lhs: np.ndarray | sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
     return np.asarray(spsolve(lhs, rhs))
 
 
-def _gauss_newton(x: np.ndarray, h: sp.csc_matrix, g: np.ndarray, pairs: Pairs) -> np.ndarray:
+def _gauss_newton(
+    x: np.ndarray, h: sp.csc_matrix, g: np.ndarray, pairs: Pairs, cancel: Callable[[], bool] | None = None
+) -> np.ndarray:
     """A few damped Gauss-Newton steps on the joint energy, coordinates interleaved (3n + c).
 
     Each step's matrix is H (x) I3 plus each active pair's 3 x 3 block u u' (weighted) where its
@@ -240,6 +253,8 @@ def _gauss_newton(x: np.ndarray, h: sp.csc_matrix, g: np.ndarray, pairs: Pairs) 
     ia = 3 * pairs.a[:, None] + np.arange(3)  # (P, 3) unknowns of each pair's own sample
     ib = 3 * np.maximum(pairs.b, 0)[:, None] + np.arange(3)  # ... and of its partner where that moves
     for _ in range(GN_STEPS):
+        if cancel is not None and cancel():
+            raise Cancelled()
         other = np.where(moving[:, None], x[np.maximum(pairs.b, 0)], pairs.fixed)
         diff = x[pairs.a] - other
         dist = np.linalg.norm(diff, axis=1)
