@@ -64,6 +64,7 @@ def _filled(out) -> str:
 def engine_rows() -> list[tuple[str, str, float, str]]:
     from mocapfill_gui.core.gaps import find_gaps
     from mocapfill_gui.core.take import load_take
+    from mocapfill_gui.engine import auto_helper
     from mocapfill_gui.engine.api import FillContext, FillOptions
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at, cut_scattered
     from mocapfill_gui.engine.prior.resolve import resolve_prior
@@ -91,6 +92,14 @@ def engine_rows() -> list[tuple[str, str, float, str]]:
     resolve_prior(PRIOR, sc.ctx, opts)
     t, out = _timed(sc.ctx, sc.gaps, opts)
     rows.append((f"auto, a 60 s take with {len(sc.gaps)} scattered gaps", "<= 30 s", t, _filled(out)))
+    # the same in one process, measured right after: this machine's speed drifts with its host, so
+    # the helper's gain is read from the two together
+    os.environ[auto_helper.ENV_SWITCH] = "0"
+    try:
+        t, out = _timed(sc.ctx, sc.gaps, opts)
+    finally:
+        del os.environ[auto_helper.ENV_SWITCH]
+    rows.append(("  the same in one process (MOCAPFILL_AUTO_HELPER=0), indexes cached", "", t, _filled(out)))
     return rows
 
 
@@ -239,19 +248,6 @@ def cli_ratio() -> tuple[str, str, float, str]:
     )
 
 
-def speed_probe() -> float:
-    """Seconds for a fixed single-core workload (a Python loop and small numpy SVDs, like the
-    engine's): this machine's speed drifts with its host, so the table says how fast it was."""
-    t = time.perf_counter()
-    total = 0
-    for i in range(2_000_000):
-        total += i
-    rng = np.random.default_rng(0)
-    for _ in range(200):
-        np.linalg.svd(rng.normal(size=(400, 3, 3)))
-    return time.perf_counter() - t
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--no-1m", action="store_true", help="skip the million-frame database")
@@ -261,7 +257,6 @@ def main() -> int:
         load = os.getloadavg()[0]
     except OSError:
         load = float("nan")
-    probe = speed_probe()
     rows = engine_rows()
     rows.append(cancel_rows())
     if not a.no_1m:
@@ -272,11 +267,7 @@ def main() -> int:
             shutil.rmtree(work, ignore_errors=True)
     rows.extend(gui_rows(run=not a.no_gui))
     rows.append(cli_ratio())
-    probe_end = speed_probe()
-    print(
-        f"\nload average at the start: {load:.2f} (2 cores; numbers are indicative above ~0.5); speed probe "
-        f"{probe:.2f} s at the start, {probe_end:.2f} s at the end (a fixed single-core workload: lower is faster)\n"
-    )
+    print(f"\nload average at the start: {load:.2f} (2 cores; numbers are indicative above ~0.5)\n")
     print("| case | target | measured | |\n|---|---|---|---|")
     missed = 0
     for name, target, value, note in rows:
