@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from mocapfill_gui.cli import batch_report
-from mocapfill_gui.cli.batch_job import BatchSettings, record_path
+from mocapfill_gui.cli.batch_job import BatchSettings, records_dir
 from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
 from mocapfill_gui.cli.common import parse_length_mm
 from mocapfill_gui.cli.fill_cmd import add_fill_options, options_from_args
@@ -122,7 +122,7 @@ def run(args) -> int:
 def _sweep_outputs(jobs, out_root: Path) -> None:
     """Temporaries of workers on this host that died mid-write (the retry may find its take up to
     date and never write beside them again); another host's are left, as their writer may live."""
-    for folder in {j.output.parent for j in jobs} | {record_path(out_root, "").parent}:
+    for folder in {j.output.parent for j in jobs} | {records_dir(out_root)}:
         sweep_dead_writers(folder)
 
 

@@ -67,8 +67,12 @@ class TakeResult:
     rows: list[dict] = field(default_factory=list)  # the fill report's gap records, each with its take
 
 
+def records_dir(out_root: Path) -> Path:
+    return out_root / RECORDS / "records"
+
+
 def record_path(out_root: Path, rel: str) -> Path:
-    return out_root / RECORDS / "records" / f"{hashlib.sha256(rel.encode()).hexdigest()[:24]}.json"
+    return records_dir(out_root) / f"{hashlib.sha256(rel.encode()).hexdigest()[:24]}.json"
 
 
 def _read_record(path: Path) -> dict:

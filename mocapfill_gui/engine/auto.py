@@ -49,7 +49,7 @@ from mocapfill_gui.engine.api import (
     no_partial,
     scaled,
 )
-from mocapfill_gui.engine.auto_cheap import ONE_SIDED_WHY, CheapJob, CheapResult, CheapRunner, Hider, run_method
+from mocapfill_gui.engine.auto_cheap import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
 from mocapfill_gui.engine.auto_schedule import batches
 from mocapfill_gui.engine.auto_score import annotate, combined, marker_scores, own_estimate, rmse_by_marker
 from mocapfill_gui.engine.grouping import MIN_TEST_FRAMES, TEST_ROUNDS, Group, group_gaps, place_tests
@@ -131,7 +131,7 @@ class _Auto:
         self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
         self.hider = Hider(ctx)
         cheap_runs = {m: candidates[m].run for m in self.names if not candidates[m].costly}
-        self.cheap_runner = CheapRunner(ctx, options, cheap_runs)
+        self.cheap_runner = CheapRunner(ctx, options, cheap_runs, self.hider)
         self.shared: OrderedDict[tuple[int, int], FillOptions | MocapfillError] = OrderedDict()
         self.one_sided = one_sided(ctx, gaps)
         self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
@@ -145,19 +145,9 @@ class _Auto:
         return run_method(self.cands[self.names[c]].run, self.names[c], ctx, gaps, options, say, self.cancel)
 
     def _run_real(self, c: int, gaps: list[Gap], say: Progress) -> dict[Gap, FillOutcome]:
-        """The costly method ``c`` on the real gaps; one-sided gaps only if it can extrapolate.
-
-        Neighbour poses are made only for the fills auto keeps (``choose``): most lose."""
-        options = replace(self.options, pose_later=self.options.neighbour_poses)
-        if self.cands[self.names[c]].extrapolates:
-            return self._run(c, self.ctx, gaps, options, say)
-        out: dict[Gap, FillOutcome] = {
-            g: Unfillable(g, self.names[c], f"{self.one_sided[g]}: {ONE_SIDED_WHY.format(method=self.names[c])}")
-            for g in gaps
-            if g in self.one_sided
-        }
-        out.update(self._run(c, self.ctx, [g for g in gaps if g not in out], options, say))
-        return out
+        m = self.names[c]
+        run, ext = self.cands[m].run, self.cands[m].extrapolates
+        return real_fills(run, m, self.ctx, gaps, self.options, self.one_sided, ext, say, self.cancel)
 
     def _test(self, c: int, s: int, batch: list[int], options: FillOptions, say: Progress) -> None:
         tests = {i: self.placed[s][i] for i in batch if i in self.placed[s]}
@@ -223,6 +213,10 @@ class _Auto:
         say = self.meter.stage(job.cost * CHEAP_FILL_S, "")
         return self.cheap_runner.run(job, say, self.cancel)
 
+    def count_elsewhere(self, job: CheapJob, words: str) -> None:
+        """A job the helper process ran: its share of the progress bar, done."""
+        self.meter.stage(job.cost * CHEAP_FILL_S, "")(1.0, words)
+
     def merge_cheap(self, res: CheapResult) -> None:
         c = res.job.c
         self.real[c].update(res.real)
@@ -235,8 +229,6 @@ class _Auto:
             self.own[i, self.cheap] = [own_estimate(self.real[c], self.groups[i].gaps) for c in self.cheap]
         log.debug("auto: %s tested for %s", ", ".join(self.names[c] for c in self.cheap), self._groups_words(batch))
         self._hand_over(batch, settled=not self.costly)
-
-    cheap_fill_s = CHEAP_FILL_S
 
     def helper_methods(self) -> tuple[str, ...] | None:
         """The classic candidates by name, if they are the registry's own (the helper process

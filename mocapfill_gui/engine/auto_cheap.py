@@ -82,6 +82,31 @@ def run_method(
     return {o.gap: o for o in outcomes}
 
 
+def real_fills(
+    run: MethodRunner,
+    method: str,
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    one_sided: Mapping[Gap, str],
+    extrapolates: bool,
+    say: Progress,
+    cancel: Cancel,
+) -> dict[Gap, FillOutcome]:
+    """``method`` on the real gaps; those seen on one side only (``one_sided``: where they are) only
+    if it can extrapolate. Neighbour poses are left for the fills auto keeps: most lose."""
+    options = replace(options, pose_later=options.neighbour_poses)
+    if extrapolates:
+        return run_method(run, method, ctx, gaps, options, say, cancel)
+    out: dict[Gap, FillOutcome] = {
+        g: Unfillable(g, method, f"{one_sided[g]}: {ONE_SIDED_WHY.format(method=method)}")
+        for g in gaps
+        if g in one_sided
+    }
+    out.update(run_method(run, method, ctx, [g for g in gaps if g not in out], options, say, cancel))
+    return out
+
+
 @dataclass(frozen=True)
 class CheapJob:
     """Method ``method`` (auto's candidate ``c``) on batch ``batch``: its real gaps, and per
@@ -136,14 +161,16 @@ def follow_ups(res: CheapResult) -> list[CheapJob]:
 class CheapRunner:
     """Runs ``CheapJob``s on one take (in whichever process holds it)."""
 
-    def __init__(self, ctx: FillContext, options: FillOptions, runners: Mapping[str, MethodRunner]):
+    def __init__(
+        self, ctx: FillContext, options: FillOptions, runners: Mapping[str, MethodRunner], hider: Hider | None = None
+    ):
         self.ctx, self.options, self.runners = ctx, options, runners
-        self.hider = Hider(ctx)
+        self.hider = hider if hider is not None else Hider(ctx)  # auto shares its own: one copy of the take
 
     def run(self, job: CheapJob, say: Progress, cancel: Cancel) -> CheapResult:
         run, m = self.runners[job.method], job.method
         n_rounds = len(job.tests)
-        rounds = list(job.rounds) if job.part == "tests" else list(range(n_rounds)) if job.part == "whole" else []
+        rounds = {"tests": list(job.rounds), "whole": list(range(n_rounds))}.get(job.part, [])
         parts = (job.part != "tests") + len(rounds)
         if cancel():
             raise Cancelled()
@@ -167,14 +194,5 @@ class CheapRunner:
         return CheapResult(job, real, tests)
 
     def _real(self, job: CheapJob, say: Progress, cancel: Cancel) -> dict[Gap, FillOutcome]:
-        """The real gaps; one-sided ones only if the method can extrapolate."""
-        run, m = self.runners[job.method], job.method
-        gaps = list(job.gaps)
-        options = replace(self.options, pose_later=self.options.neighbour_poses)
-        if job.extrapolates:
-            return run_method(run, m, self.ctx, gaps, options, say, cancel)
-        out: dict[Gap, FillOutcome] = {
-            g: Unfillable(g, m, f"{where}: {ONE_SIDED_WHY.format(method=m)}") for g, where in job.one_sided
-        }
-        out.update(run_method(run, m, self.ctx, [g for g in gaps if g not in out], options, say, cancel))
-        return out
+        run, m, gaps = self.runners[job.method], job.method, list(job.gaps)
+        return real_fills(run, m, self.ctx, gaps, self.options, dict(job.one_sided), job.extrapolates, say, cancel)

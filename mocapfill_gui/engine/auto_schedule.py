@@ -34,41 +34,54 @@ POLL_S = 0.1  # how often a waiting run looks at Cancel and says what it waits f
 SPLIT_GROUPS = 64
 
 
+def sizes() -> Iterator[int]:
+    """Batch sizes 2, 8, 32, …: early batches show results soon."""
+    size = FIRST_BATCH
+    while True:
+        yield size
+        size *= BATCH_GROWTH
+
+
 def batches(n: int) -> Iterator[list[int]]:
-    """Group (or to-do) indices in batches of 2, 8, 32, …: early ones show results soon."""
-    size, at = FIRST_BATCH, 0
-    while at < n:
+    """Group (or to-do) indices ``0..n-1`` in batches of ``sizes()``, the last cut at ``n``."""
+    at = 0
+    for size in sizes():
+        if at >= n:
+            return
         yield list(range(at, min(n, at + size)))
         at += size
-        size *= BATCH_GROWTH
 
 
 def run_alone(a: _Auto) -> None:
     for k, batch in enumerate(batches(len(a.groups))):
         a.cheap_stage(k, batch)
     for c in a.costly:
-        a.costly_real(c)
-        todo = a.screen(c)
-        a.shrink_costly(len(todo))
-        a.costly_tests(c, todo)
+        _costly_alone(a, c)
+
+
+def _costly_alone(a: _Auto, c: int) -> None:
+    a.costly_real(c)
+    todo = a.screen(c)
+    a.shrink_costly(len(todo))
+    a.costly_tests(c, todo)
 
 
 def run(a: _Auto) -> None:
     """All of auto's tests and fills, with the helper where it pays."""
     n_gaps = sum(len(gr.gaps) for gr in a.groups)
-    helper_ok = bool(a.cheap) and len(a.groups) > FIRST_BATCH and auto_helper.wanted(n_gaps)  # else no jobs for it
-    helper_ok = helper_ok and a.helper_methods() is not None
-    if not helper_ok:
+    wanted = bool(a.cheap) and len(a.groups) > FIRST_BATCH and auto_helper.wanted(n_gaps)  # else no jobs for it
+    methods = a.helper_methods() if wanted else None
+    if methods is None:
         run_alone(a)
         return
-    _Shared(a).run()
+    _Shared(a, methods).run()
 
 
 class _Shared:
     """The two-process schedule: classic jobs from one queue, the prior here."""
 
-    def __init__(self, a: _Auto):
-        self.a = a
+    def __init__(self, a: _Auto, methods: tuple[str, ...]):
+        self.a, self.methods = a, methods
         self.batches = list(batches(len(a.groups)))
         self.jobs: deque[CheapJob] = deque()
         self.lock = threading.Lock()
@@ -84,8 +97,8 @@ class _Shared:
         self.real: dict[Gap, FillOutcome] | None = None  # the costly method's real fills, applied per group as screened
         self.todo: list[int] = []
         self.tested = 0  # to-do groups whose costly tests ran
-        self.test_batches = batches(1 << 62)  # sizes only; the last is cut when every group is screened
-        self.next_tests = next(self.test_batches)
+        self.test_sizes = sizes()  # the costly tests' batches as alone; the last is cut when all are screened
+        self.next_tests = next(self.test_sizes)
 
     def take(self, wait: bool = False) -> CheapJob | None:
         """The next classic job; with ``wait`` (the helper's feed thread), while a "real" job runs
@@ -113,9 +126,7 @@ class _Shared:
 
     def run(self) -> None:
         a = self.a
-        methods = a.helper_methods()
-        assert methods is not None
-        helper = auto_helper.Helper(a.ctx, a.options, methods, lambda: self.take(wait=True), self.follow)
+        helper = auto_helper.Helper(a.ctx, a.options, self.methods, lambda: self.take(wait=True), self.follow)
         try:
             with self.lock:
                 for k, b in enumerate(self.batches[1:], 1):
@@ -132,10 +143,7 @@ class _Shared:
             helper.stop()
         log.info("auto: the second process ran %d of %d classic jobs", helper.jobs_done, self.n_jobs)
         for c in a.costly[1:]:  # any further costly method, as alone
-            a.costly_real(c)
-            todo = a.screen(c)
-            a.shrink_costly(len(todo))
-            a.costly_tests(c, todo)
+            _costly_alone(a, c)
 
     def _step(self, helper: auto_helper.Helper) -> bool:
         """One thing to do, most urgent first; True when everything is done."""
@@ -182,7 +190,7 @@ class _Shared:
                     self.real_running -= job.part == "real"
             else:
                 log.debug("auto: %s %s of batch %d from the helper", job.method, job.part, job.batch)
-                self.a.meter.stage(job.cost * self.a.cheap_fill_s, "")(1.0, f"{job.method} tested near {job.words}")
+                self.a.count_elsewhere(job, f"{job.method} tested near {job.words}")
                 self._merge(res)
 
     def _merge(self, res: CheapResult) -> None:
@@ -214,7 +222,7 @@ class _Shared:
         """The next batch of the prior's tests, if its groups are all screened."""
         if self.costly is None or self.tested == len(self.todo):
             return False
-        end = self.tested + len(self.next_tests)
+        end = self.tested + self.next_tests
         if end > len(self.todo) and self.finished < len(self.batches):
             return False  # more groups may join this batch
         groups = self.todo[self.tested : min(end, len(self.todo))]
@@ -222,5 +230,5 @@ class _Shared:
         self.a.costly_test_batch(self.costly, groups)
         self.tested += len(groups)
         if self.tested == end:
-            self.next_tests = next(self.test_batches)
+            self.next_tests = next(self.test_sizes)
         return True
