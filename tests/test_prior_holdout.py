@@ -40,24 +40,22 @@ def _fills(cut, **fields) -> dict[Gap, GapFill]:
 def test_estimate_is_monotone_in_the_holdout_error():
     errs = np.geomspace(0.1, 500.0, 60)
     for frames in (1, 5, 30, 120, 480):
-        for spread in (0.5, 5.0, 50.0):
-            for part in (False, True):
-                qs = [quality.combined(spread, e, frames, frames, part) for e in errs]
-                assert np.all(np.diff(qs) >= 0), (frames, spread, part)
-                assert qs[-1] > qs[0]
+        for test_frames in (1, 5, 30, 120, 480):
+            qs = [quality.combined(e, frames, test_frames) for e in errs]
+            assert np.all(np.diff(qs) >= 0), (frames, test_frames)
+            assert qs[-1] > qs[0]
 
 
-def test_lone_gaps_follow_the_test_and_body_parts_keep_the_calibrated_spread():
+def test_a_lone_gap_follows_its_test_and_a_one_sided_gap_keeps_the_spread():
     g = Gap(0, 100, 340)
     fill = GapFill(g, np.zeros((240, 3)), "prior", {"quality_spread": 40.0, "two_borders": True}, quality=40.0)
-    lone = quality.with_holdout(fill, holdout.Holdout(10.0, 480, 2, 1, 240), 120.0)
+    lone = quality.with_holdout(fill, holdout.Holdout(10.0, 480, 2))
     assert lone.quality == pytest.approx(quality.LONE_SCALE * 10.0) and lone.params["quality_holdout"] == 10.0
-    part = quality.with_holdout(fill, holdout.Holdout(10.0, 480, 2, 7, 240), 120.0)
-    assert part.quality == 40.0  # the test is better than the spread says: the spread's estimate stands
-    worse = quality.with_holdout(fill, holdout.Holdout(200.0, 480, 2, 7, 240), 120.0)
-    assert worse.quality == pytest.approx(quality.PART_SCALE * 200.0)
+    short = quality.with_holdout(fill, holdout.Holdout(10.0, 120, 2))  # tests of 60 frames for a 240-frame gap
+    assert short.quality == pytest.approx(quality.LONE_SCALE * 10.0 * 4.0)
+    assert quality.with_holdout(fill, None) is fill
     one_sided = replace(fill, params={"quality_spread": 40.0, "two_borders": False})
-    assert quality.with_holdout(one_sided, holdout.Holdout(10.0, 480, 2, 1, 240), 120.0).quality == 40.0
+    assert quality.with_holdout(one_sided, holdout.Holdout(10.0, 480, 2)).quality == 40.0
 
 
 @pytest.mark.slow
@@ -87,7 +85,7 @@ def test_the_test_stretches_are_hidden_from_the_takes_own_frames(take):
     gap = Gap(m, 450, 480)
     part.positions[gap.start : gap.stop, m] = np.nan
     got = holdout.measure(part, [gap], FillOptions(method="prior", prior=None), run_prior, lambda f, s: None, bool)
-    assert got[gap].tests == 2 and got[gap].frames == 2 * gap.frames and got[gap].together == 1
+    assert got[gap].tests == 2 and got[gap].frames == 2 * gap.frames
     assert got[gap].error > 1.0  # mm: a real error, not a fill that found its own truth
 
 

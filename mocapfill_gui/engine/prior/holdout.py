@@ -34,13 +34,11 @@ Runner = Callable[[FillContext, list[Gap], FillOptions, Progress, Cancel], list[
 @dataclass(frozen=True)
 class Holdout:
     """A gap's measured test error: RMS over ``frames`` frames of its own marker hidden nearby in
-    ``tests`` stretches; ``together`` gaps vanish with it (its group), over ``span`` frames."""
+    ``tests`` stretches."""
 
     error: float
     frames: int
     tests: int
-    together: int
-    span: int
     fills: tuple[LocalTest, ...] = ()  # the test fills themselves, for the review's overlay
 
 
@@ -102,7 +100,7 @@ def measure(
             a = sums.get((i, g.marker))
             if a is not None and a[1] > 0:
                 err = float(np.sqrt(a[0] / a[1]))
-                out[g] = Holdout(err, int(a[1]), int(a[2]), len(gr.gaps), gr.span, tuple(kept[i, g.marker]))
+                out[g] = Holdout(err, int(a[1]), int(a[2]), tuple(kept[i, g.marker]))
     return out
 
 
@@ -136,4 +134,4 @@ def settle(
         measured = measure(ctx, filled, options, run, progress, cancel)
     except (NoNeighbours, MocapfillError):
         measured = {}
-    return [quality.with_holdout(o, measured.get(o.gap), ctx.rate) if isinstance(o, GapFill) else o for o in out]
+    return [quality.with_holdout(o, measured.get(o.gap)) if isinstance(o, GapFill) else o for o in out]

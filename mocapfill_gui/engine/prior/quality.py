@@ -19,10 +19,10 @@ says little about them (see the note of issue 9).
 
 So the estimate a user sees is measured too (``holdout.py``: the gaps' pattern hidden just
 before and just after, filled with the same settings): for a lone or short gap it is
-LONE_SCALE x that test error, for a body part the spread's estimate unless the test says
-worse (``combined``). Fitted leave-one-actor-out on benchmarks/calibration.py --quick: LONE_SCALE
-came out 0.8, 0.8, 0.9 with each actor left out; PART_SCALE 0.45, 0.45, 0.1 (body parts: 6 cuts,
-too few to fit more than one constant). Short scattered gaps stay below 80 % within 0.5-2x:
+LONE_SCALE x that test error (``combined``); a body part keeps the spread's estimate and is not
+tested (``holdout.lone_gaps`` decides which is which, once). Fitted leave-one-actor-out on
+benchmarks/calibration.py --quick: LONE_SCALE came out 0.8, 0.8, 0.9 with each actor left out.
+Short scattered gaps stay below 80 % within 0.5-2x:
 two tests of the same gap agree within 2x only 54 % of the time (the note of the calib
 branch), which bounds any estimate measured nearby.
 """
@@ -75,7 +75,6 @@ METHOD_WORDS = "prior (same settings)"
 HOLDOUT_SHARE = 0.35  # of a prior run's progress bar: the hold-out run fills about as many frames again
 # measured on benchmarks/calibration.py (leave-one-actor-out, see the note of the calib branch):
 LONE_SCALE = 0.8  # a gap's error over its hold-out error, for a gap that vanishes alone (or briefly)
-PART_SCALE = 0.45  # a body part's estimate is the spread's unless the hold-out says worse than this
 PART_MIN_S = 1.0  # a group of PART_MIN_MARKERS gaps or more this long is a body part: the spread is calibrated
 PART_MIN_MARKERS = 3  # there (two scattered occlusions that overlap are not: the spread was 10x off for them)
 HOLDOUT_GROWTH = 1.0  # a test shorter than its gap: its error scaled by (length ratio)^this
@@ -86,37 +85,23 @@ def is_body_part(together: int, span: int, rate: float) -> bool:
     return together >= PART_MIN_MARKERS and span >= PART_MIN_S * rate
 
 
-def combined(spread_q: float, test_error: float, gap_frames: int, test_frames: float, part: bool) -> float:
-    """The estimate from the spread (``expected_error``) and the gap's hold-out error.
-
-    Never lower when the hold-out error is higher (the estimate follows the local test): for a
-    lone or short gap it is ``LONE_SCALE`` x the test error (the spread says little there, the
-    test follows k and the weights); for a body part (``part``) the spread's estimate, raised
-    to ``PART_SCALE`` x the test error where that is higher.
-    """
+def combined(test_error: float, gap_frames: int, test_frames: float) -> float:
+    """A lone or short gap's estimate from its hold-out error: ``LONE_SCALE`` x the test error,
+    scaled up when the tests were shorter than the gap, so it never drops when the test gets worse
+    (the spread says little there; the test follows k and the weights)."""
     err = test_error * max(1.0, gap_frames / max(test_frames, 1.0)) ** HOLDOUT_GROWTH
-    if part:
-        return float(max(spread_q, PART_SCALE * err))
     return float(LONE_SCALE * err)
 
 
-def with_holdout(o: GapFill, measured, rate: float) -> GapFill:
+def with_holdout(o: GapFill, measured) -> GapFill:
     """``o`` with its quality from the hold-out test (``holdout.Holdout``), when it has one
     (a one-sided gap keeps the spread's: a test has both borders, the gap does not)."""
     if measured is None or not o.params.get("two_borders", True):
         return o
-    spread_q = float(o.params.get("quality_spread", o.quality or 0.0))
     per_test = measured.frames / max(measured.tests, 1)
-    part = is_body_part(measured.together, measured.span, rate)
-    q = combined(spread_q, measured.error, o.gap.frames, per_test, part)
+    q = combined(measured.error, o.gap.frames, per_test)
     params = dict(o.params, quality_holdout=measured.error, holdout_frames=per_test, tests=measured.tests)
     what = f"RMS error of these prior settings on this pattern hidden nearby ({measured.tests} stretch(es))"
-    if part:
-        basis = f"{SPREAD_BASIS}; raised to {PART_SCALE:g} x the {what} where that is higher"
-    else:
-        basis = f"{LONE_SCALE:g} x the {what}, as calibrated leave-one-actor-out"
-    note = "" if part else f"the estimate is {LONE_SCALE:g} x their RMS error"
-    if part and q == spread_q:
-        note = "the estimate is the neighbours' spread: these tests did not say worse"
-    evidence = Evidence(METHOD_WORDS, measured.fills, note)
+    basis = f"{LONE_SCALE:g} x the {what}, as calibrated leave-one-actor-out"
+    evidence = Evidence(METHOD_WORDS, measured.fills, f"the estimate is {LONE_SCALE:g} x their RMS error")
     return replace(o, quality=q, quality_basis=basis, params=params, evidence=evidence)
