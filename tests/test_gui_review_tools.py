@@ -154,9 +154,10 @@ def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qt
     assert np.nanmax(speed) < 20.0  # m/s: a hand, not a unit mix-up
 
 
-def _fill_prior_k(qtbot, w, k: int) -> None:
+def _fill_prior_k(qtbot, w, k: int, skeleton: float = 10.0) -> None:
     w.fill_panel.method.setCurrentText("prior")
     w.fill_panel.k.setValue(k)
+    w.fill_panel.w_skeleton.set_value(skeleton)
     with qtbot.waitSignal(w.fill_done, timeout=120000):
         w.fill_one()
 
@@ -175,10 +176,10 @@ def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, 
     w.set_prior(None, check=False)  # the take's own frames: no other file needed
     g = next(x for x in w.session.gaps if w.session.labels[x.marker] == "LELB")
     w.select_gap(g, whole_group=False)
-    _fill_prior_k(qtbot, w, 8)
+    _fill_prior_k(qtbot, w, 8, skeleton=3.0)
     box = w.candidate_box
-    assert "k 8" in box.a.text() and "B: none yet" in box.b.text()
-    assert _settings_cell(w, g).startswith("k 8")
+    assert "k 8 · w 1/30/1000/3" in box.a.text() and "B: none yet" in box.b.text()
+    assert _settings_cell(w, g) == "k 8 · 1/30/1000/3"  # all four weights
 
     _fill_prior_k(qtbot, w, 32)  # a refill keeps the first candidate as B
     e = w.session.entry(g)
@@ -191,8 +192,10 @@ def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, 
     assert w.session.entry(g).candidate.params["request"]["k"] == 8
     assert "k 8" in box.a.text() and w.fill_panel.k.value() == 32
     assert box.diff.isVisible() and "k 32 (candidate: 8)" in box.diff.text()
+    assert "skeleton 10 (candidate: 3)" in box.diff.text()
     box.load_a.click()  # the panel takes the candidate's settings back
     assert w.fill_panel.k.value() == 8 and w.fill_panel.method.currentText() == "prior"
+    assert w.fill_panel.w_skeleton.value() == pytest.approx(3.0)
     assert not box.diff.isVisible()
 
     w.redo_action.trigger()
@@ -219,4 +222,4 @@ def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, 
     w2.select_gap(g, whole_group=False)
     assert "k 32" in w2.candidate_box.a.text() and "k 8" in w2.candidate_box.b.text()
     w2.candidate_box.load_b.click()
-    assert w2.fill_panel.k.value() == 8
+    assert w2.fill_panel.k.value() == 8 and w2.fill_panel.w_skeleton.value() == pytest.approx(3.0)

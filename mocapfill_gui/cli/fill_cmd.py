@@ -68,7 +68,9 @@ def add_fill_options(p) -> None:
         help="weight of the distances a filled marker keeps to the markers of its own and adjacent segments "
         f"(default {d.w_skeleton:g}; 0 switches it off)",
     )
-    p.add_argument("--no-self-prior", action="store_true", help="do not use the take's own complete frames as prior")
+    p.add_argument(
+        "--no-self-prior", action="store_true", help="do not use the take's own frames (partial ones too) as prior"
+    )
     p.add_argument(
         "--max-quality",
         metavar="LENGTH",

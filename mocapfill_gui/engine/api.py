@@ -385,7 +385,7 @@ class FillOptions:
     w_motion: float = 30.0
     w_smooth: float = 1000.0
     w_skeleton: float = 10.0  # distances to the markers of the own and adjacent segments (prior/distances.py)
-    self_prior: bool = True  # let the take's own complete frames join the prior
+    self_prior: bool = True  # let the take's own frames (partial ones too) join the prior
     prior: PriorSource = None
     label_map: tuple[tuple[str, str], ...] = ()  # (take label, database label) where the names differ
     classic: ClassicTuning = field(default_factory=ClassicTuning)

@@ -9,9 +9,10 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.review import provenance
 
 WEIGHTS_VERSION = "2"
-WEIGHTS = ("w_pose", "w_motion", "w_smooth", "w_skeleton")  # FillOptions fields, one WeightControl each
+WEIGHTS = tuple(f for f, _ in provenance.WEIGHTS)  # FillOptions fields, one WeightControl each
 
 
 class WeightControl(QtWidgets.QWidget):
@@ -128,7 +129,7 @@ class FillPanel(QtWidgets.QWidget):
             "keeps a filled marker at the distances the take shows to the markers on its own and adjacent "
             "segments, while that segment is in view (0 switches it off)"
         )
-        self.own_take = QtWidgets.QCheckBox("use the take's own complete frames too")
+        self.own_take = QtWidgets.QCheckBox("use the take's own frames too (partial ones count)")
         self.own_take.setChecked(d.self_prior)
         self.prior_label = QtWidgets.QLabel("prior: take's own frames only")
         self.prior_label.setWordWrap(True)
@@ -261,7 +262,7 @@ class FillPanel(QtWidgets.QWidget):
         self.donors.setEnabled(info.takes_donors)
         self.donor_note.setEnabled(info.takes_donors)
         # rows that do not apply to this method step aside: a short window keeps the rest in view
-        for w in (self.k, self.w_pose, self.w_motion, self.w_smooth, self.own_row):
+        for w in (self.k, *(getattr(self, n) for n in WEIGHTS), self.own_row):
             self.form.setRowVisible(w, prior)
         for w in (self.donor_note, self.donors):
             self.form.setRowVisible(w, info.takes_donors)

@@ -14,6 +14,7 @@ from mocapfill_gui.core.events import take_events
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.gui.candidate_compare import CandidateBox
+from mocapfill_gui.gui.fill_panel import WEIGHTS
 from mocapfill_gui.gui.overlays import BusyOverlay, FirstUseHint
 from mocapfill_gui.gui.timeline_events import EventMarks
 from mocapfill_gui.gui.view3d_panel import View3DPanel
@@ -39,8 +40,8 @@ class ReviewTools:
         p = self.fill_panel
         for sig in (p.k.valueChanged, p.own_take.toggled, p.method.currentTextChanged, p.donors.itemSelectionChanged):
             sig.connect(lambda *_: self._update_candidate_box())
-        for w in (p.w_pose, p.w_motion, p.w_smooth):
-            w.changed.connect(lambda *_: self._update_candidate_box())
+        for name in WEIGHTS:
+            getattr(p, name).changed.connect(lambda *_: self._update_candidate_box())
 
     def _review_tools_for_take(self, take) -> None:
         layout = getattr(take, "layout", None)  # a take built in memory has no file, so no events
@@ -116,7 +117,7 @@ class ReviewTools:
         p.method.setCurrentText(s.method)
         if s.k is not None:
             p.k.setValue(s.k)
-        for name in ("w_pose", "w_motion", "w_smooth"):
+        for name in WEIGHTS:
             v = getattr(s, name)
             if v is not None:
                 getattr(p, name).set_value(v)

@@ -9,13 +9,15 @@ settings produced the candidate on screen, and load them back, whatever was chan
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from mocapfill_gui.engine.api import FillOptions, FillOutcome, GapFill
 
 REQUEST = "request"
+# the prior's weights (FillOptions fields) and their names in words, in the panel's order
+WEIGHTS = (("w_pose", "pose"), ("w_motion", "motion"), ("w_smooth", "smoothness"), ("w_skeleton", "skeleton"))
 
 
 def request_settings(options: FillOptions) -> dict[str, Any]:
@@ -30,9 +32,7 @@ def request_settings(options: FillOptions) -> dict[str, Any]:
     return {
         "method": options.method,
         "k": int(options.k),
-        "w_pose": float(options.w_pose),
-        "w_motion": float(options.w_motion),
-        "w_smooth": float(options.w_smooth),
+        **{f: float(getattr(options, f)) for f, _ in WEIGHTS},
         "self_prior": bool(options.self_prior),
         "donors": list(options.donors or ()),
         "prior": paths,
@@ -56,6 +56,7 @@ class Settings:
     w_pose: float | None = None
     w_motion: float | None = None
     w_smooth: float | None = None
+    w_skeleton: float | None = None  # None: a candidate from before the skeleton term
     self_prior: bool | None = None
     donors: tuple[str, ...] = ()
     prior: tuple[str, ...] | None = None  # None: not known (a candidate from before requests were kept)
@@ -72,15 +73,13 @@ def settings_of(c: GapFill) -> Settings:
     if isinstance(req, dict):
         return from_request(req, _base(c.method))
     p = c.params
-    return Settings(
+    own = Settings(
         _base(c.method),
         k=_int(p.get("k")),
-        w_pose=_float(p.get("w_pose")),
-        w_motion=_float(p.get("w_motion")),
-        w_smooth=_float(p.get("w_smooth")),
         self_prior=bool(p["self_prior"]) if "self_prior" in p else None,
         donors=tuple(c.donors) if p.get("donor_chosen_by") == "user" else (),
     )
+    return replace(own, **_weights_in(p))
 
 
 def from_options(options: FillOptions) -> Settings:
@@ -91,12 +90,9 @@ def from_options(options: FillOptions) -> Settings:
 def from_request(req: dict, method: str = "") -> Settings:
     """``Settings`` from a stamped request (checked field by field: it comes from the autosave)."""
     prior = req.get("prior")
-    return Settings(
+    asked = Settings(
         str(req.get("method") or method),
         k=_int(req.get("k")),
-        w_pose=_float(req.get("w_pose")),
-        w_motion=_float(req.get("w_motion")),
-        w_smooth=_float(req.get("w_smooth")),
         self_prior=bool(req["self_prior"]) if req.get("self_prior") is not None else None,
         donors=tuple(str(d) for d in req.get("donors") or ()) if isinstance(req.get("donors"), list) else (),
         prior=tuple(str(p) for p in prior) if isinstance(prior, list) else None,
@@ -104,6 +100,12 @@ def from_request(req: dict, method: str = "") -> Settings:
             (str(q[0]), str(q[1])) for q in req.get("label_map") or () if isinstance(q, list) and len(q) == 2
         ),
     )
+    return replace(asked, **_weights_in(req))
+
+
+def _weights_in(d: dict) -> dict[str, Any]:
+    """The weight fields of a request or of params (``None`` where one is missing or not a number)."""
+    return {f: _float(d.get(f)) for f, _ in WEIGHTS}
 
 
 def _base(method: str) -> str:
@@ -134,30 +136,35 @@ def _chosen(c: GapFill) -> str:
 
 
 def short_text(c: GapFill) -> str:
-    """The settings in a few characters, for a table cell: "k 32 · 1/30/1000", "LWRB", "3 donors"."""
+    """The settings in a few characters, for a table cell: "k 32 · 1/30/1000/10", "LWRB", "3 donors"."""
     s, chosen = settings_of(c), _chosen(c)
     if chosen == "prior" and s.k is not None:
-        w = "/".join(_num(v) for v in (s.w_pose, s.w_motion, s.w_smooth) if v is not None)
+        w = "/".join(_num(v) for v in _weights(s).values())
         return f"k {s.k}" + (f" · {w}" if w else "")
     if chosen in ("pattern", "rigid") and c.donors:
         return c.donors[0] if len(c.donors) == 1 else f"{len(c.donors)} donors"
     return ""
 
 
+def _weights(s: Settings) -> dict[str, float]:
+    """The weights the candidate records, by name in words (an older one lacks the skeleton's)."""
+    return {name: v for f, name in WEIGHTS if (v := getattr(s, f)) is not None}
+
+
 def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False) -> str:
     """One line for the panel: method, the settings that mattered, the prior, the estimate.
 
-    ``compact``: "prior · k 32 · w 1/30/1000 · own frames · demo_prior_01 +3 · 8.6 mm"."""
+    ``compact``: "prior · k 32 · w 1/30/1000/10 · own frames · demo_prior_01 +3 · 8.6 mm"."""
     s, chosen = settings_of(c), _chosen(c)
     parts = [c.method]
     if chosen == "prior":  # k, the weights and the prior made this fill
         if s.k is not None:
             parts.append(f"k {s.k}")
-        w = [(n, v) for n, v in zip(("pose", "motion", "smooth"), (s.w_pose, s.w_motion, s.w_smooth)) if v is not None]
+        w = _weights(s)
         if w and compact:
-            parts.append("w " + "/".join(_num(v) for _, v in w))
+            parts.append("w " + "/".join(_num(v) for v in w.values()))
         elif w:
-            parts.append(", ".join(f"{n} {_num(v)}" for n, v in w))
+            parts.append(", ".join(f"{n} {_num(v)}" for n, v in w.items()))
         if s.self_prior is not None:
             parts.append("own frames" if s.self_prior else "database only")
         parts.append(prior_text(s, c, compact))
@@ -191,8 +198,7 @@ def differences(s: Settings, panel: Settings) -> list[str]:
     if s.method != panel.method:
         out.append(f"method {panel.method} (candidate: {s.method})")
     if s.uses_prior and panel.uses_prior:
-        names = {"k": "k", "w_pose": "pose", "w_motion": "motion", "w_smooth": "smoothness"}
-        for f, name in names.items():
+        for f, name in (("k", "k"), *WEIGHTS):
             a, b = getattr(s, f), getattr(panel, f)
             if a is not None and b is not None and abs(float(a) - float(b)) > 1e-9 * max(1.0, abs(float(a))):
                 out.append(f"{name} {_num(b)} (candidate: {_num(a)})")
