@@ -48,6 +48,9 @@ def test_two_actor_take_filled_from_the_prior_with_a_report(two_actors, tmp_path
     assert "Ben:LWRA 645..723" in p.stdout and "Anna:RWRA 645..723" in p.stdout
     doc = json.loads(report.read_text())
     assert doc["format"] == "mocapfill-fill-report" and doc["summary"]["written"] == 10
+    asked = doc["settings"]  # what was asked for, to ask for it again
+    assert asked["method"] == "prior" and asked["k"] == 32 and asked["w_skeleton"] == 10.0
+    assert asked["prior"] == [str(q) for q in prior] and asked["self_prior"] is True
     assert {g["subject"] for g in doc["gaps"]} == {"Ben", "Anna"}
     for g in doc["gaps"]:
         assert g["written"] and g["reason"] is None and g["unit"] == "mm" and g["method"] == "prior"

@@ -28,6 +28,7 @@ from mocapfill_gui.core.take import Take, load_take
 from mocapfill_gui.engine.api import FillOptions, GapFill
 from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.review.provenance import request_settings
 
 
 def add_parser(sub) -> None:
@@ -198,7 +199,7 @@ def run(args) -> int:
         for d in decisions:
             print(_line(take, d))
     out = export_take(take, fills, args.output, overwrite=args.overwrite)
-    report = build_report(take, decisions, options.method, str(out.path), max_q)
+    report = build_report(take, decisions, options.method, str(out.path), max_q, request_settings(options))
     if report_path is not None:
         write_atomically(report_path, (json.dumps(report, indent=1) + "\n").encode(), overwrite=args.overwrite)
     if args.json:

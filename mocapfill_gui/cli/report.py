@@ -71,8 +71,15 @@ def gap_record(take: Take, gap: Gap, d: Decision) -> dict:
 
 
 def build_report(
-    take: Take, decisions: list[Decision], method: str, output: str | None, max_quality_mm: float | None
+    take: Take,
+    decisions: list[Decision],
+    method: str,
+    output: str | None,
+    max_quality_mm: float | None,
+    settings: dict | None = None,
 ) -> dict:
+    """The report of one fill; ``settings``: what was asked for (``provenance.request_settings``),
+    so a fill can be asked for again from its report."""
     records = [gap_record(take, d.outcome.gap, d) for d in decisions]
     written = [d for d in decisions if d.written]
     too_poor = [d for d in decisions if not d.written and isinstance(d.outcome, GapFill)]
@@ -85,6 +92,7 @@ def build_report(
         "take_units": take.units,
         "quality_unit": LENGTH_UNIT,
         "max_quality": max_quality_mm,
+        "settings": settings,
         "first_frame": take.first_frame,
         "summary": {
             "gaps": len(decisions),
