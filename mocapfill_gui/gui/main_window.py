@@ -94,7 +94,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.curves = CurvesPanel()
         self.view3d = View3D()
         self.table = GapTablePanel()
-        quality_light.install(self.table.view)
+        self.quality_light = quality_light.install(self.table.view, self.settings)
         self.fill_panel = FillPanel()
         self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         self._build_review_tools()

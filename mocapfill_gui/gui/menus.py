@@ -6,7 +6,7 @@ from functools import partial
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui import dialogs, quality_light
 
 SPEEDS = ["0.1x", "0.25x", "0.5x", "1x", "2x", "4x"]
 
@@ -84,6 +84,8 @@ def build_menus(win) -> None:
         group.addAction(a)
         win.neighbour_actions[mode] = a
     win.view3d_panel.mode_changed.connect(lambda mode: win.neighbour_actions[mode].setChecked(True))
+    thresholds = partial(quality_light.edit_thresholds, win, win.quality_light, win.settings)
+    _action(win, v, "&Quality light thresholds…", lambda: thresholds())
     v.addSeparator()
     v.addAction(win.table_dock.toggleViewAction())
     v.addAction(win.fill_dock.toggleViewAction())

@@ -1,27 +1,53 @@
 """A traffic light for fill quality in the gap table: green, amber or red beside the figure.
 
 The table shows quality in millimetres whatever the take's unit, so the thresholds are in mm
-too: within GREEN_MM a fill is usually fine to accept after a glance, beyond AMBER_MM it needs
-a careful look (or another method). A delegate paints the dot, so the table's models stay as
-they are.
+too: within the green one a fill is usually fine to accept after a glance, beyond the amber one
+it needs a careful look (or another method). Studios differ in what they tolerate (a hand for a
+game against a foot for gait analysis), so both are set in View > Quality light thresholds and
+kept in the settings. A delegate paints the dot, so the table's models stay as they are.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from PySide6 import QtCore, QtGui, QtWidgets
 
+from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.gap_table import COLUMNS
 
 GREEN_MM = 10.0
 AMBER_MM = 30.0
 COLOURS = {"green": (60, 180, 75), "amber": (240, 170, 40), "red": (220, 60, 50)}
+KEYS = ("quality/green_mm", "quality/amber_mm")
 
 
-def light(quality_mm: float | None) -> str | None:
+@dataclass(frozen=True)
+class Thresholds:
+    green_mm: float = GREEN_MM  # up to this: green
+    amber_mm: float = AMBER_MM  # up to this: amber; beyond: red
+
+    @classmethod
+    def load(cls, settings: QtCore.QSettings | None) -> Thresholds:
+        """The saved thresholds, or the defaults where they are missing or make no sense."""
+        if settings is None:
+            return cls()
+        try:
+            green, amber = (float(settings.value(k, d)) for k, d in zip(KEYS, (GREEN_MM, AMBER_MM)))
+        except (TypeError, ValueError):
+            return cls()
+        return cls(green, amber) if 0 < green < amber else cls()
+
+    def save(self, settings: QtCore.QSettings) -> None:
+        settings.setValue(KEYS[0], self.green_mm)
+        settings.setValue(KEYS[1], self.amber_mm)
+
+
+def light(quality_mm: float | None, limits: Thresholds = Thresholds()) -> str | None:
     """The colour name for an estimated RMS error in mm (None: no estimate)."""
     if quality_mm is None:
         return None
-    return "green" if quality_mm <= GREEN_MM else "amber" if quality_mm <= AMBER_MM else "red"
+    return "green" if quality_mm <= limits.green_mm else "amber" if quality_mm <= limits.amber_mm else "red"
 
 
 def _quality(index: QtCore.QModelIndex) -> float | None:
@@ -35,9 +61,19 @@ def _quality(index: QtCore.QModelIndex) -> float | None:
 class QualityLight(QtWidgets.QStyledItemDelegate):
     """Paints the quality figure with a coloured dot at the left of its cell."""
 
+    def __init__(self, parent: QtWidgets.QAbstractItemView, limits: Thresholds):
+        super().__init__(parent)
+        self.limits = limits
+
+    def set_limits(self, limits: Thresholds) -> None:
+        self.limits = limits
+        view = self.parent()
+        if isinstance(view, QtWidgets.QAbstractItemView):
+            view.viewport().update()
+
     def paint(self, painter: QtGui.QPainter, option: QtWidgets.QStyleOptionViewItem, index) -> None:
         super().paint(painter, option, index)
-        colour = light(_quality(index))
+        colour = light(_quality(index), self.limits)
         if colour is None:
             return
         r = option.rect
@@ -50,21 +86,68 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
         painter.restore()
 
     def helpEvent(self, event, view, option, index) -> bool:
-        colour = light(_quality(index))
+        colour = light(_quality(index), self.limits)
         if colour is not None and event.type() == QtCore.QEvent.ToolTip:
             basis = index.data(QtCore.Qt.ToolTipRole) or ""
+            g, a = self.limits.green_mm, self.limits.amber_mm
             words = {
-                "green": f"within {GREEN_MM:g} mm",
-                "amber": f"{GREEN_MM:g}-{AMBER_MM:g} mm: look at it",
-                "red": f"over {AMBER_MM:g} mm: check it, or try another method",
+                "green": f"within {g:g} mm",
+                "amber": f"{g:g}-{a:g} mm: look at it",
+                "red": f"over {a:g} mm: check it, or try another method",
             }[colour]
             QtWidgets.QToolTip.showText(event.globalPos(), f"{colour} ({words}). {basis}".strip(), view)
             return True
         return super().helpEvent(event, view, option, index)
 
 
-def install(view: QtWidgets.QAbstractItemView) -> QualityLight:
-    """Put the light on the Quality column of ``view`` (the gap table)."""
-    delegate = QualityLight(view)
+def install(view: QtWidgets.QAbstractItemView, settings: QtCore.QSettings | None = None) -> QualityLight:
+    """Put the light on the Quality column of ``view`` (the gap table), with the saved thresholds."""
+    delegate = QualityLight(view, Thresholds.load(settings))
     view.setItemDelegateForColumn(COLUMNS.index("Quality"), delegate)
     return delegate
+
+
+class ThresholdDialog(QtWidgets.QDialog):
+    """The two thresholds, in mm; amber always stays above green."""
+
+    def __init__(self, parent, limits: Thresholds):
+        super().__init__(parent)
+        self.setWindowTitle("Quality light thresholds")
+        self.green = self._box(limits.green_mm)
+        self.amber = self._box(limits.amber_mm)
+        self.green.valueChanged.connect(lambda v: self.amber.setMinimum(v + 0.1))
+        self.amber.setMinimum(limits.green_mm + 0.1)
+        form = QtWidgets.QFormLayout(self)
+        form.addRow(QtWidgets.QLabel("Estimated RMS error of a fill, in mm whatever the take's unit:"))
+        form.addRow("green up to", self.green)
+        form.addRow("amber up to (red beyond)", self.amber)
+        defaults = QtWidgets.QPushButton("Defaults")
+        defaults.clicked.connect(lambda: (self.green.setValue(GREEN_MM), self.amber.setValue(AMBER_MM)))
+        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.Ok | QtWidgets.QDialogButtonBox.Cancel)
+        buttons.addButton(defaults, QtWidgets.QDialogButtonBox.ResetRole)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        form.addRow(buttons)
+
+    @staticmethod
+    def _box(value: float) -> QtWidgets.QDoubleSpinBox:
+        box = QtWidgets.QDoubleSpinBox()
+        box.setRange(0.1, 10000.0)
+        box.setDecimals(1)
+        box.setSuffix(" mm")
+        box.setValue(value)
+        return box
+
+    def limits(self) -> Thresholds:
+        return Thresholds(self.green.value(), max(self.amber.value(), self.green.value() + 0.1))
+
+
+def edit_thresholds(parent, delegate: QualityLight, settings: QtCore.QSettings) -> bool:
+    """Ask for new thresholds; on OK they colour the table at once and are kept for next time."""
+    dlg = ThresholdDialog(parent, delegate.limits)
+    if not dialogs.run_dialog(dlg):
+        return False
+    limits = dlg.limits()
+    limits.save(settings)
+    delegate.set_limits(limits)
+    return True
