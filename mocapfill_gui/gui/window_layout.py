@@ -19,6 +19,8 @@ NARROW = 1280  # below this window width, the right-hand docks get at most NARRO
 NARROW_SHARE = 0.37
 BOTTOM_SHARE = 0.4  # of the bottom row for the 3-D view; the rest for the curves
 TIMELINE_SHARE = (0.45, 0.64)  # of the central area's height, until the technician sets it
+BOTTOM_MIN_PX = 300  # the 3-D view and the curves keep this much (five strips that can be read) ...
+TIMELINE_MIN_SHARE = 0.4  # ... as long as the timeline keeps this share: it scrolls its rows
 
 
 class FillDockArea(QtWidgets.QScrollArea):
@@ -111,7 +113,8 @@ class WindowLayout:
     def fit_timeline(self) -> None:
         """Until the technician moves the divider (or a saved layout says where it goes), the
         timeline gets the height that labels every marker row, within TIMELINE_SHARE of the
-        central area; the 3-D view and the curves get the rest."""
+        central area; the 3-D view and the curves get the rest, and at least BOTTOM_MIN_PX in a
+        short window (a laptop's 700 px), where the timeline scrolls its rows instead."""
         if getattr(self, "_split_touched", False) or self.take is None:
             return
         tl = self.timeline
@@ -121,7 +124,8 @@ class WindowLayout:
             return
         chrome = tl.height() - vb.height()
         want = len(tl.row_labels) * tl.row_min_px + chrome + 4
-        want = int(min(max(want, TIMELINE_SHARE[0] * total), TIMELINE_SHARE[1] * total))
+        want = min(max(want, TIMELINE_SHARE[0] * total), TIMELINE_SHARE[1] * total)
+        want = int(max(min(want, total - BOTTOM_MIN_PX), TIMELINE_MIN_SHARE * total))
         if abs(self.split.sizes()[0] - want) > 2:
             self.split.setSizes([want, total - want])
             QtCore.QTimer.singleShot(0, self._refit_rows)  # the rows the taller view has room for
