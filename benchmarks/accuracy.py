@@ -89,6 +89,37 @@ def vendor_rows() -> list[tuple[str, str, Callable]]:
     return out
 
 
+def body_part_rows(ap: argparse.ArgumentParser, text: str) -> list[str]:
+    """The comma-separated body-part rows of ``text`` ("left leg 2 s"), or a usage error."""
+    rows = [r.strip() for r in text.split(",") if r.strip()]
+    for r in rows:
+        if r.rsplit(" ", 2)[0] not in BODY_PARTS:
+            ap.error(f"{r!r} is not a body-part row (one of {', '.join(BODY_PARTS)} with 1/2/4 s)")
+    return rows
+
+
+def body_part_cases(row: str, cases: int, seed: int):
+    """Yield (actor, prior paths, cut) for a body-part row: this benchmark's cases, same seed."""
+    part, seconds = row.rsplit(" ", 2)[0], float(row.split()[-2])
+    for ti, t in enumerate(TEST_TAKES):
+        prior = [str(TAKES / n) for n in ACTORS if ACTORS[n] != ACTORS[t]]
+        take = _take(str(TAKES / t))
+        for case in range(cases):
+            rng = np.random.default_rng([seed, ti, case, zlib.crc32(row.encode())])
+            cut = cut_markers(take, BODY_PARTS[part], seconds, rng)
+            if cut is not None:
+                yield ACTORS[t], prior, cut
+
+
+_TAKES: dict[str, FillContext] = {}
+
+
+def _take(path: str) -> FillContext:
+    if path not in _TAKES:
+        _TAKES[path] = labelled_only(FillContext.from_take(load_take(path)))
+    return _TAKES[path]
+
+
 def _sources(args) -> list[tuple[str, Callable, list[tuple[str, str, list[str] | None]]]]:
     """Every selected row with its (actor, take file, prior paths) sources."""
 
@@ -122,17 +153,14 @@ def main() -> int:
     ap.add_argument("--no-vendors", action="store_true", help="leave out the rows of the vendor takes")
     args = ap.parse_args()
     base = FillOptions()
-    takes: dict[str, FillContext] = {}
     results: dict[str, dict[str, list[tuple[float, int, int, str]]]] = {}
     timing: dict[str, float] = {m: 0.0 for m in args.methods}
     for name, make, sources in _sources(args):
         results[name] = {m: [] for m in args.methods}
         for ti, (actor, path, prior) in enumerate(sources):
-            if path not in takes:
-                takes[path] = labelled_only(FillContext.from_take(load_take(path)))
             for case in range(args.cases):
                 rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
-                cut = make(takes[path], rng)
+                cut = make(_take(path), rng)
                 if cut is None:
                     continue
                 for m in args.methods:

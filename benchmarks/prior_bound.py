@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import zlib
 from pathlib import Path
 
 import numpy as np
@@ -33,10 +32,8 @@ sys.path.insert(0, str(REPO))
 
 import accuracy  # noqa: E402
 
-from mocapfill_gui.core.take import load_take  # noqa: E402
-from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill  # noqa: E402
+from mocapfill_gui.engine.api import FillOptions, GapFill  # noqa: E402
 from mocapfill_gui.engine.dispatch import fill_gaps  # noqa: E402
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, labelled_only  # noqa: E402
 
 COLUMNS = ("prior", "mean", "best pose", "best per marker")
 
@@ -67,34 +64,20 @@ def main() -> int:
     ap.add_argument("--cases", type=int, default=3, help="cases per test take per row")
     ap.add_argument("--seed", type=int, default=2011)
     args = ap.parse_args()
-    rows = [r.strip() for r in args.rows.split(",") if r.strip()]
-    for r in rows:
-        if r.rsplit(" ", 2)[0] not in BODY_PARTS:
-            ap.error(f"{r!r} is not a body-part row (one of {', '.join(BODY_PARTS)} with 1/2/4 s)")
-    takes: dict[str, FillContext] = {}
+    rows = accuracy.body_part_rows(ap, args.rows)
     actors = sorted(set(accuracy.ACTORS[t] for t in accuracy.TEST_TAKES))
     print(f"prior at its defaults, RMSE (mm) pooled (per actor {' / '.join(actors)}), {args.cases * 3} cases a row")
     print("| row | " + " | ".join(COLUMNS) + " | 0.6 x best peer |")
     print("|---|" + "---|" * (len(COLUMNS) + 1))
     for name in rows:
-        part, seconds = name.rsplit(" ", 2)[0], float(name.split()[-2])
         sums = {c: {a: [0.0, 0] for a in actors} for c in COLUMNS}
-        for ti, t in enumerate(accuracy.TEST_TAKES):
-            path = str(accuracy.TAKES / t)
-            prior = [str(accuracy.TAKES / n) for n in accuracy.ACTORS if accuracy.ACTORS[n] != accuracy.ACTORS[t]]
-            if path not in takes:
-                takes[path] = labelled_only(FillContext.from_take(load_take(path)))
-            for case in range(args.cases):
-                rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
-                cut = cut_markers(takes[path], BODY_PARTS[part], seconds, rng)
-                if cut is None:
-                    continue
-                outs = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior", prior=prior))
-                fills = [o for o in outs if isinstance(o, GapFill) and o.neighbours is not None]
-                frames = sum(o.gap.frames for o in fills)
-                for c, sq in scores(cut, fills).items():
-                    sums[c][accuracy.ACTORS[t]][0] += sq
-                    sums[c][accuracy.ACTORS[t]][1] += frames
+        for actor, prior, cut in accuracy.body_part_cases(name, args.cases, args.seed):
+            outs = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior", prior=prior))
+            fills = [o for o in outs if isinstance(o, GapFill) and o.neighbours is not None]
+            frames = sum(o.gap.frames for o in fills)
+            for c, sq in scores(cut, fills).items():
+                sums[c][actor][0] += sq
+                sums[c][actor][1] += frames
         cells = []
         for c in COLUMNS:
             per = sums[c]

@@ -15,10 +15,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-import zlib
 from pathlib import Path
-
-import numpy as np
 
 REPO = Path(__file__).resolve().parent
 sys.path.insert(0, str(REPO.parent))
@@ -26,9 +23,8 @@ sys.path.insert(0, str(REPO))
 
 import accuracy  # noqa: E402
 
-from mocapfill_gui.core.take import load_take  # noqa: E402
-from mocapfill_gui.engine.api import FillContext, FillOptions  # noqa: E402
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, evaluate, labelled_only  # noqa: E402
+from mocapfill_gui.engine.api import FillOptions  # noqa: E402
+from mocapfill_gui.engine.evaluation import evaluate  # noqa: E402
 
 
 def variants() -> dict[str, dict]:
@@ -57,28 +53,14 @@ def main() -> int:
     ap.add_argument("--cases", type=int, default=3, help="cases per test take per row")
     ap.add_argument("--seed", type=int, default=2011)
     args = ap.parse_args()
-    rows = [r.strip() for r in args.rows.split(",") if r.strip()]
-    for r in rows:
-        if r.rsplit(" ", 2)[0] not in BODY_PARTS:
-            ap.error(f"{r!r} is not a body-part row (one of {', '.join(BODY_PARTS)} with 1/2/4 s)")
+    rows = accuracy.body_part_rows(ap, args.rows)
     table = variants()
     results: dict[str, dict[str, list]] = {v: {r: [] for r in rows} for v in table}
-    takes: dict[str, FillContext] = {}
     for name in rows:
-        part, seconds = name.rsplit(" ", 2)[0], float(name.split()[-2])
-        for ti, t in enumerate(accuracy.TEST_TAKES):
-            path = str(accuracy.TAKES / t)
-            prior = [str(accuracy.TAKES / n) for n in accuracy.ACTORS if accuracy.ACTORS[n] != accuracy.ACTORS[t]]
-            if path not in takes:
-                takes[path] = labelled_only(FillContext.from_take(load_take(path)))
-            for case in range(args.cases):
-                rng = np.random.default_rng([args.seed, ti, case, zlib.crc32(name.encode())])
-                cut = cut_markers(takes[path], BODY_PARTS[part], seconds, rng)
-                if cut is None:
-                    continue
-                for v, kw in table.items():
-                    s = evaluate(cut, FillOptions(method="prior", prior=prior, self_prior=True, **kw))
-                    results[v][name].append((s.rmse, s.filled, s.removed, accuracy.ACTORS[t]))
+        for actor, prior, cut in accuracy.body_part_cases(name, args.cases, args.seed):
+            for v, kw in table.items():
+                s = evaluate(cut, FillOptions(method="prior", prior=prior, self_prior=True, **kw))
+                results[v][name].append((s.rmse, s.filled, s.removed, actor))
         print(f"  done: {name}", file=sys.stderr, flush=True)
     actors = sorted({c[3] for per in results.values() for cases in per.values() for c in cases})
     print(f"prior, RMSE (mm) pooled (per actor {' / '.join(actors)}), {args.cases * 3} cases a row")
