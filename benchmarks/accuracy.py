@@ -89,13 +89,19 @@ def vendor_rows() -> list[tuple[str, str, Callable]]:
     return out
 
 
-def body_part_rows(ap: argparse.ArgumentParser, text: str) -> list[str]:
-    """The comma-separated body-part rows of ``text`` ("left leg 2 s"), or a usage error."""
-    rows = [r.strip() for r in text.split(",") if r.strip()]
+def body_part_args(description: str, default_rows: str) -> tuple[argparse.Namespace, list[str]]:
+    """The command line of a benchmark on body-part rows (--rows "left leg 2 s,...", --cases, --seed)."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--rows", default=default_rows)
+    ap.add_argument("--cases", type=int, default=3, help="cases per test take per row")
+    ap.add_argument("--seed", type=int, default=2011)
+    args = ap.parse_args()
+    rows = [r.strip() for r in args.rows.split(",") if r.strip()]
     for r in rows:
-        if r.rsplit(" ", 2)[0] not in BODY_PARTS:
+        words = r.rsplit(" ", 2)
+        if len(words) != 3 or words[0] not in BODY_PARTS or words[2] != "s" or not words[1].replace(".", "").isdigit():
             ap.error(f"{r!r} is not a body-part row (one of {', '.join(BODY_PARTS)} with 1/2/4 s)")
-    return rows
+    return args, rows
 
 
 def body_part_cases(row: str, cases: int, seed: int):

@@ -20,7 +20,6 @@ better fill needs poses the database and the take do not hold.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -59,12 +58,8 @@ def scores(cut, fills: list[GapFill]) -> dict[str, float]:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rows", default="both arms 2 s,both arms 4 s,left arm 4 s,left leg 4 s,head 4 s")
-    ap.add_argument("--cases", type=int, default=3, help="cases per test take per row")
-    ap.add_argument("--seed", type=int, default=2011)
-    args = ap.parse_args()
-    rows = accuracy.body_part_rows(ap, args.rows)
+    rows = "both arms 2 s,both arms 4 s,left arm 4 s,left leg 4 s,head 4 s"
+    args, rows = accuracy.body_part_args(__doc__.splitlines()[0], rows)
     actors = sorted(set(accuracy.ACTORS[t] for t in accuracy.TEST_TAKES))
     print(f"prior at its defaults, RMSE (mm) pooled (per actor {' / '.join(actors)}), {args.cases * 3} cases a row")
     print("| row | " + " | ".join(COLUMNS) + " | 0.6 x best peer |")

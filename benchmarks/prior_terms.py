@@ -12,7 +12,6 @@ skeleton terms and the border taper, so the fill is the neighbours' weighted mea
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 from pathlib import Path
@@ -48,12 +47,7 @@ def variants() -> dict[str, dict]:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rows", default="left leg 1 s,left leg 2 s,both arms 2 s")
-    ap.add_argument("--cases", type=int, default=3, help="cases per test take per row")
-    ap.add_argument("--seed", type=int, default=2011)
-    args = ap.parse_args()
-    rows = accuracy.body_part_rows(ap, args.rows)
+    args, rows = accuracy.body_part_args(__doc__.splitlines()[0], "left leg 1 s,left leg 2 s,both arms 2 s")
     table = variants()
     results: dict[str, dict[str, list]] = {v: {r: [] for r in rows} for v in table}
     for name in rows:
