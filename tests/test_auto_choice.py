@@ -67,7 +67,12 @@ def test_auto_is_close_to_the_best_single_method_on_scattered_gaps(ctx85):
 
     small = replace(ctx85, positions=ctx85.positions[:1200])
     cut = cut_scattered(small, 0.05, 0.2, np.random.default_rng(3))
-    errs = {m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m))).rmse for m in CLASSIC.candidates}
+    # the methods as auto runs them: its rigid candidate is the one best donor set (auto.py)
+    one_set = replace(FillOptions().classic, rigid_sets=1)
+    errs = {
+        m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m, classic=one_set))).rmse
+        for m in CLASSIC.candidates
+    }
     auto = score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC)))
     print({k: round(v, 1) for k, v in errs.items()}, "auto", round(auto.rmse, 1))
     assert auto.filled == auto.removed

@@ -8,6 +8,7 @@ would make pattern and rigid fills trivially perfect, so they are dropped before
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -319,3 +320,27 @@ def test_every_gap_of_a_vendor_file_with_every_method(vendor):
             else:
                 assert o.reason
     assert sum(isinstance(o, GapFill) for o in fill_gaps(ctx, gaps, FillOptions(method="rigid"))) > 0
+
+
+def test_rigid_averages_its_best_donor_sets_by_how_little_the_target_scatters_in_them():
+    full = context(TAKES, "85_12.c3d")
+    ctx, gap, truth = cut(full, "LWRA", 2000, 2480)  # 4 s of a wrist: the hand's and forearm's markers
+    avg = cf.fill_rigid(ctx, gap)
+    sets, w = avg.params["donor_sets"], np.asarray(avg.params["set_weights"])
+    assert 2 <= len(sets) <= 3 and w.sum() == pytest.approx(1.0, abs=1e-3) and np.all(np.diff(w) <= 1e-4)
+    assert avg.donors[:3] == tuple(sets[0]) and "averaged over" in avg.quality_basis
+    # the average is exactly the weighted mean of the sets' own fills (each as chosen donors)
+    each = [cf.fill_rigid(ctx, gap, FillOptions(method="rigid", donors=tuple(s))).values for s in sets]
+    np.testing.assert_allclose(avg.values, np.tensordot(w, np.array(each), axes=1), atol=1e-3 * w.size)
+    one = cf.fill_rigid(ctx, gap, FillOptions(method="rigid", classic=ClassicTuning(rigid_sets=1)))
+    assert "donor_sets" not in one.params and one.donors == tuple(sets[0])
+    np.testing.assert_array_equal(one.values, each[0])  # one set: the best set's fill, as before
+    print(f"\nLWRA 4 s: best set {rmse(one.values, truth):.1f} mm, average {rmse(avg.values, truth):.1f} mm")
+
+
+def test_auto_tries_the_best_donor_set_alone():
+    full = context(TAKES, "85_12.c3d")
+    ctx, gap, _ = cut(full, "RKNE", 2000, 2480)
+    opts = FillOptions(method="auto", prior=None, auto=replace(FillOptions().auto, candidates=("rigid", "linear")))
+    (o,) = fill_gaps(ctx, [gap], opts)
+    assert isinstance(o, GapFill) and o.method == "auto:rigid" and "donor_sets" not in o.params

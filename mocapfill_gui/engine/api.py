@@ -328,6 +328,8 @@ class ClassicTuning:
 
     spline_support: int = 8  # visible frames of support wanted on each side of a spline fill
     rigid_donors: int = 3  # markers carrying a rigid-body fill when the user names none
+    # ... in this many of the best sets, their fills averaged by 1 / scatter^2 (classic/fills.py)
+    rigid_sets: int = 3
     # (marker index, donor labels) tried before the donor search when they serve the gap: auto's
     # tests use the donors its fill of the real gap chose (pattern: the first one)
     hints: tuple[tuple[int, tuple[str, ...]], ...] = ()

@@ -105,8 +105,14 @@ class _Meter:
 
 class _Auto:
     def __init__(self, ctx, gaps, options, progress, cancel, partial, candidates: Mapping[str, Candidate]):
-        # the prior's own hold-out test (prior/holdout.py) would repeat what auto's test rounds measure
-        options = replace(options, prior_tuning=replace(options.prior_tuning, holdout=False))
+        # the prior's own hold-out test (prior/holdout.py) would repeat what auto's test rounds measure;
+        # its rigid candidate is the one best donor set: with the average over three, auto itself
+        # chose worse (one marker 2 s 18.5 -> 19.9 mm, 36 cases) though rigid alone did better
+        options = replace(
+            options,
+            prior_tuning=replace(options.prior_tuning, holdout=False),
+            classic=replace(options.classic, rigid_sets=1),
+        )
         self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
         self.names = tuple(options.auto.candidates)
         self.cands = candidates

@@ -201,8 +201,9 @@ def _spread_out(points: np.ndarray) -> np.ndarray:
     return (s[:, 1] > COLLINEAR_RATIO * s[:, 0]) & (s[:, 1] > 1e-9)
 
 
-def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list[int], float]:
-    """The non-collinear set of ``n`` donors, among the best-ranked few, that carries the target best.
+def rigid_sets(view: TakeView, gap: Gap, ranked: list[int], n: int, count: int = 1) -> list[tuple[list[int], float]]:
+    """Up to ``count`` non-collinear sets of ``n`` donors, among the best-ranked few, that carry the
+    target best, each with its scatter (best first).
 
     Constant distances alone are fooled by ball joints (a knee marker keeps its distance to
     the pelvis while the thigh swings), so each candidate set is judged by the scatter of the
@@ -213,26 +214,32 @@ def rigid_set(view: TakeView, gap: Gap, ranked: list[int], n: int) -> tuple[list
     ref_frame = b if b is not None else a
     combos = np.array(list(combinations(pool, n)), dtype=np.int64).reshape(-1, n)
     spread = _spread_out(view.positions[ref_frame][combos]) if len(combos) else np.zeros(0, dtype=bool)
-    sets = [[int(m) for m in c] for c in combos[spread]]
-    if not sets:
-        return [], float("inf")
-    frames, side, _ = _score_frames(view, gap, np.asarray(pool))
+    sets = combos[spread]
+    if not len(sets):
+        return []
+    scatter = set_scatter(view, gap, sets)
+    order = [int(i) for i in np.argsort(scatter, kind="stable") if np.isfinite(scatter[i])][:count]
+    return [([int(m) for m in sets[i]], float(scatter[i])) for i in order]
+
+
+def set_scatter(view: TakeView, gap: Gap, sets: np.ndarray) -> np.ndarray:
+    """(S,) scatter of the target in each donor set's rigid frame around the gap (inf: not judged)."""
+    sets = np.asarray(sets, dtype=np.int64)
+    n = sets.shape[1]
+    b, a = borders(view, gap)
+    ref_frame = b if b is not None else a
+    frames, side, _ = _score_frames(view, gap, np.unique(sets))
     step = max(1, frames.size // (2 * RIGID_SET_FRAMES))  # rigidity shows as well on a subsample
     frames, side = frames[::step], side[::step]
     if frames.size == 0:
-        return [], float("inf")
-    idx = np.asarray(sets)  # (S, n)
-    cur = view.positions[frames][:, idx]  # (F, S, n, 3)
-    ok = view.visible[frames][:, idx].all(axis=2)  # (F, S)
+        return np.full(len(sets), np.inf)
+    cur = view.positions[frames][:, sets]  # (F, S, n, 3)
+    ok = view.visible[frames][:, sets].all(axis=2)  # (F, S)
     cur = np.where(np.isfinite(cur), cur, 0.0)
-    ref = view.positions[ref_frame][idx]  # (S, n, 3)
+    ref = view.positions[ref_frame][sets]  # (S, n, 3)
     f_n, s_n = ok.shape
     r, t = rigid_fit(np.broadcast_to(ref, (f_n, s_n, n, 3)).reshape(-1, n, 3), cur.reshape(-1, n, 3))
     target = np.repeat(view.positions[frames, gap.marker], s_n, axis=0)
     local = np.einsum("fji,fj->fi", r, target - t).reshape(f_n, s_n, 3)
     spread, count = _per_side_spread(local, ok, side)
-    spread = np.where(count >= MIN_SCORE_FRAMES, spread, np.inf)
-    best = int(np.argmin(spread))
-    if not np.isfinite(spread[best]):
-        return [], float("inf")
-    return sets[best], float(spread[best])
+    return np.where(count >= MIN_SCORE_FRAMES, spread, np.inf)

@@ -41,7 +41,7 @@ from mocapfill_gui.engine.classic.donors import (
     borders,
     check_gap,
     non_collinear,
-    rigid_set,
+    rigid_sets,
     score_donors,
     side_frames,
 )
@@ -61,6 +61,7 @@ RIGID_DONORS = 3
 RIGID_WINDOW_S = 1.0  # visible time next to each border on which rigidity is judged
 RIGID_TAU_S = 0.02  # the carried offset is weighted to the frames this close to the border
 MIN_RIGID_FIT_S = 0.1  # less shared visible time than this cannot show that a cluster is rigid
+RIGID_SET_RATIO = 2.0  # a further donor set joins the average only if it scatters at most this x the best
 NOT_ESTIMATED = "not estimated (only the values were asked for)"
 PARTIAL_EVERY_S = 0.25  # a long run hands over what it has at this pace
 
@@ -313,7 +314,8 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
 # ---------------------------------------------------------------- rigid body
 
 
-def _rigid_donors(view: TakeView, gap: Gap, n: int) -> list[int]:
+def _rigid_donors(view: TakeView, gap: Gap, n: int, count: int = 1) -> list[tuple[list[int], float]]:
+    """The ``count`` best donor sets of ``n`` markers, with their scatter (best first)."""
     ranked = [m for m, _ in score_donors(view, gap, "rigid")]
     name = view.label(gap.marker)
     if len(ranked) < 3:
@@ -321,7 +323,7 @@ def _rigid_donors(view: TakeView, gap: Gap, n: int) -> list[int]:
             f"only {len(ranked)} other marker(s) are visible through the whole gap and next to it; "
             f"a rigid-body fill of {name} needs 3 on its segment"
         )
-    chosen, _ = rigid_set(view, gap, ranked, n)
+    chosen = rigid_sets(view, gap, ranked, n, count)
     if not chosen:
         raise FillError(
             f"no {n} of the markers visible through the gap are both spread out (not in a line) and seen "
@@ -363,26 +365,58 @@ def _rigid_values(view: TakeView, gap: Gap, donors: list[int]) -> tuple[np.ndarr
     return values, rms, details
 
 
+def _weighted(view: TakeView, gap: Gap, sets: list[list[int]], scatter: list[float]) -> tuple[np.ndarray, float, dict]:
+    """The fills of several donor sets (best first) averaged, each weighted by 1 / its scatter^2
+    around the gap; a further set joins only where it was seen long enough to be judged and
+    scatters at most RIGID_SET_RATIO x the best (a head is not carried by the trunk).
+
+    On 36 cuts a row of benchmarks/accuracy.py, three sets against the best one alone: one
+    marker 0.25 / 2 / 4 s 6.2 -> 5.5, 23.7 -> 21.2, 18.0 -> 14.9 mm (1 s 13.8 -> 14.0), left
+    leg 2 s 286 -> 267, head 1 s 42.2 -> 40.5, scattered 32.8 -> 31.6; no ratio: 5.3, 21.0,
+    14.5; four sets: 5.3, 22.2, 15.4."""
+    need = max(MIN_SCORE_FRAMES, view.frames(MIN_RIGID_FIT_S))
+    values, rms, details = _rigid_values(view, gap, sets[0])
+    if details["fit_frames"] < need:
+        return values, rms, details
+    fills, weights, used = [(values, rms, details)], [scatter[0]], [sets[0]]
+    for d, sc in zip(sets[1:], scatter[1:]):
+        got = _rigid_values(view, gap, d)
+        if got[2]["fit_frames"] >= need and sc <= RIGID_SET_RATIO * scatter[0]:
+            fills.append(got)
+            weights.append(sc)
+            used.append(d)
+    if len(fills) == 1:
+        return values, rms, details
+    w = 1.0 / np.maximum(np.asarray(weights), 1e-9) ** 2
+    w /= w.sum()
+    details = dict(
+        details,
+        offset_drift=float(w @ [f[2]["offset_drift"] for f in fills]),
+        donor_sets=[[view.label(m) for m in d] for d in used],
+        set_weights=[round(float(v), 4) for v in w],
+    )
+    return np.tensordot(w, np.array([f[0] for f in fills]), axes=1), float(w @ [f[1] for f in fills]), details
+
+
 def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     check_gap(view, gap)
+    b, a = borders(view, gap)
     if options.donors:
         if len(options.donors) < 3:
             raise FillError(f"a rigid-body fill needs at least 3 donors; {len(options.donors)} were given")
-        donors = _user_donors(view, gap, tuple(options.donors), "rigid-body")
-        b, a = borders(view, gap)
-        if not non_collinear(view.positions[b if b is not None else a, donors]):
+        sets = [_user_donors(view, gap, tuple(options.donors), "rigid-body")]
+        if not non_collinear(view.positions[b if b is not None else a, sets[0]]):
             raise FillError("the chosen donors are (nearly) in a line, which cannot fix the segment's rotation")
-        chosen_by = "user"
+        chosen_by, scatter = "user", [1.0]
     else:
         n = max(3, options.classic.rigid_donors)
         hinted = _hinted(view, gap, options, "rigid-body")
-        if hinted is not None and len(hinted) >= 3:
-            b, a = borders(view, gap)
-            if not non_collinear(view.positions[b if b is not None else a, hinted]):
-                hinted = None
-        donors = hinted if hinted is not None and len(hinted) >= 3 else _rigid_donors(view, gap, n)
-        chosen_by = "hint" if donors is hinted else "auto"
-    values, rms, det = _rigid_values(view, gap, donors)
+        if hinted is not None and len(hinted) >= 3 and non_collinear(view.positions[b if b is not None else a, hinted]):
+            chosen_by, sets, scatter = "hint", [hinted], [1.0]  # auto's tests: the real fill's donors
+        else:
+            found = _rigid_donors(view, gap, n, max(1, options.classic.rigid_sets))
+            chosen_by, sets, scatter = "auto", [d for d, _ in found], [sc for _, sc in found]
+    values, rms, det = _weighted(view, gap, sets, scatter)
     need = max(MIN_SCORE_FRAMES, view.frames(MIN_RIGID_FIT_S))
     if det["fit_frames"] < need:
         raise FillError(
@@ -390,16 +424,19 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
             f"the gap; at least {need} are needed to tell whether they move as one rigid segment"
         )
     quality = rigid_quality(rms, det["offset_drift"], gap.frames, view.rate)
+    several = f", averaged over {len(det['donor_sets'])} donor sets" if "donor_sets" in det else ""
     basis = (
         f"RMS scatter of {view.label(gap.marker)} in the donors' rigid frame over the {det['fit_frames']} "
         f"visible frames next to the gap (in part for a gap under {RIGID_SCATTER_S:g} s, which its borders "
         f"hold), combined with {RIGID_DRIFT_SHARE:g} x the change of its carried offset from one border to the "
-        f"other, as calibrated"
+        f"other, as calibrated{several}"
     )
     det["fit_scatter"] = rms
     det["quality_uncalibrated"] = rigid_uncalibrated(rms, det["offset_drift"])
     params = {"donor_chosen_by": chosen_by, **det}
-    return _result(gap, values, "rigid", params, tuple(view.label(m) for m in donors), quality, basis)
+    names = det.get("donor_sets") or [[view.label(m) for m in sets[0]]]
+    donors = tuple(dict.fromkeys(lab for d in names for lab in d))  # the best set's first
+    return _result(gap, values, "rigid", params, donors, quality, basis)
 
 
 # ---------------------------------------------------------------- public API
@@ -438,7 +475,7 @@ def choose_pattern_donor(ctx: FillContext, gap: Gap) -> str:
 def choose_rigid_donors(ctx: FillContext, gap: Gap, n: int = RIGID_DONORS) -> tuple[str, ...]:
     view = TakeView.of(ctx)
     check_gap(view, gap)
-    return tuple(view.label(m) for m in _rigid_donors(view, gap, max(3, n)))
+    return tuple(view.label(m) for m in _rigid_donors(view, gap, max(3, n))[0][0])
 
 
 def donor_candidates(ctx: FillContext, gap: Gap, method: str) -> list[tuple[str, float]]:
