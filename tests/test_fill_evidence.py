@@ -13,7 +13,7 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.api import AutoTuning, Evidence, FillContext, FillOptions, GapFill, LocalTest
+from mocapfill_gui.engine.api import AutoTuning, ClassicTuning, Evidence, FillContext, FillOptions, GapFill, LocalTest
 from mocapfill_gui.engine.classic.quality import HOLDOUT_SCALE
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import cut_markers, labelled_only
@@ -21,6 +21,8 @@ from mocapfill_gui.review.session import History, ReviewSession, SetCandidates
 from mocapfill_gui.review.store import ReviewStore
 
 CLASSIC = ("rigid", "pattern", "spline", "linear")
+# the classic methods as auto runs them: its rigid candidate is the best donor set alone (auto.py)
+AUTO_CLASSIC = ClassicTuning(rigid_sets=1)
 
 
 @pytest.fixture(scope="module")
@@ -62,14 +64,15 @@ def test_auto_keeps_the_chosen_methods_test_fills_and_their_errors_make_its_scor
         assert t.stop - t.start <= fill.gap.frames and (gap.stop <= fill.gap.start or gap.start >= fill.gap.stop)
         assert t.values.dtype == np.float32 and t.values.shape == (gap.frames, 3)
         # exactly what the chosen method makes of that stretch hidden in the take
-        (again,) = fill_gaps(_hidden(wrist.ctx, gap), [gap], FillOptions(method=chosen, values_only=True))
+        again_opts = FillOptions(method=chosen, values_only=True, classic=AUTO_CLASSIC)
+        (again,) = fill_gaps(_hidden(wrist.ctx, gap), [gap], again_opts)
         assert np.array_equal(t.values, again.values.astype(np.float32))
         truth = wrist.ctx.positions[t.start : t.stop, gap.marker]
         assert np.isfinite(truth).all()  # visible data: the real trajectory is there to compare with
         assert t.error == pytest.approx(float(np.sqrt(((again.values - truth) ** 2).sum() / gap.frames)), rel=1e-12)
         assert round(t.error, 2) == fill.params["test_errors"][chosen][_round(t)]
     # auto's score for this gap: the mean of these test errors and the method's own estimate
-    (own,) = fill_gaps(wrist.ctx, wrist.gaps, FillOptions(method=chosen))
+    (own,) = fill_gaps(wrist.ctx, wrist.gaps, FillOptions(method=chosen, classic=AUTO_CLASSIC))
     assert fill.quality == pytest.approx(np.mean([t.error for t in ev.tests] + [own.quality]), rel=1e-9)
 
 
@@ -176,7 +179,7 @@ def test_in_a_body_part_each_gap_shows_its_own_markers_tests_and_they_make_its_f
     fills = fill_gaps(cut.ctx, cut.gaps, options)
     assert len(fills) == 3 and all(isinstance(f, GapFill) for f in fills)
     chosen = fills[0].params["chosen"]
-    own = {o.gap: o for o in fill_gaps(cut.ctx, cut.gaps, FillOptions(method=chosen))}
+    own = {o.gap: o for o in fill_gaps(cut.ctx, cut.gaps, FillOptions(method=chosen, classic=AUTO_CLASSIC))}
     for f in fills:
         ev = f.evidence
         assert ev is not None and ev.method == chosen and ev.tests
