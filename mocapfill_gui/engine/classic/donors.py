@@ -217,12 +217,12 @@ def rigid_sets(view: TakeView, gap: Gap, ranked: list[int], n: int, count: int =
     sets = combos[spread]
     if not len(sets):
         return []
-    scatter = set_scatter(view, gap, sets)
+    scatter = _set_scatter(view, gap, sets)
     order = [int(i) for i in np.argsort(scatter, kind="stable") if np.isfinite(scatter[i])][:count]
     return [([int(m) for m in sets[i]], float(scatter[i])) for i in order]
 
 
-def set_scatter(view: TakeView, gap: Gap, sets: np.ndarray) -> np.ndarray:
+def _set_scatter(view: TakeView, gap: Gap, sets: np.ndarray) -> np.ndarray:
     """(S,) scatter of the target in each donor set's rigid frame around the gap (inf: not judged)."""
     sets = np.asarray(sets, dtype=np.int64)
     n = sets.shape[1]

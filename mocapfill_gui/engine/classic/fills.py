@@ -380,8 +380,10 @@ def _weighted(view: TakeView, gap: Gap, sets: list[list[int]], scatter: list[flo
         return values, rms, details
     fills, weights, used = [(values, rms, details)], [scatter[0]], [sets[0]]
     for d, sc in zip(sets[1:], scatter[1:]):
+        if sc > RIGID_SET_RATIO * scatter[0]:
+            continue  # not worth its fill: it stays out whatever it gives
         got = _rigid_values(view, gap, d)
-        if got[2]["fit_frames"] >= need and sc <= RIGID_SET_RATIO * scatter[0]:
+        if got[2]["fit_frames"] >= need:
             fills.append(got)
             weights.append(sc)
             used.append(d)
