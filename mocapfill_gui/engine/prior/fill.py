@@ -13,7 +13,6 @@ runs of a unit together (synthesis.solve_unit).
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,15 +25,14 @@ from mocapfill_gui.engine.api import (
     FillOptions,
     FillOutcome,
     GapFill,
-    NeighbourTrace,
     Partial,
-    PoseBlock,
     Progress,
     Unfillable,
     scaled,
 )
 from mocapfill_gui.engine.prior import columns, distances, holdout, quality
 from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.prior import trace as tracing
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
     Estimate,
@@ -47,11 +45,12 @@ from mocapfill_gui.engine.prior.estimate import (
     tau,
     unit_query_frames,
 )
-from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
+from mocapfill_gui.engine.prior.normalise import RootError, normalise, take_root
 from mocapfill_gui.engine.prior.resolve import resolve_prior
-from mocapfill_gui.engine.prior.synthesis import BORDER, Run, finite_run, solve_unit
+from mocapfill_gui.engine.prior.runs import gap_run
+from mocapfill_gui.engine.prior.synthesis import BORDER, solve_unit
 
-METHOD = "prior"
+METHOD = tracing.METHOD
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
 MIN_FEATURES = 3  # ... unless the prior has too few complete poses for it: then down to this many
 NO_POSES = "no prior pose has this marker together with at least three of the markers seen through the gap"
@@ -100,165 +99,6 @@ def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillO
     vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
     body = body_scale(local, [db.labels.index(c) for c in db.cluster])
     return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate), body)
-
-
-def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> np.ndarray:
-    """Actor offset (real minus estimate) before and after the gap, blended across it: (n + 2, 3)."""
-    lo = int(est.frames[0])
-
-    def side(a: int, b: int):
-        a, b = max(a, lo), min(b, lo + len(est.frames))
-        if b <= a:
-            return None
-        diff = p.local[a:b, col] - est.pose[a - lo : b - lo, s]
-        ok = np.isfinite(diff).all(axis=1)
-        return diff[ok].mean(axis=0) if ok.any() else None
-
-    span = int(options.prior_tuning.offset_frames)
-    before, after = side(g.start - span, g.start), side(g.stop, g.stop + span)
-    n = g.frames
-    if before is None and after is None:
-        return np.zeros((n + 2, 3))
-    if before is None or after is None:
-        return np.repeat((before if after is None else after)[None], n + 2, axis=0)
-    t = (np.arange(n + 2) / (n + 1.0))[:, None]
-    return (1 - t) * before + t * after
-
-
-def _pose_taper(n: int, has_before: bool, has_after: bool, options: FillOptions) -> np.ndarray:
-    """Per-frame pose weight, fading towards each known border.
-
-    Next to real data the neighbour mean must yield to the data itself, so the fill leaves
-    the border with the data's own position and velocity.
-    """
-    ramp = float(options.prior_tuning.taper_frames)
-    if ramp <= 0:
-        return np.full(n, options.w_pose)
-    dist = quality.frames_to_data(n, has_before, has_after)
-    return options.w_pose * np.clip(dist / ramp, 0.0, 1.0) ** 2
-
-
-def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[Run, np.ndarray]:
-    """The quadratic energy of one gap (``synthesis.Run``) and the offsets (n, 3) applied to its targets."""
-    lo = int(est.frames[0])
-    offs = _offsets(p, est, col, s, g, options)
-    if not options.prior_tuning.offset:
-        offs = np.zeros_like(offs)
-    n = g.frames
-    target = est.pose[g.start - lo : g.stop - lo, s] + offs[1:-1]
-    ext = np.arange(g.start - 1, g.stop + 1) - lo
-    inside = (ext >= 0) & (ext < len(est.frames))
-    vel = np.full((n + 2, 3), np.nan)
-    vel[inside] = est.vel[ext[inside], s]
-    step = 0.5 * (vel[1:] + vel[:-1]) / p.rate + np.diff(offs, axis=0)  # wanted step into each frame
-    before = finite_run(p.local[max(g.start - BORDER, 0) : g.start, col][::-1])[::-1]
-    after = finite_run(p.local[g.stop : g.stop + BORDER, col])
-    weights = _pose_taper(n, len(before) > 0, len(after) > 0, options)
-    sigma = float(options.prior_tuning.confidence)
-    if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
-        weights = weights / (1.0 + (est.spread[g.start - lo : g.stop - lo, s] / sigma) ** 2)
-    return Run(target, step, before, after, weights), offs[1:-1]
-
-
-def _pose(
-    db: PriorDatabase,
-    rows: np.ndarray,
-    offs_by_col: dict[int, np.ndarray],
-    rot: np.ndarray,
-    org: np.ndarray,
-    scale: float,
-    take_col: np.ndarray,
-    n_markers: int,
-) -> np.ndarray:
-    """(n, k, markers, 3) float32: the neighbour poses of ``rows`` in the take's coordinates."""
-    n, k = rows.shape
-    local = db.gather(rows, list(range(len(db.labels))), "pose")  # (n, k, Mdb, 3) float32
-    for col, offs in offs_by_col.items():
-        local[:, :, col] += offs[:, None].astype(np.float32)
-    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(scale)
-    poses = np.full((n, k, n_markers, 3), np.nan, np.float32)
-    have = take_col >= 0
-    poses[:, :, take_col[have]] = world[:, :, have]
-    return poses
-
-
-class _Later:
-    """The poses of one solve, made on the first call (``FillOptions.pose_later``) and then kept.
-
-    Holds what posing needs and no more: the rows, offsets and root frames of the solve's own
-    frames, and the database (alive anyway while its fills are)."""
-
-    def __init__(self, start: int, *args) -> None:
-        self.start, self.args = start, args
-        self.block: PoseBlock | None = None
-        self.lock = threading.Lock()
-
-    def __call__(self) -> PoseBlock:
-        with self.lock:  # the GUI and the autosave may ask at once
-            if self.block is None:
-                self.block = PoseBlock(self.start, _pose(*self.args))
-                self.args = ()
-            return self.block
-
-
-def _trace(
-    p: Prepared,
-    est: Estimate,
-    a: int,
-    b: int,
-    offs_by_col: dict[int, np.ndarray],
-    ctx: FillContext,
-    posed: bool,
-    later: bool = False,
-) -> NeighbourTrace:
-    """Neighbours of frames a..b (nearest queried frame); ``posed``: also their poses in the take's
-    coordinates, made now or, with ``later``, when first asked (``NeighbourTrace.posed``)."""
-    frames = np.arange(a, b)
-    nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
-    rows = est.rows[nearest]
-    ci, fr = p.db.locate(rows.ravel())
-    n, k = rows.shape
-    poses, posing = None, None
-    if posed:
-        rot = p.root.rotation[frames].astype(np.float32)
-        org = p.root.origin[frames].astype(np.float32)
-        args = (p.db, rows, offs_by_col, rot, org, p.scale, p.take_col, ctx.n_markers)
-        if later:
-            posing = _Later(a, *args)
-        else:
-            poses = _pose(*args)
-    return NeighbourTrace(
-        a,
-        p.db.sources,
-        ci.reshape(n, k).astype(np.int32),
-        fr.reshape(n, k).astype(np.int32),
-        est.weight[nearest].astype(np.float32),
-        poses,
-        posing=posing,
-    )
-
-
-def _gap_fill(
-    p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace | None, params: dict, group: str
-) -> GapFill:
-    world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
-    lo = int(est.frames[0])
-    spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
-    col = int(np.flatnonzero(p.take_col == g.marker)[0])
-    seen = np.isfinite(p.local[:, col]).all(axis=1)
-    has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
-    q = quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate)
-    return GapFill(
-        g,
-        world,
-        METHOD,
-        dict(params, quality_spread=q, two_borders=has_before and has_after),
-        quality=q,
-        quality_basis=quality.SPREAD_BASIS,
-        frame_cost=spread.astype(np.float64),
-        neighbours=trace,
-        group=group,
-    )
 
 
 class _Runner:
@@ -375,13 +215,15 @@ class _Runner:
         trace = None
         if not o.values_only:
             say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
-            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later)
+            trace = tracing.neighbour_trace(
+                p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later
+            )
         out: list[FillOutcome] = []
         for g in todo:
             a, b = g.start - unit.start, g.stop - unit.start
             tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
             s = targets.index(self.col_of[g.marker])
-            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
+            out.append(tracing.gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
         return out
 
     def estimate(self, a: int, b: int, targets: list[int], feats: list[int]) -> Estimate:
@@ -466,7 +308,7 @@ class _Runner:
             trace = (
                 None
                 if self.options.values_only
-                else _trace(
+                else tracing.neighbour_trace(
                     p,
                     est,
                     g.start,
@@ -477,7 +319,7 @@ class _Runner:
                     self.options.pose_later,
                 )
             )
-            out.append(_gap_fill(p, g, x, est, 0, trace, dict(self.params, search=search), group))
+            out.append(tracing.gap_fill(p, g, x, est, 0, trace, dict(self.params, search=search), group))
         return out
 
 

@@ -1,0 +1,122 @@
+"""Which database poses made a prior fill, and their poses placed in the take for the 3-D view.
+
+A trace names, per filled frame, the k neighbours (source take, frame, weight). Their poses in
+the take's coordinates cost 16 KB a frame at k = 32 and are made only where wanted: now, or
+(``FillOptions.pose_later``) on the first call, once per solve, shared by its gaps.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.api import FillContext, GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.prior import quality
+from mocapfill_gui.engine.prior.database import PriorDatabase
+from mocapfill_gui.engine.prior.estimate import Estimate, Prepared
+from mocapfill_gui.engine.prior.normalise import denormalise
+
+METHOD = "prior"
+
+
+def pose_neighbours(
+    db: PriorDatabase,
+    rows: np.ndarray,
+    offs_by_col: dict[int, np.ndarray],
+    rot: np.ndarray,
+    org: np.ndarray,
+    scale: float,
+    take_col: np.ndarray,
+    n_markers: int,
+) -> np.ndarray:
+    """(n, k, markers, 3) float32: the neighbour poses of ``rows`` in the take's coordinates."""
+    n, k = rows.shape
+    local = db.gather(rows, list(range(len(db.labels))), "pose")  # (n, k, Mdb, 3) float32
+    for col, offs in offs_by_col.items():
+        local[:, :, col] += offs[:, None].astype(np.float32)
+    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(scale)
+    poses = np.full((n, k, n_markers, 3), np.nan, np.float32)
+    have = take_col >= 0
+    poses[:, :, take_col[have]] = world[:, :, have]
+    return poses
+
+
+class LaterPoses:
+    """The poses of one solve, made on the first call (``FillOptions.pose_later``) and then kept.
+
+    Holds what posing needs and no more: the rows, offsets and root frames of the solve's own
+    frames, and the database (alive anyway while its fills are)."""
+
+    def __init__(self, start: int, *args) -> None:
+        self.start, self.args = start, args
+        self.block: PoseBlock | None = None
+        self.lock = threading.Lock()
+
+    def __call__(self) -> PoseBlock:
+        with self.lock:  # the GUI and the autosave may ask at once
+            if self.block is None:
+                self.block = PoseBlock(self.start, pose_neighbours(*self.args))
+                self.args = ()
+            return self.block
+
+
+def neighbour_trace(
+    p: Prepared,
+    est: Estimate,
+    a: int,
+    b: int,
+    offs_by_col: dict[int, np.ndarray],
+    ctx: FillContext,
+    posed: bool,
+    later: bool = False,
+) -> NeighbourTrace:
+    """Neighbours of frames a..b (nearest queried frame); ``posed``: also their poses in the take's
+    coordinates, made now or, with ``later``, when first asked (``NeighbourTrace.posed``)."""
+    frames = np.arange(a, b)
+    nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
+    rows = est.rows[nearest]
+    ci, fr = p.db.locate(rows.ravel())
+    n, k = rows.shape
+    poses, posing = None, None
+    if posed:
+        rot = p.root.rotation[frames].astype(np.float32)
+        org = p.root.origin[frames].astype(np.float32)
+        args = (p.db, rows, offs_by_col, rot, org, p.scale, p.take_col, ctx.n_markers)
+        if later:
+            posing = LaterPoses(a, *args)
+        else:
+            poses = pose_neighbours(*args)
+    return NeighbourTrace(
+        a,
+        p.db.sources,
+        ci.reshape(n, k).astype(np.int32),
+        fr.reshape(n, k).astype(np.int32),
+        est.weight[nearest].astype(np.float32),
+        poses,
+        posing=posing,
+    )
+
+
+def gap_fill(
+    p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace | None, params: dict, group: str
+) -> GapFill:
+    world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
+    lo = int(est.frames[0])
+    spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
+    col = int(np.flatnonzero(p.take_col == g.marker)[0])
+    seen = np.isfinite(p.local[:, col]).all(axis=1)
+    has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
+    q = quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate)
+    return GapFill(
+        g,
+        world,
+        METHOD,
+        dict(params, quality_spread=q, two_borders=has_before and has_after),
+        quality=q,
+        quality_basis=quality.SPREAD_BASIS,
+        frame_cost=spread.astype(np.float64),
+        neighbours=trace,
+        group=group,
+    )
