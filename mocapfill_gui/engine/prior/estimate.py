@@ -214,12 +214,20 @@ def search(
     source: tuple[np.ndarray, np.ndarray] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(rows, weights) of the k nearest poses for each (n, Mdb, 3) query pose.
+    """(rows, weights) of the k nearest poses for each (n, Mdb, 3) query pose (seen from the
+    pelvis or from the index's part frame, ``frames``).
 
     Given the query ``frames`` and the take arrays they come from (``source`` = pose, vel of
     the whole take), candidates are ranked on a window of frames around each query.
     """
     feats = list(index.feature_cols)
+    frame = index.frame
+    anchor_cols = list(frame.cols) if frame is not None else []
+
+    def features(pose_: np.ndarray, vel_: np.ndarray) -> np.ndarray:
+        anchors = pose_[:, anchor_cols] if frame is not None else None
+        return nb.take_features(pose_[:, feats], vel_[:, feats], index.tau, p.body, frame, anchors)
+
     window = None
     offs = [int(round(o * p.rate)) for o in options.prior_tuning.window_s]
     if frames is not None and source is not None and offs:
@@ -227,19 +235,11 @@ def search(
         at = frames[:, None] + np.array(offs)[None]
         inside = (at >= 0) & (at < len(src_pose))
         at = np.clip(at, 0, len(src_pose) - 1)
-        wf = nb.take_features(src_pose[at.ravel()][:, feats], src_vel[at.ravel()][:, feats], index.tau, p.body)
+        wf = features(src_pose[at.ravel()], src_vel[at.ravel()])
         wf = wf.reshape(len(frames), len(offs), -1)
         wf[~inside] = np.nan
         window = nb.Window(np.array(offs), wf)
-    dist, rows = nb.query(
-        p.db,
-        index,
-        nb.take_features(pose[:, feats], vel[:, feats], index.tau, p.body),
-        options.k,
-        cancel,
-        window,
-        progress,
-    )
+    dist, rows = nb.query(p.db, index, features(pose, vel), options.k, cancel, window, progress)
     return rows, nb.kernel_weights(dist, float(options.prior_tuning.bandwidth))
 
 

@@ -2,18 +2,19 @@
 
 Gaps are grouped into solve units (frames with requested missing markers, connected in
 time). The largest units get a neighbour index on exactly the markers visible throughout
-them; the rest share one all-marker index (see prior_estimate). The kernel-regression mean
-of the k aligned neighbours is the pose target and their velocity the motion target; the
-actor offset (another body's marker placement) is measured in the frames around each gap
-and blended across it; then E_pose + E_motion + E_smooth is minimised exactly per marker
-run with the real samples at both borders fixed, and refined under E_skeleton (the distances
-the take shows between each filled marker and its segment partners, distances.py) for all
-runs of a unit together (synthesis.solve_unit).
+them, and each body part in them (parts.py) may be searched on its own neighbours too, as a
+test on the take's own frames finds best; the rest share one all-marker index (see
+estimate.py). The kernel-regression mean of the k aligned neighbours is the pose target and
+their velocity the motion target; the actor offset (another body's marker placement) is
+measured in the frames around each gap and blended across it (runs.py); then E_pose +
+E_motion + E_smooth is minimised exactly per marker run with the real samples at both borders
+fixed, and refined under E_skeleton (the distances the take shows between each filled marker
+and its segment partners, distances.py) for all runs of a unit together (synthesis.solve_unit).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,12 +26,13 @@ from mocapfill_gui.engine.api import (
     FillOptions,
     FillOutcome,
     GapFill,
+    NeighbourTrace,
     Partial,
     Progress,
     Unfillable,
     scaled,
 )
-from mocapfill_gui.engine.prior import columns, distances, holdout, quality
+from mocapfill_gui.engine.prior import columns, distances, holdout, parts, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior import trace as tracing
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
@@ -46,6 +48,7 @@ from mocapfill_gui.engine.prior.estimate import (
     unit_query_frames,
 )
 from mocapfill_gui.engine.prior.normalise import RootError, normalise, take_root
+from mocapfill_gui.engine.prior.parts import PartSearch
 from mocapfill_gui.engine.prior.resolve import resolve_prior
 from mocapfill_gui.engine.prior.runs import gap_run
 from mocapfill_gui.engine.prior.synthesis import BORDER, solve_unit
@@ -205,29 +208,85 @@ class _Runner:
         self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str
     ) -> list[FillOutcome]:
         p, o, say = self.p, self.options, self.say
-        est = self.estimate(unit.start, unit.stop, targets, feats)
+        searches = self.part_searches(unit, targets, feats)
+        whole = self.estimate(unit.start, unit.stop, targets, feats)
+        ests: dict[int, tuple[Estimate, int]] = {}  # column -> its part's estimate, its index there
+        for i, (part, how) in enumerate(searches):
+            est = parts.columns_of(whole, [targets.index(c) for c in part])
+            if not how.whole:
+                self.say = scaled(say, i / len(searches), (i + 1) / len(searches), "body part: ")
+                try:
+                    mine = self.estimate(unit.start, unit.stop, part, list(how.features), how.frame)
+                finally:
+                    self.say = say
+                est = parts.blend(mine, est, how)
+            ests.update((c, (est, j)) for j, c in enumerate(part))
         say(0.85, f"solving {len(todo)} marker(s) under pose, motion, smoothness and skeleton")
-        solved = self.solve([(g, est, targets.index(self.col_of[g.marker])) for g in todo])
-        offs_by_col: dict[int, np.ndarray] = {}
-        for g in todo:
-            full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
-            full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
-        trace = None
+        solved = self.solve([(g, *ests[self.col_of[g.marker]]) for g in todo])
+        # one trace (and pose block) per set of neighbours named: parts on the whole-pose search share it
+        named = {c: id(est.rows) for c, (est, _) in ests.items()}
+        traces: dict[int, NeighbourTrace] = {}
         if not o.values_only:
             say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
-            trace = tracing.neighbour_trace(
-                p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later
-            )
+            for key in dict.fromkeys(named.values()):
+                cols = [c for c in targets if named[c] == key]
+                offs_by_col: dict[int, np.ndarray] = {}
+                for g in todo:
+                    if self.col_of[g.marker] in cols:
+                        full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
+                        full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
+                traces[key] = tracing.neighbour_trace(
+                    p, ests[cols[0]][0], unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later
+                )
+        how_of = {c: how for part, how in searches for c in part}
         out: list[FillOutcome] = []
         for g in todo:
-            a, b = g.start - unit.start, g.stop - unit.start
-            tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
-            s = targets.index(self.col_of[g.marker])
-            out.append(tracing.gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
+            col = self.col_of[g.marker]
+            trace = traces.get(named[col])
+            tr = trace.rows(g.start - unit.start, g.stop - unit.start) if trace is not None else None
+            est, s = ests[col]
+            params = dict(self.params, search="unit index", **self.part_words(how_of[col]))
+            out.append(tracing.gap_fill(p, g, solved[g][0], est, s, tr, params, group))
         return out
 
-    def estimate(self, a: int, b: int, targets: list[int], feats: list[int]) -> Estimate:
-        """Kernel-regression targets for frames a..b (and their window) from an index on ``feats``."""
+    def part_words(self, how: PartSearch) -> dict:
+        """What a fill's record says of its part's own search (nothing where the whole pose's alone)."""
+        if how.whole:
+            return {}
+        labels = self.p.db.labels
+        return {
+            "body_part_search": {
+                "features": [labels[c] for c in how.features],
+                "seen_from": [labels[c] for c in how.frame] or "pelvis",
+                "weight": round(how.weight, 3),
+                "test_error_mm": round(how.error, 1),
+                "whole_pose_test_error_mm": round(how.whole_error, 1),
+            }
+        }
+
+    def part_searches(self, unit: Unit, targets: list[int], feats: list[int]) -> list[tuple[list[int], PartSearch]]:
+        """Each part of a unit (``parts``) with how it is searched besides the whole pose: the
+        search its test on the take's own frames finds best (or the whole-pose search alone)."""
+        alone = PartSearch(tuple(feats), whole=True)
+        if not self.options.prior_tuning.parts:
+            return [(targets, alone)]
+        out = []
+        n_frame = int(self.options.prior_tuning.anchors)
+        for part in parts.split(self.distances(targets), targets):
+            order = anchor_markers(self.p.db, feats, part, len(feats))
+            how = parts.choose_search(
+                self.p, part, order, unit.stop - unit.start, self.options.k, tau(self.options), n_frame
+            )
+            if not how.whole:  # the database must have enough poses with those features (``columns``)
+                near = columns.choose_features(self.p.db, list(how.features), part)
+                usable = len(near) >= MIN_UNIT_FEATURES and set(how.frame) <= set(near)
+                how = replace(how, features=tuple(near)) if usable else alone
+            out.append((part, how))
+        return out
+
+    def estimate(self, a: int, b: int, targets: list[int], feats: list[int], frame: tuple[int, ...] = ()) -> Estimate:
+        """Kernel-regression targets for frames a..b (and their window) from an index on ``feats``
+        (seen from the pelvis or, with ``frame``, from those anchor markers: ``frames``)."""
         p, o, say = self.p, self.options, self.say
         lo, hi = self.window(a, b)
         say(0.0, f"neighbour index on the {len(feats)} visible markers")
@@ -239,6 +298,7 @@ class _Runner:
             tau=tau(o),
             dims=pca_dims(p.db, o),
             progress=lambda f: say(0.3 * f, f"building the neighbour index on the {len(feats)} visible markers"),
+            frame_cols=frame,
         )
         usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(
             axis=(1, 2)

@@ -20,7 +20,9 @@ from scipy.spatial import cKDTree
 
 from mocapfill_gui.engine.api import Cancelled, PriorTuning
 from mocapfill_gui.engine.caching import BuildCache
+from mocapfill_gui.engine.prior import frames
 from mocapfill_gui.engine.prior.database import PriorDatabase
+from mocapfill_gui.engine.prior.frames import PartFrame
 
 PCA_DIMS = PriorTuning.pca_dims
 PCA_SAMPLE = 4000
@@ -48,13 +50,27 @@ class NeighbourIndex:
     mean: np.ndarray  # (D,) float32
     basis: np.ndarray  # (D, d) float32
     tree: cKDTree
+    frame: PartFrame | None = None  # features seen from a body part's root (frames.py); None: the pelvis
+    placing: tuple[np.ndarray, np.ndarray] | None = None  # with ``frame``: each tree row's (rot, origin)
 
     @property
     def size(self) -> int:
         return int(self.eligible.size)
 
     def features(self, db: PriorDatabase, rows: np.ndarray) -> np.ndarray:
-        return gather_features(db, rows, self.feature_cols, self.tau)
+        placing = None
+        if self.placing is not None:  # the tree rows' frames were fitted once, at the build
+            flat = np.ravel(rows)
+            at = np.clip(np.searchsorted(self.rows, flat), 0, self.rows.size - 1)
+            known = self.rows[at] == flat
+            rot = np.empty((flat.size, 3, 3), np.float32)
+            tr = np.empty((flat.size, 3), np.float32)
+            rot[known], tr[known] = self.placing[0][at[known]], self.placing[1][at[known]]
+            if not known.all() and self.frame is not None:  # refined rows between the tree's
+                anchors = db.gather(flat[~known], list(self.frame.cols), "pose")
+                rot[~known], tr[~known] = frames.fit(anchors, self.frame.ref)
+            placing = (rot, tr)
+        return gather_features(db, rows, self.feature_cols, self.tau, self.frame, placing)
 
     def project(self, features: np.ndarray) -> np.ndarray:
         return (features.reshape(len(features), -1) - self.mean) @ self.basis
@@ -79,6 +95,10 @@ class SplitIndex:
         return self.parts[0].tau
 
     @property
+    def frame(self) -> PartFrame | None:
+        return self.parts[0].frame
+
+    @property
     def size(self) -> int:
         return sum(p.size for p in self.parts)
 
@@ -101,30 +121,70 @@ def size_factor(body: np.ndarray | float) -> np.ndarray:
     return np.where(body > 0, np.float32(BODY_REF_MM) / np.maximum(body, 1e-6), 1.0).astype(np.float32)
 
 
-def gather_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float) -> np.ndarray:
-    """(rows.shape..., D) float32 feature vectors: positions, then tau-scaled velocities.
+def gather_features(
+    db: PriorDatabase,
+    rows: np.ndarray,
+    cols: tuple[int, ...],
+    tau: float,
+    frame: PartFrame | None = None,
+    placing: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """(rows.shape..., D) float32 feature vectors: positions, then tau-scaled velocities, seen
+    from the pelvis or, with ``frame``, from a body part's root (``frames.place``).
 
     Each source is scaled to a reference body size, so a tall and a short actor in the
     same pose have the same features.
     """
     f = size_factor(db.row_scale(rows))[..., None, None]
-    pose = db.gather(rows, list(cols), "pose") * f
-    if tau <= 0:
+    pose = db.gather(rows, list(cols), "pose")
+    vel = db.gather(rows, list(cols), "vel") if tau > 0 else None
+    if frame is not None:
+        flat = np.ravel(rows)
+        if placing is None:
+            placing = frames.fit(db.gather(flat, list(frame.cols), "pose"), frame.ref)
+        placed, moved = frames.apply(pose.reshape(flat.size, len(cols), 3), _flat(vel, flat.size), *placing)
+        pose = placed.astype(np.float32).reshape(pose.shape)
+        vel = None if moved is None else moved.astype(np.float32).reshape(pose.shape)
+    pose = pose * f
+    if vel is None:
         return pose.reshape(np.shape(rows) + (-1,))
-    vel = db.gather(rows, list(cols), "vel") * (f * np.float32(tau))
-    return np.concatenate([pose, vel], axis=-2).reshape(np.shape(rows) + (-1,))
+    return np.concatenate([pose, vel * (f * np.float32(tau))], axis=-2).reshape(np.shape(rows) + (-1,))
 
 
-def take_features(pose: np.ndarray, vel: np.ndarray, tau: float, body: float = 0.0) -> np.ndarray:
-    """The same feature layout from the take's (n, F, 3) pose and velocity (body size in mm)."""
+def _flat(vel: np.ndarray | None, n: int) -> np.ndarray | None:
+    return None if vel is None else vel.reshape(n, -1, 3)
+
+
+def take_features(
+    pose: np.ndarray,
+    vel: np.ndarray,
+    tau: float,
+    body: float = 0.0,
+    frame: PartFrame | None = None,
+    anchors: np.ndarray | None = None,
+) -> np.ndarray:
+    """The same feature layout from the take's (n, F, 3) pose and velocity (body size in mm);
+    with ``frame``, ``anchors`` (n, A, 3) are the take's positions of its anchor markers."""
+    if frame is not None and anchors is not None:
+        pose, vel = frames.place(pose, vel, anchors, frame.ref)
     f = float(size_factor(body))
     if tau <= 0:
         return (pose * f).reshape(len(pose), -1).astype(np.float32)
     return np.concatenate([pose * f, vel * (f * tau)], axis=1).reshape(len(pose), -1).astype(np.float32)
 
 
-def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float):
-    """Yield (slice into rows, features (n, D) float32) chunk by chunk, to bound memory."""
+def frame_of(db: PriorDatabase, cols: tuple[int, ...]) -> PartFrame:
+    """The part frame on anchor columns ``cols``: their mean shape over a sample of ``db``'s poses."""
+    rows = eligible_rows(db, cols)
+    if rows.size == 0:
+        raise NoNeighbours("no database pose has all the anchor markers of this body part")
+    sample = rows[np.unique(np.linspace(0, rows.size - 1, min(rows.size, frames.REF_SAMPLE)).astype(np.int64))]
+    return PartFrame(tuple(cols), frames.reference(db.gather(sample, list(cols), "pose")))
+
+
+def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], tau: float, frame=None, placing=None):
+    """Yield (slice into rows, features (n, D) float32) chunk by chunk, to bound memory; with
+    ``frame``, each row's frame goes into ``placing`` (rot (n, 3, 3), origin (n, 3)) too."""
     ci, fr = db.locate(rows)
     bounds = np.flatnonzero(np.diff(ci)) + 1
     starts = np.concatenate(([0], bounds))
@@ -135,9 +195,18 @@ def _chunk_features(db: PriorDatabase, rows: np.ndarray, cols: tuple[int, ...], 
         f = size_factor(chunk.scale)
         for s in range(a, b, FEATURE_BLOCK):
             e = min(b, s + FEATURE_BLOCK)
-            parts = [np.asarray(chunk.pose[fr[s:e]][:, c], np.float32) * f]
-            if tau > 0:
-                parts.append(np.asarray(chunk.vel[fr[s:e]][:, c], np.float32) * (f * np.float32(tau)))
+            pose = np.asarray(chunk.pose[fr[s:e]][:, c], np.float32)
+            vel = np.asarray(chunk.vel[fr[s:e]][:, c], np.float32) if tau > 0 else None
+            if frame is not None:
+                anchors = np.asarray(chunk.pose[fr[s:e]][:, list(frame.cols)], np.float32)
+                rot, tr = frames.fit(anchors, frame.ref)
+                placing[0][s:e], placing[1][s:e] = rot, tr
+                placed, moved = frames.apply(pose, vel, rot, tr)
+                pose = placed.astype(np.float32)
+                vel = None if moved is None else moved.astype(np.float32)
+            parts = [pose * f]
+            if vel is not None:
+                parts.append(vel * (f * np.float32(tau)))
             yield slice(s, e), np.concatenate(parts, axis=1).reshape(e - s, -1)
 
 
@@ -183,6 +252,7 @@ def build_index(
     tau: float = 0.0,
     first_chunk: int = 0,
     progress: Callable[[float], None] | None = None,
+    frame: PartFrame | None = None,
 ) -> NeighbourIndex:
     """A PCA kd-tree over the eligible rows; large databases are decimated in time.
 
@@ -190,19 +260,21 @@ def build_index(
     eligible row (at most ``MAX_TREE_ROWS``) and ``query`` re-examines the frames around
     each candidate at full rate: build time and memory drop by the stride, accuracy hardly.
     """
-    eligible = eligible_rows(db, tuple(sorted(set(feature_cols) | set(required_cols))), first_chunk)
+    needed = set(feature_cols) | set(required_cols) | set(frame.cols if frame is not None else ())
+    eligible = eligible_rows(db, tuple(sorted(needed)), first_chunk)
     if eligible.size == 0:
         raise NoNeighbours("no database pose has all the markers this fill needs")
     stride = max(1, -(-eligible.size // MAX_TREE_ROWS))
     rows = eligible[::stride]
     sample = rows[np.linspace(0, rows.size - 1, min(rows.size, PCA_SAMPLE)).astype(np.int64)]
-    xs = gather_features(db, sample, feature_cols, tau).astype(np.float64)
+    xs = gather_features(db, sample, feature_cols, tau, frame).astype(np.float64)
     mean = xs.mean(axis=0)
     dims = min(dims, xs.shape[1], len(sample))
     basis = pca_basis(xs - mean, dims)
     mean = mean.astype(np.float32)
     proj = np.empty((rows.size, dims), np.float32)
-    for sl, feats in _chunk_features(db, rows, feature_cols, tau):
+    placing = (np.empty((rows.size, 3, 3), np.float32), np.empty((rows.size, 3), np.float32)) if frame else None
+    for sl, feats in _chunk_features(db, rows, feature_cols, tau, frame, placing):
         if cancel and cancel():
             raise Cancelled()
         proj[sl] = (feats - mean) @ basis
@@ -213,7 +285,7 @@ def build_index(
     )
     if progress is not None:
         progress(1.0)
-    return NeighbourIndex(tuple(feature_cols), float(tau), rows, eligible, stride, mean, basis, tree)
+    return NeighbourIndex(tuple(feature_cols), float(tau), rows, eligible, stride, mean, basis, tree, frame, placing)
 
 
 class IndexCache:
@@ -223,6 +295,7 @@ class IndexCache:
         self._cache: BuildCache[tuple, NeighbourIndex] = BuildCache(
             max_weight=max_rows, weight=lambda i: int(i.rows.size)
         )
+        self._frames: BuildCache[tuple, PartFrame] = BuildCache(max_items=64)
 
     @property
     def hits(self) -> int:
@@ -241,11 +314,18 @@ class IndexCache:
         cancel: Callable[[], bool] | None = None,
         tau: float = 0.0,
         progress: Callable[[float], None] | None = None,
+        frame_cols: tuple[int, ...] = (),
     ) -> SplitIndex:
         """Index of ``db``; a view with one extra chunk reuses its base database's index.
 
-        ``progress(fraction)`` hears about builds (a cached index reports nothing)."""
+        ``progress(fraction)`` hears about builds (a cached index reports nothing). With
+        ``frame_cols``, the features are seen from the frame of those anchor markers (``frames``),
+        its reference shape the base database's, so both parts of the index share it."""
         base = db.base if db.base is not None and len(db.chunks) == len(db.base.chunks) + 1 else None
+        frame = None
+        if frame_cols:
+            owner = base if base is not None and base.n_frames else db
+            frame = self._frames.get((owner.key(), tuple(frame_cols)), lambda: frame_of(owner, tuple(frame_cols)))
         parts = []
         # the base database dwarfs the extra chunk: it gets most of the reported fraction
         share = 0.9 if base is not None and base.n_frames else 0.0
@@ -253,25 +333,30 @@ class IndexCache:
         rest_progress = (lambda f: progress(share + (1 - share) * f)) if progress is not None else None
         if base is not None and base.n_frames:
             try:
-                parts.append(self._get(base, feature_cols, required_cols, dims, cancel, tau, 0, base_progress))
+                parts.append(self._get(base, feature_cols, required_cols, dims, cancel, tau, 0, base_progress, frame))
             except NoNeighbours:
                 pass
         first = len(base.chunks) if base is not None else 0
         try:
-            parts.append(self._get(db, feature_cols, required_cols, dims, cancel, tau, first, rest_progress))
+            parts.append(self._get(db, feature_cols, required_cols, dims, cancel, tau, first, rest_progress, frame))
         except NoNeighbours:
             if not parts:
                 raise
         return SplitIndex(parts)
 
-    def _get(self, db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress=None) -> NeighbourIndex:
+    def _get(
+        self, db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress=None, frame=None
+    ) -> NeighbourIndex:
         key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau), first_chunk)
+        if frame is not None:
+            key += frame.key()
         return self._cache.get(
-            key, lambda: build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress)
+            key, lambda: build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress, frame)
         )
 
     def clear(self) -> None:
         self._cache.clear()
+        self._frames.clear()
 
 
 CACHE = IndexCache()

@@ -36,7 +36,8 @@ def pose_neighbours(
     local = db.gather(rows, list(range(len(db.labels))), "pose")  # (n, k, Mdb, 3) float32
     for col, offs in offs_by_col.items():
         local[:, :, col] += offs[:, None].astype(np.float32)
-    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(scale)
+    # rot @ x for every neighbour and marker, as batched products (an einsum took 5x as long)
+    world = (local @ np.swapaxes(rot, 1, 2)[:, None] + org[:, None, None]) / np.float32(scale)
     poses = np.full((n, k, n_markers, 3), np.nan, np.float32)
     have = take_col >= 0
     poses[:, :, take_col[have]] = world[:, :, have]

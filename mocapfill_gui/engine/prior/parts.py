@@ -1,0 +1,162 @@
+"""Body parts of a solve unit, each also searched on its own neighbours, as a test finds best.
+
+The whole-pose search asks for database poses whose every visible marker matches: for a hidden
+arm, the legs, the other arm and the trunk, seen from the pelvis. The k poses it finds agree on
+those and may scatter on the arm. So the markers to fill are split into parts (connected by the
+take's own ties: a hidden left and right arm are two parts, a head one; ``split``), and for each
+part other searches are tried: on the visible markers most rigidly tied to it only (the 6, 12,
+24 first), and seen from the frame of the segment it hangs from (``frames``: an arm from the
+thorax, where the spine's bend no longer counts). Which one finds the part best is measured on
+the take's own frames where the part is seen (``choose_search``): each test frame is searched
+among the others more than half the gap away in time, as in the real gap, and the k found are
+scored against the part's real position. The part's pose target is then the winner's estimate
+blended with the whole-pose search's, each weighted by 1 / its test error squared, so the
+whole-pose search keeps what it is best at and a winner by a hair takes only half.
+
+Measured on benchmarks/accuracy.py's cases (prior, 9 a row, leave-one-actor-out, RMSE mm, whole
+pose -> this): left arm 1/2/4 s 143.3/168.5/165.2 -> 118.0/158.6/153.5, both arms 1/2/4 s
+145.2/167.1/196.4 -> 141.0/156.4/193.2, left leg 1/2/4 s 149.1/162.3/159.3 -> 134.0/146.9/147.7,
+head 1/2/4 s 45.8/52.1/39.8 -> 45.2/49.2/41.5. Without the part frames (the same test over the
+pelvis-frame searches only) the arms gained less: left arm 131.7/174.1/161.7, both arms
+144.3/163.9/192.0. With the winner alone instead of the blend, some rows lost (left arm 2 s
+200.6, both arms 4 s 213.4): the test picks the better search most of the time, not always.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mocapfill_gui.engine.prior import frames
+from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.prior.distances import DistanceModel
+from mocapfill_gui.engine.prior.estimate import Estimate, Prepared
+
+SIZES = (6, 12, 24)  # visible markers nearest the part a search is tried on, besides all of them
+TEST_QUERIES = 100  # the take's own frames each search is tested on ...
+TEST_POOL = 1500  # ... among at most this many of its frames
+MIN_POOL = 200  # fewer frames with the part and its features seen: the whole-pose search alone
+
+
+def split(model: DistanceModel, targets: list[int]) -> list[list[int]]:
+    """``targets`` (database columns) in parts, in the order of their first member: connected
+    through pairs that are each other's partners in the take's distance model (a limb's markers
+    are; a hand and the other shoulder may be one-sidedly, through the trunk, and are not)."""
+    parent = {c: c for c in targets}
+
+    def root(c: int) -> int:
+        while parent[c] != c:
+            parent[c] = parent[parent[c]]
+            c = parent[c]
+        return c
+
+    for c in targets:
+        for j, _, _ in model.pairs_for(c):
+            if j in parent and any(i == c for i, _, _ in model.pairs_for(j)):
+                parent[root(j)] = root(c)
+    parts: dict[int, list[int]] = {}
+    for c in targets:
+        parts.setdefault(root(c), []).append(c)
+    return list(parts.values())
+
+
+@dataclass(frozen=True)
+class PartSearch:
+    """How one part is searched: on ``features``, seen from the pelvis or (``frame``, anchor
+    columns) from the segment it hangs from. ``error`` is that search's test error, ``whole_error``
+    the whole-pose search's on the same test; ``whole``: the whole-pose search won (or nothing
+    could be tested) and is used alone."""
+
+    features: tuple[int, ...]
+    frame: tuple[int, ...] = ()
+    error: float = float("nan")
+    whole_error: float = float("nan")
+    whole: bool = False
+
+    @property
+    def weight(self) -> float:
+        """The part search's share of the blend (1 / error^2 against the whole-pose search's)."""
+        if self.whole:
+            return 0.0
+        mine, other = 1.0 / max(self.error, 1e-6) ** 2, 1.0 / max(self.whole_error, 1e-6) ** 2
+        return mine / (mine + other)
+
+
+def columns_of(est: Estimate, idx: list[int]) -> Estimate:
+    """``est`` for its markers at ``idx`` only (the same neighbours)."""
+    if idx == list(range(est.pose.shape[1])):
+        return est
+    return replace(est, pose=est.pose[:, idx], vel=est.vel[:, idx], spread=est.spread[:, idx])
+
+
+def blend(part: Estimate, whole: Estimate, search: PartSearch) -> Estimate:
+    """The part search's estimate blended with the whole-pose search's (of the same markers and
+    frames), by ``search.weight``. The neighbours it names (for the review) are the heavier one's."""
+    a = search.weight
+    named = part if a >= 0.5 else whole
+    return replace(
+        named,
+        pose=a * part.pose + (1 - a) * whole.pose,
+        vel=a * part.vel + (1 - a) * whole.vel,
+        spread=a * part.spread + (1 - a) * whole.spread,
+    )
+
+
+def choose_search(
+    p: Prepared, part: list[int], ordered: list[int], span: int, k: int, tau: float, n_frame: int
+) -> PartSearch:
+    """The search that finds ``part`` best in the take's own frames (module docstring).
+
+    ``ordered``: the visible markers, most rigidly tied to the part first; each prefix of it
+    (``SIZES``, and all of it: the whole-pose search) is tried seen from the pelvis and from the
+    frame of its first ``n_frame`` markers. ``span``: the unit's length in frames."""
+    whole = PartSearch(tuple(ordered), whole=True)
+    sizes = sorted({n for n in SIZES if n < len(ordered)} | {len(ordered)})
+    cols = list(ordered) + list(part)
+    ok = np.isfinite(p.local[:, cols]).all(axis=(1, 2)) & np.isfinite(p.vel[:, cols]).all(axis=(1, 2))
+    seen_frames = np.flatnonzero(ok)
+    if seen_frames.size < MIN_POOL or len(ordered) < n_frame:
+        return whole
+    pool = seen_frames[np.unique(np.linspace(0, seen_frames.size - 1, min(seen_frames.size, TEST_POOL)).astype(int))]
+    in_q = np.unique(np.linspace(0, pool.size - 1, min(pool.size, TEST_QUERIES)).astype(int))
+    far = np.abs(pool[in_q][:, None] - pool[None]) > max(span // 2, 1)  # (Q, N): as far as the gap's middle
+    k = int(min(k, far.sum(axis=1).min()))
+    if k < 1:
+        return whole
+    anchors = list(ordered[:n_frame])
+    ref = frames.reference(p.local[pool][:, anchors])
+    placed = frames.place(p.local[pool], p.vel[pool], p.local[pool][:, anchors], ref)
+    # the fill aligns every neighbour onto the query's anchors: its error is the part's in their frame
+    truth = placed[0][:, part]
+    errors: dict[tuple[tuple[int, ...], tuple[int, ...]], float] = {}
+    for frame in ((), tuple(anchors)):
+        pose, vel = placed if frame else (p.local[pool], p.vel[pool])
+        # per-marker features (position, tau x velocity): squared distances add up over markers,
+        # so each longer prefix adds only its new markers' share
+        flat = nb.take_features(pose[:, ordered], vel[:, ordered], tau, p.body).reshape(len(pool), 2, -1, 3)
+        each = np.ascontiguousarray(flat.transpose(0, 2, 1, 3)).reshape(len(pool), len(ordered), 6)
+        d2 = np.zeros(far.shape, np.float32)
+        done = 0
+        for n in sizes:
+            x = each[:, done:n].reshape(len(pool), -1)
+            q = x[in_q]
+            d2 += (q * q).sum(axis=1)[:, None] + (x * x).sum(axis=1)[None] - 2.0 * (q @ x.T)
+            done = n
+            errors[tuple(ordered[:n]), frame] = _tested(d2, 2 * n, truth, truth[in_q], far, k)
+    (best, frame), err = min(errors.items(), key=lambda kv: kv[1])
+    whole_error = errors[tuple(ordered), ()]
+    return PartSearch(best, frame, err, whole_error, best == tuple(ordered) and not frame)
+
+
+def _tested(d2: np.ndarray, markers: int, truth: np.ndarray, want: np.ndarray, far: np.ndarray, k: int) -> float:
+    """RMS error of the kernel mean of each test frame's k nearest parts (among the ``far`` ones),
+    by squared feature distances ``d2`` (Q, N) over ``markers`` features (as ``query`` counts them)."""
+    d2 = np.where(far, np.maximum(d2, 0.0), np.inf)
+    nn = np.argpartition(d2, k - 1, axis=1)[:, :k]
+    dn = np.take_along_axis(d2, nn, axis=1)
+    order = np.argsort(dn, axis=1)
+    nn, dn = np.take_along_axis(nn, order, axis=1), np.take_along_axis(dn, order, axis=1)
+    w = nb.kernel_weights(np.sqrt(dn / max(markers, 1)).astype(np.float64))
+    guess = np.einsum("qk,qksc->qsc", w, truth[nn])
+    return float(np.sqrt(np.mean(((guess - want) ** 2).sum(axis=2))))
