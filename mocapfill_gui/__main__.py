@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     app.setWindowIcon(QtGui.QIcon(str(resource(ICON))))
     QtGui.QGuiApplication.setDesktopFileName("mocapfill-gui")  # windows belong to the desktop entry
     splash = _splash(resource(ICON))  # on screen before the engine's imports (seconds on a busy machine)
-    from mocapfill_gui.gui.main_window import MainWindow
+    from mocapfill_gui.gui.window.main_window import MainWindow
 
     win = MainWindow()
     _report_unexpected_errors(win)
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     splash.finish(win)
     if args.self_test:  # unattended: a dialog is a failure, never a wait
         from mocapfill_gui.gui import dialogs
-        from mocapfill_gui.gui.self_test import SelfTest
+        from mocapfill_gui.gui.window.self_test import SelfTest
 
         os.environ[dialogs.FAIL_ON_DIALOG] = "1"
         SelfTest(win, args.self_test, args.file, _process_started()).start()

@@ -21,7 +21,7 @@ a = Analysis(
     + collect_data_files("ezc3d"),
     hiddenimports=[
         "mocapfill_gui.core.load_child",  # the loader mode imports it by name
-        "mocapfill_gui.gui.self_test",
+        "mocapfill_gui.gui.window.self_test",
     ],
     excludes=[
         "tkinter",

@@ -50,7 +50,7 @@ def gui_env(tmp_path, monkeypatch):
 
 @pytest.fixture
 def make_window(qtbot, gui_env):
-    from mocapfill_gui.gui.main_window import MainWindow
+    from mocapfill_gui.gui.window.main_window import MainWindow
 
     made = []
 
@@ -339,7 +339,7 @@ app = QtWidgets.QApplication([])
 from mocapfill_gui.gui import dialogs
 dialogs.message = lambda *a: print("MESSAGE", a[1:], flush=True)
 dialogs.ask = lambda *a, **k: True
-from mocapfill_gui.gui.main_window import MainWindow
+from mocapfill_gui.gui.window.main_window import MainWindow
 w = MainWindow()
 w.show()
 w.open_take(sys.argv[1])

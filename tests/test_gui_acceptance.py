@@ -11,7 +11,7 @@ import sys
 import pytest
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.gui.gap_table import COLUMNS
+from mocapfill_gui.gui.table.gap_table import COLUMNS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from test_gui import cut_take, fill, gui_env, make_window  # noqa: F401  (fixtures)
 from timings import record
@@ -149,7 +149,7 @@ from PySide6 import QtCore, QtWidgets
 app = QtWidgets.QApplication([])
 from mocapfill_gui.gui import dialogs
 dialogs.message = lambda *a: print("MESSAGE", a[1:], flush=True)
-from mocapfill_gui.gui.main_window import MainWindow
+from mocapfill_gui.gui.window.main_window import MainWindow
 w = MainWindow()
 w.show()
 w.open_demo()
@@ -456,7 +456,7 @@ def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env,
 
 
 def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_window, gui_env):  # noqa: F811
-    from mocapfill_gui.gui.main_window import MainWindow
+    from mocapfill_gui.gui.window.main_window import MainWindow
 
     w = MainWindow()  # no saved geometry: the first-start layout
     qtbot.addWidget(w)

@@ -14,7 +14,7 @@ import pytest
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.demo.files import ARM_GAP
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from test_gui import gui_env, make_window, save_shot  # noqa: F401  (fixtures)
 from timings import record

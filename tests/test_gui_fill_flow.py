@@ -12,7 +12,7 @@ from PySide6 import QtCore
 from helpers import write_with_gaps
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.evaluation import BODY_PARTS
-from mocapfill_gui.gui.gap_table import GROUP_ROLE, REFINING
+from mocapfill_gui.gui.table.gap_table import GROUP_ROLE, REFINING
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from test_gui import click_gap, gui_env, make_window, save_shot  # noqa: F401
 from timings import record

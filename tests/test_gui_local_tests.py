@@ -9,8 +9,8 @@ from PySide6 import QtCore
 
 from helpers import write_with_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.gui.curves_evidence import TEST_COLOUR
 from mocapfill_gui.gui.settings import make_settings
+from mocapfill_gui.gui.style import TEST_COLOUR
 from test_gui import fill, gui_env, make_window, save_shot  # noqa: F401
 
 pytestmark = pytest.mark.gui

@@ -5,8 +5,10 @@ from __future__ import annotations
 import pytest
 from PySide6 import QtCore, QtGui
 
-from mocapfill_gui.gui import dialogs, quality_light
-from mocapfill_gui.gui.gap_table import COLUMNS
+from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.style import QUALITY_COLOURS
+from mocapfill_gui.gui.table import quality_light
+from mocapfill_gui.gui.table.gap_table import COLUMNS
 from test_gui import cut_take, fill, gui_env, make_window, save_shot  # noqa: F401
 
 pytestmark = pytest.mark.gui
@@ -39,7 +41,7 @@ def _dot(view, index) -> tuple[int, int, int]:
 
 
 def _close(got, colour) -> bool:
-    return max(abs(a - b) for a, b in zip(got, quality_light.COLOURS[colour])) <= 8
+    return max(abs(a - b) for a, b in zip(got, QUALITY_COLOURS[colour])) <= 8
 
 
 def test_the_quality_column_shows_a_light_for_each_fill(qtbot, make_window, gui_env, cut_take, monkeypatch):  # noqa: F811

@@ -12,8 +12,8 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from test_gui_demo import colour_pixels
 
 from mocapfill_gui.demo.files import ARM_GAP
-from mocapfill_gui.gui.gap_table import COLUMNS
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import STATE_COLOURS
+from mocapfill_gui.gui.table.gap_table import COLUMNS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from test_gui import cut_take, gui_env, make_window  # noqa: F401  (fixtures)
 

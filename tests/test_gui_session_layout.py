@@ -14,10 +14,10 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from test_gui_review_tools import demo_filled
 
 from mocapfill_gui.gui import dialogs
-from mocapfill_gui.gui.gap_table import COLUMNS
-from mocapfill_gui.gui.overlays import HINT_KEY
-from mocapfill_gui.gui.prior_choice import DB_FOLDER
-from mocapfill_gui.gui.window_layout import MIN_TABLE_ROWS
+from mocapfill_gui.gui.panels.overlays import HINT_KEY
+from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.window.layout import MIN_TABLE_ROWS
+from mocapfill_gui.gui.window.prior_choice import DB_FOLDER
 from mocapfill_gui.review.session import ACCEPTED, REJECTED
 from test_gui import cut_take, fill, gui_env, make_window  # noqa: F401  (fixtures)
 

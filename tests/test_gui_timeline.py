@@ -10,7 +10,7 @@ from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill
-from mocapfill_gui.gui.timeline import GapTimeline
+from mocapfill_gui.gui.timeline.gap_timeline import GapTimeline
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, UNFILLED, Decide, History, ReviewSession, SetCandidates
 from timings import record
 

@@ -169,7 +169,7 @@ def _renamed_copy(take, out):
 @pytest.mark.slow
 def test_label_map_lets_a_cmu_prior_serve_renamed_labels(qtbot, make_window, gui_env, take_path, tmp_path, monkeypatch):  # noqa: F811
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.gui.label_map_dialog import LabelMapDialog
+    from mocapfill_gui.gui.panels.label_map_dialog import LabelMapDialog
 
     renamed = _renamed_copy(load_take(take_path("85_02.c3d")), tmp_path / "renamed.c3d")
     w = make_window()

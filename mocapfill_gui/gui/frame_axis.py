@@ -1,4 +1,4 @@
-"""A time axis in the file's own frame numbers, and the colours that tell actors apart.
+"""A time axis in the file's own frame numbers.
 
 Views keep 0-based frame indices as their x coordinate; only the axis adds the file's first
 frame (705 for a Qualisys take starting there), so ticks fall on round file numbers.
@@ -7,13 +7,6 @@ frame (705 for a Qualisys take starting there), so ticks fall on round file numb
 from __future__ import annotations
 
 import pyqtgraph as pg
-
-# one colour per subject, in the order of their first marker: light on the dark views
-SUBJECT_COLOURS = [(120, 180, 255), (255, 140, 190), (150, 230, 140), (250, 210, 110), (200, 160, 255)]
-
-
-def subject_colour(i: int) -> tuple[int, int, int]:
-    return SUBJECT_COLOURS[i % len(SUBJECT_COLOURS)]
 
 
 class FrameAxis(pg.AxisItem):

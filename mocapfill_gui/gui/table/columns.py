@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.gui.gap_table import COLUMNS
+from mocapfill_gui.gui.table.gap_table import COLUMNS
 
 AFTER = (("Seconds", "Frames"), ("Settings", "Method"))  # (column, the column it follows)
 HIDDEN_BY_DEFAULT = ("Group",)

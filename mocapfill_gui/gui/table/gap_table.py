@@ -13,8 +13,8 @@ from __future__ import annotations
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.gui.gap_filter import SORT_ROLE, StateFilter
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import STATE_COLOURS
+from mocapfill_gui.gui.table.gap_filter import SORT_ROLE, StateFilter
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
 

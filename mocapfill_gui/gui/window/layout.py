@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.gui import table_columns
+from mocapfill_gui.gui.table import columns as table_columns
 
 FIRST_SIZE = (1500, 920)
 MIN_TABLE_ROWS = 8

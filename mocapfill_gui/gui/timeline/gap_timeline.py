@@ -15,26 +15,19 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.gui.frame_axis import FrameAxis, subject_colour
+from mocapfill_gui.gui.frame_axis import FrameAxis
+from mocapfill_gui.gui.style import CURSOR, LABEL_COLOUR, NO_DATA_COLOUR, PLOT_BACKGROUND, STATE_COLOURS, subject_colour
 from mocapfill_gui.review.session import STATES, ReviewSession, State
 
-STATE_COLOURS = {
-    State.UNFILLED: (225, 70, 70),
-    State.CANDIDATE: (245, 175, 40),
-    State.ACCEPTED: (70, 200, 100),
-    State.REJECTED: (140, 140, 155),
-}
 STATE_NAMES = {
     State.UNFILLED: "unfilled",
     State.CANDIDATE: "candidate fill",
     State.ACCEPTED: "accepted",
     State.REJECTED: "rejected",
 }
-NO_DATA_COLOUR = (110, 110, 125)  # a marker never seen in the take: nothing to fill from
 ROW_HALF = 0.38
 LABEL_POINTS = 7.5  # the smallest label size; rows with more room get larger labels, up to LABEL_MAX_POINTS
 LABEL_MAX_POINTS = 9.5
-LABEL_COLOUR = (215, 215, 228)
 
 
 def rect_path(start: np.ndarray, stop: np.ndarray, row: np.ndarray) -> QtGui.QPainterPath:
@@ -70,7 +63,9 @@ class GapTimeline(pg.PlotWidget):
 
     def __init__(self, parent=None):
         self.frame_axis = FrameAxis("bottom")
-        super().__init__(parent, background=(30, 30, 36), viewBox=TimeViewBox(), axisItems={"bottom": self.frame_axis})
+        super().__init__(
+            parent, background=PLOT_BACKGROUND, viewBox=TimeViewBox(), axisItems={"bottom": self.frame_axis}
+        )
         self.session: ReviewSession | None = None
         self.labels: list[str] = []  # every marker's label, by marker index
         self.row_labels: list[str] = []  # the rows shown, top to bottom
@@ -146,7 +141,7 @@ class GapTimeline(pg.PlotWidget):
             0,
             angle=90,
             movable=True,
-            pen=pg.mkPen((235, 235, 235), width=2),
+            pen=pg.mkPen(CURSOR, width=2),
             hoverPen=pg.mkPen((255, 255, 120), width=3),
         )
         self.playhead.setZValue(40)

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.gui import dialogs
-from mocapfill_gui.gui.gap_table import COLUMNS
+from mocapfill_gui.gui.style import QUALITY_COLOURS
+from mocapfill_gui.gui.table.gap_table import COLUMNS
 
 GREEN_MM = 10.0
 AMBER_MM = 30.0
-COLOURS = {"green": (60, 180, 75), "amber": (240, 170, 40), "red": (220, 60, 50)}
 KEYS = ("quality/green_mm", "quality/amber_mm")
 
 
@@ -81,7 +81,7 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
         painter.save()
         painter.setRenderHint(QtGui.QPainter.Antialiasing)
         painter.setPen(QtCore.Qt.NoPen)
-        painter.setBrush(QtGui.QColor(*COLOURS[colour]))
+        painter.setBrush(QtGui.QColor(*QUALITY_COLOURS[colour]))
         painter.drawEllipse(QtCore.QRectF(r.left() + 4, r.center().y() - size / 2 + 1, size, size))
         painter.restore()
 

@@ -14,7 +14,8 @@ import math
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from mocapfill_gui.gui.view3d import ACCEPTED_FILL, ACCEPTED_RGBA, CANDIDATE_FILL, CANDIDATE_RGBA, NEIGHBOUR, View3D
+from mocapfill_gui.gui.style import ACCEPTED_RGBA, CANDIDATE_RGBA, NEIGHBOUR
+from mocapfill_gui.gui.view3d.view import ACCEPTED_FILL, CANDIDATE_FILL, View3D
 
 MAX_CELLS = 8
 

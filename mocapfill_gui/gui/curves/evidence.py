@@ -18,8 +18,8 @@ from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import Evidence, GapFill
+from mocapfill_gui.gui.style import PLOT_BACKGROUND, TEST_COLOUR
 
-TEST_COLOUR = (250, 250, 250)  # none of the axis, state or B colours; the cursor is a thin solid line
 HOLD_OUT_METHODS = ("linear", "spline", "pattern")  # explicit methods whose estimate is a hold-out
 MARGIN = 30  # frames of data shown beyond the outermost test when the view widens to show them
 
@@ -89,7 +89,9 @@ class LocalTests:
             seg[t.start - a : t.start - a + (t.stop - t.start)] = t.values
             xs += [np.arange(a, b, dtype=float), np.array([np.nan])]
             ys += [seg, np.full((1, 3), np.nan)]
-            label = pg.TextItem(f"{t.error * to_mm:.1f} mm", TEST_COLOUR, anchor=(0.5, 0.0), fill=(30, 30, 36, 210))
+            label = pg.TextItem(
+                f"{t.error * to_mm:.1f} mm", TEST_COLOUR, anchor=(0.5, 0.0), fill=(*PLOT_BACKGROUND, 210)
+            )
             frames = f"{first_frame + t.start}..{first_frame + t.stop - 1}"
             label.setFont(font)
             label.setToolTip(f"{t.where}: frames {frames} hidden and filled, RMS error {t.error * to_mm:.1f} mm")

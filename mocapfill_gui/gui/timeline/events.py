@@ -11,13 +11,13 @@ import pyqtgraph as pg
 from PySide6 import QtCore
 
 from mocapfill_gui.core.events import Event
+from mocapfill_gui.gui.style import EVENT_COLOURS, PLOT_BACKGROUND
 
-CONTEXT_COLOURS = {"left": (255, 150, 190), "right": (130, 200, 255), "": (225, 225, 150)}
 MAX_LABELLED = 300  # beyond this many events the labels would only overlap: lines only
 
 
 def event_colour(e: Event) -> tuple[int, int, int]:
-    return CONTEXT_COLOURS.get(e.context.lower(), CONTEXT_COLOURS[""])
+    return EVENT_COLOURS.get(e.context.lower(), EVENT_COLOURS[""])
 
 
 class EventMarks:
@@ -47,7 +47,7 @@ class EventMarks:
                     "position": 0.97,
                     "color": colour,
                     "anchors": [(0.5, 1), (0.5, 1)],  # above its point: never cut by the axis
-                    "fill": (30, 30, 36, 200),
+                    "fill": (*PLOT_BACKGROUND, 200),
                 },
             )
             line.setZValue(25)

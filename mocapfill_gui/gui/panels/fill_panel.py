@@ -9,6 +9,7 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.gui.style import WARN
 from mocapfill_gui.review import provenance
 
 WEIGHTS_VERSION = "2"
@@ -144,7 +145,7 @@ class FillPanel(QtWidgets.QWidget):
         # one line saying why the prior does not serve this take (never a dialog on every open)
         self.prior_note = QtWidgets.QLabel("")
         self.prior_note.setWordWrap(True)
-        self.prior_note.setStyleSheet("color: rgb(230, 170, 60);")
+        self.prior_note.setStyleSheet(f"color: {WARN};")
         self.prior_note.hide()
         self.build_here_btn = QtWidgets.QPushButton("Build a prior from this take's folder…")
         self.build_here_btn.clicked.connect(self.build_here)

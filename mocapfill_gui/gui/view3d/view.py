@@ -20,20 +20,19 @@ from OpenGL import GL
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.engine.api import NeighbourTrace
-from mocapfill_gui.gui.frame_axis import subject_colour
-from mocapfill_gui.gui.timeline import STATE_COLOURS
-from mocapfill_gui.gui.view3d_pick import nearest, project
-from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
+from mocapfill_gui.gui.style import (
+    ACCEPTED_RGBA,
+    CANDIDATE_RGBA,
+    NEIGHBOUR,
+    OTHER_RGBA,
+    SELECTED,
+    STICK,
+    VISIBLE,
+    subject_colour,
+)
+from mocapfill_gui.gui.view3d.pick import nearest, project
 
 TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
-VISIBLE = (0.85, 0.88, 0.95, 1.0)
-CANDIDATE_RGBA = (*(c / 255 for c in STATE_COLOURS[CANDIDATE]), 1.0)
-ACCEPTED_RGBA = (*(c / 255 for c in STATE_COLOURS[ACCEPTED]), 1.0)
-FILLED = ACCEPTED_RGBA  # kept for callers that do not tell candidate from accepted
-OTHER_RGBA = (0.78, 0.45, 1.0, 1.0)  # the gap's other candidate (B)
-STICK = (0.65, 0.7, 0.8, 0.9)
-NEIGHBOUR = (0.3, 0.82, 0.86, 0.55)  # teal: apart from the actor, the fills and the actors' colours
-SELECTED = (1.0, 1.0, 0.35, 0.55)
 NO_FILL, CANDIDATE_FILL, ACCEPTED_FILL = 0, 1, 2  # values of ``fill_kind``
 CLICK_SLOP_PX = 4  # a press and release closer than this is a click, not an orbit
 NEIGHBOUR_MODES = ("overlay", "side", "off")

@@ -13,11 +13,11 @@ from PySide6 import QtCore
 from mocapfill_gui.core.events import take_events
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.registry import METHODS
-from mocapfill_gui.gui.candidate_compare import CandidateBox
-from mocapfill_gui.gui.fill_panel import WEIGHTS
-from mocapfill_gui.gui.overlays import BusyOverlay, FirstUseHint
-from mocapfill_gui.gui.timeline_events import EventMarks
-from mocapfill_gui.gui.view3d_panel import View3DPanel
+from mocapfill_gui.gui.panels.candidate_box import CandidateBox
+from mocapfill_gui.gui.panels.fill_panel import WEIGHTS
+from mocapfill_gui.gui.panels.overlays import BusyOverlay, FirstUseHint
+from mocapfill_gui.gui.timeline.events import EventMarks
+from mocapfill_gui.gui.view3d.panel import View3DPanel
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, SwapCandidates
 
@@ -58,7 +58,7 @@ class ReviewTools:
 
     # -- the selected fill's local tests on the curves -----------------------------------
     def show_local_tests(self, on: bool) -> None:
-        """T: the selected fill's local tests over the real data on the curves (``curves_evidence``)."""
+        """T: the selected fill's local tests over the real data on the curves (``curves.evidence``)."""
         self.curves.show_tests(on)
         self._say_local_tests()
 

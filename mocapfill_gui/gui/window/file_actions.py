@@ -3,7 +3,7 @@
 Every failure is a message box saying what and why; the window and the session that was
 open stay as they were. A prior that cannot serve the open take is one line in the status
 bar and the fill panel, never a dialog: priors are remembered per marker set
-(gui/prior_memory.py), and a take without one is offered a prior built from its folder.
+(``prior_memory``), and a take without one is offered a prior built from its folder.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.gui import dialogs
-from mocapfill_gui.gui.prior_choice import C3D_FILTER, PriorChoice
 from mocapfill_gui.gui.settings import add_recent, recent_files, remove_recent
+from mocapfill_gui.gui.window.prior_choice import C3D_FILTER, PriorChoice
 from mocapfill_gui.gui.workers import BackgroundCall
 from mocapfill_gui.review.summary import export_question, export_summary
 

@@ -13,6 +13,8 @@ import time
 
 from PySide6 import QtCore, QtWidgets
 
+from mocapfill_gui.gui.style import BUSY_NOTE, HINT_NOTE
+
 HINT_KEY = "hints/first_use_done"
 
 
@@ -47,7 +49,7 @@ class _Over(QtWidgets.QFrame):
 class BusyOverlay(_Over):
     def __init__(self, window: QtWidgets.QWidget, area: QtWidgets.QWidget):
         super().__init__(window, area)
-        self._style("busy_overlay", "rgba(24, 25, 31, 225)", "rgb(90, 92, 105)", "rgb(225, 225, 235)")
+        self._style("busy_overlay", *BUSY_NOTE)
         self.title = QtWidgets.QLabel("")
         font = self.title.font()
         font.setPointSizeF(font.pointSizeF() * 1.25)
@@ -117,7 +119,7 @@ class FirstUseHint(_Over):
 
     def __init__(self, window: QtWidgets.QWidget, area: QtWidgets.QWidget):
         super().__init__(window, area)
-        self._style("first_use_hint", "rgba(40, 52, 78, 235)", "rgb(110, 140, 200)", "rgb(232, 236, 245)")
+        self._style("first_use_hint", *HINT_NOTE)
         self.label = QtWidgets.QLabel(self.TEXT)
         self.label.setTextFormat(QtCore.Qt.RichText)
         self.close_btn = QtWidgets.QPushButton("Got it")

@@ -11,16 +11,15 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.gui.curves_evidence import LocalTests
-from mocapfill_gui.gui.curves_motion import MotionStrip
-from mocapfill_gui.gui.curves_other import OtherCandidates
+from mocapfill_gui.gui.curves.evidence import LocalTests
+from mocapfill_gui.gui.curves.motion import MotionStrip
+from mocapfill_gui.gui.curves.other import OtherCandidates
 from mocapfill_gui.gui.frame_axis import FrameAxis
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import AXIS_COLOURS, CURSOR, PLOT_BACKGROUND, STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
 
 COMPACT_PLOT_PX = 64  # a plot shorter than this drops its axis title
 AXES = ("x", "y", "z")
-AXIS_COLOURS = ((235, 105, 105), (95, 200, 235), (175, 145, 250))  # not the fill colours
 
 
 def _joined(
@@ -62,7 +61,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        self.setBackground((30, 30, 36))
+        self.setBackground(PLOT_BACKGROUND)
         self.positions: np.ndarray | None = None
         self.session: ReviewSession | None = None
         self.marker: int | None = None
@@ -88,7 +87,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self.data.append(p.plot(pen=pg.mkPen(colour, width=1.5), connect="finite"))
             self.accepted.append(p.plot(pen=pg.mkPen(STATE_COLOURS[ACCEPTED], width=2.5), connect="finite"))
             self.cands.append(p.plot(pen=pg.mkPen(STATE_COLOURS[CANDIDATE], width=2.5), connect="finite"))
-            cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen((235, 235, 235), width=1))
+            cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen(CURSOR, width=1))
             p.addItem(cursor)
             self.cursors.append(cursor)
             self.plots.append(p)

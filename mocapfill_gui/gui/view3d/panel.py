@@ -8,16 +8,9 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.gui.neighbour_grid import NeighbourGrid
-from mocapfill_gui.gui.view3d import (
-    ACCEPTED_RGBA,
-    CANDIDATE_RGBA,
-    NEIGHBOUR,
-    NEIGHBOUR_MODES,
-    OTHER_RGBA,
-    VISIBLE,
-    View3D,
-)
+from mocapfill_gui.gui.style import ACCEPTED_RGBA, CANDIDATE_RGBA, HINT_TEXT, LEGEND, NEIGHBOUR, OTHER_RGBA, VISIBLE
+from mocapfill_gui.gui.view3d.neighbour_grid import NeighbourGrid
+from mocapfill_gui.gui.view3d.view import NEIGHBOUR_MODES, View3D
 
 MODE_TEXT = {"overlay": "overlaid", "side": "side by side", "off": "hidden"}
 
@@ -58,7 +51,7 @@ class View3DPanel(QtWidgets.QWidget):
             "the selected markers' paths through the gap: data in their colour, fills in orange/green"
         )
         self.hint = QtWidgets.QLabel("hover: label · click: review its gap")
-        self.hint.setStyleSheet("color: rgb(150, 150, 165);")
+        self.hint.setStyleSheet(f"color: {HINT_TEXT};")
         self.hint.setMinimumWidth(0)  # a narrow view gives up the hint first
         self.hint.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Preferred)
         bar = QtWidgets.QHBoxLayout()
@@ -81,9 +74,7 @@ class View3DPanel(QtWidgets.QWidget):
         # the legend over the top of the view: it costs the view no room
         self.legend = QtWidgets.QLabel(legend_html(), self.view)
         self.legend.setWordWrap(True)
-        self.legend.setStyleSheet(
-            "QLabel { color: rgb(215, 215, 225); background: rgba(30, 31, 38, 170); padding: 2px 5px; }"
-        )
+        self.legend.setStyleSheet(LEGEND)
         self.legend.setAttribute(QtCore.Qt.WA_TransparentForMouseEvents)
         self.view.installEventFilter(self)
 

@@ -12,12 +12,9 @@ from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine.api import GapFill
 from mocapfill_gui.engine.registry import METHODS
-from mocapfill_gui.gui.curves_motion import OTHER_COLOUR
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import OTHER_COLOUR, STATE_COLOURS, WARN
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import CANDIDATE, GapEntry
-
-WARN = "rgb(230, 170, 60)"
 
 
 def _tag(letter: str, rgb) -> str:

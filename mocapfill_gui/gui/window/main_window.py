@@ -20,20 +20,22 @@ from mocapfill_gui.engine.api import FillContext, FillError
 from mocapfill_gui.engine.classic.fills import donor_candidates
 from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.engine.subjects import split_by_subject
-from mocapfill_gui.gui import dialogs, quality_light
-from mocapfill_gui.gui.curves import CurvesPanel
-from mocapfill_gui.gui.file_actions import FileActions
-from mocapfill_gui.gui.fill_flow import FillFlow
-from mocapfill_gui.gui.fill_panel import FillPanel
-from mocapfill_gui.gui.gap_table import GapTablePanel
-from mocapfill_gui.gui.menus import build_menus
-from mocapfill_gui.gui.playback import Playback
-from mocapfill_gui.gui.review_tools import ReviewTools
+from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.curves.panel import CurvesPanel
+from mocapfill_gui.gui.panels.fill_panel import FillPanel
 from mocapfill_gui.gui.settings import make_settings
-from mocapfill_gui.gui.timeline import GapTimeline
+from mocapfill_gui.gui.style import LOCK_BADGE
+from mocapfill_gui.gui.table import quality_light
+from mocapfill_gui.gui.table.gap_table import GapTablePanel
+from mocapfill_gui.gui.timeline.gap_timeline import GapTimeline
+from mocapfill_gui.gui.timeline.playback import Playback
 from mocapfill_gui.gui.undo import push
-from mocapfill_gui.gui.view3d import View3D
-from mocapfill_gui.gui.window_layout import WindowLayout
+from mocapfill_gui.gui.view3d.view import View3D
+from mocapfill_gui.gui.window.file_actions import FileActions
+from mocapfill_gui.gui.window.fill_flow import FillFlow
+from mocapfill_gui.gui.window.layout import WindowLayout
+from mocapfill_gui.gui.window.menus import build_menus
+from mocapfill_gui.gui.window.review_tools import ReviewTools
 from mocapfill_gui.gui.workers import FillController
 from mocapfill_gui.review.session import (
     ACCEPTED,
@@ -110,7 +112,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.table_dock = self._dock("Gaps", self.table, QtCore.Qt.RightDockWidgetArea)
         self.arrange_table()
         self.status_lock = QtWidgets.QLabel("")  # shown when another instance writes this take's review
-        self.status_lock.setStyleSheet("QLabel { color: white; background: #b03020; padding: 0 6px; font-weight: 600 }")
+        self.status_lock.setStyleSheet(LOCK_BADGE)
         self.status_lock.hide()
         self.status_take = QtWidgets.QLabel("no take open - File > Open, drop a C3D file here, or run with --demo")
         self.status_counts = QtWidgets.QLabel("")

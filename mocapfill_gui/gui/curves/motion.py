@@ -14,11 +14,8 @@ from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.gui.frame_axis import FrameAxis
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import CURSOR, DATA_PEN, OTHER_COLOUR, STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, ReviewSession
-
-DATA_PEN = (200, 200, 210)
-OTHER_COLOUR = (200, 115, 255)  # the other candidate (B), as in the 3-D view
 
 
 def speed_and_acceleration(track: np.ndarray, rate: float, to_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -80,7 +77,7 @@ class MotionStrip:
             self.others.append(
                 p.plot(pen=pg.mkPen(OTHER_COLOUR, width=1.5, style=QtCore.Qt.DashLine), connect="finite")
             )
-            cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen((235, 235, 235), width=1))
+            cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen(CURSOR, width=1))
             p.addItem(cursor)
             self.cursors.append(cursor)
             region = pg.LinearRegionItem(movable=False, brush=(255, 255, 255, 25), pen=pg.mkPen(None))

@@ -1,7 +1,7 @@
 """Choosing, checking, building and remembering the prior (a main-window mixin).
 
 A prior that cannot serve the open take is one line in the status bar and the fill panel,
-never a dialog. Priors are remembered per marker set (gui/prior_memory.py) and, once chosen
+never a dialog. Priors are remembered per marker set (``prior_memory``) and, once chosen
 for a take (the Prior database dialog, a build, ``--prior`` on the command line), with that
 take's review, which comes first when the take opens again; a take without one is offered a
 prior built from its folder.
@@ -17,7 +17,7 @@ from mocapfill_gui.engine.prior.database import MarkerSetMismatch, PriorError, u
 from mocapfill_gui.engine.prior.resolve import resolve_prior
 from mocapfill_gui.engine.subjects import split_by_subject
 from mocapfill_gui.gui import dialogs
-from mocapfill_gui.gui.prior_memory import PriorMemory
+from mocapfill_gui.gui.window.prior_memory import PriorMemory
 from mocapfill_gui.gui.workers import BackgroundCall
 
 C3D_FILTER = "C3D files (*.c3d *.C3D);;All files (*)"
@@ -46,7 +46,7 @@ class PriorChoice:
         1. a ``--prior`` given on the command line (for every take of this session), which is
            then recorded with the take, so the next start without it brings it back;
         2. the prior chosen for this take before (kept with its review), while its files are there;
-        3. the prior remembered for the take's marker set (gui/prior_memory.py);
+        3. the prior remembered for the take's marker set (``prior_memory``);
         4. none: the fill panel says so, and offers to build one from the take's folder.
         """
         memory = PriorMemory(self.settings)
@@ -137,7 +137,7 @@ class PriorChoice:
 
     def edit_label_map(self) -> bool:
         """The label map dialog; the map applies to the prior fill (and its check)."""
-        from mocapfill_gui.gui.label_map_dialog import LabelMapDialog
+        from mocapfill_gui.gui.panels.label_map_dialog import LabelMapDialog
 
         if self.take is None:
             return False

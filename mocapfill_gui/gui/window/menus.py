@@ -6,7 +6,8 @@ from functools import partial
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from mocapfill_gui.gui import dialogs, quality_light
+from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.table import quality_light
 
 SPEEDS = ["0.1x", "0.25x", "0.5x", "1x", "2x", "4x"]
 

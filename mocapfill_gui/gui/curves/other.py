@@ -10,7 +10,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6 import QtCore
 
-from mocapfill_gui.gui.curves_motion import OTHER_COLOUR
+from mocapfill_gui.gui.style import OTHER_COLOUR
 from mocapfill_gui.review.session import ReviewSession
 
 

@@ -1,0 +1,1 @@
+"""The selected marker's x/y/z curves, its speed and acceleration, the other candidate, local tests."""
