@@ -76,13 +76,13 @@ def main(argv: list[str] | None = None) -> int:
         SelfTest(win, args.self_test, args.file, _process_started()).start()
         return app.exec()
     if args.prior:
-        win.set_prior(args.prior, check=False, remember=False)
-        win.prior_pinned = True  # for every take of this session, whatever is remembered
+        win.priors.set_prior(args.prior, check=False, remember=False)
+        win.state.prior.pinned = True  # for every take of this session, whatever is remembered
     # the window paints at once; the take (and then the prior) load in the pool with a note over it
     if args.demo:
-        win.open_demo(background=True)
+        win.files.open_demo(background=True)
     elif args.file:
-        win.open_take(args.file, background=True)
+        win.files.open_take(args.file, background=True)
     smoke = os.environ.get("MOCAPFILL_SMOKE_EXIT_MS")
     if smoke:  # packaging and CI check: report what is open, then quit
 
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
             if win.busy.active and time.perf_counter() - started < 120:
                 QtCore.QTimer.singleShot(100, report_and_quit)  # still opening: report what it opens
                 return
-            gaps = len(win.session.gaps) if win.session else 0
+            gaps = len(win.state.session.gaps) if win.state.session else 0
             print(
                 f"window: {win.windowTitle()} | gaps: {gaps} | ready after {time.perf_counter() - started:.2f} s",
                 flush=True,

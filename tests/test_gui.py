@@ -98,13 +98,13 @@ def click_gap(qtbot, timeline, gap):
 def fill(qtbot, w, method="linear", timeout=30000):
     w.fill_panel.method.setCurrentText(method)
     with qtbot.waitSignal(w.fill_done, timeout=timeout) as blocker:
-        w.fill_selected()
+        w.fill_flow.fill_selected()
     return blocker.args[0]
 
 
 def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take):
     w = make_window()
-    assert w.open_take(cut_take), gui_env.messages
+    assert w.files.open_take(cut_take), gui_env.messages
     take = load_take(cut_take)
     expected = find_gaps(take.positions).gaps
     drawn = w.timeline.drawn_gaps()
@@ -115,43 +115,43 @@ def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take)
 
     elbow = next(g for g in expected if take.canonical[g.marker] == "LELB")
     click_gap(qtbot, w.timeline, elbow)
-    assert w.selected == elbow and w.table.selected_gaps() == [elbow]
+    assert w.state.selected == elbow and w.table.selected_gaps() == [elbow]
     assert w.curves.marker == elbow.marker
 
     outcomes = fill(qtbot, w, "linear")
-    assert w.session.state(elbow) == CANDIDATE and len(outcomes) == 1
+    assert w.state.session.state(elbow) == CANDIDATE and len(outcomes) == 1
     assert w.timeline.drawn_gaps()[CANDIDATE] == [elbow]
-    first = w.session.entry(elbow).candidate.values.copy()
+    first = w.state.session.entry(elbow).candidate.values.copy()
 
     # changing a weight and filling again replaces the candidate; undo brings the first back
     w.fill_panel.w_smooth.set_value(3.0)
     fill(qtbot, w, "spline")
-    assert w.session.entry(elbow).candidate.method == "spline"
+    assert w.state.session.entry(elbow).candidate.method == "spline"
     w.undo_stack.undo()
-    assert w.session.entry(elbow).candidate.method == "linear"
-    assert np.array_equal(w.session.entry(elbow).candidate.values, first)
+    assert w.state.session.entry(elbow).candidate.method == "linear"
+    assert np.array_equal(w.state.session.entry(elbow).candidate.values, first)
 
     w.setFocus()
     qtbot.keyClick(w, QtCore.Qt.Key_A)
-    assert w.session.state(elbow) == ACCEPTED
+    assert w.state.session.state(elbow) == ACCEPTED
     assert elbow in w.timeline.drawn_gaps()[ACCEPTED]
-    assert w.filled[elbow.start : elbow.stop, elbow.marker].all()
+    assert w.state.display.filled[elbow.start : elbow.stop, elbow.marker].all()
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier)
-    assert w.session.state(elbow) == CANDIDATE
+    assert w.state.session.state(elbow) == CANDIDATE
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier | QtCore.Qt.ShiftModifier)
-    assert w.session.state(elbow) == ACCEPTED
+    assert w.state.session.state(elbow) == ACCEPTED
 
     knee = next(g for g in expected if take.canonical[g.marker] == "RKNE")
-    w.select_gap(knee)
+    w.review.select_gap(knee)
     fill(qtbot, w, "linear")
     qtbot.keyClick(w, QtCore.Qt.Key_R)
-    assert w.session.state(knee) == REJECTED and w.view3d.filled[knee.start, knee.marker] == False  # noqa: E712
+    assert w.state.session.state(knee) == REJECTED and w.view3d.filled[knee.start, knee.marker] == False  # noqa: E712
 
     save_shot(w, "review_real_take.png")
 
     out = gui_env.tmp / "out" / "01_01_cleaned.c3d"
     out.parent.mkdir()
-    report = w.export_to(out)
+    report = w.exports.export_to(out)
     assert report is not None and report.gaps == 1 and report.samples == elbow.frames
     assert gui_env.questions and "no decision" in gui_env.questions[0][1]  # warned about pending gaps
     back = ezc3d.c3d(str(out))["data"]["points"]  # (4, M, F)
@@ -162,50 +162,52 @@ def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take)
 
     # reopening the take (a fresh window) restores every decision and candidate
     w2 = make_window()
-    assert w2.open_take(cut_take)
-    assert w2.session.state(elbow) == ACCEPTED and w2.session.state(knee) == REJECTED
-    np.testing.assert_array_equal(w2.session.entry(elbow).candidate.values, first)
+    assert w2.files.open_take(cut_take)
+    assert w2.state.session.state(elbow) == ACCEPTED and w2.state.session.state(knee) == REJECTED
+    np.testing.assert_array_equal(w2.state.session.entry(elbow).candidate.values, first)
     assert elbow in w2.timeline.drawn_gaps()[ACCEPTED]
 
 
 def test_export_never_overwrites_the_input_without_confirmation(qtbot, make_window, gui_env, cut_take):
     w = make_window()
-    w.open_take(cut_take)
-    g = w.session.gaps[0]
-    w.select_gap(g)
+    w.files.open_take(cut_take)
+    g = w.state.session.gaps[0]
+    w.review.select_gap(g)
     fill(qtbot, w, "linear")
-    w.accept()
+    w.review.accept()
     before = cut_take.read_bytes()
     gui_env.answer = False
-    assert w.export_to(cut_take, checked=True) is None
+    assert w.exports.export_to(cut_take, checked=True) is None
     assert cut_take.read_bytes() == before
     assert "ORIGINAL" in gui_env.questions[-1][1]
 
 
 def test_next_previous_and_accept_better_than(qtbot, make_window, gui_env, cut_take):
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     order = w.table.visible_gaps()
-    w.select_gap(order[0])
+    w.review.select_gap(order[0])
     qtbot.keyClick(w, QtCore.Qt.Key_N)
-    assert w.selected == order[1]
+    assert w.state.selected == order[1]
     qtbot.keyClick(w, QtCore.Qt.Key_P)
-    assert w.selected == order[0]
+    assert w.state.selected == order[0]
     with qtbot.waitSignal(w.fill_done, timeout=30000):
         w.fill_panel.method.setCurrentText("linear")
-        w.fill_pending()
-    cands = w.session.gaps_in(CANDIDATE)
+        w.fill_flow.fill_pending()
+    cands = w.state.session.gaps_in(CANDIDATE)
     assert cands
     qualities = sorted(
-        w.session.entry(g).candidate.quality for g in cands if w.session.entry(g).candidate.quality is not None
+        w.state.session.entry(g).candidate.quality
+        for g in cands
+        if w.state.session.entry(g).candidate.quality is not None
     )
     if qualities:
         cut = qualities[len(qualities) // 2] + 1e-9
-        w.accept_better(cut)
-        good = [g for g in cands if (w.session.entry(g).candidate.quality or np.inf) < cut]
-        assert sorted(w.session.gaps_in(ACCEPTED)) == sorted(good)
+        w.review.accept_better(cut)
+        good = [g for g in cands if (w.state.session.entry(g).candidate.quality or np.inf) < cut]
+        assert sorted(w.state.session.gaps_in(ACCEPTED)) == sorted(good)
     w.table.filter.setCurrentText("accepted")
-    assert w.table.proxy.rowCount() == len(w.session.gaps_in(ACCEPTED))
+    assert w.table.proxy.rowCount() == len(w.state.session.gaps_in(ACCEPTED))
     qtbot.keyClick(w, QtCore.Qt.Key_F1)
     assert gui_env.messages[-1][1] == "Keyboard shortcuts" and "Space" in gui_env.messages[-1][2]
 
@@ -214,24 +216,24 @@ def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(
     qtbot, make_window, gui_env, cut_take, vendor_path, tmp_path
 ):
     w = make_window()
-    w.open_take(cut_take)
-    g = w.session.gaps[0]
-    w.select_gap(g)
+    w.files.open_take(cut_take)
+    g = w.state.session.gaps[0]
+    w.review.select_gap(g)
     fill(qtbot, w, "linear")
     bad = tmp_path / "table.c3d"
     bad.write_text("frame,x,y,z\n1,2,3,4\n")
-    assert not w.open_take(bad)
+    assert not w.files.open_take(bad)
     assert gui_env.messages[-1][0] == "error" and "table.c3d" in gui_env.messages[-1][2]
-    assert w.session.state(g) == CANDIDATE and w.take.path == cut_take
+    assert w.state.session.state(g) == CANDIDATE and w.state.take.path == cut_take
     # a prior with another marker set is refused with a reason: one line, no dialog
     shown = len(gui_env.messages)
     with qtbot.waitSignal(w.prior_checked, timeout=30000):
-        w.set_prior([str(vendor_path("Vicon.c3d"))])
+        w.priors.set_prior([str(vendor_path("Vicon.c3d"))])
     assert len(gui_env.messages) == shown
     note = w.fill_panel.prior_note.text()
     assert "this prior take uses a 51-marker set" in note and "the take shares 1 of its markers" in note
     assert note in w.statusBar().currentMessage() and w.fill_panel.prior_note.isVisible()
-    assert w.prior is None
+    assert w.state.prior.paths is None
 
 
 def test_command_line_opens_a_take_with_a_prior(gui_env, cut_take, take_path):
@@ -248,7 +250,7 @@ def test_command_line_opens_a_take_with_a_prior(gui_env, cut_take, take_path):
 
 def test_settings_and_recent_files_persist(qtbot, make_window, gui_env, cut_take):
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     w.resize(700, 500)
     w.fill_panel.k.setValue(7)
     qtbot.wait(50)
@@ -258,7 +260,7 @@ def test_settings_and_recent_files_persist(qtbot, make_window, gui_env, cut_take
     w2 = make_window(size=None)
     assert w2.fill_panel.k.value() == 7
     assert abs(w2.width() - size[0]) <= 4 and abs(w2.height() - size[1]) <= 4
-    assert [a.text() for a in w2.recent_menu.actions()] == [str(cut_take)]
+    assert [a.text() for a in w2.menu_actions.recent_menu.actions()] == [str(cut_take)]
 
 
 def test_drop_a_c3d_file_opens_it_in_the_background(qtbot, make_window, cut_take):
@@ -272,25 +274,25 @@ def test_drop_a_c3d_file_opens_it_in_the_background(qtbot, make_window, cut_take
     )
     with qtbot.waitSignal(w.take_opened, timeout=30000):
         w.dropEvent(ev)
-        assert w.take is None  # still reading; the window stays responsive
-    assert w.take.path == cut_take
+        assert w.state.take is None  # still reading; the window stays responsive
+    assert w.state.take.path == cut_take
 
 
 def test_background_open_of_a_bad_file_is_a_message(qtbot, make_window, gui_env, tmp_path):
     w = make_window()
     bad = tmp_path / "half.c3d"
     bad.write_bytes(b"\x02\x50" + b"\x00" * 300)
-    call = w.open_take(bad, background=True)
+    call = w.files.open_take(bad, background=True)
     qtbot.waitUntil(lambda: bool(gui_env.messages), timeout=30000)
     assert gui_env.messages[-1][1] == "Cannot open take" and "half.c3d" in gui_env.messages[-1][2]
-    assert w.take is None and call is not None
+    assert w.state.take is None and call is not None
 
 
 def test_donors_are_ranked_for_the_selected_gap_and_used(qtbot, make_window, gui_env, cut_take):
     w = make_window()
-    w.open_take(cut_take)
-    elbow = next(g for g in w.session.gaps if w.session.labels[g.marker] == "LELB")
-    w.select_gap(elbow)
+    w.files.open_take(cut_take)
+    elbow = next(g for g in w.state.session.gaps if w.state.session.labels[g.marker] == "LELB")
+    w.review.select_gap(elbow)
     w.fill_panel.method.setCurrentText("rigid")
     items = [w.fill_panel.donors.item(i) for i in range(w.fill_panel.donors.count())]
     ranked = [i.data(QtCore.Qt.UserRole) for i in items]
@@ -299,28 +301,28 @@ def test_donors_are_ranked_for_the_selected_gap_and_used(qtbot, make_window, gui
         item.setSelected(True)
     assert w.fill_panel.options().donors == tuple(ranked[:3])
     outcomes = fill(qtbot, w, "rigid")
-    assert w.session.entry(elbow).candidate.donors == tuple(ranked[:3]), outcomes
+    assert w.state.session.entry(elbow).candidate.donors == tuple(ranked[:3]), outcomes
 
 
 def test_a_failed_fill_is_reported_and_changes_nothing(qtbot, make_window, gui_env, cut_take):
     w = make_window()
-    w.open_take(cut_take)
-    g = w.selected
+    w.files.open_take(cut_take)
+    g = w.state.selected
     w.fill_panel.own_take.setChecked(False)  # prior fill with no prior at all
     fill(qtbot, w, "prior")
     assert gui_env.messages[-1][1] in ("Fill failed", "Nothing filled"), gui_env.messages
     assert "prior" in gui_env.messages[-1][2], gui_env.messages
-    assert w.session.state(g) == UNFILLED and w.undo_stack.count() == 0
+    assert w.state.session.state(g) == UNFILLED and w.undo_stack.count() == 0
 
 
 def test_prior_fill_on_a_real_take_shows_the_database_poses(qtbot, make_window, gui_env, cut_take, take_path):
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
-        w.set_prior([str(take_path("85_02.c3d"))])  # another actor, same marker set
+        w.priors.set_prior([str(take_path("85_02.c3d"))])  # another actor, same marker set
     assert checked.args == [True], gui_env.messages
-    elbow = next(g for g in w.session.gaps if w.session.labels[g.marker] == "LELB")
-    w.select_gap(elbow)
+    elbow = next(g for g in w.state.session.gaps if w.state.session.labels[g.marker] == "LELB")
+    w.review.select_gap(elbow)
     w.fill_panel.k.setValue(8)
     [outcome] = fill(qtbot, w, "prior", timeout=90000)
     assert outcome.method == "prior", getattr(outcome, "reason", outcome)
@@ -342,16 +344,16 @@ dialogs.ask = lambda *a, **k: True
 from mocapfill_gui.gui.window.main_window import MainWindow
 w = MainWindow()
 w.show()
-w.open_take(sys.argv[1])
-gaps = sorted(w.session.gaps, key=lambda g: g.start)
-inner = [g for g in gaps if 0 < g.start and g.stop < w.take.n_frames]
+w.files.open_take(sys.argv[1])
+gaps = sorted(w.state.session.gaps, key=lambda g: g.start)
+inner = [g for g in gaps if 0 < g.start and g.stop < w.state.take.n_frames]
 w.fill_panel.method.setCurrentText("linear")
 def filled(outcomes):
-    w.select_gap(inner[0]); w.accept()
-    w.select_gap(inner[1]); w.reject()
+    w.review.select_gap(inner[0]); w.review.accept()
+    w.review.select_gap(inner[1]); w.review.reject()
     print("decided", inner[0].key, inner[1].key, flush=True)
 w.fill_done.connect(filled)
-w.request_fill(inner[:2])
+w.fill_flow.request_fill(inner[:2])
 app.exec()
 """
 
@@ -376,7 +378,7 @@ def test_a_killed_window_loses_no_decision(qtbot, make_window, gui_env, cut_take
         proc.wait(timeout=10)
     accepted, rejected = (Gap.from_key(k) for k in line.split()[1:])
     w = make_window()
-    w.open_take(cut_take)
-    assert w.session.state(accepted) == ACCEPTED and w.session.state(rejected) == REJECTED
-    assert w.session.entry(accepted).candidate.method == "linear"
-    assert w.filled[accepted.start : accepted.stop, accepted.marker].all()
+    w.files.open_take(cut_take)
+    assert w.state.session.state(accepted) == ACCEPTED and w.state.session.state(rejected) == REJECTED
+    assert w.state.session.entry(accepted).candidate.method == "linear"
+    assert w.state.display.filled[accepted.start : accepted.stop, accepted.marker].all()

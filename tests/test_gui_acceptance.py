@@ -26,21 +26,21 @@ def visible_rows(timeline) -> tuple[float, float]:
 
 def test_crowded_timeline_labels_every_row_and_scrolls_to_the_gap(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
     w = make_window()
-    assert w.open_take(vendor_path("Optotrak.c3d"))  # 54 markers, two never seen, a cut-short file
+    assert w.files.open_take(vendor_path("Optotrak.c3d"))  # 54 markers, two never seen, a cut-short file
     tl = w.timeline
     qtbot.wait(20)
     assert tl.label_step == 1 and tl._row_px() >= tl.row_min_px  # every visible row has a whole label
     y0, y1 = visible_rows(tl)
-    assert y0 <= w.selected.marker <= y1  # the selected gap's row is in view
+    assert y0 <= w.state.selected.marker <= y1  # the selected gap's row is in view
     assert "of 54" in tl.rows_note  # and the technician is told the rows scroll
-    labels = w.take.canonical
+    labels = w.state.take.canonical
     assert [labels[m] for m in tl.no_data] == ["Marker_52", "Marker_53"]
     assert tl._no_data.path().elementCount() > 0 and "2 without data" in w.status_take.text()
     # selecting a gap on a row scrolled out of view brings the row back
     tl.getPlotItem().getViewBox().setYRange(0, 10, padding=0)
-    w.select_gap(w.session.gaps[0])
+    w.review.select_gap(w.state.session.gaps[0])
     y0, y1 = visible_rows(tl)
-    assert y0 <= w.session.gaps[0].marker <= y1
+    assert y0 <= w.state.session.gaps[0].marker <= y1
     # the file says 1149 frames but holds 29: the technician must be told
     warn = [m for m in gui_env.messages if m[1] == "Take opened with warnings"]
     assert warn and "1149" in warn[0][2]
@@ -50,13 +50,13 @@ def test_crowded_timeline_labels_every_row_and_scrolls_to_the_gap(qtbot, make_wi
 def test_takes_without_points_or_gaps_open_cleanly(qtbot, make_window, gui_env, take_path, vendor_path, name, note):  # noqa: F811
     path = vendor_path(name) if name == "Kistler.c3d" else take_path(name)
     w = make_window()
-    assert w.open_take(path), gui_env.messages
+    assert w.files.open_take(path), gui_env.messages
     assert w.timeline.empty_note.isVisible() and note in w.timeline.empty_note.text()
     assert not w.curves.region.isVisible()
-    assert w.fill_selected() is None and w.session.gaps == []
+    assert w.fill_flow.fill_selected() is None and w.state.session.gaps == []
     for key in (QtCore.Qt.Key_A, QtCore.Qt.Key_R, QtCore.Qt.Key_N, QtCore.Qt.Key_F):
         qtbot.keyClick(w, key)
-    w.export_dialog()
+    w.exports.export_dialog()
     assert gui_env.messages[-1][1] == "Nothing to export"
     assert not [m for m in gui_env.messages if m[0] == "error"]
     if name == "Kistler.c3d":
@@ -65,33 +65,33 @@ def test_takes_without_points_or_gaps_open_cleanly(qtbot, make_window, gui_env, 
 
 def test_a_huge_gap_keeps_the_curves_inside_the_take(qtbot, make_window, gui_env, take_path):  # noqa: F811
     w = make_window()
-    w.open_take(take_path("01_01.c3d"))
-    g = w.selected
-    assert w.session.label(g) == "RBAC-1" and g.frames == 2623
+    w.files.open_take(take_path("01_01.c3d"))
+    g = w.state.selected
+    assert w.state.session.label(g) == "RBAC-1" and g.frames == 2623
     (x0, x1), _ = w.curves.plots[0].getViewBox().viewRange()
-    assert x0 >= -1 and x1 <= w.take.n_frames + 1 and x1 - x0 >= g.frames
+    assert x0 >= -1 and x1 <= w.state.take.n_frames + 1 and x1 - x0 >= g.frames
     assert w.curves.region.isVisible()
-    w.loop_action.setChecked(True)
+    w.menu_actions.loop.setChecked(True)
     a, b = w.playback.loop
-    assert 0 <= a <= g.start and b == w.take.n_frames
+    assert 0 <= a <= g.start and b == w.state.take.n_frames
 
 
 def test_table_names_the_last_frame_and_undo_uses_the_same_numbers(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     model = w.table.model
     last, first = COLUMNS.index("Last"), COLUMNS.index("First")
     assert "Stop" not in COLUMNS
     tip = model.headerData(last, QtCore.Qt.Horizontal, QtCore.Qt.ToolTipRole)
     assert "inclusive" in tip and "numbered as in the file" in tip
-    g = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
+    g = next(g for g in w.state.session.gaps if w.state.session.label(g) == "LELB")
     row = model.rows[g]
-    f0 = w.take.first_frame  # 01_01.c3d numbers its first frame 40
+    f0 = w.state.take.first_frame  # 01_01.c3d numbers its first frame 40
     assert f0 == 40
     assert model.data(model.index(row, first)) == f0 + g.start and model.data(model.index(row, last)) == f0 + g.stop - 1
-    w.select_gap(g)
+    w.review.select_gap(g)
     fill(qtbot, w, "linear")
-    w.accept()
+    w.review.accept()
     assert w.undo_stack.undoText() == f"Accept LELB {f0 + g.start}..{f0 + g.stop - 1}"
     assert f"{f0 + g.start}..{f0 + g.stop - 1}" in w.timeline.describe(g)
     assert w.timeline.frame_axis.tickStrings([0.0], 1.0, 100)[0] == str(f0)  # the axis shows file numbers
@@ -99,9 +99,9 @@ def test_table_names_the_last_frame_and_undo_uses_the_same_numbers(qtbot, make_w
 
 def test_shortcuts_do_not_fire_while_typing_in_a_spin_box(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
-    g = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
-    w.select_gap(g)
+    w.files.open_take(cut_take)
+    g = next(g for g in w.state.session.gaps if w.state.session.label(g) == "LELB")
+    w.review.select_gap(g)
     fill(qtbot, w, "linear")
     frame = w.playback.frame
     spin = w.table.threshold
@@ -110,16 +110,16 @@ def test_shortcuts_do_not_fire_while_typing_in_a_spin_box(qtbot, make_window, gu
     editor = QtWidgets.QApplication.focusWidget()
     for key in (QtCore.Qt.Key_A, QtCore.Qt.Key_R, QtCore.Qt.Key_N, QtCore.Qt.Key_Space, QtCore.Qt.Key_F):
         qtbot.keyClick(editor, key)
-    assert w.session.state(g) == CANDIDATE and w.selected == g and not w.playback.playing
+    assert w.state.session.state(g) == CANDIDATE and w.state.selected == g and not w.playback.playing
     assert not w.fills.busy and w.playback.frame == frame
     w.table.view.setFocus()  # out of the spin box, A accepts again
     qtbot.keyClick(w.table.view, QtCore.Qt.Key_A)
-    assert w.session.state(g) == ACCEPTED
+    assert w.state.session.state(g) == ACCEPTED
 
 
 def test_status_bar_keeps_the_take_facts_while_a_message_shows(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     w.statusBar().showMessage("a long message about something that just happened", 10000)
     qtbot.wait(20)
     assert w.status_take.isVisible() and "01_01_cut" in w.status_take.text()
@@ -131,8 +131,8 @@ def test_status_bar_keeps_the_take_facts_while_a_message_shows(qtbot, make_windo
 
 def test_play_at_the_end_of_the_take_starts_again(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
-    w.playback.seek(w.take.n_frames - 1)
+    w.files.open_take(cut_take)
+    w.playback.seek(w.state.take.n_frames - 1)
     shown: list[int] = []
     w.playback.frame_changed.connect(shown.append)
     w.playback.play()
@@ -140,7 +140,7 @@ def test_play_at_the_end_of_the_take_starts_again(qtbot, make_window, gui_env, c
     qtbot.waitUntil(lambda: len(shown) >= 3, timeout=10000)
     w.playback.stop()
     # it jumped back to the first frame and went on from there (however busy the machine is)
-    assert shown[0] == 0 and shown == sorted(shown) and shown[-1] < w.take.n_frames - 1
+    assert shown[0] == 0 and shown == sorted(shown) and shown[-1] < w.state.take.n_frames - 1
 
 
 CLOSE_CHILD = """
@@ -152,13 +152,13 @@ dialogs.message = lambda *a: print("MESSAGE", a[1:], flush=True)
 from mocapfill_gui.gui.window.main_window import MainWindow
 w = MainWindow()
 w.show()
-w.open_demo()
-arm = [g for g in w.session.gaps if g.frames == 180]
+w.files.open_demo()
+arm = [g for g in w.state.session.gaps if g.frames == 180]
 def go():
     if sys.argv[1] == "fill":
-        w.request_fill(arm)
+        w.fill_flow.request_fill(arm)
     else:
-        w.build_prior(list(w.prior), sys.argv[2])
+        w.priors.build_prior(list(w.state.prior.paths), sys.argv[2])
     QtCore.QTimer.singleShot(300, w.close)
 QtCore.QTimer.singleShot(100, go)
 app.exec()
@@ -211,9 +211,10 @@ def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_win
 
 def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window, gui_env):  # noqa: F811
     from mocapfill_gui.engine.api import FillOptions
-    from mocapfill_gui.gui.settings import make_settings
+    from mocapfill_gui.gui.settings import settings_path
 
-    s = make_settings()
+    # a settings file as the release with the old 0..10 sliders left it (no version, no weights_version)
+    s = QtCore.QSettings(str(settings_path()), QtCore.QSettings.Format.IniFormat)
     s.setValue("fill/w_smooth", 10.0)  # what the old 0..10 slider saved for the default 1000
     s.sync()
     w = make_window()
@@ -222,7 +223,7 @@ def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window,
 
 def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
     w = make_window()
-    w.open_take(vendor_path("Vicon.c3d"))  # labels like "arriere_gauche"
+    w.files.open_take(vendor_path("Vicon.c3d"))  # labels like "arriere_gauche"
     qtbot.wait(20)
     view = w.table.view
     fm = view.fontMetrics()
@@ -240,24 +241,24 @@ def test_export_does_not_suggest_a_folder_marked_read_only(qtbot, make_window, g
     if take.parent.stat().st_mode & 0o222:
         pytest.skip("the shared data folder is writable here")
     w = make_window()
-    w.open_take(take)
-    g = next(g for g in w.session.gaps if 0 < g.start and g.stop < w.take.n_frames)
-    w.select_gap(g)
+    w.files.open_take(take)
+    g = next(g for g in w.state.session.gaps if 0 < g.start and g.stop < w.state.take.n_frames)
+    w.review.select_gap(g)
     fill(qtbot, w, "linear")
-    w.accept()
+    w.review.accept()
     asked = []
     monkeypatch.setattr(
         dialogs, "choose_save_file", lambda parent, title, suggestion, filters: asked.append(suggestion) or ""
     )
-    w.export_dialog()
+    w.exports.export_dialog()
     assert asked and not asked[0].startswith(str(take.parent)), asked
 
 
 def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
     w = make_window()
-    w.open_take(vendor_path("Vicon.c3d"))
-    knee = next(g for g in w.session.gaps if 0 < g.start and g.stop < w.take.n_frames and g.frames > 3)
-    w.select_gap(knee)
+    w.files.open_take(vendor_path("Vicon.c3d"))
+    knee = next(g for g in w.state.session.gaps if 0 < g.start and g.stop < w.state.take.n_frames and g.frames > 3)
+    w.review.select_gap(knee)
     [outcome] = fill(qtbot, w, "auto", timeout=60000)
     chosen = outcome.method.split(":", 1)[1]
     assert outcome.method.startswith("auto:") and f"({chosen} 1)" in w.statusBar().currentMessage()
@@ -271,7 +272,7 @@ def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env,
 
 def test_demo_shows_every_marker_row_labelled_at_the_default_size(qtbot, make_window, gui_env):  # noqa: F811
     w = make_window()  # 1500 x 920, the size a first start opens with
-    w.open_demo()
+    w.files.open_demo()
     qtbot.wait(20)
     tl = w.timeline
     y0, y1 = visible_rows(tl)
@@ -281,10 +282,10 @@ def test_demo_shows_every_marker_row_labelled_at_the_default_size(qtbot, make_wi
 
 def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_path):  # noqa: F811
     w = make_window()
-    w.open_demo()
+    w.files.open_demo()
     assert w.fill_panel.progress.text() == "idle"
     out = tmp_path / "db"
-    call = w.build_prior(list(w.prior) * 8, str(out))  # 32 takes: long enough to cancel
+    call = w.priors.build_prior(list(w.state.prior.paths) * 8, str(out))  # 32 takes: long enough to cancel
     assert w.fill_panel.cancel_btn.isEnabled()
     with qtbot.waitSignal(call.cancelled, timeout=30000):
         qtbot.mouseClick(w.fill_panel.cancel_btn, QtCore.Qt.LeftButton)
@@ -296,67 +297,69 @@ def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_pa
 def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_env, take_path, vendor_path):  # noqa: F811
     w = make_window()
     slow, quick = take_path("85_12.c3d"), vendor_path("Optotrak.c3d")
-    first = w.open_take(slow, background=True)
+    first = w.files.open_take(slow, background=True)
     with qtbot.waitSignal(w.take_opened, timeout=30000):
-        w.open_take(quick, background=True)
+        w.files.open_take(quick, background=True)
     QtCore.QThreadPool.globalInstance().waitForDone(30000)
     qtbot.wait(50)  # the earlier read's result arrives, and is dropped
     assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
-    assert w.take.path == quick and w.windowTitle().startswith("Optotrak")
+    assert w.state.take.path == quick and w.windowTitle().startswith("Optotrak")
 
 
 def test_a_42_marker_take_labels_every_row(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     qtbot.wait(20)
     assert w.timeline.label_step == 1, (w.timeline._row_px(), w.timeline.row_min_px)
 
 
 def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     w.fill_panel.method.setCurrentText("linear")
     with qtbot.waitSignal(w.fill_done, timeout=30000):
-        w.fill_pending()
+        w.fill_flow.fill_pending()
     w.table.filter.setCurrentText("pending (unfilled + candidate)")
     order = w.table.visible_gaps()
-    first = next(i for i, g in enumerate(order) if w.session.state(g) == CANDIDATE)
-    w.select_gap(order[first])
+    first = next(i for i, g in enumerate(order) if w.state.session.state(g) == CANDIDATE)
+    w.review.select_gap(order[first])
     w.table.view.setFocus()
     qtbot.keyClick(w.table.view, QtCore.Qt.Key_A)
-    assert w.session.state(order[first]) == ACCEPTED
+    assert w.state.session.state(order[first]) == ACCEPTED
     # the row that took its place is selected, highlighted and shown, not an earlier one
-    assert w.selected == order[first + 1] and w.table.selected_gaps() == [order[first + 1]]
+    assert w.state.selected == order[first + 1] and w.table.selected_gaps() == [order[first + 1]]
     assert w.curves.gap == order[first + 1]
 
 
 def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gui_env, cut_take, take_path):  # noqa: F811
     prior = str(take_path("85_02.c3d"))
     w = make_window()
-    w.open_demo()
+    w.files.open_demo()
     w.close()
-    assert make_window().prior is None  # the demo's own prior stays with the demo
+    assert make_window().state.prior.paths is None  # the demo's own prior stays with the demo
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     with qtbot.waitSignal(w.prior_checked, timeout=60000):
-        w.set_prior([prior])
-    w.open_demo()
-    w.open_take(cut_take)  # leaving the demo brings the technician's prior back
-    assert w.prior == [prior]
+        w.priors.set_prior([prior])
+    w.files.open_demo()
+    w.files.open_take(cut_take)  # leaving the demo brings the technician's prior back
+    assert w.state.prior.paths == [prior]
     w.close()
     w2 = make_window()
-    assert w2.prior == [prior] and "85_02" in w2.fill_panel.prior_label.text()
+    assert w2.state.prior.paths == [prior] and "85_02" in w2.fill_panel.prior_label.text()
 
 
 def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
+    w.files.open_take(cut_take)
     line = w.timeline.playhead
-    line.setValue(w.take.n_frames + 80.4)  # what a drag past the right edge leaves
+    line.setValue(w.state.take.n_frames + 80.4)  # what a drag past the right edge leaves
     line.sigDragged.emit(line)
     line.sigPositionChangeFinished.emit(line)
-    assert w.playback.frame == w.take.n_frames - 1 and line.value() == w.take.n_frames - 1
-    assert f"frame {w.take.frame_number(w.take.n_frames - 1)} of" in w.status_frame.text()  # the file's numbers
+    assert w.playback.frame == w.state.take.n_frames - 1 and line.value() == w.state.take.n_frames - 1
+    assert (
+        f"frame {w.state.take.frame_number(w.state.take.n_frames - 1)} of" in w.status_frame.text()
+    )  # the file's numbers
 
 
 @pytest.mark.slow
@@ -400,7 +403,7 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     w = make_window()
     times = {}
     t0 = time.perf_counter()
-    w.set_take(take, session, None)
+    w.take_view.set_take(take, session, None)
     times["open_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     push(
@@ -410,13 +413,13 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     )
     times["fill_6667_s"] = time.perf_counter() - t0
     for name, key in (("next_s", QtCore.Qt.Key_N), ("accept_s", QtCore.Qt.Key_A)):
-        w.select_gap(gaps[3])  # a candidate
+        w.review.select_gap(gaps[3])  # a candidate
         t0 = time.perf_counter()
         qtbot.keyClick(w, key)
         times[name] = time.perf_counter() - t0
     assert session.state(gaps[3]) == ACCEPTED
     t0 = time.perf_counter()
-    w.accept_better(2.0)
+    w.review.accept_better(2.0)
     times["accept_better_s"] = time.perf_counter() - t0
     assert len(session.gaps_in(ACCEPTED)) == len(gaps[::3])
     record("big_take", **times)
@@ -424,19 +427,19 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
 
 def test_undo_brings_the_gap_it_changed_into_view(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
-    elbow = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
-    knee = next(g for g in w.session.gaps if w.session.label(g) == "RKNE")
-    w.select_gap(elbow)
+    w.files.open_take(cut_take)
+    elbow = next(g for g in w.state.session.gaps if w.state.session.label(g) == "LELB")
+    knee = next(g for g in w.state.session.gaps if w.state.session.label(g) == "RKNE")
+    w.review.select_gap(elbow)
     fill(qtbot, w, "linear")
-    w.accept()
-    w.select_gap(knee)  # the technician moved on
+    w.review.accept()
+    w.review.select_gap(knee)  # the technician moved on
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier)
-    assert w.session.state(elbow) == CANDIDATE
-    assert w.selected == elbow and w.table.selected_gaps() == [elbow] and w.curves.gap == elbow
-    w.select_gap(knee)
+    assert w.state.session.state(elbow) == CANDIDATE
+    assert w.state.selected == elbow and w.table.selected_gaps() == [elbow] and w.curves.gap == elbow
+    w.review.select_gap(knee)
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier | QtCore.Qt.ShiftModifier)
-    assert w.session.state(elbow) == ACCEPTED and w.selected == elbow
+    assert w.state.session.state(elbow) == ACCEPTED and w.state.selected == elbow
 
 
 def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env, cut_take, take_path):  # noqa: F811
@@ -445,14 +448,14 @@ def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env,
     copy = gui_env.tmp / "gone.c3d"
     shutil.copy(cut_take, copy)
     w = make_window()
-    assert w.open_take(copy) and w.open_take(cut_take)
+    assert w.files.open_take(copy) and w.files.open_take(cut_take)
     copy.unlink()
-    [action] = [a for a in w.recent_menu.actions() if a.text() == str(copy)]
+    [action] = [a for a in w.menu_actions.recent_menu.actions() if a.text() == str(copy)]
     action.trigger()
     qtbot.waitUntil(lambda: bool(gui_env.messages) and gui_env.messages[-1][1] == "Cannot open take", timeout=20000)
     assert "removed from the recent files" in gui_env.messages[-1][2]
-    assert [a.text() for a in w.recent_menu.actions()] == [str(cut_take)]
-    assert w.take.path == cut_take  # the open take stays
+    assert [a.text() for a in w.menu_actions.recent_menu.actions()] == [str(cut_take)]
+    assert w.state.take.path == cut_take  # the open take stays
 
 
 def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_window, gui_env):  # noqa: F811
@@ -462,19 +465,19 @@ def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_win
     qtbot.addWidget(w)
     w.show()
     qtbot.waitExposed(w)
-    w.open_demo()
+    w.files.open_demo()
     qtbot.wait(20)
     rows = w.table.view.viewport().height() // w.table.row_height()
-    assert len(w.session.gaps) == 15 and rows >= w.table.proxy.rowCount(), rows  # a group is one row
+    assert len(w.state.session.gaps) == 15 and rows >= w.table.proxy.rowCount(), rows  # a group is one row
     w.table.view.expandAll()
     assert rows >= 12, rows  # and expanded, nearly all of its markers show too
 
 
 def test_the_3d_view_marks_the_marker_under_review(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    w.open_take(cut_take)
-    elbow = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
-    w.select_gap(elbow)
+    w.files.open_take(cut_take)
+    elbow = next(g for g in w.state.session.gaps if w.state.session.label(g) == "LELB")
+    w.review.select_gap(elbow)
     w.playback.seek(elbow.start + 10)
     assert w.view3d.selected_marker == elbow.marker and not w.view3d.highlight_shown  # missing: nothing to mark
     fill(qtbot, w, "linear")

@@ -31,21 +31,21 @@ def arms_take(take_path, tmp_path):
 
 
 def _arms(w):
-    return [g for g in w.session.gaps if (g.start, g.stop) == ARMS]
+    return [g for g in w.state.session.gaps if (g.start, g.stop) == ARMS]
 
 
 def _entries(w):
-    return {g: (e.candidate, e.candidate_id, e.decision, e.note) for g, e in w.session.entries.items()}
+    return {g: (e.candidate, e.candidate_id, e.decision, e.note) for g, e in w.state.session.entries.items()}
 
 
 def test_a_body_part_is_filled_shown_and_decided_as_one(qtbot, make_window, gui_env, arms_take):  # noqa: F811
     w = make_window()
-    assert w.open_take(arms_take), gui_env.messages
+    assert w.files.open_take(arms_take), gui_env.messages
     arms = _arms(w)
-    assert len(arms) == 14 and sorted(w.session.group_of(arms[0])) == sorted(arms)
-    elbow = next(g for g in arms if w.session.label(g) == "LELB")
+    assert len(arms) == 14 and sorted(w.state.session.group_of(arms[0])) == sorted(arms)
+    elbow = next(g for g in arms if w.state.session.label(g) == "LELB")
     click_gap(qtbot, w.timeline, elbow)
-    assert w.selected == elbow and sorted(w.timeline.selection) == sorted(arms)  # the timeline shows the group
+    assert w.state.selected == elbow and sorted(w.timeline.selection) == sorted(arms)  # the timeline shows the group
     assert sorted(w.view3d.selected_group + [w.view3d.selected_marker]) == sorted(g.marker for g in arms)
     row = w.table.view.currentIndex()  # the table's current row is the group's one row
     assert len(w.table.proxy.data(row, GROUP_ROLE)) == 14 and w.table.proxy.rowCount(row) == 14
@@ -53,40 +53,43 @@ def test_a_body_part_is_filled_shown_and_decided_as_one(qtbot, make_window, gui_
     w.fill_panel.method.setCurrentText("linear")
     with qtbot.waitSignal(w.fill_done, timeout=30000):
         qtbot.keyClick(w, QtCore.Qt.Key_F)  # F on one marker fills its whole group
-    assert all(w.session.state(g) == CANDIDATE for g in arms) and w.undo_stack.count() == 1
+    assert all(w.state.session.state(g) == CANDIDATE for g in arms) and w.undo_stack.count() == 1
     # one figure for the group besides each marker's
-    q = w.session.group_quality(arms)
-    assert q is not None and min(w.session.entry(g).candidate.quality for g in arms) <= q
+    q = w.state.session.group_quality(arms)
+    assert q is not None and min(w.state.session.entry(g).candidate.quality for g in arms) <= q
     quality = w.table.proxy.index(row.row(), 5)
-    assert w.table.proxy.data(quality) == f"{q * w.fill_context().to_mm:.1f}"  # mm, one decimal
+    assert w.table.proxy.data(quality) == f"{q * w.state.fill_context().to_mm:.1f}"  # mm, one decimal
 
-    wrist = next(g for g in arms if w.session.label(g) == "RWRA")
-    w.select_gap(wrist)
+    wrist = next(g for g in arms if w.state.session.label(g) == "RWRA")
+    w.review.select_gap(wrist)
     w.fill_panel.method.setCurrentText("spline")
     with qtbot.waitSignal(w.fill_done, timeout=30000) as done:
         qtbot.keyClick(w, QtCore.Qt.Key_F, QtCore.Qt.ShiftModifier)  # Shift+F: just this marker
     assert [o.gap for o in done.args[0]] == [wrist]
-    assert w.session.entry(wrist).candidate.method == "spline" and w.session.entry(elbow).candidate.method == "linear"
+    assert (
+        w.state.session.entry(wrist).candidate.method == "spline"
+        and w.state.session.entry(elbow).candidate.method == "linear"
+    )
 
     qtbot.keyClick(w, QtCore.Qt.Key_A)  # A: the whole group, one undoable step
-    assert all(w.session.state(g) == ACCEPTED for g in arms)
+    assert all(w.state.session.state(g) == ACCEPTED for g in arms)
     assert w.undo_stack.undoText() == "Accept 14 gaps"
     qtbot.keyClick(w, QtCore.Qt.Key_R, QtCore.Qt.ShiftModifier)  # Shift+R: only the selected marker
-    assert w.session.state(wrist) == REJECTED and sum(w.session.state(g) == ACCEPTED for g in arms) == 13
+    assert w.state.session.state(wrist) == REJECTED and sum(w.state.session.state(g) == ACCEPTED for g in arms) == 13
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier)
     qtbot.keyClick(w, QtCore.Qt.Key_Z, QtCore.Qt.ControlModifier)
-    assert all(w.session.state(g) == CANDIDATE for g in arms)
+    assert all(w.state.session.state(g) == CANDIDATE for g in arms)
     w.table.group_box.setChecked(False)  # flat: one row per gap
-    assert w.table.proxy.rowCount() == len(w.session.gaps)
+    assert w.table.proxy.rowCount() == len(w.state.session.gaps)
 
 
 @pytest.mark.slow
 def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window, gui_env, arms_take, take_path):  # noqa: F811
     w = make_window()
-    assert w.open_take(arms_take), gui_env.messages
-    w.set_prior([str(take_path(n)) for n in ("85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d")], check=False)
+    assert w.files.open_take(arms_take), gui_env.messages
+    w.priors.set_prior([str(take_path(n)) for n in ("85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d")], check=False)
     arms = _arms(w)
-    w.select_gap(arms[0])
+    w.review.select_gap(arms[0])
     w.fill_panel.method.setCurrentText("auto")
     seen = []
     progress = []
@@ -107,7 +110,7 @@ def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window
     w.undo_stack.indexChanged.connect(step)
     t0 = time.perf_counter()
     with qtbot.waitSignal(w.fill_done, timeout=120000) as done:
-        w.fill_selected()
+        w.fill_flow.fill_selected()
     total = time.perf_counter() - t0
     req_first = seen and seen[0]
     # the classic choice arrived while auto was still working, and the table said so
@@ -118,8 +121,8 @@ def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window
     assert [w.undo_stack.text(i).split(" ")[0] for i in range(w.undo_stack.count())] == ["Fill", "Refine"]
     assert not refining_shown()
     w.undo_stack.undo()  # the refinement is one step: back to the classic candidates
-    assert all(w.session.entry(g).candidate.method.startswith("auto:") for g in arms)
-    assert all(w.session.entry(g).candidate.method != "auto:prior" for g in arms)
+    assert all(w.state.session.entry(g).candidate.method.startswith("auto:") for g in arms)
+    assert all(w.state.session.entry(g).candidate.method != "auto:prior" for g in arms)
     # progress: a real fraction, never going back, with the stage in words, at least twice a second
     fractions = [f for _t, f, _m in progress]
     assert fractions == sorted(fractions) and any("testing prior" in m for _t, _f, m in progress)
@@ -134,18 +137,18 @@ def test_fill_all_pending_shows_the_first_candidates_quickly_and_cancel_takes_th
     vendor_path,
 ):
     w = make_window()
-    assert w.open_take(vendor_path("Vicon.c3d")), gui_env.messages
+    assert w.files.open_take(vendor_path("Vicon.c3d")), gui_env.messages
     w.fill_panel.method.setCurrentText("auto")
     before = _entries(w)
     count, index = w.undo_stack.count(), w.undo_stack.index()
     firsts = []
     w.fills.partial.connect(lambda req, outs, settled: firsts.append(req.first_shown))
     t0 = time.perf_counter()
-    w.fill_pending()
-    qtbot.waitUntil(lambda: any(e.state == CANDIDATE for e in w.session.entries.values()), timeout=30000)
+    w.fill_flow.fill_pending()
+    qtbot.waitUntil(lambda: any(e.state == CANDIDATE for e in w.state.session.entries.values()), timeout=30000)
     first_visible = time.perf_counter() - t0
     assert w.fills.busy, "the whole fill ended before it could be cancelled"
-    shown = sum(e.state == CANDIDATE for e in w.session.entries.values())
+    shown = sum(e.state == CANDIDATE for e in w.state.session.entries.values())
     assert shown and w.undo_stack.count() > count
     with qtbot.waitSignal(w.fill_cancelled, timeout=10000):
         qtbot.mouseClick(w.fill_panel.cancel_btn, QtCore.Qt.LeftButton)
@@ -155,7 +158,7 @@ def test_fill_all_pending_shows_the_first_candidates_quickly_and_cancel_takes_th
     qtbot.waitUntil(lambda: not w.fills.busy, timeout=5000)
     assert _entries(w) == before  # exactly as it was: no candidate, decision or note left behind
     assert (w.undo_stack.count(), w.undo_stack.index()) == (count, index)
-    assert not any(e.state != UNFILLED for e in w.session.entries.values() if e.decision is None)
+    assert not any(e.state != UNFILLED for e in w.state.session.entries.values() if e.decision is None)
     assert w.fill_panel.progress.format() == "idle" and "taken back" in w.statusBar().currentMessage()
     assert not w.table.model.refining
-    record("gui_fill_pending", first_candidate_s=first_visible, cancel_to_idle_s=w.last_cancel_s, shown=shown)
+    record("gui_fill_pending", first_candidate_s=first_visible, cancel_to_idle_s=w.state.last_cancel_s, shown=shown)

@@ -9,6 +9,7 @@ from PySide6 import QtCore
 
 from helpers import write_with_gaps
 from mocapfill_gui.core.take import load_take
+from mocapfill_gui.gui import settings as keys
 from mocapfill_gui.gui.settings import make_settings
 from mocapfill_gui.gui.style import TEST_COLOUR
 from test_gui import fill, gui_env, make_window, save_shot  # noqa: F401
@@ -27,15 +28,15 @@ def wrist_take(take_path, tmp_path):
 
 
 def _the_gap(w):
-    return next(g for g in w.session.gaps if w.take.canonical[g.marker] == CUT[0] and g.start == CUT[1])
+    return next(g for g in w.state.session.gaps if w.state.take.canonical[g.marker] == CUT[0] and g.start == CUT[1])
 
 
 def _check_drawn(w, gap) -> None:
     """The overlay's items hold exactly the evidence: test values between real border samples."""
-    ev = w.session.entry(gap).candidate.evidence
+    ev = w.state.session.entry(gap).candidate.evidence
     overlay = w.curves.tests
     assert ev is not None and ev.tests and overlay.evidence is ev
-    pos = w.take.positions[:, gap.marker]
+    pos = w.state.take.positions[:, gap.marker]
     for axis, curve in enumerate(overlay.curves):
         x, y = curve.xData, curve.yData  # as given, not clipped to the view
         assert curve.opts["pen"].style() == QtCore.Qt.DashLine
@@ -48,7 +49,7 @@ def _check_drawn(w, gap) -> None:
             assert np.array_equal(y[piece][1:-1], t.values[:, axis].astype(float))
             assert y[piece][0] == pos[t.start - 1, axis] and y[piece][-1] == pos[t.stop, axis]
             assert np.isfinite(pos[t.start : t.stop]).all()  # drawn over the real trajectory
-    to_mm = w.fill_context().to_mm
+    to_mm = w.state.fill_context().to_mm
     assert [lab.textItem.toPlainText() for lab in overlay.labels] == [f"{t.error * to_mm:.1f} mm" for t in ev.tests]
     lo, hi = w.curves.plots[0].getViewBox().viewRange()[0]
     assert all(lo <= t.start and t.stop <= hi for t in ev.tests)  # the view widened to show them
@@ -60,16 +61,16 @@ def _check_drawn(w, gap) -> None:
 @pytest.mark.slow
 def test_auto_s_local_tests_overlay_the_curves_and_come_back_with_the_take(qtbot, make_window, gui_env, wrist_take):
     w = make_window((1600, 1000))
-    assert w.open_take(wrist_take), gui_env.messages
+    assert w.files.open_take(wrist_take), gui_env.messages
     gap = _the_gap(w)
-    w.select_gap(gap)
-    assert not w.tests_action.isChecked()
+    w.review.select_gap(gap)
+    assert not w.menu_actions.tests.isChecked()
     [outcome] = fill(qtbot, w, "auto", timeout=180000)
     assert outcome.method.startswith("auto:") and outcome.evidence.tests
     assert not any(c.xData is not None and len(c.xData) for c in w.curves.tests.curves)  # off
     w.setFocus()
     qtbot.keyClick(w, QtCore.Qt.Key_T)
-    assert w.tests_action.isChecked() and w.curves.tests.on
+    assert w.menu_actions.tests.isChecked() and w.curves.tests.on
     _check_drawn(w, gap)
     assert tuple(w.curves.tests.curves[0].opts["pen"].color().getRgb()[:3]) == TEST_COLOUR
     w.hint.dismiss()
@@ -81,25 +82,26 @@ def test_auto_s_local_tests_overlay_the_curves_and_come_back_with_the_take(qtbot
     [rigid] = fill(qtbot, w, "rigid")
     assert rigid.evidence is None and not w.curves.tests.labels
     assert w.curves.tests.key_texts[0] == "local tests: rigid runs none" and w.curves.tests.key.isVisible()
-    w.select_gap(gap)
+    w.review.select_gap(gap)
     assert "rigid runs no local tests" in w.statusBar().currentMessage()
-    assert "rigid runs no local tests" in w.tests_action.toolTip()
+    assert "rigid runs no local tests" in w.menu_actions.tests.toolTip()
     w.undo_stack.undo()  # the auto fill again
-    assert w.session.entry(gap).candidate.method.startswith("auto:")
+    assert w.state.session.entry(gap).candidate.method.startswith("auto:")
     _check_drawn(w, gap)
     w.close()
 
     # reopened in a new window: the toggle is remembered and the tests come back from the autosave;
     # the window's own layout is forgotten, so it opens at 1024 x 700 as on a first start
     settings = make_settings()
-    assert str(settings.value("view/local_tests")).lower() == "true"
-    settings.remove("window")
+    assert settings.get(keys.LOCAL_TESTS) is True
+    for setting in (keys.WINDOW_GEOMETRY, keys.WINDOW_STATE, keys.SPLIT, keys.BOTTOM):
+        settings.remove(setting)
     settings.sync()
     w2 = make_window((1024, 700))
-    assert w2.tests_action.isChecked()
-    assert w2.open_take(wrist_take), gui_env.messages
-    w2.select_gap(gap)
-    back = w2.session.entry(gap).candidate.evidence
+    assert w2.menu_actions.tests.isChecked()
+    assert w2.files.open_take(wrist_take), gui_env.messages
+    w2.review.select_gap(gap)
+    back = w2.state.session.entry(gap).candidate.evidence
     assert back is not None and [(t.start, t.stop, t.error) for t in back.tests] == [
         (t.start, t.stop, t.error) for t in outcome.evidence.tests
     ]
@@ -114,10 +116,10 @@ def test_auto_s_local_tests_overlay_the_curves_and_come_back_with_the_take(qtbot
 
 def test_a_gap_without_a_fill_says_why_the_overlay_is_empty(qtbot, make_window, gui_env, wrist_take):
     w = make_window()
-    assert w.open_take(wrist_take), gui_env.messages
+    assert w.files.open_take(wrist_take), gui_env.messages
     gap = _the_gap(w)
-    w.select_gap(gap)
-    w.tests_action.trigger()
+    w.review.select_gap(gap)
+    w.menu_actions.tests.trigger()
     assert w.curves.tests.on and not w.curves.tests.labels
     assert "has no fill yet" in w.statusBar().currentMessage()
     assert w.curves.tests.key_texts[0] == "local tests: no fill" and w.curves.tests.key.isVisible()

@@ -6,6 +6,7 @@ import pytest
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.settings import QUALITY_AMBER, QUALITY_GREEN, AppSettings
 from mocapfill_gui.gui.style import QUALITY_COLOURS
 from mocapfill_gui.gui.table import quality_light
 from mocapfill_gui.gui.table.gap_table import COLUMNS
@@ -23,10 +24,10 @@ def test_thresholds_are_in_mm():
 
 
 def test_saved_thresholds_that_make_no_sense_fall_back_to_the_defaults(tmp_path):
-    s = QtCore.QSettings(str(tmp_path / "s.ini"), QtCore.QSettings.IniFormat)
+    s = AppSettings(QtCore.QSettings(str(tmp_path / "s.ini"), QtCore.QSettings.Format.IniFormat))
     for green, amber in ((20.0, 5.0), (-1.0, 5.0), ("x", 5.0)):
-        s.setValue(quality_light.KEYS[0], green)
-        s.setValue(quality_light.KEYS[1], amber)
+        s.qs.setValue(QUALITY_GREEN.key, green)
+        s.qs.setValue(QUALITY_AMBER.key, amber)
         assert quality_light.Thresholds.load(s) == quality_light.Thresholds()
     quality_light.Thresholds(3.0, 12.5).save(s)
     assert quality_light.Thresholds.load(s) == quality_light.Thresholds(3.0, 12.5)
@@ -46,12 +47,12 @@ def _close(got, colour) -> bool:
 
 def test_the_quality_column_shows_a_light_for_each_fill(qtbot, make_window, gui_env, cut_take, monkeypatch):  # noqa: F811
     w = make_window()
-    assert w.open_take(cut_take), gui_env.messages
-    w.table.select_many(list(w.session.gaps))
-    w.selected = w.session.gaps[0]
+    assert w.files.open_take(cut_take), gui_env.messages
+    w.table.select_many(list(w.state.session.gaps))
+    w.state.selected = w.state.session.gaps[0]
     with qtbot.waitSignal(w.fill_done, timeout=60000):
         w.fill_panel.method.setCurrentText("linear")
-        w.request_fill(list(w.session.gaps))
+        w.fill_flow.request_fill(list(w.state.session.gaps))
     view, column = w.table.view, COLUMNS.index("Quality")
     assert isinstance(view.itemDelegateForColumn(column), quality_light.QualityLight)
     seen = set()

@@ -20,17 +20,17 @@ def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_win
     try:
         before = _files(folder)
         w = make_window()
-        assert w.open_take(cut_take)
-        assert w.read_only and w.store.folder == folder
+        assert w.files.open_take(cut_take)
+        assert w.state.read_only and w.state.store.folder == folder
         assert "[read-only]" in w.windowTitle()
         assert w.status_lock.isVisible() and str(proc.pid) in w.status_lock.text()
         assert [t for _, t, _ in gui_env.messages] == ["Opened read-only"]
         assert str(proc.pid) in gui_env.messages[0][2]
         save_shot(w, "read_only_review.png")
-        w.select_gap(w.session.gaps[-1])
+        w.review.select_gap(w.state.session.gaps[-1])
         gui_env.messages.clear()
-        assert not w.accept() and not w.reject()
-        assert w.fill_selected() is None and w.fill_pending() is None
+        assert not w.review.accept() and not w.review.reject()
+        assert w.fill_flow.fill_selected() is None and w.fill_flow.fill_pending() is None
         assert [t for _, t, _ in gui_env.messages] == ["Review is read-only"] * 4
         assert w.undo_stack.count() == 0
         w.close()
@@ -42,8 +42,8 @@ def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_win
 
 def test_a_window_that_closes_hands_the_review_over(qtbot, make_window, gui_env, cut_take):  # noqa: F811
     w = make_window()
-    assert w.open_take(cut_take) and not w.read_only
-    folder = w.store.folder
+    assert w.files.open_take(cut_take) and not w.state.read_only
+    folder = w.state.store.folder
     code = "import sys; from mocapfill_gui.review.lock import ReviewLock; print(ReviewLock.acquire(sys.argv[1]).held)"
     env = dict(os.environ, PYTHONPATH=str(REPO))
 

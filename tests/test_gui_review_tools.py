@@ -23,13 +23,13 @@ pytestmark = pytest.mark.gui
 def demo_filled(qtbot, make_window, gui_env, size=(1500, 920)):
     """The demo with its both-arms gap filled from the demo prior; the playhead inside the gap."""
     w = make_window(size)
-    assert w.open_demo(), gui_env.messages
-    arm = [g for g in w.session.gaps if w.session.labels[g.marker] in ARM_GAP[0]]
+    assert w.files.open_demo(), gui_env.messages
+    arm = [g for g in w.state.session.gaps if w.state.session.labels[g.marker] in ARM_GAP[0]]
     w.table.select_many(arm)
     with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.fill_selected()
-    assert all(w.session.state(g) == CANDIDATE for g in arm)
-    g = w.selected
+        w.fill_flow.fill_selected()
+    assert all(w.state.session.state(g) == CANDIDATE for g in arm)
+    g = w.state.selected
     w.playback.seek(g.start + g.frames // 2)
     qtbot.wait(50)
     return w, arm
@@ -62,9 +62,9 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):
     w, arm = demo_filled(qtbot, make_window, gui_env)
     v = w.view3d
     frame = w.playback.frame
-    others = [g.marker for g in arm if g.marker != w.selected.marker and g.start <= frame < g.stop]
+    others = [g.marker for g in arm if g.marker != w.state.selected.marker and g.start <= frame < g.stop]
     m, pos = pickable(v, others)
-    label = w.session.labels[m]
+    label = w.state.session.labels[m]
 
     hover(v, pos)  # hover: the marker's label, beside it and in the tooltip
     assert v.hover_text == label and v.toolTip() == label
@@ -73,17 +73,17 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):
     assert v.hover_text == "" and v.hover_label.text == ""
 
     qtbot.mouseClick(v, QtCore.Qt.LeftButton, pos=pos.toPoint())  # click: its gap at the playhead
-    assert w.selected is not None and w.selected.marker == m
-    assert w.selected.start <= frame < w.selected.stop
+    assert w.state.selected is not None and w.state.selected.marker == m
+    assert w.state.selected.start <= frame < w.state.selected.stop
     assert w.curves.marker == m and v.selected_marker == m
 
-    head = w.session.labels.index("LFHD")  # a marker with no gap here: its curves and a word why
+    head = w.state.session.labels.index("LFHD")  # a marker with no gap here: its curves and a word why
     hpos = v.screen_position(head)
     if hpos is not None and v.marker_at(hpos.x(), hpos.y()) == head:
         qtbot.mouseClick(v, QtCore.Qt.LeftButton, pos=hpos.toPoint())
         assert w.curves.marker == head and "LFHD" in w.statusBar().currentMessage()
         assert "no gap" in w.statusBar().currentMessage()
-        w.select_gap(next(g for g in arm if g.marker == m))
+        w.review.select_gap(next(g for g in arm if g.marker == m))
 
     # trail: the selected markers' paths through the gap, the fills in the candidate colour
     assert w.view3d_panel.trail.isChecked() and v.trail_segments > 0
@@ -96,8 +96,8 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):
     w.view3d_panel.trail.setChecked(True)
     assert v.trail_segments > 0
 
-    w.accept()  # the whole arm: accepted fills turn the accepted colour
-    assert all(w.session.state(g) == ACCEPTED for g in arm)
+    w.review.accept()  # the whole arm: accepted fills turn the accepted colour
+    assert all(w.state.session.state(g) == ACCEPTED for g in arm)
     qtbot.wait(50)
     img = v.grabFramebuffer()
     assert colour_pixels(img, STATE_COLOURS[ACCEPTED]) > 40
@@ -116,11 +116,11 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):
 def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qtbot, make_window, gui_env):
     w, _ = demo_filled(qtbot, make_window, gui_env)
     v, panel = w.view3d, w.view3d_panel
-    trace = w.session.entry(w.selected).candidate.neighbours
+    trace = w.state.session.entry(w.state.selected).candidate.neighbours
     k = trace.poses.shape[1]
     assert v.neighbour_mode == "overlay" and v.neighbour_count == k
 
-    w.neighbour_actions["side"].trigger()  # View > Neighbour poses > Side by side (Ctrl+2)
+    w.menu_actions.neighbours["side"].trigger()  # View > Neighbour poses > Side by side (Ctrl+2)
     qtbot.wait(50)
     assert v.neighbour_mode == "side" and v.neighbour_count == 0
     assert panel.grid.isVisible() and panel.grid.width() > 150
@@ -133,15 +133,15 @@ def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qt
     panel.grid.grab()
     assert len(panel.grid.cells) == min(k, 8)
 
-    w.neighbour_actions["off"].trigger()
+    w.menu_actions.neighbours["off"].trigger()
     assert v.neighbour_count == 0 and not panel.grid.isVisible()
     assert panel.mode.currentData() == "off"
     panel.mode.setCurrentIndex(0)  # the box in the view's bar does the same, and the menu follows
     assert v.neighbour_mode == "overlay" and v.neighbour_count == k
-    assert w.neighbour_actions["overlay"].isChecked()
+    assert w.menu_actions.neighbours["overlay"].isChecked()
 
     # speed and acceleration under x/y/z: the whole track, the fill in the candidate colour
-    g = w.selected
+    g = w.state.selected
     strip = w.curves.motion
     assert len(strip.plots) == 2 and all(p.isVisible() for p in strip.plots)
     for i in range(2):
@@ -159,7 +159,7 @@ def _fill_prior_k(qtbot, w, k: int, skeleton: float = 10.0) -> None:
     w.fill_panel.k.setValue(k)
     w.fill_panel.w_skeleton.set_value(skeleton)
     with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.fill_one()
+        w.fill_flow.fill_one()
 
 
 def _settings_cell(w, gap) -> str:
@@ -172,24 +172,24 @@ def _settings_cell(w, gap) -> str:
 def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, gui_env, cut_take):
     """What made a candidate is shown and loads back; a refill keeps the one it replaced (A/B)."""
     w = make_window()
-    assert w.open_take(cut_take), gui_env.messages
-    w.set_prior(None, check=False)  # the take's own frames: no other file needed
-    g = next(x for x in w.session.gaps if w.session.labels[x.marker] == "LELB")
-    w.select_gap(g, whole_group=False)
+    assert w.files.open_take(cut_take), gui_env.messages
+    w.priors.set_prior(None, check=False)  # the take's own frames: no other file needed
+    g = next(x for x in w.state.session.gaps if w.state.session.labels[x.marker] == "LELB")
+    w.review.select_gap(g, whole_group=False)
     _fill_prior_k(qtbot, w, 8, skeleton=3.0)
     box = w.candidate_box
     assert "k 8 · w 1/30/1000/3" in box.a.text() and "B: none yet" in box.b.text()
     assert _settings_cell(w, g) == "k 8 · 1/30/1000/3"  # all four weights
 
     _fill_prior_k(qtbot, w, 32)  # a refill keeps the first candidate as B
-    e = w.session.entry(g)
+    e = w.state.session.entry(g)
     assert e.previous is not None and "k 32" in box.a.text() and "k 8" in box.b.text()
     assert _settings_cell(w, g).startswith("⇄ k 32")
     assert w.curves.other.shown == 1  # B drawn dashed on the curves
     assert g.marker in w.view3d.others  # and as a trail in 3-D
 
-    w.undo_action.trigger()  # Ctrl+Z restores the k = 8 candidate: the box says so, not the panel
-    assert w.session.entry(g).candidate.params["request"]["k"] == 8
+    w.menu_actions.undo.trigger()  # Ctrl+Z restores the k = 8 candidate: the box says so, not the panel
+    assert w.state.session.entry(g).candidate.params["request"]["k"] == 8
     assert "k 8" in box.a.text() and w.fill_panel.k.value() == 32
     assert box.diff.isVisible() and "k 32 (candidate: 8)" in box.diff.text()
     assert "skeleton 10 (candidate: 3)" in box.diff.text()
@@ -198,28 +198,30 @@ def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, 
     assert w.fill_panel.w_skeleton.value() == pytest.approx(3.0)
     assert not box.diff.isVisible()
 
-    w.redo_action.trigger()
-    assert w.session.entry(g).candidate.params["request"]["k"] == 32
+    w.menu_actions.redo.trigger()
+    assert w.state.session.entry(g).candidate.params["request"]["k"] == 32
     accept_b = next(a for a in w.actions() if a.shortcut().toString() == "B")
     accept_b.trigger()  # B: the other candidate is the one under review
-    e = w.session.entry(g)
+    e = w.state.session.entry(g)
     assert e.candidate.params["request"]["k"] == 8 and e.previous.params["request"]["k"] == 32
     assert "Switch" in w.undo_stack.undoText()
-    w.accept_one()  # one of the two is accepted: the one under review
-    assert w.session.state(g) == ACCEPTED and w.session.entry(g).candidate.params["request"]["k"] == 8
-    assert np.array_equal(w.session.accepted_fills()[g], w.session.entry(g).candidate.values)  # what export writes
-    w.undo_action.trigger()
-    w.undo_action.trigger()  # the switch undone as well
-    assert w.session.entry(g).candidate.params["request"]["k"] == 32
+    w.review.accept_one()  # one of the two is accepted: the one under review
+    assert w.state.session.state(g) == ACCEPTED and w.state.session.entry(g).candidate.params["request"]["k"] == 8
+    assert np.array_equal(
+        w.state.session.accepted_fills()[g], w.state.session.entry(g).candidate.values
+    )  # what export writes
+    w.menu_actions.undo.trigger()
+    w.menu_actions.undo.trigger()  # the switch undone as well
+    assert w.state.session.entry(g).candidate.params["request"]["k"] == 32
 
     # both candidates and what made them come back with the take
     w.close()
     w2 = make_window()
-    assert w2.open_take(cut_take), gui_env.messages
-    e2 = w2.session.entry(g)
+    assert w2.files.open_take(cut_take), gui_env.messages
+    e2 = w2.state.session.entry(g)
     assert e2.candidate.params["request"]["k"] == 32 and e2.previous.params["request"]["k"] == 8
     assert _settings_cell(w2, g).startswith("⇄ k 32")
-    w2.select_gap(g, whole_group=False)
+    w2.review.select_gap(g, whole_group=False)
     assert "k 32" in w2.candidate_box.a.text() and "k 8" in w2.candidate_box.b.text()
     w2.candidate_box.load_b.click()
     assert w2.fill_panel.k.value() == 8 and w2.fill_panel.w_skeleton.value() == pytest.approx(3.0)

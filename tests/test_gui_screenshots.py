@@ -27,25 +27,27 @@ def _name(what: str, size) -> str:
 @pytest.mark.parametrize("size", SIZES)
 def test_review_screenshots(qtbot, make_window, gui_env, size):
     w, arm = demo_filled(qtbot, make_window, gui_env, size=size)
-    g = w.selected
+    g = w.state.selected
     # a refill of the gap under review with another k: A and B to compare
-    w.select_gap(g, whole_group=False)
+    w.review.select_gap(g, whole_group=False)
     w.fill_panel.k.setValue(4)
     with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.fill_one()
-    assert w.session.entry(g).previous is not None
+        w.fill_flow.fill_one()
+    assert w.state.session.entry(g).previous is not None
     others = [x for x in arm if x != g]
     for x in others[:4]:  # some accepted, the rest still candidates
-        w.select_gap(x, whole_group=False)
-        w.accept_one()
-    w.select_gap(g, whole_group=False)
-    assert any(w.session.state(x) == ACCEPTED for x in arm) and any(w.session.state(x) == CANDIDATE for x in arm)
+        w.review.select_gap(x, whole_group=False)
+        w.review.accept_one()
+    w.review.select_gap(g, whole_group=False)
+    assert any(w.state.session.state(x) == ACCEPTED for x in arm) and any(
+        w.state.session.state(x) == CANDIDATE for x in arm
+    )
     w.playback.seek(g.start + g.frames // 2)
     qtbot.wait(100)
     m, pos = pickable(w.view3d, [x.marker for x in others])
     hover(w.view3d, pos)
     qtbot.wait(100)
-    assert w.view3d.hover_text == w.session.labels[m]
+    assert w.view3d.hover_text == w.state.session.labels[m]
     _check_usable(w)
     if size == SIZES[0]:
         _no_empty_band(w)
@@ -54,7 +56,7 @@ def test_review_screenshots(qtbot, make_window, gui_env, size):
     qtbot.wait(50)
     save_shot(w, _name("review", size))
 
-    w.neighbour_actions["side"].trigger()
+    w.menu_actions.neighbours["side"].trigger()
     qtbot.wait(150)
     w.view3d_panel.grid.grab()
     assert w.view3d_panel.grid.cells
@@ -64,17 +66,17 @@ def test_review_screenshots(qtbot, make_window, gui_env, size):
 @pytest.mark.parametrize("size", SIZES)
 def test_first_start_screenshots(qtbot, make_window, gui_env, size, vendor_path):
     w = make_window(size)
-    w.open_demo(background=True)  # as at start-up: the note over the painted window
+    w.files.open_demo(background=True)  # as at start-up: the note over the painted window
     assert w.busy.isVisible()
     save_shot(w, _name("opening", size))
-    qtbot.waitUntil(lambda: w.session is not None and not w.busy.active, timeout=60000)
+    qtbot.waitUntil(lambda: w.state.session is not None and not w.busy.active, timeout=60000)
     qtbot.wait(100)
     assert w.hint.isVisible()
     _check_usable(w)
     w.fill_area.verticalScrollBar().setValue(0)
     save_shot(w, _name("first_use", size))
     w.hint.dismiss()
-    assert w.open_take(vendor_path("Qualisys.c3d")), gui_env.messages
+    assert w.files.open_take(vendor_path("Qualisys.c3d")), gui_env.messages
     qtbot.wait(100)
     assert w.event_marks.lines
     w.timeline.setFocus(QtCore.Qt.OtherFocusReason)

@@ -29,57 +29,57 @@ def two_actor_copy(two_actors, tmp_path):
 def test_two_actors_reviewed_and_exported_end_to_end(qtbot, make_window, gui_env, two_actor_copy, monkeypatch):  # noqa: F811
     path, hidden, truth = two_actor_copy
     w = make_window(size=(1600, 1000))
-    assert w.open_take(path), gui_env.messages
+    assert w.files.open_take(path), gui_env.messages
     tl = w.timeline
     assert tl.row_labels[:2] == ["Ben:C7", "Ben:CLAV"] and tl.row_labels[41] == "Anna:C7"
     assert len(tl._bands) == 2 and w.table.subject_box.isVisible()
     assert [i.subject for i in w.view3d.name_items] == ["Ben", "Anna"]
     assert len({tuple(c) for c in w.view3d.subject_rgba.tolist()}) == 2
-    assert not any(w.take.subject_of[a] != w.take.subject_of[b] for a, b in w.view3d.sticks)
+    assert not any(w.state.take.subject_of[a] != w.state.take.subject_of[b] for a, b in w.view3d.sticks)
     # the subject filter: table and timeline show one actor
     w.table.set_subject("Anna")
     shown = w.table.visible_gaps()  # Anna's five forearm gaps: one group row that expands
-    assert len(shown) == 5 and {w.session.subject(g) for g in shown} == {"Anna"}
+    assert len(shown) == 5 and {w.state.session.subject(g) for g in shown} == {"Anna"}
     assert tl.row_labels[0] == "Anna:C7" and len(tl.row_labels) == 41
-    assert all(w.session.subject(g) == "Anna" for g in w.table.visible_gaps())
+    assert all(w.state.session.subject(g) == "Anna" for g in w.table.visible_gaps())
     w.table.set_subject(None)
     assert len(w.table.visible_gaps()) == 10 and w.table.proxy.rowCount() == 2 and len(tl.row_labels) == 82
     # frames as the file numbers them (the take starts at frame 100)
-    g = w.selected
+    g = w.state.selected
     assert f"{100 + g.start}..{100 + g.stop - 1}" in w.curves.plots[0].titleLabel.text
     prior = [str(data_file(TAKES, "85_02.c3d")), str(data_file(TAKES, "85_12.c3d"))]
     with qtbot.waitSignal(w.prior_checked, timeout=120000) as checked:
-        w.set_prior(prior)
+        w.priors.set_prior(prior)
     assert checked.args == [True]
     w.fill_panel.method.setCurrentText("prior")
     for subject in ("Ben", "Anna"):
-        arm = [g for g in w.session.gaps if w.session.subject(g) == subject]
+        arm = [g for g in w.state.session.gaps if w.state.session.subject(g) == subject]
         w.table.select_many(arm)
-        w.selected = arm[0]
+        w.state.selected = arm[0]
         with qtbot.waitSignal(w.fill_done, timeout=300000):
-            w.request_fill(arm)
-        assert all(w.session.state(g) == CANDIDATE for g in arm)
+            w.fill_flow.request_fill(arm)
+        assert all(w.state.session.state(g) == CANDIDATE for g in arm)
         w.table.select_many(arm)
-        assert w.accept()
-    assert all(w.session.state(g) == ACCEPTED for g in w.session.gaps)
-    w.select_gap(next(g for g in w.session.gaps if w.session.label(g) == "Anna:RWRA"))
+        assert w.review.accept()
+    assert all(w.state.session.state(g) == ACCEPTED for g in w.state.session.gaps)
+    w.review.select_gap(next(g for g in w.state.session.gaps if w.state.session.label(g) == "Anna:RWRA"))
     w.playback.seek(hidden["Anna"][0] + 30)
     assert w.view3d.neighbour_count > 0
     shot = save_shot(w, "two_actors.png")
     assert shot.exists()
     out = gui_env.tmp / "clean.c3d"
-    assert w.export_to(out) is not None
+    assert w.exports.export_to(out) is not None
     back = np.transpose(ezc3d.c3d(str(out))["data"]["points"][:3], (2, 1, 0))
     lo, hi = hidden["Ben"]
     for name in ("Ben:LWRA", "Anna:RWRA"):
-        m = w.take.display_labels.index(name)
+        m = w.state.take.display_labels.index(name)
         err = np.linalg.norm(back[lo:hi, m] - truth[lo:hi, m], axis=1)
         assert np.isfinite(err).all() and np.sqrt(np.mean(err**2)) < 80.0
     # File > Export as TRC, Ben only, for an OpenSim model
     trc = gui_env.tmp / "ben.trc"
     monkeypatch.setattr(dialogs, "choose", lambda *a, **k: "Ben")
     monkeypatch.setattr(dialogs, "choose_save_file", lambda *a, **k: str(trc))
-    w.export_text_dialog("trc")
+    w.exports.export_text_dialog("trc")
     assert trc.exists() and "Exported" == gui_env.messages[-1][1]
     lines = trc.read_text().splitlines()
     assert lines[2].split("\t")[3] == "41" and "\tLWRA\t" in lines[3] and lines[6].startswith("100\t")
@@ -92,18 +92,18 @@ def test_metres_take_shows_mm_and_scales_the_threshold(qtbot, make_window, gui_e
     take = load_take(vendor_path("FP_Type1.c3d"))
     cut = write_with_gaps(take, [(0, 200, 230), (5, 300, 340)], tmp_path / "m.c3d")
     w = make_window()
-    assert w.open_take(cut)
-    assert w.take.units == "m" and w.table.threshold.suffix() == " mm" and w.table.threshold.value() == 5.0
-    g = w.session.gaps[0]
-    w.select_gap(g)
+    assert w.files.open_take(cut)
+    assert w.state.take.units == "m" and w.table.threshold.suffix() == " mm" and w.table.threshold.value() == 5.0
+    g = w.state.session.gaps[0]
+    w.review.select_gap(g)
     fill(qtbot, w, "rigid")
-    c = w.session.entry(g).candidate
+    c = w.state.session.entry(g).candidate
     shown = w.table.model.data(w.table.model.index(w.table.model.rows[g], 5))
     assert shown == f"{1000 * c.quality:.1f}"  # metres in the file, millimetres on screen
     assert "mm" in w.curves.plots[0].titleLabel.text and "(m)" in w.curves.plots[0].getAxis("left").labelText
     w.table.threshold.setValue(1000 * c.quality + 0.5)
-    assert w.accept_better(w.table.threshold.value())
-    assert w.session.state(g) == ACCEPTED and "mm" in w.undo_stack.undoText()
+    assert w.review.accept_better(w.table.threshold.value())
+    assert w.state.session.state(g) == ACCEPTED and "mm" in w.undo_stack.undoText()
 
 
 @pytest.mark.slow
@@ -125,30 +125,30 @@ def test_prior_of_another_marker_set_is_one_line_and_remembered_per_set(
     (vicon / "a.c3d").write_bytes(vendor_path("Vicon_25Hz_upper_body.c3d").read_bytes())
     (vicon / "b.c3d").write_bytes(vendor_path("Vicon_25Hz_upper_body.c3d").read_bytes())
     w = make_window()
-    assert w.open_take(cmu / "85_02.c3d")
+    assert w.files.open_take(cmu / "85_02.c3d")
     with qtbot.waitSignal(w.prior_checked, timeout=60000):
-        w.set_prior([str(cmu / "HDM_mm_01-02_03_120.c3d")])
-    assert w.prior and not w.fill_panel.prior_note.isVisible()
+        w.priors.set_prior([str(cmu / "HDM_mm_01-02_03_120.c3d")])
+    assert w.state.prior.paths and not w.fill_panel.prior_note.isVisible()
     n = len(gui_env.messages)
     for _ in range(2):  # every open of another marker set: one line, no dialog
-        assert w.open_take(vicon / "a.c3d")
-        assert w.prior is None and len(gui_env.messages) == n
+        assert w.files.open_take(vicon / "a.c3d")
+        assert w.state.prior.paths is None and len(gui_env.messages) == n
         note = w.fill_panel.prior_note.text()
         assert "this database uses the CMU 41-marker set; this take shares 16 of its 41 markers" in note
         assert note in w.statusBar().currentMessage()
         assert w.fill_panel.build_here_btn.isVisible() and "(1 takes)" in w.fill_panel.build_here_btn.text()
-    assert w.open_take(cmu / "85_02.c3d")  # back to the CMU set: its prior comes back
-    assert w.prior == [str(cmu / "HDM_mm_01-02_03_120.c3d")] and not w.fill_panel.prior_note.isVisible()
+    assert w.files.open_take(cmu / "85_02.c3d")  # back to the CMU set: its prior comes back
+    assert w.state.prior.paths == [str(cmu / "HDM_mm_01-02_03_120.c3d")] and not w.fill_panel.prior_note.isVisible()
     # a prior built from the Vicon take's folder serves it, and is remembered for that set
-    assert w.open_take(vicon / "a.c3d")
+    assert w.files.open_take(vicon / "a.c3d")
     db = tmp_path / "vicon_prior"
     monkeypatch.setattr(dialogs, "choose_save_file", lambda *a, **k: str(db))
     with qtbot.waitSignal(w.prior_checked, timeout=120000) as checked:
-        w.build_prior_here()
-    assert checked.args == [True] and w.prior == [str(db)]
+        w.priors.build_prior_here()
+    assert checked.args == [True] and w.state.prior.paths == [str(db)]
     assert json.loads((db / "manifest.json").read_text())["labels"]
-    assert w.open_take(cmu / "85_02.c3d") and w.prior == [str(cmu / "HDM_mm_01-02_03_120.c3d")]
-    assert w.open_take(vicon / "a.c3d") and w.prior == [str(db)]
+    assert w.files.open_take(cmu / "85_02.c3d") and w.state.prior.paths == [str(cmu / "HDM_mm_01-02_03_120.c3d")]
+    assert w.files.open_take(vicon / "a.c3d") and w.state.prior.paths == [str(db)]
 
 
 def _renamed_copy(take, out):
@@ -173,10 +173,10 @@ def test_label_map_lets_a_cmu_prior_serve_renamed_labels(qtbot, make_window, gui
 
     renamed = _renamed_copy(load_take(take_path("85_02.c3d")), tmp_path / "renamed.c3d")
     w = make_window()
-    assert w.open_take(renamed)
+    assert w.files.open_take(renamed)
     prior = [str(take_path("HDM_mm_01-02_03_120.c3d"))]
     with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
-        w.set_prior(prior)
+        w.priors.set_prior(prior)
     assert checked.args == [False] and "the take shares 0 of its markers" in w.fill_panel.prior_note.text()
 
     def accept_suggestions(dlg: LabelMapDialog) -> bool:
@@ -186,9 +186,11 @@ def test_label_map_lets_a_cmu_prior_serve_renamed_labels(qtbot, make_window, gui
 
     monkeypatch.setattr(dialogs, "run_dialog", accept_suggestions)
     with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
-        assert w.edit_label_map()
-    assert checked.args == [True] and w.prior == prior and len(w.label_map) == 41
-    assert ("l_wra", "LWRA") in w.label_map and w.fill_panel.options(w.prior, w.label_map).label_map == w.label_map
-    w.select_gap(w.session.gaps[0])
+        assert w.priors.edit_label_map()
+    assert checked.args == [True] and w.state.prior.paths == prior and len(w.state.prior.label_map) == 41
+    assert ("l_wra", "LWRA") in w.state.prior.label_map and w.fill_panel.options(
+        w.state.prior.paths, w.state.prior.label_map
+    ).label_map == w.state.prior.label_map
+    w.review.select_gap(w.state.session.gaps[0])
     outcomes = fill(qtbot, w, "prior", timeout=120000)
     assert outcomes[0].method == "prior" and "HDM" in " ".join(outcomes[0].neighbours.sources)

@@ -4,6 +4,12 @@ The engine knows nothing of Qt: it gets a plain ``progress(fraction, message)`` 
 ``cancel()`` callable. The worker only emits signals from a ``JobSignals`` holder that lives
 in the GUI thread, so every slot runs there (queued connection); no widget is touched from
 the worker and nobody polls the event loop.
+
+Every job a window starts belongs to its ``WorkerGroup`` (after Orange3's ``ConcurrentMixin``,
+which shuts its tasks down with the widget): closing the window cancels them and waits for
+them, and the review's one-writer lock is given up only once no job that may still write the
+review is left (``when_idle``). A call that a newer one of its kind replaces (``CallSlot``) is
+cut off: its result never reaches the window.
 """
 
 from __future__ import annotations
@@ -18,12 +24,9 @@ from typing import Any
 from PySide6 import QtCore
 
 from mocapfill_gui.core.errors import MocapfillError
-from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions
-from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.api import Cancelled
 
 log = logging.getLogger(__name__)
-PARTIAL_GATHER_MS = 150
 PROGRESS_EVERY_S = 0.1
 
 
@@ -35,16 +38,21 @@ class JobSignals(QtCore.QObject):
     cancelled = QtCore.Signal(int)
 
 
+Progress = Callable[[float, str], None]
+Work = Callable[[Progress, Callable[[], bool]], Any]
+
+
 class Job(QtCore.QRunnable):
     """Runs ``fn(progress, cancel)`` in the pool; exceptions become ``failed``."""
 
-    def __init__(self, job_id: int, fn: Callable[[Callable, Callable], Any], signals: JobSignals):
+    def __init__(self, job_id: int, fn: Work, signals: JobSignals):
         super().__init__()
         self.setAutoDelete(True)
         self.job_id = job_id
         self.fn = fn
         self.signals = signals
         self.stop = threading.Event()
+        self.ended: Callable[[Job], None] | None = None  # the group's bookkeeping, in the worker thread
         self._last = 0.0
 
     def cancel(self) -> None:
@@ -70,6 +78,13 @@ class Job(QtCore.QRunnable):
 
     def run(self) -> None:
         try:
+            self._run()
+        finally:
+            if self.ended is not None:
+                self.ended(self)
+
+    def _run(self) -> None:
+        try:
             result = self.fn(self._progress, self.stop.is_set)
         except Cancelled:
             self._emit("cancelled")
@@ -88,185 +103,124 @@ class Job(QtCore.QRunnable):
             self._emit("cancelled" if self.stop.is_set() else "finished", *(() if self.stop.is_set() else (result,)))
 
 
-class FillRequest(QtCore.QObject):
-    """One fill request as the GUI sees it; the result arrives through the controller."""
+class WorkerGroup:
+    """The jobs one window started, so closing it can cancel them, wait for exactly them, and
+    give up a resource (the review's lock) only once no job that may write it still runs.
 
-    def __init__(self, job_id: int, gaps: list[Gap], options: FillOptions, session: object = None):
-        super().__init__()
-        self.job_id = job_id
-        self.gaps = gaps
-        self.options = options
-        self.session = session  # the review it was asked for: a result for a take closed meanwhile is dropped
-        self.started = time.perf_counter()
-        self.prepared = None  # what ``after`` returned in the worker (e.g. candidate ids)
-        self.refining: set[Gap] = set(gaps)  # gaps whose result may still change
-        self.shown: dict[Gap, object] = {}  # the outcome last put into the session per gap
-        self.pushed: list = []  # undo commands this request pushed (taken back if it is cancelled)
-        self.before: dict = {}  # the session's entries for ``gaps`` when it was asked for
-        self.first_shown: float | None = None  # seconds from the request to its first candidate
-        self.first_partial = True  # no partial result handed on yet
-        self.cancel_asked: float | None = None  # perf_counter() when Cancel was pressed
+    Thread-safe: jobs end in worker threads, the window asks from the GUI thread."""
 
-
-class FillController(QtCore.QObject):
-    """Starts fills; a newer request touching the same gaps cancels the older one."""
-
-    progress = QtCore.Signal(float, str)
-    partial = QtCore.Signal(object, object, object)  # FillRequest, outcomes, settled gaps (coalesced)
-    finished = QtCore.Signal(object, object)  # FillRequest, list[FillOutcome]
-    failed = QtCore.Signal(object, str)
-    cancelled = QtCore.Signal(object)
-    busy_changed = QtCore.Signal(bool)
-
-    def __init__(self, parent=None, pool: QtCore.QThreadPool | None = None):
-        super().__init__(parent)
+    def __init__(self, pool: QtCore.QThreadPool | None = None):
         self.pool = pool or QtCore.QThreadPool.globalInstance()
-        self.signals = JobSignals(self)
-        self.signals.progress.connect(self._on_progress)
-        self.signals.partial.connect(self._on_partial)
-        self.signals.finished.connect(self._on_finished)
-        self.signals.failed.connect(self._on_failed)
-        self.signals.cancelled.connect(self._on_cancelled)
-        self._next = 1
-        self.running: dict[int, tuple[Job, FillRequest]] = {}
-        # partial results are gathered for a moment, so a run that hands over a unit every few
-        # milliseconds becomes a few undo steps a second, not hundreds
-        self._pending: dict[int, tuple[list, list, dict]] = {}
-        self._flush = QtCore.QTimer(self)
-        self._flush.setSingleShot(True)
-        self._flush.setInterval(PARTIAL_GATHER_MS)
-        self._flush.timeout.connect(self.flush_partial)
+        self._cond = threading.Condition()
+        self._running: dict[Job, object] = {}  # job -> what it may write (None: nothing of ours)
+        self._waiting: list[tuple[object, Callable[[], None]]] = []  # (resource, run once it is free)
+
+    def start(self, job: Job, writes: object = None) -> None:
+        """Run ``job`` in the pool; ``writes``: a resource it may write while it runs."""
+        with self._cond:
+            self._running[job] = writes
+        job.ended = self._ended
+        self.pool.start(job)
 
     @property
-    def busy(self) -> bool:
-        return bool(self.running)
-
-    def submit(self, ctx: FillContext, gaps: list[Gap], options: FillOptions, after=None, session=None) -> FillRequest:
-        """``after(outcomes)`` runs in the worker too (e.g. writing the values to the
-        autosave); its result arrives as ``request.prepared``."""
-        wanted = set(gaps)
-        for job, req in list(self.running.values()):
-            if wanted & set(req.gaps):
-                job.cancel()
-        job_id, self._next = self._next, self._next + 1
-        req = FillRequest(job_id, list(gaps), options, session)
-        prepared: dict = {}  # id(outcome) -> what ``after`` made of it, so nothing is written twice
-        box: list[Job] = []
-
-        def prepare(outcomes) -> dict:
-            todo = [o for o in outcomes if id(o) not in prepared]
-            if after is not None and todo:
-                made = after(todo) or {}
-                for o in todo:
-                    prepared[id(o)] = (o, made.get(o.gap))
-            return {o.gap: prepared[id(o)][1] for o in outcomes if id(o) in prepared and prepared[id(o)][1]}
-
-        def partial(outcomes, settled) -> None:
-            if not box[0].stop.is_set():
-                box[0].emit_partial((list(outcomes), list(settled), prepare(outcomes)))
-
-        def work(progress, cancel):
-            outcomes = fill_gaps(ctx, list(gaps), options, progress, cancel, partial)
-            if cancel():
-                raise Cancelled()
-            return outcomes, prepare(outcomes)
-
-        job = Job(job_id, work, self.signals)
-        box.append(job)
-        self.running[job_id] = (job, req)
-        self.busy_changed.emit(True)
-        self.pool.start(job)
-        return req
+    def running(self) -> int:
+        with self._cond:
+            return len(self._running)
 
     def cancel_all(self) -> None:
-        for job, _ in self.running.values():
+        with self._cond:
+            jobs = list(self._running)
+        for job in jobs:
             job.cancel()
 
-    def _take(self, job_id: int) -> FillRequest | None:
-        item = self.running.pop(job_id, None)
-        if not self.running:
-            self.busy_changed.emit(False)
-        return item[1] if item else None
+    def wait(self, timeout_ms: int) -> bool:
+        """Wait until every job of the group has ended; False if some still run at the time-out."""
+        deadline = time.monotonic() + timeout_ms / 1000
+        with self._cond:
+            while self._running:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(left)
+        return True
 
-    def _current(self, job_id: int) -> bool:
-        item = self.running.get(job_id)
-        return item is not None and not item[0].stop.is_set()
+    def when_idle(self, resource: object, fn: Callable[[], None]) -> None:
+        """Run ``fn`` now if no job writes ``resource``, else in the thread of the last one to end."""
+        with self._cond:
+            busy = self._writes(resource)
+            if busy:
+                self._waiting.append((resource, fn))
+        if not busy:
+            fn()
 
-    def _on_progress(self, job_id: int, fraction: float, message: str) -> None:
-        if self._current(job_id):
-            self.progress.emit(fraction, message)
+    def _writes(self, resource: object) -> bool:
+        return any(w is resource for w in self._running.values())
 
-    def _on_partial(self, job_id: int, payload) -> None:
-        if not self._current(job_id):
-            return
-        outcomes, settled, ids = payload
-        got = self._pending.setdefault(job_id, ([], [], {}))
-        got[0].extend(outcomes)
-        got[1].extend(settled)
-        got[2].update(ids)
-        if self.running[job_id][1].first_partial:  # the first results go on at once
-            self.running[job_id][1].first_partial = False
-            self.flush_partial()
-        elif not self._flush.isActive():
-            self._flush.start()
-
-    def flush_partial(self) -> None:
-        """Hand the gathered partial results on (also done before a job's end is reported)."""
-        pending, self._pending = self._pending, {}
-        for job_id, (outcomes, settled, ids) in pending.items():
-            item = self.running.get(job_id)
-            if item is None or item[0].stop.is_set():
-                continue
-            req = item[1]
-            req.prepared = {**(req.prepared or {}), **ids}
-            self.partial.emit(req, outcomes, settled)
-
-    def _on_finished(self, job_id: int, result) -> None:
-        self.flush_partial()
-        stale = not self._current(job_id)
-        req = self._take(job_id)
-        if req is None:
-            return
-        outcomes, req.prepared = result
-        if stale:  # superseded by a newer request while it was finishing
-            self.cancelled.emit(req)
-        else:
-            self.finished.emit(req, outcomes)
-
-    def _on_failed(self, job_id: int, message: str) -> None:
-        self._pending.pop(job_id, None)
-        stale = not self._current(job_id)
-        req = self._take(job_id)
-        if req is not None:
-            (self.cancelled if stale else self.failed).emit(*((req,) if stale else (req, message)))
-
-    def _on_cancelled(self, job_id: int) -> None:
-        self._pending.pop(job_id, None)
-        req = self._take(job_id)
-        if req is not None:
-            self.cancelled.emit(req)
+    def _ended(self, job: Job) -> None:
+        with self._cond:
+            self._running.pop(job, None)
+            due = [fn for r, fn in self._waiting if not self._writes(r)]
+            self._waiting = [(r, fn) for r, fn in self._waiting if self._writes(r)]
+            self._cond.notify_all()
+        for fn in due:
+            try:
+                fn()
+            except Exception:  # a clean-up that fails must not take the worker thread down
+                log.exception("clean-up after the last background job failed")
 
 
 class BackgroundCall(QtCore.QObject):
-    """Runs one plain function in the pool (loading a take, building a prior)."""
+    """Runs one plain function in the pool (loading a take, checking or building a prior)."""
 
     finished = QtCore.Signal(object)
     failed = QtCore.Signal(str)
     cancelled = QtCore.Signal()
     progress = QtCore.Signal(float, str)
 
-    def __init__(self, fn: Callable[[Callable, Callable], Any], parent=None):
+    def __init__(self, fn: Work, group: WorkerGroup, parent: QtCore.QObject | None = None):
         super().__init__(parent)
+        self.group = group
+        self.superseded = False  # a newer call of its kind replaced it: nothing it says is heard
         self.signals = JobSignals(self)
-        self.signals.finished.connect(lambda _i, r: self.finished.emit(r))
-        self.signals.failed.connect(lambda _i, m: self.failed.emit(m))
-        self.signals.cancelled.connect(lambda _i: self.cancelled.emit())
-        self.signals.progress.connect(lambda _i, f, m: self.progress.emit(f, m))
+        self.signals.finished.connect(lambda _i, r: self._relay(self.finished, r))
+        self.signals.failed.connect(lambda _i, m: self._relay(self.failed, m))
+        self.signals.cancelled.connect(lambda _i: self._relay(self.cancelled))
+        self.signals.progress.connect(lambda _i, f, m: self._relay(self.progress, f, m))
         self.job = Job(0, fn, self.signals)
 
+    def _relay(self, signal, *args) -> None:
+        if not self.superseded:
+            signal.emit(*args)
+
     def start(self) -> None:
-        QtCore.QThreadPool.globalInstance().start(self.job)
+        self.group.start(self.job)
 
     def cancel(self) -> None:
         """Ask the function to stop at its next ``cancel()`` check (closing the window)."""
         self.job.cancel()
+
+
+class CallSlot:
+    """The one current call of a kind (the take being read, the prior being checked): a newer
+    call supersedes the one before, whose answer then reaches nobody (it may still run to its
+    end: a take read cannot stop half-way, and what it read is dropped)."""
+
+    def __init__(self) -> None:
+        self.call: BackgroundCall | None = None
+
+    def start(self, call: BackgroundCall, cancel_old: bool = False) -> BackgroundCall:
+        old = self.call
+        if old is not None:
+            old.superseded = True
+            if cancel_old:
+                old.cancel()
+        self.call = call
+        call.start()
+        return call
+
+    def cancel(self) -> None:
+        if self.call is not None:
+            self.call.cancel()
+
+    def holds(self, call: BackgroundCall) -> bool:
+        return self.call is call

@@ -9,11 +9,11 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.settings import AppSettings
 from mocapfill_gui.gui.style import WARN
-from mocapfill_gui.review import provenance
 
-WEIGHTS_VERSION = "2"
-WEIGHTS = tuple(f for f, _ in provenance.WEIGHTS)  # FillOptions fields, one WeightControl each
+WEIGHTS = keys.WEIGHT_NAMES  # FillOptions fields, one WeightControl each
 
 
 class WeightControl(QtWidgets.QWidget):
@@ -115,6 +115,7 @@ class FillPanel(QtWidgets.QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         d = FillOptions()
+        self.labels: list[str] = []  # the take's markers, offered as donors until they are ranked
         self.method = QtWidgets.QComboBox()
         for i, info in enumerate(METHODS.values()):
             self.method.addItem(info.name)
@@ -126,6 +127,13 @@ class FillPanel(QtWidgets.QWidget):
         self.w_motion = WeightControl(d.w_motion)
         self.w_smooth = WeightControl(d.w_smooth)
         self.w_skeleton = WeightControl(d.w_skeleton)
+        self.weights = {
+            "w_pose": self.w_pose,
+            "w_motion": self.w_motion,
+            "w_smooth": self.w_smooth,
+            "w_skeleton": self.w_skeleton,
+        }
+        assert tuple(self.weights) == WEIGHTS
         self.w_skeleton.setToolTip(
             "keeps a filled marker at the distances the take shows to the markers on its own and adjacent "
             "segments, while that segment is in view (0 switches it off)"
@@ -229,7 +237,7 @@ class FillPanel(QtWidgets.QWidget):
         keep = set(self.chosen_donors())
         self.donors.blockSignals(True)
         self.donors.clear()
-        rows = ranked if ranked is not None else [(lab, None) for lab in getattr(self, "labels", [])]
+        rows = ranked if ranked is not None else [(lab, None) for lab in self.labels]
         for label, score in rows:
             item = QtWidgets.QListWidgetItem(label if score is None else f"{label}   ({score:.1f})")
             item.setData(QtCore.Qt.UserRole, label)
@@ -241,8 +249,11 @@ class FillPanel(QtWidgets.QWidget):
     def reset_defaults(self) -> None:
         d = FillOptions()
         self.k.setValue(d.k)
-        for name in WEIGHTS:
-            getattr(self, name).set_value(getattr(d, name))
+        for name, control in self.weights.items():
+            control.set_value(getattr(d, name))
+
+    def weight(self, name: str) -> WeightControl:
+        return self.weights[name]
 
     def set_prior_text(self, text: str) -> None:
         self.prior_label.setText(text)
@@ -257,13 +268,13 @@ class FillPanel(QtWidgets.QWidget):
     def _method_changed(self, method: str) -> None:
         info = METHODS[method]
         prior = info.uses_prior
-        knobs = (self.k, *(getattr(self, n) for n in WEIGHTS), self.defaults_btn, self.own_take, self.prior_btn)
+        knobs = (self.k, *self.weights.values(), self.defaults_btn, self.own_take, self.prior_btn)
         for w in (*knobs, self.label_map_btn):
             w.setEnabled(prior)
         self.donors.setEnabled(info.takes_donors)
         self.donor_note.setEnabled(info.takes_donors)
         # rows that do not apply to this method step aside: a short window keeps the rest in view
-        for w in (self.k, *(getattr(self, n) for n in WEIGHTS), self.own_row):
+        for w in (self.k, *self.weights.values(), self.own_row):
             self.form.setRowVisible(w, prior)
         for w in (self.donor_note, self.donors):
             self.form.setRowVisible(w, info.takes_donors)
@@ -338,24 +349,18 @@ class FillPanel(QtWidgets.QWidget):
             self.progress.setValue(value)
         self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
 
-    def save_state(self, s) -> None:
-        s.setValue("fill/method", self.method.currentText())
-        s.setValue("fill/k", self.k.value())
-        for name in WEIGHTS:
-            s.setValue(f"fill/{name}", getattr(self, name).value())
-        s.setValue("fill/weights_version", WEIGHTS_VERSION)
-        s.setValue("fill/own_take", self.own_take.isChecked())
+    def save_state(self, s: AppSettings) -> None:
+        s.set(keys.FILL_METHOD, self.method.currentText())
+        s.set(keys.FILL_K, self.k.value())
+        for name, control in self.weights.items():
+            s.set(keys.WEIGHTS[name], control.value())
+        s.set(keys.OWN_TAKE, self.own_take.isChecked())
 
-    def restore_state(self, s) -> None:
-        method = s.value("fill/method", "")
+    def restore_state(self, s: AppSettings) -> None:
+        method = s.get(keys.FILL_METHOD)
         if method in METHODS:
             self.method.setCurrentText(method)
-        try:
-            self.k.setValue(int(s.value("fill/k", self.k.value())))
-            # weights saved before version 2 were clipped at 10 by the old sliders: not restored
-            if str(s.value("fill/weights_version", "")) == WEIGHTS_VERSION:
-                for name in WEIGHTS:
-                    getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
-        except (TypeError, ValueError):
-            pass
-        self.own_take.setChecked(str(s.value("fill/own_take", "true")).lower() in ("true", "1"))
+        self.k.setValue(s.get(keys.FILL_K))
+        for name, control in self.weights.items():
+            control.set_value(s.get(keys.WEIGHTS[name]))
+        self.own_take.setChecked(s.get(keys.OWN_TAKE))

@@ -13,9 +13,8 @@ import time
 
 from PySide6 import QtCore, QtWidgets
 
+from mocapfill_gui.gui.settings import HINT_DONE, AppSettings
 from mocapfill_gui.gui.style import BUSY_NOTE, HINT_NOTE
-
-HINT_KEY = "hints/first_use_done"
 
 
 class _Over(QtWidgets.QFrame):
@@ -129,11 +128,12 @@ class FirstUseHint(_Over):
         lay.setContentsMargins(12, 8, 10, 8)
         lay.addWidget(self.label, 1)
         lay.addWidget(self.close_btn, 0, QtCore.Qt.AlignTop)
+        self.settings: AppSettings | None = None  # where "Got it" is kept, once offered
         self.hide()
 
-    def offer(self, settings, again: bool = False) -> None:
+    def offer(self, settings: AppSettings, again: bool = False) -> None:
         """Show the hint unless the technician has done without it before (``again``: Help menu)."""
-        if not again and str(settings.value(HINT_KEY, "false")).lower() in ("true", "1"):
+        if not again and settings.get(HINT_DONE):
             return
         self.settings = settings
         self.show()
@@ -141,8 +141,8 @@ class FirstUseHint(_Over):
         self.raise_()
 
     def dismiss(self) -> None:
-        if getattr(self, "settings", None) is not None:
-            self.settings.setValue(HINT_KEY, True)
+        if self.settings is not None:
+            self.settings.set(HINT_DONE, True)
         if self.isVisible():
             self.hide()
             self.dismissed.emit()

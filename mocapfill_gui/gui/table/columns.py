@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
+from mocapfill_gui.gui.settings import TABLE_HIDDEN, AppSettings
 from mocapfill_gui.gui.table.gap_table import COLUMNS
 
 AFTER = (("Seconds", "Frames"), ("Settings", "Method"))  # (column, the column it follows)
@@ -23,21 +24,18 @@ SAMPLE = {  # the widest content each column usually holds
     "Method": "auto:rigid",
     "Settings": "⇄ k 32 · 1/30/1000",
 }
-KEY = "table/hidden"
 
 
-def arrange(view: QtWidgets.QAbstractItemView, settings=None) -> None:
+def arrange(view: QtWidgets.QTreeView, settings: AppSettings | None = None) -> None:
     """Visual order and the header's show/hide menu (once, when the table is built)."""
-    header = view.horizontalHeader() if hasattr(view, "horizontalHeader") else view.header()
+    header = view.header()
     for name, after in AFTER:
         if name in COLUMNS and after in COLUMNS:
             src = header.visualIndex(COLUMNS.index(name))
             dst = header.visualIndex(COLUMNS.index(after)) + 1
             header.moveSection(src, dst if dst < src else dst - 1)
-    hidden = HIDDEN_BY_DEFAULT
-    if settings is not None and settings.value(KEY) is not None:
-        v = settings.value(KEY)
-        hidden = tuple([v] if isinstance(v, str) else list(v or []))
+    saved = settings.get(TABLE_HIDDEN) if settings is not None else None
+    hidden = tuple(saved) if saved is not None else HIDDEN_BY_DEFAULT
     for name in COLUMNS:
         if name in hidden and name != "Marker":
             view.setColumnHidden(COLUMNS.index(name), True)
@@ -61,7 +59,7 @@ def _menu(view, header, pos, settings) -> None:
 def _toggle(view, column: int, shown: bool, settings) -> None:
     view.setColumnHidden(column, not shown)
     if settings is not None:
-        settings.setValue(KEY, [n for i, n in enumerate(COLUMNS) if view.isColumnHidden(i) and n != "Subject"])
+        settings.set(TABLE_HIDDEN, [n for i, n in enumerate(COLUMNS) if view.isColumnHidden(i) and n != "Subject"])
 
 
 def fit(view, labels: list[str]) -> int:

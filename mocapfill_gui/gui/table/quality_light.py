@@ -14,12 +14,12 @@ from dataclasses import dataclass
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.settings import QUALITY_AMBER, QUALITY_GREEN, AppSettings
 from mocapfill_gui.gui.style import QUALITY_COLOURS
 from mocapfill_gui.gui.table.gap_table import COLUMNS
 
-GREEN_MM = 10.0
-AMBER_MM = 30.0
-KEYS = ("quality/green_mm", "quality/amber_mm")
+GREEN_MM = QUALITY_GREEN.default
+AMBER_MM = QUALITY_AMBER.default
 
 
 @dataclass(frozen=True)
@@ -28,19 +28,16 @@ class Thresholds:
     amber_mm: float = AMBER_MM  # up to this: amber; beyond: red
 
     @classmethod
-    def load(cls, settings: QtCore.QSettings | None) -> Thresholds:
+    def load(cls, settings: AppSettings | None) -> Thresholds:
         """The saved thresholds, or the defaults where they are missing or make no sense."""
         if settings is None:
             return cls()
-        try:
-            green, amber = (float(settings.value(k, d)) for k, d in zip(KEYS, (GREEN_MM, AMBER_MM)))
-        except (TypeError, ValueError):
-            return cls()
+        green, amber = settings.get(QUALITY_GREEN), settings.get(QUALITY_AMBER)
         return cls(green, amber) if 0 < green < amber else cls()
 
-    def save(self, settings: QtCore.QSettings) -> None:
-        settings.setValue(KEYS[0], self.green_mm)
-        settings.setValue(KEYS[1], self.amber_mm)
+    def save(self, settings: AppSettings) -> None:
+        settings.set(QUALITY_GREEN, self.green_mm)
+        settings.set(QUALITY_AMBER, self.amber_mm)
 
 
 def light(quality_mm: float | None, limits: Thresholds = Thresholds()) -> str | None:
@@ -100,7 +97,7 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
         return super().helpEvent(event, view, option, index)
 
 
-def install(view: QtWidgets.QAbstractItemView, settings: QtCore.QSettings | None = None) -> QualityLight:
+def install(view: QtWidgets.QAbstractItemView, settings: AppSettings | None = None) -> QualityLight:
     """Put the light on the Quality column of ``view`` (the gap table), with the saved thresholds."""
     delegate = QualityLight(view, Thresholds.load(settings))
     view.setItemDelegateForColumn(COLUMNS.index("Quality"), delegate)
@@ -142,7 +139,7 @@ class ThresholdDialog(QtWidgets.QDialog):
         return Thresholds(self.green.value(), max(self.amber.value(), self.green.value() + 0.1))
 
 
-def edit_thresholds(parent, delegate: QualityLight, settings: QtCore.QSettings) -> bool:
+def edit_thresholds(parent: QtWidgets.QWidget, delegate: QualityLight, settings: AppSettings) -> bool:
     """Ask for new thresholds; on OK they colour the table at once and are kept for next time."""
     dlg = ThresholdDialog(parent, delegate.limits)
     if not dialogs.run_dialog(dlg):

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
+from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.settings import AppSettings
 from mocapfill_gui.gui.style import ACCEPTED_RGBA, CANDIDATE_RGBA, HINT_TEXT, LEGEND, NEIGHBOUR, OTHER_RGBA, VISIBLE
 from mocapfill_gui.gui.view3d.neighbour_grid import NeighbourGrid
 from mocapfill_gui.gui.view3d.view import NEIGHBOUR_MODES, View3D
@@ -103,10 +105,10 @@ class View3DPanel(QtWidgets.QWidget):
             self.split.setSizes([total // 2, total - total // 2])
         self.mode_changed.emit(mode)
 
-    def save_state(self, s) -> None:
-        s.setValue("view/neighbours", self.view.neighbour_mode)
-        s.setValue("view/trail", self.trail.isChecked())
+    def save_state(self, s: AppSettings) -> None:
+        s.set(keys.NEIGHBOURS, self.view.neighbour_mode)
+        s.set(keys.TRAIL, self.trail.isChecked())
 
-    def restore_state(self, s) -> None:
-        self.set_mode(str(s.value("view/neighbours", "overlay")))
-        self.trail.setChecked(str(s.value("view/trail", "true")).lower() in ("true", "1"))
+    def restore_state(self, s: AppSettings) -> None:
+        self.set_mode(s.get(keys.NEIGHBOURS))
+        self.trail.setChecked(s.get(keys.TRAIL))

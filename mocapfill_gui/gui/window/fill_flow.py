@@ -1,4 +1,4 @@
-"""Asking for fills and taking their results in (a main-window mixin).
+"""Asking for fills and taking their results in.
 
 Results arrive while a fill runs (``auto`` hands over its classic choices first, then each
 better fill that its tests find), and each batch that changes the session is one undoable
@@ -13,49 +13,77 @@ import logging
 import time
 from collections import Counter
 
+from PySide6 import QtGui
+
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import FillContext, GapFill, Unfillable
+from mocapfill_gui.engine.api import FillOptions, FillOutcome, GapFill, Unfillable
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.fill_jobs import FillRequest, Prepare
 from mocapfill_gui.gui.undo import SessionCommand
+from mocapfill_gui.gui.window.part import Part
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import SetCandidates, TakeBack, snapshot
+from mocapfill_gui.review.store import ReviewStore
 
 log = logging.getLogger(__name__)
 
 
-class FillFlow:
-    def request_fill(self, gaps: list[Gap], options=None):
-        if self.take is None or not gaps:
-            self.statusBar().showMessage("nothing to fill: select a gap first", 4000)
+def _prewrite(store: ReviewStore) -> Prepare:
+    """Write each new candidate's values from the fill's worker thread (the GUI thread's
+    autosave then only rewrites the small JSON); returns their candidate ids."""
+    return lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}
+
+
+class FillFlow(Part):
+    def request_fill(self, gaps: list[Gap], options: FillOptions | None = None) -> FillRequest | None:
+        st, win = self.state, self.win
+        if st.take is None or st.session is None or not gaps:
+            self.say("nothing to fill: select a gap first", 4000)
             return None
-        if self.refuse_if_read_only():
+        if win.take_view.refuse_if_read_only():
             return None
-        options = options or self.fill_panel.options(self.prior, self.label_map)
-        store = self.store
-        prewrite = (lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}) if store else None
-        before = snapshot(self.session, gaps)
-        req = self.fills.submit(self.fill_context(), gaps, options, after=prewrite, session=self.session)
+        options = options or win.fill_panel.options(st.prior.paths, st.prior.label_map)
+        store = st.store
+        before = snapshot(st.session, gaps)
+        req = win.fills.submit(
+            st.fill_context(),
+            gaps,
+            options,
+            after=_prewrite(store) if store is not None else None,
+            session=st.session,
+            writes=store,
+        )
         req.before = before
         self._show_refining()
         return req
 
-    def fill_context(self) -> FillContext:
-        """The open take as the engine sees it (units resolved once per take)."""
-        if self._ctx is None or self._ctx.source_path != str(self.take.path):
-            self._ctx = FillContext.from_take(self.take)
-        return self._ctx
+    # -- F, Shift+F, Fill all pending ----------------------------------------------------
+    def fill_selected(self) -> FillRequest | None:
+        """F: the selected gaps, each with the gaps that vanished together with it."""
+        return self.request_fill(self.win.review.target_gaps())
+
+    def fill_one(self) -> FillRequest | None:
+        """Shift+F: the selected gap alone."""
+        return self.request_fill(self.win.review.target_gaps(whole_groups=False))
+
+    def fill_pending(self) -> FillRequest | None:
+        """Every gap without a decision: unfilled ones, and waiting candidates (refilled)."""
+        session = self.state.session
+        return self.request_fill(session.pending() if session is not None else [])
 
     def _show_refining(self) -> None:
         busy: set[Gap] = set()
-        for _job, req in self.fills.running.values():
-            if req.session is self.session and not _job.stop.is_set():
+        for job, req in self.win.fills.running.values():
+            if req.session is self.state.session and not job.stop.is_set():
                 busy |= req.refining
-        self.table.set_refining(busy)
+        self.win.table.set_refining(busy)
 
-    def _take_in(self, req, outcomes) -> int:
+    def _take_in(self, req: FillRequest, outcomes: list[FillOutcome]) -> int:
         """Put a request's new candidates into the session as one undoable step; returns how many."""
-        s = self.session
-        fills = []
+        s = self.state.session
+        if s is None:
+            return 0
+        fills: list[GapFill] = []
         for o in outcomes:
             if not isinstance(o, GapFill) or o.gap not in s.entries or req.shown.get(o.gap) is o:
                 continue
@@ -80,8 +108,8 @@ class FillFlow:
             ids=req.prepared,
             keep_previous={f.gap for f in fills if f.gap in req.shown},
         )
-        wrapped = SessionCommand(s, cmd, self._show_undone)
-        self.undo_stack.push(wrapped)
+        wrapped = SessionCommand(s, cmd, self.win.review.show_undone)
+        self.win.undo_stack.push(wrapped)
         req.pushed.append(wrapped)
         for f in fills:
             req.shown[f.gap] = f
@@ -89,15 +117,16 @@ class FillFlow:
             req.first_shown = time.perf_counter() - req.started
         return n
 
-    def _fill_partial(self, req, outcomes, settled) -> None:
-        if self.session is None or req.session is not self.session:
+    def partial(self, req: FillRequest, outcomes: list[FillOutcome], settled: list[Gap]) -> None:
+        if self.state.session is None or req.session is not self.state.session:
             return
         self._take_in(req, outcomes)
         req.refining -= set(settled)
         self._show_refining()
 
-    def _fill_finished(self, req, outcomes) -> None:
-        if self.session is None or req.session is not self.session:
+    def finished(self, req: FillRequest, outcomes: list[FillOutcome]) -> None:
+        session = self.state.session
+        if session is None or req.session is not session:
             return  # the take was closed or replaced while the fill ran
         self._take_in(req, outcomes)
         req.refining = set()
@@ -105,61 +134,64 @@ class FillFlow:
         fills = [o for o in outcomes if isinstance(o, GapFill)]
         failed = [o for o in outcomes if isinstance(o, Unfillable)]
         if failed:
-            self.session.note_unfillable(failed)
+            session.note_unfillable(failed)
         secs = time.perf_counter() - req.started
         msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
         if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
             chosen = Counter(f.method.split(":", 1)[-1] for f in fills)
             msg += " (" + ", ".join(f"{m} {n}" for m, n in chosen.most_common()) + ")"
-        self.statusBar().showMessage(msg, 8000)
+        self.say(msg, 8000)
         if failed and not fills:
             reasons = "\n".join(
-                f"- {self.session.label(u.gap)} {self.session.frames_text(u.gap)}: {u.reason}" for u in failed[:12]
+                f"- {session.label(u.gap)} {session.frames_text(u.gap)}: {u.reason}" for u in failed[:12]
             )
             dialogs.message(
-                self, "warning", "Nothing filled", f"The {req.options.method} fill left every gap unfilled:\n{reasons}"
+                self.win,
+                "warning",
+                "Nothing filled",
+                f"The {req.options.method} fill left every gap unfilled:\n{reasons}",
             )
-        self.fill_done.emit(outcomes)
+        self.win.fill_done.emit(outcomes)
 
-    def _fill_failed(self, req, message: str) -> None:
+    def failed(self, req: FillRequest, message: str) -> None:
         log.error("%s fill of %d gaps failed: %s", req.options.method, len(req.gaps), message)
-        if self.session is not None and req.session is self.session:
+        if self.state.session is not None and req.session is self.state.session:
             self._take_back(req)
         dialogs.message(
-            self,
+            self.win,
             "error",
             "Fill failed",
             f"The {req.options.method} fill of {len(req.gaps)} gap(s) failed:\n\n{message}",
         )
-        self.fill_done.emit([])
+        self.win.fill_done.emit([])
 
-    def _fill_cancelled(self, req) -> None:
+    def cancelled(self, req: FillRequest) -> None:
         if req.cancel_asked is not None:
-            self.last_cancel_s = time.perf_counter() - req.cancel_asked
+            self.state.last_cancel_s = time.perf_counter() - req.cancel_asked
         taken = 0
-        if self.session is not None and req.session is self.session:
+        if self.state.session is not None and req.session is self.state.session:
             taken = self._take_back(req)
         self._show_refining()
         extra = f"; the {taken} candidate(s) it had shown were taken back" if taken else ""
-        self.statusBar().showMessage(f"fill cancelled{extra}", 6000)
-        self.fill_cancelled.emit(req)
+        self.say(f"fill cancelled{extra}", 6000)
+        self.win.fill_cancelled.emit(req)
 
-    def _take_back(self, req) -> int:
+    def _take_back(self, req: FillRequest) -> int:
         """Undo what a cancelled or failed request had put into the session.
 
         When its steps are the newest on the undo stack they are undone and dropped, so
         session and history are as before it ran; otherwise (the technician worked on
         meanwhile) one undoable step puts back the gaps that still hold its candidates."""
-        if not req.pushed:
+        s = self.state.session
+        if not req.pushed or s is None:
             return 0
-        stack, n = self.undo_stack, len(req.pushed)
+        stack, n = self.win.undo_stack, len(req.pushed)
         top = [stack.command(i) for i in range(stack.index() - n, stack.index())] if stack.index() >= n else []
         taken = sum(len(c.cmd.fills) for c in req.pushed)
         if top == req.pushed and stack.index() == stack.count():
             stack.setIndex(stack.index() - n)
             _drop_redo(stack)
         else:
-            s = self.session
             mine = {
                 g: req.before[g]
                 for g, f in req.shown.items()
@@ -167,7 +199,7 @@ class FillFlow:
             }
             if not mine:
                 return 0
-            self.undo_stack.push(SessionCommand(s, TakeBack(s, mine), self._show_undone))
+            stack.push(SessionCommand(s, TakeBack(s, mine), self.win.review.show_undone))
             taken = len(mine)
         req.pushed = []
         return taken
@@ -175,20 +207,18 @@ class FillFlow:
     def cancel_work(self) -> None:
         """The Cancel button: says so at once; running fills and a prior database build stop."""
         now = time.perf_counter()
-        if self.fills.busy:
-            self.fill_panel.show_cancelling()
-        for _job, req in self.fills.running.values():
+        fills = self.win.fills
+        if fills.busy:
+            self.win.fill_panel.show_cancelling()
+        for _job, req in fills.running.values():
             if req.cancel_asked is None:
                 req.cancel_asked = now
-        self.fills.cancel_all()
-        build = getattr(self, "_prior_build", None)
-        if build is not None:
-            build.cancel()
+        fills.cancel_all()
+        self.win.priors.cancel_build()
 
 
-def _drop_redo(stack) -> None:
+def _drop_redo(stack: QtGui.QUndoStack) -> None:
     """Forget the undone steps above the stack's index (a cancelled fill's), as if never done."""
-    from PySide6 import QtGui
 
     class _Nothing(QtGui.QUndoCommand):
         def redo(self) -> None:

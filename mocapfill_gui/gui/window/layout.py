@@ -1,4 +1,4 @@
-"""The window's layout (a main-window mixin): a first start sized to the screen, a right-hand
+"""The window's layout: a first start sized to the screen, a right-hand
 column whose Fill panel scrolls rather than squeezing the gap table, and docks that give
 extra height to the table when the window grows again (no empty band between them).
 
@@ -11,6 +11,7 @@ from __future__ import annotations
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.gui.table import columns as table_columns
+from mocapfill_gui.gui.window.part import Part
 
 FIRST_SIZE = (1500, 920)
 MIN_TABLE_ROWS = 8
@@ -27,14 +28,13 @@ class FillDockArea(QtWidgets.QScrollArea):
     """Scrolls the candidate box and the fill panel when the window is short; never taller
     than they need, so a window growing again gives its height to the gap table."""
 
-    def eventFilter(self, obj, ev) -> bool:
-        if obj is self.widget() and ev.type() == QtCore.QEvent.LayoutRequest:
-            self.updateGeometry()
-            self.content_changed()
-        return False
+    content_changed = QtCore.Signal()  # the content's height changed (the dock may fit it again)
 
-    def content_changed(self) -> None:
-        """Replaced by the window: the content's height changed (the dock may fit it again)."""
+    def eventFilter(self, obj: QtCore.QObject, ev: QtCore.QEvent) -> bool:
+        if obj is self.widget() and ev.type() == QtCore.QEvent.Type.LayoutRequest:
+            self.updateGeometry()
+            self.content_changed.emit()
+        return False
 
     def sizeHint(self) -> QtCore.QSize:
         inner = self.widget().sizeHint() if self.widget() is not None else QtCore.QSize(300, 300)
@@ -47,102 +47,113 @@ class FillDockArea(QtWidgets.QScrollArea):
         return QtCore.QSize(inner + self.verticalScrollBar().sizeHint().width() + 2, 120)
 
 
-class WindowLayout:
-    def fill_dock_widget(self) -> QtWidgets.QWidget:
+class WindowLayout(Part):
+    def __init__(self, win) -> None:
+        super().__init__(win)
+        self.restored = False  # the window's docks came from the saved settings
+        self.split_touched = False  # the technician moved the timeline's divider (or it was restored)
+        self.bottom_touched = False  # the same for the divider between the 3-D view and the curves
+
+    def fill_dock_area(self) -> FillDockArea:
+        """The candidate box over the fill panel, scrolling when the window is short."""
+        win = self.win
         inner = QtWidgets.QWidget()
         lay = QtWidgets.QVBoxLayout(inner)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(2)
-        lay.addWidget(self.candidate_box)
+        lay.addWidget(win.candidate_box)
         # the box keeps the height its lines need; the panel below takes what is left
-        self.candidate_box.setSizePolicy(QtWidgets.QSizePolicy.Preferred, QtWidgets.QSizePolicy.Minimum)
-        lay.addWidget(self.fill_panel)
+        policy = QtWidgets.QSizePolicy.Policy
+        win.candidate_box.setSizePolicy(policy.Preferred, policy.Minimum)
+        lay.addWidget(win.fill_panel)
         area = FillDockArea()
         area.setWidget(inner)
         inner.installEventFilter(area)
-        area.content_changed = lambda: QtCore.QTimer.singleShot(0, self.fit_right_column)
+        area.content_changed.connect(lambda: QtCore.QTimer.singleShot(0, self.fit_right_column))
         area.setWidgetResizable(True)
-        area.setFrameShape(QtWidgets.QFrame.NoFrame)
-        area.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
+        area.setFrameShape(QtWidgets.QFrame.Shape.NoFrame)
+        area.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         # as tall as its content and no taller: extra height goes to the gap table
-        area.setSizePolicy(QtWidgets.QSizePolicy.Preferred, QtWidgets.QSizePolicy.Maximum)
-        self.fill_area = area
-        self.table.setMinimumHeight(self._table_min_height())
+        area.setSizePolicy(policy.Preferred, policy.Maximum)
+        win.table.setMinimumHeight(self._table_min_height())
         return area
 
     def _table_min_height(self) -> int:
         """Room for ``MIN_TABLE_ROWS`` rows besides the filter row, the header, a horizontal
         scroll bar and the decision buttons."""
-        t = self.table
+        t = self.win.table
         row = max(t.view.fontMetrics().height() + 6, t.view.sizeHintForRow(0))  # a tree row: the font and margins
         rows = row * MIN_TABLE_ROWS
         header = t.view.header().sizeHint().height()
-        bar = t.view.style().pixelMetric(QtWidgets.QStyle.PM_ScrollBarExtent)
+        bar = t.view.style().pixelMetric(QtWidgets.QStyle.PixelMetric.PM_ScrollBarExtent)
         return rows + header + bar + t.filter.sizeHint().height() + t.accept_btn.sizeHint().height() + 24
 
     def arrange_table(self) -> None:
-        table_columns.arrange(self.table.view, self.settings)
+        table_columns.arrange(self.win.table.view, self.win.settings)
 
     def fit_table(self) -> None:
         """Column widths from the font; a first start makes the dock wide enough for them."""
-        labels = self.session.labels if self.session is not None else []
-        need = table_columns.fit(self.table.view, labels)
-        if not getattr(self, "_layout_restored", False):
-            share = NARROW_SHARE if self.width() < NARROW else RIGHT_DOCK_SHARE
-            width = int(min(max(need, 470), share * self.width()))
-            self.resizeDocks([self.table_dock], [width], QtCore.Qt.Horizontal)
+        win, session = self.win, self.state.session
+        labels = session.labels if session is not None else []
+        need = table_columns.fit(win.table.view, labels)
+        if not self.restored:
+            share = NARROW_SHARE if win.width() < NARROW else RIGHT_DOCK_SHARE
+            width = int(min(max(need, 470), share * win.width()))
+            win.resizeDocks([win.table_dock], [width], QtCore.Qt.Orientation.Horizontal)
 
     def fit_right_column(self) -> None:
         """The Fill dock as tall as its content where the window has room, the gap table the
         rest (and at least ``MIN_TABLE_ROWS`` rows): growing the window again gives the height
         back to the table, never to an empty band under the fill panel."""
-        fill, table = self.fill_dock, self.table_dock
+        win = self.win
+        fill, table = win.fill_dock, win.table_dock
         if fill.isFloating() or table.isFloating() or not (fill.isVisible() and table.isVisible()):
             return
-        if self.tabifiedDockWidgets(fill) or self.dockWidgetArea(fill) != self.dockWidgetArea(table):
+        if win.tabifiedDockWidgets(fill) or win.dockWidgetArea(fill) != win.dockWidgetArea(table):
             return
         if abs(fill.x() - table.x()) > 2:  # side by side, not stacked: nothing to share
             return
         total = fill.height() + table.height()
-        chrome = fill.height() - self.fill_area.height()  # the dock's title bar
-        want = min(self.fill_area.sizeHint().height() + chrome, total - self.table.minimumHeight() - chrome)
+        chrome = fill.height() - win.fill_area.height()  # the dock's title bar
+        want = min(win.fill_area.sizeHint().height() + chrome, total - win.table.minimumHeight() - chrome)
         want = max(want, 120 + chrome)
         if abs(fill.height() - want) > 2:
-            self.resizeDocks([fill, table], [want, total - want], QtCore.Qt.Vertical)
+            win.resizeDocks([fill, table], [want, total - want], QtCore.Qt.Orientation.Vertical)
 
     def fit_timeline(self) -> None:
         """Until the technician moves the divider (or a saved layout says where it goes), the
         timeline gets the height that labels every marker row, within TIMELINE_SHARE of the
         central area; the 3-D view and the curves get the rest, and at least BOTTOM_MIN_PX in a
         short window (a laptop's 700 px), where the timeline scrolls its rows instead."""
-        if getattr(self, "_split_touched", False) or self.take is None:
+        win = self.win
+        if self.split_touched or self.state.take is None:
             return
-        tl = self.timeline
+        tl = win.timeline
         vb = tl.getPlotItem().getViewBox()
-        total = sum(self.split.sizes())
+        total = sum(win.split.sizes())
         if total < 200 or vb.height() < 20:
             return
         chrome = tl.height() - vb.height()
         want = len(tl.row_labels) * tl.row_min_px + chrome + 4
         want = min(max(want, TIMELINE_SHARE[0] * total), TIMELINE_SHARE[1] * total)
         want = int(max(min(want, total - BOTTOM_MIN_PX), TIMELINE_MIN_SHARE * total))
-        if abs(self.split.sizes()[0] - want) > 2:
-            self.split.setSizes([want, total - want])
+        if abs(win.split.sizes()[0] - want) > 2:
+            win.split.setSizes([want, total - want])
             QtCore.QTimer.singleShot(0, self._refit_rows)  # the rows the taller view has room for
 
     def _refit_rows(self) -> None:
-        self.timeline.show_rows_that_fit()
-        if self.selected is not None:  # and the gap under review stays in view
-            self.timeline.show_gap(self.selected)
+        self.win.timeline.show_rows_that_fit()
+        if self.state.selected is not None:  # and the gap under review stays in view
+            self.win.timeline.show_gap(self.state.selected)
 
-    def _split_moved(self, *_) -> None:
-        self._split_touched = True
+    def split_moved(self, *_: object) -> None:
+        self.split_touched = True
 
-    def resizeEvent(self, ev) -> None:
-        super().resizeEvent(ev)
-        QtCore.QTimer.singleShot(0, self._fit_all)  # once the docks have their new sizes
+    def fit_later(self) -> None:
+        """Fit everything once the docks have their new sizes (after a resize or a show)."""
+        QtCore.QTimer.singleShot(0, self.fit_all)
 
-    def _fit_all(self) -> None:
+    def fit_all(self) -> None:
         self.fit_right_column()
         self.fit_timeline()
         self.fit_bottom()
@@ -150,30 +161,28 @@ class WindowLayout:
     def fit_bottom(self) -> None:
         """Until the technician moves it, the divider between the 3-D view and the curves at
         BOTTOM_SHARE: the curves keep room for their axes in a narrow window."""
-        if getattr(self, "_bottom_touched", False):
+        bottom = self.win.bottom
+        if self.bottom_touched:
             return
-        total = sum(self.bottom.sizes())
+        total = sum(bottom.sizes())
         if total > 200:
             want = int(BOTTOM_SHARE * total)
-            if abs(self.bottom.sizes()[0] - want) > 2:
-                self.bottom.setSizes([want, total - want])
+            if abs(bottom.sizes()[0] - want) > 2:
+                bottom.setSizes([want, total - want])
 
-    def _bottom_moved(self, *_) -> None:
-        self._bottom_touched = True
-
-    def showEvent(self, ev) -> None:
-        super().showEvent(ev)
-        QtCore.QTimer.singleShot(0, self._fit_all)
+    def bottom_moved(self, *_: object) -> None:
+        self.bottom_touched = True
 
     def first_start_layout(self) -> None:
         """No saved layout: a window that fits the screen, the right column wide enough for the
         table, the fill panel as tall as it needs and the rest for the gap table (used most)."""
-        screen = self.screen().availableGeometry() if self.screen() is not None else None
+        win = self.win
+        screen = win.screen().availableGeometry() if win.screen() is not None else None
         w, h = FIRST_SIZE
         if screen is not None and screen.width() > 200:
             w, h = min(w, screen.width()), min(h, screen.height())
-        self.resize(w, h)
-        self.resizeDocks([self.fill_dock], [470], QtCore.Qt.Horizontal)
-        self.resizeDocks(
-            [self.fill_dock, self.table_dock], [self.fill_area.sizeHint().height(), 900], QtCore.Qt.Vertical
+        win.resize(w, h)
+        win.resizeDocks([win.fill_dock], [470], QtCore.Qt.Orientation.Horizontal)
+        win.resizeDocks(
+            [win.fill_dock, win.table_dock], [win.fill_area.sizeHint().height(), 900], QtCore.Qt.Orientation.Vertical
         )

@@ -1,22 +1,53 @@
-"""Menus, toolbar and keyboard shortcuts of the main window."""
+"""Menus, toolbar and keyboard shortcuts of the main window; ``Actions`` holds the ones other
+parts read or test (the checkable toggles, undo and redo, the recent files menu)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from functools import partial
+from typing import TYPE_CHECKING
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.table import quality_light
 
+if TYPE_CHECKING:
+    from mocapfill_gui.gui.window.main_window import MainWindow
+
 SPEEDS = ["0.1x", "0.25x", "0.5x", "1x", "2x", "4x"]
+NEIGHBOUR_MODES = (("overlay", "&Overlaid"), ("side", "&Side by side"), ("off", "&Hidden"))
 
 
-def _action(win, menu, text: str, slot, shortcut=None, checkable: bool = False) -> QtGui.QAction:
+@dataclass
+class Actions:
+    recent_menu: QtWidgets.QMenu
+    export: QtGui.QAction
+    export_trc: QtGui.QAction
+    export_csv: QtGui.QAction
+    undo: QtGui.QAction
+    redo: QtGui.QAction
+    play: QtGui.QAction
+    loop: QtGui.QAction
+    follow: QtGui.QAction
+    tests: QtGui.QAction
+    neighbours: dict[str, QtGui.QAction]
+    speed_box: QtWidgets.QComboBox
+
+
+def _action(
+    win: MainWindow,
+    menu: QtWidgets.QMenu | None,
+    text: str,
+    slot: Callable,
+    shortcut: str | QtGui.QKeySequence.StandardKey | None = None,
+    checkable: bool = False,
+) -> QtGui.QAction:
     a = QtGui.QAction(text, win)
     if shortcut is not None:
         a.setShortcut(QtGui.QKeySequence(shortcut))
-        a.setShortcutContext(QtCore.Qt.WindowShortcut)
+        a.setShortcutContext(QtCore.Qt.ShortcutContext.WindowShortcut)
     a.setCheckable(checkable)
     (a.toggled if checkable else a.triggered).connect(slot)
     if menu is not None:
@@ -25,24 +56,25 @@ def _action(win, menu, text: str, slot, shortcut=None, checkable: bool = False) 
     return a
 
 
-def build_menus(win) -> None:
+def build_menus(win: MainWindow) -> Actions:
+    files, exports, priors, review, fill = win.files, win.exports, win.priors, win.review, win.fill_flow
     mb = win.menuBar()
     f = mb.addMenu("&File")
-    _action(win, f, "&Open C3D…", win.open_take_dialog, QtGui.QKeySequence.Open)
-    win.recent_menu = f.addMenu("Open &recent")
-    _action(win, f, "Open &demo (synthetic)", win.open_demo)
+    _action(win, f, "&Open C3D…", files.open_take_dialog, QtGui.QKeySequence.StandardKey.Open)
+    recent_menu = f.addMenu("Open &recent")
+    _action(win, f, "Open &demo (synthetic)", files.open_demo)
     f.addSeparator()
-    _action(win, f, "Open &prior database…", win.open_prior_dialog)
-    _action(win, f, "&Build prior database…", win.build_prior_dialog)
-    _action(win, f, "&Label map…", win.edit_label_map)
+    _action(win, f, "Open &prior database…", priors.open_prior_dialog)
+    _action(win, f, "&Build prior database…", priors.build_prior_dialog)
+    _action(win, f, "&Label map…", priors.edit_label_map)
     f.addSeparator()
-    win.export_action = _action(win, f, "&Export cleaned C3D…", win.export_dialog, "Ctrl+E")
+    export = _action(win, f, "&Export cleaned C3D…", exports.export_dialog, "Ctrl+E")
     export_as = f.addMenu("Export &as")
-    export_as.addAction(win.export_action)
-    win.export_trc_action = _action(win, export_as, "&TRC for OpenSim…", partial(win.export_text_dialog, "trc"))
-    win.export_csv_action = _action(win, export_as, "&CSV…", partial(win.export_text_dialog, "csv"))
+    export_as.addAction(export)
+    export_trc = _action(win, export_as, "&TRC for OpenSim…", partial(exports.export_text_dialog, "trc"))
+    export_csv = _action(win, export_as, "&CSV…", partial(exports.export_text_dialog, "csv"))
     f.addSeparator()
-    _action(win, f, "&Quit", win.close, QtGui.QKeySequence.Quit)
+    _action(win, f, "&Quit", win.close, QtGui.QKeySequence.StandardKey.Quit)
 
     e = mb.addMenu("&Edit")
     undo = win.undo_stack.createUndoAction(win, "&Undo")
@@ -52,39 +84,38 @@ def build_menus(win) -> None:
     for a in (undo, redo):
         e.addAction(a)
         win.addAction(a)
-    win.undo_action, win.redo_action = undo, redo
     e.addSeparator()
-    _action(win, e, "&Accept fill (whole group)", win.accept, "A")
-    _action(win, e, "&Reject fill (whole group)", win.reject, "R")
-    _action(win, e, "&Fill selected (whole group)", win.fill_selected, "F")
+    _action(win, e, "&Accept fill (whole group)", review.accept, "A")
+    _action(win, e, "&Reject fill (whole group)", review.reject, "R")
+    _action(win, e, "&Fill selected (whole group)", fill.fill_selected, "F")
     e.addSeparator()
-    _action(win, e, "Accept this gap only", win.accept_one, "Shift+A")
-    _action(win, e, "Reject this gap only", win.reject_one, "Shift+R")
-    _action(win, e, "Fill this gap only", win.fill_one, "Shift+F")
+    _action(win, e, "Accept this gap only", review.accept_one, "Shift+A")
+    _action(win, e, "Reject this gap only", review.reject_one, "Shift+R")
+    _action(win, e, "Fill this gap only", fill.fill_one, "Shift+F")
     e.addSeparator()
-    _action(win, e, "Fill all &pending", win.fill_pending)
-    _action(win, e, "Switch to the other candidate (A/B)", win.switch_candidate, "B")
+    _action(win, e, "Fill all &pending", fill.fill_pending)
+    _action(win, e, "Switch to the other candidate (A/B)", win.tools.switch_candidate, "B")
     e.addSeparator()
-    _action(win, e, "&Next gap", partial(win.step_gap, 1), "N")
-    _action(win, e, "&Previous gap", partial(win.step_gap, -1), "P")
+    _action(win, e, "&Next gap", partial(review.step_gap, 1), "N")
+    _action(win, e, "&Previous gap", partial(review.step_gap, -1), "P")
 
     v = mb.addMenu("&View")
-    win.play_action = _action(win, v, "&Play / pause", win.playback.toggle, "Space")
+    play = _action(win, v, "&Play / pause", win.playback.toggle, "Space")
     _action(win, v, "Step &back", partial(win.playback.step, -1), "Left")
     _action(win, v, "Step &forward", partial(win.playback.step, 1), "Right")
-    win.loop_action = _action(win, v, "&Loop over selected gap", lambda on: win._set_loop(), "L", checkable=True)
-    win.follow_action = _action(win, v, "F&ollow the actor", _follow(win), checkable=True)
-    win.tests_action = _action(win, v, "Local &tests on the curves", win.show_local_tests, "T", checkable=True)
-    win.tests_action.setIconText("local tests")
+    loop = _action(win, v, "&Loop over selected gap", lambda on: review.set_loop(), "L", checkable=True)
+    follow = _action(win, v, "F&ollow the actor", partial(_follow, win), checkable=True)
+    tests = _action(win, v, "Local &tests on the curves", win.tools.show_local_tests, "T", checkable=True)
+    tests.setIconText("local tests")
     n = v.addMenu("&Neighbour poses")
     group = QtGui.QActionGroup(win)
-    win.neighbour_actions = {}
-    for i, (mode, text) in enumerate((("overlay", "&Overlaid"), ("side", "&Side by side"), ("off", "&Hidden"))):
+    neighbours: dict[str, QtGui.QAction] = {}
+    for i, (mode, text) in enumerate(NEIGHBOUR_MODES):
         a = _action(win, n, text, partial(_neighbours, win, mode), f"Ctrl+{i + 1}", checkable=True)
         a.setChecked(mode == "overlay")
         group.addAction(a)
-        win.neighbour_actions[mode] = a
-    win.view3d_panel.mode_changed.connect(lambda mode: win.neighbour_actions[mode].setChecked(True))
+        neighbours[mode] = a
+    win.view3d_panel.mode_changed.connect(lambda mode: neighbours[mode].setChecked(True))
     thresholds = partial(quality_light.edit_thresholds, win, win.quality_light, win.settings)
     _action(win, v, "&Quality light thresholds…", lambda: thresholds())
     v.addSeparator()
@@ -102,47 +133,48 @@ def build_menus(win) -> None:
     _action(win, h, "Show the first-use &hint", lambda: win.hint.offer(win.settings, again=True))
     _action(win, h, "&About", lambda: dialogs.message(win, "info", "About mocapfill", _about()))
 
-    _toolbar(win)
+    speed_box = _toolbar(win, (loop, follow, tests))
+    return Actions(
+        recent_menu, export, export_trc, export_csv, undo, redo, play, loop, follow, tests, neighbours, speed_box
+    )
 
 
-def _neighbours(win, mode: str, on: bool) -> None:
+def _neighbours(win: MainWindow, mode: str, on: bool) -> None:
     if on:
         win.view3d_panel.set_mode(mode)
 
 
-def _follow(win):
-    def set_follow(on: bool) -> None:
-        win.view3d.follow = on
-        win.view3d.redraw()
-
-    return set_follow
+def _follow(win: MainWindow, on: bool) -> None:
+    win.view3d.follow = on
+    win.view3d.redraw()
 
 
-def _toolbar(win) -> None:
+def _toolbar(win: MainWindow, toggles: tuple[QtGui.QAction, ...]) -> QtWidgets.QComboBox:
     tb = QtWidgets.QToolBar("Playback", win)
     tb.setObjectName("toolbar_playback")
-    win.addToolBar(QtCore.Qt.TopToolBarArea, tb)
-    style = win.style()
+    win.addToolBar(QtCore.Qt.ToolBarArea.TopToolBarArea, tb)
+    style, icons = win.style(), QtWidgets.QStyle.StandardPixmap
+    review = win.review
     for icon, tip, slot in (
-        (QtWidgets.QStyle.SP_MediaSkipBackward, "previous gap (P)", partial(win.step_gap, -1)),
-        (QtWidgets.QStyle.SP_MediaSeekBackward, "step back (Left)", partial(win.playback.step, -1)),
-        (QtWidgets.QStyle.SP_MediaPlay, "play / pause (Space)", win.playback.toggle),
-        (QtWidgets.QStyle.SP_MediaSeekForward, "step forward (Right)", partial(win.playback.step, 1)),
-        (QtWidgets.QStyle.SP_MediaSkipForward, "next gap (N)", partial(win.step_gap, 1)),
+        (icons.SP_MediaSkipBackward, "previous gap (P)", partial(review.step_gap, -1)),
+        (icons.SP_MediaSeekBackward, "step back (Left)", partial(win.playback.step, -1)),
+        (icons.SP_MediaPlay, "play / pause (Space)", win.playback.toggle),
+        (icons.SP_MediaSeekForward, "step forward (Right)", partial(win.playback.step, 1)),
+        (icons.SP_MediaSkipForward, "next gap (N)", partial(review.step_gap, 1)),
     ):
         a = tb.addAction(style.standardIcon(icon), tip)
         a.triggered.connect(slot)
-    win.speed_box = QtWidgets.QComboBox()
-    win.speed_box.addItems(SPEEDS)
-    win.speed_box.setCurrentText("1x")
-    win.speed_box.setToolTip("playback speed")
-    win.speed_box.currentTextChanged.connect(lambda t: win.playback.set_speed(float(t.rstrip("x"))))
+    speed_box = QtWidgets.QComboBox()
+    speed_box.addItems(SPEEDS)
+    speed_box.setCurrentText("1x")
+    speed_box.setToolTip("playback speed")
+    speed_box.currentTextChanged.connect(lambda t: win.playback.set_speed(float(t.rstrip("x"))))
     tb.addWidget(QtWidgets.QLabel(" speed "))
-    tb.addWidget(win.speed_box)
+    tb.addWidget(speed_box)
     tb.addSeparator()
-    tb.addAction(win.loop_action)
-    tb.addAction(win.follow_action)
-    tb.addAction(win.tests_action)
+    for a in toggles:
+        tb.addAction(a)
+    return speed_box
 
 
 def _about() -> str:

@@ -1,4 +1,4 @@
-"""Choosing, checking, building and remembering the prior (a main-window mixin).
+"""Choosing, checking, building and remembering the prior.
 
 A prior that cannot serve the open take is one line in the status bar and the fill panel,
 never a dialog. Priors are remembered per marker set (``prior_memory``) and, once chosen
@@ -9,38 +9,53 @@ prior built from its folder.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine.api import FillOptions
 from mocapfill_gui.engine.label_map import relabel
-from mocapfill_gui.engine.prior.database import MarkerSetMismatch, PriorError, usable_labels
+from mocapfill_gui.engine.prior.database import MarkerSetMismatch, PriorDatabase, PriorError, usable_labels
 from mocapfill_gui.engine.prior.resolve import resolve_prior
 from mocapfill_gui.engine.subjects import split_by_subject
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.window.part import Part
 from mocapfill_gui.gui.window.prior_memory import PriorMemory
-from mocapfill_gui.gui.workers import BackgroundCall
+from mocapfill_gui.gui.window.state import LabelMap
+from mocapfill_gui.gui.workers import BackgroundCall, CallSlot
 
 C3D_FILTER = "C3D files (*.c3d *.C3D);;All files (*)"
 DB_FOLDER, C3D_TAKES, OWN_ONLY = "Database folder…", "C3D takes…", "Own take only"
 
 
-class PriorChoice:
-    # -- prior -------------------------------------------------------------------------
+def as_label_map(pairs: Iterable[Sequence[str]]) -> LabelMap:
+    return tuple((str(a), str(b)) for a, b in pairs)
+
+
+class PriorChoice(Part):
+    def __init__(self, win) -> None:
+        super().__init__(win)
+        self.check = CallSlot()  # reading the prior chosen last: a newer check supersedes it
+        self.build = CallSlot()  # building a prior database
+
+    @property
+    def memory(self) -> PriorMemory:
+        return PriorMemory(self.win.settings)
+
     def remembered_prior(self) -> list[str] | None:
         """The prior chosen in an earlier session, if its files are still there."""
-        v = self.settings.value("prior/last", [])
-        paths = [v] if isinstance(v, str) else list(v or [])
-        paths = [p for p in paths if p and Path(p).exists()]
+        paths = [p for p in self.win.settings.get(keys.LAST_PRIOR) if Path(p).exists()]
         return paths or None
 
     def take_marker_labels(self) -> list[str]:
         """The open take's labelled markers, as a database matches them (through the label map)."""
-        if self.take is None:
+        if self.state.take is None:
             return []
-        ctx = relabel(self.fill_context(), self.label_map)
+        ctx = relabel(self.state.fill_context(), self.state.prior.label_map)
         return usable_labels(ctx.positions, ctx.labels)
 
-    def _prior_for_take(self, take) -> None:
+    def for_take(self, take: Take) -> None:
         """Which prior serves the take just opened, first that applies:
 
         1. a ``--prior`` given on the command line (for every take of this session), which is
@@ -49,144 +64,158 @@ class PriorChoice:
         3. the prior remembered for the take's marker set (``prior_memory``);
         4. none: the fill panel says so, and offers to build one from the take's folder.
         """
-        memory = PriorMemory(self.settings)
+        prior, session, panel = self.state.prior, self.state.session, self.win.fill_panel
+        memory = self.memory
         labels = usable_labels(take.positions, list(take.canonical))
-        if getattr(self, "prior_pinned", False) and self.prior:  # given on the command line
-            self._record_prior_with_take()
+        if prior.pinned and prior.paths:  # given on the command line
+            self._record_with_take()
             return
-        chosen = self.session.prior_choice if self.session is not None else None
+        chosen = session.prior_choice if session is not None else None
         gone = ""
         if chosen is not None:
             paths = list(chosen["paths"])
             missing = [p for p in paths if not Path(p).exists()]
             if not missing:
-                self.label_map = tuple(tuple(p) for p in chosen.get("label_map") or [])
+                prior.label_map = as_label_map(chosen.get("label_map") or [])
                 self.set_prior(paths or None, check=False, remember=False)
                 if not paths:
-                    self.fill_panel.set_prior_note("the take's own frames only, as chosen for this take")
+                    panel.set_prior_note("the take's own frames only, as chosen for this take")
                 return
             gone = f"the prior chosen for this take, {Path(missing[0]).name}, is not there any more"
         best = memory.best_for(labels)
         if best is not None:
-            self.label_map = tuple(tuple(p) for p in best.get("label_map") or [])
+            prior.label_map = as_label_map(best.get("label_map") or [])
             self.set_prior(best["paths"], check=False, remember=False)
             if gone:
-                self._say_prior(f"{gone}; using {Path(best['paths'][0]).name}, remembered for this marker set")
+                self._say(f"{gone}; using {Path(best['paths'][0]).name}, remembered for this marker set")
             return
         if gone:
-            if self.prior:
+            if prior.paths:
                 self.set_prior(None, check=False, remember=False)
-            self._offer_prior_from_folder(f"{gone}; fills use the take's own frames")
-            self.statusBar().showMessage(gone, 15000)
+            self._offer_from_folder(f"{gone}; fills use the take's own frames")
+            self.say(gone, 15000)
             return
-        if self.prior and memory.entry(self.prior) is None:
+        if prior.paths and memory.entry(prior.paths) is None:
             return  # a prior whose marker set is not known yet: the check says whether it serves
         known = memory.entries()
-        recent = memory.entry(self.prior) if self.prior else (known[0] if known else None)
-        if self.prior:
+        recent = memory.entry(prior.paths) if prior.paths else (known[0] if known else None)
+        if prior.paths:
             self.set_prior(None, check=False, remember=False)
         if recent is not None:  # say why the prior in use does not come along
-            self._prior_unusable(recent["paths"], PriorMemory.mismatch_text(recent, labels))
+            self._unusable(recent["paths"], PriorMemory.mismatch_text(recent, labels))
         else:
-            self._offer_prior_from_folder("no prior database for this marker set yet; fills use the take's own frames")
+            self._offer_from_folder("no prior database for this marker set yet; fills use the take's own frames")
 
-    def _say_prior(self, line: str) -> None:
-        self.statusBar().showMessage(line, 15000)
-        self.fill_panel.set_prior_note(line)
+    def _say(self, line: str) -> None:
+        self.say(line, 15000)
+        self.win.fill_panel.set_prior_note(line)
 
-    def _record_prior_with_take(self) -> None:
+    def _record_with_take(self) -> None:
         """Keep the prior in use with the open take's review ([] when it is the take's own frames)."""
-        if self.session is None or self.demo or getattr(self, "_prior_is_demo", False) or self.read_only:
+        st = self.state
+        if st.session is None or st.demo or st.prior.is_demo or st.read_only:
             return
-        self.session.set_prior_choice(list(self.prior or []), self.label_map)
+        st.session.set_prior_choice(list(st.prior.paths or []), st.prior.label_map)
 
-    def _prior_unusable(self, paths: list[str], why: str) -> None:
+    def _unusable(self, paths: list[str], why: str) -> None:
         name = ", ".join(Path(p).name for p in paths[:2])
         line = f"prior {name} cannot serve this take: {why}"
-        self.statusBar().showMessage(line, 15000)
-        self._offer_prior_from_folder(line)
+        self.say(line, 15000)
+        self._offer_from_folder(line)
 
     def _folder_takes(self) -> list[Path]:
-        if self.take is None:
+        take = self.state.take
+        if take is None:
             return []
-        here = self.take.path.resolve()
-        found = sorted(q for q in self.take.path.parent.glob("*") if q.suffix.lower() == ".c3d" and q.is_file())
+        here = take.path.resolve()
+        found = sorted(q for q in take.path.parent.glob("*") if q.suffix.lower() == ".c3d" and q.is_file())
         return [q for q in found if q.resolve() != here]
 
-    def _offer_prior_from_folder(self, line: str) -> None:
+    def _offer_from_folder(self, line: str) -> None:
         n = len(self._folder_takes())
         offer = f"Build a prior from this take's folder ({n} takes)…" if n else ""
-        self.fill_panel.set_prior_note(line, offer)
+        self.win.fill_panel.set_prior_note(line, offer)
 
     def build_prior_here(self) -> BackgroundCall | None:
         """Build a prior database from the other takes in the open take's folder."""
         sources = [str(q) for q in self._folder_takes()]
-        if not sources:
-            self.statusBar().showMessage("no other C3D takes in this take's folder", 6000)
+        take = self.state.take
+        if not sources or take is None:
+            self.say("no other C3D takes in this take's folder", 6000)
             return None
         from mocapfill_gui.core.paths import data_dir
         from mocapfill_gui.review.store import may_write
 
-        folder = self.take.path.parent
+        folder = take.path.parent
         base = folder if may_write(folder) else data_dir() / "priors"
         suggestion = str(base / f"{folder.name or 'takes'}_prior")
-        out = dialogs.choose_save_file(self, "Save the prior database as (a new folder)", suggestion, "")
+        out = dialogs.choose_save_file(self.win, "Save the prior database as (a new folder)", suggestion, "")
         if not out:
             return None
-        return self.build_prior(sources, out, reference=self.take.path)
+        return self.build_prior(sources, out, reference=take.path)
 
     def edit_label_map(self) -> bool:
         """The label map dialog; the map applies to the prior fill (and its check)."""
         from mocapfill_gui.gui.panels.label_map_dialog import LabelMapDialog
 
-        if self.take is None:
+        take, prior = self.state.take, self.state.prior
+        if take is None:
             return False
-        entry = PriorMemory(self.settings).entry(self.prior) if self.prior else None
-        db_labels = self._prior_labels or (entry or {}).get("labels") or []
-        dlg = LabelMapDialog(list(self.take.canonical), db_labels, self.label_map, str(self.take.path.parent), self)
+        entry = self.memory.entry(prior.paths) if prior.paths else None
+        db_labels = prior.db_labels or (entry or {}).get("labels") or []
+        folder = str(take.path.parent)
+        dlg = LabelMapDialog(list(take.canonical), db_labels, prior.label_map, folder, self.win)
         if not dialogs.run_dialog(dlg):
             return False
         self.set_label_map(dlg.pairs())
         return True
 
-    def set_label_map(self, pairs) -> None:
-        self.label_map = tuple(tuple(p) for p in pairs)
-        if self.session is not None and self.session.prior_choice is not None:
-            self._record_prior_with_take()
-        self.statusBar().showMessage(f"label map: {len(self.label_map)} labels mapped", 6000)
-        if self.prior:
-            self._check_prior(self.prior)
-        elif self._last_prior_tried:
-            self.set_prior(self._last_prior_tried)
+    def set_label_map(self, pairs: Iterable[Sequence[str]]) -> None:
+        st, prior = self.state, self.state.prior
+        prior.label_map = as_label_map(pairs)
+        if st.session is not None and st.session.prior_choice is not None:
+            self._record_with_take()
+        self.say(f"label map: {len(prior.label_map)} labels mapped", 6000)
+        if prior.paths:
+            self._check(prior.paths)
+        elif prior.last_tried:
+            self.set_prior(prior.last_tried)
 
-    def set_prior(self, prior, check: bool = True, remember: bool = True) -> None:
+    def set_prior(self, paths: Sequence[str] | None, check: bool = True, remember: bool = True) -> None:
         """``remember``: keep the choice for the next start (not for the demo's own prior,
         nor when a prior is dropped because it cannot serve one take)."""
-        self.prior = list(prior) if prior else None
-        self._prior_is_demo = False
-        if self.prior:
-            self._last_prior_tried = list(self.prior)
-            self.fill_panel.set_prior_note("")
-        if not self.prior:
-            self.fill_panel.set_prior_text("prior: take's own frames only")
+        prior, panel = self.state.prior, self.win.fill_panel
+        prior.paths = list(paths) if paths else None
+        prior.is_demo = False
+        if prior.paths:
+            prior.last_tried = list(prior.paths)
+            panel.set_prior_note("")
+            names = ", ".join(Path(p).name for p in prior.paths[:3]) + (" …" if len(prior.paths) > 3 else "")
+            panel.set_prior_text(f"prior: {names}")
         else:
-            names = ", ".join(Path(p).name for p in self.prior[:3]) + (" …" if len(self.prior) > 3 else "")
-            self.fill_panel.set_prior_text(f"prior: {names}")
+            panel.set_prior_text("prior: take's own frames only")
         if remember:
-            self.settings.setValue("prior/last", self.prior or [])
-            self._record_prior_with_take()  # chosen for this take: it comes back with it
-        if check and self.prior:
-            self._check_prior(self.prior)
+            self.win.settings.set(keys.LAST_PRIOR, prior.paths or [])
+            self._record_with_take()  # chosen for this take: it comes back with it
+        if check and prior.paths:
+            self._check(prior.paths)
 
-    def _check_prior(self, paths: list[str]) -> None:
+    def check_for_take(self) -> None:
+        """The prior in use, read against the take just opened (not the demo's own)."""
+        if self.state.prior.paths and not self.state.demo:
+            self._check(self.state.prior.paths)
+
+    def _check(self, paths: list[str]) -> None:
         """Read the prior in the background (warms the engine's cache); say so if it cannot serve this take."""
-        if self.take is None:
+        st, win = self.state, self.win
+        take = st.take
+        if take is None:
             return
-        ctx = relabel(self.fill_context(), self.label_map)
+        ctx = relabel(st.fill_context(), st.prior.label_map)
         opts = FillOptions(method="prior", self_prior=False)
-        label_map, demo = self.label_map, getattr(self, "_prior_is_demo", False)
+        label_map, demo = st.prior.label_map, st.prior.is_demo
 
-        def check(progress, cancel):
+        def check(progress, cancel) -> PriorDatabase | MarkerSetMismatch | None:
             """The database if it serves any actor of the take (each is matched on their own)."""
             answer: MarkerSetMismatch | PriorError | None = None
             for part in split_by_subject(ctx):
@@ -200,69 +229,67 @@ class PriorChoice:
                 return answer
             raise answer
 
-        call = BackgroundCall(check, self)
-        self.statusBar().showMessage("reading the prior database…")
-        self.busy.start("prior", f"Reading the prior {Path(paths[0]).name}" + (" …" if len(paths) > 1 else ""))
-        take = self.take
+        call = BackgroundCall(check, win.workers, win)
+        self.say("reading the prior database…")
+        win.busy.start("prior", f"Reading the prior {Path(paths[0]).name}" + (" …" if len(paths) > 1 else ""))
 
-        def ok(db):
-            if self._prior_check is call:
-                self.busy.stop("prior")
-            if self.take is not take or self.prior != list(paths):
+        def ok(db: PriorDatabase | MarkerSetMismatch | None) -> None:
+            win.busy.stop("prior")
+            if st.take is not take or st.prior.paths != list(paths):
                 return  # the take or the prior changed while this check ran: it answers nothing now
             if isinstance(db, MarkerSetMismatch):
-                self._prior_labels = db.db_labels
+                st.prior.db_labels = db.db_labels
                 if not demo:
-                    PriorMemory(self.settings).record(list(paths), db.db_labels, label_map)
+                    self.memory.record(list(paths), db.db_labels, label_map)
                 bad(db.problem)
                 return
-            self._prior_labels = list(db.labels)
-            if not demo:
-                PriorMemory(self.settings).record(list(paths), list(db.labels), label_map)
-            self.fill_panel.set_prior_note("")
-            self.statusBar().showMessage(f"prior ready: {len(db.chunks)} takes", 5000)
-            self.prior_checked.emit(True)
-
-        def bad(message: str):
-            if self._prior_check is call:
-                self.busy.stop("prior")
-            if self.take is not take:
+            if db is None:
                 return
-            if self.prior == list(paths):
+            st.prior.db_labels = list(db.labels)
+            if not demo:
+                self.memory.record(list(paths), list(db.labels), label_map)
+            win.fill_panel.set_prior_note("")
+            self.say(f"prior ready: {len(db.chunks)} takes", 5000)
+            win.prior_checked.emit(True)
+
+        def bad(message: str) -> None:
+            win.busy.stop("prior")
+            if st.take is not take:
+                return
+            if st.prior.paths == list(paths):
                 self.set_prior(None, check=False, remember=False)
-            self._prior_unusable(list(paths), message)
-            self.prior_checked.emit(False)
+            self._unusable(list(paths), message)
+            win.prior_checked.emit(False)
 
         call.finished.connect(ok)
         call.failed.connect(bad)
-        self._prior_check = call
-        call.start()
+        self.check.start(call)
 
     def open_prior_dialog(self) -> None:
-        folder = self.start_folder("paths/prior")
+        folder = self.win.files.start_folder(keys.PRIOR_FOLDER)
         choice = dialogs.choose(
-            self,
+            self.win,
             "Prior database",
             "Use a saved prior database (a folder with manifest.json), or C3D takes of the same marker set?",
             [DB_FOLDER, C3D_TAKES, OWN_ONLY],
         )
         if choice == DB_FOLDER:
-            path = dialogs.choose_folder(self, "Prior database folder", folder)
+            path = dialogs.choose_folder(self.win, "Prior database folder", folder)
             paths = [path] if path else []
         elif choice == C3D_TAKES:
-            paths = dialogs.choose_open_files(self, "Prior takes", folder, C3D_FILTER)
+            paths = dialogs.choose_open_files(self.win, "Prior takes", folder, C3D_FILTER)
         elif choice == OWN_ONLY:
             self.set_prior(None)
             return
         else:
             return
         if paths:
-            self.settings.setValue("paths/prior", str(Path(paths[0]).parent))
+            self.win.settings.set(keys.PRIOR_FOLDER, str(Path(paths[0]).parent))
             self.set_prior(paths)
 
     def build_prior_dialog(self) -> None:
-        folder = self.start_folder("paths/prior")
-        sources = dialogs.choose_open_files(self, "Takes for the new prior database", folder, C3D_FILTER)
+        folder = self.win.files.start_folder(keys.PRIOR_FOLDER)
+        sources = dialogs.choose_open_files(self.win, "Takes for the new prior database", folder, C3D_FILTER)
         if not sources:
             return
         from mocapfill_gui.core.paths import data_dir
@@ -270,11 +297,13 @@ class PriorChoice:
 
         here = Path(sources[0]).parent
         base = here if may_write(here) else data_dir() / "priors"
-        out = dialogs.choose_save_file(self, "Save the prior database as (a new folder)", str(base / "prior_db"), "")
+        out = dialogs.choose_save_file(
+            self.win, "Save the prior database as (a new folder)", str(base / "prior_db"), ""
+        )
         if out:
             self.build_prior(sources, out)
 
-    def build_prior(self, sources: list[str], out: str, reference=None) -> BackgroundCall:
+    def build_prior(self, sources: list[str], out: str, reference: str | Path | None = None) -> BackgroundCall:
         """``reference``: a take whose marker set the database takes (else the first source's)."""
         from mocapfill_gui.engine.prior.database import build_database, reference_layout
         from mocapfill_gui.engine.prior.storage import save_database
@@ -284,28 +313,30 @@ class PriorChoice:
             db = build_database(sources, labels, cluster, progress=progress, cancel=cancel)
             return save_database(db, out), db.skipped
 
-        call = BackgroundCall(work, self)
-        self.fill_panel.set_busy(True)
-        call.progress.connect(self.fill_panel.show_progress)
+        win, panel = self.win, self.win.fill_panel
+        call = BackgroundCall(work, win.workers, win)
+        panel.set_busy(True)
+        call.progress.connect(panel.show_progress)
 
-        def done(result):
-            self.fill_panel.set_busy(False)
+        def done(result: tuple[PriorDatabase, list[str]]) -> None:
+            panel.set_busy(False)
             db, skipped = result
             note = ("\n\nSkipped:\n" + "\n".join(skipped[:10])) if skipped else ""
-            dialogs.message(self, "info", "Prior database built", f"{db.path}: {len(db.chunks)} takes.{note}")
+            dialogs.message(win, "info", "Prior database built", f"{db.path}: {len(db.chunks)} takes.{note}")
             self.set_prior([str(db.path)])
 
-        def failed(message):
-            self.fill_panel.set_busy(False)
-            dialogs.message(self, "error", "Cannot build the prior database", message)
+        def failed(message: str) -> None:
+            panel.set_busy(False)
+            dialogs.message(win, "error", "Cannot build the prior database", message)
 
-        def cancelled():
-            self.fill_panel.set_busy(False)
-            self.statusBar().showMessage("prior database build cancelled", 6000)
+        def cancelled() -> None:
+            panel.set_busy(False)
+            self.say("prior database build cancelled", 6000)
 
         call.finished.connect(done)
         call.failed.connect(failed)
         call.cancelled.connect(cancelled)
-        self._prior_build = call
-        call.start()
-        return call
+        return self.build.start(call)
+
+    def cancel_build(self) -> None:
+        self.build.cancel()

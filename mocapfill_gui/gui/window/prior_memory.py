@@ -8,32 +8,24 @@ gets the remembered prior that shares the most of its markers.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-
-from PySide6 import QtCore
 
 from mocapfill_gui.core.markersets import describe_marker_set
 from mocapfill_gui.engine.prior.database import MIN_SHARED_FRACTION
+from mocapfill_gui.gui.settings import PRIOR_SETS, AppSettings
 
-KEY = "prior/sets"
 MAX_ENTRIES = 12
 
 
 class PriorMemory:
-    def __init__(self, settings: QtCore.QSettings):
+    def __init__(self, settings: AppSettings):
         self.settings = settings
 
     def entries(self) -> list[dict]:
-        raw = self.settings.value(KEY, "")
-        try:
-            items = json.loads(raw) if raw else []
-        except (TypeError, ValueError):
-            return []
-        return [e for e in items if isinstance(e, dict) and isinstance(e.get("paths"), list)]
+        return [e for e in self.settings.get(PRIOR_SETS) if isinstance(e.get("paths"), list)]
 
     def _save(self, items: list[dict]) -> None:
-        self.settings.setValue(KEY, json.dumps(items[:MAX_ENTRIES]))
+        self.settings.set(PRIOR_SETS, items[:MAX_ENTRIES])
 
     def record(self, paths: list[str], labels: list[str], label_map: tuple = ()) -> None:
         """``paths`` served a take; remember them with the database's labels (most recent first)."""

@@ -1,6 +1,6 @@
-"""The review aids around the selected gap (a main-window mixin): the candidate box (A/B, what
-made them, load their settings), switching A/B, the 3-D trail and a click on a marker, the
-file's events on the timeline, and the first-use hint.
+"""The review aids around the selected gap: the candidate box (A/B, what made them, load their
+settings), switching A/B, the 3-D trail and a click on a marker, the file's events on the
+timeline, the selected fill's local tests on the curves, and the first-use hint.
 """
 
 from __future__ import annotations
@@ -12,155 +12,157 @@ from PySide6 import QtCore
 
 from mocapfill_gui.core.events import take_events
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine.registry import METHODS
-from mocapfill_gui.gui.panels.candidate_box import CandidateBox
 from mocapfill_gui.gui.panels.fill_panel import WEIGHTS
-from mocapfill_gui.gui.panels.overlays import BusyOverlay, FirstUseHint
-from mocapfill_gui.gui.timeline.events import EventMarks
-from mocapfill_gui.gui.view3d.panel import View3DPanel
+from mocapfill_gui.gui.window.part import Part
 from mocapfill_gui.review import provenance
-from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, SwapCandidates
+from mocapfill_gui.review.session import SwapCandidates
 
 TRAIL_MARGIN_S = 0.3  # data shown each side of the gap in the 3-D trail
+LOCAL_TESTS_TIP = (
+    "Show the selected fill's local tests on the curves (T): its method on nearby visible data hidden on "
+    "purpose, dashed over the real trajectory, each with its error"
+)
 
 
-class ReviewTools:
-    def _build_review_tools(self) -> None:
-        self.view3d_panel = View3DPanel(self.view3d)
-        self.candidate_box = CandidateBox()
-        self.event_marks = EventMarks(self.timeline)
-        self.busy = BusyOverlay(self, self.split)
-        self.hint = FirstUseHint(self, self.timeline)
-
-    def _connect_review_tools(self) -> None:
-        self.view3d.marker_clicked.connect(self._marker_clicked)
-        self.view3d_panel.trail.toggled.connect(lambda _on: self._update_trail())
-        self.candidate_box.load_requested.connect(self.load_candidate_settings)
-        self.candidate_box.switch_requested.connect(self.switch_candidate)
-        p = self.fill_panel
+class ReviewTools(Part):
+    def connect(self) -> None:
+        win = self.win
+        win.view3d.marker_clicked.connect(self.marker_clicked)
+        win.view3d_panel.trail.toggled.connect(lambda _on: self.update_trail())
+        win.candidate_box.load_requested.connect(self.load_candidate_settings)
+        win.candidate_box.switch_requested.connect(self.switch_candidate)
+        p = win.fill_panel
         for sig in (p.k.valueChanged, p.own_take.toggled, p.method.currentTextChanged, p.donors.itemSelectionChanged):
-            sig.connect(lambda *_: self._update_candidate_box())
+            sig.connect(lambda *_: self.update_candidate_box())
         for name in WEIGHTS:
-            getattr(p, name).changed.connect(lambda *_: self._update_candidate_box())
+            p.weight(name).changed.connect(lambda *_: self.update_candidate_box())
 
-    def _review_tools_for_take(self, take) -> None:
+    def for_take(self, take: Take) -> None:
+        win = self.win
         layout = getattr(take, "layout", None)  # a take built in memory has no file, so no events
         events = take_events(layout, take.rate, take.first_frame) if layout is not None else []
-        self.event_marks.set_events(events, take.n_frames, take.first_frame, take.rate)
-        self.hint.offer(self.settings)
-        self._update_candidate_box()
-        QtCore.QTimer.singleShot(0, self._fit_all)
+        win.event_marks.set_events(events, take.n_frames, take.first_frame, take.rate)
+        win.hint.offer(win.settings)
+        self.update_candidate_box()
+        QtCore.QTimer.singleShot(0, win.window_layout.fit_all)
 
-    def _review_tools_for_selection(self) -> None:
-        self._update_trail()
-        self._update_candidate_box()
-        self._say_local_tests()
+    def for_selection(self) -> None:
+        self.update_trail()
+        self.update_candidate_box()
+        self.say_local_tests()
+
+    def session_changed(self, gaps: list[Gap]) -> None:
+        """After a change of the session: a first decision means the technician knows the steps."""
+        self.for_selection()
+        s = self.state.session
+        if s is not None and self.win.hint.isVisible() and any(s.entries[g].decision is not None for g in gaps):
+            self.win.hint.dismiss()
 
     # -- the selected fill's local tests on the curves -----------------------------------
     def show_local_tests(self, on: bool) -> None:
         """T: the selected fill's local tests over the real data on the curves (``curves.evidence``)."""
-        self.curves.show_tests(on)
-        self._say_local_tests()
+        self.win.curves.show_tests(on)
+        self.say_local_tests()
 
-    def _say_local_tests(self) -> None:
+    def say_local_tests(self) -> None:
         """Why the overlay shows nothing for this gap, in the status line and the toggle's tooltip."""
-        tip = (
-            "Show the selected fill's local tests on the curves (T): its method on nearby visible data hidden on "
-            "purpose, dashed over the real trajectory, each with its error"
-        )
-        why = self.curves.tests.why[1] if self.curves.tests.on and self.selected is not None else ""
+        tests = self.win.curves.tests
+        why = tests.why[1] if tests.on and self.state.selected is not None else ""
+        tip = LOCAL_TESTS_TIP
         if why:
-            self.statusBar().showMessage(why, 10000)
+            self.say(why, 10000)
             tip += f"\n\nNow: {why}"
-        self.tests_action.setToolTip(tip)
+        self.win.menu_actions.tests.setToolTip(tip)
 
     # -- candidate box and A/B ---------------------------------------------------------
-    def _update_candidate_box(self) -> None:
-        if self.session is None or self.selected is None:
-            self.candidate_box.show_entry(None)
+    def update_candidate_box(self) -> None:
+        st, box = self.state, self.win.candidate_box
+        if st.session is None or st.selected is None:
+            box.show_entry(None)
             return
         try:
-            panel = provenance.from_options(self.fill_panel.options(self.prior, self.label_map))
+            panel = provenance.from_options(self.win.fill_panel.options(st.prior.paths, st.prior.label_map))
         except (TypeError, ValueError):
             panel = None
-        self.candidate_box.show_entry(self.session.entry(self.selected), self.fill_context().to_mm, panel)
+        box.show_entry(st.session.entry(st.selected), st.fill_context().to_mm, panel)
 
     def switch_candidate(self) -> bool:
         """B: the selected gaps' other candidates become the ones under review (one undoable step)."""
-        if self.session is None or self.selected is None:
+        session, selected = self.state.session, self.state.selected
+        if session is None or selected is None:
             return False
-        gaps = self.session.with_previous(self.target_gaps())
+        gaps = session.with_previous(self.win.review.target_gaps())
         if not gaps:
-            self.statusBar().showMessage(
-                "no other candidate to switch to: refill the gap (F) and the current one is kept as B", 6000
-            )
+            self.say("no other candidate to switch to: refill the gap (F) and the current one is kept as B", 6000)
             return False
-        done = self._push(lambda: SwapCandidates(self.session, gaps))
-        if done:
-            c = self.session.entry(self.selected).candidate
-            self.statusBar().showMessage(
-                f"now under review: {provenance.describe(c, self.fill_context().to_mm)} (decide again: A or R)", 8000
-            )
+        done = self.win.review.push(lambda: SwapCandidates(session, gaps))
+        c = session.entry(selected).candidate
+        if done and c is not None:
+            to_mm = self.state.fill_context().to_mm
+            self.say(f"now under review: {provenance.describe(c, to_mm)} (decide again: A or R)", 8000)
         return done
 
     def load_candidate_settings(self, which: str = "A") -> bool:
         """Put the settings that made the selected gap's candidate A (or B) into the fill panel."""
-        e = self.session.entry(self.selected) if self.session is not None and self.selected else None
+        st = self.state
+        e = st.session.entry(st.selected) if st.session is not None and st.selected else None
         c = (e.candidate if which == "A" else e.previous) if e is not None else None
         if c is None:
             return False
         s = provenance.settings_of(c)
         if s.method not in METHODS:
-            self.statusBar().showMessage(f"{c.method}: not a method this version offers", 6000)
+            self.say(f"{c.method}: not a method this version offers", 6000)
             return False
-        p = self.fill_panel
+        p = self.win.fill_panel
         p.method.setCurrentText(s.method)
         if s.k is not None:
             p.k.setValue(s.k)
         for name in WEIGHTS:
             v = getattr(s, name)
             if v is not None:
-                getattr(p, name).set_value(v)
+                p.weight(name).set_value(v)
         if s.self_prior is not None:
             p.own_take.setChecked(s.self_prior)
         for i in range(p.donors.count()):
             item = p.donors.item(i)
-            item.setSelected(item.data(QtCore.Qt.UserRole) in s.donors)
+            item.setSelected(item.data(QtCore.Qt.ItemDataRole.UserRole) in s.donors)
         note = ""
-        if s.prior is not None and list(s.prior) != list(self.prior or []):
+        if s.prior is not None and list(s.prior) != list(st.prior.paths or []):
             missing = [q for q in s.prior if not Path(q).exists()]
             if missing:
                 note = f"; its prior {Path(missing[0]).name} is not there any more, the prior stays as it was"
             else:
-                if tuple(s.label_map) != tuple(self.label_map):
-                    self.label_map = tuple(s.label_map)
-                self.set_prior(list(s.prior) or None)
-        self.statusBar().showMessage(f"loaded {which}'s settings: {provenance.describe(c)}{note}", 8000)
-        self._update_candidate_box()
+                if tuple(s.label_map) != tuple(st.prior.label_map):
+                    st.prior.label_map = tuple(s.label_map)
+                self.win.priors.set_prior(list(s.prior) or None)
+        self.say(f"loaded {which}'s settings: {provenance.describe(c)}{note}", 8000)
+        self.update_candidate_box()
         return True
 
     # -- 3-D: trail, click ---------------------------------------------------------------
     def _trail_gaps(self) -> list[Gap]:
         """The selected gap and those selected with it that overlap it in time."""
-        g = self.selected
+        g = self.state.selected
         if g is None:
             return []
-        picked = list(getattr(self, "selection", None) or self.table.selected_gaps() or [g])
+        picked = list(self.state.selection or self.win.table.selected_gaps() or [g])
         return [g] + [h for h in picked if h != g and h.start < g.stop and g.start < h.stop]
 
-    def _update_trail(self) -> None:
-        v = self.view3d
+    def update_trail(self) -> None:
+        v, session, take = self.win.view3d, self.state.session, self.state.take
         gaps = self._trail_gaps()
-        if self.session is None or not gaps or not self.view3d_panel.trail.isChecked():
+        if session is None or take is None or not gaps or not self.win.view3d_panel.trail.isChecked():
             v.set_trail(None)
             return
-        margin = max(int(round(TRAIL_MARGIN_S * self.take.rate)), 5)
+        margin = max(int(round(TRAIL_MARGIN_S * take.rate)), 5)
         lo = min(g.start for g in gaps) - margin
         hi = max(g.stop for g in gaps) + margin
         markers = {g.marker for g in gaps}
         others: dict[int, list[tuple[int, np.ndarray]]] = {}
-        for g in self.session.gaps:
-            e = self.session.entries[g]
+        for g in session.gaps:
+            e = session.entries[g]
             if (
                 g.marker in markers
                 and g.start < hi
@@ -171,37 +173,26 @@ class ReviewTools:
                 others.setdefault(g.marker, []).append((g.start, e.previous.values))
         v.set_trail((lo, hi), others)
 
-    def _marker_clicked(self, marker: int) -> None:
+    def marker_clicked(self, marker: int) -> None:
         """A click on a marker in 3-D: review its gap at the playhead, else show its curves."""
-        if self.session is None:
+        session = self.state.session
+        if session is None:
             return
-        frame = self.playback.frame
-        here = [g for g in self.session.gaps if g.marker == marker and g.start <= frame < g.stop]
+        frame = self.win.playback.frame
+        here = [g for g in session.gaps if g.marker == marker and g.start <= frame < g.stop]
         if here:
-            self.select_gap(here[0])
+            self.win.review.select_gap(here[0])
             return
-        mine = [g for g in self.session.gaps if g.marker == marker]
-        label = self.session.labels[marker]
-        self.view3d.set_selected_marker(marker)
-        self.curves.gap = None
-        self.curves.marker = marker
-        self.curves.refresh()
+        mine = [g for g in session.gaps if g.marker == marker]
+        label = session.labels[marker]
+        self.win.view3d.set_selected_marker(marker)
+        curves = self.win.curves
+        curves.gap = None
+        curves.marker = marker
+        curves.refresh()
         if mine:
             near = min(mine, key=lambda g: min(abs(g.start - frame), abs(g.stop - 1 - frame)))
-            text = f"{label}: no gap at this frame; its nearest is {self.session.frames_text(near)} (N/P or click it)"
+            text = f"{label}: no gap at this frame; its nearest is {session.frames_text(near)} (N/P or click it)"
         else:
             text = f"{label}: no gap in this take"
-        self.statusBar().showMessage(text, 8000)
-
-    def _review_tools_changed(self, gaps: list[Gap]) -> None:
-        """After a change of the session: a first decision means the technician knows the steps."""
-        self._review_tools_for_selection()
-        if self.hint.isVisible() and any(self.session.entries[g].decision is not None for g in gaps):
-            self.hint.dismiss()
-
-    def _fill_kinds(self, gaps: list[Gap]) -> None:
-        """Per sample, whether the shown value is a candidate or an accepted fill (3-D colours)."""
-        for g in gaps:
-            e = self.session.entry(g)
-            kind = {CANDIDATE: 1, ACCEPTED: 2}.get(e.state, 0) if e.candidate is not None else 0
-            self.fill_kind[g.start : g.stop, g.marker] = kind
+        self.say(text, 8000)

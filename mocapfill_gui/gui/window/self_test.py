@@ -16,43 +16,49 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from PySide6 import QtCore
 
 from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.review.session import ACCEPTED, Decide
 
+if TYPE_CHECKING:
+    from mocapfill_gui.gui.window.main_window import MainWindow
+
 STEP_TIMEOUT_MS = 240_000
 
 
 class SelfTest(QtCore.QObject):
-    def __init__(self, win, folder: str | Path, take: str | None, started: float):
+    def __init__(self, win: MainWindow, folder: str | Path, take: str | None, started: float):
         super().__init__(win)
         self.win, self.folder, self.take, self.started = win, Path(folder), take, started
-        self.report: dict = {"ok": False, "methods": {}}
+        self.report: dict[str, Any] = {"ok": False, "methods": {}}
         self.methods = sorted(METHODS, key=lambda m: m == "auto")  # the slowest (it tries all the others) last
         self._step = ""
+        self._method = ""
         self._t0 = 0.0
-        self._timer = QtCore.QTimer(self, singleShot=True)
+        self._timer = QtCore.QTimer(self)
+        self._timer.setSingleShot(True)
         self._timer.timeout.connect(lambda: self.fail(f"{self._step}: no result within {STEP_TIMEOUT_MS / 1000:g} s"))
 
     def start(self) -> None:
         QtCore.QTimer.singleShot(0, self._run)
 
     def _run(self) -> None:
-        w = self.win
+        w, st = self.win, self.win.state
         self._step = "demo"
-        if not w.open_demo() or w.session is None:
+        if not w.files.open_demo() or st.session is None or st.take is None:
             return self.fail("the demo did not open")
         self.report["ready_s"] = round(time.time() - self.started, 2)
-        self.report["demo_gaps"] = len(w.session.gaps)
+        self.report["demo_gaps"] = len(st.session.gaps)
         self._step = "open"
-        path = self.take or str(w.take.path)
-        if not w.open_take(path) or w.session is None:
+        path = self.take or str(st.take.path)
+        if not w.files.open_take(path) or st.session is None or st.take is None:
             return self.fail(f"{path} did not open")
-        self.report["take"] = str(w.take.path)
-        self.report["gaps"] = len(w.session.gaps)
-        if not w.session.gaps:
+        self.report["take"] = str(st.take.path)
+        self.report["gaps"] = len(st.session.gaps)
+        if not st.session.gaps:
             return self.fail(f"{path} has no gaps to fill")
         w.fill_done.connect(self._filled)
         self._next_method()
@@ -63,17 +69,21 @@ class SelfTest(QtCore.QObject):
         method = self.methods.pop(0)
         self._step = f"fill {method}"
         self._t0 = time.perf_counter()
-        options = dataclasses.replace(self.win.fill_panel.options(self.win.prior), method=method, donors=None)
+        st = self.win.state
+        options = dataclasses.replace(self.win.fill_panel.options(st.prior.paths), method=method, donors=None)
         self._method = method
         self._timer.start(STEP_TIMEOUT_MS)
-        if self.win.request_fill(list(self.win.session.gaps), options) is None:
+        gaps = list(st.session.gaps) if st.session is not None else []
+        if self.win.fill_flow.request_fill(gaps, options) is None:
             self.fail(f"{method}: the fill did not start")
 
     def _filled(self, outcomes) -> None:
         self._timer.stop()
-        s = self.win.session
+        s = self.win.state.session
+        if s is None:
+            return self.fail(f"{self._method}: the take was closed")
         m = self._method
-        methods = [s.entry(g).candidate.method for g in s.gaps if s.entry(g).candidate is not None]
+        methods = [c.method for c in (s.entry(g).candidate for g in s.gaps) if c is not None]
         filled = sum(1 for name in methods if name == m or name.startswith(f"{m}:"))  # auto: "auto:rigid"
         self.report["methods"][self._method] = {"filled": filled, "s": round(time.perf_counter() - self._t0, 2)}
         if not filled:
@@ -83,18 +93,20 @@ class SelfTest(QtCore.QObject):
     def _export(self) -> None:
         from mocapfill_gui.core.take import load_take
 
-        w, s = self.win, self.win.session
+        w, s, take = self.win, self.win.state.session, self.win.state.take
         self._step = "export"
+        if s is None or take is None:
+            return self.fail("the take was closed")
         with_fill = [g for g in s.gaps if s.entry(g).candidate is not None]
-        if not w._push(lambda: Decide(s, with_fill, ACCEPTED)):
+        if not w.review.push(lambda: Decide(s, with_fill, ACCEPTED)):
             return self.fail("accepting the fills failed")
         self.folder.mkdir(parents=True, exist_ok=True)
-        out = self.folder / f"{w.take.name}_cleaned.c3d"
-        report = w.export_to(out, checked=True, notify=False)
+        out = self.folder / f"{take.name}_cleaned.c3d"
+        report = w.exports.export_to(out, checked=True, notify=False)
         if report is None:
             return self.fail("export failed")
         back = load_take(out)
-        missing_before = int((w.take.residuals < 0).sum())
+        missing_before = int((take.residuals < 0).sum())
         missing_after = int((back.residuals < 0).sum())
         self.report["export"] = {
             "path": str(out),
@@ -102,7 +114,7 @@ class SelfTest(QtCore.QObject):
             "missing_before": missing_before,
             "missing_after": missing_after,
         }
-        if missing_after >= missing_before or back.n_frames != w.take.n_frames:
+        if missing_after >= missing_before or back.n_frames != take.n_frames:
             return self.fail("the exported file does not read back with the fills in it")
         self.report["ok"] = True
         self.finish(0)
