@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 
 import pytest
 
@@ -54,3 +55,67 @@ def test_a_window_that_closes_hands_the_review_over(qtbot, make_window, gui_env,
     assert not other_instance_writes()
     w.close()
     assert other_instance_writes()
+
+
+def _other_instance_writes(folder) -> bool:
+    """Whether another process could take the review's lock now (and so write the review)."""
+    code = "import sys; from mocapfill_gui.review.lock import ReviewLock; print(ReviewLock.acquire(sys.argv[1]).held)"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    out = subprocess.run([sys.executable, "-c", code, str(folder)], capture_output=True, text=True, env=env)
+    return out.stdout.strip() == "True"
+
+
+@pytest.fixture
+def slow_disk(monkeypatch):
+    """Candidates reach the review folder only when the test says so (a slow network share), and
+    closing waits far less than that: the fill's worker still writes when the window lets go."""
+    from mocapfill_gui.gui.window import main_window
+    from mocapfill_gui.review.store import ReviewStore
+
+    writing, go_on = threading.Event(), threading.Event()
+    real = ReviewStore.prewrite
+
+    def prewrite(self, c):
+        writing.set()
+        go_on.wait(60)
+        return real(self, c)
+
+    monkeypatch.setattr(ReviewStore, "prewrite", prewrite)
+    monkeypatch.setattr(main_window, "CLOSE_WAIT_MS", 200)
+    yield writing, go_on
+    go_on.set()
+
+
+def _fill_that_is_writing(w, take, writing):
+    assert w.files.open_take(take)
+    store = w.state.store
+    w.fill_panel.method.setCurrentText("linear")
+    assert w.fill_flow.fill_pending() is not None
+    assert writing.wait(30), "the fill never wrote a candidate"
+    return store
+
+
+def test_close_keeps_the_lock_while_a_fill_writes(qtbot, make_window, cut_take, slow_disk):  # noqa: F811
+    writing, go_on = slow_disk
+    w = make_window()
+    store = _fill_that_is_writing(w, cut_take, writing)
+    w.close()
+    try:  # the worker still writes: nobody else may write the review yet
+        assert not store.read_only and not _other_instance_writes(store.folder)
+    finally:
+        go_on.set()
+    qtbot.waitUntil(lambda: store.read_only, timeout=30000)  # given up as the worker ends
+    assert _other_instance_writes(store.folder)
+
+
+def test_next_take_keeps_the_old_lock_while_writing(qtbot, make_window, cut_take, slow_disk, vendor_path):  # noqa: F811
+    writing, go_on = slow_disk
+    w = make_window()
+    store = _fill_that_is_writing(w, cut_take, writing)
+    assert w.files.open_take(vendor_path("Optotrak.c3d"))  # the fill is cancelled; its worker still writes
+    try:
+        assert w.state.store is not store and not store.read_only and not _other_instance_writes(store.folder)
+    finally:
+        go_on.set()
+    qtbot.waitUntil(lambda: store.read_only, timeout=30000)
+    assert _other_instance_writes(store.folder)

@@ -43,9 +43,12 @@ from mocapfill_gui.gui.window.state import WindowState
 from mocapfill_gui.gui.window.take_files import TakeFiles
 from mocapfill_gui.gui.window.take_view import APP_NAME, TakeView
 from mocapfill_gui.gui.workers import WorkerGroup
+from mocapfill_gui.review.store import ReviewStore
 
 log = logging.getLogger(__name__)
-CLOSE_WAIT_MS = 30000  # the window is gone by then; only a cancelled fill still reaching its next check
+# closing waits this long for the window's jobs (a cancelled fill reaching its next check); the
+# window is hidden by then, and a job still running keeps the review's lock until it ends
+CLOSE_WAIT_MS = 30000
 
 
 class MainWindow(QtWidgets.QMainWindow):
@@ -193,19 +196,25 @@ class MainWindow(QtWidgets.QMainWindow):
         self.view3d_panel.save_state(s)
         s.sync()
 
-    # -- closing ---------------------------------------------------------------------
+    # -- the review's lock and closing -------------------------------------------------
+    def release_store(self, store: ReviewStore) -> None:
+        """Give up a review this window no longer shows, once no job of ours may still write it
+        (a cancelled fill's worker writes its candidates into the store until it ends)."""
+        self.workers.when_idle(store, store.close)
+
     def closeEvent(self, ev: QtGui.QCloseEvent) -> None:
         self.fills.cancel_all()
         self.workers.cancel_all()  # background reads, checks and builds too
         self.playback.stop()
         self.save_settings()
-        # decisions are on disk already; let a cancelled fill reach its next cancel check so
-        # no worker thread is still running Python while the interpreter shuts down. The window
-        # goes away first: on a busy machine that check can take seconds.
+        # decisions are on disk already; let every job of this window reach its next cancel
+        # check, so no worker runs Python while the interpreter shuts down. The window goes
+        # away first: on a busy machine that check can take seconds.
         self.hide()
-        QtCore.QThreadPool.globalInstance().waitForDone(CLOSE_WAIT_MS)
+        if not self.workers.wait(CLOSE_WAIT_MS):
+            log.warning("closing with %d background job(s) still running", self.workers.running)
         if self.state.store is not None:
-            self.state.store.close()  # another instance may write the review now
+            self.release_store(self.state.store)  # another instance may write the review now (or once they end)
         super().closeEvent(ev)
 
     # -- Qt events -----------------------------------------------------------------------

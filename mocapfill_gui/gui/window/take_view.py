@@ -30,7 +30,7 @@ class TakeView(Part):
         old_store = st.store
         st.open(take, session, store)
         if old_store is not None and old_store is not store:
-            old_store.close()  # this window no longer writes that review
+            win.release_store(old_store)  # this window no longer writes that review
         win.undo_stack.clear()
         display = st.display
         assert display is not None
