@@ -64,8 +64,8 @@ def _filled(out) -> str:
 def engine_rows() -> list[tuple[str, str, float, str]]:
     from mocapfill_gui.core.gaps import find_gaps
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine import auto_helper
     from mocapfill_gui.engine.api import FillContext, FillOptions
+    from mocapfill_gui.engine.auto import helper_process
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at, cut_scattered
     from mocapfill_gui.engine.prior.resolve import resolve_prior
 
@@ -94,11 +94,11 @@ def engine_rows() -> list[tuple[str, str, float, str]]:
     rows.append((f"auto, a 60 s take with {len(sc.gaps)} scattered gaps", "<= 30 s", t, _filled(out)))
     # the same in one process, measured right after: this machine's speed drifts with its host, so
     # the helper's gain is read from the two together
-    os.environ[auto_helper.ENV_SWITCH] = "0"
+    os.environ[helper_process.ENV_SWITCH] = "0"
     try:
         t, out = _timed(sc.ctx, sc.gaps, opts)
     finally:
-        del os.environ[auto_helper.ENV_SWITCH]
+        del os.environ[helper_process.ENV_SWITCH]
     rows.append(("  the same in one process (MOCAPFILL_AUTO_HELPER=0), indexes cached", "", t, _filled(out)))
     return rows
 

@@ -20,7 +20,7 @@ a = Analysis(
     + [(str(p), "mocapfill_gui/resources") for p in sorted((HERE.parent / "resources").iterdir()) if p.is_file()]
     + collect_data_files("ezc3d"),
     hiddenimports=[
-        "mocapfill_gui.core.load_child",  # the loader mode imports it by name
+        "mocapfill_gui.core.loading.child",  # the loader mode imports it by name
         "mocapfill_gui.gui.self_test",
     ],
     excludes=[

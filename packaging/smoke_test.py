@@ -69,40 +69,40 @@ def take_with_gaps(folder: Path) -> Path | None:
 
 
 def helper_check(exe: Path, take: Path) -> tuple[str, str]:
-    """The bundle as auto's second process (``engine/auto_helper``): the same fills as one process.
+    """The bundle as auto's second process (``engine/auto/helper_process``): the same fills as one process.
 
     Returns (table row, failure or "")."""
     import numpy as np
 
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine import auto_helper, auto_schedule
     from mocapfill_gui.engine.api import FillContext, FillOptions
+    from mocapfill_gui.engine.auto import helper_process, schedule
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
 
     # many short gaps, so the helper is ready while work is left for it (a few gaps are done first here)
     cut = cut_scattered(labelled_only(FillContext.from_take(load_take(take))), 0.03, 0.3, np.random.default_rng(5))
     ctx, gaps = cut.ctx, cut.gaps
-    os.environ[auto_helper.ENV_SWITCH] = "0"
+    os.environ[helper_process.ENV_SWITCH] = "0"
     alone = fill_gaps(ctx, gaps, FillOptions(method="auto"))
-    del os.environ[auto_helper.ENV_SWITCH]
-    made: list[auto_helper.Helper] = []
-    real_helper, real_min = auto_helper.Helper, auto_helper.MIN_GAPS
+    del os.environ[helper_process.ENV_SWITCH]
+    made: list[helper_process.Helper] = []
+    real_helper, real_min = helper_process.Helper, helper_process.MIN_GAPS
 
     def recording(*a, **k):
         made.append(real_helper(*a, **k))
         return made[-1]
 
-    auto_helper.command = lambda: [str(exe), auto_helper.FLAG]
-    auto_helper.Helper, auto_helper.MIN_GAPS = recording, 1  # type: ignore[misc]
+    helper_process.command = lambda: [str(exe), helper_process.FLAG]
+    helper_process.Helper, helper_process.MIN_GAPS = recording, 1  # type: ignore[misc]
     # every classic job after the first batch is left to the helper, however slowly it starts
-    real_take = auto_schedule._Shared.take
-    auto_schedule._Shared.take = lambda self, wait=False: real_take(self, wait) if wait else None  # type: ignore
+    real_take = schedule._Shared.take
+    schedule._Shared.take = lambda self, wait=False: real_take(self, wait) if wait else None  # type: ignore
     try:
         helped = fill_gaps(ctx, gaps, FillOptions(method="auto"))
     finally:
-        auto_helper.Helper, auto_helper.MIN_GAPS = real_helper, real_min  # type: ignore[misc]
-        auto_schedule._Shared.take = real_take  # type: ignore[method-assign]
+        helper_process.Helper, helper_process.MIN_GAPS = real_helper, real_min  # type: ignore[misc]
+        schedule._Shared.take = real_take  # type: ignore[method-assign]
     jobs = sum(h.jobs_done for h in made)
     same = [o.method for o in alone] == [o.method for o in helped] and all(
         np.array_equal(getattr(a, "values", None), getattr(b, "values", None)) for a, b in zip(alone, helped)

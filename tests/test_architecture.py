@@ -23,7 +23,7 @@ def test_core_and_engine_import_without_qt():
         ".".join(f.relative_to(REPO).with_suffix("").parts)
         for pkg in QT_FREE
         for f in sorted((REPO / "mocapfill_gui" / pkg).rglob("*.py"))
-        if f.stem not in ("__init__", "load_child")
+        if f.stem != "__init__" and f.relative_to(REPO).as_posix() != "mocapfill_gui/core/loading/child.py"
     ]
     code = (
         "import sys, importlib\n"

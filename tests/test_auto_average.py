@@ -7,18 +7,18 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine import auto_average
 from mocapfill_gui.engine.api import AutoTuning, FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.auto import average
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import cut_at, cut_markers, labelled_only, score
 
 
 def test_clearly_worse_candidates_get_no_weight():
-    w = auto_average.weights(np.array([10.0, 12.0, 25.0, 40.0, np.inf]))
-    assert auto_average.WITHIN < 4 and w[3] == 0 and w[4] == 0 and abs(w.sum() - 1) < 1e-12
+    w = average.weights(np.array([10.0, 12.0, 25.0, 40.0, np.inf]))
+    assert average.WITHIN < 4 and w[3] == 0 and w[4] == 0 and abs(w.sum() - 1) < 1e-12
     assert w[0] > w[1] > w[2] > 0 and np.isclose(w[0] / w[1], (12 / 10) ** 2)
     assert np.isclose(w[0] / w[2], (25 / 10) ** 2)  # inverse variance: 2.5x as wrong, 1/6 of the weight
-    assert auto_average.weights(np.array([np.inf, np.inf])).sum() == 0
+    assert average.weights(np.array([np.inf, np.inf])).sum() == 0
 
 
 def test_the_blend_is_scored_on_the_same_tests_and_its_errors_can_cancel():
@@ -26,9 +26,9 @@ def test_the_blend_is_scored_on_the_same_tests_and_its_errors_can_cancel():
     t = Gap(0, 10, 20)
     high, low = np.full((10, 3), 1.0), np.full((10, 3), -1.0)  # each 1.73 off, in opposite directions
     values = {(0, 0): {t: high}, (1, 0): {t: low}}
-    mix = auto_average.blend(np.array([1.0, 1.0]), np.array([np.nan, np.nan]), values, [[t]], truth)
+    mix = average.blend(np.array([1.0, 1.0]), np.array([np.nan, np.nan]), values, [[t]], truth)
     assert mix is not None and mix.errors[0] < 1e-12 and mix.score < 1e-12
-    assert auto_average.blend(np.array([1.0, 5.0]), np.array([1.0, 5.0]), values, [[t]], truth) is None  # one member
+    assert average.blend(np.array([1.0, 5.0]), np.array([1.0, 5.0]), values, [[t]], truth) is None  # one member
 
 
 def test_a_weak_third_member_does_not_spoil_the_blend_of_the_best_two():
@@ -37,9 +37,9 @@ def test_a_weak_third_member_does_not_spoil_the_blend_of_the_best_two():
     high, low, far = np.full((10, 3), 1.0), np.full((10, 3), -1.0), np.full((10, 3), 2.5)
     values = {(0, 0): {t: high}, (1, 0): {t: low}, (2, 0): {t: far}}
     score = np.array([1.0, 1.0, 2.5])
-    mix = auto_average.blend(score, np.full(3, np.nan), values, [[t]], truth)
+    mix = average.blend(score, np.full(3, np.nan), values, [[t]], truth)
     assert mix is not None and mix.weights[2] == 0 and mix.score < 1e-12  # the best two cancel
-    spoiled = auto_average.weights(score, np.inf)  # all three: the third pulls the blend off
+    spoiled = average.weights(score, np.inf)  # all three: the third pulls the blend off
     assert spoiled[2] > 0
 
 
@@ -59,7 +59,7 @@ def test_auto_blends_prior_and_rigid_on_a_wrist_and_records_the_weights():
     members = {m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m))).rmse for m in weights}
     print(f"LWRA 1 s: {single.method} {err_single:.1f} mm, blend {err_mixed:.1f} mm, members {members}")
     # the blend beats its worse member clearly and the single choice (auto alone: prior, 13.8 mm;
-    # blend 8.7; auto weighs the classic methods' uncalibrated estimates, auto_score._comparable)
+    # blend 8.7; auto weighs the classic methods' uncalibrated estimates, scores._comparable)
     assert err_mixed < 0.8 * max(members.values())
     assert err_mixed < err_single
 

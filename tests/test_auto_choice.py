@@ -10,9 +10,9 @@ import pytest
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import AutoTuning, Cancelled, FillContext, FillOptions, GapFill
-from mocapfill_gui.engine.auto import group_gaps, place_tests
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import cut_at, labelled_only, score
+from mocapfill_gui.engine.grouping import group_gaps, place_tests
 
 CLASSIC = AutoTuning(candidates=("rigid", "pattern", "spline", "linear"))
 
@@ -67,7 +67,7 @@ def test_auto_is_close_to_the_best_single_method_on_scattered_gaps(ctx85):
 
     small = replace(ctx85, positions=ctx85.positions[:1200])
     cut = cut_scattered(small, 0.05, 0.2, np.random.default_rng(3))
-    # the methods as auto runs them: its rigid candidate is the one best donor set (auto.py)
+    # the methods as auto runs them: its rigid candidate is the one best donor set (auto/choice.py)
     one_set = replace(FillOptions().classic, rigid_sets=1)
     errs = {
         m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m, classic=one_set))).rmse

@@ -1,4 +1,4 @@
-"""Auto with its second process (engine/auto_helper.py): the same fills as alone, whatever
+"""Auto with its second process (engine/auto/helper_process.py): the same fills as alone, whatever
 the helper does (works, never starts, dies, fails a job), and Cancel leaves no process behind."""
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import pytest
 from conftest import VENDORS, data_file
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine import auto_helper, auto_schedule
 from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions, GapFill
+from mocapfill_gui.engine.auto import helper_process, schedule
 from mocapfill_gui.engine.dispatch import fill_gaps
 
 
@@ -28,7 +28,7 @@ def vicon():
 def alone(vicon):
     ctx, gaps = vicon
     mp = pytest.MonkeyPatch()
-    mp.setenv(auto_helper.ENV_SWITCH, "0")
+    mp.setenv(helper_process.ENV_SWITCH, "0")
     try:
         return fill_gaps(ctx, gaps, FillOptions(method="auto"))
     finally:
@@ -38,17 +38,17 @@ def alone(vicon):
 @pytest.fixture
 def helped(monkeypatch):
     """Every auto run gets the helper, and what each one did is recorded."""
-    monkeypatch.setattr(auto_helper, "MIN_GAPS", 1)
-    monkeypatch.delenv(auto_helper.ENV_SWITCH, raising=False)
-    made: list[auto_helper.Helper] = []
-    real = auto_helper.Helper
+    monkeypatch.setattr(helper_process, "MIN_GAPS", 1)
+    monkeypatch.delenv(helper_process.ENV_SWITCH, raising=False)
+    made: list[helper_process.Helper] = []
+    real = helper_process.Helper
 
     def recording(*a, **k):
         h = real(*a, **k)
         made.append(h)
         return h
 
-    monkeypatch.setattr(auto_helper, "Helper", recording)
+    monkeypatch.setattr(helper_process, "Helper", recording)
     return made
 
 
@@ -68,7 +68,7 @@ def _same(a, b):
 def test_the_second_process_gives_the_same_fills_to_the_bit(vicon, alone, helped, monkeypatch, split):
     ctx, gaps = vicon
     if split:  # every batch's methods as real fills, then one job per test round
-        monkeypatch.setattr(auto_schedule, "SPLIT_GROUPS", 1)
+        monkeypatch.setattr(schedule, "SPLIT_GROUPS", 1)
     shown: list = []
     out = fill_gaps(ctx, gaps, FillOptions(method="auto"), partial=lambda new, done: shown.extend(new))
     assert helped and sum(h.jobs_done for h in helped) > 0  # it did take part (once per actor of the take)
@@ -83,16 +83,16 @@ def test_the_second_process_gives_the_same_fills_to_the_bit(vicon, alone, helped
     [
         "import sys; sys.exit(3)",  # never starts
         # starts, then every job fails inside it
-        "from mocapfill_gui.engine import auto_helper as h; h.CheapRunner.run = lambda *a: 1 / 0; h.main()",
+        "from mocapfill_gui.engine.auto import helper_process as h; h.CheapRunner.run = lambda *a: 1 / 0; h.main()",
         # starts, then dies in the middle of its first job
-        "import os; from mocapfill_gui.engine import auto_helper as h; h.CheapRunner.run = lambda *a: os._exit(9); "
-        "h.main()",
+        "import os; from mocapfill_gui.engine.auto import helper_process as h; "
+        "h.CheapRunner.run = lambda *a: os._exit(9); h.main()",
     ],
     ids=["never-starts", "fails-jobs", "dies"],
 )
 def test_whatever_the_second_process_does_the_fills_are_the_same(vicon, alone, helped, monkeypatch, helper_code):
     ctx, gaps = vicon
-    monkeypatch.setattr(auto_helper, "command", lambda: [sys.executable, "-c", helper_code])
+    monkeypatch.setattr(helper_process, "command", lambda: [sys.executable, "-c", helper_code])
     out = fill_gaps(ctx, gaps, FillOptions(method="auto"))
     assert helped and all(h.jobs_done == 0 for h in helped)
     _same(alone, out)
@@ -102,7 +102,7 @@ def test_whatever_the_second_process_does_the_fills_are_the_same(vicon, alone, h
 def test_cancel_stops_both_processes(vicon, helped, monkeypatch):
     ctx, gaps = vicon
     stop = threading.Event()
-    real_take = auto_schedule._Shared.take
+    real_take = schedule._Shared.take
 
     def take(self, wait=False):  # Cancel as soon as the helper has a job in hand
         job = real_take(self, wait)
@@ -110,7 +110,7 @@ def test_cancel_stops_both_processes(vicon, helped, monkeypatch):
             stop.set()
         return job
 
-    monkeypatch.setattr(auto_schedule._Shared, "take", take)
+    monkeypatch.setattr(schedule._Shared, "take", take)
     with pytest.raises(Cancelled):
         fill_gaps(ctx, gaps, FillOptions(method="auto"), cancel=stop.is_set)
     assert stop.is_set() and helped
@@ -118,9 +118,9 @@ def test_cancel_stops_both_processes(vicon, helped, monkeypatch):
 
 
 def test_no_second_process_where_it_would_not_pay_or_is_switched_off(monkeypatch):
-    monkeypatch.delenv(auto_helper.ENV_SWITCH, raising=False)
-    assert not auto_helper.wanted(auto_helper.MIN_GAPS - 1)
+    monkeypatch.delenv(helper_process.ENV_SWITCH, raising=False)
+    assert not helper_process.wanted(helper_process.MIN_GAPS - 1)
     if (psutil.cpu_count() or 1) >= 2:
-        assert auto_helper.wanted(auto_helper.MIN_GAPS)
-    monkeypatch.setenv(auto_helper.ENV_SWITCH, "0")
-    assert not auto_helper.wanted(10 * auto_helper.MIN_GAPS)
+        assert helper_process.wanted(helper_process.MIN_GAPS)
+    monkeypatch.setenv(helper_process.ENV_SWITCH, "0")
+    assert not helper_process.wanted(10 * helper_process.MIN_GAPS)

@@ -21,7 +21,7 @@ from mocapfill_gui.review.session import History, ReviewSession, SetCandidates
 from mocapfill_gui.review.store import ReviewStore
 
 CLASSIC = ("rigid", "pattern", "spline", "linear")
-# the classic methods as auto runs them: its rigid candidate is the best donor set alone (auto.py)
+# the classic methods as auto runs them: its rigid candidate is the best donor set alone (auto/choice.py)
 AUTO_CLASSIC = ClassicTuning(rigid_sets=1)
 
 

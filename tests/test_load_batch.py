@@ -11,8 +11,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from mocapfill_gui.core import load_batch, load_guard
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.loading import batch as load_batch
+from mocapfill_gui.core.loading import guard as load_guard
 from mocapfill_gui.core.take import load_take
 
 # a child that reads as the real one does, except that a file named hog* allocates without
@@ -20,7 +21,7 @@ from mocapfill_gui.core.take import load_take
 FAKE_CHILD = textwrap.dedent("""
     import sys, time
     from pathlib import Path
-    from mocapfill_gui.core import load_child
+    from mocapfill_gui.core.loading import child as load_child
 
     real = load_child.parse_take
 

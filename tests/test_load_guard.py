@@ -18,8 +18,8 @@ import psutil
 import pytest
 
 from guard_modes import Guard, under_ulimit
-from mocapfill_gui.core import load_guard
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.loading import guard as load_guard
 from mocapfill_gui.core.take import load_take
 
 REPO = Path(__file__).resolve().parents[1]
@@ -48,7 +48,7 @@ def test_memory_cap_scales_with_the_file():
 @pytest.mark.parametrize("mode", ["native", "macos", "no-resource"])
 def test_child_limits_itself_only_where_the_os_lets_it(mode, tmp_path, monkeypatch):
     Guard(mode, tmp_path, monkeypatch)
-    code = "from mocapfill_gui.core.load_child import limit_address_space as f; print(f(200 * 2**20))"
+    code = "from mocapfill_gui.core.loading.child import limit_address_space as f; print(f(200 * 2**20))"
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     expected = {"native": "address space limited", "macos": "not set", "no-resource": "no address-space limit"}
@@ -58,7 +58,7 @@ def test_child_limits_itself_only_where_the_os_lets_it(mode, tmp_path, monkeypat
 def test_the_os_limit_stops_a_runaway_allocation_inside_the_child(tmp_path):
     """Where RLIMIT_AS can be set it bounds the child even between the parent's polls."""
     code = textwrap.dedent("""
-        from mocapfill_gui.core.load_child import limit_address_space
+        from mocapfill_gui.core.loading.child import limit_address_space
         print(limit_address_space(300 * 2**20))
         try:
             x = bytearray(2 * 2**30)
@@ -70,7 +70,7 @@ def test_the_os_limit_stops_a_runaway_allocation_inside_the_child(tmp_path):
 
 
 def test_child_never_asks_for_more_than_an_inherited_hard_limit():
-    code = "from mocapfill_gui.core.load_child import limit_address_space as f; print(f(8 * 2**30))"
+    code = "from mocapfill_gui.core.loading.child import limit_address_space as f; print(f(8 * 2**30))"
     p = subprocess.run(under_ulimit([sys.executable, "-c", code]), capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "address space" in p.stdout, p.stdout + p.stderr
 

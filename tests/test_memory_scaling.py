@@ -68,13 +68,13 @@ def test_the_command_line_keeps_no_neighbour_poses():
 @pytest.mark.slow
 def test_auto_with_its_round_shares_bounded_fills_the_same(take_path, monkeypatch):
     """Dropping a test round's shared prior when memory is short and rebuilding it changes nothing."""
-    from mocapfill_gui.engine import auto
+    from mocapfill_gui.engine.auto import choice
 
     ctx = labelled_only(FillContext.from_take(load_take(take_path("85_02.c3d"))))
     cut = cut_scattered(ctx, 0.01, 0.3, np.random.default_rng(2))
     opts = replace(OPTIONS, auto=AutoTuning(candidates=("prior", "spline"), rounds=4))
     free = fill_gaps(cut.ctx, cut.gaps, opts)
-    monkeypatch.setattr(auto, "SHARED_BYTES", 1)  # one round's share at a time
+    monkeypatch.setattr(choice, "SHARED_BYTES", 1)  # one round's share at a time
     bounded = fill_gaps(cut.ctx, cut.gaps, opts)
     assert [o.method for o in free] == [o.method for o in bounded]
     for a, b in zip(free, bounded):

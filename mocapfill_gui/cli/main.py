@@ -37,12 +37,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from mocapfill_gui.core.load_guard import run_child_if_asked
+    from mocapfill_gui.core.loading.guard import run_child_if_asked
 
     child = run_child_if_asked(sys.argv[1:] if argv is None else argv)  # a frozen bundle's loader mode
     if child is not None:
         return child
-    from mocapfill_gui.engine.auto_helper import run_if_asked
+    from mocapfill_gui.engine.auto.helper_process import run_if_asked
 
     helper = run_if_asked(sys.argv[1:] if argv is None else argv)  # the bundle as auto's second process
     if helper is not None:

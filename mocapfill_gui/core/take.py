@@ -1,7 +1,7 @@
 """A take: marker trajectories of one C3D file, read through a guard that bounds time and memory.
 
 The file is parsed in a child process whose memory the parent watches and which it ends after
-a time-out (``load_guard``), so a file crafted (or corrupted) to make a parser run away can
+a time-out (``core.loading``), so a file crafted (or corrupted) to make a parser run away can
 cost the technician an error message but never the application or the machine.
 """
 
@@ -171,6 +171,6 @@ def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: boo
 
 
 def _guarded_load(path: Path, timeout: float) -> Take:
-    from mocapfill_gui.core.load_guard import load_in_child
+    from mocapfill_gui.core.loading import load_in_child
 
     return load_in_child(path, timeout)

@@ -367,7 +367,7 @@ class AutoTuning:
     # the prior is tested only where its own estimate x (rounds x floor + 1) / (rounds + 1)
     # is below the best classic score: its test errors are rarely below floor x its estimate
     prior_floor: float = 0.5
-    # blend the candidates within auto_average.WITHIN x the best score where the blend tests better
+    # blend the candidates within auto/average.py's WITHIN x the best score where the blend tests better
     average: bool = True
 
 

@@ -11,7 +11,7 @@ from enum import StrEnum
 from functools import partial
 
 from mocapfill_gui.engine.api import MethodRunner
-from mocapfill_gui.engine.auto import Candidate, run_auto
+from mocapfill_gui.engine.auto.choice import Candidate, run_auto
 from mocapfill_gui.engine.classic.fills import run_linear, run_pattern, run_rigid, run_spline
 from mocapfill_gui.engine.label_map import with_label_map
 from mocapfill_gui.engine.prior.fill import run_prior
@@ -72,7 +72,7 @@ _BASE = [
 # methods that follow the body past a gap's only border; the others would continue it flat
 EXTRAPOLATING = ("prior", "rigid")
 # auto tests the classic methods first and the prior only where it can win; the prior is
-# resolved once per test round (see engine/auto.py)
+# resolved once per test round (see engine/auto/choice.py)
 _CANDIDATES: dict[str, Candidate] = {
     m.name: Candidate(
         m.run,

@@ -344,9 +344,9 @@ def normalise_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], a
 
 
 def _in_turn(files: list[Path], labels: list[str], cluster: tuple[str, ...], against: str) -> Results:
-    """Here, one file after the other; small files share a guarded reader child (core/load_batch.py),
+    """Here, one file after the other; small files share a guarded reader child (core/loading/batch.py),
     which each file's bounds still hold for."""
-    from mocapfill_gui.core.load_batch import load_takes
+    from mocapfill_gui.core.loading import load_takes
 
     for i, got in load_takes(files):
         if isinstance(got, TakeError):

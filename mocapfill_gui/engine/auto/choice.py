@@ -34,7 +34,6 @@ import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine import auto_average, auto_evidence, auto_schedule
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -49,9 +48,10 @@ from mocapfill_gui.engine.api import (
     no_partial,
     scaled,
 )
-from mocapfill_gui.engine.auto_cheap import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
-from mocapfill_gui.engine.auto_schedule import batches
-from mocapfill_gui.engine.auto_score import annotate, combined, marker_scores, own_estimate, rmse_by_marker
+from mocapfill_gui.engine.auto import average, evidence, schedule
+from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
+from mocapfill_gui.engine.auto.schedule import batches
+from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
 from mocapfill_gui.engine.grouping import MIN_TEST_FRAMES, TEST_ROUNDS, Group, group_gaps, place_tests
 
 __all__ = ["MIN_TEST_FRAMES", "TEST_ROUNDS", "Candidate", "Group", "group_gaps", "place_tests", "run_auto"]
@@ -205,7 +205,7 @@ class _Auto:
 
     # -- the stages -----------------------------------------------------------------------
     def cheap_jobs(self, k: int, batch: list[int], part: str = "whole") -> list[CheapJob]:
-        """Batch ``k``'s classic work, one job per method (``auto_cheap``; ``part`` "real" for the
+        """Batch ``k``'s classic work, one job per method (``classic_jobs``; ``part`` "real" for the
         first of a split job)."""
         gaps = tuple(g for i in batch for g in self.groups[i].gaps)
         tests = tuple(tuple((i, tuple(placed[i])) for i in batch if i in placed) for placed in self.placed)
@@ -286,8 +286,8 @@ class _Auto:
             n_tests = int(np.isfinite(self.errors[i][self.cheap]).any(axis=0).sum())
             bound = own_c * (n_tests * floor + 1) / (n_tests + 1) if np.isfinite(own_c) else 0.0
             # where the group may be blended, a method that cannot win alone can still join the
-            # blend (within auto_average.WITHIN x the best): it is tested unless it cannot even do that
-            reach = auto_average.WITHIN if self._blendable(i) else 1.0
+            # blend (within average.WITHIN x the best): it is tested unless it cannot even do that
+            reach = average.WITHIN if self._blendable(i) else 1.0
             if bound >= reach * best:
                 alone = ", alone or blended" if reach > 1 else ""
                 self.skipped[i, c] = (
@@ -316,7 +316,7 @@ class _Auto:
 
     # -- choosing and handing over ------------------------------------------------------
     def _blendable(self, i: int) -> bool:
-        return self.options.auto.average and len(self.groups[i].gaps) <= auto_average.MAX_GAPS
+        return self.options.auto.average and len(self.groups[i].gaps) <= average.MAX_GAPS
 
     def choose(self, i: int) -> list[FillOutcome]:
         """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept
@@ -345,7 +345,7 @@ class _Auto:
         best = int(np.argmin(score))
         skipped = {self.names[c]: why for c, why in mine}
         if not forced and self._blendable(i):
-            mix = auto_average.blend(
+            mix = average.blend(
                 score,
                 self.own[i],
                 self.test_values.get(i, {}),
@@ -367,19 +367,17 @@ class _Auto:
         return out
 
     def _with_evidence(self, o: GapFill, i: int, method: str, fills, why_untested: str = "") -> GapFill:
-        """``o`` with the chosen method's fills of its marker's test stretches (``auto_evidence``)."""
+        """``o`` with the chosen method's fills of its marker's test stretches (``evidence``)."""
         placed = [self.placed[s].get(i) for s in range(len(self.rounds))]
-        ev = auto_evidence.evidence(o.gap, method, self.rounds, placed, fills, self.ctx.positions, why_untested)
+        ev = evidence.evidence(o.gap, method, self.rounds, placed, fills, self.ctx.positions, why_untested)
         return replace(o, evidence=ev)
 
-    def _averaged(
-        self, i: int, mix: auto_average.Blend, score: np.ndarray, skipped: dict[str, str]
-    ) -> list[FillOutcome]:
-        """The group filled by the blend of its candidates (``auto_average``), annotated as auto does."""
+    def _averaged(self, i: int, mix: average.Blend, score: np.ndarray, skipped: dict[str, str]) -> list[FillOutcome]:
+        """The group filled by the blend of its candidates (``average``), annotated as auto does."""
         gr = self.groups[i]
         members = [int(c) for c in np.flatnonzero(mix.weights > 0)]
         lead = max(members, key=lambda c: mix.weights[c])
-        names = (*self.names, auto_average.METHOD)
+        names = (*self.names, average.METHOD)
         errs = np.vstack([self.errors[i], mix.errors])
         own = np.append(self.own[i], mix.own)
         scores = np.append(score, mix.score)
@@ -394,9 +392,9 @@ class _Auto:
                 acc[0] += float(mix.weights[c]) * v
                 acc[1] += float(mix.weights[c])
         per_marker = {m: a / w for m, (a, w) in sums.items() if w > 0}
-        mixed = f"{auto_average.METHOD} of " + ", ".join(f"{m} {w:.2f}" for m, w in mix.members(self.names).items())
+        mixed = f"{average.METHOD} of " + ", ".join(f"{m} {w:.2f}" for m, w in mix.members(self.names).items())
         kept = self.test_values.get(i, {})
-        tests = [auto_evidence.blended(mix.weights, members, kept, s) for s in range(len(self.rounds))]
+        tests = [evidence.blended(mix.weights, members, kept, s) for s in range(len(self.rounds))]
         out: list[FillOutcome] = []
         for g in gr.gaps:
             fills: dict[int, GapFill] = {}
@@ -411,7 +409,7 @@ class _Auto:
             blended = replace(
                 base,
                 values=values,
-                method=auto_average.METHOD,
+                method=average.METHOD,
                 params=dict(base.params, weights=mix.members(self.names)),
                 donors=tuple(dict.fromkeys(d for f in fills.values() for d in f.donors)),
                 frame_cost=None,
@@ -514,7 +512,7 @@ def run_auto(
     if not gaps:
         return []
     a = _Auto(ctx, gaps, options, progress, cancel, partial or no_partial, candidates)
-    auto_schedule.run(a)
+    schedule.run(a)
     results: dict[Gap, FillOutcome] = {}
     for i in range(len(a.groups)):
         for o in a.choose(i):

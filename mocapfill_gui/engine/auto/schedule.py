@@ -1,7 +1,7 @@
-"""The order of auto's work: one process, or two with the helper (``auto_helper``).
+"""The order of auto's work: one process, or two with the helper (``helper_process``).
 
-Alone, auto runs its stages in turn (``auto`` module docstring). With the helper, the same
-work is shared so that the result is the same to the bit: the classic jobs (``auto_cheap``)
+Alone, auto runs its stages in turn (``choice`` module docstring). With the helper, the same
+work is shared so that the result is the same to the bit: the classic jobs (``classic_jobs``)
 go to whichever process is free, while this one fills the real gaps with the prior and tests
 it in the same batches of the same groups as alone. A group is screened, and its prior tests
 can start, once every classic job of its batch is in; batches are finished in order, so the
@@ -18,12 +18,12 @@ from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine import auto_helper
 from mocapfill_gui.engine.api import Cancelled, FillOutcome
-from mocapfill_gui.engine.auto_cheap import CheapJob, CheapResult, follow_ups
+from mocapfill_gui.engine.auto import helper_process
+from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, follow_ups
 
 if TYPE_CHECKING:
-    from mocapfill_gui.engine.auto import _Auto
+    from mocapfill_gui.engine.auto.choice import _Auto
 
 log = logging.getLogger(__name__)
 FIRST_BATCH = 2  # groups in the first batch: their candidates show within a fraction of a second
@@ -69,7 +69,7 @@ def _costly_alone(a: _Auto, c: int) -> None:
 def run(a: _Auto) -> None:
     """All of auto's tests and fills, with the helper where it pays."""
     n_gaps = sum(len(gr.gaps) for gr in a.groups)
-    wanted = bool(a.cheap) and len(a.groups) > FIRST_BATCH and auto_helper.wanted(n_gaps)  # else no jobs for it
+    wanted = bool(a.cheap) and len(a.groups) > FIRST_BATCH and helper_process.wanted(n_gaps)  # else no jobs for it
     methods = a.helper_methods() if wanted else None
     if methods is None:
         run_alone(a)
@@ -126,7 +126,7 @@ class _Shared:
 
     def run(self) -> None:
         a = self.a
-        helper = auto_helper.Helper(a.ctx, a.options, self.methods, lambda: self.take(wait=True), self.follow)
+        helper = helper_process.Helper(a.ctx, a.options, self.methods, lambda: self.take(wait=True), self.follow)
         try:
             with self.lock:
                 for k, b in enumerate(self.batches[1:], 1):
@@ -145,7 +145,7 @@ class _Shared:
         for c in a.costly[1:]:  # any further costly method, as alone
             _costly_alone(a, c)
 
-    def _step(self, helper: auto_helper.Helper) -> bool:
+    def _step(self, helper: helper_process.Helper) -> bool:
         """One thing to do, most urgent first; True when everything is done."""
         a = self.a
         if a.cancel():
@@ -170,7 +170,7 @@ class _Shared:
         self._collect(helper, wait=True)
         return False
 
-    def _collect(self, helper: auto_helper.Helper, wait: bool) -> None:
+    def _collect(self, helper: helper_process.Helper, wait: bool) -> None:
         """Merge what the helper finished; a job it gave back runs here next."""
         while True:
             try:

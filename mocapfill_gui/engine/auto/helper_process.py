@@ -2,10 +2,10 @@
 
 Why a process: the classic methods are many small numpy calls, bound by the interpreter's
 lock; two threads ran a rigid fill of a 60 s take no faster than one (7.1 vs 7.3 s). The
-helper gets the take and the options once, then one ``auto_cheap.CheapJob`` at a time, and
+helper gets the take and the options once, then one ``classic_jobs.CheapJob`` at a time, and
 sends back exactly what this process would have computed (same code, same inputs).
 
-It is a plain subprocess (``python -m mocapfill_gui.engine.auto_helper``, or the bundle's own
+It is a plain subprocess (``python -m mocapfill_gui.engine.auto.helper_process``, or the bundle's own
 executable with ``FLAG`` first) speaking pickles over its stdin and stdout: unlike
 multiprocessing's spawn it never re-runs the caller's main script, and it is the same on
 Linux, Windows and macOS. Nothing depends on it: if it cannot start, dies, or fails a job,
@@ -31,7 +31,7 @@ from dataclasses import replace
 from typing import IO, Any
 
 from mocapfill_gui.engine.api import FillContext, FillOptions
-from mocapfill_gui.engine.auto_cheap import CheapJob, CheapResult, CheapRunner
+from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner
 
 log = logging.getLogger(__name__)
 ENV_SWITCH = "MOCAPFILL_AUTO_HELPER"  # "0" keeps auto in one process
@@ -89,7 +89,7 @@ FLAG = "--mocapfill-auto-helper"
 def command() -> list[str]:
     if getattr(sys, "frozen", False):  # the bundle: its executable serves when given FLAG first
         return [sys.executable, FLAG]
-    return [sys.executable, "-m", "mocapfill_gui.engine.auto_helper"]
+    return [sys.executable, "-m", "mocapfill_gui.engine.auto.helper_process"]
 
 
 def run_if_asked(argv: list[str]) -> int | None:

@@ -10,9 +10,10 @@ Linux), the child sets that as an extra, below any hard limit it inherited; a li
 cannot be set never fails a load (Windows has no ``resource`` module, macOS refuses to lower
 ``RLIMIT_AS``, a cluster node may already impose ``ulimit -v``).
 
-The child is this interpreter with ``-m mocapfill_gui.core.load_child``, or, inside a frozen
+The child is this interpreter with ``-m mocapfill_gui.core.loading.child``, or, inside a frozen
 bundle (where ``sys.executable`` is the application itself), the application started with
-``CHILD_FLAG`` as its first argument: the entry points hand that over to the loader.
+``CHILD_FLAG`` as its first argument: the entry points hand that over to the loader. What
+both sides share (flag, file names, exit codes) is in ``protocol``.
 
 The child dies with its parent: its stdin is a pipe only the parent holds, and when that
 closes (the parent was killed) the child removes its output and exits. The work folder
@@ -34,10 +35,9 @@ from pathlib import Path
 import psutil
 
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.loading.protocol import CHILD_FLAG, CHILD_MODULE, ERROR, OWNER, RESULT, STDERR, TMP_PREFIX
 
 log = logging.getLogger(__name__)
-CHILD_FLAG = "--mocapfill-load-child"
-TMP_PREFIX = "mocapfill-load-"
 # Measured on Linux (Python 3.11, numpy 2): the child after its imports holds 34 MB resident
 # (106 MB address space); parsing a 160 MB float file peaks at 521 MB (3.1 x the file), an
 # int16 file at about 5 x. The cap leaves room for other platforms' libraries and for int files.
@@ -46,7 +46,6 @@ PER_FILE_BYTE = 12
 ADDRESS_SPACE_EXTRA = 256 * 2**20  # the OS limit counts mappings as well as touched memory
 POLL_S = 0.02
 STALE_AFTER_S = 60.0  # a work folder without its owner note is only removed when this old
-RESULT, ERROR, OWNER, STDERR = "take.pickle", "error.json", "owner.json", "stderr.txt"
 
 
 def memory_cap(file_size: int) -> int:
@@ -57,14 +56,14 @@ def memory_cap(file_size: int) -> int:
 def child_command(args: list[str]) -> list[str]:
     if getattr(sys, "frozen", False):  # PyInstaller and friends: the executable is the application
         return [sys.executable, CHILD_FLAG, *args]
-    return [sys.executable, "-m", "mocapfill_gui.core.load_child", *args]
+    return [sys.executable, "-m", CHILD_MODULE, *args]
 
 
 def run_child_if_asked(argv: list[str]) -> int | None:
     """Entry points of a frozen bundle call this first: the loader mode of the executable."""
     if argv[:1] != [CHILD_FLAG]:
         return None
-    from mocapfill_gui.core.load_child import main
+    from mocapfill_gui.core.loading.child import main
 
     return main(argv[1:])
 

@@ -2,7 +2,7 @@
 "MocapRecovery"): several candidate fills of a group blended, weighted by how well each did.
 
 Auto already knows, per group, each method's errors in its local tests and its own estimate
-(``auto_score.combined``). Methods within ``WITHIN`` x the best score may join; weights are
+(``scores.combined``). Methods within ``WITHIN`` x the best score may join; weights are
 proportional to 1 / score^2 (inverse variance: a method twice as wrong still gets a fifth of
 the weight, and its errors, largely independent of the best method's, partly cancel); a clearly
 worse one gets weight 0. The blends of the best two, three, ... of those (best first) are each

@@ -4,7 +4,7 @@ A score says "12 mm"; the technician trusts it more having seen the same markers
 nearby visible data, filled the same way, drawn over the real trajectory. So the chosen fill
 carries, for its own marker, each test round's stretch and the chosen method's fill of it
 (the blend's, for an averaged fill), with that stretch's RMS error computed exactly as the
-score's (``auto_score.rmse_by_marker``). Only the chosen method's fills are kept, as float32.
+score's (``scores.rmse_by_marker``). Only the chosen method's fills are kept, as float32.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ NOT_PLACED = "no visible stretch near the gap where its markers could be hidden 
 
 
 def stretch_error(values: np.ndarray, truth: np.ndarray, t: Gap) -> float:
-    """RMS error of a test fill against the real samples, as ``auto_score.rmse_by_marker`` has it."""
+    """RMS error of a test fill against the real samples, as ``scores.rmse_by_marker`` has it."""
     d = values - truth[t.start : t.stop, t.marker]
     return float(np.sqrt((d**2).sum() / t.frames))
 
@@ -63,13 +63,13 @@ def evidence(
 def blended(
     weights: np.ndarray, members: Sequence[int], fills: Mapping[tuple[int, int], Mapping[Gap, np.ndarray]], s: int
 ) -> dict[Gap, np.ndarray]:
-    """Round ``s``'s test fills of a blend: the members' fills weighted as ``auto_average.blend`` does."""
+    """Round ``s``'s test fills of a blend: the members' fills weighted as ``average.blend`` does."""
     per = [fills.get((c, s), {}) for c in members]
     common = set(per[0]).intersection(*per[1:]) if per else set()
     out: dict[Gap, np.ndarray] = {}
     for t in common:
         mix = np.zeros_like(per[0][t], dtype=float)
         for c, f in zip(members, per):
-            mix = mix + float(weights[c]) * f[t]  # the order and rounding of ``auto_average.blend``'s sum
+            mix = mix + float(weights[c]) * f[t]  # the order and rounding of ``average.blend``'s sum
         out[t] = mix
     return out

@@ -4,7 +4,7 @@ fills and then its test rounds, with nothing but the take, the options and the j
 Why jobs: they are independent of each other (a test round hides its stretches in a private
 copy of the take and puts them back; a method's test donors come only from its own real fills),
 so the same job gives the same outcomes in this process or in the helper process
-(``auto_helper``), in any order, and auto can run the classic methods on the second core
+(``helper_process``), in any order, and auto can run the classic methods on the second core
 while this one runs the prior.
 """
 

@@ -1,7 +1,7 @@
-"""Child process of the guarded reader (see ``load_guard``): parse one file, hand the take back.
+"""Child process of the guarded reader (see ``guard``): parse one file, hand the take back.
 
-``python -m mocapfill_gui.core.load_child SRC FOLDER BUDGET``, or the frozen application with
-``load_guard.CHILD_FLAG`` first. The result goes to ``FOLDER/take.pickle`` (renamed into place
+``python -m mocapfill_gui.core.loading.child SRC FOLDER BUDGET``, or the frozen application with
+``protocol.CHILD_FLAG`` first. The result goes to ``FOLDER/take.pickle`` (renamed into place
 when complete) or ``FOLDER/error.json``; files, not stderr, since a windowed application on
 Windows may have no usable stderr.
 """
@@ -16,8 +16,8 @@ import sys
 import threading
 from pathlib import Path
 
-from mocapfill_gui.core import load_guard
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.loading import protocol
 from mocapfill_gui.core.take import parse_take
 
 
@@ -65,9 +65,9 @@ def die_with_parent(folder: Path) -> None:
 
 
 def _report(folder: Path, kind: str, problem: str) -> None:
-    tmp = folder / (load_guard.ERROR + ".part")
+    tmp = folder / (protocol.ERROR + ".part")
     tmp.write_text(json.dumps({"kind": kind, "problem": problem}))
-    os.replace(tmp, folder / load_guard.ERROR)
+    os.replace(tmp, folder / protocol.ERROR)
 
 
 def _publish(folder: Path, name: str, take) -> None:
@@ -85,45 +85,43 @@ def _report_as(folder: Path, name: str, kind: str, problem: str) -> None:
 
 def main_many(argv: list[str]) -> int:
     """``--many LIST FOLDER BUDGET``: the files named in LIST (JSON), one after the other; the
-    parent learns which one is being read by the answers written so far (core/load_batch.py)."""
-    from mocapfill_gui.core import load_batch
-
+    parent learns which one is being read by the answers written so far (``batch``)."""
     listing, folder, budget = Path(argv[0]), Path(argv[1]), int(argv[2])
     die_with_parent(folder)
     print(limit_address_space(budget), file=sys.stderr, flush=True)
     for j, src in enumerate(json.loads(listing.read_text())):
         try:
             take = parse_take(Path(src))
-            _publish(folder, load_batch.result_name(j), take)
+            _publish(folder, protocol.result_name(j), take)
             del take
         except TakeError as e:
-            _report_as(folder, load_batch.error_name(j), "take", e.problem)
+            _report_as(folder, protocol.error_name(j), "take", e.problem)
         except MemoryError:
-            _report_as(folder, load_batch.error_name(j), "memory", "")
-            return load_batch.MEMORY_EXIT  # the address space may be fragmented: a fresh child reads the rest
+            _report_as(folder, protocol.error_name(j), "memory", "")
+            return protocol.MEMORY_EXIT  # the address space may be fragmented: a fresh child reads the rest
         except Exception as e:
-            _report_as(folder, load_batch.error_name(j), "crash", f"{type(e).__name__}: {e}")
+            _report_as(folder, protocol.error_name(j), "crash", f"{type(e).__name__}: {e}")
     return 0
 
 
 def main(argv: list[str]) -> int:
-    if argv[:1] == ["--many"]:
+    if argv[:1] == [protocol.MANY]:
         return main_many(argv[1:])
     src, folder, budget = Path(argv[0]), Path(argv[1]), int(argv[2])
     die_with_parent(folder)
     print(limit_address_space(budget), file=sys.stderr, flush=True)
     try:
         take = parse_take(src)
-        tmp = folder / (load_guard.RESULT + ".part")
+        tmp = folder / (protocol.RESULT + ".part")
         with open(tmp, "wb") as f:
             pickle.dump(take, f, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, folder / load_guard.RESULT)
+        os.replace(tmp, folder / protocol.RESULT)
     except TakeError as e:
         _report(folder, "take", e.problem)
         return 1
     except MemoryError:
         _report(folder, "memory", "")
-        return 3
+        return protocol.MEMORY_EXIT
     except Exception as e:
         _report(folder, "crash", f"{type(e).__name__}: {e}")
         return 2

@@ -24,27 +24,18 @@ from pathlib import Path
 
 import psutil
 
-from mocapfill_gui.core import load_guard as guard
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.loading import guard
+from mocapfill_gui.core.loading.protocol import LIST, MANY, MEMORY_EXIT, STDERR, error_name, result_name
 
 log = logging.getLogger(__name__)
 SMALL_FILE_BYTES = 8 * 2**20  # larger files get a child of their own
 BATCH_FILES = 64  # files per child: start-up shared 64 ways, and a failed child loses little
 BATCH_BYTES = 64 * 2**20
-LIST = "files.json"
-MEMORY_EXIT = 3  # the child's exit code after a file it could not read for lack of memory
 
 
 class LoadCancelled(Exception):
     """``load_takes``'s ``cancel()`` turned true; the child reading was ended."""
-
-
-def result_name(i: int) -> str:
-    return f"{i}.{guard.RESULT}"
-
-
-def error_name(i: int) -> str:
-    return f"{i}.{guard.ERROR}"
 
 
 def _batches(paths: list[Path], sizes: list[int]) -> Iterator[list[int]]:
@@ -128,9 +119,9 @@ def _run_batch(
     try:
         (folder / LIST).write_text(json.dumps([str(files[i]) for i in batch]))
         budget = guard.memory_cap(max(sizes[i] for i in batch)) - guard.BASE_BYTES + guard.ADDRESS_SPACE_EXTRA
-        cmd = guard.child_command(["--many", str(folder / LIST), str(folder), str(budget)])
+        cmd = guard.child_command([MANY, str(folder / LIST), str(folder), str(budget)])
         flags = getattr(subprocess, "CREATE_NO_WINDOW", 0) if sys.platform == "win32" else 0
-        with open(folder / guard.STDERR, "wb") as err:
+        with open(folder / STDERR, "wb") as err:
             proc = subprocess.Popen(
                 cmd,
                 stdin=subprocess.PIPE,
