@@ -56,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
 
     QtCore.QCoreApplication.setOrganizationName("mocapfill")
     QtCore.QCoreApplication.setApplicationName("mocapfill")
-    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
+    running = QtWidgets.QApplication.instance()
+    app = running if isinstance(running, QtWidgets.QApplication) else QtWidgets.QApplication([sys.argv[0]])
     from mocapfill_gui.desktop import ICON, resource
 
     app.setWindowIcon(QtGui.QIcon(str(resource(ICON))))
@@ -115,11 +116,19 @@ def _splash(icon):
     font.setPointSizeF(14)
     font.setBold(True)
     p.setFont(font)
-    p.drawText(QtCore.QRect(116, 38, 230, 30), int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter), "mocapfill")
+    p.drawText(
+        QtCore.QRect(116, 38, 230, 30),
+        int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignVCenter),
+        "mocapfill",
+    )
     font.setPointSizeF(9)
     font.setBold(False)
     p.setFont(font)
-    p.drawText(QtCore.QRect(116, 72, 230, 24), int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter), "starting…")
+    p.drawText(
+        QtCore.QRect(116, 72, 230, 24),
+        int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignVCenter),
+        "starting…",
+    )
     p.end()
     splash = QtWidgets.QSplashScreen(pix)
     splash.show()

@@ -7,4 +7,4 @@ one set of GL resources: ask Qt for shared contexts before the application exist
 from PySide6 import QtCore, QtWidgets
 
 if QtWidgets.QApplication.instance() is None:
-    QtCore.QCoreApplication.setAttribute(QtCore.Qt.AA_ShareOpenGLContexts, True)
+    QtCore.QCoreApplication.setAttribute(QtCore.Qt.ApplicationAttribute.AA_ShareOpenGLContexts, True)

@@ -29,30 +29,33 @@ def _unattended(title: str, text: str = "") -> None:
 def message(parent, level: str, title: str, text: str) -> None:
     """level: "info", "warning" or "error"."""
     _unattended(title, text)
-    icon = {"info": Box.Information, "warning": Box.Warning, "error": Box.Critical}.get(level, Box.Information)
-    box = Box(icon, title, text, Box.Ok, parent)
+    icon = {"info": Box.Icon.Information, "warning": Box.Icon.Warning, "error": Box.Icon.Critical}.get(
+        level, Box.Icon.Information
+    )
+    box = Box(icon, title, text, Box.StandardButton.Ok, parent)
     box.exec()
 
 
 def ask(parent, title: str, text: str, default: bool = False) -> bool:
     _unattended(title, text)
-    buttons = Box.Yes | Box.No
-    answer = Box.question(parent, title, text, buttons, Box.Yes if default else Box.No)
-    return answer == Box.Yes
+    buttons = Box.StandardButton.Yes | Box.StandardButton.No
+    answer = Box.question(parent, title, text, buttons, Box.StandardButton.Yes if default else Box.StandardButton.No)
+    return answer == Box.StandardButton.Yes
 
 
 def choose(parent, title: str, text: str, choices: list[str]) -> str | None:
     """One of ``choices`` (button texts), or None when cancelled."""
     _unattended(title, text)
-    box = Box(Box.Question, title, text, Box.Cancel, parent)
-    buttons = {box.addButton(c, Box.AcceptRole): c for c in choices}
+    box = Box(Box.Icon.Question, title, text, Box.StandardButton.Cancel, parent)
+    buttons = [(box.addButton(c, Box.ButtonRole.AcceptRole), c) for c in choices]
     box.exec()
-    return buttons.get(box.clickedButton())
+    clicked = box.clickedButton()
+    return next((c for button, c in buttons if button is clicked), None)
 
 
 def run_dialog(dialog: QtWidgets.QDialog) -> bool:
     """Show a dialog of our own; True when accepted (tests replace this to drive it)."""
-    return dialog.exec() == QtWidgets.QDialog.Accepted
+    return dialog.exec() == QtWidgets.QDialog.DialogCode.Accepted
 
 
 def choose_open_file(parent, title: str, folder: str, filters: str) -> str:
@@ -75,7 +78,7 @@ def choose_folder(parent, title: str, folder: str) -> str:
 def choose_save_file(parent, title: str, suggestion: str, filters: str) -> str:
     _unattended(title)
     # the caller asks about replacing a file itself (and differently for the input take)
-    opts = QtWidgets.QFileDialog.DontConfirmOverwrite
+    opts = QtWidgets.QFileDialog.Option.DontConfirmOverwrite
     path, _ = QtWidgets.QFileDialog.getSaveFileName(parent, title, suggestion, filters, options=opts)
     return path
 

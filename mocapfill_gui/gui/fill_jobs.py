@@ -37,6 +37,7 @@ class FillRequest:
         self.refining: set[Gap] = set(gaps)  # gaps whose result may still change
         self.shown: dict[Gap, GapFill] = {}  # the outcome last put into the session per gap
         self.pushed: list[SessionCommand] = []  # undo commands this request pushed (taken back if it is cancelled)
+        self.pushed_fills = 0  # candidates those commands put in
         self.before: dict[Gap, _Snapshot] = {}  # the session's entries for ``gaps`` when it was asked for
         self.first_shown: float | None = None  # seconds from the request to its first candidate
         self.first_partial = True  # no partial result handed on yet

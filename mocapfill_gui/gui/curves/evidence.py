@@ -53,7 +53,7 @@ class LocalTests:
     def __init__(self, layout: pg.GraphicsLayout, row: int, plots: list[pg.PlotItem]):
         self.plots = plots
         self.on = False
-        pen = pg.mkPen(TEST_COLOUR, width=2.0, style=QtCore.Qt.DashLine)
+        pen = pg.mkPen(TEST_COLOUR, width=2.0, style=QtCore.Qt.PenStyle.DashLine)
         self.curves = [p.plot(pen=pen, connect="finite") for p in plots]
         self.labels: list[pg.TextItem] = []
         self.evidence: Evidence | None = None
@@ -137,7 +137,11 @@ class LocalTests:
         font.setPointSizeF(8.0)
         fm = QtGui.QFontMetrics(font)
         room = max(int(self.plots[0].getViewBox().width()) + 15, 80)  # the key starts under the axis titles
-        text = full if fm.horizontalAdvance(full) <= room else fm.elidedText(short, QtCore.Qt.ElideRight, room)
+        text = (
+            full
+            if fm.horizontalAdvance(full) <= room
+            else fm.elidedText(short, QtCore.Qt.TextElideMode.ElideRight, room)
+        )
         swatch = f"<span style='color: rgb{TEST_COLOUR}; font-weight: 600'>- - -</span>"
         self.key.setText(f"{swatch}&nbsp; {html.escape(text)}")
         self.key.setMinimumWidth(0)  # a long line never widens the pane

@@ -33,16 +33,19 @@ def speed_and_acceleration(track: np.ndarray, rate: float, to_m: float) -> tuple
 
 def _spans(track: np.ndarray, pieces: list[tuple[Gap, np.ndarray]], rate: float, to_m: float):
     """Frames and (speed, acceleration) over each fill with a sample of data each side, NaN between."""
-    xs, vs, acc = [], [], []
+    xs: list[np.ndarray] = []
+    vs: list[np.ndarray] = []
+    acc: list[np.ndarray] = []
+    nan = np.array([np.nan])
     F = len(track)
     for g, vals in pieces:
         a, b = max(g.start - 2, 0), min(g.stop + 2, F)
         seg = track[a:b].copy()
         seg[g.start - a : g.start - a + g.frames] = vals
         v, ac = speed_and_acceleration(seg, rate, to_m)
-        xs += [np.arange(a, b, dtype=float), [np.nan]]
-        vs += [v, [np.nan]]
-        acc += [ac, [np.nan]]
+        xs += [np.arange(a, b, dtype=float), nan]
+        vs += [v, nan]
+        acc += [ac, nan]
     if not xs:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     return np.concatenate(xs), np.concatenate(vs), np.concatenate(acc)
@@ -75,7 +78,7 @@ class MotionStrip:
             self.accepted.append(p.plot(pen=pg.mkPen(STATE_COLOURS[ACCEPTED], width=2.0), connect="finite"))
             self.cands.append(p.plot(pen=pg.mkPen(STATE_COLOURS[CANDIDATE], width=2.0), connect="finite"))
             self.others.append(
-                p.plot(pen=pg.mkPen(OTHER_COLOUR, width=1.5, style=QtCore.Qt.DashLine), connect="finite")
+                p.plot(pen=pg.mkPen(OTHER_COLOUR, width=1.5, style=QtCore.Qt.PenStyle.DashLine), connect="finite")
             )
             cursor = pg.InfiniteLine(0, angle=90, pen=pg.mkPen(CURSOR, width=1))
             p.addItem(cursor)
@@ -147,7 +150,7 @@ class MotionStrip:
             c.setValue(frame)
 
     def _clicked(self, ev) -> None:
-        if ev.button() != QtCore.Qt.LeftButton or self.panel.positions is None:
+        if ev.button() != QtCore.Qt.MouseButton.LeftButton or self.panel.positions is None:
             return
         for p in self.plots:
             vb = p.getViewBox()

@@ -17,7 +17,8 @@ from mocapfill_gui.review.session import ReviewSession
 class OtherCandidates:
     def __init__(self, plots: list[pg.PlotItem]):
         self.curves = [
-            p.plot(pen=pg.mkPen(OTHER_COLOUR, width=2.0, style=QtCore.Qt.DashLine), connect="finite") for p in plots
+            p.plot(pen=pg.mkPen(OTHER_COLOUR, width=2.0, style=QtCore.Qt.PenStyle.DashLine), connect="finite")
+            for p in plots
         ]
         self.shown = 0  # gaps whose B candidate is drawn
 

@@ -60,6 +60,10 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
     seek_requested = QtCore.Signal(int)
 
     def __init__(self, parent=None):
+        # before the widget exists: it is resized (and titles fitted) while it is being built
+        self.full_title = ""  # the title line in full (it is elided to the pane's width)
+        self.units_note = ""  # the units, on the title line while the axis titles are too short for them
+        self.axis_titles: dict[pg.AxisItem, str] = {}  # each left axis's title in full, units and all
         super().__init__(parent)
         self.setBackground(PLOT_BACKGROUND)
         self.positions: np.ndarray | None = None
@@ -67,7 +71,11 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.marker: int | None = None
         self.gap: Gap | None = None
         self.to_mm = 1.0
-        self.plots, self.data, self.cands, self.accepted, self.cursors = [], [], [], [], []
+        self.plots: list[pg.PlotItem] = []
+        self.data: list[pg.PlotDataItem] = []  # x, y, z of the marker (fills left out)
+        self.cands: list[pg.PlotDataItem] = []
+        self.accepted: list[pg.PlotDataItem] = []
+        self.cursors: list[pg.InfiniteLine] = []
         for i, (name, colour) in enumerate(zip(AXES, AXIS_COLOURS)):
             p = self.addPlot(row=i, col=0, axisItems={"bottom": FrameAxis("bottom")})
             p.setMenuEnabled(False)
@@ -107,7 +115,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.to_mm = float(to_mm)
         for p, name in zip(self.plots, AXES):
             p.setLabel("left", f"{name} ({units})" if units in ("mm", "cm", "m") else name)
-            p.getAxis("left").full_label = None  # the new take's units
+            self.axis_titles.pop(p.getAxis("left"), None)  # the new take's units
             p.getAxis("bottom").set_offset(session.first_frame)
         self._fit_labels()
         self.marker = self.gap = None
@@ -139,20 +147,14 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         m = self.marker
         frames = np.arange(self.positions.shape[0], dtype=float)
         gaps = [g for g in self.session.gaps if g.marker == m]
-        by_state = {CANDIDATE: [], ACCEPTED: []}
+        by_state: dict[str, list[tuple[Gap, np.ndarray]]] = {CANDIDATE: [], ACCEPTED: []}
         for g in gaps:
             e = self.session.entry(g)
             if e.candidate is not None and e.state in by_state:
-                by_state[e.state].append(g)
-        cx, cy = _joined(
-            self.positions,
-            m,
-            by_state[CANDIDATE],
-            [self.session.entry(g).candidate.values for g in by_state[CANDIDATE]],
-        )
-        ax, ay = _joined(
-            self.positions, m, by_state[ACCEPTED], [self.session.entry(g).candidate.values for g in by_state[ACCEPTED]]
-        )
+                by_state[e.state].append((g, e.candidate.values))
+        cands, accepted = by_state[CANDIDATE], by_state[ACCEPTED]
+        cx, cy = _joined(self.positions, m, [g for g, _ in cands], [v for _, v in cands])
+        ax, ay = _joined(self.positions, m, [g for g, _ in accepted], [v for _, v in accepted])
         for i in range(3):
             self.data[i].setData(frames, self.positions[:, m, i])
             self.cands[i].setData(cx, cy[:, i] if len(cy) else cy)
@@ -169,7 +171,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         sel = ""
         if self.gap is not None and self.gap.marker == m:
             e = self.session.entry(self.gap)
-            what = e.state
+            what: str = e.state
             if e.candidate is not None and e.state != REJECTED:
                 q = "" if e.candidate.quality is None else f", est. error {e.candidate.quality * self.to_mm:.1f} mm"
                 what += f", {e.candidate.method}{q}"
@@ -185,6 +187,8 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self._show_range()
 
     def _show_range(self) -> None:
+        if self.gap is None or self.positions is None:
+            return
         lo, hi = self.tests.view_range(*curve_range(self.gap, self.positions.shape[0]))
         self.plots[0].setXRange(max(lo, 0), min(hi, self.positions.shape[0] - 1), padding=0)
 
@@ -198,16 +202,16 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
     def _show_title(self) -> None:
         """The title line, with the units where the axis titles are short and there is room;
         elided to the pane's width (whole in its tooltip), never cut at the edge."""
-        text = getattr(self, "full_title", "")
+        text = self.full_title
         if not text:
             return
         font = QtGui.QFont()
         font.setPointSizeF(9.0)
         vb = self.plots[0].getViewBox().width()  # the title sits over the plot, right of the axis
         fm, room = QtGui.QFontMetrics(font), max(int(vb) - 6 if vb > 50 else self.width() - 90, 60)
-        with_units = text + getattr(self, "units_note", "")
+        with_units = text + self.units_note
         shown = with_units if fm.horizontalAdvance(with_units) <= room else text
-        shown = fm.elidedText(shown, QtCore.Qt.ElideRight, room)
+        shown = fm.elidedText(shown, QtCore.Qt.TextElideMode.ElideRight, room)
         self.plots[0].setTitle(shown)
         self.setToolTip(with_units if shown != with_units else "")
 
@@ -220,10 +224,10 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         roomy = self.height() / max(len(plots), 1) >= COMPACT_PLOT_PX
         for p in plots:
             axis = p.getAxis("left")
-            full = getattr(axis, "full_label", None) or axis.labelText
-            axis.full_label = full
+            full = self.axis_titles.get(axis) or axis.labelText
+            self.axis_titles[axis] = full
             axis.setLabel(full if roomy else full.split(" ")[0])
-        first = getattr(self.plots[0].getAxis("left"), "full_label", "")
+        first = self.axis_titles.get(self.plots[0].getAxis("left"), "")
         unit = first.partition("(")[2].rstrip(")") or "take units"
         self.units_note = "" if roomy else f"  (x y z {unit}, |v| m/s, |a| m/s²)"
 
@@ -233,7 +237,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.motion.set_frame(frame)
 
     def _clicked(self, ev) -> None:
-        if ev.button() != QtCore.Qt.LeftButton or self.positions is None:
+        if ev.button() != QtCore.Qt.MouseButton.LeftButton or self.positions is None:
             return
         for p in self.plots:
             vb = p.getViewBox()

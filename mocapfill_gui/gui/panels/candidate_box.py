@@ -27,15 +27,15 @@ class CandidateBox(QtWidgets.QFrame):
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        self.setFrameShape(QtWidgets.QFrame.StyledPanel)
+        self.setFrameShape(QtWidgets.QFrame.Shape.StyledPanel)
         self.setToolTip("the candidate under review (A) and the other one kept for this gap (B)")
         self.a = QtWidgets.QLabel("select a gap")
         self.b = QtWidgets.QLabel("")
         self.diff = QtWidgets.QLabel("")
         for lab in (self.a, self.b, self.diff):
             lab.setWordWrap(True)
-            lab.setTextFormat(QtCore.Qt.RichText)
-            lab.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+            lab.setTextFormat(QtCore.Qt.TextFormat.RichText)
+            lab.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
         self.diff.setStyleSheet(f"color: {WARN};")
         self.diff.hide()
         self.load_a = QtWidgets.QPushButton("Load A's settings")

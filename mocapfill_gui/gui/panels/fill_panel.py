@@ -30,15 +30,15 @@ class WeightControl(QtWidgets.QWidget):
 
     def __init__(self, value: float, parent=None):
         super().__init__(parent)
-        self.slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.slider = QtWidgets.QSlider(QtCore.Qt.Orientation.Horizontal)
         self.slider.setRange(0, self.STEPS)
         self.slider.setToolTip("logarithmic: each sixth of the way is ten times more")
         # mouse only: with focus, its arrow keys would fight the window's frame stepping
-        self.slider.setFocusPolicy(QtCore.Qt.NoFocus)
+        self.slider.setFocusPolicy(QtCore.Qt.FocusPolicy.NoFocus)
         self.spin = QtWidgets.QDoubleSpinBox()
         self.spin.setRange(0.0, self.HIGH)
         self.spin.setDecimals(3)
-        self.spin.setStepType(QtWidgets.QAbstractSpinBox.AdaptiveDecimalStepType)
+        self.spin.setStepType(QtWidgets.QAbstractSpinBox.StepType.AdaptiveDecimalStepType)
         self.spin.setMinimumWidth(95)
         lay = QtWidgets.QHBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
@@ -83,7 +83,7 @@ class StageLine(QtWidgets.QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self._text = ""
-        self.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Fixed)
+        self.setSizePolicy(QtWidgets.QSizePolicy.Policy.Ignored, QtWidgets.QSizePolicy.Policy.Fixed)
         self.setFixedHeight(2 * self.fontMetrics().lineSpacing() + 4)
 
     def text(self) -> str:
@@ -97,8 +97,8 @@ class StageLine(QtWidgets.QWidget):
 
     def paintEvent(self, _ev) -> None:
         p = QtGui.QPainter(self)
-        p.setPen(self.palette().color(QtGui.QPalette.PlaceholderText))
-        flags = QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop | QtCore.Qt.TextWordWrap
+        p.setPen(self.palette().color(QtGui.QPalette.ColorRole.PlaceholderText))
+        flags = QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop | QtCore.Qt.TextFlag.TextWordWrap
         p.drawText(self.rect().adjusted(2, 0, -2, 0), int(flags), self._text)
         p.end()
 
@@ -119,7 +119,7 @@ class FillPanel(QtWidgets.QWidget):
         self.method = QtWidgets.QComboBox()
         for i, info in enumerate(METHODS.values()):
             self.method.addItem(info.name)
-            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ToolTipRole)
+            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ItemDataRole.ToolTipRole)
         self.k = QtWidgets.QSpinBox()
         self.k.setRange(1, 128)
         self.k.setValue(d.k)
@@ -162,7 +162,7 @@ class FillPanel(QtWidgets.QWidget):
         self.label_map_btn.setToolTip("match the take's labels to the database's where they differ only in names")
         self.label_map_btn.clicked.connect(self.edit_label_map)
         self.donors = QtWidgets.QListWidget()
-        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.MultiSelection)
+        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.MultiSelection)
         self.donors.setMaximumHeight(110)
         self.donors.setToolTip("No selection = automatic donor choice. Pattern: one donor; rigid: three or more.")
         self.donor_note = QtWidgets.QLabel("donors: automatic")
@@ -240,7 +240,7 @@ class FillPanel(QtWidgets.QWidget):
         rows = ranked if ranked is not None else [(lab, None) for lab in self.labels]
         for label, score in rows:
             item = QtWidgets.QListWidgetItem(label if score is None else f"{label}   ({score:.1f})")
-            item.setData(QtCore.Qt.UserRole, label)
+            item.setData(QtCore.Qt.ItemDataRole.UserRole, label)
             self.donors.addItem(item)
             item.setSelected(label in keep)
         self.donors.blockSignals(False)
@@ -286,7 +286,7 @@ class FillPanel(QtWidgets.QWidget):
         self.donor_note.setText("donors: " + (", ".join(chosen) if chosen else "automatic"))
 
     def chosen_donors(self) -> tuple[str, ...]:
-        return tuple(i.data(QtCore.Qt.UserRole) for i in self.donors.selectedItems())
+        return tuple(i.data(QtCore.Qt.ItemDataRole.UserRole) for i in self.donors.selectedItems())
 
     def options(self, prior=None, label_map=()) -> FillOptions:
         method = self.method.currentText()

@@ -30,7 +30,7 @@ class LabelMapDialog(QtWidgets.QDialog):
         self.boxes: list[QtWidgets.QComboBox] = []
         for i, lab in enumerate(self.take_labels):
             item = QtWidgets.QTableWidgetItem(lab)
-            item.setFlags(item.flags() & ~QtCore.Qt.ItemIsEditable)
+            item.setFlags(item.flags() & ~QtCore.Qt.ItemFlag.ItemIsEditable)
             self.table.setItem(i, 0, item)
             box = QtWidgets.QComboBox()
             box.setEditable(True)
@@ -39,14 +39,16 @@ class LabelMapDialog(QtWidgets.QDialog):
             self.boxes.append(box)
         self.note = QtWidgets.QLabel("")
         self.note.setWordWrap(True)
-        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.Ok | QtWidgets.QDialogButtonBox.Cancel)
+        buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Ok | QtWidgets.QDialogButtonBox.StandardButton.Cancel
+        )
         for text, slot in (
             ("Suggest", self.suggest),
             ("Load…", self.load),
             ("Save…", self.save),
             ("Clear", self.clear),
         ):
-            buttons.addButton(text, QtWidgets.QDialogButtonBox.ActionRole).clicked.connect(slot)
+            buttons.addButton(text, QtWidgets.QDialogButtonBox.ButtonRole.ActionRole).clicked.connect(slot)
         buttons.accepted.connect(self._accept)
         buttons.rejected.connect(self.reject)
         lay = QtWidgets.QVBoxLayout(self)

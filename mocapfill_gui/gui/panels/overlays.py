@@ -22,6 +22,7 @@ class _Over(QtWidgets.QFrame):
 
     def __init__(self, window: QtWidgets.QWidget, area: QtWidgets.QWidget):
         super().__init__(window)
+        self.host = window
         self.area = area
         area.installEventFilter(self)
 
@@ -33,11 +34,11 @@ class _Over(QtWidgets.QFrame):
         )
 
     def area_rect(self) -> QtCore.QRect:
-        top_left = self.area.mapTo(self.parentWidget(), QtCore.QPoint(0, 0))
+        top_left = self.area.mapTo(self.host, QtCore.QPoint(0, 0))
         return QtCore.QRect(top_left, self.area.size())
 
     def eventFilter(self, obj, ev) -> bool:
-        if obj is self.area and ev.type() in (QtCore.QEvent.Resize, QtCore.QEvent.Move) and self.isVisible():
+        if obj is self.area and ev.type() in (QtCore.QEvent.Type.Resize, QtCore.QEvent.Type.Move) and self.isVisible():
             self._place()
         return False
 
@@ -120,14 +121,14 @@ class FirstUseHint(_Over):
         super().__init__(window, area)
         self._style("first_use_hint", *HINT_NOTE)
         self.label = QtWidgets.QLabel(self.TEXT)
-        self.label.setTextFormat(QtCore.Qt.RichText)
+        self.label.setTextFormat(QtCore.Qt.TextFormat.RichText)
         self.close_btn = QtWidgets.QPushButton("Got it")
         self.close_btn.setToolTip("this hint does not come back (Help > Keyboard shortcuts lists every key)")
         self.close_btn.clicked.connect(self.dismiss)
         lay = QtWidgets.QHBoxLayout(self)
         lay.setContentsMargins(12, 8, 10, 8)
         lay.addWidget(self.label, 1)
-        lay.addWidget(self.close_btn, 0, QtCore.Qt.AlignTop)
+        lay.addWidget(self.close_btn, 0, QtCore.Qt.AlignmentFlag.AlignTop)
         self.settings: AppSettings | None = None  # where "Got it" is kept, once offered
         self.hide()
 
@@ -155,6 +156,7 @@ class FirstUseHint(_Over):
         if hint.width() > r.width() - 24:  # a narrow window: the lines wrap
             self.label.setWordWrap(True)
         w = min(hint.width(), max(r.width() - 24, 200))
-        h = self.layout().heightForWidth(w) if self.layout().hasHeightForWidth() else hint.height()
+        lay = self.layout()
+        h = lay.heightForWidth(w) if lay is not None and lay.hasHeightForWidth() else hint.height()
         self.resize(w, max(h, hint.height() if not self.label.wordWrap() else h))
         self.move(r.x() + max(r.width() - self.width() - 16, 8), r.y() + max(r.height() - self.height() - 48, 8))

@@ -39,7 +39,7 @@ def arrange(view: QtWidgets.QTreeView, settings: AppSettings | None = None) -> N
     for name in COLUMNS:
         if name in hidden and name != "Marker":
             view.setColumnHidden(COLUMNS.index(name), True)
-    header.setContextMenuPolicy(QtCore.Qt.CustomContextMenu)
+    header.setContextMenuPolicy(QtCore.Qt.ContextMenuPolicy.CustomContextMenu)
     header.customContextMenuRequested.connect(lambda pos: _menu(view, header, pos, settings))
 
 
@@ -79,4 +79,4 @@ def fit(view, labels: list[str]) -> int:
         view.setColumnWidth(i, width)
         if not view.isColumnHidden(i):
             total += width
-    return total + view.style().pixelMetric(QtWidgets.QStyle.PM_ScrollBarExtent) + 4
+    return total + view.style().pixelMetric(QtWidgets.QStyle.PixelMetric.PM_ScrollBarExtent) + 4

@@ -3,11 +3,16 @@ any of its gaps passes."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 from PySide6 import QtCore
 
 from mocapfill_gui.review.session import STATES
 
-SORT_ROLE = QtCore.Qt.UserRole + 1
+if TYPE_CHECKING:
+    from mocapfill_gui.gui.table.gap_table import GroupedModel
+
+SORT_ROLE = QtCore.Qt.ItemDataRole.UserRole + 1
 
 
 class StateFilter(QtCore.QSortFilterProxyModel):
@@ -28,7 +33,7 @@ class StateFilter(QtCore.QSortFilterProxyModel):
         self.endFilterChange(QtCore.QSortFilterProxyModel.Direction.Rows)
 
     def filterAcceptsRow(self, row, parent) -> bool:
-        tree = self.sourceModel()
+        tree = cast("GroupedModel", self.sourceModel())  # the gap table's (grouped) model, always
         flat = tree.flat
         if flat.session is None:
             return False

@@ -44,18 +44,18 @@ WIDTHS = {
     "Seconds": 56,
 }
 
-GAP_ROLE = QtCore.Qt.UserRole + 2
-GROUP_ROLE = QtCore.Qt.UserRole + 3  # every gap a row stands for (a group row: all its members)
+GAP_ROLE = QtCore.Qt.ItemDataRole.UserRole + 2
+GROUP_ROLE = QtCore.Qt.ItemDataRole.UserRole + 3  # every gap a row stands for (a group row: all its members)
 REFINING = "refining…"
 # the roles the models answer; a view asks for about ten per cell on every repaint, so the
 # rest are turned away before any work
 ROLES = frozenset(
     {
-        QtCore.Qt.DisplayRole,
-        QtCore.Qt.ToolTipRole,
-        QtCore.Qt.ForegroundRole,
-        QtCore.Qt.FontRole,
-        QtCore.Qt.TextAlignmentRole,
+        QtCore.Qt.ItemDataRole.DisplayRole,
+        QtCore.Qt.ItemDataRole.ToolTipRole,
+        QtCore.Qt.ItemDataRole.ForegroundRole,
+        QtCore.Qt.ItemDataRole.FontRole,
+        QtCore.Qt.ItemDataRole.TextAlignmentRole,
         SORT_ROLE,
         GAP_ROLE,
         GROUP_ROLE,
@@ -92,6 +92,13 @@ class GapTableModel(QtCore.QAbstractTableModel):
         }
         self.endResetModel()
 
+    @property
+    def shown(self) -> ReviewSession:
+        """The session the rows show (rows exist only while one is set)."""
+        if self.session is None:
+            raise RuntimeError("the gap table shows no session")
+        return self.session
+
     def gaps_changed(self, gaps: list[Gap]) -> None:
         rows = sorted(self.rows[g] for g in gaps if g in self.rows)
         if rows:
@@ -103,10 +110,10 @@ class GapTableModel(QtCore.QAbstractTableModel):
     def columnCount(self, parent=QtCore.QModelIndex()) -> int:
         return 0 if parent.isValid() else len(COLUMNS)
 
-    def headerData(self, section, orientation, role=QtCore.Qt.DisplayRole):
-        if orientation == QtCore.Qt.Horizontal and role == QtCore.Qt.DisplayRole:
+    def headerData(self, section, orientation, role=QtCore.Qt.ItemDataRole.DisplayRole):
+        if orientation == QtCore.Qt.Orientation.Horizontal and role == QtCore.Qt.ItemDataRole.DisplayRole:
             return COLUMNS[section]
-        if orientation == QtCore.Qt.Horizontal and role == QtCore.Qt.ToolTipRole:
+        if orientation == QtCore.Qt.Orientation.Horizontal and role == QtCore.Qt.ItemDataRole.ToolTipRole:
             return HEADER_TIPS.get(COLUMNS[section])
         return None
 
@@ -115,7 +122,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
         fixed = self.static.get(name)
         if fixed is not None:
             return fixed[row]
-        e = self.session.entries[self.gaps[row]]
+        e = self.shown.entries[self.gaps[row]]
         if name == "State":
             return e.state
         c = e.candidate
@@ -126,7 +133,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
             return ("⇄ " if e.previous is not None else "") + provenance.short_text(c)
         return {"Quality": quality, "Method": c.method, "Group": c.group}[name]
 
-    def data(self, index, role=QtCore.Qt.DisplayRole):
+    def data(self, index, role=QtCore.Qt.ItemDataRole.DisplayRole):
         if not index.isValid() or self.session is None or role not in ROLES:
             return None
         return self.cell(index.row(), index.column(), role)
@@ -140,11 +147,11 @@ class GapTableModel(QtCore.QAbstractTableModel):
             return self.gaps[row]
         if role == GROUP_ROLE:
             return [self.gaps[row]]
-        if role == QtCore.Qt.FontRole and name == "State" and self.gaps[row] in self.refining:
+        if role == QtCore.Qt.ItemDataRole.FontRole and name == "State" and self.gaps[row] in self.refining:
             font = QtGui.QFont()
             font.setItalic(True)
             return font
-        if role == QtCore.Qt.DisplayRole:
+        if role == QtCore.Qt.ItemDataRole.DisplayRole:
             v = self.value(row, name)
             if name == "Seconds":
                 return f"{v:.2f}"
@@ -152,11 +159,11 @@ class GapTableModel(QtCore.QAbstractTableModel):
                 return "" if v is None else f"{v:.1f}"
             if name == "State" and self.gaps[row] in self.refining:  # the tooltip says more
                 return REFINING if v == State.CANDIDATE else "filling…" if v == State.UNFILLED else v
-            if name == "State" and v == State.UNFILLED and self.session.entries[self.gaps[row]].note:
+            if name == "State" and v == State.UNFILLED and self.shown.entries[self.gaps[row]].note:
                 return "unfilled (!)"
             return v
-        if role == QtCore.Qt.ToolTipRole:
-            e = self.session.entries[self.gaps[row]]
+        if role == QtCore.Qt.ItemDataRole.ToolTipRole:
+            e = self.shown.entries[self.gaps[row]]
             if self.gaps[row] in self.refining:
                 shown = "its candidate" if e.candidate is not None else "a candidate"
                 return f"a fill is running: {shown} may still be replaced by a better one"
@@ -168,10 +175,10 @@ class GapTableModel(QtCore.QAbstractTableModel):
                     tip += f"\nB: {provenance.describe(e.previous, self.to_mm)} (B switches)"
                 return tip
             return e.candidate.quality_basis if e.candidate is not None and e.candidate.quality_basis else None
-        if role == QtCore.Qt.ForegroundRole and name == "State":
-            return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[self.session.state(self.gaps[row])]))
-        if role == QtCore.Qt.TextAlignmentRole and name in NUMERIC:
-            return int(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
+        if role == QtCore.Qt.ItemDataRole.ForegroundRole and name == "State":
+            return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[self.shown.state(self.gaps[row])]))
+        if role == QtCore.Qt.ItemDataRole.TextAlignmentRole and name in NUMERIC:
+            return int(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
         return None
 
 
@@ -223,7 +230,7 @@ class GroupedModel(QtCore.QAbstractItemModel):
             return self.createIndex(row, column, parent.row() + 1)
         return QtCore.QModelIndex()
 
-    def parent(self, index=QtCore.QModelIndex()):  # type: ignore[override]
+    def parent(self, index=QtCore.QModelIndex()):
         if not index.isValid() or index.internalId() == 0:
             return QtCore.QModelIndex()
         return self.createIndex(index.internalId() - 1, 0, 0)
@@ -239,7 +246,7 @@ class GroupedModel(QtCore.QAbstractItemModel):
     def columnCount(self, parent=QtCore.QModelIndex()) -> int:
         return len(COLUMNS)
 
-    def headerData(self, section, orientation, role=QtCore.Qt.DisplayRole):
+    def headerData(self, section, orientation, role=QtCore.Qt.ItemDataRole.DisplayRole):
         return self.flat.headerData(section, orientation, role)
 
     def flat_rows(self, index) -> tuple[int, ...]:
@@ -259,7 +266,7 @@ class GroupedModel(QtCore.QAbstractItemModel):
         return self.index(c, column, self.index(t, 0))
 
     # -- cells -------------------------------------------------------------------------
-    def data(self, index, role=QtCore.Qt.DisplayRole):
+    def data(self, index, role=QtCore.Qt.ItemDataRole.DisplayRole):
         if role not in ROLES or self.flat.session is None:
             return None
         rows = self.flat_rows(index)
@@ -270,13 +277,13 @@ class GroupedModel(QtCore.QAbstractItemModel):
         return self._group_data(rows, COLUMNS[index.column()], role)
 
     def _group_data(self, rows: tuple[int, ...], name: str, role):
-        fm, s = self.flat, self.flat.session
+        fm, s = self.flat, self.flat.shown
         gaps = [fm.gaps[r] for r in rows]
         if role == GAP_ROLE:
             return gaps[0]
         if role == GROUP_ROLE:
             return gaps
-        if role in (QtCore.Qt.DisplayRole, SORT_ROLE):
+        if role in (QtCore.Qt.ItemDataRole.DisplayRole, SORT_ROLE):
             v = self._group_value(rows, gaps, name)
             if role == SORT_ROLE:
                 return float("inf") if v is None and name == "Quality" else v
@@ -287,26 +294,26 @@ class GroupedModel(QtCore.QAbstractItemModel):
             if name == "State" and any(g in fm.refining for g in gaps):
                 return REFINING if v in (State.CANDIDATE, "mixed") else "filling…"
             return v
-        if role == QtCore.Qt.ToolTipRole:
+        if role == QtCore.Qt.ItemDataRole.ToolTipRole:
             labels = ", ".join(s.label(g) for g in gaps)
             return (
                 f"{len(gaps)} gaps that vanished together: {labels}. Quality: the frame-weighted RMS of the "
                 "members' estimates. F fills, A accepts, R rejects the whole group; with Shift, only the selected "
                 "marker."
             )
-        if role == QtCore.Qt.ForegroundRole and name == "State":
+        if role == QtCore.Qt.ItemDataRole.ForegroundRole and name == "State":
             states = {s.state(g) for g in gaps}
             return QtGui.QBrush(QtGui.QColor(*STATE_COLOURS[states.pop()])) if len(states) == 1 else None
-        if role == QtCore.Qt.FontRole and name == "Marker":
+        if role == QtCore.Qt.ItemDataRole.FontRole and name == "Marker":
             font = QtGui.QFont()
             font.setBold(True)
             return font
-        if role == QtCore.Qt.TextAlignmentRole and name in NUMERIC:
-            return int(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
+        if role == QtCore.Qt.ItemDataRole.TextAlignmentRole and name in NUMERIC:
+            return int(QtCore.Qt.AlignmentFlag.AlignRight | QtCore.Qt.AlignmentFlag.AlignVCenter)
         return None
 
     def _group_value(self, rows, gaps: list[Gap], name: str):
-        fm, s = self.flat, self.flat.session
+        fm, s = self.flat, self.flat.shown
         if name == "Marker":
             return f"{len(gaps)} markers"
         if name == "First":
@@ -357,9 +364,9 @@ class GapTablePanel(QtWidgets.QWidget):
         self.view.setModel(self.proxy)
         self.view.setUniformRowHeights(True)  # thousands of rows lay out without measuring each
         self.view.setSortingEnabled(True)
-        self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.AscendingOrder)
-        self.view.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectRows)
-        self.view.setSelectionMode(QtWidgets.QAbstractItemView.ExtendedSelection)
+        self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.SortOrder.AscendingOrder)
+        self.view.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectionBehavior.SelectRows)
+        self.view.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.ExtendedSelection)
         self.view.setIndentation(12)
         self.view.setExpandsOnDoubleClick(True)
         self.view.header().setStretchLastSection(True)
@@ -390,7 +397,7 @@ class GapTablePanel(QtWidgets.QWidget):
         self.better_btn.setToolTip("Accept every waiting candidate whose estimated error is below this value")
         self.better_btn.clicked.connect(lambda: self.accept_better_requested.emit(self.threshold.value()))
         for box in (self.filter, self.subject_box):  # a narrow column: the boxes shrink, their lists do not
-            box.setSizeAdjustPolicy(QtWidgets.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+            box.setSizeAdjustPolicy(QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
             box.setMinimumContentsLength(6)
         top = QtWidgets.QHBoxLayout()
         top.addWidget(QtWidgets.QLabel("Show"))
@@ -434,9 +441,9 @@ class GapTablePanel(QtWidgets.QWidget):
             w.setVisible(several)
         self.view.setColumnHidden(COLUMNS.index("Subject"), not several)
         if several:  # rows grouped by actor, then in file order
-            self.view.sortByColumn(COLUMNS.index("Subject"), QtCore.Qt.AscendingOrder)
+            self.view.sortByColumn(COLUMNS.index("Subject"), QtCore.Qt.SortOrder.AscendingOrder)
         else:
-            self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.AscendingOrder)
+            self.view.sortByColumn(COLUMNS.index("First"), QtCore.Qt.SortOrder.AscendingOrder)
         widths = dict(WIDTHS)
         if session is not None and session.labels:  # long labels (arriere_gauche) are read whole
             fm = self.view.fontMetrics()
@@ -489,7 +496,10 @@ class GapTablePanel(QtWidgets.QWidget):
         idx = self._proxy_index(gap, whole_group=parent.isValid() is False)
         if not idx.isValid() and self.proxy.rowCount():
             nxt = self.proxy.index(min(row, self.proxy.rowCount() - 1), 0)
-            sm.setCurrentIndex(nxt, QtCore.QItemSelectionModel.ClearAndSelect | QtCore.QItemSelectionModel.Rows)
+            sm.setCurrentIndex(
+                nxt,
+                QtCore.QItemSelectionModel.SelectionFlag.ClearAndSelect | QtCore.QItemSelectionModel.SelectionFlag.Rows,
+            )
         self.view.viewport().update()
 
     def _filter_changed(self, text: str) -> None:
@@ -531,7 +541,7 @@ class GapTablePanel(QtWidgets.QWidget):
 
     def visible_gaps(self) -> list[Gap]:
         """Gaps in table order (as sorted and filtered, groups expanded in place), for next/previous."""
-        out = []
+        out: list[Gap] = []
         for r in range(self.proxy.rowCount()):
             idx = self.proxy.index(r, 0)
             out.extend(self.proxy.data(idx, GROUP_ROLE) or [])
@@ -561,7 +571,7 @@ class GapTablePanel(QtWidgets.QWidget):
                 if idx.parent().isValid():
                     self.view.expand(idx.parent())
                 sel.select(idx, idx)
-        flags = QtCore.QItemSelectionModel.ClearAndSelect | QtCore.QItemSelectionModel.Rows
+        flags = QtCore.QItemSelectionModel.SelectionFlag.ClearAndSelect | QtCore.QItemSelectionModel.SelectionFlag.Rows
         self.view.selectionModel().select(sel, flags)
 
     def select(self, gap: Gap | None, whole_group: bool = True) -> None:
@@ -576,7 +586,9 @@ class GapTablePanel(QtWidgets.QWidget):
             self.view.expand(idx.parent())
         sm = self.view.selectionModel()
         sm.blockSignals(True)
-        sm.setCurrentIndex(idx, QtCore.QItemSelectionModel.ClearAndSelect | QtCore.QItemSelectionModel.Rows)
+        sm.setCurrentIndex(
+            idx, QtCore.QItemSelectionModel.SelectionFlag.ClearAndSelect | QtCore.QItemSelectionModel.SelectionFlag.Rows
+        )
         sm.blockSignals(False)
         self.view.viewport().update()
         self.view.scrollTo(idx)

@@ -48,7 +48,7 @@ def light(quality_mm: float | None, limits: Thresholds = Thresholds()) -> str | 
 
 
 def _quality(index: QtCore.QModelIndex) -> float | None:
-    text = index.data(QtCore.Qt.DisplayRole)
+    text = index.data(QtCore.Qt.ItemDataRole.DisplayRole)
     try:
         return float(text) if text not in (None, "") else None
     except (TypeError, ValueError):
@@ -76,16 +76,16 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
         r = option.rect
         size = max(6, min(10, r.height() - 8))
         painter.save()
-        painter.setRenderHint(QtGui.QPainter.Antialiasing)
-        painter.setPen(QtCore.Qt.NoPen)
+        painter.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing)
+        painter.setPen(QtCore.Qt.PenStyle.NoPen)
         painter.setBrush(QtGui.QColor(*QUALITY_COLOURS[colour]))
         painter.drawEllipse(QtCore.QRectF(r.left() + 4, r.center().y() - size / 2 + 1, size, size))
         painter.restore()
 
     def helpEvent(self, event, view, option, index) -> bool:
         colour = light(_quality(index), self.limits)
-        if colour is not None and event.type() == QtCore.QEvent.ToolTip:
-            basis = index.data(QtCore.Qt.ToolTipRole) or ""
+        if colour is not None and event.type() == QtCore.QEvent.Type.ToolTip:
+            basis = index.data(QtCore.Qt.ItemDataRole.ToolTipRole) or ""
             g, a = self.limits.green_mm, self.limits.amber_mm
             words = {
                 "green": f"within {g:g} mm",
@@ -119,12 +119,18 @@ class ThresholdDialog(QtWidgets.QDialog):
         form.addRow("green up to", self.green)
         form.addRow("amber up to (red beyond)", self.amber)
         defaults = QtWidgets.QPushButton("Defaults")
-        defaults.clicked.connect(lambda: (self.green.setValue(GREEN_MM), self.amber.setValue(AMBER_MM)))
-        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.Ok | QtWidgets.QDialogButtonBox.Cancel)
-        buttons.addButton(defaults, QtWidgets.QDialogButtonBox.ResetRole)
+        defaults.clicked.connect(self._defaults)
+        buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Ok | QtWidgets.QDialogButtonBox.StandardButton.Cancel
+        )
+        buttons.addButton(defaults, QtWidgets.QDialogButtonBox.ButtonRole.ResetRole)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
+
+    def _defaults(self) -> None:
+        self.green.setValue(GREEN_MM)
+        self.amber.setValue(AMBER_MM)
 
     @staticmethod
     def _box(value: float) -> QtWidgets.QDoubleSpinBox:

@@ -41,7 +41,7 @@ class EventMarks:
                 e.frame,
                 angle=90,
                 movable=False,
-                pen=pg.mkPen(colour, width=1, style=QtCore.Qt.DashLine),
+                pen=pg.mkPen(colour, width=1, style=QtCore.Qt.PenStyle.DashLine),
                 label=label,
                 labelOpts={
                     "position": 0.97,

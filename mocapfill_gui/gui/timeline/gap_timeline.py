@@ -48,13 +48,13 @@ class TimeViewBox(pg.ViewBox):
 
     def wheelEvent(self, ev, axis=None):
         mods = ev.modifiers()
-        if mods & QtCore.Qt.ShiftModifier:
+        if mods & QtCore.Qt.KeyboardModifier.ShiftModifier:
             (_, _), (y0, y1) = self.viewRange()
             step = -np.sign(ev.delta()) * max(1.0, 0.1 * (y1 - y0))
             self.translateBy(y=step)
             ev.accept()
             return
-        super().wheelEvent(ev, axis=1 if mods & QtCore.Qt.ControlModifier else 0)
+        super().wheelEvent(ev, axis=1 if mods & QtCore.Qt.KeyboardModifier.ControlModifier else 0)
 
 
 class GapTimeline(pg.PlotWidget):
@@ -116,7 +116,7 @@ class GapTimeline(pg.PlotWidget):
         pen = QtGui.QPen(QtGui.QColor(*NO_DATA_COLOUR))
         pen.setCosmetic(True)
         self._no_data.setPen(pen)
-        self._no_data.setBrush(QtGui.QBrush(QtGui.QColor(*NO_DATA_COLOUR), QtCore.Qt.BDiagPattern))
+        self._no_data.setBrush(QtGui.QBrush(QtGui.QColor(*NO_DATA_COLOUR), QtCore.Qt.BrushStyle.BDiagPattern))
         self._no_data.setZValue(9)
         vb.addItem(self._no_data)
         self._selected = QtWidgets.QGraphicsRectItem()
@@ -131,7 +131,7 @@ class GapTimeline(pg.PlotWidget):
         pen = QtGui.QPen(QtGui.QColor(235, 235, 245))
         pen.setCosmetic(True)
         pen.setWidth(1)
-        pen.setStyle(QtCore.Qt.DashLine)
+        pen.setStyle(QtCore.Qt.PenStyle.DashLine)
         self._selection.setPen(pen)
         self._selection.setZValue(29)
         self._selection.hide()
@@ -160,7 +160,7 @@ class GapTimeline(pg.PlotWidget):
         pi.setTitle(swatches, size="9pt", color=(220, 220, 220))
         # says why the timeline is empty (no markers in the file, or no gaps at all)
         self.empty_note = QtWidgets.QLabel(self)
-        self.empty_note.setAlignment(QtCore.Qt.AlignCenter)
+        self.empty_note.setAlignment(QtCore.Qt.AlignmentFlag.AlignCenter)
         self.empty_note.setStyleSheet("color: rgb(215, 215, 225); background: transparent; font-size: 12pt;")
         self.empty_note.hide()
         vb.sigResized.connect(self._resized)
@@ -192,7 +192,7 @@ class GapTimeline(pg.PlotWidget):
         self._stops = np.fromiter((g.stop for g in gaps), np.int64, len(gaps))
         self._rows = np.fromiter((g.marker for g in gaps), np.int64, len(gaps))
         self._index = {g: i for i, g in enumerate(gaps)}
-        codes = {s: i for i, s in enumerate(STATES)}
+        codes: dict[str, int] = {s: i for i, s in enumerate(STATES)}
         self._state = np.fromiter((codes[session.state(g)] for g in gaps), np.int8, len(gaps))
         self.subject_filter = None
         self._layout_rows()
@@ -262,7 +262,7 @@ class GapTimeline(pg.PlotWidget):
             )
             colour = QtGui.QColor(*subject_colour(i), 28)
             band.setBrush(QtGui.QBrush(colour))
-            band.setPen(QtGui.QPen(QtCore.Qt.NoPen))
+            band.setPen(QtGui.QPen(QtCore.Qt.PenStyle.NoPen))
             band.setZValue(-5)
             band.setToolTip(s)
             vb.addItem(band)
@@ -380,7 +380,9 @@ class GapTimeline(pg.PlotWidget):
             self.getPlotItem().getAxis("left").setStyle(tickFont=font)
 
     def update_gaps(self, gaps: list[Gap]) -> None:
-        codes = {s: i for i, s in enumerate(STATES)}
+        if self.session is None:
+            return
+        codes: dict[str, int] = {s: i for i, s in enumerate(STATES)}
         for g in gaps:
             i = self._index.get(g)
             if i is not None:
@@ -397,7 +399,7 @@ class GapTimeline(pg.PlotWidget):
 
     def drawn_gaps(self) -> dict[str, list[Gap]]:
         """What the shapes were built from, per state (for tests and the status bar)."""
-        out = {}
+        out: dict[str, list[Gap]] = {}
         for code, s in enumerate(STATES):
             sel = np.flatnonzero(self._state == code)
             out[s] = [Gap(int(self._rows[i]), int(self._starts[i]), int(self._stops[i])) for i in sel]
@@ -492,14 +494,14 @@ class GapTimeline(pg.PlotWidget):
     def describe(self, gap: Gap) -> str:
         label = self.labels[gap.marker] if gap.marker < len(self.labels) else gap.marker
         state = self.session.state(gap) if self.session else ""
-        first = getattr(self, "first_frame", 0)
+        first = self.first_frame
         return (
             f"{label}: frames {first + gap.start}..{first + gap.stop - 1} ({gap.frames} frames, "
             f"{gap.start / self.rate:.2f}-{gap.stop / self.rate:.2f} s, {gap.frames / self.rate:.2f} s) - {state}"
         )
 
     def _clicked(self, ev) -> None:
-        if ev.button() != QtCore.Qt.LeftButton or self.session is None:
+        if ev.button() != QtCore.Qt.MouseButton.LeftButton or self.session is None:
             return
         vb = self.getPlotItem().getViewBox()
         if not vb.sceneBoundingRect().contains(ev.scenePos()):

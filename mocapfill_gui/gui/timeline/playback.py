@@ -54,7 +54,9 @@ class Playback(QtCore.QObject):
         self.speed = max(0.05, float(speed))
 
     def set_loop(self, start: int | None, stop: int | None = None) -> None:
-        self.loop = None if start is None else (max(0, int(start)), min(self.n_frames, int(stop)))
+        """Loop over frames [start, stop); ``start`` None: no loop (``stop`` None: to the end)."""
+        end = self.n_frames if stop is None else min(self.n_frames, int(stop))
+        self.loop = None if start is None else (max(0, int(start)), end)
 
     def play(self) -> None:
         if self.n_frames <= 1 or self.playing:

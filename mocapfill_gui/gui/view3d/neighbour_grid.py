@@ -45,7 +45,7 @@ class NeighbourGrid(QtWidgets.QWidget):
         self.cells: list[tuple[str, float]] = []  # (source and frame, weight) drawn, heaviest first
         self.total = 0  # neighbours the frame has
         self.setMinimumSize(160, 120)
-        self.setSizePolicy(QtWidgets.QSizePolicy.Expanding, QtWidgets.QSizePolicy.Expanding)
+        self.setSizePolicy(QtWidgets.QSizePolicy.Policy.Expanding, QtWidgets.QSizePolicy.Policy.Expanding)
         view.drawn.connect(self.update)
 
     def _rotation(self) -> np.ndarray:
@@ -54,15 +54,15 @@ class NeighbourGrid(QtWidgets.QWidget):
 
     def paintEvent(self, _ev) -> None:
         p = QtGui.QPainter(self)
-        p.setRenderHint(QtGui.QPainter.Antialiasing)
+        p.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing)
         p.fillRect(self.rect(), QtGui.QColor(32, 34, 41))
-        got = self.view.neighbour_poses()
+        got = self.view.neighbour_poses() if self.view.positions is not None else None
         self.cells, self.total = [], 0
         if got is None:
             p.setPen(QtGui.QColor(170, 170, 185))
             p.drawText(
                 self.rect().adjusted(8, 8, -8, -8),
-                int(QtCore.Qt.AlignCenter | QtCore.Qt.TextWordWrap),
+                int(QtCore.Qt.AlignmentFlag.AlignCenter | QtCore.Qt.TextFlag.TextWordWrap),
                 "Neighbour poses side by side: select a gap filled by the prior (or auto:prior) and move the "
                 "playhead into it.",
             )
@@ -75,8 +75,10 @@ class NeighbourGrid(QtWidgets.QWidget):
         cw, ch = self.width() / cols, (self.height() - 16) / rows
         rot = self._rotation()
         v = self.view
-        f = min(v.frame, v.positions.shape[0] - 1)
-        actor = v.positions[f] * v.scale
+        positions = v.positions
+        assert positions is not None  # neighbour poses are only found with a take shown
+        f = min(v.frame, positions.shape[0] - 1)
+        actor = positions[f] * v.scale
         kind = v._kind(f)
         marked = [m for m in v.trail_markers() if 0 <= m < len(actor)]
         # one scale for every cell: the figures compare at the same size
@@ -91,7 +93,7 @@ class NeighbourGrid(QtWidgets.QWidget):
         p.setPen(QtGui.QColor(160, 160, 175))
         p.drawText(
             QtCore.QRectF(4, self.height() - 16, self.width() - 8, 16),
-            int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter),
+            int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignVCenter),
             f"{len(order)} heaviest of {self.total} neighbour poses at this frame (weight in the fill)",
         )
         p.end()
@@ -120,7 +122,7 @@ class NeighbourGrid(QtWidgets.QWidget):
                 if np.isfinite(pts[a]).all() and np.isfinite(pts[b]).all():
                     p.drawLine(QtCore.QPointF(*pts[a]), QtCore.QPointF(*pts[b]))
         mine, fill = to_screen(pose), to_screen(actor)
-        p.setPen(QtCore.Qt.NoPen)
+        p.setPen(QtCore.Qt.PenStyle.NoPen)
         for m in marked:
             if np.isfinite(mine[m]).all():
                 p.setBrush(_qcolor(NEIGHBOUR, 1.0))
@@ -134,6 +136,6 @@ class NeighbourGrid(QtWidgets.QWidget):
         p.setFont(font)
         p.drawText(
             cell.adjusted(4, 1, -4, 0),
-            int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop),
+            int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop),
             f"{title} · w {weight:.2f}",
         )

@@ -55,7 +55,7 @@ class View3DPanel(QtWidgets.QWidget):
         self.hint = QtWidgets.QLabel("hover: label · click: review its gap")
         self.hint.setStyleSheet(f"color: {HINT_TEXT};")
         self.hint.setMinimumWidth(0)  # a narrow view gives up the hint first
-        self.hint.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Preferred)
+        self.hint.setSizePolicy(QtWidgets.QSizePolicy.Policy.Ignored, QtWidgets.QSizePolicy.Policy.Preferred)
         bar = QtWidgets.QHBoxLayout()
         bar.setContentsMargins(4, 1, 4, 1)
         bar.addWidget(QtWidgets.QLabel("Neighbours"))
@@ -63,7 +63,7 @@ class View3DPanel(QtWidgets.QWidget):
         bar.addWidget(self.trail)
         bar.addStretch(1)
         bar.addWidget(self.hint)
-        self.split = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
+        self.split = QtWidgets.QSplitter(QtCore.Qt.Orientation.Horizontal)
         self.split.addWidget(self.view)
         self.split.addWidget(self.grid)
         self.split.setChildrenCollapsible(False)
@@ -77,11 +77,11 @@ class View3DPanel(QtWidgets.QWidget):
         self.legend = QtWidgets.QLabel(legend_html(), self.view)
         self.legend.setWordWrap(True)
         self.legend.setStyleSheet(LEGEND)
-        self.legend.setAttribute(QtCore.Qt.WA_TransparentForMouseEvents)
+        self.legend.setAttribute(QtCore.Qt.WidgetAttribute.WA_TransparentForMouseEvents)
         self.view.installEventFilter(self)
 
     def eventFilter(self, obj, ev) -> bool:
-        if obj is self.view and ev.type() == QtCore.QEvent.Resize:
+        if obj is self.view and ev.type() == QtCore.QEvent.Type.Resize:
             self._place_legend()
         return False
 

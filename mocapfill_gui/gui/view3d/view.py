@@ -200,6 +200,8 @@ class View3D(gl.GLViewWidget):
                 item.setVisible(False)
 
     def _first_full_frame(self) -> int:
+        if self.positions is None:
+            return 0
         ok = np.isfinite(self.positions).all(axis=2).mean(axis=1)
         return int(np.argmax(ok))
 
@@ -267,7 +269,8 @@ class View3D(gl.GLViewWidget):
     def _kind(self, f: int) -> np.ndarray:
         if self.fill_kind is not None and self.fill_kind.shape[0] > f:
             return self.fill_kind[f]
-        filled = self.filled[f] if self.filled is not None else np.zeros(self.positions.shape[1], bool)
+        n = self.positions.shape[1] if self.positions is not None else 0
+        filled = self.filled[f] if self.filled is not None else np.zeros(n, np.bool_)
         return np.where(filled, ACCEPTED_FILL, NO_FILL)
 
     def _place_label(self, item, marker: int | None, pose: np.ndarray) -> None:
@@ -407,14 +410,14 @@ class View3D(gl.GLViewWidget):
         super().mousePressEvent(ev)
 
     def mouseMoveEvent(self, ev) -> None:
-        if ev.buttons() == QtCore.Qt.NoButton:
+        if ev.buttons() == QtCore.Qt.MouseButton.NoButton:
             self._hover(ev.position())
             return
         super().mouseMoveEvent(ev)
 
     def mouseReleaseEvent(self, ev) -> None:
         press, self._press = self._press, None
-        if ev.button() == QtCore.Qt.LeftButton and press is not None:
+        if ev.button() == QtCore.Qt.MouseButton.LeftButton and press is not None:
             d = ev.position() - press
             if abs(d.x()) + abs(d.y()) <= CLICK_SLOP_PX:
                 m = self.marker_at(ev.position().x(), ev.position().y())

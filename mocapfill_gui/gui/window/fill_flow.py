@@ -111,6 +111,7 @@ class FillFlow(Part):
         wrapped = SessionCommand(s, cmd, self.win.review.show_undone)
         self.win.undo_stack.push(wrapped)
         req.pushed.append(wrapped)
+        req.pushed_fills += n
         for f in fills:
             req.shown[f.gap] = f
         if req.first_shown is None:
@@ -187,7 +188,7 @@ class FillFlow(Part):
             return 0
         stack, n = self.win.undo_stack, len(req.pushed)
         top = [stack.command(i) for i in range(stack.index() - n, stack.index())] if stack.index() >= n else []
-        taken = sum(len(c.cmd.fills) for c in req.pushed)
+        taken = req.pushed_fills
         if top == req.pushed and stack.index() == stack.count():
             stack.setIndex(stack.index() - n)
             _drop_redo(stack)
@@ -201,7 +202,7 @@ class FillFlow(Part):
                 return 0
             stack.push(SessionCommand(s, TakeBack(s, mine), self.win.review.show_undone))
             taken = len(mine)
-        req.pushed = []
+        req.pushed, req.pushed_fills = [], 0
         return taken
 
     def cancel_work(self) -> None:

@@ -37,13 +37,15 @@ class FillDockArea(QtWidgets.QScrollArea):
         return False
 
     def sizeHint(self) -> QtCore.QSize:
-        inner = self.widget().sizeHint() if self.widget() is not None else QtCore.QSize(300, 300)
+        content = self.widget()
+        inner = content.sizeHint() if content is not None else QtCore.QSize(300, 300)
         return QtCore.QSize(inner.width() + self.verticalScrollBar().sizeHint().width(), inner.height() + 2)
 
     def minimumSizeHint(self) -> QtCore.QSize:
         """Short (it scrolls), but as wide as its content with the scroll bar beside it: the
         controls are never cut at the right edge."""
-        inner = self.widget().minimumSizeHint().width() if self.widget() is not None else 220
+        content = self.widget()
+        inner = content.minimumSizeHint().width() if content is not None else 220
         return QtCore.QSize(inner + self.verticalScrollBar().sizeHint().width() + 2, 120)
 
 

@@ -156,7 +156,7 @@ class TakeFiles(Part):
                 return made[0].take
 
             call = self.open_take(demo_cache_dir() / "demo_walk_wave.c3d", demo=True, background=True, make=make)
-            call.finished.connect(lambda _r: made and self.state.demo and self._demo_prior(made[0]))
+            call.finished.connect(lambda _r: self._demo_prior(made[0]) if made and self.state.demo else None)
             return call
         try:
             files = make_demo()
