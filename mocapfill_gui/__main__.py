@@ -34,16 +34,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     argv = sys.argv[1:] if argv is None else argv
-    from mocapfill_gui.core.loading.guard import run_child_if_asked
+    from mocapfill_gui import process_modes
 
-    child = run_child_if_asked(argv)  # a frozen bundle re-runs itself to read a take
-    if child is not None:
-        return child
-    from mocapfill_gui.engine.auto.helper_process import run_if_asked
-
-    helper = run_if_asked(argv)  # a frozen bundle re-runs itself as auto's second process
-    if helper is not None:
-        return helper
+    role = process_modes.run_if_asked(argv)  # a frozen bundle re-runs itself to read a take or as auto's helper
+    if role is not None:
+        return role
     args = parse_args(argv)
     if args.install_desktop:
         return _install_desktop()

@@ -4,7 +4,7 @@
 import sys
 from pathlib import Path
 
-from PyInstaller.utils.hooks import collect_data_files, collect_dynamic_libs
+from PyInstaller.utils.hooks import collect_data_files, collect_dynamic_libs, collect_submodules
 
 HERE = Path(SPECPATH)
 NAME = "mocapfill"
@@ -19,10 +19,9 @@ a = Analysis(
     datas=collect_data_files("mocapfill_gui")
     + [(str(p), "mocapfill_gui/resources") for p in sorted((HERE.parent / "resources").iterdir()) if p.is_file()]
     + collect_data_files("ezc3d"),
-    hiddenimports=[
-        "mocapfill_gui.core.loading.child",  # the loader mode imports it by name
-        "mocapfill_gui.gui.self_test",
-    ],
+    # every module of the application: the loader and helper modes, the method registry and the
+    # package faces (mocapfill_gui/lazy_exports.py) import theirs by name, when first used
+    hiddenimports=collect_submodules("mocapfill_gui"),
     excludes=[
         "tkinter",
         "pyqtgraph.examples",

@@ -76,7 +76,7 @@ def helper_check(exe: Path, take: Path) -> tuple[str, str]:
 
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine.api import FillContext, FillOptions
-    from mocapfill_gui.engine.auto import helper_process, schedule
+    from mocapfill_gui.engine.auto import helper_process, helper_protocol, schedule
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
 
@@ -93,7 +93,7 @@ def helper_check(exe: Path, take: Path) -> tuple[str, str]:
         made.append(real_helper(*a, **k))
         return made[-1]
 
-    helper_process.command = lambda: [str(exe), helper_process.FLAG]
+    helper_process.command = lambda: [str(exe), helper_protocol.FLAG]
     helper_process.Helper, helper_process.MIN_GAPS = recording, 1  # type: ignore[misc]
     # every classic job after the first batch is left to the helper, however slowly it starts
     real_take = schedule._Shared.take

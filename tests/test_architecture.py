@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import ast
+import importlib
 import re
 import subprocess
 import sys
+from collections.abc import Mapping
 from pathlib import Path
+
+import grimp
 
 from conftest import REPO
 
@@ -51,3 +56,86 @@ def test_ci_runs_the_readme_test_command():
     assert m, "README must mark its test command with <!-- test-command -->"
     command = m.group(1).strip()
     assert command in ci.splitlines(), f"{command!r} not run by .ci/run"
+
+
+def lazy_exports(init: Path) -> dict[str, str]:
+    """A package face's ``EXPORTS`` table (mocapfill_gui/lazy_exports.py), read from its source."""
+    for node in ast.parse(init.read_text()).body:
+        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "EXPORTS" for t in node.targets):
+            return ast.literal_eval(node.value)
+    return {}
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Which mocapfill_gui modules each one imports: every import statement, at module level,
+    inside functions and under ``TYPE_CHECKING`` alike, plus each lazy face's exports (imported
+    by name at run time, so no import statement shows them)."""
+    graph = grimp.build_graph("mocapfill_gui", cache_dir=None)
+    ours = {m for m in graph.modules if m.split(".")[0] == "mocapfill_gui"}
+    edges = {m: set(graph.find_modules_directly_imported_by(m)) & ours for m in ours}
+    for init in (REPO / "mocapfill_gui").rglob("__init__.py"):
+        package = ".".join(init.parent.relative_to(REPO).parts)
+        edges[package] |= set(lazy_exports(init).values())
+    return edges
+
+
+def circles(edges: Mapping[str, set[str]]) -> list[list[str]]:
+    """The import circles: every group of modules that reach each other (Tarjan's strongly
+    connected components of more than one module, or a module importing itself)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(edges.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                group.append(w)
+                if w == v:
+                    break
+            if len(group) > 1 or v in edges.get(v, ()):
+                found.append(sorted(group))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_circle_finder_finds_circles():
+    edges = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a", "d"}, "e": {"a"}}
+    assert sorted(circles(edges)) == [["a", "b", "c"], ["d"]]
+    assert circles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_circle_in_mocapfill_gui():
+    edges = import_graph()
+    assert "mocapfill_gui.core.loading.guard" in edges["mocapfill_gui.core.take"]  # the graph sees our imports
+    found = circles(edges)
+    words = ["  " + " <-> ".join(c) + ": " + "; ".join(f"{m} -> {sorted(edges[m] & set(c))}" for m in c) for c in found]
+    assert not found, "import circles:\n" + "\n".join(words)
+
+
+def test_every_lazy_export_resolves():
+    faces = {
+        ".".join(init.parent.relative_to(REPO).parts): table
+        for init in (REPO / "mocapfill_gui").rglob("__init__.py")
+        if (table := lazy_exports(init))
+    }
+    assert "mocapfill_gui.engine.auto" in faces
+    for package, table in faces.items():
+        face = importlib.import_module(package)
+        assert sorted(face.__all__) == sorted(table), package
+        for name, module in table.items():
+            assert getattr(face, name) is getattr(importlib.import_module(module), name), f"{package}.{name}"
+        assert set(table) <= set(dir(face))

@@ -37,16 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from mocapfill_gui.core.loading.guard import run_child_if_asked
+    from mocapfill_gui import process_modes
 
-    child = run_child_if_asked(sys.argv[1:] if argv is None else argv)  # a frozen bundle's loader mode
-    if child is not None:
-        return child
-    from mocapfill_gui.engine.auto.helper_process import run_if_asked
-
-    helper = run_if_asked(sys.argv[1:] if argv is None else argv)  # the bundle as auto's second process
-    if helper is not None:
-        return helper
+    role = process_modes.run_if_asked(sys.argv[1:] if argv is None else argv)  # a bundle's reader or helper
+    if role is not None:
+        return role
     safe_output.install()  # labels from files may hold terminal control sequences
     args = build_parser().parse_args(argv)
     logs.setup("mocapfill", verbose=args.verbose)

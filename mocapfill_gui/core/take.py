@@ -18,6 +18,7 @@ import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
 from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.loading.guard import load_in_child
 from mocapfill_gui.core.subjects import display_names, subject_names, subjects_of
 
 log = logging.getLogger(__name__)
@@ -171,6 +172,4 @@ def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: boo
 
 
 def _guarded_load(path: Path, timeout: float) -> Take:
-    from mocapfill_gui.core.loading import load_in_child
-
     return load_in_child(path, timeout)

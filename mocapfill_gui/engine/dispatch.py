@@ -18,7 +18,7 @@ from mocapfill_gui.engine.api import (
     Progress,
     Unfillable,
 )
-from mocapfill_gui.engine.registry import method
+from mocapfill_gui.engine.registry import load_all, method
 from mocapfill_gui.engine.subjects import fill_per_subject
 from mocapfill_gui.engine.threads import single_blas_thread
 
@@ -85,6 +85,7 @@ def _fill(
     if partial is not None and refused:
         partial(list(refused.values()), list(refused))
     t0 = time.perf_counter()
+    load_all()  # before the BLAS limit, which holds only for libraries loaded by then
     try:
         with single_blas_thread():
             done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel, partial)} if todo else {}

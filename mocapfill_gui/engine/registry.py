@@ -1,21 +1,49 @@
 """Every fill method in one table: name, family, what it needs, how it is shown, how it runs.
 
 The dispatcher, the CLI's choices, the fill panel, ``auto`` and the tests all read this table,
-so a method is added (or renamed) in one place.
+so a method is added (or renamed) in one place. The table imports no method: each one's code
+(numpy, scipy, the prior's index) is imported the first time it runs (``LazyRunner``), so a
+front end that only lists the methods, ``mocapfill --help`` among them, starts without them.
+``auto`` reads the table too (auto/registered.py); the table knows nothing of ``auto``'s code.
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 from enum import StrEnum
-from functools import partial
+from typing import TYPE_CHECKING, Any
 
-from mocapfill_gui.engine.api import MethodRunner
-from mocapfill_gui.engine.auto.choice import Candidate, run_auto
-from mocapfill_gui.engine.classic.fills import run_linear, run_pattern, run_rigid, run_spline
-from mocapfill_gui.engine.label_map import with_label_map
-from mocapfill_gui.engine.prior.fill import run_prior
-from mocapfill_gui.engine.prior.reuse import resolved as resolved_prior
+if TYPE_CHECKING:
+    from mocapfill_gui.engine.api import FillOutcome, MethodRunner
+
+
+class LazyRunner:
+    """A method's ``run``, imported from ``module`` (as ``name``) the first time it is called.
+
+    ``label_mapped``: the database is matched by label, through the user's label map
+    (``label_map.with_label_map``). The same object stays the method's ``run`` for good, so
+    ``auto`` can tell the registry's own methods by identity."""
+
+    def __init__(self, module: str, name: str, *, label_mapped: bool = False):
+        self.module, self.name, self.label_mapped = module, name, label_mapped
+        self._run: MethodRunner | None = None
+
+    def load(self) -> MethodRunner:
+        if self._run is None:
+            run = getattr(importlib.import_module(self.module), self.name)
+            if self.label_mapped:
+                from mocapfill_gui.engine.label_map import with_label_map
+
+                run = with_label_map(run)
+            self._run = run
+        return self._run
+
+    def __call__(self, *args: Any, **kwargs: Any) -> list[FillOutcome]:
+        return self.load()(*args, **kwargs)
+
+    def __repr__(self) -> str:
+        return f"LazyRunner({self.module}.{self.name})"
 
 
 class Family(StrEnum):
@@ -30,7 +58,7 @@ class MethodInfo:
     family: Family
     display: str
     help: str
-    run: MethodRunner
+    run: LazyRunner
     min_donors: int = 0  # donors the user may name; 0 = the method takes none
     max_donors: int | None = None
     uses_prior: bool = False  # k, weights and the prior database apply
@@ -40,13 +68,14 @@ class MethodInfo:
         return self.min_donors > 0
 
 
-_BASE = [
+_CLASSIC = "mocapfill_gui.engine.classic.fills"
+BASE = [
     MethodInfo(
         "prior",
         Family.PRIOR,
         "prior (data-driven)",
         "k nearest database poses on the visible markers, then pose + motion + smoothness solved exactly",
-        with_label_map(run_prior),  # the database is matched by label, through the user's label map
+        LazyRunner("mocapfill_gui.engine.prior.fill", "run_prior", label_mapped=True),
         uses_prior=True,
     ),
     MethodInfo(
@@ -54,7 +83,7 @@ _BASE = [
         Family.CLASSIC,
         "rigid body",
         "carried by three or more markers on the same segment, fitted at both borders",
-        run_rigid,
+        LazyRunner(_CLASSIC, "run_rigid"),
         min_donors=3,
     ),
     MethodInfo(
@@ -62,37 +91,39 @@ _BASE = [
         Family.CLASSIC,
         "pattern",
         "follows the shape of the best-correlated donor visible through the gap",
-        run_pattern,
+        LazyRunner(_CLASSIC, "run_pattern"),
         min_donors=1,
         max_donors=1,
     ),
-    MethodInfo("spline", Family.CLASSIC, "cubic spline", "cubic spline through the samples around the gap", run_spline),
-    MethodInfo("linear", Family.CLASSIC, "linear", "straight line between the samples that border the gap", run_linear),
+    MethodInfo(
+        "spline",
+        Family.CLASSIC,
+        "cubic spline",
+        "cubic spline through the samples around the gap",
+        LazyRunner(_CLASSIC, "run_spline"),
+    ),
+    MethodInfo(
+        "linear",
+        Family.CLASSIC,
+        "linear",
+        "straight line between the samples that border the gap",
+        LazyRunner(_CLASSIC, "run_linear"),
+    ),
 ]
+"""The methods themselves, in the order the fill panel offers them after ``auto``, which chooses among them."""
 # methods that follow the body past a gap's only border; the others would continue it flat
 EXTRAPOLATING = ("prior", "rigid")
-# auto tests the classic methods first and the prior only where it can win; the prior is
-# resolved once per test round (see engine/auto/choice.py)
-_CANDIDATES: dict[str, Candidate] = {
-    m.name: Candidate(
-        m.run,
-        costly=m.family == Family.PRIOR,
-        share=resolved_prior if m.uses_prior else None,
-        extrapolates=m.name in EXTRAPOLATING,
-    )
-    for m in _BASE
-}
 
 AUTO = MethodInfo(
     "auto",
     Family.AUTO,
     "auto (best per gap)",
     "hides the same pattern in visible data nearby, fills it with every method and uses the best",
-    partial(run_auto, candidates=_CANDIDATES),
+    LazyRunner("mocapfill_gui.engine.auto.registered", "run_registered"),  # choosing among BASE
     uses_prior=True,
 )
 
-METHODS: dict[str, MethodInfo] = {m.name: m for m in [AUTO, *_BASE]}
+METHODS: dict[str, MethodInfo] = {m.name: m for m in [AUTO, *BASE]}
 """In the order the fill panel offers them."""
 
 
@@ -109,3 +140,14 @@ def names(family: Family | None = None) -> list[str]:
 
 def donor_methods() -> tuple[str, ...]:
     return tuple(m.name for m in METHODS.values() if m.takes_donors)
+
+
+def load_all() -> None:
+    """Import every method's code now (at once, after the first time).
+
+    A fill runs with BLAS held to one thread (engine/threads.py), and threadpoolctl's limit
+    holds only for the libraries loaded when it is set: scipy's own OpenBLAS, which the methods
+    bring, must be loaded by then, or its sums run on every core and fills change in their last
+    bits (measured: one of 342 recorded fills, tests/record_fills.py)."""
+    for m in METHODS.values():
+        m.run.load()

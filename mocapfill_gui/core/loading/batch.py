@@ -27,6 +27,7 @@ import psutil
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.loading import guard
 from mocapfill_gui.core.loading.protocol import LIST, MANY, MEMORY_EXIT, STDERR, error_name, result_name
+from mocapfill_gui.core.take import check_path, load_take
 
 log = logging.getLogger(__name__)
 SMALL_FILE_BYTES = 8 * 2**20  # larger files get a child of their own
@@ -67,8 +68,6 @@ def load_takes(
 
     ``progress(done, total, path)`` after each file; ``cancel()`` is checked while a child
     reads (the child is ended at once and ``LoadCancelled`` raised)."""
-    from mocapfill_gui.core.take import check_path, load_take
-
     files = [Path(p).expanduser().absolute() for p in paths]
     sizes: list[int] = []
     ready: dict[int, object] = {}

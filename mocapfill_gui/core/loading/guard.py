@@ -12,7 +12,8 @@ cannot be set never fails a load (Windows has no ``resource`` module, macOS refu
 
 The child is this interpreter with ``-m mocapfill_gui.core.loading.child``, or, inside a frozen
 bundle (where ``sys.executable`` is the application itself), the application started with
-``CHILD_FLAG`` as its first argument: the entry points hand that over to the loader. What
+``CHILD_FLAG`` as its first argument: the entry points hand that over to the loader
+(``mocapfill_gui/process_modes.py``). What
 both sides share (flag, file names, exit codes) is in ``protocol``.
 
 The child dies with its parent: its stdin is a pipe only the parent holds, and when that
@@ -57,15 +58,6 @@ def child_command(args: list[str]) -> list[str]:
     if getattr(sys, "frozen", False):  # PyInstaller and friends: the executable is the application
         return [sys.executable, CHILD_FLAG, *args]
     return [sys.executable, "-m", CHILD_MODULE, *args]
-
-
-def run_child_if_asked(argv: list[str]) -> int | None:
-    """Entry points of a frozen bundle call this first: the loader mode of the executable."""
-    if argv[:1] != [CHILD_FLAG]:
-        return None
-    from mocapfill_gui.core.loading.child import main
-
-    return main(argv[1:])
 
 
 def child_env() -> dict[str, str]:

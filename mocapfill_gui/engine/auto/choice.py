@@ -34,6 +34,7 @@ import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine import registry
 from mocapfill_gui.engine.api import (
     Cancel,
     Cancelled,
@@ -239,8 +240,6 @@ class _Auto:
     def helper_methods(self) -> tuple[str, ...] | None:
         """The classic candidates by name, if they are the registry's own (the helper process
         looks them up there); None for candidates it could not run."""
-        from mocapfill_gui.engine import registry
-
         names = tuple(self.names[c] for c in self.cheap)
         own = all(m in registry.METHODS and registry.METHODS[m].run is self.cands[m].run for m in names)
         return names if own else None
@@ -505,7 +504,7 @@ def run_auto(
     *,
     candidates: Mapping[str, Candidate],
 ) -> list[FillOutcome]:
-    """``candidates``: the methods auto may choose, by name (the registry passes its own)."""
+    """``candidates``: the methods auto may choose, by name (auto/registered.py passes the registry's)."""
     unknown = [c for c in options.auto.candidates if c not in candidates]
     if unknown:
         raise ValueError(f"auto cannot try {', '.join(unknown)}; it chooses among {', '.join(candidates)}")

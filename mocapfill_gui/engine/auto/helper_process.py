@@ -5,12 +5,12 @@ lock; two threads ran a rigid fill of a 60 s take no faster than one (7.1 vs 7.3
 helper gets the take and the options once, then one ``classic_jobs.CheapJob`` at a time, and
 sends back exactly what this process would have computed (same code, same inputs).
 
-It is a plain subprocess (``python -m mocapfill_gui.engine.auto.helper_process``, or the bundle's own
-executable with ``FLAG`` first) speaking pickles over its stdin and stdout: unlike
-multiprocessing's spawn it never re-runs the caller's main script, and it is the same on
-Linux, Windows and macOS. Nothing depends on it: if it cannot start, dies, or fails a job,
-that job and the rest run here. Cancel kills it at once; it ends by itself when this process
-goes away (its stdin closes). It never runs where this process is itself a worker of
+It is a plain subprocess (``python -m mocapfill_gui.engine.auto.helper_process``, or the
+bundle's own executable with ``helper_protocol.FLAG`` first) speaking pickles over its stdin
+and stdout (``helper_protocol``): unlike multiprocessing's spawn it never re-runs the caller's
+main script, and it is the same on Linux, Windows and macOS. Nothing depends on it: if it
+cannot start, dies, or fails a job, that job and the rest run here. Cancel kills it at once;
+it ends by itself when this process goes away (its stdin closes). It never runs where this process is itself a worker of
 something else (a Dask worker, a benchmark's pool): there the cores are taken.
 """
 
@@ -21,20 +21,21 @@ import multiprocessing
 import os
 import pickle
 import queue
-import struct
 import subprocess
 import sys
 import threading
 import traceback
 from collections.abc import Callable
 from dataclasses import replace
-from typing import IO, Any
+from typing import IO
 
+from mocapfill_gui.engine import registry
 from mocapfill_gui.engine.api import FillContext, FillOptions
 from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner
+from mocapfill_gui.engine.auto.helper_protocol import ENV_SWITCH, Failed, command, receive, send
+from mocapfill_gui.engine.threads import single_blas_thread
 
 log = logging.getLogger(__name__)
-ENV_SWITCH = "MOCAPFILL_AUTO_HELPER"  # "0" keeps auto in one process
 # below this the helper's start (0.7-1.1 s until it is ready) is not worth it; measured on
 # Vicon.c3d (34 gaps in two actors): 2.35-2.65 s with it, 2.80-2.96 s without
 MIN_GAPS = 20
@@ -57,64 +58,19 @@ def wanted(n_gaps: int) -> bool:
     return True
 
 
-class _Failed:
-    def __init__(self, why: str):
-        self.why = why
-
-
-_HEADER = struct.Struct("<Q")
-
-
-def send(stream: IO[bytes], obj: Any) -> None:
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    stream.write(_HEADER.pack(len(data)))
-    stream.write(data)
-    stream.flush()
-
-
-def receive(stream: IO[bytes]) -> Any:
-    head = stream.read(_HEADER.size)
-    if len(head) < _HEADER.size:
-        raise EOFError("the other process went away")
-    (n,) = _HEADER.unpack(head)
-    data = stream.read(n)
-    if len(data) < n:
-        raise EOFError("the other process went away")
-    return pickle.loads(data)
-
-
-FLAG = "--mocapfill-auto-helper"
-
-
-def command() -> list[str]:
-    if getattr(sys, "frozen", False):  # the bundle: its executable serves when given FLAG first
-        return [sys.executable, FLAG]
-    return [sys.executable, "-m", "mocapfill_gui.engine.auto.helper_process"]
-
-
-def run_if_asked(argv: list[str]) -> int | None:
-    """Entry points call this first: the helper mode of a frozen bundle's executable."""
-    if argv[:1] != [FLAG]:
-        return None
-    main()
-    return 0
-
-
 def serve(inp: IO[bytes], out: IO[bytes]) -> None:
     """The helper's side: the take and options, then jobs until None or the parent goes away."""
-    from mocapfill_gui.engine import registry
-    from mocapfill_gui.engine.threads import single_blas_thread
-
     try:
         ctx, options, methods = receive(inp)
         runner = CheapRunner(ctx, options, {m: registry.METHODS[m].run for m in methods})
+        registry.load_all()  # before the BLAS limit, which holds only for libraries loaded by then
         with single_blas_thread():
             send(out, "ready")
             while (job := receive(inp)) is not None:
                 try:
                     send(out, runner.run(job, lambda f, m: None, lambda: False))
                 except Exception:
-                    send(out, _Failed(traceback.format_exc()))
+                    send(out, Failed(traceback.format_exc()))
     except (EOFError, OSError, KeyboardInterrupt):
         pass
 
@@ -161,7 +117,7 @@ class Helper:
                 self.current = job
                 send(inp, job)
                 got = receive(out)
-                if isinstance(got, _Failed):
+                if isinstance(got, Failed):
                     log.warning("auto helper: a job failed; it runs here instead:\n%s", got.why)
                     break
                 self._got(got)

@@ -14,16 +14,14 @@ import logging
 import queue
 import threading
 from collections import deque
-from collections.abc import Iterator
-from typing import TYPE_CHECKING
+from collections.abc import Iterable, Iterator, Mapping
+from typing import Protocol
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import Cancelled, FillOutcome
+from mocapfill_gui.engine.api import Cancel, Cancelled, FillContext, FillOptions, FillOutcome
 from mocapfill_gui.engine.auto import helper_process
 from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, follow_ups
-
-if TYPE_CHECKING:
-    from mocapfill_gui.engine.auto.choice import _Auto
+from mocapfill_gui.engine.grouping import Group
 
 log = logging.getLogger(__name__)
 FIRST_BATCH = 2  # groups in the first batch: their candidates show within a fraction of a second
@@ -52,21 +50,64 @@ def batches(n: int) -> Iterator[list[int]]:
         at += size
 
 
-def run_alone(a: _Auto) -> None:
+class Waiting(Protocol):
+    def say_waiting(self, words: str) -> None: ...
+
+
+class Stages(Protocol):
+    """What the schedule orders: auto's run (``choice``), its stages called one by one.
+
+    Candidates are indices into ``names``; ``cheap`` (classic) and ``costly`` (the prior) split them."""
+
+    @property
+    def ctx(self) -> FillContext: ...
+    @property
+    def options(self) -> FillOptions: ...
+    @property
+    def cancel(self) -> Cancel: ...
+    @property
+    def meter(self) -> Waiting: ...
+    @property
+    def names(self) -> tuple[str, ...]: ...
+    @property
+    def groups(self) -> list[Group]: ...
+    @property
+    def rounds(self) -> tuple[tuple[int, bool], ...]: ...
+    @property
+    def cheap(self) -> list[int]: ...
+    @property
+    def costly(self) -> list[int]: ...
+    def helper_methods(self) -> tuple[str, ...] | None: ...
+    def cheap_jobs(self, k: int, batch: list[int], part: str = "whole") -> list[CheapJob]: ...
+    def cheap_stage(self, k: int, batch: list[int]) -> None: ...
+    def run_cheap(self, job: CheapJob) -> CheapResult: ...
+    def count_elsewhere(self, job: CheapJob, words: str) -> None: ...
+    def merge_cheap(self, res: CheapResult) -> None: ...
+    def cheap_done(self, batch: list[int]) -> None: ...
+    def costly_real(self, c: int) -> None: ...
+    def run_costly_real(self, c: int) -> dict[Gap, FillOutcome]: ...
+    def apply_costly_real(self, c: int, out: Mapping[Gap, FillOutcome], groups: Iterable[int]) -> None: ...
+    def screen(self, c: int, groups: Iterable[int] | None = None) -> list[int]: ...
+    def shrink_costly(self, n_groups: int) -> None: ...
+    def costly_tests(self, c: int, todo: list[int]) -> None: ...
+    def costly_test_batch(self, c: int, groups: list[int]) -> None: ...
+
+
+def run_alone(a: Stages) -> None:
     for k, batch in enumerate(batches(len(a.groups))):
         a.cheap_stage(k, batch)
     for c in a.costly:
         _costly_alone(a, c)
 
 
-def _costly_alone(a: _Auto, c: int) -> None:
+def _costly_alone(a: Stages, c: int) -> None:
     a.costly_real(c)
     todo = a.screen(c)
     a.shrink_costly(len(todo))
     a.costly_tests(c, todo)
 
 
-def run(a: _Auto) -> None:
+def run(a: Stages) -> None:
     """All of auto's tests and fills, with the helper where it pays."""
     n_gaps = sum(len(gr.gaps) for gr in a.groups)
     wanted = bool(a.cheap) and len(a.groups) > FIRST_BATCH and helper_process.wanted(n_gaps)  # else no jobs for it
@@ -80,7 +121,7 @@ def run(a: _Auto) -> None:
 class _Shared:
     """The two-process schedule: classic jobs from one queue, the prior here."""
 
-    def __init__(self, a: _Auto, methods: tuple[str, ...]):
+    def __init__(self, a: Stages, methods: tuple[str, ...]):
         self.a, self.methods = a, methods
         self.batches = list(batches(len(a.groups)))
         self.jobs: deque[CheapJob] = deque()
