@@ -60,10 +60,34 @@ def test_ci_runs_the_readme_test_command():
 
 def lazy_exports(init: Path) -> dict[str, str]:
     """A package face's ``EXPORTS`` table (mocapfill_gui/lazy_exports.py), read from its source."""
-    for node in ast.parse(init.read_text()).body:
+    tree = ast.parse(init.read_text())
+    consts = {
+        t.id: node.value.value
+        for node in tree.body
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Constant)
+        for t in node.targets
+        if isinstance(t, ast.Name)
+    }
+    for node in tree.body:
         if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "EXPORTS" for t in node.targets):
-            return ast.literal_eval(node.value)
+            assert isinstance(node.value, ast.Dict)
+            return {
+                ast.literal_eval(k): consts[v.id] if isinstance(v, ast.Name) else ast.literal_eval(v)
+                for k, v in zip(node.value.keys, node.value.values)
+                if k is not None
+            }
     return {}
+
+
+def type_checking_imports(init: Path) -> dict[str, str]:
+    """What a face imports under ``if TYPE_CHECKING:``, name -> module: the types mypy sees."""
+    found = {}
+    for node in ast.parse(init.read_text()).body:
+        if isinstance(node, ast.If) and isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING":
+            for imp in node.body:
+                assert isinstance(imp, ast.ImportFrom) and imp.module, ast.dump(imp)
+                found.update({a.asname or a.name: imp.module for a in imp.names})
+    return found
 
 
 def import_graph() -> dict[str, set[str]]:
@@ -132,8 +156,10 @@ def test_every_lazy_export_resolves():
         for init in (REPO / "mocapfill_gui").rglob("__init__.py")
         if (table := lazy_exports(init))
     }
-    assert "mocapfill_gui.engine.auto" in faces
+    assert {"mocapfill_gui.engine", "mocapfill_gui.engine.prior", "mocapfill_gui.core.loading"} <= set(faces)
     for package, table in faces.items():
+        init = REPO / Path(*package.split(".")) / "__init__.py"
+        assert type_checking_imports(init) == table, f"{package}: the TYPE_CHECKING imports differ from EXPORTS"
         face = importlib.import_module(package)
         assert sorted(face.__all__) == sorted(table), package
         for name, module in table.items():

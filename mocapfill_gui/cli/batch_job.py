@@ -27,7 +27,7 @@ from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.files import atomic_write
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import file_sha256, load_take
-from mocapfill_gui.engine.api import Cancelled, FillOptions
+from mocapfill_gui.engine import Cancelled, FillOptions
 
 log = logging.getLogger(__name__)
 RECORDS = ".mocapfill-batch"

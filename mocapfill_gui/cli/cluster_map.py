@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from mocapfill_gui.cli.batch_run import Cluster
-from mocapfill_gui.engine.prior.database import Mapper, Results, normalise_file
+from mocapfill_gui.engine.prior import Mapper, Results, normalise_file
 
 
 def cluster_mapper(cluster: Cluster) -> Mapper:

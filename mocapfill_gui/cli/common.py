@@ -12,7 +12,7 @@ import re
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.subjects import MarkerChoiceError, resolve_markers, resolve_subject
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import UNIT_SCALE
+from mocapfill_gui.engine import UNIT_SCALE
 
 LENGTH_UNIT = "mm"
 

@@ -11,11 +11,19 @@ from mocapfill_gui.cli.common import UsageError, check_prior_sources, pick_subje
 from mocapfill_gui.cli.fill_cmd import add_label_map_option
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.api import FillContext, FillOptions
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
-from mocapfill_gui.engine.label_map import read_label_map
-from mocapfill_gui.engine.registry import METHODS, Family
-from mocapfill_gui.engine.subjects import split_by_subject
+from mocapfill_gui.engine import (
+    BODY_PARTS,
+    METHODS,
+    Family,
+    FillContext,
+    FillOptions,
+    cut_markers,
+    cut_scattered,
+    evaluate,
+    labelled_only,
+    read_label_map,
+    split_by_subject,
+)
 
 MAX_SCATTERED = 0.3  # hiding more than this of the visible samples leaves little to fill from
 MAX_SECONDS = 60.0

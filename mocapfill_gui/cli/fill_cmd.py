@@ -25,9 +25,7 @@ from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import Take, load_take
-from mocapfill_gui.engine.api import FillOptions, GapFill
-from mocapfill_gui.engine.label_map import read_label_map
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS, FillOptions, GapFill, read_label_map
 from mocapfill_gui.review.provenance import request_settings
 
 

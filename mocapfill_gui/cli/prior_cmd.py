@@ -9,9 +9,10 @@ import argparse
 import sys
 import time
 
-from mocapfill_gui.engine.prior.database import PriorError, build_database
-from mocapfill_gui.engine.prior.storage import (
+from mocapfill_gui.engine.prior import (
+    PriorError,
     add_to_database,
+    build_database,
     check_new_database,
     load_database,
     save_database,

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from mocapfill_gui.cli.common import LENGTH_UNIT, length_text, to_mm
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import FillOutcome, GapFill
+from mocapfill_gui.engine import FillOutcome, GapFill
 
 FORMAT, VERSION = "mocapfill-fill-report", 1
 

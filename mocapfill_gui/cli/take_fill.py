@@ -12,8 +12,7 @@ from dataclasses import dataclass
 from mocapfill_gui.cli.report import Decision, decide
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, GapFill, Progress
-from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine import Cancel, FillContext, FillOptions, GapFill, Progress, fill_gaps
 
 
 @dataclass

@@ -1,1 +1,89 @@
-"""Qt-free fill methods: classic fills, prior database, neighbour search, solver, auto choice."""
+"""The engine's front door: what the GUI and the CLI use of it, and nothing they must not.
+
+Qt-free fill methods (classic fills, the prior database, neighbour search, solver, auto's
+choice) behind one request type (``FillContext`` + ``FillOptions``), one entry point
+(``fill_gaps``) and one table of methods (``METHODS``). The front ends import the engine only
+from here and from ``engine.prior`` (an import-linter contract in pyproject.toml). The face
+imports a member when it is first used (``mocapfill_gui.lazy_exports``), so ``mocapfill
+--help`` pays for none of it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from mocapfill_gui.lazy_exports import exports
+
+if TYPE_CHECKING:
+    from mocapfill_gui.engine.api import (
+        UNIT_SCALE,
+        Cancel,
+        Cancelled,
+        Evidence,
+        FillContext,
+        FillError,
+        FillOptions,
+        FillOutcome,
+        GapFill,
+        LocalTest,
+        NeighbourTrace,
+        Partial,
+        Progress,
+        Unfillable,
+    )
+    from mocapfill_gui.engine.classic.fills import donor_candidates
+    from mocapfill_gui.engine.dispatch import fill_gaps
+    from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
+    from mocapfill_gui.engine.label_map import (
+        check_pairs,
+        format_label_map,
+        read_label_map,
+        relabel,
+        suggest_label_map,
+    )
+    from mocapfill_gui.engine.registry import METHODS, Family, MethodInfo, method
+    from mocapfill_gui.engine.subjects import split_by_subject
+
+_API = "mocapfill_gui.engine.api"
+_EVALUATION = "mocapfill_gui.engine.evaluation"
+_LABEL_MAP = "mocapfill_gui.engine.label_map"
+_REGISTRY = "mocapfill_gui.engine.registry"
+EXPORTS = {
+    # a request and its outcomes
+    "FillContext": _API,
+    "FillOptions": _API,
+    "FillOutcome": _API,
+    "GapFill": _API,
+    "Unfillable": _API,
+    "Evidence": _API,
+    "LocalTest": _API,
+    "NeighbourTrace": _API,
+    "FillError": _API,
+    "Cancelled": _API,
+    "Cancel": _API,
+    "Progress": _API,
+    "Partial": _API,
+    "UNIT_SCALE": _API,
+    # running one, and the methods it may name
+    "fill_gaps": "mocapfill_gui.engine.dispatch",
+    "METHODS": _REGISTRY,
+    "MethodInfo": _REGISTRY,
+    "Family": _REGISTRY,
+    "method": _REGISTRY,
+    "donor_candidates": "mocapfill_gui.engine.classic.fills",
+    "split_by_subject": "mocapfill_gui.engine.subjects",
+    # take labels that differ from a database's
+    "read_label_map": _LABEL_MAP,
+    "format_label_map": _LABEL_MAP,
+    "check_pairs": _LABEL_MAP,
+    "suggest_label_map": _LABEL_MAP,
+    "relabel": _LABEL_MAP,
+    # measuring methods on gaps cut into real data
+    "evaluate": _EVALUATION,
+    "cut_markers": _EVALUATION,
+    "cut_scattered": _EVALUATION,
+    "labelled_only": _EVALUATION,
+    "BODY_PARTS": _EVALUATION,
+}
+__all__ = sorted(EXPORTS)
+__getattr__, __dir__ = exports(__name__, EXPORTS)

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.engine.api import GapFill
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS, GapFill
 from mocapfill_gui.gui.curves_motion import OTHER_COLOUR
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review import provenance

@@ -17,7 +17,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import Evidence, GapFill
+from mocapfill_gui.engine import Evidence, GapFill
 
 TEST_COLOUR = (250, 250, 250)  # none of the axis, state or B colours; the cursor is a thin solid line
 HOLD_OUT_METHODS = ("linear", "spline", "pattern")  # explicit methods whose estimate is a hold-out

@@ -14,7 +14,7 @@ import time
 from collections import Counter
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import FillContext, GapFill, Unfillable
+from mocapfill_gui.engine import FillContext, GapFill, Unfillable
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.undo import SessionCommand
 from mocapfill_gui.review import provenance

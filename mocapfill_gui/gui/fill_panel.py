@@ -7,8 +7,7 @@ import time
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from mocapfill_gui.engine.api import FillOptions
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS, FillOptions
 from mocapfill_gui.review import provenance
 
 WEIGHTS_VERSION = "2"

@@ -10,7 +10,7 @@ from __future__ import annotations
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.core.errors import MocapfillError
-from mocapfill_gui.engine.label_map import check_pairs, format_label_map, read_label_map, suggest_label_map
+from mocapfill_gui.engine import check_pairs, format_label_map, read_label_map, suggest_label_map
 from mocapfill_gui.gui import dialogs
 
 MAP_FILTER = "Label maps (*.txt *.map *.json);;All files (*)"

@@ -16,10 +16,7 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.skeleton import sticks_by_subject
-from mocapfill_gui.engine.api import FillContext, FillError
-from mocapfill_gui.engine.classic.fills import donor_candidates
-from mocapfill_gui.engine.registry import METHODS
-from mocapfill_gui.engine.subjects import split_by_subject
+from mocapfill_gui.engine import METHODS, FillContext, FillError, donor_candidates, split_by_subject
 from mocapfill_gui.gui import dialogs, quality_light
 from mocapfill_gui.gui.curves import CurvesPanel
 from mocapfill_gui.gui.file_actions import FileActions

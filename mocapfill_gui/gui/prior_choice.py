@@ -11,11 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mocapfill_gui.engine.api import FillOptions
-from mocapfill_gui.engine.label_map import relabel
-from mocapfill_gui.engine.prior.database import MarkerSetMismatch, PriorError, usable_labels
-from mocapfill_gui.engine.prior.resolve import resolve_prior
-from mocapfill_gui.engine.subjects import split_by_subject
+from mocapfill_gui.engine import FillOptions, relabel, split_by_subject
+from mocapfill_gui.engine.prior import MarkerSetMismatch, PriorError, resolve_prior, usable_labels
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.prior_memory import PriorMemory
 from mocapfill_gui.gui.workers import BackgroundCall
@@ -276,8 +273,7 @@ class PriorChoice:
 
     def build_prior(self, sources: list[str], out: str, reference=None) -> BackgroundCall:
         """``reference``: a take whose marker set the database takes (else the first source's)."""
-        from mocapfill_gui.engine.prior.database import build_database, reference_layout
-        from mocapfill_gui.engine.prior.storage import save_database
+        from mocapfill_gui.engine.prior import build_database, reference_layout, save_database
 
         def work(progress, cancel):
             labels, cluster = reference_layout(Path(reference)) if reference is not None else (None, None)

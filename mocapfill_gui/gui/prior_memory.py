@@ -14,7 +14,7 @@ from pathlib import Path
 from PySide6 import QtCore
 
 from mocapfill_gui.core.markersets import describe_marker_set
-from mocapfill_gui.engine.prior.database import MIN_SHARED_FRACTION
+from mocapfill_gui.engine.prior import MIN_SHARED_FRACTION
 
 KEY = "prior/sets"
 MAX_ENTRIES = 12

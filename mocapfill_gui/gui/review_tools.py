@@ -12,7 +12,7 @@ from PySide6 import QtCore
 
 from mocapfill_gui.core.events import take_events
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS
 from mocapfill_gui.gui.candidate_compare import CandidateBox
 from mocapfill_gui.gui.fill_panel import WEIGHTS
 from mocapfill_gui.gui.overlays import BusyOverlay, FirstUseHint

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from PySide6 import QtCore
 
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS
 from mocapfill_gui.review.session import ACCEPTED, Decide
 
 STEP_TIMEOUT_MS = 240_000

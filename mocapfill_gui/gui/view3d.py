@@ -19,7 +19,7 @@ import pyqtgraph.opengl as gl
 from OpenGL import GL
 from PySide6 import QtCore, QtGui
 
-from mocapfill_gui.engine.api import NeighbourTrace
+from mocapfill_gui.engine import NeighbourTrace
 from mocapfill_gui.gui.frame_axis import subject_colour
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.gui.view3d_pick import nearest, project

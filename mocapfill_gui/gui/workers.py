@@ -19,8 +19,7 @@ from PySide6 import QtCore
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions
-from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine import Cancelled, FillContext, FillOptions, fill_gaps
 
 log = logging.getLogger(__name__)
 PARTIAL_GATHER_MS = 150
