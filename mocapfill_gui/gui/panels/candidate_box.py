@@ -11,12 +11,9 @@ from __future__ import annotations
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine import METHODS, GapFill
-from mocapfill_gui.gui.curves_motion import OTHER_COLOUR
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import OTHER_COLOUR, STATE_COLOURS, WARN
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import CANDIDATE, GapEntry
-
-WARN = "rgb(230, 170, 60)"
 
 
 def _tag(letter: str, rgb) -> str:
