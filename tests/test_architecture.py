@@ -165,3 +165,41 @@ def test_every_lazy_export_resolves():
         for name, module in table.items():
             assert getattr(face, name) is getattr(importlib.import_module(module), name), f"{package}.{name}"
         assert set(table) <= set(dir(face))
+
+
+PROBE = """
+import contextlib, io, sys
+with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):
+    {}
+print(*sys.modules)
+"""
+FILL_CODE = ("numpy", "scipy", "ezc3d", "mocapfill_gui.core.take", "mocapfill_gui.engine.api", "mocapfill_gui.review")
+
+
+def _modules_after(statements: str) -> set[str]:
+    """The modules a fresh interpreter holds after running ``statements`` (one line, output discarded)."""
+    p = subprocess.run([sys.executable, "-c", PROBE.format(statements)], capture_output=True, text=True, cwd=REPO)
+    assert p.returncode == 0, p.stderr
+    return set(p.stdout.split())
+
+
+def test_the_cli_lists_its_commands_without_importing_them():
+    for argv in (["--help"], ["--version"], ["bogus"], []):
+        loaded = _modules_after(f"from mocapfill_gui.cli.main import main; main({argv!r})")
+        assert "mocapfill_gui.cli.main" in loaded
+        assert not {m for m in loaded if m.startswith(FILL_CODE) or m.startswith("mocapfill_gui.cli.gaps")}, argv
+
+
+def test_a_command_imports_its_own_module_and_no_fill_method(take_path):
+    take = str(take_path("85_02.c3d"))
+    loaded = _modules_after(f"from mocapfill_gui.cli.main import main; main(['gaps', {take!r}])")
+    assert "mocapfill_gui.cli.gaps_cmd" in loaded and "mocapfill_gui.cli.fill_cmd" not in loaded
+    methods = ("mocapfill_gui.engine.registry", "mocapfill_gui.engine.classic", "mocapfill_gui.engine.prior")
+    assert not {m for m in loaded if m.startswith((*methods, "mocapfill_gui.engine.auto.choice"))}
+
+
+def test_the_engine_imports_a_method_when_it_first_runs():
+    loaded = _modules_after("from mocapfill_gui.engine import METHODS, FillOptions; FillOptions(method='rigid')")
+    assert "mocapfill_gui.engine.registry" in loaded
+    assert not {m for m in loaded if m.startswith(("mocapfill_gui.engine.classic", "mocapfill_gui.engine.prior"))}
+    assert "mocapfill_gui.engine.auto.choice" not in loaded and "scipy" not in loaded

@@ -94,7 +94,7 @@ def test_folder_sources_skip_unfit_takes_with_reason(tmp_path, take_path, vendor
 def test_cli_build_add_info_and_error(tmp_path, take_path, vendor_path, capsys):
     def run(*argv):
         parser = argparse.ArgumentParser()
-        prior_cmd.add_parser(parser.add_subparsers(dest="command"))
+        prior_cmd.configure(parser.add_subparsers(dest="command").add_parser("prior"))
         return prior_cmd.run(parser.parse_args(list(argv)))
 
     out = tmp_path / "cli-db"

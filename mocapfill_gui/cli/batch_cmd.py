@@ -37,13 +37,12 @@ def _positive(kind):
     return parse
 
 
-def add_parser(sub) -> None:
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill batch``'s description, options and what runs it (cli/main.py names the command)."""
     d = BatchSettings()
-    p = sub.add_parser(
-        "batch",
-        help="fill every take of an archive on Dask (local workers or a cluster); resumable",
-        description="Fill every C3D take under SOURCES as 'mocapfill fill' would fill it alone and write it to "
-        "OUTDIR at the same relative path. Takes whose output is already up to date are skipped, so a rerun resumes.",
+    p.description = (
+        "Fill every C3D take under SOURCES as 'mocapfill fill' would fill it alone and write it to "
+        "OUTDIR at the same relative path. Takes whose output is already up to date are skipped, so a rerun resumes."
     )
     p.add_argument("sources", nargs="+", metavar="SOURCE", help="C3D takes or folders (searched recursively)")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="folder for the cleaned takes")

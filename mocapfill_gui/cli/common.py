@@ -9,16 +9,13 @@ from __future__ import annotations
 import math
 import re
 
+from mocapfill_gui.cli.usage import UsageError
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.subjects import MarkerChoiceError, resolve_markers, resolve_subject
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine import UNIT_SCALE
 
 LENGTH_UNIT = "mm"
-
-
-class UsageError(Exception):
-    """The command line asks for something that cannot be: exit 2, the message says what to give."""
 
 
 def frames_text(take: Take, start: int, stop: int) -> str:

@@ -5,6 +5,8 @@ Lets a technician see which method suits their own takes before trusting a batch
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from mocapfill_gui.cli.common import UsageError, check_prior_sources, pick_subject, positive_number
@@ -30,12 +32,9 @@ MAX_SECONDS = 60.0
 MAX_CASES = 100
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "evaluate",
-        help="measure each method's error on gaps cut into a take",
-        description="Cut gaps into the visible data of a take, fill them with each method and print the RMS error.",
-    )
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill evaluate``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = "Cut gaps into the visible data of a take, fill them with each method and print the RMS error."
     p.add_argument("file", metavar="FILE", help="C3D take")
     p.add_argument("--markers", nargs="+", metavar="LABEL", help="markers to hide together (default: each body part)")
     p.add_argument("--seconds", nargs="+", default=[1.0, 2.0], help="gap lengths to test (default 1 2)")

@@ -7,6 +7,7 @@ review is only read, never changed. Without a review the take is written as reco
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 from mocapfill_gui.cli.common import UsageError, pick_subject
@@ -18,12 +19,11 @@ from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from mocapfill_gui.review.store import read_review
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "export",
-        help="write the reviewed take (accepted fills) as TRC, CSV or C3D",
-        description="Write the take with the fills accepted in its review (autosave beside the take) as TRC "
-        "(OpenSim), CSV or a cleaned C3D. Waiting candidates and rejected fills stay missing.",
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill export``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = (
+        "Write the take with the fills accepted in its review (autosave beside the take) as TRC "
+        "(OpenSim), CSV or a cleaned C3D. Waiting candidates and rejected fills stay missing."
     )
     p.add_argument("file", metavar="TAKE", help="C3D take (its review is read from TAKE.mocapfill/)")
     p.add_argument("--trc", metavar="OUT.trc", help="marker trajectories as TRC, as OpenSim reads them")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -29,12 +30,9 @@ from mocapfill_gui.engine import METHODS, FillOptions, GapFill, read_label_map
 from mocapfill_gui.review.provenance import request_settings
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "fill",
-        help="fill every gap a method can fill and write a cleaned C3D",
-        description="Fill gaps of a C3D take and write a cleaned copy; the input is never modified.",
-    )
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill fill``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = "Fill gaps of a C3D take and write a cleaned copy; the input is never modified."
     p.add_argument("file", metavar="FILE", help="C3D take to fill")
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="cleaned C3D to write")
     add_fill_options(p)

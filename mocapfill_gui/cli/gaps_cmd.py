@@ -6,6 +6,7 @@ Frames are the file's own numbers, first..last inclusive; the JSON also carries 
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -15,10 +16,9 @@ from mocapfill_gui.core.gaps import Gap, GapReport, find_gaps
 from mocapfill_gui.core.take import Take, load_take
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "gaps", help="list the gaps of a take", description="List every gap of every marker of a C3D take."
-    )
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill gaps``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = "List every gap of every marker of a C3D take."
     p.add_argument("file", metavar="FILE", help="C3D take")
     p.add_argument("--json", action="store_true", help="print a JSON array of gaps instead of a table")
     add_subject_options(p)

@@ -1,6 +1,6 @@
 """``mocapfill prior build|add|info|verify``: make, grow, inspect and check a prior database.
 
-The lead's ``cli/main.py`` calls ``add_parser(subparsers)`` and dispatches to ``run(args)``.
+``cli/main.py`` calls ``configure(parser)`` when the command line names ``prior``, then ``run(args)``.
 """
 
 from __future__ import annotations
@@ -20,12 +20,9 @@ from mocapfill_gui.engine.prior import (
 )
 
 
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "prior",
-        help="build, grow or inspect a prior database of earlier takes",
-        description="Prior databases hold root-normalised poses of earlier takes for the prior fill.",
-    )
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill prior``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = "Prior databases hold root-normalised poses of earlier takes for the prior fill."
     sub = p.add_subparsers(dest="prior_command", required=True)
     b = sub.add_parser("build", help="build a new database from C3D files and folders")
     b.add_argument("sources", nargs="+", help="C3D files or folders (searched recursively)")
@@ -123,14 +120,3 @@ def _run(args: argparse.Namespace, mapper) -> int:
         print(f"mocapfill prior: {e}", file=sys.stderr)
         return 1
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m mocapfill_gui.cli.prior_cmd``) for use before main.py wires it."""
-    parser = argparse.ArgumentParser(prog="mocapfill")
-    add_parser(parser.add_subparsers(dest="command", required=True))
-    return run(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main())
