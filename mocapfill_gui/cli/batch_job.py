@@ -48,7 +48,8 @@ class BatchSettings:
 
     def described(self) -> dict:
         o = self.options
-        return {"method": o.method, "prior": list(o.prior or []), "max_quality_mm": self.max_quality_mm,
+        sources = list(o.prior) if isinstance(o.prior, list | tuple) else [] if o.prior is None else [o.prior]
+        return {"method": o.method, "prior": sources, "max_quality_mm": self.max_quality_mm,
                 "max_gap_s": o.max_gap_s, **o.described(), "time_limit_s": self.time_limit_s}  # fmt: skip
 
 
@@ -125,9 +126,9 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
                  "settings": settings.key()}  # fmt: skip
         atomic_write(rec_path, json.dumps(claim).encode())
         export_take(take, fills, out, overwrite=True)
-        done = dict(claim, state="done", output_sha256=file_sha256(out), gaps=len(gaps), filled=len(fills),
-                    rows=rows)  # fmt: skip
-        atomic_write(rec_path, json.dumps(done).encode())
+        record = dict(claim, state="done", output_sha256=file_sha256(out), gaps=len(gaps), filled=len(fills),
+                      rows=rows)  # fmt: skip
+        atomic_write(rec_path, json.dumps(record).encode())
         result.status, result.gaps, result.filled, result.rows = "filled", len(gaps), len(fills), rows
     except Cancelled:
         result.error = f"{src}: filling took longer than the time limit of {settings.time_limit_s:g} s; nothing written"

@@ -6,6 +6,8 @@ Lets a technician see which method suits their own takes before trusting a batch
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -16,6 +18,7 @@ from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine import (
     BODY_PARTS,
     METHODS,
+    Cut,
     Family,
     FillContext,
     FillOptions,
@@ -95,8 +98,8 @@ def _evaluate(args, name: str, ctx: FillContext, label_map) -> None:
         parts.update({f"one marker {l}": (l,) for l in ("LWRA", "LFHD", "RKNE") if l in ctx.labels})
         if not parts:
             parts = {f"one marker {ctx.labels[0]}": (ctx.labels[0],)} if ctx.labels else {}
-    scenarios = [
-        (f"{part} {s:g} s", lambda rng, m=markers, s=s: cut_markers(ctx, m, s, rng))
+    scenarios: list[tuple[str, Callable[[np.random.Generator], Cut | None]]] = [
+        (f"{part} {s:g} s", partial(cut_markers, ctx, markers, s))
         for part, markers in parts.items()
         for s in args.seconds
     ]

@@ -39,7 +39,6 @@ def configure(p: argparse.ArgumentParser) -> None:
     v = sub.add_parser("verify", help="check every array of a database against its recorded checksum")
     v.add_argument("database", help="database folder")
     p.set_defaults(run=run)
-    return p
 
 
 def _report(fraction: float, message: str) -> None:

@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     )
     from mocapfill_gui.engine.classic.fills import donor_candidates
     from mocapfill_gui.engine.dispatch import fill_gaps
-    from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
+    from mocapfill_gui.engine.evaluation import BODY_PARTS, Cut, cut_markers, cut_scattered, evaluate, labelled_only
     from mocapfill_gui.engine.label_map import (
         check_pairs,
         format_label_map,
@@ -80,6 +80,7 @@ EXPORTS = {
     "relabel": _LABEL_MAP,
     # measuring methods on gaps cut into real data
     "evaluate": _EVALUATION,
+    "Cut": _EVALUATION,
     "cut_markers": _EVALUATION,
     "cut_scattered": _EVALUATION,
     "labelled_only": _EVALUATION,
