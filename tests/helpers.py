@@ -1,7 +1,12 @@
-"""Test helpers: cut gaps into a real take by rewriting its samples as missing."""
+"""Test helpers: cut gaps into a real take by rewriting its samples as missing, compose a
+two-actor take, run the ``mocapfill`` command in this process."""
 
 from __future__ import annotations
 
+import contextlib
+import io
+import logging
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -88,3 +93,32 @@ def compose_two_actors(a: Take, b: Take, out: Path, frames: int = 1200, first_fr
     c["header"]["points"]["first_frame"] = first_frame - 1  # ezc3d counts from 0, the file from 1
     c.write(str(out))
     return out, {"Ben": (lo, hi), "Anna": (lo, hi)}, truth
+
+
+def run_cli(*args) -> subprocess.CompletedProcess:
+    """``mocapfill ARGS`` run in this process, as ``mocapfill_gui.cli.main.main(argv)``: its exit
+    status and what it printed, like ``subprocess.run(..., capture_output=True, text=True)`` but
+    without an interpreter start and its imports per call. For the command's checks, messages and
+    outputs; a test of the entry point itself (``python -m``, the installed script) runs a process.
+    Output streams are not terminals here, as in a pipe."""
+    from mocapfill_gui.cli.main import main
+
+    argv = [str(a) for a in args]
+    out, err = io.StringIO(), io.StringIO()
+    logger = logging.getLogger("mocapfill_gui")
+    handlers, level = list(logger.handlers), logger.level
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(argv)
+            except SystemExit as e:  # argparse: a usage error (2), --help or --version (0)
+                code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+                if not isinstance(e.code, (int, type(None))):
+                    print(e.code, file=err)
+    finally:
+        for h in logger.handlers:  # the command's log set-up goes with it
+            if h not in handlers:
+                logger.removeHandler(h)
+                h.close()
+        logger.setLevel(level)
+    return subprocess.CompletedProcess(["mocapfill", *argv], int(code or 0), out.getvalue(), err.getvalue())

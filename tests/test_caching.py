@@ -63,17 +63,16 @@ def test_a_cancelled_build_stores_nothing_and_the_next_caller_builds():
     assert "k" not in cache and cache.get("k", lambda: "v") == "v"
 
 
-def test_two_prior_fills_in_parallel_give_what_each_gives_alone(take_path):
+def test_two_prior_fills_in_parallel_give_what_each_gives_alone(shared_take):
     """The GUI runs fills in worker threads at once; shared indexes must not mix them up."""
     import numpy as np
 
-    from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import cut_at
     from mocapfill_gui.engine.prior.neighbours import CACHE
 
-    ctx = FillContext.from_take(load_take(take_path("85_02.c3d")))
+    ctx = FillContext.from_take(shared_take("85_02.c3d"))
     cuts = [cut_at(ctx, [ctx.labels.index(m) for m in ms], a, a + 120)
             for ms, a in ((("LWRA", "LWRB"), 200), (("RKNE", "RANK"), 500))]  # fmt: skip
     opts = FillOptions(method="prior")

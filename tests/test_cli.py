@@ -1,4 +1,6 @@
-"""The CLI through a subprocess, as a technician runs it."""
+"""The ``mocapfill`` command as a technician runs it: the entry point in a process of its own, the
+commands in this process (``helpers.run_cli``: the same ``main``, without an interpreter start per
+call)."""
 
 from __future__ import annotations
 
@@ -10,28 +12,35 @@ import ezc3d
 import numpy as np
 import pytest
 
-from helpers import write_with_gaps
+from helpers import run_cli, write_with_gaps
 from mocapfill_gui import __version__
-from mocapfill_gui.core.take import load_take
 
-
-def mocapfill(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, args)], capture_output=True, text=True, timeout=300
-    )
+mocapfill = run_cli
 
 
 @pytest.fixture
-def gapped(take_path, tmp_path):
-    take = load_take(take_path("85_02.c3d"))
+def gapped(shared_take, tmp_path):
+    take = shared_take("85_02.c3d")
     i = take.canonical.index
     cuts = [(i("LWRA"), 100, 160), (i("LFHD"), 300, 420), (i("RKNE"), 0, 40), (i("RTOE"), 500, 512)]
     return write_with_gaps(take, cuts, tmp_path / "gapped.c3d"), cuts
 
 
-def test_version():
-    p = mocapfill("--version")
+def test_version_through_the_entry_point():
+    p = subprocess.run(
+        [sys.executable, "-m", "mocapfill_gui.cli.main", "--version"], capture_output=True, text=True, timeout=300
+    )
     assert p.returncode == 0 and p.stdout.strip() == f"mocapfill {__version__}"
+    assert mocapfill("--version").stdout == p.stdout
+
+
+def test_a_usage_error_through_the_entry_point(tmp_path):
+    p = subprocess.run(
+        [sys.executable, "-m", "mocapfill_gui.cli.main", "fill", str(tmp_path / "x.c3d"), "-o", str(tmp_path / "o.c3d"),
+         "--k", "0"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert p.returncode == 2 and "--k must be at least 1" in p.stderr and not p.stdout
 
 
 def test_gaps_table_and_json(gapped):

@@ -9,7 +9,7 @@ import ezc3d
 import numpy as np
 import pytest
 
-from conftest import TAKES, data_file
+from conftest import TAKES, VENDORS, data_file
 from helpers import write_with_gaps
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
@@ -65,8 +65,8 @@ def test_two_actor_take_filled_from_the_prior_with_a_report(two_actors, tmp_path
 
 
 @pytest.mark.slow
-def test_max_quality_leaves_poor_fills_missing_and_json_goes_to_stdout(take_path, tmp_path):
-    take = load_take(take_path("85_02.c3d"))
+def test_max_quality_leaves_poor_fills_missing_and_json_goes_to_stdout(shared_take, tmp_path):
+    take = shared_take("85_02.c3d")
     i = take.canonical.index
     cut = write_with_gaps(take, [(i("LWRA"), 100, 220), (i("RKNE"), 400, 404)], tmp_path / "cut.c3d")
     out = tmp_path / "o.c3d"
@@ -83,9 +83,9 @@ def test_max_quality_leaves_poor_fills_missing_and_json_goes_to_stdout(take_path
     assert bad.returncode == 2 and "--max-quality" in bad.stderr
 
 
-def test_metres_take_reports_millimetres(vendor_path, tmp_path):
+def test_metres_take_reports_millimetres(shared_take, tmp_path):
     """FP_Type1.c3d is in metres: errors read in mm, never "0.0 m"."""
-    take = load_take(vendor_path("FP_Type1.c3d"))
+    take = shared_take("FP_Type1.c3d", VENDORS)
     cut = write_with_gaps(take, [(0, 200, 230)], tmp_path / "m.c3d")
     p = mocapfill("fill", cut, "-o", tmp_path / "o.c3d", "--method", "rigid", "--json")
     assert p.returncode == 0, p.stderr
@@ -101,8 +101,8 @@ def test_metres_take_reports_millimetres(vendor_path, tmp_path):
 
 
 @pytest.mark.slow
-def test_qualisys_frame_numbers_start_at_705(vendor_path, tmp_path):
-    take = load_take(vendor_path("Qualisys.c3d"))
+def test_qualisys_frame_numbers_start_at_705(shared_take, tmp_path):
+    take = shared_take("Qualisys.c3d", VENDORS)
     cut = write_with_gaps(take, [(3, 0, 10), (7, 100, 150)], tmp_path / "q.c3d")
     rows = json.loads(mocapfill("gaps", cut, "--json").stdout)
     assert take.first_frame == 705

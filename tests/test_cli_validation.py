@@ -3,19 +3,9 @@ from a file cannot drive the user's terminal."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 
-from helpers import write_with_gaps
-from mocapfill_gui.core.take import load_take
-
-CLI = [sys.executable, "-m", "mocapfill_gui.cli.main"]
-
-
-def _cli(*args, timeout=120):
-    return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, timeout=timeout)
+from helpers import run_cli, write_with_gaps
 
 
 @pytest.mark.parametrize(
@@ -41,15 +31,15 @@ def test_fill_refuses_bad_options_before_reading_the_take(take_path, tmp_path, a
     (tmp_path / "empty").mkdir()
     args = [a.format(empty=tmp_path / "empty", missing=tmp_path / "nope") for a in args]
     out = tmp_path / "out.c3d"
-    p = _cli("fill", take_path("85_02.c3d"), "-o", out, *args)
+    p = run_cli("fill", take_path("85_02.c3d"), "-o", out, *args)
     assert p.returncode == 2 and words in p.stderr, p.stderr
     assert not out.exists()
 
 
-def test_unknown_donors_are_an_error_not_ignored(take_path, tmp_path):
-    t = load_take(take_path("85_02.c3d"))
+def test_unknown_donors_are_an_error_not_ignored(shared_take, tmp_path):
+    t = shared_take("85_02.c3d")
     cut = write_with_gaps(t, [(t.canonical.index("LWRA"), 100, 130)], tmp_path / "cut.c3d")
-    p = _cli("fill", cut, "-o", tmp_path / "out.c3d", "--method", "pattern", "--donors", "NOPE")
+    p = run_cli("fill", cut, "-o", tmp_path / "out.c3d", "--method", "pattern", "--donors", "NOPE")
     assert p.returncode in (1, 2) and "NOPE" in p.stderr and not (tmp_path / "out.c3d").exists()
 
 
@@ -64,12 +54,12 @@ def test_unknown_donors_are_an_error_not_ignored(take_path, tmp_path):
     ],
 )
 def test_evaluate_refuses_bad_options_at_once(take_path, args, words):
-    p = _cli("evaluate", take_path("85_02.c3d"), *args, timeout=60)
+    p = run_cli("evaluate", take_path("85_02.c3d"), *args)
     assert p.returncode == 2 and words in p.stderr, p.stderr
 
 
-def test_terminal_control_codes_in_labels_are_shown_not_obeyed(take_path, tmp_path):
-    t = load_take(take_path("85_02.c3d"))
+def test_terminal_control_codes_in_labels_are_shown_not_obeyed(shared_take, tmp_path):
+    t = shared_take("85_02.c3d")
     cut = write_with_gaps(t, [(t.canonical.index("LFHD"), 100, 130)], tmp_path / "cut.c3d")
     data = cut.read_bytes()
     at = data.index(b"LFHD", 512)  # the label in the parameter section
@@ -77,7 +67,7 @@ def test_terminal_control_codes_in_labels_are_shown_not_obeyed(take_path, tmp_pa
     hostile.write_bytes(data[:at] + b"\x1b[2J" + data[at + 4 :])
     shown = ""
     for args in (["gaps", hostile], ["fill", hostile, "-o", tmp_path / "o.c3d", "--method", "linear"]):
-        p = _cli(*args)
+        p = run_cli(*args)
         assert p.returncode == 0, p.stderr
         assert "\x1b" not in p.stdout + p.stderr, args
         shown += p.stdout

@@ -12,7 +12,6 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.prior import distances, synthesis
 
 
@@ -59,8 +58,8 @@ def test_nan_percentiles_equal_numpy():
 
 
 @pytest.mark.parametrize("name, block", [("01_01.c3d", None), ("HDM_mm_01-02_03_120.c3d", None), ("01_01.c3d", 1)])
-def test_partners_learned_at_once_equal_one_column_at_a_time(take_path, monkeypatch, name, block):
-    pos = load_take(take_path(name)).positions.astype(float)
+def test_partners_learned_at_once_equal_one_column_at_a_time(shared_take, monkeypatch, name, block):
+    pos = shared_take(name).positions.astype(float)
     pos[300:500, 3:9] = np.nan  # a hidden body part, as a prior run sees the take
     cols = list(range(pos.shape[1]))
     if block is not None:
@@ -191,7 +190,7 @@ def test_banded_normal_equations_equal_the_sparse_products():
 
 
 @pytest.mark.parametrize("part, w_skeleton", [("LWRA", 0.0), ("LWRA", 10.0), ("both arms", 10.0)])
-def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monkeypatch, part, w_skeleton):
+def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(shared_take, take_path, monkeypatch, part, w_skeleton):
     """Real prior fills (01_01 with scattered gaps besides, the other actors as prior) with the
     banded solve and the directly assembled Gauss-Newton, and with issue 9's sparse ones. The
     quadratic optimum agrees to 1e-9 of the coordinates (Cholesky and sparse LU round
@@ -202,7 +201,7 @@ def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monke
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at, cut_scattered, labelled_only
     from mocapfill_gui.engine.prior import fill
 
-    ctx = labelled_only(FillContext.from_take(load_take(take_path("01_01.c3d"))))
+    ctx = labelled_only(FillContext.from_take(shared_take("01_01.c3d")))
     markers = BODY_PARTS[part] if part in BODY_PARTS else [part]
     cut = cut_at(ctx, [ctx.labels.index(m) for m in markers], 1200, 1440)
     scattered = cut_scattered(cut.ctx, 0.02, 0.3, np.random.default_rng(2))
@@ -225,7 +224,7 @@ def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monke
 
 
 @pytest.mark.slow
-def test_auto_poses_only_the_fills_it_keeps_and_the_same_poses(take_path, monkeypatch):
+def test_auto_poses_only_the_fills_it_keeps_and_the_same_poses(shared_take, take_path, monkeypatch):
     """Auto's real prior fill leaves the neighbour poses for later and poses the fills it keeps:
     those get the very poses an eager fill makes (to the bit, one block per solve as before),
     and the fills auto drops are never posed."""
@@ -234,7 +233,7 @@ def test_auto_poses_only_the_fills_it_keeps_and_the_same_poses(take_path, monkey
     from mocapfill_gui.engine.evaluation import cut_at, cut_scattered, labelled_only
     from mocapfill_gui.engine.prior import fill
 
-    ctx = labelled_only(FillContext.from_take(load_take(take_path("01_01.c3d"))))
+    ctx = labelled_only(FillContext.from_take(shared_take("01_01.c3d")))
     cut = cut_at(ctx, [ctx.labels.index(m) for m in ("LWRA", "LWRB", "LFIN")], 1200, 1320)
     sc = cut_scattered(cut.ctx, 0.004, 0.3, np.random.default_rng(4))
     gaps = cut.gaps + [g for g in sc.gaps if g.marker not in {x.marker for x in cut.gaps}]

@@ -9,6 +9,7 @@ from itertools import combinations
 import numpy as np
 import pytest
 
+from conftest import VENDORS
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine import clusters
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
@@ -72,11 +73,11 @@ def _same(a, b):
 
 
 @pytest.mark.parametrize("name", ["01_01.c3d", "Vicon.c3d"])
-def test_classic_fills_are_unchanged_by_the_local_searches(take_path, vendor_path, name, monkeypatch):
+def test_classic_fills_are_unchanged_by_the_local_searches(shared_take, take_path, name, monkeypatch):
     if name == "Vicon.c3d":  # its own real gaps
         from mocapfill_gui.core.gaps import find_gaps
 
-        ctx = FillContext.from_take(load_take(vendor_path(name)))
+        ctx = FillContext.from_take(shared_take(name, VENDORS))
         gaps = find_gaps(ctx.positions).gaps
     else:
         cut = _cut(take_path, name)
@@ -123,10 +124,10 @@ def test_rigidity_spread_is_bit_identical(take_path, vendor_path, name):
     assert np.array_equal(clusters._pairwise_distance_spread(t.positions, idx), spread_ref(t.positions, idx))
 
 
-def test_distance_sums_in_blocks_equal_one_reduction(take_path, monkeypatch):
+def test_distance_sums_in_blocks_equal_one_reduction(shared_take, monkeypatch):
     from mocapfill_gui.engine.prior import estimate
 
-    pos = load_take(take_path("01_01.c3d")).positions
+    pos = shared_take("01_01.c3d").positions
     pose = np.tile(pos, (1, 3, 1))[np.linspace(0, len(pos) - 1, 400).astype(int)]  # 126 markers, gaps and all
     sq = np.einsum("fmc,fmc->fm", pose, pose)
     d = np.sqrt(np.maximum(sq[:, :, None] + sq[:, None] - 2 * np.einsum("fmc,fnc->fmn", pose, pose), 0.0))
@@ -152,13 +153,13 @@ def test_unweighted_rigid_fit_equals_unit_weights(frames, points):
 
 
 @pytest.mark.parametrize("name", ["01_01.c3d", "Vicon.c3d", "85_12.c3d"])
-def test_spline_holdouts_as_one_spline_are_unchanged(take_path, vendor_path, name, monkeypatch):
+def test_spline_holdouts_as_one_spline_are_unchanged(shared_take, take_path, name, monkeypatch):
     """The spline's hold-out stretches fitted as one many-column spline give each stretch's own
     spline to the bit: every quality and basis as with one spline per stretch."""
     if name == "Vicon.c3d":
         from mocapfill_gui.core.gaps import find_gaps
 
-        ctx = FillContext.from_take(load_take(vendor_path(name)))
+        ctx = FillContext.from_take(shared_take(name, VENDORS))
         gaps = find_gaps(ctx.positions).gaps
     else:
         cut = _cut(take_path, name, 0.04)

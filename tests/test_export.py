@@ -84,8 +84,8 @@ def test_round_trip(name, tmp_path):
     assert np.array_equal(ra[untouched], rb[untouched])
 
 
-def test_refuses_to_overwrite(take_path, tmp_path):
-    take = load_take(take_path("85_02.c3d"))
+def test_refuses_to_overwrite(shared_take, tmp_path):
+    take = shared_take("85_02.c3d")
     with pytest.raises(ExportError, match="input take; refusing to overwrite"):
         export_take(take, {}, take.path)
     existing = tmp_path / "x.c3d"
@@ -97,10 +97,10 @@ def test_refuses_to_overwrite(take_path, tmp_path):
     assert existing.read_bytes() == take.path.read_bytes()
 
 
-def test_refuses_fill_over_recorded_samples(take_path, tmp_path):
+def test_refuses_fill_over_recorded_samples(shared_take, tmp_path):
     from mocapfill_gui.core.gaps import Gap
 
-    take = load_take(take_path("85_02.c3d"))
+    take = shared_take("85_02.c3d")
     with pytest.raises(ExportError, match="overwrite recorded samples"):
         export_take(take, {Gap(0, 10, 12): np.zeros((2, 3))}, tmp_path / "o.c3d")
     assert not (tmp_path / "o.c3d").exists()

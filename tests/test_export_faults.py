@@ -18,17 +18,17 @@ import numpy as np
 import psutil
 import pytest
 
+from conftest import VENDORS
 from mocapfill_gui.core import files
 from mocapfill_gui.core.errors import ExportError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.gaps import find_gaps
-from mocapfill_gui.core.take import load_take
 
 
 @pytest.fixture
-def filled(vendor_path):
+def filled(shared_take):
     """Vicon.c3d (it has real gaps) with its first gap filled by a straight line."""
-    take = load_take(vendor_path("Vicon.c3d"))
+    take = shared_take("Vicon.c3d", VENDORS)
     g = next(g for g in find_gaps(take.positions).gaps if g.start > 0 and g.stop < take.n_frames)
     a, b = take.positions[g.start - 1, g.marker], take.positions[g.stop, g.marker]
     values = a + (b - a) * np.linspace(0, 1, g.frames + 2)[1:-1, None]

@@ -15,8 +15,8 @@ def test_runs():
     assert runs(np.ones(3, bool)) == [(0, 3)]
 
 
-def test_cut_gaps_are_reported_exactly(take_path, tmp_path):
-    take = load_take(take_path("85_02.c3d"))
+def test_cut_gaps_are_reported_exactly(shared_take, tmp_path):
+    take = shared_take("85_02.c3d")
     assert find_gaps(take.positions).gaps == []  # a complete take
     lw, rk, head = take.canonical.index("LWRA"), take.canonical.index("RKNE"), take.canonical.index("LFHD")
     cuts = [(lw, 0, 30), (lw, 100, 220), (rk, 150, 151), (head, 700, 810), (rk, 400, 640)]
@@ -35,8 +35,8 @@ def test_cut_gaps_are_reported_exactly(take_path, tmp_path):
     assert sum(s.stop - s.start for s in report.segments) == 30 + 120 + 110 + 240
 
 
-def test_fully_missing_marker_is_not_a_gap(take_path):
-    take = load_take(take_path("01_01.c3d"))
+def test_fully_missing_marker_is_not_a_gap(shared_take):
+    take = shared_take("01_01.c3d")
     pos = take.positions.copy()
     pos[:, 5] = np.nan
     report = find_gaps(pos)

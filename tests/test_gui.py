@@ -5,101 +5,20 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from types import SimpleNamespace
 
 import ezc3d
 import numpy as np
 import pytest
 from PySide6 import QtCore
 
-from helpers import write_with_gaps
+from conftest import GUI_CUTS
+from gui_helpers import click_gap, fill, save_shot
 from mocapfill_gui.core.gaps import Gap, find_gaps
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.gui import dialogs
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 
 pytestmark = pytest.mark.gui
 REPO = Path(__file__).resolve().parents[1]
-# Screenshots go to tests/artifacts (not tracked) so a test run leaves the work tree clean;
-# MOCAPFILL_UPDATE_SCREENSHOTS=1 writes them to docs/screenshots, the copies the README shows.
-SHOTS = REPO / ("docs/screenshots" if os.environ.get("MOCAPFILL_UPDATE_SCREENSHOTS") else "tests/artifacts/screenshots")
-CUTS = [("LELB", 600, 720), ("RKNE", 1000, 1030), ("LWRA", 1500, 1560), ("LFHD", 2000, 2012), ("STRN", 300, 340)]
-
-
-@pytest.fixture
-def gui_env(tmp_path, monkeypatch):
-    """Settings, user data and cache in tmp; message boxes recorded instead of shown."""
-    for var, sub in (
-        ("MOCAPFILL_CONFIG_DIR", "config"),
-        ("MOCAPFILL_DATA_DIR", "userdata"),
-        ("MOCAPFILL_CACHE_DIR", "cache"),
-    ):
-        monkeypatch.setenv(var, str(tmp_path / sub))
-    env = SimpleNamespace(messages=[], questions=[], answer=True, tmp=tmp_path)
-    monkeypatch.setattr(
-        dialogs, "message", lambda parent, level, title, text: env.messages.append((level, title, text))
-    )
-
-    def ask(parent, title, text, default=False):
-        env.questions.append((title, text))
-        return env.answer
-
-    monkeypatch.setattr(dialogs, "ask", ask)
-    return env
-
-
-@pytest.fixture
-def make_window(qtbot, gui_env):
-    from mocapfill_gui.gui.main_window import MainWindow
-
-    made = []
-
-    def make(size=(1500, 920)):
-        w = MainWindow()
-        qtbot.addWidget(w)
-        if size:
-            w.resize(*size)
-        w.show()
-        qtbot.waitExposed(w)
-        w.activateWindow()
-        qtbot.waitUntil(w.isActiveWindow, timeout=3000)  # shortcuts need the active window
-        made.append(w)
-        return w
-
-    yield make
-    for w in made:
-        w.fills.cancel_all()
-    QtCore.QThreadPool.globalInstance().waitForDone(20000)
-
-
-@pytest.fixture
-def cut_take(take_path, tmp_path):
-    real = load_take(take_path("01_01.c3d"))
-    folder = tmp_path / "takes"
-    folder.mkdir()
-    cuts = [(real.canonical.index(lab), a, b) for lab, a, b in CUTS]
-    return write_with_gaps(real, cuts, folder / "01_01_cut.c3d")
-
-
-def save_shot(window, name: str) -> Path:
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    out = SHOTS / name
-    assert window.grab().save(str(out))
-    return out
-
-
-def click_gap(qtbot, timeline, gap):
-    vb = timeline.getPlotItem().getViewBox()
-    scene = vb.mapViewToScene(QtCore.QPointF((gap.start + gap.stop) / 2, gap.marker))
-    pos = timeline.mapFromScene(scene)
-    qtbot.mouseClick(timeline.viewport(), QtCore.Qt.LeftButton, pos=pos)
-
-
-def fill(qtbot, w, method="linear", timeout=30000):
-    w.fill_panel.method.setCurrentText(method)
-    with qtbot.waitSignal(w.fill_done, timeout=timeout) as blocker:
-        w.fill_selected()
-    return blocker.args[0]
 
 
 def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take):
@@ -235,7 +154,6 @@ def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(
 
 
 def test_command_line_opens_a_take_with_a_prior(gui_env, cut_take, take_path):
-    import os
     import subprocess
     import sys
 
@@ -243,7 +161,7 @@ def test_command_line_opens_a_take_with_a_prior(gui_env, cut_take, take_path):
     cmd = [sys.executable, "-m", "mocapfill_gui", str(cut_take), "--prior", str(take_path("85_02.c3d"))]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=60)
     assert p.returncode == 0, p.stderr
-    assert "01_01_cut - mocapfill" in p.stdout and f"gaps: {len(CUTS) + 3}" in p.stdout, p.stdout + p.stderr
+    assert "01_01_cut - mocapfill" in p.stdout and f"gaps: {len(GUI_CUTS) + 3}" in p.stdout, p.stdout + p.stderr
 
 
 def test_settings_and_recent_files_persist(qtbot, make_window, gui_env, cut_take):
@@ -251,9 +169,8 @@ def test_settings_and_recent_files_persist(qtbot, make_window, gui_env, cut_take
     w.open_take(cut_take)
     w.resize(700, 500)
     w.fill_panel.k.setValue(7)
-    qtbot.wait(50)
+    qtbot.waitUntil(lambda: (w.width(), w.height()) != (1500, 920), timeout=10000)  # the resize is through
     size = (w.width(), w.height())
-    assert size != (1500, 920)
     w.close()
     w2 = make_window(size=None)
     assert w2.fill_panel.k.value() == 7
@@ -327,8 +244,7 @@ def test_prior_fill_on_a_real_take_shows_the_database_poses(qtbot, make_window, 
     trace = outcome.neighbours
     assert trace.poses.shape[:2] == (elbow.frames, 8) and any("85_02" in s for s in trace.sources)
     w.playback.seek(elbow.start + elbow.frames // 2)
-    qtbot.wait(50)
-    assert w.view3d.neighbour_count == 8
+    qtbot.waitUntil(lambda: w.view3d.neighbour_count == 8, timeout=10000)
     save_shot(w, "review_real_take_prior.png")
 
 
@@ -357,7 +273,6 @@ app.exec()
 
 
 def test_a_killed_window_loses_no_decision(qtbot, make_window, gui_env, cut_take):
-    import os
     import signal
     import subprocess
     import sys

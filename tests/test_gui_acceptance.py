@@ -11,9 +11,9 @@ import sys
 import pytest
 from PySide6 import QtCore, QtWidgets
 
+from gui_helpers import fill
 from mocapfill_gui.gui.gap_table import COLUMNS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
-from test_gui import cut_take, fill, gui_env, make_window  # noqa: F401  (fixtures)
 from timings import record
 
 pytestmark = pytest.mark.gui
@@ -24,12 +24,11 @@ def visible_rows(timeline) -> tuple[float, float]:
     return y0, y1
 
 
-def test_crowded_timeline_labels_every_row_and_scrolls_to_the_gap(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
+def test_crowded_timeline_labels_every_row_and_scrolls_to_the_gap(qtbot, make_window, gui_env, vendor_path):
     w = make_window()
     assert w.open_take(vendor_path("Optotrak.c3d"))  # 54 markers, two never seen, a cut-short file
     tl = w.timeline
-    qtbot.wait(20)
-    assert tl.label_step == 1 and tl._row_px() >= tl.row_min_px  # every visible row has a whole label
+    qtbot.waitUntil(lambda: tl.label_step == 1 and tl._row_px() >= tl.row_min_px, timeout=10000)  # whole labels
     y0, y1 = visible_rows(tl)
     assert y0 <= w.selected.marker <= y1  # the selected gap's row is in view
     assert "of 54" in tl.rows_note  # and the technician is told the rows scroll
@@ -47,7 +46,7 @@ def test_crowded_timeline_labels_every_row_and_scrolls_to_the_gap(qtbot, make_wi
 
 
 @pytest.mark.parametrize("name, note", [("Kistler.c3d", "no marker data"), ("85_12.c3d", "No gaps")])
-def test_takes_without_points_or_gaps_open_cleanly(qtbot, make_window, gui_env, take_path, vendor_path, name, note):  # noqa: F811
+def test_takes_without_points_or_gaps_open_cleanly(qtbot, make_window, gui_env, take_path, vendor_path, name, note):
     path = vendor_path(name) if name == "Kistler.c3d" else take_path(name)
     w = make_window()
     assert w.open_take(path), gui_env.messages
@@ -63,7 +62,7 @@ def test_takes_without_points_or_gaps_open_cleanly(qtbot, make_window, gui_env, 
         assert w.table.threshold.suffix() == " mm"  # errors read in mm whatever the file says (never "unknown")
 
 
-def test_a_huge_gap_keeps_the_curves_inside_the_take(qtbot, make_window, gui_env, take_path):  # noqa: F811
+def test_a_huge_gap_keeps_the_curves_inside_the_take(qtbot, make_window, gui_env, take_path):
     w = make_window()
     w.open_take(take_path("01_01.c3d"))
     g = w.selected
@@ -76,7 +75,7 @@ def test_a_huge_gap_keeps_the_curves_inside_the_take(qtbot, make_window, gui_env
     assert 0 <= a <= g.start and b == w.take.n_frames
 
 
-def test_table_names_the_last_frame_and_undo_uses_the_same_numbers(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_table_names_the_last_frame_and_undo_uses_the_same_numbers(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     model = w.table.model
@@ -97,7 +96,7 @@ def test_table_names_the_last_frame_and_undo_uses_the_same_numbers(qtbot, make_w
     assert w.timeline.frame_axis.tickStrings([0.0], 1.0, 100)[0] == str(f0)  # the axis shows file numbers
 
 
-def test_shortcuts_do_not_fire_while_typing_in_a_spin_box(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_shortcuts_do_not_fire_while_typing_in_a_spin_box(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     g = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
@@ -117,19 +116,19 @@ def test_shortcuts_do_not_fire_while_typing_in_a_spin_box(qtbot, make_window, gu
     assert w.session.state(g) == ACCEPTED
 
 
-def test_status_bar_keeps_the_take_facts_while_a_message_shows(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_status_bar_keeps_the_take_facts_while_a_message_shows(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     w.statusBar().showMessage("a long message about something that just happened", 10000)
-    qtbot.wait(20)
-    assert w.status_take.isVisible() and "01_01_cut" in w.status_take.text()
+    qtbot.waitUntil(w.status_take.isVisible, timeout=10000)
+    assert "01_01_cut" in w.status_take.text()
     assert w.status_counts.isVisible() and w.status_frame.isVisible()
     # every status field fits the default window (nothing cut off at the right)
     needed = sum(lab.sizeHint().width() for lab in (w.status_take, w.status_counts, w.status_frame))
     assert needed < w.width() - 250
 
 
-def test_play_at_the_end_of_the_take_starts_again(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_play_at_the_end_of_the_take_starts_again(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     w.playback.seek(w.take.n_frames - 1)
@@ -167,7 +166,7 @@ print("busy at exit", QtCore.QThreadPool.globalInstance().activeThreadCount(), f
 
 
 @pytest.mark.parametrize("work", ["fill", "build"])
-def test_closing_the_window_during_a_fill_or_a_prior_build_ends_cleanly(gui_env, work):  # noqa: F811
+def test_closing_the_window_during_a_fill_or_a_prior_build_ends_cleanly(gui_env, work):
     cmd = [sys.executable, "-c", CLOSE_CHILD, work, str(gui_env.tmp / "db")]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=dict(os.environ))
     assert p.returncode == 0, p.stderr
@@ -175,7 +174,7 @@ def test_closing_the_window_during_a_fill_or_a_prior_build_ends_cleanly(gui_env,
     assert "Traceback" not in p.stderr and "MESSAGE" not in p.stdout, p.stdout + p.stderr
 
 
-def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_window, gui_env):  # noqa: F811
+def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_window, gui_env):
     from mocapfill_gui.engine.api import FillOptions
 
     d = FillOptions()
@@ -209,7 +208,7 @@ def test_fill_panel_sends_the_benchmarked_weights_and_keeps_them(qtbot, make_win
     assert p2.options().w_smooth == d.w_smooth and p2.options().w_skeleton == d.w_skeleton
 
 
-def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window, gui_env):  # noqa: F811
+def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window, gui_env):
     from mocapfill_gui.engine.api import FillOptions
     from mocapfill_gui.gui.settings import make_settings
 
@@ -220,25 +219,25 @@ def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window,
     assert w.fill_panel.w_smooth.value() == FillOptions().w_smooth
 
 
-def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
+def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_window, gui_env, vendor_path):
     w = make_window()
     w.open_take(vendor_path("Vicon.c3d"))  # labels like "arriere_gauche"
-    qtbot.wait(20)
     view = w.table.view
     fm = view.fontMetrics()
     marker = COLUMNS.index("Marker")
-    assert view.columnWidth(marker) >= fm.horizontalAdvance("arriere_gauche") + 8
+    qtbot.waitUntil(lambda: view.columnWidth(marker) >= fm.horizontalAdvance("arriere_gauche") + 8, timeout=10000)
     for name in ("State", "Quality"):
         col = COLUMNS.index(name)
         assert view.columnViewportPosition(col) + view.columnWidth(col) <= view.viewport().width(), name
 
 
-def test_export_does_not_suggest_a_folder_marked_read_only(qtbot, make_window, gui_env, vendor_path, monkeypatch):  # noqa: F811
+def test_export_does_not_suggest_a_folder_marked_read_only(
+    qtbot, make_window, gui_env, vendor_path, take_copy_in, monkeypatch
+):
     from mocapfill_gui.gui import dialogs
 
-    take = vendor_path("Vicon.c3d")
-    if take.parent.stat().st_mode & 0o222:
-        pytest.skip("the shared data folder is writable here")
+    take = take_copy_in(vendor_path("Vicon.c3d"), "read_only")
+    take.parent.chmod(0o555)  # marked read-only, as a shared data folder is (root could still write it)
     w = make_window()
     w.open_take(take)
     g = next(g for g in w.session.gaps if 0 < g.start and g.stop < w.take.n_frames)
@@ -253,7 +252,7 @@ def test_export_does_not_suggest_a_folder_marked_read_only(qtbot, make_window, g
     assert asked and not asked[0].startswith(str(take.parent)), asked
 
 
-def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env, vendor_path):  # noqa: F811
+def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env, vendor_path):
     w = make_window()
     w.open_take(vendor_path("Vicon.c3d"))
     knee = next(g for g in w.session.gaps if 0 < g.start and g.stop < w.take.n_frames and g.frames > 3)
@@ -269,17 +268,20 @@ def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env,
     assert "RMS error" in model.data(model.index(row, COLUMNS.index("Quality")), QtCore.Qt.ToolTipRole)
 
 
-def test_demo_shows_every_marker_row_labelled_at_the_default_size(qtbot, make_window, gui_env):  # noqa: F811
+def test_demo_shows_every_marker_row_labelled_at_the_default_size(qtbot, make_window, gui_env):
     w = make_window()  # 1500 x 920, the size a first start opens with
     w.open_demo()
-    qtbot.wait(20)
     tl = w.timeline
-    y0, y1 = visible_rows(tl)
-    assert y0 <= 0 and y1 >= len(tl.labels) - 1 and tl.rows_note == ""  # all 41 rows in view
-    assert tl.label_step == 1
+
+    def all_rows_in_view():
+        y0, y1 = visible_rows(tl)
+        assert y0 <= 0 and y1 >= len(tl.labels) - 1 and tl.rows_note == ""  # all 41 rows in view
+        assert tl.label_step == 1
+
+    qtbot.waitUntil(all_rows_in_view, timeout=10000)
 
 
-def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_path):  # noqa: F811
+def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_path):
     w = make_window()
     w.open_demo()
     assert w.fill_panel.progress.text() == "idle"
@@ -293,26 +295,26 @@ def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_pa
     assert not [m for m in gui_env.messages if m[0] == "error"]
 
 
-def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_env, take_path, vendor_path):  # noqa: F811
+def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_env, take_path, vendor_path):
     w = make_window()
     slow, quick = take_path("85_12.c3d"), vendor_path("Optotrak.c3d")
     first = w.open_take(slow, background=True)
-    with qtbot.waitSignal(w.take_opened, timeout=30000):
+    arrived = []  # the earlier read's result, whenever it comes (before or after the later one's)
+    first.finished.connect(lambda _take: arrived.append(True))
+    with qtbot.waitSignal(w.take_opened, timeout=60000):
         w.open_take(quick, background=True)
-    QtCore.QThreadPool.globalInstance().waitForDone(30000)
-    qtbot.wait(50)  # the earlier read's result arrives, and is dropped
+    qtbot.waitUntil(lambda: arrived, timeout=60000)  # it arrived, and was dropped
     assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
     assert w.take.path == quick and w.windowTitle().startswith("Optotrak")
 
 
-def test_a_42_marker_take_labels_every_row(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_a_42_marker_take_labels_every_row(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
-    qtbot.wait(20)
-    assert w.timeline.label_step == 1, (w.timeline._row_px(), w.timeline.row_min_px)
+    qtbot.waitUntil(lambda: w.timeline.label_step == 1, timeout=10000)
 
 
-def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     w.fill_panel.method.setCurrentText("linear")
@@ -330,7 +332,7 @@ def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_windo
     assert w.curves.gap == order[first + 1]
 
 
-def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gui_env, cut_take, take_path):  # noqa: F811
+def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gui_env, cut_take, take_path):
     prior = str(take_path("85_02.c3d"))
     w = make_window()
     w.open_demo()
@@ -348,7 +350,7 @@ def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gu
     assert w2.prior == [prior] and "85_02" in w2.fill_panel.prior_label.text()
 
 
-def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     line = w.timeline.playhead
@@ -360,7 +362,7 @@ def test_dragging_the_playhead_past_the_end_leaves_it_on_the_last_frame(qtbot, m
 
 
 @pytest.mark.slow
-def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_window, gui_env, artifacts):  # noqa: F811
+def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_window, gui_env, artifacts):
     import time
     from pathlib import Path
     from types import SimpleNamespace
@@ -422,7 +424,7 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     record("big_take", **times)
 
 
-def test_undo_brings_the_gap_it_changed_into_view(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_undo_brings_the_gap_it_changed_into_view(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     elbow = next(g for g in w.session.gaps if w.session.label(g) == "LELB")
@@ -439,7 +441,7 @@ def test_undo_brings_the_gap_it_changed_into_view(qtbot, make_window, gui_env, c
     assert w.session.state(elbow) == ACCEPTED and w.selected == elbow
 
 
-def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env, cut_take, take_path):  # noqa: F811
+def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env, cut_take, take_path):
     import shutil
 
     copy = gui_env.tmp / "gone.c3d"
@@ -455,7 +457,7 @@ def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env,
     assert w.take.path == cut_take  # the open take stays
 
 
-def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_window, gui_env):  # noqa: F811
+def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_window, gui_env):
     from mocapfill_gui.gui.main_window import MainWindow
 
     w = MainWindow()  # no saved geometry: the first-start layout
@@ -463,14 +465,18 @@ def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_win
     w.show()
     qtbot.waitExposed(w)
     w.open_demo()
-    qtbot.wait(20)
-    rows = w.table.view.viewport().height() // w.table.row_height()
-    assert len(w.session.gaps) == 15 and rows >= w.table.proxy.rowCount(), rows  # a group is one row
+    assert len(w.session.gaps) == 15
+
+    def rows() -> int:
+        return w.table.view.viewport().height() // w.table.row_height()
+
+    qtbot.waitUntil(lambda: rows() >= w.table.proxy.rowCount(), timeout=10000)  # a group is one row
+    rows = rows()
     w.table.view.expandAll()
     assert rows >= 12, rows  # and expanded, nearly all of its markers show too
 
 
-def test_the_3d_view_marks_the_marker_under_review(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_the_3d_view_marks_the_marker_under_review(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     w.open_take(cut_take)
     elbow = next(g for g in w.session.gaps if w.session.label(g) == "LELB")

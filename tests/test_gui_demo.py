@@ -9,14 +9,13 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
-from PySide6 import QtCore, QtGui
+from PySide6 import QtCore
 
+from gui_helpers import colour_pixels, save_shot
 from mocapfill_gui.demo.files import ARM_GAP
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
-from test_gui import gui_env, make_window, save_shot  # noqa: F401  (fixtures)
 from timings import record
 
 pytestmark = pytest.mark.gui
@@ -49,15 +48,7 @@ class LoopLateness(QtCore.QObject):
         self.ticks += 1
 
 
-def colour_pixels(img: QtGui.QImage, rgb, tol: int = 40) -> int:
-    """Pixels within ``tol`` of ``rgb`` on every channel."""
-    ptr = img.convertToFormat(QtGui.QImage.Format_RGB888)
-    a = np.frombuffer(ptr.constBits(), np.uint8).reshape(ptr.height(), ptr.bytesPerLine())[:, : ptr.width() * 3]
-    a = a.reshape(ptr.height(), ptr.width(), 3).astype(int)
-    return int((np.abs(a - np.asarray(rgb)) <= tol).all(axis=2).sum())
-
-
-def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window, gui_env, artifacts):  # noqa: F811
+def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window, gui_env, artifacts):
     t0 = time.perf_counter()
     w = make_window()
     assert w.open_demo(), gui_env.messages
@@ -87,8 +78,7 @@ def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window,
     trace = w.session.entry(g).candidate.neighbours
     assert trace is not None and trace.poses is not None
     w.playback.seek(g.start + g.frames // 2)
-    qtbot.wait(50)
-    assert w.view3d.neighbour_count == trace.poses.shape[1]
+    qtbot.waitUntil(lambda: w.view3d.neighbour_count == trace.poses.shape[1], timeout=10000)
     img = w.view3d.grabFramebuffer()
     assert colour_pixels(img, STATE_COLOURS[CANDIDATE]) > 20, "candidate fills are not visible in the 3-D view"
     w.select_gap(g)
@@ -104,7 +94,7 @@ def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window,
     assert shot.stat().st_size > 50_000
 
 
-def test_a_newer_fill_request_cancels_the_older(qtbot, make_window, gui_env, monkeypatch):  # noqa: F811
+def test_a_newer_fill_request_cancels_the_older(qtbot, make_window, gui_env, monkeypatch):
     w = make_window()
     w.open_demo()
     g = w.selected
@@ -117,7 +107,7 @@ def test_a_newer_fill_request_cancels_the_older(qtbot, make_window, gui_env, mon
     assert w.undo_stack.count() == 1  # only the newer result became a command
 
 
-def test_entry_point_opens_the_demo_quickly(gui_env):  # noqa: F811
+def test_entry_point_opens_the_demo_quickly(gui_env):
     """``python -m mocapfill_gui --demo`` in a fresh process, with an empty demo cache."""
     env = dict(os.environ, MOCAPFILL_SMOKE_EXIT_MS="200")
     t0 = time.perf_counter()
@@ -130,7 +120,7 @@ def test_entry_point_opens_the_demo_quickly(gui_env):  # noqa: F811
     record("entry_point", start_to_exit_s=wall)
 
 
-def test_build_a_prior_database_and_use_it(qtbot, make_window, gui_env, tmp_path):  # noqa: F811
+def test_build_a_prior_database_and_use_it(qtbot, make_window, gui_env, tmp_path):
     w = make_window()
     w.open_demo()
     sources = [p for p in w.prior]
@@ -147,7 +137,7 @@ def test_build_a_prior_database_and_use_it(qtbot, make_window, gui_env, tmp_path
     assert outcome.method == "prior" and any("demo_prior" in s for s in outcome.neighbours.sources)
 
 
-def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, gui_env):  # noqa: F811
+def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, gui_env):
     w = make_window()
     w.open_demo()
     g = min(w.session.gaps, key=lambda x: x.frames)
@@ -173,7 +163,7 @@ def test_playback_loops_over_the_selected_gap_with_a_margin(qtbot, make_window, 
     assert w.playback.frame == before + 1 and f"frame {w.take.frame_number(before + 1)} of" in w.status_frame.text()
 
 
-def test_cancel_button_stops_a_running_fill(qtbot, make_window, gui_env):  # noqa: F811
+def test_cancel_button_stops_a_running_fill(qtbot, make_window, gui_env):
     w = make_window()
     w.open_demo()
     arm = [g for g in w.session.gaps if w.session.labels[g.marker] in ARM_GAP[0]]

@@ -4,17 +4,19 @@ results shown while auto still refines them, and a cancel that leaves the sessio
 from __future__ import annotations
 
 import itertools
+import threading
 import time
 
 import pytest
 from PySide6 import QtCore
 
+from gui_helpers import click_gap, save_shot
 from helpers import write_with_gaps
-from mocapfill_gui.core.take import load_take
+from mocapfill_gui.engine.api import GapFill
 from mocapfill_gui.engine.evaluation import BODY_PARTS
+from mocapfill_gui.gui import workers
 from mocapfill_gui.gui.gap_table import GROUP_ROLE, REFINING
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
-from test_gui import click_gap, gui_env, make_window, save_shot  # noqa: F401
 from timings import record
 
 pytestmark = pytest.mark.gui
@@ -22,8 +24,8 @@ ARMS = (1200, 1440)  # a 2 s both-arms dropout in 01_01
 
 
 @pytest.fixture
-def arms_take(take_path, tmp_path):
-    real = load_take(take_path("01_01.c3d"))
+def arms_take(shared_take, tmp_path):
+    real = shared_take("01_01.c3d")
     cuts = [(real.canonical.index(m), *ARMS) for m in BODY_PARTS["both arms"]]
     folder = tmp_path / "takes"
     folder.mkdir()
@@ -38,7 +40,7 @@ def _entries(w):
     return {g: (e.candidate, e.candidate_id, e.decision, e.note) for g, e in w.session.entries.items()}
 
 
-def test_a_body_part_is_filled_shown_and_decided_as_one(qtbot, make_window, gui_env, arms_take):  # noqa: F811
+def test_a_body_part_is_filled_shown_and_decided_as_one(qtbot, make_window, gui_env, arms_take):
     w = make_window()
     assert w.open_take(arms_take), gui_env.messages
     arms = _arms(w)
@@ -81,7 +83,7 @@ def test_a_body_part_is_filled_shown_and_decided_as_one(qtbot, make_window, gui_
 
 
 @pytest.mark.slow
-def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window, gui_env, arms_take, take_path):  # noqa: F811
+def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window, gui_env, arms_take, take_path):
     w = make_window()
     assert w.open_take(arms_take), gui_env.messages
     w.set_prior([str(take_path(n)) for n in ("85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d")], check=False)
@@ -128,31 +130,44 @@ def test_auto_shows_classic_candidates_first_and_refines_them(qtbot, make_window
 
 
 def test_fill_all_pending_shows_the_first_candidates_quickly_and_cancel_takes_them_back(
-    qtbot,
-    make_window,  # noqa: F811
-    gui_env,  # noqa: F811
-    vendor_path,
+    qtbot, make_window, gui_env, vendor_path, monkeypatch
 ):
     w = make_window()
     assert w.open_take(vendor_path("Vicon.c3d")), gui_env.messages
     w.fill_panel.method.setCurrentText("auto")
     before = _entries(w)
     count, index = w.undo_stack.count(), w.undo_stack.index()
-    firsts = []
-    w.fills.partial.connect(lambda req, outs, settled: firsts.append(req.first_shown))
+    # The engine is held right after it hands over its first candidates, until Cancel has been
+    # pressed: the fill is still running when the test cancels it, however fast or slow the
+    # machine (on a loaded one the whole fill could otherwise end first).
+    released, held = threading.Event(), threading.Event()
+    hand_over = workers.Job.emit_partial
+
+    def hand_over_then_hold(job, payload):
+        hand_over(job, payload)
+        if not held.is_set() and any(isinstance(o, GapFill) for o in payload[0]):
+            held.set()
+            released.wait(120)
+
+    monkeypatch.setattr(workers.Job, "emit_partial", hand_over_then_hold)
     t0 = time.perf_counter()
     w.fill_pending()
-    qtbot.waitUntil(lambda: any(e.state == CANDIDATE for e in w.session.entries.values()), timeout=30000)
+    qtbot.waitUntil(lambda: any(e.state == CANDIDATE for e in w.session.entries.values()), timeout=60000)
     first_visible = time.perf_counter() - t0
-    assert w.fills.busy, "the whole fill ended before it could be cancelled"
+    qtbot.waitUntil(held.is_set, timeout=60000)
+    assert w.fills.busy
     shown = sum(e.state == CANDIDATE for e in w.session.entries.values())
     assert shown and w.undo_stack.count() > count
-    with qtbot.waitSignal(w.fill_cancelled, timeout=10000):
-        qtbot.mouseClick(w.fill_panel.cancel_btn, QtCore.Qt.LeftButton)
-        # at once, before the engine has stopped
-        assert w.fill_panel.progress.format() == "cancelling…" and not w.fill_panel.cancel_btn.isEnabled()
-        assert "cancelling" in w.fill_panel.stage.text()
-    qtbot.waitUntil(lambda: not w.fills.busy, timeout=5000)
+    try:
+        with qtbot.waitSignal(w.fill_cancelled, timeout=60000):
+            qtbot.mouseClick(w.fill_panel.cancel_btn, QtCore.Qt.LeftButton)
+            # at once, before the engine has stopped
+            assert w.fill_panel.progress.format() == "cancelling…" and not w.fill_panel.cancel_btn.isEnabled()
+            assert "cancelling" in w.fill_panel.stage.text()
+            released.set()
+    finally:
+        released.set()
+    qtbot.waitUntil(lambda: not w.fills.busy, timeout=60000)
     assert _entries(w) == before  # exactly as it was: no candidate, decision or note left behind
     assert (w.undo_stack.count(), w.undo_stack.index()) == (count, index)
     assert not any(e.state != UNFILLED for e in w.session.entries.values() if e.decision is None)

@@ -1,4 +1,3 @@
-# ruff: noqa: F811  (pytest fixtures imported from test_gui are parameters here)
 """The selected fill's local tests drawn over the real trajectory on the curves (issue 9, T)."""
 
 from __future__ import annotations
@@ -7,19 +6,18 @@ import numpy as np
 import pytest
 from PySide6 import QtCore
 
+from gui_helpers import fill, save_shot
 from helpers import write_with_gaps
-from mocapfill_gui.core.take import load_take
 from mocapfill_gui.gui.curves_evidence import TEST_COLOUR
 from mocapfill_gui.gui.settings import make_settings
-from test_gui import fill, gui_env, make_window, save_shot  # noqa: F401
 
 pytestmark = pytest.mark.gui
 CUT = ("LWRA", 1500, 1620)  # 1 s at 120 Hz
 
 
 @pytest.fixture
-def wrist_take(take_path, tmp_path):
-    real = load_take(take_path("01_01.c3d"))
+def wrist_take(shared_take, tmp_path):
+    real = shared_take("01_01.c3d")
     folder = tmp_path / "takes"
     folder.mkdir()
     label, a, b = CUT

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 from PySide6 import QtCore, QtGui
 
+from gui_helpers import save_shot
 from mocapfill_gui.gui import dialogs, quality_light
 from mocapfill_gui.gui.gap_table import COLUMNS
-from test_gui import cut_take, fill, gui_env, make_window, save_shot  # noqa: F401
 
 pytestmark = pytest.mark.gui
 
@@ -42,7 +42,7 @@ def _close(got, colour) -> bool:
     return max(abs(a - b) for a, b in zip(got, quality_light.COLOURS[colour])) <= 8
 
 
-def test_the_quality_column_shows_a_light_for_each_fill(qtbot, make_window, gui_env, cut_take, monkeypatch):  # noqa: F811
+def test_the_quality_column_shows_a_light_for_each_fill(qtbot, make_window, gui_env, cut_take, monkeypatch):
     w = make_window()
     assert w.open_take(cut_take), gui_env.messages
     w.table.select_many(list(w.session.gaps))

@@ -9,13 +9,13 @@ import sys
 
 import pytest
 
-from test_gui import cut_take, gui_env, make_window, save_shot  # noqa: F401  (fixtures)
+from gui_helpers import save_shot
 from test_review_lock import LOCK_NAME, REPO, _files, _start_holder
 
 pytestmark = pytest.mark.gui
 
 
-def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_window, gui_env, cut_take):
     proc, folder, _ = _start_holder(cut_take)
     try:
         before = _files(folder)
@@ -40,7 +40,7 @@ def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_win
         proc.wait(10)
 
 
-def test_a_window_that_closes_hands_the_review_over(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_a_window_that_closes_hands_the_review_over(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     assert w.open_take(cut_take) and not w.read_only
     folder = w.store.folder

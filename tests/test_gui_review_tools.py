@@ -1,4 +1,3 @@
-# ruff: noqa: F811  (pytest fixtures imported from test_gui are parameters here)
 """Issue 12, the review tools through the real window: the 3-D view (hover names a marker, a
 click reviews its gap, trails, candidate and accepted colours with a legend, neighbour poses
 overlaid or side by side, speed and acceleration under the curves) and candidates that say
@@ -8,53 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PySide6 import QtCore, QtGui, QtWidgets
-from test_gui_demo import colour_pixels
+from PySide6 import QtCore, QtGui
 
-from mocapfill_gui.demo.files import ARM_GAP
+from gui_helpers import colour_pixels, demo_filled, hover, painted_cells, pickable
 from mocapfill_gui.gui.gap_table import COLUMNS
 from mocapfill_gui.gui.timeline import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
-from test_gui import cut_take, gui_env, make_window  # noqa: F401  (fixtures)
 
 pytestmark = pytest.mark.gui
-
-
-def demo_filled(qtbot, make_window, gui_env, size=(1500, 920)):
-    """The demo with its both-arms gap filled from the demo prior; the playhead inside the gap."""
-    w = make_window(size)
-    assert w.open_demo(), gui_env.messages
-    arm = [g for g in w.session.gaps if w.session.labels[g.marker] in ARM_GAP[0]]
-    w.table.select_many(arm)
-    with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.fill_selected()
-    assert all(w.session.state(g) == CANDIDATE for g in arm)
-    g = w.selected
-    w.playback.seek(g.start + g.frames // 2)
-    qtbot.wait(50)
-    return w, arm
-
-
-def hover(view, pos: QtCore.QPointF) -> None:
-    """A mouse move with no button held, as the pointer passing over the view sends."""
-    ev = QtGui.QMouseEvent(
-        QtCore.QEvent.MouseMove,
-        pos,
-        view.mapToGlobal(pos),
-        QtCore.Qt.NoButton,
-        QtCore.Qt.NoButton,
-        QtCore.Qt.NoModifier,
-    )
-    QtWidgets.QApplication.sendEvent(view, ev)
-
-
-def pickable(view, markers) -> tuple[int, QtCore.QPointF]:
-    """A marker drawn where no other marker is nearer (wrist markers sit close together)."""
-    for m in markers:
-        pos = view.screen_position(m)
-        if pos is not None and view.marker_at(pos.x(), pos.y()) == m:
-            return m, pos
-    raise AssertionError("no marker can be picked on its own in this view")
 
 
 @pytest.mark.slow
@@ -121,17 +81,14 @@ def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qt
     assert v.neighbour_mode == "overlay" and v.neighbour_count == k
 
     w.neighbour_actions["side"].trigger()  # View > Neighbour poses > Side by side (Ctrl+2)
-    qtbot.wait(50)
     assert v.neighbour_mode == "side" and v.neighbour_count == 0
-    assert panel.grid.isVisible() and panel.grid.width() > 150
-    panel.grid.grab()  # paints: one cell per heaviest neighbour, heaviest first
+    qtbot.waitUntil(lambda: panel.grid.isVisible() and panel.grid.width() > 150, timeout=10000)
+    painted_cells(panel.grid)  # paints: one cell per heaviest neighbour, heaviest first
     weights = [wt for _, wt in panel.grid.cells]
     assert len(weights) == min(k, 8) and weights == sorted(weights, reverse=True)
     assert panel.grid.total == k and all(" frame " in name for name, _ in panel.grid.cells)
     w.playback.step(1)  # the grid follows the playhead
-    qtbot.wait(30)
-    panel.grid.grab()
-    assert len(panel.grid.cells) == min(k, 8)
+    qtbot.waitUntil(lambda: len(painted_cells(panel.grid)) == min(k, 8), timeout=10000)
 
     w.neighbour_actions["off"].trigger()
     assert v.neighbour_count == 0 and not panel.grid.isVisible()

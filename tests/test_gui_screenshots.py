@@ -1,4 +1,3 @@
-# ruff: noqa: F811  (pytest fixtures imported from test_gui are parameters here)
 """The review window at 1600 x 1000 and 1024 x 700, for the README (issue 12).
 
 MOCAPFILL_UPDATE_SCREENSHOTS=1 writes them to docs/screenshots; otherwise to tests/artifacts.
@@ -10,11 +9,9 @@ from __future__ import annotations
 
 import pytest
 from PySide6 import QtCore
-from test_gui_review_tools import demo_filled, hover, pickable
-from test_gui_session_layout import _check_usable, _no_empty_band
 
+from gui_helpers import check_usable, demo_filled, hover, no_empty_band, painted_cells, pickable, save_shot
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
-from test_gui import gui_env, make_window, save_shot  # noqa: F401
 
 pytestmark = [pytest.mark.gui, pytest.mark.slow]
 SIZES = [(1600, 1000), (1024, 700)]
@@ -44,20 +41,17 @@ def test_review_screenshots(qtbot, make_window, gui_env, size):
     qtbot.wait(100)
     m, pos = pickable(w.view3d, [x.marker for x in others])
     hover(w.view3d, pos)
-    qtbot.wait(100)
-    assert w.view3d.hover_text == w.session.labels[m]
-    _check_usable(w)
+    qtbot.waitUntil(lambda: w.view3d.hover_text == w.session.labels[m], timeout=10000)
+    qtbot.waitUntil(lambda: check_usable(w), timeout=10000)
     if size == SIZES[0]:
-        _no_empty_band(w)
+        qtbot.waitUntil(lambda: no_empty_band(w), timeout=10000)
     w.fill_area.verticalScrollBar().setValue(0)  # the candidate box at the top of the column
     w.table.view.scrollTo(w.table.view.currentIndex())
     qtbot.wait(50)
     save_shot(w, _name("review", size))
 
     w.neighbour_actions["side"].trigger()
-    qtbot.wait(150)
-    w.view3d_panel.grid.grab()
-    assert w.view3d_panel.grid.cells
+    qtbot.waitUntil(lambda: painted_cells(w.view3d_panel.grid), timeout=10000)
     save_shot(w, _name("neighbours_side_by_side", size))
 
 
@@ -68,14 +62,12 @@ def test_first_start_screenshots(qtbot, make_window, gui_env, size, vendor_path)
     assert w.busy.isVisible()
     save_shot(w, _name("opening", size))
     qtbot.waitUntil(lambda: w.session is not None and not w.busy.active, timeout=60000)
-    qtbot.wait(100)
-    assert w.hint.isVisible()
-    _check_usable(w)
+    qtbot.waitUntil(w.hint.isVisible, timeout=10000)
+    qtbot.waitUntil(lambda: check_usable(w), timeout=10000)
     w.fill_area.verticalScrollBar().setValue(0)
     save_shot(w, _name("first_use", size))
     w.hint.dismiss()
     assert w.open_take(vendor_path("Qualisys.c3d")), gui_env.messages
-    qtbot.wait(100)
-    assert w.event_marks.lines
+    qtbot.waitUntil(lambda: w.event_marks.lines, timeout=10000)
     w.timeline.setFocus(QtCore.Qt.OtherFocusReason)
     save_shot(w, _name("events", size))

@@ -1,4 +1,3 @@
-# ruff: noqa: F811  (pytest fixtures imported from test_gui are parameters here)
 """Issue 12, session housekeeping and start-up through the real window: neighbour poses stored
 once per solve, the prior remembered with its take, dialogs that start in the take's folder,
 summaries that say what was accepted and what stays missing, a window that paints at once
@@ -11,15 +10,12 @@ from pathlib import Path
 
 import pytest
 from PySide6 import QtCore, QtGui, QtWidgets
-from test_gui_review_tools import demo_filled
 
+from gui_helpers import check_usable, demo_filled, fill, no_empty_band, resized, visible_rows
 from mocapfill_gui.gui import dialogs
-from mocapfill_gui.gui.gap_table import COLUMNS
 from mocapfill_gui.gui.overlays import HINT_KEY
 from mocapfill_gui.gui.prior_choice import DB_FOLDER
-from mocapfill_gui.gui.window_layout import MIN_TABLE_ROWS
 from mocapfill_gui.review.session import ACCEPTED, REJECTED
-from test_gui import cut_take, fill, gui_env, make_window  # noqa: F401  (fixtures)
 
 pytestmark = pytest.mark.gui
 
@@ -147,47 +143,18 @@ def test_the_window_paints_at_once_with_a_note_while_the_take_and_prior_load(
     assert not w.busy.active and w.prior is not None
 
 
-def _visible_rows(w) -> float:
-    v = w.table.view
-    return v.viewport().height() / max(v.sizeHintForRow(0), 1)
-
-
-def _check_usable(w) -> None:
-    assert _visible_rows(w) >= MIN_TABLE_ROWS - 0.5
-    for dock in (w.fill_dock, w.table_dock):  # dock titles whole
-        assert dock.fontMetrics().horizontalAdvance(dock.windowTitle()) < dock.width() - 40
-    header = w.table.view.header()
-    sec = COLUMNS.index("Seconds")
-    need = header.fontMetrics().horizontalAdvance("Seconds")
-    assert not w.table.view.isColumnHidden(sec) and header.sectionSize(sec) >= need + 8
-    fill_btn = w.fill_panel.fill_btn
-    w.fill_area.ensureWidgetVisible(fill_btn)  # the fill panel scrolls to any control
-    assert fill_btn.isVisible() and fill_btn.visibleRegion().boundingRect().height() >= fill_btn.height() - 2
-    assert w.timeline.label_points >= 7.5
-
-
-def _no_empty_band(w) -> None:
-    """The Fill dock no taller than its content: the rest of the column is the gap table's."""
-    chrome = w.fill_dock.height() - w.fill_area.height()
-    assert w.fill_dock.height() <= w.fill_area.sizeHint().height() + chrome + 4
-    assert w.fill_dock.height() + w.table_dock.height() >= w.height() * 0.6
-
-
 def test_a_layout_usable_at_1024x700_that_restores_cleanly(qtbot, make_window, gui_env, cut_take):
     w = make_window(size=(1024, 700))
     assert w.open_take(cut_take), gui_env.messages
-    qtbot.wait(100)
-    _check_usable(w)
-    w.resize(1600, 1000)
-    qtbot.wait(150)
-    _no_empty_band(w)
-    assert _visible_rows(w) > 14
-    w.resize(1024, 700)
-    qtbot.wait(150)
-    _check_usable(w)
-    w.resize(1600, 1000)
-    qtbot.wait(150)
-    _no_empty_band(w)
+    qtbot.waitUntil(lambda: check_usable(w), timeout=10000)
+
+    def large(w):
+        no_empty_band(w)
+        assert visible_rows(w) > 14
+
+    resized(qtbot, w, 1600, 1000, large)
+    resized(qtbot, w, 1024, 700, check_usable)
+    resized(qtbot, w, 1600, 1000, no_empty_band)
 
 
 def test_a_first_use_hint_that_goes_away(qtbot, make_window, gui_env, cut_take):

@@ -82,8 +82,7 @@ def test_hit_testing_and_hover_name_the_gap(big, qtbot):
     vb = tl.getPlotItem().getViewBox()
     g = session.gaps[5 * 200 + 17]
     vb.setRange(xRange=(g.start - 500, g.stop + 500), yRange=(g.marker - 5, g.marker + 5), padding=0)
-    qtbot.wait(20)
-    assert tl.gap_at((g.start + g.stop) / 2, g.marker) == g
+    qtbot.waitUntil(lambda: tl.gap_at((g.start + g.stop) / 2, g.marker) == g, timeout=10000)
     assert tl.gap_at((g.start + g.stop) / 2, g.marker + 1) != g
     assert tl.gap_at(g.stop + 200, g.marker) is None or tl.gap_at(g.stop + 200, g.marker).start > g.stop
     scene = vb.mapViewToScene(QtCore.QPointF((g.start + g.stop) / 2, g.marker))
@@ -122,7 +121,9 @@ def test_wheel_zooms_time_and_shift_wheel_scrolls_rows(big, qtbot):
     tl.set_session(session, session.labels, F, 120.0)
     vb = tl.getPlotItem().getViewBox()
     vb.setRange(xRange=(0, 50_000), yRange=(0, 20), padding=0)
-    qtbot.wait(20)
+    qtbot.waitUntil(
+        lambda: abs(vb.viewRange()[0][1] - 50_000) < 1 and abs(vb.viewRange()[1][1] - 20) < 0.01, timeout=10000
+    )
     centre = tl.mapFromScene(vb.mapViewToScene(QtCore.QPointF(25_000, 10)))
     (x0, x1), (y0, y1) = vb.viewRange()
     _wheel(tl, centre, 120)

@@ -9,10 +9,10 @@ import ezc3d
 import numpy as np
 import pytest
 
-from conftest import TAKES, data_file
+from conftest import TAKES, VENDORS, data_file
+from gui_helpers import fill, save_shot
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
-from test_gui import fill, gui_env, make_window, save_shot  # noqa: F401
 
 pytestmark = pytest.mark.gui
 
@@ -26,7 +26,7 @@ def two_actor_copy(two_actors, tmp_path):
 
 
 @pytest.mark.slow
-def test_two_actors_reviewed_and_exported_end_to_end(qtbot, make_window, gui_env, two_actor_copy, monkeypatch):  # noqa: F811
+def test_two_actors_reviewed_and_exported_end_to_end(qtbot, make_window, gui_env, two_actor_copy, monkeypatch):
     path, hidden, truth = two_actor_copy
     w = make_window(size=(1600, 1000))
     assert w.open_take(path), gui_env.messages
@@ -85,11 +85,10 @@ def test_two_actors_reviewed_and_exported_end_to_end(qtbot, make_window, gui_env
     assert lines[2].split("\t")[3] == "41" and "\tLWRA\t" in lines[3] and lines[6].startswith("100\t")
 
 
-def test_metres_take_shows_mm_and_scales_the_threshold(qtbot, make_window, gui_env, vendor_path, tmp_path):  # noqa: F811
+def test_metres_take_shows_mm_and_scales_the_threshold(qtbot, make_window, gui_env, shared_take, tmp_path):
     from helpers import write_with_gaps
-    from mocapfill_gui.core.take import load_take
 
-    take = load_take(vendor_path("FP_Type1.c3d"))
+    take = shared_take("FP_Type1.c3d", VENDORS)
     cut = write_with_gaps(take, [(0, 200, 230), (5, 300, 340)], tmp_path / "m.c3d")
     w = make_window()
     assert w.open_take(cut)
@@ -109,8 +108,8 @@ def test_metres_take_shows_mm_and_scales_the_threshold(qtbot, make_window, gui_e
 @pytest.mark.slow
 def test_prior_of_another_marker_set_is_one_line_and_remembered_per_set(
     qtbot,
-    make_window,  # noqa: F811
-    gui_env,  # noqa: F811
+    make_window,
+    gui_env,
     take_path,
     vendor_path,
     tmp_path,
@@ -167,11 +166,12 @@ def _renamed_copy(take, out):
 
 
 @pytest.mark.slow
-def test_label_map_lets_a_cmu_prior_serve_renamed_labels(qtbot, make_window, gui_env, take_path, tmp_path, monkeypatch):  # noqa: F811
-    from mocapfill_gui.core.take import load_take
+def test_label_map_lets_a_cmu_prior_serve_renamed_labels(
+    qtbot, make_window, gui_env, shared_take, take_path, tmp_path, monkeypatch
+):
     from mocapfill_gui.gui.label_map_dialog import LabelMapDialog
 
-    renamed = _renamed_copy(load_take(take_path("85_02.c3d")), tmp_path / "renamed.c3d")
+    renamed = _renamed_copy(shared_take("85_02.c3d"), tmp_path / "renamed.c3d")
     w = make_window()
     assert w.open_take(renamed)
     prior = [str(take_path("HDM_mm_01-02_03_120.c3d"))]

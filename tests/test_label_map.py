@@ -37,8 +37,8 @@ def test_suggestions_ignore_case_and_separators():
 
 
 @pytest.mark.slow
-def test_renamed_take_fills_from_a_cmu_prior_through_a_map(take_path, tmp_path):
-    real = load_take(take_path("85_02.c3d"))
+def test_renamed_take_fills_from_a_cmu_prior_through_a_map(shared_take, take_path, tmp_path):
+    real = shared_take("85_02.c3d")
     lwra = real.canonical.index("LWRA")
     cut = write_with_gaps(real, [(lwra, 300, 420)], tmp_path / "cut.c3d")
     take = load_take(cut)

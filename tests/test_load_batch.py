@@ -142,16 +142,13 @@ def test_prior_files_are_read_in_shared_children_with_plain_progress(take_path, 
 
 
 def test_cli_fill_says_it_reads_the_prior_off_a_terminal(take_path, tmp_path):
-    import subprocess
-
-    from helpers import write_with_gaps
+    from helpers import run_cli, write_with_gaps
 
     prior = tmp_path / "prior"
     prior.mkdir()
     _folder(prior, take_path, [f"p{i}.c3d" for i in range(3)])
     t = load_take(take_path("85_12.c3d"))
     cut = write_with_gaps(t, [(t.canonical.index("LWRA"), 300, 360)], tmp_path / "cut.c3d")
-    cmd = [sys.executable, "-m", "mocapfill_gui.cli.main", "fill", str(cut), "-o", str(tmp_path / "o.c3d")]
-    p = subprocess.run([*cmd, "--method", "prior", "--prior", str(prior)], capture_output=True, text=True, timeout=300)
+    p = run_cli("fill", cut, "-o", tmp_path / "o.c3d", "--method", "prior", "--prior", prior)
     assert p.returncode == 0, p.stderr
     assert "prior database: read prior take 1 of 3 (p0.c3d)" in p.stderr and "\r" not in p.stderr

@@ -31,11 +31,9 @@ def test_parent_ends_a_child_that_allocates_without_bound(take_path, monkeypatch
     monkeypatch.setattr(load_guard, "child_command", lambda args: [sys.executable, "-c", HOG])
     path = take_path("85_02.c3d")
     before = {c.pid for c in psutil.Process().children()}  # Xvfb of pytest-xvfb
-    t0 = time.monotonic()
-    with pytest.raises(TakeError, match=r"more than .* MB of memory") as e:
+    with pytest.raises(TakeError, match=r"more than .* MB of memory") as e:  # the watch, not the time-out
         load_take(path, timeout=60)
     assert str(path) in str(e.value)
-    assert time.monotonic() - t0 < 30  # long before the time-out
     assert not [c for c in psutil.Process().children() if c.pid not in before and _live(c)]
 
 

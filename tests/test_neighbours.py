@@ -37,8 +37,7 @@ def test_database_poses_find_themselves(db, monkeypatch, max_tree_rows):
     assert (np.diff(w, axis=1) <= 1e-7).all()  # nearer neighbours weigh more
 
 
-def test_indexes_are_cached_by_visible_set_and_survive_a_self_chunk(db, take_path):
-    from mocapfill_gui.core.take import load_take
+def test_indexes_are_cached_by_visible_set_and_survive_a_self_chunk(db, shared_take):
 
     cache = nb.IndexCache()
     a = cache.get(db, (0, 1, 2, 3, 20, 21), (0, 1, 2, 3, 20, 21, 30))
@@ -46,7 +45,7 @@ def test_indexes_are_cached_by_visible_set_and_survive_a_self_chunk(db, take_pat
     assert a.parts[0] is b.parts[0] and cache.hits == 1
     cache.get(db, (0, 1, 2, 3), (0, 1, 2, 3, 30))
     assert cache.misses == 2
-    take = load_take(take_path("01_01.c3d"))
+    take = shared_take("01_01.c3d")
     view = db.with_chunk(make_chunk(take.positions, take.canonical, take.rate, db.labels, db.cluster, sha256="self-x"))
     split = cache.get(view, (0, 1, 2, 3, 20, 21), (0, 1, 2, 3, 20, 21, 30))
     assert split.parts[0] is a.parts[0]  # the big index is reused, only the take's own frames are new

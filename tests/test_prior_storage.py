@@ -15,6 +15,7 @@ import threading
 import numpy as np
 import pytest
 
+from helpers import run_cli
 from mocapfill_gui.engine.prior import storage
 from mocapfill_gui.engine.prior.database import PriorError, build_database
 from mocapfill_gui.engine.prior.storage import (
@@ -23,8 +24,6 @@ from mocapfill_gui.engine.prior.storage import (
     save_database,
     verify_database,
 )
-
-CLI = [sys.executable, "-m", "mocapfill_gui.cli.main"]
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +44,8 @@ def db(base, tmp_path):
     return tmp_path / "db"
 
 
-def _cli(*args, timeout=300):
-    return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, timeout=timeout)
+def _cli(*args):
+    return run_cli(*args)
 
 
 def _manifest(db):

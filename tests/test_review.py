@@ -172,8 +172,9 @@ def test_damaged_autosave_is_reported_not_silently_used(tmp_path):
         store.load_into(s)
 
 
-def test_read_only_take_folder_falls_back_to_user_data_keyed_by_path_and_content(take_path, tmp_path):
-    real = take_path("01_01.c3d")  # the shared data folder is marked read-only
+def test_read_only_take_folder_falls_back_to_user_data_keyed_by_path_and_content(take_path, take_copy_in, tmp_path):
+    real = take_copy_in(take_path("01_01.c3d"), "read_only")
+    real.parent.chmod(0o555)  # marked read-only: respected even by root, whom the OS lets write
     a = sidecar_folder(real, "a" * 64)
     b = sidecar_folder(real, "b" * 64)
     assert a.parent == tmp_path / "userdata" / "reviews" and a != b
@@ -182,8 +183,8 @@ def test_read_only_take_folder_falls_back_to_user_data_keyed_by_path_and_content
     assert sidecar_folder(writable / "x.c3d", "a" * 64) == writable / "x.c3d.mocapfill"
 
 
-def test_real_take_fill_accept_and_reopen(take_path, tmp_path):
-    real = load_take(take_path("01_01.c3d"))
+def test_real_take_fill_accept_and_reopen(shared_take, tmp_path):
+    real = shared_take("01_01.c3d")
     cuts = [
         (real.canonical.index(lab), a, b)
         for lab, a, b in [("LELB", 600, 720), ("RKNE", 1000, 1030), ("LFHD", 2000, 2010)]

@@ -1,7 +1,7 @@
 """A review process SIGKILLed in the middle of its decisions loses none that it had made.
 
-The child opens a real take (whose folder is read-only, so the autosave goes to the user
-data folder), makes a deterministic stream of fills and decisions as fast as it can, and
+The child opens a copy of a real take in a folder marked read-only (so the autosave goes to
+the user data folder), makes a deterministic stream of fills and decisions as fast as it can, and
 reports each one after the command returned. The parent kills it mid-stream, reopens the
 take and requires the restored state to equal the stream replayed up to some step at or
 after the last one reported: nothing acknowledged is lost and nothing is half-written.
@@ -68,8 +68,9 @@ def same(a: ReviewSession, b: ReviewSession) -> bool:
     return True
 
 
-def test_sigkill_mid_stream_loses_no_acknowledged_decision(take_path, tmp_path):
-    path = take_path("01_01.c3d")
+def test_sigkill_mid_stream_loses_no_acknowledged_decision(take_path, take_copy_in, tmp_path, monkeypatch):
+    path = take_copy_in(take_path("01_01.c3d"), "read_only")
+    path.parent.chmod(0o555)  # marked read-only (respected even by root): the autosave goes to user data
     env = dict(
         os.environ,
         MOCAPFILL_DATA_DIR=str(tmp_path / "userdata"),
@@ -88,12 +89,9 @@ def test_sigkill_mid_stream_loses_no_acknowledged_decision(take_path, tmp_path):
     assert proc.returncode == -signal.SIGKILL
     assert acked >= 40
 
-    os.environ["MOCAPFILL_DATA_DIR"] = env["MOCAPFILL_DATA_DIR"]
-    try:
-        take = load_take(path)
-        restored, store, count, problem = open_session(take)
-    finally:
-        del os.environ["MOCAPFILL_DATA_DIR"]
+    monkeypatch.setenv("MOCAPFILL_DATA_DIR", env["MOCAPFILL_DATA_DIR"])
+    take = load_take(path)
+    restored, store, count, problem = open_session(take)
     assert not problem and count == len(restored.gaps)
     assert str(store.folder).startswith(str(tmp_path / "userdata"))
     # the restored state is the stream cut at some step >= the last acknowledged one

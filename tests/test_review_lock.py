@@ -127,21 +127,30 @@ RACER = textwrap.dedent("""
         time.sleep(0.001)
     lock = ReviewLock.acquire(sys.argv[1])
     print("held" if lock.held else "read-only", flush=True)
-    time.sleep(float(sys.argv[3]))
+    sys.stdin.read()  # keeps the lock until the test has heard every opener
 """)
 
 
 def test_openers_racing_for_a_free_lock_get_one_writer(tmp_path):
     folder = tmp_path / "TAKE.c3d.mocapfill"
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    start = time.time() + 3.0
+    start = time.time() + 3.0  # they start together where the machine lets them; a late one still races the holder
     racers = [
         subprocess.Popen(
-            [sys.executable, "-c", RACER, str(folder), str(start), "4"], stdout=subprocess.PIPE, text=True, env=env
+            [sys.executable, "-c", RACER, str(folder), str(start)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=env,
         )
         for _ in range(5)
     ]
-    results = [p.communicate(timeout=60)[0].strip() for p in racers]
+    try:
+        results = [p.stdout.readline().strip() for p in racers]  # every answer while every opener still holds
+    finally:
+        for p in racers:
+            p.stdin.close()
+            p.wait(timeout=60)
     assert sorted(results) == ["held", "read-only", "read-only", "read-only", "read-only"], results
 
 

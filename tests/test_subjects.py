@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import VENDORS
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.subjects import MarkerChoiceError, resolve_markers, resolve_subject, subjects_of
 from mocapfill_gui.core.take import load_take
@@ -18,11 +19,11 @@ def test_subjects_of_reads_prefixes_names_and_a_lone_subject():
     assert subjects_of(["B1:LFHD"], ["Ben"], ["B1:"], True) == ["Ben"]
 
 
-def test_real_files_subjects(take_path, vendor_path):
-    vicon = load_take(vendor_path("Vicon.c3d"))
+def test_real_files_subjects(shared_take):
+    vicon = shared_take("Vicon.c3d", VENDORS)
     assert vicon.subject_names == ["boite", "Daphnee"] and vicon.multi_subject
     assert vicon.display_labels[0] == "boite:gauche_ext"
-    hdm = load_take(take_path("HDM_mm_01-02_03_120.c3d"))
+    hdm = shared_take("HDM_mm_01-02_03_120.c3d")
     assert hdm.subject_names == ["meinard", ""] and not hdm.multi_subject  # *0 *1 *2 belong to nobody
     assert hdm.display_labels[3] == "LFHD"
 

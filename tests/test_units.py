@@ -7,27 +7,23 @@ pelvis size. Units now travel once, resolved in ``FillContext.from_take``.
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 from PySide6 import QtCore
 
-from helpers import write_with_gaps
+from helpers import run_cli, write_with_gaps
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, guess_units
 from mocapfill_gui.review.session import CANDIDATE
-from test_gui import gui_env, make_window  # noqa: F401  (fixtures)
 
 ARM = ("LELB", "LWRA", "LWRB", "LFIN")
 
 
 @pytest.fixture
-def unitless_take(take_path, tmp_path):
+def unitless_take(shared_take, tmp_path):
     """85_02 with the left forearm cut for 1 s and POINT:UNITS renamed away."""
-    real = load_take(take_path("85_02.c3d"))
+    real = shared_take("85_02.c3d")
     cut = write_with_gaps(real, [(real.canonical.index(m), 300, 420) for m in ARM], tmp_path / "cut.c3d")
     data = cut.read_bytes()
     assert data.count(b"UNITS") == 1  # the POINT group's only
@@ -47,11 +43,7 @@ def test_units_are_guessed_once_in_the_fill_context(unitless_take):
 
 def test_cli_fills_a_unitless_take_from_a_prior(unitless_take, take_path, tmp_path):
     out = tmp_path / "filled.c3d"
-    p = subprocess.run(
-        [sys.executable, "-m", "mocapfill_gui.cli.main", "fill", str(unitless_take.path), "-o", str(out),
-         "--method", "prior", "--prior", str(take_path("85_12.c3d"))],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+    p = run_cli("fill", unitless_take.path, "-o", out, "--method", "prior", "--prior", take_path("85_12.c3d"))
     assert p.returncode == 0, p.stderr
     assert "filled 4 of 4 gaps" in p.stdout, p.stdout
     back = load_take(out)
@@ -59,7 +51,7 @@ def test_cli_fills_a_unitless_take_from_a_prior(unitless_take, take_path, tmp_pa
 
 
 @pytest.mark.gui
-def test_gui_fills_a_unitless_take_from_a_prior(qtbot, make_window, gui_env, unitless_take, take_path):  # noqa: F811
+def test_gui_fills_a_unitless_take_from_a_prior(qtbot, make_window, gui_env, unitless_take, take_path):
     w = make_window()
     assert w.open_take(unitless_take.path), gui_env.messages
     with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
