@@ -20,8 +20,8 @@ a = Analysis(
     + [(str(p), "mocapfill_gui/resources") for p in sorted((HERE.parent / "resources").iterdir()) if p.is_file()]
     + collect_data_files("ezc3d"),
     hiddenimports=[
-        "mocapfill_gui.core.load_child",  # the loader mode imports it by name
-        "mocapfill_gui.gui.self_test",
+        "mocapfill_gui.core.loading.child",  # the loader mode imports it by name
+        "mocapfill_gui.gui.window.self_test",
     ],
     excludes=[
         "tkinter",

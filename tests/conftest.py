@@ -250,7 +250,7 @@ def make_window(qtbot, gui_env):
     started is cancelled and waited for at the end."""
     from PySide6 import QtCore
 
-    from mocapfill_gui.gui.main_window import MainWindow
+    from mocapfill_gui.gui.window.main_window import MainWindow
 
     made = []
 

@@ -102,8 +102,8 @@ def visible_rows(w) -> float:
 def check_usable(w) -> None:
     """At any size: the gap table shows its minimum of rows, dock titles and the Seconds column
     are whole, the fill panel scrolls to its Fill button, timeline labels stay readable."""
-    from mocapfill_gui.gui.gap_table import COLUMNS
-    from mocapfill_gui.gui.window_layout import MIN_TABLE_ROWS
+    from mocapfill_gui.gui.table.gap_table import COLUMNS
+    from mocapfill_gui.gui.window.layout import MIN_TABLE_ROWS
 
     assert visible_rows(w) >= MIN_TABLE_ROWS - 0.5
     for dock in (w.fill_dock, w.table_dock):  # dock titles whole

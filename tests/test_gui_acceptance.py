@@ -12,7 +12,7 @@ import pytest
 from PySide6 import QtCore, QtWidgets
 
 from gui_helpers import fill
-from mocapfill_gui.gui.gap_table import COLUMNS
+from mocapfill_gui.gui.table.gap_table import COLUMNS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from timings import record
 
@@ -148,7 +148,7 @@ from PySide6 import QtCore, QtWidgets
 app = QtWidgets.QApplication([])
 from mocapfill_gui.gui import dialogs
 dialogs.message = lambda *a: print("MESSAGE", a[1:], flush=True)
-from mocapfill_gui.gui.main_window import MainWindow
+from mocapfill_gui.gui.window.main_window import MainWindow
 w = MainWindow()
 w.show()
 w.open_demo()
@@ -458,7 +458,7 @@ def test_a_recent_file_that_is_gone_leaves_the_menu(qtbot, make_window, gui_env,
 
 
 def test_first_start_gives_the_gap_table_room_for_the_demos_gaps(qtbot, make_window, gui_env):
-    from mocapfill_gui.gui.main_window import MainWindow
+    from mocapfill_gui.gui.window.main_window import MainWindow
 
     w = MainWindow()  # no saved geometry: the first-start layout
     qtbot.addWidget(w)

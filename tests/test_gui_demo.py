@@ -14,7 +14,7 @@ from PySide6 import QtCore
 
 from gui_helpers import colour_pixels, save_shot
 from mocapfill_gui.demo.files import ARM_GAP
-from mocapfill_gui.gui.timeline import STATE_COLOURS
+from mocapfill_gui.gui.style import STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from timings import record
 

@@ -8,8 +8,8 @@ from PySide6 import QtCore
 
 from gui_helpers import fill, save_shot
 from helpers import write_with_gaps
-from mocapfill_gui.gui.curves_evidence import TEST_COLOUR
 from mocapfill_gui.gui.settings import make_settings
+from mocapfill_gui.gui.style import TEST_COLOUR
 
 pytestmark = pytest.mark.gui
 CUT = ("LWRA", 1500, 1620)  # 1 s at 120 Hz

@@ -13,8 +13,8 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from gui_helpers import check_usable, demo_filled, fill, no_empty_band, resized, visible_rows
 from mocapfill_gui.gui import dialogs
-from mocapfill_gui.gui.overlays import HINT_KEY
-from mocapfill_gui.gui.prior_choice import DB_FOLDER
+from mocapfill_gui.gui.panels.overlays import HINT_KEY
+from mocapfill_gui.gui.window.prior_choice import DB_FOLDER
 from mocapfill_gui.review.session import ACCEPTED, REJECTED
 
 pytestmark = pytest.mark.gui

@@ -169,7 +169,7 @@ def _renamed_copy(take, out):
 def test_label_map_lets_a_cmu_prior_serve_renamed_labels(
     qtbot, make_window, gui_env, shared_take, take_path, tmp_path, monkeypatch
 ):
-    from mocapfill_gui.gui.label_map_dialog import LabelMapDialog
+    from mocapfill_gui.gui.panels.label_map_dialog import LabelMapDialog
 
     renamed = _renamed_copy(shared_take("85_02.c3d"), tmp_path / "renamed.c3d")
     w = make_window()
