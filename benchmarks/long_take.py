@@ -7,7 +7,7 @@ to a higher rate. Each case runs the real command line in a child process and re
 time and peak resident memory (the largest of the command and its guarded reader, measured by
 the OS: ``getrusage(RUSAGE_CHILDREN)`` in a fresh process per case).
 
-    .venv/bin/python benchmarks/long_take.py                      # the issue's cases (~10 min quiet)
+    .venv/bin/python benchmarks/long_take.py                      # 11, 22, 44 copies, wide and fast (~10 min quiet)
     .venv/bin/python benchmarks/long_take.py --copies 2 10 --no-wide --no-fast
     .venv/bin/python benchmarks/long_take.py --method rigid --copies 44
 """
@@ -27,7 +27,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 BASE = REPO.parent / "shared" / "data" / "takes" / "01_01.c3d"
-TARGET_GB = 2.0  # issue 13: auto on a 120k-frame take
+TARGET_GB = 2.0  # the target for auto on a 120k-frame take (benchmarks/README.md)
 
 
 def base_positions(seed: int = 3) -> tuple[np.ndarray, list[str], float]:

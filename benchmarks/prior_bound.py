@@ -1,6 +1,6 @@
 """How close the poses the prior finds come to the truth: a hindsight bound on its body-part rows.
 
-Issue 9 asks the prior to reach 0.6 x the best peer on whole body parts of 2 s and 4 s. Whether
+The target for the prior is 0.6 x the best peer on whole body parts of 2 s and 4 s. Whether
 any choice among the k neighbour poses it finds could get there is measured here: the same cases
 as ``accuracy.py`` (same seed, leave-one-actor-out priors plus the take's own frames) are filled
 with the prior at its defaults, and the neighbours behind each filled frame (placed in the take,

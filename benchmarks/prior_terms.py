@@ -1,7 +1,7 @@
 """What each term of the prior's energy is worth: the solve against the plain kernel average.
 
-Issue 9 asked why a plain kernel-weighted average of the k nearest normalised poses (no solve)
-could beat the prior's solve on the left leg. This fills the same cut body parts (the cases of
+Why could a plain kernel-weighted average of the k nearest normalised poses (no solve)
+beat the prior's solve on the left leg? This fills the same cut body parts (the cases of
 ``accuracy.py``, same seed, leave-one-actor-out priors) with the prior under variants of its
 energy and prints RMSE (mm) pooled and per test actor. "kernel average" keeps the neighbours,
 their alignment onto the anchors and the actor offset, and drops the motion, smoothness and

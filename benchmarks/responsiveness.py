@@ -1,11 +1,12 @@
 """How fast the engine answers a technician: auto, the prior, Cancel, and the first candidate in the GUI.
 
-Prints the table of issue 8's targets. The prior for the real takes is the other actors'
-takes (as the GUI has it once a prior is chosen: read once, indexes built on the first fill),
-Vicon.c3d has only its own frames. Engine times are wall-clock seconds of ``fill_gaps`` in
-this process after the imports; "cold" means the first fill of that take and visible set.
-GUI numbers are recorded by tests/test_gui_fill_flow.py (run here unless --no-gui); the
-command-line ratio compares two ``mocapfill fill`` runs, start-up included.
+Prints the table of the interactive targets (benchmarks/README.md, "Responsiveness"). The prior
+for the real takes is the other actors' takes (as the GUI has it once a prior is chosen: read
+once, indexes built on the first fill), Vicon.c3d has only its own frames. Engine times are
+wall-clock seconds of ``fill_gaps`` in this process after the imports; "cold" means the first
+fill of that take and visible set. GUI numbers are recorded by tests/test_gui_fill_flow.py (run
+here unless --no-gui); the command-line ratio compares two ``mocapfill fill`` runs, start-up
+included.
 
     .venv/bin/python benchmarks/responsiveness.py            # everything (builds a 1M-frame database, ~1 min)
     .venv/bin/python benchmarks/responsiveness.py --no-1m --no-gui

@@ -1,4 +1,4 @@
-"""Speed-ups of the prior's compute paths (issue 8, after issue 9's skeleton term) checked against
+"""Speed-ups of the prior's compute paths (after the skeleton term came) checked against
 the reference code they replace, kept here: on real takes, to the bit where the arithmetic is the
 same, to ~1e-9 mm where a different (banded) solver does the same sums in another order."""
 
@@ -16,7 +16,7 @@ from mocapfill_gui.engine.prior import distances, synthesis
 
 
 def learn_ref(local, cols, partners=distances.PARTNERS):
-    """distances.learn as issue 9 wrote it: one nanpercentile per column."""
+    """distances.learn as first written: one nanpercentile per column."""
     n = len(local)
     if n == 0 or not cols:
         return distances.DistanceModel({})
@@ -80,7 +80,7 @@ def _difference_rows(n_ext, order):
 
 
 def quadratic_ref(run, w_motion, w_smooth):
-    """synthesis.quadratic as issue 9 left it: the normal equations from sparse matrix products."""
+    """synthesis.quadratic as first written: the normal equations from sparse matrix products."""
     t_len = run.frames
     nb, na = len(run.before), len(run.after)
     n_ext = nb + t_len + na
@@ -114,7 +114,7 @@ def quadratic_ref(run, w_motion, w_smooth):
 
 
 def gauss_newton_ref(x, h, g, pairs):
-    """synthesis._gauss_newton as issue 9 wrote it: J'J from a sparse Jacobian every step."""
+    """synthesis._gauss_newton as first written: J'J from a sparse Jacobian every step."""
     n = len(x)
     h3 = sp.kron(h, sp.eye(3), format="csc")
     g3 = g.ravel()
@@ -192,7 +192,7 @@ def test_banded_normal_equations_equal_the_sparse_products():
 @pytest.mark.parametrize("part, w_skeleton", [("LWRA", 0.0), ("LWRA", 10.0), ("both arms", 10.0)])
 def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(shared_take, take_path, monkeypatch, part, w_skeleton):
     """Real prior fills (01_01 with scattered gaps besides, the other actors as prior) with the
-    banded solve and the directly assembled Gauss-Newton, and with issue 9's sparse ones. The
+    banded solve and the directly assembled Gauss-Newton, and with the sparse ones first written. The
     quadratic optimum agrees to 1e-9 of the coordinates (Cholesky and sparse LU round
     differently); the skeleton term's Gauss-Newton stops on a relative energy change of 1e-6,
     so a rounding can end a gap's refinement one step earlier or later: measured up to

@@ -1,4 +1,4 @@
-"""Speed-ups that must not change a single fill (issues 8 and 13): the local border and side-frame
+"""Speed-ups that must not change a single fill: the local border and side-frame
 searches, the windowed search for hold-out stretches and the vectorised rigidity spread give the
 same numbers as the whole-take searches they replace, which are kept here as the reference."""
 

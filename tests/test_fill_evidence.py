@@ -1,4 +1,4 @@
-"""A fill carries the local tests behind its quality (issue 9, "show the evidence"): auto's test
+"""A fill carries the local tests behind its quality ("show the evidence"): auto's test
 rounds for the method it chose, a classic fill's hold-outs; kept through autosave and reopen."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The selected fill's local tests drawn over the real trajectory on the curves (issue 9, T)."""
+"""The selected fill's local tests drawn over the real trajectory on the curves (T)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Issue 12, the review tools through the real window: the 3-D view (hover names a marker, a
+"""The review tools through the real window: the 3-D view (hover names a marker, a
 click reviews its gap, trails, candidate and accepted colours with a legend, neighbour poses
 overlaid or side by side, speed and acceleration under the curves) and candidates that say
 what made them, load back into the panel, and keep the one a refill replaced (A/B)."""

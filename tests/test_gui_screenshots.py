@@ -1,4 +1,4 @@
-"""The review window at 1600 x 1000 and 1024 x 700, for the README (issue 12).
+"""The review window at 1600 x 1000 and 1024 x 700, for docs/gui.md.
 
 MOCAPFILL_UPDATE_SCREENSHOTS=1 writes them to docs/screenshots; otherwise to tests/artifacts.
 Each shot is also checked for what made the old layout hard to use: a gap table of a few rows,

@@ -1,4 +1,4 @@
-"""Issue 12, session housekeeping and start-up through the real window: neighbour poses stored
+"""Session housekeeping and start-up through the real window: neighbour poses stored
 once per solve, the prior remembered with its take, dialogs that start in the take's folder,
 summaries that say what was accepted and what stays missing, a window that paints at once
 with a note while the take and the prior load, a layout usable at 1024 x 700 that restores

@@ -1,6 +1,6 @@
 """Many small takes through one guarded reader child: the same takes and errors as one load each,
 far fewer children, each file still held to its own memory and time bounds, and progress that is
-said off a terminal too (issue 13: 10,000 prior files started one child each, silently)."""
+said off a terminal too (10,000 prior files had started one child each, silently)."""
 
 from __future__ import annotations
 

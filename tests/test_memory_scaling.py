@@ -1,6 +1,6 @@
-"""Memory of a fill grows linearly with the take (issue 13: auto on a 120k-frame take needed
-7.2 GB). Peak traced memory (numpy's allocations are traced) of auto at N and 2N frames of a
-real take, gaps cut in proportion; benchmarks/long_take.py measures the real sizes."""
+"""Memory of a fill grows linearly with the take (auto on a 120k-frame take once needed 7.2 GB).
+Peak traced memory (numpy's allocations are traced) of auto at N and 2N frames of a real take,
+gaps cut in proportion; benchmarks/long_take.py measures the real sizes."""
 
 from __future__ import annotations
 

@@ -397,12 +397,12 @@ class FillOptions:
     # estimate and the neighbour poses kept for display
     values_only: bool = False
     # the neighbour poses behind a prior fill, posed for the 3-D view (16 KB per filled frame at
-    # k = 32 and 41 markers): a command-line fill shows none and leaves them out (issue 13: a
-    # 120k-frame take held gigabytes of them); which database frames were used is kept either way
+    # k = 32 and 41 markers): a command-line fill shows none and leaves them out (a 120k-frame
+    # take held gigabytes of them); which database frames were used is kept either way
     neighbour_poses: bool = True
     # with neighbour_poses: pose them only when asked (``NeighbourTrace.posed``). Auto asks this of
     # the prior's fill of the real gaps and poses the fills it keeps: most of them lose to another
-    # method, and posing every one cost more than the rest of their trace (issue 8)
+    # method, and posing every one cost more than the rest of their trace
     pose_later: bool = False
 
     def described(self) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """Many small takes read by one guarded child, with the guard's bounds kept per file.
 
 Starting a child per file costs about a quarter of a second (interpreter, numpy, the parser),
-so 10,000 prior takes of a second each took 45 minutes, nearly all of it start-up (issue 13).
+so 10,000 prior takes of a second each took 45 minutes, nearly all of it start-up.
 Here one child reads a batch of small files one after the other, handing each take back as
 soon as it is parsed. The parent still bounds every file alone: the memory cap and the
 time-out are those of the file being read (the child says which by the results it has

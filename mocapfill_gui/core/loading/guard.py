@@ -1,7 +1,8 @@
 """Run the take parser in a child process whose time and memory are bounded on every OS.
 
 Why a child at all: a corrupt file must cost the technician an error message, never the
-application or the machine (DESIGN.md: some parsers allocate without bound and never return).
+application or the machine: some parsers allocate without bound and never return
+(docs/architecture.md, "Loading a take").
 
 The bounds hold on Linux, Windows and macOS alike because the parent enforces them: it polls
 the child's resident memory (psutil) and ends it past a cap that scales with the file, and ends

@@ -196,7 +196,7 @@ def make_chunk(
             world[:, j] = positions[:, where[lab]] * scale
     _, root = take_root(world, db_labels, cluster)
     local = normalise(world, root)
-    del world  # float64 copies of a long take add up (issue 13): each goes as soon as it is used
+    del world  # float64 copies of a long take add up (2 GB budget): each goes as soon as it is used
     local[~root.measured] = np.nan
     dt = 1.0 / rate
     if n >= 3:

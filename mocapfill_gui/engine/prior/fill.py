@@ -96,7 +96,7 @@ def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillO
             world[g.start : g.stop, col_of[g.marker]] = np.nan
     _, root = take_root(world, db.labels, db.cluster)
     local = normalise(world, root)
-    del world  # a long take's copies add up (issue 13): one less alive while the velocity is made
+    del world  # a long take's copies add up: one less alive while the velocity is made
     vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
     body = body_scale(local, [db.labels.index(c) for c in db.cluster])
     return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate), body)

@@ -1,7 +1,7 @@
 """k nearest database poses on a subset of markers, via a PCA-projected kd-tree.
 
-kd-trees lose their edge in high dimensions (DESIGN.md: 126 s for one 2 s gap on a million
-102-D poses, 2.8 s after PCA to 30-D), so features are projected to ``dims`` principal
+kd-trees lose their edge in high dimensions (126 s for one 2 s gap on a million 102-D poses,
+2.8 s after PCA to 30-D; docs/methods.md), so features are projected to ``dims`` principal
 components; the tree proposes ``oversample * k`` candidates which are then re-ranked by the
 exact distance on all feature markers, which costs little and removes most of the PCA error.
 Indexes are cached in memory keyed by database identity and marker sets, so frames (and

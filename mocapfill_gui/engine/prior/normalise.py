@@ -45,7 +45,7 @@ class RootFrames:
 
 
 # bounded in bytes too: a 120k-frame take's root is 12.5 MB, and sixteen of them were a
-# tenth of the 2 GB a long take may use (issue 13)
+# tenth of the 2 GB a long take may use (benchmarks/long_take.py)
 ROOTS_BYTES = 48 * 2**20
 _ROOTS: BuildCache[tuple, RootFrames] = BuildCache(
     max_items=16, max_weight=ROOTS_BYTES, weight=lambda r: r.rotation.nbytes + r.origin.nbytes + r.measured.nbytes

@@ -15,7 +15,8 @@ scattered gaps do not drown the body parts): SCALE 1.404, K_POWER 0.550, BORDER_
 BORDER_POWER 1.055. Before, with a flat 1.3 x spread, 23 % of the gaps had their true error
 within 0.5-2x the estimate at k = 32 (71 % too cautious, mostly short gaps), 29 % at k = 8;
 both arms 2 s at k = 4 / 8: 33 / 36 %. Short scattered gaps stay the weak point: the spread
-says little about them (see the note of issue 9).
+says little about them (two hold-out tests of one short gap agree within 2x only 54 % of
+the time: benchmarks/README.md, "Calibration").
 
 So the estimate a user sees is measured too (``holdout.py``: the gaps' pattern hidden just
 before and just after, filled with the same settings): for a lone or short gap it is
