@@ -10,13 +10,13 @@ import threading
 
 import pytest
 
-from test_gui import cut_take, gui_env, make_window, save_shot  # noqa: F401  (fixtures)
+from gui_helpers import save_shot
 from test_review_lock import LOCK_NAME, REPO, _files, _start_holder
 
 pytestmark = pytest.mark.gui
 
 
-def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_window, gui_env, cut_take):
     proc, folder, _ = _start_holder(cut_take)
     try:
         before = _files(folder)
@@ -41,7 +41,7 @@ def test_read_only_review_shows_the_holder_and_refuses_decisions(qtbot, make_win
         proc.wait(10)
 
 
-def test_a_window_that_closes_hands_the_review_over(qtbot, make_window, gui_env, cut_take):  # noqa: F811
+def test_a_window_that_closes_hands_the_review_over(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     assert w.files.open_take(cut_take) and not w.state.read_only
     folder = w.state.store.folder
@@ -95,7 +95,7 @@ def _fill_that_is_writing(w, take, writing):
     return store
 
 
-def test_close_keeps_the_lock_while_a_fill_writes(qtbot, make_window, cut_take, slow_disk):  # noqa: F811
+def test_close_keeps_the_lock_while_a_fill_writes(qtbot, make_window, cut_take, slow_disk):
     writing, go_on = slow_disk
     w = make_window()
     store = _fill_that_is_writing(w, cut_take, writing)
@@ -108,7 +108,7 @@ def test_close_keeps_the_lock_while_a_fill_writes(qtbot, make_window, cut_take, 
     assert _other_instance_writes(store.folder)
 
 
-def test_next_take_keeps_the_old_lock_while_writing(qtbot, make_window, cut_take, slow_disk, vendor_path):  # noqa: F811
+def test_next_take_keeps_the_old_lock_while_writing(qtbot, make_window, cut_take, slow_disk, vendor_path):
     writing, go_on = slow_disk
     w = make_window()
     store = _fill_that_is_writing(w, cut_take, writing)

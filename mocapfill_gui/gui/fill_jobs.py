@@ -10,8 +10,7 @@ from typing import TYPE_CHECKING
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import Cancelled, FillContext, FillOptions, FillOutcome, GapFill
-from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine import Cancelled, FillContext, FillOptions, FillOutcome, GapFill, fill_gaps
 from mocapfill_gui.gui.workers import Job, JobSignals, WorkerGroup
 from mocapfill_gui.review.session import ReviewSession
 

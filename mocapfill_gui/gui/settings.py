@@ -23,7 +23,7 @@ from typing import Any, Generic, TypeVar
 
 from PySide6 import QtCore
 
-from mocapfill_gui.engine.api import FillOptions
+from mocapfill_gui.engine import FillOptions
 from mocapfill_gui.review import provenance
 
 log = logging.getLogger(__name__)

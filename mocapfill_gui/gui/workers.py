@@ -24,7 +24,7 @@ from typing import Any
 from PySide6 import QtCore
 
 from mocapfill_gui.core.errors import MocapfillError
-from mocapfill_gui.engine.api import Cancelled
+from mocapfill_gui.engine import Cancelled
 
 log = logging.getLogger(__name__)
 PROGRESS_EVERY_S = 0.1

@@ -16,7 +16,7 @@ from collections import Counter
 from PySide6 import QtGui
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import FillOptions, FillOutcome, GapFill, Unfillable
+from mocapfill_gui.engine import FillOptions, FillOutcome, GapFill, Unfillable
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.fill_jobs import FillRequest, Prepare
 from mocapfill_gui.gui.undo import SessionCommand

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from mocapfill_gui.core.markersets import describe_marker_set
-from mocapfill_gui.engine.prior.database import MIN_SHARED_FRACTION
+from mocapfill_gui.engine.prior import MIN_SHARED_FRACTION
 from mocapfill_gui.gui.settings import PRIOR_SETS, AppSettings
 
 MAX_ENTRIES = 12

@@ -8,10 +8,7 @@ from collections.abc import Callable
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import FillError
-from mocapfill_gui.engine.classic.fills import donor_candidates
-from mocapfill_gui.engine.registry import METHODS
-from mocapfill_gui.engine.subjects import split_by_subject
+from mocapfill_gui.engine import METHODS, FillError, donor_candidates, split_by_subject
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.undo import push
 from mocapfill_gui.gui.window.part import Part

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 from PySide6 import QtCore
 
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS
 from mocapfill_gui.review.session import ACCEPTED, Decide
 
 if TYPE_CHECKING:

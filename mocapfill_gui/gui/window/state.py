@@ -15,7 +15,7 @@ import numpy as np
 
 from mocapfill_gui.core.gaps import Gap, missing_mask
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import FillContext
+from mocapfill_gui.engine import FillContext
 from mocapfill_gui.gui.view3d.view import ACCEPTED_FILL, CANDIDATE_FILL, NO_FILL
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, ReviewSession
 from mocapfill_gui.review.store import ReviewStore
