@@ -102,7 +102,7 @@ def visible_rows(w) -> float:
 def check_usable(w) -> None:
     """At any size: the gap table shows its minimum of rows, dock titles and the Seconds column
     are whole, the fill panel scrolls to its Fill button, timeline labels stay readable."""
-    from mocapfill_gui.gui.table.gap_table import COLUMNS
+    from mocapfill_gui.gui.table.models import COLUMNS
     from mocapfill_gui.gui.window.layout import MIN_TABLE_ROWS
 
     assert visible_rows(w) >= MIN_TABLE_ROWS - 0.5

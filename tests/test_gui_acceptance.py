@@ -12,7 +12,7 @@ import pytest
 from PySide6 import QtCore, QtWidgets
 
 from gui_helpers import fill
-from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.models import COLUMNS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 from timings import record
 
@@ -301,10 +301,10 @@ def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_e
     slow, quick = take_path("85_12.c3d"), vendor_path("Optotrak.c3d")
     first = w.files.open_take(slow, background=True)
     arrived = []  # the earlier read's result, whenever it comes (before or after the later one's)
-    first.finished.connect(lambda _take: arrived.append(True))
+    first.signals.finished.connect(lambda _job, _take: arrived.append(True))  # superseded: heard here only
     with qtbot.waitSignal(w.take_opened, timeout=60000):
         w.files.open_take(quick, background=True)
-    qtbot.waitUntil(lambda: arrived, timeout=60000)  # it arrived, and was dropped
+    qtbot.waitUntil(lambda: bool(arrived), timeout=60000)  # it arrived, and was dropped
     assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
     assert w.state.take.path == quick and w.windowTitle().startswith("Optotrak")
 

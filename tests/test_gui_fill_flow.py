@@ -15,7 +15,7 @@ from helpers import write_with_gaps
 from mocapfill_gui.engine.api import GapFill
 from mocapfill_gui.engine.evaluation import BODY_PARTS
 from mocapfill_gui.gui import workers
-from mocapfill_gui.gui.table.gap_table import GROUP_ROLE, REFINING
+from mocapfill_gui.gui.table.models import GROUP_ROLE, REFINING
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from timings import record
 

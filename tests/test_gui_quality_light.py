@@ -10,7 +10,7 @@ from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.settings import QUALITY_AMBER, QUALITY_GREEN, AppSettings
 from mocapfill_gui.gui.style import QUALITY_COLOURS
 from mocapfill_gui.gui.table import quality_light
-from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.models import COLUMNS
 
 pytestmark = pytest.mark.gui
 

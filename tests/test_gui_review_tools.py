@@ -11,7 +11,7 @@ from PySide6 import QtCore, QtGui
 
 from gui_helpers import colour_pixels, demo_filled, hover, painted_cells, pickable
 from mocapfill_gui.gui.style import STATE_COLOURS
-from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.models import COLUMNS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 
 pytestmark = pytest.mark.gui

@@ -10,7 +10,7 @@ from __future__ import annotations
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.gui.settings import TABLE_HIDDEN, AppSettings
-from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.models import COLUMNS
 
 AFTER = (("Seconds", "Frames"), ("Settings", "Method"))  # (column, the column it follows)
 HIDDEN_BY_DEFAULT = ("Group",)

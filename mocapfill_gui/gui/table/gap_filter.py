@@ -7,12 +7,11 @@ from typing import TYPE_CHECKING, cast
 
 from PySide6 import QtCore
 
+from mocapfill_gui.gui.table.models import SORT_ROLE
 from mocapfill_gui.review.session import STATES
 
 if TYPE_CHECKING:
-    from mocapfill_gui.gui.table.gap_table import GroupedModel
-
-SORT_ROLE = QtCore.Qt.ItemDataRole.UserRole + 1
+    from mocapfill_gui.gui.table.models import GroupedModel
 
 
 class StateFilter(QtCore.QSortFilterProxyModel):

@@ -16,7 +16,7 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.settings import QUALITY_AMBER, QUALITY_GREEN, AppSettings
 from mocapfill_gui.gui.style import QUALITY_COLOURS
-from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.models import COLUMNS
 
 GREEN_MM = QUALITY_GREEN.default
 AMBER_MM = QUALITY_AMBER.default

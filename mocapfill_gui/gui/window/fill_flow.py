@@ -21,6 +21,9 @@ from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.fill_jobs import FillRequest, Prepare
 from mocapfill_gui.gui.undo import SessionCommand
 from mocapfill_gui.gui.window.part import Part
+from mocapfill_gui.gui.window.prior_choice import PriorChoice
+from mocapfill_gui.gui.window.review import Review
+from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import SetCandidates, TakeBack, snapshot
 from mocapfill_gui.review.store import ReviewStore
@@ -35,12 +38,16 @@ def _prewrite(store: ReviewStore) -> Prepare:
 
 
 class FillFlow(Part):
+    def __init__(self, win: Shell, review: Review, priors: PriorChoice) -> None:
+        super().__init__(win)
+        self.review, self.priors = review, priors
+
     def request_fill(self, gaps: list[Gap], options: FillOptions | None = None) -> FillRequest | None:
         st, win = self.state, self.win
         if st.take is None or st.session is None or not gaps:
             self.say("nothing to fill: select a gap first", 4000)
             return None
-        if win.take_view.refuse_if_read_only():
+        if self.refuse_if_read_only():
             return None
         options = options or win.fill_panel.options(st.prior.paths, st.prior.label_map)
         store = st.store
@@ -60,11 +67,11 @@ class FillFlow(Part):
     # -- F, Shift+F, Fill all pending ----------------------------------------------------
     def fill_selected(self) -> FillRequest | None:
         """F: the selected gaps, each with the gaps that vanished together with it."""
-        return self.request_fill(self.win.review.target_gaps())
+        return self.request_fill(self.review.target_gaps())
 
     def fill_one(self) -> FillRequest | None:
         """Shift+F: the selected gap alone."""
-        return self.request_fill(self.win.review.target_gaps(whole_groups=False))
+        return self.request_fill(self.review.target_gaps(whole_groups=False))
 
     def fill_pending(self) -> FillRequest | None:
         """Every gap without a decision: unfilled ones, and waiting candidates (refilled)."""
@@ -108,7 +115,7 @@ class FillFlow(Part):
             ids=req.prepared,
             keep_previous={f.gap for f in fills if f.gap in req.shown},
         )
-        wrapped = SessionCommand(s, cmd, self.win.review.show_undone)
+        wrapped = SessionCommand(s, cmd, self.review.show_undone)
         self.win.undo_stack.push(wrapped)
         req.pushed.append(wrapped)
         req.pushed_fills += n
@@ -200,7 +207,7 @@ class FillFlow(Part):
             }
             if not mine:
                 return 0
-            stack.push(SessionCommand(s, TakeBack(s, mine), self.win.review.show_undone))
+            stack.push(SessionCommand(s, TakeBack(s, mine), self.review.show_undone))
             taken = len(mine)
         req.pushed, req.pushed_fills = [], 0
         return taken
@@ -215,7 +222,7 @@ class FillFlow(Part):
             if req.cancel_asked is None:
                 req.cancel_asked = now
         fills.cancel_all()
-        self.win.priors.cancel_build()
+        self.priors.cancel_build()
 
 
 def _drop_redo(stack: QtGui.QUndoStack) -> None:

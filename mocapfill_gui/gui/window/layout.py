@@ -12,6 +12,7 @@ from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.gui.table import columns as table_columns
 from mocapfill_gui.gui.window.part import Part
+from mocapfill_gui.gui.window.shell import Shell
 
 FIRST_SIZE = (1500, 920)
 MIN_TABLE_ROWS = 8
@@ -50,7 +51,7 @@ class FillDockArea(QtWidgets.QScrollArea):
 
 
 class WindowLayout(Part):
-    def __init__(self, win) -> None:
+    def __init__(self, win: Shell) -> None:
         super().__init__(win)
         self.restored = False  # the window's docks came from the saved settings
         self.split_touched = False  # the technician moved the timeline's divider (or it was restored)

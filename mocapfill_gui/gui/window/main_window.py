@@ -6,8 +6,9 @@ QUndoStack hosting the session's commands, the playback clock, the background jo
 review are open, what is selected and which prior serves. What the window does is done by
 its parts, each a typed attribute: ``take_view`` (showing the take), ``review`` (selection
 and decisions), ``tools`` (the review aids), ``fill_flow``, ``priors``, ``files``,
-``exports`` and ``window_layout``. This mirrors napari's ``_QtMainWindow`` with its
-``Window`` over a Qt-free model.
+``exports`` and ``window_layout``. They see the window as ``Shell`` and are handed the parts
+they call, so none of them imports this module. This mirrors napari's ``_QtMainWindow`` with
+its ``Window`` over a Qt-free model.
 """
 
 from __future__ import annotations
@@ -39,11 +40,11 @@ from mocapfill_gui.gui.window.menus import build_menus
 from mocapfill_gui.gui.window.prior_choice import PriorChoice
 from mocapfill_gui.gui.window.review import Review
 from mocapfill_gui.gui.window.review_tools import ReviewTools
+from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.gui.window.state import WindowState
 from mocapfill_gui.gui.window.take_files import TakeFiles
 from mocapfill_gui.gui.window.take_view import APP_NAME, TakeView
 from mocapfill_gui.gui.workers import WorkerGroup
-from mocapfill_gui.review.store import ReviewStore
 
 log = logging.getLogger(__name__)
 # closing waits this long for the window's jobs (a cancelled fill reaching its next check); the
@@ -51,12 +52,7 @@ log = logging.getLogger(__name__)
 CLOSE_WAIT_MS = 30000
 
 
-class MainWindow(QtWidgets.QMainWindow):
-    take_opened = QtCore.Signal(str)
-    fill_done = QtCore.Signal(object)  # list of outcomes, after they are in the session
-    fill_cancelled = QtCore.Signal(object)  # the FillRequest, after what it had shown was taken back
-    prior_checked = QtCore.Signal(bool)  # the background check of a newly chosen prior ended
-
+class MainWindow(Shell):
     def __init__(self, settings: AppSettings | None = None):
         super().__init__()
         self.settings = settings or make_settings()
@@ -65,21 +61,22 @@ class MainWindow(QtWidgets.QMainWindow):
         self.playback = Playback(self)
         self.workers = WorkerGroup()
         self.fills = FillController(self.workers, self)
-        # the parts: they keep references only, and act once the widgets exist
-        self.take_view = TakeView(self)
-        self.review = Review(self)
-        self.tools = ReviewTools(self)
-        self.fill_flow = FillFlow(self)
-        self.priors = PriorChoice(self)
-        self.files = TakeFiles(self)
-        self.exports = Exports(self)
+        # the parts, each given the ones it calls: they keep references only, and act once the
+        # widgets exist
         self.window_layout = WindowLayout(self)
+        self.priors = PriorChoice(self)
+        self.review = Review(self)
+        self.tools = ReviewTools(self, self.window_layout, self.review, self.priors)
+        self.take_view = TakeView(self, self.window_layout, self.review, self.tools)
+        self.fill_flow = FillFlow(self, self.review, self.priors)
+        self.exports = Exports(self)
+        self.files = TakeFiles(self, self.priors, self.take_view)
         self.setWindowTitle(APP_NAME)
         self.setAcceptDrops(True)
         options = QtWidgets.QMainWindow.DockOption
         self.setDockOptions(options.AnimatedDocks | options.AllowTabbedDocks)
         self._build_widgets()
-        self.menu_actions = build_menus(self)  # the toggles, undo/redo and recent files other parts read
+        self.menu_actions = build_menus(self, parts=self)  # the toggles, undo/redo and recent files other parts read
         self._connect()
         self.restore_settings()
 
@@ -196,12 +193,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.view3d_panel.save_state(s)
         s.sync()
 
-    # -- the review's lock and closing -------------------------------------------------
-    def release_store(self, store: ReviewStore) -> None:
-        """Give up a review this window no longer shows, once no job of ours may still write it
-        (a cancelled fill's worker writes its candidates into the store until it ends)."""
-        self.workers.when_idle(store, store.close)
-
+    # -- closing ---------------------------------------------------------------------
     def closeEvent(self, ev: QtGui.QCloseEvent) -> None:
         self.fills.cancel_all()
         self.workers.cancel_all()  # background reads, checks and builds too

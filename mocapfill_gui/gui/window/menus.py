@@ -1,43 +1,42 @@
-"""Menus, toolbar and keyboard shortcuts of the main window; ``Actions`` holds the ones other
-parts read or test (the checkable toggles, undo and redo, the recent files menu)."""
+"""Menus, toolbar and keyboard shortcuts of the main window; the actions other parts read come
+back as ``Actions``."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import partial
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.table import quality_light
-
-if TYPE_CHECKING:
-    from mocapfill_gui.gui.window.main_window import MainWindow
+from mocapfill_gui.gui.window.actions import Actions
+from mocapfill_gui.gui.window.exports import Exports
+from mocapfill_gui.gui.window.fill_flow import FillFlow
+from mocapfill_gui.gui.window.prior_choice import PriorChoice
+from mocapfill_gui.gui.window.review import Review
+from mocapfill_gui.gui.window.review_tools import ReviewTools
+from mocapfill_gui.gui.window.shell import Shell
+from mocapfill_gui.gui.window.take_files import TakeFiles
 
 SPEEDS = ["0.1x", "0.25x", "0.5x", "1x", "2x", "4x"]
 NEIGHBOUR_MODES = (("overlay", "&Overlaid"), ("side", "&Side by side"), ("off", "&Hidden"))
 
 
-@dataclass
-class Actions:
-    recent_menu: QtWidgets.QMenu
-    export: QtGui.QAction
-    export_trc: QtGui.QAction
-    export_csv: QtGui.QAction
-    undo: QtGui.QAction
-    redo: QtGui.QAction
-    play: QtGui.QAction
-    loop: QtGui.QAction
-    follow: QtGui.QAction
-    tests: QtGui.QAction
-    neighbours: dict[str, QtGui.QAction]
-    speed_box: QtWidgets.QComboBox
+class Parts(Protocol):
+    """The parts the menus call (the main window holds them)."""
+
+    files: TakeFiles
+    exports: Exports
+    priors: PriorChoice
+    review: Review
+    fill_flow: FillFlow
+    tools: ReviewTools
 
 
 def _action(
-    win: MainWindow,
+    win: Shell,
     menu: QtWidgets.QMenu | None,
     text: str,
     slot: Callable,
@@ -56,8 +55,8 @@ def _action(
     return a
 
 
-def build_menus(win: MainWindow) -> Actions:
-    files, exports, priors, review, fill = win.files, win.exports, win.priors, win.review, win.fill_flow
+def build_menus(win: Shell, parts: Parts) -> Actions:
+    files, exports, priors, review, fill = parts.files, parts.exports, parts.priors, parts.review, parts.fill_flow
     mb = win.menuBar()
     f = mb.addMenu("&File")
     _action(win, f, "&Open C3D…", files.open_take_dialog, QtGui.QKeySequence.StandardKey.Open)
@@ -94,7 +93,7 @@ def build_menus(win: MainWindow) -> Actions:
     _action(win, e, "Fill this gap only", fill.fill_one, "Shift+F")
     e.addSeparator()
     _action(win, e, "Fill all &pending", fill.fill_pending)
-    _action(win, e, "Switch to the other candidate (A/B)", win.tools.switch_candidate, "B")
+    _action(win, e, "Switch to the other candidate (A/B)", parts.tools.switch_candidate, "B")
     e.addSeparator()
     _action(win, e, "&Next gap", partial(review.step_gap, 1), "N")
     _action(win, e, "&Previous gap", partial(review.step_gap, -1), "P")
@@ -105,7 +104,7 @@ def build_menus(win: MainWindow) -> Actions:
     _action(win, v, "Step &forward", partial(win.playback.step, 1), "Right")
     loop = _action(win, v, "&Loop over selected gap", lambda on: review.set_loop(), "L", checkable=True)
     follow = _action(win, v, "F&ollow the actor", partial(_follow, win), checkable=True)
-    tests = _action(win, v, "Local &tests on the curves", win.tools.show_local_tests, "T", checkable=True)
+    tests = _action(win, v, "Local &tests on the curves", parts.tools.show_local_tests, "T", checkable=True)
     tests.setIconText("local tests")
     n = v.addMenu("&Neighbour poses")
     group = QtGui.QActionGroup(win)
@@ -133,28 +132,27 @@ def build_menus(win: MainWindow) -> Actions:
     _action(win, h, "Show the first-use &hint", lambda: win.hint.offer(win.settings, again=True))
     _action(win, h, "&About", lambda: dialogs.message(win, "info", "About mocapfill", _about()))
 
-    speed_box = _toolbar(win, (loop, follow, tests))
+    speed_box = _toolbar(win, review, (loop, follow, tests))
     return Actions(
         recent_menu, export, export_trc, export_csv, undo, redo, play, loop, follow, tests, neighbours, speed_box
     )
 
 
-def _neighbours(win: MainWindow, mode: str, on: bool) -> None:
+def _neighbours(win: Shell, mode: str, on: bool) -> None:
     if on:
         win.view3d_panel.set_mode(mode)
 
 
-def _follow(win: MainWindow, on: bool) -> None:
+def _follow(win: Shell, on: bool) -> None:
     win.view3d.follow = on
     win.view3d.redraw()
 
 
-def _toolbar(win: MainWindow, toggles: tuple[QtGui.QAction, ...]) -> QtWidgets.QComboBox:
+def _toolbar(win: Shell, review: Review, toggles: tuple[QtGui.QAction, ...]) -> QtWidgets.QComboBox:
     tb = QtWidgets.QToolBar("Playback", win)
     tb.setObjectName("toolbar_playback")
     win.addToolBar(QtCore.Qt.ToolBarArea.TopToolBarArea, tb)
     style, icons = win.style(), QtWidgets.QStyle.StandardPixmap
-    review = win.review
     for icon, tip, slot in (
         (icons.SP_MediaSkipBackward, "previous gap (P)", partial(review.step_gap, -1)),
         (icons.SP_MediaSeekBackward, "step back (Left)", partial(win.playback.step, -1)),

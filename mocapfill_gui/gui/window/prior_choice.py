@@ -19,6 +19,7 @@ from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui import settings as keys
 from mocapfill_gui.gui.window.part import Part
 from mocapfill_gui.gui.window.prior_memory import PriorMemory
+from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.gui.window.state import LabelMap
 from mocapfill_gui.gui.workers import BackgroundCall, CallSlot
 
@@ -31,7 +32,7 @@ def as_label_map(pairs: Iterable[Sequence[str]]) -> LabelMap:
 
 
 class PriorChoice(Part):
-    def __init__(self, win) -> None:
+    def __init__(self, win: Shell) -> None:
         super().__init__(win)
         self.check = CallSlot()  # reading the prior chosen last: a newer check supersedes it
         self.build = CallSlot()  # building a prior database
@@ -263,7 +264,7 @@ class PriorChoice(Part):
         self.check.start(call)
 
     def open_prior_dialog(self) -> None:
-        folder = self.win.files.start_folder(keys.PRIOR_FOLDER)
+        folder = self.start_folder(keys.PRIOR_FOLDER)
         choice = dialogs.choose(
             self.win,
             "Prior database",
@@ -285,7 +286,7 @@ class PriorChoice(Part):
             self.set_prior(paths)
 
     def build_prior_dialog(self) -> None:
-        folder = self.win.files.start_folder(keys.PRIOR_FOLDER)
+        folder = self.start_folder(keys.PRIOR_FOLDER)
         sources = dialogs.choose_open_files(self.win, "Takes for the new prior database", folder, C3D_FILTER)
         if not sources:
             return

@@ -12,6 +12,7 @@ from mocapfill_gui.engine import METHODS, FillError, donor_candidates, split_by_
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.undo import push
 from mocapfill_gui.gui.window.part import Part
+from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, Command, Decide, State, accept_better_than
 from mocapfill_gui.review.summary import accept_better_summary, split_by_estimate
 
@@ -19,6 +20,10 @@ LOOP_MARGIN_S = 0.5  # played before and after the gap when looping over it
 
 
 class Review(Part):
+    def __init__(self, win: Shell) -> None:
+        super().__init__(win)
+        self.selected: list[Callable[[], None]] = []  # called after a gap was selected (the review aids)
+
     # -- selection ---------------------------------------------------------------------
     def select_gap(self, gap: Gap | None, from_table: bool = False, whole_group: bool = True) -> None:
         """Review ``gap``; with ``whole_group`` the gaps that vanished with it are selected too
@@ -39,7 +44,8 @@ class Review(Part):
         win.curves.show_gap(gap)
         self.show_trace()
         self.rank_donors()
-        win.tools.for_selection()
+        for listener in self.selected:
+            listener()
         if win.menu_actions.loop.isChecked():
             self.set_loop()
         if not gap.start <= win.playback.frame < gap.stop:
@@ -119,7 +125,7 @@ class Review(Part):
     def push(self, make: Callable[[], Command]) -> bool:
         """Make a command and push it as one undoable step; False if refused or impossible."""
         session = self.state.session
-        if session is None or self.win.take_view.refuse_if_read_only():
+        if session is None or self.refuse_if_read_only():
             return False
         try:
             cmd = make()

@@ -15,7 +15,11 @@ from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine import METHODS
 from mocapfill_gui.gui.panels.fill_panel import WEIGHTS
+from mocapfill_gui.gui.window.layout import WindowLayout
 from mocapfill_gui.gui.window.part import Part
+from mocapfill_gui.gui.window.prior_choice import PriorChoice
+from mocapfill_gui.gui.window.review import Review
+from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import SwapCandidates
 
@@ -27,7 +31,12 @@ LOCAL_TESTS_TIP = (
 
 
 class ReviewTools(Part):
+    def __init__(self, win: Shell, layout: WindowLayout, review: Review, priors: PriorChoice) -> None:
+        super().__init__(win)
+        self.layout, self.review, self.priors = layout, review, priors
+
     def connect(self) -> None:
+        self.review.selected.append(self.for_selection)
         win = self.win
         win.view3d.marker_clicked.connect(self.marker_clicked)
         win.view3d_panel.trail.toggled.connect(lambda _on: self.update_trail())
@@ -46,7 +55,7 @@ class ReviewTools(Part):
         win.event_marks.set_events(events, take.n_frames, take.first_frame, take.rate)
         win.hint.offer(win.settings)
         self.update_candidate_box()
-        QtCore.QTimer.singleShot(0, win.window_layout.fit_all)
+        QtCore.QTimer.singleShot(0, self.layout.fit_all)
 
     def for_selection(self) -> None:
         self.update_trail()
@@ -93,11 +102,11 @@ class ReviewTools(Part):
         session, selected = self.state.session, self.state.selected
         if session is None or selected is None:
             return False
-        gaps = session.with_previous(self.win.review.target_gaps())
+        gaps = session.with_previous(self.review.target_gaps())
         if not gaps:
             self.say("no other candidate to switch to: refill the gap (F) and the current one is kept as B", 6000)
             return False
-        done = self.win.review.push(lambda: SwapCandidates(session, gaps))
+        done = self.review.push(lambda: SwapCandidates(session, gaps))
         c = session.entry(selected).candidate
         if done and c is not None:
             to_mm = self.state.fill_context().to_mm
@@ -136,7 +145,7 @@ class ReviewTools(Part):
             else:
                 if tuple(s.label_map) != tuple(st.prior.label_map):
                     st.prior.label_map = tuple(s.label_map)
-                self.win.priors.set_prior(list(s.prior) or None)
+                self.priors.set_prior(list(s.prior) or None)
         self.say(f"loaded {which}'s settings: {provenance.describe(c)}{note}", 8000)
         self.update_candidate_box()
         return True
@@ -181,7 +190,7 @@ class ReviewTools(Part):
         frame = self.win.playback.frame
         here = [g for g in session.gaps if g.marker == marker and g.start <= frame < g.stop]
         if here:
-            self.win.review.select_gap(here[0])
+            self.review.select_gap(here[0])
             return
         mine = [g for g in session.gaps if g.marker == marker]
         label = session.labels[marker]

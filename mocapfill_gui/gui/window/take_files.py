@@ -18,9 +18,10 @@ from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui import settings as keys
-from mocapfill_gui.gui.settings import Setting
 from mocapfill_gui.gui.window.part import Part
-from mocapfill_gui.gui.window.prior_choice import C3D_FILTER
+from mocapfill_gui.gui.window.prior_choice import C3D_FILTER, PriorChoice
+from mocapfill_gui.gui.window.shell import Shell
+from mocapfill_gui.gui.window.take_view import TakeView
 from mocapfill_gui.gui.workers import BackgroundCall, CallSlot
 from mocapfill_gui.review.session import ReviewSession
 from mocapfill_gui.review.store import ReviewStore
@@ -41,18 +42,10 @@ def _read_take(path: str | Path) -> Opened:
 
 
 class TakeFiles(Part):
-    def __init__(self, win) -> None:
+    def __init__(self, win: Shell, priors: PriorChoice, take_view: TakeView) -> None:
         super().__init__(win)
+        self.priors, self.take_view = priors, take_view
         self.take_read = CallSlot()  # the take being read in the pool: the one asked for last
-
-    def start_folder(self, setting: Setting[str]) -> str:
-        """Where a file dialog starts: the open take's folder, else where the last one of its
-        kind ended, else the home folder."""
-        take = self.state.take
-        if take is not None and not self.state.demo and take.path.parent.is_dir():
-            return str(take.path.parent)
-        folder = self.win.settings.get(setting)
-        return folder if folder and Path(folder).is_dir() else str(Path.home())
 
     def open_take_dialog(self) -> None:
         folder = self.start_folder(keys.OPEN_FOLDER)
@@ -108,10 +101,10 @@ class TakeFiles(Part):
         st.demo = demo
         if not demo and st.prior.paths is not None and st.prior.is_demo:
             # the demo's prior was for the demo
-            win.priors.set_prior(win.priors.remembered_prior(), check=False, remember=False)
-        win.take_view.set_take(take, session, store, restored)
+            self.priors.set_prior(self.priors.remembered_prior(), check=False, remember=False)
+        self.take_view.set_take(take, session, store, restored)
         if not demo:
-            win.priors.for_take(take)
+            self.priors.for_take(take)
         self.refresh_recent_menu(s.add_recent(str(take.path)) if not demo else None)
         warnings = list(getattr(take.layout, "warnings", []) or [])
         if warnings:  # e.g. a file cut short: the technician must know frames are missing
@@ -132,7 +125,7 @@ class TakeFiles(Part):
         if problem:
             rest = "Everything else was restored." if restored else "The review starts fresh."
             dialogs.message(win, "warning", "Autosave not fully restored", f"{problem}\n\n{rest}")
-        win.priors.check_for_take()
+        self.priors.check_for_take()
         return True
 
     def refresh_recent_menu(self, items: list[str] | None = None) -> None:
@@ -169,6 +162,6 @@ class TakeFiles(Part):
         return True
 
     def _demo_prior(self, files: DemoFiles) -> None:
-        self.win.priors.set_prior([str(p) for p in files.prior], check=False, remember=False)
+        self.priors.set_prior([str(p) for p in files.prior], check=False, remember=False)
         self.state.prior.is_demo = True
         self.win.fill_panel.method.setCurrentText("prior")

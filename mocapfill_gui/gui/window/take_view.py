@@ -14,7 +14,11 @@ from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.skeleton import sticks_by_subject
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.window.layout import WindowLayout
 from mocapfill_gui.gui.window.part import Part
+from mocapfill_gui.gui.window.review import Review
+from mocapfill_gui.gui.window.review_tools import ReviewTools
+from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED, ReviewSession
 from mocapfill_gui.review.store import ReviewStore
 
@@ -23,6 +27,10 @@ APP_NAME = "mocapfill"
 
 
 class TakeView(Part):
+    def __init__(self, win: Shell, layout: WindowLayout, review: Review, tools: ReviewTools) -> None:
+        super().__init__(win)
+        self.layout, self.review, self.tools = layout, review, tools
+
     def set_take(self, take: Take, session: ReviewSession, store: ReviewStore | None, restored: int = 0) -> None:
         """Show a loaded take and its (possibly restored) session."""
         win, st = self.win, self.state
@@ -61,15 +69,15 @@ class TakeView(Part):
             labels=labels,
         )
         win.table.set_session(session, to_mm)
-        win.window_layout.fit_table()
+        self.layout.fit_table()
         win.fill_panel.set_labels(labels)
         win.playback.reset(take.n_frames, take.rate)
         self.update_title()
         self.update_status()
         self.show_read_only()
-        win.tools.for_take(take)
+        self.tools.for_take(take)
         if session.gaps:  # start with the worst gap
-            win.review.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
+            self.review.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
         where = f"autosave in {store.folder}" if store is not None else "no autosave"
         if store is not None and st.read_only:
             where = f"read-only: {store.holder.describe()} writes the review in {store.folder}"
@@ -109,21 +117,6 @@ class TakeView(Part):
             badge.setToolTip(f"{store.holder.describe()} is reviewing this take in {store.folder}")
         badge.setVisible(self.state.read_only)
 
-    def refuse_if_read_only(self) -> bool:
-        """Decisions made here could not be saved: say so instead of making them."""
-        store, take = self.state.store, self.state.take
-        if store is None or take is None or not self.state.read_only:
-            return False
-        dialogs.message(
-            self.win,
-            "warning",
-            "Review is read-only",
-            f"{take.path}\n\nis being reviewed by {store.holder.describe()}.\n\n"
-            "This window shows the decisions saved there but cannot change them. "
-            "Open the take again once that review is closed.",
-        )
-        return True
-
     # -- the session changed -------------------------------------------------------------
     def gaps_changed(self, gaps: list[Gap]) -> None:
         win, st = self.win, self.state
@@ -135,8 +128,8 @@ class TakeView(Part):
         if win.curves.marker is not None and any(g.marker == win.curves.marker for g in gaps):
             win.curves.refresh()
         if st.selected in gaps:
-            win.review.show_trace()
-        win.tools.session_changed(gaps)
+            self.review.show_trace()
+        self.tools.session_changed(gaps)
         win.view3d.redraw()
         self.update_status()
 
