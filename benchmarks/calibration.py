@@ -36,6 +36,7 @@ from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill  # noqa: 
 from mocapfill_gui.engine.dispatch import fill_gaps  # noqa: E402
 from mocapfill_gui.engine.evaluation import labelled_only  # noqa: E402
 from mocapfill_gui.engine.registry import METHODS, method  # noqa: E402
+from mocapfill_gui.review.fill_record import params_record  # noqa: E402
 
 ROWS = ("one marker 1 s", "one marker 4 s", "left arm 2 s", "both arms 2 s", "left leg 2 s", "head 2 s", "scattered")
 QUICK_ROWS = ("one marker 1 s", "both arms 2 s", "left leg 2 s", "scattered")
@@ -56,7 +57,6 @@ DEFAULT = "defaults"  # the one setting of the methods k and the weights do not 
 PARAM_KEYS = (
     "quality_spread",
     "quality_holdout",
-    "quality_alongside",
     "holdout_frames",
     "chosen",
     "fit_scatter",
@@ -125,7 +125,8 @@ def main() -> int:
                             continue
                         d = o.values - cut.truth[o.gap.start : o.gap.stop, o.gap.marker]
                         true = float(np.sqrt((d**2).sum(axis=1).mean())) * to_mm
-                        extra = {k: _plain(o.params[k]) for k in PARAM_KEYS if k in o.params}
+                        flat = params_record(o)  # the fill's record as the autosave keeps it
+                        extra = {k: _plain(flat[k]) for k in PARAM_KEYS if k in flat}
                         extra.update({k: v * to_mm for k, v in extra.items() if k.startswith("quality_")})
                         extra.update(marker=o.gap.marker, start=o.gap.start, case=case, take=tname)
                         records.append(

@@ -56,7 +56,7 @@ def _filled(out) -> str:
     chosen: dict[str, int] = {}
     for o in out:
         if hasattr(o, "values"):
-            m = o.method.split(":", 1)[-1]
+            m = o.ref.chosen
             chosen[m] = chosen.get(m, 0) + 1
     return f"{n}/{len(out)} filled ({', '.join(f'{m} {k}' for m, k in sorted(chosen.items()))})"
 

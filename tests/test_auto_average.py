@@ -52,9 +52,9 @@ def test_auto_blends_prior_and_rigid_on_a_wrist_and_records_the_weights():
     (single,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=AutoTuning(average=False)))
     (mixed,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto"))
     assert isinstance(mixed, GapFill) and mixed.method == "auto:average"
-    weights = mixed.params["weights"]
+    weights = mixed.ref.weights()
     assert set(weights) == {"prior", "rigid"} and abs(sum(weights.values()) - 1) < 0.01
-    assert mixed.params["scores"]["average"] < min(mixed.params["scores"][m] for m in weights)
+    assert mixed.auto.of("average").score < min(mixed.auto.of(m).score for m in weights)
     err_single, err_mixed = score(cut, [single]).rmse, score(cut, [mixed]).rmse
     members = {m: score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method=m))).rmse for m in weights}
     print(f"LWRA 1 s: {single.method} {err_single:.1f} mm, blend {err_mixed:.1f} mm, members {members}")
@@ -78,8 +78,8 @@ def test_a_prior_that_cannot_win_alone_is_still_tested_and_joins_the_blend():
     (mixed,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", prior=prior))
     assert isinstance(alone, GapFill) and alone.method == "auto:rigid"
     assert isinstance(mixed, GapFill) and mixed.method == "auto:average"
-    assert all(e is not None for e in mixed.params["test_errors"]["prior"])  # tested
-    weights = mixed.params["weights"]
+    assert all(e is not None for e in mixed.auto.of("prior").tests)  # tested
+    weights = mixed.ref.weights()
     assert set(weights) == {"prior", "rigid"} and 0.1 < weights["prior"] < weights["rigid"]
     err_alone, err_mixed = score(cut, [alone]).rmse, score(cut, [mixed]).rmse
     print(f"C7 1 s on 85_12: rigid {err_alone:.1f} mm, blend {err_mixed:.1f} mm")

@@ -54,7 +54,7 @@ def test_auto_picks_rigid_for_a_head_marker_and_records_why(ctx85):
     cut = cut_at(ctx85, [head], 2000, 2240)
     (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC))
     assert isinstance(out, GapFill) and out.method == "auto:rigid"
-    assert out.params["chosen"] == "rigid" and set(out.params["scores"]) == set(CLASSIC.candidates)
+    assert out.ref.chosen == "rigid" and {s.method for s in out.auto.scores} == set(CLASSIC.candidates)
     assert "hidden nearby frames" in out.quality_basis
     err = score(cut, [out]).rmse
     print(f"auto on LFHD 2 s: {err:.1f} mm (estimate {out.quality:.1f})")
@@ -90,8 +90,8 @@ def test_auto_falls_back_when_methods_refuse(ctx85):
     wrist = ctx85.labels.index("LWRA")
     cut = cut_at(ctx85, [wrist], 0, 60)
     (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=CLASSIC))
-    assert isinstance(out, GapFill) and out.params["chosen"] in ("rigid", "pattern")
-    assert out.params["scores"]["linear"] is None and out.params["scores"]["spline"] is None
+    assert isinstance(out, GapFill) and out.ref.chosen in ("rigid", "pattern")
+    assert out.auto.of("linear").score is None and out.auto.of("spline").score is None
 
 
 def test_auto_hands_over_results_as_it_goes_and_reports_honest_progress(ctx85):
@@ -112,7 +112,7 @@ def test_auto_hands_over_results_as_it_goes_and_reports_honest_progress(ctx85):
     )
     assert handed and all(isinstance(o, GapFill) for o, _ in [(o, s) for outs, s in handed for o in outs])
     first = handed[0][0]
-    assert first and all(o.params["scores"].get("prior") is None for o in first)  # the classic choice came first
+    assert first and all(o.auto.of("prior").score is None for o in first)  # the classic choice came first
     settled = {g for _, s in handed for g in s}
     assert settled == set(gaps)
     last = {}
@@ -124,7 +124,7 @@ def test_auto_hands_over_results_as_it_goes_and_reports_honest_progress(ctx85):
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
     assert any(m.startswith("testing rigid") for _, m in progress) and any("prior" in m for _, m in progress)
     quality = {o.gap: o.quality for o in out}
-    group = out[0].params["group_quality"]
+    group = out[0].auto.group_quality
     assert group is not None and min(quality[g] for g in cut.gaps) <= group <= max(quality[g] for g in cut.gaps)
 
 

@@ -61,7 +61,12 @@ def _same(a, b):
     for x, y in zip(a, b):
         assert type(x) is type(y) and x.method == y.method
         if isinstance(x, GapFill):
-            assert np.array_equal(x.values, y.values) and x.quality == y.quality and x.params == y.params
+            assert (
+                np.array_equal(x.values, y.values)
+                and x.quality == y.quality
+                and x.params == y.params
+                and x.auto == y.auto
+            )
 
 
 @pytest.mark.parametrize("split", [False, True], ids=["whole-jobs", "split-jobs"])

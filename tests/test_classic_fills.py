@@ -19,6 +19,7 @@ from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import Cancelled, ClassicTuning, FillContext, FillError, FillOptions, GapFill, Unfillable
 from mocapfill_gui.engine.classic import fills as cf
 from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.fill_meta import DonorChoice
 from mocapfill_gui.engine.registry import Family, names
 from timings import record
 
@@ -179,9 +180,9 @@ def test_gap_touching_start_or_end_is_refused_by_interpolation(method):
 def test_donor_fills_handle_a_gap_at_the_take_start():
     ctx, gap, truth = cut(context(TAKES, "85_12.c3d"), "LFHD", 0, 120)
     rigid = cf.fill_rigid(ctx, gap)
-    assert rigid.params["sides"] == ["after"] and rmse(rigid.values, truth) < 15
+    assert rigid.params.sides == ("after",) and rmse(rigid.values, truth) < 15
     pattern = cf.fill_pattern(ctx, gap)
-    assert pattern.params["one_sided"] and np.linalg.norm(pattern.values[-1] - ctx.positions[120, gap.marker]) < 25
+    assert pattern.params.one_sided and np.linalg.norm(pattern.values[-1] - ctx.positions[120, gap.marker]) < 25
 
 
 def test_no_donor_visible_is_refused():
@@ -237,7 +238,7 @@ def test_too_little_spline_support_is_refused():
     assert "only 1 visible frame(s) of LWRA just before the gap" in out.reason
     ctx.positions[285, gap.marker] = full.positions[285, gap.marker]  # a second sample, 15 frames away
     ok = cf.fill_spline(ctx, gap)
-    assert (ok.params["support_before"], ok.params["support_after"]) == (2, 8)
+    assert (ok.params.support_before, ok.params.support_after) == (2, 8)
     narrow = fill_gaps(ctx, [gap], FillOptions(method="spline", classic=ClassicTuning(spline_support=4)))[0]
     assert isinstance(narrow, Unfillable)  # 4 wanted: frame 285 is beyond a reach of 12
 
@@ -245,7 +246,7 @@ def test_too_little_spline_support_is_refused():
 def test_pattern_with_user_donor_follows_that_donor():
     ctx, gap, truth = cut(context(TAKES, "85_12.c3d"), "LFHD", 1500, 1620)
     out = cf.fill_pattern(ctx, gap, FillOptions(donors=("RBHD",)))
-    assert out.donors == ("RBHD",) and out.params["donor_chosen_by"] == "user"
+    assert out.donors == ("RBHD",) and out.params.donor_chosen_by is DonorChoice.USER
     assert rmse(out.values, truth) < 150
     assert cf.choose_pattern_donor(ctx, gap) == cf.donor_candidates(ctx, gap, "pattern")[0][0]
     scores = [s for _, s in cf.donor_candidates(ctx, gap, "rigid")]
@@ -326,14 +327,14 @@ def test_rigid_averages_its_best_donor_sets_by_how_little_the_target_scatters_in
     full = context(TAKES, "85_12.c3d")
     ctx, gap, truth = cut(full, "LWRA", 2000, 2480)  # 4 s of a wrist: the hand's and forearm's markers
     avg = cf.fill_rigid(ctx, gap)
-    sets, w = avg.params["donor_sets"], np.asarray(avg.params["set_weights"])
+    sets, w = avg.params.donor_sets, np.asarray(avg.params.set_weights)
     assert 2 <= len(sets) <= 3 and w.sum() == pytest.approx(1.0, abs=1e-3) and np.all(np.diff(w) <= 1e-4)
     assert avg.donors[:3] == tuple(sets[0]) and "averaged over" in avg.quality_basis
     # the average is exactly the weighted mean of the sets' own fills (each as chosen donors)
     each = [cf.fill_rigid(ctx, gap, FillOptions(method="rigid", donors=tuple(s))).values for s in sets]
     np.testing.assert_allclose(avg.values, np.tensordot(w, np.array(each), axes=1), atol=1e-3 * w.size)
     one = cf.fill_rigid(ctx, gap, FillOptions(method="rigid", classic=ClassicTuning(rigid_sets=1)))
-    assert "donor_sets" not in one.params and one.donors == tuple(sets[0])
+    assert not one.params.donor_sets and one.donors == tuple(sets[0])
     np.testing.assert_array_equal(one.values, each[0])  # one set: the best set's fill, as before
     print(f"\nLWRA 4 s: best set {rmse(one.values, truth):.1f} mm, average {rmse(avg.values, truth):.1f} mm")
 
@@ -343,4 +344,4 @@ def test_auto_tries_the_best_donor_set_alone():
     ctx, gap, _ = cut(full, "RKNE", 2000, 2480)
     opts = FillOptions(method="auto", prior=None, auto=replace(FillOptions().auto, candidates=("rigid", "linear")))
     (o,) = fill_gaps(ctx, [gap], opts)
-    assert isinstance(o, GapFill) and o.method == "auto:rigid" and "donor_sets" not in o.params
+    assert isinstance(o, GapFill) and o.method == "auto:rigid" and not o.params.donor_sets

@@ -221,7 +221,7 @@ def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(take_path, monke
         if isinstance(a, GapFill):
             err = np.abs(a.values - b.values).max()
             assert err <= (1e-9 * np.abs(b.values).max() if w_skeleton == 0 else 1e-3)
-            assert a.quality == b.quality and a.params == b.params
+            assert a.quality == b.quality and a.params == b.params and a.auto == b.auto
 
 
 @pytest.mark.slow

@@ -66,7 +66,7 @@ def _same(a, b):
     assert type(a) is type(b)
     if isinstance(a, GapFill):
         assert np.array_equal(a.values, b.values) and a.quality == b.quality and a.donors == b.donors
-        assert a.params == b.params and a.quality_basis == b.quality_basis
+        assert a.params == b.params and a.auto == b.auto and a.quality_basis == b.quality_basis
     else:
         assert a.reason == b.reason
 

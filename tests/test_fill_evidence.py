@@ -17,6 +17,7 @@ from mocapfill_gui.engine.api import AutoTuning, ClassicTuning, Evidence, FillCo
 from mocapfill_gui.engine.classic.quality import HOLDOUT_SCALE
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import cut_markers, labelled_only
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.review.session import History, ReviewSession, SetCandidates
 from mocapfill_gui.review.store import ReviewStore
 
@@ -54,10 +55,10 @@ def test_auto_keeps_the_chosen_methods_test_fills_and_their_errors_make_its_scor
     options = FillOptions(method="auto", auto=AutoTuning(candidates=CLASSIC, average=False))
     (fill,) = fill_gaps(wrist.ctx, wrist.gaps, options)
     assert isinstance(fill, GapFill) and fill.method.startswith("auto:")
-    chosen = fill.params["chosen"]
+    chosen = fill.ref.chosen
     ev = fill.evidence
     assert ev is not None and ev.method == chosen and ev.note == ""
-    rounds = [e for e in fill.params["test_errors"][chosen] if e is not None]
+    rounds = [e for e in fill.auto.of(chosen).tests if e is not None]
     assert 2 <= len(ev.tests) == len(rounds) <= 4
     for t in ev.tests:
         gap = Gap(fill.gap.marker, t.start, t.stop)
@@ -70,7 +71,7 @@ def test_auto_keeps_the_chosen_methods_test_fills_and_their_errors_make_its_scor
         truth = wrist.ctx.positions[t.start : t.stop, gap.marker]
         assert np.isfinite(truth).all()  # visible data: the real trajectory is there to compare with
         assert t.error == pytest.approx(float(np.sqrt(((again.values - truth) ** 2).sum() / gap.frames)), rel=1e-12)
-        assert round(t.error, 2) == fill.params["test_errors"][chosen][_round(t)]
+        assert round(t.error, 2) == fill.auto.of(chosen).tests[_round(t)]
     # auto's score for this gap: the mean of these test errors and the method's own estimate
     (own,) = fill_gaps(wrist.ctx, wrist.gaps, FillOptions(method=chosen, classic=AUTO_CLASSIC))
     assert fill.quality == pytest.approx(np.mean([t.error for t in ev.tests] + [own.quality]), rel=1e-9)
@@ -99,7 +100,8 @@ def _with_evidence(g: Gap) -> GapFill:
         LocalTest(90, 120, np.full((30, 3), 1.5, np.float32), 2.25, "round 2: after the gap"),
         LocalTest(5, 25, np.arange(60, dtype=np.float32).reshape(20, 3), 0.5, "round 1: before the gap"),
     )
-    return GapFill(g, np.zeros((g.frames, 3)), "auto:pattern", quality=1.0, evidence=Evidence("pattern", tests))
+    made = MethodRef.of("pattern", Family.CLASSIC).chosen_by("auto")
+    return GapFill(g, np.zeros((g.frames, 3)), made, quality=1.0, evidence=Evidence("pattern", tests))
 
 
 @pytest.mark.usefixtures("isolated_data")
@@ -107,7 +109,7 @@ def test_evidence_survives_autosave_and_reopen_and_old_autosaves_open_without_it
     s = _session()
     s.autosave = ReviewStore(tmp_path, s.sha256).save
     why = Evidence("prior", (), "prior was not tested")
-    untested = GapFill(s.gaps[1], np.ones((10, 3)), "auto:prior", evidence=why)
+    untested = GapFill(s.gaps[1], np.ones((10, 3)), MethodRef.of("prior", Family.PRIOR).chosen_by("auto"), evidence=why)
     History(s).push(SetCandidates(s, [_with_evidence(s.gaps[0]), untested]))
     back = _session()
     assert ReviewStore(tmp_path, s.sha256).load_into(back) == 2
@@ -168,7 +170,7 @@ def test_an_averaged_fill_shows_the_blend_of_its_members_test_fills(wrist):
     ev = fill.evidence
     assert ev is not None and ev.method.startswith("average of ") and ev.tests
     for t in ev.tests:
-        assert round(t.error, 2) == fill.params["test_errors"]["average"][_round(t)]
+        assert round(t.error, 2) == fill.auto.of("average").tests[_round(t)]
         truth = wrist.ctx.positions[t.start : t.stop, fill.gap.marker]
         assert t.error == pytest.approx(float(np.sqrt(((t.values - truth) ** 2).sum() / len(truth))), rel=1e-5)
 
@@ -178,7 +180,7 @@ def test_in_a_body_part_each_gap_shows_its_own_markers_tests_and_they_make_its_f
     options = FillOptions(method="auto", auto=AutoTuning(candidates=CLASSIC))
     fills = fill_gaps(cut.ctx, cut.gaps, options)
     assert len(fills) == 3 and all(isinstance(f, GapFill) for f in fills)
-    chosen = fills[0].params["chosen"]
+    chosen = fills[0].ref.chosen
     own = {o.gap: o for o in fill_gaps(cut.ctx, cut.gaps, FillOptions(method=chosen, classic=AUTO_CLASSIC))}
     for f in fills:
         ev = f.evidence

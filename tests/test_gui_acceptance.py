@@ -369,6 +369,7 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     from test_gui_timeline import F, M, synthetic_gaps
 
     from mocapfill_gui.engine.api import GapFill
+    from mocapfill_gui.engine.fill_meta import Family, MethodRef
     from mocapfill_gui.gui.undo import push
     from mocapfill_gui.review.session import ReviewSession, SetCandidates
 
@@ -406,7 +407,13 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     push(
         w.undo_stack,
         session,
-        SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), "linear", quality=1.0) for g in gaps[::3]]),
+        SetCandidates(
+            session,
+            [
+                GapFill(g, np.zeros((g.frames, 3)), MethodRef.of("linear", Family.CLASSIC), quality=1.0)
+                for g in gaps[::3]
+            ],
+        ),
     )
     times["fill_6667_s"] = time.perf_counter() - t0
     for name, key in (("next_s", QtCore.Qt.Key_N), ("accept_s", QtCore.Qt.Key_A)):

@@ -189,7 +189,7 @@ def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, 
     assert g.marker in w.view3d.others  # and as a trail in 3-D
 
     w.undo_action.trigger()  # Ctrl+Z restores the k = 8 candidate: the box says so, not the panel
-    assert w.session.entry(g).candidate.params["request"]["k"] == 8
+    assert w.session.entry(g).request.k == 8
     assert "k 8" in box.a.text() and w.fill_panel.k.value() == 32
     assert box.diff.isVisible() and "k 32 (candidate: 8)" in box.diff.text()
     assert "skeleton 10 (candidate: 3)" in box.diff.text()
@@ -199,25 +199,25 @@ def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, 
     assert not box.diff.isVisible()
 
     w.redo_action.trigger()
-    assert w.session.entry(g).candidate.params["request"]["k"] == 32
+    assert w.session.entry(g).request.k == 32
     accept_b = next(a for a in w.actions() if a.shortcut().toString() == "B")
     accept_b.trigger()  # B: the other candidate is the one under review
     e = w.session.entry(g)
-    assert e.candidate.params["request"]["k"] == 8 and e.previous.params["request"]["k"] == 32
+    assert e.request.k == 8 and e.previous_request.k == 32
     assert "Switch" in w.undo_stack.undoText()
     w.accept_one()  # one of the two is accepted: the one under review
-    assert w.session.state(g) == ACCEPTED and w.session.entry(g).candidate.params["request"]["k"] == 8
+    assert w.session.state(g) == ACCEPTED and w.session.entry(g).request.k == 8
     assert np.array_equal(w.session.accepted_fills()[g], w.session.entry(g).candidate.values)  # what export writes
     w.undo_action.trigger()
     w.undo_action.trigger()  # the switch undone as well
-    assert w.session.entry(g).candidate.params["request"]["k"] == 32
+    assert w.session.entry(g).request.k == 32
 
     # both candidates and what made them come back with the take
     w.close()
     w2 = make_window()
     assert w2.open_take(cut_take), gui_env.messages
     e2 = w2.session.entry(g)
-    assert e2.candidate.params["request"]["k"] == 32 and e2.previous.params["request"]["k"] == 8
+    assert e2.request.k == 32 and e2.previous_request.k == 8
     assert _settings_cell(w2, g).startswith("⇄ k 32")
     w2.select_gap(g, whole_group=False)
     assert "k 32" in w2.candidate_box.a.text() and "k 8" in w2.candidate_box.b.text()

@@ -10,12 +10,15 @@ from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.gui.timeline.gap_timeline import GapTimeline
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, UNFILLED, Decide, History, ReviewSession, SetCandidates
 from timings import record
 
 pytestmark = pytest.mark.gui
 M, F = 100, 100_000
+
+LINEAR = MethodRef.of("linear", Family.CLASSIC)
 
 
 def synthetic_gaps(per_marker: int = 200, seed: int = 0) -> list[Gap]:
@@ -53,7 +56,7 @@ def test_timeline_with_100_markers_and_100k_frames(big, artifacts):
 
     h = History(session)
     some = session.gaps[::7]
-    h.push(SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), "linear") for g in some]))
+    h.push(SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), LINEAR) for g in some]))
     h.push(Decide(session, some[::2], ACCEPTED))
     t0 = time.perf_counter()
     tl.update_gaps(some)

@@ -24,7 +24,7 @@ def test_auto_fills_the_takes_start_only_with_a_method_that_extrapolates(ctx85):
     cut = cut_at(ctx85, [wrist], 0, 120)
     (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto", auto=AutoTuning(candidates=("rigid", "pattern"))))
     assert isinstance(out, GapFill) and out.method == "auto:rigid"
-    assert out.params["scores"]["pattern"] is None  # out of the running, though its tests were fine
+    assert out.auto.of("pattern").score is None  # out of the running, though its tests were fine
     print(f"auto at the take's start: {score(cut, [out]).rmse:.1f} mm")
 
 
@@ -41,4 +41,4 @@ def test_an_explicit_pattern_fill_still_extrapolates_when_asked(ctx85):
     head = ctx85.labels.index("LFHD")
     cut = cut_at(ctx85, [head], 0, 100)
     (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="pattern"))
-    assert isinstance(out, GapFill) and out.method == "pattern" and out.params["one_sided"]
+    assert isinstance(out, GapFill) and out.method == "pattern" and out.params.one_sided

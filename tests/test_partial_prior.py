@@ -41,7 +41,7 @@ def test_bts_with_no_complete_frame_is_filled_from_its_own_partial_frames(vendor
     out = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior"))
     filled = [o for o in out if isinstance(o, GapFill)]
     assert len(filled) >= 0.8 * len(cut.gaps), [o.reason for o in out if isinstance(o, Unfillable)][:3]
-    assert OWN in {o.params["search"] for o in filled}
+    assert OWN in {o.params.search for o in filled}
     # what is left is a marker seen too rarely to be a prior column, and it says so
     assert all("not in the prior database" in o.reason for o in out if isinstance(o, Unfillable))
     assert score(cut, out).rmse < 100.0  # mm
@@ -56,7 +56,7 @@ def test_vicon_with_a_fifth_of_its_samples_hidden_is_filled_better_than_the_clas
     out = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior"))
     filled = [o for o in out if isinstance(o, GapFill)]
     assert len(filled) >= 0.9 * len(cut.gaps)
-    assert sum(o.params["search"] == OWN for o in filled) >= 0.8 * len(filled)
+    assert sum(o.params.search == OWN for o in filled) >= 0.8 * len(filled)
     prior = score(cut, out)
     spline = score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method="spline")))
     rigid = score(cut, fill_gaps(cut.ctx, cut.gaps, FillOptions(method="rigid")))

@@ -96,7 +96,7 @@ def test_trace_shapes_weights_and_groups(hdm):
         assert tr.poses.shape == (n, 8, hdm.n_markers, 3) and tr.poses.dtype == np.float32
         assert np.allclose(tr.weight.sum(axis=1), 1.0, atol=1e-5)
         assert r.frame_cost.shape == (n,) and r.quality > 0 and r.quality_basis
-        assert r.method == "prior" and r.params["k"] == 8 and r.params["database_frames"] > 0
+        assert r.method == "prior" and r.params.k == 8 and r.params.database_frames > 0
         assert all(0 <= i < len(tr.sources) for i in np.unique(tr.take_index))
     # neighbour poses sit where the body is: the filled marker near its stick figures
     r0 = res[0]
@@ -153,7 +153,7 @@ def test_scattered_short_gaps_share_one_search(hdm):
     ctx = FillContext(pos, hdm.labels, hdm.rate, "scattered")
     res = fill_gaps(ctx, gaps, FillOptions(method="prior", prior=None, prior_tuning=PriorTuning(index_budget_rows=0)))
     assert all(isinstance(r, GapFill) for r in res)
-    kinds = {r.params["search"] for r in res}
+    kinds = {r.params.search for r in res}
     assert kinds == {"unit index", "shared all-marker index"} or kinds == {"shared all-marker index"}
     err = np.concatenate([np.linalg.norm(r.values - t, axis=1) for r, t in zip(res, truth)])
     assert np.sqrt((err**2).mean()) < 40.0

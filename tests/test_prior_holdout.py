@@ -14,6 +14,7 @@ from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill, PriorTuning
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
+from mocapfill_gui.engine.fill_meta import Family, MethodRef, PriorParams, Search
 from mocapfill_gui.engine.prior import holdout, quality
 from mocapfill_gui.engine.prior.fill import run_prior
 
@@ -48,13 +49,14 @@ def test_estimate_is_monotone_in_the_holdout_error():
 
 def test_a_lone_gap_follows_its_test_and_a_one_sided_gap_keeps_the_spread():
     g = Gap(0, 100, 340)
-    fill = GapFill(g, np.zeros((240, 3)), "prior", {"quality_spread": 40.0, "two_borders": True}, quality=40.0)
+    params = PriorParams(32, 1.0, 30.0, 1000.0, 10.0, True, "db", 1000, Search.UNIT, 40.0, True)
+    fill = GapFill(g, np.zeros((240, 3)), MethodRef.of("prior", Family.PRIOR), params, quality=40.0)
     lone = quality.with_holdout(fill, holdout.Holdout(10.0, 480, 2))
-    assert lone.quality == pytest.approx(quality.LONE_SCALE * 10.0) and lone.params["quality_holdout"] == 10.0
+    assert lone.quality == pytest.approx(quality.LONE_SCALE * 10.0) and lone.params.holdout.error == 10.0
     short = quality.with_holdout(fill, holdout.Holdout(10.0, 120, 2))  # tests of 60 frames for a 240-frame gap
     assert short.quality == pytest.approx(quality.LONE_SCALE * 10.0 * 4.0)
     assert quality.with_holdout(fill, None) is fill
-    one_sided = replace(fill, params={"quality_spread": 40.0, "two_borders": False})
+    one_sided = replace(fill, params=replace(params, two_borders=False))
     assert quality.with_holdout(one_sided, holdout.Holdout(10.0, 480, 2)).quality == 40.0
 
 
@@ -62,9 +64,9 @@ def test_a_lone_gap_follows_its_test_and_a_one_sided_gap_keeps_the_spread():
 def test_a_setting_that_makes_the_local_tests_worse_never_lowers_the_estimate(scattered):
     # low smoothness and k = 4 make the prior's fills (and so its hidden-nearby tests) rougher
     good, bad = _fills(scattered), _fills(scattered, k=4, w_smooth=10.0)
-    both = [g for g in good if g in bad and "quality_holdout" in good[g].params and "quality_holdout" in bad[g].params]
+    both = [g for g in good if g in bad and good[g].params.holdout and bad[g].params.holdout]
     assert len(both) > 20
-    worse = [g for g in both if bad[g].params["quality_holdout"] > good[g].params["quality_holdout"]]
+    worse = [g for g in both if bad[g].params.holdout.error > good[g].params.holdout.error]
     assert len(worse) > 5  # the setting did make some tests worse
     for g in worse:
         assert bad[g].quality >= good[g].quality, g
@@ -99,8 +101,8 @@ def test_values_only_runs_skip_the_holdout(take):
     (off,) = fill_gaps(part, [gap], replace(opts, prior_tuning=PriorTuning(holdout=False)))
     (full,) = fill_gaps(part, [gap], opts)
     assert isinstance(quick, GapFill) and isinstance(off, GapFill) and isinstance(full, GapFill)
-    assert "quality_holdout" not in quick.params and "quality_holdout" not in off.params
-    assert "quality_holdout" in full.params and "hidden nearby" in full.quality_basis
+    assert quick.params.holdout is None and off.params.holdout is None
+    assert full.params.holdout is not None and "hidden nearby" in full.quality_basis
     # the tests behind the estimate go with the fill, for the review's overlay of local tests
     assert full.evidence is not None and len(full.evidence.tests) == 2 and quick.evidence is None
     for t in full.evidence.tests:
@@ -108,7 +110,7 @@ def test_values_only_runs_skip_the_holdout(take):
         assert t.values.shape == (t.stop - t.start, 3) and np.isfinite(truth).all()
         assert t.error == pytest.approx(np.sqrt(((t.values - truth) ** 2).sum(axis=1).mean()), rel=1e-3)
     rms = np.sqrt(np.mean([t.error**2 for t in full.evidence.tests]))
-    assert full.params["quality_holdout"] == pytest.approx(rms, rel=1e-6)
+    assert full.params.holdout.error == pytest.approx(rms, rel=1e-6)
     np.testing.assert_array_equal(full.values, off.values)  # the test changes the estimate, never the fill
 
 
@@ -126,7 +128,7 @@ def test_partial_results_come_once_with_their_final_estimate(take):
     assert len(calls) == 1 and sorted(calls[0][1]) == sorted(gaps)
     handed = {o.gap: o for o in calls[0][0]}
     for o in out:
-        assert isinstance(o, GapFill) and handed[o.gap] is o and "quality_holdout" in o.params
+        assert isinstance(o, GapFill) and handed[o.gap] is o and o.params.holdout is not None
 
 
 def test_one_gap_of_a_hidden_body_part_asked_alone_is_still_a_body_part(take):

@@ -13,6 +13,7 @@ from mocapfill_gui.core.gaps import Gap, find_gaps
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill, NeighbourTrace
 from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.fill_meta import Family, LinearParams, MethodRef, PriorParams, Search
 from mocapfill_gui.review.session import (
     ACCEPTED,
     CANDIDATE,
@@ -30,6 +31,7 @@ from mocapfill_gui.review.store import ReviewStore, atomic_write, open_session, 
 from timings import record
 
 pytestmark = pytest.mark.usefixtures("isolated_data")
+LINEAR, PRIOR = MethodRef.of("linear", Family.CLASSIC), MethodRef.of("prior", Family.PRIOR)
 
 
 def make_session(n_gaps=4) -> ReviewSession:
@@ -38,7 +40,8 @@ def make_session(n_gaps=4) -> ReviewSession:
 
 
 def fill(gap: Gap, value: float, quality=None, neighbours=None) -> GapFill:
-    return GapFill(gap, np.full((gap.frames, 3), value), "linear", {"k": 3}, quality=quality, neighbours=neighbours)
+    params = LinearParams(gap.start - 1, gap.stop)
+    return GapFill(gap, np.full((gap.frames, 3), value), LINEAR, params, quality=quality, neighbours=neighbours)
 
 
 def test_commands_do_and_undo_restore_every_field():
@@ -110,9 +113,8 @@ def test_autosave_round_trip_restores_values_states_and_neighbours(tmp_path):
         poses,
     )
     vals = np.random.default_rng(2).normal(size=(5, 3))
-    f0 = GapFill(
-        s.gaps[0], vals, "prior", {"k": np.int64(2), "w": 0.5}, ("LELB",), 1.25, "held-out", np.ones(5), trace, "grp1"
-    )
+    params = PriorParams(np.int64(2), 0.5, 30.0, 1000.0, 10.0, True, "db", np.int64(900), Search.UNIT, 1.5, True)
+    f0 = GapFill(s.gaps[0], vals, PRIOR, params, ("LELB",), 1.25, "held-out", np.ones(5), trace, "grp1")
     h.push(SetCandidates(s, [f0, fill(s.gaps[1], 3.0, 2.0)]))
     h.push(Decide(s, [s.gaps[0]], ACCEPTED))
     h.push(Decide(s, [s.gaps[2]], REJECTED))
@@ -121,7 +123,8 @@ def test_autosave_round_trip_restores_values_states_and_neighbours(tmp_path):
     assert ReviewStore(tmp_path / "side", s.sha256).load_into(back) == 3
     e = back.entry(back.gaps[0])
     assert e.state == ACCEPTED and np.array_equal(e.candidate.values, vals)
-    assert e.candidate.params == {"k": 2, "w": 0.5} and e.candidate.donors == ("LELB",) and e.candidate.group == "grp1"
+    assert e.candidate.params == PriorParams(2, 0.5, 30.0, 1000.0, 10.0, True, "db", 900, Search.UNIT, 1.5, True)
+    assert e.candidate.ref == PRIOR and e.candidate.donors == ("LELB",) and e.candidate.group == "grp1"
     assert e.candidate.quality == 1.25 and e.candidate.quality_basis == "held-out"
     assert np.array_equal(e.candidate.neighbours.poses, poses) and e.candidate.neighbours.sources == ["a.c3d", "b.c3d"]
     assert back.state(back.gaps[1]) == CANDIDATE and back.state(back.gaps[2]) == REJECTED
@@ -255,7 +258,7 @@ def test_leftovers_of_a_killed_run_are_swept_once_and_decisions_on_many_gaps_sav
     np.savez(orphan, values=np.zeros((1, 3)))
     s.autosave = store.save
     h = History(s)
-    h.push(SetCandidates(s, [GapFill(g, np.zeros((g.frames, 3)), "linear", quality=1.0) for g in gaps]))
+    h.push(SetCandidates(s, [GapFill(g, np.zeros((g.frames, 3)), LINEAR, quality=1.0) for g in gaps]))
     assert not orphan.exists() and len(list(tmp_path.glob("cand-*.npz"))) == len(gaps)
     t0 = time.perf_counter()
     h.push(Decide(s, gaps[:1], ACCEPTED))

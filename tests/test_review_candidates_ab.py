@@ -9,6 +9,7 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.fill_meta import Family, MethodRef, PriorParams, Search
 from mocapfill_gui.review.session import (
     ACCEPTED,
     CANDIDATE,
@@ -21,6 +22,11 @@ from mocapfill_gui.review.session import (
 from mocapfill_gui.review.store import ReviewStore
 
 pytestmark = pytest.mark.usefixtures("isolated_data")
+LINEAR, PRIOR = MethodRef.of("linear", Family.CLASSIC), MethodRef.of("prior", Family.PRIOR)
+
+
+def prior_params(k: int) -> PriorParams:
+    return PriorParams(k, 1.0, 30.0, 1000.0, 10.0, True, "db", 500, Search.UNIT, 1.0, True)
 
 
 def make_session() -> ReviewSession:
@@ -44,7 +50,7 @@ def solved_together(s: ReviewSession, value: float = 1.0, k: int = 4) -> list[Ga
     out = []
     for g in s.gaps[:3]:
         tr = unit.rows(g.start - 18, g.stop - 18)
-        out.append(GapFill(g, np.full((g.frames, 3), value), "prior", {"k": k}, quality=value, neighbours=tr))
+        out.append(GapFill(g, np.full((g.frames, 3), value), PRIOR, prior_params(k), quality=value, neighbours=tr))
     return out
 
 
@@ -121,8 +127,8 @@ def test_refill_keeps_the_previous_candidate_and_switching_is_undoable(tmp_path)
     s.autosave = store.save
     h = History(s)
     g = s.gaps[3]
-    a = GapFill(g, np.full((g.frames, 3), 1.0), "linear", {}, quality=3.0)
-    b = GapFill(g, np.full((g.frames, 3), 2.0), "prior", {"k": 8}, quality=2.0)
+    a = GapFill(g, np.full((g.frames, 3), 1.0), LINEAR, quality=3.0)
+    b = GapFill(g, np.full((g.frames, 3), 2.0), PRIOR, prior_params(8), quality=2.0)
     h.push(SetCandidates(s, [a]))
     assert s.entry(g).previous is None
     with pytest.raises(ValueError, match="no second candidate"):
@@ -138,7 +144,7 @@ def test_refill_keeps_the_previous_candidate_and_switching_is_undoable(tmp_path)
     back = make_session()
     ReviewStore(tmp_path, s.sha256).load_into(back)
     e = back.entry(g)
-    assert e.candidate.method == "linear" and e.previous.method == "prior" and e.previous.params == {"k": 8}
+    assert e.candidate.method == "linear" and e.previous.method == "prior" and e.previous.params == prior_params(8)
     assert e.previous_id == s.entry(g).previous_id
     h.undo()
     assert s.entry(g).candidate is b and s.state(g) == ACCEPTED
@@ -152,7 +158,8 @@ def test_a_fill_replacing_its_own_result_keeps_the_candidate_from_before_it():
     h = History(s)
     g = s.gaps[3]
     old, quick, better = (
-        GapFill(g, np.full((g.frames, 3), v), m) for v, m in ((1.0, "linear"), (2, "rigid"), (3, "prior"))
+        GapFill(g, np.full((g.frames, 3), v), MethodRef.of(m, f))
+        for v, m, f in ((1.0, "linear", Family.CLASSIC), (2, "rigid", Family.CLASSIC), (3, "prior", Family.PRIOR))
     )
     h.push(SetCandidates(s, [old]))
     h.push(SetCandidates(s, [quick]))

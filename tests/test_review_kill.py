@@ -19,6 +19,7 @@ import numpy as np
 
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import GapFill
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.review.session import ACCEPTED, REJECTED, Decide, History, ReviewSession, SetCandidates
 from mocapfill_gui.review.store import open_session
 
@@ -34,6 +35,8 @@ CHILD = textwrap.dedent("""
         print("done", i, flush=True)
 """)
 
+LINEAR = MethodRef.of("linear", Family.CLASSIC)
+
 
 def step(session: ReviewSession, i: int, history: History | None = None) -> None:
     """Step i of the stream: every 5th step refills a gap (new values), the others decide."""
@@ -42,7 +45,7 @@ def step(session: ReviewSession, i: int, history: History | None = None) -> None
     g = gaps[i % len(gaps)]
     if i < len(gaps) or i % 5 == 0:
         poses = np.full((g.frames, 3), float(i))
-        h.push(SetCandidates(session, [GapFill(g, poses, "linear", {"step": i}, quality=float(i))]))
+        h.push(SetCandidates(session, [GapFill(g, poses, LINEAR, quality=float(i))]))
     else:
         e = session.entry(g)
         want = REJECTED if e.decision == ACCEPTED else ACCEPTED

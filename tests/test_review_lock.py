@@ -18,6 +18,7 @@ import pytest
 
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import GapFill
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.review.lock import LOCK_NAME
 from mocapfill_gui.review.session import ACCEPTED, Decide, History, SetCandidates
 from mocapfill_gui.review.store import ReviewLocked, ReviewStore, open_session
@@ -29,14 +30,16 @@ HOLDER = textwrap.dedent("""
     from mocapfill_gui.core.files import create_temp
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine.api import GapFill
+    from mocapfill_gui.engine.fill_meta import Family, MethodRef
     from mocapfill_gui.review.session import ACCEPTED, Decide, History, SetCandidates
     from mocapfill_gui.review.store import open_session
 
+    LINEAR = MethodRef.of("linear", Family.CLASSIC)
     take = load_take(sys.argv[1])
     session, store, _, _ = open_session(take)
     h = History(session)
     for i, g in enumerate(session.gaps[:3]):
-        h.push(SetCandidates(session, [GapFill(g, np.full((g.frames, 3), 10.0 + i), "linear", {})]))
+        h.push(SetCandidates(session, [GapFill(g, np.full((g.frames, 3), 10.0 + i), LINEAR)]))
     h.push(Decide(session, [session.gaps[0]], ACCEPTED))
     fd, tmp = create_temp(store._cand_path("0123456789abcdef"), suffix=".npz")  # a write under way
     print("ready", store.folder, tmp, flush=True)
@@ -45,6 +48,8 @@ HOLDER = textwrap.dedent("""
     print("closed", flush=True)
     sys.stdin.readline()
 """)
+
+LINEAR = MethodRef.of("linear", Family.CLASSIC)
 
 
 @pytest.fixture
@@ -84,7 +89,7 @@ def test_second_instance_is_read_only_says_who_and_touches_nothing(take_copy):
         with pytest.raises(ReviewLocked, match="read-only"):
             store.save(session)
         with pytest.raises(ReviewLocked):
-            store.prewrite(GapFill(g, np.ones((g.frames, 3)), "linear", {}))
+            store.prewrite(GapFill(g, np.ones((g.frames, 3)), LINEAR))
         with pytest.raises(ReviewLocked):  # a decision cannot be saved, so it is refused by the autosave
             History(session).push(Decide(session, [session.gaps[1]], ACCEPTED))
         store.close()
@@ -115,7 +120,7 @@ def test_lock_of_a_killed_instance_is_taken_over(take_copy):
     assert store.holder.pid == os.getpid()
     assert json.loads((folder / LOCK_NAME).read_text())["pid"] == os.getpid()
     g = session.gaps[-1]
-    History(session).push(SetCandidates(session, [GapFill(g, np.ones((g.frames, 3)), "linear", {})]))
+    History(session).push(SetCandidates(session, [GapFill(g, np.ones((g.frames, 3)), LINEAR)]))
     store.close()
 
 

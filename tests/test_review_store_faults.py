@@ -12,10 +12,13 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, UNFILLED, Decide, History, ReviewSession, SetCandidates
 from mocapfill_gui.review.store import ReviewStore, open_session, sidecar_folder
 
 GAPS = [Gap(1, 10, 15), Gap(2, 20, 40), Gap(3, 50, 51)]
+
+LINEAR = MethodRef.of("linear", Family.CLASSIC)
 
 
 def session(path="/nowhere/take.c3d") -> ReviewSession:
@@ -27,7 +30,7 @@ def saved(folder, accept=(0,)) -> tuple[ReviewStore, ReviewSession]:
     store = ReviewStore(folder, s.sha256)
     s.autosave = store.save
     h = History(s)
-    h.push(SetCandidates(s, [GapFill(g, np.full((g.frames, 3), float(i)), "linear") for i, g in enumerate(GAPS)]))
+    h.push(SetCandidates(s, [GapFill(g, np.full((g.frames, 3), float(i)), LINEAR) for i, g in enumerate(GAPS)]))
     h.push(Decide(s, [GAPS[i] for i in accept], ACCEPTED))
     store.close()
     return store, s
@@ -145,6 +148,6 @@ def test_a_plain_file_where_the_review_folder_goes_falls_back_to_the_user_data_f
     store = ReviewStore(folder, "f" * 64)
     s = session(str(take))
     s.autosave = store.save
-    History(s).push(SetCandidates(s, [GapFill(GAPS[0], np.zeros((5, 3)), "linear")]))
+    History(s).push(SetCandidates(s, [GapFill(GAPS[0], np.zeros((5, 3)), LINEAR)]))
     store.close()
     assert store.json_path.exists() and blocker.read_text() == "someone's notes"

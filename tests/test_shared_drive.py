@@ -29,6 +29,7 @@ WRITE_ALL = textwrap.dedent("""
     from mocapfill_gui.core.export import export_take
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine.api import GapFill
+    from mocapfill_gui.engine.fill_meta import Family, MethodRef
     from mocapfill_gui.review.session import ACCEPTED, Decide, History, SetCandidates
     from mocapfill_gui.review.store import open_session
     from mocapfill_gui.engine.prior.database import build_database
@@ -42,7 +43,7 @@ WRITE_ALL = textwrap.dedent("""
     session, store, _, _ = open_session(take)
     h = History(session)
     g = session.gaps[0]
-    h.push(SetCandidates(session, [GapFill(g, np.full((g.frames, 3), 100.0), "linear", {})]))
+    h.push(SetCandidates(session, [GapFill(g, np.full((g.frames, 3), 100.0), MethodRef.of("linear", Family.CLASSIC))]))
     h.push(Decide(session, [g], ACCEPTED))
     export_take(take, session.accepted_fills(), shared / "cleaned.c3d")
     store.close()

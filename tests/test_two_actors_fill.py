@@ -35,7 +35,7 @@ def test_prior_fills_both_actors_arms(two_actors):
         g = o.gap
         err = np.linalg.norm(o.values - truth[g.start : g.stop, g.marker], axis=1)
         errors.setdefault(take.subject_of[g.marker], []).append(float(np.sqrt(np.mean(err**2))))
-        assert o.params["subject"] == take.subject_of[g.marker] and o.group.startswith(take.subject_of[g.marker])
+        assert o.subject == take.subject_of[g.marker] and o.group.startswith(take.subject_of[g.marker])
         poses = o.neighbours.poses
         assert poses.shape[2] == take.n_markers  # neighbour poses in the whole take's columns
         other = [i for i, s in enumerate(take.subject_of) if s != take.subject_of[g.marker]]

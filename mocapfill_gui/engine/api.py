@@ -12,13 +12,14 @@ import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, Protocol
+from typing import TYPE_CHECKING, Literal, Protocol
 
 import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.clusters import RootError, find_root_cluster
+from mocapfill_gui.engine.fill_meta import AutoChoice, FillParams, MethodRef
 
 if TYPE_CHECKING:  # only for annotations: the engine never needs the file behind a take
     from mocapfill_gui.core.take import Take
@@ -47,7 +48,7 @@ class Cancelled(Exception):
 # -- outcomes ----------------------------------------------------------------------------------
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class PoseBlock:
     """The neighbour poses of one solve, shared by the traces of every gap solved in it.
 
@@ -65,7 +66,7 @@ class PoseBlock:
         return self.start + int(self.poses.shape[0])
 
 
-@dataclass
+@dataclass(frozen=True)
 class NeighbourTrace:
     """Which database poses produced each filled frame, so the GUI can show them.
 
@@ -84,12 +85,12 @@ class NeighbourTrace:
     # the poses left for later (``FillOptions.pose_later``): makes this solve's block when called
     posing: Callable[[], PoseBlock] | None = field(default=None, repr=False, compare=False)
 
-    def __post_init__(self) -> None:
+    def __post_init__(self) -> None:  # the one completion of a frozen trace, at construction
         if self.block is None and self.poses is not None:
-            self.block = PoseBlock(self.start, self.poses)
+            object.__setattr__(self, "block", PoseBlock(self.start, self.poses))
         elif self.block is not None and self.poses is None:
             a = self.start - self.block.start
-            self.poses = self.block.poses[a : a + len(self.weight)]
+            object.__setattr__(self, "poses", self.block.poses[a : a + len(self.weight)])
 
     def rows(self, a: int, b: int) -> NeighbourTrace:
         """Rows ``a:b`` (frames ``start + a`` ..), sharing this trace's pose block."""
@@ -114,7 +115,7 @@ class NeighbourTrace:
 EVIDENCE_MAX_TESTS = 8  # local tests kept per fill: auto runs at most 4 rounds, classic hold-outs 6
 
 
-@dataclass
+@dataclass(frozen=True)
 class LocalTest:
     """One hidden-stretch test behind a fill: its marker hidden over frames ``start:stop`` of
     visible data near the gap and filled the same way. The real samples there are in the take,
@@ -127,7 +128,7 @@ class LocalTest:
     where: str = ""  # which placement, in words ("round 1: before the gap")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Evidence:
     """The local tests of the method that made a fill (auto's rounds, a classic fill's hold-outs).
 
@@ -139,14 +140,15 @@ class Evidence:
     note: str = ""
 
 
-@dataclass
+@dataclass(frozen=True)
 class GapFill:
-    """A candidate fill for one gap."""
+    """A candidate fill for one gap: the engine's word on it, which no other layer changes
+    (the review keeps what it adds, the request that made it, beside it)."""
 
     gap: Gap
     values: np.ndarray  # (gap.frames, 3) in the take's units
-    method: str
-    params: dict[str, Any] = field(default_factory=dict)
+    ref: MethodRef  # which method made it (auto's choice, a blend's members)
+    params: FillParams | None = None  # what that method measured and chose (None: not known)
     donors: tuple[str, ...] = ()
     quality: float | None = None  # estimated RMS error in the take's units; lower is better
     quality_basis: str = ""  # how ``quality`` was estimated, in words
@@ -154,12 +156,19 @@ class GapFill:
     neighbours: NeighbourTrace | None = None
     group: str = ""  # shared by gaps that were filled together in one solve
     evidence: Evidence | None = None  # the local tests behind ``quality``, where the method ran any
+    auto: AutoChoice | None = None  # auto's scores for the fill's group, when auto chose it
+    subject: str = ""  # the actor whose markers the fill ran on, in a take of several
+
+    @property
+    def method(self) -> str:
+        """The method's name as the technician and the reports read it ("auto:prior")."""
+        return self.ref.name
 
 
-@dataclass
+@dataclass(frozen=True)
 class Unfillable:
     gap: Gap
-    method: str
+    method: str  # the method asked for
     reason: str
 
 
@@ -317,7 +326,22 @@ class FillContext:
 
 # -- options -----------------------------------------------------------------------------------
 
-PriorSource = str | Path | Sequence[str | Path] | Any | None
+
+class LoadedPrior(Protocol):
+    """A prior database held in memory (``prior.database.PriorDatabase``; the front door does not
+    import the prior family), as the layers above the engine name it."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def n_frames(self) -> int: ...
+
+    @property
+    def labels(self) -> list[str]: ...
+
+
+PriorSource = str | Path | Sequence[str | Path] | LoadedPrior | None
 """Where prior poses come from: None (the take's own frames only), a loaded database, or paths
 of saved databases, C3D files and folders of them."""
 
@@ -405,7 +429,7 @@ class FillOptions:
     # method, and posing every one cost more than the rest of their trace (issue 8)
     pose_later: bool = False
 
-    def described(self) -> dict[str, Any]:
+    def described(self) -> dict[str, int | float | bool]:
         """The user-facing settings, for a fill's provenance."""
         return {
             "k": self.k,

@@ -7,21 +7,15 @@ so a method is added (or renamed) in one place.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import StrEnum
 from functools import partial
 
 from mocapfill_gui.engine.api import MethodRunner
 from mocapfill_gui.engine.auto.choice import Candidate, run_auto
 from mocapfill_gui.engine.classic.fills import run_linear, run_pattern, run_rigid, run_spline
+from mocapfill_gui.engine.fill_meta import Family
 from mocapfill_gui.engine.label_map import with_label_map
 from mocapfill_gui.engine.prior.fill import run_prior
 from mocapfill_gui.engine.prior.reuse import resolved as resolved_prior
-
-
-class Family(StrEnum):
-    CLASSIC = "classic"  # from the take alone: interpolation and donor markers
-    PRIOR = "prior"  # data-driven, from a database of poses (and the take's own frames)
-    AUTO = "auto"  # chooses among the others per gap group
 
 
 @dataclass(frozen=True)

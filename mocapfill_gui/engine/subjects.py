@@ -44,8 +44,7 @@ class SubjectPart:
                 block = self._lifted[trace.block.key] = PoseBlock(trace.block.start, poses, trace.block.key)
             trace = replace(trace, poses=None, block=block)
         group = f"{self.subject}:{outcome.group}" if outcome.group and self.subject else outcome.group
-        params = dict(outcome.params, subject=self.subject) if self.subject else outcome.params
-        return replace(outcome, gap=gap, neighbours=trace, group=group, params=params)
+        return replace(outcome, gap=gap, neighbours=trace, group=group, subject=self.subject or outcome.subject)
 
     def options(self, options: FillOptions, whole: FillContext) -> FillOptions:
         """``options`` with user donors named as this subject's canonical labels.

@@ -1,21 +1,23 @@
 """Which method and settings produced a candidate, in words and as settings to ask for again.
 
-A candidate carries what the engine knows (``GapFill.method``, ``params``, ``donors``); what the
+A candidate carries what the engine knows (``GapFill.ref``, ``params``, ``donors``); what the
 technician asked for (the method chosen, k, the weights, the donors picked, the prior's files)
-is stamped into ``params["request"]`` when the fill comes in, so the panel can say which
-settings produced the candidate on screen, and load them back, whatever was changed since.
+is the request (``Settings``) the review keeps beside it (``GapEntry.request``), so the panel
+can say which settings produced the candidate on screen, and load them back, whatever was
+changed since. A candidate without a request (from an older autosave) is described from what
+its own record says.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from mocapfill_gui.engine.api import FillOptions, FillOutcome, GapFill
+from mocapfill_gui.engine.api import FillOptions, GapFill
+from mocapfill_gui.engine.fill_meta import DonorChoice, Family, PatternParams, PriorParams, RigidParams
 
-REQUEST = "request"
 # the prior's weights (FillOptions fields) and their names in words, in the panel's order
 WEIGHTS = (("w_pose", "pose"), ("w_motion", "motion"), ("w_smooth", "smoothness"), ("w_skeleton", "skeleton"))
 
@@ -25,10 +27,10 @@ def request_settings(options: FillOptions) -> dict[str, Any]:
     prior = options.prior
     if isinstance(prior, (str, Path)):
         paths = [str(prior)]
-    elif isinstance(prior, (list, tuple)):
+    elif isinstance(prior, Sequence):
         paths = [str(p) for p in prior]
-    else:  # None (the take's own frames) or a database object built in memory
-        paths = [] if prior is None else [getattr(prior, "name", "a database in memory")]
+    else:  # None (the take's own frames) or a database built in memory
+        paths = [] if prior is None else [prior.name]
     return {
         "method": options.method,
         "k": int(options.k),
@@ -40,16 +42,9 @@ def request_settings(options: FillOptions) -> dict[str, Any]:
     }
 
 
-def stamp(outcomes: Iterable[FillOutcome], settings: dict[str, Any]) -> None:
-    """Record the request in each fill's params (once: a fill keeps the request that made it)."""
-    for o in outcomes:
-        if isinstance(o, GapFill) and REQUEST not in o.params:
-            o.params[REQUEST] = dict(settings)
-
-
 @dataclass(frozen=True)
 class Settings:
-    """What to put in the fill panel to ask for this candidate again."""
+    """What to put in the fill panel to ask for this candidate again: the request that made it."""
 
     method: str
     k: int | None = None
@@ -66,20 +61,32 @@ class Settings:
     def uses_prior(self) -> bool:
         return self.method in ("prior", "auto")
 
+    def record(self) -> dict[str, Any]:
+        """As plain data (JSON-able), the shape ``request_settings`` gives and ``from_request`` reads."""
+        return {
+            "method": self.method,
+            "k": self.k,
+            **{f: getattr(self, f) for f, _ in WEIGHTS},
+            "self_prior": self.self_prior,
+            "donors": list(self.donors),
+            "prior": None if self.prior is None else list(self.prior),
+            "label_map": [list(p) for p in self.label_map],
+        }
 
-def settings_of(c: GapFill) -> Settings:
-    """The request stamped into ``c``, else what its own params say (older candidates)."""
-    req = c.params.get(REQUEST)
-    if isinstance(req, dict):
-        return from_request(req, _base(c.method))
+
+def settings_of(c: GapFill, request: Settings | None = None) -> Settings:
+    """The request that made ``c``, else what its own record says (a candidate from an older autosave)."""
+    if request is not None:
+        return request
     p = c.params
-    own = Settings(
-        _base(c.method),
-        k=_int(p.get("k")),
-        self_prior=bool(p["self_prior"]) if "self_prior" in p else None,
-        donors=tuple(c.donors) if p.get("donor_chosen_by") == "user" else (),
-    )
-    return replace(own, **_weights_in(p))
+    own = Settings(c.ref.asked, donors=tuple(c.donors) if _chosen_by_user(c) else ())
+    if not isinstance(p, PriorParams):
+        return own
+    return replace(own, k=p.k, self_prior=p.self_prior, **{f: getattr(p, f) for f, _ in WEIGHTS})
+
+
+def _chosen_by_user(c: GapFill) -> bool:
+    return isinstance(c.params, (PatternParams, RigidParams)) and c.params.donor_chosen_by is DonorChoice.USER
 
 
 def from_options(options: FillOptions) -> Settings:
@@ -104,12 +111,8 @@ def from_request(req: dict, method: str = "") -> Settings:
 
 
 def _weights_in(d: dict) -> dict[str, Any]:
-    """The weight fields of a request or of params (``None`` where one is missing or not a number)."""
+    """The weight fields of a request (``None`` where one is missing or not a number)."""
     return {f: _float(d.get(f)) for f, _ in WEIGHTS}
-
-
-def _base(method: str) -> str:
-    return "auto" if method.startswith("auto") else method
 
 
 def _int(v) -> int | None:
@@ -130,15 +133,10 @@ def _num(v: float) -> str:
     return f"{v:g}"
 
 
-def _chosen(c: GapFill) -> str:
-    """What auto chose, or the method itself."""
-    return c.method.split(":", 1)[1] if c.method.startswith("auto:") else c.method
-
-
-def short_text(c: GapFill) -> str:
+def short_text(c: GapFill, request: Settings | None = None) -> str:
     """The settings in a few characters, for a table cell: "k 32 · 1/30/1000/10", "LWRB", "3 donors"."""
-    s, chosen = settings_of(c), _chosen(c)
-    if chosen == "prior" and s.k is not None:
+    s, chosen = settings_of(c, request), c.ref.chosen
+    if c.ref.family is Family.PRIOR and s.k is not None:
         w = "/".join(_num(v) for v in _weights(s).values())
         return f"k {s.k}" + (f" · {w}" if w else "")
     if chosen in ("pattern", "rigid") and c.donors:
@@ -151,13 +149,13 @@ def _weights(s: Settings) -> dict[str, float]:
     return {name: v for f, name in WEIGHTS if (v := getattr(s, f)) is not None}
 
 
-def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False) -> str:
+def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False, request: Settings | None = None) -> str:
     """One line for the panel: method, the settings that mattered, the prior, the estimate.
 
     ``compact``: "prior · k 32 · w 1/30/1000/10 · own frames · demo_prior_01 +3 · 8.6 mm"."""
-    s, chosen = settings_of(c), _chosen(c)
+    s = settings_of(c, request)
     parts = [c.method]
-    if chosen == "prior":  # k, the weights and the prior made this fill
+    if c.ref.family is Family.PRIOR:  # k, the weights and the prior made this fill
         if s.k is not None:
             parts.append(f"k {s.k}")
         w = _weights(s)
@@ -169,7 +167,7 @@ def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False) -> str:
             parts.append("own frames" if s.self_prior else "database only")
         parts.append(prior_text(s, c, compact))
     if c.donors:
-        who = "chosen" if c.params.get("donor_chosen_by") == "user" else "auto"
+        who = "chosen" if _chosen_by_user(c) else "auto"
         shown = ", ".join(c.donors[: 2 if compact else 4]) + (" …" if len(c.donors) > (2 if compact else 4) else "")
         parts.append(f"donors {shown}" + ("" if compact else f" ({who})"))
     if c.quality is not None:
@@ -179,7 +177,7 @@ def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False) -> str:
 
 def prior_text(s: Settings, c: GapFill, compact: bool = False) -> str:
     if s.prior is None:  # not recorded: the engine's name of the database, if it said
-        db = c.params.get("database")
+        db = c.params.database if isinstance(c.params, PriorParams) else ""
         return f"prior {db}" if db else ""
     if not s.prior:
         return "take's own frames only"

@@ -19,6 +19,7 @@ import numpy as np
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill, Unfillable
 from mocapfill_gui.engine.grouping import group_gaps
+from mocapfill_gui.review.provenance import Settings
 
 
 class State(StrEnum):
@@ -47,6 +48,10 @@ class GapEntry:
     # makes it the one under review); the decision always concerns ``candidate``
     previous: GapFill | None = None
     previous_id: str = ""
+    # the requests that made them (None: not known, a candidate from an older autosave); the
+    # review keeps them beside the engine's outcomes, which it never changes
+    request: Settings | None = None
+    previous_request: Settings | None = None
 
     @property
     def state(self) -> State:
@@ -197,15 +202,19 @@ class ReviewSession:
         decision: str | None,
         previous: GapFill | None = None,
         previous_id: str = "",
+        request: Settings | None = None,
+        previous_request: Settings | None = None,
     ) -> None:
         """Put back what the autosave recorded, without making it an undoable step.
 
         ``decision`` as stored ("accepted", "rejected" or None); anything else is no decision."""
         e = self.entries[gap]
         e.candidate, e.candidate_id = candidate, candidate_id if candidate is not None else ""
+        e.request = request if candidate is not None else None
         e.decision = State(decision) if decision in DECISIONS else None
-        e.previous, e.previous_id = (
-            (previous, previous_id) if previous is not None and candidate is not None else (None, "")
+        kept = previous is not None and candidate is not None
+        e.previous, e.previous_id, e.previous_request = (
+            (previous, previous_id, previous_request) if kept else (None, "", None)
         )
 
     def set_prior_choice(self, paths: list[str] | None, label_map=()) -> None:
@@ -236,21 +245,34 @@ class ReviewSession:
 
 
 # -- commands ---------------------------------------------------------------------------
-_Snapshot = tuple[GapFill | None, str, State | None, GapFill | None, str]
+@dataclass(frozen=True)
+class _Snapshot:
+    """What a gap holds: its candidates (A and B) with their ids and requests, and the decision."""
+
+    candidate: GapFill | None
+    candidate_id: str
+    request: Settings | None
+    decision: State | None
+    previous: GapFill | None
+    previous_id: str
+    previous_request: Settings | None
 
 
 def _snapshot(session: ReviewSession, gaps: Iterable[Gap]) -> dict[Gap, _Snapshot]:
     out = {}
     for g in gaps:
         e = session.entries[g]
-        out[g] = (e.candidate, e.candidate_id, e.decision, e.previous, e.previous_id)
+        out[g] = _Snapshot(
+            e.candidate, e.candidate_id, e.request, e.decision, e.previous, e.previous_id, e.previous_request
+        )
     return out
 
 
 def _put_back(session: ReviewSession, before: dict[Gap, _Snapshot]) -> list[Gap]:
-    for g, (cand, cid, dec, prev, prev_id) in before.items():
+    for g, b in before.items():
         e = session.entries[g]
-        e.candidate, e.candidate_id, e.decision, e.previous, e.previous_id = cand, cid, dec, prev, prev_id
+        e.candidate, e.candidate_id, e.request, e.decision = b.candidate, b.candidate_id, b.request, b.decision
+        e.previous, e.previous_id, e.previous_request = b.previous, b.previous_id, b.previous_request
     return list(before)
 
 
@@ -272,8 +294,12 @@ class SetCandidates:
         text: str = "",
         ids: dict[Gap, str] | None = None,
         keep_previous: bool | Collection[Gap] = False,
+        request: Settings | None = None,
     ):
-        """``ids``: candidate ids whose values the autosave already wrote (``ReviewStore.prewrite``)."""
+        """``ids``: candidate ids whose values the autosave already wrote (``ReviewStore.prewrite``);
+        ``request``: the settings the fills were asked with, kept beside them (a fill already
+        held keeps the request that made it)."""
+        self.request = request
         self.fills = [f for f in fills if f.gap in session.entries]
         if not self.fills:
             raise ValueError("none of the fills belongs to a gap of this take")
@@ -289,9 +315,11 @@ class SetCandidates:
         for f in self.fills:
             e = session.entries[f.gap]
             keep = self.keep_previous if isinstance(self.keep_previous, bool) else f.gap in self.keep_previous
+            request = e.request if e.candidate is f else e.previous_request if e.previous is f else self.request
             if not keep and e.candidate is not None and e.candidate is not f:
-                e.previous, e.previous_id = e.candidate, e.candidate_id
+                e.previous, e.previous_id, e.previous_request = e.candidate, e.candidate_id, e.request
             e.candidate, e.candidate_id, e.decision, e.note = f, self.ids[f.gap], None, ""
+            e.request = request
         return list(self.ids)
 
     def undo(self, session: ReviewSession) -> list[Gap]:
@@ -322,6 +350,7 @@ class SwapCandidates:
             e = session.entries[g]
             e.candidate, e.previous = e.previous, e.candidate
             e.candidate_id, e.previous_id = e.previous_id, e.candidate_id
+            e.request, e.previous_request = e.previous_request, e.request
             e.decision = None
         return list(self.gaps)
 

@@ -45,11 +45,15 @@ from mocapfill_gui.review.candidates import (
     read_evidence,
     read_pose_block,
 )
+from mocapfill_gui.review.fill_record import fill_record, read_fill_meta, read_request
 from mocapfill_gui.review.lock import Holder, ReviewLock
+from mocapfill_gui.review.provenance import Settings
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
-FORMAT_VERSION = 3  # 3: fills' local-test evidence; 2: shared pose blocks, previous candidates, the prior (reads 1-2)
+# 4: typed fill records (the method reference; the request beside the engine's record, fill_record.py);
+# 3: fills' local-test evidence; 2: shared pose blocks, previous candidates, the prior (reads 1-3)
+FORMAT_VERSION = 4
 MAX_PRIOR_PATHS = 1000
 __all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
 
@@ -167,9 +171,9 @@ class ReviewStore:
                 continue
             rec: dict = {"decision": e.decision}
             if e.candidate is not None:
-                rec.update(self._record(e.candidate_id, e.candidate, wanted, blocks))
+                rec.update(self._record(e.candidate_id, e.candidate, e.request, wanted, blocks))
                 if e.previous is not None and e.previous_id:
-                    rec["previous"] = self._record(e.previous_id, e.previous, wanted, blocks)
+                    rec["previous"] = self._record(e.previous_id, e.previous, e.previous_request, wanted, blocks)
             gaps[g.key] = rec
         doc = {
             "format": "mocapfill-review",
@@ -188,7 +192,7 @@ class ReviewStore:
         self.saves += 1
         self._sweep(wanted, blocks)
 
-    def _record(self, cid: str, c: GapFill, wanted: set[str], blocks: set[str]) -> dict:
+    def _record(self, cid: str, c: GapFill, request: Settings | None, wanted: set[str], blocks: set[str]) -> dict:
         """The JSON record of one candidate, its values on disk (written now if they are not yet)."""
         wanted.add(cid)
         if cid not in self._on_disk and not self._cand_path(cid).exists():
@@ -202,8 +206,7 @@ class ReviewStore:
             blocks.add(nb.block.key)
         rec = {
             "candidate": cid,
-            "method": c.method,
-            "params": c.params,
+            **fill_record(c, request),
             "donors": list(c.donors),
             "quality": c.quality,
             "quality_basis": c.quality_basis,
@@ -331,37 +334,40 @@ class ReviewStore:
             if not isinstance(rec, dict) or rec.get("decision") not in (None, *DECISIONS):
                 self.problems.append(f"{self.json_path}: the entry of gap {gap.key} is damaged; dropped")
                 continue
-            cand, cid = None, rec.get("candidate") or ""
+            cand, cid, request = None, rec.get("candidate") or "", None
             decision = rec.get("decision")
             if cid:
                 try:
                     cand = self._read_candidate(str(cid), gap, rec, session)
+                    request = read_request(rec, cand.ref)
                     self._on_disk.add(cid)
                 except ValueError as e:
                     self.problems.append(str(e))
                     cid, decision = "", (decision if decision != ACCEPTED else None)
-            prev, prev_id = self._read_previous(rec.get("previous"), gap, session) if cand is not None else (None, "")
-            session.restore(gap, cand, cid, decision, prev, prev_id)
+            prev, prev_id, prev_request = (
+                self._read_previous(rec.get("previous"), gap, session) if cand is not None else (None, "", None)
+            )
+            session.restore(gap, cand, cid, decision, prev, prev_id, request, prev_request)
             restored += 1
         session.prior_choice = self._read_prior_choice(doc.get("prior"))
         self._loaded_blocks = {}
         return restored
 
-    def _read_previous(self, rec, gap: Gap, session: ReviewSession) -> tuple[GapFill | None, str]:
+    def _read_previous(self, rec, gap: Gap, session: ReviewSession) -> tuple[GapFill | None, str, Settings | None]:
         """The candidate a refill replaced; losing it loses only the comparison, so it is said and skipped."""
         if rec is None:
-            return None, ""
+            return None, "", None
         cid = rec.get("candidate") if isinstance(rec, dict) else None
         if not isinstance(cid, str) or not cid:
             self.problems.append(f"{self.json_path}: the previous candidate of gap {gap.key} is damaged; dropped")
-            return None, ""
+            return None, "", None
         try:
             prev = self._read_candidate(cid, gap, rec, session)
         except ValueError as e:
             self.problems.append(f"{e} (the previous candidate, kept to compare)")
-            return None, ""
+            return None, "", None
         self._on_disk.add(cid)
-        return prev, cid
+        return prev, cid, read_request(rec, prev.ref)
 
     def _read_prior_choice(self, rec) -> dict | None:
         """The prior chosen for the take: a list of paths and a label map of string pairs, or nothing."""
@@ -399,10 +405,12 @@ class ReviewStore:
             a = read_candidate_arrays(path, gap, len(session.labels))
         except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
             raise ValueError(f"{path}: candidate values of gap {gap.key} cannot be restored ({e})") from None
-        if not isinstance(rec.get("params") or {}, dict) or not isinstance(
-            rec.get("quality"), (int, float, type(None))
-        ):
-            raise ValueError(f"{path}: the record of gap {gap.key} is damaged")
+        try:
+            if not isinstance(rec.get("quality"), (int, float, type(None))):
+                raise ValueError("its estimate is not a number")
+            ref, params, auto, subject = read_fill_meta(rec)
+        except ValueError as e:
+            raise ValueError(f"{path}: the record of gap {gap.key} is damaged ({e})") from None
         nb = None
         if "nb_take_index" in a:
             start = int(a["nb_start"])
@@ -428,8 +436,8 @@ class ReviewStore:
         return GapFill(
             gap,
             a["values"],
-            rec.get("method", ""),
-            dict(rec.get("params") or {}),
+            ref,
+            params,
             tuple(rec.get("donors") or ()),
             rec.get("quality"),
             rec.get("quality_basis", ""),
@@ -437,6 +445,8 @@ class ReviewStore:
             nb,
             rec.get("group", ""),
             evidence,
+            auto,
+            subject,
         )
 
     def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> PoseBlock | None:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.fill_meta import BLEND
 
 WITHIN = 3.0  # a method scoring worse than this x the best gets weight 0
 # groups of more gaps than this are not blended: measured on benchmarks/accuracy.py (9 cases a
@@ -34,7 +35,7 @@ WITHIN = 3.0  # a method scoring worse than this x the best gets weight 0
 # left leg 4 s 159.3 -> 165.3) while lone markers gained (one marker 1 s 12.8 -> 8.6, 4 s
 # 15.3 -> 13.7, scattered 37.2 -> 35.1)
 MAX_GAPS = 1
-METHOD = "average"
+METHOD = BLEND
 
 
 @dataclass

@@ -52,6 +52,14 @@ from mocapfill_gui.engine.auto import average, evidence, schedule
 from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
 from mocapfill_gui.engine.auto.schedule import batches
 from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
+from mocapfill_gui.engine.fill_meta import (
+    CANNOT_FILL_WORDS,
+    ONLY_METHOD_WORDS,
+    BlendMember,
+    MethodRef,
+    Skip,
+    SkipReason,
+)
 from mocapfill_gui.engine.grouping import MIN_TEST_FRAMES, TEST_ROUNDS, Group, group_gaps, place_tests
 
 __all__ = ["MIN_TEST_FRAMES", "TEST_ROUNDS", "Candidate", "Group", "group_gaps", "place_tests", "run_auto"]
@@ -134,7 +142,7 @@ class _Auto:
                 self.frames[i, s] = max(t.frames for t in tests)
         self.real: list[dict[Gap, FillOutcome]] = [{} for _ in self.names]
         self.own = np.full((n_g, n_c), np.nan)
-        self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
+        self.skipped: dict[tuple[int, int], Skip] = {}  # (group, costly method) -> why it was not tested
         self.hider = Hider(ctx)
         cheap_runs = {m: candidates[m].run for m in self.names if not candidates[m].costly}
         self.cheap_runner = CheapRunner(ctx, options, cheap_runs, self.hider)
@@ -276,11 +284,11 @@ class _Auto:
             cheap_scores = combined(self.errors[i][self.cheap], self.own[i][self.cheap])
             best = float(np.min(cheap_scores)) if len(cheap_scores) else np.inf
             if np.isinf(own_c):
-                self.skipped[i, c] = "cannot fill the real gap"
+                self.skipped[i, c] = Skip(self.names[c], SkipReason.CANNOT_FILL, CANNOT_FILL_WORDS)
                 settled.append(i)
                 continue
             if not np.isfinite(best):  # nothing cheap can fill it: the costly method wins untested
-                self.skipped[i, c] = "the only method that can fill this gap"
+                self.skipped[i, c] = Skip(self.names[c], SkipReason.ONLY_METHOD, ONLY_METHOD_WORDS)
                 settled.append(i)
                 continue
             n_tests = int(np.isfinite(self.errors[i][self.cheap]).any(axis=0).sum())
@@ -290,9 +298,8 @@ class _Auto:
             reach = average.WITHIN if self._blendable(i) else 1.0
             if bound >= reach * best:
                 alone = ", alone or blended" if reach > 1 else ""
-                self.skipped[i, c] = (
-                    f"not tested: its own estimate {own_c:.1f} leaves it no chance against {best:.1f}{alone}"
-                )
+                words = f"not tested: its own estimate {own_c:.1f} leaves it no chance against {best:.1f}{alone}"
+                self.skipped[i, c] = Skip(self.names[c], SkipReason.NO_CHANCE, words)
                 settled.append(i)
             else:
                 keep.append(i)
@@ -329,7 +336,7 @@ class _Auto:
         gr = self.groups[i]
         score = combined(self.errors[i], self.own[i])
         mine = [(c, self.skipped[i, c]) for c in self.costly if (i, c) in self.skipped]  # not a scan of all groups
-        forced = [c for c, why in mine if why.startswith("the only")]
+        forced = [c for c, skip in mine if skip.forced]
         for c in forced:
             score[c] = self.own[i, c] if np.isfinite(self.own[i, c]) else 0.0
         if not np.isfinite(score).any():
@@ -343,7 +350,7 @@ class _Auto:
                 out.append(Unfillable(g, "auto", f"no method could fill this gap ({reasons})"))
             return out
         best = int(np.argmin(score))
-        skipped = {self.names[c]: why for c, why in mine}
+        skipped = [skip for _, skip in mine]
         if not forced and self._blendable(i):
             mix = average.blend(
                 score,
@@ -363,7 +370,8 @@ class _Auto:
             o = annotate(
                 chosen, self.names, self.errors[i], self.own[i], score, self.frames[i], best, per_marker, skipped
             )
-            out.append(self._with_evidence(o, i, self.names[best], tests, self.skipped.get((i, best), "")))
+            why = self.skipped.get((i, best))
+            out.append(self._with_evidence(o, i, self.names[best], tests, why.words if why is not None else ""))
         return out
 
     def _with_evidence(self, o: GapFill, i: int, method: str, fills, why_untested: str = "") -> GapFill:
@@ -372,7 +380,7 @@ class _Auto:
         ev = evidence.evidence(o.gap, method, self.rounds, placed, fills, self.ctx.positions, why_untested)
         return replace(o, evidence=ev)
 
-    def _averaged(self, i: int, mix: average.Blend, score: np.ndarray, skipped: dict[str, str]) -> list[FillOutcome]:
+    def _averaged(self, i: int, mix: average.Blend, score: np.ndarray, skipped: list[Skip]) -> list[FillOutcome]:
         """The group filled by the blend of its candidates (``average``), annotated as auto does."""
         gr = self.groups[i]
         members = [int(c) for c in np.flatnonzero(mix.weights > 0)]
@@ -392,7 +400,9 @@ class _Auto:
                 acc[0] += float(mix.weights[c]) * v
                 acc[1] += float(mix.weights[c])
         per_marker = {m: a / w for m, (a, w) in sums.items() if w > 0}
-        mixed = f"{average.METHOD} of " + ", ".join(f"{m} {w:.2f}" for m, w in mix.members(self.names).items())
+        weights = mix.members(self.names)
+        mixed = f"{average.METHOD} of " + ", ".join(f"{m} {w:.2f}" for m, w in weights.items())
+        ref = MethodRef.blend(tuple(BlendMember(m, w) for m, w in weights.items()))
         kept = self.test_values.get(i, {})
         tests = [evidence.blended(mix.weights, members, kept, s) for s in range(len(self.rounds))]
         out: list[FillOutcome] = []
@@ -406,11 +416,10 @@ class _Auto:
             for c, f in fills.items():
                 values += float(mix.weights[c]) * f.values
             base = fills[lead]
-            blended = replace(
+            blended = replace(  # the lead member's own record stays
                 base,
                 values=values,
-                method=average.METHOD,
-                params=dict(base.params, weights=mix.members(self.names)),
+                ref=ref,
                 donors=tuple(dict.fromkeys(d for f in fills.values() for d in f.donors)),
                 frame_cost=None,
             )

@@ -15,6 +15,7 @@ import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import FillOutcome, GapFill
+from mocapfill_gui.engine.fill_meta import AUTO, AutoChoice, MethodScore, Skip
 
 
 def rmse_by_marker(outcomes: Mapping[Gap, FillOutcome], tests: list[Gap], truth: np.ndarray) -> dict[int, float]:
@@ -36,7 +37,7 @@ def _comparable(o: GapFill) -> float | None:
     calibrated figures auto chose worse (benchmarks/accuracy.py, 9 cases a row: left leg 4 s
     159.3 -> 185.4 mm, head 4 s 39.8 -> 43.4, scattered 35.6 -> 36.1); the user is shown the
     calibrated one."""
-    raw = o.params.get("quality_uncalibrated")
+    raw = o.params.uncalibrated if o.params is not None else None
     return float(raw) if raw is not None else o.quality
 
 
@@ -100,9 +101,9 @@ def annotate(
     frames: np.ndarray,
     chosen: int,
     per_marker: Mapping[int, float],
-    skipped: Mapping[str, str],
+    skipped: Sequence[Skip],
 ) -> GapFill:
-    """The chosen fill as auto hands it over: its method, the scores, and why."""
+    """The chosen fill as auto hands it over: its method (``o``'s, chosen by auto), the scores, and why."""
     shown = {m: _num(v) for m, v in zip(candidates, score)}
     ranked = ", ".join(
         f"{m} {e:.1f}" for m, e in sorted(((m, e) for m, e in shown.items() if e is not None), key=lambda x: x[1])
@@ -115,20 +116,15 @@ def annotate(
         )
     else:
         basis = f"auto: no nearby stretch could be tested; methods' own estimates ({ranked})"
-    for m, why in skipped.items():
-        if m != candidates[chosen] or not why.startswith("the only"):
-            basis += f"; {m} {why}"
+    for skip in skipped:
+        if skip.method != candidates[chosen] or not skip.forced:  # the forced choice needs no excuse
+            basis += f"; {skip.method} {skip.words}"
     group_quality = shown[candidates[chosen]]
     quality = per_marker.get(o.gap.marker)
-    params = dict(
-        o.params,
-        chosen=o.method,
-        scores=shown,
-        test_errors={m: [_num(v) for v in row] for m, row in zip(candidates, errs)},
-        own_estimates={m: _num(v) for m, v in zip(candidates, own)},
-        group_quality=group_quality,
-        not_tested=dict(skipped),
+    scores = tuple(
+        MethodScore(m, shown[m], _num(mine), tuple(_num(v) for v in row)) for m, row, mine in zip(candidates, errs, own)
     )
     if quality is None:
         quality = group_quality
-    return replace(o, method=f"auto:{o.method}", params=params, quality=quality, quality_basis=basis)
+    choice = AutoChoice(scores, group_quality, tuple(skipped))
+    return replace(o, ref=o.ref.chosen_by(AUTO), auto=choice, quality=quality, quality_basis=basis)

@@ -16,6 +16,7 @@ have median estimate/true ratios of 1.1-1.4 and are within a factor 3 in ~90% of
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -52,6 +53,16 @@ from mocapfill_gui.engine.classic.quality import (
     holdout_quality,
     rigid_quality,
     rigid_uncalibrated,
+)
+from mocapfill_gui.engine.fill_meta import (
+    DonorChoice,
+    Family,
+    FillParams,
+    LinearParams,
+    MethodRef,
+    PatternParams,
+    RigidParams,
+    SplineParams,
 )
 from mocapfill_gui.engine.rigid_fit import rigid_fit
 
@@ -105,8 +116,7 @@ def _blend(frames: np.ndarray, b: int | None, a: int | None) -> np.ndarray:
 def _result(
     gap: Gap,
     values: np.ndarray,
-    method: str,
-    params: dict,
+    params: FillParams,
     donors: tuple[str, ...],
     quality,
     basis: str,
@@ -115,8 +125,9 @@ def _result(
     """``ev``: the hold-outs behind ``quality`` (None: the estimate is no hold-out, or none was made)."""
     values = np.asarray(values, dtype=float)
     if values.shape != (gap.frames, 3) or not np.isfinite(values).all():
-        raise FillError(f"{method} fill produced unusable values for this gap (numerically unstable support)")
-    return GapFill(gap, values, method, params, donors, quality, basis, evidence=ev)
+        raise FillError(f"{params.METHOD} fill produced unusable values for this gap (numerically unstable support)")
+    ref = MethodRef.of(params.METHOD, Family.CLASSIC)
+    return GapFill(gap, values, ref, params, donors, quality, basis, evidence=ev)
 
 
 def _user_donors(view: TakeView, gap: Gap, labels: tuple[str, ...], method: str) -> list[int]:
@@ -166,9 +177,9 @@ def _fill_linear(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     track = view.positions[:, gap.marker]
     values = _linear_values(track, b, a, gap.start, gap.stop)
     if options.values_only:
-        return _result(gap, values, "linear", {"before": b, "after": a}, (), None, NOT_ESTIMATED)
+        return _result(gap, values, LinearParams(int(b), int(a)), (), None, NOT_ESTIMATED)
     tests: list[LocalTest] = []
-    q, basis, det = holdout_quality(
+    q, basis, held = holdout_quality(
         view,
         gap.marker,
         view.visible[:, gap.marker],
@@ -181,7 +192,7 @@ def _fill_linear(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         tests,
     )
     ev = evidence("linear", tests, a - b - 1)
-    return _result(gap, values, "linear", {"before": b, "after": a, **det}, (), q, basis, ev)
+    return _result(gap, values, LinearParams(int(b), int(a), held), (), q, basis, ev)
 
 
 # ---------------------------------------------------------------- cubic spline
@@ -231,9 +242,9 @@ def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
     track = view.positions[:, gap.marker]
     support = np.concatenate((before, after))
     values = _spline_values(track, support, gap.start, gap.stop)
-    params = {"support_before": int(before.size), "support_after": int(after.size), "spline_support": k}
+    params = SplineParams(int(before.size), int(after.size), k)
     if options.values_only:
-        return _result(gap, values, "spline", params, (), None, NOT_ESTIMATED)
+        return _result(gap, values, params, (), None, NOT_ESTIMATED)
     pad = int(min(before.size, after.size))
 
     def test(s: int, e: int) -> np.ndarray:
@@ -243,11 +254,11 @@ def _fill_spline(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         return _spline_tests(track, starts, length, pad)
 
     kept: list[LocalTest] = []
-    q, basis, det = holdout_quality(
+    q, basis, held = holdout_quality(
         view, gap.marker, vis, a - b - 1, pad, (a + b) / 2, test, 2.0, "this spline", kept, fill_many=tests
     )
     ev = evidence("spline", kept, a - b - 1)
-    return _result(gap, values, "spline", {**params, **det}, (), q, basis, ev)
+    return _result(gap, values, replace(params, holdout=held), (), q, basis, ev)
 
 
 # ---------------------------------------------------------------- pattern
@@ -279,16 +290,16 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         if len(options.donors) != 1:
             raise FillError(f"a pattern fill follows exactly one donor; {len(options.donors)} were given")
         donor = _user_donors(view, gap, tuple(options.donors), "pattern")[0]
-        chosen_by = "user"
+        chosen_by = DonorChoice.USER
     else:
         hinted = _hinted(view, gap, options, "pattern")
         donor = hinted[0] if hinted else _pattern_donor(view, gap)
-        chosen_by = "hint" if hinted else "auto"
+        chosen_by = DonorChoice.HINT if hinted else DonorChoice.AUTO
     track, dtrack = view.positions[:, gap.marker], view.positions[:, donor]
     values = _pattern_values(track, dtrack, b, a, gap.start, gap.stop)
+    params = PatternParams(chosen_by, b is None or a is None)
     if options.values_only:
-        params = {"donor_chosen_by": chosen_by, "one_sided": b is None or a is None}
-        return _result(gap, values, "pattern", params, (view.label(donor),), None, NOT_ESTIMATED)
+        return _result(gap, values, params, (view.label(donor),), None, NOT_ESTIMATED)
     both = view.visible[:, gap.marker] & view.visible[:, donor]
     if b is not None and a is not None:
         length, centre = a - b - 1, (a + b) / 2
@@ -303,12 +314,11 @@ def _fill_pattern(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
             return _pattern_values(track, dtrack, s - 1 if side_b else None, None if side_b else e, s, e)
 
     tests: list[LocalTest] = []
-    q, basis, det = holdout_quality(
+    q, basis, held = holdout_quality(
         view, gap.marker, both, length, 1, centre, test, 1.0, f"a pattern fill from {view.label(donor)}", tests
     )
-    params = {"donor_chosen_by": chosen_by, "one_sided": b is None or a is None, **det}
     ev = evidence(f"pattern from {view.label(donor)}", tests, length)
-    return _result(gap, values, "pattern", params, (view.label(donor),), q, basis, ev)
+    return _result(gap, values, replace(params, holdout=held), (view.label(donor),), q, basis, ev)
 
 
 # ---------------------------------------------------------------- rigid body
@@ -409,15 +419,15 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         sets = [_user_donors(view, gap, tuple(options.donors), "rigid-body")]
         if not non_collinear(view.positions[b if b is not None else a, sets[0]]):
             raise FillError("the chosen donors are (nearly) in a line, which cannot fix the segment's rotation")
-        chosen_by, scatter = "user", [1.0]
+        chosen_by, scatter = DonorChoice.USER, [1.0]
     else:
         n = max(3, options.classic.rigid_donors)
         hinted = _hinted(view, gap, options, "rigid-body")
         if hinted is not None and len(hinted) >= 3 and non_collinear(view.positions[b if b is not None else a, hinted]):
-            chosen_by, sets, scatter = "hint", [hinted], [1.0]  # auto's tests: the real fill's donors
+            chosen_by, sets, scatter = DonorChoice.HINT, [hinted], [1.0]  # auto's tests: the real fill's donors
         else:
             found = _rigid_donors(view, gap, n, max(1, options.classic.rigid_sets))
-            chosen_by, sets, scatter = "auto", [d for d, _ in found], [sc for _, sc in found]
+            chosen_by, sets, scatter = DonorChoice.AUTO, [d for d, _ in found], [sc for _, sc in found]
     values, rms, det = _weighted(view, gap, sets, scatter)
     need = max(MIN_SCORE_FRAMES, view.frames(MIN_RIGID_FIT_S))
     if det["fit_frames"] < need:
@@ -433,12 +443,19 @@ def _fill_rigid(view: TakeView, gap: Gap, options: FillOptions) -> GapFill:
         f"hold), combined with {RIGID_DRIFT_SHARE:g} x the change of its carried offset from one border to the "
         f"other, as calibrated{several}"
     )
-    det["fit_scatter"] = rms
-    det["quality_uncalibrated"] = rigid_uncalibrated(rms, det["offset_drift"])
-    params = {"donor_chosen_by": chosen_by, **det}
-    names = det.get("donor_sets") or [[view.label(m) for m in sets[0]]]
+    params = RigidParams(
+        chosen_by,
+        det["fit_frames"],
+        det["offset_drift"],
+        tuple(det["sides"]),
+        rms,
+        rigid_uncalibrated(rms, det["offset_drift"]),
+        tuple(tuple(d) for d in det.get("donor_sets", ())),
+        tuple(det.get("set_weights", ())),
+    )
+    names = params.donor_sets or ((*(view.label(m) for m in sets[0]),),)
     donors = tuple(dict.fromkeys(lab for d in names for lab in d))  # the best set's first
-    return _result(gap, values, "rigid", params, donors, quality, basis)
+    return _result(gap, values, params, donors, quality, basis)
 
 
 # ---------------------------------------------------------------- public API

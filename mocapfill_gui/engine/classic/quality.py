@@ -23,6 +23,7 @@ import numpy as np
 from mocapfill_gui.core.gaps import runs
 from mocapfill_gui.engine.api import EVIDENCE_MAX_TESTS, Evidence, FillError, LocalTest
 from mocapfill_gui.engine.classic.donors import TakeView
+from mocapfill_gui.engine.fill_meta import HoldOut
 
 N_TESTS = 6  # hidden stretches per gap
 HOLDOUT_SCALE = 0.8
@@ -110,8 +111,8 @@ def holdout_quality(
     method_words: str,
     keep: list[LocalTest] | None = None,
     fill_many: StretchFills | None = None,
-) -> tuple[float | None, str, dict]:
-    """(estimated RMS error, basis in words, details) for a fill of ``length`` frames.
+) -> tuple[float | None, str, HoldOut | None]:
+    """(estimated RMS error, basis in words, the tests behind it) for a fill of ``length`` frames.
 
     ``ok`` marks frames where the method's needs are met (target and donors visible);
     ``pad`` is how many visible frames each hidden stretch needs on both sides. The tests'
@@ -128,7 +129,7 @@ def holdout_quality(
             return (
                 None,
                 f"not estimated: no visible stretch of {view.label(marker)} long enough to test {method_words} on",
-                {},
+                None,
             )
         chosen = _tests_near(ok, test_len, pad, centre, N_TESTS) or []
     errs = []
@@ -151,23 +152,21 @@ def holdout_quality(
             where = f"hold-out {len(errs)}: {'before' if s < centre else 'after'} the gap"
             keep.append(LocalTest(s, s + test_len, np.asarray(est, np.float32), float(np.sqrt(errs[-1])), where))
     if not errs:
-        return None, f"not estimated: {method_words} could not be tested near the gap", {}
+        return None, f"not estimated: {method_words} could not be tested near the gap", None
     rms = HOLDOUT_SCALE * float(np.sqrt(np.mean(errs)))
     # auto compares methods on the uncalibrated figure: it sits beside its own (raw) test errors
-    details = {"tests": len(errs), "test_frames": test_len, "quality_uncalibrated": rms / HOLDOUT_SCALE}
     if test_len == length:
         basis = (
             f"{HOLDOUT_SCALE:g} x the RMS error of {method_words} on {len(errs)} visible stretch(es) of the same "
             f"length ({length} frames) hidden from {view.label(marker)} near the gap, as calibrated"
         )
-        return rms, basis, details
+        return rms, basis, HoldOut(len(errs), int(test_len), rms / HOLDOUT_SCALE)
     scaled = rms * (length / test_len) ** growth
-    details["quality_uncalibrated"] = scaled / HOLDOUT_SCALE
     basis = (
         f"{HOLDOUT_SCALE:g} x the RMS error of {method_words} on {len(errs)} hidden visible stretch(es) of "
         f"{test_len} frames (none as long as the gap's {length}), scaled by (length ratio)^{growth:g}; a rough estimate"
     )
-    return float(scaled), basis, details
+    return float(scaled), basis, HoldOut(len(errs), int(test_len), scaled / HOLDOUT_SCALE)
 
 
 def evidence(method: str, tests: list[LocalTest], length: int) -> Evidence:

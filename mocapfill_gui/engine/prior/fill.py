@@ -14,7 +14,7 @@ runs of a unit together (synthesis.solve_unit).
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
+from mocapfill_gui.engine.fill_meta import Family, MethodRef, PriorParams, Search
 from mocapfill_gui.engine.prior import columns, distances, holdout, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
@@ -239,7 +240,14 @@ def _trace(
 
 
 def _gap_fill(
-    p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace | None, params: dict, group: str
+    p: Prepared,
+    g: Gap,
+    x: np.ndarray,
+    est: Estimate,
+    s: int,
+    trace: NeighbourTrace | None,
+    params: PriorParams,
+    group: str,
 ) -> GapFill:
     world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
     lo = int(est.frames[0])
@@ -247,12 +255,12 @@ def _gap_fill(
     col = int(np.flatnonzero(p.take_col == g.marker)[0])
     seen = np.isfinite(p.local[:, col]).all(axis=1)
     has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
-    q = quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate)
+    q = quality.expected_error(spread, params.k, has_before, has_after, p.rate)
     return GapFill(
         g,
         world,
-        METHOD,
-        dict(params, quality_spread=q, two_borders=has_before and has_after),
+        MethodRef.of(METHOD, Family.PRIOR),
+        replace(params, quality_spread=q, two_borders=has_before and has_after),
         quality=q,
         quality_basis=quality.SPREAD_BASIS,
         frame_cost=spread.astype(np.float64),
@@ -269,16 +277,8 @@ class _Runner:
         self._shared: SharedSearch | None = None
         self._partners: dict[int, list[tuple[int, float, float]]] = {}
         self._shared_usable: bool | None = None
-        self.params = {
-            "k": options.k,
-            "w_pose": options.w_pose,
-            "w_motion": options.w_motion,
-            "w_smooth": options.w_smooth,
-            "w_skeleton": options.w_skeleton,
-            "self_prior": options.self_prior,
-            "database": p.db.name,
-            "database_frames": p.db.n_frames,
-        }
+        self.params = PriorParams(options.k, options.w_pose, options.w_motion, options.w_smooth, options.w_skeleton,
+                                  options.self_prior, p.db.name, p.db.n_frames)  # fmt: skip
 
     def shared(self) -> SharedSearch:
         if self._shared is None:
@@ -381,7 +381,7 @@ class _Runner:
             a, b = g.start - unit.start, g.stop - unit.start
             tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
             s = targets.index(self.col_of[g.marker])
-            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, dict(self.params, search="unit index"), group))
+            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, replace(self.params, search=Search.UNIT), group))
         return out
 
     def estimate(self, a: int, b: int, targets: list[int], feats: list[int]) -> Estimate:
@@ -439,7 +439,7 @@ class _Runner:
                 out.append(Unfillable(g, METHOD, f"{why} (database {self.p.db.name})"))
             finally:
                 self.say = say
-        return out + self._fills(jobs, group, "index on the markers seen through the gap")
+        return out + self._fills(jobs, group, Search.OWN)
 
     def shared_unit(self, todo: list[Gap], group: str) -> list[FillOutcome]:
         """Gaps of a unit, each with its estimate from the shared all-marker search, solved together."""
@@ -454,9 +454,9 @@ class _Runner:
             cands = [int(j) for j in np.flatnonzero(vis) if j != col]
             anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
             jobs.append((g, self.shared().estimate(a, b, [col], anchors), 0))
-        return self._fills(jobs, group, "shared all-marker index")
+        return self._fills(jobs, group, Search.SHARED)
 
-    def _fills(self, jobs: list[tuple[Gap, Estimate, int]], group: str, search: str) -> list[FillOutcome]:
+    def _fills(self, jobs: list[tuple[Gap, Estimate, int]], group: str, search: Search) -> list[FillOutcome]:
         """The gaps of ``jobs`` (each with its own one-marker estimate) solved together."""
         p = self.p
         solved = self.solve(jobs) if jobs else {}
@@ -477,7 +477,7 @@ class _Runner:
                     self.options.pose_later,
                 )
             )
-            out.append(_gap_fill(p, g, x, est, 0, trace, dict(self.params, search=search), group))
+            out.append(_gap_fill(p, g, x, est, 0, trace, replace(self.params, search=search), group))
         return out
 
 

@@ -34,6 +34,7 @@ from dataclasses import replace
 import numpy as np
 
 from mocapfill_gui.engine.api import Evidence, GapFill
+from mocapfill_gui.engine.fill_meta import PriorHoldOut, PriorParams
 
 SCALE = 1.404
 K_POWER = 0.550
@@ -96,11 +97,11 @@ def combined(test_error: float, gap_frames: int, test_frames: float) -> float:
 def with_holdout(o: GapFill, measured) -> GapFill:
     """``o`` with its quality from the hold-out test (``holdout.Holdout``), when it has one
     (a one-sided gap keeps the spread's: a test has both borders, the gap does not)."""
-    if measured is None or not o.params.get("two_borders", True):
+    if measured is None or not isinstance(o.params, PriorParams) or not o.params.two_borders:
         return o
     per_test = measured.frames / max(measured.tests, 1)
     q = combined(measured.error, o.gap.frames, per_test)
-    params = dict(o.params, quality_holdout=measured.error, holdout_frames=per_test, tests=measured.tests)
+    params = replace(o.params, holdout=PriorHoldOut(measured.error, per_test, measured.tests))
     what = f"RMS error of these prior settings on this pattern hidden nearby ({measured.tests} stretch(es))"
     basis = f"{LONE_SCALE:g} x the {what}, as calibrated leave-one-actor-out"
     evidence = Evidence(METHOD_WORDS, measured.fills, f"the estimate is {LONE_SCALE:g} x their RMS error")

@@ -34,7 +34,7 @@ def why_none(fill: GapFill | None) -> tuple[str, str]:
     if ev is not None:
         return "none for this fill", f"no local tests for this fill: {ev.note}"
     method = fill.method
-    if method.startswith("auto:") or method in HOLD_OUT_METHODS:
+    if fill.ref.by_auto or fill.ref.chosen in HOLD_OUT_METHODS:
         return (
             "not kept (older autosave)",
             f"this {method} fill was saved by an older mocapfill, which did not keep its local tests: "

@@ -73,22 +73,27 @@ class CandidateBox(QtWidgets.QFrame):
             note = f" ({entry.note})" if entry.note else ""
             self.a.setText(f"No candidate yet{note}: F fills it with the panel's settings.")
         else:
-            self.a.setText(f"{_tag('A', a_colour)} {entry.state}: {provenance.describe(c, to_mm, compact=True)}")
-            self.a.setToolTip(f"A, under review ({entry.state}): {provenance.describe(c, to_mm)}")
+            a_words = provenance.describe(c, to_mm, compact=True, request=entry.request)
+            self.a.setText(f"{_tag('A', a_colour)} {entry.state}: {a_words}")
+            a_tip = provenance.describe(c, to_mm, request=entry.request)
+            self.a.setToolTip(f"A, under review ({entry.state}): {a_tip}")
+        b_req = entry.previous_request if entry is not None else None
         self.b.setText(
-            f"{_tag('B', OTHER_COLOUR)} {provenance.describe(prev, to_mm, compact=True)}"
+            f"{_tag('B', OTHER_COLOUR)} {provenance.describe(prev, to_mm, compact=True, request=b_req)}"
             if prev is not None
             else ("<span style='color: gray'>B: none yet; a refill keeps A to compare</span>" if c else "")
         )
-        self.b.setToolTip(f"B, kept to compare: {provenance.describe(prev, to_mm)}" if prev is not None else "")
+        b_tip = f"B, kept to compare: {provenance.describe(prev, to_mm, request=b_req)}" if prev is not None else ""
+        self.b.setToolTip(b_tip)
         self.b.setVisible(c is not None)
-        diffs = provenance.differences(provenance.settings_of(c), panel) if c is not None and panel else []
+        a_req = entry.request if entry is not None else None
+        diffs = provenance.differences(provenance.settings_of(c, a_req), panel) if c is not None and panel else []
         self.diff.setText("The panel differs from A: " + "; ".join(diffs) if diffs else "")
         self.diff.setVisible(bool(diffs))
-        self.load_a.setEnabled(c is not None and _loadable(c))
-        self.load_b.setEnabled(prev is not None and _loadable(prev))
+        self.load_a.setEnabled(c is not None and _loadable(c, a_req))
+        self.load_b.setEnabled(prev is not None and _loadable(prev, b_req))
         self.switch.setEnabled(prev is not None)
 
 
-def _loadable(c: GapFill) -> bool:
-    return provenance.settings_of(c).method in METHODS
+def _loadable(c: GapFill, request: provenance.Settings | None) -> bool:
+    return provenance.settings_of(c, request).method in METHODS

@@ -123,7 +123,7 @@ class GapTableModel(QtCore.QAbstractTableModel):
             return None if name == "Quality" else ""
         quality = None if c.quality is None else c.quality * self.to_mm
         if name == "Settings":
-            return ("⇄ " if e.previous is not None else "") + provenance.short_text(c)
+            return ("⇄ " if e.previous is not None else "") + provenance.short_text(c, e.request)
         return {"Quality": quality, "Method": c.method, "Group": c.group}[name]
 
     def data(self, index, role=QtCore.Qt.DisplayRole):
@@ -163,9 +163,10 @@ class GapTableModel(QtCore.QAbstractTableModel):
             if e.note:
                 return f"not filled: {e.note}"
             if name in ("Method", "Settings") and e.candidate is not None:
-                tip = f"A: {provenance.describe(e.candidate, self.to_mm)}"
+                tip = f"A: {provenance.describe(e.candidate, self.to_mm, request=e.request)}"
                 if e.previous is not None:
-                    tip += f"\nB: {provenance.describe(e.previous, self.to_mm)} (B switches)"
+                    b = provenance.describe(e.previous, self.to_mm, request=e.previous_request)
+                    tip += f"\nB: {b} (B switches)"
                 return tip
             return e.candidate.quality_basis if e.candidate is not None and e.candidate.quality_basis else None
         if role == QtCore.Qt.ForegroundRole and name == "State":

@@ -70,7 +70,6 @@ class FillFlow:
         methods = ", ".join(sorted({f.method for f in fills}))
         n = len(fills)
         verb = "Refine" if refine else "Fill"
-        provenance.stamp(fills, provenance.request_settings(req.options))  # what the technician asked for
         # a result replacing this request's own earlier one keeps the candidate from before the
         # request as the one to compare with (B), not the first draft
         cmd = SetCandidates(
@@ -79,6 +78,7 @@ class FillFlow:
             text=f"{verb} {n} gap{'s' if n != 1 else ''} ({methods})",
             ids=req.prepared,
             keep_previous={f.gap for f in fills if f.gap in req.shown},
+            request=provenance.from_options(req.options),  # what the technician asked for
         )
         wrapped = SessionCommand(s, cmd, self._show_undone)
         self.undo_stack.push(wrapped)
@@ -109,7 +109,7 @@ class FillFlow:
         secs = time.perf_counter() - req.started
         msg = f"{req.options.method}: filled {len(fills)} of {len(outcomes)} gaps in {secs:.1f} s"
         if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
-            chosen = Counter(f.method.split(":", 1)[-1] for f in fills)
+            chosen = Counter(f.ref.chosen for f in fills)
             msg += " (" + ", ".join(f"{m} {n}" for m, n in chosen.most_common()) + ")"
         self.statusBar().showMessage(msg, 8000)
         if failed and not fills:

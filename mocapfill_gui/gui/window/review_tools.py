@@ -97,19 +97,19 @@ class ReviewTools:
             return False
         done = self._push(lambda: SwapCandidates(self.session, gaps))
         if done:
-            c = self.session.entry(self.selected).candidate
-            self.statusBar().showMessage(
-                f"now under review: {provenance.describe(c, self.fill_context().to_mm)} (decide again: A or R)", 8000
-            )
+            e = self.session.entry(self.selected)
+            words = provenance.describe(e.candidate, self.fill_context().to_mm, request=e.request)
+            self.statusBar().showMessage(f"now under review: {words} (decide again: A or R)", 8000)
         return done
 
     def load_candidate_settings(self, which: str = "A") -> bool:
         """Put the settings that made the selected gap's candidate A (or B) into the fill panel."""
         e = self.session.entry(self.selected) if self.session is not None and self.selected else None
         c = (e.candidate if which == "A" else e.previous) if e is not None else None
-        if c is None:
+        if c is None or e is None:
             return False
-        s = provenance.settings_of(c)
+        request = e.request if which == "A" else e.previous_request
+        s = provenance.settings_of(c, request)
         if s.method not in METHODS:
             self.statusBar().showMessage(f"{c.method}: not a method this version offers", 6000)
             return False
@@ -135,7 +135,8 @@ class ReviewTools:
                 if tuple(s.label_map) != tuple(self.label_map):
                     self.label_map = tuple(s.label_map)
                 self.set_prior(list(s.prior) or None)
-        self.statusBar().showMessage(f"loaded {which}'s settings: {provenance.describe(c)}{note}", 8000)
+        words = provenance.describe(c, request=request)
+        self.statusBar().showMessage(f"loaded {which}'s settings: {words}{note}", 8000)
         self._update_candidate_box()
         return True
 

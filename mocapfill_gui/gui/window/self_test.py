@@ -73,8 +73,8 @@ class SelfTest(QtCore.QObject):
         self._timer.stop()
         s = self.win.session
         m = self._method
-        methods = [s.entry(g).candidate.method for g in s.gaps if s.entry(g).candidate is not None]
-        filled = sum(1 for name in methods if name == m or name.startswith(f"{m}:"))  # auto: "auto:rigid"
+        asked = [s.entry(g).candidate.ref.asked for g in s.gaps if s.entry(g).candidate is not None]
+        filled = asked.count(m)  # auto's fills were asked of auto, whichever method it chose
         self.report["methods"][self._method] = {"filled": filled, "s": round(time.perf_counter() - self._t0, 2)}
         if not filled:
             return self.fail(f"{self._method} filled no gap")
