@@ -5,29 +5,39 @@ Lets a technician see which method suits their own takes before trusting a batch
 
 from __future__ import annotations
 
+import argparse
+from collections.abc import Callable
+from functools import partial
+
 import numpy as np
 
 from mocapfill_gui.cli.common import UsageError, check_prior_sources, pick_subject, positive_number
 from mocapfill_gui.cli.fill_cmd import add_label_map_option
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.api import FillContext, FillOptions
-from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_markers, cut_scattered, evaluate, labelled_only
-from mocapfill_gui.engine.label_map import read_label_map
-from mocapfill_gui.engine.registry import METHODS, Family
-from mocapfill_gui.engine.subjects import split_by_subject
+from mocapfill_gui.engine import (
+    BODY_PARTS,
+    METHODS,
+    Cut,
+    Family,
+    FillContext,
+    FillOptions,
+    cut_markers,
+    cut_scattered,
+    evaluate,
+    labelled_only,
+    read_label_map,
+    split_by_subject,
+)
 
 MAX_SCATTERED = 0.3  # hiding more than this of the visible samples leaves little to fill from
 MAX_SECONDS = 60.0
 MAX_CASES = 100
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "evaluate",
-        help="measure each method's error on gaps cut into a take",
-        description="Cut gaps into the visible data of a take, fill them with each method and print the RMS error.",
-    )
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill evaluate``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = "Cut gaps into the visible data of a take, fill them with each method and print the RMS error."
     p.add_argument("file", metavar="FILE", help="C3D take")
     p.add_argument("--markers", nargs="+", metavar="LABEL", help="markers to hide together (default: each body part)")
     p.add_argument("--seconds", nargs="+", default=[1.0, 2.0], help="gap lengths to test (default 1 2)")
@@ -88,8 +98,8 @@ def _evaluate(args, name: str, ctx: FillContext, label_map) -> None:
         parts.update({f"one marker {l}": (l,) for l in ("LWRA", "LFHD", "RKNE") if l in ctx.labels})
         if not parts:
             parts = {f"one marker {ctx.labels[0]}": (ctx.labels[0],)} if ctx.labels else {}
-    scenarios = [
-        (f"{part} {s:g} s", lambda rng, m=markers, s=s: cut_markers(ctx, m, s, rng))
+    scenarios: list[tuple[str, Callable[[np.random.Generator], Cut | None]]] = [
+        (f"{part} {s:g} s", partial(cut_markers, ctx, markers, s))
         for part, markers in parts.items()
         for s in args.seconds
     ]

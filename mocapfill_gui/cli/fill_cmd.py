@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -25,18 +26,13 @@ from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import Take, load_take
-from mocapfill_gui.engine.api import FillOptions, GapFill
-from mocapfill_gui.engine.label_map import read_label_map
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS, FillOptions, GapFill, read_label_map
 from mocapfill_gui.review.provenance import request_settings
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "fill",
-        help="fill every gap a method can fill and write a cleaned C3D",
-        description="Fill gaps of a C3D take and write a cleaned copy; the input is never modified.",
-    )
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill fill``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = "Fill gaps of a C3D take and write a cleaned copy; the input is never modified."
     p.add_argument("file", metavar="FILE", help="C3D take to fill")
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="cleaned C3D to write")
     add_fill_options(p)
