@@ -176,8 +176,8 @@ class PriorHoldOut:
 
 @dataclass(frozen=True)
 class PriorParams:
-    """The settings a prior fill ran with and how it found its poses. Fields an autosave of an
-    older version may lack default to None (a fill from before the skeleton term, ...)."""
+    """The settings a prior fill ran with and how it found its poses. ``w_skeleton``, ``search``
+    and ``quality_spread`` are None for a fill an older version saved without them."""
 
     METHOD: ClassVar[str] = "prior"
     FAMILY: ClassVar[Family] = Family.PRIOR
