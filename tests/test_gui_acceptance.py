@@ -303,7 +303,7 @@ def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_e
     first.finished.connect(lambda _take: arrived.append(True))
     with qtbot.waitSignal(w.take_opened, timeout=60000):
         w.open_take(quick, background=True)
-    qtbot.waitUntil(lambda: arrived, timeout=60000)  # it arrived, and was dropped
+    qtbot.waitUntil(lambda: bool(arrived), timeout=60000)  # it arrived, and was dropped
     assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
     assert w.take.path == quick and w.windowTitle().startswith("Optotrak")
 
