@@ -107,10 +107,10 @@ class ReviewTools(Part):
             self.say("no other candidate to switch to: refill the gap (F) and the current one is kept as B", 6000)
             return False
         done = self.review.push(lambda: SwapCandidates(session, gaps))
-        c = session.entry(selected).candidate
-        if done and c is not None:
-            to_mm = self.state.fill_context().to_mm
-            self.say(f"now under review: {provenance.describe(c, to_mm)} (decide again: A or R)", 8000)
+        e = session.entry(selected)
+        if done and e.candidate is not None:
+            words = provenance.describe(e.candidate, self.state.fill_context().to_mm, request=e.request)
+            self.say(f"now under review: {words} (decide again: A or R)", 8000)
         return done
 
     def load_candidate_settings(self, which: str = "A") -> bool:
@@ -118,9 +118,10 @@ class ReviewTools(Part):
         st = self.state
         e = st.session.entry(st.selected) if st.session is not None and st.selected else None
         c = (e.candidate if which == "A" else e.previous) if e is not None else None
-        if c is None:
+        if c is None or e is None:
             return False
-        s = provenance.settings_of(c)
+        request = e.request if which == "A" else e.previous_request
+        s = provenance.settings_of(c, request)
         if s.method not in METHODS:
             self.say(f"{c.method}: not a method this version offers", 6000)
             return False
@@ -146,7 +147,7 @@ class ReviewTools(Part):
                 if tuple(s.label_map) != tuple(st.prior.label_map):
                     st.prior.label_map = tuple(s.label_map)
                 self.priors.set_prior(list(s.prior) or None)
-        self.say(f"loaded {which}'s settings: {provenance.describe(c)}{note}", 8000)
+        self.say(f"loaded {which}'s settings: {provenance.describe(c, request=request)}{note}", 8000)
         self.update_candidate_box()
         return True
 

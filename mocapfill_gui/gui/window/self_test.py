@@ -83,8 +83,8 @@ class SelfTest(QtCore.QObject):
         if s is None:
             return self.fail(f"{self._method}: the take was closed")
         m = self._method
-        methods = [c.method for c in (s.entry(g).candidate for g in s.gaps) if c is not None]
-        filled = sum(1 for name in methods if name == m or name.startswith(f"{m}:"))  # auto: "auto:rigid"
+        asked = [c.ref.asked for c in (s.entry(g).candidate for g in s.gaps) if c is not None]
+        filled = asked.count(m)  # auto's fills were asked of auto, whichever method it chose
         self.report["methods"][self._method] = {"filled": filled, "s": round(time.perf_counter() - self._t0, 2)}
         if not filled:
             return self.fail(f"{self._method} filled no gap")
