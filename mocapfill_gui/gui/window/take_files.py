@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Literal, overload
 
 from PySide6 import QtCore, QtWidgets
 
@@ -54,13 +54,21 @@ class TakeFiles(Part):
             self.win.settings.set(keys.OPEN_FOLDER, str(Path(path).parent))
             self.open_take(Path(path), background=True)
 
+    @overload
+    def open_take(self, path: str | Path, demo: bool = ..., background: Literal[False] = ...) -> bool: ...
+
+    @overload
+    def open_take(
+        self, path: str | Path, demo: bool = ..., *, background: Literal[True], make: Callable[[], Path] | None = ...
+    ) -> BackgroundCall: ...
+
     def open_take(
         self,
         path: str | Path,
         demo: bool = False,
         background: bool = False,
         make: Callable[[], Path] | None = None,
-    ) -> Any:
+    ) -> bool | BackgroundCall:
         """Open a take; ``background`` reads it in the pool (start-up, menu, drop, recent files)
         and returns the BackgroundCall, else returns whether it opened. Failures are messages.
 
@@ -136,7 +144,13 @@ class TakeFiles(Part):
             a.triggered.connect(lambda _=False, p=p: self.open_take(Path(p), background=True))
         menu.setEnabled(bool(menu.actions()))
 
-    def open_demo(self, background: bool = False) -> Any:
+    @overload
+    def open_demo(self, background: Literal[False] = ...) -> bool: ...
+
+    @overload
+    def open_demo(self, background: Literal[True]) -> BackgroundCall: ...
+
+    def open_demo(self, background: bool = False) -> bool | BackgroundCall:
         """The synthetic demo with its own prior; ``background`` (at start-up) writes and reads it
         in the pool, so the window paints at once, and returns the BackgroundCall."""
         from mocapfill_gui.demo import demo_cache_dir, make_demo
