@@ -267,7 +267,9 @@ class IndexCache:
     def _get(self, db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress=None) -> NeighbourIndex:
         key = (db.key(), tuple(feature_cols), tuple(sorted(set(required_cols))), dims, float(tau), first_chunk)
         return self._cache.get(
-            key, lambda: build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress)
+            key,
+            lambda: build_index(db, feature_cols, required_cols, dims, cancel, tau, first_chunk, progress),
+            cancel=cancel,
         )
 
     def clear(self) -> None:

@@ -47,7 +47,7 @@ def _from_paths(
 ) -> PriorDatabase:
     resolved = [Path(s).expanduser().absolute() for s in paths]
     key = (tuple(_stamp(p) for p in resolved), tuple(take_labels), cluster)
-    return _CACHE.get(key, lambda: _read_paths(resolved, take_labels, cluster, progress, cancel))
+    return _CACHE.get(key, lambda: _read_paths(resolved, take_labels, cluster, progress, cancel), cancel=cancel)
 
 
 def _read_paths(
