@@ -16,6 +16,12 @@ One writer per take: a store holds the folder's lock (``review.lock``) from its 
 ``close``. A store that could not get it is read-only: it restores what the holder saved, says
 who that is, and never writes or removes a file there (no save, no sweep of temporaries).
 Temporaries are swept only by the holder, and only those of other, hence dead, writers.
+
+Threads: fill workers ``prewrite`` while the GUI thread saves, and a save may come from any
+thread. Every set the store keeps (files on disk, prewritten candidates, their pose blocks) is
+read and changed under one lock, each check together with what it decides (a sweep's "unused"
+and its removal, a block's "not on disk" and its claim), and saves and restores run one at a
+time, so a sweep never removes a file a save or a worker has just come to need.
 """
 
 from __future__ import annotations
@@ -116,7 +122,8 @@ class ReviewStore:
         self.problems: list[str] = []
         self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
         self._prewritten_blocks: dict[str, str] = {}  # prewritten candidate id -> the pose block it names
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # guards every set above and the two fields below
+        self._saving = threading.RLock()  # one save or restore at a time, whichever thread asks
         self._swept = False  # the folder was listed once for leftovers of an earlier run
         self.saves = 0
 
@@ -158,6 +165,10 @@ class ReviewStore:
     # -- save --------------------------------------------------------------------------
     def save(self, session: ReviewSession) -> None:
         self._check_writer()
+        with self._saving:
+            self._save(session)
+
+    def _save(self, session: ReviewSession) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
         gaps = {}
         wanted: set[str] = set()
@@ -185,16 +196,19 @@ class ReviewStore:
         atomic_write(
             self.json_path, json.dumps(doc, default=_jsonable, separators=(",", ":")).encode()
         )  # C encoder: no indent
-        self.saves += 1
+        with self._lock:
+            self.saves += 1
         self._sweep(wanted, blocks)
 
     def _record(self, cid: str, c: GapFill, wanted: set[str], blocks: set[str]) -> dict:
         """The JSON record of one candidate, its values on disk (written now if they are not yet)."""
         wanted.add(cid)
-        if cid not in self._on_disk and not self._cand_path(cid).exists():
-            self._write_candidate(cid, c)
-        self._on_disk.add(cid)
         with self._lock:
+            known = cid in self._on_disk
+        if not known and not self._cand_path(cid).exists():
+            self._write_candidate(cid, c)
+        with self._lock:
+            self._on_disk.add(cid)
             self._prewritten.discard(cid)
             self._prewritten_blocks.pop(cid, None)
         nb = c.neighbours
@@ -217,28 +231,28 @@ class ReviewStore:
         """Remove candidates and pose blocks no longer named (nor prewritten for a running fill).
 
         The first save lists the folder (files left by a killed run); later saves remove only
-        what they know went out of use, so a decision costs no folder listing."""
-        if self._swept:
-            known = [self._cand_path(cid) for cid in self._on_disk - wanted]
-            known_blocks = [self._block_path(key) for key in self._blocks_on_disk - blocks]
-        else:
-            known = list(self.folder.glob(f"{self.prefix}*.npz"))
-            known_blocks = list(self.folder.glob(f"{self.block_prefix}*.npz"))
-            self._swept = True
-        for p in known:
-            cid = p.stem[len(self.prefix) :]
-            with self._lock:
-                keep = cid in wanted or cid in self._prewritten
-            if not keep:
-                p.unlink(missing_ok=True)
-                self._on_disk.discard(cid)
-        for p in known_blocks:
-            key = p.stem[len(self.block_prefix) :]
-            with self._lock:
-                keep = key in blocks or key in self._prewritten_blocks.values()
-            if not keep:
-                p.unlink(missing_ok=True)
-                self._blocks_on_disk.discard(key)
+        what they know went out of use, so a decision costs no folder listing. Each file is
+        judged unused and removed under the lock: a worker reusing a pose block meanwhile
+        finds it gone and writes it again, never names a block that is then removed."""
+        with self._lock:
+            if self._swept:
+                known = [self._cand_path(cid) for cid in self._on_disk - wanted]
+                known_blocks = [self._block_path(key) for key in self._blocks_on_disk - blocks]
+            else:
+                known = list(self.folder.glob(f"{self.prefix}*.npz"))
+                known_blocks = list(self.folder.glob(f"{self.block_prefix}*.npz"))
+                self._swept = True
+            for p in known:
+                cid = p.stem[len(self.prefix) :]
+                if cid not in wanted and cid not in self._prewritten:
+                    p.unlink(missing_ok=True)
+                    self._on_disk.discard(cid)
+            named = set(self._prewritten_blocks.values())
+            for p in known_blocks:
+                key = p.stem[len(self.block_prefix) :]
+                if key not in blocks and key not in named:
+                    p.unlink(missing_ok=True)
+                    self._blocks_on_disk.discard(key)
 
     def prewrite(self, c: GapFill) -> str:
         """Write a candidate's values ahead of its command (from the fill worker's thread, so
@@ -250,7 +264,13 @@ class ReviewStore:
             self._prewritten.add(cid)
             if c.neighbours is not None and c.neighbours.block is not None:
                 self._prewritten_blocks[cid] = c.neighbours.block.key
-        self._write_candidate(cid, c)
+        try:
+            self._write_candidate(cid, c)
+        except BaseException:
+            with self._lock:
+                self._prewritten.discard(cid)
+                self._prewritten_blocks.pop(cid, None)
+            raise
         return cid
 
     def _write_candidate(self, cid: str, c: GapFill) -> None:
@@ -304,6 +324,10 @@ class ReviewStore:
         file only loses that gap (listed in ``self.problems``); a decision on a candidate
         whose values are lost is not restored, since it could not be exported.
         """
+        with self._saving:
+            return self._load_into(session, sweep)
+
+    def _load_into(self, session: ReviewSession, sweep: bool) -> int:
         self.problems = []
         if sweep:  # a reader that only looks (``mocapfill export``) leaves a running writer's files alone
             self._remove_stale_temporaries()
@@ -336,7 +360,7 @@ class ReviewStore:
             if cid:
                 try:
                     cand = self._read_candidate(str(cid), gap, rec, session)
-                    self._on_disk.add(cid)
+                    self._known_on_disk(cid)
                 except ValueError as e:
                     self.problems.append(str(e))
                     cid, decision = "", (decision if decision != ACCEPTED else None)
@@ -360,8 +384,12 @@ class ReviewStore:
         except ValueError as e:
             self.problems.append(f"{e} (the previous candidate, kept to compare)")
             return None, ""
-        self._on_disk.add(cid)
+        self._known_on_disk(cid)
         return prev, cid
+
+    def _known_on_disk(self, cid: str) -> None:
+        with self._lock:
+            self._on_disk.add(cid)
 
     def _read_prior_choice(self, rec) -> dict | None:
         """The prior chosen for the take: a list of paths and a label map of string pairs, or nothing."""
@@ -447,7 +475,8 @@ class ReviewStore:
             try:
                 b_start, poses = read_pose_block(path, session.n_frames, len(session.labels))
                 self._loaded_blocks[key] = PoseBlock(b_start, poses, key)
-                self._blocks_on_disk.add(key)
+                with self._lock:
+                    self._blocks_on_disk.add(key)
             except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
                 log.warning("%s: neighbour poses not restored (%s)", path, e)
                 self._loaded_blocks[key] = None
