@@ -16,11 +16,12 @@ import time
 from pathlib import Path
 
 from mocapfill_gui.cli import batch_report
-from mocapfill_gui.cli.batch_job import BatchSettings, records_dir
+from mocapfill_gui.cli.batch_job import BatchSettings, TakeResult, records_dir
+from mocapfill_gui.cli.batch_paths import check_output_folder, report_paths
 from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
 from mocapfill_gui.cli.common import parse_length_mm
 from mocapfill_gui.cli.fill_cmd import add_fill_options, options_from_args
-from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.cli.scheduler import parse_address
 from mocapfill_gui.core.files import sweep_dead_writers
 
 
@@ -66,22 +67,27 @@ def settings_from_args(args) -> BatchSettings:
         args.prior = [str(Path(s).expanduser().absolute()) for s in args.prior]
     options = options_from_args(args)
     max_q = parse_length_mm(args.max_quality, "--max-quality") if args.max_quality is not None else None
-    return BatchSettings(options=options, max_quality_mm=max_q, time_limit_s=args.time_limit, overwrite=args.overwrite)
+    return BatchSettings(options=options, max_quality_mm=max_q, time_limit_s=args.time_limit, overwrite=args.overwrite,
+                         accept_truncated=args.accept_truncated)  # fmt: skip
 
 
 def run(args) -> int:
+    """Everything the batch will write is checked before the first take is read, and before a
+    cluster is started or the output folder made: a bad path costs a message, not a run."""
     settings = settings_from_args(args)
+    if args.scheduler:
+        parse_address(args.scheduler)
     out_root = Path(args.output).expanduser().absolute()
-    if out_root.exists() and not out_root.is_dir():
-        raise MocapfillError(out_root, "is a file; the batch writes into a folder")
+    check_output_folder(out_root)
     jobs = discover(args.sources, out_root)
-    out_root.mkdir(parents=True, exist_ok=True)
-    report = Path(args.report).expanduser().absolute() if args.report else out_root / "mocapfill-batch-report.json"
+    report, _ = report_paths(args.report, out_root, jobs, args.overwrite)
+    runnable = [j for j in jobs if not j.problem]
     t0 = time.monotonic()
-    cluster = Cluster(args.workers, args.scheduler)
-    where = args.scheduler or f"a local cluster of {cluster.n_workers} workers"
+    cluster = Cluster(args.workers, args.scheduler) if runnable else None
+    out_root.mkdir(parents=True, exist_ok=True)
+    where = args.scheduler or f"a local cluster of {cluster.n_workers if cluster else 0} workers"
     print(f"mocapfill batch: {len(jobs)} takes on {where}", file=sys.stderr)
-    if cluster.dashboard:
+    if cluster is not None and cluster.dashboard:
         print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
     progress = Progress(len(jobs))
     results: list = []
@@ -91,16 +97,21 @@ def run(args) -> int:
         results.append(r)
         progress.update(r)
 
+    for j in jobs:  # entries that are no take file: a line of the report each
+        if j.problem:
+            got(TakeResult(j.rel, str(j.source), str(j.output), "failed", error=f"{j.source}: {j.problem}"))
     try:
-        run_batch(jobs, out_root, settings, cluster, got)
+        if cluster is not None:
+            run_batch(runnable, out_root, settings, cluster, got)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         # A second Ctrl+C (or one that lands after the last take) must not cut the report short.
         with _sigint_ignored():
             progress.finish()
-            cluster.close()
-            _sweep_outputs(jobs, out_root)
+            if cluster is not None:
+                cluster.close()
+            _sweep_outputs(runnable, out_root)
             doc = batch_report.document(results, len(jobs), interrupted, settings.described())
             written = batch_report.write(report, doc)
     s = doc["summary"]

@@ -20,17 +20,20 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mocapfill_gui.cli.common import with_truncation_hint
 from mocapfill_gui.cli.report import gap_record
 from mocapfill_gui.cli.take_fill import fill_take
-from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.core.errors import MocapfillError, TruncatedTake
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.files import atomic_write
 from mocapfill_gui.core.gaps import find_gaps
-from mocapfill_gui.core.take import file_sha256, load_take
+from mocapfill_gui.core.regular_files import read_regular
+from mocapfill_gui.core.take import check_path, file_sha256, load_take
 from mocapfill_gui.engine.api import Cancelled, FillOptions
 
 log = logging.getLogger(__name__)
 RECORDS = ".mocapfill-batch"
+RECORD_BYTES = 64 * 2**20  # a record holds a take's gap rows: far below this, however many gaps
 
 
 @dataclass(frozen=True)
@@ -41,6 +44,7 @@ class BatchSettings:
     max_quality_mm: float | None = None  # leave fills estimated worse than this missing
     time_limit_s: float = 1800.0  # per take, loading and filling
     overwrite: bool = False  # replace outputs this batch did not write
+    accept_truncated: bool = False  # read a take cut short as its complete frames (else it fails)
 
     def key(self) -> str:
         """Identity of what shapes an output (not the time limit or overwrite)."""
@@ -77,8 +81,8 @@ def record_path(out_root: Path, rel: str) -> Path:
 
 def _read_record(path: Path) -> dict:
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        doc = json.loads(read_regular(path, RECORD_BYTES).decode("utf-8"))
+    except (OSError, ValueError, RecursionError):  # missing, damaged, or not a file: the take is redone
         return {}
     return doc if isinstance(doc, dict) else {}
 
@@ -100,6 +104,7 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
     result = TakeResult(rel, source, output, "failed")
     rec_path = record_path(root, rel)
     try:
+        check_path(src)  # a pipe, a dead link or a folder named .c3d: its line of the report, never a wait
         source_sha = file_sha256(src)
         record = _read_record(rec_path)
         if up_to_date(out, record, source_sha, settings):
@@ -111,7 +116,8 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
             result.error = f"{out}: already exists and was not written by this batch; remove it or use --overwrite"
             return result
         deadline = t0 + settings.time_limit_s
-        take = load_take(src, timeout=max(1.0, min(60.0, settings.time_limit_s)))
+        take = load_take(src, timeout=max(1.0, min(60.0, settings.time_limit_s)),
+                         accept_truncated=settings.accept_truncated)  # fmt: skip
         if take.sha256 != source_sha:
             raise MocapfillError(src, "the file changed while the batch was reading it")
         gaps = find_gaps(take.positions).gaps
@@ -129,6 +135,8 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
                     rows=rows)  # fmt: skip
         atomic_write(rec_path, json.dumps(done).encode())
         result.status, result.gaps, result.filled, result.rows = "filled", len(gaps), len(fills), rows
+    except TruncatedTake as e:
+        result.error = str(with_truncation_hint(e))
     except Cancelled:
         result.error = f"{src}: filling took longer than the time limit of {settings.time_limit_s:g} s; nothing written"
     except MocapfillError as e:

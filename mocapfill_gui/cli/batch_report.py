@@ -1,7 +1,8 @@
 """The batch's report: one JSON document, and one CSV for spreadsheets (a row per take and per gap).
 
 Written atomically, after the run and after an interruption, so the report always matches the
-outputs that exist.
+outputs that exist. Text cells of the CSV are written as the TRC/CSV exports write labels: control
+characters and line breaks escaped, and a leading ``'`` where a spreadsheet would run a formula.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import json
 from pathlib import Path
 
 from mocapfill_gui.cli.batch_job import TakeResult
-from mocapfill_gui.core.files import atomic_write
+from mocapfill_gui.core.export_text import csv_text_cell, text_label
+from mocapfill_gui.core.output_set import Outputs
 
 TAKE_COLUMNS = ["take", "status", "seconds", "gaps", "filled", "error", "source", "output"]
 GAP_COLUMNS = ["take", "marker", "subject", "first_frame", "last_frame", "frames", "method", "quality", "unit",
@@ -45,18 +47,24 @@ def document(results: list[TakeResult], total: int, interrupted: bool, settings:
     }
 
 
+def _cell(value: object) -> object:
+    return csv_text_cell(text_label(value)) if isinstance(value, str) else value
+
+
 def write(path: Path, doc: dict) -> list[Path]:
     """REPORT.json (as given) and REPORT.csv beside it; returns both paths."""
     path = Path(path)
-    atomic_write(path, json.dumps(doc, indent=1).encode("utf-8"))
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(["row", *TAKE_COLUMNS, *[c for c in GAP_COLUMNS if c != "take"]])
     for t in doc["takes"]:
-        w.writerow(["take", *[t[c] for c in TAKE_COLUMNS], *[""] * (len(GAP_COLUMNS) - 1)])
+        w.writerow(["take", *[_cell(t[c]) for c in TAKE_COLUMNS], *[""] * (len(GAP_COLUMNS) - 1)])
     for g in doc["gaps"]:
-        cells = ["" if g.get(c) is None else g.get(c) for c in GAP_COLUMNS if c != "take"]
-        w.writerow(["gap", g["take"], *[""] * (len(TAKE_COLUMNS) - 1), *cells])
+        cells = ["" if g.get(c) is None else _cell(g.get(c)) for c in GAP_COLUMNS if c != "take"]
+        w.writerow(["gap", _cell(g["take"]), *[""] * (len(TAKE_COLUMNS) - 1), *cells])
     csv_path = path.with_suffix(".csv")
-    atomic_write(csv_path, buf.getvalue().encode("utf-8"))
+    with Outputs() as both:  # the two together, or neither
+        both.add(path, json.dumps(doc, indent=1).encode("utf-8"))
+        both.add(csv_path, buf.getvalue().encode("utf-8"))
+        both.publish()
     return [path, csv_path]

@@ -20,7 +20,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mocapfill_gui.cli.batch_job import BatchSettings, TakeResult, run_take
+from mocapfill_gui.cli.common import UsageError
+from mocapfill_gui.cli.outputs import resolved
+from mocapfill_gui.cli.scheduler import CONNECT_TIMEOUT_S, check_reachable, parse_address
 from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.core.regular_files import entry_problem
 
 log = logging.getLogger(__name__)
 MEMORY_PER_WORKER = "3GiB"  # a LocalCluster worker past this is restarted by its nanny; the take is reported
@@ -31,18 +35,34 @@ class Job:
     source: Path
     output: Path
     rel: str  # the take's path relative to the source it was found in
+    problem: str = ""  # why the entry is no take file (a pipe, a dead link, a folder named .c3d): reported, not run
+
+
+def _found(p: Path, out_root: Path) -> list[Path]:
+    """Every entry named .c3d under the folder ``p`` (not only regular files: a bad entry costs a
+    line of the report, never silence), less those inside the batch's own output folder."""
+    out = resolved(out_root)
+    entries = sorted(q for q in p.rglob("*") if q.suffix.lower() == ".c3d")
+    return [q for q in entries if out != resolved(q.parent) and out not in resolved(q.parent).parents]
 
 
 def discover(sources: Iterable[str | Path], out_root: Path) -> list[Job]:
-    """Every C3D take under the sources, with its output at the same relative path under ``out_root``."""
+    """Every C3D take under the sources, with its output at the same relative path under ``out_root``.
+
+    Refused (a usage error) when the output folder is a source folder or holds one, or when an
+    output would be a source take: compared as resolved paths, however they are spelled."""
     jobs: dict[str, Job] = {}
+    out = resolved(out_root)
     for s in sources:
         p = Path(s).expanduser().absolute()
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.suffix.lower() == ".c3d" and q.is_file())
-            found = [q for q in found if out_root not in q.parents]  # never the batch's own outputs
-            pairs = [(q, q.relative_to(p).as_posix()) for q in found]
-        elif p.is_file():
+            rp = resolved(p)
+            if rp == out or out in rp.parents:
+                where = "is" if rp == out else "holds"
+                raise UsageError(f"the output folder {out_root} {where} the source folder {p}; outputs would replace "
+                                 "or mix with the takes: choose an output folder outside the sources")  # fmt: skip
+            pairs = [(q, q.relative_to(p).as_posix()) for q in _found(p, out_root)]
+        elif p.exists() or p.is_symlink():
             pairs = [(p, p.name)]
         else:
             raise MocapfillError(p, "no such file or folder")
@@ -50,9 +70,14 @@ def discover(sources: Iterable[str | Path], out_root: Path) -> list[Job]:
             if rel in jobs and jobs[rel].source != q:
                 raise MocapfillError(q, f"has the same relative path {rel!r} as {jobs[rel].source}; "
                                         "outputs would collide — give the sources as separate batches")  # fmt: skip
-            jobs[rel] = Job(q, out_root / rel, rel)
+            jobs[rel] = Job(q, out_root / rel, rel, entry_problem(q) or "")
     if not jobs:
         raise MocapfillError(", ".join(map(str, sources)), "no .c3d takes found")
+    sources_at = {resolved(j.source): j.source for j in jobs.values() if not j.problem}
+    for j in jobs.values():
+        if resolved(j.output) in sources_at:
+            raise UsageError(f"the output {j.output} would replace the source take {sources_at[resolved(j.output)]}; "
+                             "choose an output folder outside the sources")  # fmt: skip
     return sorted(jobs.values(), key=lambda j: j.rel)
 
 
@@ -60,11 +85,18 @@ class Cluster:
     """A Dask client on a LocalCluster of ``workers`` processes, or on a running scheduler."""
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None):
+        """A ``scheduler`` address is checked and knocked on first (``cli/scheduler.py``): a
+        ``UsageError`` or a ``MocapfillError`` naming it, at once."""
         from dask.distributed import Client, LocalCluster
 
         self.cluster = None
         if scheduler:
-            self.client = Client(scheduler, timeout="30s")
+            address = parse_address(scheduler)
+            check_reachable(address, scheduler)
+            try:
+                self.client = Client(str(address), timeout=f"{2 * CONNECT_TIMEOUT_S:g}s")
+            except (OSError, TimeoutError) as e:  # something listens there, but not a Dask scheduler
+                raise MocapfillError(scheduler, f"no Dask scheduler answers there ({e})") from None
         else:
             n = workers or max(1, os.cpu_count() or 1)
             self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,

@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 import re
 
-from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.errors import TakeError, TruncatedTake
 from mocapfill_gui.core.subjects import MarkerChoiceError, resolve_markers, resolve_subject
-from mocapfill_gui.core.take import Take
+from mocapfill_gui.core.take import Take, load_take
 from mocapfill_gui.engine.api import UNIT_SCALE
 
 LENGTH_UNIT = "mm"
@@ -19,6 +19,27 @@ LENGTH_UNIT = "mm"
 
 class UsageError(Exception):
     """The command line asks for something that cannot be: exit 2, the message says what to give."""
+
+
+def add_truncation_option(p) -> None:
+    p.add_argument(
+        "--accept-truncated",
+        action="store_true",
+        help="read a take cut short (fewer frames than it states) as its complete frames, with a warning; "
+        "without it such a take is an error",
+    )
+
+
+def with_truncation_hint(e: TruncatedTake) -> TruncatedTake:
+    return TruncatedTake(e.path, f"{e.problem}; give --accept-truncated to use those {e.held} frames", e.held)
+
+
+def read_take(path: str, args) -> Take:
+    """The take a command was given, read as ``--accept-truncated`` asks."""
+    try:
+        return load_take(path, accept_truncated=bool(getattr(args, "accept_truncated", False)))
+    except TruncatedTake as e:
+        raise with_truncation_hint(e) from None
 
 
 def frames_text(take: Take, start: int, stop: int) -> str:

@@ -8,12 +8,14 @@ review is only read, never changed. Without a review the take is written as reco
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
-from mocapfill_gui.cli.common import UsageError, pick_subject
+from mocapfill_gui.cli.common import UsageError, add_truncation_option, pick_subject, read_take
+from mocapfill_gui.cli.outputs import distinct
 from mocapfill_gui.core.errors import TakeError
-from mocapfill_gui.core.export import export_take
+from mocapfill_gui.core.export import check_output, export_take
 from mocapfill_gui.core.export_text import export_text
-from mocapfill_gui.core.take import load_take
+from mocapfill_gui.core.output_set import Outputs
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from mocapfill_gui.review.store import read_review
 
@@ -33,13 +35,26 @@ def add_parser(sub) -> None:
         "--subject", metavar="NAME", help="TRC/CSV: only this actor's markers, named without the subject prefix"
     )
     p.add_argument("--overwrite", action="store_true", help="allow replacing existing outputs")
+    add_truncation_option(p)
     p.set_defaults(run=run)
+
+
+def _check_outputs(args) -> None:
+    """Before the take is read: three outputs, three files; the text exports never the input (the
+    cleaned C3D may be, with --overwrite); each may be written."""
+    distinct([("--trc", args.trc), ("--csv", args.csv), ("--c3d", args.c3d)])
+    distinct([("--trc", args.trc), ("--csv", args.csv), ("the input take", args.file)])
+    given = Path(args.file).expanduser().absolute()
+    for out in (args.trc, args.csv, args.c3d):
+        if out:
+            check_output(out, given, args.overwrite)
 
 
 def run(args) -> int:
     if not (args.trc or args.csv or args.c3d):
         raise UsageError("give at least one of --trc OUT.trc, --csv OUT.csv or --c3d OUT.c3d")
-    take = load_take(args.file)
+    _check_outputs(args)
+    take = read_take(args.file, args)
     for w in take.layout.warnings:
         print(f"mocapfill: warning: {take.path}: {w}", file=sys.stderr)
     subject = pick_subject(take, args.subject)
@@ -66,13 +81,20 @@ def run(args) -> int:
                 f"note: {len(take.subject_names)} subjects; markers are named Ben:LWRA-style. An OpenSim model "
                 "takes one actor: use --subject NAME for one file per actor.",
             )
-    for kind, out in (("trc", args.trc), ("csv", args.csv)):
-        if out:
-            r = export_text(take, fills, out, kind, markers=markers, names=names, overwrite=args.overwrite)
-            print(f"wrote {r.path}: {r.markers} markers, {r.frames} frames, {r.fills} fills ({r.samples} samples)")
-    if args.c3d:
-        if subject is not None:
-            fills = {g: v for g, v in fills.items() if take.subject_of[g.marker] == subject}
-        r3 = export_take(take, fills, args.c3d, overwrite=args.overwrite)
-        print(f"wrote {r3.path}: {r3.gaps} fills ({r3.samples} samples); everything else as in the input")
+    said = []
+    with Outputs() as outputs:  # every output, or none
+        for kind, out in (("trc", args.trc), ("csv", args.csv)):
+            if out:
+                r = export_text(take, fills, out, kind, markers=markers, names=names, overwrite=args.overwrite,
+                                outputs=outputs)  # fmt: skip
+                said.append(f"wrote {r.path}: {r.markers} markers, {r.frames} frames, {r.fills} fills "
+                            f"({r.samples} samples)")  # fmt: skip
+        if args.c3d:
+            if subject is not None:
+                fills = {g: v for g, v in fills.items() if take.subject_of[g.marker] == subject}
+            r3 = export_take(take, fills, args.c3d, overwrite=args.overwrite, outputs=outputs)
+            said.append(f"wrote {r3.path}: {r3.gaps} fills ({r3.samples} samples); everything else as in the input")
+        outputs.publish()
+    for line in said:
+        print(line)
     return 0

@@ -11,20 +11,24 @@ from pathlib import Path
 
 from mocapfill_gui.cli.common import (
     UsageError,
+    add_truncation_option,
     check_prior_sources,
     frames_text,
     length_text,
     parse_length_mm,
     pick_markers,
     pick_subject,
+    read_take,
 )
 from mocapfill_gui.cli.gaps_cmd import add_subject_options, describe_take, select_gaps, warn_layout
+from mocapfill_gui.cli.outputs import distinct
 from mocapfill_gui.cli.report import Decision, build_report, summary_line
 from mocapfill_gui.cli.take_fill import fill_take
 from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
-from mocapfill_gui.core.take import Take, load_take
+from mocapfill_gui.core.output_set import Outputs
+from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine.api import FillOptions, GapFill
 from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS
@@ -77,6 +81,7 @@ def add_fill_options(p) -> None:
         metavar="LENGTH",
         help="leave fills whose estimated error is worse than this missing (20 = 20 mm; or 2cm, 0.02m)",
     )
+    add_truncation_option(p)
 
 
 def add_label_map_option(p) -> None:
@@ -175,11 +180,22 @@ def _report_path(args, take_path: Path) -> Path | None:
         ) from None
 
 
+def _check_outputs(args) -> Path | None:
+    """Before the take is read: the cleaned take and the report are two files, the report is not
+    the input (the cleaned take may be, with --overwrite), and both may be written. Returns the
+    report's path."""
+    distinct([("-o", args.output), ("--report", args.report)])
+    distinct([("--report", args.report), ("the input take", args.file)])
+    given = Path(args.file).expanduser().absolute()
+    check_output(args.output, given, args.overwrite)
+    return _report_path(args, given)
+
+
 def run(args) -> int:
     options = options_from_args(args)
     max_q = parse_length_mm(args.max_quality, "--max-quality") if args.max_quality is not None else None
-    take = load_take(args.file)
-    report_path = _report_path(args, take.path)
+    report_path = _check_outputs(args)
+    take = read_take(args.file, args)
     warn_layout(take)
     gaps = select_gaps(take, find_gaps(take.positions), args)
     if options.donors:  # named as the engine knows them: Ben:LWRB where actors share the take
@@ -198,10 +214,13 @@ def run(args) -> int:
         print("frames as the file numbers them, first..last inclusive; errors in mm")
         for d in decisions:
             print(_line(take, d))
-    out = export_take(take, fills, args.output, overwrite=args.overwrite)
-    report = build_report(take, decisions, options.method, str(out.path), max_q, request_settings(options))
-    if report_path is not None:
-        write_atomically(report_path, (json.dumps(report, indent=1) + "\n").encode(), overwrite=args.overwrite)
+    with Outputs() as outputs:  # the cleaned take and its report together, or neither
+        out = export_take(take, fills, args.output, overwrite=args.overwrite, outputs=outputs)
+        report = build_report(take, decisions, options.method, str(out.path), max_q, request_settings(options))
+        if report_path is not None:
+            text = (json.dumps(report, indent=1) + "\n").encode()
+            write_atomically(report_path, text, overwrite=args.overwrite, outputs=outputs)
+        outputs.publish()
     if args.json:
         json.dump(report, sys.stdout, indent=1)
         print()

@@ -9,10 +9,10 @@ from __future__ import annotations
 import json
 import sys
 
-from mocapfill_gui.cli.common import frames_text, pick_markers, pick_subject
+from mocapfill_gui.cli.common import add_truncation_option, frames_text, pick_markers, pick_subject, read_take
 from mocapfill_gui.cli.report import gap_fields
 from mocapfill_gui.core.gaps import Gap, GapReport, find_gaps
-from mocapfill_gui.core.take import Take, load_take
+from mocapfill_gui.core.take import Take
 
 
 def add_parser(sub) -> None:
@@ -22,6 +22,7 @@ def add_parser(sub) -> None:
     p.add_argument("file", metavar="FILE", help="C3D take")
     p.add_argument("--json", action="store_true", help="print a JSON array of gaps instead of a table")
     add_subject_options(p)
+    add_truncation_option(p)
     p.set_defaults(run=run)
 
 
@@ -80,7 +81,7 @@ def summary(take: Take, report: GapReport, gaps: list[Gap] | None = None) -> str
 
 
 def run(args) -> int:
-    take = load_take(args.file)
+    take = read_take(args.file, args)
     warn_layout(take)
     report = find_gaps(take.positions)
     gaps = select_gaps(take, report, args)

@@ -63,7 +63,13 @@ def run(args: argparse.Namespace) -> int:
         from mocapfill_gui.cli.batch_run import Cluster
         from mocapfill_gui.cli.cluster_map import cluster_mapper
 
-        cluster = Cluster(workers, scheduler)
+        if args.prior_command == "build":
+            try:
+                check_new_database(args.output)  # before a cluster is started, or found missing
+            except PriorError as e:
+                print(f"mocapfill prior: {e}", file=sys.stderr)
+                return 1
+        cluster = Cluster(workers, scheduler)  # a bad address: a usage error or an error naming it, at once
         print(f"normalising on {scheduler or f'{cluster.n_workers} local workers'}", file=sys.stderr)
         try:
             return _run(args, cluster_mapper(cluster))

@@ -46,6 +46,7 @@ class Layout:
     file_size: int
     parameters: dict[str, dict[str, Parameter]] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    truncation: str = ""  # the file holds fewer frames than it states (and is read short): says so
 
     @property
     def is_float(self) -> bool:
@@ -246,22 +247,8 @@ def read_layout(path: Path) -> Layout:
     if span is not None and span[0] > U16_FULL:  # the header's 16-bit first frame cannot say
         lay.first_frame = span[0]
     needed = lay.data_offset + lay.n_frames * lay.frame_bytes
-    held, rest = divmod(size - lay.data_offset, lay.frame_bytes) if lay.frame_bytes else (lay.n_frames, 0)
-    if needed > size and rest == 0 and held > 0:
-        # Seen in a real NDI Optotrak export: the stated count is stale, the data stops cleanly
-        # at a frame boundary. A cut file almost never ends exactly there, so read what is whole
-        # and say so loudly rather than refuse a file the vendor's own tools accept.
-        lay.warnings.append(
-            f"file states {lay.n_frames} frames but its data holds exactly {held} complete frames; "
-            f"reading {held}. If the file was copied or written incompletely, it is truncated."
-        )
-        lay.n_frames = int(held)
-    elif needed > size:
-        whole = max(0, (size - lay.data_offset) // max(lay.frame_bytes, 1))
-        raise FormatProblem(
-            f"file is truncated: it should hold {lay.n_frames} frames ({needed} bytes) "
-            f"but has {size} bytes, room for only {whole} complete frames"
-        )
+    if needed > size:
+        _read_short(lay, size, needed)
     if h_points:
         labels = point_labels(lay)
         if len(labels) < h_points:
@@ -270,6 +257,41 @@ def read_layout(path: Path) -> Layout:
         raise FormatProblem(f"frame rate is {lay.rate:g}: a take needs a positive frame rate to be placed in time")
     _check_rotations(lay)
     return lay
+
+
+BLOCK = 512  # C3D files are made of 512-byte blocks
+
+
+def _read_short(lay: Layout, size: int, needed: int) -> None:
+    """The file holds fewer frames than it states: read the complete ones, and say why.
+
+    A real NDI Optotrak export states 1149 frames and holds exactly 29, ending on a frame that
+    is no block boundary: its writer stopped early and left the count stale. A copy cut short
+    (an interrupted transfer, a full disk) ends on a block boundary, or inside a frame; such a
+    file is marked ``truncation``, and the loader refuses it unless the user accepts it."""
+    stated = lay.n_frames
+    held, rest = divmod(size - lay.data_offset, lay.frame_bytes) if lay.frame_bytes else (0, 1)
+    if held <= 0:
+        raise FormatProblem(
+            f"file is truncated: it should hold {stated} frames ({needed} bytes) "
+            f"but has {size} bytes, room for no complete frame"
+        )
+    lay.n_frames = int(held)
+    if rest == 0 and size % BLOCK:
+        lay.warnings.append(
+            f"file states {stated} frames but its data holds exactly {held} complete frames; "
+            f"reading {held}. If the file was copied or written incompletely, it is truncated."
+        )
+        return
+    end = "ends on a block boundary" if rest == 0 else "ends inside a frame"
+    lay.truncation = (
+        f"file is truncated: it states {stated} frames ({needed} bytes) but has {size} bytes and {end}, "
+        f"room for only {held} complete frames"
+    )
+    lay.warnings.append(
+        f"file is truncated: it states {stated} frames but holds only {held} complete frames; "
+        f"the {held} are read, the rest of the take is missing"
+    )
 
 
 ROTATION_WORDS = 17  # a 4x4 matrix and a reliability word per rotation sample

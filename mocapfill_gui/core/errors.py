@@ -18,9 +18,29 @@ class MocapfillError(Exception):
         self.problem = problem
         super().__init__(f"{self.path}: {problem}" if self.path else problem)
 
+    def __reduce__(self):
+        """Pickled whole (a Dask worker's refusal travels back to the client), whatever the
+        subclass's own constructor takes."""
+        return (_rebuild, (type(self), self.path, self.problem, dict(self.__dict__)))
+
+
+def _rebuild(cls: type[MocapfillError], path: str, problem: str, state: dict) -> MocapfillError:
+    error = cls.__new__(cls)
+    MocapfillError.__init__(error, path, problem)
+    error.__dict__.update(state)
+    return error
+
 
 class TakeError(MocapfillError):
     """A file could not be read as a C3D take."""
+
+
+class TruncatedTake(TakeError):
+    """The file holds fewer frames than it states (a cut copy): refused unless the user accepts it."""
+
+    def __init__(self, path: str | Path | None, problem: str, held: int):
+        super().__init__(path, problem)
+        self.held = held
 
 
 class ExportError(MocapfillError):

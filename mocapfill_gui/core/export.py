@@ -18,9 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
-from mocapfill_gui.core.errors import ExportError, describe_os_error
-from mocapfill_gui.core.files import atomic_output
+from mocapfill_gui.core.errors import ExportError
+from mocapfill_gui.core.files import may_write
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.output_set import Outputs
+from mocapfill_gui.core.regular_files import NotRegularFile, read_regular
 from mocapfill_gui.core.take import Take
 
 log = logging.getLogger(__name__)
@@ -100,62 +102,68 @@ def _verify(take: Take, tmp: Path, data: bytes, fills: Mapping[Gap, np.ndarray])
 
 
 def check_output(out_path: str | Path, input_path: Path, overwrite: bool) -> Path:
-    """The output's absolute path, refused when it is a folder, its folder is missing, or it
-    exists (the input above all) and ``overwrite`` is not set."""
+    """The output's absolute path, refused when it is a folder, its folder is missing, is a file
+    or cannot be written (marked read-only counts, even for root), or it exists (the input
+    above all) and ``overwrite`` is not set."""
     out = Path(out_path).expanduser().absolute()
     if out.is_dir():
         raise ExportError(out, "is a folder; give the output file's name")
-    if not out.parent.is_dir():
-        raise ExportError(out, f"folder {out.parent} does not exist")
+    check_folder(out.parent, out, writable=False)
     if out.exists() and not overwrite:
         what = "is the input take" if _same_file(out, input_path) else "already exists"
         raise ExportError(out, f"{what}; refusing to overwrite it without --overwrite")
+    check_folder(out.parent, out)
     return out
 
 
+def check_folder(folder: Path, out: Path, writable: bool = True) -> None:
+    """The folder an output goes into: there, a folder, and writable (else an ``ExportError``)."""
+    if not folder.exists():
+        raise ExportError(out, f"folder {folder} does not exist")
+    if not folder.is_dir():
+        raise ExportError(out, f"{folder} is a file, not a folder")
+    if writable and not may_write(folder):
+        raise ExportError(out, f"folder {folder} cannot be written (permission denied, or marked read-only)")
+
+
 def write_atomically(out: Path, data: bytes, verify: Callable[[Path], None] | None = None, *,
-                     overwrite: bool = True) -> None:  # fmt: skip
+                     overwrite: bool = True, outputs: Outputs | None = None) -> None:  # fmt: skip
     """Write ``data`` to a temporary beside ``out``, ``verify(temporary)``, then publish it: replacing
     ``out`` only with ``overwrite``, else creating it exclusively (a file another program wrote
     meanwhile is never replaced). Any failure leaves no output and no temporary behind. A new
-    file gets the user's umask, a replaced one keeps its permissions."""
-    replaced_mode = out.stat().st_mode & 0o7777 if out.exists() else None
-
-    def check(tmp: Path) -> None:
-        if verify is not None:
-            verify(tmp)
-        if replaced_mode is not None:
-            os.chmod(tmp, replaced_mode)
-
-    try:
-        with atomic_output(out, overwrite, check=check) as f:
-            f.write(data)
-    except FileExistsError:
-        raise ExportError(
-            out, "was created by another program while this one was writing; nothing was replaced"
-        ) from None
-    except OSError as e:
-        raise ExportError(out, f"could not write the file: {describe_os_error(e)}") from None
+    file gets the user's umask, a replaced one keeps its permissions. With ``outputs``, the file
+    is only staged there, to be published with the command's other outputs."""
+    if outputs is not None:
+        outputs.add(out, data, verify, overwrite=overwrite)
+        return
+    with Outputs() as alone:
+        alone.add(out, data, verify, overwrite=overwrite)
+        alone.publish()
 
 
-def export_take(
-    take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False
-) -> ExportReport:
+def export_take(take: Take, fills: Mapping[Gap, np.ndarray], out_path: str | Path, *, overwrite: bool = False,
+                outputs: Outputs | None = None) -> ExportReport:  # fmt: skip
     """Write ``take`` with ``fills`` applied to ``out_path``; the input is never modified unless
     ``out_path`` is the input and ``overwrite`` is set. Without ``overwrite`` the output is
-    created exclusively: a file another process wrote meanwhile is never replaced."""
+    created exclusively: a file another process wrote meanwhile is never replaced. With
+    ``outputs`` the file is staged there, published with the command's other outputs."""
     out = check_output(out_path, take.path, overwrite)
     _check_fills(take, fills)
     try:
-        data = bytearray(take.path.read_bytes())
+        data = bytearray(read_regular(take.path, max(take.layout.file_size, 0)))
+    except NotRegularFile:
+        raise ExportError(
+            take.path, "the file changed on disk since it was opened; open it again before exporting"
+        ) from None
     except OSError as e:
         raise ExportError(take.path, f"cannot read the input again: {e.strerror}") from None
     if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
         raise ExportError(take.path, "the file changed on disk since it was opened; open it again before exporting")
     samples = patch_bytes(take, data, fills)
-    write_atomically(out, bytes(data), verify=lambda tmp: _verify(take, tmp, bytes(data), fills), overwrite=overwrite)
+    write_atomically(out, bytes(data), verify=lambda tmp: _verify(take, tmp, bytes(data), fills),
+                     overwrite=overwrite, outputs=outputs)  # fmt: skip
     log.info("exported %d fills (%d samples) of %s to %s", len(fills), samples, take.path, out)
     return ExportReport(out, len(fills), samples)
 
 
-__all__ = ["ExportReport", "check_output", "export_take", "patch_bytes", "write_atomically"]
+__all__ = ["ExportReport", "check_folder", "check_output", "export_take", "patch_bytes", "write_atomically"]

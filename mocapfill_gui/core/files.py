@@ -21,6 +21,7 @@ import os
 import re
 import secrets
 import socket
+import stat
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -31,6 +32,16 @@ import psutil
 TMP_MARK = ".tmp"
 NAME_KEPT = 64  # characters of the target's name kept in its temporary's name
 _TAG = re.compile(r"\.([A-Za-z0-9]+~\d+)\.[0-9a-f]{12}\.tmp")
+
+
+def may_write(folder: Path) -> bool:
+    """Writable by its permission bits too: root passes ``os.access`` even on a folder
+    marked read-only (like a shared data folder), and we respect the marking."""
+    try:
+        mode = folder.stat().st_mode
+    except OSError:
+        return False
+    return os.access(folder, os.W_OK | os.X_OK) and bool(mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
 
 
 def _host() -> str:

@@ -71,12 +71,14 @@ def load_takes(
     timeout: float = 30.0,
     progress: Callable[[int, int, Path], None] | None = None,
     cancel: Callable[[], bool] | None = None,
+    accept_truncated: bool = False,
 ) -> Iterator[tuple[int, object]]:
     """Yield ``(index into paths, Take or TakeError)`` for every file, in the order given.
 
     ``progress(done, total, path)`` after each file; ``cancel()`` is checked while a child
-    reads (the child is ended at once and ``LoadCancelled`` raised)."""
-    from mocapfill_gui.core.take import check_path, load_take
+    reads (the child is ended at once and ``LoadCancelled`` raised). A file cut short is a
+    ``TruncatedTake`` unless ``accept_truncated``, as ``load_take`` reads it."""
+    from mocapfill_gui.core.take import check_path, load_take, refuse_truncated
 
     files = [Path(p).expanduser().absolute() for p in paths]
     sizes: list[int] = []
@@ -96,7 +98,13 @@ def load_takes(
     def in_order() -> Iterator[tuple[int, object]]:
         nonlocal done
         while done < len(files) and done in ready:
-            yield done, ready.pop(done)
+            answer = ready.pop(done)
+            if not isinstance(answer, TakeError):
+                try:
+                    answer = refuse_truncated(answer, accept_truncated)  # type: ignore[arg-type]
+                except TakeError as e:
+                    answer = e
+            yield done, answer
             done += 1
             if progress:
                 progress(done, len(files), files[done - 1])
@@ -105,7 +113,7 @@ def load_takes(
         batch = [todo[j] for j in batch]
         if len(batch) == 1 and sizes[batch[0]] > SMALL_FILE_BYTES:
             try:
-                ready[batch[0]] = load_take(files[batch[0]], timeout)
+                ready[batch[0]] = load_take(files[batch[0]], timeout, accept_truncated=accept_truncated)
             except TakeError as e:
                 ready[batch[0]] = e
             answered.add(batch[0])

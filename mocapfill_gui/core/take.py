@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
-from mocapfill_gui.core.errors import TakeError
+from mocapfill_gui.core.errors import TakeError, TruncatedTake
+from mocapfill_gui.core.regular_files import entry_problem, open_regular
 from mocapfill_gui.core.subjects import display_names, subject_names, subjects_of
 
 log = logging.getLogger(__name__)
@@ -129,33 +130,46 @@ def _flag(value) -> bool | None:
 
 
 def file_sha256(path: Path) -> str:
+    """Of a regular file (``NotRegularFile``, an ``OSError``, for a pipe or a device: never waits on one)."""
     h = hashlib.sha256()
-    with open(path, "rb") as f:
+    with os.fdopen(open_regular(path), "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
 
 
 def check_path(path: Path) -> None:
-    if not path.exists():
-        raise TakeError(path, "no such file")
-    if path.is_dir():
-        raise TakeError(path, "is a folder, not a C3D file")
-    if not os.access(path, os.R_OK):
-        raise TakeError(path, "permission denied: the file cannot be read")
+    """A regular file that can be read and is not empty; else a ``TakeError`` saying what it is
+    (a folder, a named pipe, a link to a drive that is not there, ...). Opens nothing."""
+    problem = entry_problem(path)
+    if problem is not None:
+        raise TakeError(path, problem.replace("not a regular file", "not a C3D file"))
     if path.stat().st_size == 0:
         raise TakeError(path, "file is empty")
 
 
-def load_take(path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: bool = True) -> Take:
-    """Read a take; every failure is a ``TakeError`` naming the file and the problem."""
+def refuse_truncated(take: Take, accept: bool = False) -> Take:
+    """The take, unless its file holds fewer frames than it states and ``accept`` is not set:
+    then a ``TruncatedTake`` (a cut copy is refused rather than read short)."""
+    if take.layout.truncation and not accept:
+        raise TruncatedTake(take.path, take.layout.truncation, take.n_frames)
+    return take
+
+
+def load_take(
+    path: str | Path, timeout: float = DEFAULT_TIMEOUT_S, guarded: bool = True, *, accept_truncated: bool = False
+) -> Take:
+    """Read a take; every failure is a ``TakeError`` naming the file and the problem.
+
+    A file cut short is refused (``TruncatedTake``) unless ``accept_truncated``: then its
+    complete frames are read and ``layout.warnings`` says how many are missing."""
     path = Path(path).expanduser().absolute()
     check_path(path)
     if not guarded:
-        return parse_take(path)
+        return refuse_truncated(parse_take(path), accept_truncated)
     t0 = time.perf_counter()
     try:
-        take = _guarded_load(path, timeout)
+        take = refuse_truncated(_guarded_load(path, timeout), accept_truncated)
     except TakeError as e:
         log.warning("cannot open %s", e)
         raise

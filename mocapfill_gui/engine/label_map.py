@@ -7,6 +7,8 @@ its gaps and the written file keep their own names.
 File format (``--label-map FILE``, the GUI's Label map dialog saves the same): one pair per
 line, ``take_label database_label`` separated by ``=``, ``,``, a tab or spaces; ``#``
 starts a comment. A ``.json`` file holds one object ``{"take_label": "database_label"}``.
+A map is a few kB even for hundreds of markers: a file over ``MAX_BYTES`` (or a pipe, a device)
+is refused unread, and JSON nested deeper than the one object is refused before it is parsed.
 """
 
 from __future__ import annotations
@@ -18,9 +20,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.core.regular_files import NotRegularFile, read_regular
 from mocapfill_gui.engine.api import FillContext, FillOptions, FillOutcome, MethodRunner
 
 Pairs = tuple[tuple[str, str], ...]
+MAX_BYTES = 1 << 20  # 1 MB: some 40,000 pairs
+MAX_PAIRS = 10_000
+MAX_DEPTH = 2  # one object, whose values are strings: nothing in it nests
 
 
 def check_pairs(pairs: Iterable[tuple[str, str]], where: str = "label map") -> Pairs:
@@ -45,13 +51,15 @@ def check_pairs(pairs: Iterable[tuple[str, str]], where: str = "label map") -> P
 def parse_label_map(text: str, where: str = "label map") -> Pairs:
     stripped = text.strip()
     if stripped.startswith("{"):
+        if _depth(stripped) > MAX_DEPTH:
+            raise MocapfillError(where, "is nested too deeply for a label map (one JSON object of label pairs)")
         try:
             doc = json.loads(stripped)
-        except ValueError as e:
+        except (ValueError, RecursionError) as e:
             raise MocapfillError(where, f"is not valid JSON: {e}") from None
         if not isinstance(doc, dict) or not all(isinstance(v, str) for v in doc.values()):
             raise MocapfillError(where, 'must be one JSON object of "take label": "database label"')
-        return check_pairs(doc.items(), where)
+        return check_pairs(_few(list(doc.items()), where), where)
     pairs = []
     for n, line in enumerate(text.splitlines(), 1):
         line = line.split("#", 1)[0].strip()
@@ -63,13 +71,47 @@ def parse_label_map(text: str, where: str = "label map") -> Pairs:
         pairs.append((parts[0], parts[1]))
     if not pairs:
         raise MocapfillError(where, "holds no label pairs")
-    return check_pairs(pairs, where)
+    return check_pairs(_few(pairs, where), where)
+
+
+def _few(pairs: list[tuple[str, str]], where: str) -> list[tuple[str, str]]:
+    if len(pairs) > MAX_PAIRS:
+        raise MocapfillError(where, f"holds {len(pairs)} label pairs; a label map has at most {MAX_PAIRS}")
+    return pairs
+
+
+def _depth(text: str) -> int:
+    """How deep JSON brackets nest in ``text`` (outside strings), counted without parsing, so a
+    file nested 200,000 deep is refused before the parser recurses into it."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > deepest:
+                deepest = depth
+                if deepest > MAX_DEPTH:
+                    return deepest
+        elif ch in "]}":
+            depth -= 1
+    return deepest
 
 
 def read_label_map(path: str | Path) -> Pairs:
     p = Path(path).expanduser()
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_regular(p, MAX_BYTES).decode("utf-8")
+    except NotRegularFile as e:
+        raise MocapfillError(p, f"the label map {e}; a label map is a small text or JSON file") from None
     except OSError as e:
         raise MocapfillError(p, f"cannot read the label map: {e.strerror or e}") from None
     except UnicodeDecodeError:

@@ -28,7 +28,7 @@ def _read_take(path):
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.review.store import open_session
 
-    take = load_take(path)
+    take = load_take(path, accept_truncated=True)  # a take cut short opens, and its warning says so
     return (take, *open_session(take))
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.regular_files import entry_problem
 from mocapfill_gui.engine.api import EVIDENCE_MAX_TESTS, Evidence, LocalTest
 
 CANDIDATE_ID = re.compile(r"[0-9a-f]{16}")
@@ -62,6 +63,9 @@ def _block_expected(name: str, n_frames: int, n_markers: int, shape: tuple[int, 
 def _read_members(path: Path, fits, what: str) -> dict[str, np.ndarray]:
     """Every member of an ``.npz``, each header checked by ``fits(name, shape)`` before its data is read."""
     out: dict[str, np.ndarray] = {}
+    problem = entry_problem(path)  # a named pipe in the review folder must not hang the take's opening
+    if problem is not None:
+        raise ValueError(problem)
     with zipfile.ZipFile(path) as z:
         for info in z.infolist():
             name = info.filename.removesuffix(".npy")

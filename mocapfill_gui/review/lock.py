@@ -12,6 +12,10 @@ deleted, so two openers can never lock two different files of the same name.
 POSIX record locks belong to the process and vanish when any descriptor of the file closes,
 so within one process the lock is counted (a window that reopens its own take stays the
 writer) and the file is opened once.
+
+A ``review.lock`` that is not a regular file (a symbolic link, a folder, a named pipe) is never
+followed, written or waited on: no one can be the writer until it is removed, so every opener
+reads the review and says why, and the link's target is never touched.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mocapfill_gui.core.file_lock import try_lock, unlock
+from mocapfill_gui.core.regular_files import NotRegularFile, open_regular
 
 log = logging.getLogger(__name__)
 LOCK_NAME = "review.lock"
@@ -43,12 +48,21 @@ class Holder:
     pid: int
     since: str  # local time, ISO 8601
     program: str = "mocapfill"
+    problem: str = ""  # no one can write: the lock file itself is not a file (then the rest is empty)
 
     def describe(self) -> str:
+        if self.problem:
+            return f"no one ({self.problem})"
         return f"{self.user} on {self.host} (process {self.pid}, since {self.since.replace('T', ' ')})"
 
     def short(self) -> str:
+        if self.problem:
+            return "no writer: review.lock is not a file"
         return f"{self.user} on {self.host}, pid {self.pid}"
+
+    @classmethod
+    def nobody(cls, path: Path, problem: str) -> Holder:
+        return cls("", "", 0, "", problem=f"{path.name} in {path.parent} {problem}; remove it to write this review")
 
     @classmethod
     def me(cls) -> Holder:
@@ -84,7 +98,7 @@ def _unlock(fd: int) -> None:
 
 
 def _write_note(fd: int, holder: Holder) -> None:
-    data = json.dumps(holder.__dict__).encode()
+    data = json.dumps({k: v for k, v in holder.__dict__.items() if k != "problem"}).encode()
     os.lseek(fd, 0, os.SEEK_SET)
     os.write(fd, data)
     os.ftruncate(fd, len(data))
@@ -95,7 +109,7 @@ def _read_holder(folder: Path) -> Holder:
     """Who holds the lock, as its note says (the note may be a moment behind a new holder)."""
     for attempt in range(5):
         try:
-            with open(Path(folder) / LOCK_NAME, "rb") as f:
+            with os.fdopen(open_regular(Path(folder) / LOCK_NAME, follow=False), "rb") as f:
                 note = json.loads(f.read(NOTE_BYTES) or b"null")
             if isinstance(note, dict):
                 return Holder(**{k: note[k] for k in ("user", "host", "pid", "since") if k in note})
@@ -128,7 +142,10 @@ class ReviewLock:
                 held.count += 1
                 return cls(folder, True, held.holder)
             try:
-                fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_BINARY", 0), 0o666)
+                fd = open_regular(path, os.O_RDWR | os.O_CREAT, follow=False)
+            except NotRegularFile as e:
+                log.warning("%s %s; the review is read-only until it is removed", path, e)
+                return cls(folder, False, Holder.nobody(path, str(e)))
             except OSError as e:
                 log.warning("cannot create %s (%s); the review is written without a lock", path, e)
                 return cls(folder, True, me, f"no lock: {e}")

@@ -30,7 +30,6 @@ import hashlib
 import json
 import logging
 import os
-import stat
 import threading
 import time
 import weakref
@@ -39,9 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from mocapfill_gui.core.files import atomic_write, create_temp, tag_of, writer_tag
+from mocapfill_gui.core.files import atomic_write, create_temp, may_write, tag_of, writer_tag
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.paths import data_dir
+from mocapfill_gui.core.regular_files import read_regular
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
 from mocapfill_gui.review.candidates import (
     CANDIDATE_ID,
@@ -57,6 +57,7 @@ from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new
 log = logging.getLogger(__name__)
 FORMAT_VERSION = 3  # 3: fills' local-test evidence; 2: shared pose blocks, previous candidates, the prior (reads 1-2)
 MAX_PRIOR_PATHS = 1000
+REVIEW_BYTES = 256 * 2**20  # the JSON of 100,000 reviewed gaps is some 50 MB; more is not a review
 __all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
 
 
@@ -66,16 +67,6 @@ class ReviewLocked(PermissionError):
     def __init__(self, folder: Path, holder: Holder):
         self.holder = holder
         super().__init__(f"{folder}: the review is read-only here; {holder.describe()} is reviewing this take")
-
-
-def may_write(folder: Path) -> bool:
-    """Writable by its permission bits too: root passes ``os.access`` even on a folder
-    marked read-only (like the shared data folder), and we respect the marking."""
-    try:
-        mode = folder.stat().st_mode
-    except OSError:
-        return False
-    return os.access(folder, os.W_OK | os.X_OK) and bool(mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
 
 
 def sidecar_folder(take_path: str | Path, sha256: str) -> Path:
@@ -334,7 +325,7 @@ class ReviewStore:
         if not self.json_path.exists():
             return 0
         try:
-            doc = json.loads(self.json_path.read_text(encoding="utf-8"))
+            doc = json.loads(read_regular(self.json_path, REVIEW_BYTES).decode("utf-8"))
         except RecursionError:
             raise ValueError(f"{self.json_path}: the autosaved review is damaged (nested too deeply)") from None
         except (OSError, ValueError) as e:

@@ -297,7 +297,8 @@ def expand_sources(sources: Iterable[str | Path]) -> list[tuple[Path, bool]]:
     for s in sources:
         p = Path(s).expanduser().absolute()
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.suffix.lower() == ".c3d" and q.is_file())
+            # not only regular files: a pipe or a dead link named .c3d is skipped with its reason, never unseen
+            found = sorted(q for q in p.rglob("*") if q.suffix.lower() == ".c3d" and not q.is_dir())
             if not found:
                 raise PriorError(p, "folder contains no .c3d files")
             out.extend((q, False) for q in found)
@@ -397,6 +398,21 @@ def add_sources(
     return new
 
 
+def _first_layout(files: list[tuple[Path, bool]]) -> tuple[list[str], tuple[str, ...]]:
+    """The reference layout of the first source that can give one: a file found in a folder that
+    cannot (damaged, cut short, a dead link) is skipped later with its reason, as any other."""
+    first: PriorError | None = None
+    for path, explicit in files:
+        try:
+            return reference_layout(path)
+        except PriorError as e:
+            if explicit:
+                raise
+            first = first or e
+    assert first is not None
+    raise first
+
+
 def build_database(
     sources: Iterable[str | Path],
     labels: list[str] | None = None,
@@ -417,7 +433,7 @@ def build_database(
         raise PriorError("(no sources)", "no prior takes given")
     against = "the take" if labels is not None else "the database"
     if labels is None:
-        labels, found = reference_layout(files[0][0])
+        labels, found = _first_layout(files)
         cluster = cluster or found
     if cluster is None:
         raise PriorError("(database)", "no root cluster given for the database")

@@ -39,7 +39,8 @@ def _stamp(p: Path) -> tuple:
 
 
 def _is_database(p: Path) -> bool:
-    return p.is_dir() and (p / "manifest.json").is_file()
+    manifest = p / "manifest.json"  # a pipe or a dead link there too: the database then says what is wrong
+    return p.is_dir() and (manifest.exists() or manifest.is_symlink())
 
 
 def _from_paths(

@@ -32,6 +32,7 @@ import numpy as np
 from mocapfill_gui.core.errors import describe_os_error
 from mocapfill_gui.core.file_lock import LockTimeout, exclusive
 from mocapfill_gui.core.files import atomic_output, writer_gone, writer_tag
+from mocapfill_gui.core.regular_files import NotRegularFile, entry_problem, open_regular, read_regular
 from mocapfill_gui.core.take import file_sha256
 from mocapfill_gui.engine.api import UNIT_SCALE
 from mocapfill_gui.engine.prior.database import (
@@ -53,6 +54,7 @@ SAMPLE_BYTES = 4096
 FOLDER_NAME = re.compile(r"^[0-9]{5}$")
 TMP_PREFIX = ".tmp-"
 LOCK_TIMEOUT_S = 600.0
+MANIFEST_BYTES = 256 * 2**20  # a million chunks' worth of entries; anything larger is not a manifest
 
 
 # -- checksums -----------------------------------------------------------------------------------
@@ -75,7 +77,7 @@ def sample_digest(path: Path) -> str:
     """sha256 of the file's size and of SAMPLE_BLOCKS blocks spread evenly over it."""
     size = path.stat().st_size
     h = hashlib.sha256(str(size).encode())
-    with open(path, "rb") as f:
+    with os.fdopen(open_regular(path), "rb") as f:
         last = max(0, size - SAMPLE_BYTES)
         for off in sorted({int(round(i * last / max(SAMPLE_BLOCKS - 1, 1))) for i in range(SAMPLE_BLOCKS)}):
             f.seek(off)
@@ -153,11 +155,18 @@ def _open_chunk(path: Path, c: dict, n_labels: int) -> dict[str, np.ndarray]:
     out = {}
     for w, (shape, dtype) in _expected(c, n_labels).items():
         f = folder / f"{w}.npy"
+        problem = entry_problem(f)  # a named pipe here would block the read below for ever
+        if problem == "no such file":
+            raise PriorError(f, f"{where}: the array file is missing")
+        if problem is not None:
+            raise PriorError(f, f"{where}: the array file {problem}")
+        if f.stat().st_size == 0:
+            raise PriorError(f, f"{where}: the array file is empty (0 bytes)")
         try:
             arr = np.load(f, mmap_mode="r", allow_pickle=False)
         except FileNotFoundError:
             raise PriorError(f, f"{where}: the array file is missing") from None
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, EOFError) as e:
             raise PriorError(f, f"{where}: the array file is damaged ({e})") from None
         if arr.shape != shape or arr.dtype != dtype:
             raise PriorError(f, f"{where}: holds a {arr.dtype} array of shape {arr.shape}, the manifest expects "
@@ -175,12 +184,17 @@ def load_database(path: str | Path) -> PriorDatabase:
     """Open a saved database (arrays memory-mapped), checked against its manifest."""
     path = Path(path).expanduser().absolute()
     man = path / "manifest.json"
-    if not man.is_file():
+    problem = entry_problem(man)
+    if problem == "no such file":
         raise PriorError(path, "not a prior database (no manifest.json)")
+    if problem is not None:
+        raise PriorError(man, f"manifest.json {problem}")
     try:
-        meta = json.loads(man.read_text(encoding="utf-8"))
+        meta = json.loads(read_regular(man, MANIFEST_BYTES).decode("utf-8"))
     except RecursionError:
         raise PriorError(path, "manifest.json is damaged: it is nested too deeply to be a manifest") from None
+    except NotRegularFile as e:
+        raise PriorError(man, f"manifest.json {e}") from None
     except (OSError, ValueError) as e:
         raise PriorError(path, f"manifest.json is unreadable: {e}") from None
     meta = _check_manifest(path, meta)
