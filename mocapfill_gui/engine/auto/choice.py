@@ -1,0 +1,521 @@
+"""Method ``auto``: per gap group, the method that best recovers visible data hidden nearby.
+
+Gaps that vanish together are one group (``grouping``). For each group the same pattern of
+missing samples is laid over nearby frames where those markers were seen (four test
+rounds: near and further out, before and after), every candidate method fills the hidden
+stretch, and the method with the smallest mean error on that known truth, together with
+its own quality estimate, fills the real gap.
+
+The work is staged so a technician sees results early and the costly method runs only
+where it can matter:
+
+1. the cheap (classic) methods are tested and fill the real gaps, batch by batch of groups
+   (the first batch is small), and each group's best classic fill is handed over at once;
+2. the costly method (the prior) fills the real gaps; its own quality estimate, calibrated
+   against measured errors, tells where it cannot beat the best classic fill even with
+   favourable tests, and those groups are settled without testing it;
+3. the prior is tested, in growing batches of the remaining groups, and where it wins its
+   fill replaces the classic one.
+
+Test runs hide samples in one private copy of the take and put them back afterwards, and
+the prior is resolved once per test round (the take's own frames with that round's test
+stretches hidden), so indexes are shared across batches and across gaps with the same
+visible set.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import OrderedDict
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.engine.api import (
+    Cancel,
+    Cancelled,
+    FillContext,
+    FillOptions,
+    FillOutcome,
+    GapFill,
+    MethodRunner,
+    Partial,
+    Progress,
+    Unfillable,
+    no_partial,
+    scaled,
+)
+from mocapfill_gui.engine.auto import average, evidence, schedule
+from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
+from mocapfill_gui.engine.auto.schedule import batches
+from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
+from mocapfill_gui.engine.grouping import MIN_TEST_FRAMES, TEST_ROUNDS, Group, group_gaps, place_tests
+
+__all__ = ["MIN_TEST_FRAMES", "TEST_ROUNDS", "Candidate", "Group", "group_gaps", "place_tests", "run_auto"]
+
+log = logging.getLogger(__name__)
+HINT_MIN_S = 2.0  # a lone marker's gap this long is tested with its real donors too (see _hinted)
+# rough costs (seconds) that share the progress bar out between stages
+CHEAP_FILL_S = 0.004
+COSTLY_RUN_S = 0.15
+COSTLY_GROUP_S = 0.03
+# what the test rounds' shared parts (the prior with that round's own frames) may hold at once;
+# beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
+# on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
+SHARED_BYTES = 256 * 2**20
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A method auto can choose. ``costly`` ones are tested only where they can win;
+    ``share(ctx, options)`` resolves once what many runs on variants of ``ctx`` can share."""
+
+    run: MethodRunner
+    costly: bool = False
+    share: Callable[[FillContext, FillOptions], FillOptions] | None = None
+    extrapolates: bool = False  # may fill a gap seen on one side only (the take's start or end)
+
+
+class _Meter:
+    """Overall progress from stage costs; the plan may shrink (the bar then jumps ahead), never grow."""
+
+    def __init__(self, progress: Progress, total: float):
+        self.progress, self.total, self.done = progress, max(total, 1e-9), 0.0
+        self.shown = 0.0
+
+    def _report(self, fraction: float, message: str) -> None:
+        self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
+        self.progress(self.shown, message)
+
+    def stage(self, cost: float, words: str) -> Progress:
+        lo = min(self.done / self.total, 1.0)
+        self.done += cost
+        return scaled(self._report, lo, min(self.done / self.total, 1.0), words)
+
+    def shrink(self, remaining: float) -> None:
+        self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
+
+    def say_waiting(self, words: str) -> None:
+        """Still busy elsewhere (the helper process): the bar stays, the words say on what."""
+        self._report(self.shown, words)
+
+
+class _Auto:
+    def __init__(self, ctx, gaps, options, progress, cancel, partial, candidates: Mapping[str, Candidate]):
+        # the prior's own hold-out test (prior/holdout.py) would repeat what auto's test rounds measure;
+        # its rigid candidate is the one best donor set: with the average over three, auto itself
+        # chose worse (one marker 2 s 18.5 -> 19.9 mm, 36 cases) though rigid alone did better
+        options = replace(
+            options,
+            prior_tuning=replace(options.prior_tuning, holdout=False),
+            classic=replace(options.classic, rigid_sets=1),
+        )
+        self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
+        self.names = tuple(options.auto.candidates)
+        self.cands = candidates
+        self.cheap = [c for c, m in enumerate(self.names) if not candidates[m].costly]
+        self.costly = [c for c, m in enumerate(self.names) if candidates[m].costly]
+        self.groups = group_gaps(gaps)
+        self.group_of = {g: gr for gr in self.groups for g in gr.gaps}
+        self.rounds = TEST_ROUNDS[: options.auto.rounds]
+        visible = ~np.isnan(ctx.positions).any(axis=2)
+        self.placed = [place_tests(self.groups, visible, side, far) for side, far in self.rounds]
+        n_g, n_c, n_r = len(self.groups), len(self.names), len(self.rounds)
+        self.errors = np.full((n_g, n_c, n_r), np.inf)
+        self.by_marker: dict[tuple[int, int, int], dict[int, float]] = {}
+        self.test_values: dict[int, dict[tuple[int, int], dict[Gap, np.ndarray]]] = {}  # group -> (c, s) -> fills
+        self.averaged: dict[int, tuple[tuple, list[FillOutcome]]] = {}  # group -> (what it blends, outcomes)
+        self.frames = np.zeros((n_g, n_r), dtype=int)
+        for s, placed in enumerate(self.placed):
+            for i, tests in placed.items():
+                self.frames[i, s] = max(t.frames for t in tests)
+        self.real: list[dict[Gap, FillOutcome]] = [{} for _ in self.names]
+        self.own = np.full((n_g, n_c), np.nan)
+        self.skipped: dict[tuple[int, int], str] = {}  # (group, costly method) -> why it was not tested
+        self.hider = Hider(ctx)
+        cheap_runs = {m: candidates[m].run for m in self.names if not candidates[m].costly}
+        self.cheap_runner = CheapRunner(ctx, options, cheap_runs, self.hider)
+        self.shared: OrderedDict[tuple[int, int], FillOptions | MocapfillError] = OrderedDict()
+        self.one_sided = one_sided(ctx, gaps)
+        self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
+        n_gaps = len(gaps)
+        cheap_cost = n_gaps * (n_r + 1) * len(self.cheap) * CHEAP_FILL_S
+        costly_cost = len(self.costly) * (n_r + 1) * (COSTLY_RUN_S * 3 + COSTLY_GROUP_S * n_g)
+        self.meter = _Meter(progress, cheap_cost + costly_cost)
+
+    # -- running one method on some gaps -------------------------------------------------
+    def _run(self, c: int, ctx: FillContext, gaps: list[Gap], options: FillOptions, say: Progress):
+        return run_method(self.cands[self.names[c]].run, self.names[c], ctx, gaps, options, say, self.cancel)
+
+    def _run_real(self, c: int, gaps: list[Gap], say: Progress) -> dict[Gap, FillOutcome]:
+        m = self.names[c]
+        run, ext = self.cands[m].run, self.cands[m].extrapolates
+        return real_fills(run, m, self.ctx, gaps, self.options, self.one_sided, ext, say, self.cancel)
+
+    def _test(self, c: int, s: int, batch: list[int], options: FillOptions, say: Progress) -> None:
+        tests = {i: self.placed[s][i] for i in batch if i in self.placed[s]}
+        flat = [t for ts in tests.values() for t in ts]
+        if not flat:
+            return
+        if self.cancel():
+            raise Cancelled()
+        with self.hider.hidden(flat) as test_ctx:
+            out = self._run(c, test_ctx, flat, options, say)
+        self._record(c, s, tests, out)
+
+    def _record(self, c: int, s: int, tests: Mapping[int, list[Gap]], out: Mapping[Gap, FillOutcome]) -> None:
+        """Round ``s``'s test outcomes of method ``c``, kept for the choice, the blend and the evidence."""
+        for i, ts in tests.items():
+            self.test_values.setdefault(i, {})[c, s] = {t: o.values for t in ts if isinstance(o := out.get(t), GapFill)}
+            per = rmse_by_marker(out, ts, self.ctx.positions)
+            self.by_marker[i, c, s] = per
+            if len(per) == len(ts) and all(np.isfinite(v) for v in per.values()):
+                sq = sum(per[t.marker] ** 2 * t.frames for t in ts)
+                self.errors[i, c, s] = float(np.sqrt(sq / sum(t.frames for t in ts)))
+
+    def _hint_for(self, g: Gap) -> bool:
+        """Measured on benchmarks/accuracy.py: with the real gaps' donors, tests of body parts and
+        of long gaps tell better what the real fill will do (auto on both arms 2 s 192.8 -> 167.1
+        mm, left leg 1 s 178.4 -> 156.6, one marker 4 s 17.5 -> 15.3); a lone marker's short gap
+        is better tested with donors chosen near the test (0.25 / 1 s: 3.8 / 12.8 mm with the
+        search, 3.9 / 13.1 with the real donors)."""
+        return len(self.group_of[g].gaps) > 1 or g.frames >= HINT_MIN_S * self.ctx.rate
+
+    def _test_options(self, c: int, s: int) -> FillOptions | None:
+        """Options for method ``c`` in round ``s``, its shared part resolved once per round."""
+        share = self.cands[self.names[c]].share
+        opts = replace(self.options, values_only=True)
+        if share is None:
+            return opts
+        if (c, s) not in self.shared:
+            every = [t for ts in self.placed[s].values() for t in ts]
+            with self.hider.hidden(every) as round_ctx:
+                try:
+                    self.shared[c, s] = share(round_ctx, opts)
+                except MocapfillError as e:
+                    self.shared[c, s] = e
+        self.shared.move_to_end((c, s))
+        while len(self.shared) > 1 and sum(map(_own_bytes, self.shared.values())) > SHARED_BYTES:
+            self.shared.popitem(last=False)
+        got = self.shared[c, s]
+        return None if isinstance(got, MocapfillError) else got
+
+    # -- the stages -----------------------------------------------------------------------
+    def cheap_jobs(self, k: int, batch: list[int], part: str = "whole") -> list[CheapJob]:
+        """Batch ``k``'s classic work, one job per method (``classic_jobs``; ``part`` "real" for the
+        first of a split job)."""
+        gaps = tuple(g for i in batch for g in self.groups[i].gaps)
+        tests = tuple(tuple((i, tuple(placed[i])) for i in batch if i in placed) for placed in self.placed)
+        one_sided = tuple((g, self.one_sided[g]) for g in gaps if g in self.one_sided)
+        hinted = frozenset(g for g in gaps if self._hint_for(g))
+        words = self._groups_words(batch)
+        ext = {c: self.cands[self.names[c]].extrapolates for c in self.cheap}
+        return [CheapJob(k, c, self.names[c], gaps, tests, one_sided, hinted, ext[c], words, part) for c in self.cheap]
+
+    def run_cheap(self, job: CheapJob) -> CheapResult:
+        say = self.meter.stage(job.cost * CHEAP_FILL_S, "")
+        return self.cheap_runner.run(job, say, self.cancel)
+
+    def count_elsewhere(self, job: CheapJob, words: str) -> None:
+        """A job the helper process ran: its share of the progress bar, done."""
+        self.meter.stage(job.cost * CHEAP_FILL_S, "")(1.0, words)
+
+    def merge_cheap(self, res: CheapResult) -> None:
+        c = res.job.c
+        self.real[c].update(res.real)
+        for s, out in res.tests.items():
+            self._record(c, s, {i: list(ts) for i, ts in res.job.tests[s]}, out)
+
+    def cheap_done(self, batch: list[int]) -> None:
+        """Batch's classic results all in: their estimates, and each group's best handed over."""
+        for i in batch:
+            self.own[i, self.cheap] = [own_estimate(self.real[c], self.groups[i].gaps) for c in self.cheap]
+        log.debug("auto: %s tested for %s", ", ".join(self.names[c] for c in self.cheap), self._groups_words(batch))
+        self._hand_over(batch, settled=not self.costly)
+
+    def helper_methods(self) -> tuple[str, ...] | None:
+        """The classic candidates by name, if they are the registry's own (the helper process
+        looks them up there); None for candidates it could not run."""
+        from mocapfill_gui.engine import registry
+
+        names = tuple(self.names[c] for c in self.cheap)
+        own = all(m in registry.METHODS and registry.METHODS[m].run is self.cands[m].run for m in names)
+        return names if own else None
+
+    def shrink_costly(self, n_groups: int) -> None:
+        self.meter.shrink(n_groups * len(self.rounds) * (COSTLY_RUN_S + COSTLY_GROUP_S))
+
+    def cheap_stage(self, k: int, batch: list[int]) -> None:
+        for job in self.cheap_jobs(k, batch):
+            self.merge_cheap(self.run_cheap(job))
+        self.cheap_done(batch)
+
+    def costly_real(self, c: int) -> None:
+        self.apply_costly_real(c, self.run_costly_real(c), range(len(self.groups)))
+
+    def run_costly_real(self, c: int) -> dict[Gap, FillOutcome]:
+        gaps = [g for gr in self.groups for g in gr.gaps]
+        cost = COSTLY_RUN_S * 3 + COSTLY_GROUP_S * len(self.groups)
+        return self._run_real(c, gaps, self.meter.stage(cost, f"filling every gap with {self.names[c]}: "))
+
+    def apply_costly_real(self, c: int, out: Mapping[Gap, FillOutcome], groups: Iterable[int]) -> None:
+        for i in groups:
+            gr = self.groups[i]
+            self.real[c].update((g, out[g]) for g in gr.gaps)
+            self.own[i, c] = own_estimate(self.real[c], gr.gaps)
+
+    def screen(self, c: int, groups: Iterable[int] | None = None) -> list[int]:
+        """Of ``groups`` (all), those where method ``c`` could still win; the others are settled now."""
+        floor = float(self.options.auto.prior_floor)
+        keep, settled = [], []
+        for i in range(len(self.groups)) if groups is None else groups:
+            own_c = self.own[i, c]
+            cheap_scores = combined(self.errors[i][self.cheap], self.own[i][self.cheap])
+            best = float(np.min(cheap_scores)) if len(cheap_scores) else np.inf
+            if np.isinf(own_c):
+                self.skipped[i, c] = "cannot fill the real gap"
+                settled.append(i)
+                continue
+            if not np.isfinite(best):  # nothing cheap can fill it: the costly method wins untested
+                self.skipped[i, c] = "the only method that can fill this gap"
+                settled.append(i)
+                continue
+            n_tests = int(np.isfinite(self.errors[i][self.cheap]).any(axis=0).sum())
+            bound = own_c * (n_tests * floor + 1) / (n_tests + 1) if np.isfinite(own_c) else 0.0
+            # where the group may be blended, a method that cannot win alone can still join the
+            # blend (within average.WITHIN x the best): it is tested unless it cannot even do that
+            reach = average.WITHIN if self._blendable(i) else 1.0
+            if bound >= reach * best:
+                alone = ", alone or blended" if reach > 1 else ""
+                self.skipped[i, c] = (
+                    f"not tested: its own estimate {own_c:.1f} leaves it no chance against {best:.1f}{alone}"
+                )
+                settled.append(i)
+            else:
+                keep.append(i)
+        if settled:
+            self._hand_over(settled, settled=True)
+        return keep
+
+    def costly_tests(self, c: int, todo: list[int]) -> None:
+        for batch in batches(len(todo)):
+            self.costly_test_batch(c, [todo[j] for j in batch])
+
+    def costly_test_batch(self, c: int, groups: list[int]) -> None:
+        words = self._groups_words(groups)
+        for s in range(len(self.rounds)):
+            cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
+            say = self.meter.stage(cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: ")
+            opts = self._test_options(c, s)
+            if opts is not None:
+                self._test(c, s, groups, opts, say)
+        self._hand_over(groups, settled=True)
+
+    # -- choosing and handing over ------------------------------------------------------
+    def _blendable(self, i: int) -> bool:
+        return self.options.auto.average and len(self.groups[i].gaps) <= average.MAX_GAPS
+
+    def choose(self, i: int) -> list[FillOutcome]:
+        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept
+        (posing a long unit takes a while: Cancel is heard between groups)."""
+        if self.cancel():
+            raise Cancelled()
+        return [_posed(o) for o in self._choose(i)]
+
+    def _choose(self, i: int) -> list[FillOutcome]:
+        gr = self.groups[i]
+        score = combined(self.errors[i], self.own[i])
+        mine = [(c, self.skipped[i, c]) for c in self.costly if (i, c) in self.skipped]  # not a scan of all groups
+        forced = [c for c, why in mine if why.startswith("the only")]
+        for c in forced:
+            score[c] = self.own[i, c] if np.isfinite(self.own[i, c]) else 0.0
+        if not np.isfinite(score).any():
+            out: list[FillOutcome] = []
+            for g in gr.gaps:
+                reasons = "; ".join(
+                    f"{m}: {o.reason}"
+                    for m, o in ((m, self.real[c].get(g)) for c, m in enumerate(self.names))
+                    if isinstance(o, Unfillable)
+                )
+                out.append(Unfillable(g, "auto", f"no method could fill this gap ({reasons})"))
+            return out
+        best = int(np.argmin(score))
+        skipped = {self.names[c]: why for c, why in mine}
+        if not forced and self._blendable(i):
+            mix = average.blend(
+                score,
+                self.own[i],
+                self.test_values.get(i, {}),
+                [self.placed[s].get(i) for s in range(len(self.rounds))],
+                self.ctx.positions,
+            )
+            if mix is not None and mix.score < score[best]:
+                return self._averaged(i, mix, score, skipped)
+        per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
+        tests = [self.test_values.get(i, {}).get((best, s)) for s in range(len(self.rounds))]
+        out = []
+        for g in gr.gaps:
+            chosen = self.real[best][g]
+            assert isinstance(chosen, GapFill)  # a method that left any gap of the group unfilled scores inf
+            o = annotate(
+                chosen, self.names, self.errors[i], self.own[i], score, self.frames[i], best, per_marker, skipped
+            )
+            out.append(self._with_evidence(o, i, self.names[best], tests, self.skipped.get((i, best), "")))
+        return out
+
+    def _with_evidence(self, o: GapFill, i: int, method: str, fills, why_untested: str = "") -> GapFill:
+        """``o`` with the chosen method's fills of its marker's test stretches (``evidence``)."""
+        placed = [self.placed[s].get(i) for s in range(len(self.rounds))]
+        ev = evidence.evidence(o.gap, method, self.rounds, placed, fills, self.ctx.positions, why_untested)
+        return replace(o, evidence=ev)
+
+    def _averaged(self, i: int, mix: average.Blend, score: np.ndarray, skipped: dict[str, str]) -> list[FillOutcome]:
+        """The group filled by the blend of its candidates (``average``), annotated as auto does."""
+        gr = self.groups[i]
+        members = [int(c) for c in np.flatnonzero(mix.weights > 0)]
+        lead = max(members, key=lambda c: mix.weights[c])
+        names = (*self.names, average.METHOD)
+        errs = np.vstack([self.errors[i], mix.errors])
+        own = np.append(self.own[i], mix.own)
+        scores = np.append(score, mix.score)
+        key = (tuple(np.round(mix.weights, 12)), tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps))
+        cached = self.averaged.get(i)
+        if cached is not None and cached[0] == key:  # the very outcomes handed over already
+            return cached[1]
+        sums: dict[int, list[float]] = {}
+        for c in members:
+            for m, v in marker_scores(self.by_marker, self.real[c], i, c, len(self.rounds), gr.gaps).items():
+                acc = sums.setdefault(m, [0.0, 0.0])
+                acc[0] += float(mix.weights[c]) * v
+                acc[1] += float(mix.weights[c])
+        per_marker = {m: a / w for m, (a, w) in sums.items() if w > 0}
+        mixed = f"{average.METHOD} of " + ", ".join(f"{m} {w:.2f}" for m, w in mix.members(self.names).items())
+        kept = self.test_values.get(i, {})
+        tests = [evidence.blended(mix.weights, members, kept, s) for s in range(len(self.rounds))]
+        out: list[FillOutcome] = []
+        for g in gr.gaps:
+            fills: dict[int, GapFill] = {}
+            for c in members:
+                f = self.real[c][g]
+                assert isinstance(f, GapFill)  # a member's score is finite only if it filled every gap
+                fills[c] = f
+            values = np.zeros_like(fills[lead].values)
+            for c, f in fills.items():
+                values += float(mix.weights[c]) * f.values
+            base = fills[lead]
+            blended = replace(
+                base,
+                values=values,
+                method=average.METHOD,
+                params=dict(base.params, weights=mix.members(self.names)),
+                donors=tuple(dict.fromkeys(d for f in fills.values() for d in f.donors)),
+                frame_cost=None,
+            )
+            out.append(
+                self._with_evidence(
+                    annotate(blended, names, errs, own, scores, self.frames[i], len(self.names), per_marker, skipped),
+                    i,
+                    mixed,
+                    tests,
+                )
+            )
+        self.averaged[i] = (key, out)
+        return out
+
+    def _hand_over(self, groups: list[int], settled: bool) -> None:
+        """Each group's current best to ``partial``: only what changed, plus what is now final."""
+        new: list[FillOutcome] = []
+        done: list[Gap] = []
+        for i in groups:
+            outs = self.choose(i)
+            provisional = not settled and all(isinstance(o, Unfillable) for o in outs)
+            for o in outs:
+                if provisional:  # a costly method may still fill it: say nothing yet
+                    continue
+                before = self.shown.get(o.gap)
+                if before is None or _differs(before, o):
+                    new.append(o)
+                    self.shown[o.gap] = o
+            if settled:
+                done.extend(g for g in self.groups[i].gaps)
+        if new or done:
+            self.partial(new, done)
+
+    def _groups_words(self, groups: list[int]) -> str:
+        n = len(self.groups)
+        if len(groups) == 1:
+            gr = self.groups[groups[0]]
+            what = f"{len(gr.gaps)} gaps" if len(gr.gaps) > 1 else "the gap"
+            return f"{what} at frames {gr.start}-{gr.stop - 1} (group {groups[0] + 1} of {n})"
+        return f"groups {groups[0] + 1}-{groups[-1] + 1} of {n}"
+
+
+def _own_bytes(shared: FillOptions | MocapfillError) -> int:
+    """Memory a round's shared options hold of their own: the chunks not in the base database."""
+    db = getattr(shared, "prior", None)
+    chunks = getattr(db, "chunks", None)
+    if not chunks:
+        return 0
+    base = getattr(db, "base", None)
+    known = {id(c) for c in getattr(base, "chunks", ())}
+    return sum(
+        sum(a.nbytes for a in (c.pose, c.vel, c.acc, c.present) if isinstance(a, np.ndarray))
+        for c in chunks
+        if id(c) not in known
+    )
+
+
+def one_sided(ctx: FillContext, gaps: list[Gap]) -> dict[Gap, str]:
+    """Gaps whose marker is never seen before them or never after (the take's start or end
+    for that marker), with where they are in words."""
+    seen = ~np.isnan(ctx.positions).any(axis=2)
+    out: dict[Gap, str] = {}
+    for g in gaps:
+        label = ctx.labels[g.marker]
+        if not seen[: g.start, g.marker].any():
+            out[g] = "gap at the take's start" if g.start == 0 else f"{label} is not seen before this gap"
+        elif not seen[g.stop :, g.marker].any():
+            out[g] = "gap at the take's end" if g.stop == ctx.n_frames else f"{label} is not seen after this gap"
+    return out
+
+
+def _posed(o: FillOutcome) -> FillOutcome:
+    """``o`` with its neighbour poses made, if they were left for later (``FillOptions.pose_later``)."""
+    if isinstance(o, GapFill) and o.neighbours is not None and o.neighbours.posing is not None:
+        return replace(o, neighbours=o.neighbours.posed())
+    return o
+
+
+def _differs(a: FillOutcome, b: FillOutcome) -> bool:
+    if isinstance(a, GapFill) and isinstance(b, GapFill):
+        return a.method != b.method or a.values is not b.values or a.quality != b.quality
+    return type(a) is not type(b)
+
+
+def run_auto(
+    ctx: FillContext,
+    gaps: list[Gap],
+    options: FillOptions,
+    progress: Progress,
+    cancel: Cancel,
+    partial: Partial | None = None,
+    *,
+    candidates: Mapping[str, Candidate],
+) -> list[FillOutcome]:
+    """``candidates``: the methods auto may choose, by name (the registry passes its own)."""
+    unknown = [c for c in options.auto.candidates if c not in candidates]
+    if unknown:
+        raise ValueError(f"auto cannot try {', '.join(unknown)}; it chooses among {', '.join(candidates)}")
+    if not gaps:
+        return []
+    a = _Auto(ctx, gaps, options, progress, cancel, partial or no_partial, candidates)
+    schedule.run(a)
+    results: dict[Gap, FillOutcome] = {}
+    for i in range(len(a.groups)):
+        for o in a.choose(i):
+            shown = a.shown.get(o.gap)  # the very outcome handed over already, so nobody sees a change
+            results[o.gap] = shown if shown is not None and not _differs(shown, o) else o
+    return [results[g] for g in gaps]

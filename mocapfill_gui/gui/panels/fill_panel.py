@@ -1,0 +1,361 @@
+"""Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from mocapfill_gui.engine.api import FillOptions
+from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.gui.style import WARN
+from mocapfill_gui.review import provenance
+
+WEIGHTS_VERSION = "2"
+WEIGHTS = tuple(f for f, _ in provenance.WEIGHTS)  # FillOptions fields, one WeightControl each
+
+
+class WeightControl(QtWidgets.QWidget):
+    """A slider and a spin box showing one weight; either one edits it.
+
+    The engine's benchmarked weights span decades (pose 1, motion 30, smoothness 1000), so
+    the slider is logarithmic from ``LOW`` to ``HIGH`` and the spin box takes any value
+    from 0 to ``HIGH`` (0 switches a term off; the slider then rests at its left end).
+    """
+
+    changed = QtCore.Signal(float)
+    STEPS = 600
+    LOW, HIGH = 1e-3, 1e5
+
+    def __init__(self, value: float, parent=None):
+        super().__init__(parent)
+        self.slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.slider.setRange(0, self.STEPS)
+        self.slider.setToolTip("logarithmic: each sixth of the way is ten times more")
+        # mouse only: with focus, its arrow keys would fight the window's frame stepping
+        self.slider.setFocusPolicy(QtCore.Qt.NoFocus)
+        self.spin = QtWidgets.QDoubleSpinBox()
+        self.spin.setRange(0.0, self.HIGH)
+        self.spin.setDecimals(3)
+        self.spin.setStepType(QtWidgets.QAbstractSpinBox.AdaptiveDecimalStepType)
+        self.spin.setMinimumWidth(95)
+        lay = QtWidgets.QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.slider, 1)
+        lay.addWidget(self.spin)
+        self.slider.valueChanged.connect(lambda pos: self.spin.setValue(self.slider_value(pos)))
+        self.spin.valueChanged.connect(self._spin_changed)
+        self.set_value(value)
+
+    @classmethod
+    def slider_value(cls, pos: int) -> float:
+        lo, hi = math.log10(cls.LOW), math.log10(cls.HIGH)
+        return float(f"{10 ** (lo + (hi - lo) * pos / cls.STEPS):.3g}")
+
+    @classmethod
+    def slider_position(cls, v: float) -> int:
+        if v <= cls.LOW:
+            return 0
+        lo, hi = math.log10(cls.LOW), math.log10(cls.HIGH)
+        return int(round((math.log10(min(v, cls.HIGH)) - lo) / (hi - lo) * cls.STEPS))
+
+    def _spin_changed(self, v: float) -> None:
+        self.slider.blockSignals(True)
+        self.slider.setValue(self.slider_position(v))
+        self.slider.blockSignals(False)
+        self.changed.emit(v)
+
+    def value(self) -> float:
+        return float(self.spin.value())
+
+    def set_value(self, v: float) -> None:
+        self.spin.setValue(v)
+        self._spin_changed(self.spin.value())
+
+
+class StageLine(QtWidgets.QWidget):
+    """Two lines of text that only repaint when they change.
+
+    A QLabel asks the window to lay itself out again on every new text; at several updates a
+    second that relayout (timeline, 3-D view, docks) is what kept the GUI thread busy."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self._text = ""
+        self.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Fixed)
+        self.setFixedHeight(2 * self.fontMetrics().lineSpacing() + 4)
+
+    def text(self) -> str:
+        return self._text
+
+    def setText(self, text: str) -> None:
+        if text != self._text:
+            self._text = text
+            self.setToolTip(text)
+            self.update()
+
+    def paintEvent(self, _ev) -> None:
+        p = QtGui.QPainter(self)
+        p.setPen(self.palette().color(QtGui.QPalette.PlaceholderText))
+        flags = QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop | QtCore.Qt.TextWordWrap
+        p.drawText(self.rect().adjusted(2, 0, -2, 0), int(flags), self._text)
+        p.end()
+
+
+class FillPanel(QtWidgets.QWidget):
+    fill_selected = QtCore.Signal()
+    fill_pending = QtCore.Signal()
+    cancel_requested = QtCore.Signal()
+    choose_prior = QtCore.Signal()
+    build_here = QtCore.Signal()  # build a prior from the open take's folder
+    edit_label_map = QtCore.Signal()
+    method_changed = QtCore.Signal(str)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        d = FillOptions()
+        self.method = QtWidgets.QComboBox()
+        for i, info in enumerate(METHODS.values()):
+            self.method.addItem(info.name)
+            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ToolTipRole)
+        self.k = QtWidgets.QSpinBox()
+        self.k.setRange(1, 128)
+        self.k.setValue(d.k)
+        self.w_pose = WeightControl(d.w_pose)
+        self.w_motion = WeightControl(d.w_motion)
+        self.w_smooth = WeightControl(d.w_smooth)
+        self.w_skeleton = WeightControl(d.w_skeleton)
+        self.w_skeleton.setToolTip(
+            "keeps a filled marker at the distances the take shows to the markers on its own and adjacent "
+            "segments, while that segment is in view (0 switches it off)"
+        )
+        self.own_take = QtWidgets.QCheckBox("use the take's own frames too (partial ones count)")
+        self.own_take.setChecked(d.self_prior)
+        self.prior_label = QtWidgets.QLabel("prior: take's own frames only")
+        self.prior_label.setWordWrap(True)
+        self.defaults_btn = QtWidgets.QPushButton("Defaults")
+        self.defaults_btn.setToolTip(
+            f"k {d.k}, pose {d.w_pose:g}, motion {d.w_motion:g}, smoothness {d.w_smooth:g}, "
+            f"skeleton {d.w_skeleton:g} (benchmarked)"
+        )
+        self.defaults_btn.clicked.connect(self.reset_defaults)
+        self.prior_btn = QtWidgets.QPushButton("Prior database…")
+        self.prior_btn.clicked.connect(self.choose_prior)
+        # one line saying why the prior does not serve this take (never a dialog on every open)
+        self.prior_note = QtWidgets.QLabel("")
+        self.prior_note.setWordWrap(True)
+        self.prior_note.setStyleSheet(f"color: {WARN};")
+        self.prior_note.hide()
+        self.build_here_btn = QtWidgets.QPushButton("Build a prior from this take's folder…")
+        self.build_here_btn.clicked.connect(self.build_here)
+        self.build_here_btn.hide()
+        self.label_map_btn = QtWidgets.QPushButton("Label map…")
+        self.label_map_btn.setToolTip("match the take's labels to the database's where they differ only in names")
+        self.label_map_btn.clicked.connect(self.edit_label_map)
+        self.donors = QtWidgets.QListWidget()
+        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.MultiSelection)
+        self.donors.setMaximumHeight(110)
+        self.donors.setToolTip("No selection = automatic donor choice. Pattern: one donor; rigid: three or more.")
+        self.donor_note = QtWidgets.QLabel("donors: automatic")
+        self.fill_btn = QtWidgets.QPushButton("Fill selected (F)")
+        self.fill_all_btn = QtWidgets.QPushButton("Fill all pending")
+        self.fill_btn.clicked.connect(self.fill_selected)
+        self.fill_all_btn.clicked.connect(self.fill_pending)
+        self.progress = QtWidgets.QProgressBar()
+        self.progress.setRange(0, 1000)
+        self.progress.setTextVisible(True)
+        self.progress.setFormat("idle")
+        self.progress.setValue(0)  # a reset bar (value -1) shows no text at all
+        self.cancel_btn = QtWidgets.QPushButton("Cancel")
+        self.cancel_btn.setEnabled(False)
+        self.cancel_btn.clicked.connect(self.cancel_requested)
+        # the stage in words under the bar, with the time it has been running: it moves at
+        # least four times a second, so a long step never looks like a hang
+        self.stage = StageLine()
+        self.stage.setStyleSheet("color: palette(mid);")
+        self.stage.hide()  # shown while a fill runs: an idle panel keeps no empty lines
+        self._since = 0.0
+        self._message = ""
+        self._fraction = 0.0
+        self.ticker = QtCore.QTimer(self)
+        self.ticker.setInterval(250)
+        self.ticker.timeout.connect(self._tick)
+        form = self.form = QtWidgets.QFormLayout()
+        form.addRow("Method", self.method)
+        form.addRow("Neighbours k", self.k)
+        form.addRow("Pose weight", self.w_pose)
+        form.addRow("Motion weight", self.w_motion)
+        form.addRow("Smoothness", self.w_smooth)
+        form.addRow("Skeleton", self.w_skeleton)
+        self.own_row = QtWidgets.QWidget()  # one row: the switch and the defaults button
+        own = QtWidgets.QHBoxLayout(self.own_row)
+        own.setContentsMargins(0, 0, 0, 0)
+        own.addWidget(self.own_take, 1)
+        own.addWidget(self.defaults_btn)
+        form.addRow(self.own_row)
+        form.addRow(self.prior_label)
+        form.addRow(self.prior_note)
+        prior_row = QtWidgets.QHBoxLayout()
+        prior_row.addWidget(self.prior_btn, 1)
+        prior_row.addWidget(self.label_map_btn)
+        form.addRow(prior_row)
+        form.addRow(self.build_here_btn)
+        form.addRow(self.donor_note)
+        form.addRow(self.donors)
+        buttons = QtWidgets.QHBoxLayout()
+        buttons.addWidget(self.fill_btn)
+        buttons.addWidget(self.fill_all_btn)
+        prog = QtWidgets.QHBoxLayout()
+        prog.addWidget(self.progress, 1)
+        prog.addWidget(self.cancel_btn)
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        lay.addLayout(form)
+        lay.addLayout(buttons)
+        lay.addLayout(prog)
+        lay.addWidget(self.stage)
+        lay.addStretch(1)
+        self.method.currentTextChanged.connect(self._method_changed)
+        self.donors.itemSelectionChanged.connect(self._donors_changed)
+        self._method_changed(self.method.currentText())
+
+    def set_labels(self, labels: list[str]) -> None:
+        self.labels = list(labels)
+        self.set_donor_candidates(None)
+
+    def set_donor_candidates(self, ranked: list[tuple[str, float]] | None) -> None:
+        """Best donors first with their score (lower is better), or every marker when unranked."""
+        keep = set(self.chosen_donors())
+        self.donors.blockSignals(True)
+        self.donors.clear()
+        rows = ranked if ranked is not None else [(lab, None) for lab in getattr(self, "labels", [])]
+        for label, score in rows:
+            item = QtWidgets.QListWidgetItem(label if score is None else f"{label}   ({score:.1f})")
+            item.setData(QtCore.Qt.UserRole, label)
+            self.donors.addItem(item)
+            item.setSelected(label in keep)
+        self.donors.blockSignals(False)
+        self._donors_changed()
+
+    def reset_defaults(self) -> None:
+        d = FillOptions()
+        self.k.setValue(d.k)
+        for name in WEIGHTS:
+            getattr(self, name).set_value(getattr(d, name))
+
+    def set_prior_text(self, text: str) -> None:
+        self.prior_label.setText(text)
+
+    def set_prior_note(self, text: str, offer_build: str = "") -> None:
+        """A line on why no prior serves this take; ``offer_build`` labels the build button ("" hides it)."""
+        self.prior_note.setText(text)
+        self.prior_note.setVisible(bool(text))
+        self.build_here_btn.setText(offer_build or self.build_here_btn.text())
+        self.build_here_btn.setVisible(bool(offer_build))
+
+    def _method_changed(self, method: str) -> None:
+        info = METHODS[method]
+        prior = info.uses_prior
+        knobs = (self.k, *(getattr(self, n) for n in WEIGHTS), self.defaults_btn, self.own_take, self.prior_btn)
+        for w in (*knobs, self.label_map_btn):
+            w.setEnabled(prior)
+        self.donors.setEnabled(info.takes_donors)
+        self.donor_note.setEnabled(info.takes_donors)
+        # rows that do not apply to this method step aside: a short window keeps the rest in view
+        for w in (self.k, *(getattr(self, n) for n in WEIGHTS), self.own_row):
+            self.form.setRowVisible(w, prior)
+        for w in (self.donor_note, self.donors):
+            self.form.setRowVisible(w, info.takes_donors)
+        self.method.setToolTip(f"{info.display}: {info.help}")
+        self.method_changed.emit(method)
+
+    def _donors_changed(self) -> None:
+        chosen = self.chosen_donors()
+        self.donor_note.setText("donors: " + (", ".join(chosen) if chosen else "automatic"))
+
+    def chosen_donors(self) -> tuple[str, ...]:
+        return tuple(i.data(QtCore.Qt.UserRole) for i in self.donors.selectedItems())
+
+    def options(self, prior=None, label_map=()) -> FillOptions:
+        method = self.method.currentText()
+        donors = self.chosen_donors() if METHODS[method].takes_donors else ()
+        return FillOptions(
+            method=method,
+            donors=donors or None,
+            k=self.k.value(),
+            w_pose=self.w_pose.value(),
+            w_motion=self.w_motion.value(),
+            w_smooth=self.w_smooth.value(),
+            w_skeleton=self.w_skeleton.value(),
+            self_prior=self.own_take.isChecked(),
+            prior=prior,
+            label_map=tuple(label_map),
+        )
+
+    def set_busy(self, busy: bool) -> None:
+        self.cancel_btn.setEnabled(busy)
+        self.stage.setVisible(busy)
+        self.cancel_btn.setText("Cancel")
+        self.progress.setValue(0)
+        if busy:
+            self.progress.setFormat("filling… %p%")
+            self._since, self._message, self._fraction = time.monotonic(), "starting", 0.0
+            self.ticker.start()
+            self._tick()
+        else:
+            self.progress.setFormat("idle")
+            self.ticker.stop()
+            self.stage.setText("")
+
+    def show_progress(self, fraction: float, message: str) -> None:
+        """Keep the newest report; the ticker shows it (four times a second, with the time so
+        far): every repaint of the panel costs a composite of the whole window, GL view and all."""
+        if self.cancelling:
+            return  # the bar says "cancelling…" until the fill has stopped
+        self._fraction, self._message = fraction, message
+
+    @property
+    def cancelling(self) -> bool:
+        return not self.cancel_btn.isEnabled() and self.cancel_btn.text() != "Cancel"
+
+    def show_cancelling(self) -> None:
+        """Cancel was pressed: say so at once, until the fill reports that it stopped."""
+        self.cancel_btn.setEnabled(False)
+        self.cancel_btn.setText("Cancelling…")
+        self.progress.setFormat("cancelling…")
+        self._message = "cancelling…"
+        self._tick()
+
+    def _tick(self) -> None:
+        if not self.ticker.isActive():
+            return
+        if not self.cancelling:
+            value = int(1000 * min(max(self._fraction, 0.0), 1.0))
+            # the bar names the stage ("testing prior"), the line under it the details
+            stage = self._message.partition(": ")[0].partition(" near ")[0].partition(" (")[0]
+            self.progress.setFormat(f"{stage[:32]} %p%" if self._message else "%p%")
+            self.progress.setValue(value)
+        self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
+
+    def save_state(self, s) -> None:
+        s.setValue("fill/method", self.method.currentText())
+        s.setValue("fill/k", self.k.value())
+        for name in WEIGHTS:
+            s.setValue(f"fill/{name}", getattr(self, name).value())
+        s.setValue("fill/weights_version", WEIGHTS_VERSION)
+        s.setValue("fill/own_take", self.own_take.isChecked())
+
+    def restore_state(self, s) -> None:
+        method = s.value("fill/method", "")
+        if method in METHODS:
+            self.method.setCurrentText(method)
+        try:
+            self.k.setValue(int(s.value("fill/k", self.k.value())))
+            # weights saved before version 2 were clipped at 10 by the old sliders: not restored
+            if str(s.value("fill/weights_version", "")) == WEIGHTS_VERSION:
+                for name in WEIGHTS:
+                    getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
+        except (TypeError, ValueError):
+            pass
+        self.own_take.setChecked(str(s.value("fill/own_take", "true")).lower() in ("true", "1"))
