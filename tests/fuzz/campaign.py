@@ -65,6 +65,18 @@ def truncate(data: bytes, rng: np.random.Generator) -> bytes:
     return data[: int(rng.integers(0, len(data)))]
 
 
+def cut_on_a_frame(data: bytes, rng: np.random.Generator) -> bytes:
+    """Cut where a frame ends and a 512-byte block ends too, as an interrupted copy leaves a file:
+    the count the file states is then simply too high (it must be refused, not read short)."""
+    points, analog = (int(v) for v in np.frombuffer(data[2:6], "<u2"))
+    scale = float(np.frombuffer(data[12:16], "<f4")[0])
+    offset = (int(np.frombuffer(data[16:18], "<u2")[0]) - 1) * 512
+    frame = (4 * points + analog) * (4 if scale < 0 else 2)
+    held = (len(data) - offset) // max(frame, 1)
+    cuts = [offset + k * frame for k in range(1, held) if (offset + k * frame) % 512 == 0]
+    return data[: cuts[int(rng.integers(len(cuts)))]] if cuts else truncate(data, rng)
+
+
 def append_garbage(data: bytes, rng: np.random.Generator) -> bytes:
     return data + rng.integers(0, 256, size=int(rng.integers(1, 5000)), dtype=np.uint8).tobytes()
 
@@ -75,6 +87,7 @@ GENERATORS: dict[str, Mutation] = {
     "data bytes": flip_data,
     "truncation": truncate,
     "garbage appended": append_garbage,
+    "cut on a frame": cut_on_a_frame,
 }
 
 
@@ -159,6 +172,8 @@ def run(cases: int, seed: int, cli: bool, work: Path, sources: list[Path] | None
         path.write_bytes(GENERATORS[name](data, rng))
         outcome, detail, secs = load_case(path)
         slowest = max(slowest, secs)
+        if name == "cut on a frame" and outcome == "loaded" and path.stat().st_size % 512 == 0:
+            outcome, detail = "BUG", f"read short without --accept-truncated ({path.stat().st_size} bytes)"
         table[(name, outcome)] += 1
         if outcome == "BUG":
             bugs.append(f"{name} #{i} of {src.name}: {detail}")
