@@ -110,6 +110,15 @@ def test_a_manifest_that_is_a_fifo_is_reported(db):
     assert p.returncode == 1 and "manifest.json" in p.stderr and "named pipe" in p.stderr, p.stderr
 
 
+def test_a_database_lock_that_is_a_link_is_never_followed(tmp_path, db, take_path):
+    victim = tmp_path / "elsewhere" / "victim"
+    (db / ".lock").unlink(missing_ok=True)
+    (db / ".lock").symlink_to(victim)  # dangling: following it would create a file outside the database
+    code, _, err = run_cli("prior", "add", db, copy_take(take_path("85_12.c3d"), tmp_path / "more"))
+    assert code == 1 and ".lock" in err and "symbolic link" in err and no_traceback(err), err
+    assert not victim.exists() and not victim.parent.exists()
+
+
 # -- label maps ----------------------------------------------------------------------------------
 
 

@@ -15,6 +15,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from mocapfill_gui.core.regular_files import NotRegularFile, open_regular
+
 
 class LockTimeout(TimeoutError):
     """Another process held the lock for longer than we were willing to wait."""
@@ -61,8 +63,12 @@ def unlock(fd: int, offset: int = 0, per_process: bool = False) -> None:
 @contextmanager
 def exclusive(path: Path, timeout: float = 120.0) -> Iterator[None]:
     """Hold the lock on ``path`` (created if needed) for the ``with`` block; ``LockTimeout``
-    after ``timeout`` seconds of waiting."""
-    fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_BINARY", 0), 0o666)
+    after ``timeout`` seconds of waiting. A lock file that is not a regular file (a link, a pipe)
+    is ``NotRegularFile``: never followed or waited on."""
+    try:
+        fd = open_regular(path, os.O_RDWR | os.O_CREAT, follow=False)
+    except NotRegularFile as e:
+        raise NotRegularFile(f"its lock file {path} {e}") from None
     try:
         deadline = time.monotonic() + timeout
         while not try_lock(fd):
