@@ -15,8 +15,8 @@ import os
 from pathlib import Path
 
 from mocapfill_gui.cli.batch_run import Job
-from mocapfill_gui.cli.common import UsageError
 from mocapfill_gui.cli.outputs import resolved
+from mocapfill_gui.cli.usage import UsageError
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.export import check_folder
 from mocapfill_gui.core.files import may_write

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mocapfill_gui.cli.batch_job import BatchSettings, TakeResult, run_take
-from mocapfill_gui.cli.common import UsageError
 from mocapfill_gui.cli.outputs import resolved
 from mocapfill_gui.cli.scheduler import CONNECT_TIMEOUT_S, check_reachable, parse_address
+from mocapfill_gui.cli.usage import UsageError
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.regular_files import entry_problem
 

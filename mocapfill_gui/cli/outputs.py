@@ -12,7 +12,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from mocapfill_gui.cli.common import UsageError
+from mocapfill_gui.cli.usage import UsageError
 
 
 def resolved(path: str | Path) -> Path:

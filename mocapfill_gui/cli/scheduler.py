@@ -12,7 +12,7 @@ import re
 import socket
 from dataclasses import dataclass
 
-from mocapfill_gui.cli.common import UsageError
+from mocapfill_gui.cli.usage import UsageError
 from mocapfill_gui.core.errors import MocapfillError
 
 SCHEMES = ("tcp", "tls", "ws", "wss")  # Dask's transports over TCP

@@ -18,6 +18,7 @@ import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
 from mocapfill_gui.core.errors import TakeError, TruncatedTake
+from mocapfill_gui.core.loading.guard import load_in_child
 from mocapfill_gui.core.regular_files import entry_problem, open_regular
 from mocapfill_gui.core.subjects import display_names, subject_names, subjects_of
 
@@ -185,6 +186,4 @@ def load_take(
 
 
 def _guarded_load(path: Path, timeout: float) -> Take:
-    from mocapfill_gui.core.loading import load_in_child
-
     return load_in_child(path, timeout)

@@ -19,7 +19,7 @@ import pyqtgraph.opengl as gl
 from OpenGL import GL
 from PySide6 import QtCore, QtGui
 
-from mocapfill_gui.engine.api import NeighbourTrace
+from mocapfill_gui.engine import NeighbourTrace
 from mocapfill_gui.gui.style import (
     ACCEPTED_RGBA,
     CANDIDATE_RGBA,
