@@ -47,9 +47,16 @@ def test_labels_with_tabs_and_line_breaks_keep_every_column_named(tmp_path, vend
     assert len(list(csv.reader(io.StringIO(out_csv.read_text(encoding="utf-8"))))) == 1 + 670
 
 
+@pytest.fixture(scope="module")
+def small_take():
+    from conftest import VENDORS, data_file
+
+    return load_take(data_file(VENDORS, SMALL))
+
+
 @pytest.mark.parametrize("char", ["\r", "\n", "\x0c", "\x1c", "\x85", "\u2028", "\u2029", "\t", "\x00"])
-def test_any_line_breaking_or_control_character_in_a_label_is_escaped(tmp_path, vendor_path, char):
-    take = load_take(vendor_path(SMALL))
+def test_any_line_breaking_or_control_character_in_a_label_is_escaped(tmp_path, small_take, char):
+    take = small_take
     labels = [f"A{char}B", *take.labels[1:]]
     odd = dataclasses.replace(take, labels=labels, canonical=[canonical_label(s) for s in labels])
     shown = f"A\\x{ord(char):02x}B" if ord(char) < 0x100 else f"A\\u{ord(char):04x}B"
@@ -59,10 +66,10 @@ def test_any_line_breaking_or_control_character_in_a_label_is_escaped(tmp_path, 
     assert csv_header(tmp_path / "o.csv")[3] == f"{shown}_x (mm)"
 
 
-def test_two_labels_that_escape_to_one_name_are_refused_naming_them(tmp_path, vendor_path):
+def test_two_labels_that_escape_to_one_name_are_refused_naming_them(tmp_path, small_take):
     from mocapfill_gui.core.errors import ExportError
 
-    take = load_take(vendor_path(SMALL))
+    take = small_take
     labels = ["A\tB", "A\\x09B", *take.labels[2:]]
     odd = dataclasses.replace(take, labels=labels, canonical=labels)
     with pytest.raises(ExportError, match="same name") as e:

@@ -85,6 +85,7 @@ def _on_disk_for(store: ReviewStore, session: ReviewSession) -> list[str]:
     return missing
 
 
+@pytest.mark.slow
 def test_workers_prewriting_while_the_gui_thread_saves_lose_and_garble_nothing(tmp_path, busy_interpreter):
     """Each gap is refilled round after round; its two pose blocks alternate, so the block a save
     sweeps is the one a worker is about to reuse. After every save, everything the session names
