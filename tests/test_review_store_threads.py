@@ -14,12 +14,14 @@ import pytest
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.review.session import ACCEPTED, Decide, History, ReviewSession, SetCandidates
 from mocapfill_gui.review.store import ReviewStore
 
 SHA = "c" * 64
 MARKERS, FRAMES, K = 6, 400, 2
 GAPS = [Gap(m, s, s + 6) for m in range(MARKERS) for s in range(10, 390, 20)]
+PRIOR = MethodRef.of("prior", Family.PRIOR)
 
 
 def new_session() -> ReviewSession:
@@ -35,7 +37,7 @@ def candidate(gap: Gap, tag: float, pose_block: PoseBlock) -> GapFill:
     n = gap.frames
     trace = NeighbourTrace(gap.start, ["db.c3d"], np.zeros((n, K), np.int32), np.arange(n * K, dtype=np.int32)
                            .reshape(n, K), np.full((n, K), 0.5, np.float32), block=pose_block)  # fmt: skip
-    return GapFill(gap, np.full((n, 3), tag), "prior", {"k": K}, (), 1.0, "test", None, trace)
+    return GapFill(gap, np.full((n, 3), tag), PRIOR, None, (), 1.0, "test", None, trace)
 
 
 def restored(folder) -> ReviewSession:
