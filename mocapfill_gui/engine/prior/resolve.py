@@ -39,7 +39,8 @@ def _stamp(p: Path) -> tuple:
 
 
 def _is_database(p: Path) -> bool:
-    return p.is_dir() and (p / "manifest.json").is_file()
+    manifest = p / "manifest.json"  # a pipe or a dead link there too: the database then says what is wrong
+    return p.is_dir() and (manifest.exists() or manifest.is_symlink())
 
 
 def _from_paths(
@@ -47,7 +48,7 @@ def _from_paths(
 ) -> PriorDatabase:
     resolved = [Path(s).expanduser().absolute() for s in paths]
     key = (tuple(_stamp(p) for p in resolved), tuple(take_labels), cluster)
-    return _CACHE.get(key, lambda: _read_paths(resolved, take_labels, cluster, progress, cancel))
+    return _CACHE.get(key, lambda: _read_paths(resolved, take_labels, cluster, progress, cancel), cancel=cancel)
 
 
 def _read_paths(
