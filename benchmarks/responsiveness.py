@@ -1,11 +1,12 @@
 """How fast the engine answers a technician: auto, the prior, Cancel, and the first candidate in the GUI.
 
-Prints the table of issue 8's targets. The prior for the real takes is the other actors'
-takes (as the GUI has it once a prior is chosen: read once, indexes built on the first fill),
-Vicon.c3d has only its own frames. Engine times are wall-clock seconds of ``fill_gaps`` in
-this process after the imports; "cold" means the first fill of that take and visible set.
-GUI numbers are recorded by tests/test_gui_fill_flow.py (run here unless --no-gui); the
-command-line ratio compares two ``mocapfill fill`` runs, start-up included.
+Prints the table of the interactive targets (benchmarks/README.md, "Responsiveness"). The prior
+for the real takes is the other actors' takes (as the GUI has it once a prior is chosen: read
+once, indexes built on the first fill), Vicon.c3d has only its own frames. Engine times are
+wall-clock seconds of ``fill_gaps`` in this process after the imports; "cold" means the first
+fill of that take and visible set. GUI numbers are recorded by tests/test_gui_fill_flow.py (run
+here unless --no-gui); the command-line ratio compares two ``mocapfill fill`` runs, start-up
+included.
 
     .venv/bin/python benchmarks/responsiveness.py            # everything (builds a 1M-frame database, ~1 min)
     .venv/bin/python benchmarks/responsiveness.py --no-1m --no-gui
@@ -56,7 +57,7 @@ def _filled(out) -> str:
     chosen: dict[str, int] = {}
     for o in out:
         if hasattr(o, "values"):
-            m = o.method.split(":", 1)[-1]
+            m = o.ref.chosen
             chosen[m] = chosen.get(m, 0) + 1
     return f"{n}/{len(out)} filled ({', '.join(f'{m} {k}' for m, k in sorted(chosen.items()))})"
 
@@ -64,8 +65,8 @@ def _filled(out) -> str:
 def engine_rows() -> list[tuple[str, str, float, str]]:
     from mocapfill_gui.core.gaps import find_gaps
     from mocapfill_gui.core.take import load_take
-    from mocapfill_gui.engine import auto_helper
     from mocapfill_gui.engine.api import FillContext, FillOptions
+    from mocapfill_gui.engine.auto import helper_process
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at, cut_scattered
     from mocapfill_gui.engine.prior.resolve import resolve_prior
 
@@ -94,11 +95,11 @@ def engine_rows() -> list[tuple[str, str, float, str]]:
     rows.append((f"auto, a 60 s take with {len(sc.gaps)} scattered gaps", "<= 30 s", t, _filled(out)))
     # the same in one process, measured right after: this machine's speed drifts with its host, so
     # the helper's gain is read from the two together
-    os.environ[auto_helper.ENV_SWITCH] = "0"
+    os.environ[helper_process.ENV_SWITCH] = "0"
     try:
         t, out = _timed(sc.ctx, sc.gaps, opts)
     finally:
-        del os.environ[auto_helper.ENV_SWITCH]
+        del os.environ[helper_process.ENV_SWITCH]
     rows.append(("  the same in one process (MOCAPFILL_AUTO_HELPER=0), indexes cached", "", t, _filled(out)))
     return rows
 

@@ -127,6 +127,7 @@ def test_a_both_arms_fill_records_each_arms_search_and_off_is_the_whole_pose(tak
     from mocapfill_gui.engine.api import FillOptions, GapFill
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at
+    from mocapfill_gui.engine.fill_meta import PriorParams
 
     cut = cut_at(take_01, [take_01.labels.index(m) for m in BODY_PARTS["both arms"]], 1500, 1740)
     prior = [str(take_path(n)) for n in ("85_02.c3d", "HDM_mm_01-02_03_120.c3d")]
@@ -134,16 +135,17 @@ def test_a_both_arms_fill_records_each_arms_search_and_off_is_the_whole_pose(tak
     tuning = replace(FillOptions().prior_tuning, parts=False)
     off = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior", prior=prior, prior_tuning=tuning))
     assert all(isinstance(o, GapFill) for o in on + off)
-    searched = [o for o in on if "body_part_search" in o.params]
+    searched = [o for o in on if isinstance(o.params, PriorParams) and o.params.part is not None]
     assert searched, "no arm used its own search on this cut"
     for o in searched:
-        rec = o.params["body_part_search"]
-        assert 0.0 < rec["weight"] < 1.0 and rec["test_error_mm"] <= rec["whole_pose_test_error_mm"]
+        rec = o.params.part
+        assert 0.0 < rec.weight < 1.0 and rec.test_error <= rec.whole_test_error
+        assert set(rec.seen_from) <= set(rec.features)
         assert o.neighbours is not None and o.neighbours.poses is not None
-    assert not any("body_part_search" in o.params for o in off)
+    assert not any(o.params.part is not None for o in off)
     differ = [not np.allclose(a.values, b.values) for a, b in zip(on, off)]
     assert any(differ)
     left = {take_01.labels.index(m) for m in BODY_PARTS["left arm"]}
     right = {g.marker for g in cut.gaps} - left
     for side in (left, right):  # the markers of one arm share their search: all of it, or none
-        assert len({"body_part_search" in o.params for o in on if o.gap.marker in side}) == 1
+        assert len({o.params.part is not None for o in on if o.gap.marker in side}) == 1

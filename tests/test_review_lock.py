@@ -18,6 +18,7 @@ import pytest
 
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import GapFill
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.review.lock import LOCK_NAME
 from mocapfill_gui.review.session import ACCEPTED, Decide, History, SetCandidates
 from mocapfill_gui.review.store import ReviewLocked, ReviewStore, open_session
@@ -29,14 +30,16 @@ HOLDER = textwrap.dedent("""
     from mocapfill_gui.core.files import create_temp
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine.api import GapFill
+    from mocapfill_gui.engine.fill_meta import Family, MethodRef
     from mocapfill_gui.review.session import ACCEPTED, Decide, History, SetCandidates
     from mocapfill_gui.review.store import open_session
 
+    LINEAR = MethodRef.of("linear", Family.CLASSIC)
     take = load_take(sys.argv[1])
     session, store, _, _ = open_session(take)
     h = History(session)
     for i, g in enumerate(session.gaps[:3]):
-        h.push(SetCandidates(session, [GapFill(g, np.full((g.frames, 3), 10.0 + i), "linear", {})]))
+        h.push(SetCandidates(session, [GapFill(g, np.full((g.frames, 3), 10.0 + i), LINEAR)]))
     h.push(Decide(session, [session.gaps[0]], ACCEPTED))
     fd, tmp = create_temp(store._cand_path("0123456789abcdef"), suffix=".npz")  # a write under way
     print("ready", store.folder, tmp, flush=True)
@@ -45,6 +48,8 @@ HOLDER = textwrap.dedent("""
     print("closed", flush=True)
     sys.stdin.readline()
 """)
+
+LINEAR = MethodRef.of("linear", Family.CLASSIC)
 
 
 @pytest.fixture
@@ -84,7 +89,7 @@ def test_second_instance_is_read_only_says_who_and_touches_nothing(take_copy):
         with pytest.raises(ReviewLocked, match="read-only"):
             store.save(session)
         with pytest.raises(ReviewLocked):
-            store.prewrite(GapFill(g, np.ones((g.frames, 3)), "linear", {}))
+            store.prewrite(GapFill(g, np.ones((g.frames, 3)), LINEAR))
         with pytest.raises(ReviewLocked):  # a decision cannot be saved, so it is refused by the autosave
             History(session).push(Decide(session, [session.gaps[1]], ACCEPTED))
         store.close()
@@ -115,7 +120,7 @@ def test_lock_of_a_killed_instance_is_taken_over(take_copy):
     assert store.holder.pid == os.getpid()
     assert json.loads((folder / LOCK_NAME).read_text())["pid"] == os.getpid()
     g = session.gaps[-1]
-    History(session).push(SetCandidates(session, [GapFill(g, np.ones((g.frames, 3)), "linear", {})]))
+    History(session).push(SetCandidates(session, [GapFill(g, np.ones((g.frames, 3)), LINEAR)]))
     store.close()
 
 
@@ -127,21 +132,30 @@ RACER = textwrap.dedent("""
         time.sleep(0.001)
     lock = ReviewLock.acquire(sys.argv[1])
     print("held" if lock.held else "read-only", flush=True)
-    time.sleep(float(sys.argv[3]))
+    sys.stdin.read()  # keeps the lock until the test has heard every opener
 """)
 
 
 def test_openers_racing_for_a_free_lock_get_one_writer(tmp_path):
     folder = tmp_path / "TAKE.c3d.mocapfill"
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    start = time.time() + 3.0
+    start = time.time() + 3.0  # they start together where the machine lets them; a late one still races the holder
     racers = [
         subprocess.Popen(
-            [sys.executable, "-c", RACER, str(folder), str(start), "4"], stdout=subprocess.PIPE, text=True, env=env
+            [sys.executable, "-c", RACER, str(folder), str(start)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=env,
         )
         for _ in range(5)
     ]
-    results = [p.communicate(timeout=60)[0].strip() for p in racers]
+    try:
+        results = [p.stdout.readline().strip() for p in racers]  # every answer while every opener still holds
+    finally:
+        for p in racers:
+            p.stdin.close()
+            p.wait(timeout=60)
     assert sorted(results) == ["held", "read-only", "read-only", "read-only", "read-only"], results
 
 

@@ -196,7 +196,7 @@ def make_chunk(
             world[:, j] = positions[:, where[lab]] * scale
     _, root = take_root(world, db_labels, cluster)
     local = normalise(world, root)
-    del world  # float64 copies of a long take add up (issue 13): each goes as soon as it is used
+    del world  # float64 copies of a long take add up (2 GB budget): each goes as soon as it is used
     local[~root.measured] = np.nan
     dt = 1.0 / rate
     if n >= 3:
@@ -297,7 +297,8 @@ def expand_sources(sources: Iterable[str | Path]) -> list[tuple[Path, bool]]:
     for s in sources:
         p = Path(s).expanduser().absolute()
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.suffix.lower() == ".c3d" and q.is_file())
+            # not only regular files: a pipe or a dead link named .c3d is skipped with its reason, never unseen
+            found = sorted(q for q in p.rglob("*") if q.suffix.lower() == ".c3d" and not q.is_dir())
             if not found:
                 raise PriorError(p, "folder contains no .c3d files")
             out.extend((q, False) for q in found)
@@ -344,9 +345,9 @@ def normalise_file(path: Path, db_labels: list[str], cluster: tuple[str, ...], a
 
 
 def _in_turn(files: list[Path], labels: list[str], cluster: tuple[str, ...], against: str) -> Results:
-    """Here, one file after the other; small files share a guarded reader child (core/load_batch.py),
+    """Here, one file after the other; small files share a guarded reader child (core/loading/batch.py),
     which each file's bounds still hold for."""
-    from mocapfill_gui.core.load_batch import load_takes
+    from mocapfill_gui.core.loading import load_takes
 
     for i, got in load_takes(files):
         if isinstance(got, TakeError):
@@ -397,6 +398,21 @@ def add_sources(
     return new
 
 
+def _first_layout(files: list[tuple[Path, bool]]) -> tuple[list[str], tuple[str, ...]]:
+    """The reference layout of the first source that can give one: a file found in a folder that
+    cannot (damaged, cut short, a dead link) is skipped later with its reason, as any other."""
+    first: PriorError | None = None
+    for path, explicit in files:
+        try:
+            return reference_layout(path)
+        except PriorError as e:
+            if explicit:
+                raise
+            first = first or e
+    assert first is not None
+    raise first
+
+
 def build_database(
     sources: Iterable[str | Path],
     labels: list[str] | None = None,
@@ -417,7 +433,7 @@ def build_database(
         raise PriorError("(no sources)", "no prior takes given")
     against = "the take" if labels is not None else "the database"
     if labels is None:
-        labels, found = reference_layout(files[0][0])
+        labels, found = _first_layout(files)
         cluster = cluster or found
     if cluster is None:
         raise PriorError("(database)", "no root cluster given for the database")

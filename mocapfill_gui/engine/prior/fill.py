@@ -32,6 +32,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
+from mocapfill_gui.engine.fill_meta import PriorParams, PriorPart, Search
 from mocapfill_gui.engine.prior import columns, distances, holdout, parts, quality
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior import trace as tracing
@@ -98,7 +99,7 @@ def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillO
             world[g.start : g.stop, col_of[g.marker]] = np.nan
     _, root = take_root(world, db.labels, db.cluster)
     local = normalise(world, root)
-    del world  # a long take's copies add up (issue 13): one less alive while the velocity is made
+    del world  # a long take's copies add up: one less alive while the velocity is made
     vel = np.gradient(local, 1.0 / ctx.rate, axis=0) if ctx.n_frames >= 3 else np.full_like(local, np.nan)
     body = body_scale(local, [db.labels.index(c) for c in db.cluster])
     return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate), body)
@@ -112,16 +113,8 @@ class _Runner:
         self._shared: SharedSearch | None = None
         self._partners: dict[int, list[tuple[int, float, float]]] = {}
         self._shared_usable: bool | None = None
-        self.params = {
-            "k": options.k,
-            "w_pose": options.w_pose,
-            "w_motion": options.w_motion,
-            "w_smooth": options.w_smooth,
-            "w_skeleton": options.w_skeleton,
-            "self_prior": options.self_prior,
-            "database": p.db.name,
-            "database_frames": p.db.n_frames,
-        }
+        self.params = PriorParams(options.k, options.w_pose, options.w_motion, options.w_smooth, options.w_skeleton,
+                                  options.self_prior, p.db.name, p.db.n_frames)  # fmt: skip
 
     def shared(self) -> SharedSearch:
         if self._shared is None:
@@ -245,24 +238,22 @@ class _Runner:
             trace = traces.get(named[col])
             tr = trace.rows(g.start - unit.start, g.stop - unit.start) if trace is not None else None
             est, s = ests[col]
-            params = dict(self.params, search="unit index", **self.part_words(how_of[col]))
+            params = replace(self.params, search=Search.UNIT, part=self.part_record(how_of[col]))
             out.append(tracing.gap_fill(p, g, solved[g][0], est, s, tr, params, group))
         return out
 
-    def part_words(self, how: PartSearch) -> dict:
-        """What a fill's record says of its part's own search (nothing where the whole pose's alone)."""
+    def part_record(self, how: PartSearch) -> PriorPart | None:
+        """What a fill's record says of its part's own search (None where the whole pose's alone)."""
         if how.whole:
-            return {}
+            return None
         labels = self.p.db.labels
-        return {
-            "body_part_search": {
-                "features": [labels[c] for c in how.features],
-                "seen_from": [labels[c] for c in how.frame] or "pelvis",
-                "weight": round(how.weight, 3),
-                "test_error_mm": round(how.error, 1),
-                "whole_pose_test_error_mm": round(how.whole_error, 1),
-            }
-        }
+        return PriorPart(
+            tuple(labels[c] for c in how.features),
+            tuple(labels[c] for c in how.frame),
+            round(how.weight, 3),
+            round(how.error, 1),
+            round(how.whole_error, 1),
+        )
 
     def part_searches(self, unit: Unit, targets: list[int], feats: list[int]) -> list[tuple[list[int], PartSearch]]:
         """Each part of a unit (``parts``) with how it is searched besides the whole pose: the
@@ -341,7 +332,7 @@ class _Runner:
                 out.append(Unfillable(g, METHOD, f"{why} (database {self.p.db.name})"))
             finally:
                 self.say = say
-        return out + self._fills(jobs, group, "index on the markers seen through the gap")
+        return out + self._fills(jobs, group, Search.OWN)
 
     def shared_unit(self, todo: list[Gap], group: str) -> list[FillOutcome]:
         """Gaps of a unit, each with its estimate from the shared all-marker search, solved together."""
@@ -356,9 +347,9 @@ class _Runner:
             cands = [int(j) for j in np.flatnonzero(vis) if j != col]
             anchors = anchor_markers(p.db, cands, [col], int(self.options.prior_tuning.anchors))
             jobs.append((g, self.shared().estimate(a, b, [col], anchors), 0))
-        return self._fills(jobs, group, "shared all-marker index")
+        return self._fills(jobs, group, Search.SHARED)
 
-    def _fills(self, jobs: list[tuple[Gap, Estimate, int]], group: str, search: str) -> list[FillOutcome]:
+    def _fills(self, jobs: list[tuple[Gap, Estimate, int]], group: str, search: Search) -> list[FillOutcome]:
         """The gaps of ``jobs`` (each with its own one-marker estimate) solved together."""
         p = self.p
         solved = self.solve(jobs) if jobs else {}
@@ -379,7 +370,7 @@ class _Runner:
                     self.options.pose_later,
                 )
             )
-            out.append(tracing.gap_fill(p, g, x, est, 0, trace, dict(self.params, search=search), group))
+            out.append(tracing.gap_fill(p, g, x, est, 0, trace, replace(self.params, search=search), group))
         return out
 
 

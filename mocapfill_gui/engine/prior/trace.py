@@ -8,11 +8,13 @@ the take's coordinates cost 16 KB a frame at k = 32 and are made only where want
 from __future__ import annotations
 
 import threading
+from dataclasses import replace
 
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.api import FillContext, GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.fill_meta import Family, MethodRef, PriorParams
 from mocapfill_gui.engine.prior import quality
 from mocapfill_gui.engine.prior.database import PriorDatabase
 from mocapfill_gui.engine.prior.estimate import Estimate, Prepared
@@ -101,7 +103,14 @@ def neighbour_trace(
 
 
 def gap_fill(
-    p: Prepared, g: Gap, x: np.ndarray, est: Estimate, s: int, trace: NeighbourTrace | None, params: dict, group: str
+    p: Prepared,
+    g: Gap,
+    x: np.ndarray,
+    est: Estimate,
+    s: int,
+    trace: NeighbourTrace | None,
+    params: PriorParams,
+    group: str,
 ) -> GapFill:
     world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
     lo = int(est.frames[0])
@@ -109,12 +118,12 @@ def gap_fill(
     col = int(np.flatnonzero(p.take_col == g.marker)[0])
     seen = np.isfinite(p.local[:, col]).all(axis=1)
     has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
-    q = quality.expected_error(spread, int(params["k"]), has_before, has_after, p.rate)
+    q = quality.expected_error(spread, params.k, has_before, has_after, p.rate)
     return GapFill(
         g,
         world,
-        METHOD,
-        dict(params, quality_spread=q, two_borders=has_before and has_after),
+        MethodRef.of(METHOD, Family.PRIOR),
+        replace(params, quality_spread=q, two_borders=has_before and has_after),
         quality=q,
         quality_basis=quality.SPREAD_BASIS,
         frame_cost=spread.astype(np.float64),
