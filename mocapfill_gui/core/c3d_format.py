@@ -64,6 +64,11 @@ class Layout:
         return default if p is None else p.value
 
 
+def int_dtype(proc: int) -> np.dtype:
+    """The file's 16-bit integer word."""
+    return _int_dtype(proc, "i2")
+
+
 def _int_dtype(proc: int, kind: str) -> np.dtype:
     return np.dtype((">" if proc == MIPS else "<") + kind)
 

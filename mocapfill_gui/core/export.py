@@ -1,8 +1,9 @@
 """Write a cleaned take by patching the original file's bytes, atomically.
 
-Only the samples of the given fills change (coordinates, residual 0, camera mask cleared);
-every other byte of the file -- other points, analog channels, force plates, events, unknown
-parameter groups -- is copied as it was. The result is re-read and checked before it is
+Only the samples of the given fills change (coordinates, residual 0, camera mask cleared), and
+those the take's accepted fixes edit (``core.edits``: moved samples keep their recorded bytes, cut
+ones are written missing); every other byte of the file -- other points, analog channels, force
+plates, events, unknown parameter groups -- is copied as it was. The result is re-read and checked before it is
 renamed into place, and a failure at any step leaves no output file behind.
 """
 
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
+from mocapfill_gui.core.edits import patch_edit_bytes
 from mocapfill_gui.core.errors import ExportError, describe_os_error
 from mocapfill_gui.core.files import atomic_output
 from mocapfill_gui.core.gaps import Gap
@@ -31,6 +33,7 @@ class ExportReport:
     path: Path
     gaps: int
     samples: int
+    edited: int = 0  # samples the take's fixes changed (swapped, relabelled or cut)
 
 
 def _same_file(a: Path, b: Path) -> bool:
@@ -82,10 +85,16 @@ def _verify(take: Take, tmp: Path, data: bytes, fills: Mapping[Gap, np.ndarray])
     """
     if tmp.read_bytes() != data:
         raise ExportError(tmp, "written file does not read back byte for byte; nothing was written")
-    back, _, _ = fmt.read_points(tmp, take.layout)
+    back, back_res, back_cam = fmt.read_points(tmp, take.layout)
     expected = take.positions.copy()
+    res, cam = take.residuals.copy(), take.camera_masks.copy()
     for gap, values in fills.items():
         expected[gap.start : gap.stop, gap.marker] = values
+        res[gap.start : gap.stop, gap.marker], cam[gap.start : gap.stop, gap.marker] = 0, 0
+    if not (np.array_equal(back_res, res) and np.array_equal(back_cam, cam)):  # fixes moved them with the samples
+        raise ExportError(
+            tmp, "written file's residuals or camera masks do not read back as intended; nothing was written"
+        )
     if back.shape != expected.shape:
         raise ExportError(tmp, "written file does not read back with the same shape")
     tol = (
@@ -152,10 +161,16 @@ def export_take(
         raise ExportError(take.path, f"cannot read the input again: {e.strerror}") from None
     if take.sha256 and hashlib.sha256(data).hexdigest() != take.sha256:
         raise ExportError(take.path, "the file changed on disk since it was opened; open it again before exporting")
+    try:
+        edited = patch_edit_bytes(take.layout, data, take.edits)
+    except ValueError as e:
+        raise ExportError(take.path, f"a fix does not fit the file: {e}") from None
     samples = patch_bytes(take, data, fills)
     write_atomically(out, bytes(data), verify=lambda tmp: _verify(take, tmp, bytes(data), fills), overwrite=overwrite)
-    log.info("exported %d fills (%d samples) of %s to %s", len(fills), samples, take.path, out)
-    return ExportReport(out, len(fills), samples)
+    log.info(
+        "exported %d fills (%d samples), %d fixed samples of %s to %s", len(fills), samples, edited, take.path, out
+    )
+    return ExportReport(out, len(fills), samples, edited)
 
 
 __all__ = ["ExportReport", "check_output", "export_take", "patch_bytes", "write_atomically"]

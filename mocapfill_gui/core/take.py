@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
+from mocapfill_gui.core.edits import SampleEdit
 from mocapfill_gui.core.errors import TakeError
 from mocapfill_gui.core.subjects import display_names, subject_names, subjects_of
 
@@ -39,6 +40,9 @@ class Take:
     layout: fmt.Layout  # the parsed file, kept for export
     sha256: str = ""  # of the file's bytes when read; export checks the file has not changed
     subjects: list[str] = field(default_factory=list)  # per marker: the actor it belongs to, "" for none
+    # fixes applied to the recorded samples (swaps, cuts, relabels: ``core.edits.edited_take``);
+    # the arrays above hold their result, and an export writes them into the file with the fills
+    edits: tuple[SampleEdit, ...] = ()
 
     @property
     def subject_of(self) -> list[str]:
