@@ -88,3 +88,41 @@ def compose_two_actors(a: Take, b: Take, out: Path, frames: int = 1200, first_fr
     c["header"]["points"]["first_frame"] = first_frame - 1  # ezc3d counts from 0, the file from 1
     c.write(str(out))
     return out, {"Ben": (lo, hi), "Anna": (lo, hi)}, truth
+
+
+def write_with_faults(take: Take, out: Path, frames: int = 810) -> tuple[Path, dict, np.ndarray]:
+    """A copy of ``take`` (its first ``frames``) with one fault of each kind the check finds, written
+    with ezc3d: LWRA and LWRB swapped over frames 200-260, a 3-frame spike of 60 mm on RKNE at
+    500, and RFHD's frames 600-690 moved under a new unlabelled label ``*7`` (RFHD missing there).
+
+    Returns (path, faults, truth): faults maps "swap", "spike", "fragment" to (markers, start, stop)
+    with 0-based frames (markers as numbered in the written file), truth the clean positions of the
+    written file's markers (``*7`` all missing)."""
+    import ezc3d
+
+    n = min(frames, take.n_frames)
+    clean = take.positions[:n].copy()
+    labels = list(take.labels)
+    col = {c: i for i, c in enumerate(take.canonical)}
+    pos = np.concatenate([clean, np.full((n, 1, 3), np.nan)], axis=1)
+    truth = pos.copy()
+    frag = pos.shape[1] - 1
+    a, b = col["LWRA"], col["LWRB"]
+    pos[200:260, [a, b]] = clean[200:260, [b, a]]
+    pos[500:503, col["RKNE"]] += np.array([36.0, -40.0, 28.0])  # 60 mm
+    pos[600:690, frag] = clean[600:690, col["RFHD"]]
+    pos[600:690, col["RFHD"]] = np.nan
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [float(take.rate)]
+    c["parameters"]["POINT"]["LABELS"]["value"] = labels + ["*7"]
+    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    data = np.ones((4, pos.shape[1], n))
+    data[:3] = np.transpose(pos, (2, 1, 0))
+    c["data"]["points"] = data
+    c.write(str(out))
+    faults = {
+        "swap": ((min(a, b), max(a, b)), 200, 260),
+        "spike": ((col["RKNE"],), 500, 503),
+        "fragment": ((frag, col["RFHD"]), 600, 690),
+    }
+    return out, faults, truth
