@@ -19,7 +19,7 @@ from mocapfill_gui.cli import batch_report
 from mocapfill_gui.cli.batch_job import BatchSettings, records_dir
 from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
 from mocapfill_gui.cli.common import parse_length_mm
-from mocapfill_gui.cli.fill_cmd import add_fill_options, options_from_args
+from mocapfill_gui.cli.fill_cmd import add_fill_options, fixes_from_args, options_from_args
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.files import sweep_dead_writers
 
@@ -66,7 +66,8 @@ def settings_from_args(args) -> BatchSettings:
         args.prior = [str(Path(s).expanduser().absolute()) for s in args.prior]
     options = options_from_args(args)
     max_q = parse_length_mm(args.max_quality, "--max-quality") if args.max_quality is not None else None
-    return BatchSettings(options=options, max_quality_mm=max_q, time_limit_s=args.time_limit, overwrite=args.overwrite)
+    return BatchSettings(options=options, max_quality_mm=max_q, fixes=fixes_from_args(args),
+                         time_limit_s=args.time_limit, overwrite=args.overwrite)  # fmt: skip
 
 
 def run(args) -> int:
@@ -105,7 +106,9 @@ def run(args) -> int:
             written = batch_report.write(report, doc)
     s = doc["summary"]
     print(
-        f"{s['finished']} of {s['takes']} takes: {s['filled']} filled ({s['gaps_filled']} gaps), "
+        f"{s['finished']} of {s['takes']} takes: {s['filled']} filled ({s['gaps_filled']} gaps"
+        + (f", {s['fixes']} fixes" if settings.fixes.kinds else "")
+        + "), "
         f"{s['up_to_date']} already up to date, {s['failed']} failed"
         + (f", {s['not_run']} not run (interrupted)" if interrupted else "")
         + f", in {time.monotonic() - t0:.0f} s; report {written[0]} (+ .csv)"

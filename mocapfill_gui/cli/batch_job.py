@@ -20,8 +20,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mocapfill_gui.cli.report import gap_record
-from mocapfill_gui.cli.take_fill import fill_take
+from mocapfill_gui.cli.report import finding_record, gap_record
+from mocapfill_gui.cli.take_fill import FixRequest, apply_fixes, fill_take
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.files import atomic_write
@@ -39,17 +39,21 @@ class BatchSettings:
 
     options: FillOptions = field(default_factory=FillOptions)
     max_quality_mm: float | None = None  # leave fills estimated worse than this missing
+    fixes: FixRequest = field(default_factory=FixRequest)  # the check's findings fixed before the fill
     time_limit_s: float = 1800.0  # per take, loading and filling
     overwrite: bool = False  # replace outputs this batch did not write
 
     def key(self) -> str:
         """Identity of what shapes an output (not the time limit or overwrite)."""
-        return hashlib.sha256(repr((self.options, self.max_quality_mm)).encode()).hexdigest()[:16]
+        shape = (self.options, self.max_quality_mm) + ((self.fixes,) if self.fixes.kinds else ())
+        return hashlib.sha256(repr(shape).encode()).hexdigest()[:16]
 
     def described(self) -> dict:
         o = self.options
+        fix = {"fix": [str(k) for k in self.fixes.kinds], "fix_confidence": self.fixes.min_confidence}
         return {"method": o.method, "prior": list(o.prior or []), "max_quality_mm": self.max_quality_mm,
-                "max_gap_s": o.max_gap_s, **o.described(), "time_limit_s": self.time_limit_s}  # fmt: skip
+                "max_gap_s": o.max_gap_s, **o.described(), **(fix if self.fixes.kinds else {}),
+                "time_limit_s": self.time_limit_s}  # fmt: skip
 
 
 @dataclass
@@ -65,6 +69,7 @@ class TakeResult:
     filled: int = 0
     error: str = ""
     rows: list[dict] = field(default_factory=list)  # the fill report's gap records, each with its take
+    fixes: list[dict] = field(default_factory=list)  # the fill report's records of the fixes applied
 
 
 def records_dir(out_root: Path) -> Path:
@@ -105,6 +110,7 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         if up_to_date(out, record, source_sha, settings):
             result.status, result.gaps, result.filled = "up to date", record.get("gaps", 0), record.get("filled", 0)
             result.rows = [row for row in record.get("rows", []) if isinstance(row, dict)]
+            result.fixes = [row for row in record.get("fixes", []) if isinstance(row, dict)]
             return result
         ours = record.get("output") == str(out)
         if out.exists() and not (ours or settings.overwrite):
@@ -114,6 +120,9 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         take = load_take(src, timeout=max(1.0, min(60.0, settings.time_limit_s)))
         if take.sha256 != source_sha:
             raise MocapfillError(src, "the file changed while the batch was reading it")
+        take_fixed = apply_fixes(take, settings.fixes)
+        take = take_fixed.take
+        fixes = [{"take": rel, **finding_record(take, f)} for f in take_fixed.applied]
         gaps = find_gaps(take.positions).gaps
         done = fill_take(take, gaps, settings.options, settings.max_quality_mm,
                          cancel=lambda: time.monotonic() > deadline)  # fmt: skip
@@ -126,9 +135,10 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         atomic_write(rec_path, json.dumps(claim).encode())
         export_take(take, fills, out, overwrite=True)
         done = dict(claim, state="done", output_sha256=file_sha256(out), gaps=len(gaps), filled=len(fills),
-                    rows=rows)  # fmt: skip
+                    rows=rows, fixes=fixes)  # fmt: skip
         atomic_write(rec_path, json.dumps(done).encode())
         result.status, result.gaps, result.filled, result.rows = "filled", len(gaps), len(fills), rows
+        result.fixes = fixes
     except Cancelled:
         result.error = f"{src}: filling took longer than the time limit of {settings.time_limit_s:g} s; nothing written"
     except MocapfillError as e:

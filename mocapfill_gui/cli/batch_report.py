@@ -30,6 +30,7 @@ def summary(results: list[TakeResult], total: int, interrupted: bool) -> dict:
         "failed": by["failed"],
         "not_run": total - len(results),
         "gaps_filled": sum(r.filled for r in results if r.status == "filled"),
+        "fixes": sum(len(r.fixes) for r in results if r.status in ("filled", "up to date")),
         "interrupted": interrupted,
     }
 
@@ -42,6 +43,27 @@ def document(results: list[TakeResult], total: int, interrupted: bool, settings:
         "settings": settings,
         "takes": [{k: getattr(r, k) for k in TAKE_COLUMNS} for r in ordered],
         "gaps": [row for r in ordered for row in r.rows],
+        "fixes": [row for r in ordered for row in r.fixes],
+    }
+
+
+def _fix_as_gap_row(f: dict) -> dict:
+    """A fix applied before the fill in the gap rows' columns: its markers, frames, what was done
+    (``swap: swap back``) and why (``reason``, the finding's basis; ``quality_basis``, its confidence)."""
+    return {
+        "take": f["take"],
+        "marker": " ".join(f["markers"]),
+        "subject": f["subject"],
+        "first_frame": f["first_frame"],
+        "last_frame": f["last_frame"],
+        "frames": f["frames"],
+        "method": f"{f['kind']}: {f['fix']}",
+        "written": True,
+        "reason": f["basis"],
+        "marker_index": " ".join(str(m) for m in f["marker_indices"]),
+        "start_index": f["start_index"],
+        "stop_index": f["stop_index"],
+        "quality_basis": f"confidence {f['confidence']}",
     }
 
 
@@ -54,9 +76,10 @@ def write(path: Path, doc: dict) -> list[Path]:
     w.writerow(["row", *TAKE_COLUMNS, *[c for c in GAP_COLUMNS if c != "take"]])
     for t in doc["takes"]:
         w.writerow(["take", *[t[c] for c in TAKE_COLUMNS], *[""] * (len(GAP_COLUMNS) - 1)])
-    for g in doc["gaps"]:
-        cells = ["" if g.get(c) is None else g.get(c) for c in GAP_COLUMNS if c != "take"]
-        w.writerow(["gap", g["take"], *[""] * (len(TAKE_COLUMNS) - 1), *cells])
+    for kind, rows in (("fix", [_fix_as_gap_row(f) for f in doc.get("fixes", [])]), ("gap", doc["gaps"])):
+        for g in rows:
+            cells = ["" if g.get(c) is None else g.get(c) for c in GAP_COLUMNS if c != "take"]
+            w.writerow([kind, g["take"], *[""] * (len(TAKE_COLUMNS) - 1), *cells])
     csv_path = path.with_suffix(".csv")
     atomic_write(csv_path, buf.getvalue().encode("utf-8"))
     return [path, csv_path]

@@ -9,6 +9,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from mocapfill_gui.cli.check_cmd import add_kinds_option, parse_kinds
 from mocapfill_gui.cli.common import (
     UsageError,
     check_prior_sources,
@@ -20,12 +21,13 @@ from mocapfill_gui.cli.common import (
 )
 from mocapfill_gui.cli.gaps_cmd import add_subject_options, describe_take, select_gaps, warn_layout
 from mocapfill_gui.cli.report import Decision, build_report, summary_line
-from mocapfill_gui.cli.take_fill import fill_take
+from mocapfill_gui.cli.take_fill import DEFAULT_FIX_CONFIDENCE, FixRequest, apply_fixes, fill_take
 from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import Take, load_take
 from mocapfill_gui.engine.api import FillOptions, GapFill
+from mocapfill_gui.engine.check import Finding
 from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.review.provenance import request_settings
@@ -77,6 +79,24 @@ def add_fill_options(p) -> None:
         metavar="LENGTH",
         help="leave fills whose estimated error is worse than this missing (20 = 20 mm; or 2cm, 0.02m)",
     )
+    add_kinds_option(p, "--fix", "before filling, check the take and fix these faults (mocapfill check)", None)
+    p.add_argument(
+        "--fix-confidence",
+        type=float,
+        default=DEFAULT_FIX_CONFIDENCE,
+        metavar="P",
+        help=f"--fix applies the findings at least this confident, 0 to 1 (default {DEFAULT_FIX_CONFIDENCE:g})",
+    )
+
+
+def fixes_from_args(args) -> FixRequest:
+    """What ``--fix`` and ``--fix-confidence`` ask for; usage errors for a bad kind or confidence."""
+    c = args.fix_confidence
+    if not (math.isfinite(c) and 0.0 <= c <= 1.0):
+        raise UsageError(f"--fix-confidence must be between 0 and 1, not {c:g}")
+    if args.fix is None and c != DEFAULT_FIX_CONFIDENCE:
+        raise UsageError("--fix-confidence needs --fix KINDS (swaps, spikes, fragments)")
+    return FixRequest(parse_kinds(args.fix, "--fix"), c)
 
 
 def add_label_map_option(p) -> None:
@@ -175,12 +195,22 @@ def _report_path(args, take_path: Path) -> Path | None:
         ) from None
 
 
+def _fix_line(take: Take, f: Finding) -> str:
+    names = " ".join(take.display_labels[m] for m in f.markers)
+    return (
+        f"fixed        {f.kind} {names} {frames_text(take, f.start, f.stop)}: {f.fix} (confidence {f.confidence:.2f})"
+    )
+
+
 def run(args) -> int:
     options = options_from_args(args)
+    fix_request = fixes_from_args(args)
     max_q = parse_length_mm(args.max_quality, "--max-quality") if args.max_quality is not None else None
     take = load_take(args.file)
     report_path = _report_path(args, take.path)
     warn_layout(take)
+    fixed = apply_fixes(take, fix_request)
+    take = fixed.take  # the gaps are those left after the fixes: a cut spike is one
     gaps = select_gaps(take, find_gaps(take.positions), args)
     if options.donors:  # named as the engine knows them: Ben:LWRB where actors share the take
         donors = pick_markers(take, list(options.donors), pick_subject(take, args.subject))
@@ -196,10 +226,22 @@ def run(args) -> int:
     if not args.quiet and not args.json:
         print(describe_take(take))
         print("frames as the file numbers them, first..last inclusive; errors in mm")
+        for f in fixed.applied:
+            print(_fix_line(take, f))
+        if fixed.skipped:
+            print(f"not fixed    {len(fixed.skipped)} finding(s) below --fix-confidence {fix_request.min_confidence:g}")
         for d in decisions:
             print(_line(take, d))
     out = export_take(take, fills, args.output, overwrite=args.overwrite)
-    report = build_report(take, decisions, options.method, str(out.path), max_q, request_settings(options))
+    report = build_report(
+        take,
+        decisions,
+        options.method,
+        str(out.path),
+        max_q,
+        request_settings(options),
+        fixed.applied if fix_request.kinds else None,
+    )
     if report_path is not None:
         write_atomically(report_path, (json.dumps(report, indent=1) + "\n").encode(), overwrite=args.overwrite)
     if args.json:

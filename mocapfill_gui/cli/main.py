@@ -1,4 +1,4 @@
-"""``mocapfill``: gap report, batch fill and prior database commands.
+"""``mocapfill``: gap report, check, batch fill and prior database commands.
 
 Exit codes: 0 success, 1 an error (message on stderr naming the file), 2 a usage error.
 """
@@ -10,7 +10,16 @@ import logging
 import sys
 
 from mocapfill_gui import __version__
-from mocapfill_gui.cli import batch_cmd, evaluate_cmd, export_cmd, fill_cmd, gaps_cmd, prior_cmd, safe_output
+from mocapfill_gui.cli import (
+    batch_cmd,
+    check_cmd,
+    evaluate_cmd,
+    export_cmd,
+    fill_cmd,
+    gaps_cmd,
+    prior_cmd,
+    safe_output,
+)
 from mocapfill_gui.cli.common import UsageError
 from mocapfill_gui.core import logs
 from mocapfill_gui.core.errors import MocapfillError
@@ -28,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     gaps_cmd.add_parser(sub)
+    check_cmd.add_parser(sub)
     fill_cmd.add_parser(sub)
     export_cmd.add_parser(sub)
     evaluate_cmd.add_parser(sub)

@@ -14,6 +14,7 @@ from mocapfill_gui.cli.common import LENGTH_UNIT, length_text, to_mm
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine.api import FillOutcome, GapFill
+from mocapfill_gui.engine.check import Finding
 
 FORMAT, VERSION = "mocapfill-fill-report", 1
 
@@ -56,6 +57,25 @@ def gap_fields(take: Take, gap: Gap) -> dict:
     }
 
 
+def finding_record(take: Take, f: Finding) -> dict:
+    """A finding as the JSON of ``check`` and the fill report name it."""
+    names = take.display_labels
+    return {
+        "kind": str(f.kind),
+        "markers": [names[m] for m in f.markers],
+        "marker_indices": list(f.markers),
+        "subject": take.subject_of[f.target] or None,
+        "first_frame": take.frame_number(f.start),
+        "last_frame": take.frame_number(f.stop - 1),
+        "frames": f.frames,
+        "start_index": f.start,
+        "stop_index": f.stop,
+        "fix": f.fix,
+        "confidence": round(float(f.confidence), 3),
+        "basis": f.basis,
+    }
+
+
 def gap_record(take: Take, gap: Gap, d: Decision) -> dict:
     o = d.outcome
     fill = o if isinstance(o, GapFill) else None
@@ -77,9 +97,11 @@ def build_report(
     output: str | None,
     max_quality_mm: float | None,
     settings: dict | None = None,
+    fixes: list[Finding] | None = None,
 ) -> dict:
     """The report of one fill; ``settings``: what was asked for (``provenance.request_settings``),
-    so a fill can be asked for again from its report."""
+    so a fill can be asked for again from its report; ``fixes``: the check's findings ``--fix``
+    applied before the fill (None: none was asked for)."""
     records = [gap_record(take, d.outcome.gap, d) for d in decisions]
     written = [d for d in decisions if d.written]
     too_poor = [d for d in decisions if not d.written and isinstance(d.outcome, GapFill)]
@@ -101,14 +123,19 @@ def build_report(
             "unfilled": len(decisions) - len(written) - len(too_poor),
             "samples_written": sum(d.outcome.gap.frames for d in written),
             "samples_missing": sum(d.outcome.gap.frames for d in decisions),
+            "fixes": len(fixes or []),
         },
+        "fixes": [finding_record(take, f) for f in fixes] if fixes is not None else None,
         "gaps": records,
     }
 
 
 def summary_line(report: dict, wrote: str) -> str:
     s = report["summary"]
-    line = (
+    fixed = (
+        f"fixed {s['fixes']} finding{'s' if s['fixes'] != 1 else ''}, then " if report.get("fixes") is not None else ""
+    )
+    line = fixed + (
         f"filled {s['written']} of {s['gaps']} gaps ({s['samples_written']} of {s['samples_missing']} missing samples) "
         f"with {report['method']}"
     )

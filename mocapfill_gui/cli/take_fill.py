@@ -2,18 +2,49 @@
 
 One function, so a batch's outputs equal what ``mocapfill fill`` writes for each take alone
 (same options, same method choice, same samples): the options are built by the same parser code,
-and the fill, the ``--max-quality`` decisions and the export happen here.
+and the fill, the ``--max-quality`` decisions and the export happen here. So do the fixes that
+``--fix`` asks for before the fill (``apply_fixes``): the check's findings of the chosen kinds at or
+above the confidence asked, applied to the take, whose gaps (the cuts among them) are then filled.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from mocapfill_gui.cli.report import Decision, decide
+from mocapfill_gui.core.edits import edited_take
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, GapFill, Progress
+from mocapfill_gui.engine.check import Finding, Kind, check_take, edits_of, fix_order
 from mocapfill_gui.engine.dispatch import fill_gaps
+
+DEFAULT_FIX_CONFIDENCE = 0.5
+
+
+@dataclass(frozen=True)
+class FixRequest:
+    """Which of the check's findings ``--fix`` applies before the fill."""
+
+    kinds: tuple[Kind, ...] = ()
+    min_confidence: float = DEFAULT_FIX_CONFIDENCE
+
+
+@dataclass
+class Fixed:
+    take: Take  # with the fixes applied (``Take.edits``); the take itself when none was
+    applied: list[Finding] = field(default_factory=list)  # in the order they apply
+    skipped: list[Finding] = field(default_factory=list)  # found, but below the confidence asked
+
+
+def apply_fixes(take: Take, request: FixRequest) -> Fixed:
+    """The take with the findings ``request`` asks for fixed; nothing checked when it asks for none."""
+    if not request.kinds:
+        return Fixed(take)
+    found = check_take(FillContext.from_take(take), request.kinds)
+    applied = fix_order(f for f in found if f.confidence >= request.min_confidence)
+    skipped = [f for f in found if f.confidence < request.min_confidence]
+    return Fixed(edited_take(take, edits_of(applied)), applied, skipped)
 
 
 @dataclass

@@ -4,7 +4,7 @@
 edit of recorded samples (``core.edits``), a confidence and its basis in words.
 """
 
-from mocapfill_gui.engine.check.findings import KINDS, Finding, Kind, hand_cut
+from mocapfill_gui.engine.check.findings import KINDS, Finding, Kind, edits_of, fix_order, hand_cut
 from mocapfill_gui.engine.check.stage import check_take
 
-__all__ = ["KINDS", "Finding", "Kind", "check_take", "hand_cut"]
+__all__ = ["KINDS", "Finding", "Kind", "check_take", "edits_of", "fix_order", "hand_cut"]

@@ -9,6 +9,7 @@ become the marker's.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -110,3 +111,18 @@ def hand_cut(markers: tuple[int, ...], start: int, stop: int) -> Finding:
     """A stretch the technician marked bad."""
     ms = tuple(sorted(set(markers)))
     return Finding(Kind.HAND_CUT, start, stop, ms, 1.0, "marked bad by hand")
+
+
+FIX_ORDER = {Kind.SWAP: 0, Kind.SPIKE: 1, Kind.FRAGMENT: 2, Kind.HAND_CUT: 3}
+
+
+def fix_order(findings: Iterable[Finding]) -> list[Finding]:
+    """Findings in the order their fixes apply: the check found spikes on the take with its swaps
+    exchanged back (a spike's marker is the one labelled so after the swaps), fragments against its
+    recorded gaps, and a hand cut removes whatever the other fixes left there."""
+    return sorted(findings, key=lambda f: (FIX_ORDER[f.kind], f.start, f.markers))
+
+
+def edits_of(findings: Iterable[Finding]) -> list[SampleEdit]:
+    """The fixes of ``findings`` as edits of the recorded samples, in the order they apply."""
+    return [f.edit for f in fix_order(findings)]
