@@ -1,7 +1,8 @@
 """``mocapfill export TAKE --trc OUT.trc | --csv OUT.csv | --c3d OUT.c3d``: the reviewed take.
 
-What is exported is the take with the fills accepted in its review (the autosave beside the
-take, as the GUI left it); candidates still waiting and rejected fills stay missing. The
+What is exported is the take with the fixes and fills accepted in its review (the autosave beside
+the take, as the GUI left it); candidates still waiting and rejected fills stay missing, and
+findings not accepted leave their samples as recorded. The
 review is only read, never changed. Without a review the take is written as recorded.
 """
 
@@ -16,6 +17,7 @@ from mocapfill_gui.core.export_text import export_text
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from mocapfill_gui.review.store import read_review
+from mocapfill_gui.review.summary import fixes_text
 
 
 def add_parser(sub) -> None:
@@ -47,6 +49,7 @@ def run(args) -> int:
         session, folder = read_review(take)
     except ValueError as e:
         raise TakeError(take.path, f"its review cannot be read: {e}") from None
+    take = session.fixed_take(take)  # the accepted fixes: swapped back, cut, fragments labelled
     fills = session.accepted_fills()
     c = session.counts()
     if folder is None:
@@ -56,6 +59,9 @@ def run(args) -> int:
             f"{take.path.name}: review in {folder}: {c[ACCEPTED]} accepted fills are exported; "
             f"{c[CANDIDATE]} waiting candidates, {c[REJECTED]} rejected and {c[UNFILLED]} unfilled gaps stay missing"
         )
+        fixes = fixes_text(session)
+        if fixes:
+            print(f"findings: {fixes}")
     if subject is not None:
         markers = [i for i, s in enumerate(take.subject_of) if s == subject]
         names = [take.canonical[i] for i in markers]

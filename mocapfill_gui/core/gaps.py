@@ -78,7 +78,11 @@ def find_gaps(positions: np.ndarray) -> GapReport:
 
     A marker missing for the whole take has nothing to fill from, so it is not a gap.
     """
-    miss = missing_mask(positions)
+    return gaps_of_mask(missing_mask(positions))
+
+
+def gaps_of_mask(miss: np.ndarray) -> GapReport:
+    """``find_gaps`` of a (frames, markers) mask, True where a sample is missing."""
     n_frames, n_markers = miss.shape
     gaps: list[Gap] = []
     fully: list[int] = []

@@ -1,4 +1,5 @@
-"""The review session: every gap of a take, its candidate fill and the technician's decision.
+"""The review session: every gap of a take, its candidate fill and the technician's decision,
+and the check's findings beside them (``fixes.py``), whose accepted fixes decide which gaps there are.
 
 Changes go through small command objects with ``do``/``undo`` so that the GUI can host them in
 a ``QUndoStack`` and the CLI and tests can use the plain ``History`` below; the session itself
@@ -11,29 +12,31 @@ from __future__ import annotations
 import uuid
 from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
-from enum import StrEnum
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.edits import SampleEdit, edited_missing, edited_take
+from mocapfill_gui.core.gaps import Gap, gaps_of_mask
 from mocapfill_gui.engine.api import GapFill, Unfillable
 from mocapfill_gui.engine.grouping import group_gaps
+from mocapfill_gui.review.fixes import Findings
+from mocapfill_gui.review.states import (
+    ACCEPTED,
+    CANDIDATE,
+    DECISIONS,
+    PENDING,
+    REJECTED,
+    STATES,
+    UNFILLED,
+    State,
+)
+
+if TYPE_CHECKING:
+    from mocapfill_gui.core.take import Take
 
 
-class State(StrEnum):
-    """Where a gap stands in the review. Values are what the autosave stores."""
-
-    UNFILLED = "unfilled"  # no candidate fill yet
-    CANDIDATE = "candidate"  # a fill waits for a decision
-    ACCEPTED = "accepted"  # goes into the exported file
-    REJECTED = "rejected"  # stays missing
-
-
-UNFILLED, CANDIDATE, ACCEPTED, REJECTED = State.UNFILLED, State.CANDIDATE, State.ACCEPTED, State.REJECTED
-STATES = tuple(State)
-DECISIONS = (State.ACCEPTED, State.REJECTED)
-PENDING = (State.UNFILLED, State.CANDIDATE)
+__all__ = ["ACCEPTED", "CANDIDATE", "DECISIONS", "PENDING", "REJECTED", "STATES", "UNFILLED", "State"]
 
 
 @dataclass
@@ -79,9 +82,12 @@ class ReviewSession:
         rate: float,
         first_frame: int = 0,
         subjects: list[str] | None = None,
+        missing: np.ndarray | None = None,
     ):
         """``labels``: how the technician knows each marker; ``first_frame``: the file's number
-        of frame index 0; ``subjects``: the actor of each marker ("" none)."""
+        of frame index 0; ``subjects``: the actor of each marker ("" none); ``missing``: the take's
+        (frames, markers) missing samples as recorded, from which the gaps are found again when
+        fixes are accepted (None: the gaps stay as given, and no fix can be decided)."""
         self.take_path = str(take_path)
         self.sha256 = sha256
         self.labels = list(labels)
@@ -91,7 +97,13 @@ class ReviewSession:
         self.subjects = list(subjects) if subjects is not None else [""] * len(self.labels)
         self.entries: dict[Gap, GapEntry] = {g: GapEntry(g) for g in gaps}
         self.gaps: list[Gap] = list(self.entries)
+        self.missing = missing
+        self.findings = Findings()
+        self._parked: dict[Gap, GapEntry] = {}  # entries of gaps an accepted fix closed, for its undo
         self.listeners: list[Listener] = []
+        # told when the set of gaps changed (a fix was decided): views rebuild their rows
+        self.regap_listeners: list[Callable[[], None]] = []
+        self.finding_listeners: list[Callable[[], None]] = []  # told when a finding came, went or was decided
         self.autosave: Callable[[ReviewSession], None] | None = None
         # the prior chosen for this take ({"paths": [...], "label_map": [[take, db], ...]}), kept
         # with its review so it comes back with the take, whatever else is remembered
@@ -175,10 +187,12 @@ class ReviewSession:
 
     # -- changes -----------------------------------------------------------------------
     def execute(self, cmd: Command) -> None:
-        self._changed(cmd.do(self))
+        before = self.findings.version
+        self._changed(cmd.do(self), self.findings.version != before)
 
     def revert(self, cmd: Command) -> None:
-        self._changed(cmd.undo(self))
+        before = self.findings.version
+        self._changed(cmd.undo(self), self.findings.version != before)
 
     def note_unfillable(self, outcomes: Iterable[Unfillable]) -> None:
         """Remember why gaps stayed unfilled; informational, so not an undoable change."""
@@ -220,14 +234,64 @@ class ReviewSession:
         if self.autosave is not None:
             self.autosave(self)
 
+    # -- fixes: the findings beside the gaps ------------------------------------------------
+    def edits(self) -> list[SampleEdit]:
+        """The accepted fixes, as edits of the recorded samples in the order they apply."""
+        return self.findings.edits()
+
+    def fixed_take(self, take: Take) -> Take:
+        """``take`` (as read from its file) with the accepted fixes applied: what is filled and exported."""
+        return edited_take(take, self.edits())
+
+    def recorded(self, markers: Iterable[int], start: int, stop: int) -> list[int]:
+        """Those of ``markers`` with a sample in frames ``start:stop`` after the accepted fixes."""
+        ms = list(markers)
+        if self.missing is None:
+            return ms
+        miss = edited_missing(self.missing, self.edits())
+        return [m for m in ms if not miss[start:stop, m].all()]
+
+    def set_findings(self, findings: Iterable, checked: bool = True) -> None:
+        """The check's findings for this take, all waiting (hand cuts stay); not an undoable step."""
+        keep = [(e.finding, e.decision) for e in self.findings.entries.values() if e.finding.kind == "cut"]
+        self.findings.restore([*((f, None) for f in findings), *keep], checked)
+        self._changed(self.regap(), findings=True)
+
+    def regap(self) -> list[Gap]:
+        """Find the gaps again after the accepted fixes changed; returns the gaps that came or went.
+
+        A gap that stays keeps its entry; one that goes is parked with its candidates, and one that
+        comes back (the fix undone) has them again."""
+        if self.missing is None:
+            return []
+        report = gaps_of_mask(edited_missing(self.missing, self.edits()))
+        new = report.gaps
+        old = set(self.gaps)
+        if set(new) == old:
+            return []
+        for g in old - set(new):
+            self._parked[g] = self.entries.pop(g)
+        for g in new:
+            if g not in self.entries:
+                self.entries[g] = self._parked.pop(g) if g in self._parked else GapEntry(g)
+        self.entries = {g: self.entries[g] for g in new}
+        self.gaps = list(new)
+        self._groups = self._group_of = None
+        for fn in list(self.regap_listeners):
+            fn()
+        return sorted(old ^ set(new))
+
     def with_previous(self, gaps: Iterable[Gap]) -> list[Gap]:
         """Those of ``gaps`` that hold a second candidate to switch to."""
         return [g for g in gaps if g in self.entries and self.entries[g].previous is not None]
 
-    def _changed(self, gaps: list[Gap]) -> None:
+    def _changed(self, gaps: list[Gap], findings: bool = False) -> None:
         if self.autosave is not None:
             self.autosave(self)
         self._notify(gaps)
+        if findings:
+            for fn in list(self.finding_listeners):
+                fn()
 
     def _notify(self, gaps: list[Gap]) -> None:
         if gaps:

@@ -34,9 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from mocapfill_gui.core.files import atomic_write, create_temp, tag_of, writer_tag
-from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.gaps import Gap, missing_mask
 from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.check import Finding
 from mocapfill_gui.review.candidates import (
     CANDIDATE_ID,
     evidence_arrays,
@@ -49,7 +50,9 @@ from mocapfill_gui.review.lock import Holder, ReviewLock
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
-FORMAT_VERSION = 3  # 3: fills' local-test evidence; 2: shared pose blocks, previous candidates, the prior (reads 1-2)
+# 4: the check's findings and hand cuts with their decisions; 3: fills' local-test evidence; 2: shared pose
+# blocks, previous candidates, the prior (reads 1-3: a review without findings has none, and is not checked)
+FORMAT_VERSION = 4
 MAX_PRIOR_PATHS = 1000
 __all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
 
@@ -180,6 +183,13 @@ class ReviewStore:
             "labels": session.labels,
             "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "prior": session.prior_choice,
+            "findings": {
+                "checked": session.findings.checked,
+                "items": [
+                    {"finding": e.finding.to_record(), "decision": e.decision}
+                    for e in session.findings.entries.values()
+                ],
+            },
             "gaps": gaps,
         }
         atomic_write(
@@ -319,6 +329,7 @@ class ReviewStore:
             raise ValueError(f"{self.json_path}: the autosave is not a mocapfill review (a JSON {type(doc).__name__})")
         if doc.get("sha256") != session.sha256:
             raise ValueError(f"{self.json_path}: the autosave belongs to another version of the take")
+        self._read_findings(doc.get("findings"), session)  # they decide which gaps there are
         restored = 0
         for key, rec in doc.get("gaps", {}).items():
             try:
@@ -346,6 +357,29 @@ class ReviewStore:
         session.prior_choice = self._read_prior_choice(doc.get("prior"))
         self._loaded_blocks = {}
         return restored
+
+    def _read_findings(self, rec, session: ReviewSession) -> None:
+        """The findings and their decisions (none in a review saved before findings were kept); a
+        damaged one is dropped and said, the others kept. The session's gaps follow the accepted ones."""
+        if rec is None:
+            return
+        items = rec.get("items") if isinstance(rec, dict) else None
+        if not isinstance(items, list):
+            self.problems.append(f"{self.json_path}: the findings of this take are damaged; the check runs again")
+            return
+        got = []
+        for item in items:
+            try:
+                if not isinstance(item, dict) or item.get("decision") not in (None, *DECISIONS):
+                    raise ValueError("a finding's decision is damaged")
+                f = Finding.from_record(item.get("finding"))
+                f.edit.check(session.n_frames, len(session.labels))
+            except ValueError as e:
+                self.problems.append(f"{self.json_path}: a finding is damaged ({e}); dropped")
+                continue
+            got.append((f, item.get("decision")))
+        session.findings.restore(got, bool(rec.get("checked")))
+        session.regap()
 
     def _read_previous(self, rec, gap: Gap, session: ReviewSession) -> tuple[GapFill | None, str]:
         """The candidate a refill replaced; losing it loses only the comparison, so it is said and skipped."""
@@ -473,6 +507,7 @@ def new_session(take, sha256: str, gaps) -> ReviewSession:
         take.rate,
         first_frame=take.first_frame,
         subjects=take.subject_of,
+        missing=missing_mask(take.positions),
     )
 
 
@@ -525,6 +560,7 @@ def open_session(take, sha256: str | None = None) -> tuple[ReviewSession, Review
         log.warning("review of %s starts fresh: %s", take.path, problem)
     if store.problems:
         log.warning("review of %s: %d candidates not restored: %s", take.path, len(store.problems), store.problems[:5])
-        problem = f"{len(store.problems)} candidate fill(s) could not be restored:\n" + "\n".join(store.problems[:5])
+        what = "finding(s) or candidate fill(s)" if any("finding" in p for p in store.problems) else "candidate fill(s)"
+        problem = f"{len(store.problems)} {what} could not be restored:\n" + "\n".join(store.problems[:5])
     session.autosave = store.save
     return session, store, restored, problem

@@ -85,9 +85,23 @@ def left_missing(session: ReviewSession) -> str:
     return "Left missing in the exported file: " + "; ".join(parts) + "."
 
 
+def fixes_text(session: ReviewSession) -> str:
+    """What an export does with the findings ("" for a take without any): accepted fixes are written,
+    waiting and rejected ones leave the samples as recorded."""
+    if not len(session.findings):
+        return ""
+    c = session.findings.counts()
+    text = f"{_plural(c[ACCEPTED], 'accepted fix', 'accepted fixes')} written"
+    rest = [f"{n} {w}" for n, w in ((c[CANDIDATE], "waiting"), (c[REJECTED], "rejected")) if n]
+    return text + (f"; {' and '.join(rest)} left as recorded" if rest else "") + "."
+
+
 def export_summary(session: ReviewSession, fills: int, samples: int, path: str, what: str = "") -> str:
     """After an export: what was written, and what stays missing."""
     head = f"Wrote {what or ''}{_plural(fills, 'accepted fill')} ({samples:,} samples) to\n{path}"
+    fixes = fixes_text(session)
+    if fixes:
+        head += f"\n\nFindings: {fixes}"
     missing = left_missing(session)
     if not missing:
         return head + "\n\nEvery gap of the take is filled with an accepted fill."
