@@ -1,5 +1,6 @@
-"""``mocapfill check`` and ``--fix`` of ``fill`` and ``batch`` through a subprocess, on a real take with
-one fault of each kind (a swap, a spike, an unlabelled fragment in a gap)."""
+"""``mocapfill check`` and ``--fix`` of ``fill`` and ``batch`` as a technician runs them (in this process,
+``helpers.run_cli``; the batch through its own processes), on a real take with one fault of each kind
+(a swap, a spike, an unlabelled fragment in a gap)."""
 
 from __future__ import annotations
 
@@ -10,14 +11,11 @@ import sys
 import numpy as np
 import pytest
 
-from helpers import write_with_faults
+from helpers import run_cli, write_with_faults
 from mocapfill_gui.core.take import load_take
 
 CLI = [sys.executable, "-m", "mocapfill_gui.cli.main"]
-
-
-def mocapfill(*args, timeout=300):
-    return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, timeout=timeout)
+mocapfill = run_cli
 
 
 @pytest.fixture(scope="module")
@@ -105,8 +103,8 @@ def test_fix_confidence_leaves_findings_below_it(faulty, tmp_path):
 def test_batch_with_fix_equals_fill_with_fix(faulty, tmp_path):
     path, _, _ = faulty
     out = tmp_path / "out"
-    p = mocapfill("batch", path, "-o", out, "--method", "rigid", "--fix", "swaps,spikes,fragments",
-                  "--workers", "1", timeout=600)  # fmt: skip
+    p = subprocess.run([*CLI, "batch", path, "-o", out, "--method", "rigid", "--fix", "swaps,spikes,fragments",
+                        "--workers", "1"], capture_output=True, text=True, timeout=600)  # fmt: skip
     assert p.returncode == 0, p.stderr
     doc = json.loads((out / "mocapfill-batch-report.json").read_text())
     assert doc["summary"]["fixes"] == 3 and doc["settings"]["fix"] == ["swap", "spike", "fragment"]
@@ -116,7 +114,8 @@ def test_batch_with_fix_equals_fill_with_fix(faulty, tmp_path):
     q = mocapfill("fill", path, "-o", alone, "--method", "rigid", "--fix", "swaps,spikes,fragments")
     assert q.returncode == 0, q.stderr
     assert (out / path.name).read_bytes() == alone.read_bytes()
-    again = mocapfill("batch", path, "-o", out, "--method", "rigid", "--workers", "1", timeout=600)
+    again = subprocess.run([*CLI, "batch", path, "-o", out, "--method", "rigid", "--workers", "1"],
+                           capture_output=True, text=True, timeout=600)  # fmt: skip
     assert (
         again.returncode == 0
         and json.loads((out / "mocapfill-batch-report.json").read_text())["summary"]["filled"] == 1

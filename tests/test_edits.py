@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mocapfill_gui.core import c3d_format as fmt
-from mocapfill_gui.core.edits import EditKind, SampleEdit, apply_edits, edited_missing, edited_take
+from mocapfill_gui.core.edits import EditKind, SampleEdit, apply_edits, edited_missing
 from mocapfill_gui.core.errors import ExportError
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.export_text import export_text
@@ -80,7 +80,7 @@ def test_a_fixed_take_exports_by_patching_samples_and_nothing_else(take_path, tm
         SampleEdit(CUT, 500, 503, (m,)),
         SampleEdit(RELABEL, gap.start, gap.start + 5, (extra, rbac)),  # RBAC-1 is missing there: moves nothing
     ]
-    fixed = edited_take(take, edits)
+    fixed = take.edited(edits)
     assert fixed.edits == tuple(edits) and fixed.sha256 == take.sha256 and fixed.positions is not take.positions
     cut = Gap(m, 500, 503)
     assert cut in find_gaps(fixed.positions).gaps
@@ -112,7 +112,7 @@ def test_a_fill_over_samples_a_fix_keeps_is_refused(take_path, tmp_path):
     src = tmp_path / "in.c3d"
     shutil.copy(take_path("85_02.c3d"), src)
     take = load_take(src)
-    fixed = edited_take(take, [SampleEdit(CUT, 10, 12, (3,))])
+    fixed = take.edited([SampleEdit(CUT, 10, 12, (3,))])
     with pytest.raises(ExportError, match="overwrite recorded samples"):
         export_take(fixed, {Gap(3, 10, 13): np.zeros((3, 3))}, tmp_path / "out.c3d")
     assert not (tmp_path / "out.c3d").exists()

@@ -5,18 +5,16 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from helpers import write_with_faults
+from helpers import run_cli, write_with_faults
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, GapFill
 from mocapfill_gui.engine.check import Kind, check_take
-from mocapfill_gui.review.fixes import DecideFindings, HandCut
+from mocapfill_gui.review.fix_commands import DecideFindings, HandCut
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, History, SetCandidates
 from mocapfill_gui.review.store import open_session, read_review
 
@@ -157,8 +155,7 @@ def test_export_writes_the_accepted_fixes_and_fills_and_nothing_else(faulty, tmp
     h.push(Decide(session, [cut], ACCEPTED))
     store.close()
     out = tmp_path / "clean.c3d"
-    p = subprocess.run([sys.executable, "-m", "mocapfill_gui.cli.main", "export", take.path, "--c3d", out,
-                        "--csv", tmp_path / "clean.csv"], capture_output=True, text=True, timeout=120)  # fmt: skip
+    p = run_cli("export", take.path, "--c3d", out, "--csv", tmp_path / "clean.csv")
     assert p.returncode == 0, p.stderr
     assert "findings: 3 accepted fixes written." in p.stdout
     back = load_take(out).positions

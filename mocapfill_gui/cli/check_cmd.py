@@ -7,6 +7,7 @@ basis in words. Nothing is written; ``mocapfill fill --fix`` applies them.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -14,18 +15,16 @@ from mocapfill_gui.cli.common import UsageError, frames_text, pick_subject
 from mocapfill_gui.cli.gaps_cmd import describe_take, warn_layout
 from mocapfill_gui.cli.report import finding_record
 from mocapfill_gui.core.take import Take, load_take
-from mocapfill_gui.engine.api import FillContext
-from mocapfill_gui.engine.check import KINDS, Finding, Kind, check_take
+from mocapfill_gui.engine import FINDING_KINDS, FillContext, Finding, FindingKind, check_take
 
-KIND_WORDS = {"swaps": Kind.SWAP, "spikes": Kind.SPIKE, "fragments": Kind.FRAGMENT}
+KIND_WORDS = {"swaps": FindingKind.SWAP, "spikes": FindingKind.SPIKE, "fragments": FindingKind.FRAGMENT}
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "check",
-        help="find label swaps, spikes and unlabelled fragments (faults beyond gaps)",
-        description="Check a C3D take for label swaps, spikes and unlabelled fragments that continue a marker "
-        "through its gap; list each with its frames, the fix it proposes and a confidence. Nothing is written.",
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill check``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = (
+        "Check a C3D take for label swaps, spikes and unlabelled fragments that continue a marker "
+        "through its gap; list each with its frames, the fix it proposes and a confidence. Nothing is written."
     )
     p.add_argument("file", metavar="TAKE", help="C3D take")
     p.add_argument("--json", action="store_true", help="print a JSON array of findings instead of a table")
@@ -41,7 +40,7 @@ def add_kinds_option(p, flag: str, what: str, default: str | None) -> None:
     )
 
 
-def parse_kinds(text: str | None, option: str) -> tuple[Kind, ...]:
+def parse_kinds(text: str | None, option: str) -> tuple[FindingKind, ...]:
     """``swaps,spikes`` as the kinds of finding they name; a usage error for anything else."""
     if text is None:
         return ()
@@ -49,7 +48,7 @@ def parse_kinds(text: str | None, option: str) -> tuple[Kind, ...]:
     bad = [w for w in words if w not in KIND_WORDS]
     if bad or not words:
         raise UsageError(f"{option} takes swaps, spikes and fragments (comma-separated), not {text!r}")
-    return tuple(k for k in KINDS if k in {KIND_WORDS[w] for w in words})
+    return tuple(k for k in FINDING_KINDS if k in {KIND_WORDS[w] for w in words})
 
 
 def find(take: Take, kinds) -> list[Finding]:
@@ -72,11 +71,11 @@ def run(args) -> int:
     if found:
         print("frames as the file numbers them, first and last inclusive")
         names = take.display_labels
-        rows = [
-            (str(f.kind), " ".join(names[m] for m in f.markers), frames_text(take, f.start, f.stop), f) for f in found
+        cells = [
+            (str(f.kind), " ".join(names[m] for m in f.markers), frames_text(take, f.start, f.stop)) for f in found
         ]
-        wk, wm, wf = (max(len(r[i]) for r in rows) for i in range(3))
-        for kind, markers, frames, f in rows:
+        wk, wm, wf = (max(len(c[i]) for c in cells) for i in range(3))
+        for (kind, markers, frames), f in zip(cells, found):
             print(f"{kind:<{wk}}  {markers:<{wm}}  {frames:>{wf}}  {f.fix:<18}  {f.confidence:4.2f}  {f.basis}")
     counts = {k: sum(f.kind == k for f in found) for k in kinds}
     print(f"{len(found)} finding{'s' if len(found) != 1 else ''}: " + ", ".join(f"{n} {k}" for k, n in counts.items()))

@@ -9,12 +9,15 @@ units, named by ``unit``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mocapfill_gui.cli.common import LENGTH_UNIT, length_text, to_mm
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import FillOutcome, GapFill
-from mocapfill_gui.engine.check import Finding
+from mocapfill_gui.engine import FillOutcome, GapFill
+
+if TYPE_CHECKING:
+    from mocapfill_gui.engine import Finding
 
 FORMAT, VERSION = "mocapfill-fill-report", 1
 

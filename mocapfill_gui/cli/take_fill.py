@@ -12,12 +12,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from mocapfill_gui.cli.report import Decision, decide
-from mocapfill_gui.core.edits import edited_take
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, GapFill, Progress
-from mocapfill_gui.engine.check import Finding, Kind, check_take, edits_of, fix_order
-from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine import (
+    Cancel,
+    FillContext,
+    FillOptions,
+    Finding,
+    FindingKind,
+    GapFill,
+    Progress,
+    check_take,
+    edits_of,
+    fill_gaps,
+    fix_order,
+)
 
 DEFAULT_FIX_CONFIDENCE = 0.5
 
@@ -26,7 +35,7 @@ DEFAULT_FIX_CONFIDENCE = 0.5
 class FixRequest:
     """Which of the check's findings ``--fix`` applies before the fill."""
 
-    kinds: tuple[Kind, ...] = ()
+    kinds: tuple[FindingKind, ...] = ()
     min_confidence: float = DEFAULT_FIX_CONFIDENCE
 
 
@@ -44,7 +53,7 @@ def apply_fixes(take: Take, request: FixRequest) -> Fixed:
     found = check_take(FillContext.from_take(take), request.kinds)
     applied = fix_order(f for f in found if f.confidence >= request.min_confidence)
     skipped = [f for f in found if f.confidence < request.min_confidence]
-    return Fixed(edited_take(take, edits_of(applied)), applied, skipped)
+    return Fixed(take.edited(edits_of(applied)), applied, skipped)
 
 
 @dataclass

@@ -12,17 +12,13 @@ the swaps" is what a later cut of A removes.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Sequence
+from dataclasses import dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
-
-if TYPE_CHECKING:
-    from mocapfill_gui.core.take import Take
 
 MISSING = -1  # source of a sample that an edit made missing
 
@@ -132,21 +128,6 @@ def edited_missing(missing: np.ndarray, edits: Sequence[SampleEdit]) -> np.ndarr
     gone = src == MISSING
     out[rows] = np.where(gone, True, missing[rows[:, None], np.where(gone, 0, src)])
     return out
-
-
-def edited_take(take: Take, edits: Iterable[SampleEdit]) -> Take:
-    """``take`` with ``edits`` applied after the ones it already carries; the file is not touched.
-
-    The result keeps the file's path, layout and checksum, so exporting it patches the original
-    file's bytes with every edit and fill (``core.export``)."""
-    edits = tuple(edits)
-    if not edits:
-        return take
-    base = take.edits
-    if base:  # recompose from the recorded samples, so every edit's source is the file's own sample
-        raise ValueError("edit a take as read from its file (this one carries edits already)")
-    pos, res, cam = apply_edits(take.positions, take.residuals, take.camera_masks, edits)
-    return replace(take, positions=pos, residuals=res, camera_masks=cam, edits=edits)
 
 
 def _missing_sample(lay: fmt.Layout) -> np.ndarray:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from mocapfill_gui.core.edits import SampleEdit, edited_missing, edited_take
+from mocapfill_gui.core.edits import SampleEdit, edited_missing
 from mocapfill_gui.core.gaps import Gap, gaps_of_mask
 from mocapfill_gui.engine.api import GapFill, Unfillable
 from mocapfill_gui.engine.grouping import group_gaps
@@ -241,7 +241,7 @@ class ReviewSession:
 
     def fixed_take(self, take: Take) -> Take:
         """``take`` (as read from its file) with the accepted fixes applied: what is filled and exported."""
-        return edited_take(take, self.edits())
+        return take.edited(self.edits())
 
     def recorded(self, markers: Iterable[int], start: int, stop: int) -> list[int]:
         """Those of ``markers`` with a sample in frames ``start:stop`` after the accepted fixes."""

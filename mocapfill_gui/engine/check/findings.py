@@ -27,6 +27,8 @@ class Kind(StrEnum):
 
 
 KINDS = (Kind.SWAP, Kind.SPIKE, Kind.FRAGMENT)  # what a check looks for; hand cuts come from people
+FindingKind = Kind  # as the engine's front door names them
+FINDING_KINDS = KINDS
 FIX_TEXT = {Kind.SWAP: "swap back", Kind.SPIKE: "cut", Kind.FRAGMENT: "label the fragment", Kind.HAND_CUT: "cut"}
 
 

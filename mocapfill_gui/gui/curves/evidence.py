@@ -17,7 +17,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import Evidence, GapFill
+from mocapfill_gui.engine import Evidence, GapFill
 from mocapfill_gui.gui.style import PLOT_BACKGROUND, TEST_COLOUR
 
 HOLD_OUT_METHODS = ("linear", "spline", "pattern")  # explicit methods whose estimate is a hold-out
