@@ -131,3 +131,18 @@ def resized(qtbot, w, width: int, height: int, check, timeout: int = 10000) -> N
     w.resize(width, height)
     qtbot.waitUntil(lambda: (w.width(), w.height()) == (width, height), timeout=timeout)
     qtbot.waitUntil(lambda: check(w), timeout=timeout)
+
+
+def drag(view, a: QtCore.QPointF, b: QtCore.QPointF, modifiers=QtCore.Qt.NoModifier, steps: int = 6) -> None:
+    """A left-button drag from ``a`` to ``b`` with ``modifiers`` held, as the pointer sends it: the
+    moves carry the held button (QTest's mouse moves do not, so pyqtgraph would see no drag)."""
+    left, none = QtCore.Qt.LeftButton, QtCore.Qt.NoButton
+
+    def send(kind, pos, button, buttons) -> None:
+        ev = QtGui.QMouseEvent(kind, pos, view.mapToGlobal(pos), button, buttons, modifiers)
+        QtWidgets.QApplication.sendEvent(view, ev)
+
+    send(QtCore.QEvent.MouseButtonPress, a, left, left)
+    for k in range(1, steps + 1):
+        send(QtCore.QEvent.MouseMove, a + (b - a) * (k / steps), none, left)
+    send(QtCore.QEvent.MouseButtonRelease, b, left, none)

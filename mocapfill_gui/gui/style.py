@@ -1,7 +1,8 @@
 """The palette: every colour and style sheet the views share, so one change re-colours them all.
 
 A review state has one colour wherever it shows (timeline, gap table, curves, 3-D view, the
-candidate box); the other candidate (B) is violet everywhere; the neighbour poses are teal.
+candidate box); the other candidate (B) is violet everywhere; the neighbour poses are teal; the
+check's findings are cyan, each kind with its own glyph.
 Colours are 0-255 RGB tuples for Qt and pyqtgraph, 0-1 RGBA tuples for the GL view.
 """
 
@@ -20,6 +21,17 @@ STATE_COLOURS: dict[str, RGB] = {
     State.REJECTED: (140, 140, 155),
 }
 OTHER_COLOUR: RGB = (200, 115, 255)  # the other candidate (B), as in the 3-D view
+# findings (swaps, spikes, fragments, hand cuts): their own colour, apart from the states' and B's;
+# their state shows in the outline's line (dashed waiting, solid accepted, dotted rejected)
+FINDING_COLOUR: RGB = (80, 225, 240)
+# each kind's glyph: the timeline's pyqtgraph symbol and the table's character
+FINDING_GLYPHS: dict[str, tuple[str, str]] = {
+    "swap": ("d", "\u25c6"),  # diamond
+    "spike": ("t1", "\u25b2"),  # triangle
+    "fragment": ("o", "\u25cf"),  # disc
+    "cut": ("x", "\u2716"),  # cross
+}
+STRETCH_COLOUR: RGB = (250, 250, 250)  # frames of markers picked on the timeline for a hand cut
 NO_DATA_COLOUR: RGB = (110, 110, 125)  # a marker never seen in the take: nothing to fill from
 # one colour per subject, in the order of their first marker: light on the dark views
 SUBJECT_COLOURS: list[RGB] = [(120, 180, 255), (255, 140, 190), (150, 230, 140), (250, 210, 110), (200, 160, 255)]

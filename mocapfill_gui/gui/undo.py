@@ -22,7 +22,8 @@ class SessionCommand(QtGui.QUndoCommand):
         self._done = False
 
     def _gaps(self) -> list[Gap]:
-        return list(getattr(self.cmd, "before", {}))  # every command snapshots the gaps it touches
+        """Every gap command snapshots the gaps it touches; a finding's command its findings (not shown here)."""
+        return [g for g in getattr(self.cmd, "before", {}) if isinstance(g, Gap)]
 
     def redo(self) -> None:  # QUndoStack.push calls this once to do the command
         self.session.execute(self.cmd)

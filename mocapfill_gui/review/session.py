@@ -258,7 +258,8 @@ class ReviewSession:
         self._changed(self.regap(), findings=True)
 
     def regap(self) -> list[Gap]:
-        """Find the gaps again after the accepted fixes changed; returns the gaps that came or went.
+        """Find the gaps again after the accepted fixes changed; returns the gaps that came (those
+        that went are told by ``regap_listeners``, which views rebuild on).
 
         A gap that stays keeps its entry; one that goes is parked with its candidates, and one that
         comes back (the fix undone) has them again."""
@@ -279,7 +280,7 @@ class ReviewSession:
         self._groups = self._group_of = None
         for fn in list(self.regap_listeners):
             fn()
-        return sorted(old ^ set(new))
+        return sorted(set(new) - old)
 
     def with_previous(self, gaps: Iterable[Gap]) -> list[Gap]:
         """Those of ``gaps`` that hold a second candidate to switch to."""

@@ -23,11 +23,20 @@ def _tag(letter: str, rgb) -> str:
 class CandidateBox(QtWidgets.QFrame):
     load_requested = QtCore.Signal(str)  # "A" or "B": put that candidate's settings in the panel
     switch_requested = QtCore.Signal()
+    fragment_requested = QtCore.Signal()  # take the unlabelled fragment that fits the gap
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.setFrameShape(QtWidgets.QFrame.StyledPanel)
         self.setToolTip("the candidate under review (A) and the other one kept for this gap (B)")
+        self.fragment = QtWidgets.QLabel("")  # an unlabelled fragment that fits the gap: its first candidate
+        self.fragment.setWordWrap(True)
+        self.take_fragment = QtWidgets.QPushButton("Take fragment")
+        self.take_fragment.setToolTip(
+            "label the fragment as this marker: its recorded samples (residuals as the file has them) "
+            "beat any fill (undoable; the gap closes)"
+        )
+        self.take_fragment.clicked.connect(self.fragment_requested)
         self.a = QtWidgets.QLabel("select a gap")
         self.b = QtWidgets.QLabel("")
         self.diff = QtWidgets.QLabel("")
@@ -53,11 +62,23 @@ class CandidateBox(QtWidgets.QFrame):
         lay = QtWidgets.QVBoxLayout(self)
         lay.setContentsMargins(6, 4, 6, 4)
         lay.setSpacing(2)
+        first = QtWidgets.QHBoxLayout()
+        first.setContentsMargins(0, 0, 0, 0)
+        first.addWidget(self.fragment, 1)
+        first.addWidget(self.take_fragment)
+        lay.addLayout(first)
         lay.addWidget(self.a)
         lay.addWidget(self.b)
         lay.addWidget(self.diff)
         lay.addLayout(buttons)
         self.show_entry(None)
+        self.show_fragment("")
+
+    def show_fragment(self, text: str) -> None:
+        """The gap's first candidate when an unlabelled fragment fits it ("from unlabelled *3, frames …")."""
+        self.fragment.setText(f"<b>1st</b> {text}" if text else "")
+        self.fragment.setVisible(bool(text))
+        self.take_fragment.setVisible(bool(text))
 
     def show_entry(self, entry: GapEntry | None, to_mm: float = 1.0, panel: provenance.Settings | None = None) -> None:
         """``entry`` of the gap under review (None: nothing selected); ``panel``: the panel's settings."""

@@ -44,7 +44,16 @@ def rect_path(start: np.ndarray, stop: np.ndarray, row: np.ndarray) -> QtGui.QPa
 
 
 class TimeViewBox(pg.ViewBox):
-    """Wheel zooms time only; Shift+wheel scrolls the marker rows; Ctrl+wheel zooms the rows."""
+    """Wheel zooms time only; Shift+wheel scrolls the marker rows; Ctrl+wheel zooms the rows;
+    a Ctrl+drag goes to ``drag_hook`` (it picks frames of markers), other drags pan."""
+
+    drag_hook = None  # callable(ev) -> bool: True when it took the drag
+
+    def mouseDragEvent(self, ev, axis=None):
+        if self.drag_hook is not None and ev.modifiers() & QtCore.Qt.ControlModifier and self.drag_hook(ev):
+            ev.accept()
+            return
+        super().mouseDragEvent(ev, axis)
 
     def wheelEvent(self, ev, axis=None):
         mods = ev.modifiers()
@@ -448,6 +457,10 @@ class GapTimeline(pg.PlotWidget):
             return
         self._selected.setRect(QtCore.QRectF(gap.start, row - ROW_HALF - 0.08, gap.frames, 2 * ROW_HALF + 0.16))
         self._selected.show()
+
+    def marker_in_row(self, row: int) -> int:
+        """The marker drawn in ``row`` (-1: no such row)."""
+        return int(self._marker_at[row]) if 0 <= row < len(self._marker_at) else -1
 
     def row_of(self, marker: int) -> int:
         """The row a marker is drawn in, -1 when the subject filter hides it."""

@@ -185,12 +185,12 @@ class FileActions(PriorChoice):
     def _export_checks(self) -> bool:
         accepted = self.session.accepted_fills()
         pending = self.session.pending()
-        if not accepted:
+        if not accepted and not self.session.edits():
             dialogs.message(
                 self,
                 "info",
                 "Nothing to export",
-                "No fill has been accepted yet; the exported file would equal the input.",
+                "No fill or fix has been accepted yet; the exported file would equal the input.",
             )
             return False
         if pending:
@@ -219,7 +219,7 @@ class FileActions(PriorChoice):
             overwrite = True
         QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
         try:
-            report = export_take(self.take, self.session.accepted_fills(), out, overwrite=overwrite)
+            report = export_take(self.fixed_take(), self.session.accepted_fills(), out, overwrite=overwrite)
         except ExportError as e:
             QtWidgets.QApplication.restoreOverrideCursor()
             dialogs.message(self, "error", "Export failed", f"{e.path}\n\n{e.problem}")
@@ -280,7 +280,7 @@ class FileActions(PriorChoice):
             names = [self.take.canonical[i] for i in markers]
         fills = self.session.accepted_fills()
         try:
-            report = export_text(self.take, fills, out, kind, markers=markers, names=names, overwrite=overwrite)
+            report = export_text(self.fixed_take(), fills, out, kind, markers=markers, names=names, overwrite=overwrite)
         except ExportError as e:
             dialogs.message(self, "error", "Export failed", f"{e.path}\n\n{e.problem}")
             return None

@@ -40,9 +40,12 @@ class FillFlow:
         return req
 
     def fill_context(self) -> FillContext:
-        """The open take as the engine sees it (units resolved once per take)."""
-        if self._ctx is None or self._ctx.source_path != str(self.take.path):
-            self._ctx = FillContext.from_take(self.take)
+        """The open take, with its accepted fixes, as the engine sees it (units resolved once per
+        take and set of fixes): a cut spike is missing there, a swap exchanged back."""
+        fixed = self.fixed_take()
+        if self._ctx is None or self._ctx_take is not fixed:
+            self._ctx = FillContext.from_take(fixed)
+            self._ctx_take = fixed
         return self._ctx
 
     def _show_refining(self) -> None:

@@ -30,6 +30,7 @@ from mocapfill_gui.gui.undo import push
 from mocapfill_gui.gui.view3d.view import View3D
 from mocapfill_gui.gui.window.file_actions import FileActions
 from mocapfill_gui.gui.window.fill_flow import FillFlow
+from mocapfill_gui.gui.window.findings_flow import FindingsFlow
 from mocapfill_gui.gui.window.layout import WindowLayout
 from mocapfill_gui.gui.window.menus import build_menus
 from mocapfill_gui.gui.window.review_tools import ReviewTools
@@ -50,8 +51,9 @@ APP_NAME = "mocapfill"
 CLOSE_WAIT_MS = 30000  # the window is gone by then; only a cancelled fill still reaching its next check
 
 
-class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMainWindow):
+class MainWindow(FileActions, FillFlow, FindingsFlow, ReviewTools, WindowLayout, QtWidgets.QMainWindow):
     take_opened = QtCore.Signal(str)
+    check_done = QtCore.Signal(int)  # the check of a newly opened take ended: how many findings
     fill_done = QtCore.Signal(object)  # list of outcomes, after they are in the session
     fill_cancelled = QtCore.Signal(object)  # the FillRequest, after what it had shown was taken back
     prior_checked = QtCore.Signal(bool)  # the background check of a newly chosen prior ended
@@ -61,6 +63,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.settings = settings or make_settings()
         self.take = None
         self._ctx: FillContext | None = None
+        self._ctx_take = None  # the (fixed) take ``_ctx`` was made from
         self.session: ReviewSession | None = None
         self.store = None
         self.selected: Gap | None = None  # the gap under review
@@ -95,6 +98,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.table = GapTablePanel()
         self.quality_light = quality_light.install(self.table.view, self.settings)
         self.fill_panel = FillPanel()
+        self._build_findings()
         self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         self._build_review_tools()
         self.bottom = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
@@ -107,6 +111,9 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.setCentralWidget(self.split)
         self.fill_dock = self._dock("Fill", self.fill_dock_widget(), QtCore.Qt.RightDockWidgetArea)
         self.table_dock = self._dock("Gaps", self.table, QtCore.Qt.RightDockWidgetArea)
+        self.findings_dock = self._dock("Findings", self.findings_panel, QtCore.Qt.RightDockWidgetArea)
+        self.tabifyDockWidget(self.table_dock, self.findings_dock)  # beside the gaps, a tab away
+        self.table_dock.raise_()
         self.arrange_table()
         self.status_lock = QtWidgets.QLabel("")  # shown when another instance writes this take's review
         self.status_lock.setStyleSheet(LOCK_BADGE)
@@ -154,6 +161,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.fills.failed.connect(self._fill_failed)
         self.fills.cancelled.connect(self._fill_cancelled)
         self._connect_review_tools()
+        self._connect_findings()
 
     # -- take and session --------------------------------------------------------------
     def set_take(self, take, session: ReviewSession, store, restored: int = 0) -> None:
@@ -164,20 +172,47 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         if old_store is not None and old_store is not store:
             old_store.close()  # this window no longer writes that review
         self._ctx = None
+        self._fixed = None
+        self.finding_key = None
         self.undo_stack.clear()
         self.selected = None
         self.selection = []
-        from mocapfill_gui.core.gaps import missing_mask
-
-        mask = missing_mask(take.positions)
-        self._missing_percent = float(mask.mean() * 100) if take.positions.size else 0.0
-        self.no_data = [int(m) for m in np.flatnonzero(mask.all(axis=0))] if take.n_frames else []
-        self.display = take.positions.copy()
-        self.filled = np.zeros(take.positions.shape[:2], dtype=bool)
-        self.fill_kind = np.zeros(take.positions.shape[:2], dtype=np.int8)
         save = session.autosave
         session.autosave = (lambda s: self._autosave(save, s)) if save else None
         session.listeners.append(self._gaps_changed)
+        self._show_take_views()
+        self.playback.reset(take.n_frames, take.rate)
+        self._update_title()
+        self._update_status()
+        self._show_read_only()
+        self._review_tools_for_take(take)
+        self._findings_for_take()
+        if session.gaps:  # start with the worst gap
+            self.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
+        where = f"autosave in {store.folder}" if store is not None else "no autosave"
+        if self.read_only:
+            where = f"read-only: {store.holder.describe()} writes the review in {store.folder}"
+        if restored:
+            self.statusBar().showMessage(f"restored {restored} decisions and candidates; {where}", 10000)
+        else:
+            self.statusBar().showMessage(where, 8000)
+        self.take_opened.emit(str(take.path))
+
+    def _show_take_views(self) -> None:
+        """The take (with its accepted fixes) and the session's gaps into every view; again after
+        a decided fix changed which gaps there are."""
+        from mocapfill_gui.core.gaps import missing_mask
+
+        take, session = self.take, self.session
+        shown = self.fixed_take()
+        self.selected = None
+        self.selection = []
+        mask = missing_mask(shown.positions)
+        self._missing_percent = float(mask.mean() * 100) if shown.positions.size else 0.0
+        self.no_data = [int(m) for m in np.flatnonzero(mask.all(axis=0))] if take.n_frames else []
+        self.display = self.shown_positions().copy()
+        self.filled = np.zeros(take.positions.shape[:2], dtype=bool)
+        self.fill_kind = np.zeros(take.positions.shape[:2], dtype=np.int8)
         self._apply_fills(session.gaps)
         labels, subjects = take.display_labels, take.subject_of
         self.timeline.set_session(
@@ -190,28 +225,14 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
             first_frame=take.first_frame,
         )
         self.curves.set_take(self.display, session, take.units, self.fill_context().to_mm)
-        sticks = sticks_by_subject(take.canonical, subjects, take.positions)
+        sticks = sticks_by_subject(take.canonical, subjects, shown.positions)
         self.view3d.set_take(
             self.display, self.filled, sticks, take.units, subjects=subjects, fill_kind=self.fill_kind, labels=labels
         )
         self.table.set_session(session, self.fill_context().to_mm)
         self.fit_table()
         self.fill_panel.set_labels(labels)
-        self.playback.reset(take.n_frames, take.rate)
-        self._update_title()
         self._update_status()
-        self._show_read_only()
-        self._review_tools_for_take(take)
-        if session.gaps:  # start with the worst gap
-            self.select_gap(max(session.gaps, key=lambda g: (g.frames, -g.start)))
-        where = f"autosave in {store.folder}" if store is not None else "no autosave"
-        if self.read_only:
-            where = f"read-only: {store.holder.describe()} writes the review in {store.folder}"
-        if restored:
-            self.statusBar().showMessage(f"restored {restored} decisions and candidates; {where}", 10000)
-        else:
-            self.statusBar().showMessage(where, 8000)
-        self.take_opened.emit(str(take.path))
 
     def _autosave(self, save, session) -> None:
         try:
@@ -295,9 +316,10 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
             f"{t.name} | {t.n_frames} frames | {t.rate:g} Hz | {t.n_markers} markers{no_data} | {miss:.1f}% missing"
         )
         c = s.counts()
+        found = f" | {len(s.findings)} findings" if len(s.findings) else ""
         self.status_counts.setText(
             f"| {len(s.gaps)} gaps: {c[UNFILLED]} unfilled, {c[CANDIDATE]} candidate, "
-            f"{c[ACCEPTED]} accepted, {c[REJECTED]} rejected"
+            f"{c[ACCEPTED]} accepted, {c[REJECTED]} rejected{found}"
         )
         self._frame_changed(self.playback.frame)
 

@@ -67,6 +67,10 @@ def build_menus(win) -> None:
     e.addSeparator()
     _action(win, e, "&Next gap", partial(win.step_gap, 1), "N")
     _action(win, e, "&Previous gap", partial(win.step_gap, -1), "P")
+    e.addSeparator()
+    win.cut_action = _action(win, e, "&Cut stretch (the frames picked with Ctrl+drag)", win.cut_stretch, "X")
+    _action(win, e, "Accept the selected finding's fix", lambda *_: win.decide_findings("accepted"))
+    _action(win, e, "Reject the selected finding", lambda *_: win.decide_findings("rejected"))
 
     v = mb.addMenu("&View")
     win.play_action = _action(win, v, "&Play / pause", win.playback.toggle, "Space")
@@ -89,6 +93,7 @@ def build_menus(win) -> None:
     _action(win, v, "&Quality light thresholds…", lambda: thresholds())
     v.addSeparator()
     v.addAction(win.table_dock.toggleViewAction())
+    v.addAction(win.findings_dock.toggleViewAction())
     v.addAction(win.fill_dock.toggleViewAction())
 
     h = mb.addMenu("&Help")

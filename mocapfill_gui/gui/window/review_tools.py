@@ -37,6 +37,7 @@ class ReviewTools:
         self.view3d_panel.trail.toggled.connect(lambda _on: self._update_trail())
         self.candidate_box.load_requested.connect(self.load_candidate_settings)
         self.candidate_box.switch_requested.connect(self.switch_candidate)
+        self.candidate_box.fragment_requested.connect(lambda: self.accept_fragment(self.selected))
         p = self.fill_panel
         for sig in (p.k.valueChanged, p.own_take.toggled, p.method.currentTextChanged, p.donors.itemSelectionChanged):
             sig.connect(lambda *_: self._update_candidate_box())
@@ -78,7 +79,9 @@ class ReviewTools:
     def _update_candidate_box(self) -> None:
         if self.session is None or self.selected is None:
             self.candidate_box.show_entry(None)
+            self.candidate_box.show_fragment("")
             return
+        self.candidate_box.show_fragment(self.fragment_text(self.selected))
         try:
             panel = provenance.from_options(self.fill_panel.options(self.prior, self.label_map))
         except (TypeError, ValueError):
