@@ -17,9 +17,10 @@ of precision and counted apart. Printed per kind: precision, recall (swaps from 
 spikes from 30 mm apart, the targets' ranges), false findings per minute on the unmodified
 takes, the RMS error of the fixed stretches against the clean take (swaps and fragments: every
 matched fault's fix applied, the involved markers over the fault's and the finding's frames),
-and the check's time per 60 s of take.
+and the check's time on a 60 s take (each shared take played forward and back until it lasts
+60 s; best of three runs, the machine's load noted by the reader).
 
-    .venv/bin/python benchmarks/cleaning.py [--trials 12] [--faults 4] [--seed 23]
+    .venv/bin/python benchmarks/cleaning.py [--trials 12] [--faults 4] [--seed 23] [--vendors]
 """
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 TAKES = REPO.parent / "shared" / "data" / "takes"
 SOURCES = ["01_01.c3d", "85_02.c3d", "85_12.c3d", "HDM_mm_01-02_03_120.c3d"]
+VENDORS = REPO.parent / "shared" / "data" / "vendors"
+# other marker sets, rates and systems, as a look at takes the method was not tuned on: the actor
+# of Vicon.c3d (100 Hz, 43 upper-body markers, the box beside it left out) and Qualisys.c3d (200 Hz)
+VENDOR_SOURCES = {"Vicon.c3d": "Daphnee", "Qualisys.c3d": ""}
 KINDS = ("swap", "spike", "fragment")
 ONE_SEGMENT_SD_MM = 5.0
 
@@ -51,7 +56,9 @@ class Fault:
     detail: str = ""  # swap: "one segment" / "across"
 
 
-def load_contexts():
+def load_contexts(vendors: bool = False):
+    """(name, context, markers faults are injected into): the shared takes' CMU markers, and with
+    ``vendors`` the actors of VENDOR_SOURCES (their markers seen in 95 % of the frames)."""
     from mocapfill_gui.core.skeleton import CMU_MARKERS
     from mocapfill_gui.core.take import load_take
     from mocapfill_gui.engine.api import FillContext
@@ -62,12 +69,23 @@ def load_contexts():
         ctx = FillContext.from_take(take)
         members = [i for i, c in enumerate(ctx.labels) if c in CMU_MARKERS and ctx.subject_of(i)]
         out.append((take.name, ctx, members))
+    for name, subject in VENDOR_SOURCES.items() if vendors else ():
+        take = load_take(VENDORS / name)
+        ctx = FillContext.from_take(take)
+        seen = np.isfinite(ctx.positions).all(axis=2).mean(axis=0)
+        members = [i for i in range(ctx.n_markers) if ctx.subject_of(i) == subject and seen[i] >= 0.95]
+        out.append((take.name, ctx, members))
     return out
 
 
 def _slots(n: int, count: int, margin: int) -> list[tuple[int, int]]:
     edges = np.linspace(margin, n - margin, count + 1).astype(int)
     return [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
+
+
+def _margin(ctx) -> int:
+    """Frames kept free of faults at each end of the take: a second, or a tenth of a short take."""
+    return min(int(ctx.rate), ctx.n_frames // 10)
 
 
 def _seen(pos: np.ndarray, markers, lo: int, hi: int) -> bool:
@@ -79,12 +97,12 @@ def inject_swaps(ctx, members, rng, count):
     faults, used = [], set()
     d_all = np.linalg.norm(pos[:, members, None] - pos[:, None, members], axis=3)
     sd = np.nanstd(d_all, axis=0)
-    for k, (lo, hi) in enumerate(_slots(ctx.n_frames, count, int(ctx.rate))):
+    for k, (lo, hi) in enumerate(_slots(ctx.n_frames, count, _margin(ctx))):
         one_segment = k % 2 == 0
         for _ in range(2000):
             length = int(rng.integers(5, 121))
             if hi - lo - length - 4 <= 0:
-                break
+                continue
             start = int(rng.integers(lo + 2, hi - length - 2))
             ia, ib = rng.choice(len(members), 2, replace=False)
             a, b = members[ia], members[ib]
@@ -104,7 +122,7 @@ def inject_swaps(ctx, members, rng, count):
 def inject_spikes(ctx, members, rng, count):
     pos = ctx.positions.copy()
     faults, used = [], set()
-    for lo, hi in _slots(ctx.n_frames, count, int(ctx.rate)):
+    for lo, hi in _slots(ctx.n_frames, count, _margin(ctx)):
         for _ in range(2000):
             length = int(rng.integers(1, 6))
             start = int(rng.integers(lo + 3, hi - length - 3))
@@ -128,7 +146,7 @@ def inject_fragments(ctx, members, rng, count, decoys: bool):
     subjects = tuple(ctx.subjects or [""] * m_n) + ("",) * extra
     names = tuple(ctx.names or ctx.labels) + tuple(labels[m_n:])
     faults, used, col = [], set(), m_n
-    for lo, hi in _slots(n, count, int(ctx.rate)):
+    for lo, hi in _slots(n, count, _margin(ctx)):
         for _ in range(2000):
             length = int(rng.uniform(0.1, 4.0) * ctx.rate)
             lost_a, lost_b = int(rng.integers(0, 4)), int(rng.integers(0, 4))
@@ -186,7 +204,7 @@ def run(args) -> None:
     from mocapfill_gui.engine.check import check_take
 
     rng = np.random.default_rng(args.seed)
-    contexts = load_contexts()
+    contexts = load_contexts(args.vendors)
     background, times, minutes = {}, [], 0.0
     for name, ctx, _ in contexts:
         t0 = time.perf_counter()
@@ -198,7 +216,10 @@ def run(args) -> None:
         for f in found:
             print(f"  unmodified {name}: {f.kind} {[ctx.name_of(m) for m in f.markers]} "
                   f"{ctx.frames_text(f.start, f.stop)} conf {f.confidence:.2f}: {f.basis}")  # fmt: skip
-    stats = {k: {"found": 0, "matched": 0, "truth": [], "hit": [], "sq": [], "exact": 0, "missed": []} for k in KINDS}
+    stats = {
+        k: {"found": 0, "matched": 0, "truth": [], "hit": [], "sq": [], "exact": 0, "missed": [], "left": 0, "over": 0}
+        for k in KINDS
+    }
     for trial in range(args.trials):
         for kind in KINDS:
             name, ctx, members = contexts[trial % len(contexts)]
@@ -220,6 +241,8 @@ def run(args) -> None:
                     s["matched"] += 1
                     f = hit[0]
                     s["exact"] += int(f.start == fault.start and f.stop == fault.stop)
+                    s["left"] += max(0, f.start - fault.start) + max(0, fault.stop - f.stop)  # faulty frames not fixed
+                    s["over"] += max(0, fault.start - f.start) + max(0, f.stop - fault.stop)  # good frames fixed
                     if kind != "spike":
                         s["sq"].append(fixed_error(ctx.positions if kind == "swap" else _clean_of(ctx, faulty),
                                                    faulty.positions, f, fault))  # fmt: skip
@@ -229,7 +252,32 @@ def run(args) -> None:
                 if not any(_same(f, kind, t.markers, t.start, t.stop) for t in faults):
                     print(f"  extra {name} {kind}: {[faulty.name_of(m) for m in f.markers]} "
                           f"{faulty.frames_text(f.start, f.stop)} conf {f.confidence:.2f}: {f.basis}")  # fmt: skip
-    _table(stats, background, minutes, times)
+    _table(stats, background, minutes, times, time_60s(contexts))
+
+
+def sixty_seconds(ctx):
+    """``ctx`` played forward, then backward, and so on, cut to 60 s: a take of that length with the
+    same markers and motion (the turns are smooth: the marker retraces its path)."""
+    n = int(round(60 * ctx.rate))
+    reps = []
+    while sum(len(r) for r in reps) < n:
+        reps.append(ctx.positions if len(reps) % 2 == 0 else ctx.positions[::-1])
+    return replace(ctx, positions=np.concatenate(reps)[:n])
+
+
+def time_60s(contexts, runs: int = 3) -> list[tuple[str, float]]:
+    from mocapfill_gui.engine.check import check_take
+
+    out = []
+    for name, ctx, _ in contexts:
+        long = sixty_seconds(ctx)
+        best = float("inf")
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            check_take(long)
+            best = min(best, time.perf_counter() - t0)
+        out.append((name, best))
+    return out
 
 
 def _clean_of(ctx, faulty):
@@ -238,14 +286,14 @@ def _clean_of(ctx, faulty):
     return np.concatenate([ctx.positions, np.full((ctx.n_frames, extra, 3), np.nan)], axis=1)
 
 
-def _table(stats, background, minutes, times) -> None:
+def _table(stats, background, minutes, times, sixty) -> None:
     false_n = sum(len(v) for v in background.values())
     per_min = false_n / minutes
-    worst = max(s / d * 60 for _, s, d in times)
     print()
-    print(f"false findings on the unmodified takes: {false_n} in {minutes:.2f} min = {per_min:.2f} per minute")
-    print("check time per 60 s of take: " + ", ".join(f"{n} {s / d * 60:.2f} s" for n, s, d in times)
-          + f" (worst {worst:.2f} s)")  # fmt: skip
+    print(f"findings on the unmodified takes: {false_n} in {minutes:.2f} min = {per_min:.2f} per minute")
+    print("check time on the takes as they are: " + ", ".join(f"{n} ({d:.1f} s) {s:.2f} s" for n, s, d in times))
+    print("check time on a 60 s take: " + ", ".join(f"{n} {s:.2f} s" for n, s in sixty)
+          + f" (worst {max(s for _, s in sixty):.2f} s)")  # fmt: skip
     print()
     print("| kind | faults | precision | recall (all) | recall (target range) | fixed RMS mm | exact frames |")
     print("|---|---|---|---|---|---|---|")
@@ -262,7 +310,8 @@ def _table(stats, background, minutes, times) -> None:
         rec_t = hit[target].mean() if target.any() else float("nan")
         sq = np.concatenate(s["sq"]) if s["sq"] else np.zeros(0)
         rms = f"{np.sqrt(sq.mean()):.2f}" if sq.size else "-"
-        exact = f"{s['exact']}/{s['matched']}"
+        exact = f"{s['exact']}/{s['matched']}" + (f" ({s['left']} faulty frames kept, {s['over']} good cut)"
+                                                  if kind == "spike" and s["exact"] < s["matched"] else "")  # fmt: skip
         print(f"| {kind} | {len(truth)} | {prec:.3f} | {rec_all:.3f} | {rec_t:.3f} | {rms} | {exact} |")
     for kind, s in stats.items():
         for name, t in s["missed"]:
@@ -275,6 +324,7 @@ def main() -> None:
     p.add_argument("--trials", type=int, default=12, help="trials per kind (takes in turn)")
     p.add_argument("--faults", type=int, default=4, help="faults per trial")
     p.add_argument("--seed", type=int, default=23)
+    p.add_argument("--vendors", action="store_true", help="also Vicon.c3d's actor and Qualisys.c3d (other sets)")
     run(p.parse_args())
 
 

@@ -5,8 +5,9 @@ and ends within a few frames of the gap's borders and does not run on far beyond
 it is where m should be: its ends continue m's own track carried on from each border (a parabola
 through m's last samples there), and its shape follows the rigid-body prediction of m from its
 segment (the classic rigid fill, ``engine/classic``) within a tolerance set by that prediction's
-own estimated error, or, where the segment is no rigid body, keeps m's ties (``ties.py``). Its
-recorded samples then beat any fill. Of several fragments that fit one gap, the one furthest
+own estimated error, or, where the segment is no rigid body, keeps m's ties (``ties.py``); joined
+to m's track closely at both ends, twice those tolerances do. Its recorded samples then beat any
+fill. Of several fragments that fit one gap, the one furthest
 inside its tolerances wins; a fragment serves one gap.
 """
 
@@ -29,6 +30,8 @@ NEAR_MAX_FRAMES = 12
 TOLERANCE_MM = 15.0  # the fragment must follow the prediction within this RMS ...
 TOLERANCE_X = 2.5  # ... or this many times the prediction's own estimated error
 MAX_TOLERANCE_MM = 40.0  # a looser prediction than this needs both borders to agree
+TIGHT_BORDER_MM = 10.0  # joined this closely at both ends ...
+LOOSE_X = 2.0  # ... the shape may stray this many times its tolerances
 CARRY_FRAMES = 6  # samples next to a border that m's track is carried on from
 BORDER_MM = 15.0  # the fragment's ends within this of m's track carried on from its borders ...
 BORDER_ACC_X = 10.0  # ... plus what this many times m's typical acceleration adds over the frames lost
@@ -59,11 +62,21 @@ class _Match:
         return bool(self.tie_cost <= SUSPECT_MEAN)
 
     @property
+    def joined_ok(self) -> bool:
+        """Joined to m's track at both ends within TIGHT_BORDER_MM: then a shape within LOOSE_X of
+        its tolerances is enough (a knee's rigid prediction across the joint errs beyond its own
+        estimate; no other marker passes through m's path at both of its ends)."""
+        if not (self.two_sided and self.border_mm <= TIGHT_BORDER_MM):
+            return False
+        return bool(self.rms_mm <= LOOSE_X * self.tolerance_mm or self.tie_cost <= LOOSE_X * SUSPECT_MEAN)
+
+    @property
     def margin(self) -> float:
         """How far inside its tolerances the fragment stays (1: at the edge)."""
         shape = max(
             self.tolerance_mm / max(self.rms_mm, 0.1) if self.rigid_ok else 0.0,
             SUSPECT_MEAN / max(self.tie_cost, 0.01) if self.ties_ok else 0.0,
+            TIGHT_BORDER_MM / max(self.border_mm, 0.1) / LOOSE_X if self.joined_ok else 0.0,
         )
         return min(shape, self.border_tol_mm / max(self.border_mm, 0.1))
 
@@ -151,7 +164,7 @@ def _match(ctx: FillContext, actor: Actor, local: int, gap: Gap, piece: tuple[in
     seen = np.isfinite(z).sum(axis=1)
     cost = float(penalty(z).sum() / seen.sum()) if (seen >= 2).mean() >= 0.5 else float("nan")
     m = _Match(c, lo, hi, ends[0], ends[1], rms, tol, cost, donors, ends[2] == 2)
-    return m if (m.rigid_ok or m.ties_ok) else None
+    return m if (m.rigid_ok or m.ties_ok or m.joined_ok) else None
 
 
 def find_fragments(ctx: FillContext, actors: list[Actor], loose: np.ndarray) -> list[Finding]:
@@ -190,6 +203,13 @@ def _finding(ctx: FillContext, gap: Gap, m: _Match) -> Finding:
         )
     if m.ties_ok:
         shape.append(f"keeps {name}'s ties (mean cost {m.tie_cost:.2f}, {SUSPECT_MEAN:.2f} allowed)")
+    if not shape:  # joined at both ends: the loose prediction only has to come near
+        shape.append(
+            f"stays within {LOOSE_X:g} x the tolerance of the rigid prediction from {', '.join(m.donors)} "
+            f"({m.rms_mm:.1f} mm RMS, a segment that is no rigid body)"
+            if np.isfinite(m.rms_mm) and m.rms_mm <= LOOSE_X * m.tolerance_mm
+            else f"keeps {name}'s ties loosely (mean cost {m.tie_cost:.2f})"
+        )
     basis = (
         f"unlabelled {frag} is seen over frames {ctx.frames_text(m.start, m.stop)} while {name} is missing "
         f"({ctx.frames_text(gap.start, gap.stop)}), continues {name}'s track at the borders within "

@@ -31,10 +31,11 @@ MIN_OFFSET_MM = 20.0  # the samples must stand at least this far from the bridge
 OFFSET_X_ACC = 8.0  # ... and this many times the marker's typical second difference
 SEGMENT_NOISE_MM = 3.0  # how closely a segment carries its marker over a few frames
 MIN_OFF_SEGMENT_MM = 10.0  # confirmed: the samples stand this far off where the segment carries the marker ...
-CONFIRM_X = 2.0  # ... and this many times further than the bridge
+# ... and this many times further than the bridge: injected spikes of 20-200 mm stood 9.7x or more
+# (160 on the shared takes), a clean chest marker's irregular path 2x
+CONFIRM_X = 4.0
 MIN_TIE_GAIN = 10.0  # without a segment prediction: the ties must gain this much from the bridge
 FRAME_PRICE = 2.0  # cost of cutting one more frame: the shortest explaining stretch wins
-REPORT_SCORE = 30.0  # the confidence's scale: a spike at this score is held at even odds
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,14 @@ from mocapfill_gui.engine.api import FillContext, Progress
 from mocapfill_gui.engine.check.actors import Actor, split_actors
 from mocapfill_gui.engine.check.findings import KINDS, Finding, Kind
 from mocapfill_gui.engine.check.fragments import find_fragments
-from mocapfill_gui.engine.check.spikes import REPORT_SCORE as SPIKE_SCORE
-from mocapfill_gui.engine.check.spikes import SpikeHypothesis, SpikeTester, find_spikes
+from mocapfill_gui.engine.check.spikes import (
+    CONFIRM_X,
+    MIN_OFFSET_MM,
+    MIN_TIE_GAIN,
+    SpikeHypothesis,
+    SpikeTester,
+    find_spikes,
+)
 from mocapfill_gui.engine.check.swaps import REPORT_SCORE as SWAP_SCORE
 from mocapfill_gui.engine.check.swaps import SwapHypothesis, SwapTester, find_swaps
 
@@ -55,7 +61,17 @@ def _spike_finding(ctx: FillContext, actor: Actor, h: SpikeHypothesis) -> Findin
         f"{ctx.name_of(m)} jumps {h.offset_mm:.0f} mm off its path for {frames} ({ctx.frames_text(h.start, h.stop)}) "
         f"and comes back, {why}"
     )
-    return Finding(Kind.SPIKE, h.start, h.stop, (m,), confidence(h.score, SPIKE_SCORE), basis, h.score)
+    return Finding(Kind.SPIKE, h.start, h.stop, (m,), confidence(spike_margin(h), 1.0), basis, h.score)
+
+
+def spike_margin(h: SpikeHypothesis) -> float:
+    """How far a spike clears both of its tests (1: at the edge of one): its size against
+    MIN_OFFSET_MM, and how much further off its segment the samples stand than the bridge against
+    CONFIRM_X (or, by ties, its tie gain against MIN_TIE_GAIN)."""
+    size = h.offset_mm / MIN_OFFSET_MM
+    if np.isfinite(h.off_segment_mm):
+        return min(size, h.off_segment_mm / max(h.bridge_off_mm, 1.0) / CONFIRM_X)
+    return min(size, h.tie_gain / MIN_TIE_GAIN)
 
 
 def check_take(ctx: FillContext, kinds: Collection[str] = KINDS, progress: Progress | None = None) -> list[Finding]:
