@@ -24,24 +24,26 @@ def _name(what: str, size) -> str:
 @pytest.mark.parametrize("size", SIZES)
 def test_review_screenshots(qtbot, make_window, gui_env, size):
     w, arm = demo_filled(qtbot, make_window, gui_env, size=size)
-    g = w.selected
+    g = w.state.selected
     # a refill of the gap under review with another k: A and B to compare
-    w.select_gap(g, whole_group=False)
+    w.review.select_gap(g, whole_group=False)
     w.fill_panel.k.setValue(4)
     with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.fill_one()
-    assert w.session.entry(g).previous is not None
+        w.fill_flow.fill_one()
+    assert w.state.session.entry(g).previous is not None
     others = [x for x in arm if x != g]
     for x in others[:4]:  # some accepted, the rest still candidates
-        w.select_gap(x, whole_group=False)
-        w.accept_one()
-    w.select_gap(g, whole_group=False)
-    assert any(w.session.state(x) == ACCEPTED for x in arm) and any(w.session.state(x) == CANDIDATE for x in arm)
+        w.review.select_gap(x, whole_group=False)
+        w.review.accept_one()
+    w.review.select_gap(g, whole_group=False)
+    assert any(w.state.session.state(x) == ACCEPTED for x in arm) and any(
+        w.state.session.state(x) == CANDIDATE for x in arm
+    )
     w.playback.seek(g.start + g.frames // 2)
     qtbot.wait(100)
     m, pos = pickable(w.view3d, [x.marker for x in others])
     hover(w.view3d, pos)
-    qtbot.waitUntil(lambda: w.view3d.hover_text == w.session.labels[m], timeout=10000)
+    qtbot.waitUntil(lambda: w.view3d.hover_text == w.state.session.labels[m], timeout=10000)
     qtbot.waitUntil(lambda: check_usable(w), timeout=10000)
     if size == SIZES[0]:
         qtbot.waitUntil(lambda: no_empty_band(w), timeout=10000)
@@ -50,24 +52,24 @@ def test_review_screenshots(qtbot, make_window, gui_env, size):
     qtbot.wait(50)
     save_shot(w, _name("review", size))
 
-    w.neighbour_actions["side"].trigger()
-    qtbot.waitUntil(lambda: painted_cells(w.view3d_panel.grid), timeout=10000)
+    w.menu_actions.neighbours["side"].trigger()
+    qtbot.waitUntil(lambda: bool(painted_cells(w.view3d_panel.grid)), timeout=10000)
     save_shot(w, _name("neighbours_side_by_side", size))
 
 
 @pytest.mark.parametrize("size", SIZES)
 def test_first_start_screenshots(qtbot, make_window, gui_env, size, vendor_path):
     w = make_window(size)
-    w.open_demo(background=True)  # as at start-up: the note over the painted window
+    w.files.open_demo(background=True)  # as at start-up: the note over the painted window
     assert w.busy.isVisible()
     save_shot(w, _name("opening", size))
-    qtbot.waitUntil(lambda: w.session is not None and not w.busy.active, timeout=60000)
+    qtbot.waitUntil(lambda: w.state.session is not None and not w.busy.active, timeout=60000)
     qtbot.waitUntil(w.hint.isVisible, timeout=10000)
     qtbot.waitUntil(lambda: check_usable(w), timeout=10000)
     w.fill_area.verticalScrollBar().setValue(0)
     save_shot(w, _name("first_use", size))
     w.hint.dismiss()
-    assert w.open_take(vendor_path("Qualisys.c3d")), gui_env.messages
-    qtbot.waitUntil(lambda: w.event_marks.lines, timeout=10000)
+    assert w.files.open_take(vendor_path("Qualisys.c3d")), gui_env.messages
+    qtbot.waitUntil(lambda: bool(w.event_marks.lines), timeout=10000)
     w.timeline.setFocus(QtCore.Qt.OtherFocusReason)
     save_shot(w, _name("events", size))

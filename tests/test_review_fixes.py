@@ -13,10 +13,13 @@ from helpers import run_cli, write_with_faults
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, GapFill
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.engine.check import Kind, check_take
 from mocapfill_gui.review.fix_commands import DecideFindings, HandCut
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, History, SetCandidates
 from mocapfill_gui.review.store import open_session, read_review
+
+LINEAR = MethodRef.of("linear", Family.CLASSIC)
 
 
 @pytest.fixture
@@ -52,7 +55,7 @@ def test_accepted_fixes_decide_which_gaps_there_are_and_undo_brings_them_back(fa
     session.regap_listeners.append(lambda: regaps.append(list(session.gaps)))
     session.finding_listeners.append(lambda: finding_changes.append(1))
     h = History(session)
-    fill = GapFill(gap, np.zeros((90, 3)), "linear")
+    fill = GapFill(gap, np.zeros((90, 3)), LINEAR)
     h.push(SetCandidates(session, [fill]))
     h.push(DecideFindings(session, [_key(session, Kind.SPIKE)], ACCEPTED))
     assert Gap(rkne, 500, 503) in session.entries and len(regaps) == 1
@@ -99,7 +102,7 @@ def test_findings_and_their_decisions_come_back_with_the_review(faulty):
     m = take.canonical.index("LELB")
     h.push(HandCut(session, [m], 300, 320))
     cut_gap = Gap(faults["spike"][0][0], 500, 503)
-    h.push(SetCandidates(session, [GapFill(cut_gap, np.ones((3, 3)), "linear")]))
+    h.push(SetCandidates(session, [GapFill(cut_gap, np.ones((3, 3)), LINEAR)]))
     store.close()
     again, store2, restored, problem = open_session(take)
     assert problem == "" and restored == 1
@@ -115,7 +118,7 @@ def test_a_review_saved_before_findings_were_kept_still_opens(faulty):
     take, _, _ = faulty
     session, store, _, _ = open_session(take)
     g = session.gaps[0]
-    History(session).push(SetCandidates(session, [GapFill(g, np.ones((g.frames, 3)), "linear")]))
+    History(session).push(SetCandidates(session, [GapFill(g, np.ones((g.frames, 3)), LINEAR)]))
     doc = json.loads(store.json_path.read_text())
     del doc["findings"]
     doc["version"] = 3
@@ -149,7 +152,7 @@ def test_export_writes_the_accepted_fixes_and_fills_and_nothing_else(faulty, tmp
     h.push(DecideFindings(session, session.findings.keys, ACCEPTED))
     rkne = faults["spike"][0][0]
     cut = Gap(rkne, 500, 503)
-    h.push(SetCandidates(session, [GapFill(cut, truth[500:503, rkne], "linear")]))
+    h.push(SetCandidates(session, [GapFill(cut, truth[500:503, rkne], LINEAR)]))
     from mocapfill_gui.review.session import Decide
 
     h.push(Decide(session, [cut], ACCEPTED))

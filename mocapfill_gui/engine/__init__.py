@@ -36,6 +36,17 @@ if TYPE_CHECKING:
     from mocapfill_gui.engine.classic.fills import donor_candidates
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import BODY_PARTS, Cut, cut_markers, cut_scattered, evaluate, labelled_only
+    from mocapfill_gui.engine.fill_meta import (
+        AutoChoice,
+        BlendMember,
+        DonorChoice,
+        FillParams,
+        MethodRef,
+        MethodScore,
+        Search,
+        Skip,
+        SkipReason,
+    )
     from mocapfill_gui.engine.label_map import (
         check_pairs,
         format_label_map,
@@ -51,6 +62,7 @@ _FINDINGS = "mocapfill_gui.engine.check.findings"
 _EVALUATION = "mocapfill_gui.engine.evaluation"
 _LABEL_MAP = "mocapfill_gui.engine.label_map"
 _REGISTRY = "mocapfill_gui.engine.registry"
+_META = "mocapfill_gui.engine.fill_meta"
 EXPORTS = {
     # a request and its outcomes
     "FillContext": _API,
@@ -67,6 +79,16 @@ EXPORTS = {
     "Progress": _API,
     "Partial": _API,
     "UNIT_SCALE": _API,
+    # what a fill says about itself (engine/fill_meta.py)
+    "MethodRef": _META,
+    "BlendMember": _META,
+    "FillParams": _META,
+    "DonorChoice": _META,
+    "Search": _META,
+    "AutoChoice": _META,
+    "MethodScore": _META,
+    "Skip": _META,
+    "SkipReason": _META,
     # running one, and the methods it may name
     "fill_gaps": "mocapfill_gui.engine.dispatch",
     "METHODS": _REGISTRY,

@@ -8,11 +8,11 @@ import time
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.engine import METHODS, FillOptions
+from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.settings import AppSettings
 from mocapfill_gui.gui.style import WARN
-from mocapfill_gui.review import provenance
 
-WEIGHTS_VERSION = "2"
-WEIGHTS = tuple(f for f, _ in provenance.WEIGHTS)  # FillOptions fields, one WeightControl each
+WEIGHTS = keys.WEIGHT_NAMES  # FillOptions fields, one WeightControl each
 
 
 class WeightControl(QtWidgets.QWidget):
@@ -29,15 +29,15 @@ class WeightControl(QtWidgets.QWidget):
 
     def __init__(self, value: float, parent=None):
         super().__init__(parent)
-        self.slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.slider = QtWidgets.QSlider(QtCore.Qt.Orientation.Horizontal)
         self.slider.setRange(0, self.STEPS)
         self.slider.setToolTip("logarithmic: each sixth of the way is ten times more")
         # mouse only: with focus, its arrow keys would fight the window's frame stepping
-        self.slider.setFocusPolicy(QtCore.Qt.NoFocus)
+        self.slider.setFocusPolicy(QtCore.Qt.FocusPolicy.NoFocus)
         self.spin = QtWidgets.QDoubleSpinBox()
         self.spin.setRange(0.0, self.HIGH)
         self.spin.setDecimals(3)
-        self.spin.setStepType(QtWidgets.QAbstractSpinBox.AdaptiveDecimalStepType)
+        self.spin.setStepType(QtWidgets.QAbstractSpinBox.StepType.AdaptiveDecimalStepType)
         self.spin.setMinimumWidth(95)
         lay = QtWidgets.QHBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
@@ -82,7 +82,7 @@ class StageLine(QtWidgets.QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self._text = ""
-        self.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Fixed)
+        self.setSizePolicy(QtWidgets.QSizePolicy.Policy.Ignored, QtWidgets.QSizePolicy.Policy.Fixed)
         self.setFixedHeight(2 * self.fontMetrics().lineSpacing() + 4)
 
     def text(self) -> str:
@@ -96,8 +96,8 @@ class StageLine(QtWidgets.QWidget):
 
     def paintEvent(self, _ev) -> None:
         p = QtGui.QPainter(self)
-        p.setPen(self.palette().color(QtGui.QPalette.PlaceholderText))
-        flags = QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop | QtCore.Qt.TextWordWrap
+        p.setPen(self.palette().color(QtGui.QPalette.ColorRole.PlaceholderText))
+        flags = QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop | QtCore.Qt.TextFlag.TextWordWrap
         p.drawText(self.rect().adjusted(2, 0, -2, 0), int(flags), self._text)
         p.end()
 
@@ -114,10 +114,11 @@ class FillPanel(QtWidgets.QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         d = FillOptions()
+        self.labels: list[str] = []  # the take's markers, offered as donors until they are ranked
         self.method = QtWidgets.QComboBox()
         for i, info in enumerate(METHODS.values()):
             self.method.addItem(info.name)
-            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ToolTipRole)
+            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ItemDataRole.ToolTipRole)
         self.k = QtWidgets.QSpinBox()
         self.k.setRange(1, 128)
         self.k.setValue(d.k)
@@ -125,6 +126,13 @@ class FillPanel(QtWidgets.QWidget):
         self.w_motion = WeightControl(d.w_motion)
         self.w_smooth = WeightControl(d.w_smooth)
         self.w_skeleton = WeightControl(d.w_skeleton)
+        self.weights = {
+            "w_pose": self.w_pose,
+            "w_motion": self.w_motion,
+            "w_smooth": self.w_smooth,
+            "w_skeleton": self.w_skeleton,
+        }
+        assert tuple(self.weights) == WEIGHTS
         self.w_skeleton.setToolTip(
             "keeps a filled marker at the distances the take shows to the markers on its own and adjacent "
             "segments, while that segment is in view (0 switches it off)"
@@ -153,7 +161,7 @@ class FillPanel(QtWidgets.QWidget):
         self.label_map_btn.setToolTip("match the take's labels to the database's where they differ only in names")
         self.label_map_btn.clicked.connect(self.edit_label_map)
         self.donors = QtWidgets.QListWidget()
-        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.MultiSelection)
+        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.MultiSelection)
         self.donors.setMaximumHeight(110)
         self.donors.setToolTip("No selection = automatic donor choice. Pattern: one donor; rigid: three or more.")
         self.donor_note = QtWidgets.QLabel("donors: automatic")
@@ -228,10 +236,10 @@ class FillPanel(QtWidgets.QWidget):
         keep = set(self.chosen_donors())
         self.donors.blockSignals(True)
         self.donors.clear()
-        rows = ranked if ranked is not None else [(lab, None) for lab in getattr(self, "labels", [])]
+        rows = ranked if ranked is not None else [(lab, None) for lab in self.labels]
         for label, score in rows:
             item = QtWidgets.QListWidgetItem(label if score is None else f"{label}   ({score:.1f})")
-            item.setData(QtCore.Qt.UserRole, label)
+            item.setData(QtCore.Qt.ItemDataRole.UserRole, label)
             self.donors.addItem(item)
             item.setSelected(label in keep)
         self.donors.blockSignals(False)
@@ -240,8 +248,11 @@ class FillPanel(QtWidgets.QWidget):
     def reset_defaults(self) -> None:
         d = FillOptions()
         self.k.setValue(d.k)
-        for name in WEIGHTS:
-            getattr(self, name).set_value(getattr(d, name))
+        for name, control in self.weights.items():
+            control.set_value(getattr(d, name))
+
+    def weight(self, name: str) -> WeightControl:
+        return self.weights[name]
 
     def set_prior_text(self, text: str) -> None:
         self.prior_label.setText(text)
@@ -256,13 +267,13 @@ class FillPanel(QtWidgets.QWidget):
     def _method_changed(self, method: str) -> None:
         info = METHODS[method]
         prior = info.uses_prior
-        knobs = (self.k, *(getattr(self, n) for n in WEIGHTS), self.defaults_btn, self.own_take, self.prior_btn)
+        knobs = (self.k, *self.weights.values(), self.defaults_btn, self.own_take, self.prior_btn)
         for w in (*knobs, self.label_map_btn):
             w.setEnabled(prior)
         self.donors.setEnabled(info.takes_donors)
         self.donor_note.setEnabled(info.takes_donors)
         # rows that do not apply to this method step aside: a short window keeps the rest in view
-        for w in (self.k, *(getattr(self, n) for n in WEIGHTS), self.own_row):
+        for w in (self.k, *self.weights.values(), self.own_row):
             self.form.setRowVisible(w, prior)
         for w in (self.donor_note, self.donors):
             self.form.setRowVisible(w, info.takes_donors)
@@ -274,7 +285,7 @@ class FillPanel(QtWidgets.QWidget):
         self.donor_note.setText("donors: " + (", ".join(chosen) if chosen else "automatic"))
 
     def chosen_donors(self) -> tuple[str, ...]:
-        return tuple(i.data(QtCore.Qt.UserRole) for i in self.donors.selectedItems())
+        return tuple(i.data(QtCore.Qt.ItemDataRole.UserRole) for i in self.donors.selectedItems())
 
     def options(self, prior=None, label_map=()) -> FillOptions:
         method = self.method.currentText()
@@ -337,24 +348,18 @@ class FillPanel(QtWidgets.QWidget):
             self.progress.setValue(value)
         self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
 
-    def save_state(self, s) -> None:
-        s.setValue("fill/method", self.method.currentText())
-        s.setValue("fill/k", self.k.value())
-        for name in WEIGHTS:
-            s.setValue(f"fill/{name}", getattr(self, name).value())
-        s.setValue("fill/weights_version", WEIGHTS_VERSION)
-        s.setValue("fill/own_take", self.own_take.isChecked())
+    def save_state(self, s: AppSettings) -> None:
+        s.set(keys.FILL_METHOD, self.method.currentText())
+        s.set(keys.FILL_K, self.k.value())
+        for name, control in self.weights.items():
+            s.set(keys.WEIGHTS[name], control.value())
+        s.set(keys.OWN_TAKE, self.own_take.isChecked())
 
-    def restore_state(self, s) -> None:
-        method = s.value("fill/method", "")
+    def restore_state(self, s: AppSettings) -> None:
+        method = s.get(keys.FILL_METHOD)
         if method in METHODS:
             self.method.setCurrentText(method)
-        try:
-            self.k.setValue(int(s.value("fill/k", self.k.value())))
-            # weights saved before version 2 were clipped at 10 by the old sliders: not restored
-            if str(s.value("fill/weights_version", "")) == WEIGHTS_VERSION:
-                for name in WEIGHTS:
-                    getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
-        except (TypeError, ValueError):
-            pass
-        self.own_take.setChecked(str(s.value("fill/own_take", "true")).lower() in ("true", "1"))
+        self.k.setValue(s.get(keys.FILL_K))
+        for name, control in self.weights.items():
+            control.set_value(s.get(keys.WEIGHTS[name]))
+        self.own_take.setChecked(s.get(keys.OWN_TAKE))

@@ -18,7 +18,7 @@ COLUMNS = ["", "Kind", "Markers", "Frames", "Fix", "Confidence", "State"]
 KIND_NAMES = {FindingKind.SWAP: "swap", FindingKind.SPIKE: "spike", FindingKind.FRAGMENT: "fragment",
               FindingKind.HAND_CUT: "hand cut"}  # fmt: skip
 STATE_WORDS = {CANDIDATE: "waiting", State.ACCEPTED: "accepted", State.REJECTED: "rejected"}
-KEY_ROLE = QtCore.Qt.UserRole + 1
+KEY_ROLE = QtCore.Qt.ItemDataRole.UserRole + 1
 
 
 class FindingsModel(QtCore.QAbstractTableModel):
@@ -48,8 +48,8 @@ class FindingsModel(QtCore.QAbstractTableModel):
     def columnCount(self, parent=QtCore.QModelIndex()) -> int:
         return len(COLUMNS)
 
-    def headerData(self, section, orientation, role=QtCore.Qt.DisplayRole):
-        if orientation == QtCore.Qt.Horizontal and role == QtCore.Qt.DisplayRole:
+    def headerData(self, section, orientation, role=QtCore.Qt.ItemDataRole.DisplayRole):
+        if orientation == QtCore.Qt.Orientation.Horizontal and role == QtCore.Qt.ItemDataRole.DisplayRole:
             return COLUMNS[section]
         return None
 
@@ -61,17 +61,17 @@ class FindingsModel(QtCore.QAbstractTableModel):
         assert self.session is not None
         return self.session.findings.entry(self.keys[row]).state
 
-    def data(self, index, role=QtCore.Qt.DisplayRole):
+    def data(self, index, role=QtCore.Qt.ItemDataRole.DisplayRole):
         if not index.isValid() or self.session is None:
             return None
         f, state, name = self.finding(index.row()), self.state(index.row()), COLUMNS[index.column()]
         if role == KEY_ROLE:
             return f.key
-        if role == QtCore.Qt.ToolTipRole:
+        if role == QtCore.Qt.ItemDataRole.ToolTipRole:
             return f.basis
-        if role == QtCore.Qt.ForegroundRole and name in ("", "State"):
+        if role == QtCore.Qt.ItemDataRole.ForegroundRole and name in ("", "State"):
             return QtGui.QBrush(QtGui.QColor(*(FINDING_COLOUR if name == "" else STATE_COLOURS[state])))
-        if role == QtCore.Qt.DisplayRole:
+        if role == QtCore.Qt.ItemDataRole.DisplayRole:
             s = self.session
             if name == "":
                 return FINDING_GLYPHS[f.kind][1]
@@ -104,8 +104,8 @@ class FindingsPanel(QtWidgets.QWidget):
         self.model = FindingsModel(self)
         self.view = QtWidgets.QTableView()
         self.view.setModel(self.model)
-        self.view.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectRows)
-        self.view.setSelectionMode(QtWidgets.QAbstractItemView.ExtendedSelection)
+        self.view.setSelectionBehavior(QtWidgets.QAbstractItemView.SelectionBehavior.SelectRows)
+        self.view.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.ExtendedSelection)
         self.view.verticalHeader().hide()
         self.view.horizontalHeader().setStretchLastSection(True)
         self.view.setAlternatingRowColors(True)
@@ -187,7 +187,7 @@ class FindingsPanel(QtWidgets.QWidget):
         sm = self.view.selectionModel()
         sm.blockSignals(True)
         sm.clearSelection()
-        flags = QtCore.QItemSelectionModel.Select | QtCore.QItemSelectionModel.Rows
+        flags = QtCore.QItemSelectionModel.SelectionFlag.Select | QtCore.QItemSelectionModel.SelectionFlag.Rows
         for k in keys:
             if k in self.model.keys:
                 sm.select(self.model.index(self.model.keys.index(k), 0), flags)

@@ -17,7 +17,11 @@ from mocapfill_gui.gui.style import FINDING_COLOUR, FINDING_GLYPHS, STRETCH_COLO
 from mocapfill_gui.gui.timeline.gap_timeline import ROW_HALF, rect_path
 from mocapfill_gui.review.states import ACCEPTED, CANDIDATE, REJECTED
 
-LINE_STYLES = {CANDIDATE: QtCore.Qt.DashLine, ACCEPTED: QtCore.Qt.SolidLine, REJECTED: QtCore.Qt.DotLine}
+LINE_STYLES = {
+    CANDIDATE: QtCore.Qt.PenStyle.DashLine,
+    ACCEPTED: QtCore.Qt.PenStyle.SolidLine,
+    REJECTED: QtCore.Qt.PenStyle.DotLine,
+}
 
 
 class FindingMarks(QtCore.QObject):
@@ -54,7 +58,7 @@ class FindingMarks(QtCore.QObject):
         self.box = QtWidgets.QGraphicsRectItem()  # a stretch being picked for a hand cut
         pen = QtGui.QPen(QtGui.QColor(*STRETCH_COLOUR))
         pen.setCosmetic(True)
-        pen.setStyle(QtCore.Qt.DashDotLine)
+        pen.setStyle(QtCore.Qt.PenStyle.DashDotLine)
         self.box.setPen(pen)
         self.box.setBrush(QtGui.QBrush(QtGui.QColor(*STRETCH_COLOUR, 40)))
         self.box.setZValue(32)
@@ -73,7 +77,8 @@ class FindingMarks(QtCore.QObject):
 
     def redraw(self) -> None:
         s, tl = self.session, self.timeline
-        spots, rects = [], {state: ([], [], []) for state in LINE_STYLES}
+        spots: list[dict] = []
+        rects: dict[str, tuple[list[float], list[float], list[int]]] = {state: ([], [], []) for state in LINE_STYLES}
         if s is not None:
             for key, e in s.findings.entries.items():
                 f = e.finding
@@ -126,7 +131,7 @@ class FindingMarks(QtCore.QObject):
     # -- a stretch for a hand cut ----------------------------------------------------------
     def _drag(self, ev) -> bool:
         tl = self.timeline
-        if ev.button() != QtCore.Qt.LeftButton or tl.session is None:
+        if ev.button() != QtCore.Qt.MouseButton.LeftButton or tl.session is None:
             return False
         vb = tl.getPlotItem().getViewBox()
         p = vb.mapSceneToView(ev.scenePos())

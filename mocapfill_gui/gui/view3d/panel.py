@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
+from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.settings import AppSettings
 from mocapfill_gui.gui.style import ACCEPTED_RGBA, CANDIDATE_RGBA, HINT_TEXT, LEGEND, NEIGHBOUR, OTHER_RGBA, VISIBLE
 from mocapfill_gui.gui.view3d.neighbour_grid import NeighbourGrid
 from mocapfill_gui.gui.view3d.view import NEIGHBOUR_MODES, View3D
@@ -53,7 +55,7 @@ class View3DPanel(QtWidgets.QWidget):
         self.hint = QtWidgets.QLabel("hover: label · click: review its gap")
         self.hint.setStyleSheet(f"color: {HINT_TEXT};")
         self.hint.setMinimumWidth(0)  # a narrow view gives up the hint first
-        self.hint.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Preferred)
+        self.hint.setSizePolicy(QtWidgets.QSizePolicy.Policy.Ignored, QtWidgets.QSizePolicy.Policy.Preferred)
         bar = QtWidgets.QHBoxLayout()
         bar.setContentsMargins(4, 1, 4, 1)
         bar.addWidget(QtWidgets.QLabel("Neighbours"))
@@ -61,7 +63,7 @@ class View3DPanel(QtWidgets.QWidget):
         bar.addWidget(self.trail)
         bar.addStretch(1)
         bar.addWidget(self.hint)
-        self.split = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
+        self.split = QtWidgets.QSplitter(QtCore.Qt.Orientation.Horizontal)
         self.split.addWidget(self.view)
         self.split.addWidget(self.grid)
         self.split.setChildrenCollapsible(False)
@@ -75,11 +77,11 @@ class View3DPanel(QtWidgets.QWidget):
         self.legend = QtWidgets.QLabel(legend_html(), self.view)
         self.legend.setWordWrap(True)
         self.legend.setStyleSheet(LEGEND)
-        self.legend.setAttribute(QtCore.Qt.WA_TransparentForMouseEvents)
+        self.legend.setAttribute(QtCore.Qt.WidgetAttribute.WA_TransparentForMouseEvents)
         self.view.installEventFilter(self)
 
     def eventFilter(self, obj, ev) -> bool:
-        if obj is self.view and ev.type() == QtCore.QEvent.Resize:
+        if obj is self.view and ev.type() == QtCore.QEvent.Type.Resize:
             self._place_legend()
         return False
 
@@ -103,10 +105,10 @@ class View3DPanel(QtWidgets.QWidget):
             self.split.setSizes([total // 2, total - total // 2])
         self.mode_changed.emit(mode)
 
-    def save_state(self, s) -> None:
-        s.setValue("view/neighbours", self.view.neighbour_mode)
-        s.setValue("view/trail", self.trail.isChecked())
+    def save_state(self, s: AppSettings) -> None:
+        s.set(keys.NEIGHBOURS, self.view.neighbour_mode)
+        s.set(keys.TRAIL, self.trail.isChecked())
 
-    def restore_state(self, s) -> None:
-        self.set_mode(str(s.value("view/neighbours", "overlay")))
-        self.trail.setChecked(str(s.value("view/trail", "true")).lower() in ("true", "1"))
+    def restore_state(self, s: AppSettings) -> None:
+        self.set_mode(s.get(keys.NEIGHBOURS))
+        self.trail.setChecked(s.get(keys.TRAIL))
