@@ -13,8 +13,8 @@ from helpers import run_cli, write_with_faults
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, GapFill
-from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.engine.check import Kind, check_take
+from mocapfill_gui.engine.fill_meta import Family, MethodRef
 from mocapfill_gui.review.fix_commands import DecideFindings, HandCut
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, History, SetCandidates
 from mocapfill_gui.review.store import open_session, read_review
