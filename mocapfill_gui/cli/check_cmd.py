@@ -11,10 +11,10 @@ import argparse
 import json
 import sys
 
-from mocapfill_gui.cli.common import UsageError, frames_text, pick_subject
+from mocapfill_gui.cli.common import UsageError, add_truncation_option, frames_text, pick_subject, read_take
 from mocapfill_gui.cli.gaps_cmd import describe_take, warn_layout
 from mocapfill_gui.cli.report import finding_record
-from mocapfill_gui.core.take import Take, load_take
+from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine import FINDING_KINDS, FillContext, Finding, FindingKind, check_take
 
 KIND_WORDS = {"swaps": FindingKind.SWAP, "spikes": FindingKind.SPIKE, "fragments": FindingKind.FRAGMENT}
@@ -30,6 +30,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON array of findings instead of a table")
     add_kinds_option(p, "--kinds", "what to look for", default="swaps,spikes,fragments")
     p.add_argument("--subject", metavar="NAME", help="only findings on this actor's markers")
+    add_truncation_option(p)
     p.set_defaults(run=run)
 
 
@@ -57,7 +58,7 @@ def find(take: Take, kinds) -> list[Finding]:
 
 def run(args) -> int:
     kinds = parse_kinds(args.kinds, "--kinds")
-    take = load_take(args.file)
+    take = read_take(args.file, args)
     warn_layout(take)
     subject = pick_subject(take, args.subject)
     found = find(take, kinds)

@@ -13,20 +13,24 @@ from pathlib import Path
 from mocapfill_gui.cli.check_cmd import add_kinds_option, parse_kinds
 from mocapfill_gui.cli.common import (
     UsageError,
+    add_truncation_option,
     check_prior_sources,
     frames_text,
     length_text,
     parse_length_mm,
     pick_markers,
     pick_subject,
+    read_take,
 )
 from mocapfill_gui.cli.gaps_cmd import add_subject_options, describe_take, select_gaps, warn_layout
+from mocapfill_gui.cli.outputs import distinct
 from mocapfill_gui.cli.report import Decision, build_report, summary_line
 from mocapfill_gui.cli.take_fill import DEFAULT_FIX_CONFIDENCE, FixRequest, apply_fixes, fill_take
 from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
-from mocapfill_gui.core.take import Take, load_take
+from mocapfill_gui.core.output_set import Outputs
+from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine import METHODS, FillOptions, Finding, GapFill, read_label_map
 from mocapfill_gui.review.provenance import request_settings
 
@@ -74,6 +78,7 @@ def add_fill_options(p) -> None:
         metavar="LENGTH",
         help="leave fills whose estimated error is worse than this missing (20 = 20 mm; or 2cm, 0.02m)",
     )
+    add_truncation_option(p)
     add_kinds_option(p, "--fix", "before filling, check the take and fix these faults (mocapfill check)", None)
     p.add_argument(
         "--fix-confidence",
@@ -197,12 +202,23 @@ def _fix_line(take: Take, f: Finding) -> str:
     )
 
 
+def _check_outputs(args) -> Path | None:
+    """Before the take is read: the cleaned take and the report are two files, the report is not
+    the input (the cleaned take may be, with --overwrite), and both may be written. Returns the
+    report's path."""
+    distinct([("-o", args.output), ("--report", args.report)])
+    distinct([("--report", args.report), ("the input take", args.file)])
+    given = Path(args.file).expanduser().absolute()
+    check_output(args.output, given, args.overwrite)
+    return _report_path(args, given)
+
+
 def run(args) -> int:
     options = options_from_args(args)
     fix_request = fixes_from_args(args)
     max_q = parse_length_mm(args.max_quality, "--max-quality") if args.max_quality is not None else None
-    take = load_take(args.file)
-    report_path = _report_path(args, take.path)
+    report_path = _check_outputs(args)
+    take = read_take(args.file, args)
     warn_layout(take)
     fixed = apply_fixes(take, fix_request)
     take = fixed.take  # the gaps are those left after the fixes: a cut spike is one
@@ -227,18 +243,21 @@ def run(args) -> int:
             print(f"not fixed    {len(fixed.skipped)} finding(s) below --fix-confidence {fix_request.min_confidence:g}")
         for d in decisions:
             print(_line(take, d))
-    out = export_take(take, fills, args.output, overwrite=args.overwrite)
-    report = build_report(
-        take,
-        decisions,
-        options.method,
-        str(out.path),
-        max_q,
-        request_settings(options),
-        fixed.applied if fix_request.kinds else None,
-    )
-    if report_path is not None:
-        write_atomically(report_path, (json.dumps(report, indent=1) + "\n").encode(), overwrite=args.overwrite)
+    with Outputs() as outputs:  # the cleaned take and its report together, or neither
+        out = export_take(take, fills, args.output, overwrite=args.overwrite, outputs=outputs)
+        report = build_report(
+            take,
+            decisions,
+            options.method,
+            str(out.path),
+            max_q,
+            request_settings(options),
+            fixed.applied if fix_request.kinds else None,
+        )
+        if report_path is not None:
+            text = (json.dumps(report, indent=1) + "\n").encode()
+            write_atomically(report_path, text, overwrite=args.overwrite, outputs=outputs)
+        outputs.publish()
     if args.json:
         json.dump(report, sys.stdout, indent=1)
         print()
