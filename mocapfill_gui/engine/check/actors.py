@@ -14,11 +14,11 @@ import numpy as np
 from mocapfill_gui.core.markersets import KNOWN_SETS
 from mocapfill_gui.engine.api import FillContext
 from mocapfill_gui.engine.check.motion import acc_scale, jump_cost
-from mocapfill_gui.engine.check.ties import Ties, all_z, learn_ties, penalty
+from mocapfill_gui.engine.check.ties import Ties, broken_ties, learn_ties
 
 MIN_SEEN_FRACTION = 0.05  # a marker seen in fewer frames than this share is a fragment, not a member
 SUSPECT_MEAN = np.log1p((4.0 / 3.0) ** 2)  # mean tie penalty of a marker this high: its ties break
-SUSPECT_ONE = np.log1p((8.0 / 3.0) ** 2)  # ... or one tie's penalty this high
+SUSPECT_ONE_Z = 8.0  # ... or one tie strays this many spreads
 SUSPECT_JUMP = np.log1p(16.0)  # a second difference this costly: the trajectory jumps
 
 
@@ -40,11 +40,7 @@ class Actor:
 
     def suspects(self) -> tuple[np.ndarray, np.ndarray]:
         """(frames, C) masks: frames where a marker's ties break, and where its trajectory jumps."""
-        z = all_z(self.ties, self.pos)
-        p = penalty(z)
-        seen = np.isfinite(z).sum(axis=2)
-        broken = (p.sum(axis=2) > SUSPECT_MEAN * np.maximum(seen, 1)) & (seen > 0)
-        broken |= p.max(axis=2, initial=0.0) > SUSPECT_ONE
+        broken = broken_ties(self.ties, self.pos, SUSPECT_MEAN, SUSPECT_ONE_Z)
         acc = np.full(self.pos.shape, np.nan)
         acc[1:-1] = self.pos[2:] - 2 * self.pos[1:-1] + self.pos[:-2]
         jumps = jump_cost(acc, self.acc[None, :]) > SUSPECT_JUMP

@@ -57,7 +57,8 @@ class Window:
 
 def candidate_windows(suspect: np.ndarray, pos: np.ndarray) -> list[Window]:
     """Pairs of columns suspected in the same frames, each stretch of shared suspicion widened by
-    MARGIN_FRAMES on both sides (stretches whose windows meet are one), markers close enough to swap."""
+    MARGIN_FRAMES on both sides (stretches whose windows meet are one), the markers close enough to
+    swap in some frame where both are suspected."""
     n = suspect.shape[0]
     f, m = np.nonzero(suspect)  # row-major: by frame, then marker
     starts = np.searchsorted(f, np.arange(n + 1))
@@ -73,14 +74,13 @@ def candidate_windows(suspect: np.ndarray, pos: np.ndarray) -> list[Window]:
     new_pair = np.concatenate(([True], (t[1:, 0] != t[:-1, 0]) | (t[1:, 1] != t[:-1, 1])))
     far = np.concatenate(([True], t[1:, 2] - t[:-1, 2] > 2 * MARGIN_FRAMES))
     cut = np.flatnonzero(new_pair | far)
+    d = np.linalg.norm(pos[t[:, 2], t[:, 0]] - pos[t[:, 2], t[:, 1]], axis=1)  # where both are suspected
+    near = np.minimum.reduceat(np.where(np.isfinite(d), d, np.inf), cut) <= MAX_PAIR_MM
     out = []
-    for k0, k1 in zip(cut, np.append(cut[1:], len(t))):
-        a, b = int(t[k0, 0]), int(t[k0, 1])
+    for k0, k1 in zip(cut[near], np.append(cut[1:], len(t))[near]):
         shared = t[k0:k1, 2]
         lo, hi = max(0, int(shared[0]) - MARGIN_FRAMES), min(n, int(shared[-1]) + 1 + MARGIN_FRAMES)
-        d = np.linalg.norm(pos[lo:hi, a] - pos[lo:hi, b], axis=1)
-        if np.isfinite(d).any() and float(np.nanmin(d)) <= MAX_PAIR_MM:
-            out.append(Window(a, b, lo, hi, shared))
+        out.append(Window(int(t[k0, 0]), int(t[k0, 1]), lo, hi, shared))
     return out
 
 

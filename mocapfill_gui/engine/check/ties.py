@@ -88,20 +88,33 @@ def tie_cost(
     return np.where(np.isfinite(x).all(axis=1), c, 0.0)
 
 
-ALL_Z_BLOCK_BYTES = 16 * 2**20  # per block of frames in ``all_z``
+BLOCK_BYTES = 16 * 2**20  # per block of frames in ``broken_ties``
 
 
-def all_z(ties: Ties, pos: np.ndarray) -> np.ndarray:
-    """(frames, C, P) deviation of every marker where it is from each of its ties (NaN: unseen),
-    in blocks of frames so a long take needs no (frames, C, P, 3) temporary."""
+def broken_ties(ties: Ties, pos: np.ndarray, mean_limit: float, one_z: float) -> np.ndarray:
+    """(frames, C) True where a marker's ties break: the mean penalty over the ties it has in view
+    exceeds ``mean_limit``, or one tie strays beyond ``one_z`` spreads. In blocks of frames and in
+    single precision (only a threshold is asked), so a long, wide take needs no (frames, C, P, 3)
+    temporary."""
     f_n, c = pos.shape[:2]
     part = ties.partner
     has = part >= 0
     idx = np.where(has, part, 0)
-    out = np.empty((f_n, c, part.shape[1]))
-    step = max(1, ALL_Z_BLOCK_BYTES // max(1, 8 * 3 * c * part.shape[1]))
+    med = np.where(has, ties.median, np.nan).astype(np.float32)
+    scale = np.where(has, ties.scale, np.inf).astype(np.float32)
+    p32 = pos.astype(np.float32)
+    out = np.zeros((f_n, c), dtype=bool)
+    step = max(1, BLOCK_BYTES // max(1, 4 * 4 * c * part.shape[1]))
     for a in range(0, f_n, step):
-        p = pos[a : a + step]
-        d = np.sqrt(((p[:, idx] - p[:, :, None]) ** 2).sum(axis=3))
-        out[a : a + step] = np.where(has, (d - ties.median) / ties.scale, np.nan)
+        p = p32[a : a + step]
+        sq = np.zeros((len(p), c, part.shape[1]), dtype=np.float32)
+        for k in range(3):
+            diff = p[:, idx, k] - p[:, :, None, k]
+            sq += diff * diff
+        z = (np.sqrt(sq) - med) / scale
+        seen = np.isfinite(z)
+        n = seen.sum(axis=2)
+        cost = np.log1p(np.square(np.where(seen, z, 0) / np.float32(PENALTY_Z))).sum(axis=2)
+        far = (np.abs(np.where(seen, z, 0)) > one_z).any(axis=2)
+        out[a : a + step] = ((cost > mean_limit * np.maximum(n, 1)) & (n > 0)) | far
     return out
