@@ -245,7 +245,7 @@ def test_a_prior_source_cut_at_a_frame_boundary_is_skipped_with_its_reason(tmp_p
 @pytest.mark.gui
 def test_the_gui_opens_a_take_cut_at_a_frame_boundary_and_says_it_is_short(qtbot, make_window, gui_env, cut_take):
     w = make_window()
-    assert w.open_take(cut_take), gui_env.messages
-    assert w.take.n_frames == 1984
+    assert w.files.open_take(cut_take), gui_env.messages
+    assert w.state.take.n_frames == 1984
     warn = [m for m in gui_env.messages if m[1] == "Take opened with warnings"]
     assert warn and "truncated" in warn[0][2] and "1984" in warn[0][2] and "3969" in warn[0][2]
