@@ -94,6 +94,7 @@ def test_auto_falls_back_when_methods_refuse(ctx85):
     assert out.params["scores"]["linear"] is None and out.params["scores"]["spline"] is None
 
 
+@pytest.mark.slow
 def test_auto_hands_over_results_as_it_goes_and_reports_honest_progress(ctx85):
     """Classic choices first, the prior's where it wins later; every gap settled by the end,
     and the final answer is what was last handed over."""

@@ -65,6 +65,7 @@ def _same(a, b):
 
 
 @pytest.mark.parametrize("split", [False, True], ids=["whole-jobs", "split-jobs"])
+@pytest.mark.slow
 def test_the_second_process_gives_the_same_fills_to_the_bit(vicon, alone, helped, monkeypatch, split):
     ctx, gaps = vicon
     if split:  # every batch's methods as real fills, then one job per test round
@@ -90,6 +91,7 @@ def test_the_second_process_gives_the_same_fills_to_the_bit(vicon, alone, helped
     ],
     ids=["never-starts", "fails-jobs", "dies"],
 )
+@pytest.mark.slow
 def test_whatever_the_second_process_does_the_fills_are_the_same(vicon, alone, helped, monkeypatch, helper_code):
     ctx, gaps = vicon
     monkeypatch.setattr(helper_process, "command", lambda: [sys.executable, "-c", helper_code])
@@ -99,6 +101,7 @@ def test_whatever_the_second_process_does_the_fills_are_the_same(vicon, alone, h
     assert _all_ended(helped)
 
 
+@pytest.mark.slow
 def test_cancel_stops_both_processes(vicon, helped, monkeypatch):
     ctx, gaps = vicon
     stop = threading.Event()

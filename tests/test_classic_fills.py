@@ -84,6 +84,7 @@ def median(table, method, seconds=None, marker=None) -> float:
     return float(np.nanmedian(vals))
 
 
+@pytest.mark.slow
 def test_rmse_table(table):
     print("\nRMSE vs removed truth, mm (estimated quality in brackets)")
     print(f"{'take':7s}{'marker':7s}{'s':>5s}" + "".join(f"{m:>18s}" for m in METHODS))

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import TAKES, VENDORS, data_file
+from helpers import run_cli as mocapfill
 from helpers import write_with_gaps
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import load_take
@@ -17,7 +18,6 @@ from mocapfill_gui.engine.api import FillContext, FillOptions
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.review.session import ACCEPTED, REJECTED, Decide, History, SetCandidates
 from mocapfill_gui.review.store import open_session
-from test_cli import mocapfill
 
 
 def _points(path):

@@ -190,6 +190,7 @@ def test_banded_normal_equations_equal_the_sparse_products():
 
 
 @pytest.mark.parametrize("part, w_skeleton", [("LWRA", 0.0), ("LWRA", 10.0), ("both arms", 10.0)])
+@pytest.mark.slow
 def test_prior_fills_with_the_banded_solve_equal_the_sparse_one(shared_take, take_path, monkeypatch, part, w_skeleton):
     """Real prior fills (01_01 with scattered gaps besides, the other actors as prior) with the
     banded solve and the directly assembled Gauss-Newton, and with the sparse ones first written. The

@@ -21,6 +21,7 @@ pytestmark = pytest.mark.gui
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_review_round_trip_on_a_real_take(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     assert w.open_take(cut_take), gui_env.messages
@@ -153,6 +154,7 @@ def test_bad_file_and_wrong_prior_give_messages_and_keep_the_work(
     assert w.prior is None
 
 
+@pytest.mark.slow
 def test_command_line_opens_a_take_with_a_prior(gui_env, cut_take, take_path):
     import subprocess
     import sys
@@ -230,6 +232,7 @@ def test_a_failed_fill_is_reported_and_changes_nothing(qtbot, make_window, gui_e
     assert w.session.state(g) == UNFILLED and w.undo_stack.count() == 0
 
 
+@pytest.mark.slow
 def test_prior_fill_on_a_real_take_shows_the_database_poses(qtbot, make_window, gui_env, cut_take, take_path):
     w = make_window()
     w.open_take(cut_take)
@@ -272,6 +275,7 @@ app.exec()
 """
 
 
+@pytest.mark.slow
 def test_a_killed_window_loses_no_decision(qtbot, make_window, gui_env, cut_take):
     import signal
     import subprocess

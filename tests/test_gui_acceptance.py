@@ -166,6 +166,7 @@ print("busy at exit", QtCore.QThreadPool.globalInstance().activeThreadCount(), f
 
 
 @pytest.mark.parametrize("work", ["fill", "build"])
+@pytest.mark.slow
 def test_closing_the_window_during_a_fill_or_a_prior_build_ends_cleanly(gui_env, work):
     cmd = [sys.executable, "-c", CLOSE_CHILD, work, str(gui_env.tmp / "db")]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=dict(os.environ))
@@ -303,7 +304,7 @@ def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_e
     first.finished.connect(lambda _take: arrived.append(True))
     with qtbot.waitSignal(w.take_opened, timeout=60000):
         w.open_take(quick, background=True)
-    qtbot.waitUntil(lambda: arrived, timeout=60000)  # it arrived, and was dropped
+    qtbot.waitUntil(lambda: bool(arrived), timeout=60000)  # it arrived, and was dropped
     assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
     assert w.take.path == quick and w.windowTitle().startswith("Optotrak")
 
@@ -332,6 +333,7 @@ def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_windo
     assert w.curves.gap == order[first + 1]
 
 
+@pytest.mark.slow
 def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gui_env, cut_take, take_path):
     prior = str(take_path("85_02.c3d"))
     w = make_window()
@@ -368,11 +370,11 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     from types import SimpleNamespace
 
     import numpy as np
-    from test_gui_timeline import F, M, synthetic_gaps
 
     from mocapfill_gui.engine.api import GapFill
     from mocapfill_gui.gui.undo import push
     from mocapfill_gui.review.session import ReviewSession, SetCandidates
+    from test_gui_timeline import F, M, synthetic_gaps
 
     gaps = synthetic_gaps()  # 20,000 gaps
     t = np.arange(F)[:, None, None] / 120.0

@@ -48,6 +48,7 @@ class LoopLateness(QtCore.QObject):
         self.ticks += 1
 
 
+@pytest.mark.slow
 def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window, gui_env, artifacts):
     t0 = time.perf_counter()
     w = make_window()
@@ -107,6 +108,7 @@ def test_a_newer_fill_request_cancels_the_older(qtbot, make_window, gui_env, mon
     assert w.undo_stack.count() == 1  # only the newer result became a command
 
 
+@pytest.mark.slow
 def test_entry_point_opens_the_demo_quickly(gui_env):
     """``python -m mocapfill_gui --demo`` in a fresh process, with an empty demo cache."""
     env = dict(os.environ, MOCAPFILL_SMOKE_EXIT_MS="200")
@@ -120,6 +122,7 @@ def test_entry_point_opens_the_demo_quickly(gui_env):
     record("entry_point", start_to_exit_s=wall)
 
 
+@pytest.mark.slow
 def test_build_a_prior_database_and_use_it(qtbot, make_window, gui_env, tmp_path):
     w = make_window()
     w.open_demo()

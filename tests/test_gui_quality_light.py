@@ -44,6 +44,7 @@ def _close(got, colour) -> bool:
     return max(abs(a - b) for a, b in zip(got, QUALITY_COLOURS[colour])) <= 8
 
 
+@pytest.mark.slow
 def test_the_quality_column_shows_a_light_for_each_fill(qtbot, make_window, gui_env, cut_take, monkeypatch):
     w = make_window()
     assert w.open_take(cut_take), gui_env.messages

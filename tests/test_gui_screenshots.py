@@ -51,7 +51,7 @@ def test_review_screenshots(qtbot, make_window, gui_env, size):
     save_shot(w, _name("review", size))
 
     w.neighbour_actions["side"].trigger()
-    qtbot.waitUntil(lambda: painted_cells(w.view3d_panel.grid), timeout=10000)
+    qtbot.waitUntil(lambda: bool(painted_cells(w.view3d_panel.grid)), timeout=10000)
     save_shot(w, _name("neighbours_side_by_side", size))
 
 
@@ -68,6 +68,6 @@ def test_first_start_screenshots(qtbot, make_window, gui_env, size, vendor_path)
     save_shot(w, _name("first_use", size))
     w.hint.dismiss()
     assert w.open_take(vendor_path("Qualisys.c3d")), gui_env.messages
-    qtbot.waitUntil(lambda: w.event_marks.lines, timeout=10000)
+    qtbot.waitUntil(lambda: bool(w.event_marks.lines), timeout=10000)
     w.timeline.setFocus(QtCore.Qt.OtherFocusReason)
     save_shot(w, _name("events", size))

@@ -41,6 +41,7 @@ def test_a_both_arms_fill_stores_its_neighbour_poses_once(qtbot, make_window, gu
     assert e.candidate.neighbours.poses.shape == traces[0].poses.shape
 
 
+@pytest.mark.slow
 def test_the_prior_chosen_for_a_take_comes_back_with_it(qtbot, make_window, gui_env, cut_take, take_path):
     prior = [str(take_path("85_02.c3d"))]
     w = make_window()
@@ -157,6 +158,7 @@ def test_a_layout_usable_at_1024x700_that_restores_cleanly(qtbot, make_window, g
     resized(qtbot, w, 1600, 1000, no_empty_band)
 
 
+@pytest.mark.slow
 def test_a_first_use_hint_that_goes_away(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     assert w.open_take(cut_take), gui_env.messages

@@ -68,6 +68,7 @@ def _folder(tmp_path, take_path, names):
     return [tmp_path / n for n in names]
 
 
+@pytest.mark.slow
 def test_many_small_takes_share_one_child_and_read_as_alone(take_path, tmp_path, children):
     files = _folder(tmp_path, take_path, [f"t{i}.c3d" for i in range(8)])
     files[3].write_bytes(files[3].read_bytes()[:3000])  # truncated

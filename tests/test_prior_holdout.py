@@ -112,6 +112,7 @@ def test_values_only_runs_skip_the_holdout(take):
     np.testing.assert_array_equal(full.values, off.values)  # the test changes the estimate, never the fill
 
 
+@pytest.mark.slow
 def test_partial_results_come_once_with_their_final_estimate(take):
     part = replace(take, positions=take.positions[:900].copy())
     gaps = [Gap(part.labels.index(lab), 300 + 200 * i, 330 + 200 * i) for i, lab in enumerate(("LWRA", "RKNE"))]

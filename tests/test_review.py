@@ -246,6 +246,7 @@ def test_one_damaged_candidate_file_loses_only_that_gap(tmp_path):
     assert back.state(back.gaps[3]) == REJECTED
 
 
+@pytest.mark.slow
 def test_leftovers_of_a_killed_run_are_swept_once_and_decisions_on_many_gaps_save_fast(tmp_path):
     import time
 

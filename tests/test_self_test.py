@@ -53,6 +53,7 @@ def test_self_test_opens_fills_with_every_method_and_exports(take_path, tmp_path
     assert cleaned.n_frames == 810 and not (cleaned.residuals[100:130] < 0).all()
 
 
+@pytest.mark.slow
 def test_a_dialog_in_unattended_mode_ends_the_program(tmp_path):
     missing = tmp_path / "nope.c3d"
     env = _env(tmp_path, MOCAPFILL_FAIL_ON_DIALOG="1", MOCAPFILL_SMOKE_EXIT_MS="60000")
@@ -63,6 +64,7 @@ def test_a_dialog_in_unattended_mode_ends_the_program(tmp_path):
     assert "Cannot open take" in p.stderr and str(missing) in p.stderr
 
 
+@pytest.mark.slow
 def test_self_test_of_a_take_without_gaps_fails_and_says_why(take_path, tmp_path):
     cmd = [sys.executable, "-m", "mocapfill_gui", "--self-test", str(tmp_path / "out"), str(take_path("85_02.c3d"))]
     p = subprocess.run(cmd, capture_output=True, text=True, env=_env(tmp_path), timeout=300)

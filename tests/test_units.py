@@ -51,6 +51,7 @@ def test_cli_fills_a_unitless_take_from_a_prior(unitless_take, take_path, tmp_pa
 
 
 @pytest.mark.gui
+@pytest.mark.slow
 def test_gui_fills_a_unitless_take_from_a_prior(qtbot, make_window, gui_env, unitless_take, take_path):
     w = make_window()
     assert w.open_take(unitless_take.path), gui_env.messages
