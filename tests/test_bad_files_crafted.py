@@ -31,10 +31,15 @@ def test_a_text_parameter_claiming_millions_of_empty_strings_costs_nothing(tmp_p
         {"POINT": {"USED": ints(0), "RATE": floats(100.0)}, "X": {"LABELS": param(-1, (0, 255, 255, 255, 10), b"")}},
         data=b"\x00" * 540_000,
     )
+    # the process's own peak (VmHWM): ru_maxrss would also count the pages of the big test
+    # process it was started from, which Linux carries over to a child across exec
     code = (
-        "import resource, sys; from mocapfill_gui.core.take import load_take; "
+        "import re, resource, sys; from pathlib import Path; from mocapfill_gui.core.take import load_take; "
         f"t = load_take({str(p)!r}); "
-        "print(len(t.layout.parameters['X']['LABELS'].value), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+        "status = Path('/proc/self/status'); "
+        "hwm = re.search(r'VmHWM:\\s+(\\d+)', status.read_text()) if status.exists() else None; "
+        "peak = int(hwm.group(1)) if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss; "
+        "print(len(t.layout.parameters['X']['LABELS'].value), peak)"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
