@@ -166,6 +166,7 @@ print("busy at exit", QtCore.QThreadPool.globalInstance().activeThreadCount(), f
 
 
 @pytest.mark.parametrize("work", ["fill", "build"])
+@pytest.mark.slow
 def test_closing_the_window_during_a_fill_or_a_prior_build_ends_cleanly(gui_env, work):
     cmd = [sys.executable, "-c", CLOSE_CHILD, work, str(gui_env.tmp / "db")]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=dict(os.environ))
@@ -333,6 +334,7 @@ def test_deciding_in_a_filtered_table_moves_on_to_the_next_row(qtbot, make_windo
     assert w.curves.gap == order[first + 1]
 
 
+@pytest.mark.slow
 def test_the_chosen_prior_is_remembered_but_not_the_demos(qtbot, make_window, gui_env, cut_take, take_path):
     prior = str(take_path("85_02.c3d"))
     w = make_window()
@@ -371,12 +373,12 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     from types import SimpleNamespace
 
     import numpy as np
-    from test_gui_timeline import F, M, synthetic_gaps
 
     from mocapfill_gui.engine.api import GapFill
     from mocapfill_gui.engine.fill_meta import Family, MethodRef
     from mocapfill_gui.gui.undo import push
     from mocapfill_gui.review.session import ReviewSession, SetCandidates
+    from test_gui_timeline import F, M, synthetic_gaps
 
     gaps = synthetic_gaps()  # 20,000 gaps
     t = np.arange(F)[:, None, None] / 120.0
