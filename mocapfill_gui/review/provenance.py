@@ -10,6 +10,7 @@ its own record says.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -190,6 +191,16 @@ def prior_text(s: Settings, c: GapFill, compact: bool = False) -> str:
     )
 
 
+def same_files(a: Sequence[str], b: Sequence[str]) -> bool:
+    """Whether two priors name the same files, however each path was written (relative or
+    absolute, through a link, in another order): the fill came from those files."""
+
+    def files(paths: Sequence[str]) -> set[str]:
+        return {os.path.normcase(os.path.realpath(os.path.expanduser(str(p)))) for p in paths}
+
+    return files(a) == files(b)
+
+
 def differences(s: Settings, panel: Settings) -> list[str]:
     """Where the fill panel's settings differ from those that made the candidate (said in words)."""
     out = []
@@ -202,7 +213,7 @@ def differences(s: Settings, panel: Settings) -> list[str]:
                 out.append(f"{name} {_num(b)} (candidate: {_num(a)})")
         if s.self_prior is not None and panel.self_prior is not None and s.self_prior != panel.self_prior:
             out.append("own frames " + ("on" if panel.self_prior else "off"))
-        if s.prior is not None and panel.prior is not None and tuple(s.prior) != tuple(panel.prior):
+        if s.prior is not None and panel.prior is not None and not same_files(s.prior, panel.prior):
             out.append("another prior")
     if s.donors and tuple(s.donors) != tuple(panel.donors):
         out.append("other donors")

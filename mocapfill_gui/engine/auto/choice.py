@@ -457,7 +457,7 @@ class _Auto:
         if len(groups) == 1:
             gr = self.groups[groups[0]]
             what = f"{len(gr.gaps)} gaps" if len(gr.gaps) > 1 else "the gap"
-            return f"{what} at frames {gr.start}-{gr.stop - 1} (group {groups[0] + 1} of {n})"
+            return f"{what} at frames {self.ctx.frames_text(gr.start, gr.stop)} (group {groups[0] + 1} of {n})"
         return f"groups {groups[0] + 1}-{groups[-1] + 1} of {n}"
 
 

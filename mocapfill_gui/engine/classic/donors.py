@@ -46,11 +46,12 @@ class TakeView:
     visible: np.ndarray  # (frames, markers) True where all three coordinates are known
     labels: list[str]
     rate: float
+    first_frame: int = 0  # the file's number of frame 0, for the messages a person reads
 
     @classmethod
     def of(cls, ctx: FillContext) -> TakeView:
         pos = np.asarray(ctx.positions, dtype=float)
-        return cls(pos, ~np.isnan(pos).any(axis=2), list(ctx.labels), float(ctx.rate))
+        return cls(pos, ~np.isnan(pos).any(axis=2), list(ctx.labels), float(ctx.rate), int(ctx.first_frame))
 
     @property
     def n_frames(self) -> int:

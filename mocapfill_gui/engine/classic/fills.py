@@ -82,7 +82,7 @@ PARTIAL_EVERY_S = 0.25  # a long run hands over what it has at this pace
 
 def _spans(mask: np.ndarray, offset: int) -> str:
     spans = runs(mask)
-    text = ", ".join(f"{a + offset}" if b - a == 1 else f"{a + offset}-{b - 1 + offset}" for a, b in spans[:3])
+    text = ", ".join(f"{a + offset}" if b - a == 1 else f"{a + offset}..{b - 1 + offset}" for a, b in spans[:3])
     return text + (", ..." if len(spans) > 3 else "")
 
 
@@ -143,7 +143,8 @@ def _user_donors(view: TakeView, gap: Gap, labels: tuple[str, ...], method: str)
         hidden = ~view.visible[lo:hi, m]
         if hidden.any():
             raise FillError(
-                f"donor {view.label(m)} is not visible throughout the gap (missing in frames {_spans(hidden, lo)}); "
+                f"donor {view.label(m)} is not visible throughout the gap "
+                f"(missing in frames {_spans(hidden, lo + view.first_frame)}); "
                 f"a {method} fill needs its donors visible from border to border"
             )
     return idx
