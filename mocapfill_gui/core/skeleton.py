@@ -113,3 +113,37 @@ def sticks_by_subject(canonical: list[str], subjects: list[str], positions: np.n
         local = sticks_for([canonical[i] for i in cols], positions[:, cols])
         out.extend((cols[a], cols[b]) for a, b in local)
     return out
+
+
+# -- bone lengths: a fill that stretches or shrinks a segment ------------------------------------
+BONE_SAMPLE_FRAMES = 4000  # frames the median length is taken over (spread through the take)
+
+
+def stick_lengths(positions: np.ndarray, sticks: np.ndarray) -> np.ndarray:
+    """Length of every stick in every frame: (..., n_sticks), NaN where an end is missing."""
+    sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
+    a, b = positions[..., sticks[:, 0], :], positions[..., sticks[:, 1], :]
+    return np.linalg.norm(a - b, axis=-1)
+
+
+def median_lengths(positions: np.ndarray, sticks: np.ndarray) -> np.ndarray:
+    """Each stick's median length over the frames where both its ends were seen (NaN: never).
+
+    ``positions`` are the take's own samples (gaps NaN, no fills), so the median is what the
+    segment measures in the recording, the yardstick a fill is held to."""
+    sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
+    if positions.shape[0] == 0 or len(sticks) == 0:
+        return np.full(len(sticks), np.nan)
+    rows = np.unique(np.linspace(0, positions.shape[0] - 1, min(positions.shape[0], BONE_SAMPLE_FRAMES)).astype(int))
+    lengths = stick_lengths(positions[rows], sticks)
+    out = np.full(len(sticks), np.nan)
+    seen = np.isfinite(lengths).any(axis=0)
+    if seen.any():
+        out[seen] = np.nanmedian(lengths[:, seen], axis=0)
+    return out
+
+
+def length_deviation(positions: np.ndarray, sticks: np.ndarray, medians: np.ndarray) -> np.ndarray:
+    """|length / median - 1| of every stick (..., n_sticks); NaN where it cannot be said."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.abs(stick_lengths(positions, sticks) / np.where(medians > 0, medians, np.nan) - 1.0)

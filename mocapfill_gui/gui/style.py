@@ -51,6 +51,8 @@ OTHER_RGBA: RGBA = (0.78, 0.45, 1.0, 1.0)  # the gap's other candidate (B)
 STICK: RGBA = (0.65, 0.7, 0.8, 0.9)
 NEIGHBOUR: RGBA = (0.3, 0.82, 0.86, 0.55)  # teal: apart from the actor, the fills and the actors' colours
 SELECTED: RGBA = (1.0, 1.0, 0.35, 0.55)
+BONE_BAD: RGB = (255, 40, 40)  # a filled stick off its median length: a bone stretched or shrunk
+BONE_BAD_RGBA: RGBA = rgba(BONE_BAD)
 
 # -- the gap table's quality light -----------------------------------------------------------
 QUALITY_COLOURS: dict[str, RGB] = {"green": (60, 180, 75), "amber": (240, 170, 40), "red": (220, 60, 50)}

@@ -98,7 +98,7 @@ class LocalTests:
             label.setPos((t.start + t.stop - 1) / 2, 0.0)
             self.plots[0].addItem(label, ignoreBounds=True)
             self.labels.append(label)
-        x, y = np.concatenate(xs), np.concatenate(ys)
+        x, y = np.concatenate(xs), np.concatenate(ys) * to_mm  # the curves show mm
         for i, c in enumerate(self.curves):
             c.setData(x, y[:, i])
         self.frames = (min(t.start for t in ev.tests), max(t.stop for t in ev.tests) - 1)

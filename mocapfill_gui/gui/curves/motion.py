@@ -66,6 +66,7 @@ class MotionStrip:
             p.hideButtons()
             p.setLabel("left", name)
             p.getAxis("left").setWidth(55)
+            p.getAxis("left").enableAutoSIPrefix(False)
             p.showGrid(x=True, y=True, alpha=0.12)
             vb = p.getViewBox()
             vb.setMouseEnabled(x=True, y=False)
@@ -88,8 +89,8 @@ class MotionStrip:
             p.addItem(region)
             self.regions.append(region)
             self.plots.append(p)
-        # the frame numbers under the last plot only
-        for p in [*panel.plots, self.plots[0]]:
+        # the frame numbers under the last plot only (the bone strip's, below these)
+        for p in [*panel.plots, *self.plots]:
             p.getAxis("bottom").setStyle(showValues=False)
         layout = panel.ci.layout
         for r in range(first_row):

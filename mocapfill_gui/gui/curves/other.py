@@ -22,7 +22,8 @@ class OtherCandidates:
         ]
         self.shown = 0  # gaps whose B candidate is drawn
 
-    def refresh(self, positions: np.ndarray, marker: int, session: ReviewSession) -> None:
+    def refresh(self, positions: np.ndarray, marker: int, session: ReviewSession, to_mm: float = 1.0) -> None:
+        """``to_mm``: the curves show millimetres, ``positions`` are in the take's unit."""
         xs, ys = [], []
         F = positions.shape[0]
         self.shown = 0
@@ -39,7 +40,7 @@ class OtherCandidates:
         x = np.concatenate(xs) if xs else np.zeros(0)
         y = np.concatenate(ys) if ys else np.zeros((0, 3))
         for i, c in enumerate(self.curves):
-            c.setData(x, y[:, i] if len(y) else y)
+            c.setData(x, y[:, i] * to_mm if len(y) else y)
 
     def clear(self) -> None:
         self.shown = 0

@@ -1,7 +1,10 @@
 """x, y, z of the selected marker, with its fills overlaid so the joins can be judged.
 
 Each fill is drawn together with the last real sample before and the first after the gap,
-so a jump or a kink at the border shows as one.
+so a jump or a kink at the border shows as one. Lengths are in millimetres whatever the
+file's unit (a take in metres reads as one in mm), with plain axis titles (no "x0.001"
+scale that pyqtgraph would add). Under speed and acceleration, the selected group's bones:
+how far the worst stick is off its median length, over time (``bones``).
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.gui.curves.bones import BoneStrip
 from mocapfill_gui.gui.curves.evidence import LocalTests
 from mocapfill_gui.gui.curves.motion import MotionStrip
 from mocapfill_gui.gui.curves.other import OtherCandidates
@@ -82,6 +86,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             p.hideButtons()
             p.setLabel("left", name)
             p.getAxis("left").setWidth(55)
+            p.getAxis("left").enableAutoSIPrefix(False)  # mm stay mm: no "(x0.001)" over the next title
             p.showGrid(x=True, y=True, alpha=0.12)
             p.getViewBox().setMouseEnabled(x=True, y=False)
             p.getViewBox().enableAutoRange(axis="y")
@@ -105,16 +110,17 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.title = self.plots[0].setTitle("no marker selected", color=(200, 200, 200), size="9pt")
         self.other = OtherCandidates(self.plots)  # the gap's other candidate (B), dashed
         self.motion = MotionStrip(self, first_row=len(AXES), link=self.plots[0])  # speed, acceleration
-        self.tests = LocalTests(self.ci, len(AXES) + 2, self.plots)  # the selected fill's local tests, on request
+        self.bones = BoneStrip(self, row=len(AXES) + 2, link=self.plots[0])  # the group's worst bone length
+        self.tests = LocalTests(self.ci, len(AXES) + 3, self.plots)  # the selected fill's local tests, on request
         for p in self.plots:
             p.scene().sigMouseClicked.connect(self._clicked)
 
     def set_take(self, positions: np.ndarray, session: ReviewSession, units: str = "", to_mm: float = 1.0) -> None:
-        """``units``: of the positions (axis labels); ``to_mm``: quality is shown in mm."""
+        """``positions`` in the take's ``units``; ``to_mm`` turns them into the millimetres shown."""
         self.positions, self.session = positions, session
         self.to_mm = float(to_mm)
         for p, name in zip(self.plots, AXES):
-            p.setLabel("left", f"{name} ({units})" if units in ("mm", "cm", "m") else name)
+            p.setLabel("left", f"{name} (mm)")
             self.axis_titles.pop(p.getAxis("left"), None)  # the new take's units
             p.getAxis("bottom").set_offset(session.first_frame)
         self._fit_labels()
@@ -140,6 +146,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.region.setRegion((gap.start - 0.5, gap.stop - 0.5))
         self.region.show()
         self.motion.show_gap(gap)
+        self.bones.show_gap(gap)
 
     def refresh(self) -> None:
         if self.positions is None or self.marker is None or self.session is None:
@@ -155,11 +162,12 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         cands, accepted = by_state[CANDIDATE], by_state[ACCEPTED]
         cx, cy = _joined(self.positions, m, [g for g, _ in cands], [v for _, v in cands])
         ax, ay = _joined(self.positions, m, [g for g, _ in accepted], [v for _, v in accepted])
+        mm = self.to_mm
         for i in range(3):
-            self.data[i].setData(frames, self.positions[:, m, i])
-            self.cands[i].setData(cx, cy[:, i] if len(cy) else cy)
-            self.accepted[i].setData(ax, ay[:, i] if len(ay) else ay)
-        self.other.refresh(self.positions, m, self.session)
+            self.data[i].setData(frames, self.positions[:, m, i] * mm)
+            self.cands[i].setData(cx, cy[:, i] * mm if len(cy) else cy)
+            self.accepted[i].setData(ax, ay[:, i] * mm if len(ay) else ay)
+        self.other.refresh(self.positions, m, self.session, mm)
         selected = self.gap if self.gap is not None and self.gap.marker == m else None
         fill = self.session.entry(selected).candidate if selected is not None else None
         before = self.tests.frames
@@ -220,7 +228,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         ("x", "|v|") and the units go to the title line, so titles never print over each other."""
         if not hasattr(self, "motion"):
             return  # still being built
-        plots = [*self.plots, *self.motion.plots]
+        plots = [*self.plots, *self.motion.plots, self.bones.plot]
         roomy = self.height() / max(len(plots), 1) >= COMPACT_PLOT_PX
         for p in plots:
             axis = p.getAxis("left")
@@ -228,13 +236,14 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             self.axis_titles[axis] = full
             axis.setLabel(full if roomy else full.split(" ")[0])
         first = self.axis_titles.get(self.plots[0].getAxis("left"), "")
-        unit = first.partition("(")[2].rstrip(")") or "take units"
-        self.units_note = "" if roomy else f"  (x y z {unit}, |v| m/s, |a| m/s²)"
+        unit = first.partition("(")[2].rstrip(")") or "mm"
+        self.units_note = "" if roomy else f"  (x y z {unit}, |v| m/s, |a| m/s², bones % off)"
 
     def set_frame(self, frame: int) -> None:
         for c in self.cursors:
             c.setValue(frame)
         self.motion.set_frame(frame)
+        self.bones.set_frame(frame)
 
     def _clicked(self, ev) -> None:
         if ev.button() != QtCore.Qt.MouseButton.LeftButton or self.positions is None:

@@ -4,7 +4,9 @@ Overlaid on the actor, k poses hide each other and the fill. Here each of the he
 neighbours gets a cell of its own, seen from the 3-D view's camera direction, with the actor's
 pose faint behind it and the filled markers marked: the neighbour's in teal, the fill's in its
 state's colour, so the technician sees which database poses agree with the fill and which
-pull it away. Drawn with QPainter (no extra GL context), redrawn when the 3-D view changes.
+pull it away. Each cell names its take, the frame in it and the neighbour's weight in the
+fill on a band of its own above the figure, at a size that reads. Drawn with QPainter (no
+extra GL context), redrawn when the 3-D view changes.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from mocapfill_gui.gui.style import ACCEPTED_RGBA, CANDIDATE_RGBA, NEIGHBOUR
 from mocapfill_gui.gui.view3d.view import ACCEPTED_FILL, CANDIDATE_FILL, View3D
 
 MAX_CELLS = 8
+TITLE_PT = 8.5  # the cell's take, frame and weight: legible at the cells' size
 
 
 def _qcolor(rgba, alpha: float | None = None) -> QtGui.QColor:
@@ -43,6 +46,7 @@ class NeighbourGrid(QtWidgets.QWidget):
         super().__init__(parent)
         self.view = view
         self.cells: list[tuple[str, float]] = []  # (source and frame, weight) drawn, heaviest first
+        self.titles: list[tuple[str, ...]] = []  # each cell's title lines as drawn (the take elided to fit)
         self.total = 0  # neighbours the frame has
         self.setMinimumSize(160, 120)
         self.setSizePolicy(QtWidgets.QSizePolicy.Policy.Expanding, QtWidgets.QSizePolicy.Policy.Expanding)
@@ -57,7 +61,7 @@ class NeighbourGrid(QtWidgets.QWidget):
         p.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing)
         p.fillRect(self.rect(), QtGui.QColor(32, 34, 41))
         got = self.view.neighbour_poses() if self.view.positions is not None else None
-        self.cells, self.total = [], 0
+        self.cells, self.titles, self.total = [], [], 0
         if got is None:
             p.setPen(QtGui.QColor(170, 170, 185))
             p.drawText(
@@ -80,16 +84,26 @@ class NeighbourGrid(QtWidgets.QWidget):
         f = min(v.frame, positions.shape[0] - 1)
         actor = positions[f] * v.scale
         kind = v._kind(f)
-        marked = [m for m in v.trail_markers() if 0 <= m < len(actor)]
+        marked = [m for m in v.group_markers() if 0 <= m < len(actor)]
         # one scale for every cell: the figures compare at the same size
         flat = [(q @ rot.T)[:, :2] for q in poses[order]]
         extent = max((np.nanmax(a[:, 1]) - np.nanmin(a[:, 1]) for a in flat if np.isfinite(a).any()), default=1.0)
-        scale = 0.78 * ch / max(extent, 1.0)
+        title = QtGui.QFont(p.font())
+        title.setPointSizeF(TITLE_PT)
+        fm = QtGui.QFontMetrics(title)
+        # frame and weight on one line where the cells are wide enough for it, else one line each
+        sample = f"frame {max((n.frame for n in names), default=0)} · w 0.00"
+        split = fm.horizontalAdvance(sample) > cw - 12
+        band = (3 if split else 2) * fm.height() + 4  # the title band over each figure
+        scale = 0.88 * max(ch - band - 4, 10.0) / max(extent, 1.0)
         for n, i in enumerate(order):
             r, c = divmod(n, cols)
             cell = QtCore.QRectF(c * cw, r * ch, cw, ch).adjusted(2, 2, -2, -2)
-            self._cell(p, cell, poses[i], actor, kind, marked, rot, scale, f"{n + 1}. {names[i]}", float(weight[i]))
-            self.cells.append((names[i], float(weight[i])))
+            src = names[i]
+            where, how = f"frame {src.frame}", f"w {float(weight[i]):.2f}"
+            lines = (f"{n + 1}. {src.take}", where, how) if split else (f"{n + 1}. {src.take}", f"{where} · {how}")
+            self.titles.append(self._cell(p, cell, poses[i], actor, kind, marked, rot, scale, lines))
+            self.cells.append((str(src), float(weight[i])))
         p.setPen(QtGui.QColor(160, 160, 175))
         p.drawText(
             QtCore.QRectF(4, self.height() - 16, self.width() - 8, 16),
@@ -98,15 +112,36 @@ class NeighbourGrid(QtWidgets.QWidget):
         )
         p.end()
 
-    def _cell(self, p, cell, pose, actor, kind, marked, rot, scale, title: str, weight: float) -> None:
+    def _cell(self, p, cell, pose, actor, kind, marked, rot, scale, lines: tuple[str, ...]) -> tuple[str, ...]:
+        """One neighbour's figure in ``cell`` under its title lines; returns them as drawn."""
         p.setPen(QtGui.QPen(QtGui.QColor(60, 62, 72)))
         p.setBrush(QtGui.QColor(40, 42, 50))
         p.drawRoundedRect(cell, 3, 3)
+        font = QtGui.QFont(p.font())
+        font.setPointSizeF(TITLE_PT)
+        fm = QtGui.QFontMetrics(font)
+        band = len(lines) * fm.height() + 4
+        shown = tuple(fm.elidedText(t, QtCore.Qt.TextElideMode.ElideRight, int(cell.width()) - 8) for t in lines)
         ok = np.isfinite(pose).all(axis=1)
-        if not ok.any():
-            return
+        if ok.any():
+            body = cell.adjusted(0, band, 0, 0)
+            p.save()
+            p.setClipRect(body)  # a neighbour reaching out of its cell stays in it
+            self._figure(p, body, pose, actor, kind, marked, rot, scale, ok)
+            p.restore()
+        p.setPen(QtCore.Qt.PenStyle.NoPen)
+        p.setBrush(QtGui.QColor(24, 25, 31, 220))  # the title on a band of its own: never over the figure
+        p.drawRoundedRect(QtCore.QRectF(cell.left(), cell.top(), cell.width(), band), 3, 3)
+        p.setFont(font)
+        top = cell.adjusted(4, 2, -4, 0)
+        flags = int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop)
+        for j, text in enumerate(shown):  # the take in white, where and how much in the neighbours' teal
+            p.setPen(QtGui.QColor(235, 235, 242) if j == 0 else QtGui.QColor(*(int(255 * c) for c in NEIGHBOUR[:3])))
+            p.drawText(top.adjusted(0, j * fm.height(), 0, 0), flags, text)
+        return shown
+
+    def _figure(self, p, body, pose, actor, kind, marked, rot, scale, ok) -> None:
         centre = pose[ok].mean(axis=0)
-        body = cell.adjusted(0, 14, 0, 0)
 
         def to_screen(q: np.ndarray) -> np.ndarray:
             xy = ((q - centre) @ rot.T)[:, :2] * scale
@@ -130,12 +165,3 @@ class NeighbourGrid(QtWidgets.QWidget):
             if np.isfinite(fill[m]).all() and kind[m] in (CANDIDATE_FILL, ACCEPTED_FILL):
                 p.setBrush(_qcolor(CANDIDATE_RGBA if kind[m] == CANDIDATE_FILL else ACCEPTED_RGBA))
                 p.drawEllipse(QtCore.QPointF(*fill[m]), 3.0, 3.0)
-        p.setPen(QtGui.QColor(205, 205, 215))
-        font = p.font()
-        font.setPointSizeF(7.5)
-        p.setFont(font)
-        p.drawText(
-            cell.adjusted(4, 1, -4, 0),
-            int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop),
-            f"{title} · w {weight:.2f}",
-        )

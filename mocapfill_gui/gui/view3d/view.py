@@ -1,18 +1,21 @@
 """3-D view of the current frame: floor grid, markers, sticks, trails and the fill's neighbour poses.
 
 Positions are shown in millimetres whatever the file's units, with z up as in the takes.
-Filled markers show their state (candidate orange, accepted green, as on the timeline); the
-other candidate of a gap (B, kept to compare) is a violet dot. The selected markers leave a
-trail through the gap: real data in their own colour, fills in their state's colour. Hover a
-marker for its label, click it to review its gap. Neighbour poses (the database poses a prior
-fill was built from) are faint figures weighted by their kernel weight, overlaid on the
-actor, or drawn side by side (``neighbour_grid``) when the view is set so. Where several
-actors share the take, each has their own colour and their name above the head.
+Filled markers show their state (candidate orange, accepted green, as on the timeline), and so
+do the sticks through them; a filled stick off its median length is red (``bones``). The other
+candidate of a gap (B, kept to compare) is a violet dot. The selected marker leaves a trail
+through the gap (every selected marker's on request): real data in its own colour, fills in
+their state's colour. Hover a marker for its label, click it to review its gap; "frame the
+gap" centres the camera on the selected markers. Neighbour poses (the database poses a prior
+fill was built from) are faint figures weighted by their kernel weight, the heaviest few
+overlaid on the actor, or drawn side by side (``neighbour_grid``) when the view is set so.
+Where several actors share the take, each has their own colour and their name above the head.
 """
 
 from __future__ import annotations
 
-import warnings
+from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pyqtgraph.opengl as gl
@@ -30,12 +33,27 @@ from mocapfill_gui.gui.style import (
     VISIBLE,
     subject_colour,
 )
+from mocapfill_gui.gui.view3d import camera
+from mocapfill_gui.gui.view3d.bones import ACCEPTED_FILL, BONE_TOLERANCE, CANDIDATE_FILL, NO_FILL, Figure, figure
 from mocapfill_gui.gui.view3d.pick import nearest, project
 
+__all__ = ["ACCEPTED_FILL", "CANDIDATE_FILL", "NEIGHBOUR_MODES", "NO_FILL", "Source", "View3D", "stick_segments"]
+
 TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
-NO_FILL, CANDIDATE_FILL, ACCEPTED_FILL = 0, 1, 2  # values of ``fill_kind``
 CLICK_SLOP_PX = 4  # a press and release closer than this is a click, not an orbit
 NEIGHBOUR_MODES = ("overlay", "side", "off")
+MAX_OVERLAID = 8  # neighbour poses overlaid on the actor: the heaviest; more bury the limb under review
+OWN_FRAMES = " (own frames)"  # how the prior names the take's own frames as a source
+
+
+class Source(NamedTuple):
+    """Where a neighbour pose comes from: its take and the frame in it."""
+
+    take: str
+    frame: int
+
+    def __str__(self) -> str:
+        return f"{self.take} frame {self.frame}"
 
 
 def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
@@ -80,7 +98,13 @@ class View3D(gl.GLViewWidget):
         self.neighbour_count = 0  # neighbour poses drawn overlaid for the current frame
         self.trail_span: tuple[int, int] | None = None  # frames of the selected gap with a margin
         self.others: dict[int, list[tuple[int, np.ndarray]]] = {}  # marker -> (start, values) of B candidates
+        self.trail_all = False  # trail every selected marker, not only the one under review
         self.trail_segments = 0  # segments of the trail drawn (for tests)
+        self.bone_medians: np.ndarray | None = None  # (n_sticks,) each stick's median length in the take, mm
+        self.bone_tolerance = BONE_TOLERANCE
+        self.figure = Figure()  # the sticks drawn for the current frame
+        self.focus: list[int] = []  # markers the camera was framed on (follow keeps them centred)
+        self.first_frame = 0  # the file's number of frame 0 (the take's own frames as neighbours)
         self.hover_marker: int | None = None
         self.hover_text = ""
         self._press: QtCore.QPointF | None = None
@@ -99,6 +123,9 @@ class View3D(gl.GLViewWidget):
         self.addItem(self.neighbours)
         self.bones = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", color=STICK, width=2.0, antialias=True)
         self.addItem(self.bones)
+        # sticks through filled markers: wider, in the fill's state colour (red: off their length)
+        self.fill_bones = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", width=4.0, antialias=True)
+        self.addItem(self.fill_bones)
         self.trail = gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines", width=2.0, antialias=True)
         self.trail.setGLOptions("translucent")
         self.addItem(self.trail)
@@ -130,12 +157,18 @@ class View3D(gl.GLViewWidget):
         subjects: list[str] | None = None,
         fill_kind: np.ndarray | None = None,
         labels: list[str] | None = None,
+        bone_medians: np.ndarray | None = None,
+        first_frame: int = 0,
     ) -> None:
+        """``bone_medians``: each stick's median length in the take (its unit), to judge filled sticks by."""
         self.scale = TO_MM.get(units, 1.0)
+        self.first_frame = int(first_frame)
         self.positions, self.filled = positions, filled
         self.fill_kind = fill_kind
         self.labels = list(labels) if labels is not None else [str(i) for i in range(positions.shape[1])]
         self.sticks = np.asarray(sticks, dtype=np.int64).reshape(-1, 2)
+        self.bone_medians = None if bone_medians is None else np.asarray(bone_medians, dtype=float) * self.scale
+        self.focus = []
         self._set_subjects(list(subjects) if subjects is not None else [""] * positions.shape[1])
         self.trace = None
         self.selected_marker = None
@@ -147,29 +180,8 @@ class View3D(gl.GLViewWidget):
         self.redraw()
 
     def _centre_on_take(self) -> None:
-        """Camera on the actor at a body-sized distance; floor grid under the whole take."""
-        p = self.positions
-        if p is None or p.size == 0:
-            return
-        step = max(1, p.shape[0] // 200)
-        with np.errstate(all="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            pts = (p[::step] * self.scale).reshape(-1, 3)
-            lo, hi = np.nanpercentile(pts, 2, axis=0), np.nanpercentile(pts, 98, axis=0)
-            first = np.nanmedian(p[self._first_full_frame()] * self.scale, axis=0)
-        if not (np.isfinite(lo).all() and np.isfinite(first).all()):
-            return
-        height = float(hi[2] - lo[2]) if hi[2] > lo[2] else 1800.0
-        self.opts["center"] = QtGui.QVector3D(float(first[0]), float(first[1]), float(lo[2] + 0.55 * height))
-        # the field of view is horizontal: a wide view needs more distance to show the whole body
-        aspect = min(1.0, self.height() / max(self.width(), 1)) if self.width() > 50 else 0.65
-        fit = 1.5 * height / (2 * np.tan(np.radians(self.opts["fov"]) / 2) * aspect)
-        self.setCameraPosition(distance=float(np.clip(fit, 2500.0, 20000.0)))
-        mid = (lo + hi) / 2
-        size = float(max(hi[0] - lo[0], hi[1] - lo[1], 2000.0)) + 2000.0
-        self.grid.resetTransform()
-        self.grid.setSize(size, size)
-        self.grid.translate(float(mid[0]), float(mid[1]), float(min(lo[2], 0.0)))
+        if self.positions is not None:
+            camera.centre_on_take(self, self.positions, self.scale, self.grid)
 
     def _set_subjects(self, subjects: list[str]) -> None:
         for item in self.name_items:
@@ -199,18 +211,48 @@ class View3D(gl.GLViewWidget):
             else:
                 item.setVisible(False)
 
-    def _first_full_frame(self) -> int:
-        if self.positions is None:
-            return 0
-        ok = np.isfinite(self.positions).all(axis=2).mean(axis=1)
-        return int(np.argmax(ok))
-
     # -- what is shown -------------------------------------------------------------------
     def set_selected_marker(self, marker: int | None, group: list[int] | tuple[int, ...] = ()) -> None:
         """``marker`` under review; ``group``: the other markers selected with it (a body part)."""
         self.selected_marker = marker
         self.selected_group = [int(m) for m in group if m != marker]
+        self.focus = []  # the camera follows the actor again until the new gap is framed
         self.redraw()
+
+    def set_bone_tolerance(self, tolerance: float) -> None:
+        """A filled stick whose length is off its median by more than this fraction is red."""
+        self.bone_tolerance = float(tolerance)
+        self.redraw()
+
+    def set_trail_all(self, on: bool) -> None:
+        self.trail_all = bool(on)
+        self.redraw()
+
+    def frame_gap(self) -> bool:
+        """Centre and zoom on the selected markers as drawn at the playhead (where the gap is
+        not filled, where they were last seen around it); follow then keeps them centred."""
+        markers = self.group_markers()
+        if self.positions is None or not markers:
+            return False
+        f = min(self.frame, self.positions.shape[0] - 1)
+        pts = self.positions[f, markers] * self.scale
+        if not np.isfinite(pts).all(axis=1).any():
+            pts = self._near_frame(markers, f)
+        if not camera.frame_points(self, pts):
+            return False
+        self.focus = markers
+        self.redraw()
+        return True
+
+    def _near_frame(self, markers: list[int], f: int) -> np.ndarray:
+        """The markers at the frame nearest ``f`` where any of them is drawn (a gap not filled yet)."""
+        assert self.positions is not None
+        seen = np.isfinite(self.positions[:, markers]).all(axis=2).any(axis=1)
+        frames = np.flatnonzero(seen)
+        if not len(frames):
+            return np.zeros((0, 3))
+        near = int(frames[np.argmin(np.abs(frames - f))])
+        return self.positions[near, markers] * self.scale
 
     def set_trace(self, trace: NeighbourTrace | None) -> None:
         self.trace = trace
@@ -233,9 +275,15 @@ class View3D(gl.GLViewWidget):
         self.frame = int(frame)
         self.redraw()
 
-    def trail_markers(self) -> list[int]:
+    def group_markers(self) -> list[int]:
+        """The marker under review and the others selected with it."""
         m = self.selected_marker
         return ([m] if m is not None else []) + [g for g in self.selected_group if g != m]
+
+    def trail_markers(self) -> list[int]:
+        """Whose trails are drawn: the marker under review, or every selected one (``trail_all``)."""
+        group = self.group_markers()
+        return group if self.trail_all else group[:1]
 
     def redraw(self) -> None:
         if self.positions is None or not len(self.positions):
@@ -254,14 +302,23 @@ class View3D(gl.GLViewWidget):
         self.highlight_shown = m is not None and 0 <= m < len(ok) and bool(ok[m])
         marked = ([m] if self.highlight_shown else []) + [g for g in self.selected_group if 0 <= g < len(ok) and ok[g]]
         self.highlight.setData(pos=pose[marked].astype(np.float32) if marked else np.zeros((0, 3), np.float32))
-        self.bones.setData(pos=stick_segments(pose, self.sticks), color=self._stick_colours(pose))
+        multi = self.subject_rgba if self.name_items else None
+        self.figure = figure(pose, self.sticks, kind, self.bone_medians, self.bone_tolerance, multi)
+        fig = self.figure
+        self.bones.setData(pos=fig.seen, color=fig.seen_rgba if len(fig.seen) else STICK)
+        self.fill_bones.setData(pos=fig.filled, color=fig.filled_rgba if len(fig.filled) else STICK)
         self._draw_other_dots(f)
         self._draw_trail()
         self._place_label(self.selected_label, m if self.highlight_shown else None, pose)
         self._place_label(self.hover_label, self.hover_marker if self.hover_marker != m else None, pose)
         if self.follow and ok.any():
-            c = pose[ok].mean(axis=0)  # follow on the ground plane; height stays where the user put it
-            self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), self.opts["center"].z())
+            focus = [i for i in self.focus if 0 <= i < len(ok) and ok[i]]
+            if focus:  # the framed gap stays centred, at the zoom it was framed at
+                c = pose[focus].mean(axis=0)
+                self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), float(c[2]))
+            else:  # follow on the ground plane; height stays where the user put it
+                c = pose[ok].mean(axis=0)
+                self.opts["center"] = QtGui.QVector3D(float(c[0]), float(c[1]), self.opts["center"].z())
             self.update()
         self._draw_neighbours()
         self.drawn.emit()
@@ -281,15 +338,6 @@ class View3D(gl.GLViewWidget):
 
     def _label(self, marker: int) -> str:
         return self.labels[marker] if 0 <= marker < len(self.labels) else str(marker)
-
-    def _stick_colours(self, pose: np.ndarray):
-        """One colour for every stick, or per-vertex colours by actor where several share the take."""
-        if not self.name_items or len(self.sticks) == 0:
-            return STICK
-        a, b = pose[self.sticks[:, 0]], pose[self.sticks[:, 1]]
-        ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
-        rgba = self.subject_rgba[self.sticks[ok, 0]] * np.array([0.8, 0.8, 0.8, 0.9], np.float32)
-        return np.repeat(rgba, 2, axis=0) if len(rgba) else STICK
 
     def _draw_other_dots(self, f: int) -> None:
         """Where each selected gap's other candidate (B) puts its marker in this frame."""
@@ -342,7 +390,7 @@ class View3D(gl.GLViewWidget):
             segs.append(np.stack([a[ok], b[ok]], axis=1).reshape(-1, 3).astype(np.float32))
             cols.append(np.repeat(rgba[ok], 2, axis=0).astype(np.float32))
 
-    def neighbour_poses(self) -> tuple[np.ndarray, np.ndarray, list[str]] | None:
+    def neighbour_poses(self) -> tuple[np.ndarray, np.ndarray, list[Source]] | None:
         """The current frame's neighbour poses (k, M, 3) in mm, their weights and where each comes from."""
         t = self.trace
         if t is None or t.poses is None:
@@ -351,8 +399,15 @@ class View3D(gl.GLViewWidget):
         if not 0 <= row < t.poses.shape[0]:
             return None
         poses = np.asarray(t.poses[row], dtype=np.float64) * self.scale
-        names = [f"{_source_name(t.sources, int(i))} frame {int(fr)}" for i, fr in zip(t.take_index[row], t.frame[row])]
+        names = [self._source(t.sources, int(i), int(fr)) for i, fr in zip(t.take_index[row], t.frame[row])]
         return poses, np.asarray(t.weight[row], dtype=np.float64), names
+
+    def _source(self, sources: list[str], i: int, frame: int) -> Source:
+        """A database take's frames count from its start; the take's own frames are numbered as in its file."""
+        name = sources[i] if 0 <= i < len(sources) else "?"
+        if name.endswith(OWN_FRAMES):
+            return Source(name[: -len(OWN_FRAMES)] + " (this take)", frame + self.first_frame)
+        return Source(Path(name).stem if name != "?" else name, frame)
 
     def _draw_neighbours(self) -> None:
         segs, cols = [], []
@@ -361,12 +416,13 @@ class View3D(gl.GLViewWidget):
         if got is not None:
             poses, weight, _ = got
             top = float(weight.max()) if len(weight) and weight.max() > 0 else 1.0
-            for p, w in zip(poses, weight):
+            for i in np.argsort(-weight)[:MAX_OVERLAID]:
+                p, w = poses[i], weight[i]
                 s = stick_segments(p, self.sticks)
                 if len(s):
                     self.neighbour_count += 1
                     segs.append(s)  # the heavier a neighbour weighs in the fill, the more it shows
-                    alpha = 0.04 + 0.42 * float(w) / top
+                    alpha = 0.03 + 0.22 * float(w) / top  # lighter than the actor: the fill stays in front
                     cols.append(np.tile(np.array([*NEIGHBOUR[:3], alpha], np.float32), (len(s), 1)))
         if segs:
             self.neighbours.setData(pos=np.concatenate(segs), color=np.concatenate(cols))
@@ -434,9 +490,3 @@ class View3D(gl.GLViewWidget):
 
     def grab_image(self) -> QtGui.QImage:
         return self.grabFramebuffer()
-
-
-def _source_name(sources: list[str], i: int) -> str:
-    from pathlib import Path
-
-    return Path(sources[i]).stem if 0 <= i < len(sources) else "?"
