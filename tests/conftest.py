@@ -220,6 +220,18 @@ def pytest_sessionfinish(session, exitstatus):
 # --- the GUI ------------------------------------------------------------------------------------
 
 
+@pytest.fixture(scope="session")
+def qapp_cls():
+    """pytest-qt's QApplication, made after ``mocapfill_gui.gui`` is imported, as the application
+    does: that import shares the OpenGL contexts (pyqtgraph keeps its shader programs across
+    contexts), so the 3-D view of every window a test process opens draws, not only the first's."""
+    from PySide6 import QtWidgets
+
+    import mocapfill_gui.gui  # noqa: F401
+
+    return QtWidgets.QApplication
+
+
 @pytest.fixture
 def gui_env(tmp_path, monkeypatch):
     """Settings, user data and cache in tmp; message boxes recorded instead of shown."""

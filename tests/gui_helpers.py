@@ -26,6 +26,9 @@ def save_shot(window, name: str) -> Path:
 
 
 def click_gap(qtbot, timeline, gap) -> None:
+    """A click on ``gap`` in the timeline, its row scrolled into view first (as a technician
+    scrolls a short timeline to the row before clicking it)."""
+    timeline.show_gap(gap)
     vb = timeline.getPlotItem().getViewBox()
     scene = vb.mapViewToScene(QtCore.QPointF((gap.start + gap.stop) / 2, gap.marker))
     pos = timeline.mapFromScene(scene)
@@ -99,22 +102,33 @@ def visible_rows(w) -> float:
     return v.viewport().height() / max(v.sizeHintForRow(0), 1)
 
 
+def whole(widget) -> bool:
+    """Shown, and not a pixel of it clipped (by a scroll area, a dock's edge or the window's)."""
+    r = widget.visibleRegion().boundingRect()
+    return widget.isVisible() and r.width() >= widget.width() - 1 and r.height() >= widget.height() - 1
+
+
 def check_usable(w) -> None:
-    """At any size: the gap table shows its minimum of rows, dock titles and the Seconds column
-    are whole, the fill panel scrolls to its Fill button, timeline labels stay readable."""
+    """At any size: the gap table shows its minimum of rows, its State, Quality and Method
+    unscrolled and the Seconds figures whole, dock titles whole, Fill, the bar, Cancel and the
+    candidate box in view (the settings scroll to any control), timeline labels readable."""
     from mocapfill_gui.gui.table.models import COLUMNS
     from mocapfill_gui.gui.window.layout import MIN_TABLE_ROWS
 
     assert visible_rows(w) >= MIN_TABLE_ROWS - 0.5
     for dock in (w.fill_dock, w.table_dock):  # dock titles whole
         assert dock.fontMetrics().horizontalAdvance(dock.windowTitle()) < dock.width() - 40
-    header = w.table.view.header()
+    view, header = w.table.view, w.table.view.header()
     sec = COLUMNS.index("Seconds")
-    need = header.fontMetrics().horizontalAdvance("Seconds")
-    assert not w.table.view.isColumnHidden(sec) and header.sectionSize(sec) >= need + 8
-    fill_btn = w.fill_panel.fill_btn
-    w.fill_area.ensureWidgetVisible(fill_btn)  # the fill panel scrolls to any control
-    assert fill_btn.isVisible() and fill_btn.visibleRegion().boundingRect().height() >= fill_btn.height() - 2
+    figures = header.fontMetrics().horizontalAdvance("00.00") + 6
+    assert not view.isColumnHidden(sec) and header.sectionSize(sec) >= figures
+    for name in ("State", "Quality", "Method"):
+        i = COLUMNS.index(name)
+        assert header.sectionViewportPosition(i) + header.sectionSize(i) <= view.viewport().width(), name
+    panel = w.fill_panel
+    for control in (panel.fill_btn, panel.fill_all_btn, panel.progress, panel.cancel_btn, w.candidate_box):
+        assert whole(control), control
+    w.fill_area.ensureWidgetVisible(panel.donors if panel.donors.isVisible() else panel.prior_btn)
     assert w.timeline.label_points >= 7.5
 
 

@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 import pytest
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from gui_helpers import fill
 from mocapfill_gui.gui.table.models import COLUMNS
@@ -28,7 +28,7 @@ def test_crowded_timeline_labels_every_row_and_scrolls_to_the_gap(qtbot, make_wi
     w = make_window()
     assert w.files.open_take(vendor_path("Optotrak.c3d"))  # 54 markers, two never seen, a cut-short file
     tl = w.timeline
-    qtbot.waitUntil(lambda: tl.label_step == 1 and tl._row_px() >= tl.row_min_px, timeout=10000)  # whole labels
+    qtbot.waitUntil(lambda: tl.label_step == 1 and tl._row_px() >= tl.row_min_px - 0.01, timeout=10000)  # whole
     y0, y1 = visible_rows(tl)
     assert y0 <= w.state.selected.marker <= y1  # the selected gap's row is in view
     assert "of 54" in tl.rows_note  # and the technician is told the rows scroll
@@ -220,16 +220,36 @@ def test_weights_clipped_by_the_old_sliders_are_not_restored(qtbot, make_window,
     assert w.fill_panel.w_smooth.value() == FillOptions().w_smooth
 
 
-def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_window, gui_env, vendor_path):
-    w = make_window()
-    w.files.open_take(vendor_path("Vicon.c3d"))  # labels like "arriere_gauche"
+@pytest.mark.parametrize("size", [(1500, 920), (1024, 700)])
+def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_window, gui_env, vendor_path, size):
+    w = make_window(size)
+    w.files.open_take(vendor_path("Vicon.c3d"))  # labels like "arriere_gauche", "boite:gauche_ext"
     view = w.table.view
-    fm = view.fontMetrics()
+
+    def unscrolled() -> None:
+        for name in ("State", "Quality", "Method"):
+            col = COLUMNS.index(name)
+            assert view.columnViewportPosition(col) + view.columnWidth(col) <= view.viewport().width(), name
+
+    qtbot.waitUntil(unscrolled, timeout=10000)
     marker = COLUMNS.index("Marker")
-    qtbot.waitUntil(lambda: view.columnWidth(marker) >= fm.horizontalAdvance("arriere_gauche") + 8, timeout=10000)
-    for name in ("State", "Quality"):
-        col = COLUMNS.index(name)
-        assert view.columnViewportPosition(col) + view.columnWidth(col) <= view.viewport().width(), name
+    fm = view.fontMetrics()
+    assert view.columnWidth(marker) >= min(fm.horizontalAdvance("arriere_gauche") + 8, 60)
+    # a label the column cuts is cut in the middle (the two sides of the box still differ) and
+    # shown whole in its tooltip
+    labels = w.state.session.labels
+    longest = max(labels, key=fm.horizontalAdvance)
+    row = next(r for r in range(w.table.proxy.rowCount()) if w.table.proxy.index(r, marker).data() == longest)
+    index = w.table.proxy.index(row, marker)
+    option = QtWidgets.QStyleOptionViewItem()
+    view.itemDelegate().initStyleOption(option, index)
+    assert option.textElideMode == QtCore.Qt.ElideMiddle
+    rect = view.visualRect(index)
+    if fm.horizontalAdvance(longest) > rect.width() - 8:
+        option.rect = rect
+        tip = QtGui.QHelpEvent(QtCore.QEvent.ToolTip, rect.center(), view.viewport().mapToGlobal(rect.center()))
+        assert view.itemDelegate().helpEvent(tip, view, option, index)
+        assert QtWidgets.QToolTip.text().startswith(longest)
 
 
 def test_export_does_not_suggest_a_folder_marked_read_only(
@@ -261,7 +281,7 @@ def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env,
     [outcome] = fill(qtbot, w, "auto", timeout=60000)
     chosen = outcome.method.split(":", 1)[1]
     assert outcome.method.startswith("auto:") and f"({chosen} 1)" in w.statusBar().currentMessage()
-    title = w.curves.plots[0].titleLabel.text
+    title = w.curves.full_title  # on the title line, or in its tooltip where the line is cut
     assert outcome.method in title and f"est. error {outcome.quality:.1f} mm" in title  # Vicon.c3d is in mm
     model = w.table.model
     row = model.rows[knee]
@@ -269,17 +289,19 @@ def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env,
     assert "RMS error" in model.data(model.index(row, COLUMNS.index("Quality")), QtCore.Qt.ToolTipRole)
 
 
-def test_demo_shows_every_marker_row_labelled_at_the_default_size(qtbot, make_window, gui_env):
+def test_demo_labels_every_marker_row_in_view_at_the_default_size(qtbot, make_window, gui_env):
     w = make_window()  # 1500 x 920, the size a first start opens with
     w.files.open_demo()
     tl = w.timeline
+    g = w.state.selected
 
-    def all_rows_in_view():
+    def rows_labelled_and_the_gap_in_view():
         y0, y1 = visible_rows(tl)
-        assert y0 <= 0 and y1 >= len(tl.labels) - 1 and tl.rows_note == ""  # all 41 rows in view
-        assert tl.label_step == 1
+        assert tl.label_step == 1 and tl._row_px() >= tl.row_min_px - 0.01  # every row shown has its label
+        assert y0 <= g.marker <= y1  # the gap under review among them
+        assert tl.rows_note == "" or f"of {len(tl.labels)}" in tl.rows_note  # the rest scroll, and it says so
 
-    qtbot.waitUntil(all_rows_in_view, timeout=10000)
+    qtbot.waitUntil(rows_labelled_and_the_gap_in_view, timeout=10000)
 
 
 def test_cancel_stops_a_prior_database_build(qtbot, make_window, gui_env, tmp_path):

@@ -78,7 +78,7 @@ def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window,
     trace = w.state.session.entry(g).candidate.neighbours
     assert trace is not None and trace.poses is not None
     w.playback.seek(g.start + g.frames // 2)
-    qtbot.waitUntil(lambda: w.view3d.neighbour_count == trace.poses.shape[1], timeout=10000)
+    qtbot.waitUntil(lambda: w.view3d.neighbour_count == min(trace.poses.shape[1], 8), timeout=10000)  # the heaviest
     img = w.view3d.grabFramebuffer()
     assert colour_pixels(img, STATE_COLOURS[CANDIDATE]) > 20, "candidate fills are not visible in the 3-D view"
     w.review.select_gap(g)

@@ -92,8 +92,7 @@ def test_auto_s_local_tests_overlay_the_curves_and_come_back_with_the_take(qtbot
     # the window's own layout is forgotten, so it opens at 1024 x 700 as on a first start
     settings = make_settings()
     assert settings.get(keys.LOCAL_TESTS) is True
-    for setting in (keys.WINDOW_GEOMETRY, keys.WINDOW_STATE, keys.SPLIT, keys.BOTTOM):
-        settings.remove(setting)
+    settings.forget_layouts()
     settings.sync()
     w2 = make_window((1024, 700))
     assert w2.menu_actions.tests.isChecked()

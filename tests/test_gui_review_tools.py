@@ -78,7 +78,7 @@ def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qt
     v, panel = w.view3d, w.view3d_panel
     trace = w.state.session.entry(w.state.selected).candidate.neighbours
     k = trace.poses.shape[1]
-    assert v.neighbour_mode == "overlay" and v.neighbour_count == k
+    assert v.neighbour_mode == "overlay" and v.neighbour_count == min(k, 8)  # the heaviest overlaid
 
     w.menu_actions.neighbours["side"].trigger()  # View > Neighbour poses > Side by side (Ctrl+2)
     assert v.neighbour_mode == "side" and v.neighbour_count == 0
@@ -94,7 +94,7 @@ def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qt
     assert v.neighbour_count == 0 and not panel.grid.isVisible()
     assert panel.mode.currentData() == "off"
     panel.mode.setCurrentIndex(0)  # the box in the view's bar does the same, and the menu follows
-    assert v.neighbour_mode == "overlay" and v.neighbour_count == k
+    assert v.neighbour_mode == "overlay" and v.neighbour_count == min(k, 8)  # the heaviest overlaid
     assert w.menu_actions.neighbours["overlay"].isChecked()
 
     # speed and acceleration under x/y/z: the whole track, the fill in the candidate colour

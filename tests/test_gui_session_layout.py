@@ -165,7 +165,8 @@ def test_a_first_use_hint_that_goes_away(qtbot, make_window, gui_env, cut_take):
     assert w.files.open_take(cut_take), gui_env.messages
     hint = w.hint
     assert hint.isVisible() and "Select a gap" in hint.label.text() and "<b>F</b>" in hint.label.text()
-    assert w.timeline.geometry().contains(w.timeline.mapFrom(w, hint.geometry().center()))
+    centre = w.split.mapFrom(w, hint.geometry().center())  # low in the central area, over the curves
+    assert w.split.rect().contains(centre) and centre.y() > w.split.height() / 2
     g = w.state.session.gaps[0]
     w.review.select_gap(g, whole_group=False)
     fill(qtbot, w)

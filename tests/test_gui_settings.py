@@ -24,6 +24,13 @@ CASES = {
         # an older marker value is no better than none
         ({"fill/w_motion": 10.0, "fill/weights_version": "1"}, {"fill/w_motion": None, "fill/weights_version": None}),
     ],
+    keys._layout_per_screen: [
+        # the one layout of every screen goes (the review layout applies); nothing else does
+        (
+            {"window/geometry": "g", "window/state": "s", "window/split": "t", "window/bottom": "b", "view/trail": "1"},
+            {"window/geometry": None, "window/state": None, "window/split": None, "window/bottom": None},
+        ),
+    ],
 }
 
 
@@ -81,14 +88,15 @@ def test_values_come_back_as_their_types_from_the_ini_file(tmp_path):
     s.set(keys.RECENT, ["/takes/one.c3d"])  # one item: INI gives it back as a plain string
     s.set(keys.TABLE_HIDDEN, [])
     s.set(keys.PRIOR_SETS, [{"paths": ["/db"], "labels": ["LFHD"], "label_map": []}])
-    s.set(keys.WINDOW_GEOMETRY, QtCore.QByteArray(b"\x01\x02geometry"))
+    s.set(keys.layout_setting("1600x1000", "geometry"), QtCore.QByteArray(b"\x01\x02geometry"))
     s.sync()
     back = AppSettings(QtCore.QSettings(s.qs.fileName(), QtCore.QSettings.Format.IniFormat))
     assert back.get(keys.FOLLOW) is False and back.get(keys.FILL_K) == 12 and back.get(keys.QUALITY_GREEN) == 2.5
     assert back.get(keys.RECENT) == ["/takes/one.c3d"]
     assert back.get(keys.TABLE_HIDDEN) in ([], None)  # an empty list: nothing hidden, or "not set" in old Qt
     assert back.get(keys.PRIOR_SETS) == [{"paths": ["/db"], "labels": ["LFHD"], "label_map": []}]
-    assert bytes(back.get(keys.WINDOW_GEOMETRY)) == b"\x01\x02geometry"
+    assert bytes(back.get(keys.layout_setting("1600x1000", "geometry"))) == b"\x01\x02geometry"
+    assert back.get(keys.layout_setting("1024x700", "geometry")) is None  # each screen size its own
 
 
 @pytest.mark.parametrize(

@@ -98,6 +98,7 @@ SHORTCUTS = [
     ("Left / Right", "Step one frame back / forward"),
     ("L", "Loop over the selected gap"),
     ("T", "Show the selected fill's local tests on the curves (its method on nearby data hidden on purpose)"),
+    ("G", "Frame the gap: the 3-D camera centred and zoomed on the selected markers at the playhead"),
     ("F1", "This list"),
     ("Timeline: wheel / Ctrl+wheel", "Zoom time / zoom the marker rows"),
     ("Timeline: Shift+wheel, drag", "Scroll the marker rows / pan"),
@@ -105,6 +106,8 @@ SHORTCUTS = [
     ("Timeline: Shift+click", "Select that gap alone"),
     ("3-D view: drag / wheel", "Orbit / zoom the camera"),
     ("3-D view: hover / click", "Name the marker / review its gap at the playhead"),
+    ('3-D view: Shift+click on "trail"', "Trails of every selected marker (or of the marker under review again)"),
+    ("Fill dock: wheel", "Scrolls the dock; it changes a field only once you clicked into it"),
     ("Drop a .c3d file on the window", "Open it"),
 ]
 SHORTCUT_NOTE = "Single-key shortcuts do not act while you type in a number field."

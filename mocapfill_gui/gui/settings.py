@@ -92,15 +92,30 @@ class Setting(Generic[T]):
 _OPTIONS = FillOptions()
 WEIGHT_NAMES = tuple(f for f, _ in provenance.WEIGHTS)  # FillOptions fields, one weight control each
 
-WINDOW_GEOMETRY = Setting[QtCore.QByteArray | None]("window/geometry", None, as_bytes)
-WINDOW_STATE = Setting[QtCore.QByteArray | None]("window/state", None, as_bytes)  # docks and toolbar
-SPLIT = Setting[QtCore.QByteArray | None]("window/split", None, as_bytes)  # timeline over the bottom row
-BOTTOM = Setting[QtCore.QByteArray | None]("window/bottom", None, as_bytes)  # 3-D view beside the curves
+# the window's layout, kept per screen size ("1600x1000"): a laptop's and a monitor's do not mix
+LAYOUT_GROUP = "layout"
+LAYOUT_PARTS = {
+    "geometry": "the window's place and size",
+    "docks": "docks and toolbar",
+    "split": "the timeline over the bottom row",
+    "bottom": "the 3-D view beside the curves",
+    "side": "the 3-D view beside its neighbour poses",
+}
+
+
+def layout_setting(screen: str, part: str) -> Setting[QtCore.QByteArray | None]:
+    """One part of the layout saved for screens of size ``screen``."""
+    if part not in LAYOUT_PARTS:
+        raise KeyError(part)
+    return Setting[QtCore.QByteArray | None](f"{LAYOUT_GROUP}/{screen}/{part}", None, as_bytes)
+
 
 FOLLOW = Setting("view/follow", True, as_bool)  # the 3-D camera follows the actor
 LOCAL_TESTS = Setting("view/local_tests", False, as_bool)  # the local tests on the curves (T)
 NEIGHBOURS = Setting("view/neighbours", "overlay", as_str)  # overlay, side or off
 TRAIL = Setting("view/trail", True, as_bool)
+TRAIL_ALL = Setting("view/trail_all", False, as_bool)  # every selected marker's trail, not only the one under review
+BONE_TOLERANCE = Setting("view/bone_tolerance", 0.10, as_float)  # a filled stick this far off its length is red
 
 FILL_METHOD = Setting("fill/method", "", as_str)  # "": the fill panel's first method
 FILL_K = Setting("fill/k", _OPTIONS.k, as_int)
@@ -131,7 +146,15 @@ def _drop_clipped_weights(s: QtCore.QSettings) -> None:
     s.remove("fill/weights_version")
 
 
-MIGRATIONS: tuple[Callable[[QtCore.QSettings], None], ...] = (_drop_clipped_weights,)
+def _layout_per_screen(s: QtCore.QSettings) -> None:
+    """Version 1 to 2: the one saved layout (``window/...``, whatever screen it was made on) goes;
+    layouts are now kept per screen size, and a screen without one starts with the review
+    layout, where the 3-D view and the curves take half the window."""
+    for key in ("window/geometry", "window/state", "window/split", "window/bottom"):
+        s.remove(key)
+
+
+MIGRATIONS: tuple[Callable[[QtCore.QSettings], None], ...] = (_drop_clipped_weights, _layout_per_screen)
 VERSION = len(MIGRATIONS)
 
 
@@ -176,6 +199,10 @@ class AppSettings:
 
     def remove(self, setting: Setting[Any]) -> None:
         self.qs.remove(setting.key)
+
+    def forget_layouts(self) -> None:
+        """Every screen's saved layout: the next window starts as on a first start."""
+        self.qs.remove(LAYOUT_GROUP)
 
     def sync(self) -> None:
         self.qs.sync()

@@ -4,13 +4,20 @@ After an undo, a switch or a restore, the fill panel's knobs may say something e
 settings that made the candidate under review; this box says what made it (A) and what made
 the other candidate kept for the gap (B), where the panel differs, and offers to load either
 one's settings into the panel or to make B the candidate under review.
+
+The box keeps one height whatever it says (two lines for A, two for B, one for the
+differences, elided with the whole text in the tooltip), so the controls below it never move
+under the pointer. Why a gap could not be filled is one sentence; "details" gives the rest.
 """
 
 from __future__ import annotations
 
+import html
+
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine import METHODS, GapFill
+from mocapfill_gui.gui.panels.elided import ElidedLabel
 from mocapfill_gui.gui.style import OTHER_COLOUR, STATE_COLOURS, WARN
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import CANDIDATE, GapEntry
@@ -20,9 +27,20 @@ def _tag(letter: str, rgb) -> str:
     return f"<b style='color: rgb{tuple(rgb)}'>{letter}</b>"
 
 
+def first_sentence(text: str) -> str:
+    """The reason in one sentence: up to its first bracket, semicolon or full stop."""
+    cut = len(text)
+    for mark in (" (", "; ", ". ", ": "):
+        i = text.find(mark)
+        if 0 < i < cut:
+            cut = i
+    return text[:cut].rstrip(" .")
+
+
 class CandidateBox(QtWidgets.QFrame):
     load_requested = QtCore.Signal(str)  # "A" or "B": put that candidate's settings in the panel
     switch_requested = QtCore.Signal()
+    details_requested = QtCore.Signal(str)  # the whole reason a gap could not be filled
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -30,13 +48,20 @@ class CandidateBox(QtWidgets.QFrame):
         self.setToolTip("the candidate under review (A) and the other one kept for this gap (B)")
         self.a = QtWidgets.QLabel("select a gap")
         self.b = QtWidgets.QLabel("")
-        self.diff = QtWidgets.QLabel("")
-        for lab in (self.a, self.b, self.diff):
-            lab.setWordWrap(True)
+        self.b_words = ("", "")  # B's tag and its words: one line, elided to the box's width
+        self.note = ""  # the whole reason the gap under review has no fill ("" none)
+        lines = self.fontMetrics().lineSpacing()
+        for lab in (self.a, self.b):
+            lab.setWordWrap(lab is self.a)
             lab.setTextFormat(QtCore.Qt.TextFormat.RichText)
-            lab.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
+            flags = QtCore.Qt.TextInteractionFlag
+            lab.setTextInteractionFlags(flags.TextSelectableByMouse | flags.LinksAccessibleByMouse)
+            lab.setAlignment(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop)
+            lab.setFixedHeight((2 if lab is self.a else 1) * lines + 2)  # one height, whatever it says
+            lab.setSizePolicy(QtWidgets.QSizePolicy.Policy.Ignored, QtWidgets.QSizePolicy.Policy.Fixed)
+        self.a.linkActivated.connect(lambda _href: self.details_requested.emit(self.note))
+        self.diff = ElidedLabel("")  # always there, empty when the panel says what A was made with
         self.diff.setStyleSheet(f"color: {WARN};")
-        self.diff.hide()
         self.load_a = QtWidgets.QPushButton("Load A's settings")
         self.load_a.setToolTip("put the method, k, weights, donors and prior that made the candidate into the panel")
         self.load_b = QtWidgets.QPushButton("Load B's")
@@ -66,32 +91,52 @@ class CandidateBox(QtWidgets.QFrame):
         a_colour = (
             STATE_COLOURS[CANDIDATE] if entry is None else STATE_COLOURS.get(entry.state, STATE_COLOURS[CANDIDATE])
         )
+        if c is not None or entry is None:
+            self.note = ""
         if entry is None:
             self.a.setText("Select a gap to see the method and settings of its fill.")
+            self.a.setToolTip("")
         elif c is None:
-            note = f" ({entry.note})" if entry.note else ""
-            self.a.setText(f"No candidate yet{note}: F fills it with the panel's settings.")
+            self.note = entry.note or ""
+            if self.note:
+                self.a.setText(f"Not filled: {html.escape(first_sentence(self.note))}. <a href='details'>details</a>")
+                self.a.setToolTip(f"not filled: {self.note}")
+            else:
+                self.a.setText("No candidate yet: F fills it with the panel's settings.")
+                self.a.setToolTip("")
         else:
             a_words = provenance.describe(c, to_mm, compact=True, request=entry.request)
             self.a.setText(f"{_tag('A', a_colour)} {entry.state}: {a_words}")
             a_tip = provenance.describe(c, to_mm, request=entry.request)
             self.a.setToolTip(f"A, under review ({entry.state}): {a_tip}")
         b_req = entry.previous_request if entry is not None else None
-        self.b.setText(
-            f"{_tag('B', OTHER_COLOUR)} {provenance.describe(prev, to_mm, compact=True, request=b_req)}"
-            if prev is not None
-            else ("<span style='color: gray'>B: none yet; a refill keeps A to compare</span>" if c else "")
-        )
+        if prev is not None:
+            self.b_words = (_tag("B", OTHER_COLOUR), provenance.describe(prev, to_mm, compact=True, request=b_req))
+        else:
+            self.b_words = ("", "B: none yet; a refill keeps A to compare" if c else "")
+        self._show_b()
         b_tip = f"B, kept to compare: {provenance.describe(prev, to_mm, request=b_req)}" if prev is not None else ""
         self.b.setToolTip(b_tip)
-        self.b.setVisible(c is not None)
         a_req = entry.request if entry is not None else None
         diffs = provenance.differences(provenance.settings_of(c, a_req), panel) if c is not None and panel else []
         self.diff.setText("The panel differs from A: " + "; ".join(diffs) if diffs else "")
-        self.diff.setVisible(bool(diffs))
         self.load_a.setEnabled(c is not None and _loadable(c, a_req))
         self.load_b.setEnabled(prev is not None and _loadable(prev, b_req))
         self.switch.setEnabled(prev is not None)
+
+    def _show_b(self) -> None:
+        tag, words = self.b_words
+        if not words:
+            self.b.setText("")
+            return
+        fm = self.b.fontMetrics()
+        room = max(self.b.contentsRect().width() - (fm.horizontalAdvance("B ") if tag else 0) - 4, 40)
+        shown = html.escape(fm.elidedText(words, QtCore.Qt.TextElideMode.ElideRight, room))
+        self.b.setText(f"{tag} {shown}" if tag else f"<span style='color: gray'>{shown}</span>")
+
+    def resizeEvent(self, ev) -> None:
+        super().resizeEvent(ev)
+        self._show_b()
 
 
 def _loadable(c: GapFill, request: provenance.Settings | None) -> bool:

@@ -1,14 +1,19 @@
-"""Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills."""
+"""Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills.
+
+The buttons, the progress bar and Cancel are a block of their own (``action_bar``, from
+``fill_actions``) that the window puts at the top of the Fill dock, outside the settings'
+scrolling; the panel keeps them as its attributes, so callers need not know where they sit.
+"""
 
 from __future__ import annotations
 
 import math
-import time
 
-from PySide6 import QtCore, QtGui, QtWidgets
+from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine import METHODS, FillOptions
 from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.panels.fill_actions import FillActions
 from mocapfill_gui.gui.settings import AppSettings
 from mocapfill_gui.gui.style import WARN
 
@@ -71,35 +76,6 @@ class WeightControl(QtWidgets.QWidget):
     def set_value(self, v: float) -> None:
         self.spin.setValue(v)
         self._spin_changed(self.spin.value())
-
-
-class StageLine(QtWidgets.QWidget):
-    """Two lines of text that only repaint when they change.
-
-    A QLabel asks the window to lay itself out again on every new text; at several updates a
-    second that relayout (timeline, 3-D view, docks) is what kept the GUI thread busy."""
-
-    def __init__(self, parent=None):
-        super().__init__(parent)
-        self._text = ""
-        self.setSizePolicy(QtWidgets.QSizePolicy.Policy.Ignored, QtWidgets.QSizePolicy.Policy.Fixed)
-        self.setFixedHeight(2 * self.fontMetrics().lineSpacing() + 4)
-
-    def text(self) -> str:
-        return self._text
-
-    def setText(self, text: str) -> None:
-        if text != self._text:
-            self._text = text
-            self.setToolTip(text)
-            self.update()
-
-    def paintEvent(self, _ev) -> None:
-        p = QtGui.QPainter(self)
-        p.setPen(self.palette().color(QtGui.QPalette.ColorRole.PlaceholderText))
-        flags = QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop | QtCore.Qt.TextFlag.TextWordWrap
-        p.drawText(self.rect().adjusted(2, 0, -2, 0), int(flags), self._text)
-        p.end()
 
 
 class FillPanel(QtWidgets.QWidget):
@@ -165,29 +141,12 @@ class FillPanel(QtWidgets.QWidget):
         self.donors.setMaximumHeight(110)
         self.donors.setToolTip("No selection = automatic donor choice. Pattern: one donor; rigid: three or more.")
         self.donor_note = QtWidgets.QLabel("donors: automatic")
-        self.fill_btn = QtWidgets.QPushButton("Fill selected (F)")
-        self.fill_all_btn = QtWidgets.QPushButton("Fill all pending")
+        bar = self.action_bar = FillActions()  # laid out by the window, at the top of the Fill dock
+        self.fill_btn, self.fill_all_btn = bar.fill_btn, bar.fill_all_btn
+        self.progress, self.cancel_btn, self.stage = bar.progress, bar.cancel_btn, bar.stage
         self.fill_btn.clicked.connect(self.fill_selected)
         self.fill_all_btn.clicked.connect(self.fill_pending)
-        self.progress = QtWidgets.QProgressBar()
-        self.progress.setRange(0, 1000)
-        self.progress.setTextVisible(True)
-        self.progress.setFormat("idle")
-        self.progress.setValue(0)  # a reset bar (value -1) shows no text at all
-        self.cancel_btn = QtWidgets.QPushButton("Cancel")
-        self.cancel_btn.setEnabled(False)
         self.cancel_btn.clicked.connect(self.cancel_requested)
-        # the stage in words under the bar, with the time it has been running: it moves at
-        # least four times a second, so a long step never looks like a hang
-        self.stage = StageLine()
-        self.stage.setStyleSheet("color: palette(mid);")
-        self.stage.hide()  # shown while a fill runs: an idle panel keeps no empty lines
-        self._since = 0.0
-        self._message = ""
-        self._fraction = 0.0
-        self.ticker = QtCore.QTimer(self)
-        self.ticker.setInterval(250)
-        self.ticker.timeout.connect(self._tick)
         form = self.form = QtWidgets.QFormLayout()
         form.addRow("Method", self.method)
         form.addRow("Neighbours k", self.k)
@@ -210,18 +169,9 @@ class FillPanel(QtWidgets.QWidget):
         form.addRow(self.build_here_btn)
         form.addRow(self.donor_note)
         form.addRow(self.donors)
-        buttons = QtWidgets.QHBoxLayout()
-        buttons.addWidget(self.fill_btn)
-        buttons.addWidget(self.fill_all_btn)
-        prog = QtWidgets.QHBoxLayout()
-        prog.addWidget(self.progress, 1)
-        prog.addWidget(self.cancel_btn)
         lay = QtWidgets.QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.addLayout(form)
-        lay.addLayout(buttons)
-        lay.addLayout(prog)
-        lay.addWidget(self.stage)
         lay.addStretch(1)
         self.method.currentTextChanged.connect(self._method_changed)
         self.donors.itemSelectionChanged.connect(self._donors_changed)
@@ -303,50 +253,19 @@ class FillPanel(QtWidgets.QWidget):
             label_map=tuple(label_map),
         )
 
+    # -- the fill's progress (drawn by ``action_bar``) -------------------------------------
     def set_busy(self, busy: bool) -> None:
-        self.cancel_btn.setEnabled(busy)
-        self.stage.setVisible(busy)
-        self.cancel_btn.setText("Cancel")
-        self.progress.setValue(0)
-        if busy:
-            self.progress.setFormat("filling… %p%")
-            self._since, self._message, self._fraction = time.monotonic(), "starting", 0.0
-            self.ticker.start()
-            self._tick()
-        else:
-            self.progress.setFormat("idle")
-            self.ticker.stop()
-            self.stage.setText("")
+        self.action_bar.set_busy(busy)
 
     def show_progress(self, fraction: float, message: str) -> None:
-        """Keep the newest report; the ticker shows it (four times a second, with the time so
-        far): every repaint of the panel costs a composite of the whole window, GL view and all."""
-        if self.cancelling:
-            return  # the bar says "cancelling…" until the fill has stopped
-        self._fraction, self._message = fraction, message
+        self.action_bar.show_progress(fraction, message)
 
     @property
     def cancelling(self) -> bool:
-        return not self.cancel_btn.isEnabled() and self.cancel_btn.text() != "Cancel"
+        return self.action_bar.cancelling
 
     def show_cancelling(self) -> None:
-        """Cancel was pressed: say so at once, until the fill reports that it stopped."""
-        self.cancel_btn.setEnabled(False)
-        self.cancel_btn.setText("Cancelling…")
-        self.progress.setFormat("cancelling…")
-        self._message = "cancelling…"
-        self._tick()
-
-    def _tick(self) -> None:
-        if not self.ticker.isActive():
-            return
-        if not self.cancelling:
-            value = int(1000 * min(max(self._fraction, 0.0), 1.0))
-            # the bar names the stage ("testing prior"), the line under it the details
-            stage = self._message.partition(": ")[0].partition(" near ")[0].partition(" (")[0]
-            self.progress.setFormat(f"{stage[:32]} %p%" if self._message else "%p%")
-            self.progress.setValue(value)
-        self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
+        self.action_bar.show_cancelling()
 
     def save_state(self, s: AppSettings) -> None:
         s.set(keys.FILL_METHOD, self.method.currentText())

@@ -106,7 +106,7 @@ class BusyOverlay(_Over):
 
 
 class FirstUseHint(_Over):
-    """The three steps of a review, shown over the timeline until the first decision (or "Got it")."""
+    """The three steps of a review, shown low in the central area until the first decision (or "Got it")."""
 
     dismissed = QtCore.Signal()
 
@@ -149,7 +149,7 @@ class FirstUseHint(_Over):
             self.dismissed.emit()
 
     def _place(self) -> None:
-        """Bottom right of the area (the timeline's lower rows), never wider than the area."""
+        """Bottom right of the area (over the lower curves), never wider than the area."""
         r = self.area_rect()
         self.label.setWordWrap(False)
         hint = self.sizeHint()
@@ -159,4 +159,4 @@ class FirstUseHint(_Over):
         lay = self.layout()
         h = lay.heightForWidth(w) if lay is not None and lay.hasHeightForWidth() else hint.height()
         self.resize(w, max(h, hint.height() if not self.label.wordWrap() else h))
-        self.move(r.x() + max(r.width() - self.width() - 16, 8), r.y() + max(r.height() - self.height() - 48, 8))
+        self.move(r.x() + max(r.width() - self.width() - 16, 8), r.y() + max(r.height() - self.height() - 40, 8))

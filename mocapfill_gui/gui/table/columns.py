@@ -1,13 +1,17 @@
 """The gap table's columns as a technician reads them: lengths beside the frames, settings beside
 the method, widths that fit their header and content, and a header menu to show or hide any.
 
+In a narrow column (a 1024-pixel screen) the widths shrink to their content, the numbers'
+headers elide ("Sec…", their tooltips say them whole), so State, Quality and Method stay in
+view without scrolling; any cell whose text is cut shows it whole in its tooltip.
+
 Only the view is arranged (visual order, widths, hidden columns); the model's column list
 stays as it is, so other code that addresses columns by name is unaffected.
 """
 
 from __future__ import annotations
 
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.gui.settings import TABLE_HIDDEN, AppSettings
 from mocapfill_gui.gui.table.models import COLUMNS
@@ -24,6 +28,33 @@ SAMPLE = {  # the widest content each column usually holds
     "Method": "auto:rigid",
     "Settings": "⇄ k 32 · 1/30/1000",
 }
+PAD = 12  # a cell's margins
+SORT_ARROW = 10  # the sorted column's header also draws its arrow
+LIGHT = 14  # the quality light's dot, left of the figure
+COMPACT_PAD = 6
+MIN_MARKER = 60  # a narrow table's Marker column gives up its width down to this (labels elided in the middle)
+ELIDE_HEADERS = ("Frames", "Seconds")  # a narrow table cuts these headers first (their content is short)
+
+
+class ElidedTips(QtWidgets.QStyledItemDelegate):
+    """A cell whose text is cut shows it whole in its tooltip (with the model's tooltip, if any).
+    Marker labels are cut in the middle, so "boite:gauche_ext" and "boite:gauche_int" differ."""
+
+    def initStyleOption(self, option, index) -> None:
+        super().initStyleOption(option, index)
+        if index.column() == COLUMNS.index("Marker"):
+            option.textElideMode = QtCore.Qt.TextElideMode.ElideMiddle
+
+    def helpEvent(self, event, view, option, index) -> bool:
+        if event is not None and event.type() == QtCore.QEvent.Type.ToolTip and view is not None:
+            text = index.data(QtCore.Qt.ItemDataRole.DisplayRole)
+            text = "" if text is None else str(text)
+            room = option.rect.width() - 8
+            if text and option.fontMetrics.horizontalAdvance(text) > room:
+                tip = index.data(QtCore.Qt.ItemDataRole.ToolTipRole)
+                QtWidgets.QToolTip.showText(event.globalPos(), f"{text}\n{tip}" if tip else text, view)
+                return True
+        return super().helpEvent(event, view, option, index)
 
 
 def arrange(view: QtWidgets.QTreeView, settings: AppSettings | None = None) -> None:
@@ -39,6 +70,9 @@ def arrange(view: QtWidgets.QTreeView, settings: AppSettings | None = None) -> N
     for name in COLUMNS:
         if name in hidden and name != "Marker":
             view.setColumnHidden(COLUMNS.index(name), True)
+    view.setItemDelegate(ElidedTips(view))
+    view.setTextElideMode(QtCore.Qt.TextElideMode.ElideRight)
+    header.setTextElideMode(QtCore.Qt.TextElideMode.ElideRight)
     header.setContextMenuPolicy(QtCore.Qt.ContextMenuPolicy.CustomContextMenu)
     header.customContextMenuRequested.connect(lambda pos: _menu(view, header, pos, settings))
 
@@ -62,21 +96,75 @@ def _toggle(view, column: int, shown: bool, settings) -> None:
         settings.set(TABLE_HIDDEN, [n for i, n in enumerate(COLUMNS) if view.isColumnHidden(i) and n != "Subject"])
 
 
-def fit(view, labels: list[str]) -> int:
-    """Widths from the font (header text and the widest usual content); returns the width the
-    visible columns need, so the dock can be made wide enough for them."""
+def widths(
+    view, labels: list[str], compact: int = 0, last_frame: int = 99999, room: int | None = None
+) -> dict[str, int]:
+    """Each column's width from the font: its header and the widest usual content. ``compact``
+    1: tighter margins; 2: also the headers of ``ELIDE_HEADERS`` elided to their content; 3:
+    also the Marker column narrowed to what ``room`` leaves it (labels elided in the middle,
+    never below ``MIN_MARKER``). ``last_frame``: the largest frame number First and Last show."""
     fm = view.fontMetrics()
-    pad = 16  # margins and the sort arrow
-    total = 0
+    sorted_col = view.header().sortIndicatorSection() if view.isSortingEnabled() else -1
+    digits = "0" * max(len(str(last_frame)), 3)
+    bold = QtGui.QFont(view.font())
+    bold.setBold(True)
+    group = QtGui.QFontMetrics(bold).horizontalAdvance("00 markers") + view.indentation() + 14  # a group's row
+    pad = COMPACT_PAD if compact else PAD
+    out: dict[str, int] = {}
     for i, name in enumerate(COLUMNS):
-        content = SAMPLE.get(name, "")
+        content = digits if name in ("First", "Last") else SAMPLE.get(name, "")
         if name == "Marker":
             content = max(labels, key=fm.horizontalAdvance) if labels else "MARKER"
-        width = max(fm.horizontalAdvance(name), fm.horizontalAdvance(content)) + pad
+        head = 0 if compact >= 2 and name in ELIDE_HEADERS else fm.horizontalAdvance(name)
+        head += SORT_ARROW if i == sorted_col else 0
+        extra = LIGHT if name == "Quality" else 0
+        width = max(head, fm.horizontalAdvance(content) + extra) + pad
         if name == "Marker":  # a group's member rows are indented under it (with the expand arrow)
             indent = view.indentation() + 14 if hasattr(view, "indentation") else 0
-            width = max(min(width + indent, 160), view.columnWidth(i))  # the table's own fit (group rows)
-        view.setColumnWidth(i, width)
-        if not view.isColumnHidden(i):
-            total += width
+            width = max(min(width + indent, 160), group)
+        out[name] = width
+    if compact >= 3 and room is not None:
+        rest = up_to_method(view, out) - out["Marker"]
+        out["Marker"] = max(min(out["Marker"], room - rest), MIN_MARKER)
+    return out
+
+
+def needed(view, w: dict[str, int]) -> int:
+    """The width the visible columns need, scroll bar and frame included."""
+    total = sum(w[name] for i, name in enumerate(COLUMNS) if not view.isColumnHidden(i))
     return total + view.style().pixelMetric(QtWidgets.QStyle.PixelMetric.PM_ScrollBarExtent) + 4
+
+
+def up_to_method(view, w: dict[str, int]) -> int:
+    """The width of the visible columns from the left up to Method (what must show unscrolled)."""
+    header = view.header()
+    stop = header.visualIndex(COLUMNS.index("Method"))
+    cols = [i for i in range(len(COLUMNS)) if header.visualIndex(i) <= stop and not view.isColumnHidden(i)]
+    bar = view.style().pixelMetric(QtWidgets.QStyle.PixelMetric.PM_ScrollBarExtent)
+    return sum(w[COLUMNS[i]] for i in cols) + bar + 4
+
+
+COMPACT_STEPS = 3
+
+
+def fit(view, labels: list[str], room: int | None = None, last_frame: int = 99999) -> int:
+    """Set the widths: the fullest whose columns up to Method fit in ``room`` (None: full),
+    tightened step by step where they do not; returns the width the full columns need, so a
+    first start can make the dock wide enough for them."""
+    full = widths(view, labels, last_frame=last_frame)
+    step, chosen = 0, full
+    while room is not None and step < COMPACT_STEPS and up_to_method(view, chosen) > room:
+        step += 1
+        chosen = widths(view, labels, compact=step, last_frame=last_frame, room=room)
+    for i, name in enumerate(COLUMNS):
+        view.setColumnWidth(i, chosen[name])
+    view.compact_columns = step  # for the layout (and tests): how far the widths were tightened
+    return needed(view, full)
+
+
+def compact_step(view, labels: list[str], room: int, last_frame: int = 99999) -> int:
+    """How far the widths must be tightened for the columns up to Method to fit ``room``."""
+    step = 0
+    while step < COMPACT_STEPS and up_to_method(view, widths(view, labels, step, last_frame, room)) > room:
+        step += 1
+    return step

@@ -295,8 +295,10 @@ class GroupedModel(QtCore.QAbstractItemModel):
             return v
         if role == QtCore.Qt.ItemDataRole.ToolTipRole:
             labels = ", ".join(s.label(g) for g in gaps)
+            who = {s.subject(g) for g in gaps} - {""}
+            whose = f" of {', '.join(sorted(who))}" if who and len(set(s.subjects)) > 1 else ""
             return (
-                f"{len(gaps)} gaps that vanished together: {labels}. Quality: the frame-weighted RMS of the "
+                f"{len(gaps)} gaps{whose} that vanished together: {labels}. Quality: the frame-weighted RMS of the "
                 "members' estimates. F fills, A accepts, R rejects the whole group; with Shift, only the selected "
                 "marker."
             )
@@ -313,8 +315,9 @@ class GroupedModel(QtCore.QAbstractItemModel):
 
     def _group_value(self, rows, gaps: list[Gap], name: str):
         fm, s = self.flat, self.flat.shown
-        if name == "Marker":
-            return f"{len(gaps)} markers"
+        if name == "Marker":  # where actors share the take, whose markers they are
+            who = {s.subject(g) for g in gaps} if len(set(s.subjects)) > 1 else set()
+            return f"{who.pop()} · {len(gaps)} markers" if len(who) == 1 else f"{len(gaps)} markers"
         if name == "First":
             return s.first_frame + min(g.start for g in gaps)
         if name == "Last":

@@ -1,28 +1,32 @@
-"""The window's layout: a first start sized to the screen, a right-hand
-column whose Fill panel scrolls rather than squeezing the gap table, and docks that give
-extra height to the table when the window grows again (no empty band between them).
+"""The window's layout: the review stage first (the 3-D view and the curves take at least half
+a 1600 x 1000 window), a right-hand column whose Fill dock keeps the fill's buttons, progress,
+Cancel and the candidate box in view while its settings scroll, and docks that give extra
+height to the gap table when the window grows again (no empty band between them).
 
-At 1024 x 700 the Fill panel keeps its controls reachable (it scrolls) and the gap table keeps
-at least ``MIN_TABLE_ROWS`` rows; a window made larger again lays out as it was first.
+At 1024 x 700 Fill, the bar, Cancel and the A/B box stay in view, the settings scroll (the
+wheel over a control scrolls them too: ``wheel_guard``), and the gap table keeps at least
+``MIN_TABLE_ROWS`` rows. The dividers and docks a technician sets are kept per screen size
+(``screen_key``): a laptop's layout and the studio monitor's do not overwrite each other.
 """
 
 from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
+from mocapfill_gui.gui.panels.wheel_guard import WheelGuard
 from mocapfill_gui.gui.table import columns as table_columns
 from mocapfill_gui.gui.window.part import Part
 from mocapfill_gui.gui.window.shell import Shell
 
 FIRST_SIZE = (1500, 920)
+FRAME_ALLOWANCE = (16, 48)  # a window manager's frame and title bar, kept off the screen's edges
 MIN_TABLE_ROWS = 8
-RIGHT_DOCK_SHARE = 0.38  # at most this much of the window's width for the right-hand docks
-NARROW = 1280  # below this window width, the right-hand docks get at most NARROW_SHARE (the table scrolls)
-NARROW_SHARE = 0.37
-BOTTOM_SHARE = 0.4  # of the bottom row for the 3-D view; the rest for the curves
-TIMELINE_SHARE = (0.45, 0.64)  # of the central area's height, until the technician sets it
-BOTTOM_MIN_PX = 300  # the 3-D view and the curves keep this much (five strips that can be read) ...
-TIMELINE_MIN_SHARE = 0.4  # ... as long as the timeline keeps this share: it scrolls its rows
+RIGHT_DOCK_SHARE = 0.31  # at most this much of the window's width for the right-hand docks
+NARROW = 1280  # below this window width, the right-hand docks get up to NARROW_SHARE (the table's columns)
+NARROW_SHARE = 0.42
+BOTTOM_SHARE = 0.5  # of the bottom row for the 3-D view; the rest for the curves
+TIMELINE_SHARE = (0.17, 0.19)  # of the central area's height, until the technician sets it: the stage below
+TIMELINE_MIN_PX = 150  # the timeline keeps this much (a dozen rows; it scrolls the rest)
 
 
 class FillDockArea(QtWidgets.QScrollArea):
@@ -47,7 +51,7 @@ class FillDockArea(QtWidgets.QScrollArea):
         controls are never cut at the right edge."""
         content = self.widget()
         inner = content.minimumSizeHint().width() if content is not None else 220
-        return QtCore.QSize(inner + self.verticalScrollBar().sizeHint().width() + 2, 120)
+        return QtCore.QSize(inner + self.verticalScrollBar().sizeHint().width() + 2, 60)
 
 
 class WindowLayout(Part):
@@ -58,28 +62,41 @@ class WindowLayout(Part):
         self.bottom_touched = False  # the same for the divider between the 3-D view and the curves
 
     def fill_dock_area(self) -> FillDockArea:
-        """The candidate box over the fill panel, scrolling when the window is short."""
+        """The Fill dock's content (``win.fill_column``): the fill's buttons, bar and Cancel, then
+        the candidate box, both always in view, then the fill panel's settings, scrolling when
+        the window is short. Returns the scrolling part."""
         win = self.win
-        inner = QtWidgets.QWidget()
-        lay = QtWidgets.QVBoxLayout(inner)
-        lay.setContentsMargins(0, 0, 0, 0)
-        lay.setSpacing(2)
-        lay.addWidget(win.candidate_box)
-        # the box keeps the height its lines need; the panel below takes what is left
         policy = QtWidgets.QSizePolicy.Policy
-        win.candidate_box.setSizePolicy(policy.Preferred, policy.Minimum)
-        lay.addWidget(win.fill_panel)
         area = FillDockArea()
-        area.setWidget(inner)
-        inner.installEventFilter(area)
+        area.setWidget(win.fill_panel)
+        win.fill_panel.installEventFilter(area)
         area.content_changed.connect(lambda: QtCore.QTimer.singleShot(0, self.fit_right_column))
         area.setWidgetResizable(True)
         area.setFrameShape(QtWidgets.QFrame.Shape.NoFrame)
         area.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         # as tall as its content and no taller: extra height goes to the gap table
         area.setSizePolicy(policy.Preferred, policy.Maximum)
+        self.wheel = WheelGuard(area)
+        self.wheel.watch(win.fill_panel)
+        column = QtWidgets.QWidget()
+        lay = QtWidgets.QVBoxLayout(column)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(2)
+        lay.addWidget(win.fill_panel.action_bar)
+        win.candidate_box.setSizePolicy(policy.Preferred, policy.Fixed)  # one height: nothing below jumps
+        lay.addWidget(win.candidate_box)
+        lay.addWidget(area, 1)
+        column.setSizePolicy(policy.Preferred, policy.Maximum)
+        win.fill_column = column
         win.table.setMinimumHeight(self._table_min_height())
         return area
+
+    def fill_column_height(self) -> int:
+        """What the Fill dock's content needs: the fixed part and the settings unscrolled."""
+        win = self.win
+        fixed = win.fill_panel.action_bar.sizeHint().height() + win.candidate_box.sizeHint().height()
+        lay = win.fill_column.layout()
+        return fixed + win.fill_area.sizeHint().height() + 2 * (lay.spacing() if lay is not None else 0)
 
     def _table_min_height(self) -> int:
         """Room for ``MIN_TABLE_ROWS`` rows besides the filter row, the header, a horizontal
@@ -94,15 +111,35 @@ class WindowLayout(Part):
     def arrange_table(self) -> None:
         table_columns.arrange(self.win.table.view, self.win.settings)
 
+    def _columns(self) -> tuple[list[str], int]:
+        """The open take's labels and its last frame number, which the columns are sized for."""
+        session, take = self.state.session, self.state.take
+        labels = session.labels if session is not None else []
+        last = take.frame_number(take.n_frames - 1) if take is not None and take.n_frames else 99999
+        return labels, last
+
     def fit_table(self) -> None:
         """Column widths from the font; a first start makes the dock wide enough for them."""
-        win, session = self.win, self.state.session
-        labels = session.labels if session is not None else []
-        need = table_columns.fit(win.table.view, labels)
+        win = self.win
+        labels, last = self._columns()
+        need = table_columns.fit(win.table.view, labels, last_frame=last)
         if not self.restored:
             share = NARROW_SHARE if win.width() < NARROW else RIGHT_DOCK_SHARE
-            width = int(min(max(need, 470), share * win.width()))
+            width = int(min(max(need, 420), share * win.width()))
             win.resizeDocks([win.table_dock], [width], QtCore.Qt.Orientation.Horizontal)
+        QtCore.QTimer.singleShot(0, self.fit_columns)
+
+    def fit_columns(self) -> None:
+        """Compact columns where the full ones would hide State, Quality or Method behind a
+        scroll (a narrow window or dock), full ones again where they fit."""
+        view = self.win.table.view
+        labels, last = self._columns()
+        room = view.width()
+        if room < 100:
+            return
+        step = table_columns.compact_step(view, labels, room, last)
+        if step != getattr(view, "compact_columns", None) or step == table_columns.COMPACT_STEPS:
+            table_columns.fit(view, labels, room, last)  # the last step follows the room pixel by pixel
 
     def fit_right_column(self) -> None:
         """The Fill dock as tall as its content where the window has room, the gap table the
@@ -117,17 +154,18 @@ class WindowLayout(Part):
         if abs(fill.x() - table.x()) > 2:  # side by side, not stacked: nothing to share
             return
         total = fill.height() + table.height()
-        chrome = fill.height() - win.fill_area.height()  # the dock's title bar
-        want = min(win.fill_area.sizeHint().height() + chrome, total - win.table.minimumHeight() - chrome)
-        want = max(want, 120 + chrome)
+        chrome = fill.height() - win.fill_column.height()  # the dock's title bar
+        fixed = win.fill_panel.action_bar.sizeHint().height() + win.candidate_box.sizeHint().height()
+        want = min(self.fill_column_height() + chrome, total - win.table.minimumHeight() - chrome)
+        want = max(want, fixed + 60 + chrome)  # Fill, Cancel and the A/B box, and two rows of settings, always
         if abs(fill.height() - want) > 2:
             win.resizeDocks([fill, table], [want, total - want], QtCore.Qt.Orientation.Vertical)
 
     def fit_timeline(self) -> None:
         """Until the technician moves the divider (or a saved layout says where it goes), the
         timeline gets the height that labels every marker row, within TIMELINE_SHARE of the
-        central area; the 3-D view and the curves get the rest, and at least BOTTOM_MIN_PX in a
-        short window (a laptop's 700 px), where the timeline scrolls its rows instead."""
+        central area, and at least TIMELINE_MIN_PX (it scrolls its rows); the 3-D view and the
+        curves, the stage of the review, get the rest."""
         win = self.win
         if self.split_touched or self.state.take is None:
             return
@@ -139,7 +177,7 @@ class WindowLayout(Part):
         chrome = tl.height() - vb.height()
         want = len(tl.row_labels) * tl.row_min_px + chrome + 4
         want = min(max(want, TIMELINE_SHARE[0] * total), TIMELINE_SHARE[1] * total)
-        want = int(max(min(want, total - BOTTOM_MIN_PX), TIMELINE_MIN_SHARE * total))
+        want = int(min(max(want, TIMELINE_MIN_PX), total - 200))
         if abs(win.split.sizes()[0] - want) > 2:
             win.split.setSizes([want, total - want])
             QtCore.QTimer.singleShot(0, self._refit_rows)  # the rows the taller view has room for
@@ -160,6 +198,7 @@ class WindowLayout(Part):
         self.fit_right_column()
         self.fit_timeline()
         self.fit_bottom()
+        self.fit_columns()
 
     def fit_bottom(self) -> None:
         """Until the technician moves it, the divider between the 3-D view and the curves at
@@ -177,15 +216,26 @@ class WindowLayout(Part):
         self.bottom_touched = True
 
     def first_start_layout(self) -> None:
-        """No saved layout: a window that fits the screen, the right column wide enough for the
-        table, the fill panel as tall as it needs and the rest for the gap table (used most)."""
+        """No saved layout for this screen: a window that fits it with its frame and title bar
+        (the status bar stays on the screen), the right column wide enough for the table, the
+        fill panel as tall as it needs and the rest for the gap table (used most)."""
         win = self.win
         screen = win.screen().availableGeometry() if win.screen() is not None else None
         w, h = FIRST_SIZE
         if screen is not None and screen.width() > 200:
-            w, h = min(w, screen.width()), min(h, screen.height())
+            w = min(w, screen.width() - FRAME_ALLOWANCE[0])
+            h = min(h, screen.height() - FRAME_ALLOWANCE[1])
+            win.move(screen.left() + max((screen.width() - w - FRAME_ALLOWANCE[0]) // 2, 0), screen.top())
         win.resize(w, h)
-        win.resizeDocks([win.fill_dock], [470], QtCore.Qt.Orientation.Horizontal)
+        win.resizeDocks([win.fill_dock], [420], QtCore.Qt.Orientation.Horizontal)
         win.resizeDocks(
-            [win.fill_dock, win.table_dock], [win.fill_area.sizeHint().height(), 900], QtCore.Qt.Orientation.Vertical
+            [win.fill_dock, win.table_dock], [self.fill_column_height(), 900], QtCore.Qt.Orientation.Vertical
         )
+
+    def screen_key(self) -> str:
+        """The size of the screen the window is on ("1600x1000"): layouts are kept per size."""
+        screen = self.win.screen()
+        if screen is None:
+            return "default"
+        size = screen.availableGeometry().size()
+        return f"{size.width()}x{size.height()}"

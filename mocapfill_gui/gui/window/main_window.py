@@ -22,9 +22,11 @@ from mocapfill_gui.gui import settings as keys
 from mocapfill_gui.gui.curves.panel import CurvesPanel
 from mocapfill_gui.gui.fill_jobs import FillController
 from mocapfill_gui.gui.panels.candidate_box import CandidateBox
+from mocapfill_gui.gui.panels.elided import ElidedLabel
 from mocapfill_gui.gui.panels.fill_panel import FillPanel
+from mocapfill_gui.gui.panels.message_log import MessageLog
 from mocapfill_gui.gui.panels.overlays import BusyOverlay, FirstUseHint
-from mocapfill_gui.gui.settings import AppSettings, make_settings
+from mocapfill_gui.gui.settings import AppSettings, layout_setting, make_settings
 from mocapfill_gui.gui.style import LOCK_BADGE
 from mocapfill_gui.gui.table import quality_light
 from mocapfill_gui.gui.table.gap_table import GapTablePanel
@@ -50,6 +52,9 @@ log = logging.getLogger(__name__)
 # closing waits this long for the window's jobs (a cancelled fill reaching its next check); the
 # window is hidden by then, and a job still running keeps the review's lock until it ends
 CLOSE_WAIT_MS = 30000
+# the status bar's permanent fields give up at most these shares of its width, so the message
+# at the left keeps room (the whole of every field and message is in the tooltips and the log)
+STATUS_SHARES = (0.3, 0.26, 0.17)
 
 
 class MainWindow(Shell):
@@ -93,27 +98,28 @@ class MainWindow(Shell):
         self.event_marks = EventMarks(self.timeline)
         self.split = QtWidgets.QSplitter(QtCore.Qt.Orientation.Vertical)
         self.busy = BusyOverlay(self, self.split)  # "opening …" while a take or a prior loads
-        self.hint = FirstUseHint(self, self.timeline)
+        self.hint = FirstUseHint(self, self.split)  # low over the curves: the timeline is short now
         self.bottom = QtWidgets.QSplitter(QtCore.Qt.Orientation.Horizontal)
         self.bottom.addWidget(self.view3d_panel)
         self.bottom.addWidget(self.curves)
         self.bottom.setSizes([500, 500])
         self.split.addWidget(self.timeline)
         self.split.addWidget(self.bottom)
-        self.split.setSizes([540, 380])
+        self.split.setSizes([250, 670])  # the review's stage below the timeline
         self.setCentralWidget(self.split)
         self.fill_area = self.window_layout.fill_dock_area()
         right = QtCore.Qt.DockWidgetArea.RightDockWidgetArea
-        self.fill_dock = self._dock("Fill", self.fill_area, right)
+        self.fill_dock = self._dock("Fill", self.fill_column, right)
         self.table_dock = self._dock("Gaps", self.table, right)
         self.window_layout.arrange_table()
         self.status_lock = QtWidgets.QLabel("")  # shown when another instance writes this take's review
         self.status_lock.setStyleSheet(LOCK_BADGE)
         self.status_lock.hide()
-        self.status_take = QtWidgets.QLabel("no take open - File > Open, drop a C3D file here, or run with --demo")
-        self.status_counts = QtWidgets.QLabel("")
-        self.status_frame = QtWidgets.QLabel("")
+        self.status_take = ElidedLabel("no take open - File > Open, drop a C3D file here, or run with --demo")
+        self.status_counts = ElidedLabel("")
+        self.status_frame = ElidedLabel("")
         sb = self.statusBar()
+        self.messages = MessageLog(sb)
         # permanent, so the take's facts stay in view while a message shows at the left
         for label in (self.status_lock, self.status_take, self.status_counts, self.status_frame):
             sb.addPermanentWidget(label)
@@ -155,25 +161,30 @@ class MainWindow(Shell):
     # -- settings ----------------------------------------------------------------------
     def restore_settings(self) -> None:
         s, layout = self.settings, self.window_layout
-        geometry = s.get(keys.WINDOW_GEOMETRY)
+        screen = layout.screen_key()  # the layout saved on a screen of this size, if any
+        geometry = s.get(layout_setting(screen, "geometry"))
         if geometry is not None:
             self.restoreGeometry(geometry)
         else:
             layout.first_start_layout()
-        docks = s.get(keys.WINDOW_STATE)
+        docks = s.get(layout_setting(screen, "docks"))
         if docks is not None:
             layout.restored = self.restoreState(docks)
-        split, bottom = s.get(keys.SPLIT), s.get(keys.BOTTOM)
+        split, bottom = s.get(layout_setting(screen, "split")), s.get(layout_setting(screen, "bottom"))
         if split is not None:
             self.split.restoreState(split)
             layout.split_touched = True  # the technician's own layout
         if bottom is not None:
             self.bottom.restoreState(bottom)
             layout.bottom_touched = True
+        side = s.get(layout_setting(screen, "side"))
+        if side is not None:
+            self.view3d_panel.split.restoreState(side)
         self.split.splitterMoved.connect(layout.split_moved)
         self.bottom.splitterMoved.connect(layout.bottom_moved)
         self.fill_panel.restore_state(s)
         self.view3d_panel.restore_state(s)
+        self.tools.set_bone_tolerance(s.get(keys.BONE_TOLERANCE), save=False)
         self.menu_actions.follow.setChecked(s.get(keys.FOLLOW))
         self.menu_actions.tests.setChecked(s.get(keys.LOCAL_TESTS))
         self.files.refresh_recent_menu()
@@ -183,10 +194,12 @@ class MainWindow(Shell):
 
     def save_settings(self) -> None:
         s = self.settings
-        s.set(keys.WINDOW_GEOMETRY, self.saveGeometry())
-        s.set(keys.WINDOW_STATE, self.saveState())
-        s.set(keys.SPLIT, self.split.saveState())
-        s.set(keys.BOTTOM, self.bottom.saveState())
+        screen = self.window_layout.screen_key()
+        s.set(layout_setting(screen, "geometry"), self.saveGeometry())
+        s.set(layout_setting(screen, "docks"), self.saveState())
+        s.set(layout_setting(screen, "split"), self.split.saveState())
+        s.set(layout_setting(screen, "bottom"), self.bottom.saveState())
+        s.set(layout_setting(screen, "side"), self.view3d_panel.split.saveState())
         s.set(keys.FOLLOW, self.menu_actions.follow.isChecked())
         s.set(keys.LOCAL_TESTS, self.menu_actions.tests.isChecked())
         self.fill_panel.save_state(s)
@@ -212,6 +225,8 @@ class MainWindow(Shell):
     # -- Qt events -----------------------------------------------------------------------
     def resizeEvent(self, ev: QtGui.QResizeEvent) -> None:
         super().resizeEvent(ev)
+        for label, share in zip((self.status_take, self.status_counts, self.status_frame), STATUS_SHARES):
+            label.setMaximumWidth(max(int(share * ev.size().width()), 60))
         self.window_layout.fit_later()
 
     def showEvent(self, ev: QtGui.QShowEvent) -> None:

@@ -115,9 +115,14 @@ def build_menus(win: Shell, parts: Parts) -> Actions:
         group.addAction(a)
         neighbours[mode] = a
     win.view3d_panel.mode_changed.connect(lambda mode: neighbours[mode].setChecked(True))
+    _action(win, v, "&Frame the gap", parts.tools.frame_gap, "G")
+    trails = _action(win, v, "Trails of every selected &marker", win.view3d_panel.trail.set_all, checkable=True)
+    win.view3d_panel.trail.all_toggled.connect(trails.setChecked)
+    _action(win, v, "&Bone length tolerance…", parts.tools.edit_bone_tolerance)
     thresholds = partial(quality_light.edit_thresholds, win, win.quality_light, win.settings)
     _action(win, v, "&Quality light thresholds…", lambda: thresholds())
     v.addSeparator()
+    _action(win, v, "&Message log…", lambda: win.messages.show(win))
     v.addAction(win.table_dock.toggleViewAction())
     v.addAction(win.fill_dock.toggleViewAction())
 

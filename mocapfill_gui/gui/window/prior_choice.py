@@ -197,6 +197,7 @@ class PriorChoice(Part):
             self._record_with_take()  # chosen for this take: it comes back with it
         if check and prior.paths:
             self._check(prior.paths)
+        self.win.prior_changed.emit()  # the candidate box compares A's prior with this one
 
     def check_for_take(self) -> None:
         """The prior in use, read against the take just opened (not the demo's own)."""

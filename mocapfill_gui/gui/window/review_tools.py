@@ -1,6 +1,7 @@
 """The review aids around the selected gap: the candidate box (A/B, what made them, load their
-settings), switching A/B, the 3-D trail and a click on a marker, the file's events on the
-timeline, the selected fill's local tests on the curves, and the first-use hint.
+settings), switching A/B, the 3-D trail, framing the gap and a click on a marker, the bones'
+tolerance and the bone strip on the curves, the file's events on the timeline, the selected
+fill's local tests on the curves, and the first-use hint.
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ from mocapfill_gui.core.events import take_events
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine import METHODS
+from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.panels.bone_tolerance import ToleranceDialog
 from mocapfill_gui.gui.panels.fill_panel import WEIGHTS
 from mocapfill_gui.gui.window.layout import WindowLayout
 from mocapfill_gui.gui.window.part import Part
@@ -42,6 +46,8 @@ class ReviewTools(Part):
         win.view3d_panel.trail.toggled.connect(lambda _on: self.update_trail())
         win.candidate_box.load_requested.connect(self.load_candidate_settings)
         win.candidate_box.switch_requested.connect(self.switch_candidate)
+        win.candidate_box.details_requested.connect(self.show_unfillable)
+        win.prior_changed.connect(self.update_candidate_box)  # A's prior is compared with the one in use
         p = win.fill_panel
         for sig in (p.k.valueChanged, p.own_take.toggled, p.method.currentTextChanged, p.donors.itemSelectionChanged):
             sig.connect(lambda *_: self.update_candidate_box())
@@ -59,6 +65,7 @@ class ReviewTools(Part):
 
     def for_selection(self) -> None:
         self.update_trail()
+        self.win.curves.bones.show(self.win.view3d.group_markers())
         self.update_candidate_box()
         self.say_local_tests()
 
@@ -88,6 +95,7 @@ class ReviewTools(Part):
     # -- candidate box and A/B ---------------------------------------------------------
     def update_candidate_box(self) -> None:
         st, box = self.state, self.win.candidate_box
+        self.win.fill_panel.action_bar.set_idle_text(self._what_f_does())
         if st.session is None or st.selected is None:
             box.show_entry(None)
             return
@@ -96,6 +104,21 @@ class ReviewTools(Part):
         except (TypeError, ValueError):
             panel = None
         box.show_entry(st.session.entry(st.selected), st.fill_context().to_mm, panel)
+
+    def _what_f_does(self) -> str:
+        """The stage line while idle: which gaps F fills, and with what."""
+        st = self.state
+        method = self.win.fill_panel.method.currentText()
+        if st.session is None or st.selected is None:
+            return f"select a gap: F fills it and the gaps that vanished with it ({method})"
+        gaps = self.review.target_gaps()
+        s, g = st.session, st.selected
+        if len(gaps) <= 1:
+            return f"F: {method} on {s.label(g)} {s.frames_text(g)}"
+        first = s.first_frame + min(x.start for x in gaps)
+        last = s.first_frame + max(x.stop for x in gaps) - 1
+        alone = f"Shift+F: {s.label(g)} alone"
+        return f"F: {method} on {len(gaps)} gaps with {s.label(g)}, frames {first}..{last} ({alone})"
 
     def switch_candidate(self) -> bool:
         """B: the selected gaps' other candidates become the ones under review (one undoable step)."""
@@ -151,7 +174,40 @@ class ReviewTools(Part):
         self.update_candidate_box()
         return True
 
-    # -- 3-D: trail, click ---------------------------------------------------------------
+    def show_unfillable(self, why: str) -> None:
+        """ "details" in the candidate box: the whole reason the gap could not be filled."""
+        st = self.state
+        if not why or st.session is None or st.selected is None:
+            return
+        where = f"{st.session.label(st.selected)} {st.session.frames_text(st.selected)}"
+        dialogs.message(self.win, "info", "Why this gap is not filled", f"{where}:\n\n{why}")
+
+    # -- bones ---------------------------------------------------------------------------
+    def set_bone_tolerance(self, tolerance: float, save: bool = True) -> None:
+        """A filled stick this far off its median length (a fraction) is red, in 3-D and on the strip."""
+        t = tolerance if 0.0 < tolerance < 10.0 else keys.BONE_TOLERANCE.default
+        self.win.view3d.set_bone_tolerance(t)
+        self.win.curves.bones.set_tolerance(t)
+        if save:
+            self.win.settings.set(keys.BONE_TOLERANCE, t)
+
+    def edit_bone_tolerance(self) -> bool:
+        """View > Bone length tolerance: asked in percent, kept for the next start."""
+        dlg = ToleranceDialog(self.win, self.win.view3d.bone_tolerance)
+        if not dialogs.run_dialog(dlg):
+            return False
+        self.set_bone_tolerance(dlg.tolerance())
+        self.say(f"bones: a filled stick more than {100 * dlg.tolerance():g} % off its length is red", 6000)
+        return True
+
+    # -- 3-D: trail, framing, click ------------------------------------------------------
+    def frame_gap(self) -> bool:
+        """G: the camera centred on the selected markers at the playhead, zoomed to them."""
+        done = self.win.view3d_panel.frame_gap()
+        if not done:
+            self.say("frame the gap: select a gap first (its markers are framed at the playhead)", 5000)
+        return done
+
     def _trail_gaps(self) -> list[Gap]:
         """The selected gap and those selected with it that overlap it in time."""
         g = self.state.selected

@@ -14,6 +14,7 @@ from mocapfill_gui.gui.curves.panel import CurvesPanel
 from mocapfill_gui.gui.fill_jobs import FillController
 from mocapfill_gui.gui.panels.candidate_box import CandidateBox
 from mocapfill_gui.gui.panels.fill_panel import FillPanel
+from mocapfill_gui.gui.panels.message_log import MessageLog
 from mocapfill_gui.gui.panels.overlays import BusyOverlay, FirstUseHint
 from mocapfill_gui.gui.settings import AppSettings
 from mocapfill_gui.gui.table.gap_table import GapTablePanel
@@ -34,6 +35,7 @@ class Shell(QtWidgets.QMainWindow):
     fill_done = QtCore.Signal(object)  # list of outcomes, after they are in the session
     fill_cancelled = QtCore.Signal(object)  # the FillRequest, after what it had shown was taken back
     prior_checked = QtCore.Signal(bool)  # the background check of a newly chosen prior ended
+    prior_changed = QtCore.Signal()  # the prior in use was set (chosen, restored with a take, dropped)
 
     # services and state
     settings: AppSettings
@@ -57,9 +59,11 @@ class Shell(QtWidgets.QMainWindow):
     hint: FirstUseHint
     split: QtWidgets.QSplitter  # the timeline over the bottom row
     bottom: QtWidgets.QSplitter  # the 3-D view beside the curves
-    fill_area: QtWidgets.QScrollArea  # the candidate box and the fill panel, scrolling
+    fill_column: QtWidgets.QWidget  # the Fill dock's content: the fill's actions, the candidate box, the settings
+    fill_area: QtWidgets.QScrollArea  # the fill panel's settings, scrolling in a short window
     fill_dock: QtWidgets.QDockWidget
     table_dock: QtWidgets.QDockWidget
+    messages: MessageLog  # every status-bar message, whole (View > Message log)
     status_lock: QtWidgets.QLabel  # shown when another instance writes this take's review
     status_take: QtWidgets.QLabel
     status_counts: QtWidgets.QLabel

@@ -10,8 +10,10 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
+import numpy as np
+
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.core.skeleton import sticks_by_subject
+from mocapfill_gui.core.skeleton import median_lengths, sticks_by_subject
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.window.layout import WindowLayout
@@ -59,6 +61,7 @@ class TakeView(Part):
         to_mm = st.fill_context().to_mm
         win.curves.set_take(display.positions, session, take.units, to_mm)
         sticks = sticks_by_subject(take.canonical, subjects, take.positions)
+        medians = median_lengths(take.positions, np.asarray(sticks, dtype=np.int64).reshape(-1, 2))  # the recording's
         win.view3d.set_take(
             display.positions,
             display.filled,
@@ -67,7 +70,10 @@ class TakeView(Part):
             subjects=subjects,
             fill_kind=display.fill_kind,
             labels=labels,
+            bone_medians=medians,
+            first_frame=take.first_frame,
         )
+        win.curves.bones.set_take(display.positions, display.fill_kind, sticks, medians, take.first_frame)
         win.table.set_session(session, to_mm)
         self.layout.fit_table()
         win.fill_panel.set_labels(labels)
