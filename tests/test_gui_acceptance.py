@@ -237,10 +237,10 @@ def test_table_shows_long_labels_and_the_quality_without_scrolling(qtbot, make_w
     assert view.columnWidth(marker) >= min(fm.horizontalAdvance("arriere_gauche") + 8, 60)
     # a label the column cuts is cut in the middle (the two sides of the box still differ) and
     # shown whole in its tooltip
-    labels = w.state.session.labels
-    longest = max(labels, key=fm.horizontalAdvance)
-    row = next(r for r in range(w.table.proxy.rowCount()) if w.table.proxy.index(r, marker).data() == longest)
-    index = w.table.proxy.index(row, marker)
+    proxy = w.table.proxy
+    row = max(range(proxy.rowCount()), key=lambda r: fm.horizontalAdvance(str(proxy.index(r, marker).data())))
+    index = proxy.index(row, marker)
+    longest = str(index.data())
     option = QtWidgets.QStyleOptionViewItem()
     view.itemDelegate().initStyleOption(option, index)
     assert option.textElideMode == QtCore.Qt.ElideMiddle

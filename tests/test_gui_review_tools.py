@@ -153,7 +153,7 @@ def test_candidates_say_what_made_them_load_back_and_keep_b(qtbot, make_window, 
     box.load_a.click()  # the panel takes the candidate's settings back
     assert w.fill_panel.k.value() == 8 and w.fill_panel.method.currentText() == "prior"
     assert w.fill_panel.w_skeleton.value() == pytest.approx(3.0)
-    assert not box.diff.isVisible()
+    assert box.diff.text() == ""  # the line stays (empty): nothing under the box moves
 
     w.menu_actions.redo.trigger()
     assert w.state.session.entry(g).request.k == 32

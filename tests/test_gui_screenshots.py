@@ -54,7 +54,34 @@ def test_review_screenshots(qtbot, make_window, gui_env, size):
 
     w.menu_actions.neighbours["side"].trigger()
     qtbot.waitUntil(lambda: bool(painted_cells(w.view3d_panel.grid)), timeout=10000)
+    panel = w.view3d_panel  # side by side, the view and the grid share the row, the view keeps more than half
+    assert w.view3d.geometry().right() < panel.grid.geometry().left()
+    assert w.view3d.width() >= 0.5 * (w.view3d.width() + panel.grid.width())
     save_shot(w, _name("neighbours_side_by_side", size))
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_bones_screenshots(qtbot, make_window, gui_env, cut_take, size):
+    """A linear fill of the elbow through a jump: its sticks red, the bone strip under the curves."""
+    import numpy as np
+
+    from gui_helpers import fill
+
+    w = make_window(size)
+    assert w.files.open_take(cut_take), gui_env.messages
+    w.hint.dismiss()
+    s = w.state.session
+    gap = next(g for g in s.gaps if s.labels[g.marker].endswith("LELB"))
+    w.review.select_gap(gap)
+    fill(qtbot, w, "linear")
+    worst = w.curves.bones.worst[gap.start : gap.stop]
+    w.playback.seek(gap.start + int(np.nanargmax(worst)))  # the frame the elbow is furthest off the arm
+    qtbot.wait(50)
+    assert w.view3d.figure.red, "the linear elbow is within its bone lengths here"
+    qtbot.waitUntil(lambda: check_usable(w), timeout=10000)
+    w.table.view.scrollTo(w.table.view.currentIndex())
+    qtbot.wait(50)
+    save_shot(w, _name("bones", size))
 
 
 @pytest.mark.parametrize("size", SIZES)

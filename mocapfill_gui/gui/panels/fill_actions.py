@@ -47,7 +47,12 @@ class StageLine(QtWidgets.QWidget):
 
     def paintEvent(self, _ev) -> None:
         p = QtGui.QPainter(self)
-        p.setPen(self.palette().color(QtGui.QPalette.ColorRole.PlaceholderText))
+        # between the text and the window's colour: read as a note, yet legible
+        pal = self.palette()
+        text = pal.color(QtGui.QPalette.ColorRole.WindowText)
+        back = pal.color(QtGui.QPalette.ColorRole.Window)
+        a, b = (text.redF(), text.greenF(), text.blueF()), (back.redF(), back.greenF(), back.blueF())
+        p.setPen(QtGui.QColor.fromRgbF(*(0.7 * x + 0.3 * y for x, y in zip(a, b))))
         flags = QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignTop | QtCore.Qt.TextFlag.TextWordWrap
         p.drawText(self.rect().adjusted(2, 0, -2, 0), int(flags), self._text)
         p.end()
@@ -70,7 +75,6 @@ class FillActions(QtWidgets.QWidget):
         # the stage in words under the bar, with the time it has been running: it moves at
         # least four times a second, so a long step never looks like a hang
         self.stage = StageLine()
-        self.stage.setStyleSheet("color: palette(mid);")
         self._since = 0.0
         self._message = ""
         self._fraction = 0.0

@@ -42,8 +42,8 @@ class ElidedTips(QtWidgets.QStyledItemDelegate):
 
     def initStyleOption(self, option, index) -> None:
         super().initStyleOption(option, index)
-        if index.column() == COLUMNS.index("Marker"):
-            option.textElideMode = QtCore.Qt.TextElideMode.ElideMiddle
+        if index.column() == COLUMNS.index("Marker") and not index.model().hasChildren(index):
+            option.textElideMode = QtCore.Qt.TextElideMode.ElideMiddle  # a label (a group row: at the right)
 
     def helpEvent(self, event, view, option, index) -> bool:
         if event is not None and event.type() == QtCore.QEvent.Type.ToolTip and view is not None:

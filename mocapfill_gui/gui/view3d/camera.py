@@ -11,8 +11,8 @@ import warnings
 import numpy as np
 from PySide6 import QtGui
 
-FRAME_MARGIN = 1.6  # framing a gap: its markers' extent times this, so the joints around them show
-FRAME_MIN_MM = 500.0  # ... and at least this much (a single marker is framed with its limb)
+FRAME_MARGIN = 1.3  # framing a gap: the extent of its markers and their sticks' other ends times this
+FRAME_MIN_MM = 1000.0  # ... and at least this much: a single marker is framed with its limb and the trunk
 DISTANCE_MM = (300.0, 20000.0)
 
 
@@ -39,7 +39,7 @@ def centre_on_take(view, positions: np.ndarray, scale: float, grid) -> None:
         return
     height = float(hi[2] - lo[2]) if hi[2] > lo[2] else 1800.0
     view.opts["center"] = QtGui.QVector3D(float(first[0]), float(first[1]), float(lo[2] + 0.55 * height))
-    view.setCameraPosition(distance=float(np.clip(fit_distance(view, 1.5 * height), 2500.0, DISTANCE_MM[1])))
+    view.setCameraPosition(distance=float(np.clip(fit_distance(view, 1.3 * height), 2000.0, DISTANCE_MM[1])))
     mid = (lo + hi) / 2
     size = float(max(hi[0] - lo[0], hi[1] - lo[1], 2000.0)) + 2000.0
     grid.resetTransform()
@@ -47,13 +47,15 @@ def centre_on_take(view, positions: np.ndarray, scale: float, grid) -> None:
     grid.translate(float(mid[0]), float(mid[1]), float(min(lo[2], 0.0)))
 
 
-def frame_points(view, pts: np.ndarray) -> bool:
-    """Centre the camera on ``pts`` (n, 3) in mm and zoom so they fill the view with a margin."""
+def frame_points(view, pts: np.ndarray, around: np.ndarray | None = None) -> bool:
+    """Centre the camera on ``pts`` (n, 3) in mm and zoom so they and ``around`` (the body
+    parts joined to them) fill the view with a margin."""
     pts = pts[np.isfinite(pts).all(axis=1)]
     if not len(pts):
         return False
     centre = pts.mean(axis=0)
-    extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    seen = pts if around is None else np.vstack([pts, around[np.isfinite(around).all(axis=1)]])
+    extent = float(np.linalg.norm(seen.max(axis=0) - seen.min(axis=0)))
     extent = max(extent * FRAME_MARGIN, FRAME_MIN_MM)
     view.opts["center"] = QtGui.QVector3D(float(centre[0]), float(centre[1]), float(centre[2]))
     view.setCameraPosition(distance=float(np.clip(fit_distance(view, extent), *DISTANCE_MM)))

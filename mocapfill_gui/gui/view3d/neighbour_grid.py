@@ -48,7 +48,7 @@ class NeighbourGrid(QtWidgets.QWidget):
         self.cells: list[tuple[str, float]] = []  # (source and frame, weight) drawn, heaviest first
         self.titles: list[tuple[str, ...]] = []  # each cell's title lines as drawn (the take elided to fit)
         self.total = 0  # neighbours the frame has
-        self.setMinimumSize(160, 120)
+        self.setMinimumSize(100, 120)  # a narrow window: one column of cells
         self.setSizePolicy(QtWidgets.QSizePolicy.Policy.Expanding, QtWidgets.QSizePolicy.Policy.Expanding)
         view.drawn.connect(self.update)
 
@@ -105,10 +105,13 @@ class NeighbourGrid(QtWidgets.QWidget):
             self.titles.append(self._cell(p, cell, poses[i], actor, kind, marked, rot, scale, lines))
             self.cells.append((str(src), float(weight[i])))
         p.setPen(QtGui.QColor(160, 160, 175))
+        footer = f"{len(order)} heaviest of {self.total} neighbour poses at this frame (weight in the fill)"
+        if p.fontMetrics().horizontalAdvance(footer) > self.width() - 8:
+            footer = f"{len(order)} of {self.total} poses, heaviest first"
         p.drawText(
             QtCore.QRectF(4, self.height() - 16, self.width() - 8, 16),
             int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignVCenter),
-            f"{len(order)} heaviest of {self.total} neighbour poses at this frame (weight in the fill)",
+            p.fontMetrics().elidedText(footer, QtCore.Qt.TextElideMode.ElideRight, self.width() - 8),
         )
         p.end()
 

@@ -80,7 +80,7 @@ class View3D(gl.GLViewWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.setBackgroundColor((38, 40, 48))
-        self.setMinimumSize(200, 150)
+        self.setMinimumSize(140, 150)  # side by side at 1024 px: the view and the grid share 300 px
         self.setMouseTracking(True)  # hover names the marker under the cursor
         self.positions: np.ndarray | None = None  # (F, M, 3) in the take's units, fills applied
         self.filled: np.ndarray | None = None  # (F, M) True where a shown sample is a fill
@@ -234,11 +234,14 @@ class View3D(gl.GLViewWidget):
         markers = self.group_markers()
         if self.positions is None or not markers:
             return False
+        # with the markers their sticks join them to: the limb around the gap, not a point
+        joined = self.sticks[np.isin(self.sticks, markers).any(axis=1)].ravel().tolist()
+        around = list(dict.fromkeys([*markers, *(int(m) for m in joined)]))
         f = min(self.frame, self.positions.shape[0] - 1)
-        pts = self.positions[f, markers] * self.scale
-        if not np.isfinite(pts).all(axis=1).any():
-            pts = self._near_frame(markers, f)
-        if not camera.frame_points(self, pts):
+        pts = self.positions[f, around] * self.scale
+        if not np.isfinite(pts[: len(markers)]).all(axis=1).any():
+            pts = self._near_frame(around, f)
+        if not len(pts) or not camera.frame_points(self, pts[: len(markers)], pts[len(markers) :]):
             return False
         self.focus = markers
         self.redraw()
