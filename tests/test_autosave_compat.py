@@ -112,7 +112,7 @@ def test_the_release_review_saved_again_shows_the_same(old_review):
         }
         assert again == typed
         saved = json.loads((store.folder / review_name(take.sha256)).read_text())
-        assert saved["format"] == "mocapfill-review" and saved["version"] == FORMAT_VERSION == 4
+        assert saved["format"] == "mocapfill-review" and saved["version"] == FORMAT_VERSION == 5
     finally:
         store.close()
 

@@ -1,4 +1,4 @@
-"""``mocapfill``: gap report, batch fill and prior database commands.
+"""``mocapfill``: gap report, check, batch fill and prior database commands.
 
 Exit codes: 0 success, 1 an error (message on stderr naming the file), 2 a usage error.
 
@@ -27,6 +27,7 @@ log = logging.getLogger(__name__)
 # name: (module in mocapfill_gui.cli with ``configure(parser)``, its line in ``mocapfill --help``)
 COMMANDS = {
     "gaps": ("gaps_cmd", "list the gaps of a take"),
+    "check": ("check_cmd", "find label swaps, spikes and unlabelled fragments (faults beyond gaps)"),
     "fill": ("fill_cmd", "fill every gap a method can fill and write a cleaned C3D"),
     "export": ("export_cmd", "write the reviewed take (accepted fills) as TRC, CSV or C3D"),
     "evaluate": ("evaluate_cmd", "measure each method's error on gaps cut into a take"),

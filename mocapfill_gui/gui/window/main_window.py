@@ -5,8 +5,9 @@ QUndoStack hosting the session's commands, the playback clock, the background jo
 (``workers``) and ``state``, the one typed object (``WindowState``) that says which take and
 review are open, what is selected and which prior serves. What the window does is done by
 its parts, each a typed attribute: ``take_view`` (showing the take), ``review`` (selection
-and decisions), ``tools`` (the review aids), ``fill_flow``, ``priors``, ``files``,
-``exports`` and ``window_layout``. They see the window as ``Shell`` and are handed the parts
+and decisions), ``tools`` (the review aids), ``fill_flow``, ``findings`` (the check's findings
+and hand cuts), ``priors``, ``files``, ``exports`` and ``window_layout``. They see the window
+as ``Shell`` and are handed the parts
 they call, so none of them imports this module. This mirrors napari's ``_QtMainWindow`` with
 its ``Window`` over a Qt-free model.
 """
@@ -29,14 +30,17 @@ from mocapfill_gui.gui.panels.overlays import BusyOverlay, FirstUseHint
 from mocapfill_gui.gui.settings import AppSettings, layout_setting, make_settings
 from mocapfill_gui.gui.style import LOCK_BADGE
 from mocapfill_gui.gui.table import quality_light
+from mocapfill_gui.gui.table.findings_table import FindingsPanel
 from mocapfill_gui.gui.table.gap_table import GapTablePanel
 from mocapfill_gui.gui.timeline.events import EventMarks
+from mocapfill_gui.gui.timeline.findings_marks import FindingMarks
 from mocapfill_gui.gui.timeline.gap_timeline import GapTimeline
 from mocapfill_gui.gui.timeline.playback import Playback
 from mocapfill_gui.gui.view3d.panel import View3DPanel
 from mocapfill_gui.gui.view3d.view import View3D
 from mocapfill_gui.gui.window.exports import Exports
 from mocapfill_gui.gui.window.fill_flow import FillFlow
+from mocapfill_gui.gui.window.findings_flow import FindingsFlow
 from mocapfill_gui.gui.window.layout import WindowLayout
 from mocapfill_gui.gui.window.menus import build_menus
 from mocapfill_gui.gui.window.prior_choice import PriorChoice
@@ -74,6 +78,7 @@ class MainWindow(Shell):
         self.tools = ReviewTools(self, self.window_layout, self.review, self.priors)
         self.take_view = TakeView(self, self.window_layout, self.review, self.tools)
         self.fill_flow = FillFlow(self, self.review, self.priors)
+        self.findings = FindingsFlow(self, self.review, self.take_view, self.tools)
         self.exports = Exports(self)
         self.files = TakeFiles(self, self.priors, self.take_view)
         self.setWindowTitle(APP_NAME)
@@ -111,6 +116,11 @@ class MainWindow(Shell):
         right = QtCore.Qt.DockWidgetArea.RightDockWidgetArea
         self.fill_dock = self._dock("Fill", self.fill_column, right)
         self.table_dock = self._dock("Gaps", self.table, right)
+        self.findings_panel = FindingsPanel()
+        self.finding_marks = FindingMarks(self.timeline)
+        self.findings_dock = self._dock("Findings", self.findings_panel, right)
+        self.tabifyDockWidget(self.table_dock, self.findings_dock)  # beside the gaps, a tab away
+        self.table_dock.raise_()
         self.window_layout.arrange_table()
         self.status_lock = QtWidgets.QLabel("")  # shown when another instance writes this take's review
         self.status_lock.setStyleSheet(LOCK_BADGE)
@@ -157,6 +167,7 @@ class MainWindow(Shell):
         self.fills.failed.connect(fill.failed)
         self.fills.cancelled.connect(fill.cancelled)
         self.tools.connect()
+        self.findings.connect()
 
     # -- settings ----------------------------------------------------------------------
     def restore_settings(self) -> None:

@@ -14,11 +14,13 @@ from mocapfill_gui.gui.table import quality_light
 from mocapfill_gui.gui.window.actions import Actions
 from mocapfill_gui.gui.window.exports import Exports
 from mocapfill_gui.gui.window.fill_flow import FillFlow
+from mocapfill_gui.gui.window.findings_flow import FindingsFlow
 from mocapfill_gui.gui.window.prior_choice import PriorChoice
 from mocapfill_gui.gui.window.review import Review
 from mocapfill_gui.gui.window.review_tools import ReviewTools
 from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.gui.window.take_files import TakeFiles
+from mocapfill_gui.review.states import State
 
 SPEEDS = ["0.1x", "0.25x", "0.5x", "1x", "2x", "4x"]
 NEIGHBOUR_MODES = (("overlay", "&Overlaid"), ("side", "&Side by side"), ("off", "&Hidden"))
@@ -33,6 +35,7 @@ class Parts(Protocol):
     review: Review
     fill_flow: FillFlow
     tools: ReviewTools
+    findings: FindingsFlow
 
 
 def _action(
@@ -97,6 +100,11 @@ def build_menus(win: Shell, parts: Parts) -> Actions:
     e.addSeparator()
     _action(win, e, "&Next gap", partial(review.step_gap, 1), "N")
     _action(win, e, "&Previous gap", partial(review.step_gap, -1), "P")
+    e.addSeparator()
+    findings = parts.findings
+    _action(win, e, "&Cut stretch (the frames picked with Ctrl+drag)", findings.cut_stretch, "X")
+    _action(win, e, "Accept the selected finding's fix", lambda *_: findings.decide(State.ACCEPTED))
+    _action(win, e, "Reject the selected finding", lambda *_: findings.decide(State.REJECTED))
 
     v = mb.addMenu("&View")
     play = _action(win, v, "&Play / pause", win.playback.toggle, "Space")
@@ -124,6 +132,7 @@ def build_menus(win: Shell, parts: Parts) -> Actions:
     v.addSeparator()
     _action(win, v, "&Message log…", lambda: win.messages.show(win))
     v.addAction(win.table_dock.toggleViewAction())
+    v.addAction(win.findings_dock.toggleViewAction())
     v.addAction(win.fill_dock.toggleViewAction())
 
     h = mb.addMenu("&Help")

@@ -25,7 +25,7 @@ from mocapfill_gui.gui.window.prior_choice import PriorChoice
 from mocapfill_gui.gui.window.review import Review
 from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.review import provenance
-from mocapfill_gui.review.session import SwapCandidates
+from mocapfill_gui.review.session import ReviewSession, SwapCandidates
 
 TRAIL_MARGIN_S = 0.3  # data shown each side of the gap in the 3-D trail
 LOCAL_TESTS_TIP = (
@@ -98,7 +98,9 @@ class ReviewTools(Part):
         self.win.fill_panel.action_bar.set_idle_text(self._what_f_does())
         if st.session is None or st.selected is None:
             box.show_entry(None)
+            box.show_fragment("")
             return
+        box.show_fragment(fragment_text(st.session, st.selected))
         try:
             panel = provenance.from_options(self.win.fill_panel.options(st.prior.paths, st.prior.label_map))
         except (TypeError, ValueError):
@@ -262,3 +264,12 @@ class ReviewTools(Part):
         else:
             text = f"{label}: no gap in this take"
         self.say(text, 8000)
+
+
+def fragment_text(session: ReviewSession, gap: Gap) -> str:
+    """ "from unlabelled *3, frames 601..690": the gap's first candidate, where a fragment fits it."""
+    f = session.findings.fragment_for(gap)
+    if f is None:
+        return ""
+    first = session.first_frame
+    return f"from unlabelled {session.labels[f.markers[0]]}, frames {first + f.start}..{first + f.stop - 1}"

@@ -17,9 +17,11 @@ from mocapfill_gui.gui.panels.fill_panel import FillPanel
 from mocapfill_gui.gui.panels.message_log import MessageLog
 from mocapfill_gui.gui.panels.overlays import BusyOverlay, FirstUseHint
 from mocapfill_gui.gui.settings import AppSettings
+from mocapfill_gui.gui.table.findings_table import FindingsPanel
 from mocapfill_gui.gui.table.gap_table import GapTablePanel
 from mocapfill_gui.gui.table.quality_light import QualityLight
 from mocapfill_gui.gui.timeline.events import EventMarks
+from mocapfill_gui.gui.timeline.findings_marks import FindingMarks
 from mocapfill_gui.gui.timeline.gap_timeline import GapTimeline
 from mocapfill_gui.gui.timeline.playback import Playback
 from mocapfill_gui.gui.view3d.panel import View3DPanel
@@ -36,6 +38,7 @@ class Shell(QtWidgets.QMainWindow):
     fill_cancelled = QtCore.Signal(object)  # the FillRequest, after what it had shown was taken back
     prior_checked = QtCore.Signal(bool)  # the background check of a newly chosen prior ended
     prior_changed = QtCore.Signal()  # the prior in use was set (chosen, restored with a take, dropped)
+    check_done = QtCore.Signal(int)  # the check of a newly opened take ended: how many findings
 
     # services and state
     settings: AppSettings
@@ -64,6 +67,9 @@ class Shell(QtWidgets.QMainWindow):
     fill_dock: QtWidgets.QDockWidget
     table_dock: QtWidgets.QDockWidget
     messages: MessageLog  # every status-bar message, whole (View > Message log)
+    findings_panel: FindingsPanel  # the check's findings, a tab beside the gaps
+    findings_dock: QtWidgets.QDockWidget
+    finding_marks: FindingMarks  # the findings on the timeline, and the stretch picked for a hand cut
     status_lock: QtWidgets.QLabel  # shown when another instance writes this take's review
     status_take: QtWidgets.QLabel
     status_counts: QtWidgets.QLabel

@@ -21,6 +21,7 @@ from mocapfill_gui.gui.window.part import Part
 from mocapfill_gui.gui.window.review import Review
 from mocapfill_gui.gui.window.review_tools import ReviewTools
 from mocapfill_gui.gui.window.shell import Shell
+from mocapfill_gui.gui.window.state import TakeDisplay
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED, ReviewSession
 from mocapfill_gui.review.store import ReviewStore
 
@@ -42,41 +43,10 @@ class TakeView(Part):
         if old_store is not None and old_store is not store:
             win.release_store(old_store)  # this window no longer writes that review
         win.undo_stack.clear()
-        display = st.display
-        assert display is not None
         save = session.autosave
         session.autosave = (lambda s: self._autosave(save, s)) if save else None
         session.listeners.append(self.gaps_changed)
-        display.apply(session, session.gaps)
-        labels, subjects = take.display_labels, take.subject_of
-        win.timeline.set_session(
-            session,
-            labels,
-            take.n_frames,
-            take.rate,
-            no_data=display.no_data,
-            subjects=subjects,
-            first_frame=take.first_frame,
-        )
-        to_mm = st.fill_context().to_mm
-        win.curves.set_take(display.positions, session, take.units, to_mm)
-        sticks = sticks_by_subject(take.canonical, subjects, take.positions)
-        medians = median_lengths(take.positions, np.asarray(sticks, dtype=np.int64).reshape(-1, 2))  # the recording's
-        win.view3d.set_take(
-            display.positions,
-            display.filled,
-            sticks,
-            take.units,
-            subjects=subjects,
-            fill_kind=display.fill_kind,
-            labels=labels,
-            bone_medians=medians,
-            first_frame=take.first_frame,
-        )
-        win.curves.bones.set_take(display.positions, display.fill_kind, sticks, medians, take.first_frame)
-        win.table.set_session(session, to_mm)
-        self.layout.fit_table()
-        win.fill_panel.set_labels(labels)
+        self.show_views()
         win.playback.reset(take.n_frames, take.rate)
         self.update_title()
         self.update_status()
@@ -92,6 +62,48 @@ class TakeView(Part):
         else:
             self.say(where, 8000)
         win.take_opened.emit(str(take.path))
+
+    def show_views(self) -> None:
+        """The take (with its accepted fixes) and the session's gaps into every view; again after
+        a decided fix changed which gaps there are (the selection then starts over)."""
+        win, st = self.win, self.state
+        take, session = st.take, st.session
+        assert take is not None and session is not None
+        shown = st.fixed_take()
+        st.selected, st.selection = None, []
+        display = st.display = TakeDisplay.of(shown)
+        display.positions[:] = st.shown_positions()
+        display.apply(session, session.gaps)
+        labels, subjects = take.display_labels, take.subject_of
+        win.timeline.set_session(
+            session,
+            labels,
+            take.n_frames,
+            take.rate,
+            no_data=display.no_data,
+            subjects=subjects,
+            first_frame=take.first_frame,
+        )
+        to_mm = st.fill_context().to_mm
+        win.curves.set_take(display.positions, session, take.units, to_mm)
+        sticks = sticks_by_subject(take.canonical, subjects, shown.positions)
+        medians = median_lengths(shown.positions, np.asarray(sticks, dtype=np.int64).reshape(-1, 2))  # the recording's
+        win.view3d.set_take(
+            display.positions,
+            display.filled,
+            sticks,
+            take.units,
+            subjects=subjects,
+            fill_kind=display.fill_kind,
+            labels=labels,
+            bone_medians=medians,
+            first_frame=take.first_frame,
+        )
+        win.curves.bones.set_take(display.positions, display.fill_kind, sticks, medians, take.first_frame)
+        win.table.set_session(session, to_mm)
+        self.layout.fit_table()
+        win.fill_panel.set_labels(labels)
+        self.update_status()
 
     def _autosave(self, save: Callable[[ReviewSession], None], session: ReviewSession) -> None:
         try:
@@ -149,9 +161,10 @@ class TakeView(Part):
             f"| {d.missing_percent:.1f}% missing"
         )
         c = s.counts()
+        found = f" | {len(s.findings)} findings" if len(s.findings) else ""
         self.win.status_counts.setText(
             f"| {len(s.gaps)} gaps: {c[UNFILLED]} unfilled, {c[CANDIDATE]} candidate, "
-            f"{c[ACCEPTED]} accepted, {c[REJECTED]} rejected"
+            f"{c[ACCEPTED]} accepted, {c[REJECTED]} rejected{found}"
         )
         self.frame_changed(self.win.playback.frame)
 
