@@ -426,6 +426,7 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
         multi_subject=False,
         frame_number=lambda i: 1 + i,
     )
+    take.edited = lambda edits: take  # a take without findings: nothing to edit
     session = ReviewSession(str(take.path), "0" * 64, gaps, labels, F, 120.0)
     w = make_window()
     times = {}
