@@ -41,6 +41,7 @@ def test_a_both_arms_fill_stores_its_neighbour_poses_once(qtbot, make_window, gu
     assert e.candidate.neighbours.poses.shape == traces[0].poses.shape
 
 
+@pytest.mark.slow
 def test_the_prior_chosen_for_a_take_comes_back_with_it(qtbot, make_window, gui_env, cut_take, take_path):
     prior = [str(take_path("85_02.c3d"))]
     w = make_window()
@@ -160,12 +161,14 @@ def test_a_layout_usable_at_1024x700_that_restores_cleanly(qtbot, make_window, g
     resized(qtbot, w, 1600, 1000, no_empty_band)
 
 
+@pytest.mark.slow
 def test_a_first_use_hint_that_goes_away(qtbot, make_window, gui_env, cut_take):
     w = make_window()
     assert w.files.open_take(cut_take), gui_env.messages
     hint = w.hint
     assert hint.isVisible() and "Select a gap" in hint.label.text() and "<b>F</b>" in hint.label.text()
-    assert w.timeline.geometry().contains(w.timeline.mapFrom(w, hint.geometry().center()))
+    centre = w.split.mapFrom(w, hint.geometry().center())  # low in the central area, over the curves
+    assert w.split.rect().contains(centre) and centre.y() > w.split.height() / 2
     g = w.state.session.gaps[0]
     w.review.select_gap(g, whole_group=False)
     fill(qtbot, w)

@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mocapfill_gui.core.edits import SampleEdit
 from mocapfill_gui.core.gaps import Gap, missing_mask
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine import FillContext
+from mocapfill_gui.engine import FillContext, edits_of
 from mocapfill_gui.gui.view3d.view import ACCEPTED_FILL, CANDIDATE_FILL, NO_FILL
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, ReviewSession
 from mocapfill_gui.review.store import ReviewStore
@@ -84,24 +85,55 @@ class WindowState:
     selection: list[Gap] = field(default_factory=list)  # what F, A and R act on: its group, or the rows picked
     prior: PriorState = field(default_factory=PriorState)
     last_cancel_s: float | None = None  # Cancel pressed to the fill stopped, for the benchmark
+    finding: str | None = None  # the key of the finding under review
+    show_recorded: bool = False  # its markers as the file recorded them, not fixed
     _ctx: FillContext | None = None
+    _ctx_take: Take | None = None  # the take ``_ctx`` was made from
+    _fixed: tuple[tuple[SampleEdit, ...], Take] | None = None  # the accepted fixes, the take with them
 
     @property
     def read_only(self) -> bool:
         """Another instance writes this take's review: this window only shows it."""
         return self.store is not None and self.store.read_only
 
-    def fill_context(self) -> FillContext:
-        """The open take as the engine sees it (units resolved once per take)."""
+    def fixed_take(self) -> Take:
+        """The open take with its accepted fixes applied (``core.edits``): what the views show,
+        the fills fill and the export writes."""
         if self.take is None:
             raise RuntimeError("no take is open")
-        if self._ctx is None or self._ctx.source_path != str(self.take.path):
-            self._ctx = FillContext.from_take(self.take)
+        if self.session is None:
+            return self.take
+        edits = tuple(self.session.edits())
+        if self._fixed is None or self._fixed[0] != edits or self._fixed[1].path != self.take.path:
+            self._fixed = (edits, self.session.fixed_take(self.take))
+        return self._fixed[1]
+
+    def shown_positions(self) -> np.ndarray:
+        """What the views draw before the fills go in: the fixed take, or, with a finding under
+        review, its markers as recorded (``show_recorded``) or fixed, whether or not it is accepted."""
+        fixed = self.fixed_take()
+        s, key = self.session, self.finding
+        if s is None or key is None or key not in s.findings or self.take is None:
+            return fixed.positions
+        e = s.findings.entry(key)
+        accepted = e.decision == ACCEPTED
+        if accepted != self.show_recorded:  # as the accepted fixes have it already
+            return fixed.positions
+        others = [f for f in s.findings.accepted() if f.key != key]
+        return self.take.edited(edits_of(others if accepted else [*others, e.finding])).positions
+
+    def fill_context(self) -> FillContext:
+        """The open take, with its accepted fixes, as the engine sees it (units resolved once per
+        take and set of fixes): a cut spike is missing there, a swap exchanged back."""
+        fixed = self.fixed_take()
+        if self._ctx is None or self._ctx_take is not fixed:
+            self._ctx, self._ctx_take = FillContext.from_take(fixed), fixed
         return self._ctx
 
     def open(self, take: Take, session: ReviewSession, store: ReviewStore | None) -> None:
         """A new take: everything that belonged to the one before goes."""
         self.take, self.session, self.store = take, session, store
-        self._ctx = None
+        self._ctx = self._ctx_take = self._fixed = None
         self.selected, self.selection = None, []
-        self.display = TakeDisplay.of(take)
+        self.finding, self.show_recorded = None, False
+        self.display = TakeDisplay.of(self.fixed_take())
