@@ -14,9 +14,9 @@ blended with the whole-pose search's, each weighted by 1 / its test error square
 whole-pose search keeps what it is best at and a winner by a hair takes only half.
 
 Measured on benchmarks/accuracy.py's cases (prior, 9 a row, leave-one-actor-out, RMSE mm, whole
-pose -> this): left arm 1/2/4 s 143.3/168.5/165.2 -> 118.0/158.6/153.5, both arms 1/2/4 s
-145.2/167.1/196.4 -> 141.0/156.4/193.2, left leg 1/2/4 s 149.1/162.3/159.3 -> 134.0/146.9/147.7,
-head 1/2/4 s 45.8/52.1/39.8 -> 45.2/49.2/41.5. Without the part frames (the same test over the
+pose -> this): left arm 1/2/4 s 143.3/168.5/165.2 -> 118.8/159.2/154.1, both arms 1/2/4 s
+145.2/167.1/196.4 -> 138.4/155.2/193.9, left leg 1/2/4 s 149.1/162.3/159.3 -> 133.3/144.8/147.5,
+head 1/2/4 s 45.8/52.1/39.8 -> 45.7/50.9/40.4. Without the part frames (the same test over the
 pelvis-frame searches only) the arms gained less: left arm 131.7/174.1/161.7, both arms
 144.3/163.9/192.0. With the winner alone instead of the blend, some rows lost (left arm 2 s
 200.6, both arms 4 s 213.4): the test picks the better search most of the time, not always.
