@@ -221,11 +221,13 @@ def test_a_prior_fill_of_a_body_part_hands_over_one_pose_block(tmp_path, monkeyp
         opts = FillOptions(method="prior", prior=[str(p) for p in demo.prior])
         fills = fill_gaps(FillContext.from_take(take), arms, opts)
         assert len(fills) == 10 and all(isinstance(f, GapFill) for f in fills)
-        assert len({f.neighbours.block.key for f in fills}) == 1
+        # one block per body part (both arms: each arm searched on its own neighbours), not per gap
+        blocks = {f.neighbours.block.key: f.neighbours.block.poses.nbytes for f in fills}
+        assert len(blocks) == len({f.params.part for f in fills}) == 2
         ids = {f.gap: store.prewrite(f) for f in fills}
         History(session).push(SetCandidates(session, fills, ids=ids))
-        assert len(list(store.folder.glob("poses-*.npz"))) == 1
+        assert len(list(store.folder.glob("poses-*.npz"))) == 2
         total = sum(p.stat().st_size for p in store.folder.iterdir())
-        assert total < 1.5 * fills[0].neighbours.block.poses.nbytes  # not ten copies
+        assert total < sum(blocks.values()) + 0.5 * max(blocks.values())  # not ten copies
     finally:
         store.close()
