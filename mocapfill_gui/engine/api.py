@@ -19,6 +19,7 @@ import numpy as np
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine.clusters import RootError, find_root_cluster
+from mocapfill_gui.engine.ranges.error_range import FillRange
 
 if TYPE_CHECKING:  # only for annotations: the engine never needs the file behind a take
     from mocapfill_gui.core.take import Take
@@ -154,6 +155,9 @@ class GapFill:
     neighbours: NeighbourTrace | None = None
     group: str = ""  # shared by gaps that were filled together in one solve
     evidence: Evidence | None = None  # the local tests behind ``quality``, where the method ran any
+    # the error range stated for this fill (engine/ranges): set by ``dispatch.fill_gaps`` after the
+    # method ran, from a calibration table; the values and ``quality`` are the method's own
+    error_range: FillRange | None = None
 
 
 @dataclass
@@ -404,6 +408,9 @@ class FillOptions:
     # the prior's fill of the real gaps and poses the fills it keeps: most of them lose to another
     # method, and posing every one cost more than the rest of their trace (issue 8)
     pose_later: bool = False
+    # the calibration table the fills' error ranges are stated from (``mocapfill calibrate``):
+    # None = $MOCAPFILL_CALIBRATION if set, else the table shipped with mocapfill
+    calibration: str | None = None
 
     def described(self) -> dict[str, Any]:
         """The user-facing settings, for a fill's provenance."""

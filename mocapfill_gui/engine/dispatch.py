@@ -18,6 +18,7 @@ from mocapfill_gui.engine.api import (
     Progress,
     Unfillable,
 )
+from mocapfill_gui.engine.ranges.attach import attach, attaching, table_for
 from mocapfill_gui.engine.registry import method
 from mocapfill_gui.engine.subjects import fill_per_subject
 from mocapfill_gui.engine.threads import single_blas_thread
@@ -84,10 +85,14 @@ def _fill(
         raise Cancelled()
     if partial is not None and refused:
         partial(list(refused.values()), list(refused))
+    table = None if options.values_only else table_for(options.calibration)
+    if table is not None:
+        partial = attaching(partial, ctx, table, gaps)
     t0 = time.perf_counter()
     try:
         with single_blas_thread():
-            done = {o.gap: o for o in info.run(ctx, todo, options, progress, cancel, partial)} if todo else {}
+            run = info.run(ctx, todo, options, progress, cancel, partial) if todo else []
+            done = {o.gap: o for o in attach(run, ctx, table, gaps)}
     except Cancelled:
         log.info(
             "%s fill of %d gaps in %s cancelled after %.2f s", info.name, len(todo), ctx.name, time.perf_counter() - t0
