@@ -28,6 +28,7 @@ from mocapfill_gui.core.files import atomic_write
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import file_sha256, load_take
 from mocapfill_gui.engine.api import Cancelled, FillOptions
+from mocapfill_gui.engine.ranges.attach import table_identity
 
 log = logging.getLogger(__name__)
 RECORDS = ".mocapfill-batch"
@@ -44,12 +45,14 @@ class BatchSettings:
 
     def key(self) -> str:
         """Identity of what shapes an output (not the time limit or overwrite)."""
-        return hashlib.sha256(repr((self.options, self.max_quality_mm)).encode()).hexdigest()[:16]
+        table = table_identity(self.options.calibration) if self.max_quality_mm is not None else ""
+        return hashlib.sha256(repr((self.options, self.max_quality_mm, table)).encode()).hexdigest()[:16]
 
     def described(self) -> dict:
         o = self.options
         return {"method": o.method, "prior": list(o.prior or []), "max_quality_mm": self.max_quality_mm,
-                "max_gap_s": o.max_gap_s, **o.described(), "time_limit_s": self.time_limit_s}  # fmt: skip
+                "max_gap_s": o.max_gap_s, **o.described(), "time_limit_s": self.time_limit_s,
+                "calibration": o.calibration}  # fmt: skip
 
 
 @dataclass

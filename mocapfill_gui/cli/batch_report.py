@@ -17,7 +17,22 @@ from mocapfill_gui.core.files import atomic_write
 TAKE_COLUMNS = ["take", "status", "seconds", "gaps", "filled", "error", "source", "output"]
 GAP_COLUMNS = ["take", "marker", "subject", "first_frame", "last_frame", "frames", "method", "quality", "unit",
                "written", "reason", "label", "marker_index", "start_index", "stop_index",
-               "quality_basis"]  # the fill report's gap records (cli/report.py)  # fmt: skip
+               "quality_basis", "range_centre", "range_low", "range_high", "range_basis", "group_size",
+               "group_range_low", "group_range_high"]  # the fill report's gap records (cli/report.py)  # fmt: skip
+
+
+def _flat(g: dict) -> dict:
+    """A gap record with its ranges as columns (a spreadsheet has no nested cells)."""
+    r, gr = g.get("error_range") or {}, g.get("group_range") or {}
+    return {
+        **g,
+        "range_centre": r.get("centre"),
+        "range_low": r.get("low"),
+        "range_high": r.get("high"),
+        "range_basis": r.get("basis"),
+        "group_range_low": gr.get("low"),
+        "group_range_high": gr.get("high"),
+    }
 
 
 def summary(results: list[TakeResult], total: int, interrupted: bool) -> dict:
@@ -54,7 +69,7 @@ def write(path: Path, doc: dict) -> list[Path]:
     w.writerow(["row", *TAKE_COLUMNS, *[c for c in GAP_COLUMNS if c != "take"]])
     for t in doc["takes"]:
         w.writerow(["take", *[t[c] for c in TAKE_COLUMNS], *[""] * (len(GAP_COLUMNS) - 1)])
-    for g in doc["gaps"]:
+    for g in map(_flat, doc["gaps"]):
         cells = ["" if g.get(c) is None else g.get(c) for c in GAP_COLUMNS if c != "take"]
         w.writerow(["gap", g["take"], *[""] * (len(TAKE_COLUMNS) - 1), *cells])
     csv_path = path.with_suffix(".csv")

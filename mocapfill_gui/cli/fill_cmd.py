@@ -25,7 +25,7 @@ from mocapfill_gui.core.errors import ExportError, TakeError
 from mocapfill_gui.core.export import check_output, export_take, write_atomically
 from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.take import Take, load_take
-from mocapfill_gui.engine.api import FillOptions, GapFill
+from mocapfill_gui.engine.api import UNIT_SCALE, FillOptions, GapFill
 from mocapfill_gui.engine.label_map import read_label_map
 from mocapfill_gui.engine.registry import METHODS
 from mocapfill_gui.review.provenance import request_settings
@@ -75,7 +75,14 @@ def add_fill_options(p) -> None:
     p.add_argument(
         "--max-quality",
         metavar="LENGTH",
-        help="leave fills whose estimated error is worse than this missing (20 = 20 mm; or 2cm, 0.02m)",
+        help="leave fills whose error may be worse than this missing: the upper end of the fill's 80 %% error "
+        "range is compared, a group's as one unit (20 = 20 mm; or 2cm, 0.02m)",
+    )
+    p.add_argument(
+        "--calibration",
+        metavar="TABLE",
+        help="calibration table the error ranges are stated from (mocapfill calibrate; default: "
+        "$MOCAPFILL_CALIBRATION, else the table shipped with mocapfill)",
     )
 
 
@@ -128,7 +135,17 @@ def options_from_args(args) -> FillOptions:
         prior=list(args.prior) if args.prior else None,
         label_map=read_label_map(args.label_map) if args.label_map else (),
         neighbour_poses=False,  # nothing here shows them; on a long take they would cost gigabytes
+        calibration=_calibration(getattr(args, "calibration", None)),
     )
+
+
+def _calibration(path: str | None) -> str | None:
+    """The table, read now: a bad one is an error before any take is read."""
+    from mocapfill_gui.engine.ranges.attach import table_for
+
+    if path is not None:
+        table_for(path)
+    return path
 
 
 class _Progress:
@@ -159,6 +176,11 @@ def _line(take: Take, d: Decision) -> str:
         return f"not filled   {where}: {o.reason}"
     donors = f", donors {' '.join(o.donors)}" if o.donors else ""
     q = f", est. error {length_text(d.quality_mm)}"
+    if o.error_range is not None:
+        scale = UNIT_SCALE.get(take.units, 1.0)
+        q = f", error {o.error_range.marker.text(scale, 1)} mm"
+        if o.error_range.group is not None:
+            q += f" (its group of {o.error_range.group_size}: {o.error_range.group.text(scale, 1)} mm)"
     if d.written:
         return f"filled       {where}: {o.method}{donors}{q}"
     return f"not written  {where}: {o.method}{donors}: {d.reason}"

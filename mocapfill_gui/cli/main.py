@@ -10,7 +10,16 @@ import logging
 import sys
 
 from mocapfill_gui import __version__
-from mocapfill_gui.cli import batch_cmd, evaluate_cmd, export_cmd, fill_cmd, gaps_cmd, prior_cmd, safe_output
+from mocapfill_gui.cli import (
+    batch_cmd,
+    calibrate_cmd,
+    evaluate_cmd,
+    export_cmd,
+    fill_cmd,
+    gaps_cmd,
+    prior_cmd,
+    safe_output,
+)
 from mocapfill_gui.cli.common import UsageError
 from mocapfill_gui.core import logs
 from mocapfill_gui.core.errors import MocapfillError
@@ -33,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate_cmd.add_parser(sub)
     prior_cmd.add_parser(sub)
     batch_cmd.add_parser(sub)
+    calibrate_cmd.add_parser(sub)
     return p
 
 

@@ -3,19 +3,26 @@
 Format ``mocapfill-fill-report`` version 1 (README "Fill report"): frames as the file numbers
 them (``first_frame``/``last_frame`` inclusive) with the 0-based ``start_index``/``stop_index``
 (stop exclusive) beside them; quality (estimated RMS error) in millimetres whatever the take's
-units, named by ``unit``.
+units, named by ``unit``, with the fill's 80 % error range (its group's too, where it vanished
+with others). ``--max-quality`` compares the upper end of that range, a group's as one unit.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from mocapfill_gui.cli.common import LENGTH_UNIT, length_text, to_mm
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import FillOutcome, GapFill
+from mocapfill_gui.engine.api import UNIT_SCALE, FillOutcome, GapFill
+from mocapfill_gui.engine.ranges.error_range import ErrorRange
 
 FORMAT, VERSION = "mocapfill-fill-report", 1
+
+
+BOUND = "upper"  # which end of the error range --max-quality compares (docs/cli.md)
+BOUND_WORDS = "the upper end of the fill's 80 % error range (its group's, for gaps that vanished together)"
 
 
 @dataclass
@@ -26,18 +33,62 @@ class Decision:
     quality_mm: float | None
 
 
-def decide(outcome: FillOutcome, units: str, max_quality_mm: float | None) -> Decision:
-    """Whether a fill goes into the output: every fill, unless ``--max-quality`` says it is too poor."""
+def _range_text(r: ErrorRange, units: str) -> str:
+    return f"{r.text(UNIT_SCALE.get(units, 1.0), 1)} mm"
+
+
+def decide(outcome: FillOutcome, units: str, max_quality_mm: float | None, unit_of: int = 1) -> Decision:
+    """Whether a fill goes into the output: every fill, unless ``--max-quality`` says it is too poor:
+    the upper end of its error range (of its group's, when ``unit_of`` > 1 gaps are decided as one)
+    above the limit, or, for a fill with no range, its estimate."""
     if not isinstance(outcome, GapFill):
         return Decision(outcome, False, outcome.reason, None)
     q = to_mm(outcome.quality, units)
-    if max_quality_mm is not None:
-        if q is None:
-            return Decision(outcome, False, "the fill has no quality estimate and --max-quality is set", None)
-        if q > max_quality_mm:
-            why = f"estimated error {length_text(q)} is worse than --max-quality {length_text(max_quality_mm)}"
+    if max_quality_mm is None:
+        return Decision(outcome, True, "", q)
+    fr = outcome.error_range
+    r = (fr.group if unit_of > 1 else fr.marker) if fr is not None else None
+    if r is not None:
+        high = to_mm(r.high, units) or 0.0
+        if high > max_quality_mm:
+            whose = f"the error of its group of {unit_of} gaps" if unit_of > 1 else "its error"
+            why = (
+                f"{whose} may reach {length_text(high)} (80 % range {_range_text(r, units)}), "
+                f"worse than --max-quality {length_text(max_quality_mm)}"
+            )
             return Decision(outcome, False, why, q)
+        return Decision(outcome, True, "", q)
+    if q is None:
+        return Decision(outcome, False, "the fill has no quality estimate and --max-quality is set", None)
+    if q > max_quality_mm:
+        why = f"estimated error {length_text(q)} is worse than --max-quality {length_text(max_quality_mm)}"
+        return Decision(outcome, False, why, q)
     return Decision(outcome, True, "", q)
+
+
+def decide_all(
+    outcomes: Sequence[FillOutcome], units: str, max_quality_mm: float | None, groups: Mapping[Gap, tuple[Gap, ...]]
+) -> list[Decision]:
+    """Every outcome's decision; the gaps of a group with a group range go in or stay out together
+    (a body part half filled is worse than one left for a person to judge)."""
+    by_gap = {o.gap: o for o in outcomes}
+    out = []
+    for o in outcomes:
+        members = groups.get(o.gap, (o.gap,))
+        whole = len(members) > 1 and all(
+            isinstance(m := by_gap.get(g), GapFill) and m.error_range is not None and m.error_range.group is not None
+            for g in members
+        )
+        out.append(decide(o, units, max_quality_mm, len(members) if whole else 1))
+    return out
+
+
+def range_fields(r: ErrorRange | None, units: str) -> dict | None:
+    """A range as the reports give it: millimetres, with what it rests on."""
+    if r is None:
+        return None
+    mm = r.scaled(UNIT_SCALE.get(units, 1.0))
+    return {"centre": round(mm.centre, 3), "low": round(mm.low, 3), "high": round(mm.high, 3), "basis": mm.basis}
 
 
 def gap_fields(take: Take, gap: Gap) -> dict:
@@ -59,12 +110,16 @@ def gap_fields(take: Take, gap: Gap) -> dict:
 def gap_record(take: Take, gap: Gap, d: Decision) -> dict:
     o = d.outcome
     fill = o if isinstance(o, GapFill) else None
+    fr = fill.error_range if fill is not None else None
     return {
         **gap_fields(take, gap),
         "method": o.method,
         "quality": None if d.quality_mm is None else round(d.quality_mm, 3),
         "unit": LENGTH_UNIT,
         "quality_basis": fill.quality_basis if fill is not None else "",
+        "error_range": range_fields(fr.marker, take.units) if fr is not None else None,
+        "group_range": range_fields(fr.group, take.units) if fr is not None else None,
+        "group_size": fr.group_size if fr is not None else 1,
         "written": d.written,
         "reason": d.reason or None,
     }
@@ -92,6 +147,7 @@ def build_report(
         "take_units": take.units,
         "quality_unit": LENGTH_UNIT,
         "max_quality": max_quality_mm,
+        "max_quality_compares": BOUND_WORDS,
         "settings": settings,
         "first_frame": take.first_frame,
         "summary": {
@@ -113,7 +169,7 @@ def summary_line(report: dict, wrote: str) -> str:
         f"with {report['method']}"
     )
     if s["too_poor"]:
-        line += f"; {s['too_poor']} left missing as estimated worse than --max-quality {report['max_quality']:g} mm"
+        line += f"; {s['too_poor']} left missing as they may err more than --max-quality {report['max_quality']:g} mm"
     if s["unfilled"]:
         line += f"; {s['unfilled']} could not be filled"
     return f"{line}; wrote {wrote}"

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mocapfill_gui.cli.report import Decision, decide
+from mocapfill_gui.cli.report import Decision, decide_all
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine.api import Cancel, FillContext, FillOptions, GapFill, Progress
 from mocapfill_gui.engine.dispatch import fill_gaps
+from mocapfill_gui.engine.ranges.features import groups_of
 
 
 @dataclass
@@ -37,4 +38,4 @@ def fill_take(
 ) -> TakeFill:
     ctx = FillContext.from_take(take)
     outcomes = fill_gaps(ctx, gaps, options, progress=progress, cancel=cancel)
-    return TakeFill(ctx, [decide(o, ctx.units, max_quality_mm) for o in outcomes])
+    return TakeFill(ctx, decide_all(outcomes, ctx.units, max_quality_mm, groups_of(gaps, ctx.subjects)))
