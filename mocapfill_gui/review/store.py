@@ -37,6 +37,7 @@ from mocapfill_gui.core.files import atomic_write, create_temp, tag_of, writer_t
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.ranges.error_range import FillRange
 from mocapfill_gui.review.candidates import (
     CANDIDATE_ID,
     evidence_arrays,
@@ -49,7 +50,9 @@ from mocapfill_gui.review.lock import Holder, ReviewLock
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
-FORMAT_VERSION = 3  # 3: fills' local-test evidence; 2: shared pose blocks, previous candidates, the prior (reads 1-2)
+# 4: fills' error ranges; 3: fills' local-test evidence; 2: shared pose blocks, previous candidates,
+# the prior (reads 1-3)
+FORMAT_VERSION = 4
 MAX_PRIOR_PATHS = 1000
 __all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
 
@@ -211,6 +214,8 @@ class ReviewStore:
         }
         if c.evidence is not None:  # its test fills are in the candidate's file
             rec["evidence"] = evidence_record(c.evidence, c.gap)
+        if c.error_range is not None:
+            rec["error_range"] = c.error_range.as_dict()
         return rec
 
     def _sweep(self, wanted: set[str], blocks: set[str]) -> None:
@@ -437,7 +442,21 @@ class ReviewStore:
             nb,
             rec.get("group", ""),
             evidence,
+            self._error_range(rec, path),
         )
+
+    @staticmethod
+    def _error_range(rec: dict, path: Path) -> FillRange | None:
+        """The range the fill was stated with; a review saved before ranges has none (shown as
+        the estimate alone), a damaged one is dropped and the fill kept."""
+        if rec.get("error_range") is None:
+            return None
+        got = FillRange.from_dict(rec["error_range"])
+        if got is None:
+            log.warning(
+                "%s: the error range of gap %s is damaged; the fill is restored without it", path, rec.get("candidate")
+            )
+        return got
 
     def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> PoseBlock | None:
         """The pose block a candidate names, read once per restore. The poses only serve the 3-D
