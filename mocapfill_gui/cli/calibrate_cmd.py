@@ -8,31 +8,37 @@ printed. Fills use the table with ``--calibration TABLE`` or ``MOCAPFILL_CALIBRA
 
 from __future__ import annotations
 
+import argparse
 import sys
+from functools import partial
 from pathlib import Path
 
 from mocapfill_gui.cli.common import UsageError, positive_number
 from mocapfill_gui.core.errors import MocapfillError, TakeError
 from mocapfill_gui.core.export import check_output
 from mocapfill_gui.core.take import load_take
-from mocapfill_gui.engine.api import FillContext, FillOptions
-from mocapfill_gui.engine.evaluation import labelled_only
-from mocapfill_gui.engine.ranges.cases import ArchiveTake, archive_cases
-from mocapfill_gui.engine.ranges.collect import RecordFile, records_of
-from mocapfill_gui.engine.ranges.features import METHODS
-from mocapfill_gui.engine.ranges.judge import judge, summarise
-from mocapfill_gui.engine.ranges.learn import examples, learn
+from mocapfill_gui.engine import FillContext, FillOptions, labelled_only
+from mocapfill_gui.engine.ranges import (
+    METHODS,
+    ArchiveTake,
+    RecordFile,
+    archive_cases,
+    examples,
+    judge_table,
+    learn_table,
+    records_of,
+    summarise,
+)
 
 ACTOR_FROM = ("file", "folder", "subject")
 MAX_CASES = 50
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "calibrate",
-        help="learn the error ranges' calibration table from a lab's own clean takes",
-        description="Cut gaps into clean takes, fill them with every method and learn how wrong each "
-        "method's estimate is, leave-one-actor-out; writes the table fills state their error ranges from.",
+def configure(p: argparse.ArgumentParser) -> None:
+    """``mocapfill calibrate``'s description, options and what runs it (cli/main.py names the command)."""
+    p.description = (
+        "Cut gaps into clean takes, fill them with every method and learn how wrong each method's estimate "
+        "is, leave-one-actor-out; writes the table fills state their error ranges from."
     )
     p.add_argument("archive", nargs="*", metavar="ARCHIVE", help="clean C3D takes or folders of them")
     p.add_argument("-o", "--output", required=True, metavar="TABLE", help="calibration table to write (JSON)")
@@ -107,11 +113,15 @@ def run(args) -> int:
     actors = sorted({r.actor for r, _ in records})
     if len(actors) < 2:
         raise UsageError("the records hold fills of one actor only: leave-one-actor-out needs two or more")
-    table = learn(records, about={"takes": sorted({r.case.rsplit("/", 2)[0] for r, _ in records})})
+    table = learn_table(records, about={"takes": sorted({r.case.rsplit("/", 2)[0] for r, _ in records})})
     print_honesty(records, actors)
     table.save(out)
     print(f"wrote {out}: fills use it with --calibration {out} (or MOCAPFILL_CALIBRATION={out})")
     return 0
+
+
+def _is(method: str, level: str, j) -> bool:
+    return j.example.subject.method == method and j.example.subject.level == level
 
 
 def print_honesty(records, actors: list[str]) -> None:
@@ -119,14 +129,12 @@ def print_honesty(records, actors: list[str]) -> None:
     exs = examples(records)
     judged = []
     for a in actors:
-        judged += judge(learn([x for x in records if x[0].actor != a]), [e for e in exs if e.actor == a])
+        judged += judge_table(learn_table([x for x in records if x[0].actor != a]), [e for e in exs if e.actor == a])
     print("leave-one-actor-out: share of true errors inside the stated 80 % range (median upper/lower)")
     print(f"{'method':<8} {'lone gaps':>18} {'groups':>18} {'markers in groups':>18}")
     for m in METHODS:
         cells = []
         for level in ("gap", "group", "member"):
-            s = summarise(
-                judged, lambda j, lv=level, m=m: j.example.subject.method == m and j.example.subject.level == lv
-            )
+            s = summarise(judged, partial(_is, m, level))
             cells.append(f"{100 * s.inside:.0f} % ({s.ratio:.1f}x) n={s.n}" if s else "-")
         print(f"{m:<8} " + " ".join(f"{c:>18}" for c in cells))

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from mocapfill_gui.cli.common import LENGTH_UNIT, length_text, to_mm
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
-from mocapfill_gui.engine.api import UNIT_SCALE, FillOutcome, GapFill
-from mocapfill_gui.engine.ranges.error_range import ErrorRange
+from mocapfill_gui.engine import UNIT_SCALE, FillOutcome, GapFill
+from mocapfill_gui.engine.ranges import ErrorRange
 
 FORMAT, VERSION = "mocapfill-fill-report", 1
 

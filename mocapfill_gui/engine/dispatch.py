@@ -19,7 +19,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
 )
 from mocapfill_gui.engine.ranges.attach import attach, attaching, table_for
-from mocapfill_gui.engine.registry import method
+from mocapfill_gui.engine.registry import load_all, method
 from mocapfill_gui.engine.subjects import fill_per_subject
 from mocapfill_gui.engine.threads import single_blas_thread
 
@@ -89,6 +89,7 @@ def _fill(
     if table is not None:
         partial = attaching(partial, ctx, table, gaps)
     t0 = time.perf_counter()
+    load_all()  # before the BLAS limit, which holds only for libraries loaded by then
     try:
         with single_blas_thread():
             run = info.run(ctx, todo, options, progress, cancel, partial) if todo else []

@@ -36,7 +36,7 @@ class Judged:
         return 0.5 <= self.example.true / max(self.range.centre, 1e-12) <= 2.0
 
 
-def judge(table: Table, exs: Sequence[Example]) -> list[Judged]:
+def judge_table(table: Table, exs: Sequence[Example]) -> list[Judged]:
     """Each example with the range ``table`` states for it (those it has no model for left out)."""
     groups: dict[tuple, float] = {}
     out: list[Judged] = []

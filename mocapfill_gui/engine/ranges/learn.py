@@ -195,7 +195,7 @@ def _learn_cell(
     return Cell(top, int(r.size), feats, coef, *quantile_pair(r, coverage))
 
 
-def learn(
+def learn_table(
     records: Iterable[Record | tuple[Record, str]], coverage: float = COVERAGE, about: Mapping | None = None
 ) -> Table:
     """A table from ``records`` (every method in them, every level), leave-one-actor-out."""

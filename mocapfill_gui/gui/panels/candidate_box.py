@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
-from mocapfill_gui.engine.api import GapFill
-from mocapfill_gui.engine.registry import METHODS
+from mocapfill_gui.engine import METHODS, GapFill
 from mocapfill_gui.gui.style import OTHER_COLOUR, STATE_COLOURS, WARN
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import CANDIDATE, GapEntry
