@@ -1,16 +1,21 @@
-"""Calibration benchmark: is the quality estimate the user sees honest, for every method, k and weights?
+"""Calibration benchmark: are the error ranges the user sees honest, for every method and kind of gap?
 
-For every gap cut into the real takes (the rows of benchmarks/accuracy.py, leave-one-actor-out)
-each method the user can pick fills the gap and the true RMS error is compared with the
-fill's own estimate (the number in the gap table, the CLI report and "accept all better
-than"). The methods that use the prior (prior, auto) run over a grid of k (4-64) and
-weights; the classic ones, which k and the weights do not reach, once. The target: for at
-least 80 % of the gaps the true error lies within 0.5-2x the estimate, in every setting; and
-the estimate does not drop when a setting makes the error grow (the median estimate follows
-the median error). The CPU seconds each method's fills took are printed too.
+Leave-one-actor-out on the shared takes (the rows of benchmarks/accuracy.py: one marker
+0.25-4 s, body parts 1-4 s, scattered): every method fills every case, and each fill's range
+is stated by a table learned WITHOUT the fill's actor (engine/ranges/learn.py, which is itself
+leave-one-actor-out inside). Printed per method and row kind: the share of true RMS errors
+inside the stated 80 % interval (target 75-85 % in every cell, for lone gaps and groups as
+units, and for the markers inside groups), the median ratio upper / lower (target <= 3), and
+the share of true errors within 0.5-2x of the stated centre, beside the same share for the
+method's own estimate. ``--write-table`` writes the table learned from every actor: the one
+shipped with mocapfill (mocapfill_gui/engine/ranges/calibration.json).
 
-    python benchmarks/calibration.py [--quick] [--methods prior,auto,...] [--rows one,arms,...]
-                                     [--cases N] [--save OUT.json] [--load OUT.json]
+    python benchmarks/calibration.py [--records FILE.jsonl] [--single N] [--part N] [--scattered N]
+                                     [--methods auto,prior,...] [--rows one,arms,...] [--k 32]
+                                     [--no-fill] [--write-table PATH]
+    python benchmarks/calibration.py --estimates [--quick] [--methods ...] [--cases N] [--save OUT.json]
+                                     [--load OUT.json]
+        # the point estimate alone over k 4-64 and weights: within 0.5-2x, and whether it follows the local test
     python benchmarks/calibration.py --agreement   # what bounds it for short gaps (see agreement())
 """
 
@@ -66,7 +71,17 @@ PARAM_KEYS = (
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    if "--estimates" in sys.argv[1:] or "--agreement" in sys.argv[1:]:
+        sys.argv.remove("--estimates") if "--estimates" in sys.argv else None
+        return estimates()
+    from calibration_ranges import ranges_main
+
+    return ranges_main()
+
+
+def estimates() -> int:
+    """The point estimate alone, per method, k and weights (before the ranges)."""
+    ap = argparse.ArgumentParser(description="the point estimates' honesty over k and weights")
     ap.add_argument("--quick", action="store_true", help=f"rows {', '.join(QUICK_ROWS)} and 7 settings")
     ap.add_argument("--rows", default="", help="comma-separated substrings selecting rows")
     ap.add_argument("--methods", default=",".join(ALL_METHODS), help="comma-separated (default %(default)s)")

@@ -19,12 +19,13 @@ import numpy as np
 from mocapfill_gui.engine.ranges.collect import Record
 from mocapfill_gui.engine.ranges.error_range import COVERAGE
 from mocapfill_gui.engine.ranges.model import Cell, Model, Table, line, quantile_pair
-from mocapfill_gui.engine.ranges.subjects import Subject, group, lone, member, vector
+from mocapfill_gui.engine.ranges.subjects import Subject, group, lone, member, test_spread, vector
 
 EDGES = (0.5, 1.5, 3.0)  # seconds: the cells' upper bounds (the last cell holds anything longer)
 MIN_CELL = 30  # residuals a cell needs; thinner ones merge with their neighbour
 MIN_RECORDS = 20  # a method and level with fewer gets no model (its fills get no range)
 RIDGE = 1e-2
+PARSIMONY = 0.05  # log-width a feature list must save over a shorter one to be chosen (5 % narrower)
 
 CANDIDATES: dict[str, tuple[tuple[str, ...], ...]] = {
     "gap": (
@@ -36,6 +37,7 @@ CANDIDATES: dict[str, tuple[tuple[str, ...], ...]] = {
         ("log_estimate", "log_tests", "log_chord"),
         ("log_estimate", "log_chord", "log_seconds"),
         ("log_estimate", "log_seconds"),
+        ("log_estimate", "log_k"),
     ),
     "group": (
         (),
@@ -44,9 +46,12 @@ CANDIDATES: dict[str, tuple[tuple[str, ...], ...]] = {
         ("log_estimate", "log_chord"),
         ("log_estimate", "log_size"),
         ("log_estimate", "log_seconds"),
+        ("log_estimate", "log_k"),
     ),
+    # a member's line moves its group's centre ("group" first) or its own estimate, as a lone gap's
     "member": (
-        ("share_estimate",),
+        ("group",),
+        ("group", "share_estimate"),
         ("share_mobility",),
         ("share_chord",),
         ("share_estimate", "share_mobility"),
@@ -121,9 +126,16 @@ def _fit(exs: Sequence[Example], feats: tuple[str, ...], offsets: np.ndarray) ->
     return tuple(float(c) for c in np.linalg.solve(A, X.T @ (y * w)))
 
 
-def _offsets(exs: Sequence[Example], groups: Mapping[tuple, float] | None) -> np.ndarray:
-    """What a line moves: the log of each example's estimate, or for a member its group's centre."""
-    if exs and exs[0].subject.level == "member":
+def _split(candidate: tuple[str, ...]) -> tuple[str, tuple[str, ...]]:
+    """A member's candidate names its base first ("group" or "own"); the others' is the estimate."""
+    if candidate and candidate[0] in ("group", "own"):
+        return ("group" if candidate[0] == "group" else "estimate"), candidate[1:]
+    return "estimate", candidate
+
+
+def _offsets(exs: Sequence[Example], groups: Mapping[tuple, float] | None, base: str = "estimate") -> np.ndarray:
+    """What a line moves: the log of each example's estimate, or its group's centre."""
+    if base == "group":
         assert groups is not None
         return np.array([groups[e.key] for e in exs])
     return np.array([_log(e.subject.estimate) for e in exs])
@@ -149,7 +161,9 @@ def _bins(seconds: Sequence[float]) -> list[float]:
     return out
 
 
-def _cross(exs: Sequence[Example], feats: tuple[str, ...], folds: Mapping[str, Mapping[tuple, float] | None]):
+def _cross(
+    exs: Sequence[Example], feats: tuple[str, ...], folds: Mapping[str, Mapping[tuple, float] | None], base: str
+):
     """Residuals of every example, each from a line fitted without its actor; ``folds``: actor ->
     the group centres of the fit without that actor (members), else None."""
     res = np.full(len(exs), np.nan)
@@ -159,40 +173,70 @@ def _cross(exs: Sequence[Example], feats: tuple[str, ...], folds: Mapping[str, M
         rest = [e for e, m in zip(exs, mine) if not m]
         if len(rest) <= len(feats) + 1 or not mine.any():
             continue
-        coef = _fit(rest, feats, _offsets(rest, groups))
+        coef = _fit(rest, feats, _offsets(rest, groups, base))
         held = [e for e, m in zip(exs, mine) if m]
-        probe = Cell(math.inf, 1, feats, coef, 0.0, 0.0, 0.0)
+        probe = Cell(math.inf, 1, feats, coef, 0.0, 0.0, 0.0, base=base)
         res[mine] = [_log(e.true) - line(probe, e.subject, groups.get(e.key) if groups else None) for e in held]
     return res
 
 
-def _width(res: np.ndarray, coverage: float) -> float:
-    r = res[np.isfinite(res)]
-    if r.size < 2:
-        return math.inf
-    lo, _, hi = quantile_pair(r, coverage)
-    return hi - lo
+FLOORS = (None, 0.3, 0.5, 1.0)  # the scales a cell may divide its residuals by (model.Cell.scale)
+
+
+def _scales(exs: Sequence[Example], floor: float | None) -> tuple[np.ndarray, float]:
+    """Each example's scale under ``floor``, and the typical test spread it falls back on."""
+    if floor is None:
+        return np.ones(len(exs)), 0.0
+    spreads = [test_spread(e.subject) for e in exs if len(e.subject.tests) >= 2]
+    if not spreads:
+        return np.ones(len(exs)), 0.0
+    typical = float(np.median(spreads))
+    probe = Cell(math.inf, 1, (), (0.0,), 0.0, 0.0, 0.0, floor, typical)
+    return np.array([probe.scale(e.subject) for e in exs]), typical
+
+
+def _judged_width(res: np.ndarray, scale: np.ndarray, actors: np.ndarray, coverage: float) -> float:
+    """Median log-width of the intervals each actor would get from the others' scores."""
+    ok = np.isfinite(res)
+    z = res / scale
+    widths = []
+    for a in set(actors[ok]):
+        train = ok & (actors != a)
+        held = ok & (actors == a)
+        if train.sum() < 2:
+            return math.inf
+        lo, _, hi = quantile_pair(z[train], coverage)
+        widths.append((hi - lo) * scale[held])
+    return float(np.median(np.concatenate(widths))) if widths else math.inf
 
 
 def _learn_cell(
     exs: Sequence[Example], top: float, level: str, folds, final: Mapping[tuple, float] | None, coverage: float
 ) -> Cell | None:
-    """One cell: the candidate features whose leave-one-actor-out residuals are narrowest, the
-    line fitted on every actor, and the quantiles of those residuals."""
+    """One cell: the candidate features and scale whose leave-one-actor-out intervals are
+    narrowest, the line fitted on every actor, and the quantiles of the scores."""
+    actors = np.array([e.actor for e in exs])
+    scales = {f: _scales(exs, f) for f in FLOORS}
     best = None
-    for feats in CANDIDATES[level]:
-        res = _cross(exs, feats, folds)
+    for candidate in sorted(CANDIDATES[level], key=len):
+        base, feats = _split(candidate)
+        res = _cross(exs, feats, folds, base)
         if np.isfinite(res).sum() < MIN_CELL // 2:
             continue
-        w = _width(res, coverage)
-        if best is None or w < best[0] - 1e-9:
-            best = (w, feats, res)
+        for floor in FLOORS:
+            w = _judged_width(res, scales[floor][0], actors, coverage)
+            # a longer list or a scale must earn its place: narrower by PARSIMONY (in log)
+            simpler = best is not None and (len(feats) > len(best[1]) or (floor is not None and best[2] is None))
+            if best is None or w < best[0] - (PARSIMONY if simpler else 1e-9):
+                best = (w, feats, floor, res, base)
     if best is None:
         return None
-    _, feats, res = best
-    coef = _fit(exs, feats, _offsets(exs, final))
-    r = res[np.isfinite(res)]
-    return Cell(top, int(r.size), feats, coef, *quantile_pair(r, coverage))
+    _, feats, floor, res, base = best
+    coef = _fit(exs, feats, _offsets(exs, final, base))
+    scale, typical = scales[floor]
+    ok = np.isfinite(res)
+    z = res[ok] / scale[ok]
+    return Cell(top, int(z.size), feats, coef, *quantile_pair(z, coverage), floor, typical, base)
 
 
 def learn_table(
@@ -236,14 +280,15 @@ def _group_centres(groups: Sequence[Example], model: Model, actors, per_fold: di
     """Each group's centre (log) from the table's model, and from a model fitted without each
     actor in turn: what the members' lines start from, in the fit and in its cross-check."""
     for e in groups:
-        final[e.key] = model.centre_log(e.subject) + model.cell(e.subject.seconds).mid
+        c = model.cell(e.subject.seconds)
+        final[e.key] = model.centre_log(e.subject) + c.scale(e.subject) * c.mid
     for a in actors:
         rest = [e for e in groups if e.actor != a]
         for cell in model.cells:
             mine = [e for e in rest if model.cell(e.subject.seconds) is cell]
             if len(mine) <= len(cell.features) + 1:
                 continue
-            probe = replace(cell, coef=_fit(mine, cell.features, _offsets(mine, None)))
+            probe = replace(cell, coef=_fit(mine, cell.features, _offsets(mine, None, cell.base)))
             for e in groups:
                 if model.cell(e.subject.seconds) is cell:
-                    per_fold[a][e.key] = line(probe, e.subject) + cell.mid
+                    per_fold[a][e.key] = line(probe, e.subject) + cell.scale(e.subject) * cell.mid

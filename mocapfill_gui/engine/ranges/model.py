@@ -22,7 +22,7 @@ import numpy as np
 
 from mocapfill_gui.core.errors import MocapfillError
 from mocapfill_gui.engine.ranges.error_range import COVERAGE
-from mocapfill_gui.engine.ranges.subjects import FEATURES, Subject, vector
+from mocapfill_gui.engine.ranges.subjects import FEATURES, Subject, test_spread, vector
 
 FORMAT, VERSION = "mocapfill-calibration", 1
 
@@ -34,8 +34,12 @@ class TableError(MocapfillError):
 @dataclass(frozen=True)
 class Cell:
     """Gaps up to ``max_seconds`` long: the centre's line (``features``, ``coef`` with the
-    intercept first) and the quantiles of ``n`` residuals (log true - log centre) it left on
-    other actors' gaps: ``mid`` the median, ``low``/``high`` the interval's ends."""
+    intercept first) and the quantiles of ``n`` scores it left on other actors' gaps: ``mid``
+    the median, ``low``/``high`` the interval's ends. A score is the residual (log true - log
+    centre) over the fill's scale (``scale``): with ``floor`` set, the spread of its own local
+    tests (their log standard deviation, ``typical`` where it has fewer than two) with the floor
+    added in quadrature, so a fill whose tests agree gets a narrower range than one whose tests
+    scatter; without, 1."""
 
     max_seconds: float
     n: int
@@ -44,6 +48,15 @@ class Cell:
     low: float
     mid: float
     high: float
+    floor: float | None = None
+    typical: float = 0.0
+    base: str = "estimate"  # what the line moves: the fill's own estimate, or (a member) its group's centre
+
+    def scale(self, s: Subject) -> float:
+        if self.floor is None:
+            return 1.0
+        spread = test_spread(s) if len(s.tests) >= 2 else self.typical
+        return math.hypot(self.floor, spread)
 
     def as_dict(self) -> dict:
         return {
@@ -54,6 +67,9 @@ class Cell:
             "low": round(self.low, 6),
             "mid": round(self.mid, 6),
             "high": round(self.high, 6),
+            "floor": None if self.floor is None else round(self.floor, 6),
+            "typical": round(self.typical, 6),
+            "base": self.base,
         }
 
 
@@ -78,9 +94,9 @@ class Model:
 
 
 def line(cell: Cell, s: Subject, group_log: float | None = None) -> float:
-    """``cell``'s line at ``s``: the log of its estimate (a member: its group's centre) moved by
-    the intercept and the features."""
-    if s.level == "member":
+    """``cell``'s line at ``s``: the log of its estimate (or its group's centre, for a cell whose
+    base says so) moved by the intercept and the features."""
+    if cell.base == "group":
         if group_log is None:
             raise ValueError("a member's centre needs its group's")
         base = group_log
@@ -123,7 +139,12 @@ def _cell(c: Mapping) -> Cell:
     if len(coef) != len(feats) + 1:
         raise ValueError("as many coefficients as features plus one are needed")
     top = math.inf if c["max_seconds"] is None else float(c["max_seconds"])
-    cell = Cell(top, int(c["n"]), feats, coef, float(c["low"]), float(c["mid"]), float(c["high"]))
+    floor = None if c.get("floor") is None else float(c["floor"])
+    typical = float(c.get("typical", 0.0))
+    base = str(c.get("base", "estimate"))
+    if base not in ("estimate", "group"):
+        raise ValueError(f"a cell's base is {base!r}")
+    cell = Cell(top, int(c["n"]), feats, coef, float(c["low"]), float(c["mid"]), float(c["high"]), floor, typical, base)
     if not cell.low <= cell.mid <= cell.high or cell.n < 1 or not all(map(math.isfinite, coef)):
         raise ValueError("a cell's quantiles are out of order")
     return cell

@@ -40,15 +40,16 @@ def state(model: Model, s: Subject, own: str, group_log: float | None = None) ->
     """The range of ``s`` and the log of its centre (a member's range is stated from its group's)."""
     c = model.centre_log(s, group_log)
     cell = model.cell(s.seconds)
+    k = cell.scale(s)
     r = ErrorRange(
-        math.exp(c + cell.mid),
-        math.exp(c + cell.low),
-        math.exp(c + cell.high),
+        math.exp(c + k * cell.mid),
+        math.exp(c + k * cell.low),
+        math.exp(c + k * cell.high),
         _basis(s, cell.n, own),
         len(s.tests),
         cell.n,
     )
-    return r, c + cell.mid
+    return r, c + k * cell.mid
 
 
 def _own_words(fills: Sequence[GapFill]) -> str:

@@ -91,7 +91,7 @@ def _tests(s: Subject) -> float:
     return _rms(s.tests, [1.0] * len(s.tests)) if s.tests else s.estimate
 
 
-def _spread(s: Subject) -> float:
+def test_spread(s: Subject) -> float:
     """How much the local tests disagree (log-sd; 0 with fewer than two)."""
     if len(s.tests) < 2:
         return 0.0
@@ -106,7 +106,7 @@ def _g(s: Subject) -> Subject:
 FEATURES: dict[str, Callable[[Subject], float]] = {
     "log_estimate": lambda s: _log(s.estimate),
     "log_tests": lambda s: _log(_tests(s)),
-    "test_spread": _spread,
+    "test_spread": test_spread,
     "log_seconds": lambda s: _log(s.seconds),
     "log_reach": lambda s: _log(s.reach_s),
     "one_sided": lambda s: float(s.one_sided),
