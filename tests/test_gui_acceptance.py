@@ -303,7 +303,7 @@ def test_the_last_take_asked_for_is_the_one_that_opens(qtbot, make_window, gui_e
     first.finished.connect(lambda _take: arrived.append(True))
     with qtbot.waitSignal(w.take_opened, timeout=60000):
         w.open_take(quick, background=True)
-    qtbot.waitUntil(lambda: arrived, timeout=60000)  # it arrived, and was dropped
+    qtbot.waitUntil(lambda: bool(arrived), timeout=60000)  # it arrived, and was dropped
     assert first.job.stop.is_set() is False  # it ran to the end; only its result was ignored
     assert w.take.path == quick and w.windowTitle().startswith("Optotrak")
 
@@ -371,6 +371,7 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     from test_gui_timeline import F, M, synthetic_gaps
 
     from mocapfill_gui.engine.api import GapFill
+    from mocapfill_gui.engine.fill_meta import Family, MethodRef
     from mocapfill_gui.gui.undo import push
     from mocapfill_gui.review.session import ReviewSession, SetCandidates
 
@@ -408,7 +409,13 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
     push(
         w.undo_stack,
         session,
-        SetCandidates(session, [GapFill(g, np.zeros((g.frames, 3)), "linear", quality=1.0) for g in gaps[::3]]),
+        SetCandidates(
+            session,
+            [
+                GapFill(g, np.zeros((g.frames, 3)), MethodRef.of("linear", Family.CLASSIC), quality=1.0)
+                for g in gaps[::3]
+            ],
+        ),
     )
     times["fill_6667_s"] = time.perf_counter() - t0
     for name, key in (("next_s", QtCore.Qt.Key_N), ("accept_s", QtCore.Qt.Key_A)):

@@ -34,7 +34,9 @@ class Decision:
 
 
 def _range_text(r: ErrorRange, units: str) -> str:
-    return f"{r.text(UNIT_SCALE.get(units, 1.0), 1)} mm"
+    """"10.5 mm, 80 % range 3.1–43.5 mm"."""
+    mm = r.scaled(UNIT_SCALE.get(units, 1.0))
+    return f"{mm.centre:.1f} mm, 80 % range {mm.low:.1f}–{mm.high:.1f} mm"
 
 
 def decide(outcome: FillOutcome, units: str, max_quality_mm: float | None, unit_of: int = 1) -> Decision:
@@ -53,7 +55,7 @@ def decide(outcome: FillOutcome, units: str, max_quality_mm: float | None, unit_
         if high > max_quality_mm:
             whose = f"the error of its group of {unit_of} gaps" if unit_of > 1 else "its error"
             why = (
-                f"{whose} may reach {length_text(high)} (80 % range {_range_text(r, units)}), "
+                f"{whose} may reach {length_text(high)} ({_range_text(r, units)}), "
                 f"worse than --max-quality {length_text(max_quality_mm)}"
             )
             return Decision(outcome, False, why, q)

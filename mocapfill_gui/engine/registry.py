@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import TYPE_CHECKING, Any
+
+from mocapfill_gui.engine.fill_meta import Family
 
 if TYPE_CHECKING:
     from mocapfill_gui.engine.api import FillOutcome, MethodRunner
@@ -44,12 +45,6 @@ class LazyRunner:
 
     def __repr__(self) -> str:
         return f"LazyRunner({self.module}.{self.name})"
-
-
-class Family(StrEnum):
-    CLASSIC = "classic"  # from the take alone: interpolation and donor markers
-    PRIOR = "prior"  # data-driven, from a database of poses (and the take's own frames)
-    AUTO = "auto"  # chooses among the others per gap group
 
 
 @dataclass(frozen=True)

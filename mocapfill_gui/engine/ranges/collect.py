@@ -20,18 +20,23 @@ from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.evaluation import Cut
 from mocapfill_gui.engine.ranges.features import FillFacts, Motion, describe, groups_of
 
-EXTRA = (
-    "quality_spread",
-    "quality_holdout",
-    "quality_uncalibrated",
-    "fit_scatter",
-    "offset_drift",
-    "scores",
-    "own_estimates",
-    "group_quality",
-    "tests",
-    "two_borders",
-)
+
+def study_figures(o: GapFill) -> dict:
+    """The fill's own figures behind its estimate, kept with a record for study (not used by a table)."""
+    p = o.params
+    out: dict = {}
+    for name in ("quality_spread", "fit_scatter", "offset_drift", "uncalibrated", "two_borders"):
+        v = getattr(p, name, None)
+        if isinstance(v, (bool, int, float)):
+            out[name] = v
+    holdout = getattr(p, "holdout", None)
+    if holdout is not None and hasattr(holdout, "error"):
+        out["quality_holdout"] = holdout.error
+    if o.auto is not None:
+        out["scores"] = {s.method: s.score for s in o.auto.scores}
+        out["own_estimates"] = {s.method: s.own for s in o.auto.scores}
+        out["group_quality"] = o.auto.group_quality
+    return out
 
 
 @dataclass(frozen=True)
@@ -94,7 +99,7 @@ def records_of(case: Case, options: FillOptions, progress: Progress | None = Non
                     ctx.labels[o.gap.marker],
                     o.gap.frames,
                     o.gap.start,
-                    {k: o.params[k] for k in EXTRA if k in o.params},
+                    study_figures(o),
                 )
             )
     return out

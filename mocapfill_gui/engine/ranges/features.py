@@ -54,12 +54,6 @@ class FillFacts:
         return cls(**{**d, "tests": tuple(float(t) for t in d["tests"])})
 
 
-def family(method: str) -> str:
-    """The method family of a fill's ``method`` ("auto:rigid" -> "auto")."""
-    head = method.split(":", 1)[0]
-    return head if head in METHODS else "auto" if head == "average" else head
-
-
 class Motion:
     """Per marker of one take: how fast it typically moves, relative to the take's median marker,
     and its speed around any stretch of frames (the marker's place on the body, measured)."""
@@ -144,8 +138,8 @@ def _reach(frames: int, before: bool, after: bool) -> int:
 def group_figure(fills: Sequence[GapFill]) -> float | None:
     """A group's figure as the review shows it: auto's own group score where it has one, else
     the frame-weighted RMS of the members' estimates (None if any has none)."""
-    own = fills[0].params.get("group_quality") if fills else None
-    if own is not None and all(f.params.get("group_quality") is not None for f in fills):
+    own = fills[0].auto.group_quality if fills and fills[0].auto is not None else None
+    if own is not None and all(f.auto is not None and f.auto.group_quality is not None for f in fills):
         return float(own)
     sq = n = 0.0
     for f in fills:
@@ -176,11 +170,11 @@ def describe(
         mates = [fills[h] for h in members if h in fills]
         before, after = _seen_sides(visible, g)
         tests = tuple(float(t.error) for t in o.evidence.tests) if o.evidence is not None else ()
-        k = o.params.get("k")
+        k = getattr(o.params, "k", None)  # the prior's (PriorParams), also when auto chose it
         span = max(h.stop for h in members) - min(h.start for h in members)
         out[g] = FillFacts(
-            method=family(o.method),
-            chosen=o.method.split(":", 1)[1] if ":" in o.method else o.method,
+            method=o.ref.asked,
+            chosen=o.ref.chosen,
             seconds=g.frames / ctx.rate,
             reach_s=_reach(g.frames, before, after) / ctx.rate,
             one_sided=not (before and after),

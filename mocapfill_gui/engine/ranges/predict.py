@@ -54,7 +54,7 @@ def state(model: Model, s: Subject, own: str, group_log: float | None = None) ->
 
 def _own_words(fills: Sequence[GapFill]) -> str:
     """What the method's own estimate rests on, shortly, for a fill without local tests."""
-    m = fills[0].method.split(":")[0]
+    m = fills[0].ref.chosen
     return {"prior": "the neighbours' spread", "rigid": "the donors' scatter"}.get(m, "the method's own estimate")
 
 
