@@ -115,14 +115,12 @@ def test_next_previous_and_accept_better_than(qtbot, make_window, gui_env, cut_t
         w.fill_pending()
     cands = w.session.gaps_in(CANDIDATE)
     assert cands
-    qualities = sorted(
-        w.session.entry(g).candidate.quality for g in cands if w.session.entry(g).candidate.quality is not None
-    )
-    if qualities:
-        cut = qualities[len(qualities) // 2] + 1e-9
-        w.accept_better(cut)
-        good = [g for g in cands if (w.session.entry(g).candidate.quality or np.inf) < cut]
-        assert sorted(w.session.gaps_in(ACCEPTED)) == sorted(good)
+    # each of these gaps is alone: it is judged by the upper end of its own error range
+    assert all(len(w.session.group_of(g)) == 1 and w.session.entry(g).candidate.error_range for g in cands)
+    uppers = {g: w.session.entry(g).candidate.error_range.marker.high for g in cands}
+    cut = sorted(uppers.values())[len(uppers) // 2] + 1e-9
+    w.accept_better(cut, split=False)
+    assert sorted(w.session.gaps_in(ACCEPTED)) == sorted(g for g in cands if uppers[g] < cut)
     w.table.filter.setCurrentText("accepted")
     assert w.table.proxy.rowCount() == len(w.session.gaps_in(ACCEPTED))
     qtbot.keyClick(w, QtCore.Qt.Key_F1)

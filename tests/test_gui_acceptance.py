@@ -425,7 +425,7 @@ def test_a_100_marker_100k_frame_take_opens_and_reviews_quickly(qtbot, make_wind
         times[name] = time.perf_counter() - t0
     assert session.state(gaps[3]) == ACCEPTED
     t0 = time.perf_counter()
-    w.accept_better(2.0)
+    w.accept_better(2.0, split=True)  # every third gap has a fill: their groups are judged marker by marker
     times["accept_better_s"] = time.perf_counter() - t0
     assert len(session.gaps_in(ACCEPTED)) == len(gaps[::3])
     record("big_take", **times)

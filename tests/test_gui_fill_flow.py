@@ -16,6 +16,7 @@ from mocapfill_gui.engine.api import GapFill
 from mocapfill_gui.engine.evaluation import BODY_PARTS
 from mocapfill_gui.gui import workers
 from mocapfill_gui.gui.table.gap_table import GROUP_ROLE, REFINING
+from mocapfill_gui.review import ranges
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, UNFILLED
 from timings import record
 
@@ -60,7 +61,8 @@ def test_a_body_part_is_filled_shown_and_decided_as_one(qtbot, make_window, gui_
     q = w.session.group_quality(arms)
     assert q is not None and min(w.session.entry(g).candidate.quality for g in arms) <= q
     quality = w.table.proxy.index(row.row(), 5)
-    assert w.table.proxy.data(quality) == f"{q * w.fill_context().to_mm:.1f}"  # mm, one decimal
+    group = ranges.group_range(w.session, arms)  # the group's error range as one unit, in mm
+    assert group is not None and w.table.proxy.data(quality) == group.short(w.fill_context().to_mm)
 
     wrist = next(g for g in arms if w.session.label(g) == "RWRA")
     w.select_gap(wrist)

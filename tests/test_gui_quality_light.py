@@ -10,6 +10,7 @@ from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.style import QUALITY_COLOURS
 from mocapfill_gui.gui.table import quality_light
 from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.range_cell import UPPER_ROLE
 
 pytestmark = pytest.mark.gui
 
@@ -58,10 +59,11 @@ def test_the_quality_column_shows_a_light_for_each_fill(qtbot, make_window, gui_
     model = view.model()
     for row in range(model.rowCount()):
         index = model.index(row, column)
-        text = index.data(QtCore.Qt.DisplayRole)
-        colour = quality_light.light(float(text)) if text else None
+        upper = index.data(UPPER_ROLE)  # the light reads the upper end of the range shown ("12, 7–20")
+        colour = quality_light.light(upper) if upper is not None else None
         if colour is None:
             continue
+        assert index.data(QtCore.Qt.DisplayRole).endswith(f"{upper:.0f}" if upper >= 10 else f"{upper:.1f}")
         seen.add(colour)
         # the dot is painted where the delegate says, in its colour
         got = _dot(view, index)
@@ -81,8 +83,8 @@ def test_the_quality_column_shows_a_light_for_each_fill(qtbot, make_window, gui_
     assert w.quality_light.limits == quality_light.Thresholds(0.2, 0.5)
     for row in range(model.rowCount()):
         index = model.index(row, column)
-        text = index.data(QtCore.Qt.DisplayRole)
-        if text and float(text) > 0.5:
+        upper = index.data(UPPER_ROLE)
+        if upper is not None and upper > 0.5:
             assert _close(_dot(view, index), "red")
     w.close()
     w2 = make_window()

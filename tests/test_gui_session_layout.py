@@ -105,7 +105,7 @@ def test_summaries_say_what_was_accepted_rejected_and_left_missing(qtbot, make_w
     accepted = [g for g in gaps if w.session.state(g) == ACCEPTED]
     assert title == "Accept all better than" and 0 < len(accepted) < len(gaps)
     assert text.startswith(f"Accepted {len(accepted)} fill") and f"below {limit:g} mm" in text
-    assert w.session.label(accepted[0]) in text and "Still waiting for your decision" in text
+    assert w.session.label(accepted[0]) in text and "Left waiting for your decision" in text
     assert w.statusBar().currentMessage() == text.split("\n\n")[0]
 
     waiting = [g for g in gaps if w.session.state(g) != ACCEPTED]

@@ -98,9 +98,9 @@ def test_metres_take_shows_mm_and_scales_the_threshold(qtbot, make_window, gui_e
     fill(qtbot, w, "rigid")
     c = w.session.entry(g).candidate
     shown = w.table.model.data(w.table.model.index(w.table.model.rows[g], 5))
-    assert shown == f"{1000 * c.quality:.1f}"  # metres in the file, millimetres on screen
+    assert shown == c.error_range.marker.short(1000.0)  # metres in the file, millimetres on screen
     assert "mm" in w.curves.plots[0].titleLabel.text and "(m)" in w.curves.plots[0].getAxis("left").labelText
-    w.table.threshold.setValue(1000 * c.quality + 0.5)
+    w.table.threshold.setValue(1000 * c.error_range.marker.high + 0.5)
     assert w.accept_better(w.table.threshold.value())
     assert w.session.state(g) == ACCEPTED and "mm" in w.undo_stack.undoText()
 

@@ -14,6 +14,7 @@ from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill, NeighbourTrace
 from mocapfill_gui.engine.dispatch import fill_gaps
 from mocapfill_gui.engine.fill_meta import Family, LinearParams, MethodRef, PriorParams, Search
+from mocapfill_gui.review.ranges import accept_better_than
 from mocapfill_gui.review.session import (
     ACCEPTED,
     CANDIDATE,
@@ -24,7 +25,6 @@ from mocapfill_gui.review.session import (
     ReviewSession,
     SetCandidates,
     TakeBack,
-    accept_better_than,
     snapshot,
 )
 from mocapfill_gui.review.store import ReviewStore, atomic_write, open_session, sidecar_folder

@@ -34,7 +34,7 @@ class Decision:
 
 
 def _range_text(r: ErrorRange, units: str) -> str:
-    """"10.5 mm, 80 % range 3.1–43.5 mm"."""
+    """ "10.5 mm, 80 % range 3.1–43.5 mm"."""
     mm = r.scaled(UNIT_SCALE.get(units, 1.0))
     return f"{mm.centre:.1f} mm, 80 % range {mm.low:.1f}–{mm.high:.1f} mm"
 

@@ -18,7 +18,7 @@ from mocapfill_gui.engine.api import (
     Progress,
     Unfillable,
 )
-from mocapfill_gui.engine.ranges.attach import attach, attaching, table_for
+from mocapfill_gui.engine.ranges.attach import Stating, table_for
 from mocapfill_gui.engine.registry import load_all, method
 from mocapfill_gui.engine.subjects import fill_per_subject
 from mocapfill_gui.engine.threads import single_blas_thread
@@ -86,14 +86,15 @@ def _fill(
     if partial is not None and refused:
         partial(list(refused.values()), list(refused))
     table = None if options.values_only else table_for(options.calibration)
-    if table is not None:
-        partial = attaching(partial, ctx, table, gaps)
+    stating = Stating(ctx, table, gaps) if table is not None else None
+    if stating is not None:
+        partial = stating.partial(partial)
     t0 = time.perf_counter()
     load_all()  # before the BLAS limit, which holds only for libraries loaded by then
     try:
         with single_blas_thread():
             run = info.run(ctx, todo, options, progress, cancel, partial) if todo else []
-            done = {o.gap: o for o in attach(run, ctx, table, gaps)}
+            done = {o.gap: o for o in (stating.state(run) if stating is not None else run)}
     except Cancelled:
         log.info(
             "%s fill of %d gaps in %s cancelled after %.2f s", info.name, len(todo), ctx.name, time.perf_counter() - t0

@@ -150,9 +150,10 @@ def _weights(s: Settings) -> dict[str, float]:
 
 
 def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False, request: Settings | None = None) -> str:
-    """One line for the panel: method, the settings that mattered, the prior, the estimate.
+    """One line for the panel: method, the settings that mattered, the prior, the error range (or,
+    for a fill saved before ranges, the estimate) and in full what the range rests on.
 
-    ``compact``: "prior · k 32 · w 1/30/1000/10 · own frames · demo_prior_01 +3 · 8.6 mm"."""
+    ``compact``: "prior · k 32 · w 1/30/1000/10 · own frames · demo_prior_01 +3 · 8.6, 4.1–17 mm"."""
     s = settings_of(c, request)
     parts = [c.method]
     if c.ref.family is Family.PRIOR:  # k, the weights and the prior made this fill
@@ -170,7 +171,10 @@ def describe(c: GapFill, to_mm: float = 1.0, compact: bool = False, request: Set
         who = "chosen" if _chosen_by_user(c) else "auto"
         shown = ", ".join(c.donors[: 2 if compact else 4]) + (" …" if len(c.donors) > (2 if compact else 4) else "")
         parts.append(f"donors {shown}" + ("" if compact else f" ({who})"))
-    if c.quality is not None:
+    r = c.error_range
+    if r is not None:  # the marker's range, and what it rests on (in full)
+        parts.append(f"{r.marker.short(to_mm)} mm" if compact else r.marker.said(to_mm))
+    elif c.quality is not None:
         parts.append(f"{c.quality * to_mm:.1f} mm" if compact else f"est. {c.quality * to_mm:.1f} mm")
     return " · ".join(p for p in parts if p)
 

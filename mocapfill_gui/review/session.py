@@ -418,22 +418,6 @@ def _nothing_to_do(decision: State | None) -> str:
     return f"nothing to change: the selected gaps are already {decision or 'pending'}"
 
 
-def accept_better_than(session: ReviewSession, max_error: float, text_limit: str = "") -> Decide:
-    """Accept every waiting candidate whose estimated error is below ``max_error`` (the take's
-    units); ``text_limit`` is the limit as the technician gave it, for the undo text."""
-    good = [
-        g
-        for g, e in session.entries.items()
-        if e.state == CANDIDATE
-        and e.candidate is not None
-        and e.candidate.quality is not None
-        and e.candidate.quality < max_error
-    ]
-    return Decide(
-        session, good, ACCEPTED, text=f"Accept {len(good)} fills better than {text_limit or f'{max_error:g}'}"
-    )
-
-
 class History:
     """A plain undo stack for use without Qt (CLI, tests); the GUI uses QUndoStack instead."""
 

@@ -1,7 +1,7 @@
 """What a bulk decision or an export did, in words: accepted, rejected, and left missing.
 
-A technician who exports, or accepts every fill better than a threshold, must know what went
-into the file and what did not; these build those sentences (Qt-free, so CLI and GUI agree).
+A technician who exports must know what went into the file and what did not; these build those
+sentences (Qt-free, so CLI and GUI agree). "Accept all better than" says its own in review/ranges.py.
 """
 
 from __future__ import annotations
@@ -18,19 +18,6 @@ def _plural(n: int, word: str, many: str | None = None) -> str:
     return f"{n} {word if n == 1 else many or word + 's'}"
 
 
-def split_by_estimate(session: ReviewSession, max_error: float) -> tuple[list[Gap], list[Gap], list[Gap]]:
-    """Waiting candidates below ``max_error`` (take's units), at or above it, and without an estimate."""
-    good: list[Gap] = []
-    worse: list[Gap] = []
-    unknown: list[Gap] = []
-    for g, e in session.entries.items():
-        if e.state != CANDIDATE or e.candidate is None:
-            continue
-        q = e.candidate.quality
-        (unknown if q is None else good if q < max_error else worse).append(g)
-    return good, worse, unknown
-
-
 def named(session: ReviewSession, gaps: Sequence[Gap], to_mm: float | None = None) -> str:
     """ "LELB 504..683 (2.1 mm), RFIN 504..683 (3.0 mm) and 4 more"; estimates shown when ``to_mm``."""
 
@@ -41,31 +28,6 @@ def named(session: ReviewSession, gaps: Sequence[Gap], to_mm: float | None = Non
 
     shown = ", ".join(one(g) for g in gaps[:LISTED])
     return shown + (f" and {len(gaps) - LISTED} more" if len(gaps) > LISTED else "")
-
-
-def accept_better_summary(
-    session: ReviewSession, accepted: Sequence[Gap], limit_text: str, max_error: float, to_mm: float = 1.0
-) -> str:
-    """After "Accept all better than": what was accepted, and what still waits and why."""
-    by_quality = sorted(accepted, key=lambda g: session.entries[g].candidate.quality or 0.0)  # type: ignore[union-attr]
-    if accepted:
-        lines = [f"Accepted {_plural(len(accepted), 'fill')} with an estimated error below {limit_text}:"]
-        lines.append(named(session, by_quality, to_mm) + ".")
-    else:
-        lines = [f"No waiting fill has an estimated error below {limit_text}; nothing was accepted."]
-    _, worse, unknown = split_by_estimate(session, max_error)
-    worse = sorted(worse, key=lambda g: -(session.entries[g].candidate.quality or 0.0))  # type: ignore[union-attr]
-    rest = []
-    if worse:
-        rest.append(f"{_plural(len(worse), 'candidate')} at {limit_text} or worse ({named(session, worse, to_mm)})")
-    if unknown:
-        rest.append(f"{_plural(len(unknown), 'candidate')} without an estimate ({named(session, unknown)})")
-    if rest:
-        lines.append("Still waiting for your decision: " + "; ".join(rest) + ".")
-    unfilled = session.gaps_in(UNFILLED)
-    if unfilled:
-        lines.append(f"{_plural(len(unfilled), 'gap has', 'gaps have')} no fill yet.")
-    return "\n\n".join(lines)
 
 
 def left_missing(session: ReviewSession) -> str:

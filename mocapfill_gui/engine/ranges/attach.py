@@ -51,32 +51,40 @@ def table_identity(path: str | Path | None) -> str:
     return hashlib.sha256(json.dumps(table.as_dict(), sort_keys=True).encode()).hexdigest()[:16]
 
 
-def attach(
-    outcomes: Sequence[FillOutcome], ctx: FillContext, table: Table | None, gaps: Sequence[Gap] | None = None
-) -> list[FillOutcome]:
-    """``outcomes`` with the range of each fill set; groups are those of ``gaps`` (the whole
-    request; default the outcomes' own), so a group gets its range only once it is all filled."""
-    if table is None or not any(isinstance(o, GapFill) for o in outcomes):
-        return list(outcomes)
-    groups = groups_of(gaps if gaps is not None else [o.gap for o in outcomes], ctx.subjects)
-    got = ranges(outcomes, ctx, table, groups, Motion(ctx.positions, ctx.rate))
-    return [replace(o, error_range=got[o.gap]) if isinstance(o, GapFill) and o.gap in got else o for o in outcomes]
+class Stating:
+    """States the ranges of one request's outcomes, the partial ones and the final ones; groups
+    are those of the request's ``gaps``, so a group gets its range once it is all filled. An
+    outcome handed over with its range comes back as that very object at the end when its range
+    is the same, so a front end that compares what it was shown sees no change."""
 
+    def __init__(self, ctx: FillContext, table: Table, gaps: Sequence[Gap]):
+        self.ctx, self.table, self.gaps = ctx, table, list(gaps)
+        self._made: tuple[Motion, dict] | None = None
+        self._given: dict[int, tuple[GapFill, GapFill]] = {}  # id(outcome) -> (it, it with its range)
 
-def attaching(partial: Partial | None, ctx: FillContext, table: Table | None, gaps: Sequence[Gap]) -> Partial | None:
-    """``partial`` handed the outcomes with their ranges (those of a group, once the group is in)."""
-    if partial is None or table is None:
-        return partial
-    made: list[tuple[Motion, dict]] = []  # once, at the first hand-over
+    def state(self, outcomes: Sequence[FillOutcome]) -> list[FillOutcome]:
+        if not any(isinstance(o, GapFill) for o in outcomes):
+            return list(outcomes)
+        if self._made is None:
+            self._made = (Motion(self.ctx.positions, self.ctx.rate), groups_of(self.gaps, self.ctx.subjects))
+        motion, groups = self._made
+        got = ranges(outcomes, self.ctx, self.table, groups, motion)
+        out: list[FillOutcome] = []
+        for o in outcomes:
+            if not isinstance(o, GapFill) or o.gap not in got:
+                out.append(o)
+                continue
+            before = self._given.get(id(o))
+            if before is not None and before[0] is o and before[1].error_range == got[o.gap]:
+                out.append(before[1])
+                continue
+            ranged = replace(o, error_range=got[o.gap])
+            self._given[id(o)] = (o, ranged)
+            out.append(ranged)
+        return out
 
-    def hand(outcomes: list[FillOutcome], settled: list[Gap]) -> None:
-        if not made:
-            made.append((Motion(ctx.positions, ctx.rate), groups_of(gaps, ctx.subjects)))
-        motion, groups = made[0]
-        got = ranges(outcomes, ctx, table, groups, motion)
-        partial(
-            [replace(o, error_range=got[o.gap]) if isinstance(o, GapFill) and o.gap in got else o for o in outcomes],
-            settled,
-        )
-
-    return hand
+    def partial(self, partial: Partial | None) -> Partial | None:
+        """``partial`` handed the outcomes with their ranges."""
+        if partial is None:
+            return None
+        return lambda outcomes, settled: partial(self.state(outcomes), settled)

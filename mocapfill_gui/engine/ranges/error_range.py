@@ -31,6 +31,16 @@ class ErrorRange:
         fmt = f"{{:.{digits}f}}"
         return f"{fmt.format(c)}, {fmt.format(lo)}–{fmt.format(hi)}"
 
+    def short(self, to_mm: float = 1.0) -> str:
+        """As the gap table shows it, in mm: "12, 7–20" (one decimal below 10 mm)."""
+        return self.text(to_mm, 1 if self.high * to_mm < 10 else 0)
+
+    def said(self, to_mm: float = 1.0) -> str:
+        """In one line with what it rests on: "error 12 mm, 80 % range 7–20 mm: 4 hold-out tests ..."."""
+        d = 1 if self.high * to_mm < 10 else 0
+        c, lo, hi = (f"{v * to_mm:.{d}f}" for v in (self.centre, self.low, self.high))
+        return f"error {c} mm, {round(100 * COVERAGE)} % range {lo}–{hi} mm: {self.basis}"
+
     def as_dict(self) -> dict:
         return dict(self.__dict__)
 

@@ -8,6 +8,8 @@ one's settings into the panel or to make B the candidate under review.
 
 from __future__ import annotations
 
+import html
+
 from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine import METHODS, GapFill
@@ -73,7 +75,7 @@ class CandidateBox(QtWidgets.QFrame):
             self.a.setText(f"No candidate yet{note}: F fills it with the panel's settings.")
         else:
             a_words = provenance.describe(c, to_mm, compact=True, request=entry.request)
-            self.a.setText(f"{_tag('A', a_colour)} {entry.state}: {a_words}")
+            self.a.setText(f"{_tag('A', a_colour)} {entry.state}: {a_words}{_basis(c, to_mm)}")
             a_tip = provenance.describe(c, to_mm, request=entry.request)
             self.a.setToolTip(f"A, under review ({entry.state}): {a_tip}")
         b_req = entry.previous_request if entry is not None else None
@@ -92,6 +94,15 @@ class CandidateBox(QtWidgets.QFrame):
         self.load_a.setEnabled(c is not None and _loadable(c, a_req))
         self.load_b.setEnabled(prev is not None and _loadable(prev, b_req))
         self.switch.setEnabled(prev is not None)
+
+
+def _basis(c: GapFill, to_mm: float) -> str:
+    """The line under A: what its range rests on, and its group's range when it has one."""
+    r = c.error_range
+    if r is None:
+        return ""
+    group = f"; its group of {r.group_size}: {r.group.short(to_mm)} mm" if r.group is not None else ""
+    return f"<br><span style='color: gray'>range: {html.escape(r.marker.basis)}{group}</span>"
 
 
 def _loadable(c: GapFill, request: provenance.Settings | None) -> bool:

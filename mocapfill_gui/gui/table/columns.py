@@ -11,7 +11,8 @@ from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.gui.table.gap_table import COLUMNS
 
-AFTER = (("Seconds", "Frames"), ("Settings", "Method"))  # (column, the column it follows)
+# (column, the column it follows): the error range a fill is judged by right after its marker
+AFTER = (("Quality", "Marker"), ("Seconds", "Frames"), ("Settings", "Method"))
 HIDDEN_BY_DEFAULT = ("Group",)
 SAMPLE = {  # the widest content each column usually holds
     "First": "00000",
@@ -19,11 +20,14 @@ SAMPLE = {  # the widest content each column usually holds
     "Frames": "0000",
     "Seconds": "00.00",
     "State": "candidate",
-    "Quality": "000.0",
+    "Quality": "● 000, 000–000",  # the light, then the range: centre, low–high
     "Method": "auto:rigid",
     "Settings": "⇄ k 32 · 1/30/1000",
 }
 KEY = "table/hidden"
+# beside long marker labels the error cell is sized for its interval alone (the light paints the
+# centre too wherever it fits: quality_light.QualityLight), so State stays in view
+COMPACT = ("● 00–000", "Ben:LFWTX")  # (sample, a label beyond whose length it is used)
 
 
 def arrange(view: QtWidgets.QAbstractItemView, settings=None) -> None:
@@ -72,6 +76,8 @@ def fit(view, labels: list[str]) -> int:
     total = 0
     for i, name in enumerate(COLUMNS):
         content = SAMPLE.get(name, "")
+        if name == "Quality" and max(map(fm.horizontalAdvance, labels), default=0) > fm.horizontalAdvance(COMPACT[1]):
+            content = COMPACT[0]
         if name == "Marker":
             content = max(labels, key=fm.horizontalAdvance) if labels else "MARKER"
         width = max(fm.horizontalAdvance(name), fm.horizontalAdvance(content)) + pad

@@ -14,6 +14,8 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.gui.style import STATE_COLOURS
+from mocapfill_gui.gui.table import range_cell
+from mocapfill_gui.gui.table.bulk_accept import ShiftWatch
 from mocapfill_gui.gui.table.gap_filter import SORT_ROLE, StateFilter
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import PENDING, STATES, ReviewSession, State
@@ -26,7 +28,7 @@ HEADER_TIPS = {
     "First": "first missing frame, numbered as in the file (and in Nexus or QTM)",
     "Last": "last missing frame, inclusive, numbered as in the file",
     "Frames": "length of the gap in frames (Last - First + 1)",
-    "Quality": "estimated RMS error of the fill in mm (lower is better); hover a row for its basis",
+    "Quality": range_cell.HEADER,
     "Method": "fill method; 'auto:x' means auto chose x by a local test",
     "Group": "gaps filled together in one solve",
     "Settings": "what made the candidate (k and pose/motion/smoothness weights, donors); "
@@ -59,6 +61,7 @@ ROLES = frozenset(
         SORT_ROLE,
         GAP_ROLE,
         GROUP_ROLE,
+        range_cell.UPPER_ROLE,
     }
 )
 
@@ -131,8 +134,14 @@ class GapTableModel(QtCore.QAbstractTableModel):
             return None
         return self.cell(index.row(), index.column(), role)
 
+    def _busy_or_noted(self, row: int) -> bool:
+        return self.gaps[row] in self.refining or bool(self.session.entries[self.gaps[row]].note)
+
     def cell(self, row: int, column: int, role):
         name = COLUMNS[column]
+        quality = name == "Quality" and role in range_cell.ROLES
+        if quality and not (role == QtCore.Qt.ToolTipRole and self._busy_or_noted(row)):
+            return range_cell.error_cell(self.session, [self.gaps[row]], self.to_mm, role)
         if role == SORT_ROLE:
             v = self.value(row, name)
             return float("inf") if v is None and name == "Quality" else v
@@ -148,8 +157,6 @@ class GapTableModel(QtCore.QAbstractTableModel):
             v = self.value(row, name)
             if name == "Seconds":
                 return f"{v:.2f}"
-            if name == "Quality":
-                return "" if v is None else f"{v:.1f}"
             if name == "State" and self.gaps[row] in self.refining:  # the tooltip says more
                 return REFINING if v == State.CANDIDATE else "filling…" if v == State.UNFILLED else v
             if name == "State" and v == State.UNFILLED and self.session.entries[self.gaps[row]].note:
@@ -181,8 +188,8 @@ class GroupedModel(QtCore.QAbstractItemModel):
     children are its markers; a gap alone is a row without children. Grouping off: all flat.
 
     Cells of single gaps and children come straight from the flat model; a group row shows
-    the span of its members, their common state and method (or "mixed"), and one quality
-    figure for the group (``ReviewSession.group_quality``).
+    the span of its members, their common state and method (or "mixed"), and the group's error
+    range as one unit (``review.ranges.group_range``).
     """
 
     def __init__(self, flat: GapTableModel, parent=None):
@@ -277,23 +284,22 @@ class GroupedModel(QtCore.QAbstractItemModel):
             return gaps[0]
         if role == GROUP_ROLE:
             return gaps
+        if name == "Quality" and role in range_cell.ROLES:
+            return range_cell.error_cell(s, gaps, fm.to_mm, role)
         if role in (QtCore.Qt.DisplayRole, SORT_ROLE):
             v = self._group_value(rows, gaps, name)
             if role == SORT_ROLE:
-                return float("inf") if v is None and name == "Quality" else v
+                return v
             if name == "Seconds":
                 return f"{v:.2f}"
-            if name == "Quality":
-                return "" if v is None else f"{v:.1f}"
             if name == "State" and any(g in fm.refining for g in gaps):
                 return REFINING if v in (State.CANDIDATE, "mixed") else "filling…"
             return v
         if role == QtCore.Qt.ToolTipRole:
             labels = ", ".join(s.label(g) for g in gaps)
             return (
-                f"{len(gaps)} gaps that vanished together: {labels}. Quality: the frame-weighted RMS of the "
-                "members' estimates. F fills, A accepts, R rejects the whole group; with Shift, only the selected "
-                "marker."
+                f"{len(gaps)} gaps that vanished together: {labels}. Quality: the group's error range as one "
+                "unit. F fills, A accepts, R rejects the whole group; with Shift, only the selected marker."
             )
         if role == QtCore.Qt.ForegroundRole and name == "State":
             states = {s.state(g) for g in gaps}
@@ -317,9 +323,6 @@ class GroupedModel(QtCore.QAbstractItemModel):
         if name in ("Frames", "Seconds"):
             span = max(g.stop for g in gaps) - min(g.start for g in gaps)
             return span if name == "Frames" else span / s.rate
-        if name == "Quality":
-            q = s.group_quality(gaps)
-            return None if q is None else q * fm.to_mm
         values = {fm.value(r, name) for r in rows}
         if len(values) == 1:
             return values.pop()
@@ -345,7 +348,7 @@ class GapTablePanel(QtWidgets.QWidget):
     gap_selected = QtCore.Signal(object, bool)  # gap, whether the row stands for its whole group
     accept_requested = QtCore.Signal()
     reject_requested = QtCore.Signal()
-    accept_better_requested = QtCore.Signal(float)  # in mm
+    accept_better_requested = QtCore.Signal(float, bool)  # in mm; True: each marker alone (Shift+click)
     subject_changed = QtCore.Signal(object)  # the subject shown, or None for all
 
     def __init__(self, parent=None):
@@ -386,10 +389,16 @@ class GapTablePanel(QtWidgets.QWidget):
         self.threshold.setDecimals(1)
         self.threshold.setValue(5.0)
         self.threshold.setSuffix(" mm")
-        self.threshold.setToolTip("estimated RMS error in millimetres")
+        self.threshold.setToolTip("upper end of a fill's error range, in millimetres (kept for next time)")
         self.better_btn = QtWidgets.QPushButton("Accept all better than")
-        self.better_btn.setToolTip("Accept every waiting candidate whose estimated error is below this value")
-        self.better_btn.clicked.connect(lambda: self.accept_better_requested.emit(self.threshold.value()))
+        self.better_btn.setToolTip(
+            "Accept every waiting candidate whose error range ends below this value; a group as one unit "
+            "(Shift+click: each marker by its own range)"
+        )
+        self._shift = ShiftWatch(self.better_btn)
+        self.better_btn.clicked.connect(
+            lambda: self.accept_better_requested.emit(self.threshold.value(), self._shift.held)
+        )
         for box in (self.filter, self.subject_box):  # a narrow column: the boxes shrink, their lists do not
             box.setSizeAdjustPolicy(QtWidgets.QComboBox.AdjustToMinimumContentsLengthWithIcon)
             box.setMinimumContentsLength(6)

@@ -1,10 +1,11 @@
 """A traffic light for fill quality in the gap table: green, amber or red beside the figure.
 
-The table shows quality in millimetres whatever the take's unit, so the thresholds are in mm
-too: within the green one a fill is usually fine to accept after a glance, beyond the amber one
-it needs a careful look (or another method). Studios differ in what they tolerate (a hand for a
-game against a foot for gait analysis), so both are set in View > Quality light thresholds and
-kept in the settings. A delegate paints the dot, so the table's models stay as they are.
+The table shows each fill's error range in millimetres whatever the take's unit, so the
+thresholds are in mm too, and the light reads the range's upper end (what the error may reach,
+as calibrated, for 9 fills in 10): within the green one a fill is usually fine to accept after a
+glance, beyond the amber one it needs a careful look (or another method). Studios differ in what
+they tolerate (a hand for a game against a foot for gait analysis), so both are set in View >
+Quality light thresholds and kept in the settings. A delegate paints the dot, so the table's models stay as they are.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.style import QUALITY_COLOURS
 from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.range_cell import UPPER_ROLE
 
 GREEN_MM = 10.0
 AMBER_MM = 30.0
@@ -51,11 +53,9 @@ def light(quality_mm: float | None, limits: Thresholds = Thresholds()) -> str | 
 
 
 def _quality(index: QtCore.QModelIndex) -> float | None:
-    text = index.data(QtCore.Qt.DisplayRole)
-    try:
-        return float(text) if text not in (None, "") else None
-    except (TypeError, ValueError):
-        return None
+    """The upper end of the row's error range in mm (its estimate where it has no range)."""
+    value = index.data(UPPER_ROLE)
+    return float(value) if isinstance(value, (int, float)) else None
 
 
 class QualityLight(QtWidgets.QStyledItemDelegate):
@@ -70,6 +70,14 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
         view = self.parent()
         if isinstance(view, QtWidgets.QAbstractItemView):
             view.viewport().update()
+
+    def initStyleOption(self, option: QtWidgets.QStyleOptionViewItem, index) -> None:
+        """ "12, 7–20" where it fits, else the interval alone ("7–20"): never an elided centre."""
+        super().initStyleOption(option, index)
+        text = option.text
+        room = option.rect.width() - 22  # the dot and the margins
+        if ", " in text and option.fontMetrics.horizontalAdvance(text) > room:
+            option.text = text.split(", ", 1)[1]
 
     def paint(self, painter: QtGui.QPainter, option: QtWidgets.QStyleOptionViewItem, index) -> None:
         super().paint(painter, option, index)
@@ -91,9 +99,9 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
             basis = index.data(QtCore.Qt.ToolTipRole) or ""
             g, a = self.limits.green_mm, self.limits.amber_mm
             words = {
-                "green": f"within {g:g} mm",
-                "amber": f"{g:g}-{a:g} mm: look at it",
-                "red": f"over {a:g} mm: check it, or try another method",
+                "green": f"may reach {_quality(index):.1f} mm: within {g:g} mm",
+                "amber": f"may reach {_quality(index):.1f} mm: {g:g}-{a:g} mm, look at it",
+                "red": f"may reach {_quality(index):.1f} mm: over {a:g} mm, check it or try another method",
             }[colour]
             QtWidgets.QToolTip.showText(event.globalPos(), f"{colour} ({words}). {basis}".strip(), view)
             return True
@@ -118,7 +126,7 @@ class ThresholdDialog(QtWidgets.QDialog):
         self.green.valueChanged.connect(lambda v: self.amber.setMinimum(v + 0.1))
         self.amber.setMinimum(limits.green_mm + 0.1)
         form = QtWidgets.QFormLayout(self)
-        form.addRow(QtWidgets.QLabel("Estimated RMS error of a fill, in mm whatever the take's unit:"))
+        form.addRow(QtWidgets.QLabel("Upper end of a fill's error range, in mm whatever the take's unit:"))
         form.addRow("green up to", self.green)
         form.addRow("amber up to (red beyond)", self.amber)
         defaults = QtWidgets.QPushButton("Defaults")

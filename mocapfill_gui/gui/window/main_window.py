@@ -22,7 +22,7 @@ from mocapfill_gui.gui.curves.panel import CurvesPanel
 from mocapfill_gui.gui.panels.fill_panel import FillPanel
 from mocapfill_gui.gui.settings import make_settings
 from mocapfill_gui.gui.style import LOCK_BADGE
-from mocapfill_gui.gui.table import quality_light
+from mocapfill_gui.gui.table import bulk_accept, quality_light
 from mocapfill_gui.gui.table.gap_table import GapTablePanel
 from mocapfill_gui.gui.timeline.gap_timeline import GapTimeline
 from mocapfill_gui.gui.timeline.playback import Playback
@@ -34,6 +34,7 @@ from mocapfill_gui.gui.window.layout import WindowLayout
 from mocapfill_gui.gui.window.menus import build_menus
 from mocapfill_gui.gui.window.review_tools import ReviewTools
 from mocapfill_gui.gui.workers import FillController
+from mocapfill_gui.review import ranges
 from mocapfill_gui.review.session import (
     ACCEPTED,
     CANDIDATE,
@@ -41,9 +42,7 @@ from mocapfill_gui.review.session import (
     UNFILLED,
     Decide,
     ReviewSession,
-    accept_better_than,
 )
-from mocapfill_gui.review.summary import accept_better_summary, split_by_estimate
 
 log = logging.getLogger(__name__)
 APP_NAME = "mocapfill"
@@ -94,6 +93,7 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
         self.view3d = View3D()
         self.table = GapTablePanel()
         self.quality_light = quality_light.install(self.table.view, self.settings)
+        bulk_accept.remember_threshold(self.table.threshold, self.settings)
         self.fill_panel = FillPanel()
         self.split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         self._build_review_tools()
@@ -429,20 +429,23 @@ class MainWindow(FileActions, FillFlow, ReviewTools, WindowLayout, QtWidgets.QMa
     def _decide(self, decision, whole_groups: bool) -> bool:
         return self._push(lambda: Decide(self.session, self.target_gaps(whole_groups), decision))
 
-    def accept_better(self, max_error_mm: float) -> bool:
-        """``max_error_mm`` as the threshold box shows it; qualities are in the take's units.
+    def accept_better(self, max_error_mm: float, split: bool = False) -> bool:
+        """``max_error_mm`` as the threshold box shows it; ranges are in the take's units. A group
+        is taken or left whole by the upper end of its range; ``split`` (Shift+click on the
+        button) judges each marker by its own.
 
-        Ends with a summary: what was accepted, what still waits and why, what has no fill."""
+        Ends with a summary: how many were taken and which were left, and why."""
         if self.take is None or self.session is None:
             return False
         to_mm = self.fill_context().to_mm
         limit = max_error_mm / to_mm
         text = f"{max_error_mm:g} mm"
-        good, _, _ = split_by_estimate(self.session, limit)
-        done = bool(good) and self._push(lambda: accept_better_than(self.session, limit, text_limit=text))
+        plan = ranges.plan_accept_better(self.session, limit, split)
+        good = plan.gaps
+        done = bool(good) and self._push(lambda: ranges.accept_better_than(self.session, limit, text, split))
         if good and not done:
             return False  # refused (read-only): said already
-        summary = accept_better_summary(self.session, good if done else [], text, limit, to_mm)
+        summary = ranges.accept_better_summary(self.session, plan, text, to_mm, done, split)
         self.statusBar().showMessage(summary.split("\n\n")[0], 10000)
         dialogs.message(self, "info", "Accept all better than", summary)
         return done
