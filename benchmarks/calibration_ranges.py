@@ -117,14 +117,33 @@ def _own(judged, method: str, kind_: str, levels: tuple[str, ...]) -> float:
     return float(np.mean([(0.5 <= x <= 2.0) for x in r])) if r else float("nan")
 
 
+Z80 = 1.2816  # the 90th percentile of a standard normal: an 80 % interval is +-Z80 sd
+
+
+def _limit(judged, method: str, kind_: str, levels: tuple[str, ...]) -> str:
+    """What the fill's own local tests allow: the median over the cell of exp(2 x Z80 x the log
+    standard deviation of its tests), the upper / lower of an 80 % range for one more draw like
+    them if their spread were known exactly (the real gap is one such draw at best). Fills with
+    fewer than two tests (rigid, a prior body part) have none."""
+    sds = [
+        float(np.std(np.log(np.maximum(j.example.subject.tests, 1e-9)), ddof=1))
+        for j in judged
+        if j.example.subject.method == method
+        and kind(j.example.row) == kind_
+        and j.example.subject.level in levels
+        and len(j.example.subject.tests) >= 2
+    ]
+    return f"{np.median(np.exp(2 * Z80 * np.array(sds))):.1f}" if len(sds) >= 10 else "-"
+
+
 def report(judged: list[Judged], methods: list[str]) -> None:
     """The honesty table: per method and row kind, lone gaps and groups as units, then the
     markers inside groups."""
     print("\nLeave-one-actor-out: each fill's 80 % range from a table learned without its actor.")
     print("'units' are lone gaps and groups (a body part as one); 'markers' the markers inside groups.\n")
     print(
-        "| method | row kind | units | inside 80 % range | median upper/lower | within 0.5-2x of centre "
-        "(own estimate) | markers | inside | median upper/lower | within 0.5-2x (own) |"
+        "| method | row kind | units | inside 80 % range | median upper/lower (tests' own limit) | within 0.5-2x "
+        "of centre (own estimate) | markers | inside | median upper/lower (limit) | within 0.5-2x (own) |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for m in methods:
@@ -143,7 +162,7 @@ def report(judged: list[Judged], methods: list[str]) -> None:
                 cells += [
                     str(s.n),
                     f"{100 * s.inside:.0f} %{mark}",
-                    f"{s.ratio:.1f}{'' if s.ratio <= 3 else ' ✗'}",
+                    f"{s.ratio:.1f}{'' if s.ratio <= 3 else ' ✗'} ({_limit(judged, m, k, levels)})",
                     f"{100 * s.centred:.0f} % ({100 * own:.0f} %)",
                 ]
             print("| " + " | ".join(cells) + " |")

@@ -3,9 +3,10 @@
 Leave-one-actor-out throughout: the residuals that set each interval come from predictions
 made by a model fitted without that record's actor (cross-fitted split-conformal), so the
 interval's width holds what changes from one actor to the next, which is what a new take
-brings. Which evidence a method's centre reads (``CANDIDATES``) is chosen the same way: the
-feature set whose leave-one-actor-out intervals are narrowest (a set is a short list, so the
-choice cannot fit noise much). The table's models are then fitted on every actor.
+brings. Which of a few short lists of evidence a cell's centre reads (``CANDIDATES``), and
+whether its residuals are scaled by the spread of the fill's own local tests (``FLOORS``), is
+chosen the same way: the choice whose leave-one-actor-out intervals are narrowest. The table's
+models are then fitted on every actor.
 """
 
 from __future__ import annotations
@@ -27,37 +28,30 @@ MIN_RECORDS = 20  # a method and level with fewer gets no model (its fills get n
 RIDGE = 1e-2
 PARSIMONY = 0.05  # log-width a feature list must save over a shorter one to be chosen (5 % narrower)
 
+# What a cell's centre may read beyond the method's own estimate. Measured leave-one-actor-out on
+# the shared and the vendor takes (benchmarks/calibration.py): richer lists (the tests, the gap's
+# length, the marker's speed, k) fitted on some actors moved the centre the wrong way for others
+# (one marker, pattern and spline: 82-86 % inside the range without them, 71-72 % with them), so
+# a cell reads the estimate alone, scaled by its own local tests' spread where that narrows the
+# range. The exception is the chord bow for a linear fill: a straight line between the borders
+# misses exactly what the path bows off it, and reading it narrowed linear ranges of short gaps
+# from 5.5x to 2.7x (upper / lower) at the same share inside.
 CANDIDATES: dict[str, tuple[tuple[str, ...], ...]] = {
-    "gap": (
-        (),
-        ("log_estimate",),
-        ("log_chord",),
-        ("log_estimate", "log_chord"),
-        ("log_tests", "log_chord"),
-        ("log_estimate", "log_tests", "log_chord"),
-        ("log_estimate", "log_chord", "log_seconds"),
-        ("log_estimate", "log_seconds"),
-        ("log_estimate", "log_k"),
-    ),
-    "group": (
-        (),
-        ("log_estimate",),
-        ("log_chord",),
-        ("log_estimate", "log_chord"),
-        ("log_estimate", "log_size"),
-        ("log_estimate", "log_seconds"),
-        ("log_estimate", "log_k"),
-    ),
-    # a member's line moves its group's centre ("group" first) or its own estimate, as a lone gap's
-    "member": (
+    "gap": ((),),
+    "group": ((),),
+    # a member's line moves its group's centre ("group") or its own estimate, as a lone gap's, by
+    # how much the marker moves over the take against its group's markers (a hand more than a shoulder)
+    "member": (("group",), ("own",), ("group", "share_mobility"), ("own", "share_mobility")),
+}
+BY_METHOD: dict[tuple[str, str], tuple[tuple[str, ...], ...]] = {
+    ("linear", "gap"): ((), ("log_chord",), ("log_estimate", "log_chord")),
+    ("linear", "member"): (
         ("group",),
-        ("group", "share_estimate"),
-        ("share_mobility",),
-        ("share_chord",),
-        ("share_estimate", "share_mobility"),
-        ("share_estimate", "share_chord"),
-        ("share_estimate", "share_mobility", "share_chord"),
-        ("share_tests", "share_mobility"),
+        ("own",),
+        ("group", "share_mobility"),
+        ("own", "share_mobility"),
+        ("own", "log_chord"),
+        ("own", "log_estimate", "log_chord"),
     ),
 }
 
@@ -218,7 +212,8 @@ def _learn_cell(
     actors = np.array([e.actor for e in exs])
     scales = {f: _scales(exs, f) for f in FLOORS}
     best = None
-    for candidate in sorted(CANDIDATES[level], key=len):
+    method = exs[0].subject.method if exs else ""
+    for candidate in sorted(BY_METHOD.get((method, level), CANDIDATES[level]), key=len):
         base, feats = _split(candidate)
         res = _cross(exs, feats, folds, base)
         if np.isfinite(res).sum() < MIN_CELL // 2:
