@@ -51,7 +51,8 @@ def main(argv: list[str] | None = None) -> int:
 
     QtCore.QCoreApplication.setOrganizationName("mocapfill")
     QtCore.QCoreApplication.setApplicationName("mocapfill")
-    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
+    running = QtWidgets.QApplication.instance()
+    app = running if isinstance(running, QtWidgets.QApplication) else QtWidgets.QApplication([sys.argv[0]])
     from mocapfill_gui.desktop import ICON, resource
 
     app.setWindowIcon(QtGui.QIcon(str(resource(ICON))))
@@ -71,13 +72,13 @@ def main(argv: list[str] | None = None) -> int:
         SelfTest(win, args.self_test, args.file, _process_started()).start()
         return app.exec()
     if args.prior:
-        win.set_prior(args.prior, check=False, remember=False)
-        win.prior_pinned = True  # for every take of this session, whatever is remembered
+        win.priors.set_prior(args.prior, check=False, remember=False)
+        win.state.prior.pinned = True  # for every take of this session, whatever is remembered
     # the window paints at once; the take (and then the prior) load in the pool with a note over it
     if args.demo:
-        win.open_demo(background=True)
+        win.files.open_demo(background=True)
     elif args.file:
-        win.open_take(args.file, background=True)
+        win.files.open_take(args.file, background=True)
     smoke = os.environ.get("MOCAPFILL_SMOKE_EXIT_MS")
     if smoke:  # packaging and CI check: report what is open, then quit
 
@@ -85,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
             if win.busy.active and time.perf_counter() - started < 120:
                 QtCore.QTimer.singleShot(100, report_and_quit)  # still opening: report what it opens
                 return
-            gaps = len(win.session.gaps) if win.session else 0
+            gaps = len(win.state.session.gaps) if win.state.session else 0
             print(
                 f"window: {win.windowTitle()} | gaps: {gaps} | ready after {time.perf_counter() - started:.2f} s",
                 flush=True,
@@ -110,11 +111,19 @@ def _splash(icon):
     font.setPointSizeF(14)
     font.setBold(True)
     p.setFont(font)
-    p.drawText(QtCore.QRect(116, 38, 230, 30), int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter), "mocapfill")
+    p.drawText(
+        QtCore.QRect(116, 38, 230, 30),
+        int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignVCenter),
+        "mocapfill",
+    )
     font.setPointSizeF(9)
     font.setBold(False)
     p.setFont(font)
-    p.drawText(QtCore.QRect(116, 72, 230, 24), int(QtCore.Qt.AlignLeft | QtCore.Qt.AlignVCenter), "starting…")
+    p.drawText(
+        QtCore.QRect(116, 72, 230, 24),
+        int(QtCore.Qt.AlignmentFlag.AlignLeft | QtCore.Qt.AlignmentFlag.AlignVCenter),
+        "starting…",
+    )
     p.end()
     splash = QtWidgets.QSplashScreen(pix)
     splash.show()

@@ -26,6 +26,9 @@ def save_shot(window, name: str) -> Path:
 
 
 def click_gap(qtbot, timeline, gap) -> None:
+    """A click on ``gap`` in the timeline, its row scrolled into view first (as a technician
+    scrolls a short timeline to the row before clicking it)."""
+    timeline.show_gap(gap)
     vb = timeline.getPlotItem().getViewBox()
     scene = vb.mapViewToScene(QtCore.QPointF((gap.start + gap.stop) / 2, gap.marker))
     pos = timeline.mapFromScene(scene)
@@ -36,7 +39,7 @@ def fill(qtbot, w, method="linear", timeout=30000):
     """Fill the selected gap (group) with ``method`` and wait for the result."""
     w.fill_panel.method.setCurrentText(method)
     with qtbot.waitSignal(w.fill_done, timeout=timeout) as blocker:
-        w.fill_selected()
+        w.fill_flow.fill_selected()
     return blocker.args[0]
 
 
@@ -46,13 +49,13 @@ def demo_filled(qtbot, make_window, gui_env, size=(1500, 920)):
     from mocapfill_gui.review.session import CANDIDATE
 
     w = make_window(size)
-    assert w.open_demo(), gui_env.messages
-    arm = [g for g in w.session.gaps if w.session.labels[g.marker] in ARM_GAP[0]]
+    assert w.files.open_demo(), gui_env.messages
+    arm = [g for g in w.state.session.gaps if w.state.session.labels[g.marker] in ARM_GAP[0]]
     w.table.select_many(arm)
     with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.fill_selected()
-    assert all(w.session.state(g) == CANDIDATE for g in arm)
-    g = w.selected
+        w.fill_flow.fill_selected()
+    assert all(w.state.session.state(g) == CANDIDATE for g in arm)
+    g = w.state.selected
     w.playback.seek(g.start + g.frames // 2)
     qtbot.wait(50)  # lets the views repaint; what the tests read is drawn on demand (grab)
     return w, arm
@@ -99,22 +102,33 @@ def visible_rows(w) -> float:
     return v.viewport().height() / max(v.sizeHintForRow(0), 1)
 
 
+def whole(widget) -> bool:
+    """Shown, and not a pixel of it clipped (by a scroll area, a dock's edge or the window's)."""
+    r = widget.visibleRegion().boundingRect()
+    return widget.isVisible() and r.width() >= widget.width() - 1 and r.height() >= widget.height() - 1
+
+
 def check_usable(w) -> None:
-    """At any size: the gap table shows its minimum of rows, dock titles and the Seconds column
-    are whole, the fill panel scrolls to its Fill button, timeline labels stay readable."""
-    from mocapfill_gui.gui.table.gap_table import COLUMNS
+    """At any size: the gap table shows its minimum of rows, its State, Quality and Method
+    unscrolled and the Seconds figures whole, dock titles whole, Fill, the bar, Cancel and the
+    candidate box in view (the settings scroll to any control), timeline labels readable."""
+    from mocapfill_gui.gui.table.models import COLUMNS
     from mocapfill_gui.gui.window.layout import MIN_TABLE_ROWS
 
     assert visible_rows(w) >= MIN_TABLE_ROWS - 0.5
     for dock in (w.fill_dock, w.table_dock):  # dock titles whole
         assert dock.fontMetrics().horizontalAdvance(dock.windowTitle()) < dock.width() - 40
-    header = w.table.view.header()
+    view, header = w.table.view, w.table.view.header()
     sec = COLUMNS.index("Seconds")
-    need = header.fontMetrics().horizontalAdvance("Seconds")
-    assert not w.table.view.isColumnHidden(sec) and header.sectionSize(sec) >= need + 8
-    fill_btn = w.fill_panel.fill_btn
-    w.fill_area.ensureWidgetVisible(fill_btn)  # the fill panel scrolls to any control
-    assert fill_btn.isVisible() and fill_btn.visibleRegion().boundingRect().height() >= fill_btn.height() - 2
+    figures = header.fontMetrics().horizontalAdvance("00.00") + 6
+    assert not view.isColumnHidden(sec) and header.sectionSize(sec) >= figures
+    for name in ("State", "Quality", "Method"):
+        i = COLUMNS.index(name)
+        assert header.sectionViewportPosition(i) + header.sectionSize(i) <= view.viewport().width(), name
+    panel = w.fill_panel
+    for control in (panel.fill_btn, panel.fill_all_btn, panel.progress, panel.cancel_btn, w.candidate_box):
+        assert whole(control), control
+    w.fill_area.ensureWidgetVisible(panel.donors if panel.donors.isVisible() else panel.prior_btn)
     assert w.timeline.label_points >= 7.5
 
 
@@ -131,3 +145,18 @@ def resized(qtbot, w, width: int, height: int, check, timeout: int = 10000) -> N
     w.resize(width, height)
     qtbot.waitUntil(lambda: (w.width(), w.height()) == (width, height), timeout=timeout)
     qtbot.waitUntil(lambda: check(w), timeout=timeout)
+
+
+def drag(view, a: QtCore.QPointF, b: QtCore.QPointF, modifiers=QtCore.Qt.NoModifier, steps: int = 6) -> None:
+    """A left-button drag from ``a`` to ``b`` with ``modifiers`` held, as the pointer sends it: the
+    moves carry the held button (QTest's mouse moves do not, so pyqtgraph would see no drag)."""
+    left, none = QtCore.Qt.LeftButton, QtCore.Qt.NoButton
+
+    def send(kind, pos, button, buttons) -> None:
+        ev = QtGui.QMouseEvent(kind, pos, view.mapToGlobal(pos), button, buttons, modifiers)
+        QtWidgets.QApplication.sendEvent(view, ev)
+
+    send(QtCore.QEvent.MouseButtonPress, a, left, left)
+    for k in range(1, steps + 1):
+        send(QtCore.QEvent.MouseMove, a + (b - a) * (k / steps), none, left)
+    send(QtCore.QEvent.MouseButtonRelease, b, left, none)

@@ -240,6 +240,8 @@ def test_the_review_autosave_keeps_the_range_and_an_older_review_opens_without(s
     assert got == {o.gap: o.error_range for o in outs}
     store2.close()
     doc = json.loads(store2.json_path.read_text())
+    assert doc["version"] == 6
+    doc["version"] = 5  # a review saved before ranges (format 5: fixes and findings, no ranges)
     for rec in doc["gaps"].values():
         rec.pop("error_range", None)
     store2.json_path.write_text(json.dumps(doc))

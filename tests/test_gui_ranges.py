@@ -10,9 +10,8 @@ from PySide6 import QtCore
 from gui_helpers import save_shot
 from helpers import write_with_gaps
 from mocapfill_gui.engine import BODY_PARTS
-from mocapfill_gui.gui.table.gap_filter import SORT_ROLE
-from mocapfill_gui.gui.table.gap_table import COLUMNS, GROUP_ROLE
-from mocapfill_gui.gui.table.range_cell import UPPER_ROLE
+from mocapfill_gui.gui.table.models import COLUMNS
+from mocapfill_gui.gui.table.roles import GROUP_ROLE, SORT_ROLE, UPPER_ROLE
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
 
 pytestmark = pytest.mark.gui
@@ -42,11 +41,11 @@ def _rows(w):
 
 def test_ranges_in_the_table_and_a_grouped_accept_through_the_real_window(qtbot, make_window, gui_env, arm_take):
     w = make_window()
-    assert w.open_take(arm_take), gui_env.messages
+    assert w.files.open_take(arm_take), gui_env.messages
     with qtbot.waitSignal(w.fill_done, timeout=60000):
         w.fill_panel.method.setCurrentText("linear")
-        w.fill_pending()
-    s = w.session
+        w.fill_flow.fill_pending()
+    s = w.state.session
     cut = {(600, 720), (1000, 1030), (2000, 2012)}  # 01_01 has gaps of its own too
     mine = [g for g in s.gaps if (g.start, g.stop) in cut]
     assert len(mine) == 9

@@ -20,18 +20,21 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mocapfill_gui.cli.report import gap_record
-from mocapfill_gui.cli.take_fill import fill_take
-from mocapfill_gui.core.errors import MocapfillError
+from mocapfill_gui.cli.common import with_truncation_hint
+from mocapfill_gui.cli.report import finding_record, gap_record
+from mocapfill_gui.cli.take_fill import FixRequest, apply_fixes, fill_take
+from mocapfill_gui.core.errors import MocapfillError, TruncatedTake
 from mocapfill_gui.core.export import export_take
 from mocapfill_gui.core.files import atomic_write
 from mocapfill_gui.core.gaps import find_gaps
-from mocapfill_gui.core.take import file_sha256, load_take
+from mocapfill_gui.core.regular_files import read_regular
+from mocapfill_gui.core.take import check_path, file_sha256, load_take
 from mocapfill_gui.engine import Cancelled, FillOptions
 from mocapfill_gui.engine.ranges import table_identity
 
 log = logging.getLogger(__name__)
 RECORDS = ".mocapfill-batch"
+RECORD_BYTES = 64 * 2**20  # a record holds a take's gap rows: far below this, however many gaps
 
 
 @dataclass(frozen=True)
@@ -40,20 +43,24 @@ class BatchSettings:
 
     options: FillOptions = field(default_factory=FillOptions)
     max_quality_mm: float | None = None  # leave fills estimated worse than this missing
+    fixes: FixRequest = field(default_factory=FixRequest)  # the check's findings fixed before the fill
     time_limit_s: float = 1800.0  # per take, loading and filling
     overwrite: bool = False  # replace outputs this batch did not write
+    accept_truncated: bool = False  # read a take cut short as its complete frames (else it fails)
 
     def key(self) -> str:
         """Identity of what shapes an output (not the time limit or overwrite)."""
-        table = table_identity(self.options.calibration) if self.max_quality_mm is not None else ""
-        return hashlib.sha256(repr((self.options, self.max_quality_mm, table)).encode()).hexdigest()[:16]
+        table = (table_identity(self.options.calibration),) if self.max_quality_mm is not None else ()
+        shape = (self.options, self.max_quality_mm) + table + ((self.fixes,) if self.fixes.kinds else ())
+        return hashlib.sha256(repr(shape).encode()).hexdigest()[:16]
 
     def described(self) -> dict:
         o = self.options
         sources = list(o.prior) if isinstance(o.prior, list | tuple) else [] if o.prior is None else [o.prior]
+        fix = {"fix": [str(k) for k in self.fixes.kinds], "fix_confidence": self.fixes.min_confidence}
         return {"method": o.method, "prior": sources, "max_quality_mm": self.max_quality_mm,
-                "max_gap_s": o.max_gap_s, **o.described(), "time_limit_s": self.time_limit_s,
-                "calibration": o.calibration}  # fmt: skip
+                "max_gap_s": o.max_gap_s, **o.described(), **(fix if self.fixes.kinds else {}),
+                "time_limit_s": self.time_limit_s, "calibration": o.calibration}  # fmt: skip
 
 
 @dataclass
@@ -69,6 +76,7 @@ class TakeResult:
     filled: int = 0
     error: str = ""
     rows: list[dict] = field(default_factory=list)  # the fill report's gap records, each with its take
+    fixes: list[dict] = field(default_factory=list)  # the fill report's records of the fixes applied
 
 
 def records_dir(out_root: Path) -> Path:
@@ -81,8 +89,8 @@ def record_path(out_root: Path, rel: str) -> Path:
 
 def _read_record(path: Path) -> dict:
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        doc = json.loads(read_regular(path, RECORD_BYTES).decode("utf-8"))
+    except (OSError, ValueError, RecursionError):  # missing, damaged, or not a file: the take is redone
         return {}
     return doc if isinstance(doc, dict) else {}
 
@@ -104,20 +112,26 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
     result = TakeResult(rel, source, output, "failed")
     rec_path = record_path(root, rel)
     try:
+        check_path(src)  # a pipe, a dead link or a folder named .c3d: its line of the report, never a wait
         source_sha = file_sha256(src)
         record = _read_record(rec_path)
         if up_to_date(out, record, source_sha, settings):
             result.status, result.gaps, result.filled = "up to date", record.get("gaps", 0), record.get("filled", 0)
             result.rows = [row for row in record.get("rows", []) if isinstance(row, dict)]
+            result.fixes = [row for row in record.get("fixes", []) if isinstance(row, dict)]
             return result
         ours = record.get("output") == str(out)
         if out.exists() and not (ours or settings.overwrite):
             result.error = f"{out}: already exists and was not written by this batch; remove it or use --overwrite"
             return result
         deadline = t0 + settings.time_limit_s
-        take = load_take(src, timeout=max(1.0, min(60.0, settings.time_limit_s)))
+        take = load_take(src, timeout=max(1.0, min(60.0, settings.time_limit_s)),
+                         accept_truncated=settings.accept_truncated)  # fmt: skip
         if take.sha256 != source_sha:
             raise MocapfillError(src, "the file changed while the batch was reading it")
+        take_fixed = apply_fixes(take, settings.fixes)
+        take = take_fixed.take
+        fixes = [{"take": rel, **finding_record(take, f)} for f in take_fixed.applied]
         gaps = find_gaps(take.positions).gaps
         done = fill_take(take, gaps, settings.options, settings.max_quality_mm,
                          cancel=lambda: time.monotonic() > deadline)  # fmt: skip
@@ -130,9 +144,12 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         atomic_write(rec_path, json.dumps(claim).encode())
         export_take(take, fills, out, overwrite=True)
         record = dict(claim, state="done", output_sha256=file_sha256(out), gaps=len(gaps), filled=len(fills),
-                      rows=rows)  # fmt: skip
+                      rows=rows, fixes=fixes)  # fmt: skip
         atomic_write(rec_path, json.dumps(record).encode())
         result.status, result.gaps, result.filled, result.rows = "filled", len(gaps), len(fills), rows
+        result.fixes = fixes
+    except TruncatedTake as e:
+        result.error = str(with_truncation_hint(e))
     except Cancelled:
         result.error = f"{src}: filling took longer than the time limit of {settings.time_limit_s:g} s; nothing written"
     except MocapfillError as e:

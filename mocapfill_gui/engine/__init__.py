@@ -31,6 +31,8 @@ if TYPE_CHECKING:
         Progress,
         Unfillable,
     )
+    from mocapfill_gui.engine.check.findings import FINDING_KINDS, Finding, FindingKind, edits_of, fix_order, hand_cut
+    from mocapfill_gui.engine.check.stage import check_take
     from mocapfill_gui.engine.classic.fills import donor_candidates
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import BODY_PARTS, Cut, cut_markers, cut_scattered, evaluate, labelled_only
@@ -56,6 +58,7 @@ if TYPE_CHECKING:
     from mocapfill_gui.engine.subjects import split_by_subject
 
 _API = "mocapfill_gui.engine.api"
+_FINDINGS = "mocapfill_gui.engine.check.findings"
 _EVALUATION = "mocapfill_gui.engine.evaluation"
 _LABEL_MAP = "mocapfill_gui.engine.label_map"
 _REGISTRY = "mocapfill_gui.engine.registry"
@@ -94,6 +97,14 @@ EXPORTS = {
     "method": _REGISTRY,
     "donor_candidates": "mocapfill_gui.engine.classic.fills",
     "split_by_subject": "mocapfill_gui.engine.subjects",
+    # faults beyond gaps: label swaps, spikes, unlabelled fragments, and their fixes
+    "check_take": "mocapfill_gui.engine.check.stage",
+    "Finding": _FINDINGS,
+    "FindingKind": _FINDINGS,
+    "FINDING_KINDS": _FINDINGS,
+    "edits_of": _FINDINGS,
+    "fix_order": _FINDINGS,
+    "hand_cut": _FINDINGS,
     # take labels that differ from a database's
     "read_label_map": _LABEL_MAP,
     "format_label_map": _LABEL_MAP,

@@ -1,18 +1,23 @@
-"""Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills."""
+"""Fill parameters and the fill buttons; it only builds ``FillOptions`` and asks for fills.
+
+The buttons, the progress bar and Cancel are a block of their own (``action_bar``, from
+``fill_actions``) that the window puts at the top of the Fill dock, outside the settings'
+scrolling; the panel keeps them as its attributes, so callers need not know where they sit.
+"""
 
 from __future__ import annotations
 
 import math
-import time
 
-from PySide6 import QtCore, QtGui, QtWidgets
+from PySide6 import QtCore, QtWidgets
 
 from mocapfill_gui.engine import METHODS, FillOptions
+from mocapfill_gui.gui import settings as keys
+from mocapfill_gui.gui.panels.fill_actions import FillActions
+from mocapfill_gui.gui.settings import AppSettings
 from mocapfill_gui.gui.style import WARN
-from mocapfill_gui.review import provenance
 
-WEIGHTS_VERSION = "2"
-WEIGHTS = tuple(f for f, _ in provenance.WEIGHTS)  # FillOptions fields, one WeightControl each
+WEIGHTS = keys.WEIGHT_NAMES  # FillOptions fields, one WeightControl each
 
 
 class WeightControl(QtWidgets.QWidget):
@@ -29,15 +34,15 @@ class WeightControl(QtWidgets.QWidget):
 
     def __init__(self, value: float, parent=None):
         super().__init__(parent)
-        self.slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.slider = QtWidgets.QSlider(QtCore.Qt.Orientation.Horizontal)
         self.slider.setRange(0, self.STEPS)
         self.slider.setToolTip("logarithmic: each sixth of the way is ten times more")
         # mouse only: with focus, its arrow keys would fight the window's frame stepping
-        self.slider.setFocusPolicy(QtCore.Qt.NoFocus)
+        self.slider.setFocusPolicy(QtCore.Qt.FocusPolicy.NoFocus)
         self.spin = QtWidgets.QDoubleSpinBox()
         self.spin.setRange(0.0, self.HIGH)
         self.spin.setDecimals(3)
-        self.spin.setStepType(QtWidgets.QAbstractSpinBox.AdaptiveDecimalStepType)
+        self.spin.setStepType(QtWidgets.QAbstractSpinBox.StepType.AdaptiveDecimalStepType)
         self.spin.setMinimumWidth(95)
         lay = QtWidgets.QHBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
@@ -73,35 +78,6 @@ class WeightControl(QtWidgets.QWidget):
         self._spin_changed(self.spin.value())
 
 
-class StageLine(QtWidgets.QWidget):
-    """Two lines of text that only repaint when they change.
-
-    A QLabel asks the window to lay itself out again on every new text; at several updates a
-    second that relayout (timeline, 3-D view, docks) is what kept the GUI thread busy."""
-
-    def __init__(self, parent=None):
-        super().__init__(parent)
-        self._text = ""
-        self.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Fixed)
-        self.setFixedHeight(2 * self.fontMetrics().lineSpacing() + 4)
-
-    def text(self) -> str:
-        return self._text
-
-    def setText(self, text: str) -> None:
-        if text != self._text:
-            self._text = text
-            self.setToolTip(text)
-            self.update()
-
-    def paintEvent(self, _ev) -> None:
-        p = QtGui.QPainter(self)
-        p.setPen(self.palette().color(QtGui.QPalette.PlaceholderText))
-        flags = QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop | QtCore.Qt.TextWordWrap
-        p.drawText(self.rect().adjusted(2, 0, -2, 0), int(flags), self._text)
-        p.end()
-
-
 class FillPanel(QtWidgets.QWidget):
     fill_selected = QtCore.Signal()
     fill_pending = QtCore.Signal()
@@ -114,10 +90,11 @@ class FillPanel(QtWidgets.QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         d = FillOptions()
+        self.labels: list[str] = []  # the take's markers, offered as donors until they are ranked
         self.method = QtWidgets.QComboBox()
         for i, info in enumerate(METHODS.values()):
             self.method.addItem(info.name)
-            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ToolTipRole)
+            self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ItemDataRole.ToolTipRole)
         self.k = QtWidgets.QSpinBox()
         self.k.setRange(1, 128)
         self.k.setValue(d.k)
@@ -125,6 +102,13 @@ class FillPanel(QtWidgets.QWidget):
         self.w_motion = WeightControl(d.w_motion)
         self.w_smooth = WeightControl(d.w_smooth)
         self.w_skeleton = WeightControl(d.w_skeleton)
+        self.weights = {
+            "w_pose": self.w_pose,
+            "w_motion": self.w_motion,
+            "w_smooth": self.w_smooth,
+            "w_skeleton": self.w_skeleton,
+        }
+        assert tuple(self.weights) == WEIGHTS
         self.w_skeleton.setToolTip(
             "keeps a filled marker at the distances the take shows to the markers on its own and adjacent "
             "segments, while that segment is in view (0 switches it off)"
@@ -153,33 +137,16 @@ class FillPanel(QtWidgets.QWidget):
         self.label_map_btn.setToolTip("match the take's labels to the database's where they differ only in names")
         self.label_map_btn.clicked.connect(self.edit_label_map)
         self.donors = QtWidgets.QListWidget()
-        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.MultiSelection)
+        self.donors.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.MultiSelection)
         self.donors.setMaximumHeight(110)
         self.donors.setToolTip("No selection = automatic donor choice. Pattern: one donor; rigid: three or more.")
         self.donor_note = QtWidgets.QLabel("donors: automatic")
-        self.fill_btn = QtWidgets.QPushButton("Fill selected (F)")
-        self.fill_all_btn = QtWidgets.QPushButton("Fill all pending")
+        bar = self.action_bar = FillActions()  # laid out by the window, at the top of the Fill dock
+        self.fill_btn, self.fill_all_btn = bar.fill_btn, bar.fill_all_btn
+        self.progress, self.cancel_btn, self.stage = bar.progress, bar.cancel_btn, bar.stage
         self.fill_btn.clicked.connect(self.fill_selected)
         self.fill_all_btn.clicked.connect(self.fill_pending)
-        self.progress = QtWidgets.QProgressBar()
-        self.progress.setRange(0, 1000)
-        self.progress.setTextVisible(True)
-        self.progress.setFormat("idle")
-        self.progress.setValue(0)  # a reset bar (value -1) shows no text at all
-        self.cancel_btn = QtWidgets.QPushButton("Cancel")
-        self.cancel_btn.setEnabled(False)
         self.cancel_btn.clicked.connect(self.cancel_requested)
-        # the stage in words under the bar, with the time it has been running: it moves at
-        # least four times a second, so a long step never looks like a hang
-        self.stage = StageLine()
-        self.stage.setStyleSheet("color: palette(mid);")
-        self.stage.hide()  # shown while a fill runs: an idle panel keeps no empty lines
-        self._since = 0.0
-        self._message = ""
-        self._fraction = 0.0
-        self.ticker = QtCore.QTimer(self)
-        self.ticker.setInterval(250)
-        self.ticker.timeout.connect(self._tick)
         form = self.form = QtWidgets.QFormLayout()
         form.addRow("Method", self.method)
         form.addRow("Neighbours k", self.k)
@@ -202,18 +169,9 @@ class FillPanel(QtWidgets.QWidget):
         form.addRow(self.build_here_btn)
         form.addRow(self.donor_note)
         form.addRow(self.donors)
-        buttons = QtWidgets.QHBoxLayout()
-        buttons.addWidget(self.fill_btn)
-        buttons.addWidget(self.fill_all_btn)
-        prog = QtWidgets.QHBoxLayout()
-        prog.addWidget(self.progress, 1)
-        prog.addWidget(self.cancel_btn)
         lay = QtWidgets.QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.addLayout(form)
-        lay.addLayout(buttons)
-        lay.addLayout(prog)
-        lay.addWidget(self.stage)
         lay.addStretch(1)
         self.method.currentTextChanged.connect(self._method_changed)
         self.donors.itemSelectionChanged.connect(self._donors_changed)
@@ -228,10 +186,10 @@ class FillPanel(QtWidgets.QWidget):
         keep = set(self.chosen_donors())
         self.donors.blockSignals(True)
         self.donors.clear()
-        rows = ranked if ranked is not None else [(lab, None) for lab in getattr(self, "labels", [])]
+        rows = ranked if ranked is not None else [(lab, None) for lab in self.labels]
         for label, score in rows:
             item = QtWidgets.QListWidgetItem(label if score is None else f"{label}   ({score:.1f})")
-            item.setData(QtCore.Qt.UserRole, label)
+            item.setData(QtCore.Qt.ItemDataRole.UserRole, label)
             self.donors.addItem(item)
             item.setSelected(label in keep)
         self.donors.blockSignals(False)
@@ -240,8 +198,11 @@ class FillPanel(QtWidgets.QWidget):
     def reset_defaults(self) -> None:
         d = FillOptions()
         self.k.setValue(d.k)
-        for name in WEIGHTS:
-            getattr(self, name).set_value(getattr(d, name))
+        for name, control in self.weights.items():
+            control.set_value(getattr(d, name))
+
+    def weight(self, name: str) -> WeightControl:
+        return self.weights[name]
 
     def set_prior_text(self, text: str) -> None:
         self.prior_label.setText(text)
@@ -256,13 +217,13 @@ class FillPanel(QtWidgets.QWidget):
     def _method_changed(self, method: str) -> None:
         info = METHODS[method]
         prior = info.uses_prior
-        knobs = (self.k, *(getattr(self, n) for n in WEIGHTS), self.defaults_btn, self.own_take, self.prior_btn)
+        knobs = (self.k, *self.weights.values(), self.defaults_btn, self.own_take, self.prior_btn)
         for w in (*knobs, self.label_map_btn):
             w.setEnabled(prior)
         self.donors.setEnabled(info.takes_donors)
         self.donor_note.setEnabled(info.takes_donors)
         # rows that do not apply to this method step aside: a short window keeps the rest in view
-        for w in (self.k, *(getattr(self, n) for n in WEIGHTS), self.own_row):
+        for w in (self.k, *self.weights.values(), self.own_row):
             self.form.setRowVisible(w, prior)
         for w in (self.donor_note, self.donors):
             self.form.setRowVisible(w, info.takes_donors)
@@ -274,7 +235,7 @@ class FillPanel(QtWidgets.QWidget):
         self.donor_note.setText("donors: " + (", ".join(chosen) if chosen else "automatic"))
 
     def chosen_donors(self) -> tuple[str, ...]:
-        return tuple(i.data(QtCore.Qt.UserRole) for i in self.donors.selectedItems())
+        return tuple(i.data(QtCore.Qt.ItemDataRole.UserRole) for i in self.donors.selectedItems())
 
     def options(self, prior=None, label_map=()) -> FillOptions:
         method = self.method.currentText()
@@ -292,69 +253,32 @@ class FillPanel(QtWidgets.QWidget):
             label_map=tuple(label_map),
         )
 
+    # -- the fill's progress (drawn by ``action_bar``) -------------------------------------
     def set_busy(self, busy: bool) -> None:
-        self.cancel_btn.setEnabled(busy)
-        self.stage.setVisible(busy)
-        self.cancel_btn.setText("Cancel")
-        self.progress.setValue(0)
-        if busy:
-            self.progress.setFormat("filling… %p%")
-            self._since, self._message, self._fraction = time.monotonic(), "starting", 0.0
-            self.ticker.start()
-            self._tick()
-        else:
-            self.progress.setFormat("idle")
-            self.ticker.stop()
-            self.stage.setText("")
+        self.action_bar.set_busy(busy)
 
     def show_progress(self, fraction: float, message: str) -> None:
-        """Keep the newest report; the ticker shows it (four times a second, with the time so
-        far): every repaint of the panel costs a composite of the whole window, GL view and all."""
-        if self.cancelling:
-            return  # the bar says "cancelling…" until the fill has stopped
-        self._fraction, self._message = fraction, message
+        self.action_bar.show_progress(fraction, message)
 
     @property
     def cancelling(self) -> bool:
-        return not self.cancel_btn.isEnabled() and self.cancel_btn.text() != "Cancel"
+        return self.action_bar.cancelling
 
     def show_cancelling(self) -> None:
-        """Cancel was pressed: say so at once, until the fill reports that it stopped."""
-        self.cancel_btn.setEnabled(False)
-        self.cancel_btn.setText("Cancelling…")
-        self.progress.setFormat("cancelling…")
-        self._message = "cancelling…"
-        self._tick()
+        self.action_bar.show_cancelling()
 
-    def _tick(self) -> None:
-        if not self.ticker.isActive():
-            return
-        if not self.cancelling:
-            value = int(1000 * min(max(self._fraction, 0.0), 1.0))
-            # the bar names the stage ("testing prior"), the line under it the details
-            stage = self._message.partition(": ")[0].partition(" near ")[0].partition(" (")[0]
-            self.progress.setFormat(f"{stage[:32]} %p%" if self._message else "%p%")
-            self.progress.setValue(value)
-        self.stage.setText(f"{self._message} ({time.monotonic() - self._since:.1f} s)")
+    def save_state(self, s: AppSettings) -> None:
+        s.set(keys.FILL_METHOD, self.method.currentText())
+        s.set(keys.FILL_K, self.k.value())
+        for name, control in self.weights.items():
+            s.set(keys.WEIGHTS[name], control.value())
+        s.set(keys.OWN_TAKE, self.own_take.isChecked())
 
-    def save_state(self, s) -> None:
-        s.setValue("fill/method", self.method.currentText())
-        s.setValue("fill/k", self.k.value())
-        for name in WEIGHTS:
-            s.setValue(f"fill/{name}", getattr(self, name).value())
-        s.setValue("fill/weights_version", WEIGHTS_VERSION)
-        s.setValue("fill/own_take", self.own_take.isChecked())
-
-    def restore_state(self, s) -> None:
-        method = s.value("fill/method", "")
+    def restore_state(self, s: AppSettings) -> None:
+        method = s.get(keys.FILL_METHOD)
         if method in METHODS:
             self.method.setCurrentText(method)
-        try:
-            self.k.setValue(int(s.value("fill/k", self.k.value())))
-            # weights saved before version 2 were clipped at 10 by the old sliders: not restored
-            if str(s.value("fill/weights_version", "")) == WEIGHTS_VERSION:
-                for name in WEIGHTS:
-                    getattr(self, name).set_value(float(s.value(f"fill/{name}", getattr(self, name).value())))
-        except (TypeError, ValueError):
-            pass
-        self.own_take.setChecked(str(s.value("fill/own_take", "true")).lower() in ("true", "1"))
+        self.k.setValue(s.get(keys.FILL_K))
+        for name, control in self.weights.items():
+            control.set_value(s.get(keys.WEIGHTS[name]))
+        self.own_take.setChecked(s.get(keys.OWN_TAKE))

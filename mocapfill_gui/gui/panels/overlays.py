@@ -13,9 +13,8 @@ import time
 
 from PySide6 import QtCore, QtWidgets
 
+from mocapfill_gui.gui.settings import HINT_DONE, AppSettings
 from mocapfill_gui.gui.style import BUSY_NOTE, HINT_NOTE
-
-HINT_KEY = "hints/first_use_done"
 
 
 class _Over(QtWidgets.QFrame):
@@ -23,6 +22,7 @@ class _Over(QtWidgets.QFrame):
 
     def __init__(self, window: QtWidgets.QWidget, area: QtWidgets.QWidget):
         super().__init__(window)
+        self.host = window
         self.area = area
         area.installEventFilter(self)
 
@@ -34,11 +34,11 @@ class _Over(QtWidgets.QFrame):
         )
 
     def area_rect(self) -> QtCore.QRect:
-        top_left = self.area.mapTo(self.parentWidget(), QtCore.QPoint(0, 0))
+        top_left = self.area.mapTo(self.host, QtCore.QPoint(0, 0))
         return QtCore.QRect(top_left, self.area.size())
 
     def eventFilter(self, obj, ev) -> bool:
-        if obj is self.area and ev.type() in (QtCore.QEvent.Resize, QtCore.QEvent.Move) and self.isVisible():
+        if obj is self.area and ev.type() in (QtCore.QEvent.Type.Resize, QtCore.QEvent.Type.Move) and self.isVisible():
             self._place()
         return False
 
@@ -106,7 +106,7 @@ class BusyOverlay(_Over):
 
 
 class FirstUseHint(_Over):
-    """The three steps of a review, shown over the timeline until the first decision (or "Got it")."""
+    """The three steps of a review, shown low in the central area until the first decision (or "Got it")."""
 
     dismissed = QtCore.Signal()
 
@@ -121,19 +121,20 @@ class FirstUseHint(_Over):
         super().__init__(window, area)
         self._style("first_use_hint", *HINT_NOTE)
         self.label = QtWidgets.QLabel(self.TEXT)
-        self.label.setTextFormat(QtCore.Qt.RichText)
+        self.label.setTextFormat(QtCore.Qt.TextFormat.RichText)
         self.close_btn = QtWidgets.QPushButton("Got it")
         self.close_btn.setToolTip("this hint does not come back (Help > Keyboard shortcuts lists every key)")
         self.close_btn.clicked.connect(self.dismiss)
         lay = QtWidgets.QHBoxLayout(self)
         lay.setContentsMargins(12, 8, 10, 8)
         lay.addWidget(self.label, 1)
-        lay.addWidget(self.close_btn, 0, QtCore.Qt.AlignTop)
+        lay.addWidget(self.close_btn, 0, QtCore.Qt.AlignmentFlag.AlignTop)
+        self.settings: AppSettings | None = None  # where "Got it" is kept, once offered
         self.hide()
 
-    def offer(self, settings, again: bool = False) -> None:
+    def offer(self, settings: AppSettings, again: bool = False) -> None:
         """Show the hint unless the technician has done without it before (``again``: Help menu)."""
-        if not again and str(settings.value(HINT_KEY, "false")).lower() in ("true", "1"):
+        if not again and settings.get(HINT_DONE):
             return
         self.settings = settings
         self.show()
@@ -141,20 +142,21 @@ class FirstUseHint(_Over):
         self.raise_()
 
     def dismiss(self) -> None:
-        if getattr(self, "settings", None) is not None:
-            self.settings.setValue(HINT_KEY, True)
+        if self.settings is not None:
+            self.settings.set(HINT_DONE, True)
         if self.isVisible():
             self.hide()
             self.dismissed.emit()
 
     def _place(self) -> None:
-        """Bottom right of the area (the timeline's lower rows), never wider than the area."""
+        """Bottom right of the area (over the lower curves), never wider than the area."""
         r = self.area_rect()
         self.label.setWordWrap(False)
         hint = self.sizeHint()
         if hint.width() > r.width() - 24:  # a narrow window: the lines wrap
             self.label.setWordWrap(True)
         w = min(hint.width(), max(r.width() - 24, 200))
-        h = self.layout().heightForWidth(w) if self.layout().hasHeightForWidth() else hint.height()
+        lay = self.layout()
+        h = lay.heightForWidth(w) if lay is not None and lay.hasHeightForWidth() else hint.height()
         self.resize(w, max(h, hint.height() if not self.label.wordWrap() else h))
-        self.move(r.x() + max(r.width() - self.width() - 16, 8), r.y() + max(r.height() - self.height() - 48, 8))
+        self.move(r.x() + max(r.width() - self.width() - 16, 8), r.y() + max(r.height() - self.height() - 40, 8))

@@ -9,21 +9,17 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtWidgets
 
-THRESHOLD_KEY = "review/accept_better_mm"
-THRESHOLD_MM = 5.0
+from mocapfill_gui.gui.settings import ACCEPT_BETTER, AppSettings
 
 
-def remember_threshold(box: QtWidgets.QDoubleSpinBox, settings: QtCore.QSettings | None) -> None:
+def remember_threshold(box: QtWidgets.QDoubleSpinBox, settings: AppSettings | None) -> None:
     """``box`` set to the limit last chosen (the default where none or nonsense is kept), and
     every change kept."""
     if settings is None:
         return
-    try:
-        value = float(settings.value(THRESHOLD_KEY, THRESHOLD_MM))
-    except (TypeError, ValueError):
-        value = THRESHOLD_MM
-    box.setValue(value if 0 < value <= box.maximum() else THRESHOLD_MM)
-    box.valueChanged.connect(lambda v: settings.setValue(THRESHOLD_KEY, float(v)))
+    value = settings.get(ACCEPT_BETTER)
+    box.setValue(value if 0 < value <= box.maximum() else ACCEPT_BETTER.default)
+    box.valueChanged.connect(lambda v: settings.set(ACCEPT_BETTER, float(v)))
 
 
 class ShiftWatch(QtCore.QObject):
@@ -35,6 +31,6 @@ class ShiftWatch(QtCore.QObject):
         button.installEventFilter(self)
 
     def eventFilter(self, obj, event) -> bool:
-        if event.type() in (QtCore.QEvent.MouseButtonRelease, QtCore.QEvent.KeyRelease):
-            self.held = bool(event.modifiers() & QtCore.Qt.ShiftModifier)
+        if event.type() in (QtCore.QEvent.Type.MouseButtonRelease, QtCore.QEvent.Type.KeyRelease):
+            self.held = bool(event.modifiers() & QtCore.Qt.KeyboardModifier.ShiftModifier)
         return False

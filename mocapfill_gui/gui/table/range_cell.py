@@ -12,11 +12,10 @@ from collections.abc import Sequence
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.gui.table.gap_filter import SORT_ROLE
+from mocapfill_gui.gui.table.roles import SORT_ROLE, UPPER_ROLE
 from mocapfill_gui.review import ranges
 from mocapfill_gui.review.session import ReviewSession
 
-UPPER_ROLE = QtCore.Qt.UserRole + 4  # the upper end in mm: what the traffic light reads
 HEADER = "error of the fill in mm: the centre, then the 80 % range (sorted by its upper end); hover for its basis"
 
 
@@ -26,11 +25,11 @@ def error_cell(session: ReviewSession, gaps: Sequence[Gap], to_mm: float, role):
     top = ranges.upper(session, gaps)
     if role in (SORT_ROLE, UPPER_ROLE):
         return (float("inf") if role == SORT_ROLE else None) if top is None else top * to_mm
-    if role == QtCore.Qt.DisplayRole:
+    if role == QtCore.Qt.ItemDataRole.DisplayRole:
         if r is not None:
             return r.short(to_mm)
         return "" if top is None else f"{top * to_mm:.1f}"
-    if role == QtCore.Qt.ToolTipRole:
+    if role == QtCore.Qt.ItemDataRole.ToolTipRole:
         own = _own_basis(session, gaps)
         if r is None:
             return own or None
@@ -45,4 +44,4 @@ def _own_basis(session: ReviewSession, gaps: Sequence[Gap]) -> str:
     return c.quality_basis if c is not None else ""
 
 
-ROLES = frozenset({QtCore.Qt.DisplayRole, SORT_ROLE, UPPER_ROLE, QtCore.Qt.ToolTipRole})
+ROLES = frozenset({QtCore.Qt.ItemDataRole.DisplayRole, SORT_ROLE, UPPER_ROLE, QtCore.Qt.ItemDataRole.ToolTipRole})
