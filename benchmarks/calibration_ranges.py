@@ -207,7 +207,11 @@ def ranges_main() -> int:
     ap.add_argument("--scattered", type=int, default=2, help="cases per test take of the scattered row (default 2)")
     ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated (default %(default)s)")
     ap.add_argument("--rows", default="", help="comma-separated substrings selecting rows")
-    ap.add_argument("--k", default="32", help="k of the prior and auto (comma-separated settings, default 32)")
+    ap.add_argument(
+        "--k",
+        default="32",
+        help="k of the prior and auto (comma-separated, default 32; --no-fill: the records read)",
+    )
     ap.add_argument("--no-fill", action="store_true", help="only the tables of the records already measured")
     ap.add_argument("--no-vendors", action="store_true", help="leave out the vendor takes' rows")
     ap.add_argument("--write-table", metavar="PATH", help="write the table learned from every actor here")
@@ -215,14 +219,16 @@ def ranges_main() -> int:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     path = Path(args.records)
     path.parent.mkdir(parents=True, exist_ok=True)
+    settings = {f"k={k}": {"k": int(k)} for k in args.k.split(",")}
     if args.no_fill:
         store = RecordFile(path)
     else:
-        settings = {f"k={k}": {"k": int(k)} for k in args.k.split(",")}
         wanted = [w.strip() for w in args.rows.split(",") if w.strip()] or None
         per = {"single": args.single, "part": args.part, "scattered": args.scattered}
         store = collect_to(path, per, methods, settings, wanted, not args.no_vendors)
-    records = [(r, s) for r, s in store.records if r.facts.method in methods]
+    # the settings asked for only (the classic methods' one setting always): a table and its
+    # judging rest on the same records, whatever else the file holds from other runs
+    records = [(r, s) for r, s in store.records if r.facts.method in methods and (s in settings or s == "defaults")]
     if not records:
         print(f"no records in {path}", file=sys.stderr)
         return 1
