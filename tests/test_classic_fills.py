@@ -202,7 +202,7 @@ def test_user_donor_not_visible_throughout_is_refused():
     for method, donors in (("pattern", ("RFHD",)), ("rigid", ("RFHD", "LBHD", "RBHD"))):
         out = fill_gaps(ctx, [gap], FillOptions(method=method, donors=donors))[0]
         assert isinstance(out, Unfillable)
-        assert "RFHD is not visible throughout the gap" in out.reason and "350-359" in out.reason
+        assert "RFHD is not visible throughout the gap" in out.reason and "frames 350..359" in out.reason
     auto = cf.fill_rigid(ctx, gap)
     assert "RFHD" not in auto.donors
 
