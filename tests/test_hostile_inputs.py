@@ -136,6 +136,15 @@ def test_a_label_map_nested_without_end_is_a_clear_error(tmp_path, a_take):
     assert not (tmp_path / "o.c3d").exists()
 
 
+def test_a_label_map_of_one_long_line_or_an_array_is_a_short_clear_error(tmp_path, a_take):
+    for name, text in (("deep.txt", "[" * 200_000 + "]" * 200_000), ("long.txt", "A B " * 50_000)):
+        bad = tmp_path / name
+        bad.write_text(text)
+        code, _, err = run_cli("fill", a_take, "-o", tmp_path / "o.c3d", "--label-map", bad)
+        assert code == 1 and str(bad) in err and no_traceback(err) and len(err) < 400, err[:400]
+    assert not (tmp_path / "o.c3d").exists()
+
+
 def test_a_label_map_larger_than_any_label_map_is_refused_unread(tmp_path, a_take):
     big = tmp_path / "big.txt"
     big.write_text("".join(f"T{i} D{i}\n" for i in range(200_000)))  # 2.5 MB of pairs

@@ -50,7 +50,7 @@ def check_pairs(pairs: Iterable[tuple[str, str]], where: str = "label map") -> P
 
 def parse_label_map(text: str, where: str = "label map") -> Pairs:
     stripped = text.strip()
-    if stripped.startswith("{"):
+    if stripped[:1] in ("{", "["):  # JSON (an array is refused as one, not read as lines)
         if _depth(stripped) > MAX_DEPTH:
             raise MocapfillError(where, "is nested too deeply for a label map (one JSON object of label pairs)")
         try:
@@ -67,11 +67,16 @@ def parse_label_map(text: str, where: str = "label map") -> Pairs:
             continue
         parts = [p for p in re.split(r"\s*[=,\t]\s*|\s+", line) if p]
         if len(parts) != 2:
-            raise MocapfillError(where, f"line {n}: expected 'take_label database_label', got {line!r}")
+            raise MocapfillError(where, f"line {n}: expected 'take_label database_label', got {_shown(line)}")
         pairs.append((parts[0], parts[1]))
     if not pairs:
         raise MocapfillError(where, "holds no label pairs")
     return check_pairs(_few(pairs, where), where)
+
+
+def _shown(line: str, most: int = 60) -> str:
+    """A line quoted for a message, cut: a map that is one long line must not fill the terminal."""
+    return repr(line) if len(line) <= most else f"{line[:most]!r}... ({len(line)} characters)"
 
 
 def _few(pairs: list[tuple[str, str]], where: str) -> list[tuple[str, str]]:
