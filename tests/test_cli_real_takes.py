@@ -97,10 +97,9 @@ def test_metres_take_reports_millimetres(shared_take, tmp_path):
     (o,) = fill_gaps(FillContext.from_take(cut_take), find_gaps(cut_take.positions).gaps[:1], FillOptions("rigid"))
     assert cut_take.units == "m" and g["unit"] == "mm"
     assert g["quality"] == pytest.approx(1000 * o.quality, abs=1e-3)  # the engine's metres, read as mm
-    assert (
-        f"est. error {1000 * o.quality:.1f} mm"
-        in mocapfill("fill", cut, "-o", tmp_path / "p.c3d", "--method", "rigid").stdout
-    )
+    assert g["error_range"]["high"] == pytest.approx(1000 * o.error_range.marker.high, abs=1e-3)
+    shown = mocapfill("fill", cut, "-o", tmp_path / "p.c3d", "--method", "rigid").stdout
+    assert f"error {o.error_range.marker.text(1000.0, 1)} mm" in shown  # the range, in mm
 
 
 @pytest.mark.slow

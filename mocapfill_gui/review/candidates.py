@@ -11,6 +11,7 @@ fill is restored without it.
 
 from __future__ import annotations
 
+import logging
 import re
 import zipfile
 from pathlib import Path
@@ -20,6 +21,9 @@ import numpy as np
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.regular_files import entry_problem
 from mocapfill_gui.engine.api import EVIDENCE_MAX_TESTS, Evidence, LocalTest
+from mocapfill_gui.engine.ranges.error_range import FillRange
+
+log = logging.getLogger(__name__)
 
 CANDIDATE_ID = re.compile(r"[0-9a-f]{16}")
 MAX_NEIGHBOURS = 512
@@ -161,3 +165,16 @@ def read_evidence(rec, arrays: dict[str, np.ndarray], n_frames: int) -> Evidence
         for (a, b), v, e, w in zip(bounds, np.split(values, cuts), errors, where)
     )
     return Evidence(rec["method"], tests, str(rec.get("note", "")))
+
+
+def saved_range(rec: dict, path: Path) -> FillRange | None:
+    """The range a saved fill was stated with; a review saved before ranges has none (shown as
+    the estimate alone), a damaged one is dropped and the fill kept."""
+    if rec.get("error_range") is None:
+        return None
+    got = FillRange.from_dict(rec["error_range"])
+    if got is None:
+        log.warning(
+            "%s: the error range of gap %s is damaged; the fill is restored without it", path, rec.get("candidate")
+        )
+    return got

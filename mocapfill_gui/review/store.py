@@ -44,7 +44,6 @@ from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.core.regular_files import read_regular
 from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
 from mocapfill_gui.engine.check import Finding
-from mocapfill_gui.engine.ranges.error_range import FillRange
 from mocapfill_gui.review.candidates import (
     CANDIDATE_ID,
     evidence_arrays,
@@ -52,6 +51,7 @@ from mocapfill_gui.review.candidates import (
     read_candidate_arrays,
     read_evidence,
     read_pose_block,
+    saved_range,
 )
 from mocapfill_gui.review.fill_record import fill_record, read_fill_meta, read_request
 from mocapfill_gui.review.lock import Holder, ReviewLock
@@ -59,10 +59,9 @@ from mocapfill_gui.review.provenance import Settings
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
-# 6: each candidate's error range (optional: a review without them opens the same); 5: the check's
-# findings and hand cuts with their decisions (a review without them has none, and is checked
-# again); 4: typed fill records (the method reference; the request beside the engine's record,
-# fill_record.py); 3: fills' local-test evidence; 2: shared pose blocks, previous candidates,
+# 6: each candidate's error range (optional); 5: the check's findings and hand cuts with their
+# decisions (a review without them has none, and is checked again); 4: typed fill records
+# (fill_record.py); 3: fills' local-test evidence; 2: shared pose blocks, previous candidates,
 # the prior (reads 1-5)
 FORMAT_VERSION = 6
 MAX_PRIOR_PATHS = 1000
@@ -504,21 +503,8 @@ class ReviewStore:
             evidence,
             auto,
             subject,
-            self._error_range(rec, path),
+            saved_range(rec, path),
         )
-
-    @staticmethod
-    def _error_range(rec: dict, path: Path) -> FillRange | None:
-        """The range the fill was stated with; a review saved before ranges has none (shown as
-        the estimate alone), a damaged one is dropped and the fill kept."""
-        if rec.get("error_range") is None:
-            return None
-        got = FillRange.from_dict(rec["error_range"])
-        if got is None:
-            log.warning(
-                "%s: the error range of gap %s is damaged; the fill is restored without it", path, rec.get("candidate")
-            )
-        return got
 
     def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> PoseBlock | None:
         """The pose block a candidate names, read once per restore. The poses only serve the 3-D
