@@ -131,6 +131,7 @@ PRIOR_SETS = Setting("prior/sets", list[dict[str, Any]](), as_records, dump=json
 
 QUALITY_GREEN = Setting("quality/green_mm", 10.0, as_float)  # the quality light: green up to this
 QUALITY_AMBER = Setting("quality/amber_mm", 30.0, as_float)  # amber up to this, red beyond
+ACCEPT_BETTER = Setting("review/accept_better_mm", 5.0, as_float)  # "Accept all better than" (upper end, mm)
 HINT_DONE = Setting("hints/first_use_done", False, as_bool)  # the first-use hint was dismissed
 TABLE_HIDDEN = Setting[list[str] | None]("table/hidden", None, as_names)  # None: the table's defaults
 

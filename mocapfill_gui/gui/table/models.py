@@ -12,6 +12,8 @@ from PySide6 import QtCore, QtGui
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.gui.style import STATE_COLOURS
+from mocapfill_gui.gui.table import range_cell
+from mocapfill_gui.gui.table.roles import GAP_ROLE, GROUP_ROLE, SORT_ROLE, UPPER_ROLE
 from mocapfill_gui.review import provenance
 from mocapfill_gui.review.session import ReviewSession, State
 
@@ -23,7 +25,7 @@ HEADER_TIPS = {
     "First": "first missing frame, numbered as in the file (and in Nexus or QTM)",
     "Last": "last missing frame, inclusive, numbered as in the file",
     "Frames": "length of the gap in frames (Last - First + 1)",
-    "Quality": "estimated RMS error of the fill in mm (lower is better); hover a row for its basis",
+    "Quality": range_cell.HEADER,
     "Method": "fill method; 'auto:x' means auto chose x by a local test",
     "Group": "gaps filled together in one solve",
     "Settings": "what made the candidate (k and pose/motion/smoothness weights, donors); "
@@ -41,9 +43,6 @@ WIDTHS = {
     "Seconds": 56,
 }
 
-SORT_ROLE = QtCore.Qt.ItemDataRole.UserRole + 1  # what the proxy sorts by (numbers as numbers)
-GAP_ROLE = QtCore.Qt.ItemDataRole.UserRole + 2
-GROUP_ROLE = QtCore.Qt.ItemDataRole.UserRole + 3  # every gap a row stands for (a group row: all its members)
 REFINING = "refining…"
 # the roles the models answer; a view asks for about ten per cell on every repaint, so the
 # rest are turned away before any work
@@ -57,6 +56,7 @@ ROLES = frozenset(
         SORT_ROLE,
         GAP_ROLE,
         GROUP_ROLE,
+        UPPER_ROLE,
     }
 )
 
@@ -136,8 +136,14 @@ class GapTableModel(QtCore.QAbstractTableModel):
             return None
         return self.cell(index.row(), index.column(), role)
 
+    def _busy_or_noted(self, row: int) -> bool:
+        return self.gaps[row] in self.refining or bool(self.shown.entries[self.gaps[row]].note)
+
     def cell(self, row: int, column: int, role):
         name = COLUMNS[column]
+        quality = name == "Quality" and role in range_cell.ROLES
+        if quality and not (role == QtCore.Qt.ItemDataRole.ToolTipRole and self._busy_or_noted(row)):
+            return range_cell.error_cell(self.shown, [self.gaps[row]], self.to_mm, role)
         if role == SORT_ROLE:
             v = self.value(row, name)
             return float("inf") if v is None and name == "Quality" else v
@@ -153,8 +159,6 @@ class GapTableModel(QtCore.QAbstractTableModel):
             v = self.value(row, name)
             if name == "Seconds":
                 return f"{v:.2f}"
-            if name == "Quality":
-                return "" if v is None else f"{v:.1f}"
             if name == "State" and self.gaps[row] in self.refining:  # the tooltip says more
                 return REFINING if v == State.CANDIDATE else "filling…" if v == State.UNFILLED else v
             if name == "State" and v == State.UNFILLED and self.shown.entries[self.gaps[row]].note:
@@ -186,8 +190,8 @@ class GroupedModel(QtCore.QAbstractItemModel):
     children are its markers; a gap alone is a row without children. Grouping off: all flat.
 
     Cells of single gaps and children come straight from the flat model; a group row shows
-    the span of its members, their common state and method (or "mixed"), and one quality
-    figure for the group (``ReviewSession.group_quality``).
+    the span of its members, their common state and method (or "mixed"), and the group's error
+    range as one unit (``review.ranges.group_range``).
     """
 
     def __init__(self, flat: GapTableModel, parent=None):
@@ -282,14 +286,14 @@ class GroupedModel(QtCore.QAbstractItemModel):
             return gaps[0]
         if role == GROUP_ROLE:
             return gaps
+        if name == "Quality" and role in range_cell.ROLES:
+            return range_cell.error_cell(s, gaps, fm.to_mm, role)
         if role in (QtCore.Qt.ItemDataRole.DisplayRole, SORT_ROLE):
             v = self._group_value(rows, gaps, name)
             if role == SORT_ROLE:
-                return float("inf") if v is None and name == "Quality" else v
+                return v
             if name == "Seconds":
                 return f"{v:.2f}"
-            if name == "Quality":
-                return "" if v is None else f"{v:.1f}"
             if name == "State" and any(g in fm.refining for g in gaps):
                 return REFINING if v in (State.CANDIDATE, "mixed") else "filling…"
             return v
@@ -298,9 +302,8 @@ class GroupedModel(QtCore.QAbstractItemModel):
             who = {s.subject(g) for g in gaps} - {""}
             whose = f" of {', '.join(sorted(who))}" if who and len(set(s.subjects)) > 1 else ""
             return (
-                f"{len(gaps)} gaps{whose} that vanished together: {labels}. Quality: the frame-weighted RMS of the "
-                "members' estimates. F fills, A accepts, R rejects the whole group; with Shift, only the selected "
-                "marker."
+                f"{len(gaps)} gaps{whose} that vanished together: {labels}. Quality: the group's error range as "
+                "one unit. F fills, A accepts, R rejects the whole group; with Shift, only the selected marker."
             )
         if role == QtCore.Qt.ItemDataRole.ForegroundRole and name == "State":
             states = {s.state(g) for g in gaps}
@@ -325,9 +328,6 @@ class GroupedModel(QtCore.QAbstractItemModel):
         if name in ("Frames", "Seconds"):
             span = max(g.stop for g in gaps) - min(g.start for g in gaps)
             return span if name == "Frames" else span / s.rate
-        if name == "Quality":
-            q = s.group_quality(gaps)
-            return None if q is None else q * fm.to_mm
         values = {fm.value(r, name) for r in rows}
         if len(values) == 1:
             return values.pop()
