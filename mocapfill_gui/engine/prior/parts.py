@@ -7,11 +7,19 @@ take's own ties: a hidden left and right arm are two parts, a head one; ``split`
 part other searches are tried: on the visible markers most rigidly tied to it only (the 6, 12,
 24 first), and seen from the frame of the segment it hangs from (``frames``: an arm from the
 thorax, where the spine's bend no longer counts). Which one finds the part best is measured on
-the take's own frames where the part is seen (``choose_search``): each test frame is searched
-among the others more than half the gap away in time, as in the real gap, and the k found are
-scored against the part's real position. The part's pose target is then the winner's estimate
-blended with the whole-pose search's, each weighted by 1 / its test error squared, so the
-whole-pose search keeps what it is best at and a winner by a hair takes only half.
+the take's own frames where the part is seen (``choose_search``), each searched, as the fill
+searches, among the rows of the database the fill uses: the prior files and the take's own
+frames (an even sample of them all, so each source in the share the fill meets it in), with
+the take's own rows nearer in time than half the gap left out, as the real gap's frames are,
+and the k found are scored against the part's real position. (A test among the take's own
+frames alone measured another search than the fill's: on the demo, whose visible legs tell the
+prior files where the hidden forearms are, it rated an arm's own search 44.9 mm against the
+whole pose's 106.3, and the both-arms fill was 25.2 mm against the whole pose's 9.9 alone;
+this test rates them 25.6 against 45.7, the fill 17.0 mm. The whole pose still loses the test
+where the wave starts and stops, which the legs do not tell and the gap does not hold.) The
+part's pose target is then the winner's estimate blended with the whole-pose search's, each
+weighted by 1 / its test error squared, so the whole-pose search keeps what it is best at and a
+winner by a hair takes only half.
 
 Measured on benchmarks/accuracy.py's cases (prior, 9 a row, leave-one-actor-out, RMSE mm, whole
 pose -> this): left arm 1/2/4 s 143.3/168.5/165.2 -> 118.8/159.2/154.1, both arms 1/2/4 s
@@ -20,6 +28,7 @@ head 1/2/4 s 45.8/52.1/39.8 -> 45.7/50.9/40.4. Without the part frames (the same
 pelvis-frame searches only) the arms gained less: left arm 131.7/174.1/161.7, both arms
 144.3/163.9/192.0. With the winner alone instead of the blend, some rows lost (left arm 2 s
 200.6, both arms 4 s 213.4): the test picks the better search most of the time, not always.
+Those figures are the own-frame test's; the database test's are in benchmarks/README.md.
 """
 
 from __future__ import annotations
@@ -30,13 +39,15 @@ import numpy as np
 
 from mocapfill_gui.engine.prior import frames
 from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.prior.database import PriorDatabase
 from mocapfill_gui.engine.prior.distances import DistanceModel
 from mocapfill_gui.engine.prior.estimate import Estimate, Prepared
+from mocapfill_gui.engine.prior.resolve import OWN_FRAMES
 
 SIZES = (6, 12, 24)  # visible markers nearest the part a search is tried on, besides all of them
 TEST_QUERIES = 100  # the take's own frames each search is tested on ...
-TEST_POOL = 1500  # ... among at most this many of its frames
-MIN_POOL = 200  # fewer frames with the part and its features seen: the whole-pose search alone
+TEST_POOL = 6000  # ... among at most this many rows of the database the fill searches
+MIN_QUERY_FRAMES = 200  # fewer take frames with the part and its features seen: the whole-pose search alone
 
 
 def split(model: DistanceModel, targets: list[int]) -> list[list[int]]:
@@ -106,7 +117,8 @@ def blend(part: Estimate, whole: Estimate, search: PartSearch) -> Estimate:
 def choose_search(
     p: Prepared, part: list[int], ordered: list[int], span: int, k: int, tau: float, n_frame: int
 ) -> PartSearch:
-    """The search that finds ``part`` best in the take's own frames (module docstring).
+    """The search that finds ``part`` best in the take's own frames, searched among the rows of
+    the database the fill searches (module docstring).
 
     ``ordered``: the visible markers, most rigidly tied to the part first; each prefix of it
     (``SIZES``, and all of it: the whole-pose search) is tried seen from the pelvis and from the
@@ -115,38 +127,65 @@ def choose_search(
     sizes = sorted({n for n in SIZES if n < len(ordered)} | {len(ordered)})
     cols = list(ordered) + list(part)
     ok = np.isfinite(p.local[:, cols]).all(axis=(1, 2)) & np.isfinite(p.vel[:, cols]).all(axis=(1, 2))
-    seen_frames = np.flatnonzero(ok)
-    if seen_frames.size < MIN_POOL or len(ordered) < n_frame:
+    seen = np.flatnonzero(ok)
+    if seen.size < MIN_QUERY_FRAMES or len(ordered) < n_frame:
         return whole
-    pool = seen_frames[np.unique(np.linspace(0, seen_frames.size - 1, min(seen_frames.size, TEST_POOL)).astype(int))]
-    in_q = np.unique(np.linspace(0, pool.size - 1, min(pool.size, TEST_QUERIES)).astype(int))
-    far = np.abs(pool[in_q][:, None] - pool[None]) > max(span // 2, 1)  # (Q, N): as far as the gap's middle
+    queries = seen[np.unique(np.linspace(0, seen.size - 1, min(seen.size, TEST_QUERIES)).astype(int))]
+    rows, own_frame = _pool(p.db, cols)
+    # the held-out frames are never their own neighbours: the take's rows as near as the gap's middle are out
+    far = ~((own_frame[None] >= 0) & (np.abs(queries[:, None] - own_frame[None]) <= max(span // 2, 1)))
     k = int(min(k, far.sum(axis=1).min()))
     if k < 1:
         return whole
-    anchors = list(ordered[:n_frame])
-    ref = frames.reference(p.local[pool][:, anchors])
-    placed = frames.place(p.local[pool], p.vel[pool], p.local[pool][:, anchors], ref)
+    # neighbours of another body size are scaled to the take's, as the fill's regression does
+    size = (nb.size_factor(p.db.row_scale(rows)) / nb.size_factor(p.body)).astype(np.float64)[:, None, None]
+    pool_pose = p.db.gather(rows, cols, "pose").astype(np.float64) * size
+    pool_vel = p.db.gather(rows, cols, "vel").astype(np.float64) * size
+    q_pose, q_vel = p.local[queries][:, cols], p.vel[queries][:, cols]
+    at = list(range(n_frame))  # the anchors: the first n_frame of ``ordered``, the first of ``cols``
+    ref = frames.reference(pool_pose[:, at])
+    placed = frames.place(pool_pose, pool_vel, pool_pose[:, at], ref)
+    q_placed = frames.place(q_pose, q_vel, q_pose[:, at], ref)
     # the fill aligns every neighbour onto the query's anchors: its error is the part's in their frame
-    truth = placed[0][:, part]
+    mine = list(range(len(ordered), len(cols)))
+    truth, want = placed[0][:, mine], q_placed[0][:, mine]
     errors: dict[tuple[tuple[int, ...], tuple[int, ...]], float] = {}
-    for frame in ((), tuple(anchors)):
-        pose, vel = placed if frame else (p.local[pool], p.vel[pool])
+    for frame in ((), tuple(ordered[:n_frame])):
+        (xp, xv), (qp, qv) = (placed, q_placed) if frame else ((pool_pose, pool_vel), (q_pose, q_vel))
         # per-marker features (position, tau x velocity): squared distances add up over markers,
         # so each longer prefix adds only its new markers' share
-        flat = nb.take_features(pose[:, ordered], vel[:, ordered], tau, p.body).reshape(len(pool), 2, -1, 3)
-        each = np.ascontiguousarray(flat.transpose(0, 2, 1, 3)).reshape(len(pool), len(ordered), 6)
+        each = _per_marker(xp[:, : len(ordered)], xv[:, : len(ordered)], tau)
+        q_each = _per_marker(qp[:, : len(ordered)], qv[:, : len(ordered)], tau)
         d2 = np.zeros(far.shape, np.float32)
         done = 0
         for n in sizes:
-            x = each[:, done:n].reshape(len(pool), -1)
-            q = x[in_q]
+            x = each[:, done:n].reshape(len(rows), -1)
+            q = q_each[:, done:n].reshape(len(queries), -1)
             d2 += (q * q).sum(axis=1)[:, None] + (x * x).sum(axis=1)[None] - 2.0 * (q @ x.T)
             done = n
-            errors[tuple(ordered[:n]), frame] = _tested(d2, 2 * n, truth, truth[in_q], far, k)
+            errors[tuple(ordered[:n]), frame] = _tested(d2, 2 * n, truth, want, far, k)
     (best, frame), err = min(errors.items(), key=lambda kv: kv[1])
     whole_error = errors[tuple(ordered), ()]
     return PartSearch(best, frame, err, whole_error, best == tuple(ordered) and not frame)
+
+
+def _pool(db: PriorDatabase, cols: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The database rows the test searches: at most ``TEST_POOL`` of those with every one of
+    ``cols``, evenly over all of it (prior files and the take's own frames in the share the fill
+    finds them in), and for each the take's frame it is (-1: a prior file's)."""
+    eligible = nb.eligible_rows(db, tuple(sorted(set(cols))))
+    rows = eligible[np.unique(np.linspace(0, eligible.size - 1, min(eligible.size, TEST_POOL)).astype(np.int64))]
+    own_frame = np.full(rows.size, -1, np.int64)
+    if rows.size:
+        ci, fr = db.locate(rows)
+        own = np.array([db.chunks[c].sha256.startswith(OWN_FRAMES) for c in ci], bool)
+        own_frame[own] = fr[own]
+    return rows, own_frame
+
+
+def _per_marker(pose: np.ndarray, vel: np.ndarray, tau: float) -> np.ndarray:
+    """(n, F, 6) float32 features per marker: position, then tau x velocity (``neighbours``' terms)."""
+    return np.concatenate([pose, tau * vel], axis=2).astype(np.float32)
 
 
 def _tested(d2: np.ndarray, markers: int, truth: np.ndarray, want: np.ndarray, far: np.ndarray, k: int) -> float:

@@ -27,6 +27,7 @@ from mocapfill_gui.engine.prior.normalise import RootError, find_root_cluster
 from mocapfill_gui.engine.prior.storage import load_database
 
 _CACHE: BuildCache[tuple, PriorDatabase] = BuildCache(max_items=8)
+OWN_FRAMES = "self-"  # the checksum's prefix of the chunk of the take's own frames (one row per take frame)
 
 
 def _stamp(p: Path) -> tuple:
@@ -87,7 +88,7 @@ def self_chunk(ctx: FillContext, db_labels: list[str], cluster: tuple[str, ...],
         units=units,
         name=f"{ctx.name or 'take'} (own frames)",
         source=ctx.source_path or "(the take)",
-        sha256="self-" + digest,
+        sha256=OWN_FRAMES + digest,
     )
 
 
