@@ -149,3 +149,26 @@ def test_a_both_arms_fill_records_each_arms_search_and_off_is_the_whole_pose(tak
     right = {g.marker for g in cut.gaps} - left
     for side in (left, right):  # the markers of one arm share their search: all of it, or none
         assert len({o.params.part is not None for o in on if o.gap.marker in side}) == 1
+
+
+def test_the_test_searches_the_database_the_fill_searches(db, take_01):
+    """The test's rows come from every source of the fill's database, prior files and the take's
+    own frames alike; each own row knows its take frame (to keep a test frame's near ones out),
+    a prior file's row none."""
+    from mocapfill_gui.engine.api import FillOptions
+    from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at
+    from mocapfill_gui.engine.prior.fill import prepare
+    from mocapfill_gui.engine.prior.resolve import resolve_prior
+
+    cut = cut_at(take_01, [take_01.labels.index(m) for m in BODY_PARTS["left arm"]], 1200, 1440)
+    view = resolve_prior(db, cut.ctx, FillOptions(method="prior"))
+    assert len(view.chunks) == len(db.chunks) + 1
+    cols = [db.labels.index(m) for m in ("C7", "STRN", "LSHO", "LELB", "LWRA")]
+    rows, own_frame = parts._pool(view, cols)
+    ci, fr = view.locate(rows)
+    assert set(ci) == set(range(len(view.chunks)))  # every source in the sample
+    own = ci == len(db.chunks)
+    assert np.array_equal(own_frame[own], fr[own]) and (own_frame[~own] == -1).all()
+    assert not ((own_frame >= 1200) & (own_frame < 1440)).any()  # the hidden frames are not rows
+    local = prepare(cut.ctx, view, cut.gaps, FillOptions(method="prior")).local
+    assert np.allclose(view.gather(rows[own], cols), local[own_frame[own]][:, cols], atol=0.05)  # mm
