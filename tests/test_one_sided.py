@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
 import pytest
 
+from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import AutoTuning, FillContext, FillOptions, GapFill, Unfillable
 from mocapfill_gui.engine.dispatch import fill_gaps
@@ -42,3 +46,29 @@ def test_an_explicit_pattern_fill_still_extrapolates_when_asked(ctx85):
     cut = cut_at(ctx85, [head], 0, 100)
     (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="pattern"))
     assert isinstance(out, GapFill) and out.method == "pattern" and out.params.one_sided
+
+
+def test_where_no_method_fills_a_whole_body_part_each_member_is_decided_alone(ctx85):
+    """The head vanishes at the take's start: two markers from frame 0 (no method here may
+    extrapolate), two a little later. The whole group has no method; its two-sided members are
+    filled all the same, and the others say what every method answered."""
+    pos = ctx85.positions.copy()
+    front = [ctx85.labels.index(m) for m in ("LFHD", "RFHD")]
+    back = [ctx85.labels.index(m) for m in ("LBHD", "RBHD")]
+    pos[0:100, front] = np.nan
+    pos[4:96, back] = np.nan
+    ctx = replace(ctx85, positions=pos)
+    gaps = [Gap(m, 0, 100) for m in front] + [Gap(m, 4, 96) for m in back]
+    handed: list = []
+    out = fill_gaps(ctx, gaps, FillOptions(method="auto", auto=FLAT), partial=lambda o, s: handed.extend(o))
+    by = {o.gap.marker: o for o in out}
+    for m in back:
+        o = by[m]
+        assert isinstance(o, GapFill) and o.ref.by_auto and o.ref.chosen in FLAT.candidates
+        assert "decided on its own" in o.quality_basis and o.quality is not None and o.auto is not None
+    for m in front:
+        o = by[m]
+        assert isinstance(o, Unfillable) and "()" not in o.reason
+        assert all(f"{c}: " in o.reason for c in FLAT.candidates) and "take's start" in o.reason
+    last = {o.gap: o for o in handed}
+    assert all(last[o.gap] is o or not isinstance(o, GapFill) for o in out)  # what was shown is the answer

@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.core.gaps import Gap, find_gaps
 from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
 
 BODY_PARTS: dict[str, tuple[str, ...]] = {
@@ -134,6 +134,33 @@ def cut_scattered(ctx: FillContext, fraction: float, mean_s: float, rng) -> Cut:
         for a, b in runs(~visible[:, mk] & ~orig_missing[:, mk]):
             gaps.append(Gap(mk, a, b))
     return Cut(replace(ctx, positions=pos), sorted(gaps), ctx.positions)
+
+
+def cut_hard(ctx: FillContext, rng, fraction: float = 0.25, frames: int = 1000) -> Cut:
+    """A hard take for auto: the first ``frames`` of ``ctx`` with three body parts (a marker and
+    its segment, ``segment_of``) vanishing together, one from the take's start, one until its
+    end and one in the middle, each member for its own length (a tenth to a quarter of the
+    take), and then scattered occlusions (``cut_scattered``) until ``fraction`` of the visible
+    samples is hidden. The gaps are every missing run, the take's own ones among them."""
+    ctx = replace(ctx, positions=ctx.positions[:frames])
+    pos = ctx.positions.copy()
+    n = len(pos)
+    seen = ~np.isnan(pos).any(axis=2)
+    often = [i for i in range(ctx.n_markers) if seen[:, i].mean() > 0.5 and not ctx.labels[i].startswith("*")]
+    rng.shuffle(often)
+    size = min(6, max(2, ctx.n_markers // 6))
+    for where, marker in zip(("start", "end", "middle"), often):
+        for m in segment_of(ctx, marker, size):
+            length = int(rng.integers(n // 10, n // 4))
+            if where == "start":
+                pos[:length, m] = np.nan
+            elif where == "end":
+                pos[n - length :, m] = np.nan
+            else:
+                a = n // 2 + int(rng.integers(-(n // 20), n // 20 + 1))
+                pos[a : a + n // 6, m] = np.nan
+    cut = cut_scattered(replace(ctx, positions=pos), fraction, 0.4, rng)
+    return Cut(cut.ctx, find_gaps(cut.ctx.positions).gaps, ctx.positions)
 
 
 @dataclass

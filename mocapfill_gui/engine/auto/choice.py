@@ -49,7 +49,7 @@ from mocapfill_gui.engine.api import (
     no_partial,
     scaled,
 )
-from mocapfill_gui.engine.auto import average, evidence, schedule
+from mocapfill_gui.engine.auto import average, evidence, members, schedule
 from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
 from mocapfill_gui.engine.auto.schedule import batches
 from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
@@ -338,18 +338,10 @@ class _Auto:
         forced = [c for c, skip in mine if skip.forced]
         for c in forced:
             score[c] = self.own[i, c] if np.isfinite(self.own[i, c]) else 0.0
-        if not np.isfinite(score).any():
-            out: list[FillOutcome] = []
-            for g in gr.gaps:
-                reasons = "; ".join(
-                    f"{m}: {o.reason}"
-                    for m, o in ((m, self.real[c].get(g)) for c, m in enumerate(self.names))
-                    if isinstance(o, Unfillable)
-                )
-                out.append(Unfillable(g, "auto", f"no method could fill this gap ({reasons})"))
-            return out
-        best = int(np.argmin(score))
         skipped = [skip for _, skip in mine]
+        if not np.isfinite(score).any():
+            return self._per_member(i, skipped)
+        best = int(np.argmin(score))
         if not forced and self._blendable(i):
             mix = average.blend(
                 score,
@@ -362,7 +354,7 @@ class _Auto:
                 return self._averaged(i, mix, score, skipped)
         per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
         tests = [self.test_values.get(i, {}).get((best, s)) for s in range(len(self.rounds))]
-        out = []
+        out: list[FillOutcome] = []
         for g in gr.gaps:
             chosen = self.real[best][g]
             assert isinstance(chosen, GapFill)  # a method that left any gap of the group unfilled scores inf
@@ -371,6 +363,28 @@ class _Auto:
             )
             why = self.skipped.get((i, best))
             out.append(self._with_evidence(o, i, self.names[best], tests, why.words if why is not None else ""))
+        return out
+
+    def _per_member(self, i: int, skipped: list[Skip]) -> list[FillOutcome]:
+        """No method fills group ``i`` as a whole: each member decided on its own marker's
+        evidence (``members``); a member no method filled keeps every method's reason."""
+        gr = self.groups[i]
+        out: list[FillOutcome] = []
+        for g in gr.gaps:
+            ms = members.member_scores(g, i, self.real, self.by_marker, self.placed)
+            if ms.chosen is None:
+                out.append(Unfillable(g, "auto", members.unfilled_reason(g, self.names, self.real)))
+                continue
+            c = ms.chosen
+            chosen = self.real[c][g]
+            assert isinstance(chosen, GapFill)  # member_scores chooses only among the methods that filled it
+            mine = [members.for_member(s, g, self.real[self.names.index(s.method)]) for s in skipped]
+            per = marker_scores(self.by_marker, self.real[c], i, c, len(self.rounds), [g])
+            o = annotate(chosen, self.names, ms.tests, ms.own, ms.score, ms.frames, c, per, mine)
+            o = replace(o, quality_basis=members.basis_words(ms, len(gr.gaps), self.names) + o.quality_basis)
+            tests = [self.test_values.get(i, {}).get((c, s)) for s in range(len(self.rounds))]
+            why = next((s.words for s in mine if s.method == self.names[c]), "")
+            out.append(self._with_evidence(o, i, self.names[c], tests, why))
         return out
 
     def _with_evidence(self, o: GapFill, i: int, method: str, fills, why_untested: str = "") -> GapFill:
@@ -438,10 +452,8 @@ class _Auto:
         new: list[FillOutcome] = []
         done: list[Gap] = []
         for i in groups:
-            outs = self.choose(i)
-            provisional = not settled and all(isinstance(o, Unfillable) for o in outs)
-            for o in outs:
-                if provisional:  # a costly method may still fill it: say nothing yet
+            for o in self.choose(i):
+                if not settled and isinstance(o, Unfillable):  # a costly method may still fill it: say nothing yet
                     continue
                 before = self.shown.get(o.gap)
                 if before is None or _differs(before, o):
@@ -500,6 +512,8 @@ def _posed(o: FillOutcome) -> FillOutcome:
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:
     if isinstance(a, GapFill) and isinstance(b, GapFill):
         return a.method != b.method or a.values is not b.values or a.quality != b.quality
+    if isinstance(a, Unfillable) and isinstance(b, Unfillable):
+        return a.reason != b.reason
     return type(a) is not type(b)
 
 
