@@ -99,6 +99,17 @@ def test_a_rerun_resumes_and_a_bad_take_costs_one_line(archive, tmp_path):
     assert _report(out)["summary"]["filled"] == 4, other.stderr
 
 
+def test_a_rerun_with_nothing_to_do_starts_no_cluster(archive, tmp_path):
+    out = tmp_path / "out"
+    first = _batch(archive / "session1", "-o", out, "--method", "linear", "--workers", "1")
+    assert first.returncode == 0, first.stderr
+    # nothing listens at this address: a batch that started a cluster (or a client) would fail
+    again = _batch(archive / "session1", "-o", out, "--method", "linear", "--scheduler", "tcp://127.0.0.1:9")
+    assert again.returncode == 0, again.stderr
+    assert "all 2 takes are up to date" in again.stderr
+    assert _report(out)["summary"]["up_to_date"] == 2
+
+
 def test_an_output_the_batch_did_not_write_is_never_replaced(archive, tmp_path):
     out = tmp_path / "out"
     out.mkdir()

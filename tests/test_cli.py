@@ -87,6 +87,10 @@ def test_fill_max_gap_and_overwrite_rules(gapped, tmp_path):
     p = mocapfill("fill", path, "-o", out, "--method", "linear", "--max-gap", "0.5")
     assert p.returncode == 0, p.stderr
     assert "longer than --max-gap 0.5 s" in p.stdout
+    p = mocapfill("fill", path, "-o", out, "--method", "linear", "--max-gap", "60f", "--overwrite")
+    assert p.returncode == 0 and "frames is longer than --max-gap 60f" in p.stdout, p.stderr
+    p = mocapfill("fill", path, "-o", out, "--method", "linear", "--max-gap", "0.5s", "--overwrite")
+    assert p.returncode == 0 and "longer than --max-gap 0.5 s" in p.stdout
     p = mocapfill("fill", path, "-o", out, "--method", "linear")
     assert p.returncode == 1 and "already exists" in p.stderr and str(out) in p.stderr
     p = mocapfill("fill", path, "-o", path, "--method", "linear")

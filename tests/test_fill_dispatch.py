@@ -29,6 +29,15 @@ def test_max_gap_refuses_longer_gaps_only(shared_take):
             assert isinstance(o, Unfillable) and "--max-gap 0.5 s" in o.reason
 
 
+def test_max_gap_in_frames_refuses_gaps_of_more_frames_only(shared_take):
+    take = shared_take("01_01.c3d")
+    gaps = find_gaps(take.positions).gaps
+    limit = sorted(g.frames for g in gaps)[len(gaps) // 2]
+    outs = fill_gaps(FillContext.from_take(take), gaps, FillOptions(method="linear", max_gap_frames=limit))
+    refused = [o for o in outs if isinstance(o, Unfillable) and f"--max-gap {limit}f" in o.reason]
+    assert {o.gap for o in refused} == {g for g in gaps if g.frames > limit} != set()
+
+
 def test_unknown_method_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown fill method 'magic'"):
         method("magic")

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from mocapfill_gui.cli import batch_report
-from mocapfill_gui.cli.batch_job import BatchSettings, records_dir
+from mocapfill_gui.cli.batch_job import BatchSettings, if_up_to_date, records_dir
 from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
 from mocapfill_gui.cli.common import parse_length_mm
 from mocapfill_gui.cli.fill_cmd import add_fill_options, options_from_args
@@ -77,28 +77,40 @@ def run(args) -> int:
     out_root.mkdir(parents=True, exist_ok=True)
     report = Path(args.report).expanduser().absolute() if args.report else out_root / "mocapfill-batch-report.json"
     t0 = time.monotonic()
-    cluster = Cluster(args.workers, args.scheduler)
-    where = args.scheduler or f"a local cluster of {cluster.n_workers} workers"
-    print(f"mocapfill batch: {len(jobs)} takes on {where}", file=sys.stderr)
-    if cluster.dashboard:
-        print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
     progress = Progress(len(jobs))
     results: list = []
     interrupted = False
+    cluster: Cluster | None = None
 
     def got(r):
         results.append(r)
         progress.update(r)
 
     try:
-        run_batch(jobs, out_root, settings, cluster, got)
+        todo = []
+        for j in jobs:  # takes already done are told here: a rerun with nothing to do starts no cluster
+            done = if_up_to_date(str(j.source), str(j.output), j.rel, str(out_root), settings)
+            if done is None:
+                todo.append(j)
+            else:
+                got(done)
+        if todo:
+            cluster = Cluster(args.workers, args.scheduler)
+            where = args.scheduler or f"a local cluster of {cluster.n_workers} workers"
+            print(f"mocapfill batch: {len(todo)} of {len(jobs)} takes to fill on {where}", file=sys.stderr)
+            if cluster.dashboard:
+                print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
+            run_batch(todo, out_root, settings, cluster, got)
+        else:
+            print(f"mocapfill batch: all {len(jobs)} takes are up to date", file=sys.stderr)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         # A second Ctrl+C (or one that lands after the last take) must not cut the report short.
         with _sigint_ignored():
             progress.finish()
-            cluster.close()
+            if cluster is not None:
+                cluster.close()
             _sweep_outputs(jobs, out_root)
             doc = batch_report.document(results, len(jobs), interrupted, settings.described())
             written = batch_report.write(report, doc)

@@ -50,7 +50,8 @@ class BatchSettings:
         o = self.options
         sources = list(o.prior) if isinstance(o.prior, list | tuple) else [] if o.prior is None else [o.prior]
         return {"method": o.method, "prior": sources, "max_quality_mm": self.max_quality_mm,
-                "max_gap_s": o.max_gap_s, **o.described(), "time_limit_s": self.time_limit_s}  # fmt: skip
+                "max_gap_s": o.max_gap_s, "max_gap_frames": o.max_gap_frames, **o.described(),
+                "time_limit_s": self.time_limit_s}  # fmt: skip
 
 
 @dataclass
@@ -94,6 +95,30 @@ def up_to_date(out: Path, record: dict, source_sha: str, settings: BatchSettings
     )
 
 
+def _skipped(result: TakeResult, record: dict) -> TakeResult:
+    result.status, result.gaps, result.filled = "up to date", record.get("gaps", 0), record.get("filled", 0)
+    result.rows = [row for row in record.get("rows", []) if isinstance(row, dict)]
+    return result
+
+
+def if_up_to_date(source: str, output: str, rel: str, out_root: str, settings: BatchSettings) -> TakeResult | None:
+    """The take's "up to date" result when its output is, else None (also where it cannot be
+    told here: ``run_take`` then looks again, and says why). The batch asks this before it
+    starts any worker, so a rerun with nothing to do answers at once."""
+    t0 = time.monotonic()
+    try:
+        record = _read_record(record_path(Path(out_root), rel))
+        if record.get("state") != "done" or not Path(output).is_file():
+            return None
+        if not up_to_date(Path(output), record, file_sha256(Path(source)), settings):
+            return None
+    except (OSError, MocapfillError):
+        return None
+    result = _skipped(TakeResult(rel, source, output, "failed"), record)
+    result.seconds = time.monotonic() - t0
+    return result
+
+
 def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchSettings) -> TakeResult:
     """Fill ``source`` into ``output``; never raises for a bad take (the result says why)."""
     t0 = time.monotonic()
@@ -104,9 +129,7 @@ def run_take(source: str, output: str, rel: str, out_root: str, settings: BatchS
         source_sha = file_sha256(src)
         record = _read_record(rec_path)
         if up_to_date(out, record, source_sha, settings):
-            result.status, result.gaps, result.filled = "up to date", record.get("gaps", 0), record.get("filled", 0)
-            result.rows = [row for row in record.get("rows", []) if isinstance(row, dict)]
-            return result
+            return _skipped(result, record)
         ours = record.get("output") == str(out)
         if out.exists() and not (ours or settings.overwrite):
             result.error = f"{out}: already exists and was not written by this batch; remove it or use --overwrite"

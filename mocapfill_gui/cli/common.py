@@ -102,3 +102,22 @@ def positive_number(text: str, option: str, *, whole: bool = False, most: float 
     if most is not None and value > most:
         raise UsageError(f"{option} must be at most {most:g}, not {text}")
     return value
+
+
+_DURATION = re.compile(r"^\s*([-+]?(?:nan|inf|[0-9]*\.?[0-9]+(?:e[-+]?[0-9]+)?))\s*(s|f)?\s*$", re.IGNORECASE)
+
+
+def parse_max_gap(text: str, option: str = "--max-gap") -> tuple[float | None, int | None]:
+    """``1.5`` or ``1.5s`` (seconds, a bare number as before) or ``120f`` (frames) as
+    (seconds, frames), one of them None: Nexus and QTM users think of gap lengths in frames."""
+    m = _DURATION.match(str(text))
+    if not m:
+        raise UsageError(f"{option} needs a length such as 1.5 (seconds), 1.5s or 120f (frames), not {text!r}")
+    value = float(m.group(1))
+    if (m.group(2) or "").lower() == "f":
+        if not (math.isfinite(value) and value >= 1 and value == int(value)):
+            raise UsageError(f"{option} must be a positive whole number of frames, not {text!r}")
+        return None, int(value)
+    if not (math.isfinite(value) and value > 0):
+        raise UsageError(f"{option} must be a positive number of seconds, not {text!r}")
+    return value, None

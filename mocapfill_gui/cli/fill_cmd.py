@@ -16,6 +16,7 @@ from mocapfill_gui.cli.common import (
     frames_text,
     length_text,
     parse_length_mm,
+    parse_max_gap,
     pick_markers,
     pick_subject,
 )
@@ -49,7 +50,11 @@ def add_fill_options(p) -> None:
     """How a take is filled: shared by ``fill`` and ``batch``, so both fill alike."""
     d = FillOptions()
     p.add_argument("--method", choices=list(METHODS), default="auto", help="fill method (default: auto)")
-    p.add_argument("--max-gap", type=float, metavar="SECONDS", help="leave gaps longer than this unfilled")
+    p.add_argument(
+        "--max-gap",
+        metavar="LENGTH",
+        help="leave gaps longer than this unfilled: seconds (1.5 or 1.5s) or frames (120f)",
+    )
     p.add_argument("--prior", nargs="+", metavar="DB_OR_C3D", help="prior database, C3D files or folders of them")
     add_label_map_option(p)
     p.add_argument("--k", type=int, default=d.k, help=f"neighbour poses per frame (default {d.k})")
@@ -109,12 +114,12 @@ def options_from_args(args) -> FillOptions:
         raise UsageError("--k must be at least 1")
     _check_donors(args.method, getattr(args, "donors", None))
     check_prior_sources(args.prior)
-    if args.max_gap is not None and not (math.isfinite(args.max_gap) and args.max_gap > 0):
-        raise UsageError(f"--max-gap must be a positive number of seconds, not {args.max_gap:g}")
+    max_s, max_frames = parse_max_gap(args.max_gap) if args.max_gap is not None else (None, None)
     return FillOptions(
         method=args.method,
         donors=tuple(args.donors) if getattr(args, "donors", None) else None,
-        max_gap_s=args.max_gap,
+        max_gap_s=max_s,
+        max_gap_frames=max_frames,
         k=args.k,
         w_pose=_weight(args.w_pose, "--w-pose"),
         w_motion=_weight(args.w_motion, "--w-motion"),

@@ -405,6 +405,7 @@ class FillOptions:
     method: str = "auto"
     donors: tuple[str, ...] | None = None  # user-chosen donor labels (pattern: 1, rigid: >= 3)
     max_gap_s: float | None = None  # leave longer gaps unfilled
+    max_gap_frames: int | None = None  # leave gaps of more frames unfilled (beside or instead of max_gap_s)
     # data-driven prior fill (also used by auto when it tries the prior)
     k: int = 32  # neighbour poses per frame
     w_pose: float = 1.0

@@ -44,9 +44,10 @@ def fill_gaps(
 ) -> list[FillOutcome]:
     """Fill ``gaps`` with ``options.method``; one outcome per gap, in the order given.
 
-    Gaps longer than ``options.max_gap_s`` are refused up front. A take of several actors is
-    filled one subject at a time (engine/subjects.py). ``partial(outcomes, settled)``, if given,
-    receives candidates as soon as the method has them (see ``api.Partial``). Raises
+    Gaps longer than ``options.max_gap_s`` seconds or ``max_gap_frames`` frames are refused up
+    front. A take of several actors is filled one subject at a time (engine/subjects.py).
+    ``partial(outcomes, settled)``, if given, receives candidates as soon as the method has them
+    (see ``api.Partial``). Raises
     ``Cancelled`` when ``cancel()`` turns true; the caller decides what becomes of partial
     results it was handed (the GUI takes them back).
     """
@@ -70,6 +71,10 @@ def _fill(
         if options.max_gap_s is not None and g.frames / ctx.rate > options.max_gap_s + 1e-9:
             refused[g] = Unfillable(
                 g, info.name, f"gap of {g.frames / ctx.rate:.2f} s is longer than --max-gap {options.max_gap_s:g} s"
+            )
+        elif options.max_gap_frames is not None and g.frames > options.max_gap_frames:
+            refused[g] = Unfillable(
+                g, info.name, f"gap of {g.frames} frames is longer than --max-gap {options.max_gap_frames}f"
             )
         elif g.frames > SEEN_RATIO * seen[g.marker]:
             refused[g] = Unfillable(
