@@ -36,7 +36,7 @@ def fill(qtbot, w, method="linear", timeout=30000):
     """Fill the selected gap (group) with ``method`` and wait for the result."""
     w.fill_panel.method.setCurrentText(method)
     with qtbot.waitSignal(w.fill_done, timeout=timeout) as blocker:
-        w.fill_selected()
+        w.fill_flow.fill_selected()
     return blocker.args[0]
 
 
@@ -46,13 +46,13 @@ def demo_filled(qtbot, make_window, gui_env, size=(1500, 920)):
     from mocapfill_gui.review.session import CANDIDATE
 
     w = make_window(size)
-    assert w.open_demo(), gui_env.messages
-    arm = [g for g in w.session.gaps if w.session.labels[g.marker] in ARM_GAP[0]]
+    assert w.files.open_demo(), gui_env.messages
+    arm = [g for g in w.state.session.gaps if w.state.session.labels[g.marker] in ARM_GAP[0]]
     w.table.select_many(arm)
     with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.fill_selected()
-    assert all(w.session.state(g) == CANDIDATE for g in arm)
-    g = w.selected
+        w.fill_flow.fill_selected()
+    assert all(w.state.session.state(g) == CANDIDATE for g in arm)
+    g = w.state.selected
     w.playback.seek(g.start + g.frames // 2)
     qtbot.wait(50)  # lets the views repaint; what the tests read is drawn on demand (grab)
     return w, arm
@@ -102,7 +102,7 @@ def visible_rows(w) -> float:
 def check_usable(w) -> None:
     """At any size: the gap table shows its minimum of rows, dock titles and the Seconds column
     are whole, the fill panel scrolls to its Fill button, timeline labels stay readable."""
-    from mocapfill_gui.gui.table.gap_table import COLUMNS
+    from mocapfill_gui.gui.table.models import COLUMNS
     from mocapfill_gui.gui.window.layout import MIN_TABLE_ROWS
 
     assert visible_rows(w) >= MIN_TABLE_ROWS - 0.5

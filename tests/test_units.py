@@ -53,15 +53,15 @@ def test_cli_fills_a_unitless_take_from_a_prior(unitless_take, take_path, tmp_pa
 @pytest.mark.gui
 def test_gui_fills_a_unitless_take_from_a_prior(qtbot, make_window, gui_env, unitless_take, take_path):
     w = make_window()
-    assert w.open_take(unitless_take.path), gui_env.messages
+    assert w.files.open_take(unitless_take.path), gui_env.messages
     with qtbot.waitSignal(w.prior_checked, timeout=60000) as checked:
-        w.set_prior([str(take_path("85_12.c3d"))], remember=False)
+        w.priors.set_prior([str(take_path("85_12.c3d"))], remember=False)
     assert checked.args == [True], gui_env.messages
     arm = [g for g in find_gaps(unitless_take.positions).gaps if unitless_take.canonical[g.marker] in ARM]
     w.fill_panel.method.setCurrentText("prior")
     with qtbot.waitSignal(w.fill_done, timeout=120000):
-        w.request_fill(arm)
+        w.fill_flow.request_fill(arm)
     assert not [m for m in gui_env.messages if m[0] == "error"], gui_env.messages
-    assert all(w.session.state(g) == CANDIDATE for g in arm)
-    assert all(w.session.entry(g).candidate.method == "prior" for g in arm)
+    assert all(w.state.session.state(g) == CANDIDATE for g in arm)
+    assert all(w.state.session.entry(g).candidate.method == "prior" for g in arm)
     QtCore.QThreadPool.globalInstance().waitForDone(10000)

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.settings import QUALITY_AMBER, QUALITY_GREEN, AppSettings
 from mocapfill_gui.gui.style import QUALITY_COLOURS
-from mocapfill_gui.gui.table.gap_table import COLUMNS
+from mocapfill_gui.gui.table.models import COLUMNS
 
-GREEN_MM = 10.0
-AMBER_MM = 30.0
-KEYS = ("quality/green_mm", "quality/amber_mm")
+GREEN_MM = QUALITY_GREEN.default
+AMBER_MM = QUALITY_AMBER.default
 
 
 @dataclass(frozen=True)
@@ -28,19 +28,16 @@ class Thresholds:
     amber_mm: float = AMBER_MM  # up to this: amber; beyond: red
 
     @classmethod
-    def load(cls, settings: QtCore.QSettings | None) -> Thresholds:
+    def load(cls, settings: AppSettings | None) -> Thresholds:
         """The saved thresholds, or the defaults where they are missing or make no sense."""
         if settings is None:
             return cls()
-        try:
-            green, amber = (float(settings.value(k, d)) for k, d in zip(KEYS, (GREEN_MM, AMBER_MM)))
-        except (TypeError, ValueError):
-            return cls()
+        green, amber = settings.get(QUALITY_GREEN), settings.get(QUALITY_AMBER)
         return cls(green, amber) if 0 < green < amber else cls()
 
-    def save(self, settings: QtCore.QSettings) -> None:
-        settings.setValue(KEYS[0], self.green_mm)
-        settings.setValue(KEYS[1], self.amber_mm)
+    def save(self, settings: AppSettings) -> None:
+        settings.set(QUALITY_GREEN, self.green_mm)
+        settings.set(QUALITY_AMBER, self.amber_mm)
 
 
 def light(quality_mm: float | None, limits: Thresholds = Thresholds()) -> str | None:
@@ -51,7 +48,7 @@ def light(quality_mm: float | None, limits: Thresholds = Thresholds()) -> str | 
 
 
 def _quality(index: QtCore.QModelIndex) -> float | None:
-    text = index.data(QtCore.Qt.DisplayRole)
+    text = index.data(QtCore.Qt.ItemDataRole.DisplayRole)
     try:
         return float(text) if text not in (None, "") else None
     except (TypeError, ValueError):
@@ -79,16 +76,16 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
         r = option.rect
         size = max(6, min(10, r.height() - 8))
         painter.save()
-        painter.setRenderHint(QtGui.QPainter.Antialiasing)
-        painter.setPen(QtCore.Qt.NoPen)
+        painter.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing)
+        painter.setPen(QtCore.Qt.PenStyle.NoPen)
         painter.setBrush(QtGui.QColor(*QUALITY_COLOURS[colour]))
         painter.drawEllipse(QtCore.QRectF(r.left() + 4, r.center().y() - size / 2 + 1, size, size))
         painter.restore()
 
     def helpEvent(self, event, view, option, index) -> bool:
         colour = light(_quality(index), self.limits)
-        if colour is not None and event.type() == QtCore.QEvent.ToolTip:
-            basis = index.data(QtCore.Qt.ToolTipRole) or ""
+        if colour is not None and event.type() == QtCore.QEvent.Type.ToolTip:
+            basis = index.data(QtCore.Qt.ItemDataRole.ToolTipRole) or ""
             g, a = self.limits.green_mm, self.limits.amber_mm
             words = {
                 "green": f"within {g:g} mm",
@@ -100,7 +97,7 @@ class QualityLight(QtWidgets.QStyledItemDelegate):
         return super().helpEvent(event, view, option, index)
 
 
-def install(view: QtWidgets.QAbstractItemView, settings: QtCore.QSettings | None = None) -> QualityLight:
+def install(view: QtWidgets.QAbstractItemView, settings: AppSettings | None = None) -> QualityLight:
     """Put the light on the Quality column of ``view`` (the gap table), with the saved thresholds."""
     delegate = QualityLight(view, Thresholds.load(settings))
     view.setItemDelegateForColumn(COLUMNS.index("Quality"), delegate)
@@ -122,12 +119,18 @@ class ThresholdDialog(QtWidgets.QDialog):
         form.addRow("green up to", self.green)
         form.addRow("amber up to (red beyond)", self.amber)
         defaults = QtWidgets.QPushButton("Defaults")
-        defaults.clicked.connect(lambda: (self.green.setValue(GREEN_MM), self.amber.setValue(AMBER_MM)))
-        buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.Ok | QtWidgets.QDialogButtonBox.Cancel)
-        buttons.addButton(defaults, QtWidgets.QDialogButtonBox.ResetRole)
+        defaults.clicked.connect(self._defaults)
+        buttons = QtWidgets.QDialogButtonBox(
+            QtWidgets.QDialogButtonBox.StandardButton.Ok | QtWidgets.QDialogButtonBox.StandardButton.Cancel
+        )
+        buttons.addButton(defaults, QtWidgets.QDialogButtonBox.ButtonRole.ResetRole)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
+
+    def _defaults(self) -> None:
+        self.green.setValue(GREEN_MM)
+        self.amber.setValue(AMBER_MM)
 
     @staticmethod
     def _box(value: float) -> QtWidgets.QDoubleSpinBox:
@@ -142,7 +145,7 @@ class ThresholdDialog(QtWidgets.QDialog):
         return Thresholds(self.green.value(), max(self.amber.value(), self.green.value() + 0.1))
 
 
-def edit_thresholds(parent, delegate: QualityLight, settings: QtCore.QSettings) -> bool:
+def edit_thresholds(parent: QtWidgets.QWidget, delegate: QualityLight, settings: AppSettings) -> bool:
     """Ask for new thresholds; on OK they colour the table at once and are kept for next time."""
     dlg = ThresholdDialog(parent, delegate.limits)
     if not dialogs.run_dialog(dlg):
