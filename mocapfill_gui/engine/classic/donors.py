@@ -23,6 +23,7 @@ Scores are RMS values in the take's units; lower is better. Only visible samples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from itertools import combinations
 
 import numpy as np
@@ -36,6 +37,9 @@ MIN_SCORE_FRAMES = 3  # fewer shared visible frames than this and a donor cannot
 RIGID_POOL = 6  # best-by-distance donors among which rigid sets are tried
 RIGID_SET_FRAMES = 30  # frames per side on which candidate rigid sets are compared
 COLLINEAR_RATIO = 0.15  # second/first singular value of a donor triangle below this is a line
+# donors judged per gap: every other marker of the marker sets in use (41-55); on a 300-marker
+# take judging all of them for every gap cost the square of the markers, for markers metres away
+MAX_DONORS = 64
 
 
 @dataclass
@@ -55,6 +59,11 @@ class TakeView:
     @property
     def n_frames(self) -> int:
         return int(self.positions.shape[0])
+
+    @cached_property
+    def ever_visible(self) -> np.ndarray:
+        """(markers,) True for a marker seen somewhere: asked per gap, found once per run."""
+        return np.asarray(self.visible.any(axis=0))
 
     def frames(self, seconds: float) -> int:
         return max(1, int(round(seconds * self.rate)))
@@ -76,7 +85,7 @@ def check_gap(view: TakeView, gap: Gap) -> None:
         raise FillError(f"marker number {gap.marker} does not exist in this take")
     if not 0 <= gap.start < gap.stop <= view.n_frames:
         raise FillError(f"frames {gap.start}..{gap.stop} are outside the take (0..{view.n_frames})")
-    if not view.visible[:, gap.marker].any():
+    if not view.ever_visible[gap.marker]:
         raise FillError(f"{view.label(gap.marker)} is never visible in this take, so there is nothing to fill from")
 
 
@@ -120,13 +129,19 @@ def side_frames(view: TakeView, gap: Gap, markers: list[int], window: int) -> tu
 
 
 def covering_markers(view: TakeView, gap: Gap) -> np.ndarray:
-    """Markers other than the target that are visible in every gap frame and at both borders."""
+    """Markers other than the target that are visible in every gap frame and at both borders;
+    of more than ``MAX_DONORS``, the ``MAX_DONORS`` nearest the target at its border."""
     b, a = borders(view, gap)
     lo = gap.start if b is None else b
     hi = gap.stop if a is None else a + 1
     ok = np.asarray(view.visible[lo:hi].all(axis=0))
     ok[gap.marker] = False
-    return np.flatnonzero(ok)
+    found = np.flatnonzero(ok)
+    if found.size <= MAX_DONORS:
+        return found
+    at = b if b is not None else a
+    dist = np.linalg.norm(view.positions[at, found] - view.positions[at, gap.marker], axis=1)
+    return np.sort(found[np.argsort(dist, kind="stable")[:MAX_DONORS]])
 
 
 def _score_frames(view: TakeView, gap: Gap, donors: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

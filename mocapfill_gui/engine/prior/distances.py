@@ -19,6 +19,7 @@ the last digit and lone markers gain (15.8/16.5/42.7/22.4 mm at the default weig
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +36,10 @@ MIN_SPREAD_MM = 1.0  # neighbours never count as more certain than this ...
 MAX_SPREAD_MM = 20.0  # ... nor less: a whole limb's spread would make its skeleton rigid (measured)
 MIN_COMMON_FRAMES = 20  # frames in which both markers must be seen to learn their distance
 SAMPLE_FRAMES = 2000
+# beyond this many markers each one's partners are looked for among its nearest this many only
+# (every marker of the marker sets in use): among all, learning cost the square of the markers
+MAX_CANDIDATES = 64
+NEAR_FRAMES = 50  # frames on which the nearest are found
 # a run is held by the skeleton only if at least MIN_HELD partners this rigid (sd, mm) are seen in
 # half its frames: a marker whose segment is still in view. A body part hidden as a whole keeps
 # its neighbour-mean pose, which is the lower-error estimate there (measured, module docstring).
@@ -63,6 +68,8 @@ def learn(local: np.ndarray, cols: list[int], partners: int = PARTNERS) -> Dista
         return DistanceModel({})
     frames = local[np.unique(np.linspace(0, n - 1, min(n, SAMPLE_FRAMES)).astype(int))]
     f_n, m = frames.shape[:2]
+    if m > MAX_CANDIDATES:
+        return _learn_near(frames, cols, partners)
     step = max(1, LEARN_BLOCK_BYTES // max(1, 8 * 3 * f_n * m))
     by_coord = np.ascontiguousarray(frames.transpose(2, 1, 0))  # (3, M, F): frames last, for the sort
     out: dict[int, list[tuple[int, float, float]]] = {}
@@ -80,6 +87,33 @@ def learn(local: np.ndarray, cols: list[int], partners: int = PARTNERS) -> Dista
             cand = np.flatnonzero(ok)
             best = cand[np.argsort(sd[i, cand], kind="stable")][:partners]
             out[c] = [(int(j), float(mid[i, j]), float(sd[i, j])) for j in best]
+    return DistanceModel(out)
+
+
+def _learn_near(frames: np.ndarray, cols: list[int], partners: int) -> DistanceModel:
+    """``learn`` on a wide take: each column's partners among its ``MAX_CANDIDATES`` nearest
+    markers (median distance over a few frames), as ``learn`` finds them among all."""
+    few = frames[np.unique(np.linspace(0, len(frames) - 1, min(len(frames), NEAR_FRAMES)).astype(int))]
+    by_coord = np.ascontiguousarray(frames.transpose(2, 1, 0))  # (3, M, F)
+    out: dict[int, list[tuple[int, float, float]]] = {}
+    for c in cols:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a marker never seen with c: all NaN
+            near = np.nanmedian(np.linalg.norm(few - few[:, c : c + 1], axis=2), axis=0)
+        near[c] = np.inf
+        near[~np.isfinite(near)] = np.inf
+        cand = np.sort(np.argsort(near, kind="stable")[:MAX_CANDIDATES])
+        sub = np.ascontiguousarray(by_coord[:, np.concatenate(([c], cand))])
+        d = _distances(sub, [0])  # (1, K + 1, F)
+        count = np.isfinite(d).sum(axis=-1)
+        lo, mid, hi = _nan_percentiles(d, count)
+        sd = np.maximum(0.5 * (hi - lo), MIN_SD_MM)
+        with np.errstate(invalid="ignore"):
+            good = (count >= MIN_COMMON_FRAMES) & np.isfinite(mid) & (mid > 0) & (sd <= MAX_RELATIVE_SD * mid)
+        ok = good[0, 1:]
+        pick = np.flatnonzero(ok)
+        best = pick[np.argsort(sd[0, 1:][pick], kind="stable")][:partners]
+        out[c] = [(int(cand[j]), float(mid[0, 1 + j]), float(sd[0, 1 + j])) for j in best]
     return DistanceModel(out)
 
 

@@ -150,6 +150,50 @@ def rigidity(db: PriorDatabase) -> np.ndarray:
     return _RIGIDITY.get(db.key(), build)
 
 
+# beyond this many database columns the table is made per target column, as asked: the whole
+# (M, M) table cost the square of the markers per database (300 markers: 5.7 s for each test
+# round's), while a fill asks for the columns of its gaps' markers only
+WIDE_COLUMNS = 64
+_RIGIDITY_COLUMNS: BuildCache[tuple, np.ndarray] = BuildCache(max_items=8192)
+COLUMN_BLOCK = 8  # target columns whose distances are made at once
+
+
+def rigidity_columns(db: PriorDatabase, targets: list[int]) -> np.ndarray:
+    """(M, T) ``rigidity(db)[:, targets]``; on a wide database made (and cached) per column."""
+    if len(db.labels) <= WIDE_COLUMNS:
+        return rigidity(db)[:, targets]
+    key = db.key()
+    todo = [t for t in dict.fromkeys(targets) if (key, t) not in _RIGIDITY_COLUMNS]
+    for at in range(0, len(todo), COLUMN_BLOCK):
+        block = todo[at : at + COLUMN_BLOCK]
+        for t, col in zip(block, _column_stds(db, block).T):
+            _RIGIDITY_COLUMNS.get((key, t), partial(np.asarray, col))
+    return np.stack([_RIGIDITY_COLUMNS.get((key, t), partial(_column_std, db, t)) for t in targets], axis=1)
+
+
+def _column_std(db: PriorDatabase, target: int) -> np.ndarray:
+    return _column_stds(db, [target])[:, 0]
+
+
+def _column_stds(db: PriorDatabase, targets: list[int]) -> np.ndarray:
+    """(M, T) std of each marker's distance to each of ``targets`` over ``rigidity``'s sample."""
+    n = db.n_frames
+    rows = np.linspace(0, n - 1, min(n, 1000)).astype(np.int64)
+    ci, fr = db.locate(rows)
+    m, t = len(db.labels), np.asarray(targets)
+    s1, s2, count = np.zeros((m, len(t))), np.zeros((m, len(t))), np.zeros((m, len(t)))
+    for c in np.unique(ci):
+        pose = np.asarray(db.chunks[c].pose[fr[ci == c]], np.float64)  # (n, M, 3)
+        d = np.sqrt(((pose[:, :, None] - pose[:, None, t]) ** 2).sum(axis=3))  # (n, M, T)
+        ok = np.isfinite(d)
+        d = np.where(ok, d, 0.0)
+        s1, s2, count = s1 + d.sum(axis=0), s2 + (d * d).sum(axis=0), count + ok.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = s1 / count
+        std = np.sqrt(np.maximum(s2 / count - mean * mean, 0.0))
+    return np.where(np.isfinite(std) & (count > 0), std, np.inf)
+
+
 def anchor_markers(db: PriorDatabase, candidates: list[int], targets: list[int], n: int) -> list[int]:
     """The ``n`` candidates whose distance to the nearest target varies least in the database.
 
@@ -157,7 +201,7 @@ def anchor_markers(db: PriorDatabase, candidates: list[int], targets: list[int],
     """
     if not candidates:
         return []
-    spread = rigidity(db)[np.ix_(candidates, targets)].min(axis=1)
+    spread = rigidity_columns(db, targets)[candidates].min(axis=1)
     return [candidates[i] for i in np.argsort(spread, kind="stable")[:n]]
 
 

@@ -57,6 +57,10 @@ MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared
 MIN_FEATURES = 3  # ... unless the prior has too few complete poses for it: then down to this many
 NO_POSES = "no prior pose has this marker together with at least three of the markers seen through the gap"
 MAX_SPECIFIC_UNITS = 8
+# a unit's own index is searched on at most this many visible markers: every marker of the marker
+# sets in use (41-55), while on a 300-marker take the index's PCA (its cost the cube of the features)
+# and every distance grew with the whole take's markers, for markers on other bodies
+MAX_FEATURES = 64
 
 __all__ = ["PriorError", "resolve_prior", "run_prior", "solve_units"]
 
@@ -350,10 +354,12 @@ class _Runner:
 
     def features(self, a: int, b: int, targets: list[int]) -> list[int]:
         """Search features for frames a..b: the markers visible throughout that the prior has
-        together with the targets often enough (``columns.choose_features``)."""
+        together with the targets often enough (``columns.choose_features``), at most
+        ``MAX_FEATURES`` of them, those most rigidly tied to the targets."""
         vis = np.isfinite(self.p.local[a:b]).all(axis=2).all(axis=0)
         cands = [int(j) for j in np.flatnonzero(vis) if j not in targets]
-        return columns.choose_features(self.p.db, anchor_markers(self.p.db, cands, targets, len(cands)), targets)
+        ordered = anchor_markers(self.p.db, cands, targets, len(cands))[:MAX_FEATURES]
+        return columns.choose_features(self.p.db, ordered, targets)
 
     def shared_usable(self) -> bool:
         """Whether enough prior poses have every marker, as the shared all-marker search needs."""
