@@ -22,7 +22,8 @@ OPTIONS = FillOptions(method="auto", neighbour_poses=False, auto=AutoTuning(cand
 
 
 def _peak(ctx: FillContext, gaps) -> int:
-    for cache in (neighbours.CACHE, normalise._ROOTS, estimate._RIGIDITY, estimate._RIGIDITY_PARTS):
+    for cache in (neighbours.CACHE, normalise._ROOTS, estimate._RIGIDITY, estimate._RIGIDITY_PARTS,
+                  estimate._RIGIDITY_COLUMNS):  # fmt: skip
         cache.clear()
     tracemalloc.start()
     try:
@@ -67,15 +68,21 @@ def test_the_command_line_keeps_no_neighbour_poses():
 
 @pytest.mark.slow
 def test_auto_with_its_round_shares_bounded_fills_the_same(take_path, monkeypatch):
-    """Dropping a test round's shared prior when memory is short and rebuilding it changes nothing."""
+    """Where the test rounds' shared priors do not fit at once, the prior is tested round by
+    round, each round's share made once (not once per batch and round), and nothing changes."""
     from mocapfill_gui.engine.auto import choice
+    from mocapfill_gui.engine.prior import reuse
 
     ctx = labelled_only(FillContext.from_take(load_take(take_path("85_02.c3d"))))
     cut = cut_scattered(ctx, 0.01, 0.3, np.random.default_rng(2))
     opts = replace(OPTIONS, auto=AutoTuning(candidates=("prior", "spline"), rounds=4))
     free = fill_gaps(cut.ctx, cut.gaps, opts)
+    made: list[int] = []
+    resolve = reuse.resolve_prior
+    monkeypatch.setattr(reuse, "resolve_prior", lambda *a, **k: made.append(1) or resolve(*a, **k))
     monkeypatch.setattr(choice, "SHARED_BYTES", 1)  # one round's share at a time
     bounded = fill_gaps(cut.ctx, cut.gaps, opts)
+    assert len(made) == 4  # one share per round
     assert [o.method for o in free] == [o.method for o in bounded]
     for a, b in zip(free, bounded):
         assert np.array_equal(a.values, b.values) and a.quality == b.quality

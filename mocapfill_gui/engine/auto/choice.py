@@ -75,6 +75,7 @@ COSTLY_GROUP_S = 0.03
 # beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
 # on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
 SHARED_BYTES = 256 * 2**20
+ROUND_BYTES_PER_SAMPLE = 2 * 3 * 4 + 1  # a round's own-frames chunk: float32 pose and velocity, presence
 
 
 @dataclass(frozen=True)
@@ -306,19 +307,42 @@ class _Auto:
             self._hand_over(settled, settled=True)
         return keep
 
+    @property
+    def rounds_fit(self) -> bool:
+        """Whether every test round's shared part (the prior with that round's own frames: pose,
+        velocity and presence of every marker-frame) fits ``SHARED_BYTES`` at once."""
+        per_round = self.ctx.n_frames * self.ctx.n_markers * ROUND_BYTES_PER_SAMPLE
+        return len(self.rounds) * per_round <= SHARED_BYTES
+
     def costly_tests(self, c: int, todo: list[int]) -> None:
-        for batch in batches(len(todo)):
-            self.costly_test_batch(c, [todo[j] for j in batch])
+        """Batch by batch, each handed over once its rounds are in; where the rounds' shared parts
+        do not fit at once (a long take), round by round instead, each part made once: batch by
+        batch they were rebuilt for every batch and round (121k frames: 1.96x the time per frame
+        of 11k). The same test runs either way, so the same fills; only the hand-over comes later."""
+        groups = [[todo[j] for j in batch] for batch in batches(len(todo))]
+        if self.rounds_fit:
+            for batch in groups:
+                self.costly_test_batch(c, batch)
+            return
+        for s in range(len(self.rounds)):
+            for batch in groups:
+                self._costly_round(c, s, batch)
+            self.shared.pop((c, s), None)  # never needed again
+        for batch in groups:
+            self._hand_over(batch, settled=True)
 
     def costly_test_batch(self, c: int, groups: list[int]) -> None:
-        words = self._groups_words(groups)
         for s in range(len(self.rounds)):
-            cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
-            say = self.meter.stage(cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: ")
-            opts = self._test_options(c, s)
-            if opts is not None:
-                self._test(c, s, groups, opts, say)
+            self._costly_round(c, s, groups)
         self._hand_over(groups, settled=True)
+
+    def _costly_round(self, c: int, s: int, groups: list[int]) -> None:
+        words = self._groups_words(groups)
+        cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
+        say = self.meter.stage(cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: ")
+        opts = self._test_options(c, s)
+        if opts is not None:
+            self._test(c, s, groups, opts, say)
 
     # -- choosing and handing over ------------------------------------------------------
     def _blendable(self, i: int) -> bool:
@@ -482,7 +506,7 @@ def _own_bytes(shared: FillOptions | MocapfillError) -> int:
     base = getattr(db, "base", None)
     known = {id(c) for c in getattr(base, "chunks", ())}
     return sum(
-        sum(a.nbytes for a in (c.pose, c.vel, c.acc, c.present) if isinstance(a, np.ndarray))
+        sum(a.nbytes for a in (c.pose, c.vel, c.acc, c.present) if isinstance(a, np.ndarray) and all(a.strides))
         for c in chunks
         if id(c) not in known
     )
@@ -492,12 +516,15 @@ def one_sided(ctx: FillContext, gaps: list[Gap]) -> dict[Gap, str]:
     """Gaps whose marker is never seen before them or never after (the take's start or end
     for that marker), with where they are in words."""
     seen = ~np.isnan(ctx.positions).any(axis=2)
+    ever = seen.any(axis=0)
+    first = np.where(ever, seen.argmax(axis=0), ctx.n_frames)  # each marker's first and last seen frame
+    last = np.where(ever, ctx.n_frames - 1 - seen[::-1].argmax(axis=0), -1)
     out: dict[Gap, str] = {}
     for g in gaps:
         label = ctx.labels[g.marker]
-        if not seen[: g.start, g.marker].any():
+        if first[g.marker] >= g.start:
             out[g] = "gap at the take's start" if g.start == 0 else f"{label} is not seen before this gap"
-        elif not seen[g.stop :, g.marker].any():
+        elif last[g.marker] < g.stop:
             out[g] = "gap at the take's end" if g.stop == ctx.n_frames else f"{label} is not seen after this gap"
     return out
 

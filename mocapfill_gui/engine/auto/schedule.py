@@ -90,6 +90,8 @@ class Stages(Protocol):
     def screen(self, c: int, groups: Iterable[int] | None = None) -> list[int]: ...
     def shrink_costly(self, n_groups: int) -> None: ...
     def costly_tests(self, c: int, todo: list[int]) -> None: ...
+    @property
+    def rounds_fit(self) -> bool: ...
     def costly_test_batch(self, c: int, groups: list[int]) -> None: ...
 
 
@@ -260,9 +262,17 @@ class _Shared:
                 a.shrink_costly(len(self.todo) - self.tested)
 
     def _run_ready_tests(self) -> bool:
-        """The next batch of the prior's tests, if its groups are all screened."""
+        """The next batch of the prior's tests, if its groups are all screened; where the test
+        rounds do not fit in memory at once, all of them round by round once every group is
+        screened (``choice._Auto.costly_tests``), in the same batches."""
         if self.costly is None or self.tested == len(self.todo):
             return False
+        if not self.a.rounds_fit:
+            if self.finished < len(self.batches):
+                return False
+            self.a.costly_tests(self.costly, self.todo)
+            self.tested = len(self.todo)
+            return True
         end = self.tested + self.next_tests
         if end > len(self.todo) and self.finished < len(self.batches):
             return False  # more groups may join this batch

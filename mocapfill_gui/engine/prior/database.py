@@ -179,11 +179,14 @@ def make_chunk(
     name: str = "",
     source: str = "",
     sha256: str = "",
+    keep_acc: bool = True,
 ) -> Chunk:
     """Normalise one take's world positions into a chunk with the database's columns.
 
     Frames whose root had to be interpolated (cluster hidden) carry no pose: their
-    normalisation is a guess and would poison the prior.
+    normalisation is a guess and would poison the prior. ``keep_acc`` False: the acceleration,
+    which a saved database stores and no fill reads, is left out (NaN, holding no memory) for a
+    chunk that is never saved, the take's own frames: a third of its size on a long take.
     """
     scale = UNIT_SCALE.get(units)
     if scale is None:
@@ -201,16 +204,21 @@ def make_chunk(
     dt = 1.0 / rate
     if n >= 3:
         vel = np.gradient(local, dt, axis=0)
-        acc = np.gradient(vel, dt, axis=0).astype(np.float32)
+        acc = np.gradient(vel, dt, axis=0).astype(np.float32) if keep_acc else _no_acc(local.shape)
     else:
         vel = np.full_like(local, np.nan)
-        acc = np.full_like(local, np.nan, dtype=np.float32)
+        acc = np.full_like(local, np.nan, dtype=np.float32) if keep_acc else _no_acc(local.shape)
     present = np.isfinite(local).all(axis=2) & np.isfinite(vel).all(axis=2)
     vel32 = vel.astype(np.float32)
     del vel
     exclude = [db_labels.index(c) for c in cluster]
     scale = body_scale(local, exclude)
     return Chunk(name, source, sha256, float(rate), local.astype(np.float32), vel32, acc, present, scale=scale)
+
+
+def _no_acc(shape: tuple[int, ...]) -> np.ndarray:
+    """A read-only all-NaN array of ``shape`` that holds one value."""
+    return np.broadcast_to(np.float32(np.nan), shape)
 
 
 def body_scale(local: np.ndarray, exclude: Sequence[int] = ()) -> float:

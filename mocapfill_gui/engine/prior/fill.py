@@ -257,8 +257,9 @@ def _gap_fill(
     lo = int(est.frames[0])
     spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
     col = int(np.flatnonzero(p.take_col == g.marker)[0])
-    seen = np.isfinite(p.local[:, col]).all(axis=1)
-    has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
+    n = len(p.local)  # the two border frames only: a whole-take look per gap made long takes quadratic
+    has_before = g.start > 0 and bool(np.isfinite(p.local[g.start - 1, col]).all())
+    has_after = g.stop < n and bool(np.isfinite(p.local[g.stop, col]).all())
     q = quality.expected_error(spread, params.k, has_before, has_after, p.rate)
     return GapFill(
         g,

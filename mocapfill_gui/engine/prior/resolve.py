@@ -88,6 +88,7 @@ def self_chunk(ctx: FillContext, db_labels: list[str], cluster: tuple[str, ...],
         name=f"{ctx.name or 'take'} (own frames)",
         source=ctx.source_path or "(the take)",
         sha256="self-" + digest,
+        keep_acc=False,  # never saved
     )
 
 
