@@ -2,14 +2,16 @@
 
 A long take is a real take (01_01, with its real gaps plus scattered cut ones) repeated end to
 end; a wide one repeats its markers side by side (labels ``LFHD``, ``LFHD_2``, ...; each copy
-moved 2 m and started at another frame, so no two columns are equal); a fast one is resampled
-to a higher rate. Each case runs the real command line in a child process and reports its wall
-time and peak resident memory (the largest of the command and its guarded reader, measured by
-the OS: ``getrusage(RUSAGE_CHILDREN)`` in a fresh process per case).
+moved 2 m and started at another frame, so no two columns are equal), cut to the number of
+markers asked for; a fast one is resampled to a higher rate. Each case runs the real command
+line in a child process and reports its wall time and peak resident memory (the largest of the
+command, its guarded reader and auto's second process, measured by the OS:
+``getrusage(RUSAGE_CHILDREN)`` in a fresh process per case), and the time per 1,000 frames
+against the first long case's (auto's cost should grow linearly with the frames).
 
-    .venv/bin/python benchmarks/long_take.py                      # 11, 22, 44 copies, wide and fast (~10 min quiet)
-    .venv/bin/python benchmarks/long_take.py --copies 2 10 --no-wide --no-fast
-    .venv/bin/python benchmarks/long_take.py --method rigid --copies 44
+    .venv/bin/python benchmarks/long_take.py           # 11k, 44k, 121k frames; 42, 150, 300 markers (~25 min quiet)
+    .venv/bin/python benchmarks/long_take.py --frames 11000 --markers 300
+    .venv/bin/python benchmarks/long_take.py --method rigid --frames 121000 --markers --fast
 """
 
 from __future__ import annotations
@@ -41,8 +43,11 @@ def base_positions(seed: int = 3) -> tuple[np.ndarray, list[str], float]:
     return cut.ctx.positions, list(ctx.labels), ctx.rate
 
 
-def make_take(frames: int, widen: int = 1, rate: float = 120.0) -> tuple[np.ndarray, list[str], float]:
+def make_take(frames: int, markers: int | None = None, rate: float = 120.0) -> tuple[np.ndarray, list[str], float]:
+    """``frames`` frames of 01_01 repeated end to end, its markers repeated side by side up to
+    ``markers`` (None: its own), resampled to ``rate``."""
     pos, labels, base_rate = base_positions()
+    widen = -(-markers // len(labels)) if markers else 1
     if rate != base_rate:  # resample each marker's seen stretches; gaps stay gaps
         t_old = np.arange(len(pos)) / base_rate
         t_new = np.arange(int(len(pos) * rate / base_rate)) / rate
@@ -55,7 +60,7 @@ def make_take(frames: int, widen: int = 1, rate: float = 120.0) -> tuple[np.ndar
         for c in range(1, widen):
             cols.append(np.roll(pos, 97 * c, axis=0) + np.array([2000.0 * c, 0.0, 0.0]))
             names += [f"{lab}_{c + 1}" for lab in labels]
-        pos, labels = np.concatenate(cols, axis=1), names
+        pos, labels = np.concatenate(cols, axis=1)[:, :markers], names[:markers]
     reps = -(-frames // len(pos))
     return np.tile(pos, (reps, 1, 1))[:frames], labels, rate
 
@@ -99,36 +104,45 @@ def run_cli(take: Path, method: str, out: Path) -> tuple[int, float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--method", default="auto")
-    ap.add_argument("--copies", type=int, nargs="+", default=[11, 22, 44], help="lengths in copies of 01_01")
-    ap.add_argument("--no-wide", action="store_true", help="skip the 205 / 287 marker cases")
-    ap.add_argument("--no-fast", action="store_true", help="skip the 1000 Hz case")
+    ap.add_argument("--frames", type=int, nargs="*", default=[11000, 44000, 121000],
+                    help="long cases, frames (whole copies of 01_01, rounded up)")  # fmt: skip
+    ap.add_argument("--markers", type=int, nargs="*", default=[150, 300],
+                    help="wide cases, markers (at 01_01's own length, beside a row of its own markers)")  # fmt: skip
+    ap.add_argument("--fast", action="store_true", help="also the take resampled to 1000 Hz")
     args = ap.parse_args()
-    base = len(base_positions()[0])
-    cases = [(c * base, 1, 120.0) for c in args.copies]
-    if not args.no_wide:
-        cases += [(base, 5, 120.0), (base, 7, 120.0)]
-    if not args.no_fast:
-        cases += [(base * 1000 // 120, 1, 1000.0)]
-    print(f"load {os.getloadavg()[0]:.1f}; mocapfill fill --method {args.method}")
-    print("| frames | markers | rate Hz | gaps | time s | peak RSS MB | MB per 10k frames |")
-    print("|---|---|---|---|---|---|---|")
+    base_pos, _, _ = base_positions()
+    base = len(base_pos)
+    cases = [(-(-f // base) * base, None, 120.0) for f in args.frames]
+    if args.markers:
+        cases += [(base, None, 120.0)] + [(base, m, 120.0) for m in args.markers]
+    if args.fast:
+        cases += [(base * 1000 // 120, None, 1000.0)]
+    print(f"load {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs; mocapfill fill --method {args.method}")
+    print(
+        "| frames | markers | rate Hz | gaps | time s | s per 1k frames | vs first | peak RSS MB | MB per 10k frames |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     from mocapfill_gui.core.gaps import find_gaps
 
+    first: float | None = None
     with tempfile.TemporaryDirectory() as tmp:
-        for frames, widen, rate in cases:
-            pos, labels, rate = make_take(frames, widen, rate)
+        for frames, markers, rate in cases:
+            pos, labels, rate = make_take(frames, markers, rate)
             take = write_take(Path(tmp) / "long.c3d", pos, labels, rate)
             n_gaps = len(find_gaps(pos).gaps)
             rc, dt, mb = run_cli(take, args.method, Path(tmp) / "out.c3d")
             note = "" if rc == 0 else f" (exit {rc})"
+            per_k = dt / len(pos) * 1000
+            if first is None:
+                first = per_k
             print(
-                f"| {len(pos)} | {len(labels)} | {rate:g} | {n_gaps} | {dt:.1f}{note} | {mb:.0f} "
-                f"| {mb / len(pos) * 1e4:.0f} |",
+                f"| {len(pos)} | {len(labels)} | {rate:g} | {n_gaps} | {dt:.1f}{note} | {per_k:.2f} "
+                f"| {per_k / first:.2f}x | {mb:.0f} | {mb / len(pos) * 1e4:.0f} |",
                 flush=True,
             )
     print(
-        f"target: auto on a 120k-frame take under {TARGET_GB:g} GB, memory linear in the take; load now "
-        f"{os.getloadavg()[0]:.1f} ({time.strftime('%H:%M')})"
+        f"targets: auto on a 121k-frame take under {TARGET_GB:g} GB and within 1.3x the 11k take's time per "
+        f"frame; 300 markers within 60 s on 2 free cores; load now {os.getloadavg()[0]:.1f} ({time.strftime('%H:%M')})"
     )
 
 
