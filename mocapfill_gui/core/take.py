@@ -11,12 +11,14 @@ import hashlib
 import logging
 import os
 import time
-from dataclasses import dataclass, field
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
+from mocapfill_gui.core.edits import SampleEdit, apply_edits
 from mocapfill_gui.core.errors import TakeError, TruncatedTake
 from mocapfill_gui.core.loading.guard import load_in_child
 from mocapfill_gui.core.regular_files import entry_problem, open_regular
@@ -41,6 +43,9 @@ class Take:
     layout: fmt.Layout  # the parsed file, kept for export
     sha256: str = ""  # of the file's bytes when read; export checks the file has not changed
     subjects: list[str] = field(default_factory=list)  # per marker: the actor it belongs to, "" for none
+    # fixes applied to the recorded samples (swaps, cuts, relabels: ``edited``);
+    # the arrays above hold their result, and an export writes them into the file with the fills
+    edits: tuple[SampleEdit, ...] = ()
 
     @property
     def subject_of(self) -> list[str]:
@@ -79,6 +84,20 @@ class Take:
     @property
     def duration(self) -> float:
         return self.n_frames / self.rate
+
+    def edited(self, edits: Iterable[SampleEdit]) -> Take:
+        """This take with ``edits`` applied to its samples; the file is not touched.
+
+        The result keeps the file's path, layout and checksum, so exporting it patches the original
+        file's bytes with every edit and fill (``core.export``). Only a take as read takes edits:
+        each edit's source is then the file's own sample."""
+        edits = tuple(edits)
+        if not edits:
+            return self
+        if self.edits:
+            raise ValueError("edit a take as read from its file (this one carries edits already)")
+        pos, res, cam = apply_edits(self.positions, self.residuals, self.camera_masks, edits)
+        return replace(self, positions=pos, residuals=res, camera_masks=cam, edits=edits)
 
     @property
     def n_analog_channels(self) -> int:

@@ -57,12 +57,12 @@ class Exports(Part):
         session = self.state.session
         if session is None:
             return False
-        if not session.accepted_fills():
+        if not session.accepted_fills() and not session.edits():
             dialogs.message(
                 self.win,
                 "info",
                 "Nothing to export",
-                "No fill has been accepted yet; the exported file would equal the input.",
+                "No fill or fix has been accepted yet; the exported file would equal the input.",
             )
             return False
         if session.pending():
@@ -92,7 +92,7 @@ class Exports(Part):
             overwrite = True
         QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.CursorShape.WaitCursor)
         try:
-            report = export_take(take, session.accepted_fills(), out, overwrite=overwrite)
+            report = export_take(self.state.fixed_take(), session.accepted_fills(), out, overwrite=overwrite)
         except ExportError as e:
             QtWidgets.QApplication.restoreOverrideCursor()
             dialogs.message(self.win, "error", "Export failed", f"{e.path}\n\n{e.problem}")
@@ -156,7 +156,8 @@ class Exports(Part):
             names = [take.canonical[i] for i in markers]
         fills = session.accepted_fills()
         try:
-            report = export_text(take, fills, out, kind, markers=markers, names=names, overwrite=overwrite)
+            fixed = self.state.fixed_take()  # the accepted fixes: swapped back, cut, fragments labelled
+            report = export_text(fixed, fills, out, kind, markers=markers, names=names, overwrite=overwrite)
         except ExportError as e:
             dialogs.message(self.win, "error", "Export failed", f"{e.path}\n\n{e.problem}")
             return None
