@@ -83,8 +83,23 @@ def run(args) -> int:
     report, _ = report_paths(args.report, out_root, jobs, args.overwrite)
     runnable = [j for j in jobs if not j.problem]
     t0 = time.monotonic()
+    todo, done = [], []  # takes already done are told here: a rerun with nothing to do starts no cluster
+    for j in runnable:
+        told = if_up_to_date(str(j.source), str(j.output), j.rel, str(out_root), settings)
+        if told is None:
+            todo.append(j)
+        else:
+            done.append(told)
+    # the scheduler is knocked on (or the local cluster started) before anything is created
+    cluster = Cluster(args.workers, args.scheduler) if todo else None
     out_root.mkdir(parents=True, exist_ok=True)
-    cluster: Cluster | None = None
+    if cluster is not None:
+        where = args.scheduler or f"a local cluster of {cluster.n_workers} workers"
+        print(f"mocapfill batch: {len(todo)} of {len(jobs)} takes to fill on {where}", file=sys.stderr)
+        if cluster.dashboard:
+            print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
+    elif runnable:
+        print(f"mocapfill batch: all {len(runnable)} takes are up to date", file=sys.stderr)
     progress = Progress(len(jobs))
     results: list = []
     interrupted = False
@@ -96,23 +111,11 @@ def run(args) -> int:
     for j in jobs:  # entries that are no take file: a line of the report each
         if j.problem:
             got(TakeResult(j.rel, str(j.source), str(j.output), "failed", error=f"{j.source}: {j.problem}"))
+    for r in done:
+        got(r)
     try:
-        todo = []
-        for j in runnable:  # takes already done are told here: a rerun with nothing to do starts no cluster
-            done = if_up_to_date(str(j.source), str(j.output), j.rel, str(out_root), settings)
-            if done is None:
-                todo.append(j)
-            else:
-                got(done)
-        if todo:
-            cluster = Cluster(args.workers, args.scheduler)
-            where = args.scheduler or f"a local cluster of {cluster.n_workers} workers"
-            print(f"mocapfill batch: {len(todo)} of {len(jobs)} takes to fill on {where}", file=sys.stderr)
-            if cluster.dashboard:
-                print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
+        if cluster is not None:
             run_batch(todo, out_root, settings, cluster, got)
-        elif runnable:
-            print(f"mocapfill batch: all {len(runnable)} takes are up to date", file=sys.stderr)
     except KeyboardInterrupt:
         interrupted = True
     finally:
