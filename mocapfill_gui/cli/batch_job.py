@@ -30,6 +30,7 @@ from mocapfill_gui.core.gaps import find_gaps
 from mocapfill_gui.core.regular_files import read_regular
 from mocapfill_gui.core.take import check_path, file_sha256, load_take
 from mocapfill_gui.engine import Cancelled, FillOptions
+from mocapfill_gui.engine.ranges import table_identity
 
 log = logging.getLogger(__name__)
 RECORDS = ".mocapfill-batch"
@@ -49,7 +50,8 @@ class BatchSettings:
 
     def key(self) -> str:
         """Identity of what shapes an output (not the time limit or overwrite)."""
-        shape = (self.options, self.max_quality_mm) + ((self.fixes,) if self.fixes.kinds else ())
+        table = (table_identity(self.options.calibration),) if self.max_quality_mm is not None else ()
+        shape = (self.options, self.max_quality_mm) + table + ((self.fixes,) if self.fixes.kinds else ())
         return hashlib.sha256(repr(shape).encode()).hexdigest()[:16]
 
     def described(self) -> dict:
@@ -59,7 +61,7 @@ class BatchSettings:
         return {"method": o.method, "prior": sources, "max_quality_mm": self.max_quality_mm,
                 "max_gap_s": o.max_gap_s, "max_gap_frames": o.max_gap_frames, **o.described(),
                 **(fix if self.fixes.kinds else {}),
-                "time_limit_s": self.time_limit_s}  # fmt: skip
+                "time_limit_s": self.time_limit_s, "calibration": o.calibration}  # fmt: skip
 
 
 @dataclass

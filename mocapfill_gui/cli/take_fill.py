@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from mocapfill_gui.cli.report import Decision, decide
+from mocapfill_gui.cli.report import Decision, decide_all
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.take import Take
 from mocapfill_gui.engine import (
@@ -27,6 +27,7 @@ from mocapfill_gui.engine import (
     fill_gaps,
     fix_order,
 )
+from mocapfill_gui.engine.ranges import groups_of
 
 DEFAULT_FIX_CONFIDENCE = 0.5
 
@@ -77,4 +78,4 @@ def fill_take(
 ) -> TakeFill:
     ctx = FillContext.from_take(take)
     outcomes = fill_gaps(ctx, gaps, options, progress=progress, cancel=cancel)
-    return TakeFill(ctx, [decide(o, ctx.units, max_quality_mm) for o in outcomes])
+    return TakeFill(ctx, decide_all(outcomes, ctx.units, max_quality_mm, groups_of(gaps, ctx.subjects)))

@@ -29,7 +29,7 @@ from mocapfill_gui.gui.panels.message_log import MessageLog
 from mocapfill_gui.gui.panels.overlays import BusyOverlay, FirstUseHint
 from mocapfill_gui.gui.settings import AppSettings, layout_setting, make_settings
 from mocapfill_gui.gui.style import LOCK_BADGE
-from mocapfill_gui.gui.table import quality_light
+from mocapfill_gui.gui.table import bulk_accept, quality_light
 from mocapfill_gui.gui.table.findings_table import FindingsPanel
 from mocapfill_gui.gui.table.gap_table import GapTablePanel
 from mocapfill_gui.gui.timeline.events import EventMarks
@@ -98,6 +98,7 @@ class MainWindow(Shell):
         self.view3d_panel = View3DPanel(self.view3d)
         self.table = GapTablePanel()
         self.quality_light = quality_light.install(self.table.view, self.settings)
+        bulk_accept.remember_threshold(self.table.threshold, self.settings)
         self.fill_panel = FillPanel()
         self.candidate_box = CandidateBox()
         self.event_marks = EventMarks(self.timeline)

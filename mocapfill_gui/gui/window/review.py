@@ -13,8 +13,8 @@ from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.undo import push
 from mocapfill_gui.gui.window.part import Part
 from mocapfill_gui.gui.window.shell import Shell
-from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, Command, Decide, State, accept_better_than
-from mocapfill_gui.review.summary import accept_better_summary, split_by_estimate
+from mocapfill_gui.review import ranges
+from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, Command, Decide, State
 
 LOOP_MARGIN_S = 0.5  # played before and after the gap when looping over it
 
@@ -161,21 +161,23 @@ class Review(Part):
             return False
         return self.push(lambda: Decide(session, self.target_gaps(whole_groups), decision))
 
-    def accept_better(self, max_error_mm: float) -> bool:
-        """``max_error_mm`` as the threshold box shows it; qualities are in the take's units.
+    def accept_better(self, max_error_mm: float, split: bool = False) -> bool:
+        """``max_error_mm`` as the threshold box shows it; ranges are in the take's units. A group
+        is taken or left whole by the upper end of its range; ``split`` (Shift+click on the
+        button) judges each marker by its own.
 
-        Ends with a summary: what was accepted, what still waits and why, what has no fill."""
+        Ends with a summary: how many were taken and which were left, and why."""
         session = self.state.session
         if self.state.take is None or session is None:
             return False
         to_mm = self.state.fill_context().to_mm
         limit = max_error_mm / to_mm
         text = f"{max_error_mm:g} mm"
-        good, _, _ = split_by_estimate(session, limit)
-        done = bool(good) and self.push(lambda: accept_better_than(session, limit, text_limit=text))
-        if good and not done:
+        plan = ranges.plan_accept_better(session, limit, split)
+        done = bool(plan.gaps) and self.push(lambda: ranges.accept_better_than(session, limit, text, split))
+        if plan.gaps and not done:
             return False  # refused (read-only): said already
-        summary = accept_better_summary(session, good if done else [], text, limit, to_mm)
+        summary = ranges.accept_better_summary(session, plan, text, to_mm, done, split)
         self.say(summary.split("\n\n")[0], 10000)
         dialogs.message(self.win, "info", "Accept all better than", summary)
         return done
