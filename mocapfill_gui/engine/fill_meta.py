@@ -223,11 +223,13 @@ class SkipReason(StrEnum):
     CANNOT_FILL = "cannot fill"  # it cannot fill the real gap
     ONLY_METHOD = "only method"  # nothing else can: it fills the group untested
     NO_CHANCE = "no chance"  # its own estimate leaves it no chance against the best classic fill
+    FAILED = "failed"  # it failed on the whole take (an error, e.g. a prior that cannot serve it)
 
 
 # the words of the two reasons that say nothing more (the third gives the estimates it compared)
 CANNOT_FILL_WORDS = "cannot fill the real gap"
 ONLY_METHOD_WORDS = "the only method that can fill this gap"
+FAILED_WORDS = "failed"  # a method's failure reads "<method> failed: <why>" (``SkipReason.FAILED``)
 
 
 @dataclass(frozen=True)

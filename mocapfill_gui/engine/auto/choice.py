@@ -26,6 +26,7 @@ visible set.
 from __future__ import annotations
 
 import logging
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, replace
@@ -55,6 +56,7 @@ from mocapfill_gui.engine.auto.schedule import batches
 from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
 from mocapfill_gui.engine.fill_meta import (
     CANNOT_FILL_WORDS,
+    FAILED_WORDS,
     ONLY_METHOD_WORDS,
     BlendMember,
     MethodRef,
@@ -94,10 +96,12 @@ class _Meter:
     def __init__(self, progress: Progress, total: float):
         self.progress, self.total, self.done = progress, max(total, 1e-9), 0.0
         self.shown = 0.0
+        self.lock = threading.Lock()  # the prior's thread reports too (``schedule``)
 
     def _report(self, fraction: float, message: str) -> None:
-        self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
-        self.progress(self.shown, message)
+        with self.lock:
+            self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
+            self.progress(self.shown, message)
 
     def stage(self, cost: float, words: str) -> Progress:
         lo = min(self.done / self.total, 1.0)
@@ -283,7 +287,7 @@ class _Auto:
             cheap_scores = combined(self.errors[i][self.cheap], self.own[i][self.cheap])
             best = float(np.min(cheap_scores)) if len(cheap_scores) else np.inf
             if np.isinf(own_c):
-                self.skipped[i, c] = Skip(self.names[c], SkipReason.CANNOT_FILL, CANNOT_FILL_WORDS)
+                self.skipped[i, c] = self._cannot_fill(i, c)
                 settled.append(i)
                 continue
             if not np.isfinite(best):  # nothing cheap can fill it: the costly method wins untested
@@ -305,6 +309,14 @@ class _Auto:
         if settled:
             self._hand_over(settled, settled=True)
         return keep
+
+    def _cannot_fill(self, i: int, c: int) -> Skip:
+        """Why method ``c`` has no fill for group ``i``: its failure in its own words, if it failed."""
+        m = self.names[c]
+        why = next((o.reason for g in self.groups[i].gaps if isinstance(o := self.real[c].get(g), Unfillable)), "")
+        if why.startswith(f"{m} {FAILED_WORDS}: "):
+            return Skip(m, SkipReason.FAILED, why[len(m) + 1 :])
+        return Skip(m, SkipReason.CANNOT_FILL, CANNOT_FILL_WORDS)
 
     def costly_tests(self, c: int, todo: list[int]) -> None:
         for batch in batches(len(todo)):
@@ -388,7 +400,11 @@ class _Auto:
         errs = np.vstack([self.errors[i], mix.errors])
         own = np.append(self.own[i], mix.own)
         scores = np.append(score, mix.score)
-        key = (tuple(np.round(mix.weights, 12)), tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps))
+        key = (
+            tuple(np.round(mix.weights, 12)),
+            tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps),
+            tuple(skipped),  # a method found failed since is said in the fills' reason
+        )
         cached = self.averaged.get(i)
         if cached is not None and cached[0] == key:  # the very outcomes handed over already
             return cached[1]
@@ -498,9 +514,15 @@ def _posed(o: FillOutcome) -> FillOutcome:
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:
+    """A new fill, or the same one that now says a method failed (handed over again, so the
+    technician reads it in the gap's reason)."""
     if isinstance(a, GapFill) and isinstance(b, GapFill):
-        return a.method != b.method or a.values is not b.values or a.quality != b.quality
+        return a.method != b.method or a.values is not b.values or a.quality != b.quality or _failed(a) != _failed(b)
     return type(a) is not type(b)
+
+
+def _failed(o: GapFill) -> tuple[str, ...]:
+    return tuple(s.method for s in o.auto.not_tested if s.reason is SkipReason.FAILED) if o.auto is not None else ()
 
 
 def run_auto(

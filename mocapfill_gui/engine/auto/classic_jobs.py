@@ -31,6 +31,7 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
+from mocapfill_gui.engine.fill_meta import FAILED_WORDS
 
 log = logging.getLogger(__name__)
 ONE_SIDED_WHY = (
@@ -75,10 +76,10 @@ def run_method(
         raise
     except MocapfillError as e:  # e.g. a prior that cannot serve this take: out of the running
         log.info("auto: %s cannot take part: %s", method, e)
-        return {g: Unfillable(g, method, f"{method} failed: {e}") for g in gaps}
+        return {g: Unfillable(g, method, f"{method} {FAILED_WORDS}: {e}") for g in gaps}
     except Exception as e:  # a bug in one method must not cost the others; logged with its traceback
         log.exception("auto: %s failed", method)
-        return {g: Unfillable(g, method, f"{method} failed: {type(e).__name__}: {e}") for g in gaps}
+        return {g: Unfillable(g, method, f"{method} {FAILED_WORDS}: {type(e).__name__}: {e}") for g in gaps}
     return {o.gap: o for o in outcomes}
 
 

@@ -6,6 +6,10 @@ go to whichever process is free, while this one fills the real gaps with the pri
 it in the same batches of the same groups as alone. A group is screened, and its prior tests
 can start, once every classic job of its batch is in; batches are finished in order, so the
 technician sees the same sequence of candidates, only sooner.
+
+The prior's fill of the real gaps (one long call, which may also fail after a while) runs on a
+thread of its own: meanwhile this thread keeps merging what the helper hands over, so classic
+candidates show as soon as they exist and the bar moves, whatever the prior is doing.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import queue
 import threading
 from collections import deque
 from collections.abc import Iterable, Iterator, Mapping
+from concurrent import futures
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Protocol
 
 from mocapfill_gui.core.gaps import Gap
@@ -136,6 +142,7 @@ class _Shared:
         self.finished = 0  # of those, the batches screened for the costly method's tests
         self.costly = a.costly[0] if a.costly else None
         self.real: dict[Gap, FillOutcome] | None = None  # the costly method's real fills, applied per group as screened
+        self.real_run: Future[dict[Gap, FillOutcome]] | None = None  # those fills, being made on their own thread
         self.todo: list[int] = []
         self.tested = 0  # to-do groups whose costly tests ran
         self.test_sizes = sizes()  # the costly tests' batches as alone; the last is cut when all are screened
@@ -168,6 +175,7 @@ class _Shared:
     def run(self) -> None:
         a = self.a
         helper = helper_process.Helper(a.ctx, a.options, self.methods, lambda: self.take(wait=True), self.follow)
+        pool = ThreadPoolExecutor(1, thread_name_prefix="auto-prior")
         try:
             with self.lock:
                 for k, b in enumerate(self.batches[1:], 1):
@@ -175,18 +183,19 @@ class _Shared:
                 self.n_jobs = sum(self.left[1:])
             for job in a.cheap_jobs(0, self.batches[0]):
                 self._merge(a.run_cheap(job))
-            while not self._step(helper):
+            while not self._step(helper, pool):
                 pass
         finally:
             with self.more:
                 self.stopping = True
                 self.more.notify_all()
+            pool.shutdown(wait=True)  # a cancelled prior stops at its next look at Cancel
             helper.stop()
         log.info("auto: the second process ran %d of %d classic jobs", helper.jobs_done, self.n_jobs)
         for c in a.costly[1:]:  # any further costly method, as alone
             _costly_alone(a, c)
 
-    def _step(self, helper: helper_process.Helper) -> bool:
+    def _step(self, helper: helper_process.Helper, pool: ThreadPoolExecutor) -> bool:
         """One thing to do, most urgent first; True when everything is done."""
         a = self.a
         if a.cancel():
@@ -196,8 +205,13 @@ class _Shared:
         if self._run_ready_tests():
             return False
         if self.costly is not None and self.real is None:
-            log.debug("auto: %s on the real gaps", a.names[self.costly])
-            self.real = a.run_costly_real(self.costly)
+            if self.real_run is None:
+                log.debug("auto: %s on the real gaps", a.names[self.costly])
+                self.real_run = pool.submit(a.run_costly_real, self.costly)
+            elif self.real_run.done():
+                self.real = self.real_run.result()  # its Cancelled or error is raised here
+            else:  # the helper's classic results are merged and handed over meanwhile (next step)
+                futures.wait([self.real_run], timeout=POLL_S)
             return False
         job = self.take()
         if job is not None:

@@ -65,6 +65,9 @@ class FillActions(QtWidgets.QWidget):
         super().__init__(parent)
         self.fill_btn = QtWidgets.QPushButton("Fill selected (F)")
         self.fill_all_btn = QtWidgets.QPushButton("Fill all pending")
+        self.fill_all_btn.setToolTip(
+            "fills every gap that has no candidate yet; Edit > Fill all again refills waiting candidates too"
+        )
         self.progress = QtWidgets.QProgressBar()
         self.progress.setRange(0, 1000)
         self.progress.setTextVisible(True)

@@ -16,7 +16,7 @@ from collections import Counter
 from PySide6 import QtGui
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine import FillOptions, FillOutcome, GapFill, Unfillable
+from mocapfill_gui.engine import FillOptions, FillOutcome, GapFill, SkipReason, Unfillable
 from mocapfill_gui.gui import dialogs
 from mocapfill_gui.gui.fill_jobs import FillRequest, Prepare
 from mocapfill_gui.gui.undo import SessionCommand
@@ -25,7 +25,7 @@ from mocapfill_gui.gui.window.prior_choice import PriorChoice
 from mocapfill_gui.gui.window.review import Review
 from mocapfill_gui.gui.window.shell import Shell
 from mocapfill_gui.review import provenance
-from mocapfill_gui.review.session import SetCandidates, TakeBack, snapshot
+from mocapfill_gui.review.session import ACCEPTED, SetCandidates, TakeBack, snapshot
 from mocapfill_gui.review.store import ReviewStore
 
 log = logging.getLogger(__name__)
@@ -35,6 +35,18 @@ def _prewrite(store: ReviewStore) -> Prepare:
     """Write each new candidate's values from the fill's worker thread (the GUI thread's
     autosave then only rewrites the small JSON); returns their candidate ids."""
     return lambda outs: {o.gap: store.prewrite(o) for o in outs if isinstance(o, GapFill)}
+
+
+def failures(outcomes: list[FillOutcome]) -> dict[str, str]:
+    """The methods auto tried that failed on the take, with their words ("failed: no database
+    pose ..."), as its fills record them: the technician hears of it, not only the log."""
+    out: dict[str, str] = {}
+    for o in outcomes:
+        if isinstance(o, GapFill) and o.auto is not None:
+            for skip in o.auto.not_tested:
+                if skip.reason is SkipReason.FAILED:
+                    out.setdefault(skip.method, skip.words)
+    return out
 
 
 class FillFlow(Part):
@@ -64,19 +76,47 @@ class FillFlow(Part):
         self._show_refining()
         return req
 
-    # -- F, Shift+F, Fill all pending ----------------------------------------------------
+    # -- F, Shift+F, Fill all pending, Fill all again ----------------------------------
     def fill_selected(self) -> FillRequest | None:
         """F: the selected gaps, each with the gaps that vanished together with it."""
-        return self.request_fill(self.review.target_gaps())
+        gaps = self.review.target_gaps()
+        return self.request_fill(gaps) if self._may_refill(gaps) else None
 
     def fill_one(self) -> FillRequest | None:
         """Shift+F: the selected gap alone."""
-        return self.request_fill(self.review.target_gaps(whole_groups=False))
+        gaps = self.review.target_gaps(whole_groups=False)
+        return self.request_fill(gaps) if self._may_refill(gaps) else None
 
     def fill_pending(self) -> FillRequest | None:
-        """Every gap without a decision: unfilled ones, and waiting candidates (refilled)."""
+        """Every gap without a decision that has no candidate yet: a candidate waiting for review
+        is not filled again (that is ``fill_all_again``, asked for on purpose)."""
+        session = self.state.session
+        if session is None:
+            return self.request_fill([])
+        pending = session.pending()
+        todo = [g for g in pending if session.entries[g].candidate is None]
+        if pending and not todo:
+            self.say(f"all {len(pending)} pending gaps have a candidate; Fill all again refills them", 6000)
+            return None
+        return self.request_fill(todo)
+
+    def fill_all_again(self) -> FillRequest | None:
+        """Every gap without a decision, waiting candidates refilled (the one they had stays as B)."""
         session = self.state.session
         return self.request_fill(session.pending() if session is not None else [])
+
+    def _may_refill(self, gaps: list[Gap]) -> bool:
+        """Filling accepted gaps turns their fills back into candidates: asked first, with how many."""
+        s = self.state.session
+        n = sum(s.state(g) == ACCEPTED for g in gaps) if s is not None else 0
+        if not n or self.state.read_only:
+            return True  # nothing to lose (a read-only window refuses the fill itself)
+        fills = f"{n} accepted fill{'s' if n != 1 else ''}"
+        return dialogs.ask(
+            self.win,
+            "Fill accepted gaps again?",
+            f"{fills} would return to candidates, to be reviewed again (the accepted one stays as B).\n\nFill anyway?",
+        )
 
     def _show_refining(self) -> None:
         busy: set[Gap] = set()
@@ -131,6 +171,11 @@ class FillFlow(Part):
         self._take_in(req, outcomes)
         req.refining -= set(settled)
         self._show_refining()
+        new = {m: w for m, w in failures(outcomes).items() if m not in req.failures}
+        if new:  # said at once, while auto goes on with the other methods
+            req.failures.update(new)
+            words = "; ".join(f"{m} {w}" for m, w in new.items())
+            self.say(f"{words}; {req.options.method} goes on with the other methods", 10000)
 
     def finished(self, req: FillRequest, outcomes: list[FillOutcome]) -> None:
         session = self.state.session
@@ -148,6 +193,9 @@ class FillFlow(Part):
         if req.options.method == "auto" and fills:  # what auto chose, e.g. "rigid 17, prior 10"
             chosen = Counter(f.ref.chosen for f in fills)
             msg += " (" + ", ".join(f"{m} {n}" for m, n in chosen.most_common()) + ")"
+        req.failures.update(failures(outcomes))
+        if req.failures:
+            msg += "; " + "; ".join(f"{m} {w}" for m, w in req.failures.items())
         self.say(msg, 8000)
         if failed and not fills:
             reasons = "\n".join(
