@@ -61,6 +61,8 @@ def test_classic_candidates_show_while_the_prior_runs_and_its_failure_is_said(
     w.fill_panel.method.setCurrentText("auto")
     gaps = list(w.state.session.gaps)
     assert len(gaps) >= 30
+    said: list[str] = []  # the status line's messages (the take's check may speak after the fill)
+    w.statusBar().messageChanged.connect(said.append)
     w.fill_flow.fill_pending()
     qtbot.waitUntil(started.is_set, timeout=60000)
     at_start = w.fill_panel.progress.value()
@@ -76,8 +78,8 @@ def test_classic_candidates_show_while_the_prior_runs_and_its_failure_is_said(
         released.set()
     with qtbot.waitSignal(w.fill_done, timeout=120000):
         pass
-    status = w.statusBar().currentMessage()
-    assert "prior failed:" in status and "shares" in status, status
+    assert any(m.startswith("prior failed:") and "goes on with the other methods" in m for m in said), said
+    assert any(m.startswith("auto: filled") and "prior failed:" in m and "shares" in m for m in said), said
     basis = w.state.session.entry(cut[0]).candidate.quality_basis
     assert "prior failed:" in basis, basis  # the gap's reason says it too
 
@@ -134,3 +136,33 @@ def test_fill_all_pending_fills_only_gaps_without_a_candidate_and_f_asks_before_
     refilled = [g for g in before if s.entry(g).candidate is not before[g]]
     assert refilled and all(s.entry(g).previous is before[g] for g in refilled)
     assert len(gui_env.questions) == 2  # nothing accepted among them: no question
+
+
+def test_fill_gaps_up_to_n_frames_leaves_longer_gaps_alone_and_is_remembered(qtbot, make_window, gui_env, cut_take):
+    w = make_window()
+    assert w.files.open_take(cut_take), gui_env.messages
+    s = w.state.session
+    said: list[str] = []  # the status line's messages (the take's check may speak after the fill)
+    w.statusBar().messageChanged.connect(said.append)
+    spin = w.fill_panel.max_gap
+    assert spin.value() == 0 and spin.text() == "any length"
+    spin.selectAll()
+    qtbot.keyClicks(spin.lineEdit(), "60")
+    assert w.fill_panel.max_gap_frames() == 60
+    w.fill_panel.method.setCurrentText("linear")
+    with qtbot.waitSignal(w.fill_done, timeout=60000) as done:
+        qtbot.mouseClick(w.fill_panel.fill_all_btn, QtCore.Qt.LeftButton)
+    asked = {o.gap for o in done.args[0]}
+    short = {g for g in s.gaps if g.frames <= 60}
+    assert asked == short and any(s.state(g) == CANDIDATE for g in short)
+    longer = [g for g in s.gaps if g.frames > 60]
+    assert longer and all(s.state(g) == UNFILLED and not s.entry(g).note for g in longer)
+    assert any(f"{len(longer)} gaps longer than 60 frames left alone" in m for m in said)
+    # F fills what is selected, however long
+    w.review.select_gap(longer[0])
+    with qtbot.waitSignal(w.fill_done, timeout=60000):
+        qtbot.keyClick(w, QtCore.Qt.Key_F)
+    assert s.state(longer[0]) == CANDIDATE
+    w.close()
+    again = make_window()
+    assert again.fill_panel.max_gap.value() == 60  # remembered in the settings

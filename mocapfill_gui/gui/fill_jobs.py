@@ -41,6 +41,7 @@ class FillRequest:
         self.first_shown: float | None = None  # seconds from the request to its first candidate
         self.first_partial = True  # no partial result handed on yet
         self.cancel_asked: float | None = None  # perf_counter() when Cancel was pressed
+        self.left_alone = ""  # what a fill-all left out, longer than the Fill dock's limit, in words
         self.failures: dict[str, str] = {}  # methods that failed on the take (auto), as said in the status line
 
 

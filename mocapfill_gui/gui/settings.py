@@ -121,6 +121,7 @@ FILL_METHOD = Setting("fill/method", "", as_str)  # "": the fill panel's first m
 FILL_K = Setting("fill/k", _OPTIONS.k, as_int)
 WEIGHTS = {name: Setting(f"fill/{name}", float(getattr(_OPTIONS, name)), as_float) for name in WEIGHT_NAMES}
 OWN_TAKE = Setting("fill/own_take", _OPTIONS.self_prior, as_bool)
+MAX_GAP_FRAMES = Setting("fill/max_gap_frames", 0, as_int)  # Fill all leaves longer gaps alone; 0: any length
 
 OPEN_FOLDER = Setting("paths/open", "", as_str)  # where the last file dialog of each kind ended
 PRIOR_FOLDER = Setting("paths/prior", "", as_str)

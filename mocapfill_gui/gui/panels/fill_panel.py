@@ -95,6 +95,15 @@ class FillPanel(QtWidgets.QWidget):
         for i, info in enumerate(METHODS.values()):
             self.method.addItem(info.name)
             self.method.setItemData(i, f"{info.display}: {info.help}", QtCore.Qt.ItemDataRole.ToolTipRole)
+        # as in Nexus and QTM: the fill-all actions leave gaps longer than this alone
+        self.max_gap = QtWidgets.QSpinBox()
+        self.max_gap.setRange(0, 100_000_000)
+        self.max_gap.setSuffix(" frames")
+        self.max_gap.setSpecialValueText("any length")
+        self.max_gap.setToolTip(
+            "Fill all pending and Fill all again leave longer gaps alone (0: any length); "
+            "F fills what you select, however long"
+        )
         self.k = QtWidgets.QSpinBox()
         self.k.setRange(1, 128)
         self.k.setValue(d.k)
@@ -149,6 +158,7 @@ class FillPanel(QtWidgets.QWidget):
         self.cancel_btn.clicked.connect(self.cancel_requested)
         form = self.form = QtWidgets.QFormLayout()
         form.addRow("Method", self.method)
+        form.addRow("Fill gaps up to", self.max_gap)
         form.addRow("Neighbours k", self.k)
         form.addRow("Pose weight", self.w_pose)
         form.addRow("Motion weight", self.w_motion)
@@ -237,6 +247,10 @@ class FillPanel(QtWidgets.QWidget):
     def chosen_donors(self) -> tuple[str, ...]:
         return tuple(i.data(QtCore.Qt.ItemDataRole.UserRole) for i in self.donors.selectedItems())
 
+    def max_gap_frames(self) -> int | None:
+        """The longest gap the fill-all actions fill, in frames (None: any length)."""
+        return self.max_gap.value() or None
+
     def options(self, prior=None, label_map=()) -> FillOptions:
         method = self.method.currentText()
         donors = self.chosen_donors() if METHODS[method].takes_donors else ()
@@ -273,6 +287,7 @@ class FillPanel(QtWidgets.QWidget):
         for name, control in self.weights.items():
             s.set(keys.WEIGHTS[name], control.value())
         s.set(keys.OWN_TAKE, self.own_take.isChecked())
+        s.set(keys.MAX_GAP_FRAMES, self.max_gap.value())
 
     def restore_state(self, s: AppSettings) -> None:
         method = s.get(keys.FILL_METHOD)
@@ -282,3 +297,4 @@ class FillPanel(QtWidgets.QWidget):
         for name, control in self.weights.items():
             control.set_value(s.get(keys.WEIGHTS[name]))
         self.own_take.setChecked(s.get(keys.OWN_TAKE))
+        self.max_gap.setValue(max(0, s.get(keys.MAX_GAP_FRAMES)))

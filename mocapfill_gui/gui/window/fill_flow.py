@@ -98,12 +98,27 @@ class FillFlow(Part):
         if pending and not todo:
             self.say(f"all {len(pending)} pending gaps have a candidate; Fill all again refills them", 6000)
             return None
-        return self.request_fill(todo)
+        return self._fill_all(todo)
 
     def fill_all_again(self) -> FillRequest | None:
         """Every gap without a decision, waiting candidates refilled (the one they had stays as B)."""
         session = self.state.session
-        return self.request_fill(session.pending() if session is not None else [])
+        return self._fill_all(session.pending() if session is not None else [])
+
+    def _fill_all(self, gaps: list[Gap]) -> FillRequest | None:
+        """``gaps`` up to the Fill dock's "Fill gaps up to" length; the longer ones are left alone."""
+        longest = self.win.fill_panel.max_gap_frames()
+        if longest is None or not gaps:
+            return self.request_fill(gaps)
+        todo = [g for g in gaps if g.frames <= longest]
+        n = len(gaps) - len(todo)
+        if not todo:
+            self.say(f"all {n} gaps are longer than {longest} frames (Fill gaps up to): none filled", 6000)
+            return None
+        req = self.request_fill(todo)
+        if req is not None and n:
+            req.left_alone = f"{n} gap{'s' if n != 1 else ''} longer than {longest} frames left alone"
+        return req
 
     def _may_refill(self, gaps: list[Gap]) -> bool:
         """Filling accepted gaps turns their fills back into candidates: asked first, with how many."""
@@ -196,6 +211,8 @@ class FillFlow(Part):
         req.failures.update(failures(outcomes))
         if req.failures:
             msg += "; " + "; ".join(f"{m} {w}" for m, w in req.failures.items())
+        if req.left_alone:
+            msg += f"; {req.left_alone}"
         self.say(msg, 8000)
         if failed and not fills:
             reasons = "\n".join(
