@@ -63,7 +63,7 @@ def _shown(session) -> dict:
             "quality_basis": c.quality_basis,
             "group": c.group,
             "evidence": None if c.evidence is None else [c.evidence.method, c.evidence.note, len(c.evidence.tests)],
-            "neighbours": c.neighbours is not None and c.neighbours.poses is not None,
+            "neighbours": c.neighbours is not None and c.neighbours.posed().poses is not None,
         }
 
     gaps = {}

@@ -193,7 +193,7 @@ def test_one_trail_by_default_every_one_with_shift_and_eight_neighbours_at_most(
     qtbot.mouseClick(panel.trail, QtCore.Qt.LeftButton)  # a plain click still turns it off
     assert not panel.trail.isChecked() and v.trail_segments == 0
 
-    k = w.state.session.entry(w.state.selected).candidate.neighbours.poses.shape[1]
+    k = w.view3d.trace.poses.shape[1]  # the gap on screen: its poses made for the view
     assert k > 8 and v.neighbour_mode == "overlay" and v.neighbour_count == 8  # the heaviest, not all 32
 
     w.menu_actions.neighbours["side"].trigger()

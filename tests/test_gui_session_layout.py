@@ -27,7 +27,7 @@ def test_a_both_arms_fill_stores_its_neighbour_poses_once(qtbot, make_window, gu
     qtbot.waitUntil(lambda: len(list(folder.glob("poses-*.npz"))) == 1, timeout=5000)
     blocks = list(folder.glob("poses-*.npz"))
     traces = [w.state.session.entry(g).candidate.neighbours for g in arm]
-    assert all(t is not None and t.block is traces[0].block for t in traces)  # one solve, one block
+    assert traces[0].block_key and all(t.block_key == traces[0].block_key for t in traces)  # one solve, one block
     candidates = sorted(folder.glob("*.npz"))
     assert len(candidates) >= len(arm) + 1
     small = [p for p in candidates if p not in blocks]
@@ -37,8 +37,8 @@ def test_a_both_arms_fill_stores_its_neighbour_poses_once(qtbot, make_window, gu
     w2 = make_window()
     assert w2.files.open_demo(), gui_env.messages
     e = w2.state.session.entry(arm[0])
-    assert e.candidate is not None and e.candidate.neighbours.poses is not None
-    assert e.candidate.neighbours.poses.shape == traces[0].poses.shape
+    assert e.candidate is not None and e.candidate.neighbours.posed().poses is not None
+    assert e.candidate.neighbours.posed().poses.shape == traces[0].posed().poses.shape
 
 
 @pytest.mark.slow

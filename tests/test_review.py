@@ -126,7 +126,10 @@ def test_autosave_round_trip_restores_values_states_and_neighbours(tmp_path):
     assert e.candidate.params == PriorParams(2, 0.5, 30.0, 1000.0, 10.0, True, "db", 900, Search.UNIT, 1.5, True)
     assert e.candidate.ref == PRIOR and e.candidate.donors == ("LELB",) and e.candidate.group == "grp1"
     assert e.candidate.quality == 1.25 and e.candidate.quality_basis == "held-out"
-    assert np.array_equal(e.candidate.neighbours.poses, poses) and e.candidate.neighbours.sources == ["a.c3d", "b.c3d"]
+    assert np.array_equal(e.candidate.neighbours.posed().poses, poses) and e.candidate.neighbours.sources == [
+        "a.c3d",
+        "b.c3d",
+    ]
     assert back.state(back.gaps[1]) == CANDIDATE and back.state(back.gaps[2]) == REJECTED
     assert back.state(back.gaps[3]) == UNFILLED
 

@@ -70,9 +70,10 @@ def test_the_gaps_of_one_solve_store_their_neighbour_poses_once(tmp_path):
     back = make_session()
     assert ReviewStore(tmp_path, s.sha256).load_into(back) == 3
     traces = [back.entry(g).candidate.neighbours for g in back.gaps[:3]]
-    assert len({id(t.block) for t in traces}) == 1  # shared again in memory
+    assert len({t.block_key for t in traces}) == 1 and traces[0].block_key  # one block, read when shown
+    assert all(t.poses is None for t in traces)  # none held for a gap not on screen
     for f, t in zip(fills, traces):
-        assert t.start == f.gap.start and np.array_equal(t.poses, f.neighbours.poses)
+        assert t.start == f.gap.start and np.array_equal(t.posed().poses, f.neighbours.poses)
         assert np.array_equal(t.frame, f.neighbours.frame)
 
 
@@ -110,7 +111,7 @@ def test_a_lost_pose_block_keeps_the_fill_without_its_poses(tmp_path):
     restorer = ReviewStore(tmp_path, s.sha256)
     assert restorer.load_into(back) == 3 and not restorer.problems
     c = back.entry(back.gaps[0]).candidate
-    assert c.values[0, 0] == 1.0 and c.neighbours is not None and c.neighbours.poses is None
+    assert c.values[0, 0] == 1.0 and c.neighbours is not None and c.neighbours.posed().poses is None
 
 
 def test_a_pose_block_that_does_not_fit_the_take_is_not_read(tmp_path):
@@ -118,7 +119,7 @@ def test_a_pose_block_that_does_not_fit_the_take_is_not_read(tmp_path):
     np.savez(block, start=np.int64(90), poses=np.zeros((34, 4, 4, 3), np.float32))  # runs past the take's end
     back = make_session()
     ReviewStore(tmp_path, s.sha256).load_into(back)
-    assert back.entry(back.gaps[0]).candidate.neighbours.poses is None
+    assert back.entry(back.gaps[0]).candidate.neighbours.posed().poses is None
 
 
 def test_refill_keeps_the_previous_candidate_and_switching_is_undoable(tmp_path):

@@ -60,8 +60,8 @@ def assert_whole(saved: ReviewSession, back: ReviewSession) -> None:
             if mine is None:
                 continue
             np.testing.assert_array_equal(theirs.values, mine.values)
-            assert theirs.neighbours is not None and theirs.neighbours.block is not None, f"{g}: its poses were lost"
-            np.testing.assert_array_equal(theirs.neighbours.poses, mine.neighbours.poses)
+            assert theirs.neighbours is not None and theirs.neighbours.posing is not None, f"{g}: its poses were lost"
+            np.testing.assert_array_equal(theirs.neighbours.posed().poses, mine.neighbours.posed().poses)
 
 
 @pytest.fixture
@@ -82,8 +82,8 @@ def _on_disk_for(store: ReviewStore, session: ReviewSession) -> list[str]:
                 continue
             if not store._cand_path(cid).exists():
                 missing.append(f"{g.key}: candidate {cid}")
-            if not store._block_path(c.neighbours.block.key).exists():
-                missing.append(f"{g.key}: pose block {c.neighbours.block.key}")
+            if not store._block_path(c.neighbours.block_key).exists():
+                missing.append(f"{g.key}: pose block {c.neighbours.block_key}")
     return missing
 
 
@@ -189,4 +189,4 @@ def test_a_pose_block_swept_while_a_worker_reuses_it_is_written_again(tmp_path, 
     store.close()
     back = restored(tmp_path)
     assert back.entries[g1].candidate is not None
-    assert back.entries[g1].candidate.neighbours.block is not None, "the reused pose block was swept away"
+    assert back.entries[g1].candidate.neighbours.posing is not None, "the reused pose block was swept away"

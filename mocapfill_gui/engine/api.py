@@ -66,6 +66,18 @@ class PoseBlock:
         return self.start + int(self.poses.shape[0])
 
 
+class LazyPoses(Protocol):
+    """A solve's pose block made (or read) each time it is called, never kept: a window holding
+    every fill's poses held 16 KB per filled frame (gigabytes on a 120k-frame take), so the
+    view makes those of the gap on screen when it shows them. ``key`` names the block as the
+    autosave stores it (the same each call)."""
+
+    @property
+    def key(self) -> str: ...
+
+    def __call__(self) -> PoseBlock: ...
+
+
 @dataclass(frozen=True)
 class NeighbourTrace:
     """Which database poses produced each filled frame, so the GUI can show them.
@@ -83,7 +95,7 @@ class NeighbourTrace:
     poses: np.ndarray | None = None  # (n, k, M, 3) float32, placed in the take's coordinates
     block: PoseBlock | None = None
     # the poses left for later (``FillOptions.pose_later``): makes this solve's block when called
-    posing: Callable[[], PoseBlock] | None = field(default=None, repr=False, compare=False)
+    posing: LazyPoses | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:  # the one completion of a frozen trace, at construction
         if self.block is None and self.poses is not None:
@@ -105,8 +117,14 @@ class NeighbourTrace:
             self.posing,
         )
 
+    @property
+    def block_key(self) -> str | None:
+        """The key of the pose block this trace is a window on, made or still to make."""
+        return self.block.key if self.block is not None else self.posing.key if self.posing is not None else None
+
     def posed(self) -> NeighbourTrace:
-        """This trace with its neighbour poses, made now if they were left for later."""
+        """This trace with its neighbour poses, made now if they were left for later (the trace
+        returned holds them; this one stays without)."""
         if self.poses is not None or self.posing is None:
             return self
         return replace(self, poses=None, block=self.posing(), posing=None)
@@ -424,8 +442,9 @@ class FillOptions:
     # k = 32 and 41 markers): a command-line fill shows none and leaves them out (a 120k-frame
     # take held gigabytes of them); which database frames were used is kept either way
     neighbour_poses: bool = True
-    # with neighbour_poses: pose them only when asked (``NeighbourTrace.posed``). Auto asks this of
-    # the prior's fill of the real gaps and poses the fills it keeps: most of them lose to another
+    # with neighbour_poses: pose them only when asked (``NeighbourTrace.posed``), each time, never
+    # kept. Auto asks this of the prior's fill of the real gaps and, unless asked it too (the GUI,
+    # which poses the gap on screen), poses the fills it keeps: most of them lose to another
     # method, and posing every one cost more than the rest of their trace
     pose_later: bool = False
 

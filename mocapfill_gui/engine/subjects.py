@@ -14,7 +14,16 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.engine.api import FillContext, FillError, FillOptions, FillOutcome, Partial, PoseBlock, Unfillable
+from mocapfill_gui.engine.api import (
+    FillContext,
+    FillError,
+    FillOptions,
+    FillOutcome,
+    LazyPoses,
+    Partial,
+    PoseBlock,
+    Unfillable,
+)
 
 
 @dataclass
@@ -43,6 +52,8 @@ class SubjectPart:
                 poses[:, :, self.columns] = trace.block.poses
                 block = self._lifted[trace.block.key] = PoseBlock(trace.block.start, poses, trace.block.key)
             trace = replace(trace, poses=None, block=block)
+        elif trace is not None and trace.posing is not None:  # poses made when shown: lifted then
+            trace = replace(trace, posing=_LiftedPoses(trace.posing, self.columns, self.n_markers))
         group = f"{self.subject}:{outcome.group}" if outcome.group and self.subject else outcome.group
         return replace(outcome, gap=gap, neighbours=trace, group=group, subject=self.subject or outcome.subject)
 
@@ -59,6 +70,26 @@ class SubjectPart:
         if not donors:
             raise FillError(f"the donors chosen ({', '.join(options.donors)}) are not markers of {self.subject}")
         return replace(options, donors=donors)
+
+
+@dataclass(frozen=True)
+class _LiftedPoses:
+    """A subject's poses left for later (``api.LazyPoses``), made for the whole take's markers."""
+
+    posing: LazyPoses
+    columns: np.ndarray
+    n_markers: int
+
+    @property
+    def key(self) -> str:
+        return self.posing.key
+
+    def __call__(self) -> PoseBlock:
+        own = self.posing()
+        n, k = own.poses.shape[:2]
+        poses = np.full((n, k, self.n_markers, 3), np.nan, np.float32)
+        poses[:, :, self.columns] = own.poses
+        return PoseBlock(own.start, poses, own.key)
 
 
 def split_by_subject(ctx: FillContext) -> list[SubjectPart]:

@@ -34,6 +34,7 @@ import threading
 import time
 import weakref
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -116,7 +117,7 @@ class ReviewStore:
         self.block_prefix = f"poses-{sha256[:16]}-"
         self._on_disk: set[str] = set()
         self._blocks_on_disk: set[str] = set()
-        self._loaded_blocks: dict[str, PoseBlock | None] = {}  # while restoring: each block read once
+        self._loaded_blocks: dict[str, _SavedPoses | None] = {}  # while restoring: each block checked once
         self.problems: list[str] = []
         self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
         self._prewritten_blocks: dict[str, str] = {}  # prewritten candidate id -> the pose block it names
@@ -217,8 +218,8 @@ class ReviewStore:
             self._prewritten.discard(cid)
             self._prewritten_blocks.pop(cid, None)
         nb = c.neighbours
-        if nb is not None and nb.block is not None:
-            blocks.add(nb.block.key)
+        if nb is not None and nb.block_key is not None:
+            blocks.add(nb.block_key)
         rec = {
             "candidate": cid,
             **fill_record(c, request),
@@ -266,8 +267,8 @@ class ReviewStore:
         self.folder.mkdir(parents=True, exist_ok=True)
         with self._lock:  # before writing: a save on the GUI thread meanwhile must keep its pose block
             self._prewritten.add(cid)
-            if c.neighbours is not None and c.neighbours.block is not None:
-                self._prewritten_blocks[cid] = c.neighbours.block.key
+            if c.neighbours is not None and c.neighbours.block_key is not None:
+                self._prewritten_blocks[cid] = c.neighbours.block_key
         try:
             self._write_candidate(cid, c)
         except BaseException:
@@ -292,20 +293,24 @@ class ReviewStore:
                 nb_frame=nb.frame,
                 nb_weight=nb.weight,
             )
-            if nb.block is not None:  # the poses once per solve, named by every candidate of it
-                self._write_block(nb.block)
-                arrays["nb_block"] = np.array(nb.block.key)
+            key = nb.block_key
+            if key is not None:  # the poses once per solve, named by every candidate of it
+                self._write_block(key, nb)
+                arrays["nb_block"] = np.array(key)
         self._write_npz(self._cand_path(cid), arrays, compress=True)  # its (n, k) neighbour tables shrink 5x
 
-    def _write_block(self, block: PoseBlock) -> None:
+    def _write_block(self, key: str, nb: NeighbourTrace) -> None:
+        """The block of ``nb``'s solve, posed for the write if it was left for later (then dropped)."""
         with self._lock:
-            if block.key in self._blocks_on_disk:
+            if key in self._blocks_on_disk:
                 return
-        path = self._block_path(block.key)
+        path = self._block_path(key)
         if not path.exists():
+            block = nb.block if nb.block is not None else nb.posed().block
+            assert block is not None  # a trace with a key has a block or makes one
             self._write_npz(path, {"start": np.asarray(block.start, np.int64), "poses": block.poses})
         with self._lock:
-            self._blocks_on_disk.add(block.key)
+            self._blocks_on_disk.add(key)
 
     @staticmethod
     def _write_npz(path: Path, arrays: dict[str, np.ndarray], compress: bool = False) -> None:
@@ -467,7 +472,7 @@ class ReviewStore:
         nb = None
         if "nb_take_index" in a:
             start = int(a["nb_start"])
-            block = (
+            saved = (
                 self._pose_block(str(a["nb_block"]), start, a["nb_take_index"].shape, session)
                 if "nb_block" in a
                 else None
@@ -479,7 +484,7 @@ class ReviewStore:
                 a["nb_frame"],
                 a["nb_weight"],
                 a.get("nb_poses"),  # a review saved before pose blocks holds them per candidate
-                block,
+                posing=saved,
             )
         try:
             evidence = read_evidence(rec.get("evidence"), a, session.n_frames)
@@ -502,14 +507,17 @@ class ReviewStore:
             subject,
         )
 
-    def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> PoseBlock | None:
-        """The pose block a candidate names, read once per restore. The poses only serve the 3-D
-        view: when the block is lost or does not cover the candidate, the fill stays, without them."""
+    def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> _SavedPoses | None:
+        """The pose block a candidate names, checked once per restore and read again when its gap
+        is shown (never all held: 16 KB per filled frame). The poses only serve the 3-D view:
+        when the block is lost or does not cover the candidate, the fill stays, without them."""
         if key not in self._loaded_blocks:
             path = self._block_path(key)
             try:
                 b_start, poses = read_pose_block(path, session.n_frames, len(session.labels))
-                self._loaded_blocks[key] = PoseBlock(b_start, poses, key)
+                self._loaded_blocks[key] = _SavedPoses(
+                    path, key, b_start, poses.shape, session.n_frames, len(session.labels)
+                )
                 with self._lock:
                     self._blocks_on_disk.add(key)
             except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
@@ -519,10 +527,33 @@ class ReviewStore:
         if block is None:
             return None
         n, k = shape
-        if not (block.start <= start and start + n <= block.stop and block.poses.shape[1] == k):
+        if not (block.start <= start and start + n <= block.start + block.shape[0] and block.shape[1] == k):
             log.warning("%s: the pose block does not cover frames %d.. (k %d); poses not restored", key, start, k)
             return None
         return block
+
+
+@dataclass(frozen=True)
+class _SavedPoses:
+    """A pose block of the autosave (``api.LazyPoses``), read each time its gap is shown; checked
+    when the review was restored, so a file gone or damaged since only costs the view its poses."""
+
+    path: Path
+    key: str
+    start: int
+    shape: tuple[int, ...]  # (n, k, markers, 3)
+    n_frames: int
+    n_markers: int
+
+    def __call__(self) -> PoseBlock:
+        try:
+            start, poses = read_pose_block(self.path, self.n_frames, self.n_markers)
+            if start == self.start and poses.shape == self.shape:
+                return PoseBlock(start, poses, self.key)
+            log.warning("%s: the pose block changed since the review was restored; poses not shown", self.path)
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
+            log.warning("%s: neighbour poses not read (%s)", self.path, e)
+        return PoseBlock(self.start, np.full(self.shape, np.nan, np.float32), self.key)
 
 
 def new_session(take, sha256: str, gaps) -> ReviewSession:

@@ -104,9 +104,11 @@ class _Meter:
             self.progress(self.shown, message)
 
     def stage(self, cost: float, words: str) -> Progress:
-        lo = min(self.done / self.total, 1.0)
-        self.done += cost
-        return scaled(self._report, lo, min(self.done / self.total, 1.0), words)
+        with self.lock:
+            lo = min(self.done / self.total, 1.0)
+            self.done += cost
+            hi = min(self.done / self.total, 1.0)
+        return scaled(self._report, lo, hi, words)
 
     def shrink(self, remaining: float) -> None:
         self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
@@ -127,6 +129,7 @@ class _Auto:
             classic=replace(options.classic, rigid_sets=1),
         )
         self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
+        self.pose_later = options.pose_later  # the caller poses the fills it shows
         self.names = tuple(options.auto.candidates)
         self.cands = candidates
         self.cheap = [c for c, m in enumerate(self.names) if not candidates[m].costly]
@@ -337,10 +340,13 @@ class _Auto:
         return self.options.auto.average and len(self.groups[i].gaps) <= average.MAX_GAPS
 
     def choose(self, i: int) -> list[FillOutcome]:
-        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept
-        (posing a long unit takes a while: Cancel is heard between groups)."""
+        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept, unless
+        the caller asked for them later too (posing a long unit takes a while: Cancel is heard
+        between groups)."""
         if self.cancel():
             raise Cancelled()
+        if self.pose_later:
+            return self._choose(i)
         return [_posed(o) for o in self._choose(i)]
 
     def _choose(self, i: int) -> list[FillOutcome]:

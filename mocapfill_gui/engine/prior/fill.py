@@ -13,7 +13,7 @@ runs of a unit together (synthesis.solve_unit).
 
 from __future__ import annotations
 
-import threading
+import uuid
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -184,22 +184,17 @@ def _pose(
 
 
 class _Later:
-    """The poses of one solve, made on the first call (``FillOptions.pose_later``) and then kept.
-
-    Holds what posing needs and no more: the rows, offsets and root frames of the solve's own
-    frames, and the database (alive anyway while its fills are)."""
+    """The poses of one solve, made on each call (``FillOptions.pose_later``) and never kept, so a
+    fill holds only what posing needs: the rows, offsets and root frames of the solve's own frames
+    (about 0.3 KB per frame against 16 KB posed) and the database (alive anyway while its fills
+    are). Each call gives the same block under the same key."""
 
     def __init__(self, start: int, *args) -> None:
         self.start, self.args = start, args
-        self.block: PoseBlock | None = None
-        self.lock = threading.Lock()
+        self.key = uuid.uuid4().hex[:16]
 
     def __call__(self) -> PoseBlock:
-        with self.lock:  # the GUI and the autosave may ask at once
-            if self.block is None:
-                self.block = PoseBlock(self.start, _pose(*self.args))
-                self.args = ()
-            return self.block
+        return PoseBlock(self.start, _pose(*self.args), self.key)
 
 
 def _trace(

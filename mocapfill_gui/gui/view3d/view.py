@@ -14,6 +14,7 @@ Where several actors share the take, each has their own colour and their name ab
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -258,7 +259,12 @@ class View3D(gl.GLViewWidget):
         return self.positions[near, markers] * self.scale
 
     def set_trace(self, trace: NeighbourTrace | None) -> None:
-        self.trace = trace
+        """The neighbour poses of the gap on screen: made (or read from the autosave) now if the
+        fill left them for later, and held only while it is shown (``api.LazyPoses``)."""
+        if self.trace is not None and trace is not None and trace.posing is not None:
+            if self.trace.start == trace.start and self.trace.block_key == trace.block_key:
+                trace = replace(trace, poses=None, block=self.trace.block, posing=None)  # made already
+        self.trace = trace.posed() if trace is not None else None
         self._draw_neighbours()
         self.drawn.emit()
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import time
 from collections import Counter
+from dataclasses import replace
 
 from PySide6 import QtGui
 
@@ -62,6 +63,8 @@ class FillFlow(Part):
         if self.refuse_if_read_only():
             return None
         options = options or win.fill_panel.options(st.prior.paths, st.prior.label_map)
+        # neighbour poses are made for the gap on screen (view3d.set_trace), never held for every fill
+        options = replace(options, pose_later=options.neighbour_poses)
         store = st.store
         before = snapshot(st.session, gaps)
         req = win.fills.submit(
