@@ -189,8 +189,8 @@ class _Shared:
             with self.more:
                 self.stopping = True
                 self.more.notify_all()
+            helper.stop()  # at once (killed): its core goes to the prior's last steps
             pool.shutdown(wait=True)  # a cancelled prior stops at its next look at Cancel
-            helper.stop()
         log.info("auto: the second process ran %d of %d classic jobs", helper.jobs_done, self.n_jobs)
         for c in a.costly[1:]:  # any further costly method, as alone
             _costly_alone(a, c)
