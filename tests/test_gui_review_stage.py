@@ -179,7 +179,7 @@ def test_frame_the_gap_centres_and_zooms_on_the_group(qtbot, make_window, gui_en
     assert np.linalg.norm(centre - np.nanmean(group, axis=0)) < 1.0
 
 
-def test_one_trail_by_default_every_one_with_shift_and_eight_neighbours_at_most(qtbot, make_window, gui_env):
+def test_one_trail_by_default_every_one_with_shift_and_eight_neighbours_at_most(qtbot, make_window, gui_env, capfd):
     w, arm = demo_filled(qtbot, make_window, gui_env, size=(1600, 1000))
     v, panel = w.view3d, w.view3d_panel
     assert len(v.group_markers()) == len(arm) and v.trail_markers() == [w.state.selected.marker]
@@ -190,8 +190,11 @@ def test_one_trail_by_default_every_one_with_shift_and_eight_neighbours_at_most(
     assert len(v.trail_markers()) == len(arm) and v.trail_segments > 5 * one
     qtbot.mouseClick(panel.trail, QtCore.Qt.LeftButton, QtCore.Qt.ShiftModifier)
     assert not panel.trail.all and v.trail_segments == one
+    capfd.readouterr()
     qtbot.mouseClick(panel.trail, QtCore.Qt.LeftButton)  # a plain click still turns it off
     assert not panel.trail.isChecked() and v.trail_segments == 0
+    v.grabFramebuffer()  # the trail emptied before the next paint draws without an error
+    assert "Error while drawing" not in "".join(capfd.readouterr())  # pyqtgraph prints and goes on
 
     k = w.state.session.entry(w.state.selected).candidate.neighbours.poses.shape[1]
     assert k > 8 and v.neighbour_mode == "overlay" and v.neighbour_count == 8  # the heaviest, not all 32

@@ -56,6 +56,16 @@ class Source(NamedTuple):
         return f"{self.take} frame {self.frame}"
 
 
+NO_RGBA = np.zeros((0, 4), np.float32)
+
+
+def vertex_rgba(rgba: np.ndarray) -> np.ndarray:
+    """Per-vertex colours for a line item, empty as an empty array, never a single colour: pyqtgraph's
+    line item uploads a colour set as an array at its next paint, and an array replaced by one colour
+    before that paint fails there ('tuple' object has no attribute 'nbytes')."""
+    return np.ascontiguousarray(rgba, np.float32) if len(rgba) else NO_RGBA
+
+
 def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
     """(2 * n_sticks_drawn, 3) endpoints for GL 'lines' mode, skipping sticks with a missing end."""
     if len(sticks) == 0:
@@ -308,8 +318,8 @@ class View3D(gl.GLViewWidget):
         multi = self.subject_rgba if self.name_items else None
         self.figure = figure(pose, self.sticks, kind, self.bone_medians, self.bone_tolerance, multi)
         fig = self.figure
-        self.bones.setData(pos=fig.seen, color=fig.seen_rgba if len(fig.seen) else STICK)
-        self.fill_bones.setData(pos=fig.filled, color=fig.filled_rgba if len(fig.filled) else STICK)
+        self.bones.setData(pos=fig.seen, color=vertex_rgba(fig.seen_rgba if len(fig.seen) else NO_RGBA))
+        self.fill_bones.setData(pos=fig.filled, color=vertex_rgba(fig.filled_rgba if len(fig.filled) else NO_RGBA))
         self._draw_other_dots(f)
         self._draw_trail()
         self._place_label(self.selected_label, m if self.highlight_shown else None, pose)
@@ -381,7 +391,7 @@ class View3D(gl.GLViewWidget):
         else:
             pos, colour = np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32)
         self.trail_segments = len(pos) // 2
-        self.trail.setData(pos=pos, color=colour if len(colour) else (1, 1, 1, 1))
+        self.trail.setData(pos=pos, color=vertex_rgba(colour))
 
     @staticmethod
     def _add_path(path: np.ndarray, rgba: np.ndarray, segs: list, cols: list) -> None:
@@ -430,7 +440,7 @@ class View3D(gl.GLViewWidget):
         if segs:
             self.neighbours.setData(pos=np.concatenate(segs), color=np.concatenate(cols))
         else:
-            self.neighbours.setData(pos=np.zeros((0, 3), np.float32), color=NEIGHBOUR)
+            self.neighbours.setData(pos=np.zeros((0, 3), np.float32), color=NO_RGBA)
 
     # -- hover and click -----------------------------------------------------------------
     def marker_at(self, x: float, y: float) -> int | None:
