@@ -8,7 +8,7 @@ take). ``v3-shown.json`` is what that code showed of the review it restored: per
 and, for the candidate under review (A) and the one kept to compare (B), the method, the panel's
 words, the settings "Load" puts back, donors, estimate and basis, the local tests and the
 neighbour poses. Today's code must show the same, from the old file and again after it saved
-the review in its own format (4), and keep every field of each fill's record.
+the review in its own format (6), and keep every field of each fill's record.
 """
 
 from __future__ import annotations
@@ -112,7 +112,7 @@ def test_the_release_review_saved_again_shows_the_same(old_review):
         }
         assert again == typed
         saved = json.loads((store.folder / review_name(take.sha256)).read_text())
-        assert saved["format"] == "mocapfill-review" and saved["version"] == FORMAT_VERSION == 5
+        assert saved["format"] == "mocapfill-review" and saved["version"] == FORMAT_VERSION == 6
     finally:
         store.close()
 

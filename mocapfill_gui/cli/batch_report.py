@@ -19,7 +19,22 @@ from mocapfill_gui.core.output_set import Outputs
 TAKE_COLUMNS = ["take", "status", "seconds", "gaps", "filled", "error", "source", "output"]
 GAP_COLUMNS = ["take", "marker", "subject", "first_frame", "last_frame", "frames", "method", "quality", "unit",
                "written", "reason", "label", "marker_index", "start_index", "stop_index",
-               "quality_basis"]  # the fill report's gap records (cli/report.py)  # fmt: skip
+               "quality_basis", "range_centre", "range_low", "range_high", "range_basis", "group_size",
+               "group_range_low", "group_range_high"]  # the fill report's gap records (cli/report.py)  # fmt: skip
+
+
+def _flat(g: dict) -> dict:
+    """A gap record with its ranges as columns (a spreadsheet has no nested cells)."""
+    r, gr = g.get("error_range") or {}, g.get("group_range") or {}
+    return {
+        **g,
+        "range_centre": r.get("centre"),
+        "range_low": r.get("low"),
+        "range_high": r.get("high"),
+        "range_basis": r.get("basis"),
+        "group_range_low": gr.get("low"),
+        "group_range_high": gr.get("high"),
+    }
 
 
 def summary(results: list[TakeResult], total: int, interrupted: bool) -> dict:
@@ -81,7 +96,8 @@ def write(path: Path, doc: dict) -> list[Path]:
     w.writerow(["row", *TAKE_COLUMNS, *[c for c in GAP_COLUMNS if c != "take"]])
     for t in doc["takes"]:
         w.writerow(["take", *[_cell(t[c]) for c in TAKE_COLUMNS], *[""] * (len(GAP_COLUMNS) - 1)])
-    for kind, rows in (("fix", [_fix_as_gap_row(f) for f in doc.get("fixes", [])]), ("gap", doc["gaps"])):
+    fixes = [_fix_as_gap_row(f) for f in doc.get("fixes", [])]
+    for kind, rows in (("fix", fixes), ("gap", [_flat(g) for g in doc["gaps"]])):
         for g in rows:
             cells = ["" if g.get(c) is None else _cell(g.get(c)) for c in GAP_COLUMNS if c != "take"]
             w.writerow([kind, _cell(g["take"]), *[""] * (len(TAKE_COLUMNS) - 1), *cells])

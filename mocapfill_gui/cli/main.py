@@ -33,6 +33,7 @@ COMMANDS = {
     "evaluate": ("evaluate_cmd", "measure each method's error on gaps cut into a take"),
     "prior": ("prior_cmd", "build, grow or inspect a prior database of earlier takes"),
     "batch": ("batch_cmd", "fill every take of an archive on Dask (local workers or a cluster); resumable"),
+    "calibrate": ("calibrate_cmd", "learn the error ranges' calibration table from a lab's own clean takes"),
 }
 
 

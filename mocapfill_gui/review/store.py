@@ -52,6 +52,7 @@ from mocapfill_gui.review.candidates import (
     read_candidate_arrays,
     read_evidence,
     read_pose_block,
+    saved_range,
 )
 from mocapfill_gui.review.fill_record import fill_record, read_fill_meta, read_request
 from mocapfill_gui.review.lock import Holder, ReviewLock
@@ -59,11 +60,11 @@ from mocapfill_gui.review.provenance import Settings
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
 log = logging.getLogger(__name__)
-# 5: the check's findings and hand cuts with their decisions (a review without them has none, and
-# is checked again); 4: typed fill records (the method reference; the request beside the engine's
-# record, fill_record.py); 3: fills' local-test evidence; 2: shared pose blocks, previous candidates,
-# the prior (reads 1-4)
-FORMAT_VERSION = 5
+# 6: each candidate's error range (optional); 5: the check's findings and hand cuts with their
+# decisions (a review without them has none, and is checked again); 4: typed fill records
+# (fill_record.py); 3: fills' local-test evidence; 2: shared pose blocks, previous candidates,
+# the prior (reads 1-5)
+FORMAT_VERSION = 6
 MAX_PRIOR_PATHS = 1000
 REVIEW_BYTES = 256 * 2**20  # the JSON of 100,000 reviewed gaps is some 50 MB; more is not a review
 __all__ = ["ReviewLocked", "ReviewStore", "atomic_write", "may_write", "open_session", "sidecar_folder"]
@@ -230,6 +231,8 @@ class ReviewStore:
         }
         if c.evidence is not None:  # its test fills are in the candidate's file
             rec["evidence"] = evidence_record(c.evidence, c.gap)
+        if c.error_range is not None:
+            rec["error_range"] = c.error_range.as_dict()
         return rec
 
     def _sweep(self, wanted: set[str], blocks: set[str]) -> None:
@@ -505,6 +508,7 @@ class ReviewStore:
             evidence,
             auto,
             subject,
+            saved_range(rec, path),
         )
 
     def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> _SavedPoses | None:

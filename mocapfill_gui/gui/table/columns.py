@@ -16,7 +16,8 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from mocapfill_gui.gui.settings import TABLE_HIDDEN, AppSettings
 from mocapfill_gui.gui.table.models import COLUMNS
 
-AFTER = (("Seconds", "Frames"), ("Settings", "Method"))  # (column, the column it follows)
+# (column, the column it follows): the error range a fill is judged by right after its marker
+AFTER = (("Quality", "Marker"), ("Seconds", "Frames"), ("Settings", "Method"))
 HIDDEN_BY_DEFAULT = ("Group",)
 SAMPLE = {  # the widest content each column usually holds
     "First": "00000",
@@ -24,7 +25,7 @@ SAMPLE = {  # the widest content each column usually holds
     "Frames": "0000",
     "Seconds": "00.00",
     "State": "candidate",
-    "Quality": "000.0",
+    "Quality": "000, 000–000",  # the range: centre, low–high (the light beside it: LIGHT)
     "Method": "auto:rigid",
     "Settings": "⇄ k 32 · 1/30/1000",
 }
@@ -34,6 +35,7 @@ LIGHT = 14  # the quality light's dot, left of the figure
 COMPACT_PAD = 6
 MIN_MARKER = 60  # a narrow table's Marker column gives up its width down to this (labels elided in the middle)
 ELIDE_HEADERS = ("Frames", "Seconds")  # a narrow table cuts these headers first (their content is short)
+COMPACT_QUALITY = "00–000"  # a tightened error cell holds the interval alone (quality_light drops the centre)
 
 
 class ElidedTips(QtWidgets.QStyledItemDelegate):
@@ -100,7 +102,8 @@ def widths(
     view, labels: list[str], compact: int = 0, last_frame: int = 99999, room: int | None = None
 ) -> dict[str, int]:
     """Each column's width from the font: its header and the widest usual content. ``compact``
-    1: tighter margins; 2: also the headers of ``ELIDE_HEADERS`` elided to their content; 3:
+    1: tighter margins; 2: also the headers of ``ELIDE_HEADERS`` elided to their content and the
+    error cell sized for its interval alone (``COMPACT_QUALITY``); 3:
     also the Marker column narrowed to what ``room`` leaves it (labels elided in the middle,
     never below ``MIN_MARKER``). ``last_frame``: the largest frame number First and Last show."""
     fm = view.fontMetrics()
@@ -113,6 +116,8 @@ def widths(
     out: dict[str, int] = {}
     for i, name in enumerate(COLUMNS):
         content = digits if name in ("First", "Last") else SAMPLE.get(name, "")
+        if name == "Quality" and compact >= 2:
+            content = COMPACT_QUALITY
         if name == "Marker":
             content = max(labels, key=fm.horizontalAdvance) if labels else "MARKER"
         head = 0 if compact >= 2 and name in ELIDE_HEADERS else fm.horizontalAdvance(name)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.core.gaps import Gap
+from mocapfill_gui.gui.table.bulk_accept import ShiftWatch
 from mocapfill_gui.gui.table.gap_filter import StateFilter
 from mocapfill_gui.gui.table.models import (
     COLUMNS,
@@ -28,7 +29,7 @@ class GapTablePanel(QtWidgets.QWidget):
     gap_selected = QtCore.Signal(object, bool)  # gap, whether the row stands for its whole group
     accept_requested = QtCore.Signal()
     reject_requested = QtCore.Signal()
-    accept_better_requested = QtCore.Signal(float)  # in mm
+    accept_better_requested = QtCore.Signal(float, bool)  # in mm; True: each marker alone (Shift+click)
     subject_changed = QtCore.Signal(object)  # the subject shown, or None for all
 
     def __init__(self, parent=None):
@@ -69,10 +70,16 @@ class GapTablePanel(QtWidgets.QWidget):
         self.threshold.setDecimals(1)
         self.threshold.setValue(5.0)
         self.threshold.setSuffix(" mm")
-        self.threshold.setToolTip("estimated RMS error in millimetres")
+        self.threshold.setToolTip("upper end of a fill's error range, in millimetres (kept for next time)")
         self.better_btn = QtWidgets.QPushButton("Accept all better than")
-        self.better_btn.setToolTip("Accept every waiting candidate whose estimated error is below this value")
-        self.better_btn.clicked.connect(lambda: self.accept_better_requested.emit(self.threshold.value()))
+        self.better_btn.setToolTip(
+            "Accept every waiting candidate whose error range ends below this value; a group as one unit "
+            "(Shift+click: each marker by its own range)"
+        )
+        self._shift = ShiftWatch(self.better_btn)
+        self.better_btn.clicked.connect(
+            lambda: self.accept_better_requested.emit(self.threshold.value(), self._shift.held)
+        )
         for box in (self.filter, self.subject_box):  # a narrow column: the boxes shrink, their lists do not
             box.setSizeAdjustPolicy(QtWidgets.QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
             box.setMinimumContentsLength(6)
