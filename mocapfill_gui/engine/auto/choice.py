@@ -26,6 +26,7 @@ visible set.
 from __future__ import annotations
 
 import logging
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, replace
@@ -55,6 +56,7 @@ from mocapfill_gui.engine.auto.schedule import batches
 from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
 from mocapfill_gui.engine.fill_meta import (
     CANNOT_FILL_WORDS,
+    FAILED_WORDS,
     ONLY_METHOD_WORDS,
     BlendMember,
     MethodRef,
@@ -95,15 +97,19 @@ class _Meter:
     def __init__(self, progress: Progress, total: float):
         self.progress, self.total, self.done = progress, max(total, 1e-9), 0.0
         self.shown = 0.0
+        self.lock = threading.Lock()  # the prior's thread reports too (``schedule``)
 
     def _report(self, fraction: float, message: str) -> None:
-        self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
-        self.progress(self.shown, message)
+        with self.lock:
+            self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
+            self.progress(self.shown, message)
 
     def stage(self, cost: float, words: str) -> Progress:
-        lo = min(self.done / self.total, 1.0)
-        self.done += cost
-        return scaled(self._report, lo, min(self.done / self.total, 1.0), words)
+        with self.lock:
+            lo = min(self.done / self.total, 1.0)
+            self.done += cost
+            hi = min(self.done / self.total, 1.0)
+        return scaled(self._report, lo, hi, words)
 
     def shrink(self, remaining: float) -> None:
         self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
@@ -124,6 +130,7 @@ class _Auto:
             classic=replace(options.classic, rigid_sets=1),
         )
         self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
+        self.pose_later = options.pose_later  # the caller poses the fills it shows
         self.names = tuple(options.auto.candidates)
         self.cands = candidates
         self.cheap = [c for c, m in enumerate(self.names) if not candidates[m].costly]
@@ -284,7 +291,7 @@ class _Auto:
             cheap_scores = combined(self.errors[i][self.cheap], self.own[i][self.cheap])
             best = float(np.min(cheap_scores)) if len(cheap_scores) else np.inf
             if np.isinf(own_c):
-                self.skipped[i, c] = Skip(self.names[c], SkipReason.CANNOT_FILL, CANNOT_FILL_WORDS)
+                self.skipped[i, c] = self._cannot_fill(i, c)
                 settled.append(i)
                 continue
             if not np.isfinite(best):  # nothing cheap can fill it: the costly method wins untested
@@ -313,6 +320,14 @@ class _Auto:
         velocity and presence of every marker-frame) fits ``SHARED_BYTES`` at once."""
         per_round = self.ctx.n_frames * self.ctx.n_markers * ROUND_BYTES_PER_SAMPLE
         return len(self.rounds) * per_round <= SHARED_BYTES
+
+    def _cannot_fill(self, i: int, c: int) -> Skip:
+        """Why method ``c`` has no fill for group ``i``: its failure in its own words, if it failed."""
+        m = self.names[c]
+        why = next((o.reason for g in self.groups[i].gaps if isinstance(o := self.real[c].get(g), Unfillable)), "")
+        if why.startswith(f"{m} {FAILED_WORDS}: "):
+            return Skip(m, SkipReason.FAILED, why[len(m) + 1 :])
+        return Skip(m, SkipReason.CANNOT_FILL, CANNOT_FILL_WORDS)
 
     def costly_tests(self, c: int, todo: list[int]) -> None:
         """Batch by batch, each handed over once its rounds are in; where the rounds' shared parts
@@ -349,10 +364,13 @@ class _Auto:
         return self.options.auto.average and len(self.groups[i].gaps) <= average.MAX_GAPS
 
     def choose(self, i: int) -> list[FillOutcome]:
-        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept
-        (posing a long unit takes a while: Cancel is heard between groups)."""
+        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept, unless
+        the caller asked for them later too (posing a long unit takes a while: Cancel is heard
+        between groups)."""
         if self.cancel():
             raise Cancelled()
+        if self.pose_later:
+            return self._choose(i)
         return [_posed(o) for o in self._choose(i)]
 
     def _choose(self, i: int) -> list[FillOutcome]:
@@ -426,7 +444,11 @@ class _Auto:
         errs = np.vstack([self.errors[i], mix.errors])
         own = np.append(self.own[i], mix.own)
         scores = np.append(score, mix.score)
-        key = (tuple(np.round(mix.weights, 12)), tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps))
+        key = (
+            tuple(np.round(mix.weights, 12)),
+            tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps),
+            tuple(skipped),  # a method found failed since is said in the fills' reason
+        )
         cached = self.averaged.get(i)
         if cached is not None and cached[0] == key:  # the very outcomes handed over already
             return cached[1]
@@ -537,11 +559,17 @@ def _posed(o: FillOutcome) -> FillOutcome:
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:
+    """A new fill, or the same one that now says a method failed, or a refusal whose reason
+    changed (handed over again, so the technician reads it in the gap's reason)."""
     if isinstance(a, GapFill) and isinstance(b, GapFill):
-        return a.method != b.method or a.values is not b.values or a.quality != b.quality
+        return a.method != b.method or a.values is not b.values or a.quality != b.quality or _failed(a) != _failed(b)
     if isinstance(a, Unfillable) and isinstance(b, Unfillable):
         return a.reason != b.reason
     return type(a) is not type(b)
+
+
+def _failed(o: GapFill) -> tuple[str, ...]:
+    return tuple(s.method for s in o.auto.not_tested if s.reason is SkipReason.FAILED) if o.auto is not None else ()
 
 
 def run_auto(

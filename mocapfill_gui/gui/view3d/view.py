@@ -14,6 +14,7 @@ Where several actors share the take, each has their own colour and their name ab
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -54,6 +55,16 @@ class Source(NamedTuple):
 
     def __str__(self) -> str:
         return f"{self.take} frame {self.frame}"
+
+
+NO_RGBA = np.zeros((0, 4), np.float32)
+
+
+def vertex_rgba(rgba: np.ndarray) -> np.ndarray:
+    """Per-vertex colours for a line item, empty as an empty array, never a single colour: pyqtgraph's
+    line item uploads a colour set as an array at its next paint, and an array replaced by one colour
+    before that paint fails there ('tuple' object has no attribute 'nbytes')."""
+    return np.ascontiguousarray(rgba, np.float32) if len(rgba) else NO_RGBA
 
 
 def stick_segments(pose: np.ndarray, sticks: np.ndarray) -> np.ndarray:
@@ -258,7 +269,12 @@ class View3D(gl.GLViewWidget):
         return self.positions[near, markers] * self.scale
 
     def set_trace(self, trace: NeighbourTrace | None) -> None:
-        self.trace = trace
+        """The neighbour poses of the gap on screen: made (or read from the autosave) now if the
+        fill left them for later, and held only while it is shown (``api.LazyPoses``)."""
+        if self.trace is not None and trace is not None and trace.posing is not None:
+            if self.trace.start == trace.start and self.trace.block_key == trace.block_key:
+                trace = replace(trace, poses=None, block=self.trace.block, posing=None)  # made already
+        self.trace = trace.posed() if trace is not None else None
         self._draw_neighbours()
         self.drawn.emit()
 
@@ -308,8 +324,8 @@ class View3D(gl.GLViewWidget):
         multi = self.subject_rgba if self.name_items else None
         self.figure = figure(pose, self.sticks, kind, self.bone_medians, self.bone_tolerance, multi)
         fig = self.figure
-        self.bones.setData(pos=fig.seen, color=fig.seen_rgba if len(fig.seen) else STICK)
-        self.fill_bones.setData(pos=fig.filled, color=fig.filled_rgba if len(fig.filled) else STICK)
+        self.bones.setData(pos=fig.seen, color=vertex_rgba(fig.seen_rgba if len(fig.seen) else NO_RGBA))
+        self.fill_bones.setData(pos=fig.filled, color=vertex_rgba(fig.filled_rgba if len(fig.filled) else NO_RGBA))
         self._draw_other_dots(f)
         self._draw_trail()
         self._place_label(self.selected_label, m if self.highlight_shown else None, pose)
@@ -381,7 +397,7 @@ class View3D(gl.GLViewWidget):
         else:
             pos, colour = np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32)
         self.trail_segments = len(pos) // 2
-        self.trail.setData(pos=pos, color=colour if len(colour) else (1, 1, 1, 1))
+        self.trail.setData(pos=pos, color=vertex_rgba(colour))
 
     @staticmethod
     def _add_path(path: np.ndarray, rgba: np.ndarray, segs: list, cols: list) -> None:
@@ -430,7 +446,7 @@ class View3D(gl.GLViewWidget):
         if segs:
             self.neighbours.setData(pos=np.concatenate(segs), color=np.concatenate(cols))
         else:
-            self.neighbours.setData(pos=np.zeros((0, 3), np.float32), color=NEIGHBOUR)
+            self.neighbours.setData(pos=np.zeros((0, 3), np.float32), color=NO_RGBA)
 
     # -- hover and click -----------------------------------------------------------------
     def marker_at(self, x: float, y: float) -> int | None:
