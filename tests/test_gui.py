@@ -242,7 +242,7 @@ def test_prior_fill_on_a_real_take_shows_the_database_poses(qtbot, make_window, 
     w.fill_panel.k.setValue(8)
     [outcome] = fill(qtbot, w, "prior", timeout=90000)
     assert outcome.method == "prior", getattr(outcome, "reason", outcome)
-    trace = outcome.neighbours
+    trace = outcome.neighbours.posed()  # the GUI's fills leave poses for later
     assert trace.poses.shape[:2] == (elbow.frames, 8) and any("85_02" in s for s in trace.sources)
     w.playback.seek(elbow.start + elbow.frames // 2)
     qtbot.waitUntil(lambda: w.view3d.neighbour_count == 8, timeout=10000)

@@ -76,7 +76,7 @@ def test_demo_opens_fast_and_its_prior_fill_shows_neighbours(qtbot, make_window,
     assert probe.ticks > fill_s * 5  # the loop kept running during the fill (a 10 ms timer: ~100 ticks a second)
 
     g = w.state.selected
-    trace = w.state.session.entry(g).candidate.neighbours
+    trace = w.state.session.entry(g).candidate.neighbours.posed()  # poses are made for the view
     assert trace is not None and trace.poses is not None
     w.playback.seek(g.start + g.frames // 2)
     qtbot.waitUntil(lambda: w.view3d.neighbour_count == min(trace.poses.shape[1], 8), timeout=10000)  # the heaviest

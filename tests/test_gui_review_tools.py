@@ -76,7 +76,7 @@ def test_3d_hover_click_trail_colours_and_legend(qtbot, make_window, gui_env):
 def test_neighbour_poses_overlaid_side_by_side_or_hidden_and_the_motion_strip(qtbot, make_window, gui_env):
     w, _ = demo_filled(qtbot, make_window, gui_env)
     v, panel = w.view3d, w.view3d_panel
-    trace = w.state.session.entry(w.state.selected).candidate.neighbours
+    trace = w.state.session.entry(w.state.selected).candidate.neighbours.posed()
     k = trace.poses.shape[1]
     assert v.neighbour_mode == "overlay" and v.neighbour_count == min(k, 8)  # the heaviest overlaid
 
