@@ -232,7 +232,7 @@ def test_auto_poses_only_the_fills_it_keeps_and_the_same_poses(shared_take, take
     from mocapfill_gui.engine.api import FillContext, FillOptions, GapFill
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import cut_at, cut_scattered, labelled_only
-    from mocapfill_gui.engine.prior import fill
+    from mocapfill_gui.engine.prior import trace as traces
 
     ctx = labelled_only(FillContext.from_take(shared_take("01_01.c3d")))
     cut = cut_at(ctx, [ctx.labels.index(m) for m in ("LWRA", "LWRB", "LFIN")], 1200, 1320)
@@ -240,12 +240,12 @@ def test_auto_poses_only_the_fills_it_keeps_and_the_same_poses(shared_take, take
     gaps = cut.gaps + [g for g in sc.gaps if g.marker not in {x.marker for x in cut.gaps}]
     opts = FillOptions(method="auto", prior=[str(take_path("85_12.c3d"))], auto=replace(FillOptions().auto, rounds=2))
     made = []
-    real_pose = fill._pose
-    monkeypatch.setattr(fill, "_pose", lambda *a: made.append(1) or real_pose(*a))
+    real_pose = traces.pose
+    monkeypatch.setattr(traces, "pose", lambda *a: made.append(1) or real_pose(*a))
     lazy = fill_gaps(sc.ctx, gaps, opts)
     posed_lazily = len(made)
-    real_trace = fill._trace
-    monkeypatch.setattr(fill, "_trace", lambda *a: real_trace(*a[:7], False))
+    real_trace = traces.trace
+    monkeypatch.setattr(traces, "trace", lambda *a: real_trace(*a[:7], False))
     made.clear()
     eager = fill_gaps(sc.ctx, gaps, opts)
     kept = [o for o in lazy if isinstance(o, GapFill) and o.neighbours is not None]

@@ -34,16 +34,15 @@ import threading
 import time
 import weakref
 import zipfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from mocapfill_gui.core.files import atomic_write, create_temp, may_write, tag_of, writer_tag
+from mocapfill_gui.core.files import atomic_write, may_write, tag_of, writer_tag
 from mocapfill_gui.core.gaps import Gap, missing_mask
 from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.core.regular_files import read_regular
-from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.api import GapFill, NeighbourTrace
 from mocapfill_gui.engine.check import Finding
 from mocapfill_gui.review.candidates import (
     CANDIDATE_ID,
@@ -56,6 +55,7 @@ from mocapfill_gui.review.candidates import (
 )
 from mocapfill_gui.review.fill_record import fill_record, read_fill_meta, read_request
 from mocapfill_gui.review.lock import Holder, ReviewLock
+from mocapfill_gui.review.pose_files import SavedPoses, write_npz
 from mocapfill_gui.review.provenance import Settings
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
@@ -118,7 +118,7 @@ class ReviewStore:
         self.block_prefix = f"poses-{sha256[:16]}-"
         self._on_disk: set[str] = set()
         self._blocks_on_disk: set[str] = set()
-        self._loaded_blocks: dict[str, _SavedPoses | None] = {}  # while restoring: each block checked once
+        self._loaded_blocks: dict[str, SavedPoses | None] = {}  # while restoring: each block checked once
         self.problems: list[str] = []
         self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
         self._prewritten_blocks: dict[str, str] = {}  # prewritten candidate id -> the pose block it names
@@ -300,7 +300,7 @@ class ReviewStore:
             if key is not None:  # the poses once per solve, named by every candidate of it
                 self._write_block(key, nb)
                 arrays["nb_block"] = np.array(key)
-        self._write_npz(self._cand_path(cid), arrays, compress=True)  # its (n, k) neighbour tables shrink 5x
+        write_npz(self._cand_path(cid), arrays, compress=True)  # its (n, k) neighbour tables shrink 5x
 
     def _write_block(self, key: str, nb: NeighbourTrace) -> None:
         """The block of ``nb``'s solve, posed for the write if it was left for later (then dropped)."""
@@ -311,21 +311,9 @@ class ReviewStore:
         if not path.exists():
             block = nb.block if nb.block is not None else nb.posed().block
             assert block is not None  # a trace with a key has a block or makes one
-            self._write_npz(path, {"start": np.asarray(block.start, np.int64), "poses": block.poses})
+            write_npz(path, {"start": np.asarray(block.start, np.int64), "poses": block.poses})
         with self._lock:
             self._blocks_on_disk.add(key)
-
-    @staticmethod
-    def _write_npz(path: Path, arrays: dict[str, np.ndarray], compress: bool = False) -> None:
-        """Atomically; pose blocks uncompressed (float noise: 8 % smaller for 40x the time)."""
-        fd, tmp = create_temp(path, suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                (np.savez_compressed if compress else np.savez)(f, **arrays)  # type: ignore[arg-type]
-            os.replace(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
 
     # -- load --------------------------------------------------------------------------
     def load_into(self, session: ReviewSession, sweep: bool = True) -> int:
@@ -511,7 +499,7 @@ class ReviewStore:
             saved_range(rec, path),
         )
 
-    def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> _SavedPoses | None:
+    def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> SavedPoses | None:
         """The pose block a candidate names, checked once per restore and read again when its gap
         is shown (never all held: 16 KB per filled frame). The poses only serve the 3-D view:
         when the block is lost or does not cover the candidate, the fill stays, without them."""
@@ -519,7 +507,7 @@ class ReviewStore:
             path = self._block_path(key)
             try:
                 b_start, poses = read_pose_block(path, session.n_frames, len(session.labels))
-                self._loaded_blocks[key] = _SavedPoses(
+                self._loaded_blocks[key] = SavedPoses(
                     path, key, b_start, poses.shape, session.n_frames, len(session.labels)
                 )
                 with self._lock:
@@ -535,29 +523,6 @@ class ReviewStore:
             log.warning("%s: the pose block does not cover frames %d.. (k %d); poses not restored", key, start, k)
             return None
         return block
-
-
-@dataclass(frozen=True)
-class _SavedPoses:
-    """A pose block of the autosave (``api.LazyPoses``), read each time its gap is shown; checked
-    when the review was restored, so a file gone or damaged since only costs the view its poses."""
-
-    path: Path
-    key: str
-    start: int
-    shape: tuple[int, ...]  # (n, k, markers, 3)
-    n_frames: int
-    n_markers: int
-
-    def __call__(self) -> PoseBlock:
-        try:
-            start, poses = read_pose_block(self.path, self.n_frames, self.n_markers)
-            if start == self.start and poses.shape == self.shape:
-                return PoseBlock(start, poses, self.key)
-            log.warning("%s: the pose block changed since the review was restored; poses not shown", self.path)
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
-            log.warning("%s: neighbour poses not read (%s)", self.path, e)
-        return PoseBlock(self.start, np.full(self.shape, np.nan, np.float32), self.key)
 
 
 def new_session(take, sha256: str, gaps) -> ReviewSession:

@@ -13,7 +13,6 @@ runs of a unit together (synthesis.solve_unit).
 
 from __future__ import annotations
 
-import uuid
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -28,7 +27,6 @@ from mocapfill_gui.engine.api import (
     GapFill,
     NeighbourTrace,
     Partial,
-    PoseBlock,
     Progress,
     Unfillable,
     scaled,
@@ -36,6 +34,7 @@ from mocapfill_gui.engine.api import (
 from mocapfill_gui.engine.fill_meta import Family, MethodRef, PriorParams, Search
 from mocapfill_gui.engine.prior import columns, distances, holdout, quality
 from mocapfill_gui.engine.prior import neighbours as nb
+from mocapfill_gui.engine.prior import trace as traces
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
     Estimate,
@@ -163,79 +162,6 @@ def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillO
     if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
         weights = weights / (1.0 + (est.spread[g.start - lo : g.stop - lo, s] / sigma) ** 2)
     return Run(target, step, before, after, weights), offs[1:-1]
-
-
-def _pose(
-    db: PriorDatabase,
-    rows: np.ndarray,
-    offs_by_col: dict[int, np.ndarray],
-    rot: np.ndarray,
-    org: np.ndarray,
-    scale: float,
-    take_col: np.ndarray,
-    n_markers: int,
-) -> np.ndarray:
-    """(n, k, markers, 3) float32: the neighbour poses of ``rows`` in the take's coordinates."""
-    n, k = rows.shape
-    local = db.gather(rows, list(range(len(db.labels))), "pose")  # (n, k, Mdb, 3) float32
-    for col, offs in offs_by_col.items():
-        local[:, :, col] += offs[:, None].astype(np.float32)
-    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(scale)
-    poses = np.full((n, k, n_markers, 3), np.nan, np.float32)
-    have = take_col >= 0
-    poses[:, :, take_col[have]] = world[:, :, have]
-    return poses
-
-
-class _Later:
-    """The poses of one solve, made on each call (``FillOptions.pose_later``) and never kept, so a
-    fill holds only what posing needs: the rows, offsets and root frames of the solve's own frames
-    (about 0.3 KB per frame against 16 KB posed) and the database (alive anyway while its fills
-    are). Each call gives the same block under the same key."""
-
-    def __init__(self, start: int, *args) -> None:
-        self.start, self.args = start, args
-        self.key = uuid.uuid4().hex[:16]
-
-    def __call__(self) -> PoseBlock:
-        return PoseBlock(self.start, _pose(*self.args), self.key)
-
-
-def _trace(
-    p: Prepared,
-    est: Estimate,
-    a: int,
-    b: int,
-    offs_by_col: dict[int, np.ndarray],
-    ctx: FillContext,
-    posed: bool,
-    later: bool = False,
-) -> NeighbourTrace:
-    """Neighbours of frames a..b (nearest queried frame); ``posed``: also their poses in the take's
-    coordinates, made now or, with ``later``, when first asked (``NeighbourTrace.posed``)."""
-    frames = np.arange(a, b)
-    nearest = np.abs(frames[:, None] - est.qframes[None]).argmin(axis=1)
-    rows = est.rows[nearest]
-    ci, fr = p.db.locate(rows.ravel())
-    n, k = rows.shape
-    poses, posing = None, None
-    if posed:
-        rot = p.root.rotation[frames].astype(np.float32)
-        org = p.root.origin[frames].astype(np.float32)
-        args = (p.db, rows, offs_by_col, rot, org, p.scale, p.take_col, ctx.n_markers)
-        if later:
-            posing = _Later(a, *args)
-        else:
-            poses = _pose(*args)
-    return NeighbourTrace(
-        a,
-        p.db.sources,
-        ci.reshape(n, k).astype(np.int32),
-        fr.reshape(n, k).astype(np.int32),
-        est.weight[nearest].astype(np.float32),
-        poses,
-        posing=posing,
-    )
 
 
 def _gap_fill(
@@ -377,7 +303,7 @@ class _Runner:
         trace = None
         if not o.values_only:
             say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
-            trace = _trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later)
+            trace = traces.trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later)
         out: list[FillOutcome] = []
         for g in todo:
             a, b = g.start - unit.start, g.stop - unit.start
@@ -468,7 +394,7 @@ class _Runner:
             trace = (
                 None
                 if self.options.values_only
-                else _trace(
+                else traces.trace(
                     p,
                     est,
                     g.start,
