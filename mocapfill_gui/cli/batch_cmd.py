@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from mocapfill_gui.cli import batch_report
-from mocapfill_gui.cli.batch_job import BatchSettings, TakeResult, records_dir
+from mocapfill_gui.cli.batch_job import BatchSettings, TakeResult, if_up_to_date, records_dir
 from mocapfill_gui.cli.batch_paths import check_output_folder, report_paths
 from mocapfill_gui.cli.batch_run import Cluster, Progress, discover, run_batch
 from mocapfill_gui.cli.common import parse_length_mm
@@ -83,12 +83,23 @@ def run(args) -> int:
     report, _ = report_paths(args.report, out_root, jobs, args.overwrite)
     runnable = [j for j in jobs if not j.problem]
     t0 = time.monotonic()
-    cluster = Cluster(args.workers, args.scheduler) if runnable else None
+    todo, done = [], []  # takes already done are told here: a rerun with nothing to do starts no cluster
+    for j in runnable:
+        told = if_up_to_date(str(j.source), str(j.output), j.rel, str(out_root), settings)
+        if told is None:
+            todo.append(j)
+        else:
+            done.append(told)
+    # the scheduler is knocked on (or the local cluster started) before anything is created
+    cluster = Cluster(args.workers, args.scheduler) if todo else None
     out_root.mkdir(parents=True, exist_ok=True)
-    where = args.scheduler or f"a local cluster of {cluster.n_workers if cluster else 0} workers"
-    print(f"mocapfill batch: {len(jobs)} takes on {where}", file=sys.stderr)
-    if cluster is not None and cluster.dashboard:
-        print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
+    if cluster is not None:
+        where = args.scheduler or f"a local cluster of {cluster.n_workers} workers"
+        print(f"mocapfill batch: {len(todo)} of {len(jobs)} takes to fill on {where}", file=sys.stderr)
+        if cluster.dashboard:
+            print(f"Dask dashboard: {cluster.dashboard}", file=sys.stderr)
+    elif runnable:
+        print(f"mocapfill batch: all {len(runnable)} takes are up to date", file=sys.stderr)
     progress = Progress(len(jobs))
     results: list = []
     interrupted = False
@@ -100,9 +111,11 @@ def run(args) -> int:
     for j in jobs:  # entries that are no take file: a line of the report each
         if j.problem:
             got(TakeResult(j.rel, str(j.source), str(j.output), "failed", error=f"{j.source}: {j.problem}"))
+    for r in done:
+        got(r)
     try:
         if cluster is not None:
-            run_batch(runnable, out_root, settings, cluster, got)
+            run_batch(todo, out_root, settings, cluster, got)
     except KeyboardInterrupt:
         interrupted = True
     finally:

@@ -38,11 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mocapfill_gui.core.files import atomic_write, create_temp, may_write, tag_of, writer_tag
+from mocapfill_gui.core.files import atomic_write, may_write, tag_of, writer_tag
 from mocapfill_gui.core.gaps import Gap, missing_mask
 from mocapfill_gui.core.paths import data_dir
 from mocapfill_gui.core.regular_files import read_regular
-from mocapfill_gui.engine.api import GapFill, NeighbourTrace, PoseBlock
+from mocapfill_gui.engine.api import GapFill, NeighbourTrace
 from mocapfill_gui.engine.check import Finding
 from mocapfill_gui.review.candidates import (
     CANDIDATE_ID,
@@ -55,6 +55,7 @@ from mocapfill_gui.review.candidates import (
 )
 from mocapfill_gui.review.fill_record import fill_record, read_fill_meta, read_request
 from mocapfill_gui.review.lock import Holder, ReviewLock
+from mocapfill_gui.review.pose_files import SavedPoses, write_npz
 from mocapfill_gui.review.provenance import Settings
 from mocapfill_gui.review.session import ACCEPTED, DECISIONS, ReviewSession, new_candidate_id
 
@@ -117,7 +118,7 @@ class ReviewStore:
         self.block_prefix = f"poses-{sha256[:16]}-"
         self._on_disk: set[str] = set()
         self._blocks_on_disk: set[str] = set()
-        self._loaded_blocks: dict[str, PoseBlock | None] = {}  # while restoring: each block read once
+        self._loaded_blocks: dict[str, SavedPoses | None] = {}  # while restoring: each block checked once
         self.problems: list[str] = []
         self._prewritten: set[str] = set()  # written by a worker, not yet named by the JSON
         self._prewritten_blocks: dict[str, str] = {}  # prewritten candidate id -> the pose block it names
@@ -218,8 +219,8 @@ class ReviewStore:
             self._prewritten.discard(cid)
             self._prewritten_blocks.pop(cid, None)
         nb = c.neighbours
-        if nb is not None and nb.block is not None:
-            blocks.add(nb.block.key)
+        if nb is not None and nb.block_key is not None:
+            blocks.add(nb.block_key)
         rec = {
             "candidate": cid,
             **fill_record(c, request),
@@ -269,8 +270,8 @@ class ReviewStore:
         self.folder.mkdir(parents=True, exist_ok=True)
         with self._lock:  # before writing: a save on the GUI thread meanwhile must keep its pose block
             self._prewritten.add(cid)
-            if c.neighbours is not None and c.neighbours.block is not None:
-                self._prewritten_blocks[cid] = c.neighbours.block.key
+            if c.neighbours is not None and c.neighbours.block_key is not None:
+                self._prewritten_blocks[cid] = c.neighbours.block_key
         try:
             self._write_candidate(cid, c)
         except BaseException:
@@ -295,32 +296,24 @@ class ReviewStore:
                 nb_frame=nb.frame,
                 nb_weight=nb.weight,
             )
-            if nb.block is not None:  # the poses once per solve, named by every candidate of it
-                self._write_block(nb.block)
-                arrays["nb_block"] = np.array(nb.block.key)
-        self._write_npz(self._cand_path(cid), arrays, compress=True)  # its (n, k) neighbour tables shrink 5x
+            key = nb.block_key
+            if key is not None:  # the poses once per solve, named by every candidate of it
+                self._write_block(key, nb)
+                arrays["nb_block"] = np.array(key)
+        write_npz(self._cand_path(cid), arrays, compress=True)  # its (n, k) neighbour tables shrink 5x
 
-    def _write_block(self, block: PoseBlock) -> None:
+    def _write_block(self, key: str, nb: NeighbourTrace) -> None:
+        """The block of ``nb``'s solve, posed for the write if it was left for later (then dropped)."""
         with self._lock:
-            if block.key in self._blocks_on_disk:
+            if key in self._blocks_on_disk:
                 return
-        path = self._block_path(block.key)
+        path = self._block_path(key)
         if not path.exists():
-            self._write_npz(path, {"start": np.asarray(block.start, np.int64), "poses": block.poses})
+            block = nb.block if nb.block is not None else nb.posed().block
+            assert block is not None  # a trace with a key has a block or makes one
+            write_npz(path, {"start": np.asarray(block.start, np.int64), "poses": block.poses})
         with self._lock:
-            self._blocks_on_disk.add(block.key)
-
-    @staticmethod
-    def _write_npz(path: Path, arrays: dict[str, np.ndarray], compress: bool = False) -> None:
-        """Atomically; pose blocks uncompressed (float noise: 8 % smaller for 40x the time)."""
-        fd, tmp = create_temp(path, suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                (np.savez_compressed if compress else np.savez)(f, **arrays)  # type: ignore[arg-type]
-            os.replace(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+            self._blocks_on_disk.add(key)
 
     # -- load --------------------------------------------------------------------------
     def load_into(self, session: ReviewSession, sweep: bool = True) -> int:
@@ -470,7 +463,7 @@ class ReviewStore:
         nb = None
         if "nb_take_index" in a:
             start = int(a["nb_start"])
-            block = (
+            saved = (
                 self._pose_block(str(a["nb_block"]), start, a["nb_take_index"].shape, session)
                 if "nb_block" in a
                 else None
@@ -482,7 +475,7 @@ class ReviewStore:
                 a["nb_frame"],
                 a["nb_weight"],
                 a.get("nb_poses"),  # a review saved before pose blocks holds them per candidate
-                block,
+                posing=saved,
             )
         try:
             evidence = read_evidence(rec.get("evidence"), a, session.n_frames)
@@ -506,14 +499,17 @@ class ReviewStore:
             saved_range(rec, path),
         )
 
-    def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> PoseBlock | None:
-        """The pose block a candidate names, read once per restore. The poses only serve the 3-D
-        view: when the block is lost or does not cover the candidate, the fill stays, without them."""
+    def _pose_block(self, key: str, start: int, shape: tuple[int, ...], session: ReviewSession) -> SavedPoses | None:
+        """The pose block a candidate names, checked once per restore and read again when its gap
+        is shown (never all held: 16 KB per filled frame). The poses only serve the 3-D view:
+        when the block is lost or does not cover the candidate, the fill stays, without them."""
         if key not in self._loaded_blocks:
             path = self._block_path(key)
             try:
                 b_start, poses = read_pose_block(path, session.n_frames, len(session.labels))
-                self._loaded_blocks[key] = PoseBlock(b_start, poses, key)
+                self._loaded_blocks[key] = SavedPoses(
+                    path, key, b_start, poses.shape, session.n_frames, len(session.labels)
+                )
                 with self._lock:
                     self._blocks_on_disk.add(key)
             except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
@@ -523,7 +519,7 @@ class ReviewStore:
         if block is None:
             return None
         n, k = shape
-        if not (block.start <= start and start + n <= block.stop and block.poses.shape[1] == k):
+        if not (block.start <= start and start + n <= block.start + block.shape[0] and block.shape[1] == k):
             log.warning("%s: the pose block does not cover frames %d.. (k %d); poses not restored", key, start, k)
             return None
         return block

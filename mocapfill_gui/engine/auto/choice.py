@@ -26,6 +26,7 @@ visible set.
 from __future__ import annotations
 
 import logging
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, replace
@@ -49,12 +50,13 @@ from mocapfill_gui.engine.api import (
     no_partial,
     scaled,
 )
-from mocapfill_gui.engine.auto import average, evidence, schedule
+from mocapfill_gui.engine.auto import average, evidence, members, schedule
 from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
 from mocapfill_gui.engine.auto.schedule import batches
 from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
 from mocapfill_gui.engine.fill_meta import (
     CANNOT_FILL_WORDS,
+    FAILED_WORDS,
     ONLY_METHOD_WORDS,
     BlendMember,
     MethodRef,
@@ -75,6 +77,7 @@ COSTLY_GROUP_S = 0.03
 # beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
 # on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
 SHARED_BYTES = 256 * 2**20
+ROUND_BYTES_PER_SAMPLE = 2 * 3 * 4 + 1  # a round's own-frames chunk: float32 pose and velocity, presence
 
 
 @dataclass(frozen=True)
@@ -94,15 +97,19 @@ class _Meter:
     def __init__(self, progress: Progress, total: float):
         self.progress, self.total, self.done = progress, max(total, 1e-9), 0.0
         self.shown = 0.0
+        self.lock = threading.Lock()  # the prior's thread reports too (``schedule``)
 
     def _report(self, fraction: float, message: str) -> None:
-        self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
-        self.progress(self.shown, message)
+        with self.lock:
+            self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
+            self.progress(self.shown, message)
 
     def stage(self, cost: float, words: str) -> Progress:
-        lo = min(self.done / self.total, 1.0)
-        self.done += cost
-        return scaled(self._report, lo, min(self.done / self.total, 1.0), words)
+        with self.lock:
+            lo = min(self.done / self.total, 1.0)
+            self.done += cost
+            hi = min(self.done / self.total, 1.0)
+        return scaled(self._report, lo, hi, words)
 
     def shrink(self, remaining: float) -> None:
         self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
@@ -123,6 +130,7 @@ class _Auto:
             classic=replace(options.classic, rigid_sets=1),
         )
         self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
+        self.pose_later = options.pose_later  # the caller poses the fills it shows
         self.names = tuple(options.auto.candidates)
         self.cands = candidates
         self.cheap = [c for c, m in enumerate(self.names) if not candidates[m].costly]
@@ -283,7 +291,7 @@ class _Auto:
             cheap_scores = combined(self.errors[i][self.cheap], self.own[i][self.cheap])
             best = float(np.min(cheap_scores)) if len(cheap_scores) else np.inf
             if np.isinf(own_c):
-                self.skipped[i, c] = Skip(self.names[c], SkipReason.CANNOT_FILL, CANNOT_FILL_WORDS)
+                self.skipped[i, c] = self._cannot_fill(i, c)
                 settled.append(i)
                 continue
             if not np.isfinite(best):  # nothing cheap can fill it: the costly method wins untested
@@ -306,29 +314,63 @@ class _Auto:
             self._hand_over(settled, settled=True)
         return keep
 
+    @property
+    def rounds_fit(self) -> bool:
+        """Whether every test round's shared part (the prior with that round's own frames: pose,
+        velocity and presence of every marker-frame) fits ``SHARED_BYTES`` at once."""
+        per_round = self.ctx.n_frames * self.ctx.n_markers * ROUND_BYTES_PER_SAMPLE
+        return len(self.rounds) * per_round <= SHARED_BYTES
+
+    def _cannot_fill(self, i: int, c: int) -> Skip:
+        """Why method ``c`` has no fill for group ``i``: its failure in its own words, if it failed."""
+        m = self.names[c]
+        why = next((o.reason for g in self.groups[i].gaps if isinstance(o := self.real[c].get(g), Unfillable)), "")
+        if why.startswith(f"{m} {FAILED_WORDS}: "):
+            return Skip(m, SkipReason.FAILED, why[len(m) + 1 :])
+        return Skip(m, SkipReason.CANNOT_FILL, CANNOT_FILL_WORDS)
+
     def costly_tests(self, c: int, todo: list[int]) -> None:
-        for batch in batches(len(todo)):
-            self.costly_test_batch(c, [todo[j] for j in batch])
+        """Batch by batch, each handed over once its rounds are in; where the rounds' shared parts
+        do not fit at once (a long take), round by round instead, each part made once: batch by
+        batch they were rebuilt for every batch and round (121k frames: 1.96x the time per frame
+        of 11k). The same test runs either way, so the same fills; only the hand-over comes later."""
+        groups = [[todo[j] for j in batch] for batch in batches(len(todo))]
+        if self.rounds_fit:
+            for batch in groups:
+                self.costly_test_batch(c, batch)
+            return
+        for s in range(len(self.rounds)):
+            for batch in groups:
+                self._costly_round(c, s, batch)
+            self.shared.pop((c, s), None)  # never needed again
+        for batch in groups:
+            self._hand_over(batch, settled=True)
 
     def costly_test_batch(self, c: int, groups: list[int]) -> None:
-        words = self._groups_words(groups)
         for s in range(len(self.rounds)):
-            cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
-            say = self.meter.stage(cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: ")
-            opts = self._test_options(c, s)
-            if opts is not None:
-                self._test(c, s, groups, opts, say)
+            self._costly_round(c, s, groups)
         self._hand_over(groups, settled=True)
+
+    def _costly_round(self, c: int, s: int, groups: list[int]) -> None:
+        words = self._groups_words(groups)
+        cost = COSTLY_RUN_S + COSTLY_GROUP_S * len(groups)
+        say = self.meter.stage(cost, f"testing {self.names[c]} near {words}, round {s + 1} of {len(self.rounds)}: ")
+        opts = self._test_options(c, s)
+        if opts is not None:
+            self._test(c, s, groups, opts, say)
 
     # -- choosing and handing over ------------------------------------------------------
     def _blendable(self, i: int) -> bool:
         return self.options.auto.average and len(self.groups[i].gaps) <= average.MAX_GAPS
 
     def choose(self, i: int) -> list[FillOutcome]:
-        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept
-        (posing a long unit takes a while: Cancel is heard between groups)."""
+        """Group ``i``'s outcomes as they stand, with the neighbour poses of the fills kept, unless
+        the caller asked for them later too (posing a long unit takes a while: Cancel is heard
+        between groups)."""
         if self.cancel():
             raise Cancelled()
+        if self.pose_later:
+            return self._choose(i)
         return [_posed(o) for o in self._choose(i)]
 
     def _choose(self, i: int) -> list[FillOutcome]:
@@ -338,18 +380,10 @@ class _Auto:
         forced = [c for c, skip in mine if skip.forced]
         for c in forced:
             score[c] = self.own[i, c] if np.isfinite(self.own[i, c]) else 0.0
-        if not np.isfinite(score).any():
-            out: list[FillOutcome] = []
-            for g in gr.gaps:
-                reasons = "; ".join(
-                    f"{m}: {o.reason}"
-                    for m, o in ((m, self.real[c].get(g)) for c, m in enumerate(self.names))
-                    if isinstance(o, Unfillable)
-                )
-                out.append(Unfillable(g, "auto", f"no method could fill this gap ({reasons})"))
-            return out
-        best = int(np.argmin(score))
         skipped = [skip for _, skip in mine]
+        if not np.isfinite(score).any():
+            return self._per_member(i, skipped)
+        best = int(np.argmin(score))
         if not forced and self._blendable(i):
             mix = average.blend(
                 score,
@@ -362,7 +396,7 @@ class _Auto:
                 return self._averaged(i, mix, score, skipped)
         per_marker = marker_scores(self.by_marker, self.real[best], i, best, len(self.rounds), gr.gaps)
         tests = [self.test_values.get(i, {}).get((best, s)) for s in range(len(self.rounds))]
-        out = []
+        out: list[FillOutcome] = []
         for g in gr.gaps:
             chosen = self.real[best][g]
             assert isinstance(chosen, GapFill)  # a method that left any gap of the group unfilled scores inf
@@ -371,6 +405,28 @@ class _Auto:
             )
             why = self.skipped.get((i, best))
             out.append(self._with_evidence(o, i, self.names[best], tests, why.words if why is not None else ""))
+        return out
+
+    def _per_member(self, i: int, skipped: list[Skip]) -> list[FillOutcome]:
+        """No method fills group ``i`` as a whole: each member decided on its own marker's
+        evidence (``members``); a member no method filled keeps every method's reason."""
+        gr = self.groups[i]
+        out: list[FillOutcome] = []
+        for g in gr.gaps:
+            ms = members.member_scores(g, i, self.real, self.by_marker, self.placed)
+            if ms.chosen is None:
+                out.append(Unfillable(g, "auto", members.unfilled_reason(g, self.names, self.real)))
+                continue
+            c = ms.chosen
+            chosen = self.real[c][g]
+            assert isinstance(chosen, GapFill)  # member_scores chooses only among the methods that filled it
+            mine = [members.for_member(s, g, self.real[self.names.index(s.method)]) for s in skipped]
+            per = marker_scores(self.by_marker, self.real[c], i, c, len(self.rounds), [g])
+            o = annotate(chosen, self.names, ms.tests, ms.own, ms.score, ms.frames, c, per, mine)
+            o = replace(o, quality_basis=members.basis_words(ms, len(gr.gaps), self.names) + o.quality_basis)
+            tests = [self.test_values.get(i, {}).get((c, s)) for s in range(len(self.rounds))]
+            why = next((s.words for s in mine if s.method == self.names[c]), "")
+            out.append(self._with_evidence(o, i, self.names[c], tests, why))
         return out
 
     def _with_evidence(self, o: GapFill, i: int, method: str, fills, why_untested: str = "") -> GapFill:
@@ -388,7 +444,11 @@ class _Auto:
         errs = np.vstack([self.errors[i], mix.errors])
         own = np.append(self.own[i], mix.own)
         scores = np.append(score, mix.score)
-        key = (tuple(np.round(mix.weights, 12)), tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps))
+        key = (
+            tuple(np.round(mix.weights, 12)),
+            tuple(id(self.real[c].get(g)) for c in members for g in gr.gaps),
+            tuple(skipped),  # a method found failed since is said in the fills' reason
+        )
         cached = self.averaged.get(i)
         if cached is not None and cached[0] == key:  # the very outcomes handed over already
             return cached[1]
@@ -438,10 +498,8 @@ class _Auto:
         new: list[FillOutcome] = []
         done: list[Gap] = []
         for i in groups:
-            outs = self.choose(i)
-            provisional = not settled and all(isinstance(o, Unfillable) for o in outs)
-            for o in outs:
-                if provisional:  # a costly method may still fill it: say nothing yet
+            for o in self.choose(i):
+                if not settled and isinstance(o, Unfillable):  # a costly method may still fill it: say nothing yet
                     continue
                 before = self.shown.get(o.gap)
                 if before is None or _differs(before, o):
@@ -470,7 +528,7 @@ def _own_bytes(shared: FillOptions | MocapfillError) -> int:
     base = getattr(db, "base", None)
     known = {id(c) for c in getattr(base, "chunks", ())}
     return sum(
-        sum(a.nbytes for a in (c.pose, c.vel, c.acc, c.present) if isinstance(a, np.ndarray))
+        sum(a.nbytes for a in (c.pose, c.vel, c.acc, c.present) if isinstance(a, np.ndarray) and all(a.strides))
         for c in chunks
         if id(c) not in known
     )
@@ -480,12 +538,15 @@ def one_sided(ctx: FillContext, gaps: list[Gap]) -> dict[Gap, str]:
     """Gaps whose marker is never seen before them or never after (the take's start or end
     for that marker), with where they are in words."""
     seen = ~np.isnan(ctx.positions).any(axis=2)
+    ever = seen.any(axis=0)
+    first = np.where(ever, seen.argmax(axis=0), ctx.n_frames)  # each marker's first and last seen frame
+    last = np.where(ever, ctx.n_frames - 1 - seen[::-1].argmax(axis=0), -1)
     out: dict[Gap, str] = {}
     for g in gaps:
         label = ctx.labels[g.marker]
-        if not seen[: g.start, g.marker].any():
+        if first[g.marker] >= g.start:
             out[g] = "gap at the take's start" if g.start == 0 else f"{label} is not seen before this gap"
-        elif not seen[g.stop :, g.marker].any():
+        elif last[g.marker] < g.stop:
             out[g] = "gap at the take's end" if g.stop == ctx.n_frames else f"{label} is not seen after this gap"
     return out
 
@@ -498,9 +559,17 @@ def _posed(o: FillOutcome) -> FillOutcome:
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:
+    """A new fill, or the same one that now says a method failed, or a refusal whose reason
+    changed (handed over again, so the technician reads it in the gap's reason)."""
     if isinstance(a, GapFill) and isinstance(b, GapFill):
-        return a.method != b.method or a.values is not b.values or a.quality != b.quality
+        return a.method != b.method or a.values is not b.values or a.quality != b.quality or _failed(a) != _failed(b)
+    if isinstance(a, Unfillable) and isinstance(b, Unfillable):
+        return a.reason != b.reason
     return type(a) is not type(b)
+
+
+def _failed(o: GapFill) -> tuple[str, ...]:
+    return tuple(s.method for s in o.auto.not_tested if s.reason is SkipReason.FAILED) if o.auto is not None else ()
 
 
 def run_auto(

@@ -7,7 +7,7 @@ the take's coordinates cost 16 KB a frame at k = 32 and are made only where want
 
 from __future__ import annotations
 
-import threading
+import uuid
 from dataclasses import replace
 
 import numpy as np
@@ -47,22 +47,17 @@ def pose_neighbours(
 
 
 class LaterPoses:
-    """The poses of one solve, made on the first call (``FillOptions.pose_later``) and then kept.
-
-    Holds what posing needs and no more: the rows, offsets and root frames of the solve's own
-    frames, and the database (alive anyway while its fills are)."""
+    """The poses of one solve, made on each call (``FillOptions.pose_later``) and never kept, so a
+    fill holds only what posing needs: the rows, offsets and root frames of the solve's own frames
+    (about 0.3 KB per frame against 16 KB posed) and the database (alive anyway while its fills
+    are). Each call gives the same block under the same key."""
 
     def __init__(self, start: int, *args) -> None:
         self.start, self.args = start, args
-        self.block: PoseBlock | None = None
-        self.lock = threading.Lock()
+        self.key = uuid.uuid4().hex[:16]
 
     def __call__(self) -> PoseBlock:
-        with self.lock:  # the GUI and the autosave may ask at once
-            if self.block is None:
-                self.block = PoseBlock(self.start, pose_neighbours(*self.args))
-                self.args = ()
-            return self.block
+        return PoseBlock(self.start, pose_neighbours(*self.args), self.key)
 
 
 def neighbour_trace(
@@ -116,8 +111,9 @@ def gap_fill(
     lo = int(est.frames[0])
     spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
     col = int(np.flatnonzero(p.take_col == g.marker)[0])
-    seen = np.isfinite(p.local[:, col]).all(axis=1)
-    has_before, has_after = g.start > 0 and bool(seen[g.start - 1]), g.stop < len(seen) and bool(seen[g.stop])
+    n = len(p.local)  # the two border frames only: a whole-take look per gap made long takes quadratic
+    has_before = g.start > 0 and bool(np.isfinite(p.local[g.start - 1, col]).all())
+    has_after = g.stop < n and bool(np.isfinite(p.local[g.stop, col]).all())
     q = quality.expected_error(spread, params.k, has_before, has_after, p.rate)
     return GapFill(
         g,
