@@ -283,7 +283,8 @@ def test_auto_says_what_it_chose_and_its_test_error(qtbot, make_window, gui_env,
     chosen = outcome.method.split(":", 1)[1]
     assert outcome.method.startswith("auto:") and f"({chosen} 1)" in w.statusBar().currentMessage()
     title = w.curves.full_title  # on the title line, or in its tooltip where the line is cut
-    assert outcome.method in title and f"est. error {outcome.quality:.1f} mm" in title  # Vicon.c3d is in mm
+    assert outcome.error_range is not None  # the title says the range the table shows (Vicon.c3d is in mm)
+    assert outcome.method in title and f"error {outcome.error_range.marker.short()} mm" in title
     model = w.table.model
     row = model.rows[knee]
     assert model.data(model.index(row, COLUMNS.index("Method"))) == outcome.method

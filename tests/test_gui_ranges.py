@@ -65,6 +65,10 @@ def test_ranges_in_the_table_and_a_grouped_accept_through_the_real_window(qtbot,
     child = w.table.view.model().index(0, QUALITY, parent)
     member = child.data(GROUP_ROLE)[0]
     assert child.data(QtCore.Qt.DisplayRole) == s.entry(member).candidate.error_range.marker.short()
+    # the A box: the range and its basis on a line of their own, whole at the start (not pushed out)
+    w.review.select_gap(member)
+    a = w.candidate_box.a.text()
+    assert a.count("<br>") == 1 and f"error {s.entry(member).candidate.error_range.marker.short()} mm:" in a
     # sorted by the upper end
     w.table.view.sortByColumn(QUALITY, QtCore.Qt.AscendingOrder)
     uppers = [i.data(SORT_ROLE) for i, _ in _rows(w)]

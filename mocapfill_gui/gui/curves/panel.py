@@ -181,7 +181,11 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
             e = self.session.entry(self.gap)
             what: str = e.state
             if e.candidate is not None and e.state != REJECTED:
-                q = "" if e.candidate.quality is None else f", est. error {e.candidate.quality * self.to_mm:.1f} mm"
+                c, q = e.candidate, ""
+                if c.error_range is not None:  # the words of the table and the candidate box: the range
+                    q = f", error {c.error_range.marker.short(self.to_mm)} mm"
+                elif c.quality is not None:
+                    q = f", est. error {c.quality * self.to_mm:.1f} mm"
                 what += f", {e.candidate.method}{q}"
             sel = f" - gap {self.session.frames_text(self.gap)} ({what})"
         self.full_title = f"{label}{sel}"

@@ -58,6 +58,7 @@ class CandidateBox(QtWidgets.QFrame):
         self.a = QtWidgets.QLabel("select a gap")
         self.b = QtWidgets.QLabel("")
         self.b_words = ("", "")  # B's tag and its words: one line, elided to the box's width
+        self.a_words = ("", "", "")  # A's tag, its words and what its range rests on: a line each, elided
         self.note = ""  # the whole reason the gap under review has no fill ("" none)
         lines = self.fontMetrics().lineSpacing()
         for lab in (self.a, self.b):
@@ -114,6 +115,7 @@ class CandidateBox(QtWidgets.QFrame):
         )
         if c is not None or entry is None:
             self.note = ""
+        self.a_words = ("", "", "")
         if entry is None:
             self.a.setText("Select a gap to see the method and settings of its fill.")
             self.a.setToolTip("")
@@ -127,7 +129,8 @@ class CandidateBox(QtWidgets.QFrame):
                 self.a.setToolTip("")
         else:
             a_words = provenance.describe(c, to_mm, compact=True, request=entry.request)
-            self.a.setText(f"{_tag('A', a_colour)} {entry.state}: {a_words}{_basis(c, to_mm)}")
+            self.a_words = (_tag("A", a_colour), f"{entry.state}: {a_words}", _basis(c, to_mm))
+            self._show_a()
             a_tip = provenance.describe(c, to_mm, request=entry.request)
             self.a.setToolTip(f"A, under review ({entry.state}): {a_tip}")
         b_req = entry.previous_request if entry is not None else None
@@ -145,6 +148,21 @@ class CandidateBox(QtWidgets.QFrame):
         self.load_b.setEnabled(prev is not None and _loadable(prev, b_req))
         self.switch.setEnabled(prev is not None)
 
+    def _show_a(self) -> None:
+        """A's words on its first line and what its range rests on on the second, each elided to
+        the box's width (the whole in the tooltip): wrapped, the words pushed the basis out of the box."""
+        tag, words, basis = self.a_words
+        if not words:
+            return
+        fm, width = self.a.fontMetrics(), self.a.contentsRect().width()
+        elide = QtCore.Qt.TextElideMode.ElideRight
+        first = html.escape(fm.elidedText(words, elide, max(width - fm.horizontalAdvance("A ") - 4, 40)))
+        text = f"{tag} {first}"
+        if basis:
+            shown = html.escape(fm.elidedText(basis, elide, max(width - 4, 40)))
+            text += f"<br><span style='color: gray'>{shown}</span>"
+        self.a.setText(text)
+
     def _show_b(self) -> None:
         tag, words = self.b_words
         if not words:
@@ -157,16 +175,17 @@ class CandidateBox(QtWidgets.QFrame):
 
     def resizeEvent(self, ev) -> None:
         super().resizeEvent(ev)
+        self._show_a()
         self._show_b()
 
 
 def _basis(c: GapFill, to_mm: float) -> str:
-    """The line under A: what its range rests on, and its group's range when it has one."""
+    """The line under A: its range, what the range rests on, and its group's range when it has one."""
     r = c.error_range
     if r is None:
         return ""
     group = f"; its group of {r.group_size}: {r.group.short(to_mm)} mm" if r.group is not None else ""
-    return f"<br><span style='color: gray'>range: {html.escape(r.marker.basis)}{group}</span>"
+    return f"error {r.marker.short(to_mm)} mm: {r.marker.basis}{group}"  # the numbers first: never elided
 
 
 def _loadable(c: GapFill, request: provenance.Settings | None) -> bool:
