@@ -19,8 +19,15 @@ MD_PATH = re.compile(r"(?<![\w/.-])((?:\.{1,2}/)?[\w./-]*\w\.md)(#[\w-]+)?")
 MD_LINK = re.compile(r"\]\(([^)\s#]*)(#[^)\s]*)?\)")
 
 
+NOT_OURS = {"artifacts", "build", "dist"}  # what tests and the bundle's build write (.gitignore): not the repository's
+
+
+def _ours(p: Path) -> bool:
+    return not NOT_OURS & set(p.relative_to(REPO).parts)
+
+
 def _python_files() -> list[Path]:
-    return sorted(p for d in CODE for p in (REPO / d).rglob("*.py") if "artifacts" not in p.parts)
+    return sorted(p for d in CODE for p in (REPO / d).rglob("*.py") if _ours(p))
 
 
 def _notes(path: Path) -> list[tuple[int, str]]:
@@ -74,7 +81,7 @@ def test_comments_cite_no_issue_numbers_and_only_documents_that_are_here():
 def _documents() -> list[Path]:
     docs = [REPO / "README.md", REPO / "CHANGELOG.md", *sorted((REPO / "docs").glob("*.md"))]
     docs += sorted(p for d in ("benchmarks", "packaging", "tests") for p in (REPO / d).rglob("*.md"))
-    return [p for p in docs if p.is_file()]
+    return [p for p in docs if p.is_file() and _ours(p)]
 
 
 @pytest.mark.parametrize("doc", _documents(), ids=lambda p: str(p.relative_to(REPO)))
