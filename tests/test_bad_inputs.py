@@ -7,7 +7,6 @@ Every test runs under each guard mode (tests/guard_modes.py): as this machine is
 from __future__ import annotations
 
 import os
-import resource
 import subprocess
 import sys
 
@@ -123,21 +122,50 @@ def test_corrupted_parameters_error_or_load_consistently(take_path, tmp_path, na
     assert errors > 0
 
 
+# Runs the commands it is given, one after another, and prints their results and the peak memory of
+# the largest of them (its loading child included). A process of its own: ru_maxrss of the test
+# process's children would count the pages of every big process this test process started before
+# (and of the test process itself, which Linux carries over to a child across exec).
+PEAK_RUNNER = """
+import json, os, resource, subprocess, sys
+env = dict(os.environ, PYTHONPATH=os.environ.get("CHILD_PYTHONPATH", ""))  # the guard's mode: the commands'
+out = []
+for cmd in json.loads(sys.argv[1]):
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=float(sys.argv[2]), env=env)
+    out.append([p.returncode, p.stdout, p.stderr])
+print(json.dumps({"runs": out, "peak_kb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}))
+"""
+
+
 @pytest.mark.slow
 def test_cli_bad_inputs_exit_1_leave_nothing_and_stay_under_2gb(bad_files, tmp_path, guard):
+    import json
+
+    commands, checks = [], []
     for what, path in bad_files.items():
-        before = path.read_bytes() if path.is_file() else None
         out = tmp_path / f"out_{path.stem}.c3d"
         for cmd in (["gaps", path], ["fill", path, "-o", out, "--method", "linear"]):
-            p = _cli(guard, *cmd)  # within the guard's time-out, or the run's own ends it
-            assert p.returncode == 1, (what, p.stdout, p.stderr)
-            assert str(path.absolute()) in p.stderr, (what, p.stderr)
-            assert "Traceback" not in p.stderr
-        assert not out.exists()
-        if before is not None:
-            assert path.read_bytes() == before
-    peak_gb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 2**20
-    assert peak_gb < 2.0
+            commands.append(guard.wrap([sys.executable, "-m", "mocapfill_gui.cli.main", *map(str, cmd)]))
+            checks.append((what, path))
+    before = {p: p.read_bytes() for p in bad_files.values() if p.is_file()}
+    env = dict(os.environ, CHILD_PYTHONPATH=os.environ.get("PYTHONPATH", ""))
+    env.pop("PYTHONPATH", None)  # the runner itself is no Windows machine: it reads its peak with resource
+    runner = subprocess.run(
+        [sys.executable, "-c", PEAK_RUNNER, json.dumps(commands), str(LIMIT_S + 10)],
+        capture_output=True, text=True, timeout=len(commands) * (LIMIT_S + 10) + 60, env=env,
+    )  # fmt: skip
+    assert runner.returncode == 0, runner.stderr
+    result = json.loads(runner.stdout)
+    for (what, path), (code, _, err) in zip(checks, result["runs"], strict=True):
+        assert code == 1, (what, err)  # within the guard's time-out, or the run's own ends it
+        assert str(path.absolute()) in err, (what, err)
+        assert "Traceback" not in err
+    for path in bad_files.values():
+        assert not (tmp_path / f"out_{path.stem}.c3d").exists()
+        if path in before:
+            assert path.read_bytes() == before[path]
+    peak_gb = result["peak_kb"] / 2**20
+    assert peak_gb < 2.0, f"the largest command peaked at {peak_gb:.2f} GB"
 
 
 def test_cli_usage_errors_exit_2():
