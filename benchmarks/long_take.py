@@ -28,6 +28,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "tests"))
 BASE = REPO.parent / "shared" / "data" / "takes" / "01_01.c3d"
 TARGET_GB = 2.0  # the target for auto on a 120k-frame take (benchmarks/README.md)
 
@@ -63,23 +64,6 @@ def make_take(frames: int, markers: int | None = None, rate: float = 120.0) -> t
         pos, labels = np.concatenate(cols, axis=1)[:, :markers], names[:markers]
     reps = -(-frames // len(pos))
     return np.tile(pos, (reps, 1, 1))[:frames], labels, rate
-
-
-def write_take(path: Path, pos: np.ndarray, labels: list[str], rate: float) -> Path:
-    import ezc3d
-
-    c = ezc3d.c3d()
-    c["parameters"]["POINT"]["RATE"]["value"] = [float(rate)]
-    c["parameters"]["POINT"]["LABELS"]["value"] = labels
-    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
-    if len(pos) > 65535:  # ezc3d clamps the header's frame count; the file says the rest here
-        c.add_parameter("POINT", "LONG_FRAMES", [float(len(pos))])
-    data = np.ones((4, len(labels), len(pos)))
-    data[:3] = np.nan_to_num(pos.transpose(2, 1, 0), nan=0.0)
-    data[:3, np.isnan(pos).any(axis=2).T] = np.nan
-    c["data"]["points"] = data
-    c.write(str(path))
-    return path
 
 
 PEAK_CHILD = """
@@ -122,13 +106,14 @@ def main() -> None:
         "| frames | markers | rate Hz | gaps | time s | s per 1k frames | vs first | peak RSS MB | MB per 10k frames |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
+    from helpers import write_points
     from mocapfill_gui.core.gaps import find_gaps
 
     first: float | None = None
     with tempfile.TemporaryDirectory() as tmp:
         for frames, markers, rate in cases:
             pos, labels, rate = make_take(frames, markers, rate)
-            take = write_take(Path(tmp) / "long.c3d", pos, labels, rate)
+            take = write_points(Path(tmp) / "long.c3d", pos, labels, rate)
             n_gaps = len(find_gaps(pos).gaps)
             rc, dt, mb = run_cli(take, args.method, Path(tmp) / "out.c3d")
             note = "" if rc == 0 else f" (exit {rc})"

@@ -1,5 +1,5 @@
 """Test helpers: cut gaps into a real take by rewriting its samples as missing, compose a
-two-actor take, run the ``mocapfill`` command in this process."""
+two-actor take, write a points-only take, run the ``mocapfill`` command in this process."""
 
 from __future__ import annotations
 
@@ -13,6 +13,25 @@ import numpy as np
 
 from mocapfill_gui.core import c3d_format as fmt
 from mocapfill_gui.core.take import Take
+
+
+def write_points(path: Path, pos: np.ndarray, labels: list[str], rate: float) -> Path:
+    """A points-only C3D of ``pos`` (frames, markers, 3; NaN missing), any length: ezc3d clamps the
+    header's frame count, so beyond 65,535 frames POINT:LONG_FRAMES says the rest."""
+    import ezc3d
+
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [float(rate)]
+    c["parameters"]["POINT"]["LABELS"]["value"] = labels
+    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    if len(pos) > 65535:
+        c.add_parameter("POINT", "LONG_FRAMES", [float(len(pos))])
+    data = np.ones((4, len(labels), len(pos)))
+    data[:3] = np.nan_to_num(pos.transpose(2, 1, 0), nan=0.0)
+    data[:3, np.isnan(pos).any(axis=2).T] = np.nan
+    c["data"]["points"] = data
+    c.write(str(path))
+    return path
 
 
 def write_with_gaps(take: Take, cuts: list[tuple[int, int, int]], out: Path) -> Path:

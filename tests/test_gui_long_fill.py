@@ -13,6 +13,7 @@ import psutil
 import pytest
 from PySide6 import QtCore
 
+from helpers import write_points
 from mocapfill_gui.core.take import load_take
 from mocapfill_gui.engine.api import FillContext, GapFill
 from mocapfill_gui.engine.evaluation import cut_scattered, labelled_only
@@ -23,23 +24,6 @@ FRAMES = 100_000
 LIMIT = 2 * 2**30
 
 
-def _write(path, pos: np.ndarray, labels: list[str], rate: float):
-    """A points-only C3D; ezc3d clamps the header's frame count, POINT:LONG_FRAMES says the rest."""
-    import ezc3d
-
-    c = ezc3d.c3d()
-    c["parameters"]["POINT"]["RATE"]["value"] = [float(rate)]
-    c["parameters"]["POINT"]["LABELS"]["value"] = labels
-    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
-    c.add_parameter("POINT", "LONG_FRAMES", [float(len(pos))])
-    data = np.ones((4, len(labels), len(pos)))
-    data[:3] = np.nan_to_num(pos.transpose(2, 1, 0), nan=0.0)
-    data[:3, np.isnan(pos).any(axis=2).T] = np.nan
-    c["data"]["points"] = data
-    c.write(str(path))
-    return path
-
-
 @pytest.fixture
 def long_take(take_path, tmp_path):
     """01_01's labelled markers repeated to 100,000 frames, with 0.5 % of the samples cut
@@ -47,7 +31,7 @@ def long_take(take_path, tmp_path):
     ctx = labelled_only(FillContext.from_take(load_take(take_path("01_01.c3d"))))
     pos = np.tile(ctx.positions, (-(-FRAMES // ctx.n_frames), 1, 1))[:FRAMES]
     cut = cut_scattered(replace(ctx, positions=pos), 0.005, 0.3, np.random.default_rng(5))
-    return _write(tmp_path / "long.c3d", cut.ctx.positions, list(ctx.labels), ctx.rate)
+    return write_points(tmp_path / "long.c3d", cut.ctx.positions, list(ctx.labels), ctx.rate)
 
 
 class _Peak:
