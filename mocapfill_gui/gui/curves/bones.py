@@ -16,7 +16,7 @@ from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.core.skeleton import stick_lengths
-from mocapfill_gui.gui.frame_axis import FrameAxis
+from mocapfill_gui.gui.curves.plots import add_curve_plot
 from mocapfill_gui.gui.style import BONE_BAD, CURSOR, DATA_PEN, STATE_COLOURS
 from mocapfill_gui.gui.view3d.bones import ACCEPTED_FILL, BONE_TOLERANCE, CANDIDATE_FILL, NO_FILL
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE
@@ -58,21 +58,7 @@ class BoneStrip:
         self.markers: list[int] = []
         self.tolerance = BONE_TOLERANCE
         self.worst = np.zeros(0)  # the curve drawn: worst deviation per frame, a fraction
-        p = self.plot = panel.addPlot(row=row, col=0, axisItems={"bottom": FrameAxis("bottom")})
-        p.setMenuEnabled(False)
-        p.hideButtons()
-        p.setLabel("left", TITLE)
-        axis = p.getAxis("left")
-        axis.setWidth(55)
-        axis.enableAutoSIPrefix(False)
-        p.showGrid(x=True, y=True, alpha=0.12)
-        vb = p.getViewBox()
-        vb.setMouseEnabled(x=True, y=False)
-        vb.enableAutoRange(axis="y")
-        vb.setAutoVisible(y=True)
-        p.setDownsampling(auto=True, mode="peak")
-        p.setClipToView(True)
-        p.setXLink(link)
+        p = self.plot = add_curve_plot(panel, row, TITLE, link)
         self.data = p.plot(pen=pg.mkPen(DATA_PEN, width=1.2), connect="finite")
         self.fills = {
             CANDIDATE_FILL: p.plot(pen=pg.mkPen(STATE_COLOURS[CANDIDATE], width=2.0), connect="finite"),

@@ -13,7 +13,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore
 
 from mocapfill_gui.core.gaps import Gap
-from mocapfill_gui.gui.frame_axis import FrameAxis
+from mocapfill_gui.gui.curves.plots import add_curve_plot
 from mocapfill_gui.gui.style import CURSOR, DATA_PEN, OTHER_COLOUR, STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, ReviewSession
 
@@ -61,20 +61,7 @@ class MotionStrip:
         self.plots: list[pg.PlotItem] = []
         self.data, self.cands, self.accepted, self.others, self.cursors, self.regions = [], [], [], [], [], []
         for i, name in enumerate(("|v| m/s", "|a| m/s²")):
-            p = panel.addPlot(row=first_row + i, col=0, axisItems={"bottom": FrameAxis("bottom")})
-            p.setMenuEnabled(False)
-            p.hideButtons()
-            p.setLabel("left", name)
-            p.getAxis("left").setWidth(55)
-            p.getAxis("left").enableAutoSIPrefix(False)
-            p.showGrid(x=True, y=True, alpha=0.12)
-            vb = p.getViewBox()
-            vb.setMouseEnabled(x=True, y=False)
-            vb.enableAutoRange(axis="y")
-            vb.setAutoVisible(y=True)
-            p.setDownsampling(auto=True, mode="peak")
-            p.setClipToView(True)
-            p.setXLink(link)
+            p = add_curve_plot(panel, first_row + i, name, link)
             self.data.append(p.plot(pen=pg.mkPen(DATA_PEN, width=1.2), connect="finite"))
             self.accepted.append(p.plot(pen=pg.mkPen(STATE_COLOURS[ACCEPTED], width=2.0), connect="finite"))
             self.cands.append(p.plot(pen=pg.mkPen(STATE_COLOURS[CANDIDATE], width=2.0), connect="finite"))

@@ -18,7 +18,7 @@ from mocapfill_gui.gui.curves.bones import BoneStrip
 from mocapfill_gui.gui.curves.evidence import LocalTests
 from mocapfill_gui.gui.curves.motion import MotionStrip
 from mocapfill_gui.gui.curves.other import OtherCandidates
-from mocapfill_gui.gui.frame_axis import FrameAxis
+from mocapfill_gui.gui.curves.plots import add_curve_plot
 from mocapfill_gui.gui.style import AXIS_COLOURS, CURSOR, PLOT_BACKGROUND, STATE_COLOURS
 from mocapfill_gui.review.session import ACCEPTED, CANDIDATE, REJECTED, ReviewSession
 
@@ -81,20 +81,7 @@ class CurvesPanel(pg.GraphicsLayoutWidget):
         self.accepted: list[pg.PlotDataItem] = []
         self.cursors: list[pg.InfiniteLine] = []
         for i, (name, colour) in enumerate(zip(AXES, AXIS_COLOURS)):
-            p = self.addPlot(row=i, col=0, axisItems={"bottom": FrameAxis("bottom")})
-            p.setMenuEnabled(False)
-            p.hideButtons()
-            p.setLabel("left", name)
-            p.getAxis("left").setWidth(55)
-            p.getAxis("left").enableAutoSIPrefix(False)  # mm stay mm: no "(x0.001)" over the next title
-            p.showGrid(x=True, y=True, alpha=0.12)
-            p.getViewBox().setMouseEnabled(x=True, y=False)
-            p.getViewBox().enableAutoRange(axis="y")
-            p.getViewBox().setAutoVisible(y=True)
-            p.setDownsampling(auto=True, mode="peak")  # 100,000-frame takes stay fluid
-            p.setClipToView(True)
-            if i:
-                p.setXLink(self.plots[0])
+            p = add_curve_plot(self, i, name, self.plots[0] if i else None)
             if i < 2:
                 p.getAxis("bottom").setStyle(showValues=False)
             self.data.append(p.plot(pen=pg.mkPen(colour, width=1.5), connect="finite"))
