@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from PySide6 import QtWidgets
 
+from mocapfill_gui.gui.panels.dialog_buttons import ok_cancel_defaults
 from mocapfill_gui.gui.view3d.bones import BONE_TOLERANCE
 
 
@@ -28,15 +29,7 @@ class ToleranceDialog(QtWidgets.QDialog):
             )
         )
         form.addRow("tolerance", self.percent)
-        defaults = QtWidgets.QPushButton("Default")
-        defaults.clicked.connect(lambda: self.percent.setValue(100 * BONE_TOLERANCE))
-        buttons = QtWidgets.QDialogButtonBox(
-            QtWidgets.QDialogButtonBox.StandardButton.Ok | QtWidgets.QDialogButtonBox.StandardButton.Cancel
-        )
-        buttons.addButton(defaults, QtWidgets.QDialogButtonBox.ButtonRole.ResetRole)
-        buttons.accepted.connect(self.accept)
-        buttons.rejected.connect(self.reject)
-        form.addRow(buttons)
+        form.addRow(ok_cancel_defaults(self, "Default", lambda: self.percent.setValue(100 * BONE_TOLERANCE)))
 
     def tolerance(self) -> float:
         """As a fraction (0.1 for 10 %)."""

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from mocapfill_gui.gui import dialogs
+from mocapfill_gui.gui.panels.dialog_buttons import ok_cancel_defaults
 from mocapfill_gui.gui.settings import QUALITY_AMBER, QUALITY_GREEN, AppSettings
 from mocapfill_gui.gui.style import QUALITY_COLOURS
 from mocapfill_gui.gui.table.models import COLUMNS
@@ -126,15 +127,7 @@ class ThresholdDialog(QtWidgets.QDialog):
         form.addRow(QtWidgets.QLabel("Upper end of a fill's error range, in mm whatever the take's unit:"))
         form.addRow("green up to", self.green)
         form.addRow("amber up to (red beyond)", self.amber)
-        defaults = QtWidgets.QPushButton("Defaults")
-        defaults.clicked.connect(self._defaults)
-        buttons = QtWidgets.QDialogButtonBox(
-            QtWidgets.QDialogButtonBox.StandardButton.Ok | QtWidgets.QDialogButtonBox.StandardButton.Cancel
-        )
-        buttons.addButton(defaults, QtWidgets.QDialogButtonBox.ButtonRole.ResetRole)
-        buttons.accepted.connect(self.accept)
-        buttons.rejected.connect(self.reject)
-        form.addRow(buttons)
+        form.addRow(ok_cancel_defaults(self, "Defaults", self._defaults))
 
     def _defaults(self) -> None:
         self.green.setValue(GREEN_MM)
