@@ -123,12 +123,18 @@ class NeighbourTrace:
         """The key of the pose block this trace is a window on, made or still to make."""
         return self.block.key if self.block is not None else self.posing.key if self.posing is not None else None
 
-    def posed(self) -> NeighbourTrace:
+    def posed(self, made: dict[str, PoseBlock] | None = None) -> NeighbourTrace:
         """This trace with its neighbour poses, made now if they were left for later (the trace
-        returned holds them; this one stays without)."""
+        returned holds them; this one stays without). ``made``: blocks already made, by key (a
+        solve's traces share one): a block found there is not made again, one made goes there."""
         if self.poses is not None or self.posing is None:
             return self
-        return replace(self, poses=None, block=self.posing(), posing=None)
+        if made is None:
+            return replace(self, poses=None, block=self.posing(), posing=None)
+        key = self.posing.key
+        if key not in made:
+            made[key] = self.posing()
+        return replace(self, poses=None, block=made[key], posing=None)
 
 
 EVIDENCE_MAX_TESTS = 8  # local tests kept per fill: auto runs at most 4 rounds, classic hold-outs 6

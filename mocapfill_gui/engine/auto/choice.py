@@ -45,6 +45,7 @@ from mocapfill_gui.engine.api import (
     GapFill,
     MethodRunner,
     Partial,
+    PoseBlock,
     Progress,
     Unfillable,
     no_partial,
@@ -131,6 +132,7 @@ class _Auto:
         )
         self.ctx, self.options, self.cancel, self.partial = ctx, options, cancel, partial
         self.pose_later = options.pose_later  # the caller poses the fills it shows
+        self.blocks: dict[str, PoseBlock] = {}  # pose blocks made, by key: once per solve, however often chosen
         self.names = tuple(options.auto.candidates)
         self.cands = candidates
         self.cheap = [c for c, m in enumerate(self.names) if not candidates[m].costly]
@@ -371,7 +373,7 @@ class _Auto:
             raise Cancelled()
         if self.pose_later:
             return self._choose(i)
-        return [_posed(o) for o in self._choose(i)]
+        return [_posed(o, self.blocks) for o in self._choose(i)]
 
     def _choose(self, i: int) -> list[FillOutcome]:
         gr = self.groups[i]
@@ -551,10 +553,11 @@ def one_sided(ctx: FillContext, gaps: list[Gap]) -> dict[Gap, str]:
     return out
 
 
-def _posed(o: FillOutcome) -> FillOutcome:
-    """``o`` with its neighbour poses made, if they were left for later (``FillOptions.pose_later``)."""
+def _posed(o: FillOutcome, made: dict[str, PoseBlock]) -> FillOutcome:
+    """``o`` with its neighbour poses made, if they were left for later (``FillOptions.pose_later``);
+    ``made``: the blocks made so far, shared by a solve's fills and by every hand-over of them."""
     if isinstance(o, GapFill) and o.neighbours is not None and o.neighbours.posing is not None:
-        return replace(o, neighbours=o.neighbours.posed())
+        return replace(o, neighbours=o.neighbours.posed(made))
     return o
 
 
