@@ -111,7 +111,7 @@ def test_the_test_scores_the_whole_pose_search_beside_the_others(db, take_01):
     order = anchor_markers(db, [int(j) for j in np.flatnonzero(seen) if j not in part], part, int(seen.sum()))
     how = parts.choose_search(p, part, order, 240, 32, 0.05, 4)
     assert np.isfinite(how.error) and np.isfinite(how.whole_error) and how.error <= how.whole_error
-    assert how.whole == (how.features == tuple(order) and not how.frame)
+    assert how.whole or how.features != tuple(order) or how.frame  # the whole-pose search winning is whole
     if not how.whole:
         assert 0.5 <= how.weight < 1.0
         assert set(how.features) <= set(order) and (not how.frame or set(how.frame) <= set(how.features))
@@ -120,35 +120,50 @@ def test_the_test_scores_the_whole_pose_search_beside_the_others(db, take_01):
     assert parts.PartSearch((1,), whole=True).weight == 0.0
 
 
-def test_a_both_arms_fill_records_each_arms_search_and_off_is_the_whole_pose(take_path, take_01):
-    """A real fill: each arm that uses its own search says so in its record (features, frame,
-    weight, test errors) and names the neighbours of the heavier search; with ``parts`` off the
-    fill is the whole-pose search's alone, as before."""
+def test_a_search_that_wins_by_less_than_chance_is_not_used(db, take_01, monkeypatch):
+    """The winner of the test is used only where its gain over the whole pose is larger than the
+    test frames' scatter: asked for an impossible margin, every part is the whole pose's."""
+    from mocapfill_gui.engine.evaluation import BODY_PARTS
+    from mocapfill_gui.engine.prior.estimate import anchor_markers
+
+    _, p = _prepared(take_01, db, BODY_PARTS["left arm"], 1200, 1440)
+    part = [db.labels.index(m) for m in BODY_PARTS["left arm"]]
+    seen = np.isfinite(p.local[1200:1440]).all(axis=(0, 2))
+    order = anchor_markers(db, [int(j) for j in np.flatnonzero(seen) if j not in part], part, int(seen.sum()))
+    sure = parts.choose_search(p, part, order, 240, 32, 0.05, 4)
+    monkeypatch.setattr(parts, "CONFIDENCE", 1e9)
+    unsure = parts.choose_search(p, part, order, 240, 32, 0.05, 4)
+    assert not sure.whole and unsure.whole and unsure.weight == 0.0
+    assert (unsure.error, unsure.whole_error) == (sure.error, sure.whole_error)
+
+
+def test_a_fill_records_each_parts_search_and_off_is_the_whole_pose(take_path, take_01):
+    """A real fill of a hidden left leg and left arm: the part that uses its own search (the leg,
+    which wins its test by more than chance there) says so in its record (features, frame,
+    weight, test errors) and names the neighbours of the heavier search, the other none; with
+    ``parts`` off the fill is the whole-pose search's alone, as before."""
     from mocapfill_gui.engine.api import FillOptions, GapFill
     from mocapfill_gui.engine.dispatch import fill_gaps
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at
     from mocapfill_gui.engine.fill_meta import PriorParams
 
-    cut = cut_at(take_01, [take_01.labels.index(m) for m in BODY_PARTS["both arms"]], 1500, 1740)
+    leg, arm = BODY_PARTS["left leg"], BODY_PARTS["left arm"]
+    cut = cut_at(take_01, [take_01.labels.index(m) for m in leg + arm], 1500, 1740)
     prior = [str(take_path(n)) for n in ("85_02.c3d", "HDM_mm_01-02_03_120.c3d")]
     on = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior", prior=prior))
     tuning = replace(FillOptions().prior_tuning, parts=False)
     off = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior", prior=prior, prior_tuning=tuning))
     assert all(isinstance(o, GapFill) for o in on + off)
     searched = [o for o in on if isinstance(o.params, PriorParams) and o.params.part is not None]
-    assert searched, "no arm used its own search on this cut"
+    assert {take_01.labels[o.gap.marker] for o in searched} == set(leg)
     for o in searched:
         rec = o.params.part
         assert 0.0 < rec.weight < 1.0 and rec.test_error <= rec.whole_test_error
         assert set(rec.seen_from) <= set(rec.features)
         assert o.neighbours is not None and o.neighbours.poses is not None
     assert not any(o.params.part is not None for o in off)
-    differ = [not np.allclose(a.values, b.values) for a, b in zip(on, off)]
-    assert any(differ)
-    left = {take_01.labels.index(m) for m in BODY_PARTS["left arm"]}
-    right = {g.marker for g in cut.gaps} - left
-    for side in (left, right):  # the markers of one arm share their search: all of it, or none
-        assert len({o.params.part is not None for o in on if o.gap.marker in side}) == 1
+    differ = {take_01.labels[a.gap.marker] for a, b in zip(on, off) if not np.allclose(a.values, b.values)}
+    assert set(leg) <= differ
 
 
 def test_the_test_searches_the_database_the_fill_searches(db, take_01):

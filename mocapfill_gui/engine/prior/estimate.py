@@ -41,6 +41,13 @@ class Prepared:
     rate: float
     body: float = 0.0  # the take's body scale in mm (prior_db.body_scale)
     _imputed: tuple | None = field(default=None, repr=False)
+    _known: np.ndarray | None = field(default=None, repr=False)
+
+    def known(self) -> np.ndarray:
+        """(frames, Mdb) bool: where a marker's pose and velocity are both known."""
+        if self._known is None:
+            self._known = np.isfinite(self.local).all(axis=2) & np.isfinite(self.vel).all(axis=2)
+        return self._known
 
     def seen_cols(self) -> list[int]:
         """Database columns the take has data for somewhere."""

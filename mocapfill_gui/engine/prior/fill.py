@@ -270,6 +270,9 @@ class _Runner:
         out = []
         n_frame = int(self.options.prior_tuning.anchors)
         for part in parts.split(self.distances(targets), targets):
+            if len(part) < parts.MIN_MARKERS:  # a lone marker: the whole pose, aligned on its nearest anchors
+                out.append((part, alone))
+                continue
             order = anchor_markers(self.p.db, feats, part, len(feats))
             how = parts.choose_search(
                 self.p, part, order, unit.stop - unit.start, self.options.k, tau(self.options), n_frame

@@ -17,9 +17,13 @@ prior files where the hidden forearms are, it rated an arm's own search 44.9 mm 
 whole pose's 106.3, and the both-arms fill was 25.2 mm against the whole pose's 9.9 alone;
 this test rates them 25.6 against 45.7, the fill 17.0 mm. The whole pose still loses the test
 where the wave starts and stops, which the legs do not tell and the gap does not hold.) The
-part's pose target is then the winner's estimate blended with the whole-pose search's, each
-weighted by 1 / its test error squared, so the whole-pose search keeps what it is best at and a
-winner by a hair takes only half.
+best of eight searches scored on the same test frames wins by chance too, so the winner is used
+only where its gain over the whole pose, frame by frame, is more than ``CONFIDENCE`` standard
+errors of that gain (without it, the head hidden 4 s went 39.8 -> 40.5 mm and one marker 0.25 s
+15.8 -> 16.0 on benchmarks/accuracy.py's 9 cases a row, with test gains of about one standard
+error). The part's pose target is then the winner's estimate blended with the whole-pose
+search's, each weighted by 1 / its test error squared, so the whole-pose search keeps what it
+is best at and a winner by a hair takes only half.
 
 Measured on benchmarks/accuracy.py's cases (prior, 9 a row, leave-one-actor-out, RMSE mm, whole
 pose -> this): left arm 1/2/4 s 143.3/168.5/165.2 -> 118.8/159.2/154.1, both arms 1/2/4 s
@@ -44,9 +48,11 @@ from mocapfill_gui.engine.prior.distances import DistanceModel
 from mocapfill_gui.engine.prior.estimate import Estimate, Prepared
 from mocapfill_gui.engine.prior.resolve import OWN_FRAMES
 
+MIN_MARKERS = 2  # a part of fewer markers is searched on the whole pose alone (module docstring)
 SIZES = (6, 12, 24)  # visible markers nearest the part a search is tried on, besides all of them
 TEST_QUERIES = 100  # the take's own frames each search is tested on ...
 TEST_POOL = 6000  # ... among at most this many rows of the database the fill searches
+CONFIDENCE = 2.0  # standard errors the winner's mean gain over the whole pose must exceed
 MIN_QUERY_FRAMES = 200  # fewer take frames with the part and its features seen: the whole-pose search alone
 
 
@@ -126,8 +132,7 @@ def choose_search(
     whole = PartSearch(tuple(ordered), whole=True)
     sizes = sorted({n for n in SIZES if n < len(ordered)} | {len(ordered)})
     cols = list(ordered) + list(part)
-    ok = np.isfinite(p.local[:, cols]).all(axis=(1, 2)) & np.isfinite(p.vel[:, cols]).all(axis=(1, 2))
-    seen = np.flatnonzero(ok)
+    seen = np.flatnonzero(p.known()[:, cols].all(axis=1))
     if seen.size < MIN_QUERY_FRAMES or len(ordered) < n_frame:
         return whole
     queries = seen[np.unique(np.linspace(0, seen.size - 1, min(seen.size, TEST_QUERIES)).astype(int))]
@@ -138,35 +143,38 @@ def choose_search(
     if k < 1:
         return whole
     # neighbours of another body size are scaled to the take's, as the fill's regression does
-    size = (nb.size_factor(p.db.row_scale(rows)) / nb.size_factor(p.body)).astype(np.float64)[:, None, None]
-    pool_pose = p.db.gather(rows, cols, "pose").astype(np.float64) * size
-    pool_vel = p.db.gather(rows, cols, "vel").astype(np.float64) * size
-    q_pose, q_vel = p.local[queries][:, cols], p.vel[queries][:, cols]
+    size = (nb.size_factor(p.db.row_scale(rows)) / nb.size_factor(p.body))[:, None, None]
+    pool_pose, pool_vel = p.db.gather(rows, cols, "pose") * size, p.db.gather(rows, cols, "vel") * size
+    q_pose = p.local[queries][:, cols].astype(np.float32)
+    q_vel = p.vel[queries][:, cols].astype(np.float32)
     at = list(range(n_frame))  # the anchors: the first n_frame of ``ordered``, the first of ``cols``
     ref = frames.reference(pool_pose[:, at])
-    placed = frames.place(pool_pose, pool_vel, pool_pose[:, at], ref)
-    q_placed = frames.place(q_pose, q_vel, q_pose[:, at], ref)
+    placed, q_placed = (_placed(x, v, ref, at) for x, v in ((pool_pose, pool_vel), (q_pose, q_vel)))
     # the fill aligns every neighbour onto the query's anchors: its error is the part's in their frame
     mine = list(range(len(ordered), len(cols)))
     truth, want = placed[0][:, mine], q_placed[0][:, mine]
-    errors: dict[tuple[tuple[int, ...], tuple[int, ...]], float] = {}
+    errors: dict[tuple[tuple[int, ...], tuple[int, ...]], np.ndarray] = {}
     for frame in ((), tuple(ordered[:n_frame])):
         (xp, xv), (qp, qv) = (placed, q_placed) if frame else ((pool_pose, pool_vel), (q_pose, q_vel))
         # per-marker features (position, tau x velocity): squared distances add up over markers,
         # so each longer prefix adds only its new markers' share
         each = _per_marker(xp[:, : len(ordered)], xv[:, : len(ordered)], tau)
         q_each = _per_marker(qp[:, : len(ordered)], qv[:, : len(ordered)], tau)
-        d2 = np.zeros(far.shape, np.float32)
+        d2 = np.where(far, np.float32(0.0), np.float32(np.inf))  # a row kept out stays infinitely far
         done = 0
         for n in sizes:
             x = each[:, done:n].reshape(len(rows), -1)
             q = q_each[:, done:n].reshape(len(queries), -1)
             d2 += (q * q).sum(axis=1)[:, None] + (x * x).sum(axis=1)[None] - 2.0 * (q @ x.T)
             done = n
-            errors[tuple(ordered[:n]), frame] = _tested(d2, 2 * n, truth, want, far, k)
-    (best, frame), err = min(errors.items(), key=lambda kv: kv[1])
-    whole_error = errors[tuple(ordered), ()]
-    return PartSearch(best, frame, err, whole_error, best == tuple(ordered) and not frame)
+            errors[tuple(ordered[:n]), frame] = _tested(d2, 2 * n, truth, want, k)
+    (best, frame), err = min(errors.items(), key=lambda kv: _rms(kv[1]))
+    whole_err = errors[tuple(ordered), ()]
+    # the best of several searches on the same test frames wins by chance too: it is used only
+    # where it beats the whole pose by more than the test frames' scatter says chance would
+    gain = whole_err - err
+    sure = gain.mean() > CONFIDENCE * gain.std() / np.sqrt(gain.size)
+    return PartSearch(best, frame, _rms(err), _rms(whole_err), not sure or (best == tuple(ordered) and not frame))
 
 
 def _pool(db: PriorDatabase, cols: list[int]) -> tuple[np.ndarray, np.ndarray]:
@@ -178,24 +186,36 @@ def _pool(db: PriorDatabase, cols: list[int]) -> tuple[np.ndarray, np.ndarray]:
     own_frame = np.full(rows.size, -1, np.int64)
     if rows.size:
         ci, fr = db.locate(rows)
-        own = np.array([db.chunks[c].sha256.startswith(OWN_FRAMES) for c in ci], bool)
+        own = np.array([c.sha256.startswith(OWN_FRAMES) for c in db.chunks], bool)[ci]
         own_frame[own] = fr[own]
     return rows, own_frame
 
 
+def _placed(pose: np.ndarray, vel: np.ndarray, ref: np.ndarray, at: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """``pose`` and ``vel`` (n, M, 3) float32 in the frame of their markers ``at`` fitted onto
+    ``ref`` (the fit in float64, the products in float32: the pool's are most of the test's time)."""
+    rot, tr = frames.fit(pose[:, at].astype(np.float64), ref)
+    placed, moved = frames.apply(pose, vel, rot.astype(np.float32), tr.astype(np.float32))
+    return placed, moved
+
+
 def _per_marker(pose: np.ndarray, vel: np.ndarray, tau: float) -> np.ndarray:
     """(n, F, 6) float32 features per marker: position, then tau x velocity (``neighbours``' terms)."""
-    return np.concatenate([pose, tau * vel], axis=2).astype(np.float32)
+    return np.concatenate([pose, np.float32(tau) * vel], axis=2, dtype=np.float32)
 
 
-def _tested(d2: np.ndarray, markers: int, truth: np.ndarray, want: np.ndarray, far: np.ndarray, k: int) -> float:
-    """RMS error of the kernel mean of each test frame's k nearest parts (among the ``far`` ones),
-    by squared feature distances ``d2`` (Q, N) over ``markers`` features (as ``query`` counts them)."""
-    d2 = np.where(far, np.maximum(d2, 0.0), np.inf)
+def _rms(sq: np.ndarray) -> float:
+    return float(np.sqrt(sq.mean()))
+
+
+def _tested(d2: np.ndarray, markers: int, truth: np.ndarray, want: np.ndarray, k: int) -> np.ndarray:
+    """(Q,) mean squared error per test frame of the kernel mean of its k nearest parts, by
+    squared feature distances ``d2`` (Q, N; infinite for rows kept out) over ``markers``
+    features (as ``query`` counts them)."""
     nn = np.argpartition(d2, k - 1, axis=1)[:, :k]
-    dn = np.take_along_axis(d2, nn, axis=1)
+    dn = np.maximum(np.take_along_axis(d2, nn, axis=1), 0.0)  # rounding makes a pose's own distance -0.01
     order = np.argsort(dn, axis=1)
     nn, dn = np.take_along_axis(nn, order, axis=1), np.take_along_axis(dn, order, axis=1)
     w = nb.kernel_weights(np.sqrt(dn / max(markers, 1)).astype(np.float64))
     guess = np.einsum("qk,qksc->qsc", w, truth[nn])
-    return float(np.sqrt(np.mean(((guess - want) ** 2).sum(axis=2))))
+    return ((guess - want) ** 2).sum(axis=2).mean(axis=1)
