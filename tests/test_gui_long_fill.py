@@ -1,12 +1,14 @@
 """A take of 100,000 frames filled in the real window: the neighbour poses behind the prior's
 fills are made for the gap on screen only (16 KB per filled frame when every fill kept them),
-so the filled window holds under 2 GB and shows the same poses for the frame under the playhead."""
+so the window stays under 2 GB while it fills and after, and shows the same poses for the frame under the playhead."""
 
 from __future__ import annotations
 
+import multiprocessing
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import psutil
@@ -24,14 +26,25 @@ FRAMES = 100_000
 LIMIT = 2 * 2**30
 
 
-@pytest.fixture
-def long_take(take_path, tmp_path):
+def _write_long_take(source: Path, out: Path) -> None:
     """01_01's labelled markers repeated to 100,000 frames, with 0.5 % of the samples cut
     (scattered, 0.3 s on average)."""
-    ctx = labelled_only(FillContext.from_take(load_take(take_path("01_01.c3d"))))
+    ctx = labelled_only(FillContext.from_take(load_take(source)))
     pos = np.tile(ctx.positions, (-(-FRAMES // ctx.n_frames), 1, 1))[:FRAMES]
     cut = cut_scattered(replace(ctx, positions=pos), 0.005, 0.3, np.random.default_rng(5))
-    return write_points(tmp_path / "long.c3d", cut.ctx.positions, list(ctx.labels), ctx.rate)
+    write_points(out, cut.ctx.positions, list(ctx.labels), ctx.rate)
+
+
+@pytest.fixture
+def long_take(take_path, tmp_path):
+    """The long take, written by a process of its own: the C3D writer's heap (900 MB for this
+    take, kept by the allocator after it is freed) would otherwise count as the window's."""
+    out = tmp_path / "long.c3d"
+    child = multiprocessing.get_context("spawn").Process(target=_write_long_take, args=(take_path("01_01.c3d"), out))
+    child.start()
+    child.join()
+    assert child.exitcode == 0 and out.exists()
+    return out
 
 
 class _Peak:
@@ -84,9 +97,8 @@ def test_a_100k_frame_take_filled_in_the_window_holds_no_poses_and_stays_under_2
         spans[t.block_key] = (min(a, t.start), max(b, t.start + len(t.weight)))
     k = held[0].neighbours.weight.shape[1]
     if_held = sum(b - a for a, b in spans.values()) * k * len(s.labels) * 3 * 4
-    # filled, the window holds under 2 GB; the peak while the prior fills from the take's own
-    # frames is the engine's (recorded, not asserted: 2.0-2.2 GB measured, poses made or not)
-    assert rss < LIMIT, rss / 2**30
+    # the window stays under 2 GB while the prior fills from the take's own frames and after
+    assert peak.peak < LIMIT and rss < LIMIT, (peak.peak / 2**30, rss / 2**30)
 
     # the gap under review: its poses made for the view, the same as the fill's own
     g = max((o.gap for o in fills), key=lambda g: g.frames)

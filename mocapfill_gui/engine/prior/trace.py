@@ -12,6 +12,8 @@ from mocapfill_gui.engine.api import FillContext, NeighbourTrace, PoseBlock
 from mocapfill_gui.engine.prior.database import PriorDatabase
 from mocapfill_gui.engine.prior.estimate import Estimate, Prepared
 
+POSE_CHUNK = 512
+
 
 def pose(
     db: PriorDatabase,
@@ -23,15 +25,21 @@ def pose(
     take_col: np.ndarray,
     n_markers: int,
 ) -> np.ndarray:
-    """(n, k, markers, 3) float32: the neighbour poses of ``rows`` in the take's coordinates."""
+    """(n, k, markers, 3) float32: the neighbour poses of ``rows`` in the take's coordinates.
+
+    Made ``POSE_CHUNK`` frames at a time: a whole solve's float64 intermediates were four times
+    its poses (600 MB at once for a 9,000-frame solve)."""
     n, k = rows.shape
-    local = db.gather(rows, list(range(len(db.labels))), "pose")  # (n, k, Mdb, 3) float32
-    for col, offs in offs_by_col.items():
-        local[:, :, col] += offs[:, None].astype(np.float32)
-    world = (np.einsum("fij,fkmj->fkmi", rot, local) + org[:, None, None]) / np.float32(scale)
     poses = np.full((n, k, n_markers, 3), np.nan, np.float32)
     have = take_col >= 0
-    poses[:, :, take_col[have]] = world[:, :, have]
+    cols = list(range(len(db.labels)))
+    for a in range(0, n, POSE_CHUNK):
+        b = min(a + POSE_CHUNK, n)
+        local = db.gather(rows[a:b], cols, "pose")  # (b - a, k, Mdb, 3) float32
+        for col, offs in offs_by_col.items():
+            local[:, :, col] += offs[a:b, None].astype(np.float32)
+        world = (np.einsum("fij,fkmj->fkmi", rot[a:b], local) + org[a:b, None, None]) / np.float32(scale)
+        poses[a:b, :, take_col[have]] = world[:, :, have]
     return poses
 
 
