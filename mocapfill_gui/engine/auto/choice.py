@@ -26,7 +26,6 @@ visible set.
 from __future__ import annotations
 
 import logging
-import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, replace
@@ -48,10 +47,10 @@ from mocapfill_gui.engine.api import (
     Progress,
     Unfillable,
     no_partial,
-    scaled,
 )
 from mocapfill_gui.engine.auto import average, evidence, members, schedule
 from mocapfill_gui.engine.auto.classic_jobs import CheapJob, CheapResult, CheapRunner, Hider, real_fills, run_method
+from mocapfill_gui.engine.auto.meter import Meter
 from mocapfill_gui.engine.auto.schedule import batches
 from mocapfill_gui.engine.auto.scores import annotate, combined, marker_scores, own_estimate, rmse_by_marker
 from mocapfill_gui.engine.fill_meta import (
@@ -73,6 +72,7 @@ HINT_MIN_S = 2.0  # a lone marker's gap this long is tested with its real donors
 CHEAP_FILL_S = 0.004
 COSTLY_RUN_S = 0.15
 COSTLY_GROUP_S = 0.03
+COSTLY_SAMPLE_S = 1.2e-6  # the prior's database and root frames for the take: 5 s at 100k frames x 41 markers
 # what the test rounds' shared parts (the prior with that round's own frames) may hold at once;
 # beyond it the least recently used is dropped and rebuilt when needed (same result, more time):
 # on a 120k-frame take one round's own frames are 180 MB and four would not fit in 2 GB
@@ -89,34 +89,6 @@ class Candidate:
     costly: bool = False
     share: Callable[[FillContext, FillOptions], FillOptions] | None = None
     extrapolates: bool = False  # may fill a gap seen on one side only (the take's start or end)
-
-
-class _Meter:
-    """Overall progress from stage costs; the plan may shrink (the bar then jumps ahead), never grow."""
-
-    def __init__(self, progress: Progress, total: float):
-        self.progress, self.total, self.done = progress, max(total, 1e-9), 0.0
-        self.shown = 0.0
-        self.lock = threading.Lock()  # the prior's thread reports too (``schedule``)
-
-    def _report(self, fraction: float, message: str) -> None:
-        with self.lock:
-            self.shown = max(self.shown, fraction)  # never backwards, not even by a rounding
-            self.progress(self.shown, message)
-
-    def stage(self, cost: float, words: str) -> Progress:
-        with self.lock:
-            lo = min(self.done / self.total, 1.0)
-            self.done += cost
-            hi = min(self.done / self.total, 1.0)
-        return scaled(self._report, lo, hi, words)
-
-    def shrink(self, remaining: float) -> None:
-        self.total = max(min(self.total, self.done + remaining), self.done, 1e-9)
-
-    def say_waiting(self, words: str) -> None:
-        """Still busy elsewhere (the helper process): the bar stays, the words say on what."""
-        self._report(self.shown, words)
 
 
 class _Auto:
@@ -160,8 +132,8 @@ class _Auto:
         self.shown: dict[Gap, FillOutcome] = {}  # what partial() was last handed per gap
         n_gaps = len(gaps)
         cheap_cost = n_gaps * (n_r + 1) * len(self.cheap) * CHEAP_FILL_S
-        costly_cost = len(self.costly) * (n_r + 1) * (COSTLY_RUN_S * 3 + COSTLY_GROUP_S * n_g)
-        self.meter = _Meter(progress, cheap_cost + costly_cost)
+        costly_cost = len(self.costly) * (self._costly_real_cost() + n_r * (COSTLY_RUN_S * 3 + COSTLY_GROUP_S * n_g))
+        self.meter = Meter(progress, cheap_cost + costly_cost)
 
     # -- running one method on some gaps -------------------------------------------------
     def _run(self, c: int, ctx: FillContext, gaps: list[Gap], options: FillOptions, say: Progress):
@@ -234,7 +206,9 @@ class _Auto:
 
     def run_cheap(self, job: CheapJob) -> CheapResult:
         say = self.meter.stage(job.cost * CHEAP_FILL_S, "")
-        return self.cheap_runner.run(job, say, self.cancel)
+        res = self.cheap_runner.run(job, say, self.cancel)
+        say.end()
+        return res
 
     def count_elsewhere(self, job: CheapJob, words: str) -> None:
         """A job the helper process ran: its share of the progress bar, done."""
@@ -271,10 +245,15 @@ class _Auto:
     def costly_real(self, c: int) -> None:
         self.apply_costly_real(c, self.run_costly_real(c), range(len(self.groups)))
 
+    def _costly_real_cost(self) -> float:
+        return COSTLY_RUN_S * 3 + COSTLY_GROUP_S * len(self.groups) + COSTLY_SAMPLE_S * self.ctx.positions[..., 0].size
+
     def run_costly_real(self, c: int) -> dict[Gap, FillOutcome]:
         gaps = [g for gr in self.groups for g in gr.gaps]
-        cost = COSTLY_RUN_S * 3 + COSTLY_GROUP_S * len(self.groups)
-        return self._run_real(c, gaps, self.meter.stage(cost, f"filling every gap with {self.names[c]}: "))
+        say = self.meter.stage(self._costly_real_cost(), f"filling every gap with {self.names[c]}: ")
+        out = self._run_real(c, gaps, say)
+        say.end()
+        return out
 
     def apply_costly_real(self, c: int, out: Mapping[Gap, FillOutcome], groups: Iterable[int]) -> None:
         for i in groups:
@@ -358,6 +337,7 @@ class _Auto:
         opts = self._test_options(c, s)
         if opts is not None:
             self._test(c, s, groups, opts, say)
+        say.end()
 
     # -- choosing and handing over ------------------------------------------------------
     def _blendable(self, i: int) -> bool:
