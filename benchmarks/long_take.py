@@ -9,7 +9,7 @@ command, its guarded reader and auto's second process, measured by the OS:
 ``getrusage(RUSAGE_CHILDREN)`` in a fresh process per case), and the time per 1,000 frames
 against the first long case's (auto's cost should grow linearly with the frames).
 
-    .venv/bin/python benchmarks/long_take.py           # 11k, 44k, 121k frames; 42, 150, 300 markers (~25 min quiet)
+    .venv/bin/python benchmarks/long_take.py           # 11k, 44k, 121k frames; 42, 150, 300 markers (~6 min quiet)
     .venv/bin/python benchmarks/long_take.py --frames 11000 --markers 300
     .venv/bin/python benchmarks/long_take.py --method rigid --frames 121000 --markers --fast
 """
