@@ -139,3 +139,27 @@ def test_auto_cancels_in_the_middle_of_the_prior(ctx85):
     cut = cut_at(ctx85, [ctx85.labels.index(m) for m in ("LELB", "LWRA", "LFIN")], 1500, 1740)
     with pytest.raises(Cancelled):
         fill_gaps(cut.ctx, cut.gaps, FillOptions(method="auto"), cancel=cancel)
+
+
+@pytest.mark.slow
+def test_a_fill_kept_after_the_prior_was_tested_and_lost_shows_the_prior_s_tests(ctx85):
+    """The classic choice is handed over first; the prior's tests come later and lose here
+    (85_12, the left arm hidden 1 s: 268-372 mm against linear's 232). The fill stays, and the
+    evidence the technician judges it by must say what the prior scored, not that it was never tried."""
+    from conftest import TAKES, data_file
+
+    arm = [ctx85.labels.index(m) for m in ("LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN")]
+    cut = cut_at(ctx85, arm, 3242, 3362)
+    prior = [str(data_file(TAKES, n)) for n in ("01_01.c3d", "HDM_mm_01-02_03_120.c3d")]
+    handed: list[list] = []
+    out = fill_gaps(
+        cut.ctx, cut.gaps, FillOptions(method="auto", prior=prior), partial=lambda o, s: handed.append(list(o))
+    )
+    assert all(isinstance(o, GapFill) for o in out)
+    first = {o.gap: o for o in handed[0]}
+    kept = [o for o in out if o.method == first[o.gap].method]
+    assert kept, "the prior won here; the case no longer shows a kept classic fill"
+    for o in kept:
+        prior_score = o.auto.of("prior")
+        assert prior_score is not None and any(t is not None for t in prior_score.tests), o.auto
+        assert "prior" in o.quality_basis

@@ -539,17 +539,13 @@ def _posed(o: FillOutcome) -> FillOutcome:
 
 
 def _differs(a: FillOutcome, b: FillOutcome) -> bool:
-    """A new fill, or the same one that now says a method failed, or a refusal whose reason
-    changed (handed over again, so the technician reads it in the gap's reason)."""
+    """A new fill, or the same one with new evidence (a method tested since, or failed), or a
+    refusal whose reason changed: handed over again, so the technician reads why it was kept."""
     if isinstance(a, GapFill) and isinstance(b, GapFill):
-        return a.method != b.method or a.values is not b.values or a.quality != b.quality or _failed(a) != _failed(b)
+        return a.method != b.method or a.values is not b.values or a.quality != b.quality or a.auto != b.auto
     if isinstance(a, Unfillable) and isinstance(b, Unfillable):
         return a.reason != b.reason
     return type(a) is not type(b)
-
-
-def _failed(o: GapFill) -> tuple[str, ...]:
-    return tuple(s.method for s in o.auto.not_tested if s.reason is SkipReason.FAILED) if o.auto is not None else ()
 
 
 def run_auto(
