@@ -19,20 +19,21 @@ this test rates them 25.6 against 45.7, the fill 17.0 mm. The whole pose still l
 where the wave starts and stops, which the legs do not tell and the gap does not hold.) The
 best of eight searches scored on the same test frames wins by chance too, so the winner is used
 only where its gain over the whole pose, frame by frame, is more than ``CONFIDENCE`` standard
-errors of that gain (without it, the head hidden 4 s went 39.8 -> 40.5 mm and one marker 0.25 s
-15.8 -> 16.0 on benchmarks/accuracy.py's 9 cases a row, with test gains of about one standard
-error). The part's pose target is then the winner's estimate blended with the whole-pose
-search's, each weighted by 1 / its test error squared, so the whole-pose search keeps what it
-is best at and a winner by a hair takes only half.
+errors of that gain (without it, the head hidden 4 s went 39.8 -> 40.5 mm against the whole
+pose alone on benchmarks/accuracy.py's 9 cases a row, its own search winning the test by
+between one and two standard errors). A lone marker (``MIN_MARKERS``) keeps the whole-pose
+search, aligned on its nearest rigid anchors: its own search's test and index doubled auto's
+time for a one-marker gap. The part's pose target is then the winner's estimate blended with
+the whole-pose search's, each weighted by 1 / its test error squared, so the whole-pose search
+keeps what it is best at and a winner by a hair takes only half.
 
-Measured on benchmarks/accuracy.py's cases (prior, 9 a row, leave-one-actor-out, RMSE mm, whole
-pose -> this): left arm 1/2/4 s 143.3/168.5/165.2 -> 118.8/159.2/154.1, both arms 1/2/4 s
-145.2/167.1/196.4 -> 138.4/155.2/193.9, left leg 1/2/4 s 149.1/162.3/159.3 -> 133.3/144.8/147.5,
-head 1/2/4 s 45.8/52.1/39.8 -> 45.7/50.9/40.4. Without the part frames (the same test over the
-pelvis-frame searches only) the arms gained less: left arm 131.7/174.1/161.7, both arms
-144.3/163.9/192.0. With the winner alone instead of the blend, some rows lost (left arm 2 s
-200.6, both arms 4 s 213.4): the test picks the better search most of the time, not always.
-Those figures are the own-frame test's; the database test's are in benchmarks/README.md.
+Measured on benchmarks/accuracy.py's cases (9 a row, leave-one-actor-out, RMSE mm, the whole
+pose alone -> this; benchmarks/README.md has every row): prior left arm 1/2/4 s 143.3/168.5/165.2
+-> 129.3/168.2/163.4, both arms 1/2/4 s 145.2/167.1/196.4 -> 140.7/167.1/197.3, left leg 1/2/4 s
+149.1/162.3/159.3 -> 133.7/149.9/147.3, head level, scattered 66.0 -> 59.0. Without the part
+frames (the same test over the pelvis-frame searches only) the arms gained less; with the winner
+alone instead of the blend, some rows lost (left arm 2 s 200.6, both arms 4 s 213.4, with an
+earlier test): the test picks the better search most of the time, not always.
 """
 
 from __future__ import annotations
