@@ -59,6 +59,9 @@ MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared
 MIN_FEATURES = 3  # ... unless the prior has too few complete poses for it: then down to this many
 NO_POSES = "no prior pose has this marker together with at least three of the markers seen through the gap"
 MAX_SPECIFIC_UNITS = 8
+# units whose body parts may also get their own search (parts.py), the largest: on a 60 s take with
+# scattered gaps every one of the 8 units' parts tested and searched made auto 1.65x main's time
+MAX_PART_UNITS = 2
 # a unit's own index is searched on at most this many visible markers: every marker of the marker
 # sets in use (41-55), while on a 300-marker take the index's PCA (its cost the cube of the features)
 # and every distance grew with the whole take's markers, for markers on other bodies
@@ -117,6 +120,7 @@ class _Runner:
         self._shared: SharedSearch | None = None
         self._partners: dict[int, list[tuple[int, float, float]]] = {}
         self._shared_usable: bool | None = None
+        self.parts_here = True  # whether this unit's parts may get their own search (``run_prior``)
         self.params = PriorParams(options.k, options.w_pose, options.w_motion, options.w_smooth, options.w_skeleton,
                                   options.self_prior, p.db.name, p.db.n_frames)  # fmt: skip
 
@@ -265,7 +269,7 @@ class _Runner:
         """Each part of a unit (``parts``) with how it is searched besides the whole pose: the
         search its test on the take's own frames finds best (or the whole-pose search alone)."""
         alone = PartSearch(tuple(feats), whole=True)
-        if not self.options.prior_tuning.parts:
+        if not self.options.prior_tuning.parts or not self.parts_here:
             return [(targets, alone)]
         out = []
         n_frame = int(self.options.prior_tuning.anchors)
@@ -461,6 +465,9 @@ def _run_prior(
     runner = _Runner(ctx, p, options, cancel)
     units = solve_units(gaps)
     specific = _specific_units(units, db.n_frames, options)
+    # a part's own search costs a test and an index per part: the largest units' parts get it
+    size = {i: sum(g.frames for g in units[i].gaps) for i in specific}
+    parted = set(sorted(specific, key=lambda i: (-size[i], i))[:MAX_PART_UNITS])
     # the share of the run each step gets: a unit of its own searches and may build an
     # index; units in the shared search mostly reuse the batch queried up front
     frames = [sum(g.frames for g in u.gaps) for u in units]
@@ -487,6 +494,7 @@ def _run_prior(
             _unit_words(ctx, unit, i, len(units)),
         )
         runner.say(0.0, "")
+        runner.parts_here = i in parted
         outs = runner.unit(unit, i in specific)
         for o in outs:
             done[o.gap] = o
