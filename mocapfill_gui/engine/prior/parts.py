@@ -30,7 +30,7 @@ keeps what it is best at and a winner by a hair takes only half.
 Measured on benchmarks/accuracy.py's cases (9 a row, leave-one-actor-out, RMSE mm, the whole
 pose alone -> this; benchmarks/README.md has every row): prior left arm 1/2/4 s 143.3/168.5/165.2
 -> 129.3/168.2/163.4, both arms 1/2/4 s 145.2/167.1/196.4 -> 140.7/167.1/197.3, left leg 1/2/4 s
-149.1/162.3/159.3 -> 133.7/149.9/147.3, head level, scattered 66.0 -> 59.0. Without the part
+149.1/162.3/159.3 -> 133.7/149.9/147.3, head level, scattered 66.0 -> 63.5. Without the part
 frames (the same test over the pelvis-frame searches only) the arms gained less; with the winner
 alone instead of the blend, some rows lost (left arm 2 s 200.6, both arms 4 s 213.4, with an
 earlier test): the test picks the better search most of the time, not always.
