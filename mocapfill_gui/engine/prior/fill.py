@@ -277,6 +277,8 @@ class _Runner:
             if len(part) < parts.MIN_MARKERS:  # a lone marker: the whole pose, aligned on its nearest anchors
                 out.append((part, alone))
                 continue
+            if self.cancel():
+                raise Cancelled()
             order = anchor_markers(self.p.db, feats, part, len(feats))
             how = parts.choose_search(
                 self.p, part, order, unit.stop - unit.start, self.options.k, tau(self.options), n_frame

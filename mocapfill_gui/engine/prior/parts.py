@@ -42,6 +42,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from mocapfill_gui.engine.caching import BuildCache
 from mocapfill_gui.engine.prior import frames
 from mocapfill_gui.engine.prior import neighbours as nb
 from mocapfill_gui.engine.prior.database import PriorDatabase
@@ -54,6 +55,7 @@ SIZES = (6, 12, 24)  # visible markers nearest the part a search is tried on, be
 TEST_QUERIES = 100  # the take's own frames each search is tested on ...
 TEST_POOL = 6000  # ... among at most this many rows of the database the fill searches
 CONFIDENCE = 2.0  # standard errors the winner's mean gain over the whole pose must exceed
+_POOLS: BuildCache[tuple, tuple[np.ndarray, np.ndarray]] = BuildCache(max_items=64)
 MIN_QUERY_FRAMES = 200  # fewer take frames with the part and its features seen: the whole-pose search alone
 
 
@@ -181,7 +183,13 @@ def choose_search(
 def _pool(db: PriorDatabase, cols: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """The database rows the test searches: at most ``TEST_POOL`` of those with every one of
     ``cols``, evenly over all of it (prior files and the take's own frames in the share the fill
-    finds them in), and for each the take's frame it is (-1: a prior file's)."""
+    finds them in), and for each the take's frame it is (-1: a prior file's). Kept per database
+    and columns: on a million-frame database finding them took most of a warm fill's test."""
+    key = (db.key(), tuple(sorted(set(cols))), TEST_POOL)
+    return _POOLS.get(key, lambda: _find_pool(db, cols))
+
+
+def _find_pool(db: PriorDatabase, cols: list[int]) -> tuple[np.ndarray, np.ndarray]:
     eligible = nb.eligible_rows(db, tuple(sorted(set(cols))))
     rows = eligible[np.unique(np.linspace(0, eligible.size - 1, min(eligible.size, TEST_POOL)).astype(np.int64))]
     own_frame = np.full(rows.size, -1, np.int64)
