@@ -151,12 +151,26 @@ def long_archive(archive, tmp_path_factory):
     return root
 
 
+def _ctrl_c_handled() -> None:
+    """The batch as a terminal starts it: a child inherits an ignored SIGINT (a shell's background
+    job, or a test worker left so), and a batch that ignores Ctrl+C rightly runs to its end (seen
+    once on CI: all 24 takes filled, exit 0)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL])
 def test_stopped_half_way_then_resumed(long_archive, tmp_path, how):
     archive, total = long_archive, 24
     out = tmp_path / "out"
     cmd = [*CLI, "batch", str(archive), "-o", str(out), "--method", "rigid", "--workers", "1"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=_ctrl_c_handled,
+    )
     try:
         assert _wait_for(lambda: _done_records(out) >= 1, 300), "no take finished"
         os.killpg(proc.pid, how) if how == signal.SIGKILL else proc.send_signal(how)
