@@ -222,12 +222,13 @@ def test_a_prior_fill_of_a_body_part_hands_over_one_pose_block(tmp_path, monkeyp
         opts = FillOptions(method="prior", prior=[str(p) for p in demo.prior])
         fills = fill_gaps(FillContext.from_take(take), arms, opts)
         assert len(fills) == 10 and all(isinstance(f, GapFill) for f in fills)
-        # one block per body part (both arms: each arm searched on its own neighbours), not per gap
+        # one block per set of neighbours named (an arm on its own search has its own, the parts
+        # on the whole-pose search share one), not per gap
         blocks = {f.neighbours.block.key: f.neighbours.block.poses.nbytes for f in fills}
-        assert len(blocks) == len({f.params.part for f in fills}) == 2
+        assert len(blocks) == len({f.params.part for f in fills}) < len(fills)
         ids = {f.gap: store.prewrite(f) for f in fills}
         History(session).push(SetCandidates(session, fills, ids=ids))
-        assert len(list(store.folder.glob("poses-*.npz"))) == 2
+        assert len(list(store.folder.glob("poses-*.npz"))) == len(blocks)
         total = sum(p.stat().st_size for p in store.folder.iterdir())
         assert total < sum(blocks.values()) + 0.5 * max(blocks.values())  # not ten copies
     finally:
