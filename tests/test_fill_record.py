@@ -24,6 +24,7 @@ from mocapfill_gui.engine.fill_meta import (
     PatternParams,
     PriorHoldOut,
     PriorParams,
+    PriorPart,
     RigidParams,
     Search,
     Skip,
@@ -50,6 +51,14 @@ KINDS = [
     ),
     (MethodRef.of("prior", Family.PRIOR), PRIOR),
     (MethodRef.of("prior", Family.PRIOR), dataclasses.replace(PRIOR, w_skeleton=None, search=None, holdout=None)),
+    (
+        MethodRef.of("prior", Family.PRIOR),
+        dataclasses.replace(PRIOR, part=PriorPart(("C7", "CLAV", "LSHO"), ("C7", "CLAV"), 0.62, 41.5, 57.25)),
+    ),
+    (
+        MethodRef.of("prior", Family.PRIOR),
+        dataclasses.replace(PRIOR, part=PriorPart(("C7", "T10", "RSHO"), (), 0.5, 30.0, 30.0)),
+    ),
 ]
 AUTO = AutoChoice(
     (

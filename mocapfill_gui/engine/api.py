@@ -123,12 +123,18 @@ class NeighbourTrace:
         """The key of the pose block this trace is a window on, made or still to make."""
         return self.block.key if self.block is not None else self.posing.key if self.posing is not None else None
 
-    def posed(self) -> NeighbourTrace:
+    def posed(self, made: dict[str, PoseBlock] | None = None) -> NeighbourTrace:
         """This trace with its neighbour poses, made now if they were left for later (the trace
-        returned holds them; this one stays without)."""
+        returned holds them; this one stays without). ``made``: blocks already made, by key (a
+        solve's traces share one): a block found there is not made again, one made goes there."""
         if self.poses is not None or self.posing is None:
             return self
-        return replace(self, poses=None, block=self.posing(), posing=None)
+        if made is None:
+            return replace(self, poses=None, block=self.posing(), posing=None)
+        key = self.posing.key
+        if key not in made:
+            made[key] = self.posing()
+        return replace(self, poses=None, block=made[key], posing=None)
 
 
 EVIDENCE_MAX_TESTS = 8  # local tests kept per fill: auto runs at most 4 rounds, classic hold-outs 6
@@ -402,6 +408,9 @@ class PriorTuning:
     index_budget_rows: int = 750_000  # tree rows built per fill for unit-specific indexes
     # measure the quality estimate on the gaps' pattern hidden nearby (prior/holdout.py): one more run
     holdout: bool = True
+    # each body part of a unit also searched as a test on the take's own frames finds it best, and
+    # blended with the whole-pose search by their test errors (prior/parts.py)
+    parts: bool = True
 
 
 @dataclass(frozen=True)

@@ -175,6 +175,17 @@ class PriorHoldOut:
 
 
 @dataclass(frozen=True)
+class PriorPart:
+    """How a prior fill's body part was searched besides the whole pose (prior/parts.py)."""
+
+    features: tuple[str, ...]  # the visible markers it was searched on
+    seen_from: tuple[str, ...]  # the anchor markers of the frame they were seen from (empty: the pelvis)
+    weight: float  # its share of the pose target; the whole-pose search has the rest
+    test_error: float  # mm, its error on the take's own frames (the test that chose it)
+    whole_test_error: float  # mm, the whole-pose search's on the same test
+
+
+@dataclass(frozen=True)
 class PriorParams:
     """The settings a prior fill ran with and how it found its poses. ``w_skeleton``, ``search``
     and ``quality_spread`` are None for a fill an older version saved without them."""
@@ -193,6 +204,7 @@ class PriorParams:
     quality_spread: float | None = None  # the neighbours' spread estimate, take's units
     two_borders: bool = True  # a one-sided gap keeps the spread's estimate (no hold-out)
     holdout: PriorHoldOut | None = None
+    part: PriorPart | None = None  # None: the whole-pose search alone
 
     @property
     def uncalibrated(self) -> None:

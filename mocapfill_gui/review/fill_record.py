@@ -39,6 +39,7 @@ from mocapfill_gui.engine.fill_meta import (
     PatternParams,
     PriorHoldOut,
     PriorParams,
+    PriorPart,
     RigidParams,
     Search,
     Skip,
@@ -52,6 +53,7 @@ log = logging.getLogger(__name__)
 REQUEST = "request"  # where formats 1-3 kept the request, inside ``params``
 _HOLDOUT = ("tests", "test_frames", "quality_uncalibrated")
 _PRIOR_HOLDOUT = ("quality_holdout", "holdout_frames", "tests")
+_PRIOR_PART = ("part_features", "part_seen_from", "part_weight", "part_test_error", "part_whole_test_error")
 _AUTO = ("chosen", "scores", "test_errors", "own_estimates", "group_quality", "not_tested", "not_tested_reasons")
 T = TypeVar("T")
 
@@ -110,10 +112,13 @@ def _method_keys(p: FillParams) -> dict[str, Any]:
         if p.donor_sets:
             out.update(donor_sets=[list(d) for d in p.donor_sets], set_weights=list(p.set_weights))
         return {**out, "fit_scatter": p.fit_scatter, "quality_uncalibrated": p.uncalibrated}
-    out = {f.name: getattr(p, f.name) for f in fields(p) if f.name not in ("search", "holdout")}
+    out = {f.name: getattr(p, f.name) for f in fields(p) if f.name not in ("search", "holdout", "part")}
     out = {k: v for k, v in out.items() if v is not None}
     if p.search is not None:
         out["search"] = str(p.search)
+    if p.part is not None:
+        q = p.part
+        out.update(zip(_PRIOR_PART, (list(q.features), list(q.seen_from), q.weight, q.test_error, q.whole_test_error)))
     h = p.holdout
     return out if h is None else {**out, **dict(zip(_PRIOR_HOLDOUT, (h.error, h.frames, h.tests)))}
 
@@ -218,6 +223,15 @@ def _read_params(p: dict, ref: MethodRef) -> FillParams | None:
         if all(k in p for k in _PRIOR_HOLDOUT):
             held = PriorHoldOut(_num(p, "quality_holdout"), _num(p, "holdout_frames"), _int(p, "tests"))
         search = p.get("search")
+        part = None
+        if all(k in p for k in _PRIOR_PART):
+            part = PriorPart(
+                tuple(_str_of(x) for x in _list(p, "part_features")),
+                tuple(_str_of(x) for x in _list(p, "part_seen_from")),
+                _num(p, "part_weight"),
+                _num(p, "part_test_error"),
+                _num(p, "part_whole_test_error"),
+            )
         return PriorParams(
             _int(p, "k"),
             _num(p, "w_pose"),
@@ -231,6 +245,7 @@ def _read_params(p: dict, ref: MethodRef) -> FillParams | None:
             _num(p, "quality_spread") if "quality_spread" in p else None,
             _bool(p, "two_borders") if "two_borders" in p else True,
             held,
+            part,
         )
     return None  # a method this version does not know
 

@@ -2,13 +2,14 @@
 
 Gaps are grouped into solve units (frames with requested missing markers, connected in
 time). The largest units get a neighbour index on exactly the markers visible throughout
-them; the rest share one all-marker index (see prior_estimate). The kernel-regression mean
-of the k aligned neighbours is the pose target and their velocity the motion target; the
-actor offset (another body's marker placement) is measured in the frames around each gap
-and blended across it; then E_pose + E_motion + E_smooth is minimised exactly per marker
-run with the real samples at both borders fixed, and refined under E_skeleton (the distances
-the take shows between each filled marker and its segment partners, distances.py) for all
-runs of a unit together (synthesis.solve_unit).
+them, and each body part in them (parts.py) may be searched on its own neighbours too, as a
+test on the take's own frames finds best; the rest share one all-marker index (see
+estimate.py). The kernel-regression mean of the k aligned neighbours is the pose target and
+their velocity the motion target; the actor offset (another body's marker placement) is
+measured in the frames around each gap and blended across it (runs.py); then E_pose +
+E_motion + E_smooth is minimised exactly per marker run with the real samples at both borders
+fixed, and refined under E_skeleton (the distances the take shows between each filled marker
+and its segment partners, distances.py) for all runs of a unit together (synthesis.solve_unit).
 """
 
 from __future__ import annotations
@@ -31,10 +32,10 @@ from mocapfill_gui.engine.api import (
     Unfillable,
     scaled,
 )
-from mocapfill_gui.engine.fill_meta import Family, MethodRef, PriorParams, Search
-from mocapfill_gui.engine.prior import columns, distances, holdout, quality
+from mocapfill_gui.engine.fill_meta import PriorParams, PriorPart, Search
+from mocapfill_gui.engine.prior import columns, distances, holdout, parts, quality
 from mocapfill_gui.engine.prior import neighbours as nb
-from mocapfill_gui.engine.prior import trace as traces
+from mocapfill_gui.engine.prior import trace as tracing
 from mocapfill_gui.engine.prior.database import UNIT_SCALE, PriorDatabase, PriorError, body_scale
 from mocapfill_gui.engine.prior.estimate import (
     Estimate,
@@ -47,15 +48,20 @@ from mocapfill_gui.engine.prior.estimate import (
     tau,
     unit_query_frames,
 )
-from mocapfill_gui.engine.prior.normalise import RootError, denormalise, normalise, take_root
+from mocapfill_gui.engine.prior.normalise import RootError, normalise, take_root
+from mocapfill_gui.engine.prior.parts import PartSearch
 from mocapfill_gui.engine.prior.resolve import resolve_prior
-from mocapfill_gui.engine.prior.synthesis import BORDER, Run, finite_run, solve_unit
+from mocapfill_gui.engine.prior.runs import gap_run
+from mocapfill_gui.engine.prior.synthesis import BORDER, solve_unit
 
-METHOD = "prior"
+METHOD = tracing.METHOD
 MIN_UNIT_FEATURES = 6  # fewer markers visible throughout a unit: use the shared search
 MIN_FEATURES = 3  # ... unless the prior has too few complete poses for it: then down to this many
 NO_POSES = "no prior pose has this marker together with at least three of the markers seen through the gap"
 MAX_SPECIFIC_UNITS = 8
+# units whose body parts may also get their own search (parts.py), the largest: on a 60 s take with
+# scattered gaps every one of the 8 units' parts tested and searched made auto 1.65x main's time
+MAX_PART_UNITS = 2
 # a unit's own index is searched on at most this many visible markers: every marker of the marker
 # sets in use (41-55), while on a 300-marker take the index's PCA (its cost the cube of the features)
 # and every distance grew with the whole take's markers, for markers on other bodies
@@ -106,95 +112,6 @@ def prepare(ctx: FillContext, db: PriorDatabase, gaps: list[Gap], options: FillO
     return Prepared(db, scale, take_col, root, local, vel, float(ctx.rate), body)
 
 
-def _offsets(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> np.ndarray:
-    """Actor offset (real minus estimate) before and after the gap, blended across it: (n + 2, 3)."""
-    lo = int(est.frames[0])
-
-    def side(a: int, b: int):
-        a, b = max(a, lo), min(b, lo + len(est.frames))
-        if b <= a:
-            return None
-        diff = p.local[a:b, col] - est.pose[a - lo : b - lo, s]
-        ok = np.isfinite(diff).all(axis=1)
-        return diff[ok].mean(axis=0) if ok.any() else None
-
-    span = int(options.prior_tuning.offset_frames)
-    before, after = side(g.start - span, g.start), side(g.stop, g.stop + span)
-    n = g.frames
-    if before is None and after is None:
-        return np.zeros((n + 2, 3))
-    if before is None or after is None:
-        return np.repeat((before if after is None else after)[None], n + 2, axis=0)
-    t = (np.arange(n + 2) / (n + 1.0))[:, None]
-    return (1 - t) * before + t * after
-
-
-def _pose_taper(n: int, has_before: bool, has_after: bool, options: FillOptions) -> np.ndarray:
-    """Per-frame pose weight, fading towards each known border.
-
-    Next to real data the neighbour mean must yield to the data itself, so the fill leaves
-    the border with the data's own position and velocity.
-    """
-    ramp = float(options.prior_tuning.taper_frames)
-    if ramp <= 0:
-        return np.full(n, options.w_pose)
-    dist = quality.frames_to_data(n, has_before, has_after)
-    return options.w_pose * np.clip(dist / ramp, 0.0, 1.0) ** 2
-
-
-def gap_run(p: Prepared, est: Estimate, col: int, s: int, g: Gap, options: FillOptions) -> tuple[Run, np.ndarray]:
-    """The quadratic energy of one gap (``synthesis.Run``) and the offsets (n, 3) applied to its targets."""
-    lo = int(est.frames[0])
-    offs = _offsets(p, est, col, s, g, options)
-    if not options.prior_tuning.offset:
-        offs = np.zeros_like(offs)
-    n = g.frames
-    target = est.pose[g.start - lo : g.stop - lo, s] + offs[1:-1]
-    ext = np.arange(g.start - 1, g.stop + 1) - lo
-    inside = (ext >= 0) & (ext < len(est.frames))
-    vel = np.full((n + 2, 3), np.nan)
-    vel[inside] = est.vel[ext[inside], s]
-    step = 0.5 * (vel[1:] + vel[:-1]) / p.rate + np.diff(offs, axis=0)  # wanted step into each frame
-    before = finite_run(p.local[max(g.start - BORDER, 0) : g.start, col][::-1])[::-1]
-    after = finite_run(p.local[g.stop : g.stop + BORDER, col])
-    weights = _pose_taper(n, len(before) > 0, len(after) > 0, options)
-    sigma = float(options.prior_tuning.confidence)
-    if sigma > 0:  # neighbours that disagree pull less; motion and smoothness take over
-        weights = weights / (1.0 + (est.spread[g.start - lo : g.stop - lo, s] / sigma) ** 2)
-    return Run(target, step, before, after, weights), offs[1:-1]
-
-
-def _gap_fill(
-    p: Prepared,
-    g: Gap,
-    x: np.ndarray,
-    est: Estimate,
-    s: int,
-    trace: NeighbourTrace | None,
-    params: PriorParams,
-    group: str,
-) -> GapFill:
-    world = denormalise(x[:, None], p.root, slice(g.start, g.stop))[:, 0] / p.scale
-    lo = int(est.frames[0])
-    spread = est.spread[g.start - lo : g.stop - lo, s] / p.scale
-    col = int(np.flatnonzero(p.take_col == g.marker)[0])
-    n = len(p.local)  # the two border frames only: a whole-take look per gap made long takes quadratic
-    has_before = g.start > 0 and bool(np.isfinite(p.local[g.start - 1, col]).all())
-    has_after = g.stop < n and bool(np.isfinite(p.local[g.stop, col]).all())
-    q = quality.expected_error(spread, params.k, has_before, has_after, p.rate)
-    return GapFill(
-        g,
-        world,
-        MethodRef.of(METHOD, Family.PRIOR),
-        replace(params, quality_spread=q, two_borders=has_before and has_after),
-        quality=q,
-        quality_basis=quality.SPREAD_BASIS,
-        frame_cost=spread.astype(np.float64),
-        neighbours=trace,
-        group=group,
-    )
-
-
 class _Runner:
     def __init__(self, ctx: FillContext, p: Prepared, options: FillOptions, cancel: Cancel):
         self.ctx, self.p, self.options, self.cancel = ctx, p, options, cancel
@@ -203,6 +120,7 @@ class _Runner:
         self._shared: SharedSearch | None = None
         self._partners: dict[int, list[tuple[int, float, float]]] = {}
         self._shared_usable: bool | None = None
+        self.parts_here = True  # whether this unit's parts may get their own search (``run_prior``)
         self.params = PriorParams(options.k, options.w_pose, options.w_motion, options.w_smooth, options.w_skeleton,
                                   options.self_prior, p.db.name, p.db.n_frames)  # fmt: skip
 
@@ -293,27 +211,88 @@ class _Runner:
         self, unit: Unit, todo: list[Gap], targets: list[int], feats: list[int], group: str
     ) -> list[FillOutcome]:
         p, o, say = self.p, self.options, self.say
-        est = self.estimate(unit.start, unit.stop, targets, feats)
+        searches = self.part_searches(unit, targets, feats)
+        whole = self.estimate(unit.start, unit.stop, targets, feats)
+        ests: dict[int, tuple[Estimate, int]] = {}  # column -> its part's estimate, its index there
+        for i, (part, how) in enumerate(searches):
+            est = parts.columns_of(whole, [targets.index(c) for c in part])
+            if not how.whole:
+                self.say = scaled(say, i / len(searches), (i + 1) / len(searches), "body part: ")
+                try:
+                    mine = self.estimate(unit.start, unit.stop, part, list(how.features), how.frame)
+                finally:
+                    self.say = say
+                est = parts.blend(mine, est, how)
+            ests.update((c, (est, j)) for j, c in enumerate(part))
         say(0.85, f"solving {len(todo)} marker(s) under pose, motion, smoothness and skeleton")
-        solved = self.solve([(g, est, targets.index(self.col_of[g.marker])) for g in todo])
-        offs_by_col: dict[int, np.ndarray] = {}
-        for g in todo:
-            full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
-            full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
-        trace = None
+        solved = self.solve([(g, *ests[self.col_of[g.marker]]) for g in todo])
+        # one trace (and pose block) per set of neighbours named: parts on the whole-pose search share it
+        named = {c: id(est.rows) for c, (est, _) in ests.items()}
+        traces: dict[int, NeighbourTrace] = {}
         if not o.values_only:
             say(0.95, "posing the neighbours for display" if o.neighbour_poses else "noting the neighbours")
-            trace = traces.trace(p, est, unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later)
+            for key in dict.fromkeys(named.values()):
+                cols = [c for c in targets if named[c] == key]
+                offs_by_col: dict[int, np.ndarray] = {}
+                for g in todo:
+                    if self.col_of[g.marker] in cols:
+                        full = offs_by_col.setdefault(self.col_of[g.marker], np.zeros((unit.stop - unit.start, 3)))
+                        full[g.start - unit.start : g.stop - unit.start] = solved[g][1]
+                traces[key] = tracing.neighbour_trace(
+                    p, ests[cols[0]][0], unit.start, unit.stop, offs_by_col, self.ctx, o.neighbour_poses, o.pose_later
+                )
+        how_of = {c: how for part, how in searches for c in part}
         out: list[FillOutcome] = []
         for g in todo:
-            a, b = g.start - unit.start, g.stop - unit.start
-            tr = trace.rows(a, b) if trace is not None else None  # one pose block for the unit's gaps
-            s = targets.index(self.col_of[g.marker])
-            out.append(_gap_fill(p, g, solved[g][0], est, s, tr, replace(self.params, search=Search.UNIT), group))
+            col = self.col_of[g.marker]
+            trace = traces.get(named[col])
+            tr = trace.rows(g.start - unit.start, g.stop - unit.start) if trace is not None else None
+            est, s = ests[col]
+            params = replace(self.params, search=Search.UNIT, part=self.part_record(how_of[col]))
+            out.append(tracing.gap_fill(p, g, solved[g][0], est, s, tr, params, group))
         return out
 
-    def estimate(self, a: int, b: int, targets: list[int], feats: list[int]) -> Estimate:
-        """Kernel-regression targets for frames a..b (and their window) from an index on ``feats``."""
+    def part_record(self, how: PartSearch) -> PriorPart | None:
+        """What a fill's record says of its part's own search (None where the whole pose's alone)."""
+        if how.whole:
+            return None
+        labels = self.p.db.labels
+        return PriorPart(
+            tuple(labels[c] for c in how.features),
+            tuple(labels[c] for c in how.frame),
+            round(how.weight, 3),
+            round(how.error, 1),
+            round(how.whole_error, 1),
+        )
+
+    def part_searches(self, unit: Unit, targets: list[int], feats: list[int]) -> list[tuple[list[int], PartSearch]]:
+        """Each part of a unit (``parts``) with how it is searched besides the whole pose: the
+        search its test on the take's own frames finds best (or the whole-pose search alone)."""
+        alone = PartSearch(tuple(feats), whole=True)
+        if not self.options.prior_tuning.parts or not self.parts_here:
+            return [(targets, alone)]
+        out = []
+        n_frame = int(self.options.prior_tuning.anchors)
+        for part in parts.split(self.distances(targets), targets):
+            if len(part) < parts.MIN_MARKERS:  # a lone marker: the whole pose, aligned on its nearest anchors
+                out.append((part, alone))
+                continue
+            if self.cancel():
+                raise Cancelled()
+            order = anchor_markers(self.p.db, feats, part, len(feats))
+            how = parts.choose_search(
+                self.p, part, order, unit.stop - unit.start, self.options.k, tau(self.options), n_frame
+            )
+            if not how.whole:  # the database must have enough poses with those features (``columns``)
+                near = columns.choose_features(self.p.db, list(how.features), part)
+                usable = len(near) >= MIN_UNIT_FEATURES and set(how.frame) <= set(near)
+                how = replace(how, features=tuple(near)) if usable else alone
+            out.append((part, how))
+        return out
+
+    def estimate(self, a: int, b: int, targets: list[int], feats: list[int], frame: tuple[int, ...] = ()) -> Estimate:
+        """Kernel-regression targets for frames a..b (and their window) from an index on ``feats``
+        (seen from the pelvis or, with ``frame``, from those anchor markers: ``frames``)."""
         p, o, say = self.p, self.options, self.say
         lo, hi = self.window(a, b)
         say(0.0, f"neighbour index on the {len(feats)} visible markers")
@@ -325,6 +304,7 @@ class _Runner:
             tau=tau(o),
             dims=pca_dims(p.db, o),
             progress=lambda f: say(0.3 * f, f"building the neighbour index on the {len(feats)} visible markers"),
+            frame_cols=frame,
         )
         usable = np.isfinite(p.local[lo:hi][:, feats]).all(axis=(1, 2)) & np.isfinite(p.vel[lo:hi][:, feats]).all(
             axis=(1, 2)
@@ -394,7 +374,7 @@ class _Runner:
             trace = (
                 None
                 if self.options.values_only
-                else traces.trace(
+                else tracing.neighbour_trace(
                     p,
                     est,
                     g.start,
@@ -405,7 +385,7 @@ class _Runner:
                     self.options.pose_later,
                 )
             )
-            out.append(_gap_fill(p, g, x, est, 0, trace, replace(self.params, search=search), group))
+            out.append(tracing.gap_fill(p, g, x, est, 0, trace, replace(self.params, search=search), group))
         return out
 
 
@@ -487,6 +467,9 @@ def _run_prior(
     runner = _Runner(ctx, p, options, cancel)
     units = solve_units(gaps)
     specific = _specific_units(units, db.n_frames, options)
+    # a part's own search costs a test and an index per part: the largest units' parts get it
+    size = {i: sum(g.frames for g in units[i].gaps) for i in specific}
+    parted = set(sorted(specific, key=lambda i: (-size[i], i))[:MAX_PART_UNITS])
     # the share of the run each step gets: a unit of its own searches and may build an
     # index; units in the shared search mostly reuse the batch queried up front
     frames = [sum(g.frames for g in u.gaps) for u in units]
@@ -513,6 +496,7 @@ def _run_prior(
             _unit_words(ctx, unit, i, len(units)),
         )
         runner.say(0.0, "")
+        runner.parts_here = i in parted
         outs = runner.unit(unit, i in specific)
         for o in outs:
             done[o.gap] = o
