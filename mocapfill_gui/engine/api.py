@@ -408,8 +408,8 @@ class PriorTuning:
     index_budget_rows: int = 750_000  # tree rows built per fill for unit-specific indexes
     # measure the quality estimate on the gaps' pattern hidden nearby (prior/holdout.py): one more run
     holdout: bool = True
-    # each body part of a unit also searched as a test on the take's own frames finds it best, and
-    # blended with the whole-pose search by their test errors (prior/parts.py)
+    # a hidden body part (two markers or more) also searched on its own nearby markers, used where a
+    # test on the fill's database finds it better than the whole pose by more than chance (prior/parts.py)
     parts: bool = True
 
 

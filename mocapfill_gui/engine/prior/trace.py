@@ -2,7 +2,8 @@
 
 A trace names, per filled frame, the k neighbours (source take, frame, weight). Their poses in
 the take's coordinates cost 16 KB a frame at k = 32 and are made only where wanted: now, or
-(``FillOptions.pose_later``) on the first call, once per solve, shared by its gaps.
+(``FillOptions.pose_later``) on each call of ``NeighbourTrace.posed``, one block per solve under
+one key, shared by its gaps.
 """
 
 from __future__ import annotations
