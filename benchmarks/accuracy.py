@@ -18,6 +18,7 @@ cases, so each row has as many as the others.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 import zlib
@@ -31,7 +32,7 @@ sys.path.insert(0, str(REPO))
 
 from mocapfill_gui.core.take import load_take  # noqa: E402
 from mocapfill_gui.engine import registry  # noqa: E402
-from mocapfill_gui.engine.api import FillContext, FillOptions  # noqa: E402
+from mocapfill_gui.engine.api import FillContext, FillOptions, PriorTuning  # noqa: E402
 from mocapfill_gui.engine.evaluation import (  # noqa: E402
     BODY_PARTS,
     cut_markers,
@@ -157,8 +158,12 @@ def main() -> int:
     ap.add_argument("--k", type=int, default=None)
     ap.add_argument("--w-skeleton", type=float, default=None)
     ap.add_argument("--no-vendors", action="store_true", help="leave out the rows of the vendor takes")
+    ap.add_argument(
+        "--tuning", action="append", default=[], metavar="KEY=VALUE", help="a PriorTuning field, e.g. bones=false"
+    )
     args = ap.parse_args()
     base = FillOptions()
+    tuning = _tuning(ap, args.tuning)
     results: dict[str, dict[str, list[tuple[float, int, int, str]]]] = {}
     timing: dict[str, float] = {m: 0.0 for m in args.methods}
     for name, make, sources in _sources(args):
@@ -176,6 +181,7 @@ def main() -> int:
                         self_prior=not args.no_self_prior,
                         k=args.k or base.k,
                         w_skeleton=base.w_skeleton if args.w_skeleton is None else args.w_skeleton,
+                        prior_tuning=tuning,
                     )
                     t0 = time.perf_counter()
                     s = evaluate(cut, opts)
@@ -187,6 +193,29 @@ def main() -> int:
     print_actors(results, args.methods)
     print("\ntotal fill time per method (s): " + ", ".join(f"{m} {t:.1f}" for m, t in timing.items()))
     return 0
+
+
+def _tuning(ap: argparse.ArgumentParser, pairs: list[str]) -> PriorTuning:
+    """PriorTuning with the given KEY=VALUE fields (bool, int, float or str, as the field is)."""
+    tuning = PriorTuning()
+    for pair in pairs:
+        key, _, text = pair.partition("=")
+        if key not in {f.name for f in dataclasses.fields(PriorTuning)}:
+            ap.error(f"--tuning {pair!r}: PriorTuning has no field {key!r}")
+        now = getattr(tuning, key)
+        if isinstance(now, bool):
+            if text.lower() not in ("true", "false"):
+                ap.error(f"--tuning {pair!r}: {key} is true or false")
+            value: object = text.lower() == "true"
+        elif isinstance(now, (int, float, str)):
+            try:
+                value = type(now)(text)
+            except ValueError:
+                ap.error(f"--tuning {pair!r}: {key} is a {type(now).__name__}")
+        else:
+            ap.error(f"--tuning {pair!r}: {key} cannot be set from the command line")
+        tuning = dataclasses.replace(tuning, **{key: value})
+    return tuning
 
 
 def _pooled(cases) -> tuple[float, float]:
