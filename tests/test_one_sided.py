@@ -72,3 +72,14 @@ def test_where_no_method_fills_a_whole_body_part_each_member_is_decided_alone(ct
         assert all(f"{c}: " in o.reason for c in FLAT.candidates) and "take's start" in o.reason
     last = {o.gap: o for o in handed}
     assert all(last[o.gap] is o or not isinstance(o, GapFill) for o in out)  # what was shown is the answer
+
+
+def test_a_cut_asked_past_the_takes_end_stops_at_it_and_the_prior_fills_it(ctx85):
+    wrist = ctx85.labels.index("LWRA")
+    n = ctx85.n_frames
+    cut = cut_at(ctx85, [wrist], n - 60, n + 40)
+    assert cut.gaps == [Gap(wrist, n - 60, n)]
+    (out,) = fill_gaps(cut.ctx, cut.gaps, FillOptions(method="prior", self_prior=True))
+    assert isinstance(out, GapFill) and out.values.shape == (60, 3) and np.isfinite(out.values).all()
+    with pytest.raises(ValueError, match="not inside the take"):
+        cut_at(ctx85, [wrist], n, n + 10)

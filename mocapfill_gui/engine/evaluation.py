@@ -101,7 +101,11 @@ def cut_segment(ctx: FillContext, size: int, seconds: float, rng) -> Cut | None:
 
 
 def cut_at(ctx: FillContext, markers: list[int], start: int, stop: int) -> Cut:
-    """Hide marker indices ``markers`` over frames ``start:stop``."""
+    """Hide marker indices ``markers`` over frames ``start:stop`` (within the take: a gap past its
+    end would ask a method for frames that do not exist)."""
+    start, stop = max(0, int(start)), min(int(stop), ctx.n_frames)
+    if stop <= start:
+        raise ValueError(f"frames {start}:{stop} are not inside the take's {ctx.n_frames} frames")
     pos = ctx.positions.copy()
     pos[start:stop, markers] = np.nan
     return Cut(replace(ctx, positions=pos), [Gap(m, start, stop) for m in sorted(markers)], ctx.positions)
