@@ -61,6 +61,7 @@ PEERS = {
     "head 4 s": (318.8, 485.6, 62.0, 119.0),
     "scattered": (153.6, 156.3, 37.5, 235.6),
 }
+PEER_METHODS = ("linear", "spline", "rigid")  # the first three of ``PEERS``, run by this repository too
 WHOLE_PART_2S_PLUS = {r for r in PEERS if r.split()[0] in ("both", "left", "head") and not r.endswith(" 1 s")}
 
 
@@ -246,8 +247,26 @@ def print_actors(results, methods) -> None:
         print("| " + " | ".join(cells) + " |")
 
 
+def best_peer(name: str, per) -> tuple[float | None, float | None]:
+    """The best peer of a row as measured once (``PEERS``, 3 cases a row) and on this run's own
+    cases: the peers this repository runs (linear, spline, rigid), where the run has them and they
+    filled every case, beside PCA's measured figure. A target is judged on the run's own cases
+    where it can be: 9 cases against a peer's 3 compares different gaps (one marker 4 s: rigid 12.0
+    on its 3 cases, 16.9 on 9)."""
+    peer = PEERS.get(name)
+    if not peer:
+        return None, None
+    mine = []
+    for i, m in enumerate(PEER_METHODS):
+        if m in per:
+            e, unfilled = _pooled(per[m])
+            mine.append(e if unfilled <= 0.0005 and np.isfinite(e) else peer[i])
+    here = min(mine + [peer[len(PEER_METHODS)]]) if len(mine) == len(PEER_METHODS) else None
+    return min(peer), here
+
+
 def print_table(results, methods) -> None:
-    head = ["scenario"] + methods + ["best peer", "target"]
+    head = ["scenario"] + methods + ["best peer (3 cases)", "best peer (these cases)", "target"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for name, per in results.items():
@@ -255,9 +274,10 @@ def print_table(results, methods) -> None:
         for m in methods:
             e, unf = _pooled(per[m])
             cells.append(f"{e:.1f}" + (f" ({100 * unf:.0f}% unfilled)" if unf > 0.0005 else ""))
-        peer = PEERS.get(name)
-        best = min(peer) if peer else None
-        cells.append(f"{best:.1f}" if best else "")
+        fixed, here = best_peer(name, per)
+        cells.append(f"{fixed:.1f}" if fixed else "")
+        cells.append(f"{here:.1f}" if here else "")
+        best = here or fixed
         target = ""
         if best:
             parts = []
