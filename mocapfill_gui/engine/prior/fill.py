@@ -273,12 +273,16 @@ class _Runner:
             return [(targets, alone)]
         out = []
         n_frame = int(self.options.prior_tuning.anchors)
-        for part in parts.split(self.distances(targets), targets):
+        self.say(0.0, "finding the body parts among the markers to fill")
+        split = parts.split(self.distances(targets), targets)
+        for i, part in enumerate(split):
             if len(part) < parts.MIN_MARKERS:  # a lone marker: the whole pose, aligned on its nearest anchors
                 out.append((part, alone))
                 continue
             if self.cancel():
                 raise Cancelled()
+            # each part's test takes a tenth of a second or more: the bar is told of each
+            self.say(0.0, f"testing how to search body part {i + 1} of {len(split)} ({len(part)} markers)")
             order = anchor_markers(self.p.db, feats, part, len(feats))
             how = parts.choose_search(
                 self.p, part, order, unit.stop - unit.start, self.options.k, tau(self.options), n_frame
