@@ -61,6 +61,7 @@ PEERS = {
     "head 4 s": (318.8, 485.6, 62.0, 119.0),
     "scattered": (153.6, 156.3, 37.5, 235.6),
 }
+UNFILLED_SHOWN = 0.0005  # a method leaving more of a row's samples unfilled says so (and is no peer on them)
 PEER_METHODS = ("linear", "spline", "rigid")  # the first three of ``PEERS``, run by this repository too
 WHOLE_PART_2S_PLUS = {r for r in PEERS if r.split()[0] in ("both", "left", "head") and not r.endswith(" 1 s")}
 
@@ -260,7 +261,7 @@ def best_peer(name: str, per) -> tuple[float | None, float | None]:
     for i, m in enumerate(PEER_METHODS):
         if m in per:
             e, unfilled = _pooled(per[m])
-            mine.append(e if unfilled <= 0.0005 and np.isfinite(e) else peer[i])
+            mine.append(e if unfilled <= UNFILLED_SHOWN and np.isfinite(e) else peer[i])
     here = min(mine + [peer[len(PEER_METHODS)]]) if len(mine) == len(PEER_METHODS) else None
     return min(peer), here
 
@@ -273,7 +274,7 @@ def print_table(results, methods) -> None:
         cells = [name]
         for m in methods:
             e, unf = _pooled(per[m])
-            cells.append(f"{e:.1f}" + (f" ({100 * unf:.0f}% unfilled)" if unf > 0.0005 else ""))
+            cells.append(f"{e:.1f}" + (f" ({100 * unf:.0f}% unfilled)" if unf > UNFILLED_SHOWN else ""))
         fixed, here = best_peer(name, per)
         cells.append(f"{fixed:.1f}" if fixed else "")
         cells.append(f"{here:.1f}" if here else "")

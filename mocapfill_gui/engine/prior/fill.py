@@ -471,12 +471,11 @@ def _run_prior(
     runner = _Runner(ctx, p, options, cancel)
     units = solve_units(gaps)
     specific = _specific_units(units, db.n_frames, options)
+    frames = [sum(g.frames for g in u.gaps) for u in units]
     # a part's own search costs a test and an index per part: the largest units' parts get it
-    size = {i: sum(g.frames for g in units[i].gaps) for i in specific}
-    parted = set(sorted(specific, key=lambda i: (-size[i], i))[:MAX_PART_UNITS])
+    parted = set(sorted(specific, key=lambda i: (-frames[i], i))[:MAX_PART_UNITS])
     # the share of the run each step gets: a unit of its own searches and may build an
     # index; units in the shared search mostly reuse the batch queried up front
-    frames = [sum(g.frames for g in u.gaps) for u in units]
     weight = [2.0 * f + 100.0 if i in specific else 0.5 * f for i, f in enumerate(frames)]
     shared_windows = [runner.window(g.start, g.stop) for i, u in enumerate(units) if i not in specific for g in u.gaps]
     prefetch = 0.5 * sum(f for i, f in enumerate(frames) if i not in specific) + (100.0 if shared_windows else 0.0)
