@@ -3,8 +3,9 @@
 Prints the table of the interactive targets (benchmarks/README.md, "Responsiveness"). The prior
 for the real takes is the other actors' takes (as the GUI has it once a prior is chosen: read
 once, indexes built on the first fill), Vicon.c3d has only its own frames. Engine times are
-wall-clock seconds of ``fill_gaps`` in this process after the imports; "cold" means the first
-fill of that take and visible set. GUI numbers are recorded by tests/test_gui_fill_flow.py (run
+wall-clock seconds of ``fill_gaps`` in this process after the imports (the methods' code too:
+the window imports it in the pool when a take opens); "cold" means the first fill of that take
+and visible set. GUI numbers are recorded by tests/test_gui_fill_flow.py (run
 here unless --no-gui); the command-line ratio compares two ``mocapfill fill`` runs, start-up
 included.
 
@@ -65,6 +66,7 @@ def _filled(out) -> str:
 def engine_rows() -> list[tuple[str, str, float, str]]:
     from mocapfill_gui.core.gaps import find_gaps
     from mocapfill_gui.core.take import load_take
+    from mocapfill_gui.engine import registry
     from mocapfill_gui.engine.api import FillContext, FillOptions
     from mocapfill_gui.engine.auto import helper_process
     from mocapfill_gui.engine.evaluation import BODY_PARTS, cut_at, cut_scattered
@@ -74,6 +76,12 @@ def engine_rows() -> list[tuple[str, str, float, str]]:
     ctx = _load()
     opts = FillOptions(method="auto", prior=PRIOR)
     resolve_prior(PRIOR, ctx, opts)  # the GUI reads the prior when it is chosen
+    # the window imports the methods' code in the pool when a take opens (gui/fill_jobs.py), so
+    # its first fill does not wait for it; a command-line fill does (the ratio row below)
+    t = time.perf_counter()
+    registry.load_all()
+    loaded = time.perf_counter() - t
+    rows.append(("the fill methods' code imported (the window: in the pool, on opening a take)", "", loaded, ""))
     one = cut_at(ctx, [ctx.labels.index("LWRA")], 1200, 1320)
     t, out = _timed(one.ctx, one.gaps, opts)
     rows.append(("auto, one single-marker 1 s gap (01_01 LWRA), engine time, cold", "<= 1 s", t, _filled(out)))

@@ -4,6 +4,7 @@ undo/redo, export, reopen. Runs under Xvfb (pytest-xvfb) with Mesa GL."""
 from __future__ import annotations
 
 import os
+import threading
 from pathlib import Path
 
 import ezc3d
@@ -297,3 +298,17 @@ def test_a_killed_window_loses_no_decision(qtbot, make_window, gui_env, cut_take
     assert w.state.session.state(accepted) == ACCEPTED and w.state.session.state(rejected) == REJECTED
     assert w.state.session.entry(accepted).candidate.method == "linear"
     assert w.state.display.filled[accepted.start : accepted.stop, accepted.marker].all()
+
+
+def test_opening_a_take_loads_the_fill_methods_in_the_pool(qtbot, make_window, gui_env, cut_take, monkeypatch):
+    # the first fill of a session would pay the methods' imports; the window starts them in the
+    # pool as soon as a take is shown, never in the GUI thread
+    from mocapfill_gui import engine
+
+    ran: list[threading.Thread] = []
+    monkeypatch.setattr(engine, "all_loaded", lambda: False)
+    monkeypatch.setattr(engine, "load_all", lambda: ran.append(threading.current_thread()))
+    w = make_window()
+    assert w.files.open_take(cut_take), gui_env.messages
+    qtbot.waitUntil(lambda: bool(ran), timeout=5000)
+    assert len(ran) == 1 and ran[0] is not threading.main_thread()

@@ -54,7 +54,7 @@ if TYPE_CHECKING:
         relabel,
         suggest_label_map,
     )
-    from mocapfill_gui.engine.registry import METHODS, Family, MethodInfo, method
+    from mocapfill_gui.engine.registry import METHODS, Family, MethodInfo, all_loaded, load_all, method
     from mocapfill_gui.engine.subjects import split_by_subject
 
 _API = "mocapfill_gui.engine.api"
@@ -95,6 +95,8 @@ EXPORTS = {
     "MethodInfo": _REGISTRY,
     "Family": _REGISTRY,
     "method": _REGISTRY,
+    "load_all": _REGISTRY,
+    "all_loaded": _REGISTRY,
     "donor_candidates": "mocapfill_gui.engine.classic.fills",
     "split_by_subject": "mocapfill_gui.engine.subjects",
     # faults beyond gaps: label swaps, spikes, unlabelled fragments, and their fixes

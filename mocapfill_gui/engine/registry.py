@@ -40,6 +40,10 @@ class LazyRunner:
             self._run = run
         return self._run
 
+    @property
+    def loaded(self) -> bool:
+        return self._run is not None
+
     def __call__(self, *args: Any, **kwargs: Any) -> list[FillOutcome]:
         return self.load()(*args, **kwargs)
 
@@ -146,3 +150,8 @@ def load_all() -> None:
     bits (measured: one of 342 recorded fills, tests/record_fills.py)."""
     for m in METHODS.values():
         m.run.load()
+
+
+def all_loaded() -> bool:
+    """Whether every method's code is imported (``load_all`` has nothing left to do)."""
+    return all(m.run.loaded for m in METHODS.values())

@@ -9,9 +9,10 @@ from typing import TYPE_CHECKING
 
 from PySide6 import QtCore
 
+from mocapfill_gui import engine
 from mocapfill_gui.core.gaps import Gap
 from mocapfill_gui.engine import Cancelled, FillContext, FillOptions, FillOutcome, GapFill, fill_gaps
-from mocapfill_gui.gui.workers import Job, JobSignals, WorkerGroup
+from mocapfill_gui.gui.workers import BackgroundCall, Job, JobSignals, WorkerGroup
 from mocapfill_gui.review.session import ReviewSession
 
 if TYPE_CHECKING:
@@ -125,6 +126,18 @@ class FillController(QtCore.QObject):
         self.busy_changed.emit(True)
         self.group.start(job, writes=writes)
         return req
+
+    def load_methods(self) -> BackgroundCall | None:
+        """Import every fill method's code in the pool now, while the technician looks at the take.
+
+        The first fill of a session paid it otherwise (0.4-0.5 s of numpy, scipy and the prior's
+        modules, benchmarks/README.md "Responsiveness"); a fill started meanwhile waits for the
+        imports under way instead of repeating them. None when there is nothing left to load."""
+        if engine.all_loaded():
+            return None
+        call = BackgroundCall(lambda progress, cancel: engine.load_all(), self.group, self)
+        call.start()
+        return call
 
     def cancel_all(self) -> None:
         for job, _ in self.running.values():

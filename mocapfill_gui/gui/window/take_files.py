@@ -111,6 +111,7 @@ class TakeFiles(Part):
             # the demo's prior was for the demo
             self.priors.set_prior(self.priors.remembered_prior(), check=False, remember=False)
         self.take_view.set_take(take, session, store, restored)
+        win.fills.load_methods()
         if not demo:
             self.priors.for_take(take)
         self.refresh_recent_menu(s.add_recent(str(take.path)) if not demo else None)
