@@ -10,6 +10,7 @@ front end that only lists the methods, ``mocapfill --help`` among them, starts w
 from __future__ import annotations
 
 import importlib
+import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -24,20 +25,24 @@ class LazyRunner:
 
     ``label_mapped``: the database is matched by label, through the user's label map
     (``label_map.with_label_map``). The same object stays the method's ``run`` for good, so
-    ``auto`` can tell the registry's own methods by identity."""
+    ``auto`` can tell the registry's own methods by identity. Loaded under a lock: the window
+    loads every method in the pool while a fill may load them too."""
 
     def __init__(self, module: str, name: str, *, label_mapped: bool = False):
         self.module, self.name, self.label_mapped = module, name, label_mapped
         self._run: MethodRunner | None = None
+        self._lock = threading.Lock()
 
     def load(self) -> MethodRunner:
         if self._run is None:
-            run = getattr(importlib.import_module(self.module), self.name)
-            if self.label_mapped:
-                from mocapfill_gui.engine.label_map import with_label_map
+            with self._lock:
+                if self._run is None:
+                    run = getattr(importlib.import_module(self.module), self.name)
+                    if self.label_mapped:
+                        from mocapfill_gui.engine.label_map import with_label_map
 
-                run = with_label_map(run)
-            self._run = run
+                        run = with_label_map(run)
+                    self._run = run
         return self._run
 
     @property

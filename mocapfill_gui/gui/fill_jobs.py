@@ -127,17 +127,14 @@ class FillController(QtCore.QObject):
         self.group.start(job, writes=writes)
         return req
 
-    def load_methods(self) -> BackgroundCall | None:
+    def load_methods(self) -> None:
         """Import every fill method's code in the pool now, while the technician looks at the take.
 
-        The first fill of a session paid it otherwise (0.4-0.5 s of numpy, scipy and the prior's
+        The first fill of a session paid it otherwise (0.2-0.5 s of numpy, scipy and the prior's
         modules, benchmarks/README.md "Responsiveness"); a fill started meanwhile waits for the
-        imports under way instead of repeating them. None when there is nothing left to load."""
-        if engine.all_loaded():
-            return None
-        call = BackgroundCall(lambda progress, cancel: engine.load_all(), self.group, self)
-        call.start()
-        return call
+        imports under way instead of repeating them."""
+        if not engine.all_loaded():
+            BackgroundCall(lambda progress, cancel: engine.load_all(), self.group, self).start()
 
     def cancel_all(self) -> None:
         for job, _ in self.running.values():
